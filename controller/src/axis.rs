@@ -1,0 +1,320 @@
+//! One axis of the controller: DSC filter, sliding surface, barrier and reaching terms,
+//! disturbance observer and MRAC layer, discretized as in formulation Section 4.
+
+use crate::config::{Adaptation, BarrierForm, ControllerConfig, Law};
+use crate::design::Design;
+use crate::AxisDiagnostics;
+
+/// Fraction of j9 at which λ1 is clipped inside the barrier term (formulation Section 4, step 6).
+const BARRIER_CLIP: f64 = 1.0 - 1e-3;
+
+/// Constants shared by the three axes, derived once from the configuration.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Gains {
+    law: Law,
+    barrier: BarrierForm,
+    /// +1 for the Lyapunov signs, −1 for the paper's, `None` without adaptation.
+    adapt_sign: Option<f64>,
+    projection: bool,
+    a0: f64,
+    a1: f64,
+    vr: f64,
+    p_bar2: [f64; 2],
+    zeta: f64,
+    j1: f64,
+    theta: f64,
+    j2: f64,
+    j4: f64,
+    j7: f64,
+    j10: f64,
+    j11: f64,
+    j8: f64,
+    j12: f64,
+    j13: f64,
+    kb: f64,
+    epsilon: f64,
+    gx: [[f64; 2]; 2],
+    g1: f64,
+    g2: f64,
+    gxi: [[f64; 2]; 2],
+    h1_bounds: [f64; 2],
+    h2_bounds: [f64; 2],
+}
+
+impl Gains {
+    pub(crate) fn new(c: &ControllerConfig, d: &Design) -> Gains {
+        Gains {
+            law: c.law,
+            barrier: c.barrier,
+            adapt_sign: match c.adapt {
+                Adaptation::Lyapunov => Some(1.0),
+                Adaptation::Paper => Some(-1.0),
+                Adaptation::Off => None,
+            },
+            projection: c.projection,
+            a0: d.a0,
+            a1: d.a1,
+            vr: c.reference.input_gain,
+            p_bar2: d.p_bar2,
+            zeta: c.zeta,
+            j1: c.j1,
+            theta: c.theta,
+            j2: c.j2,
+            j4: 1.0 / c.j3,
+            j7: c.j5 / c.j6,
+            j10: c.j5 / (c.j3 * c.j6),
+            j11: (c.j5 - c.j6) / c.j6,
+            j8: c.j8,
+            j12: c.j12,
+            j13: c.j13,
+            kb: c.kb,
+            epsilon: c.epsilon,
+            gx: c.gx,
+            g1: c.g1,
+            g2: c.g2,
+            gxi: c.gxi,
+            h1_bounds: c.h1_bounds,
+            h2_bounds: c.h2_bounds,
+        }
+    }
+
+    /// Dynamic-surface filter decay exp(−dt/Θ) over one period.
+    pub(crate) fn dsc_decay(&self, dt: f64) -> f64 {
+        (-dt / self.theta).exp()
+    }
+}
+
+/// Constants of one axis.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct AxisConstants {
+    /// Barrier width j9 [rad].
+    pub j9: f64,
+    /// Command r.
+    pub command: f64,
+    /// Nominal torque-to-acceleration gain v_in.
+    pub input_gain: f64,
+}
+
+/// Measured quantities of one axis at a sample.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct AxisMeasurement {
+    /// Angle x1 [rad].
+    pub angle: f64,
+    /// Rate x2 [rad/s].
+    pub rate: f64,
+    /// Nominal drift ξ(x) [rad/s²] from the measured rates.
+    pub drift: f64,
+}
+
+/// The evolving state of one axis controller.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct AxisController {
+    started: bool,
+    psi: [f64; 2],
+    filtered: f64,
+    integral: f64,
+    z: f64,
+    h: [f64; 2],
+    h1: f64,
+    h2: f64,
+    xi_hat: [f64; 2],
+}
+
+/// sig^a(z) = |z|^a·sign(z).
+fn sig(z: f64, a: f64) -> f64 {
+    z.abs().powf(a) * sign(z)
+}
+
+/// sign with sign(0) = 0.
+fn sign(z: f64) -> f64 {
+    if z > 0.0 {
+        1.0
+    } else if z < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+impl AxisController {
+    pub(crate) fn new(design: &Design) -> AxisController {
+        AxisController {
+            started: false,
+            psi: [0.0, 0.0],
+            filtered: 0.0,
+            integral: 0.0,
+            z: 0.0,
+            h: design.h_star,
+            h1: design.h1_star,
+            h2: design.h2_star,
+            xi_hat: [0.0, 0.0],
+        }
+    }
+
+    /// Computes the torque of this sample and advances the controller state by `dt`.
+    pub(crate) fn step(
+        &mut self,
+        g: &Gains,
+        axis: &AxisConstants,
+        m: AxisMeasurement,
+        dt: f64,
+        dsc_decay: f64,
+    ) -> (f64, AxisDiagnostics) {
+        let (x1, x2) = (m.angle, m.rate);
+        let r = axis.command;
+        if !self.started {
+            self.z = -g.zeta * x2;
+        }
+
+        // Steps 1–2: errors and the dynamic surface.
+        let e1 = x1 - self.psi[0];
+        let e2 = x2 - self.psi[1];
+        let lambda1 = e1;
+        let virtual_control = -g.j1 * lambda1;
+        if !self.started {
+            self.filtered = virtual_control;
+            self.started = true;
+        }
+        let varpi = self.filtered - virtual_control;
+        let lambda2 = e2 - self.filtered;
+
+        // Step 3: sliding surface Y, its λ2' factor β and the rest F of Y'.
+        let (y, beta, f) = match g.law {
+            Law::Pbntsmc => (
+                g.j2 * lambda1 + g.j2 * self.integral + lambda2 + g.j4 * sig(lambda2, g.j7),
+                1.0 + g.j10 * lambda2.abs().powf(g.j11),
+                g.j2 * (e2 + lambda1),
+            ),
+            Law::Bntsmc => (
+                g.j2 * lambda1 + lambda2 + g.j4 * sig(lambda2, g.j7),
+                1.0 + g.j10 * lambda2.abs().powf(g.j11),
+                g.j2 * e2,
+            ),
+            Law::Bsmc => (g.j2 * lambda1 + g.kb * lambda2, g.kb, g.j2 * e2),
+        };
+
+        // Steps 4–8: observer estimate, barrier and reaching terms, robust input ū.
+        let d_hat = self.z + g.zeta * x2;
+        let sigma = (y / g.epsilon).clamp(-1.0, 1.0);
+        let clip = BARRIER_CLIP * axis.j9;
+        let l1 = if lambda1.abs() < clip { lambda1 } else { clip * sign(lambda1) };
+        let barrier = match g.barrier {
+            BarrierForm::Cross => g.j8 * l1 / (axis.j9 * axis.j9 - l1 * l1),
+            BarrierForm::Sgn => g.j12 * l1 / (axis.j9 * axis.j9 - l1 * l1).sqrt() * sigma,
+            BarrierForm::None => 0.0,
+        };
+        let reaching = (g.j12 * (2.0 * y.abs()).sqrt() + g.j13) * sigma;
+        let u_bar = g.a0 * e1 + g.a1 * e2 - d_hat - varpi / g.theta - (f + barrier + reaching) / beta;
+
+        // Steps 9–10: MRAC law (Eq. 10) and feedback linearization (Eq. 6).
+        let xi_term = self.xi_hat[0] * x1 + self.xi_hat[1] * x2;
+        let u = self.h[0] * x1 + self.h[1] * x2 + self.h1 * r - self.h2 * u_bar - xi_term;
+        let torque = (u - x1 - x2 - m.drift) / axis.input_gain;
+
+        let diagnostics = AxisDiagnostics {
+            lambda1,
+            lambda2,
+            psi: self.psi,
+            sliding: y,
+            robust_input: u_bar,
+            mrac_input: u,
+            disturbance_estimate: d_hat,
+            h: self.h,
+            h1: self.h1,
+            h2: self.h2,
+            xi_hat: self.xi_hat,
+            projection_hit: false,
+        };
+
+        // Step 11: forward-Euler updates from the step-k values.
+        let s = g.p_bar2[0] * e1 + g.p_bar2[1] * e2;
+        let mut projection_hit = false;
+        if let Some(sg) = g.adapt_sign {
+            let gx = g.gx;
+            let gxi = g.gxi;
+            self.h[0] -= sg * dt * (gx[0][0] * x1 + gx[0][1] * x2) * s;
+            self.h[1] -= sg * dt * (gx[1][0] * x1 + gx[1][1] * x2) * s;
+            self.h1 -= sg * dt * g.g1 * r * s;
+            self.h2 += sg * dt * g.g2 * u_bar * s;
+            if g.projection {
+                let h1 = self.h1.clamp(g.h1_bounds[0], g.h1_bounds[1]);
+                let h2 = self.h2.clamp(g.h2_bounds[0], g.h2_bounds[1]);
+                projection_hit = h1 != self.h1 || h2 != self.h2;
+                self.h1 = h1;
+                self.h2 = h2;
+            }
+            self.xi_hat[0] += sg * dt * (gxi[0][0] * x1 + gxi[0][1] * x2) * s;
+            self.xi_hat[1] += sg * dt * (gxi[1][0] * x1 + gxi[1][1] * x2) * s;
+        }
+        self.z += dt * (-g.zeta * self.z - g.zeta * (g.zeta * x2 - x1 - x2 + u + xi_term));
+        self.integral += dt * lambda1;
+        self.filtered = virtual_control + (self.filtered - virtual_control) * dsc_decay;
+        self.psi = reference_rk4(self.psi, g.a0, g.a1, g.vr * r, dt);
+
+        (
+            torque,
+            AxisDiagnostics {
+                projection_hit,
+                ..diagnostics
+            },
+        )
+    }
+
+    /// All evolving values are finite and within `limit` in magnitude.
+    pub(crate) fn is_bounded_by(&self, limit: f64) -> bool {
+        [
+            self.psi[0],
+            self.psi[1],
+            self.filtered,
+            self.integral,
+            self.z,
+            self.h[0],
+            self.h[1],
+            self.h1,
+            self.h2,
+            self.xi_hat[0],
+            self.xi_hat[1],
+        ]
+        .iter()
+        .all(|v| v.is_finite() && v.abs() <= limit)
+    }
+}
+
+/// One classical RK4 step of ψ1' = ψ2, ψ2' = −a0·ψ1 − a1·ψ2 + forcing (constant forcing).
+fn reference_rk4(psi: [f64; 2], a0: f64, a1: f64, forcing: f64, dt: f64) -> [f64; 2] {
+    let f = |p: [f64; 2]| [p[1], -a0 * p[0] - a1 * p[1] + forcing];
+    let at = |k: [f64; 2], h: f64| [psi[0] + h * k[0], psi[1] + h * k[1]];
+    let k1 = f(psi);
+    let k2 = f(at(k1, dt / 2.0));
+    let k3 = f(at(k2, dt / 2.0));
+    let k4 = f(at(k3, dt));
+    [
+        psi[0] + dt / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+        psi[1] + dt / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sig_and_sign_follow_the_notation() {
+        assert_eq!(sign(0.0), 0.0);
+        assert_eq!(sig(0.0, 1.4), 0.0);
+        assert!((sig(-2.0, 1.4) + 2f64.powf(1.4)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn reference_model_settles_at_the_setpoint_with_the_designed_overshoot() {
+        // ψ'' + 2ψ' + 16ψ = 2·2.4 → ψ → 0.3 with a 44.43 % overshoot.
+        let mut psi = [0.0, 0.0];
+        let mut peak: f64 = 0.0;
+        for _ in 0..20_000 {
+            psi = reference_rk4(psi, 16.0, 2.0, 4.8, 1e-3);
+            peak = peak.max(psi[0]);
+        }
+        assert!((psi[0] - 0.3).abs() < 1e-9);
+        assert!((peak - 0.43330).abs() < 1e-4, "peak {peak}");
+    }
+}

@@ -1,0 +1,204 @@
+use super::*;
+
+fn refused(config: ControllerConfig) -> ConfigError {
+    AttitudeController::new(config).expect_err("config should be refused")
+}
+
+#[test]
+fn first_step_matches_the_formulation_sanity_values() {
+    let mut c = AttitudeController::new(ControllerConfig::default()).unwrap();
+    let out = c.step(1e-3, &AttitudeState::default()).unwrap();
+    let expected = [0.1035946667, 0.0863288889, 0.1251697778];
+    for i in 0..3 {
+        assert!((out.torque[i] - expected[i]).abs() < 1e-10, "axis {i}: {}", out.torque[i]);
+        assert_eq!(out.axes[i].robust_input, 0.0);
+        assert_eq!(out.axes[i].mrac_input, 2.0 * c.design().command[i]);
+    }
+}
+
+#[test]
+fn refused_input_leaves_the_state_untouched() {
+    let mut c = AttitudeController::new(ControllerConfig::default()).unwrap();
+    let reference = c.clone().step(1e-3, &AttitudeState::default()).unwrap();
+    let mut bad = AttitudeState::default();
+    bad.rate[1] = f64::NAN;
+    assert_eq!(c.step(1e-3, &bad), Err(StepError::NonFiniteState));
+    bad.rate[1] = f64::NEG_INFINITY;
+    assert_eq!(c.step(1e-3, &bad), Err(StepError::NonFiniteState));
+    assert_eq!(c.step(0.0, &AttitudeState::default()), Err(StepError::InvalidPeriod));
+    assert_eq!(c.step(f64::NAN, &AttitudeState::default()), Err(StepError::InvalidPeriod));
+    assert_eq!(c.step(1e-3, &AttitudeState::default()).unwrap(), reference);
+}
+
+#[test]
+fn adaptation_off_keeps_the_ideal_gains() {
+    let config = ControllerConfig {
+        adapt: Adaptation::Off,
+        ..ControllerConfig::default()
+    };
+    let mut c = AttitudeController::new(config).unwrap();
+    let x = AttitudeState {
+        angle: [0.01, -0.02, 0.03],
+        rate: [0.1, 0.2, -0.1],
+    };
+    for _ in 0..100 {
+        c.step(1e-3, &x).unwrap();
+    }
+    let d = c.step(1e-3, &x).unwrap().axes[0];
+    assert_eq!((d.h, d.h1, d.h2, d.xi_hat), ([-15.0, -1.0], 2.0, -1.0, [0.0, 0.0]));
+}
+
+#[test]
+fn paper_signs_move_the_gains_the_opposite_way() {
+    let x = AttitudeState {
+        angle: [0.01, 0.0, 0.0],
+        rate: [0.05, 0.0, 0.0],
+    };
+    let gains_after = |adapt| {
+        let mut c = AttitudeController::new(ControllerConfig {
+            adapt,
+            projection: false,
+            ..ControllerConfig::default()
+        })
+        .unwrap();
+        c.step(1e-3, &x).unwrap();
+        c.step(1e-3, &x).unwrap().axes[0]
+    };
+    let lyapunov = gains_after(Adaptation::Lyapunov);
+    let paper = gains_after(Adaptation::Paper);
+    assert!(lyapunov.h1 < 2.0 && paper.h1 > 2.0, "{} {}", lyapunov.h1, paper.h1);
+    assert!((lyapunov.h1 - 2.0 + (paper.h1 - 2.0)).abs() < 1e-12);
+    assert!(lyapunov.h[0] < -15.0 && paper.h[0] > -15.0);
+}
+
+#[test]
+fn projection_clamps_and_reports() {
+    let config = ControllerConfig {
+        g1: 1e6,
+        ..ControllerConfig::default()
+    };
+    let mut c = AttitudeController::new(config).unwrap();
+    let x = AttitudeState {
+        angle: [0.1, 0.0, 0.0],
+        rate: [0.0; 3],
+    };
+    c.step(1e-3, &x).unwrap();
+    let first = c.step(1e-3, &x).unwrap().axes[0];
+    assert_eq!(first.h1, 1.0);
+    let mut unclamped = AttitudeController::new(ControllerConfig {
+        projection: false,
+        ..config
+    })
+    .unwrap();
+    let out = unclamped.step(1e-3, &x).unwrap().axes[0];
+    assert!(!out.projection_hit);
+    assert!(unclamped.step(1e-3, &x).unwrap().axes[0].h1 < 1.0);
+}
+
+#[test]
+fn the_three_laws_differ_only_in_the_surface() {
+    let x = AttitudeState {
+        angle: [0.01, 0.02, -0.01],
+        rate: [0.1, -0.1, 0.05],
+    };
+    let sliding = |law| {
+        let mut c = AttitudeController::new(ControllerConfig {
+            law,
+            ..ControllerConfig::default()
+        })
+        .unwrap();
+        for _ in 0..10 {
+            c.step(1e-3, &x).unwrap();
+        }
+        c.step(1e-3, &x).unwrap().axes[0]
+    };
+    let p = sliding(Law::Pbntsmc);
+    let b = sliding(Law::Bntsmc);
+    let s = sliding(Law::Bsmc);
+    assert!(p.sliding != b.sliding && b.sliding != s.sliding);
+    // BSMC: Y = j2·λ1 + 2·λ2 exactly.
+    assert!((s.sliding - (s.lambda1 + 2.0 * s.lambda2)).abs() < 1e-15);
+    // BNTSMC: Y = λ1 + λ2 + 0.1·sig^1.4(λ2).
+    let l2 = b.lambda2;
+    assert!((b.sliding - (b.lambda1 + l2 + 0.1 * l2.abs().powf(1.4) * l2.signum())).abs() < 1e-15);
+}
+
+#[test]
+fn invalid_fields_are_named() {
+    let d = ControllerConfig::default();
+    let cases: Vec<(ControllerConfig, &str)> = vec![
+        (ControllerConfig { theta: 0.0, ..d }, "controller.theta"),
+        (ControllerConfig { theta: -1e-3, ..d }, "controller.theta"),
+        (ControllerConfig { epsilon: 0.0, ..d }, "controller.epsilon"),
+        (ControllerConfig { epsilon: f64::NAN, ..d }, "controller.epsilon"),
+        (ControllerConfig { j9: [0.05, 0.0, 0.01], ..d }, "controller.j9[1]"),
+        (ControllerConfig { j9: [0.05, 0.035, -0.01], ..d }, "controller.j9[2]"),
+        (ControllerConfig { j5: 5.0, j6: 5.0, ..d }, "controller.j5"),
+        (ControllerConfig { j5: 11.0, j6: 5.0, ..d }, "controller.j5"),
+        (ControllerConfig { j6: 0.0, ..d }, "controller.j6"),
+        (ControllerConfig { zeta: 0.0, ..d }, "controller.zeta"),
+        (ControllerConfig { j1: f64::INFINITY, ..d }, "controller.j1"),
+        (ControllerConfig { j2: 0.0, ..d }, "controller.j2"),
+        (ControllerConfig { j3: -10.0, ..d }, "controller.j3"),
+        (ControllerConfig { j8: -1.0, ..d }, "controller.j8"),
+        (ControllerConfig { j12: f64::NAN, ..d }, "controller.j12"),
+        (ControllerConfig { j13: -100.0, ..d }, "controller.j13"),
+        (ControllerConfig { kb: 0.0, ..d }, "controller.kb"),
+        (ControllerConfig { g1: -50.0, ..d }, "controller.g1"),
+        (ControllerConfig { g2: f64::INFINITY, ..d }, "controller.g2"),
+        (ControllerConfig { gx: [[1.0, f64::NAN], [0.0, 1.0]], ..d }, "controller.gx[0][1]"),
+        (ControllerConfig { gxi: [[1.0, 0.0], [f64::INFINITY, 1.0]], ..d }, "controller.gxi[1][0]"),
+        (ControllerConfig { setpoint: [0.3, 1.6, 0.2], ..d }, "controller.setpoint[1]"),
+        (ControllerConfig { angle_limit: [0.5, 0.4, 0.0], ..d }, "controller.angle_limit[2]"),
+        (ControllerConfig { h1_bounds: [4.0, 1.0], ..d }, "controller.h1_bounds"),
+        (ControllerConfig { h2_bounds: [-0.9, -0.25], ..d }, "controller.h2_bounds"),
+        (ControllerConfig { q: [[1600.0, 0.0], [0.0, 0.0]], ..d }, "controller.q"),
+        (ControllerConfig { omega_r: f64::NAN, ..d }, "controller.omega_r"),
+        (
+            ControllerConfig {
+                reference: ReferenceModel { natural_frequency: 0.0, ..d.reference },
+                ..d
+            },
+            "controller.reference.natural_frequency",
+        ),
+        (
+            ControllerConfig {
+                reference: ReferenceModel { damping: -0.25, ..d.reference },
+                ..d
+            },
+            "controller.reference.damping",
+        ),
+        (
+            ControllerConfig {
+                reference: ReferenceModel { input_gain: 0.0, ..d.reference },
+                ..d
+            },
+            "controller.reference.input_gain",
+        ),
+        (
+            ControllerConfig {
+                model: attitude_plant::Airframe { iz: 0.0, ..d.model },
+                ..d
+            },
+            "controller.model.iz",
+        ),
+    ];
+    for (config, field) in cases {
+        let err = refused(config);
+        assert_eq!(err.field, field, "{err}");
+        let message = err.to_string();
+        assert!(message.starts_with(field) && message.contains("must"), "{message}");
+    }
+}
+
+#[test]
+fn config_parses_from_toml_and_refuses_unknown_keys() {
+    let config: ControllerConfig = toml::from_str("law = \"bsmc\"\nj9 = [0.04, 0.03, 0.02]\n").unwrap();
+    assert_eq!(config.law, Law::Bsmc);
+    assert_eq!(config.j9, [0.04, 0.03, 0.02]);
+    assert_eq!(config.theta, 0.001);
+    let err = toml::from_str::<ControllerConfig>("thetta = 1.0\n").unwrap_err();
+    assert!(err.to_string().contains("unknown field `thetta`"), "{err}");
+    let err = toml::from_str::<ControllerConfig>("law = \"pid\"\n").unwrap_err();
+    assert!(err.to_string().contains("pbntsmc"), "{err}");
+}

@@ -1,0 +1,236 @@
+//! The configuration of one closed-loop run: scenario, rate, duration, controller and plant,
+//! read from TOML and overridden by command-line options.
+
+use attitude_controller::{ConfigError, ControllerConfig};
+use attitude_plant::{Disturbance, PlantConfig, PlantConfigError};
+use serde::{Deserialize, Serialize};
+
+/// A named disturbance scenario (formulation Section 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Scenario {
+    /// No disturbance.
+    Nominal,
+    /// Paper chirp (a): A = 0.5, 0.1 → 1 Hz over 10 s.
+    ChirpA,
+    /// Paper chirp (b): A = 5, 1 → 10 Hz over 10 s.
+    ChirpB,
+    /// Stress test: n = 10 rad/s² from t = 2 s.
+    Step,
+    /// Stress test: A = 20, 0.1 → 1 Hz over 10 s.
+    ChirpStress,
+    /// The disturbance given in `[plant.disturbance]` of the config file.
+    Custom,
+}
+
+impl Scenario {
+    /// The scenario's name as written in configs, JSON and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scenario::Nominal => "nominal",
+            Scenario::ChirpA => "chirp_a",
+            Scenario::ChirpB => "chirp_b",
+            Scenario::Step => "step",
+            Scenario::ChirpStress => "chirp_stress",
+            Scenario::Custom => "custom",
+        }
+    }
+
+    /// The preset disturbance, or `None` for `custom`.
+    pub fn disturbance(self) -> Option<Disturbance> {
+        match self {
+            Scenario::Nominal => Some(Disturbance::None),
+            Scenario::ChirpA => Some(Disturbance::CHIRP_A),
+            Scenario::ChirpB => Some(Disturbance::CHIRP_B),
+            Scenario::Step => Some(Disturbance::STEP),
+            Scenario::ChirpStress => Some(Disturbance::CHIRP_STRESS),
+            Scenario::Custom => None,
+        }
+    }
+}
+
+/// Everything that defines one closed-loop run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimConfig {
+    /// Disturbance scenario (default `chirp_b`); sets `plant.disturbance` unless `custom`.
+    pub scenario: Scenario,
+    /// Control rate f_c [Hz] (default 1000).
+    pub rate_hz: f64,
+    /// Simulated time T_end [s] (default 10).
+    pub duration: f64,
+    /// Controller gains and options.
+    pub controller: ControllerConfig,
+    /// Simulated airframe, uncertainty and disturbance.
+    pub plant: PlantConfig,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            scenario: Scenario::ChirpB,
+            rate_hz: 1000.0,
+            duration: 10.0,
+            controller: ControllerConfig::default(),
+            plant: PlantConfig {
+                disturbance: Disturbance::CHIRP_B,
+                ..PlantConfig::default()
+            },
+        }
+    }
+}
+
+/// Why a configuration cannot be run.
+#[derive(Debug)]
+pub enum SimConfigError {
+    /// The TOML text does not parse into the configuration (unknown key, wrong type, …).
+    Parse(String),
+    /// A run parameter is out of range.
+    Run {
+        /// The offending field.
+        field: &'static str,
+        /// What is required of it.
+        requirement: &'static str,
+    },
+    /// A controller parameter is refused.
+    Controller(ConfigError),
+    /// A plant parameter is refused.
+    Plant(PlantConfigError),
+}
+
+impl core::fmt::Display for SimConfigError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            SimConfigError::Parse(message) => write!(f, "invalid config: {message}"),
+            SimConfigError::Run { field, requirement } => write!(f, "{field} {requirement}"),
+            SimConfigError::Controller(e) => e.fmt(f),
+            SimConfigError::Plant(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for SimConfigError {}
+
+/// Largest control rate accepted [Hz].
+pub const MAX_RATE_HZ: f64 = 1e6;
+/// Largest number of control samples in one run.
+pub const MAX_SAMPLES: f64 = 1e9;
+
+impl SimConfig {
+    /// Parses a TOML configuration; a named scenario fills `plant.disturbance`.
+    pub fn from_toml(text: &str) -> Result<SimConfig, SimConfigError> {
+        let table: toml::Table = toml::from_str(text).map_err(|e| SimConfigError::Parse(e.to_string()))?;
+        let explicit_disturbance = table
+            .get("plant")
+            .and_then(|p| p.as_table())
+            .is_some_and(|p| p.contains_key("disturbance"));
+        let mut config: SimConfig = toml::from_str(text).map_err(|e| SimConfigError::Parse(e.to_string()))?;
+        match (config.scenario.disturbance(), explicit_disturbance) {
+            (Some(_), true) => {
+                return Err(SimConfigError::Run {
+                    field: "plant.disturbance",
+                    requirement: "is only read with scenario = \"custom\"",
+                })
+            }
+            (None, false) => {
+                return Err(SimConfigError::Run {
+                    field: "scenario",
+                    requirement: "= \"custom\" needs a [plant.disturbance] table",
+                })
+            }
+            (Some(preset), false) => config.plant.disturbance = preset,
+            (None, true) => {}
+        }
+        Ok(config)
+    }
+
+    /// Switches to a named scenario (not `custom`), replacing the plant's disturbance.
+    pub fn set_scenario(&mut self, scenario: Scenario) {
+        if let Some(disturbance) = scenario.disturbance() {
+            self.scenario = scenario;
+            self.plant.disturbance = disturbance;
+        }
+    }
+
+    /// The control period dt = 1/f_c [s].
+    pub fn period(&self) -> f64 {
+        1.0 / self.rate_hz
+    }
+
+    /// The number of control intervals N = round(T_end·f_c); samples k = 0..=N.
+    pub fn intervals(&self) -> u64 {
+        (self.duration * self.rate_hz).round() as u64
+    }
+
+    /// Checks the run parameters, then the controller and the plant.
+    pub fn validate(&self) -> Result<(), SimConfigError> {
+        if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.rate_hz <= MAX_RATE_HZ) {
+            return Err(SimConfigError::Run {
+                field: "rate_hz",
+                requirement: "must be a number in (0, 1e6] Hz",
+            });
+        }
+        if !(self.duration.is_finite() && self.duration >= 0.0 && self.duration * self.rate_hz <= MAX_SAMPLES) {
+            return Err(SimConfigError::Run {
+                field: "duration",
+                requirement: "must be a number >= 0 s with duration·rate_hz <= 1e9",
+            });
+        }
+        attitude_controller::AttitudeController::new(self.controller).map_err(SimConfigError::Controller)?;
+        self.plant.validate().map_err(SimConfigError::Plant)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_paper_chirp_b_run() {
+        let c = SimConfig::default();
+        assert_eq!(c.intervals(), 10_000);
+        assert_eq!(c.plant.disturbance, Disturbance::CHIRP_B);
+        c.validate().unwrap();
+    }
+
+    #[test]
+    fn toml_scenario_sets_the_disturbance() {
+        let c = SimConfig::from_toml("scenario = \"chirp_a\"\nrate_hz = 4000\n[controller]\nlaw = \"bsmc\"\n").unwrap();
+        assert_eq!(c.plant.disturbance, Disturbance::CHIRP_A);
+        assert_eq!(c.rate_hz, 4000.0);
+        assert_eq!(c.controller.law, attitude_controller::Law::Bsmc);
+    }
+
+    #[test]
+    fn custom_disturbance_needs_custom_scenario() {
+        let text = "scenario = \"custom\"\n[plant.disturbance]\nkind = \"step\"\nmagnitude = 3.0\nonset = 1.0\n";
+        let c = SimConfig::from_toml(text).unwrap();
+        assert_eq!(c.plant.disturbance, Disturbance::Step { magnitude: 3.0, onset: 1.0 });
+        let err = SimConfig::from_toml(&text.replace("custom", "nominal")).unwrap_err();
+        assert!(err.to_string().contains("plant.disturbance"), "{err}");
+        let err = SimConfig::from_toml("scenario = \"custom\"\n").unwrap_err();
+        assert!(err.to_string().starts_with("scenario"), "{err}");
+    }
+
+    #[test]
+    fn malformed_toml_is_refused_with_the_key() {
+        let err = SimConfig::from_toml("rate = 1000\n").unwrap_err();
+        assert!(err.to_string().contains("unknown field `rate`"), "{err}");
+        let err = SimConfig::from_toml("rate_hz = \"fast\"\n").unwrap_err();
+        assert!(err.to_string().contains("rate_hz"), "{err}");
+        let err = SimConfig::from_toml("[plant]\ninertia_scale = -1.0\n").unwrap();
+        assert!(err.validate().unwrap_err().to_string().starts_with("plant.inertia_scale"));
+    }
+
+    #[test]
+    fn run_parameters_are_checked() {
+        for (config, field) in [
+            (SimConfig { rate_hz: 0.0, ..SimConfig::default() }, "rate_hz"),
+            (SimConfig { rate_hz: f64::NAN, ..SimConfig::default() }, "rate_hz"),
+            (SimConfig { duration: -1.0, ..SimConfig::default() }, "duration"),
+            (SimConfig { duration: f64::INFINITY, ..SimConfig::default() }, "duration"),
+        ] {
+            assert!(config.validate().unwrap_err().to_string().starts_with(field));
+        }
+    }
+}

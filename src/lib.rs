@@ -1,0 +1,12 @@
+//! attitude-rt: the closed-loop simulation shared by the in-process simulator and the
+//! two-process runs, its configuration and its metrics.
+//!
+//! The control law lives in `attitude-controller`, the airframe in `attitude-plant`; this crate
+//! only connects them: [`closed_loop::PlantSide`] owns the simulation clock, the plant and the
+//! metrics, and accepts one [`attitude_controller::ControlOutput`] per sample, wherever the
+//! controller runs.
+
+pub mod closed_loop;
+pub mod config;
+pub mod metrics;
+pub mod table;

@@ -1,0 +1,64 @@
+//! The human-readable per-axis summary printed on the terminal.
+
+use crate::closed_loop::RunReport;
+use std::fmt::Write;
+
+/// Formats a run report as a short header and a per-axis table.
+pub fn format_report(report: &RunReport) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "controller {}  scenario {}  rate {} Hz  samples {}  uncertainty {}  inertia x{}  adapt {:?}  barrier {:?}  projection {}",
+        report.controller,
+        report.scenario,
+        report.rate_hz,
+        report.samples,
+        if report.uncertainty { "on" } else { "off" },
+        report.inertia_scale,
+        report.adapt,
+        report.barrier,
+        if report.projection { "on" } else { "off" },
+    );
+    if let Some(t) = report.diverged_at {
+        let _ = writeln!(s, "DIVERGED at t = {t:.4} s: metrics cover the samples before it");
+    }
+    let _ = writeln!(
+        s,
+        "{:<6} {:>11} {:>11} {:>11} {:>8} {:>9} {:>8} {:>9} {:>11} {:>10} {:>10} {:>10} {:>5}",
+        "axis", "RMSE(λ1)", "RMSE t>4.5", "max|λ1|", "j9", "max|x1|", "kc", "settle s", "∫U²dt", "TV", "TV2", "DO RMSE", "proj"
+    );
+    for (name, a) in report.axes.iter() {
+        let flag = |ok: bool| if ok { ' ' } else { '!' };
+        let _ = writeln!(
+            s,
+            "{:<6} {:>11.4e} {:>11.4e} {:>10.4e}{} {:>8.4} {:>8.5}{} {:>8.4} {:>9.4} {:>11.4e} {:>10.4} {:>10.4e} {:>10.4e} {:>5}",
+            name,
+            a.rmse_lambda1,
+            a.rmse_lambda1_after_4_5s,
+            a.max_abs_lambda1,
+            flag(!a.barrier_violated),
+            a.barrier,
+            a.max_abs_angle,
+            flag(a.angle_within_limit),
+            a.angle_limit,
+            a.settling_time,
+            a.effort,
+            a.tv,
+            a.tv2,
+            a.do_rmse,
+            a.projection_hits,
+        );
+    }
+    let violated: Vec<&str> = report
+        .axes
+        .iter()
+        .filter(|(_, a)| a.barrier_violated || !a.angle_within_limit)
+        .map(|(n, _)| n)
+        .collect();
+    if violated.is_empty() {
+        let _ = writeln!(s, "barrier |λ1| < j9 and angle |x1| < kc held on every axis");
+    } else {
+        let _ = writeln!(s, "LIMIT VIOLATED ('!') on: {}", violated.join(", "));
+    }
+    s
+}
