@@ -22,6 +22,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run the closed loop in this process and print the tracking metrics.
+    #[command(allow_negative_numbers = true)]
     Sim(SimArgs),
 }
 

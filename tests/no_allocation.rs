@@ -1,0 +1,63 @@
+//! A counting global allocator shows that the control step and the plant step allocate nothing
+//! after construction.
+
+use attitude_controller::{AttitudeController, ControllerConfig, Law};
+use attitude_plant::{Disturbance, Plant, PlantConfig};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct CountingAllocator;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+#[test]
+fn control_and_plant_steps_do_not_allocate() {
+    // One test in this binary, so no other thread allocates while we count.
+    for law in Law::ALL {
+        let mut controller = AttitudeController::new(ControllerConfig {
+            law,
+            ..ControllerConfig::default()
+        })
+        .unwrap();
+        let mut plant = Plant::new(PlantConfig {
+            disturbance: Disturbance::CHIRP_B,
+            ..PlantConfig::default()
+        })
+        .unwrap();
+        let dt = 1e-3;
+        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let mut bad_state = plant.state();
+        bad_state.angle[0] = f64::NAN;
+        for k in 0..5000 {
+            let out = controller.step(dt, &plant.state()).unwrap();
+            plant.advance(k as f64 * dt, dt, &out.torque);
+            assert!(controller.step(dt, &bad_state).is_err());
+        }
+        let after = ALLOCATIONS.load(Ordering::SeqCst);
+        assert_eq!(after - before, 0, "{law:?}: {} allocations in 5000 steps", after - before);
+    }
+    // The counter works: a Vec allocation is seen.
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let v: Vec<u64> = Vec::with_capacity(16);
+    assert!(ALLOCATIONS.load(Ordering::SeqCst) > before);
+    drop(v);
+}
