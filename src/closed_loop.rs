@@ -117,8 +117,8 @@ impl PlantSide {
     /// The run's summary over the samples logged so far.
     pub fn report(&self, config: &SimConfig) -> RunReport {
         RunReport {
-            controller: config.controller.law.name(),
-            scenario: config.scenario.name(),
+            controller: config.controller.law.name().to_string(),
+            scenario: config.scenario.name().to_string(),
             rate_hz: config.rate_hz,
             duration: config.duration,
             samples: self.metrics.samples(),
@@ -149,12 +149,12 @@ fn output_is_bounded(output: &ControlOutput) -> bool {
 }
 
 /// The summary of one run: its options, its length and the per-axis metrics.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunReport {
     /// Control law name.
-    pub controller: &'static str,
+    pub controller: String,
     /// Scenario name.
-    pub scenario: &'static str,
+    pub scenario: String,
     /// Control rate [Hz].
     pub rate_hz: f64,
     /// Requested simulated time [s].

@@ -126,10 +126,10 @@ impl SimConfig {
             .is_some_and(|p| p.contains_key("disturbance"));
         let mut config: SimConfig = toml::from_str(text).map_err(|e| SimConfigError::Parse(e.to_string()))?;
         match (config.scenario.disturbance(), explicit_disturbance) {
-            (Some(_), true) => {
+            (Some(preset), true) if preset != config.plant.disturbance => {
                 return Err(SimConfigError::Run {
                     field: "plant.disturbance",
-                    requirement: "is only read with scenario = \"custom\"",
+                    requirement: "differs from the named scenario's; use scenario = \"custom\" for your own",
                 })
             }
             (None, false) => {
@@ -138,10 +138,15 @@ impl SimConfig {
                     requirement: "= \"custom\" needs a [plant.disturbance] table",
                 })
             }
-            (Some(preset), false) => config.plant.disturbance = preset,
+            (Some(preset), _) => config.plant.disturbance = preset,
             (None, true) => {}
         }
         Ok(config)
+    }
+
+    /// The configuration as TOML text that [`SimConfig::from_toml`] reads back exactly.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a SimConfig always serializes to TOML")
     }
 
     /// Switches to a named scenario (not `custom`), replacing the plant's disturbance.
@@ -210,6 +215,17 @@ mod tests {
         assert!(err.to_string().contains("plant.disturbance"), "{err}");
         let err = SimConfig::from_toml("scenario = \"custom\"\n").unwrap_err();
         assert!(err.to_string().starts_with("scenario"), "{err}");
+    }
+
+    #[test]
+    fn toml_round_trip_is_exact() {
+        let mut c = SimConfig::default();
+        c.set_scenario(Scenario::ChirpA);
+        c.rate_hz = 3000.0;
+        c.controller.epsilon = 0.1 + 0.2;
+        c.plant.inertia_scale = 1.2;
+        assert_eq!(SimConfig::from_toml(&c.to_toml()).unwrap(), c);
+        assert_eq!(SimConfig::from_toml(&SimConfig::default().to_toml()).unwrap(), SimConfig::default());
     }
 
     #[test]

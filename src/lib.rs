@@ -9,4 +9,5 @@
 pub mod closed_loop;
 pub mod config;
 pub mod metrics;
+pub mod processes;
 pub mod table;

@@ -1,6 +1,7 @@
 //! The human-readable per-axis summary printed on the terminal.
 
 use crate::closed_loop::RunReport;
+use crate::processes::{ControllerReport, Mode, PlantTransportReport};
 use std::fmt::Write;
 
 /// Formats a run report as a short header and a per-axis table.
@@ -61,4 +62,33 @@ pub fn format_report(report: &RunReport) -> String {
         let _ = writeln!(s, "LIMIT VIOLATED ('!') on: {}", violated.join(", "));
     }
     s
+}
+
+/// Formats the plant's sample counts and throughput.
+pub fn format_plant_counts(t: &PlantTransportReport) -> String {
+    let mode = match t.mode {
+        Mode::Lockstep => "lockstep",
+        Mode::Realtime => "realtime",
+    };
+    format!(
+        "plant ({mode}, prefix {}): published {}, received {}, answered {}, late {}, late answers discarded {}, lost {}, deadlines skipped {}; {:.3} s wall, {:.0} steps/s\n",
+        t.prefix,
+        t.published,
+        t.received,
+        t.answered,
+        t.late,
+        t.late_answers_discarded,
+        t.lost,
+        t.deadlines_skipped,
+        t.wall_time_s,
+        t.steps_per_s
+    )
+}
+
+/// Formats the controller's sample counts.
+pub fn format_controller_counts(c: &ControllerReport) -> String {
+    format!(
+        "controller (prefix {}): received {}, published {}, rejected {}, out of order {}, superseded {}; {:.3} s wall\n",
+        c.prefix, c.received, c.published, c.rejected, c.out_of_order, c.superseded, c.wall_time_s
+    )
 }

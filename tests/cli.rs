@@ -1,39 +1,8 @@
 //! The `attitude-rt sim` command: its JSON, its CSV and its answers to bad input.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
 
-fn attitude_rt(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_attitude-rt"))
-        .args(args)
-        .output()
-        .expect("attitude-rt starts")
-}
-
-/// A per-test scratch directory, removed when the test ends.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(test: &str) -> Scratch {
-        let dir = std::env::temp_dir().join(format!("attitude-rt-cli-{}-{test}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        Scratch(dir)
-    }
-
-    fn file(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
+use common::{attitude_rt, stderr, Scratch};
 
 #[test]
 fn sim_writes_json_in_the_documented_shape_and_a_matching_csv() {

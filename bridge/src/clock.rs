@@ -1,0 +1,154 @@
+//! CLOCK_MONOTONIC time and a periodic clock on absolute deadlines.
+
+/// Nanoseconds per second.
+pub const NANOS_PER_SEC: u64 = 1_000_000_000;
+
+/// CLOCK_MONOTONIC now [ns]; the clock of every `t_pub_ns` on the wire.
+pub fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * NANOS_PER_SEC + ts.tv_nsec as u64
+}
+
+/// Sleeps until CLOCK_MONOTONIC reaches `deadline_ns` (absolute, so no drift), retrying when
+/// a signal interrupts the sleep.
+pub fn sleep_until(deadline_ns: u64) {
+    let ts = libc::timespec {
+        tv_sec: (deadline_ns / NANOS_PER_SEC) as libc::time_t,
+        tv_nsec: (deadline_ns % NANOS_PER_SEC) as libc::c_long,
+    };
+    // SAFETY: `ts` is a valid timespec; a null remainder is allowed with TIMER_ABSTIME.
+    while unsafe { libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, core::ptr::null_mut()) }
+        == libc::EINTR
+    {}
+}
+
+/// Waits until `deadline_ns`: sleeps until `deadline_ns − spin_margin_ns`, then spins.
+pub fn wait_until(deadline_ns: u64, spin_margin_ns: u64) {
+    if spin_margin_ns > 0 {
+        sleep_until(deadline_ns.saturating_sub(spin_margin_ns));
+        while monotonic_ns() < deadline_ns {
+            core::hint::spin_loop();
+        }
+    } else {
+        sleep_until(deadline_ns);
+    }
+}
+
+/// One wake-up of a [`PeriodicClock`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Tick {
+    /// The deadline this wake-up served [ns, CLOCK_MONOTONIC].
+    pub deadline_ns: u64,
+    /// When the clock actually returned [ns].
+    pub woke_ns: u64,
+    /// Whole periods skipped before this deadline because the previous cycle overran.
+    pub skipped: u64,
+}
+
+/// A periodic schedule on absolute deadlines `start + j·period`. A cycle that overruns makes
+/// the clock skip the deadlines already missed (counted), never catch up with a burst.
+#[derive(Debug, Clone)]
+pub struct PeriodicClock {
+    period_ns: u64,
+    next_deadline_ns: u64,
+    spin_margin_ns: u64,
+    skipped_total: u64,
+}
+
+impl PeriodicClock {
+    /// A clock whose first deadline is `start_ns`.
+    pub fn new(start_ns: u64, period_ns: u64, spin_margin_ns: u64) -> PeriodicClock {
+        PeriodicClock {
+            period_ns: period_ns.max(1),
+            next_deadline_ns: start_ns,
+            spin_margin_ns,
+            skipped_total: 0,
+        }
+    }
+
+    /// The period [ns].
+    pub fn period_ns(&self) -> u64 {
+        self.period_ns
+    }
+
+    /// Deadlines skipped so far.
+    pub fn skipped_total(&self) -> u64 {
+        self.skipped_total
+    }
+
+    /// The deadline the next [`PeriodicClock::tick`] serves, given the time `now_ns`, and the
+    /// number of deadlines it skips to get there.
+    fn plan(&self, now_ns: u64) -> (u64, u64) {
+        if now_ns <= self.next_deadline_ns + self.period_ns {
+            (self.next_deadline_ns, 0)
+        } else {
+            // Late by more than a whole period: skip to the latest deadline not after now.
+            let skipped = (now_ns - self.next_deadline_ns) / self.period_ns;
+            (self.next_deadline_ns + skipped * self.period_ns, skipped)
+        }
+    }
+
+    /// Waits for the next deadline and returns it; after an overrun, skips the deadlines
+    /// already missed and counts them.
+    pub fn tick(&mut self) -> Tick {
+        let (deadline_ns, skipped) = self.plan(monotonic_ns());
+        wait_until(deadline_ns, self.spin_margin_ns);
+        let woke_ns = monotonic_ns();
+        self.skipped_total += skipped;
+        self.next_deadline_ns = deadline_ns + self.period_ns;
+        Tick {
+            deadline_ns,
+            woke_ns,
+            skipped,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn monotonic_clock_advances() {
+        let a = monotonic_ns();
+        sleep_until(a + 1_000_000);
+        assert!(monotonic_ns() >= a + 1_000_000);
+    }
+
+    #[test]
+    fn on_time_cycles_follow_absolute_deadlines() {
+        let clock = PeriodicClock::new(1_000, 100, 0);
+        assert_eq!(clock.plan(0), (1_000, 0));
+        assert_eq!(clock.plan(1_050), (1_000, 0));
+        // Less than a period late: serve the deadline at once, nothing skipped.
+        assert_eq!(clock.plan(1_100), (1_000, 0));
+    }
+
+    #[test]
+    fn an_overrun_skips_and_counts_the_missed_deadlines() {
+        let clock = PeriodicClock::new(1_000, 100, 0);
+        // 3.5 periods late: deadlines 1000, 1100, 1200 are gone; serve 1300 now, skip 3.
+        assert_eq!(clock.plan(1_350), (1_300, 3));
+    }
+
+    #[test]
+    fn tick_skips_after_an_injected_slow_cycle() {
+        let period = 2_000_000;
+        let start = monotonic_ns() + period;
+        let mut clock = PeriodicClock::new(start, period, 0);
+        let first = clock.tick();
+        assert_eq!((first.deadline_ns, first.skipped), (start, 0));
+        // A slow step of 5.5 periods.
+        sleep_until(first.deadline_ns + 11 * period / 2);
+        let next = clock.tick();
+        assert!(next.skipped >= 4, "skipped {}", next.skipped);
+        assert_eq!(next.deadline_ns, start + (1 + next.skipped) * period);
+        assert_eq!(clock.skipped_total(), next.skipped);
+        // The schedule stays on the grid start + j·period, whatever this machine's noise adds.
+        let after = clock.tick();
+        assert_eq!(after.deadline_ns, next.deadline_ns + (1 + after.skipped) * period);
+        assert_eq!(clock.skipped_total(), next.skipped + after.skipped);
+    }
+}

@@ -1,0 +1,11 @@
+//! Everything between the attitude-rt processes: the versioned wire types, the iceoryx2
+//! services, and the runtime of the loop (clock, wait strategies, stop signal).
+//!
+//! This is the only crate that knows about iceoryx2.
+
+pub mod clock;
+pub mod rt;
+pub mod signal;
+pub mod transport;
+pub mod wait;
+pub mod wire;

@@ -1,0 +1,224 @@
+//! Real-time setup of the loop thread: core pinning, SCHED_FIFO, locked memory, a pre-faulted
+//! stack and a 1 ns timer slack. Each step is tried when requested and reported as in force or
+//! not, with the OS error; nothing here aborts a run.
+
+use serde::Serialize;
+use thread_priority::{
+    set_thread_priority_and_policy, thread_native_id, RealtimeThreadSchedulePolicy, ThreadPriority,
+    ThreadPriorityValue, ThreadSchedulePolicy,
+};
+
+/// Stack the loop may touch, pre-faulted so that the first deep call takes no page fault [bytes].
+pub const PREFAULT_STACK_BYTES: usize = 256 * 1024;
+
+/// The real-time settings to try for the calling thread.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RtRequest {
+    /// Pin to this CPU (an id from [`available_cpus`]).
+    pub cpu: Option<usize>,
+    /// Run under SCHED_FIFO at this priority (1..=99).
+    pub fifo_priority: Option<u8>,
+    /// `mlockall(MCL_CURRENT | MCL_FUTURE)` and pre-fault the stack.
+    pub lock_memory: bool,
+    /// Set the timer slack to this many nanoseconds.
+    pub timer_slack_ns: Option<u64>,
+}
+
+/// One real-time setting and whether it is in force.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct RtSetting {
+    /// What was tried, e.g. `pin to cpu 1`.
+    pub setting: String,
+    /// Whether the OS accepted it.
+    pub in_force: bool,
+    /// Empty when in force, else why not.
+    pub error: String,
+}
+
+/// The outcome of [`apply`]: every requested setting, in force or not.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Default)]
+pub struct RtReport {
+    /// Settings in the order they were tried.
+    pub settings: Vec<RtSetting>,
+}
+
+impl RtReport {
+    fn record(&mut self, setting: String, result: Result<(), String>) {
+        let (in_force, error) = match result {
+            Ok(()) => (true, String::new()),
+            Err(e) => (false, e),
+        };
+        self.settings.push(RtSetting { setting, in_force, error });
+    }
+
+    /// One warning line naming every setting that is not in force, if any.
+    pub fn warning(&self) -> Option<String> {
+        let missing: Vec<String> = self
+            .settings
+            .iter()
+            .filter(|s| !s.in_force)
+            .map(|s| format!("{} ({})", s.setting, s.error))
+            .collect();
+        (!missing.is_empty()).then(|| {
+            format!(
+                "warning: running without some real-time settings, timing will be noisier: {}",
+                missing.join("; ")
+            )
+        })
+    }
+
+    /// One line listing each setting as `in force` or `NOT in force`.
+    pub fn summary(&self) -> String {
+        if self.settings.is_empty() {
+            return "real-time settings: none requested".into();
+        }
+        let items: Vec<String> = self
+            .settings
+            .iter()
+            .map(|s| format!("{}: {}", s.setting, if s.in_force { "in force" } else { "NOT in force" }))
+            .collect();
+        format!("real-time settings: {}", items.join(", "))
+    }
+}
+
+/// SCHED_FIFO priority of the loop thread when chosen automatically.
+pub const AUTO_FIFO_PRIORITY: u8 = 80;
+
+impl RtRequest {
+    /// The settings chosen for one side of the loop: the plant on the first allowed CPU, the
+    /// controller on the last (when there are two or more), locked memory, 1 ns timer slack,
+    /// and SCHED_FIFO only for a side that does not busy-poll without end, so that FIFO
+    /// busy-polling never holds every core.
+    pub fn automatic(role: crate::transport::Role, busy_polls: bool) -> RtRequest {
+        let cpus = available_cpus();
+        let cpu = match (cpus.len() >= 2, role) {
+            (false, _) => None,
+            (true, crate::transport::Role::Plant) => cpus.first().copied(),
+            (true, crate::transport::Role::Controller) => cpus.last().copied(),
+        };
+        RtRequest {
+            cpu,
+            fifo_priority: (!busy_polls).then_some(AUTO_FIFO_PRIORITY),
+            lock_memory: true,
+            timer_slack_ns: Some(1),
+        }
+    }
+}
+
+/// The CPUs this thread may run on, read before anything is pinned.
+pub fn available_cpus() -> Vec<usize> {
+    core_affinity::get_core_ids()
+        .map(|ids| ids.into_iter().map(|c| c.id).collect())
+        .unwrap_or_default()
+}
+
+fn last_os_error() -> String {
+    std::io::Error::last_os_error().to_string()
+}
+
+fn pin(cpu: usize) -> Result<(), String> {
+    if !available_cpus().contains(&cpu) {
+        return Err(format!("cpu {cpu} is not in this thread's affinity mask {:?}", available_cpus()));
+    }
+    if core_affinity::set_for_current(core_affinity::CoreId { id: cpu }) {
+        Ok(())
+    } else {
+        Err(last_os_error())
+    }
+}
+
+fn fifo(priority: u8) -> Result<(), String> {
+    let value = ThreadPriorityValue::try_from(priority).map_err(|e| format!("priority {priority}: {e}"))?;
+    set_thread_priority_and_policy(
+        thread_native_id(),
+        ThreadPriority::Crossplatform(value),
+        ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo),
+    )
+    .map_err(|e| format!("{e:?}"))
+}
+
+fn lock_memory() -> Result<(), String> {
+    // SAFETY: mlockall has no memory-safety preconditions.
+    if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } == 0 {
+        prefault_stack();
+        Ok(())
+    } else {
+        Err(last_os_error())
+    }
+}
+
+#[inline(never)]
+fn prefault_stack() {
+    let mut stack = [0u8; PREFAULT_STACK_BYTES];
+    for page in stack.chunks_mut(4096) {
+        page[0] = 1;
+    }
+    core::hint::black_box(&stack);
+}
+
+fn timer_slack(ns: u64) -> Result<(), String> {
+    // SAFETY: PR_SET_TIMERSLACK takes an unsigned long and touches no memory of ours.
+    if unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, ns as libc::c_ulong, 0, 0, 0) } == 0 {
+        Ok(())
+    } else {
+        Err(last_os_error())
+    }
+}
+
+/// Tries every requested setting on the calling thread and reports each.
+pub fn apply(request: &RtRequest) -> RtReport {
+    let mut report = RtReport::default();
+    if let Some(cpu) = request.cpu {
+        report.record(format!("pin to cpu {cpu}"), pin(cpu));
+    }
+    if let Some(priority) = request.fifo_priority {
+        report.record(format!("SCHED_FIFO priority {priority}"), fifo(priority));
+    }
+    if request.lock_memory {
+        report.record("mlockall + pre-faulted stack".into(), lock_memory());
+    }
+    if let Some(ns) = request.timer_slack_ns {
+        report.record(format!("timer slack {ns} ns"), timer_slack(ns));
+    }
+    report
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_impossible_cpu_is_reported_not_in_force_with_the_reason() {
+        let report = apply(&RtRequest {
+            cpu: Some(100_000),
+            ..RtRequest::default()
+        });
+        assert_eq!(report.settings.len(), 1);
+        assert!(!report.settings[0].in_force);
+        assert!(report.settings[0].error.contains("affinity mask"), "{:?}", report.settings[0]);
+        let warning = report.warning().unwrap();
+        assert!(warning.contains("pin to cpu 100000"), "{warning}");
+        assert!(report.summary().contains("NOT in force"));
+    }
+
+    #[test]
+    fn nothing_requested_reports_nothing() {
+        let report = apply(&RtRequest::default());
+        assert!(report.settings.is_empty());
+        assert_eq!(report.warning(), None);
+    }
+
+    #[test]
+    fn timer_slack_is_unprivileged_and_in_force() {
+        let report = std::thread::spawn(|| {
+            apply(&RtRequest {
+                timer_slack_ns: Some(1),
+                ..RtRequest::default()
+            })
+        })
+        .join()
+        .unwrap();
+        assert!(report.settings[0].in_force, "{:?}", report.settings[0]);
+        assert_eq!(report.warning(), None);
+    }
+}

@@ -1,0 +1,312 @@
+//! The iceoryx2 services between plant and controller under one prefix:
+//! `<prefix>/state` and `<prefix>/torque`, each a publish-subscribe service paired with an event
+//! service of the same name for wake-ups.
+
+use crate::clock::{monotonic_ns, sleep_until};
+use crate::wire::{StateSample, TorqueSample};
+use core::fmt::Debug;
+use core::time::Duration;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::{ReceiveError, SendError};
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::{event, publish_subscribe};
+
+/// Default service prefix.
+pub const DEFAULT_PREFIX: &str = "attitude-rt";
+
+/// Subscribers a service admits besides the peer: listeners and loggers of other stacks.
+pub const MAX_SUBSCRIBERS: usize = 8;
+
+/// Samples a subscriber buffers; older ones are overwritten (safe overflow).
+pub const SUBSCRIBER_BUFFER: usize = 4;
+
+/// Name of the publish-subscribe and event service carrying plant state under `prefix`.
+pub fn state_service_name(prefix: &str) -> String {
+    format!("{prefix}/state")
+}
+
+/// Name of the publish-subscribe and event service carrying controller torque under `prefix`.
+pub fn torque_service_name(prefix: &str) -> String {
+    format!("{prefix}/torque")
+}
+
+/// Whether an endpoint listens for the peer's wake-up events.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WakeUps {
+    /// Create a listener: needed to block until the peer's sample arrives.
+    Listen,
+    /// No listener: the endpoint polls, and the peer's notify costs no system call.
+    Ignore,
+}
+
+/// Which side of the loop an endpoint serves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// Publishes state, receives torque.
+    Plant,
+    /// Publishes torque, receives state.
+    Controller,
+}
+
+impl Role {
+    /// Lower-case name, also the iceoryx2 node name's suffix.
+    pub fn name(self) -> &'static str {
+        match self {
+            Role::Plant => "plant",
+            Role::Controller => "controller",
+        }
+    }
+}
+
+/// Why the transport could not be set up or used.
+#[derive(Debug)]
+pub enum TransportError {
+    /// Setting up a node, service or port failed; the message says which and why.
+    Setup(String),
+    /// Another process already publishes on this prefix in the same role.
+    RoleTaken {
+        /// The role already taken.
+        role: Role,
+        /// The service prefix.
+        prefix: String,
+    },
+    /// The service exists with another payload type, size or alignment (another wire version
+    /// or a foreign layout).
+    IncompatibleLayout {
+        /// The service name.
+        service: String,
+    },
+    /// Sending a sample failed.
+    Send(SendError),
+    /// Receiving a sample failed.
+    Receive(ReceiveError),
+    /// Waiting on the event listener failed.
+    Wait,
+}
+
+impl core::fmt::Display for TransportError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            TransportError::Setup(message) => f.write_str(message),
+            TransportError::RoleTaken { role, prefix } => write!(
+                f,
+                "a {} is already running on prefix '{prefix}' (one {} per loop); stop it or choose another --prefix",
+                role.name(),
+                role.name()
+            ),
+            TransportError::IncompatibleLayout { service } => write!(
+                f,
+                "service '{service}' exists with an incompatible payload layout (another wire version?): refusing to read it"
+            ),
+            TransportError::Send(e) => write!(f, "sending a sample failed: {e:?}"),
+            TransportError::Receive(e) => write!(f, "receiving a sample failed: {e:?}"),
+            TransportError::Wait => f.write_str("waiting for a wake-up event failed"),
+        }
+    }
+}
+
+impl std::error::Error for TransportError {}
+
+/// The iceoryx2 configuration used by every process: the built-in defaults, never a config file
+/// from the working directory or the user's home.
+pub fn iceoryx2_config() -> Config {
+    Config::default()
+}
+
+/// Silences iceoryx2's own logging below errors unless `IOX2_LOG_LEVEL` asks for more.
+pub fn quiet_iceoryx2_logs() {
+    set_log_level_from_env_or(LogLevel::Error);
+}
+
+/// A payload that can travel through the services.
+pub trait Payload: Debug + ZeroCopySend + Copy + 'static {}
+impl Payload for StateSample {}
+impl Payload for TorqueSample {}
+
+/// One side of the loop: publishes `Out` with a wake-up, receives `In`.
+pub struct Endpoint<S: Service, Out: Payload, In: Payload> {
+    role: Role,
+    out_service: publish_subscribe::PortFactory<S, Out, ()>,
+    in_service: publish_subscribe::PortFactory<S, In, ()>,
+    publisher: Publisher<S, Out, ()>,
+    notifier: Notifier<S>,
+    subscriber: Subscriber<S, In, ()>,
+    listener: Option<Listener<S>>,
+    /// Keeps the node, which owns the ports' liveness record, for the endpoint's lifetime.
+    _node: Node<S>,
+}
+
+/// The plant's endpoint: publishes state, receives torque.
+pub type PlantEndpoint<S> = Endpoint<S, StateSample, TorqueSample>;
+/// The controller's endpoint: publishes torque, receives state.
+pub type ControllerEndpoint<S> = Endpoint<S, TorqueSample, StateSample>;
+
+fn setup_error(what: &str, name: &str, e: impl Debug) -> TransportError {
+    TransportError::Setup(format!("cannot {what} '{name}': {e:?}"))
+}
+
+fn open_pubsub<S: Service, T: Payload>(
+    node: &Node<S>,
+    name: &str,
+) -> Result<publish_subscribe::PortFactory<S, T, ()>, TransportError> {
+    let service_name: ServiceName = name
+        .try_into()
+        .map_err(|e| setup_error("use service name", name, e))?;
+    node.service_builder(&service_name)
+        .publish_subscribe::<T>()
+        .max_publishers(1)
+        .max_subscribers(MAX_SUBSCRIBERS)
+        .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
+        .history_size(0)
+        .enable_safe_overflow(true)
+        .open_or_create()
+        .map_err(|e| {
+            use iceoryx2::service::builder::publish_subscribe::{
+                PublishSubscribeOpenError as Open, PublishSubscribeOpenOrCreateError as OpenOrCreate,
+            };
+            match e {
+                OpenOrCreate::PublishSubscribeOpenError(Open::IncompatibleTypes) => {
+                    TransportError::IncompatibleLayout { service: name.to_string() }
+                }
+                e => setup_error("open or create service", name, e),
+            }
+        })
+}
+
+fn open_event<S: Service>(node: &Node<S>, name: &str) -> Result<event::PortFactory<S>, TransportError> {
+    let service_name: ServiceName = name
+        .try_into()
+        .map_err(|e| setup_error("use service name", name, e))?;
+    node.service_builder(&service_name)
+        .event()
+        .open_or_create()
+        .map_err(|e| setup_error("open or create event service", name, e))
+}
+
+impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
+    fn open_named(
+        prefix: &str,
+        role: Role,
+        out_name: &str,
+        in_name: &str,
+        wake_ups: WakeUps,
+    ) -> Result<Self, TransportError> {
+        let node_name: NodeName = format!("attitude-rt-{}", role.name())
+            .as_str()
+            .try_into()
+            .map_err(|e| setup_error("use node name", role.name(), e))?;
+        let node = NodeBuilder::new()
+            .name(&node_name)
+            .config(&iceoryx2_config())
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<S>()
+            .map_err(|e| setup_error("create node", role.name(), e))?;
+        let out_service = open_pubsub::<S, Out>(&node, out_name)?;
+        let in_service = open_pubsub::<S, In>(&node, in_name)?;
+        let publisher = out_service.publisher_builder().create().map_err(|e| {
+            use iceoryx2::port::publisher::PublisherCreateError;
+            match e {
+                PublisherCreateError::ExceedsMaxSupportedPublishers => TransportError::RoleTaken {
+                    role,
+                    prefix: prefix.to_string(),
+                },
+                e => setup_error("create publisher on", out_name, e),
+            }
+        })?;
+        let subscriber = in_service
+            .subscriber_builder()
+            .create()
+            .map_err(|e| setup_error("create subscriber on", in_name, e))?;
+        let notifier = open_event(&node, out_name)?
+            .notifier_builder()
+            .create()
+            .map_err(|e| setup_error("create notifier on", out_name, e))?;
+        let listener = match wake_ups {
+            WakeUps::Listen => Some(
+                open_event(&node, in_name)?
+                    .listener_builder()
+                    .create()
+                    .map_err(|e| setup_error("create listener on", in_name, e))?,
+            ),
+            WakeUps::Ignore => None,
+        };
+        Ok(Endpoint {
+            role,
+            out_service,
+            in_service,
+            publisher,
+            notifier,
+            subscriber,
+            listener,
+            _node: node,
+        })
+    }
+
+    /// The role this endpoint serves.
+    pub fn role(&self) -> Role {
+        self.role
+    }
+
+    /// Whether the peer's ports are connected: it subscribes to what we publish and publishes
+    /// what we subscribe to.
+    pub fn peer_connected(&self) -> bool {
+        self.out_service.dynamic_config().number_of_subscribers() >= 1
+            && self.in_service.dynamic_config().number_of_publishers() >= 1
+    }
+
+    /// Publishes one sample and wakes the peer's listener.
+    pub fn send(&self, sample: &Out) -> Result<(), TransportError> {
+        let loaned = self
+            .publisher
+            .loan_uninit()
+            .map_err(|e| TransportError::Send(SendError::LoanError(e)))?;
+        loaned.write_payload(*sample).send().map_err(TransportError::Send)?;
+        // A polling peer has no listener: the wake-up then costs no system call and reaching
+        // nobody is not an error.
+        let _ = self.notifier.notify();
+        Ok(())
+    }
+
+    /// The oldest buffered sample, if any, copied out of shared memory.
+    pub fn try_receive(&self) -> Result<Option<In>, TransportError> {
+        self.subscriber
+            .receive()
+            .map(|sample| sample.map(|s| *s))
+            .map_err(TransportError::Receive)
+    }
+
+    /// Blocks until a wake-up event arrives or `timeout` passes, then drains pending events;
+    /// without a listener (opened with [`WakeUps::Ignore`]) sleeps for `timeout`.
+    pub fn wait_for_event(&self, timeout: Duration) -> Result<(), TransportError> {
+        match &self.listener {
+            Some(listener) => {
+                listener.timed_wait(|_| {}, timeout).map_err(|_| TransportError::Wait)?;
+            }
+            None => sleep_until(monotonic_ns() + timeout.as_nanos() as u64),
+        }
+        Ok(())
+    }
+}
+
+impl<S: Service> PlantEndpoint<S> {
+    /// Opens (creating if needed) the services under `prefix` as the plant.
+    pub fn open(prefix: &str, wake_ups: WakeUps) -> Result<Self, TransportError> {
+        Endpoint::open_named(prefix, Role::Plant, &state_service_name(prefix), &torque_service_name(prefix), wake_ups)
+    }
+}
+
+impl<S: Service> ControllerEndpoint<S> {
+    /// Opens (creating if needed) the services under `prefix` as the controller.
+    pub fn open(prefix: &str, wake_ups: WakeUps) -> Result<Self, TransportError> {
+        Endpoint::open_named(
+            prefix,
+            Role::Controller,
+            &torque_service_name(prefix),
+            &state_service_name(prefix),
+            wake_ups,
+        )
+    }
+}

@@ -1,0 +1,80 @@
+//! How the waiting side of the loop waits for the peer's next sample.
+
+use crate::clock::{monotonic_ns, sleep_until};
+use crate::signal::stop_requested;
+use crate::transport::{Endpoint, Payload, TransportError, WakeUps};
+use core::time::Duration;
+use iceoryx2::prelude::Service;
+
+/// Longest single blocking wait, so that a stop request is seen promptly.
+const MAX_BLOCK_NS: u64 = 50_000_000;
+
+/// A wait strategy for the next sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WaitStrategy {
+    /// Busy receive: lowest latency, a whole core.
+    Poll,
+    /// Block on the iceoryx2 listener until the peer's wake-up event.
+    Event,
+    /// Sleep until the sample is expected minus a margin, then busy receive.
+    Hybrid {
+        /// How long before the expected arrival polling starts [ns].
+        margin_ns: u64,
+    },
+}
+
+/// How a wait for a sample ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Received<T> {
+    /// A sample arrived.
+    Sample(T),
+    /// The deadline passed with no sample.
+    TimedOut,
+    /// SIGINT or SIGTERM arrived.
+    Stopped,
+}
+
+impl WaitStrategy {
+    /// Whether this strategy blocks on the peer's wake-up events.
+    pub fn wake_ups(self) -> WakeUps {
+        match self {
+            WaitStrategy::Event => WakeUps::Listen,
+            WaitStrategy::Poll | WaitStrategy::Hybrid { .. } => WakeUps::Ignore,
+        }
+    }
+
+    /// Waits for the endpoint's next sample until `deadline_ns` (CLOCK_MONOTONIC), expecting it
+    /// at `expected_ns` (used by `Hybrid`).
+    pub fn receive<S: Service, Out: Payload, In: Payload>(
+        self,
+        endpoint: &Endpoint<S, Out, In>,
+        expected_ns: u64,
+        deadline_ns: u64,
+    ) -> Result<Received<In>, TransportError> {
+        if let WaitStrategy::Hybrid { margin_ns } = self {
+            let wake = expected_ns.saturating_sub(margin_ns).min(deadline_ns);
+            if wake > monotonic_ns() {
+                sleep_until(wake);
+            }
+        }
+        loop {
+            if let Some(sample) = endpoint.try_receive()? {
+                return Ok(Received::Sample(sample));
+            }
+            if stop_requested() {
+                return Ok(Received::Stopped);
+            }
+            let now = monotonic_ns();
+            if now >= deadline_ns {
+                return Ok(Received::TimedOut);
+            }
+            match self {
+                WaitStrategy::Poll | WaitStrategy::Hybrid { .. } => core::hint::spin_loop(),
+                WaitStrategy::Event => {
+                    let block = (deadline_ns - now).min(MAX_BLOCK_NS);
+                    endpoint.wait_for_event(Duration::from_nanos(block))?;
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,78 @@
+//! Helpers shared by the integration tests that run the `attitude-rt` program.
+
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+use std::sync::{Mutex, MutexGuard};
+
+/// Runs `attitude-rt` with `args` to completion.
+pub fn attitude_rt(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_attitude-rt"))
+        .args(args)
+        .output()
+        .expect("attitude-rt starts")
+}
+
+/// A command for `attitude-rt` with `args`, not yet started.
+pub fn command(args: &[&str]) -> Command {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_attitude-rt"));
+    cmd.args(args);
+    cmd
+}
+
+/// The standard error of a finished process, as text.
+pub fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// The standard output of a finished process, as text.
+pub fn stdout(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// A per-test scratch directory, removed when the test ends.
+pub struct Scratch(PathBuf);
+
+impl Scratch {
+    /// A fresh directory named after the test and this process.
+    pub fn new(test: &str) -> Scratch {
+        let dir = std::env::temp_dir().join(format!("attitude-rt-test-{}-{test}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        Scratch(dir)
+    }
+
+    /// A path inside the directory.
+    pub fn file(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+
+    /// A path inside the directory, as a string argument.
+    pub fn arg(&self, name: &str) -> String {
+        self.file(name).to_str().unwrap().to_string()
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// A service prefix no other test or run uses.
+pub fn unique_prefix(test: &str) -> String {
+    format!("attitude-rt-test/{}/{test}", std::process::id())
+}
+
+static PROCESS_PAIRS: Mutex<()> = Mutex::new(());
+
+/// Serializes the tests of one binary that start process pairs: two busy-polling pairs on two
+/// cores would wait out each other's time slices.
+pub fn one_pair_at_a_time() -> MutexGuard<'static, ()> {
+    PROCESS_PAIRS.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// Reads a JSON file.
+pub fn read_json(path: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}

@@ -1,0 +1,151 @@
+//! Plant and controller as two real OS processes over iceoryx2.
+
+mod common;
+
+use attitude_bridge::transport::{PlantEndpoint, WakeUps};
+use attitude_bridge::wire::StateSample;
+use attitude_plant::AttitudeState;
+use common::{attitude_rt, command, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch};
+use iceoryx2::prelude::*;
+use std::time::{Duration, Instant};
+
+#[test]
+fn lockstep_run_equals_sim_bit_for_bit_for_every_controller() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("lockstep_equals_sim");
+    for law in ["pbntsmc", "bntsmc", "bsmc"] {
+        let prefix = unique_prefix(&format!("lockstep-{law}"));
+        let run = attitude_rt(&[
+            "run", "--controller", law, "--mode", "lockstep", "--prefix", &prefix, "--rt", "off",
+            "--json", &scratch.arg("run.json"), "--csv", &scratch.arg("run.csv"),
+        ]);
+        assert!(run.status.success(), "{law}: {}", stderr(&run));
+        let sim = attitude_rt(&[
+            "sim", "--controller", law, "--json", &scratch.arg("sim.json"), "--csv", &scratch.arg("sim.csv"),
+        ]);
+        assert!(sim.status.success(), "{}", stderr(&sim));
+
+        let run_json = read_json(&scratch.file("run.json"));
+        let sim_json = read_json(&scratch.file("sim.json"));
+        assert_eq!(run_json["axes"], sim_json["axes"], "{law}: metrics differ");
+        assert_eq!(run_json["samples"], sim_json["samples"]);
+        assert_eq!(run_json["samples"], 10_001);
+        let run_csv = std::fs::read(scratch.file("run.csv")).unwrap();
+        let sim_csv = std::fs::read(scratch.file("sim.csv")).unwrap();
+        assert!(run_csv == sim_csv, "{law}: CSV differs");
+
+        let transport = &run_json["transport"];
+        assert_eq!(transport["published"], 10_001);
+        assert_eq!(transport["answered"], 10_001);
+        assert_eq!(transport["late"], 0);
+        let report = stdout(&run);
+        assert!(report.contains("RMSE") && report.contains("answered 10001"), "{report}");
+    }
+}
+
+#[test]
+fn realtime_run_accounts_for_every_state() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("realtime_accounts");
+    let prefix = unique_prefix("realtime");
+    let run = attitude_rt(&[
+        "run", "--mode", "realtime", "--duration", "1", "--wait", "event", "--rt", "off", "--prefix", &prefix,
+        "--json", &scratch.arg("rt.json"),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let report = read_json(&scratch.file("rt.json"));
+    assert_eq!(report["diverged"], false);
+    assert_eq!(report["samples"], 1001);
+    let t = &report["transport"];
+    let count = |key: &str| t[key].as_u64().unwrap();
+    // Every state is either answered in time or counted late (its torque held), and every
+    // torque received either answered its state in time or was discarded as late.
+    assert_eq!(count("published"), 1001);
+    assert_eq!(count("answered") + count("late"), count("published"));
+    assert_eq!(count("answered") + count("late_answers_discarded"), count("received"));
+    assert_eq!(t["mode"], "realtime");
+}
+
+#[test]
+fn runs_on_different_prefixes_do_not_see_each_other() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("prefix_isolation");
+    // Blocking waits, so that two pairs at once do not busy-poll both cores.
+    let start = |name: &str, scenario: &str| {
+        command(&[
+            "run", "--scenario", scenario, "--duration", "2", "--wait", "event", "--rt", "off",
+            "--prefix", &unique_prefix(name), "--json", &scratch.arg(&format!("{name}.json")),
+        ])
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap()
+    };
+    let mut a = start("isolation-a", "nominal");
+    let mut b = start("isolation-b", "chirp_b");
+    assert!(a.wait().unwrap().success());
+    assert!(b.wait().unwrap().success());
+    for (name, scenario) in [("isolation-a", "nominal"), ("isolation-b", "chirp_b")] {
+        let sim = attitude_rt(&["sim", "--scenario", scenario, "--duration", "2", "--json", &scratch.arg("sim.json")]);
+        assert!(sim.status.success());
+        let run = read_json(&scratch.file(&format!("{name}.json")));
+        assert_eq!(run["axes"], read_json(&scratch.file("sim.json"))["axes"], "{name} saw foreign samples");
+        assert_eq!(run["transport"]["received"], 2001, "{name}");
+    }
+}
+
+#[test]
+fn a_state_of_another_wire_version_is_refused_by_the_controller() {
+    let _pair = one_pair_at_a_time();
+    let prefix = unique_prefix("version");
+    let controller = command(&["controller", "--prefix", &prefix, "--wait", "event", "--rt", "off", "--quiet"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let plant = PlantEndpoint::<ipc::Service>::open(&prefix, WakeUps::Ignore).unwrap();
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while !plant.peer_connected() {
+        assert!(Instant::now() < deadline, "controller never connected");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let mut sample = StateSample::new(0, 0, 0, &AttitudeState::default(), 0);
+    sample.version = 99;
+    plant.send(&sample).unwrap();
+    let out = controller.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let message = stderr(&out);
+    assert!(message.contains("wire version 99") && message.contains("refusing"), "{message}");
+}
+
+#[test]
+fn a_service_with_a_foreign_layout_is_refused() {
+    let _pair = one_pair_at_a_time();
+    let prefix = unique_prefix("layout");
+
+    /// Claims the state sample's type name with another size.
+    #[repr(C)]
+    #[derive(Debug, Clone, Copy, ZeroCopySend)]
+    #[type_name("attitude_rt::StateSample.v1")]
+    struct Imposter {
+        version: u32,
+        angle: f32,
+    }
+
+    let node = NodeBuilder::new()
+        .config(&Config::default())
+        .create::<ipc::Service>()
+        .unwrap();
+    let name: ServiceName = format!("{prefix}/state").as_str().try_into().unwrap();
+    let _service = node
+        .service_builder(&name)
+        .publish_subscribe::<Imposter>()
+        .max_publishers(1)
+        .max_subscribers(8)
+        .subscriber_max_buffer_size(4)
+        .history_size(0)
+        .create()
+        .unwrap();
+    let out = attitude_rt(&["controller", "--prefix", &prefix, "--rt", "off", "--connect-timeout", "1"]);
+    assert_eq!(out.status.code(), Some(1));
+    let message = stderr(&out);
+    assert!(message.contains("incompatible payload layout") && message.contains(&format!("{prefix}/state")), "{message}");
+}
