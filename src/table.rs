@@ -1,7 +1,10 @@
 //! The human-readable per-axis summary printed on the terminal.
 
 use crate::closed_loop::RunReport;
-use crate::processes::{ControllerReport, Mode, PlantTransportReport};
+use crate::processes::{ControllerReport, Mode, PlantReport, Verdict};
+use attitude_bridge::deadline::MissReport;
+use attitude_bridge::latency::LatencySummary;
+use attitude_bridge::rt::RtReport;
 use std::fmt::Write;
 
 /// Formats a run report as a short header and a per-axis table.
@@ -64,31 +67,72 @@ pub fn format_report(report: &RunReport) -> String {
     s
 }
 
-/// Formats the plant's sample counts and throughput.
-pub fn format_plant_counts(t: &PlantTransportReport) -> String {
+/// Formats the plant's sample counts, throughput, latency, misses and verdict.
+pub fn format_plant(report: &PlantReport) -> String {
+    let t = &report.transport;
     let mode = match t.mode {
         Mode::Lockstep => "lockstep",
         Mode::Realtime => "realtime",
     };
-    format!(
-        "plant ({mode}, prefix {}): published {}, received {}, answered {}, late {}, late answers discarded {}, lost {}, deadlines skipped {}; {:.3} s wall, {:.0} steps/s\n",
+    let mut s = format!(
+        "plant ({mode}, prefix {}): published {}, received {}, answered {}, late {} (held {}, zeroed {}, worst run {}), late answers discarded {}, lost {}; {:.3} s wall, {:.0} steps/s, CPU {:.1} %\n",
         t.prefix,
         t.published,
         t.received,
         t.answered,
         t.late,
+        t.held,
+        t.zeroed,
+        t.worst_consecutive_late,
         t.late_answers_discarded,
         t.lost,
-        t.deadlines_skipped,
         t.wall_time_s,
-        t.steps_per_s
-    )
+        t.steps_per_s,
+        t.cpu_percent
+    );
+    s.push_str(&format_timing("plant", &report.realtime, &report.latency, &report.misses));
+    s
 }
 
-/// Formats the controller's sample counts.
-pub fn format_controller_counts(c: &ControllerReport) -> String {
+/// Formats the controller's sample counts, latency, misses and verdict.
+pub fn format_controller(c: &ControllerReport) -> String {
+    let mut s = format!(
+        "controller (prefix {}): received {}, published {}, rejected {}, out of order {}, superseded {}; {:.3} s wall, CPU {:.1} %\n",
+        c.prefix, c.received, c.published, c.rejected, c.out_of_order, c.superseded, c.wall_time_s, c.cpu_percent
+    );
+    s.push_str(&format_timing("controller", &c.realtime, &c.latency, &c.misses));
+    s
+}
+
+fn format_timing(who: &str, realtime: &RtReport, latency: &[LatencySummary], misses: &MissReport) -> String {
+    let mut s = format!("{who} {}\n{}\n", realtime.summary(), LatencySummary::header());
+    for l in latency {
+        let _ = writeln!(s, "{}", l.row());
+    }
+    let kinds: Vec<String> = misses
+        .kinds
+        .iter()
+        .map(|(name, c)| {
+            if name == "deadline_skipped" || name == "state_missing" {
+                format!("{name} {} (worst {} at once)", c.count, c.worst)
+            } else {
+                format!("{name} {} (worst {:.1} µs)", c.count, c.worst as f64 / 1000.0)
+            }
+        })
+        .collect();
+    let _ = writeln!(s, "{who} misses {}: {}", misses.total, kinds.join(", "));
+    s
+}
+
+/// The combined budget verdict line of both processes.
+pub fn format_verdict(plant: &Verdict, controller: &Verdict) -> String {
+    let pass = plant.pass && controller.pass;
     format!(
-        "controller (prefix {}): received {}, published {}, rejected {}, out of order {}, superseded {}; {:.3} s wall\n",
-        c.prefix, c.received, c.published, c.rejected, c.out_of_order, c.superseded, c.wall_time_s
+        "budget round trip {} µs, compute {} µs: {} (plant {}; controller {})\n",
+        plant.budgets.round_trip_ns / 1000,
+        controller.budgets.compute_ns / 1000,
+        if pass { "PASS" } else { "FAIL" },
+        plant.line,
+        controller.line
     )
 }

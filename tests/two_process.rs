@@ -101,7 +101,7 @@ fn a_state_of_another_wire_version_is_refused_by_the_controller() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let plant = PlantEndpoint::<ipc::Service>::open(&prefix, WakeUps::Ignore).unwrap();
+    let mut plant = PlantEndpoint::<ipc::Service>::open(&prefix, WakeUps::Ignore).unwrap();
     let deadline = Instant::now() + Duration::from_secs(10);
     while !plant.peer_connected() {
         assert!(Instant::now() < deadline, "controller never connected");

@@ -11,6 +11,14 @@ pub fn monotonic_ns() -> u64 {
     ts.tv_sec as u64 * NANOS_PER_SEC + ts.tv_nsec as u64
 }
 
+/// CPU time this process has used so far, user and system [ns].
+pub fn process_cpu_ns() -> u64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid, writable timespec.
+    unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as u64 * NANOS_PER_SEC + ts.tv_nsec as u64
+}
+
 /// Sleeps until CLOCK_MONOTONIC reaches `deadline_ns` (absolute, so no drift), retrying when
 /// a signal interrupts the sleep.
 pub fn sleep_until(deadline_ns: u64) {

@@ -4,6 +4,8 @@
 //! This is the only crate that knows about iceoryx2.
 
 pub mod clock;
+pub mod deadline;
+pub mod latency;
 pub mod rt;
 pub mod signal;
 pub mod transport;

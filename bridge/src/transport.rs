@@ -12,6 +12,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::{ReceiveError, SendError};
 use iceoryx2::prelude::*;
+use iceoryx2::sample_mut_uninit::SampleMutUninit;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 /// Default service prefix.
@@ -132,12 +133,17 @@ pub struct Endpoint<S: Service, Out: Payload, In: Payload> {
     out_service: publish_subscribe::PortFactory<S, Out, ()>,
     in_service: publish_subscribe::PortFactory<S, In, ()>,
     publisher: Publisher<S, Out, ()>,
+    next_loan: Option<Loan<S, Out>>,
+    wake_service: event::PortFactory<S>,
     notifier: Notifier<S>,
     subscriber: Subscriber<S, In, ()>,
     listener: Option<Listener<S>>,
     /// Keeps the node, which owns the ports' liveness record, for the endpoint's lifetime.
     _node: Node<S>,
 }
+
+/// A loaned, not yet written sample of the endpoint's publisher.
+type Loan<S, Out> = SampleMutUninit<S, core::mem::MaybeUninit<Out>, ()>;
 
 /// The plant's endpoint: publishes state, receives torque.
 pub type PlantEndpoint<S> = Endpoint<S, StateSample, TorqueSample>;
@@ -220,7 +226,8 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
             .subscriber_builder()
             .create()
             .map_err(|e| setup_error("create subscriber on", in_name, e))?;
-        let notifier = open_event(&node, out_name)?
+        let wake_service = open_event(&node, out_name)?;
+        let notifier = wake_service
             .notifier_builder()
             .create()
             .map_err(|e| setup_error("create notifier on", out_name, e))?;
@@ -238,6 +245,8 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
             out_service,
             in_service,
             publisher,
+            next_loan: None,
+            wake_service,
             notifier,
             subscriber,
             listener,
@@ -257,16 +266,28 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
             && self.in_service.dynamic_config().number_of_publishers() >= 1
     }
 
-    /// Publishes one sample and wakes the peer's listener.
-    pub fn send(&self, sample: &Out) -> Result<(), TransportError> {
-        let loaned = self
-            .publisher
+    fn loan(&self) -> Result<Loan<S, Out>, TransportError> {
+        self.publisher
             .loan_uninit()
-            .map_err(|e| TransportError::Send(SendError::LoanError(e)))?;
+            .map_err(|e| TransportError::Send(SendError::LoanError(e)))
+    }
+
+    /// Publishes one sample into the pre-loaned chunk, wakes the peer's listener, then loans
+    /// the chunk for the next sample.
+    ///
+    /// iceoryx2 0.10 heap-allocates a small shared state for every loaned sample; loaning
+    /// ahead keeps that allocation out of the time between receiving and answering.
+    pub fn send(&mut self, sample: &Out) -> Result<(), TransportError> {
+        let loaned = match self.next_loan.take() {
+            Some(loaned) => loaned,
+            None => self.loan()?,
+        };
         loaned.write_payload(*sample).send().map_err(TransportError::Send)?;
-        // A polling peer has no listener: the wake-up then costs no system call and reaching
-        // nobody is not an error.
-        let _ = self.notifier.notify();
+        // A polling peer has no listener: skip the wake-up then; reaching nobody is not an error.
+        if self.wake_service.dynamic_config().number_of_listeners() > 0 {
+            let _ = self.notifier.notify();
+        }
+        self.next_loan = Some(self.loan()?);
         Ok(())
     }
 

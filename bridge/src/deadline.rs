@@ -1,0 +1,216 @@
+//! The deadline monitor: every missed budget is classified and counted with its worst case, and
+//! a policy decides what the plant applies instead of a torque that missed its budget.
+
+use serde::Serialize;
+
+/// The kinds of deadline miss.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MissKind {
+    /// The plant published its state later than the wake-up budget after its deadline.
+    LateWakeup,
+    /// Whole periods skipped by the plant's clock after an overrun.
+    DeadlineSkipped,
+    /// The control step took longer than the compute budget.
+    ComputeOverrun,
+    /// A state reached the controller later than half the round-trip budget after its publish.
+    StateLate,
+    /// States the controller never stepped on (superseded by a newer one, or never received).
+    StateMissing,
+    /// No torque answered the state within the round-trip budget at the plant.
+    TorqueLate,
+}
+
+/// Every [`MissKind`], in report order.
+pub const MISS_KINDS: [MissKind; 6] = [
+    MissKind::LateWakeup,
+    MissKind::DeadlineSkipped,
+    MissKind::ComputeOverrun,
+    MissKind::StateLate,
+    MissKind::StateMissing,
+    MissKind::TorqueLate,
+];
+
+impl MissKind {
+    /// Snake-case name used in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            MissKind::LateWakeup => "late_wakeup",
+            MissKind::DeadlineSkipped => "deadline_skipped",
+            MissKind::ComputeOverrun => "compute_overrun",
+            MissKind::StateLate => "state_late",
+            MissKind::StateMissing => "state_missing",
+            MissKind::TorqueLate => "torque_late",
+        }
+    }
+
+    fn index(self) -> usize {
+        MISS_KINDS.iter().position(|k| *k == self).expect("every kind is listed")
+    }
+}
+
+/// Count and worst case of one kind of miss.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct MissCount {
+    /// How many times it happened.
+    pub count: u64,
+    /// The worst lateness seen [ns] (for `deadline_skipped` and `state_missing`: the most
+    /// periods or states at once).
+    pub worst: u64,
+}
+
+/// Counts every miss by kind; fixed size, no allocation.
+#[derive(Debug, Clone, Default)]
+pub struct DeadlineMonitor {
+    counts: [MissCount; 6],
+}
+
+/// The monitor's counts by kind name, for the report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MissReport {
+    /// Total misses of every kind.
+    pub total: u64,
+    /// Per kind: name, count, worst.
+    pub kinds: Vec<(String, MissCount)>,
+}
+
+impl DeadlineMonitor {
+    /// Counts `n` misses of one kind whose worst instance is `worst`.
+    #[inline]
+    pub fn record(&mut self, kind: MissKind, n: u64, worst: u64) {
+        let c = &mut self.counts[kind.index()];
+        c.count += n;
+        c.worst = c.worst.max(worst);
+    }
+
+    /// The count of one kind.
+    pub fn count(&self, kind: MissKind) -> MissCount {
+        self.counts[kind.index()]
+    }
+
+    /// All misses.
+    pub fn total(&self) -> u64 {
+        self.counts.iter().map(|c| c.count).sum()
+    }
+
+    /// The counts by kind name.
+    pub fn report(&self) -> MissReport {
+        MissReport {
+            total: self.total(),
+            kinds: MISS_KINDS.iter().map(|k| (k.name().to_string(), self.count(*k))).collect(),
+        }
+    }
+}
+
+/// What the plant does when the torque for a state misses its budget.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MissPolicy {
+    /// Hold the last torque, for at most `limit` consecutive misses; zero torque after that.
+    Hold,
+    /// Apply zero torque at once.
+    Safe,
+    /// Hold the last torque; stop the run at `limit` consecutive misses.
+    Abort,
+}
+
+/// What to apply for one cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MissAction {
+    /// Apply the fresh torque.
+    Fresh,
+    /// Apply the previous torque again.
+    HoldLast,
+    /// Apply zero torque.
+    Zero,
+    /// Stop the run.
+    Abort,
+}
+
+/// Applies a [`MissPolicy`] cycle by cycle, tracking consecutive misses.
+#[derive(Debug, Clone, Copy)]
+pub struct MissHandler {
+    policy: MissPolicy,
+    limit: u32,
+    consecutive: u32,
+    worst_consecutive: u32,
+}
+
+impl MissHandler {
+    /// A handler for `policy` with the consecutive-miss limit `limit` (at least 1).
+    pub fn new(policy: MissPolicy, limit: u32) -> MissHandler {
+        MissHandler {
+            policy,
+            limit: limit.max(1),
+            consecutive: 0,
+            worst_consecutive: 0,
+        }
+    }
+
+    /// The action for this cycle: `on_time` tells whether the fresh torque met its budget.
+    pub fn next(&mut self, on_time: bool) -> MissAction {
+        if on_time {
+            self.consecutive = 0;
+            return MissAction::Fresh;
+        }
+        self.consecutive += 1;
+        self.worst_consecutive = self.worst_consecutive.max(self.consecutive);
+        match self.policy {
+            MissPolicy::Safe => MissAction::Zero,
+            MissPolicy::Hold if self.consecutive <= self.limit => MissAction::HoldLast,
+            MissPolicy::Hold => MissAction::Zero,
+            MissPolicy::Abort if self.consecutive >= self.limit => MissAction::Abort,
+            MissPolicy::Abort => MissAction::HoldLast,
+        }
+    }
+
+    /// The longest run of consecutive misses so far.
+    pub fn worst_consecutive(&self) -> u32 {
+        self.worst_consecutive
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hold_holds_up_to_the_limit_then_zeroes() {
+        let mut h = MissHandler::new(MissPolicy::Hold, 3);
+        assert_eq!(h.next(true), MissAction::Fresh);
+        let actions: Vec<MissAction> = (0..5).map(|_| h.next(false)).collect();
+        use MissAction::*;
+        assert_eq!(actions, [HoldLast, HoldLast, HoldLast, Zero, Zero]);
+        assert_eq!(h.next(true), Fresh);
+        assert_eq!(h.next(false), HoldLast);
+        assert_eq!(h.worst_consecutive(), 5);
+    }
+
+    #[test]
+    fn safe_zeroes_at_once() {
+        let mut h = MissHandler::new(MissPolicy::Safe, 3);
+        assert_eq!(h.next(false), MissAction::Zero);
+        assert_eq!(h.next(true), MissAction::Fresh);
+    }
+
+    #[test]
+    fn abort_holds_then_aborts_at_the_limit() {
+        let mut h = MissHandler::new(MissPolicy::Abort, 2);
+        assert_eq!(h.next(false), MissAction::HoldLast);
+        assert_eq!(h.next(true), MissAction::Fresh);
+        assert_eq!(h.next(false), MissAction::HoldLast);
+        assert_eq!(h.next(false), MissAction::Abort);
+    }
+
+    #[test]
+    fn monitor_counts_by_kind_with_the_worst_case() {
+        let mut m = DeadlineMonitor::default();
+        m.record(MissKind::TorqueLate, 1, 700_000);
+        m.record(MissKind::TorqueLate, 1, 900_000);
+        m.record(MissKind::DeadlineSkipped, 3, 3);
+        assert_eq!(m.count(MissKind::TorqueLate), MissCount { count: 2, worst: 900_000 });
+        assert_eq!(m.total(), 5);
+        let r = m.report();
+        assert_eq!(r.kinds.len(), 6);
+        assert_eq!(r.kinds[1], ("deadline_skipped".to_string(), MissCount { count: 3, worst: 3 }));
+    }
+}

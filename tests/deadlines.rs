@@ -1,0 +1,187 @@
+//! Deadline misses: the miss policies, driven by a controller that withholds chosen answers,
+//! the budget verdict, and the histogram log.
+
+mod common;
+
+use attitude_bridge::transport::{ControllerEndpoint, WakeUps};
+use attitude_bridge::wire::TorqueSample;
+use attitude_controller::{AttitudeController, ControllerConfig};
+use common::{attitude_rt, command, one_pair_at_a_time, read_json, stderr, unique_prefix, Scratch};
+use hdrhistogram::serialization::interval_log::{IntervalLogIterator, LogEntry};
+use iceoryx2::prelude::*;
+use std::time::{Duration, Instant};
+
+/// States whose answer the fake controller withholds.
+const WITHHELD: std::ops::RangeInclusive<u64> = 100..=104;
+
+/// A controller in this process that answers every state with the real control law except the
+/// withheld ones, until the plant's last state or two seconds of silence.
+fn withholding_controller(prefix: String) -> std::thread::JoinHandle<u64> {
+    std::thread::spawn(move || {
+        let mut endpoint = ControllerEndpoint::<ipc::Service>::open(&prefix, WakeUps::Ignore).unwrap();
+        let mut controller = AttitudeController::new(ControllerConfig::default()).unwrap();
+        let mut answered = 0;
+        let mut last_heard = Instant::now();
+        while last_heard.elapsed() < Duration::from_secs(2) {
+            let Some(state) = endpoint.try_receive().unwrap() else {
+                std::hint::spin_loop();
+                continue;
+            };
+            last_heard = Instant::now();
+            let output = controller.step(1e-3, &state.state().unwrap()).unwrap();
+            if !WITHHELD.contains(&state.seq) {
+                endpoint.send(&TorqueSample::answer(&state, 0, &output)).unwrap();
+                answered += 1;
+            }
+            if state.is_last() {
+                break;
+            }
+        }
+        answered
+    })
+}
+
+/// Runs the plant process in real-time mode against the withholding controller. The budget is
+/// so long (300 ms) that only the withheld answers can miss it on any machine.
+fn plant_against_withholding(policy: &str, scratch: &Scratch) -> std::process::Output {
+    let prefix = unique_prefix(&format!("miss-{policy}"));
+    let controller = withholding_controller(prefix.clone());
+    let out = attitude_rt(&[
+        "plant", "--mode", "realtime", "--rt", "off", "--prefix", &prefix, "--duration", "0.3",
+        "--budget-us", "300000", "--on-miss", policy, "--miss-limit", "3",
+        "--csv", &scratch.arg("plant.csv"), "--json", &scratch.arg("plant.json"), "--quiet",
+    ]);
+    controller.join().unwrap();
+    out
+}
+
+/// The roll torque column of the plant's CSV, one value per sample.
+fn roll_torque(scratch: &Scratch) -> Vec<f64> {
+    let text = std::fs::read_to_string(scratch.file("plant.csv")).unwrap();
+    let mut lines = text.lines();
+    let column = lines.next().unwrap().split(',').position(|h| h == "roll_U").unwrap();
+    lines.map(|l| l.split(',').nth(column).unwrap().parse().unwrap()).collect()
+}
+
+#[test]
+fn hold_holds_the_last_torque_up_to_the_limit_then_applies_zero() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("miss_hold");
+    let out = plant_against_withholding("hold", &scratch);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let u = roll_torque(&scratch);
+    assert_eq!(u.len(), 301);
+    assert!(u[99] != 0.0);
+    assert_eq!(&u[100..103], &[u[99]; 3], "held for 3 misses");
+    assert_eq!(&u[103..105], &[0.0; 2], "zero after the limit");
+    assert!(u[105] != 0.0 && u[105] != u[99], "fresh torque again");
+    let report = read_json(&scratch.file("plant.json"));
+    let t = &report["transport"];
+    assert_eq!((t["late"].as_u64(), t["held"].as_u64(), t["zeroed"].as_u64()), (Some(5), Some(3), Some(2)));
+    assert_eq!(t["worst_consecutive_late"], 5);
+    let torque_late = report["misses"]["kinds"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|k| k[0] == "torque_late")
+        .unwrap()[1]["count"]
+        .as_u64()
+        .unwrap();
+    assert_eq!(torque_late, 5);
+    assert_eq!(report["verdict"]["pass"], false);
+}
+
+#[test]
+fn safe_applies_zero_torque_at_once() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("miss_safe");
+    let out = plant_against_withholding("safe", &scratch);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let u = roll_torque(&scratch);
+    assert_eq!(&u[100..105], &[0.0; 5]);
+    assert!(u[99] != 0.0 && u[105] != 0.0);
+    let t = &read_json(&scratch.file("plant.json"))["transport"];
+    assert_eq!((t["late"].as_u64(), t["held"].as_u64(), t["zeroed"].as_u64()), (Some(5), Some(0), Some(5)));
+}
+
+#[test]
+fn abort_stops_the_run_at_the_limit_with_a_clear_error() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("miss_abort");
+    let out = plant_against_withholding("abort", &scratch);
+    assert_eq!(out.status.code(), Some(1));
+    let message = stderr(&out);
+    assert!(message.contains("aborted by the miss policy: 3 consecutive late torques at seq 102"), "{message}");
+}
+
+#[test]
+fn a_missed_compute_budget_fails_the_verdict_and_the_exit_code() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("verdict");
+    // No control step fits in a budget of 0 µs.
+    let out = attitude_rt(&[
+        "run", "--duration", "0.2", "--rt", "off", "--prefix", &unique_prefix("verdict"),
+        "--compute-budget-us", "0", "--fail-on-miss", "--controller-json", &scratch.arg("controller.json"),
+    ]);
+    assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
+    let report = String::from_utf8(out.stdout).unwrap();
+    let last = report.lines().last().unwrap();
+    assert!(last.starts_with("budget round trip 500 µs, compute 0 µs: FAIL"), "{last}");
+    assert!(last.contains("compute_overrun 201"), "{last}");
+    let controller = read_json(&scratch.file("controller.json"));
+    assert_eq!(controller["verdict"]["pass"], false);
+    let overruns = controller["misses"]["kinds"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|k| k[0] == "compute_overrun")
+        .unwrap()[1]["count"]
+        .as_u64();
+    assert_eq!(overruns, Some(201));
+    assert!(controller["verdict"]["misses"].as_u64().unwrap() >= 201);
+
+    let out = attitude_rt(&["run", "--duration", "0.2", "--rt", "off", "--prefix", &unique_prefix("verdict-ok"), "--fail-on-miss", "--compute-budget-us", "1000000", "--budget-us", "10000000"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(String::from_utf8(out.stdout).unwrap().lines().last().unwrap().contains(": PASS"));
+}
+
+#[test]
+fn histograms_reach_the_json_and_an_interval_log_the_hdr_tools_read() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("hdr");
+    let dir = scratch.file("hlog");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut run = command(&[
+        "run", "--mode", "realtime", "--wait", "hybrid", "--duration", "0.3", "--rt", "off",
+        "--prefix", &unique_prefix("hdr"), "--hdr-dir", dir.to_str().unwrap(), "--json", &scratch.arg("plant.json"),
+        "--controller-json", &scratch.arg("controller.json"),
+    ]);
+    let out = run.output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    for (file, tags) in [
+        ("plant.hlog", vec!["round_trip", "torque_one_way", "wake_up_error", "period_jitter"]),
+        ("controller.hlog", vec!["compute", "state_one_way"]),
+    ] {
+        let log = std::fs::read(dir.join(file)).unwrap();
+        let found: Vec<String> = IntervalLogIterator::new(&log)
+            .filter_map(|e| match e.unwrap() {
+                LogEntry::Interval(h) => {
+                    assert!(h.max() > 0.0, "{file}: empty interval");
+                    h.tag().map(|t| t.as_str().to_string())
+                }
+                _ => None,
+            })
+            .collect();
+        assert_eq!(found, tags, "{file}");
+    }
+    let plant = read_json(&scratch.file("plant.json"));
+    let round_trip = &plant["latency"][0];
+    assert_eq!(round_trip["name"], "round_trip");
+    for key in ["p50_ns", "p90_ns", "p99_ns", "p99_9_ns", "p99_99_ns", "max_ns"] {
+        assert!(round_trip[key].as_u64().unwrap() > 0, "{key}");
+    }
+    assert!(round_trip["p50_ns"].as_u64() <= round_trip["max_ns"].as_u64());
+    let controller = read_json(&scratch.file("controller.json"));
+    assert_eq!(controller["latency"][0]["name"], "compute");
+    assert!(controller["cpu_percent"].as_f64().unwrap() > 0.0);
+}

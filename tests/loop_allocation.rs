@@ -1,0 +1,124 @@
+//! A counting allocator shows what the loops allocate per cycle, on both sides, transport
+//! calls included: nothing but the one small block iceoryx2 0.10 allocates for every loaned
+//! sample (its shared state, freed again when the sample is sent).
+
+use attitude_bridge::deadline::MissPolicy;
+use attitude_bridge::rt::RtRequest;
+use attitude_bridge::wait::WaitStrategy;
+use attitude_rt::config::SimConfig;
+use attitude_rt::processes::{Budgets, ControllerLoop, Flow, LoopOptions, Mode, PlantLoop, PlantOptions};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct CountingAllocator;
+
+thread_local! {
+    /// Allocations of this thread while counting is on.
+    static COUNTED: Cell<u64> = const { Cell::new(0) };
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    if COUNTING.with(|c| c.get()) {
+        COUNTED.with(|c| c.set(c.get() + 1));
+    }
+}
+
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+/// Cycles left to run before counting starts: the first sends set up connections.
+const WARM_UP: u64 = 200;
+
+/// Runs `cycle` (which reports the samples published so far) to the end; returns the
+/// allocations of this thread and the samples published in the cycles after the warm-up.
+fn counted(mut cycle: impl FnMut() -> (Flow, u64)) -> (u64, u64) {
+    COUNTED.with(|c| c.set(0));
+    let mut cycles = 0;
+    let mut at_start = 0;
+    let mut published;
+    loop {
+        if cycles == WARM_UP {
+            COUNTING.with(|c| c.set(true));
+        }
+        let flow;
+        (flow, published) = cycle();
+        cycles += 1;
+        if cycles == WARM_UP {
+            at_start = published;
+        }
+        if flow == Flow::Done {
+            break;
+        }
+    }
+    COUNTING.with(|c| c.set(false));
+    (COUNTED.with(|c| c.get()), published - at_start)
+}
+
+fn check(mode: Mode, wait: WaitStrategy, duration: f64, name: &str) {
+    let config = SimConfig {
+        duration,
+        ..SimConfig::default()
+    };
+    let options = LoopOptions {
+        prefix: format!("attitude-rt-test/{}/{name}", std::process::id()),
+        wait,
+        connect_timeout_ns: 10_000_000_000,
+        peer_timeout_ns: 2_000_000_000,
+        rt: RtRequest::default(),
+        budgets: Budgets::for_period(1_000_000),
+        hdr_log: None,
+    };
+    let plant_options = PlantOptions {
+        mode,
+        spin_margin_ns: 0,
+        miss_policy: MissPolicy::Hold,
+        miss_limit: 3,
+        keep_samples: true,
+    };
+    let controller_options = options.clone();
+    let controller = std::thread::spawn(move || {
+        let mut controller = ControllerLoop::new(&config, &controller_options).unwrap();
+        let counts = counted(|| (controller.cycle().unwrap(), controller.published()));
+        controller.finish().unwrap();
+        counts
+    });
+    let mut plant = PlantLoop::new(&config, &options, &plant_options).unwrap();
+    let (plant_allocations, plant_sends) = counted(|| (plant.cycle().unwrap(), plant.published()));
+    plant.finish().unwrap();
+    let (controller_allocations, controller_sends) = controller.join().unwrap();
+    for (side, allocations, sends) in [
+        ("plant", plant_allocations, plant_sends),
+        ("controller", controller_allocations, controller_sends),
+    ] {
+        assert!(sends > 500, "{name}: {side} counted only {sends} cycles");
+        assert_eq!(
+            allocations, sends,
+            "{name}: {side} made {allocations} allocations in cycles that published {sends} samples; one loan each expected"
+        );
+    }
+}
+
+#[test]
+fn each_cycle_allocates_only_the_transport_loan() {
+    // One test in this binary: the thread-local counters see only these loops.
+    check(Mode::Lockstep, WaitStrategy::Poll, 2.0, "alloc-lockstep-poll");
+    check(Mode::Lockstep, WaitStrategy::Event, 1.0, "alloc-lockstep-event");
+    check(Mode::Realtime, WaitStrategy::Hybrid { margin_ns: 100_000 }, 1.0, "alloc-realtime-hybrid");
+}
