@@ -114,6 +114,11 @@ impl PlantSide {
         Progress::Continue
     }
 
+    /// Ends the run as diverged at the current sample.
+    pub fn mark_diverged(&mut self) {
+        self.diverged_at = Some(self.time());
+    }
+
     /// The run's summary over the samples logged so far.
     pub fn report(&self, config: &SimConfig) -> RunReport {
         RunReport {
@@ -217,9 +222,15 @@ pub fn simulate(
     let mut controller = AttitudeController::new(config.controller)
         .map_err(|e| SimulateError::Config(SimConfigError::Controller(e)))?;
     loop {
-        let output = controller
-            .step(plant.period(), &plant.measurement())
-            .map_err(SimulateError::Step)?;
+        let output = match controller.step(plant.period(), &plant.measurement()) {
+            Ok(output) => output,
+            // The controller refuses a step it cannot keep finite: the run has diverged.
+            Err(StepError::NonFiniteOutput) => {
+                plant.mark_diverged();
+                return Ok(plant.report(config));
+            }
+            Err(e) => return Err(SimulateError::Step(e)),
+        };
         let progress = plant.apply(&output);
         on_sample(plant.last_sample()).map_err(SimulateError::Io)?;
         if progress != Progress::Continue {

@@ -1,7 +1,7 @@
 //! The plant and controller processes: thin loops that move samples between the iceoryx2
 //! services and the pure libraries, measure every cycle against its budget, and report.
 
-use crate::closed_loop::{PlantSide, Progress, RunReport};
+use crate::closed_loop::{CsvWriter, PlantSide, Progress, RunReport};
 use crate::config::{SimConfig, SimConfigError};
 use crate::metrics::Sample;
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns, sleep_until, PeriodicClock, NANOS_PER_SEC};
@@ -9,9 +9,10 @@ use attitude_bridge::deadline::{DeadlineMonitor, MissAction, MissHandler, MissKi
 use attitude_bridge::latency::{write_interval_log, LatencyHistogram, LatencySummary};
 use attitude_bridge::rt::{self, RtReport, RtRequest};
 use attitude_bridge::signal::stop_requested;
-use attitude_bridge::transport::{ControllerEndpoint, Endpoint, Payload, PlantEndpoint, TransportError};
+use attitude_bridge::transport::{cleanup_dead_nodes, ControllerEndpoint, Endpoint, Payload, PlantEndpoint, TransportError};
+use attitude_bridge::validate::{check_state, check_torque, StateRejections, TorqueRejections};
 use attitude_bridge::wait::{Received, WaitStrategy};
-use attitude_bridge::wire::{SampleError, StateSample, TorqueSample, STATE_FLAG_LAST, TORQUE_STATUS_OK};
+use attitude_bridge::wire::{SampleError, StateSample, TorqueSample, STATE_FLAG_LAST};
 use attitude_controller::{AttitudeController, ControlOutput};
 use iceoryx2::prelude::ipc;
 use serde::{Deserialize, Serialize};
@@ -70,10 +71,13 @@ pub struct LoopOptions {
     pub budgets: Budgets,
     /// Write the latency histograms as an HdrHistogram interval log here.
     pub hdr_log: Option<PathBuf>,
+    /// Periods without the awaited sample after which the waiting side checks whether its
+    /// peer is gone (the check reads iceoryx2's node list, which allocates).
+    pub silence_periods: u64,
 }
 
 /// Options of the plant process only.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct PlantOptions {
     /// Lockstep or real-time pacing.
     pub mode: Mode,
@@ -83,8 +87,31 @@ pub struct PlantOptions {
     pub miss_policy: MissPolicy,
     /// Consecutive misses the policy tolerates (see [`MissPolicy`]).
     pub miss_limit: u32,
-    /// Keep every logged sample for the CSV (memory reserved before the loop).
-    pub keep_samples: bool,
+    /// Write the time series to this CSV file: streamed in lockstep mode, kept in memory
+    /// reserved before the loop and written after it in real-time mode.
+    pub csv: Option<PathBuf>,
+    /// Largest torque accepted from the controller [N·m]; larger ones are rejected.
+    pub torque_limit: f64,
+}
+
+/// What the controller does when the plant is gone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlantLoss {
+    /// Exit with an error.
+    Exit,
+    /// Wait for a plant to connect again; a plant that starts over (seq 0) gets a fresh
+    /// controller, one that continues is picked up where it is.
+    Wait,
+}
+
+/// Options of the controller process only.
+#[derive(Debug, Clone, Copy)]
+pub struct ControllerOptions {
+    /// Reject states published longer ago than this [ns].
+    pub max_state_age_ns: Option<u64>,
+    /// What to do when the plant is gone.
+    pub on_plant_loss: PlantLoss,
 }
 
 /// Sample counts and throughput of the plant's side of the transport.
@@ -112,12 +139,35 @@ pub struct PlantTransportReport {
     pub zeroed: u64,
     /// Longest run of consecutive late torques.
     pub worst_consecutive_late: u32,
+    /// Torque samples rejected by validation, by kind (each counted late as well).
+    pub rejected: TorqueRejections,
+    /// Times the controller went silent or died, and what happened until it answered again.
+    pub outages: Vec<Outage>,
+    /// The run was stopped by SIGINT or SIGTERM before its end.
+    pub stopped_by_signal: bool,
     /// Wall time of the loop [s].
     pub wall_time_s: f64,
     /// Closed-loop steps per wall-clock second.
     pub steps_per_s: f64,
     /// CPU used by the process over the loop, in % of one core.
     pub cpu_percent: f64,
+}
+
+/// One stretch of cycles without a fresh torque from the controller, detected after
+/// `miss_limit` consecutive misses.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Outage {
+    /// Simulation time of the first cycle without an answer [s].
+    pub from_t: f64,
+    /// Simulation time the outage was detected [s].
+    pub detected_t: f64,
+    /// Whether the controller's node was found dead, at detection or while it stayed silent
+    /// (else it was alive but silent throughout).
+    pub peer_dead: bool,
+    /// Cycles without a fresh torque, held or zeroed by the miss policy.
+    pub cycles: u64,
+    /// Simulation time of the first fresh torque again; `None` if it never came.
+    pub resumed_t: Option<f64>,
 }
 
 /// Whether every cycle of a process met its budgets.
@@ -162,10 +212,16 @@ pub struct ControllerReport {
     pub received: u64,
     /// Torque samples published.
     pub published: u64,
-    /// States refused by the control step (non-finite); answered with zero torque.
-    pub rejected: u64,
-    /// States whose seq was not newer than the last one; ignored.
-    pub out_of_order: u64,
+    /// States rejected by validation (answered with zero torque) or ignored as out of order.
+    pub rejected: StateRejections,
+    /// States the control step refused (too extreme to keep finite); answered with zero torque.
+    pub step_refused: u64,
+    /// Times no state came for 3 periods and the plant's node was found gone.
+    pub plant_losses: u64,
+    /// Times a new plant started over and the controller started afresh.
+    pub restarts: u64,
+    /// The run was stopped by SIGINT or SIGTERM before its end.
+    pub stopped_by_signal: bool,
     /// States skipped because a newer one was already buffered.
     pub superseded: u64,
     /// Wall time from the first state to the last [s].
@@ -209,6 +265,15 @@ pub enum ProcessError {
         /// How long it was silent [s].
         silent_s: f64,
     },
+    /// The peer's node died.
+    PeerLost {
+        /// Which peer.
+        peer: &'static str,
+        /// The last seq exchanged.
+        last_seq: u64,
+        /// How long it had been silent [s].
+        silent_s: f64,
+    },
     /// The miss policy `abort` stopped the run.
     Aborted {
         /// Consecutive late torques that triggered it.
@@ -216,8 +281,6 @@ pub enum ProcessError {
         /// The state seq at which it stopped.
         seq: u64,
     },
-    /// SIGINT or SIGTERM arrived.
-    Stopped,
     /// Writing an output file failed.
     Io(io::Error),
 }
@@ -234,10 +297,12 @@ impl core::fmt::Display for ProcessError {
             ProcessError::PeerSilent { peer, last_seq, silent_s } => {
                 write!(f, "the {peer} stopped answering after seq {last_seq} (silent for {silent_s} s)")
             }
+            ProcessError::PeerLost { peer, last_seq, silent_s } => {
+                write!(f, "the {peer} is gone (its process died after seq {last_seq}; noticed after {silent_s:.4} s of silence)")
+            }
             ProcessError::Aborted { consecutive, seq } => {
                 write!(f, "aborted by the miss policy: {consecutive} consecutive late torques at seq {seq}")
             }
-            ProcessError::Stopped => f.write_str("stopped by signal"),
             ProcessError::Io(e) => write!(f, "writing output failed: {e}"),
         }
     }
@@ -284,7 +349,11 @@ fn await_peer<Out: Payload, In: Payload>(
     let start = monotonic_ns();
     while !endpoint.peer_connected() {
         if stop_requested() {
-            return Err(ProcessError::Stopped);
+            return Err(ProcessError::NoPeer {
+                peer,
+                prefix: options.prefix.clone(),
+                waited_s: seconds(monotonic_ns() - start),
+            });
         }
         if monotonic_ns() - start > options.connect_timeout_ns {
             return Err(ProcessError::NoPeer {
@@ -343,6 +412,61 @@ fn sim_time_ns(plant: &PlantSide) -> u64 {
     (plant.time() * NANOS_PER_SEC as f64).round() as u64
 }
 
+/// Most samples a real-time run keeps in memory for its CSV (about 1 GB).
+pub const MAX_KEPT_SAMPLES: u64 = 2_000_000;
+
+/// Where the plant's logged samples go.
+enum SampleLog {
+    /// No CSV.
+    Discard,
+    /// Lockstep: straight to the file.
+    Stream(CsvWriter<io::BufWriter<std::fs::File>>),
+    /// Real time: into memory reserved up front, no I/O in the loop.
+    Keep(Vec<Sample>),
+}
+
+impl SampleLog {
+    fn open(options: &PlantOptions, samples: u64) -> Result<SampleLog, ProcessError> {
+        let Some(path) = &options.csv else { return Ok(SampleLog::Discard) };
+        match options.mode {
+            Mode::Lockstep => {
+                let file = std::fs::File::create(path).map_err(ProcessError::Io)?;
+                Ok(SampleLog::Stream(CsvWriter::new(io::BufWriter::new(file)).map_err(ProcessError::Io)?))
+            }
+            Mode::Realtime if samples > MAX_KEPT_SAMPLES => Err(ProcessError::Config(SimConfigError::Run {
+                field: "duration",
+                requirement: "times rate_hz must stay below 2e6 samples for a real-time run with --csv (kept in memory)",
+            })),
+            Mode::Realtime => Ok(SampleLog::Keep(Vec::with_capacity(samples as usize))),
+        }
+    }
+
+    fn record(&mut self, sample: &Sample) -> io::Result<()> {
+        match self {
+            SampleLog::Discard => Ok(()),
+            SampleLog::Stream(csv) => csv.write(sample),
+            SampleLog::Keep(samples) => {
+                samples.push(*sample);
+                Ok(())
+            }
+        }
+    }
+
+    fn finish(self, path: Option<&std::path::Path>) -> io::Result<()> {
+        match (self, path) {
+            (SampleLog::Stream(csv), _) => csv.finish().map(drop),
+            (SampleLog::Keep(samples), Some(path)) => {
+                let mut csv = CsvWriter::new(io::BufWriter::new(std::fs::File::create(path)?))?;
+                for sample in &samples {
+                    csv.write(sample)?;
+                }
+                csv.finish().map(drop)
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
 /// What a loop does after one cycle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Flow {
@@ -360,7 +484,7 @@ pub struct PlantLoop<'a> {
     plant_options: PlantOptions,
     plant: PlantSide,
     endpoint: PlantEndpoint<ipc::Service>,
-    samples: Vec<Sample>,
+    log: SampleLog,
     realtime_settings: RtReport,
     period: u64,
     round_trip: LatencyHistogram,
@@ -373,17 +497,21 @@ pub struct PlantLoop<'a> {
     clock: PeriodicClock,
     last_output: ControlOutput,
     last_publish_ns: Option<u64>,
+    first_miss_t: f64,
     started_at: SystemTime,
     started: u64,
     cpu_started: u64,
 }
+
+/// Most outages a report lists; later ones are counted in the last.
+const MAX_OUTAGES: usize = 64;
 
 impl<'a> PlantLoop<'a> {
     /// Opens the services, waits for the controller, applies the real-time settings and
     /// allocates everything the loop needs.
     pub fn new(config: &'a SimConfig, options: &'a LoopOptions, plant_options: &PlantOptions) -> Result<Self, ProcessError> {
         let plant = PlantSide::new(config).map_err(ProcessError::Config)?;
-        let capacity = if plant_options.keep_samples { config.intervals() as usize + 1 } else { 0 };
+        let log = SampleLog::open(plant_options, config.intervals() + 1)?;
         let endpoint = PlantEndpoint::<ipc::Service>::open(&options.prefix, options.wait.wake_ups())?;
         await_peer(&endpoint, options, "controller")?;
         let realtime_settings = enter_realtime(&options.rt);
@@ -391,10 +519,10 @@ impl<'a> PlantLoop<'a> {
         Ok(PlantLoop {
             config,
             options,
-            plant_options: *plant_options,
+            plant_options: plant_options.clone(),
             plant,
             endpoint,
-            samples: Vec::with_capacity(capacity),
+            log,
             realtime_settings,
             period,
             round_trip: LatencyHistogram::new("round_trip"),
@@ -415,6 +543,9 @@ impl<'a> PlantLoop<'a> {
                 held: 0,
                 zeroed: 0,
                 worst_consecutive_late: 0,
+                rejected: TorqueRejections::default(),
+                outages: Vec::with_capacity(MAX_OUTAGES),
+                stopped_by_signal: false,
                 wall_time_s: 0.0,
                 steps_per_s: 0.0,
                 cpu_percent: 0.0,
@@ -422,15 +553,145 @@ impl<'a> PlantLoop<'a> {
             clock: PeriodicClock::new(monotonic_ns() + period, period, plant_options.spin_margin_ns),
             last_output: ControlOutput::default(),
             last_publish_ns: None,
+            first_miss_t: 0.0,
             started_at: SystemTime::now(),
             started: monotonic_ns(),
             cpu_started: process_cpu_ns(),
         })
     }
 
+    /// Whether the controller is still there: dead nodes are cleaned up first, so that a
+    /// killed controller's ports disappear and a restarted one can take its place.
+    fn controller_alive(&self) -> bool {
+        cleanup_dead_nodes::<ipc::Service>();
+        self.endpoint.peer_connected()
+    }
+
+    /// Lockstep: waits for a restarted controller after the previous one died.
+    fn await_new_controller(&mut self, k: u64) -> Result<(), ProcessError> {
+        let t = self.plant.time();
+        self.open_outage(t, t, true);
+        match await_peer(&self.endpoint, self.options, "controller") {
+            Err(ProcessError::NoPeer { .. }) if stop_requested() => {
+                self.counts.stopped_by_signal = true;
+                Ok(())
+            }
+            Err(ProcessError::NoPeer { waited_s, .. }) => Err(ProcessError::PeerLost {
+                peer: "controller",
+                last_seq: k,
+                silent_s: waited_s,
+            }),
+            other => other,
+        }
+    }
+
+    fn open_outage(&mut self, from_t: f64, detected_t: f64, peer_dead: bool) {
+        if self.counts.outages.len() < MAX_OUTAGES {
+            self.counts.outages.push(Outage {
+                from_t,
+                detected_t,
+                peer_dead,
+                cycles: 0,
+                resumed_t: None,
+            });
+        }
+    }
+
+    /// Waits for the torque answering `state`; `None` when the budget passed (real-time) or
+    /// the answer was rejected.
+    fn await_answer(&mut self, state: &mut StateSample) -> Result<Option<ControlOutput>, ProcessError> {
+        let budgets = self.options.budgets;
+        let realtime = self.plant_options.mode == Mode::Realtime;
+        let k = state.seq;
+        // Lockstep waits in slices of a few periods and checks on the controller in between.
+        let slice = if realtime { budgets.round_trip_ns } else { self.options.silence_periods * self.period };
+        let mut waited = 0;
+        loop {
+            let deadline = state.t_pub_ns + waited + slice;
+            match self.options.wait.receive(&self.endpoint, state.t_pub_ns, deadline)? {
+                Received::Sample(torque) => {
+                    let now = monotonic_ns();
+                    self.counts.received += 1;
+                    if torque.seq != k {
+                        self.counts.late_answers_discarded += 1;
+                        continue;
+                    }
+                    torque.output()?;
+                    let rtt = now - state.t_pub_ns;
+                    self.round_trip.record(rtt);
+                    self.torque_one_way.record(now.saturating_sub(torque.t_pub_ns));
+                    if rtt > budgets.round_trip_ns {
+                        self.monitor.record(MissKind::TorqueLate, 1, rtt);
+                    }
+                    return match check_torque(&torque, state, now, self.plant_options.torque_limit) {
+                        Ok(output) => Ok(Some(output)),
+                        Err(why) => {
+                            self.counts.rejected.record(why);
+                            Ok(None)
+                        }
+                    };
+                }
+                Received::TimedOut if realtime => {
+                    self.counts.late += 1;
+                    self.monitor.record(MissKind::TorqueLate, 1, budgets.round_trip_ns);
+                    return Ok(None);
+                }
+                Received::TimedOut => {
+                    waited += slice;
+                    if !self.controller_alive() {
+                        self.await_new_controller(k)?;
+                        if self.counts.stopped_by_signal {
+                            return Ok(None);
+                        }
+                        // The new controller has not seen this state: publish it again.
+                        state.t_pub_ns = monotonic_ns();
+                        self.endpoint.send(state)?;
+                        self.counts.published += 1;
+                        waited = 0;
+                    } else if waited >= self.options.peer_timeout_ns {
+                        return Err(ProcessError::PeerSilent {
+                            peer: "controller",
+                            last_seq: k,
+                            silent_s: seconds(waited),
+                        });
+                    }
+                }
+                Received::Stopped => {
+                    self.counts.stopped_by_signal = true;
+                    return Ok(None);
+                }
+            }
+        }
+    }
+
     /// State samples published so far.
     pub fn published(&self) -> u64 {
         self.counts.published
+    }
+
+    /// Keeps the services up until the controller has left (it leaves once it has read the
+    /// last state), at most one peer timeout: samples of a publisher that is gone can no
+    /// longer be received.
+    pub fn linger(&self) {
+        let until = monotonic_ns() + self.options.peer_timeout_ns;
+        while self.endpoint.peer_connected() && monotonic_ns() < until && !stop_requested() {
+            sleep_until(monotonic_ns() + 200_000);
+        }
+    }
+
+    /// Tells the controller the run ends early: a last state it answers into the void.
+    fn send_end(&mut self) -> Result<(), ProcessError> {
+        let end = StateSample::new(
+            self.plant.index() + 1,
+            sim_time_ns(&self.plant),
+            monotonic_ns(),
+            &self.plant.measurement(),
+            None,
+            STATE_FLAG_LAST,
+        );
+        self.endpoint.send(&end)?;
+        self.counts.published += 1;
+        Ok(())
     }
 
     /// One cycle: publish state k (on its deadline in real-time mode), wait for its torque,
@@ -449,7 +710,10 @@ impl<'a> PlantLoop<'a> {
             None
         };
         let flags = if k == self.config.intervals() { STATE_FLAG_LAST } else { 0 };
-        let state = StateSample::new(k, sim_time_ns(&self.plant), monotonic_ns(), &self.plant.measurement(), flags);
+        // The torque held over the period that just ended, so that the controller's observer
+        // knows what really acted.
+        let applied = (k > 0).then_some(self.last_output.torque);
+        let state = StateSample::new(k, sim_time_ns(&self.plant), monotonic_ns(), &self.plant.measurement(), applied, flags);
         self.endpoint.send(&state)?;
         self.counts.published += 1;
         if let Some(deadline) = deadline {
@@ -465,41 +729,47 @@ impl<'a> PlantLoop<'a> {
         self.last_publish_ns = Some(state.t_pub_ns);
 
         // The round-trip budget runs from the publish: a late wake-up is the plant's own miss.
-        let wait_ns = if realtime { budgets.round_trip_ns } else { self.options.peer_timeout_ns };
-        let answer = loop {
-            match self.options.wait.receive(&self.endpoint, state.t_pub_ns, state.t_pub_ns + wait_ns)? {
-                Received::Sample(torque) => {
-                    let now = monotonic_ns();
-                    self.counts.received += 1;
-                    if torque.seq == k {
-                        self.round_trip.record(now - state.t_pub_ns);
-                        self.torque_one_way.record(now.saturating_sub(torque.t_pub_ns));
-                        if now - state.t_pub_ns > budgets.round_trip_ns {
-                            self.monitor.record(MissKind::TorqueLate, 1, now - state.t_pub_ns);
-                        }
-                        break Some(torque);
-                    }
-                    self.counts.late_answers_discarded += 1;
+        let mut state = state;
+        let answer = self.await_answer(&mut state)?;
+        if self.counts.stopped_by_signal {
+            self.send_end()?;
+            return Ok(Flow::Done);
+        }
+        let t = self.plant.time();
+        let action = self.misses.next(answer.is_some());
+        match action {
+            MissAction::Fresh => {
+                if let Some(outage) = self.counts.outages.last_mut().filter(|o| o.resumed_t.is_none()) {
+                    outage.resumed_t = Some(t);
                 }
-                Received::TimedOut if realtime => {
-                    self.counts.late += 1;
-                    self.monitor.record(MissKind::TorqueLate, 1, budgets.round_trip_ns);
-                    break None;
-                }
-                Received::TimedOut => {
-                    return Err(ProcessError::PeerSilent {
-                        peer: "controller",
-                        last_seq: k,
-                        silent_s: seconds(self.options.peer_timeout_ns),
-                    })
-                }
-                Received::Stopped => return Err(ProcessError::Stopped),
             }
-        };
-        let output = match (self.misses.next(answer.is_some()), answer) {
-            (MissAction::Fresh, Some(torque)) => {
+            _ if self.misses.consecutive() == 1 => self.first_miss_t = t,
+            _ => {}
+        }
+        if action != MissAction::Fresh {
+            let limit = self.plant_options.miss_limit;
+            let consecutive = self.misses.consecutive();
+            if consecutive == limit {
+                let dead = !self.controller_alive();
+                self.open_outage(self.first_miss_t, t, dead);
+                if let Some(outage) = self.counts.outages.last_mut() {
+                    outage.cycles = u64::from(limit) - 1;
+                }
+            } else if consecutive % limit == 0 && self.counts.outages.last().is_some_and(|o| o.resumed_t.is_none() && !o.peer_dead) {
+                // A silent controller may die during its silence: look again every `limit` misses.
+                let dead = !self.controller_alive();
+                if let Some(outage) = self.counts.outages.last_mut() {
+                    outage.peer_dead = dead;
+                }
+            }
+            if let Some(outage) = self.counts.outages.last_mut().filter(|o| o.resumed_t.is_none()) {
+                outage.cycles += 1;
+            }
+        }
+        let output = match (action, answer) {
+            (MissAction::Fresh, Some(output)) => {
                 self.counts.answered += 1;
-                answer_output(&torque)?.unwrap_or(self.last_output)
+                output
             }
             (MissAction::Abort, _) => {
                 return Err(ProcessError::Aborted {
@@ -521,24 +791,19 @@ impl<'a> PlantLoop<'a> {
         };
         self.last_output = output;
         let progress = self.plant.apply(&output);
-        if self.plant_options.keep_samples {
-            self.samples.push(*self.plant.last_sample());
-        }
+        self.log.record(self.plant.last_sample()).map_err(ProcessError::Io)?;
         match progress {
             Progress::Continue => Ok(Flow::Continue),
             Progress::Finished => Ok(Flow::Done),
             Progress::Diverged => {
-                // Tell the controller the run is over; it answers into the void and stops.
-                let end = StateSample::new(k + 1, sim_time_ns(&self.plant), monotonic_ns(), &self.plant.measurement(), STATE_FLAG_LAST);
-                self.endpoint.send(&end)?;
-                self.counts.published += 1;
+                self.send_end()?;
                 Ok(Flow::Done)
             }
         }
     }
 
-    /// The report, the logged samples (with `keep_samples`), and the interval log if asked for.
-    pub fn finish(mut self) -> Result<(PlantReport, Vec<Sample>), ProcessError> {
+    /// The report; writes the CSV and the interval log if asked for.
+    pub fn finish(mut self) -> Result<PlantReport, ProcessError> {
         let wall = monotonic_ns() - self.started;
         let counts = &mut self.counts;
         counts.cpu_percent = cpu_percent(process_cpu_ns() - self.cpu_started, wall);
@@ -553,42 +818,33 @@ impl<'a> PlantLoop<'a> {
         write_hdr_log(&self.options.hdr_log, self.started_at, wall, &recorded)?;
         let latency: Vec<LatencySummary> = recorded.iter().map(|h| h.summary()).collect();
         let verdict = verdict(self.options.budgets, self.counts.published, &self.monitor, &latency[0]);
-        Ok((
-            PlantReport {
-                run: self.plant.report(self.config),
-                transport: self.counts,
-                realtime: self.realtime_settings,
-                latency,
-                misses: self.monitor.report(),
-                verdict,
-            },
-            self.samples,
-        ))
+        let report = PlantReport {
+            run: self.plant.report(self.config),
+            transport: self.counts,
+            realtime: self.realtime_settings,
+            latency,
+            misses: self.monitor.report(),
+            verdict,
+        };
+        self.log.finish(self.plant_options.csv.as_deref()).map_err(ProcessError::Io)?;
+        Ok(report)
     }
 }
 
 /// Runs the plant process to the end of the run.
-pub fn run_plant(
-    config: &SimConfig,
-    options: &LoopOptions,
-    plant_options: &PlantOptions,
-) -> Result<(PlantReport, Vec<Sample>), ProcessError> {
+pub fn run_plant(config: &SimConfig, options: &LoopOptions, plant_options: &PlantOptions) -> Result<PlantReport, ProcessError> {
     let mut plant = PlantLoop::new(config, options, plant_options)?;
     while plant.cycle()? == Flow::Continue {}
+    plant.linger();
     plant.finish()
-}
-
-/// The output a torque sample carries; `None` when the controller refused the state (the plant
-/// then holds its previous torque).
-fn answer_output(torque: &TorqueSample) -> Result<Option<ControlOutput>, SampleError> {
-    let output = torque.output()?;
-    Ok((torque.status == TORQUE_STATUS_OK).then_some(output))
 }
 
 /// The controller process's loop: set up by [`ControllerLoop::new`], run by
 /// [`ControllerLoop::cycle`] until [`Flow::Done`], reported by [`ControllerLoop::finish`].
 pub struct ControllerLoop<'a> {
     options: &'a LoopOptions,
+    controller_options: ControllerOptions,
+    config: &'a SimConfig,
     controller: AttitudeController,
     endpoint: ControllerEndpoint<ipc::Service>,
     dt: f64,
@@ -597,7 +853,10 @@ pub struct ControllerLoop<'a> {
     state_one_way: LatencyHistogram,
     monitor: DeadlineMonitor,
     report: ControllerReport,
+    /// The newest seq seen, accepted or rejected: older ones are out of order.
     last_seq: Option<u64>,
+    /// The seq of the last state the controller stepped on: the step advances by the gap.
+    last_stepped: Option<u64>,
     expected_ns: u64,
     started_at: SystemTime,
     first_ns: Option<u64>,
@@ -607,7 +866,7 @@ pub struct ControllerLoop<'a> {
 impl<'a> ControllerLoop<'a> {
     /// Opens the services, waits for the plant, applies the real-time settings and allocates
     /// everything the loop needs.
-    pub fn new(config: &SimConfig, options: &'a LoopOptions) -> Result<Self, ProcessError> {
+    pub fn new(config: &'a SimConfig, options: &'a LoopOptions, controller_options: &ControllerOptions) -> Result<Self, ProcessError> {
         let controller = AttitudeController::new(config.controller)
             .map_err(|e| ProcessError::Config(SimConfigError::Controller(e)))?;
         let endpoint = ControllerEndpoint::<ipc::Service>::open(&options.prefix, options.wait.wake_ups())?;
@@ -619,8 +878,11 @@ impl<'a> ControllerLoop<'a> {
             prefix: options.prefix.clone(),
             received: 0,
             published: 0,
-            rejected: 0,
-            out_of_order: 0,
+            rejected: StateRejections::default(),
+            step_refused: 0,
+            plant_losses: 0,
+            restarts: 0,
+            stopped_by_signal: false,
             superseded: 0,
             wall_time_s: 0.0,
             cpu_percent: 0.0,
@@ -631,6 +893,8 @@ impl<'a> ControllerLoop<'a> {
         };
         Ok(ControllerLoop {
             options,
+            controller_options: *controller_options,
+            config,
             controller,
             endpoint,
             dt: config.period(),
@@ -640,6 +904,7 @@ impl<'a> ControllerLoop<'a> {
             monitor,
             report,
             last_seq: None,
+            last_stepped: None,
             expected_ns: monotonic_ns(),
             started_at: SystemTime::now(),
             first_ns: None,
@@ -652,21 +917,64 @@ impl<'a> ControllerLoop<'a> {
         self.report.published
     }
 
-    /// One cycle: wait for the newest state, step the controller, publish the answer.
-    pub fn cycle(&mut self) -> Result<Flow, ProcessError> {
-        let budgets = self.options.budgets;
-        let now = monotonic_ns();
+    /// Waits for the next state; after `silence_periods` without one, checks whether the plant
+    /// is gone and then exits or waits for a new one as configured.
+    fn await_state(&mut self) -> Result<Option<StateSample>, ProcessError> {
+        let started = monotonic_ns();
         let patience = if self.last_seq.is_none() { self.options.connect_timeout_ns } else { self.options.peer_timeout_ns };
-        let mut state = match self.options.wait.receive(&self.endpoint, self.expected_ns, now + patience)? {
-            Received::Sample(state) => state,
-            Received::TimedOut => {
+        let slice = self.options.silence_periods * self.period;
+        let mut waited = 0;
+        loop {
+            let deadline = started + waited + slice;
+            match self.options.wait.receive(&self.endpoint, self.expected_ns, deadline)? {
+                Received::Sample(state) => return Ok(Some(state)),
+                Received::Stopped => {
+                    self.report.stopped_by_signal = true;
+                    return Ok(None);
+                }
+                Received::TimedOut => waited += slice,
+            }
+            let Some(last_seq) = self.last_seq else {
+                if waited >= patience {
+                    return Err(ProcessError::NoPeer {
+                        peer: "plant",
+                        prefix: self.options.prefix.clone(),
+                        waited_s: seconds(waited),
+                    });
+                }
+                continue;
+            };
+            cleanup_dead_nodes::<ipc::Service>();
+            if !self.endpoint.peer_connected() {
+                self.report.plant_losses += 1;
+                match self.controller_options.on_plant_loss {
+                    PlantLoss::Exit => {
+                        return Err(ProcessError::PeerLost {
+                            peer: "plant",
+                            last_seq,
+                            silent_s: seconds(monotonic_ns() - started),
+                        })
+                    }
+                    PlantLoss::Wait => {
+                        await_peer(&self.endpoint, self.options, "plant")?;
+                        waited = 0;
+                    }
+                }
+            } else if waited >= patience {
                 return Err(ProcessError::PeerSilent {
                     peer: "plant",
-                    last_seq: self.last_seq.unwrap_or(0),
-                    silent_s: seconds(patience),
-                })
+                    last_seq,
+                    silent_s: seconds(waited),
+                });
             }
-            Received::Stopped => return Err(ProcessError::Stopped),
+        }
+    }
+
+    /// One cycle: wait for the newest state, check it, step the controller, publish the answer.
+    pub fn cycle(&mut self) -> Result<Flow, ProcessError> {
+        let budgets = self.options.budgets;
+        let Some(mut state) = self.await_state()? else {
+            return Ok(Flow::Done);
         };
         self.report.received += 1;
         // Control acts on the newest state: older buffered ones are superseded, never answered
@@ -689,20 +997,55 @@ impl<'a> ControllerLoop<'a> {
         // Anchored on the plant's publish clock, not on our own (late) arrival, so that wake-up
         // errors do not accumulate.
         self.expected_ns = state.t_pub_ns + self.period;
-        let measured = state.state()?;
-        if self.last_seq.is_some_and(|last| state.seq <= last) {
-            self.report.out_of_order += 1;
-            return Ok(Flow::Continue);
+        state.state()?;
+        if let Some(last) = self.last_seq {
+            if state.seq == 0 && last > 0 {
+                // A new plant started over: so does the controller.
+                self.controller = AttitudeController::new(self.config.controller)
+                    .map_err(|e| ProcessError::Config(SimConfigError::Controller(e)))?;
+                self.last_stepped = None;
+                self.report.restarts += 1;
+            } else if state.seq <= last {
+                self.report.rejected.out_of_order += 1;
+                return Ok(Flow::Continue);
+            }
         }
-        let gap = self.last_seq.map_or(1, |last| state.seq - last);
+        self.last_seq = Some(state.seq);
+        let measured = match check_state(&state, arrived, self.controller_options.max_state_age_ns) {
+            Ok(measured) => measured,
+            Err(why) => {
+                // Answered with zero torque; the control law never sees the sample.
+                self.report.rejected.record(why);
+                self.endpoint.send(&TorqueSample::rejection(&state, monotonic_ns()))?;
+                self.report.published += 1;
+                return Ok(if state.is_last() { Flow::Done } else { Flow::Continue });
+            }
+        };
+        if let (Some(applied), Some(last)) = (state.applied(), self.last_stepped) {
+            if state.seq == last + 1 {
+                self.controller.correct_applied_torque(&applied);
+            }
+        }
+        let gap = match self.last_stepped {
+            Some(last) => state.seq - last,
+            None => {
+                // Joining a running loop: start the reference where the airframe is.
+                if state.seq > 0 {
+                    self.controller.start_at(&measured);
+                }
+                1
+            }
+        };
         if gap > 1 {
             self.monitor.record(MissKind::StateMissing, gap - 1, gap - 1);
         }
-        self.last_seq = Some(state.seq);
-        // A superseded or lost state still took its period: the controller advances by the
-        // simulated time since the last state it stepped on.
+        self.last_stepped = Some(state.seq);
+        // Superseded, lost or rejected states still took their periods: the reference model
+        // catches up with them; the step itself keeps its period (a longer one could leave the
+        // sampled sliding loop's stability range, formulation §7).
         let step_start = monotonic_ns();
-        let stepped = self.controller.step(self.dt * gap as f64, &measured);
+        self.controller.advance_reference(self.dt, gap - 1);
+        let stepped = self.controller.step(self.dt, &measured);
         let step_ns = monotonic_ns() - step_start;
         self.compute.record(step_ns);
         if step_ns > budgets.compute_ns {
@@ -711,7 +1054,7 @@ impl<'a> ControllerLoop<'a> {
         let answer = match stepped {
             Ok(output) => TorqueSample::answer(&state, monotonic_ns(), &output),
             Err(_) => {
-                self.report.rejected += 1;
+                self.report.step_refused += 1;
                 TorqueSample::rejection(&state, monotonic_ns())
             }
         };
@@ -735,8 +1078,12 @@ impl<'a> ControllerLoop<'a> {
 }
 
 /// Runs the controller process until the plant's last sample.
-pub fn run_controller(config: &SimConfig, options: &LoopOptions) -> Result<ControllerReport, ProcessError> {
-    let mut controller = ControllerLoop::new(config, options)?;
+pub fn run_controller(
+    config: &SimConfig,
+    options: &LoopOptions,
+    controller_options: &ControllerOptions,
+) -> Result<ControllerReport, ProcessError> {
+    let mut controller = ControllerLoop::new(config, options, controller_options)?;
     while controller.cycle()? == Flow::Continue {}
     controller.finish()
 }

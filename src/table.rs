@@ -90,16 +90,59 @@ pub fn format_plant(report: &PlantReport) -> String {
         t.steps_per_s,
         t.cpu_percent
     );
+    let r = &t.rejected;
+    let _ = writeln!(
+        s,
+        "plant rejected torques {}: non-finite {}, over limit {}, echo mismatch {}, bad timestamp {}, refused by controller {}",
+        r.total(),
+        r.non_finite,
+        r.over_limit,
+        r.echo_mismatch,
+        r.bad_timestamp,
+        r.controller_refused
+    );
+    for o in &t.outages {
+        let _ = writeln!(
+            s,
+            "controller outage: no torque from t = {:.3} s, detected at t = {:.3} s ({}), {} cycles without control, {}",
+            o.from_t,
+            o.detected_t,
+            if o.peer_dead { "its process is dead" } else { "alive but silent" },
+            o.cycles,
+            o.resumed_t.map_or("never resumed".to_string(), |t| format!("resumed at t = {t:.3} s"))
+        );
+    }
+    if t.stopped_by_signal {
+        let _ = writeln!(s, "plant stopped by signal before the end of the run");
+    }
     s.push_str(&format_timing("plant", &report.realtime, &report.latency, &report.misses));
     s
 }
 
 /// Formats the controller's sample counts, latency, misses and verdict.
 pub fn format_controller(c: &ControllerReport) -> String {
+    let r = &c.rejected;
     let mut s = format!(
-        "controller (prefix {}): received {}, published {}, rejected {}, out of order {}, superseded {}; {:.3} s wall, CPU {:.1} %\n",
-        c.prefix, c.received, c.published, c.rejected, c.out_of_order, c.superseded, c.wall_time_s, c.cpu_percent
+        "controller (prefix {}): received {}, published {}, superseded {}, step refused {}, plant lost {}, restarts {}; {:.3} s wall, CPU {:.1} %\n\
+         controller rejected states {}: non-finite {}, angle out of range {}, stale {}, out of order {}\n",
+        c.prefix,
+        c.received,
+        c.published,
+        c.superseded,
+        c.step_refused,
+        c.plant_losses,
+        c.restarts,
+        c.wall_time_s,
+        c.cpu_percent,
+        r.total(),
+        r.non_finite,
+        r.angle_out_of_range,
+        r.stale,
+        r.out_of_order
     );
+    if c.stopped_by_signal {
+        s.push_str("controller stopped by signal before the end of the run\n");
+    }
     s.push_str(&format_timing("controller", &c.realtime, &c.latency, &c.misses));
     s
 }

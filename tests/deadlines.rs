@@ -3,6 +3,7 @@
 
 mod common;
 
+use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::transport::{ControllerEndpoint, WakeUps};
 use attitude_bridge::wire::TorqueSample;
 use attitude_controller::{AttitudeController, ControllerConfig};
@@ -30,7 +31,7 @@ fn withholding_controller(prefix: String) -> std::thread::JoinHandle<u64> {
             last_heard = Instant::now();
             let output = controller.step(1e-3, &state.state().unwrap()).unwrap();
             if !WITHHELD.contains(&state.seq) {
-                endpoint.send(&TorqueSample::answer(&state, 0, &output)).unwrap();
+                endpoint.send(&TorqueSample::answer(&state, monotonic_ns(), &output)).unwrap();
                 answered += 1;
             }
             if state.is_last() {

@@ -6,7 +6,9 @@ use attitude_bridge::deadline::MissPolicy;
 use attitude_bridge::rt::RtRequest;
 use attitude_bridge::wait::WaitStrategy;
 use attitude_rt::config::SimConfig;
-use attitude_rt::processes::{Budgets, ControllerLoop, Flow, LoopOptions, Mode, PlantLoop, PlantOptions};
+use attitude_rt::processes::{
+    Budgets, ControllerLoop, ControllerOptions, Flow, LoopOptions, Mode, PlantLoop, PlantLoss, PlantOptions,
+};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -82,19 +84,33 @@ fn check(mode: Mode, wait: WaitStrategy, duration: f64, name: &str) {
         connect_timeout_ns: 10_000_000_000,
         peer_timeout_ns: 2_000_000_000,
         rt: RtRequest::default(),
-        budgets: Budgets::for_period(1_000_000),
+        // Budgets no noise can miss: a miss runs the (allocating) peer check, which is not a
+        // steady-state cycle.
+        budgets: Budgets {
+            round_trip_ns: 1_000_000_000,
+            compute_ns: 1_000_000_000,
+            wake_ns: 1_000_000_000,
+        },
         hdr_log: None,
+        // This machine stalls for milliseconds now and then; the peer check that a silence
+        // triggers reads iceoryx2's node list (allocating) and is not a steady-state cycle.
+        silence_periods: 1000,
     };
     let plant_options = PlantOptions {
         mode,
         spin_margin_ns: 0,
         miss_policy: MissPolicy::Hold,
         miss_limit: 3,
-        keep_samples: true,
+        csv: Some(std::env::temp_dir().join(format!("attitude-rt-test-{}-{name}.csv", std::process::id()))),
+        torque_limit: 5.0,
     };
     let controller_options = options.clone();
     let controller = std::thread::spawn(move || {
-        let mut controller = ControllerLoop::new(&config, &controller_options).unwrap();
+        let own = ControllerOptions {
+            max_state_age_ns: None,
+            on_plant_loss: PlantLoss::Exit,
+        };
+        let mut controller = ControllerLoop::new(&config, &controller_options, &own).unwrap();
         let counts = counted(|| (controller.cycle().unwrap(), controller.published()));
         controller.finish().unwrap();
         counts
@@ -102,6 +118,7 @@ fn check(mode: Mode, wait: WaitStrategy, duration: f64, name: &str) {
     let mut plant = PlantLoop::new(&config, &options, &plant_options).unwrap();
     let (plant_allocations, plant_sends) = counted(|| (plant.cycle().unwrap(), plant.published()));
     plant.finish().unwrap();
+    let _ = std::fs::remove_file(plant_options.csv.as_ref().unwrap());
     let (controller_allocations, controller_sends) = controller.join().unwrap();
     for (side, allocations, sends) in [
         ("plant", plant_allocations, plant_sends),

@@ -107,7 +107,7 @@ fn a_state_of_another_wire_version_is_refused_by_the_controller() {
         assert!(Instant::now() < deadline, "controller never connected");
         std::thread::sleep(Duration::from_millis(5));
     }
-    let mut sample = StateSample::new(0, 0, 0, &AttitudeState::default(), 0);
+    let mut sample = StateSample::new(0, 0, 0, &AttitudeState::default(), None, 0);
     sample.version = 99;
     plant.send(&sample).unwrap();
     let out = controller.wait_with_output().unwrap();

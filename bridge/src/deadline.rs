@@ -163,6 +163,11 @@ impl MissHandler {
         }
     }
 
+    /// The current run of consecutive misses.
+    pub fn consecutive(&self) -> u32 {
+        self.consecutive
+    }
+
     /// The longest run of consecutive misses so far.
     pub fn worst_consecutive(&self) -> u32 {
         self.worst_consecutive

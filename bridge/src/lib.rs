@@ -9,5 +9,6 @@ pub mod latency;
 pub mod rt;
 pub mod signal;
 pub mod transport;
+pub mod validate;
 pub mod wait;
 pub mod wire;

@@ -6,7 +6,7 @@ use crate::clock::{monotonic_ns, sleep_until};
 use crate::wire::{StateSample, TorqueSample};
 use core::fmt::Debug;
 use core::time::Duration;
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -122,6 +122,23 @@ pub fn quiet_iceoryx2_logs() {
     set_log_level_from_env_or(LogLevel::Error);
 }
 
+/// Removes the stale resources of every dead iceoryx2 node (a process that died without
+/// cleaning up, e.g. after SIGKILL), so that a restarted peer can take its place; returns how
+/// many nodes were removed.
+pub fn cleanup_dead_nodes<S: Service>() -> usize {
+    let mut removed = 0;
+    // A node list that cannot be read leaves nothing to remove.
+    let _ = Node::<S>::list(&iceoryx2_config(), |state| {
+        if let NodeState::Dead(dead) = state {
+            if dead.try_remove_stale_resources().is_ok() {
+                removed += 1;
+            }
+        }
+        CallbackProgression::Continue
+    });
+    removed
+}
+
 /// A payload that can travel through the services.
 pub trait Payload: Debug + ZeroCopySend + Copy + 'static {}
 impl Payload for StateSample {}
@@ -200,6 +217,7 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
         in_name: &str,
         wake_ups: WakeUps,
     ) -> Result<Self, TransportError> {
+        cleanup_dead_nodes::<S>();
         let node_name: NodeName = format!("attitude-rt-{}", role.name())
             .as_str()
             .try_into()
@@ -303,9 +321,11 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
     /// without a listener (opened with [`WakeUps::Ignore`]) sleeps for `timeout`.
     pub fn wait_for_event(&self, timeout: Duration) -> Result<(), TransportError> {
         match &self.listener {
-            Some(listener) => {
-                listener.timed_wait(|_| {}, timeout).map_err(|_| TransportError::Wait)?;
-            }
+            Some(listener) => match listener.timed_wait(|_| {}, timeout) {
+                // A signal woke us: the caller checks for a stop request.
+                Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
+                Err(_) => return Err(TransportError::Wait),
+            },
             None => sleep_until(monotonic_ns() + timeout.as_nanos() as u64),
         }
         Ok(())

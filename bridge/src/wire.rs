@@ -19,6 +19,9 @@ pub const TORQUE_TYPE_NAME: &str = "attitude_rt::TorqueSample.v1";
 
 /// `StateSample::flags` bit: this is the run's last sample; the controller answers it and stops.
 pub const STATE_FLAG_LAST: u32 = 1;
+/// `StateSample::flags` bit: `applied_torque` holds the torque the plant held over the period
+/// that ended at this sample.
+pub const STATE_FLAG_APPLIED: u32 = 2;
 
 /// Measured attitude published by the plant (or a HIL rig) once per control period.
 #[repr(C)]
@@ -39,6 +42,9 @@ pub struct StateSample {
     pub angle: [f64; 3],
     /// Roll, pitch, yaw rates [rad/s].
     pub rate: [f64; 3],
+    /// Torque actually held over the period that ended at this sample [N·m] (valid with
+    /// `STATE_FLAG_APPLIED`): differs from the command when an answer was late or rejected.
+    pub applied_torque: [f64; 3],
 }
 
 /// `TorqueSample::status`: the torque is the controller's output for the echoed state.
@@ -132,17 +138,31 @@ fn check_version(found: u32) -> Result<(), SampleError> {
 }
 
 impl StateSample {
-    /// A state sample of the current wire version.
-    pub fn new(seq: u64, t_sim_ns: u64, t_pub_ns: u64, state: &AttitudeState, flags: u32) -> StateSample {
+    /// A state sample of the current wire version; `applied` is the torque held over the
+    /// period that ended at this sample, when there was one.
+    pub fn new(
+        seq: u64,
+        t_sim_ns: u64,
+        t_pub_ns: u64,
+        state: &AttitudeState,
+        applied: Option<[f64; 3]>,
+        flags: u32,
+    ) -> StateSample {
         StateSample {
             version: WIRE_VERSION,
-            flags,
+            flags: flags | if applied.is_some() { STATE_FLAG_APPLIED } else { 0 },
             seq,
             t_sim_ns,
             t_pub_ns,
             angle: state.angle,
             rate: state.rate,
+            applied_torque: applied.unwrap_or([0.0; 3]),
         }
+    }
+
+    /// The torque held over the period that ended at this sample, if the plant reported it.
+    pub fn applied(&self) -> Option<[f64; 3]> {
+        (self.flags & STATE_FLAG_APPLIED != 0).then_some(self.applied_torque)
     }
 
     /// The measured state, once the version is checked.
@@ -246,11 +266,12 @@ mod tests {
 
     #[test]
     fn layout_is_the_documented_abi() {
-        assert_eq!((size_of::<StateSample>(), align_of::<StateSample>()), (80, 8));
+        assert_eq!((size_of::<StateSample>(), align_of::<StateSample>()), (104, 8));
         assert_eq!(offset_of!(StateSample, seq), 8);
         assert_eq!(offset_of!(StateSample, t_pub_ns), 24);
         assert_eq!(offset_of!(StateSample, angle), 32);
         assert_eq!(offset_of!(StateSample, rate), 56);
+        assert_eq!(offset_of!(StateSample, applied_torque), 80);
         assert_eq!((size_of::<AxisDiagnosticsWire>(), align_of::<AxisDiagnosticsWire>()), (120, 8));
         assert_eq!(offset_of!(AxisDiagnosticsWire, projection_hit), 112);
         assert_eq!((size_of::<TorqueSample>(), align_of::<TorqueSample>()), (416, 8));
@@ -271,18 +292,26 @@ mod tests {
         output.axes[1].h = [-15.000000000000002, -1.0];
         output.axes[2].projection_hit = true;
         output.axes[0].disturbance_estimate = 1.0 / 3.0;
-        let state = StateSample::new(7, 7_000_000, 123, &AttitudeState::default(), 0);
+        let state = StateSample::new(7, 7_000_000, 123, &AttitudeState::default(), None, 0);
         let wire = TorqueSample::answer(&state, 456, &output);
         assert_eq!((wire.seq, wire.state_t_pub_ns, wire.t_pub_ns), (7, 123, 456));
         assert_eq!(wire.output().unwrap(), output);
     }
 
     #[test]
+    fn the_applied_torque_travels_with_its_flag() {
+        let s = StateSample::new(2, 0, 0, &AttitudeState::default(), Some([0.1, 0.0, -0.2]), STATE_FLAG_LAST);
+        assert_eq!(s.applied(), Some([0.1, 0.0, -0.2]));
+        assert!(s.is_last());
+        assert_eq!(StateSample::new(0, 0, 0, &AttitudeState::default(), None, 0).applied(), None);
+    }
+
+    #[test]
     fn a_foreign_version_is_refused() {
-        let mut state = StateSample::new(1, 0, 0, &AttitudeState::default(), 0);
+        let mut state = StateSample::new(1, 0, 0, &AttitudeState::default(), None, 0);
         state.version = 2;
         assert_eq!(state.state(), Err(SampleError::VersionMismatch { found: 2 }));
-        let mut torque = TorqueSample::rejection(&StateSample::new(1, 0, 0, &AttitudeState::default(), 0), 0);
+        let mut torque = TorqueSample::rejection(&StateSample::new(1, 0, 0, &AttitudeState::default(), None, 0), 0);
         assert_eq!(torque.status, TORQUE_STATUS_STATE_REJECTED);
         torque.version = 0;
         let err = torque.output().unwrap_err();

@@ -260,6 +260,22 @@ impl AxisController {
         )
     }
 
+    /// Replaces the MRAC input of the last observer update by one differing by `delta_u`
+    /// [rad/s²] over `dt`: the update is linear in u.
+    pub(crate) fn correct_observer(&mut self, g: &Gains, dt: f64, delta_u: f64) {
+        self.z += -dt * g.zeta * delta_u;
+    }
+
+    /// Advances the reference model ψ by one RK4 step of `dt`.
+    pub(crate) fn advance_reference(&mut self, g: &Gains, axis: &AxisConstants, dt: f64) {
+        self.psi = reference_rk4(self.psi, g.a0, g.a1, g.vr * axis.command, dt);
+    }
+
+    /// Sets the reference-model state ψ = [ψ1, ψ2].
+    pub(crate) fn start_reference_at(&mut self, psi: [f64; 2]) {
+        self.psi = psi;
+    }
+
     /// All evolving values are finite and within `limit` in magnitude.
     pub(crate) fn is_bounded_by(&self, limit: f64) -> bool {
         [

@@ -71,6 +71,8 @@ pub enum StepError {
     InvalidPeriod,
     /// An angle or rate of the measured state is NaN or infinite.
     NonFiniteState,
+    /// The state was so extreme that the torque or an internal state would not be finite.
+    NonFiniteOutput,
 }
 
 impl core::fmt::Display for StepError {
@@ -78,6 +80,7 @@ impl core::fmt::Display for StepError {
         f.write_str(match self {
             StepError::InvalidPeriod => "control period is not a finite number > 0",
             StepError::NonFiniteState => "measured state contains NaN or infinity",
+            StepError::NonFiniteOutput => "the step would produce a non-finite torque or state",
         })
     }
 }
@@ -95,6 +98,7 @@ pub struct AttitudeController {
     axes: [AxisController; 3],
     decay_period: f64,
     decay: f64,
+    last_torque: Option<[f64; 3]>,
 }
 
 impl AttitudeController {
@@ -119,6 +123,7 @@ impl AttitudeController {
             axes: [AxisController::new(&design); 3],
             decay_period: f64::NAN,
             decay: f64::NAN,
+            last_torque: None,
         })
     }
 
@@ -135,8 +140,8 @@ impl AttitudeController {
     /// Computes the torque for the measured state `x` and advances the controller by `dt` [s].
     ///
     /// The first call initializes the dynamic-surface filter Λ = c(0) and the observer
-    /// z = −ζ·x2(0) from `x`. An invalid `dt` or a non-finite `x` is refused without changing
-    /// any state.
+    /// z = −ζ·x2(0) from `x`. An invalid `dt`, a non-finite `x`, or a step whose result would
+    /// not be finite is refused without changing any state.
     pub fn step(&mut self, dt: f64, x: &AttitudeState) -> Result<ControlOutput, StepError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(StepError::InvalidPeriod);
@@ -150,21 +155,59 @@ impl AttitudeController {
         }
         let drift = self.model.drift(&x.rate, self.config.omega_r);
         let mut out = ControlOutput::default();
+        // Stepped on a copy: a step whose output or state is not finite is refused whole.
+        let mut axes = self.axes;
         for i in 0..3 {
             let measurement = AxisMeasurement {
                 angle: x.angle[i],
                 rate: x.rate[i],
                 drift: drift[i],
             };
-            (out.torque[i], out.axes[i]) =
-                self.axes[i].step(&self.gains, &self.constants[i], measurement, dt, self.decay);
+            (out.torque[i], out.axes[i]) = axes[i].step(&self.gains, &self.constants[i], measurement, dt, self.decay);
         }
+        if !(out.torque.iter().all(|u| u.is_finite()) && axes.iter().all(|a| a.is_bounded_by(f64::MAX))) {
+            return Err(StepError::NonFiniteOutput);
+        }
+        self.axes = axes;
+        self.last_torque = Some(out.torque);
         Ok(out)
     }
 
-    /// Whether every internal state of every axis is finite and within `limit` in magnitude.
-    pub fn is_bounded_by(&self, limit: f64) -> bool {
-        self.axes.iter().all(|a| a.is_bounded_by(limit))
+    /// Tells the controller which torque the plant actually held over the period of the last
+    /// step (late or rejected answers make it differ from the command), so that the disturbance
+    /// observer integrates the applied input (formulation D7). Equal torques change nothing.
+    pub fn correct_applied_torque(&mut self, applied: &[f64; 3]) {
+        let Some(commanded) = self.last_torque else { return };
+        if !applied.iter().all(|u| u.is_finite()) {
+            return;
+        }
+        for i in 0..3 {
+            let delta_u = self.constants[i].input_gain * (applied[i] - commanded[i]);
+            self.axes[i].correct_observer(&self.gains, self.decay_period, delta_u);
+        }
+        self.last_torque = Some(*applied);
+    }
+
+    /// Advances only the reference model by `periods` steps of `dt` [s]: the reference is a
+    /// function of time, so control samples that were missed must not make it lag, while the
+    /// rest of the state keeps its per-sample discretization.
+    pub fn advance_reference(&mut self, dt: f64, periods: u64) {
+        if !(dt.is_finite() && dt > 0.0) {
+            return;
+        }
+        for (axis, constants) in self.axes.iter_mut().zip(self.constants.iter()) {
+            for _ in 0..periods {
+                axis.advance_reference(&self.gains, constants, dt);
+            }
+        }
+    }
+
+    /// Starts the reference model at the measured state instead of at rest, so that a
+    /// controller joining a running loop commands no jump; call before the first step.
+    pub fn start_at(&mut self, x: &AttitudeState) {
+        for (i, axis) in self.axes.iter_mut().enumerate() {
+            axis.start_reference_at([x.angle[i], x.rate[i]]);
+        }
     }
 }
 

@@ -202,3 +202,70 @@ fn config_parses_from_toml_and_refuses_unknown_keys() {
     let err = toml::from_str::<ControllerConfig>("law = \"pid\"\n").unwrap_err();
     assert!(err.to_string().contains("pbntsmc"), "{err}");
 }
+
+#[test]
+fn an_extreme_state_is_refused_whole() {
+    let mut c = AttitudeController::new(ControllerConfig::default()).unwrap();
+    let reference = c.clone().step(1e-3, &AttitudeState::default()).unwrap();
+    let extreme = AttitudeState {
+        angle: [1e300, 0.0, 0.0],
+        rate: [1e300, -1e300, 1e300],
+    };
+    assert_eq!(c.step(1e-3, &extreme), Err(StepError::NonFiniteOutput));
+    assert_eq!(c.step(1e-3, &AttitudeState::default()).unwrap(), reference);
+}
+
+#[test]
+fn start_at_begins_the_reference_at_the_measured_state() {
+    let x = AttitudeState {
+        angle: [0.3, 0.25, 0.2],
+        rate: [0.0; 3],
+    };
+    let mut joined = AttitudeController::new(ControllerConfig::default()).unwrap();
+    joined.start_at(&x);
+    let out = joined.step(1e-3, &x).unwrap();
+    for axis in out.axes {
+        assert_eq!(axis.lambda1, 0.0);
+    }
+    let mut cold = AttitudeController::new(ControllerConfig::default()).unwrap();
+    assert_eq!(cold.step(1e-3, &x).unwrap().axes[0].lambda1, 0.3);
+}
+
+#[test]
+fn the_observer_integrates_the_torque_actually_applied() {
+    let x0 = AttitudeState::default();
+    let x1 = AttitudeState {
+        angle: [1e-4, 0.0, 0.0],
+        rate: [0.05, 0.04, 0.06],
+    };
+    let mut commanded = AttitudeController::new(ControllerConfig::default()).unwrap();
+    let out = commanded.step(1e-3, &x0).unwrap();
+    // Applying exactly the command changes nothing, bit for bit.
+    let mut echoed = commanded.clone();
+    echoed.correct_applied_torque(&out.torque);
+    assert_eq!(echoed.clone().step(1e-3, &x1), commanded.clone().step(1e-3, &x1));
+    // Holding zero instead: the observer's estimate moves by ζ·dt·v_in·U, and only it.
+    let mut zeroed = commanded.clone();
+    zeroed.correct_applied_torque(&[0.0; 3]);
+    let a = commanded.step(1e-3, &x1).unwrap().axes[0];
+    let b = zeroed.step(1e-3, &x1).unwrap().axes[0];
+    let v6 = attitude_plant::Airframe::default().coefficients().v6;
+    let expected = 70.0 * 1e-3 * v6 * out.torque[0];
+    assert!(((b.disturbance_estimate - a.disturbance_estimate) - expected).abs() < 1e-12);
+    assert_eq!((a.lambda1, a.h1), (b.lambda1, b.h1));
+}
+
+#[test]
+fn advancing_the_reference_matches_stepping_through_the_missed_samples() {
+    let x = AttitudeState::default();
+    let mut stepped = AttitudeController::new(ControllerConfig::default()).unwrap();
+    let mut skipped = stepped.clone();
+    for _ in 0..3 {
+        stepped.step(1e-3, &x).unwrap();
+    }
+    skipped.step(1e-3, &x).unwrap();
+    skipped.advance_reference(1e-3, 2);
+    let a = stepped.step(1e-3, &x).unwrap().axes[1];
+    let b = skipped.step(1e-3, &x).unwrap().axes[1];
+    assert_eq!(a.psi, b.psi);
+}

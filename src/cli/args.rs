@@ -8,7 +8,7 @@ use attitude_bridge::wait::WaitStrategy;
 use attitude_controller::{Adaptation, BarrierForm, Law};
 use attitude_plant::DisturbanceAxes;
 use attitude_rt::config::{Scenario, SimConfig};
-use attitude_rt::processes::{Budgets, LoopOptions, Mode, PlantOptions};
+use attitude_rt::processes::{Budgets, ControllerOptions, LoopOptions, Mode, PlantLoss, PlantOptions};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
@@ -208,6 +208,10 @@ pub struct LoopArgs {
     /// Exit with code 3 when any cycle missed a budget.
     #[arg(long)]
     pub fail_on_miss: bool,
+    /// Periods without the peer's sample after which the waiting side checks whether the
+    /// peer's process is gone.
+    #[arg(long, value_name = "N", default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..))]
+    pub silence_periods: u64,
 }
 
 fn nanos(seconds: f64, option: &str) -> Result<u64, Failure> {
@@ -257,6 +261,7 @@ impl LoopArgs {
                 wake_ns: self.wake_budget_us.map_or(defaults.wake_ns, |us| us * 1000),
             },
             hdr_log,
+            silence_periods: self.silence_periods,
         })
     }
 
@@ -278,6 +283,7 @@ impl LoopArgs {
             ("--hybrid-margin-us", self.hybrid_margin_us.to_string()),
             ("--connect-timeout", self.connect_timeout.to_string()),
             ("--peer-timeout", self.peer_timeout.to_string()),
+            ("--silence-periods", self.silence_periods.to_string()),
         ]
         .into_iter()
         .flat_map(|(k, v)| [k.to_string(), v])
@@ -319,14 +325,19 @@ pub struct PacingArgs {
     /// Real-time mode: what to apply when the torque misses the round-trip budget.
     #[arg(long, value_enum, default_value = "hold")]
     pub on_miss: MissArg,
-    /// Consecutive misses that `hold` tolerates before zero torque, and `abort` before it stops.
+    /// Consecutive misses that `hold` tolerates before zero torque, and `abort` before it
+    /// stops; also when a silent controller is reported as an outage.
     #[arg(long, value_name = "N", default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
     pub miss_limit: u32,
+    /// Largest torque accepted from the controller [N·m]; a larger one is rejected and counts
+    /// as a miss.
+    #[arg(long, value_name = "NM", default_value_t = 5.0)]
+    pub torque_limit: f64,
 }
 
 impl PacingArgs {
-    /// The plant's options; `keep_samples` when a CSV is wanted.
-    pub fn plant_options(&self, keep_samples: bool) -> PlantOptions {
+    /// The plant's options, writing the time series to `csv` if given.
+    pub fn plant_options(&self, csv: Option<PathBuf>) -> PlantOptions {
         PlantOptions {
             mode: self.mode,
             spin_margin_ns: self.spin_margin_us * 1000,
@@ -336,7 +347,8 @@ impl PacingArgs {
                 MissArg::Abort => MissPolicy::Abort,
             },
             miss_limit: self.miss_limit,
-            keep_samples,
+            csv,
+            torque_limit: self.torque_limit,
         }
     }
 
@@ -356,6 +368,7 @@ impl PacingArgs {
             ("--spin-margin-us", self.spin_margin_us.to_string()),
             ("--on-miss", on_miss.to_string()),
             ("--miss-limit", self.miss_limit.to_string()),
+            ("--torque-limit", self.torque_limit.to_string()),
         ]
         .into_iter()
         .flat_map(|(k, v)| [k.to_string(), v])
@@ -407,12 +420,28 @@ pub struct PlantArgs {
     pub quiet: bool,
 }
 
+/// What the controller does when the plant process is gone.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PlantLossArg {
+    /// Exit with an error.
+    Exit,
+    /// Wait for a plant to connect again.
+    Wait,
+}
+
 #[derive(Args)]
 pub struct ControllerArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     #[command(flatten)]
     pub transport: LoopArgs,
+    /// When no state comes for 3 periods and the plant's process is gone: exit, or wait for a
+    /// new plant.
+    #[arg(long, value_enum, default_value = "exit")]
+    pub on_plant_loss: PlantLossArg,
+    /// Reject states published longer ago than this [µs] (real-time use; none by default).
+    #[arg(long, value_name = "US")]
+    pub max_state_age_us: Option<u64>,
     /// Write the report (counts, latency, misses) as JSON to this file.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
@@ -422,4 +451,17 @@ pub struct ControllerArgs {
     /// Print nothing on success.
     #[arg(long)]
     pub quiet: bool,
+}
+
+impl ControllerArgs {
+    /// The controller's own options.
+    pub fn controller_options(&self) -> ControllerOptions {
+        ControllerOptions {
+            max_state_age_ns: self.max_state_age_us.map(|us| us * 1000),
+            on_plant_loss: match self.on_plant_loss {
+                PlantLossArg::Exit => PlantLoss::Exit,
+                PlantLossArg::Wait => PlantLoss::Wait,
+            },
+        }
+    }
 }

@@ -4,7 +4,6 @@ use super::args::{ControllerArgs, PlantArgs, RunArgs, SimArgs, WaitArg};
 use super::Failure;
 use attitude_bridge::transport::{Role, DEFAULT_PREFIX};
 use attitude_rt::closed_loop::{simulate, CsvWriter};
-use attitude_rt::metrics::Sample;
 use attitude_rt::processes::{run_controller, run_plant, Mode, Verdict};
 use attitude_rt::table::{format_controller, format_plant, format_report, format_verdict};
 use serde::Serialize;
@@ -26,15 +25,6 @@ fn write_json(path: Option<&PathBuf>, value: &impl Serialize) -> Result<(), Fail
         .and_then(|_| writeln!(w))
         .and_then(|_| w.flush())
         .map_err(|e| Failure::Run(format!("writing {}: {e}", path.display())))
-}
-
-fn write_csv(path: &Path, samples: &[Sample]) -> Result<(), Failure> {
-    let failed = |e: io::Error| Failure::Run(format!("writing {}: {e}", path.display()));
-    let mut csv = CsvWriter::new(create(path)?).map_err(failed)?;
-    for sample in samples {
-        csv.write(sample).map_err(failed)?;
-    }
-    csv.finish().map(drop).map_err(failed)
 }
 
 /// `sim`: the closed loop in this process.
@@ -64,11 +54,8 @@ pub fn plant(args: &PlantArgs) -> Result<(), Failure> {
     let options = args
         .transport
         .loop_options(&config, DEFAULT_PREFIX, Role::Plant, busy, args.hdr_log.clone())?;
-    let (report, samples) = run_plant(&config, &options, &args.pacing.plant_options(args.csv.is_some()))
+    let report = run_plant(&config, &options, &args.pacing.plant_options(args.csv.clone()))
         .map_err(|e| Failure::Run(format!("plant: {e}")))?;
-    if let Some(path) = &args.csv {
-        write_csv(path, &samples)?;
-    }
     write_json(args.json.as_ref(), &report)?;
     if !args.quiet {
         print!("{}{}", format_report(&report.run), format_plant(&report));
@@ -87,7 +74,7 @@ pub fn controller(args: &ControllerArgs) -> Result<(), Failure> {
     let options = args
         .transport
         .loop_options(&config, DEFAULT_PREFIX, Role::Controller, busy, args.hdr_log.clone())?;
-    let report = run_controller(&config, &options).map_err(|e| Failure::Run(format!("controller: {e}")))?;
+    let report = run_controller(&config, &options, &args.controller_options()).map_err(|e| Failure::Run(format!("controller: {e}")))?;
     write_json(args.json.as_ref(), &report)?;
     if !args.quiet {
         print!("{}", format_controller(&report));
@@ -161,7 +148,8 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         }
         cmd
     };
-    let controller = child("controller", &controller_json)
+    let mut controller_cmd = child("controller", &controller_json);
+    let controller = controller_cmd
         .spawn()
         .map_err(|e| Failure::Run(format!("cannot start the controller process: {e}")))?;
     let mut plant_cmd = child("plant", &plant_json);

@@ -1,0 +1,235 @@
+//! Faults with real processes: a peer killed with SIGKILL and restarted without cleanup, a
+//! second process in a taken role, SIGTERM, and a loaded machine.
+
+mod common;
+
+use common::{command, one_pair_at_a_time, read_json, stderr, unique_prefix, Scratch};
+use iceoryx2::prelude::*;
+use std::process::{Child, Stdio};
+use std::time::Duration;
+
+fn spawn(args: &[&str]) -> Child {
+    command(args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap()
+}
+
+fn terminate(child: &Child) {
+    let status = std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+}
+
+/// Column `name` of a CSV written by the plant, with the time column.
+fn column(path: &std::path::Path, name: &str) -> Vec<(f64, f64)> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let index = lines.next().unwrap().split(',').position(|h| h == name).unwrap();
+    lines
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            (v[0], v[index])
+        })
+        .collect()
+}
+
+fn service_exists(name: &str) -> bool {
+    let name: ServiceName = name.try_into().unwrap();
+    ipc::Service::does_exist(&name, &Config::default(), MessagingPattern::PublishSubscribe).unwrap()
+}
+
+#[test]
+fn a_killed_controller_is_detected_handled_and_replaced_without_cleanup() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("kill_controller");
+    let prefix = unique_prefix("kill-controller");
+    // 250 Hz with a 2 ms budget (and ε = 0.5, which the slower rate needs, formulation §7):
+    // this machine's millisecond stalls then rarely pass for an outage.
+    let scenario = ["--scenario", "nominal", "--rate", "250", "--epsilon", "0.5", "--budget-us", "2000"];
+    let mut controller_args = vec!["controller", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--quiet"];
+    controller_args.extend(scenario);
+    let mut plant_args = vec![
+        "plant", "--mode", "realtime", "--rt", "off", "--prefix", &prefix, "--duration", "6",
+    ];
+    plant_args.extend(scenario);
+    let json = scratch.arg("plant.json");
+    let csv = scratch.arg("plant.csv");
+    plant_args.extend(["--json", &json, "--csv", &csv, "--quiet"]);
+    let plant = spawn(&plant_args);
+    let mut first = spawn(&controller_args);
+    std::thread::sleep(Duration::from_millis(1500));
+    first.kill().unwrap();
+    first.wait().unwrap();
+    // Long enough for the plant to find the controller dead before the new one appears.
+    std::thread::sleep(Duration::from_millis(300));
+    let second = spawn(&controller_args);
+    let plant_out = plant.wait_with_output().unwrap();
+    assert!(plant_out.status.success(), "{}", stderr(&plant_out));
+    let second_out = second.wait_with_output().unwrap();
+    assert!(second_out.status.success(), "{}", stderr(&second_out));
+
+    let report = read_json(&scratch.file("plant.json"));
+    let t = &report["transport"];
+    let n = |key: &str| t[key].as_u64().unwrap();
+    assert_eq!(n("published"), 1501);
+    let rejected: u64 = t["rejected"].as_object().unwrap().values().map(|v| v.as_u64().unwrap()).sum();
+    assert_eq!(n("answered") + n("late") + rejected, n("published"), "every cycle accounted for");
+    let outages = t["outages"].as_array().unwrap();
+    let death = outages.iter().find(|o| o["peer_dead"] == true).expect("the kill was detected as a dead controller");
+    let from = death["from_t"].as_f64().unwrap();
+    let detected = death["detected_t"].as_f64().unwrap();
+    // Detected at the third missed period: two periods after the first.
+    assert!(detected - from <= 0.008 + 1e-9, "detected {} s after the first miss", detected - from);
+    assert!(death["cycles"].as_u64().unwrap() >= 3);
+    let resumed = death["resumed_t"].as_f64().expect("the restarted controller resumed control");
+    assert!(n("zeroed") > 0, "the safe policy zeroed the torque");
+
+    // Later stalls of this machine that the plant reported as (alive) outages disturb control
+    // too; the samples they touch, and half a second after, do not speak for the restart.
+    let stalls: Vec<(f64, f64)> = outages
+        .iter()
+        .filter(|o| o["peer_dead"] == false)
+        .map(|o| (o["from_t"].as_f64().unwrap(), o["resumed_t"].as_f64().unwrap_or(f64::INFINITY) + 0.5))
+        .collect();
+    let lambda1 = column(&scratch.file("plant.csv"), "roll_lambda1");
+    let before_kill = lambda1.iter().filter(|(t, _)| *t < from).map(|(_, l)| l.abs()).fold(0.0, f64::max);
+    let window: Vec<f64> = lambda1
+        .iter()
+        .filter(|(t, _)| *t >= resumed + 1.0 && !stalls.iter().any(|(a, b)| (a..=b).contains(&t)))
+        .map(|(_, l)| l.abs())
+        .collect();
+    assert!(window.len() >= 50, "only {} undisturbed samples after the restart", window.len());
+    let settled = window.into_iter().fold(0.0, f64::max);
+    assert!(settled < before_kill, "tracking error {settled} a second after resuming, {before_kill} before the kill");
+    assert!(!service_exists(&format!("{prefix}/state")), "services left behind");
+}
+
+#[test]
+fn a_killed_plant_makes_the_controller_exit_or_wait_for_a_new_one() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("kill_plant");
+    let prefix = unique_prefix("kill-plant");
+    let plant_args = |duration: &'static str| {
+        vec!["plant", "--mode", "realtime", "--rt", "off", "--prefix", &prefix, "--duration", duration, "--quiet", "--wait", "hybrid"]
+    };
+
+    let exiting = spawn(&["controller", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--on-plant-loss", "exit"]);
+    let mut plant = spawn(&plant_args("10"));
+    std::thread::sleep(Duration::from_millis(800));
+    plant.kill().unwrap();
+    plant.wait().unwrap();
+    let out = exiting.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let message = stderr(&out);
+    assert!(message.contains("the plant is gone"), "{message}");
+
+    // No cleanup step: a waiting controller, a plant killed, a new plant from seq 0.
+    let waiting = spawn(&[
+        "controller", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--on-plant-loss", "wait",
+        "--json", &scratch.arg("controller.json"), "--quiet",
+    ]);
+    let mut plant = spawn(&plant_args("10"));
+    std::thread::sleep(Duration::from_millis(800));
+    plant.kill().unwrap();
+    plant.wait().unwrap();
+    let replacement = command(&plant_args("1")).output().unwrap();
+    assert!(replacement.status.success(), "{}", stderr(&replacement));
+    let out = waiting.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report = read_json(&scratch.file("controller.json"));
+    assert!(report["plant_losses"].as_u64().unwrap() >= 1);
+    assert_eq!(report["restarts"], 1);
+}
+
+#[test]
+fn a_second_process_in_a_taken_role_is_refused() {
+    let _pair = one_pair_at_a_time();
+    let prefix = unique_prefix("taken");
+    for role in ["controller", "plant"] {
+        let mut first = spawn(&[role, "--prefix", &prefix, "--rt", "off", "--connect-timeout", "5", "--wait", "event"]);
+        std::thread::sleep(Duration::from_millis(500));
+        let second = command(&[role, "--prefix", &prefix, "--rt", "off", "--connect-timeout", "1"]).output().unwrap();
+        first.kill().unwrap();
+        first.wait().unwrap();
+        assert_eq!(second.status.code(), Some(1), "{role}");
+        let message = stderr(&second);
+        assert!(message.contains(&format!("a {role} is already running on prefix '{prefix}'")), "{message}");
+    }
+}
+
+#[test]
+fn sigterm_stops_both_processes_cleanly_with_their_outputs_written() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("sigterm");
+    let prefix = unique_prefix("sigterm");
+    let controller = spawn(&[
+        "controller", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--json", &scratch.arg("controller.json"), "--quiet",
+    ]);
+    let plant = spawn(&[
+        "plant", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--duration", "100000",
+        "--json", &scratch.arg("plant.json"), "--csv", &scratch.arg("plant.csv"), "--hdr-log", &scratch.arg("plant.hlog"), "--quiet",
+    ]);
+    std::thread::sleep(Duration::from_millis(700));
+    terminate(&plant);
+    let plant_out = plant.wait_with_output().unwrap();
+    assert!(plant_out.status.success(), "{}", stderr(&plant_out));
+    let controller_out = controller.wait_with_output().unwrap();
+    assert!(controller_out.status.success(), "{}", stderr(&controller_out));
+
+    let report = read_json(&scratch.file("plant.json"));
+    assert_eq!(report["transport"]["stopped_by_signal"], true);
+    let samples = report["samples"].as_u64().unwrap();
+    assert!(samples > 10);
+    let rows = std::fs::read_to_string(scratch.file("plant.csv")).unwrap().lines().count() as u64;
+    assert_eq!(rows, samples + 1, "CSV has every logged sample");
+    assert!(std::fs::metadata(scratch.file("plant.hlog")).unwrap().len() > 0);
+    assert!(read_json(&scratch.file("controller.json"))["received"].as_u64().unwrap() >= samples);
+    for service in ["state", "torque"] {
+        assert!(!service_exists(&format!("{prefix}/{service}")), "{service} left behind");
+    }
+
+    // SIGTERM to the controller: it writes its report; the plant then stops on its own SIGTERM.
+    let controller = spawn(&["controller", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--json", &scratch.arg("c2.json"), "--quiet"]);
+    let plant = spawn(&["plant", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--duration", "100000", "--json", &scratch.arg("p2.json"), "--quiet"]);
+    std::thread::sleep(Duration::from_millis(700));
+    terminate(&controller);
+    let controller_out = controller.wait_with_output().unwrap();
+    assert!(controller_out.status.success(), "{}", stderr(&controller_out));
+    assert_eq!(read_json(&scratch.file("c2.json"))["stopped_by_signal"], true);
+    std::thread::sleep(Duration::from_millis(100));
+    terminate(&plant);
+    let plant_out = plant.wait_with_output().unwrap();
+    assert!(plant_out.status.success(), "{}", stderr(&plant_out));
+    assert_eq!(read_json(&scratch.file("p2.json"))["transport"]["stopped_by_signal"], true);
+    assert!(!service_exists(&format!("{prefix}/state")));
+}
+
+#[test]
+fn a_loaded_machine_completes_the_run_and_counts_every_miss() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("loaded");
+    let mut load = std::process::Command::new("sh").args(["-c", "while :; do :; done"]).spawn().unwrap();
+    let out = command(&[
+        "run", "--mode", "realtime", "--duration", "2", "--wait", "hybrid", "--rt", "off", "--prefix", &unique_prefix("loaded"),
+        "--json", &scratch.arg("plant.json"), "--controller-json", &scratch.arg("controller.json"),
+    ])
+    .output()
+    .unwrap();
+    load.kill().unwrap();
+    load.wait().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report = read_json(&scratch.file("plant.json"));
+    let t = &report["transport"];
+    let n = |key: &str| t[key].as_u64().unwrap();
+    let rejected: u64 = t["rejected"].as_object().unwrap().values().map(|v| v.as_u64().unwrap()).sum();
+    assert_eq!(n("published"), 2001);
+    assert_eq!(n("answered") + n("late") + rejected, n("published"));
+    assert_eq!(n("answered") + rejected + n("late_answers_discarded"), n("received"));
+    // Every late torque is a classified miss.
+    let torque_late = report["misses"]["kinds"].as_array().unwrap().iter().find(|k| k[0] == "torque_late").unwrap()[1]["count"]
+        .as_u64()
+        .unwrap();
+    assert!(torque_late >= n("late"));
+    let report_text = String::from_utf8(out.stdout).unwrap();
+    assert!(report_text.contains("plant misses") && report_text.contains("controller misses"));
+}
