@@ -1,0 +1,89 @@
+/*
+ * attitude_rt.h: the attitude-rt wire format, version 1, for C and C++ peers.
+ *
+ * Layout-compatible with the Rust types in bridge/src/wire.rs (a test compiles this header and
+ * compares every size and offset). Documented field by field in docs/wire-format.md.
+ * Transport: iceoryx2 0.10.0, service type ipc, publish-subscribe with the settings below and an
+ * event service of the same name for wake-ups.
+ */
+#ifndef ATTITUDE_RT_H
+#define ATTITUDE_RT_H
+
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Wire layout version carried in every sample's `version` field. */
+#define ATTITUDE_RT_WIRE_VERSION 1u
+
+/* iceoryx2 type names: a peer must register its payload under exactly these names. */
+#define ATTITUDE_RT_STATE_TYPE_NAME "attitude_rt::StateSample.v1"
+#define ATTITUDE_RT_TORQUE_TYPE_NAME "attitude_rt::TorqueSample.v1"
+
+/* Service names are "<prefix>/state" and "<prefix>/torque"; the default prefix: */
+#define ATTITUDE_RT_DEFAULT_PREFIX "attitude-rt"
+#define ATTITUDE_RT_STATE_SERVICE_SUFFIX "/state"
+#define ATTITUDE_RT_TORQUE_SERVICE_SUFFIX "/torque"
+
+/* Publish-subscribe settings every opener must use. */
+#define ATTITUDE_RT_MAX_PUBLISHERS 1u
+#define ATTITUDE_RT_MAX_SUBSCRIBERS 8u
+#define ATTITUDE_RT_SUBSCRIBER_BUFFER 4u
+#define ATTITUDE_RT_HISTORY_SIZE 0u
+#define ATTITUDE_RT_SAFE_OVERFLOW 1
+
+/* StateSample.flags bits. */
+#define ATTITUDE_RT_STATE_FLAG_LAST 1u    /* the run's last sample: answer it, then stop */
+#define ATTITUDE_RT_STATE_FLAG_APPLIED 2u /* applied_torque is valid */
+
+/* TorqueSample.status values. */
+#define ATTITUDE_RT_TORQUE_STATUS_OK 0u
+#define ATTITUDE_RT_TORQUE_STATUS_STATE_REJECTED 1u
+
+/* Measured attitude, plant -> controller, once per control period. 104 bytes, align 8. */
+typedef struct attitude_rt_state_sample {
+    uint32_t version;          /* ATTITUDE_RT_WIRE_VERSION */
+    uint32_t flags;            /* ATTITUDE_RT_STATE_FLAG_* */
+    uint64_t seq;              /* sample index k, +1 per period */
+    uint64_t t_sim_ns;         /* simulation (rig) time k*dt [ns] */
+    uint64_t t_pub_ns;         /* CLOCK_MONOTONIC at publish [ns] */
+    double angle[3];           /* roll, pitch, yaw [rad] */
+    double rate[3];            /* roll, pitch, yaw rates [rad/s] */
+    double applied_torque[3];  /* torque held over the period that ended here [N m] */
+} attitude_rt_state_sample;
+
+/* What one controller axis computed for the answered state. 120 bytes, align 8. */
+typedef struct attitude_rt_axis_diagnostics {
+    double lambda1;              /* tracking error x1 - psi1 [rad] */
+    double lambda2;              /* second backstepping error [rad/s] */
+    double psi[2];               /* reference model psi1 [rad], psi2 [rad/s] */
+    double sliding;              /* sliding variable Y */
+    double robust_input;         /* robust input u_bar [rad/s^2] */
+    double mrac_input;           /* MRAC input u [rad/s^2] */
+    double disturbance_estimate; /* observer estimate d_hat [rad/s^2] */
+    double h[2];                 /* adaptive gains H1, H2 */
+    double h1;                   /* adaptive gain h1 */
+    double h2;                   /* adaptive gain h2 */
+    double xi_hat[2];            /* uncertainty estimate Xi1, Xi2 */
+    uint32_t projection_hit;     /* 1 if this update clamped h1 or h2 */
+    uint32_t reserved;           /* 0 */
+} attitude_rt_axis_diagnostics;
+
+/* Torque command, controller -> plant, answering one state sample. 416 bytes, align 8. */
+typedef struct attitude_rt_torque_sample {
+    uint32_t version;                            /* ATTITUDE_RT_WIRE_VERSION */
+    uint32_t status;                             /* ATTITUDE_RT_TORQUE_STATUS_* */
+    uint64_t seq;                                /* echo of the state's seq */
+    uint64_t state_t_pub_ns;                     /* echo of the state's t_pub_ns [ns] */
+    uint64_t t_pub_ns;                           /* CLOCK_MONOTONIC at publish [ns] */
+    double torque[3];                            /* roll, pitch, yaw torque to hold [N m] */
+    attitude_rt_axis_diagnostics diagnostics[3]; /* roll, pitch, yaw */
+} attitude_rt_torque_sample;
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* ATTITUDE_RT_H */

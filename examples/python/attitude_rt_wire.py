@@ -1,0 +1,100 @@
+"""The attitude-rt wire format (version 1) as ctypes structures, and the service settings.
+
+Layout-compatible with bridge/src/wire.rs and bridge/include/attitude_rt.h; documented in
+docs/wire-format.md. Needs the `iceoryx2` package at exactly the Rust crate's version, 0.10.0.
+"""
+
+import ctypes
+import time
+
+import iceoryx2 as iox2
+
+WIRE_VERSION = 1
+STATE_FLAG_LAST = 1
+STATE_FLAG_APPLIED = 2
+TORQUE_STATUS_OK = 0
+DEFAULT_PREFIX = "attitude-rt"
+
+
+class StateSample(ctypes.Structure):
+    """Measured attitude, plant -> controller (104 bytes)."""
+
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("flags", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("t_sim_ns", ctypes.c_uint64),
+        ("t_pub_ns", ctypes.c_uint64),
+        ("angle", ctypes.c_double * 3),
+        ("rate", ctypes.c_double * 3),
+        ("applied_torque", ctypes.c_double * 3),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name shared with the Rust and C definitions."""
+        return "attitude_rt::StateSample.v1"
+
+
+class AxisDiagnostics(ctypes.Structure):
+    """What one controller axis computed (120 bytes); zeros from a foreign controller."""
+
+    _fields_ = [
+        ("lambda1", ctypes.c_double),
+        ("lambda2", ctypes.c_double),
+        ("psi", ctypes.c_double * 2),
+        ("sliding", ctypes.c_double),
+        ("robust_input", ctypes.c_double),
+        ("mrac_input", ctypes.c_double),
+        ("disturbance_estimate", ctypes.c_double),
+        ("h", ctypes.c_double * 2),
+        ("h1", ctypes.c_double),
+        ("h2", ctypes.c_double),
+        ("xi_hat", ctypes.c_double * 2),
+        ("projection_hit", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
+    ]
+
+
+class TorqueSample(ctypes.Structure):
+    """Torque command, controller -> plant (416 bytes)."""
+
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("status", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("state_t_pub_ns", ctypes.c_uint64),
+        ("t_pub_ns", ctypes.c_uint64),
+        ("torque", ctypes.c_double * 3),
+        ("diagnostics", AxisDiagnostics * 3),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name shared with the Rust and C definitions."""
+        return "attitude_rt::TorqueSample.v1"
+
+
+def monotonic_ns() -> int:
+    """CLOCK_MONOTONIC [ns], the clock of every t_pub_ns."""
+    return time.clock_gettime_ns(time.CLOCK_MONOTONIC)
+
+
+def open_service(node, name: str, payload):
+    """Opens (or creates) one of the loop's publish-subscribe services with its fixed settings."""
+    return (
+        node.service_builder(iox2.ServiceName.new(name))
+        .publish_subscribe(payload)
+        .max_publishers(1)
+        .max_subscribers(8)
+        .subscriber_max_buffer_size(4)
+        .history_size(0)
+        .enable_safe_overflow(True)
+        .open_or_create()
+    )
+
+
+def create_node():
+    """An ipc node with iceoryx2's built-in defaults, as the Rust processes use."""
+    iox2.set_log_level_from_env_or(iox2.LogLevel.Error)
+    return iox2.NodeBuilder.new().config(iox2.config.default()).create(iox2.ServiceType.Ipc)

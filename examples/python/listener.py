@@ -1,0 +1,69 @@
+"""Listens to a running attitude-rt loop and prints live statistics once a second.
+
+    python3 listener.py [--prefix P] [--duration S]
+
+Subscribes to <prefix>/state and <prefix>/torque as an observer (the loop allows up to seven);
+it never publishes.
+"""
+
+import argparse
+import ctypes
+import sys
+import time
+
+from attitude_rt_wire import DEFAULT_PREFIX, StateSample, TorqueSample, create_node, monotonic_ns, open_service
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--prefix", default=DEFAULT_PREFIX)
+    parser.add_argument("--duration", type=float, default=float("inf"), help="stop after this long [s]")
+    args = parser.parse_args()
+
+    node = create_node()
+    states = open_service(node, f"{args.prefix}/state", StateSample).subscriber_builder().create()
+    torques = open_service(node, f"{args.prefix}/torque", TorqueSample).subscriber_builder().create()
+
+    start = time.monotonic()
+    window_start = start
+    counts = {"state": 0, "torque": 0}
+    last_state = None
+    last_torque = None
+    worst_one_way_us = 0.0
+    print(f"listening on {args.prefix}/state and {args.prefix}/torque")
+    while time.monotonic() - start < args.duration:
+        got = False
+        for name, subscriber in (("state", states), ("torque", torques)):
+            sample = subscriber.receive()
+            if sample is None:
+                continue
+            got = True
+            payload = sample.payload().contents
+            worst_one_way_us = max(worst_one_way_us, (monotonic_ns() - payload.t_pub_ns) / 1e3)
+            counts[name] += 1
+            if name == "state":
+                last_state = (payload.seq, payload.t_sim_ns / 1e9, tuple(payload.angle))
+            else:
+                last_torque = (payload.seq, tuple(payload.torque))
+            del sample
+        now = time.monotonic()
+        if now - window_start >= 1.0:
+            rate = counts["state"] / (now - window_start)
+            line = f"t+{now - start:5.1f} s  states {counts['state']:6d} ({rate:7.0f}/s)  torques {counts['torque']:6d}"
+            if last_state:
+                seq, t_sim, angle = last_state
+                line += f"  seq {seq}  t_sim {t_sim:.3f} s  angle [{angle[0]:+.4f} {angle[1]:+.4f} {angle[2]:+.4f}] rad"
+            if last_torque:
+                line += f"  U [{last_torque[1][0]:+.4f} {last_torque[1][1]:+.4f} {last_torque[1][2]:+.4f}] N m"
+            line += f"  worst age seen {worst_one_way_us:.0f} µs"
+            print(line, flush=True)
+            counts = {"state": 0, "torque": 0}
+            worst_one_way_us = 0.0
+            window_start = now
+        if not got:
+            time.sleep(0.0002)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

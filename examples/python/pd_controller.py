@@ -1,0 +1,70 @@
+"""An external controller for the attitude-rt plant: a PD law on every state sample.
+
+    python3 pd_controller.py [--prefix P] [--kp 25] [--kd 4] [--setpoint 0.3 0.25 0.2]
+
+Start it next to `attitude-rt plant --prefix P`; it answers each state with a torque that
+echoes the state's seq and publish time, and stops after the plant's last sample.
+"""
+
+import argparse
+import ctypes
+import sys
+
+from attitude_rt_wire import (
+    DEFAULT_PREFIX,
+    STATE_FLAG_LAST,
+    TORQUE_STATUS_OK,
+    WIRE_VERSION,
+    StateSample,
+    TorqueSample,
+    create_node,
+    monotonic_ns,
+    open_service,
+)
+
+# Torque-to-acceleration gains l/I of the nominal airframe (paper Table 1) [1/(kg m)].
+INPUT_GAIN = (0.225 / 4.856e-3, 0.225 / 4.856e-3, 0.225 / 8.801e-3)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--prefix", default=DEFAULT_PREFIX)
+    parser.add_argument("--kp", type=float, default=25.0, help="stiffness [1/s^2] of the closed loop")
+    parser.add_argument("--kd", type=float, default=4.0, help="damping [1/s] of the closed loop")
+    parser.add_argument("--setpoint", type=float, nargs=3, default=(0.3, 0.25, 0.2), help="roll pitch yaw [rad]")
+    parser.add_argument("--timeout", type=float, default=10.0, help="give up after this long without a state [s]")
+    args = parser.parse_args()
+
+    node = create_node()
+    states = open_service(node, f"{args.prefix}/state", StateSample).subscriber_builder().create()
+    torques = open_service(node, f"{args.prefix}/torque", TorqueSample).publisher_builder().create()
+
+    answered = 0
+    last_heard = monotonic_ns()
+    while monotonic_ns() - last_heard < args.timeout * 1e9:
+        sample = states.receive()
+        if sample is None:
+            continue
+        state = sample.payload().contents
+        last_heard = monotonic_ns()
+        if state.version != WIRE_VERSION:
+            print(f"refusing a state of wire version {state.version}", file=sys.stderr)
+            return 1
+        answer = TorqueSample(version=WIRE_VERSION, status=TORQUE_STATUS_OK, seq=state.seq, state_t_pub_ns=state.t_pub_ns)
+        for i in range(3):
+            acceleration = args.kp * (args.setpoint[i] - state.angle[i]) - args.kd * state.rate[i]
+            answer.torque[i] = acceleration / INPUT_GAIN[i]
+        answer.t_pub_ns = monotonic_ns()
+        torques.send_copy(answer)
+        answered += 1
+        last = state.flags & STATE_FLAG_LAST
+        del sample
+        if last:
+            print(f"pd_controller: answered {answered} states")
+            return 0
+    print(f"pd_controller: no state for {args.timeout} s after {answered} answers", file=sys.stderr)
+    return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,101 @@
+//! The C header declares the same layout as the Rust wire types: a C program compiled against
+//! it prints every size, alignment and offset, which must equal Rust's.
+
+mod common;
+
+use attitude_bridge::wire::{
+    AxisDiagnosticsWire, StateSample, TorqueSample, STATE_FLAG_APPLIED, STATE_FLAG_LAST, STATE_TYPE_NAME,
+    TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED, TORQUE_TYPE_NAME, WIRE_VERSION,
+};
+use common::Scratch;
+use core::mem::{align_of, offset_of, size_of};
+
+const PROGRAM: &str = r#"
+#include <stdio.h>
+#include <stddef.h>
+#include "attitude_rt.h"
+#define S(t) printf(#t " size %zu align %zu\n", sizeof(t), _Alignof(t))
+#define O(t, f) printf(#t "." #f " %zu\n", offsetof(t, f))
+int main(void) {
+    S(attitude_rt_state_sample); S(attitude_rt_axis_diagnostics); S(attitude_rt_torque_sample);
+    O(attitude_rt_state_sample, version); O(attitude_rt_state_sample, flags); O(attitude_rt_state_sample, seq);
+    O(attitude_rt_state_sample, t_sim_ns); O(attitude_rt_state_sample, t_pub_ns); O(attitude_rt_state_sample, angle);
+    O(attitude_rt_state_sample, rate); O(attitude_rt_state_sample, applied_torque);
+    O(attitude_rt_axis_diagnostics, lambda1); O(attitude_rt_axis_diagnostics, lambda2); O(attitude_rt_axis_diagnostics, psi);
+    O(attitude_rt_axis_diagnostics, sliding); O(attitude_rt_axis_diagnostics, robust_input);
+    O(attitude_rt_axis_diagnostics, mrac_input); O(attitude_rt_axis_diagnostics, disturbance_estimate);
+    O(attitude_rt_axis_diagnostics, h); O(attitude_rt_axis_diagnostics, h1); O(attitude_rt_axis_diagnostics, h2);
+    O(attitude_rt_axis_diagnostics, xi_hat); O(attitude_rt_axis_diagnostics, projection_hit);
+    O(attitude_rt_axis_diagnostics, reserved);
+    O(attitude_rt_torque_sample, version); O(attitude_rt_torque_sample, status); O(attitude_rt_torque_sample, seq);
+    O(attitude_rt_torque_sample, state_t_pub_ns); O(attitude_rt_torque_sample, t_pub_ns);
+    O(attitude_rt_torque_sample, torque); O(attitude_rt_torque_sample, diagnostics);
+    printf("version %u\nstate_type %s\ntorque_type %s\nflag_last %u\nflag_applied %u\nstatus_ok %u\nstatus_rejected %u\n",
+        ATTITUDE_RT_WIRE_VERSION, ATTITUDE_RT_STATE_TYPE_NAME, ATTITUDE_RT_TORQUE_TYPE_NAME,
+        ATTITUDE_RT_STATE_FLAG_LAST, ATTITUDE_RT_STATE_FLAG_APPLIED,
+        ATTITUDE_RT_TORQUE_STATUS_OK, ATTITUDE_RT_TORQUE_STATUS_STATE_REJECTED);
+    return 0;
+}
+"#;
+
+fn rust_layout() -> String {
+    macro_rules! s {
+        ($c:literal, $t:ty) => {
+            format!("{} size {} align {}\n", $c, size_of::<$t>(), align_of::<$t>())
+        };
+    }
+    macro_rules! o {
+        ($c:literal, $t:ty, $($f:ident),+) => {
+            [$(format!("{}.{} {}\n", $c, stringify!($f), offset_of!($t, $f))),+].concat()
+        };
+    }
+    [
+        s!("attitude_rt_state_sample", StateSample),
+        s!("attitude_rt_axis_diagnostics", AxisDiagnosticsWire),
+        s!("attitude_rt_torque_sample", TorqueSample),
+        o!("attitude_rt_state_sample", StateSample, version, flags, seq, t_sim_ns, t_pub_ns, angle, rate, applied_torque),
+        o!(
+            "attitude_rt_axis_diagnostics",
+            AxisDiagnosticsWire,
+            lambda1,
+            lambda2,
+            psi,
+            sliding,
+            robust_input,
+            mrac_input,
+            disturbance_estimate,
+            h,
+            h1,
+            h2,
+            xi_hat,
+            projection_hit,
+            reserved
+        ),
+        o!("attitude_rt_torque_sample", TorqueSample, version, status, seq, state_t_pub_ns, t_pub_ns, torque, diagnostics),
+        format!(
+            "version {WIRE_VERSION}\nstate_type {STATE_TYPE_NAME}\ntorque_type {TORQUE_TYPE_NAME}\nflag_last {STATE_FLAG_LAST}\n\
+             flag_applied {STATE_FLAG_APPLIED}\nstatus_ok {TORQUE_STATUS_OK}\nstatus_rejected {TORQUE_STATUS_STATE_REJECTED}\n"
+        ),
+    ]
+    .concat()
+}
+
+#[test]
+fn the_c_header_matches_the_rust_wire_layout() {
+    let scratch = Scratch::new("c_layout");
+    let source = scratch.file("layout.c");
+    let binary = scratch.file("layout");
+    std::fs::write(&source, PROGRAM).unwrap();
+    let include = concat!(env!("CARGO_MANIFEST_DIR"), "/bridge/include");
+    let compiler = std::env::var("CC").unwrap_or_else(|_| "cc".to_string());
+    let built = std::process::Command::new(&compiler)
+        .args(["-std=c11", "-Wall", "-Werror", "-I", include, "-o"])
+        .arg(&binary)
+        .arg(&source)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run the C compiler {compiler}: {e}"));
+    assert!(built.status.success(), "{}", String::from_utf8_lossy(&built.stderr));
+    let out = std::process::Command::new(&binary).output().unwrap();
+    assert!(out.status.success());
+    assert_eq!(String::from_utf8(out.stdout).unwrap(), rust_layout());
+}
