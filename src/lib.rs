@@ -6,8 +6,10 @@
 //! metrics, and accepts one [`attitude_controller::ControlOutput`] per sample, wherever the
 //! controller runs.
 
+pub mod bench;
 pub mod closed_loop;
 pub mod config;
+pub mod figures;
 pub mod metrics;
 pub mod processes;
 pub mod table;

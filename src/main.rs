@@ -4,7 +4,7 @@ mod cli;
 
 use attitude_bridge::transport::quiet_iceoryx2_logs;
 use clap::{Parser, Subcommand};
-use cli::args::{ControllerArgs, PlantArgs, RunArgs, SimArgs};
+use cli::args::{BenchArgs, BenchEchoArgs, ControllerArgs, PlantArgs, ReportArgs, RunArgs, SimArgs};
 use cli::{commands, Failure};
 use std::process::ExitCode;
 
@@ -30,6 +30,15 @@ enum Command {
     /// The controller process: answers every state sample with one control step.
     #[command(allow_negative_numbers = true)]
     Controller(ControllerArgs),
+    /// Measure the state/torque round trip over iceoryx2, UDP and Unix sockets, and the lockstep
+    /// throughput; print a Markdown table.
+    Bench(BenchArgs),
+    /// Run the paper's scenarios and write Table 3, the paper's figures and a real-time run's
+    /// latency into a directory.
+    Report(ReportArgs),
+    /// The echoing process of `bench` (started by it).
+    #[command(hide = true)]
+    BenchEcho(BenchEchoArgs),
 }
 
 fn main() -> ExitCode {
@@ -41,6 +50,9 @@ fn main() -> ExitCode {
         Command::Run(args) => commands::run(args),
         Command::Plant(args) => commands::plant(args),
         Command::Controller(args) => commands::controller(args),
+        Command::Bench(args) => cli::bench::bench(args),
+        Command::Report(args) => cli::report::report(args),
+        Command::BenchEcho(args) => cli::bench::echo(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -116,9 +116,16 @@ fn last_os_error() -> String {
     std::io::Error::last_os_error().to_string()
 }
 
+/// CPUs online on this machine, whatever this thread's affinity mask.
+fn online_cpus() -> usize {
+    // SAFETY: sysconf has no preconditions.
+    let n = unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) };
+    usize::try_from(n).unwrap_or(0)
+}
+
 fn pin(cpu: usize) -> Result<(), String> {
-    if !available_cpus().contains(&cpu) {
-        return Err(format!("cpu {cpu} is not in this thread's affinity mask {:?}", available_cpus()));
+    if cpu >= online_cpus() {
+        return Err(format!("cpu {cpu} does not exist: {} CPUs online", online_cpus()));
     }
     if core_affinity::set_for_current(core_affinity::CoreId { id: cpu }) {
         Ok(())
@@ -195,7 +202,7 @@ mod tests {
         });
         assert_eq!(report.settings.len(), 1);
         assert!(!report.settings[0].in_force);
-        assert!(report.settings[0].error.contains("affinity mask"), "{:?}", report.settings[0]);
+        assert!(report.settings[0].error.contains("does not exist"), "{:?}", report.settings[0]);
         let warning = report.warning().unwrap();
         assert!(warning.contains("pin to cpu 100000"), "{warning}");
         assert!(report.summary().contains("NOT in force"));

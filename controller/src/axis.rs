@@ -25,7 +25,6 @@ pub(crate) struct Gains {
     theta: f64,
     j2: f64,
     j4: f64,
-    j7: f64,
     j10: f64,
     j11: f64,
     j8: f64,
@@ -61,7 +60,6 @@ impl Gains {
             theta: c.theta,
             j2: c.j2,
             j4: 1.0 / c.j3,
-            j7: c.j5 / c.j6,
             j10: c.j5 / (c.j3 * c.j6),
             j11: (c.j5 - c.j6) / c.j6,
             j8: c.j8,
@@ -120,11 +118,6 @@ pub(crate) struct AxisController {
     xi_hat: [f64; 2],
 }
 
-/// sig^a(z) = |z|^a·sign(z).
-fn sig(z: f64, a: f64) -> f64 {
-    z.abs().powf(a) * sign(z)
-}
-
 /// sign with sign(0) = 0.
 fn sign(z: f64) -> f64 {
     if z > 0.0 {
@@ -179,17 +172,20 @@ impl AxisController {
         let lambda2 = e2 - self.filtered;
 
         // Step 3: sliding surface Y, its λ2' factor β and the rest F of Y'.
+        // One power serves both terms: j11 = j7 − 1, so sig^j7(λ2) = λ2·|λ2|^j11.
+        let terminal = || {
+            let p = lambda2.abs().powf(g.j11);
+            (lambda2 * p, 1.0 + g.j10 * p)
+        };
         let (y, beta, f) = match g.law {
-            Law::Pbntsmc => (
-                g.j2 * lambda1 + g.j2 * self.integral + lambda2 + g.j4 * sig(lambda2, g.j7),
-                1.0 + g.j10 * lambda2.abs().powf(g.j11),
-                g.j2 * (e2 + lambda1),
-            ),
-            Law::Bntsmc => (
-                g.j2 * lambda1 + lambda2 + g.j4 * sig(lambda2, g.j7),
-                1.0 + g.j10 * lambda2.abs().powf(g.j11),
-                g.j2 * e2,
-            ),
+            Law::Pbntsmc => {
+                let (sig_j7, beta) = terminal();
+                (g.j2 * lambda1 + g.j2 * self.integral + lambda2 + g.j4 * sig_j7, beta, g.j2 * (e2 + lambda1))
+            }
+            Law::Bntsmc => {
+                let (sig_j7, beta) = terminal();
+                (g.j2 * lambda1 + lambda2 + g.j4 * sig_j7, beta, g.j2 * e2)
+            }
             Law::Bsmc => (g.j2 * lambda1 + g.kb * lambda2, g.kb, g.j2 * e2),
         };
 
@@ -315,10 +311,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn sig_and_sign_follow_the_notation() {
+    fn sign_and_the_terminal_power_follow_the_notation() {
         assert_eq!(sign(0.0), 0.0);
-        assert_eq!(sig(0.0, 1.4), 0.0);
-        assert!((sig(-2.0, 1.4) + 2f64.powf(1.4)).abs() < 1e-15);
+        // sig^1.4(z) = |z|^1.4·sign(z) = z·|z|^0.4, the form the step uses.
+        for z in [-2.0f64, -1e-7, 0.0, 3e-4, 0.7] {
+            let sig = z.abs().powf(1.4) * sign(z);
+            assert!((z * z.abs().powf(0.4) - sig).abs() <= 1e-14 * sig.abs(), "{z}");
+        }
     }
 
     #[test]

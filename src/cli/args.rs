@@ -465,3 +465,70 @@ impl ControllerArgs {
         }
     }
 }
+
+/// Where the two benchmark processes run.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PlacementArg {
+    /// Each process pinned to its own CPU.
+    Pinned,
+    /// Left to the scheduler.
+    Unpinned,
+    /// Both, unpinned first.
+    Both,
+}
+
+#[derive(Args)]
+pub struct BenchArgs {
+    /// Timed round trips per transport and placement.
+    #[arg(long, value_name = "N", default_value_t = 100_000)]
+    pub round_trips: u64,
+    /// Untimed round trips before the timed ones.
+    #[arg(long, value_name = "N", default_value_t = 1000)]
+    pub warm_up: u64,
+    /// Transports to measure, comma-separated [default: all: iceoryx2-poll, iceoryx2-event,
+    /// iceoryx2-hybrid, udp-poll, udp-blocking, unix-poll, unix-blocking].
+    #[arg(long, value_delimiter = ',')]
+    pub transports: Vec<String>,
+    /// Pinned, unpinned or both.
+    #[arg(long, value_enum, default_value = "both")]
+    pub placement: PlacementArg,
+    /// Simulated seconds of the lockstep throughput comparison (0 skips it).
+    #[arg(long, value_name = "S", default_value_t = 20.0)]
+    pub lockstep_duration: f64,
+    /// Write the results as JSON to this file.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Write the Markdown table to this file too.
+    #[arg(long, value_name = "FILE")]
+    pub markdown: Option<PathBuf>,
+}
+
+/// The echoing side of `bench`, started by it.
+#[derive(Args)]
+pub struct BenchEchoArgs {
+    /// Transport name.
+    #[arg(long)]
+    pub transport: String,
+    /// iceoryx2 prefix or socket directory.
+    #[arg(long)]
+    pub endpoint: String,
+    /// Round trips to answer.
+    #[arg(long)]
+    pub round_trips: u64,
+    /// Pin to this CPU.
+    #[arg(long)]
+    pub cpu: Option<usize>,
+}
+
+#[derive(Args)]
+pub struct ReportArgs {
+    /// Directory for table3.md, the figures and the real-time results.
+    #[arg(long, value_name = "DIR", default_value = "report")]
+    pub out: PathBuf,
+    /// Simulated seconds of each scenario.
+    #[arg(long, value_name = "S", default_value_t = 10.0)]
+    pub duration: f64,
+    /// Seconds of the real-time two-process run (0 skips it).
+    #[arg(long, value_name = "S", default_value_t = 10.0)]
+    pub rt_duration: f64,
+}

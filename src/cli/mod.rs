@@ -2,7 +2,9 @@
 //! libraries.
 
 pub mod args;
+pub mod bench;
 pub mod commands;
+pub mod report;
 
 /// A failure to report: a user error (exit code 2), a run that failed (1), or a run that missed
 /// its budget under `--fail-on-miss` (3).

@@ -1,0 +1,174 @@
+//! PNG figures in the style of the paper's Figs. 3–8, and the latency distribution of a
+//! real-time run, drawn with plotters.
+
+use crate::metrics::Sample;
+use attitude_bridge::latency::LatencySummary;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// One curve: a label, a colour and its points.
+pub struct Curve<'a> {
+    /// Legend text.
+    pub label: &'a str,
+    /// Line colour.
+    pub color: RGBColor,
+    /// (x, y) points.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// A horizontal line drawn across a panel (barriers, limits, set-points).
+pub struct Level<'a> {
+    /// Legend text.
+    pub label: &'a str,
+    /// The y value.
+    pub y: f64,
+    /// Line colour.
+    pub color: RGBColor,
+}
+
+/// One panel of a figure.
+pub struct Panel<'a> {
+    /// Title above the panel.
+    pub title: String,
+    /// y-axis label with unit.
+    pub y_label: &'a str,
+    /// The curves.
+    pub curves: Vec<Curve<'a>>,
+    /// Horizontal reference lines.
+    pub levels: Vec<Level<'a>>,
+}
+
+/// The colours of the three controllers, in `Law::ALL` order.
+pub const LAW_COLORS: [RGBColor; 3] = [RGBColor(0, 90, 181), RGBColor(220, 50, 32), RGBColor(40, 160, 40)];
+/// The colour of barrier and limit lines (the paper's purple).
+pub const BARRIER_COLOR: RGBColor = RGBColor(128, 0, 128);
+
+fn range(panel: &Panel) -> (f64, f64, f64, f64) {
+    let xs = panel.curves.iter().flat_map(|c| c.points.iter().map(|p| p.0));
+    let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+    let ys = panel
+        .curves
+        .iter()
+        .flat_map(|c| c.points.iter().map(|p| p.1))
+        .chain(panel.levels.iter().map(|l| l.y))
+        .filter(|y| y.is_finite());
+    let (y0, y1) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
+    let pad = ((y1 - y0) * 0.08).max(1e-12);
+    (x0, x1.max(x0 + 1e-9), y0 - pad, y1 + pad)
+}
+
+/// Draws panels stacked vertically, sharing the x axis label, into a PNG.
+pub fn draw(path: &Path, x_label: &str, panels: &[Panel]) -> Result<(), String> {
+    let height = 380 * panels.len() as u32;
+    let root = BitMapBackend::new(path, (1100, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let areas = root.split_evenly((panels.len(), 1));
+    for (area, panel) in areas.iter().zip(panels) {
+        let (x0, x1, y0, y1) = range(panel);
+        let mut chart = ChartBuilder::on(area)
+            .caption(&panel.title, ("sans-serif", 22))
+            .margin(12)
+            .x_label_area_size(42)
+            .y_label_area_size(90)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(panel.y_label)
+            .label_style(("sans-serif", 15))
+            .y_label_formatter(&|v| if y1.abs().max(y0.abs()) >= 0.01 { format!("{v:.3}") } else { format!("{v:.1e}") })
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for level in &panel.levels {
+            let color = level.color;
+            chart
+                .draw_series(LineSeries::new([(x0, level.y), (x1, level.y)], color.stroke_width(2)))
+                .map_err(|e| e.to_string())?
+                .label(level.label)
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
+        }
+        for curve in &panel.curves {
+            let color = curve.color;
+            chart
+                .draw_series(LineSeries::new(curve.points.iter().copied(), color.stroke_width(2)))
+                .map_err(|e| e.to_string())?
+                .label(curve.label)
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+/// A curve of one per-sample quantity of a run.
+pub fn curve<'a>(label: &'a str, color: RGBColor, samples: &[Sample], value: impl Fn(&Sample) -> f64) -> Curve<'a> {
+    // Every sample up to 4000 points, then thinned evenly: enough for a 1100-pixel-wide plot.
+    let step = (samples.len() / 4000).max(1);
+    Curve {
+        label,
+        color,
+        points: samples.iter().step_by(step).map(|s| (s.t, value(s))).collect(),
+    }
+}
+
+/// The percentile distribution of latency histograms: latency against 1/(1 − percentile) on a
+/// log axis, the usual HdrHistogram plot, from the summaries' percentiles.
+pub fn draw_latency(path: &Path, title: &str, summaries: &[LatencySummary]) -> Result<(), String> {
+    let root = BitMapBackend::new(path, (1100, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let points = |s: &LatencySummary| {
+        [
+            (2.0, s.p50_ns),
+            (10.0, s.p90_ns),
+            (100.0, s.p99_ns),
+            (1000.0, s.p99_9_ns),
+            (10000.0, s.p99_99_ns),
+            (100000.0, s.max_ns),
+        ]
+        .map(|(x, ns)| (x, (ns as f64 / 1000.0).max(0.01)))
+    };
+    let y_max = summaries.iter().flat_map(|s| points(s).map(|p| p.1)).fold(1.0, f64::max) * 2.0;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(48)
+        .y_label_area_size(80)
+        .build_cartesian_2d((1.0..200000.0f64).log_scale(), (0.01..y_max).log_scale())
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("percentile (50, 90, 99, 99.9, 99.99, max) as 1/(1 − p)")
+        .y_desc("latency [µs]")
+        .label_style(("sans-serif", 15))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let palette = [LAW_COLORS[0], LAW_COLORS[1], LAW_COLORS[2], BARRIER_COLOR, RGBColor(230, 140, 0), BLACK];
+    for (summary, color) in summaries.iter().zip(palette.iter().cycle()) {
+        let color = *color;
+        chart
+            .draw_series(LineSeries::new(points(summary), color.stroke_width(2)))
+            .map_err(|e| e.to_string())?
+            .label(format!("{} ({} samples)", summary.name, summary.count))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
+        chart
+            .draw_series(points(summary).map(|p| Circle::new(p, 4, color.filled())))
+            .map_err(|e| e.to_string())?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}

@@ -1,0 +1,54 @@
+//! `attitude-rt report` writes every file, and its table carries the numbers `sim` reports.
+
+mod common;
+
+use common::{attitude_rt, one_pair_at_a_time, read_json, stderr, Scratch};
+
+#[test]
+fn report_writes_every_file_and_its_table_matches_sim() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("report");
+    let out = scratch.file("report");
+    let run = attitude_rt(&["report", "--out", out.to_str().unwrap(), "--duration", "1", "--rt-duration", "0.5"]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    for file in [
+        "table3.md",
+        "fig3_roll_tracking.png",
+        "fig4_pitch_tracking.png",
+        "fig5_yaw_tracking.png",
+        "fig6_disturbance_estimate.png",
+        "fig7_roll_input.png",
+        "fig8_adaptive_gains.png",
+        "realtime_latency.png",
+        "realtime_misses.md",
+    ] {
+        let bytes = std::fs::read(out.join(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
+        if file.ends_with(".png") {
+            assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{file} is not a PNG");
+            assert!(bytes.len() > 10_000, "{file} looks empty");
+        }
+    }
+    let table = std::fs::read_to_string(out.join("table3.md")).unwrap();
+    assert!(table.contains("The paper's Table 3") && table.contains("Reading:"));
+    for (law, scenario) in [("pbntsmc", "chirp_b"), ("bsmc", "nominal")] {
+        let sim = attitude_rt(&[
+            "sim", "--controller", law, "--scenario", scenario, "--duration", "1", "--json", &scratch.arg("sim.json"),
+        ]);
+        assert!(sim.status.success());
+        let axes = read_json(&scratch.file("sim.json"))["axes"].clone();
+        let row: Vec<&str> = table
+            .lines()
+            .find(|l| l.starts_with(&format!("| {law} | {scenario} |")))
+            .unwrap_or_else(|| panic!("no row for {law} {scenario}"))
+            .split('|')
+            .map(str::trim)
+            .collect();
+        let f = |v: &serde_json::Value| format!("{:.4e}", v.as_f64().unwrap());
+        assert_eq!(row[3], f(&axes["roll"]["rmse_lambda1"]), "{law} {scenario} roll RMSE");
+        assert_eq!(row[4], f(&axes["pitch"]["rmse_lambda1"]));
+        assert_eq!(row[5], f(&axes["yaw"]["rmse_lambda1"]));
+        assert_eq!(row[6], f(&axes["roll"]["effort"]));
+        assert_eq!(row[7], f(&axes["roll"]["tv"]));
+        assert_eq!(row[11], f(&axes["roll"]["do_rmse"]));
+    }
+}
