@@ -7,7 +7,7 @@ use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::transport::{ControllerEndpoint, WakeUps};
 use attitude_bridge::wire::TorqueSample;
 use attitude_controller::{AttitudeController, ControllerConfig};
-use common::{attitude_rt, command, one_pair_at_a_time, read_json, stderr, unique_prefix, Scratch};
+use common::{attitude_rt, command, csv_column, miss_count, one_pair_at_a_time, read_json, stderr, unique_prefix, Scratch};
 use hdrhistogram::serialization::interval_log::{IntervalLogIterator, LogEntry};
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
@@ -58,10 +58,7 @@ fn plant_against_withholding(policy: &str, scratch: &Scratch) -> std::process::O
 
 /// The roll torque column of the plant's CSV, one value per sample.
 fn roll_torque(scratch: &Scratch) -> Vec<f64> {
-    let text = std::fs::read_to_string(scratch.file("plant.csv")).unwrap();
-    let mut lines = text.lines();
-    let column = lines.next().unwrap().split(',').position(|h| h == "roll_U").unwrap();
-    lines.map(|l| l.split(',').nth(column).unwrap().parse().unwrap()).collect()
+    csv_column(&scratch.file("plant.csv"), "roll_U").into_iter().map(|(_, u)| u).collect()
 }
 
 #[test]
@@ -80,15 +77,7 @@ fn hold_holds_the_last_torque_up_to_the_limit_then_applies_zero() {
     let t = &report["transport"];
     assert_eq!((t["late"].as_u64(), t["held"].as_u64(), t["zeroed"].as_u64()), (Some(5), Some(3), Some(2)));
     assert_eq!(t["worst_consecutive_late"], 5);
-    let torque_late = report["misses"]["kinds"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|k| k[0] == "torque_late")
-        .unwrap()[1]["count"]
-        .as_u64()
-        .unwrap();
-    assert_eq!(torque_late, 5);
+    assert_eq!(miss_count(&report, "torque_late"), 5);
     assert_eq!(report["verdict"]["pass"], false);
 }
 
@@ -131,14 +120,7 @@ fn a_missed_compute_budget_fails_the_verdict_and_the_exit_code() {
     assert!(last.contains("compute_overrun 201"), "{last}");
     let controller = read_json(&scratch.file("controller.json"));
     assert_eq!(controller["verdict"]["pass"], false);
-    let overruns = controller["misses"]["kinds"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|k| k[0] == "compute_overrun")
-        .unwrap()[1]["count"]
-        .as_u64();
-    assert_eq!(overruns, Some(201));
+    assert_eq!(miss_count(&controller, "compute_overrun"), 201);
     assert!(controller["verdict"]["misses"].as_u64().unwrap() >= 201);
 
     let out = attitude_rt(&["run", "--duration", "0.2", "--rt", "off", "--prefix", &unique_prefix("verdict-ok"), "--fail-on-miss", "--compute-budget-us", "1000000", "--budget-us", "10000000"]);

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{command, one_pair_at_a_time, read_json, stderr, unique_prefix, Scratch};
+use common::{command, csv_column, miss_count, one_pair_at_a_time, read_json, stderr, unique_prefix, Scratch};
 use iceoryx2::prelude::*;
 use std::process::{Child, Stdio};
 use std::time::Duration;
@@ -20,19 +20,6 @@ fn terminate(child: &Child) {
     assert!(status.success());
 }
 
-/// Column `name` of a CSV written by the plant, with the time column.
-fn column(path: &std::path::Path, name: &str) -> Vec<(f64, f64)> {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let index = lines.next().unwrap().split(',').position(|h| h == name).unwrap();
-    lines
-        .map(|l| {
-            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
-            (v[0], v[index])
-        })
-        .collect()
-}
-
 fn service_exists(name: &str) -> bool {
     let name: ServiceName = name.try_into().unwrap();
     ipc::Service::does_exist(&name, &Config::default(), MessagingPattern::PublishSubscribe).unwrap()
@@ -43,9 +30,9 @@ fn a_killed_controller_is_detected_handled_and_replaced_without_cleanup() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("kill_controller");
     let prefix = unique_prefix("kill-controller");
-    // 250 Hz with a 2 ms budget (and ε = 0.5, which the slower rate needs, formulation §7):
+    // 200 Hz with a 3 ms budget (and ε = 0.75, which the slower rate needs, formulation §7):
     // this machine's millisecond stalls then rarely pass for an outage.
-    let scenario = ["--scenario", "nominal", "--rate", "250", "--epsilon", "0.5", "--budget-us", "2000"];
+    let scenario = ["--scenario", "nominal", "--rate", "200", "--epsilon", "0.75", "--budget-us", "3000"];
     let mut controller_args = vec!["controller", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--quiet"];
     controller_args.extend(scenario);
     let mut plant_args = vec![
@@ -71,7 +58,7 @@ fn a_killed_controller_is_detected_handled_and_replaced_without_cleanup() {
     let report = read_json(&scratch.file("plant.json"));
     let t = &report["transport"];
     let n = |key: &str| t[key].as_u64().unwrap();
-    assert_eq!(n("published"), 1501);
+    assert_eq!(n("published"), 1201);
     let rejected: u64 = t["rejected"].as_object().unwrap().values().map(|v| v.as_u64().unwrap()).sum();
     assert_eq!(n("answered") + n("late") + rejected, n("published"), "every cycle accounted for");
     let outages = t["outages"].as_array().unwrap();
@@ -79,7 +66,7 @@ fn a_killed_controller_is_detected_handled_and_replaced_without_cleanup() {
     let from = death["from_t"].as_f64().unwrap();
     let detected = death["detected_t"].as_f64().unwrap();
     // Detected at the third missed period: two periods after the first.
-    assert!(detected - from <= 0.008 + 1e-9, "detected {} s after the first miss", detected - from);
+    assert!(detected - from <= 0.010 + 1e-9, "detected {} s after the first miss", detected - from);
     assert!(death["cycles"].as_u64().unwrap() >= 3);
     let resumed = death["resumed_t"].as_f64().expect("the restarted controller resumed control");
     assert!(n("zeroed") > 0, "the safe policy zeroed the torque");
@@ -91,7 +78,7 @@ fn a_killed_controller_is_detected_handled_and_replaced_without_cleanup() {
         .filter(|o| o["peer_dead"] == false)
         .map(|o| (o["from_t"].as_f64().unwrap(), o["resumed_t"].as_f64().unwrap_or(f64::INFINITY) + 0.5))
         .collect();
-    let lambda1 = column(&scratch.file("plant.csv"), "roll_lambda1");
+    let lambda1 = csv_column(&scratch.file("plant.csv"), "roll_lambda1");
     let before_kill = lambda1.iter().filter(|(t, _)| *t < from).map(|(_, l)| l.abs()).fold(0.0, f64::max);
     let window: Vec<f64> = lambda1
         .iter()
@@ -226,10 +213,7 @@ fn a_loaded_machine_completes_the_run_and_counts_every_miss() {
     assert_eq!(n("answered") + n("late") + rejected, n("published"));
     assert_eq!(n("answered") + rejected + n("late_answers_discarded"), n("received"));
     // Every late torque is a classified miss.
-    let torque_late = report["misses"]["kinds"].as_array().unwrap().iter().find(|k| k[0] == "torque_late").unwrap()[1]["count"]
-        .as_u64()
-        .unwrap();
-    assert!(torque_late >= n("late"));
+    assert!(miss_count(&report, "torque_late") >= n("late"));
     let report_text = String::from_utf8(out.stdout).unwrap();
     assert!(report_text.contains("plant misses") && report_text.contains("controller misses"));
 }

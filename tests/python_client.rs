@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{command, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch};
+use common::{command, csv_column, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch};
 use std::path::PathBuf;
 use std::process::Stdio;
 use std::sync::OnceLock;
@@ -70,17 +70,14 @@ fn a_python_pd_controller_closes_the_loop_with_the_plant_in_lockstep() {
     let report = read_json(&scratch.file("plant.json"));
     assert_eq!(report["transport"]["answered"], 5001);
     assert_eq!(report["diverged"], false);
-    let text = std::fs::read_to_string(scratch.file("plant.csv")).unwrap();
-    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
-    let rows: Vec<Vec<f64>> = text.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
     for (axis, setpoint) in [("roll", 0.3), ("pitch", 0.25), ("yaw", 0.2)] {
-        let col = header.iter().position(|h| *h == format!("{axis}_x1")).unwrap();
-        let error = |row: &Vec<f64>| (row[col] - setpoint as f64).abs();
-        let final_error = error(rows.last().unwrap());
+        let angle = csv_column(&scratch.file("plant.csv"), &format!("{axis}_x1"));
+        let error = |&(_, x): &(f64, f64)| (x - setpoint).abs();
+        let final_error = error(angle.last().unwrap());
         // From rest (error = set-point) towards the set-point; the PD law keeps the small
         // offset that the plant's uncertainty spring Ξ1 = −2 leaves (2/27 of the set-point).
         assert!(final_error < 0.1 * setpoint, "{axis}: final error {final_error}");
-        let late_max = rows[rows.len() * 3 / 4..].iter().map(error).fold(0.0, f64::max);
+        let late_max = angle[angle.len() * 3 / 4..].iter().map(error).fold(0.0, f64::max);
         assert!(late_max < 0.15 * setpoint, "{axis}: error {late_max} in the last quarter");
     }
 }

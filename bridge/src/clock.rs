@@ -76,11 +76,6 @@ impl PeriodicClock {
         }
     }
 
-    /// The period [ns].
-    pub fn period_ns(&self) -> u64 {
-        self.period_ns
-    }
-
     /// Deadlines skipped so far.
     pub fn skipped_total(&self) -> u64 {
         self.skipped_total

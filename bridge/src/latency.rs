@@ -53,16 +53,6 @@ impl LatencyHistogram {
         self.histogram.saturating_record(ns.max(1));
     }
 
-    /// What this histogram measures.
-    pub fn name(&self) -> &'static str {
-        self.name
-    }
-
-    /// Number of values recorded.
-    pub fn count(&self) -> u64 {
-        self.histogram.len()
-    }
-
     /// The percentile summary.
     pub fn summary(&self) -> LatencySummary {
         let h = &self.histogram;

@@ -146,7 +146,6 @@ impl Payload for TorqueSample {}
 
 /// One side of the loop: publishes `Out` with a wake-up, receives `In`.
 pub struct Endpoint<S: Service, Out: Payload, In: Payload> {
-    role: Role,
     out_service: publish_subscribe::PortFactory<S, Out, ()>,
     in_service: publish_subscribe::PortFactory<S, In, ()>,
     publisher: Publisher<S, Out, ()>,
@@ -259,7 +258,6 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
             WakeUps::Ignore => None,
         };
         Ok(Endpoint {
-            role,
             out_service,
             in_service,
             publisher,
@@ -270,11 +268,6 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
             listener,
             _node: node,
         })
-    }
-
-    /// The role this endpoint serves.
-    pub fn role(&self) -> Role {
-        self.role
     }
 
     /// Whether the peer's ports are connected: it subscribes to what we publish and publishes

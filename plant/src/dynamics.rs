@@ -119,11 +119,6 @@ impl Plant {
         })
     }
 
-    /// The configuration the plant was built from.
-    pub fn config(&self) -> &PlantConfig {
-        &self.config
-    }
-
     /// The current state X.
     pub fn state(&self) -> AttitudeState {
         self.state

@@ -18,15 +18,6 @@ pub enum Axis {
 pub const AXES: [Axis; 3] = [Axis::Roll, Axis::Pitch, Axis::Yaw];
 
 impl Axis {
-    /// Index of the axis in `[roll, pitch, yaw]` arrays.
-    pub const fn index(self) -> usize {
-        match self {
-            Axis::Roll => 0,
-            Axis::Pitch => 1,
-            Axis::Yaw => 2,
-        }
-    }
-
     /// Lower-case name of the axis (`roll`, `pitch`, `yaw`).
     pub const fn name(self) -> &'static str {
         match self {

@@ -76,3 +76,28 @@ pub fn one_pair_at_a_time() -> MutexGuard<'static, ()> {
 pub fn read_json(path: &std::path::Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
+
+/// Column `name` of a CSV written by `sim` or the plant, with the time column: (t, value).
+pub fn csv_column(path: &std::path::Path, name: &str) -> Vec<(f64, f64)> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let index = lines.next().unwrap().split(',').position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"));
+    lines
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            (v[0], v[index])
+        })
+        .collect()
+}
+
+/// The count of one miss class (`torque_late`, …) in a process report.
+pub fn miss_count(report: &serde_json::Value, kind: &str) -> u64 {
+    report["misses"]["kinds"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|k| k[0] == kind)
+        .unwrap_or_else(|| panic!("no miss class {kind}"))[1]["count"]
+        .as_u64()
+        .unwrap()
+}
