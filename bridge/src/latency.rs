@@ -143,7 +143,7 @@ mod tests {
         let mut h = LatencyHistogram::new("wake_up_error");
         h.record(0);
         h.record(u64::MAX);
-        assert_eq!(h.count(), 2);
+        assert_eq!(h.summary().count, 2);
         assert!(h.summary().max_ns >= HIGHEST_NS / 2);
     }
 
