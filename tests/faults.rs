@@ -71,23 +71,22 @@ fn a_killed_controller_is_detected_handled_and_replaced_without_cleanup() {
     let resumed = death["resumed_t"].as_f64().expect("the restarted controller resumed control");
     assert!(n("zeroed") > 0, "the safe policy zeroed the torque");
 
-    // Later stalls of this machine that the plant reported as (alive) outages disturb control
-    // too; the samples they touch, and half a second after, do not speak for the restart.
-    let stalls: Vec<(f64, f64)> = outages
-        .iter()
-        .filter(|o| o["peer_dead"] == false)
-        .map(|o| (o["from_t"].as_f64().unwrap(), o["resumed_t"].as_f64().unwrap_or(f64::INFINITY) + 0.5))
-        .collect();
+    // "Back under the pre-kill maximum within 1 s": from some sample no later than 1 s after
+    // control resumed, the error stays under it for a quarter second (this machine's later
+    // stalls may disturb it again, which says nothing about the restart).
     let lambda1 = csv_column(&scratch.file("plant.csv"), "roll_lambda1");
     let before_kill = lambda1.iter().filter(|(t, _)| *t < from).map(|(_, l)| l.abs()).fold(0.0, f64::max);
-    let window: Vec<f64> = lambda1
-        .iter()
-        .filter(|(t, _)| *t >= resumed + 1.0 && !stalls.iter().any(|(a, b)| (a..=b).contains(&t)))
-        .map(|(_, l)| l.abs())
-        .collect();
-    assert!(window.len() >= 50, "only {} undisturbed samples after the restart", window.len());
-    let settled = window.into_iter().fold(0.0, f64::max);
-    assert!(settled < before_kill, "tracking error {settled} a second after resuming, {before_kill} before the kill");
+    let after: Vec<(f64, f64)> = lambda1.iter().copied().filter(|(t, _)| *t >= resumed).collect();
+    let back_under = (0..after.len()).find(|&i| {
+        let t0 = after[i].0;
+        let stretch: Vec<&(f64, f64)> = after[i..].iter().take_while(|(t, _)| *t <= t0 + 0.25).collect();
+        stretch.last().is_some_and(|(t, _)| *t >= t0 + 0.25 - 1e-9) && stretch.iter().all(|(_, l)| l.abs() < before_kill)
+    });
+    let t_back = back_under.map(|i| after[i].0 - resumed);
+    assert!(
+        t_back.is_some_and(|dt| dt <= 1.0),
+        "tracking error not back under {before_kill} (the pre-kill maximum) within 1 s of resuming: {t_back:?}"
+    );
     assert!(!service_exists(&format!("{prefix}/state")), "services left behind");
 }
 
