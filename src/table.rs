@@ -101,7 +101,9 @@ pub fn format_plant(report: &PlantReport) -> String {
         r.bad_timestamp,
         r.controller_refused
     );
-    for o in &t.outages {
+    /// Outages listed one by one; the rest are summed up.
+    const LISTED: usize = 5;
+    for o in t.outages.iter().take(LISTED) {
         let _ = writeln!(
             s,
             "controller outage: no torque from t = {:.3} s, detected at t = {:.3} s ({}), {} cycles without control, {}",
@@ -110,6 +112,16 @@ pub fn format_plant(report: &PlantReport) -> String {
             if o.peer_dead { "its process is dead" } else { "alive but silent" },
             o.cycles,
             o.resumed_t.map_or("never resumed".to_string(), |t| format!("resumed at t = {t:.3} s"))
+        );
+    }
+    if t.outages.len() > LISTED {
+        let rest = &t.outages[LISTED..];
+        let _ = writeln!(
+            s,
+            "controller outages: {} more ({} with a dead controller), {} cycles without control in all (the JSON lists each)",
+            rest.len(),
+            rest.iter().filter(|o| o.peer_dead).count(),
+            rest.iter().map(|o| o.cycles).sum::<u64>()
         );
     }
     if t.stopped_by_signal {
