@@ -616,7 +616,7 @@ impl<'a> PlantLoop<'a> {
                         self.counts.late_answers_discarded += 1;
                         continue;
                     }
-                    torque.output()?;
+                    torque.check_version()?;
                     let rtt = now - state.t_pub_ns;
                     self.round_trip.record(rtt);
                     self.torque_one_way.record(now.saturating_sub(torque.t_pub_ns));
@@ -997,7 +997,7 @@ impl<'a> ControllerLoop<'a> {
         // Anchored on the plant's publish clock, not on our own (late) arrival, so that wake-up
         // errors do not accumulate.
         self.expected_ns = state.t_pub_ns + self.period;
-        state.state()?;
+        state.check_version()?;
         if let Some(last) = self.last_seq {
             if state.seq == 0 && last > 0 {
                 // A new plant started over: so does the controller.

@@ -160,6 +160,11 @@ impl StateSample {
         }
     }
 
+    /// Refuses a sample of another wire version.
+    pub fn check_version(&self) -> Result<(), SampleError> {
+        check_version(self.version)
+    }
+
     /// The torque held over the period that ended at this sample, if the plant reported it.
     pub fn applied(&self) -> Option<[f64; 3]> {
         (self.flags & STATE_FLAG_APPLIED != 0).then_some(self.applied_torque)
@@ -243,6 +248,11 @@ impl TorqueSample {
             status: TORQUE_STATUS_STATE_REJECTED,
             ..TorqueSample::answer(state, t_pub_ns, &ControlOutput::default())
         }
+    }
+
+    /// Refuses a sample of another wire version.
+    pub fn check_version(&self) -> Result<(), SampleError> {
+        check_version(self.version)
     }
 
     /// The controller output it carries, once the version is checked.
