@@ -421,8 +421,8 @@ enum SampleLog {
     Discard,
     /// Lockstep: straight to the file.
     Stream(CsvWriter<io::BufWriter<std::fs::File>>),
-    /// Real time: into memory reserved up front, no I/O in the loop.
-    Keep(Vec<Sample>),
+    /// Real time: into memory reserved up front, no I/O in the loop; written to the path after.
+    Keep(Vec<Sample>, PathBuf),
 }
 
 impl SampleLog {
@@ -437,7 +437,7 @@ impl SampleLog {
                 field: "duration",
                 requirement: "times rate_hz must stay below 2e6 samples for a real-time run with --csv (kept in memory)",
             })),
-            Mode::Realtime => Ok(SampleLog::Keep(Vec::with_capacity(samples as usize))),
+            Mode::Realtime => Ok(SampleLog::Keep(Vec::with_capacity(samples as usize), path.clone())),
         }
     }
 
@@ -445,24 +445,24 @@ impl SampleLog {
         match self {
             SampleLog::Discard => Ok(()),
             SampleLog::Stream(csv) => csv.write(sample),
-            SampleLog::Keep(samples) => {
+            SampleLog::Keep(samples, _) => {
                 samples.push(*sample);
                 Ok(())
             }
         }
     }
 
-    fn finish(self, path: Option<&std::path::Path>) -> io::Result<()> {
-        match (self, path) {
-            (SampleLog::Stream(csv), _) => csv.finish().map(drop),
-            (SampleLog::Keep(samples), Some(path)) => {
+    fn finish(self) -> io::Result<()> {
+        match self {
+            SampleLog::Discard => Ok(()),
+            SampleLog::Stream(csv) => csv.finish().map(drop),
+            SampleLog::Keep(samples, path) => {
                 let mut csv = CsvWriter::new(io::BufWriter::new(std::fs::File::create(path)?))?;
                 for sample in &samples {
                     csv.write(sample)?;
                 }
                 csv.finish().map(drop)
             }
-            _ => Ok(()),
         }
     }
 }
@@ -826,7 +826,7 @@ impl<'a> PlantLoop<'a> {
             misses: self.monitor.report(),
             verdict,
         };
-        self.log.finish(self.plant_options.csv.as_deref()).map_err(ProcessError::Io)?;
+        self.log.finish().map_err(ProcessError::Io)?;
         Ok(report)
     }
 }
