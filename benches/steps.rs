@@ -1,22 +1,23 @@
 //! ns per step: the 3-axis control step of each controller, the plant's period (10 RK4
 //! sub-steps), and one whole closed-loop step with its metrics, all in one process.
 
-use attitude_controller::{AttitudeController, ControllerConfig, Law};
-use attitude_plant::{AttitudeState, Disturbance, Plant, PlantConfig};
-use attitude_rt::closed_loop::PlantSide;
+use attitude_controller::{AttitudeController, ControlInput, ControllerConfig, Law};
+use attitude_plant::{Disturbance, Plant, PlantConfig};
+use attitude_rt::closed_loop::{Answer, ControllerSide, PlantSide};
 use attitude_rt::config::SimConfig;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use std::hint::black_box;
 
 /// A state in the middle of a chirp_b run, so that no branch is trivially taken.
-fn warmed_up(law: Law) -> (AttitudeController, AttitudeState) {
+fn warmed_up(law: Law) -> (AttitudeController, ControlInput) {
     let mut controller = AttitudeController::new(ControllerConfig { law, ..ControllerConfig::default() }).unwrap();
     let mut plant = Plant::new(PlantConfig { disturbance: Disturbance::CHIRP_B, ..PlantConfig::default() }).unwrap();
-    for k in 0..2000 {
-        let out = controller.step(1e-3, &plant.state()).unwrap();
+    let setpoint = [0.3, 0.25, 0.2];
+    for k in 0..2000u32 {
+        let out = controller.step(1e-3, &ControlInput::new(u64::from(k), plant.state(), setpoint)).unwrap();
         plant.advance(f64::from(k) * 1e-3, 1e-3, &out.torque);
     }
-    (controller, plant.state())
+    (controller, ControlInput::new(2000, plant.state(), setpoint))
 }
 
 fn control_step(c: &mut Criterion) {
@@ -47,11 +48,17 @@ fn plant_step(c: &mut Criterion) {
 fn closed_loop_step(c: &mut Criterion) {
     let config = SimConfig { duration: 1e6, ..SimConfig::default() };
     let mut plant = PlantSide::new(&config).unwrap();
-    let mut controller = AttitudeController::new(config.controller).unwrap();
+    let mut controller = ControllerSide::new(&config.controller, plant.period()).unwrap();
     c.bench_function("closed-loop step (control + plant + metrics)", |b| {
         b.iter(|| {
-            let out = controller.step(plant.period(), &plant.measurement()).unwrap();
-            black_box(plant.apply(&out))
+            let m = plant.measurement();
+            let Answer::Torque(out) = controller.answer(&m.input()) else { panic!("the loop stopped") };
+            let progress = plant.apply(&out.torque);
+            plant.report_diagnostics(m.k, &out.axes);
+            plant.drain(|s| {
+                black_box(s);
+            });
+            black_box(progress)
         })
     });
 }

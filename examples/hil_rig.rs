@@ -3,16 +3,29 @@
 //! real time. Replace `Rig::measure` and `Rig::apply` with your hardware; docs/hil.md is the
 //! contract.
 //!
+//! Every answer passes the same checks as in the plant process before it reaches the
+//! actuators (version, seq, echo, time stamps, status, finite, torque limit); a missing or
+//! rejected one holds the previous torque, and after three in a row the rig applies zero.
+//!
 //! Run (two terminals):
 //!   cargo run --release -- controller --prefix rig
 //!   cargo run --release --example hil_rig -- rig 1000 5
 
 use attitude_bridge::clock::{monotonic_ns, PeriodicClock};
 use attitude_bridge::transport::{PlantEndpoint, WakeUps};
+use attitude_bridge::validate::{check_torque, TorqueRejections};
 use attitude_bridge::wait::{Received, WaitStrategy};
-use attitude_bridge::wire::{StateSample, STATE_FLAG_LAST, TORQUE_STATUS_OK};
-use attitude_plant::{AttitudeState, Plant, PlantConfig};
+use attitude_bridge::wire::{check_version, StateSample, STATE_FLAG_APPLIED, STATE_FLAG_LAST};
+use attitude_model::AttitudeState;
+use attitude_plant::{Plant, PlantConfig};
 use iceoryx2::prelude::ipc;
+
+/// Largest torque the rig's actuators accept [N·m].
+const TORQUE_LIMIT: f64 = 5.0;
+/// Consecutive missing or rejected answers after which the rig applies zero torque.
+const MISS_LIMIT: u32 = 3;
+/// The attitude the rig is commanded to [rad] (the default scenario's set-points).
+const SETPOINT: [f64; 3] = [0.3, 0.25, 0.2];
 
 /// Your rig: a simulated airframe stands in for the sensors and motors here.
 struct Rig {
@@ -50,27 +63,63 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     let mut clock = PeriodicClock::new(monotonic_ns() + period_ns, period_ns, 0);
     let mut torque = [0.0; 3];
-    let mut late = 0;
+    let (mut late, mut misses_in_a_row) = (0u64, 0u32);
+    let mut rejected = TorqueRejections::default();
     for k in 0..=samples {
         clock.tick();
-        let flags = if k == samples { STATE_FLAG_LAST } else { 0 };
-        let applied = (k > 0).then_some(torque);
-        let t_sim_ns = k * period_ns;
-        let state = StateSample::new(k, t_sim_ns, monotonic_ns(), &rig.measure(), applied, flags);
+        let x = rig.measure();
+        let state = StateSample {
+            flags: if k == samples { STATE_FLAG_LAST } else { 0 } | if k > 0 { STATE_FLAG_APPLIED } else { 0 },
+            seq: k,
+            t_sim_ns: k * period_ns,
+            t_pub_ns: monotonic_ns(),
+            period_ns,
+            angle: x.angle,
+            rate: x.rate,
+            applied_torque: torque,
+            setpoint: SETPOINT,
+            ..StateSample::blank()
+        };
         endpoint.send(&state)?;
-        // Wait at most half a period for the answer to this state (older answers are skipped);
-        // hold the previous torque if it is late.
+        // Wait at most half a period for the answer to this state (older answers are skipped).
         let deadline = state.t_pub_ns + period_ns / 2;
-        loop {
+        let fresh = loop {
             match WaitStrategy::Poll.receive(&endpoint, state.t_pub_ns, deadline)? {
                 Received::Sample(answer) if answer.seq != k => continue,
-                Received::Sample(answer) if answer.status == TORQUE_STATUS_OK => torque = answer.output()?.torque,
-                _ => late += 1,
+                Received::Sample(answer) => {
+                    check_version(answer.version)?;
+                    match check_torque(&answer, state.t_pub_ns, monotonic_ns(), TORQUE_LIMIT) {
+                        Ok(answered) => break Some(answered),
+                        Err(why) => {
+                            rejected.record(why);
+                            break None;
+                        }
+                    }
+                }
+                Received::TimedOut | Received::Stopped => {
+                    late += 1;
+                    break None;
+                }
             }
-            break;
+        };
+        match fresh {
+            Some(answered) => {
+                torque = answered;
+                misses_in_a_row = 0;
+            }
+            None => {
+                misses_in_a_row += 1;
+                if misses_in_a_row >= MISS_LIMIT {
+                    torque = [0.0; 3];
+                }
+            }
         }
-        rig.apply(t_sim_ns as f64 * 1e-9, period_ns as f64 * 1e-9, &torque);
+        rig.apply(state.t_sim_ns as f64 * 1e-9, period_ns as f64 * 1e-9, &torque);
     }
-    println!("done: {late} late answers; final attitude {:?} rad", rig.measure().angle);
+    println!(
+        "done: {late} late answers, {} rejected {rejected:?}; final attitude {:?} rad",
+        rejected.total(),
+        rig.measure().angle
+    );
     Ok(())
 }

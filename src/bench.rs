@@ -5,9 +5,8 @@ use attitude_bridge::clock::{monotonic_ns, process_cpu_ns, sleep_until};
 use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
 use attitude_bridge::transport::{ControllerEndpoint, PlantEndpoint, TransportError};
 use attitude_bridge::wait::{Received, WaitStrategy};
-use attitude_bridge::wire::{StateSample, TorqueSample};
-use attitude_controller::ControlOutput;
-use attitude_plant::AttitudeState;
+use attitude_bridge::wire::{StateSample, TorqueSample, STATE_FLAG_APPLIED, TORQUE_STATUS_OK};
+use bytemuck::{bytes_of, Pod};
 use iceoryx2::prelude::ipc;
 use serde::Serialize;
 use std::io::{self, ErrorKind};
@@ -94,18 +93,17 @@ impl Transport {
 }
 
 fn state(seq: u64) -> StateSample {
-    StateSample::new(seq, 0, monotonic_ns(), &AttitudeState::default(), Some([0.0; 3]), 0)
+    StateSample {
+        flags: STATE_FLAG_APPLIED,
+        seq,
+        t_pub_ns: monotonic_ns(),
+        period_ns: HYBRID_PERIOD_NS,
+        ..StateSample::blank()
+    }
 }
 
-fn bytes_of<T: Copy>(value: &T) -> &[u8] {
-    // SAFETY: the wire types are #[repr(C)] plain data without padding holes that matter for a
-    // byte copy; the slice lives as long as `value`.
-    unsafe { std::slice::from_raw_parts((value as *const T).cast::<u8>(), size_of::<T>()) }
-}
-
-fn from_bytes<T: Copy>(bytes: &[u8]) -> Option<T> {
-    // SAFETY: every bit pattern is a valid value of the wire types (integers and f64 only).
-    (bytes.len() == size_of::<T>()).then(|| unsafe { std::ptr::read_unaligned(bytes.as_ptr().cast::<T>()) })
+fn from_bytes<T: Pod>(bytes: &[u8]) -> Option<T> {
+    (bytes.len() == size_of::<T>()).then(|| bytemuck::pod_read_unaligned(bytes))
 }
 
 /// A datagram socket of either family.
@@ -208,7 +206,6 @@ impl From<io::Error> for BenchError {
 /// The echoing side, run in its own process: answers `round_trips` states with a torque.
 /// `endpoint` is the iceoryx2 prefix, or the socket directory for the socket transports.
 pub fn echo(transport: Transport, endpoint: &str, round_trips: u64) -> Result<(u64, u64), BenchError> {
-    let output = ControlOutput::default();
     // CPU and wall time from the first request to the last answer.
     let mut cpu_start = 0;
     let mut wall_start = 0;
@@ -229,7 +226,7 @@ pub fn echo(transport: Transport, endpoint: &str, round_trips: u64) -> Result<(u
                     _ => return Err(BenchError::Timeout(seq)),
                 };
                 started(seq);
-                ep.send(&TorqueSample::answer(&state, monotonic_ns(), &output))?;
+                ep.send(&TorqueSample::answer(&state, monotonic_ns(), TORQUE_STATUS_OK, [0.0; 3]))?;
                 expected = state.t_pub_ns + HYBRID_PERIOD_NS;
             }
             (cpu_end, wall_end) = (process_cpu_ns(), monotonic_ns());
@@ -259,7 +256,7 @@ pub fn echo(transport: Transport, endpoint: &str, round_trips: u64) -> Result<(u
                 let n = socket.receive(&mut buf, transport.blocking())?.ok_or(BenchError::Timeout(seq))?;
                 let state: StateSample = from_bytes(&buf[..n]).ok_or(BenchError::Timeout(seq))?;
                 started(seq);
-                socket.send(bytes_of(&TorqueSample::answer(&state, monotonic_ns(), &output)))?;
+                socket.send(bytes_of(&TorqueSample::answer(&state, monotonic_ns(), TORQUE_STATUS_OK, [0.0; 3])))?;
             }
             (cpu_end, wall_end) = (process_cpu_ns(), monotonic_ns());
         }

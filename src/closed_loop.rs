@@ -1,16 +1,26 @@
-//! The one closed-loop path: the plant side owns the simulation clock, the plant and the
-//! metrics and accepts one controller output per sample; [`simulate`] runs it with the
-//! controller in the same process.
+//! The one closed-loop path, in two pure halves that `sim` and the two processes share.
+//!
+//! [`PlantSide`] owns the simulation clock, the truth plant, the scenario's reference
+//! trajectory and the metrics: it is the judge, scoring tracking from its own state. It takes
+//! one torque per sample and, separately, whatever diagnostics the controller reports.
+//! [`ControllerSide`] owns the control law and answers each measurement with an [`Answer`].
+//! [`simulate`] runs both in this process.
 
 use crate::config::{SimConfig, SimConfigError};
-use crate::metrics::{AxesMetrics, AxisSample, MetricsAccumulator, Sample};
-use attitude_controller::{AttitudeController, ControlOutput, StepError};
-use attitude_plant::{AttitudeState, Plant};
-use serde::Serialize;
+use crate::metrics::{AxesMetrics, AxisSample, JudgeSpec, MetricsAccumulator, Sample};
+use attitude_controller::{AttitudeController, AxisDiagnostics, ControlInput, ControlOutput, ControllerConfig, Design, StepError};
+use attitude_model::{AttitudeState, Reference};
+use attitude_plant::Plant;
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
 use std::io::{self, Write};
 
-/// Magnitude beyond which a state counts as diverged.
+/// Magnitude beyond which a state, a torque or a controller value counts as diverged.
 pub const DIVERGENCE_LIMIT: f64 = 1e3;
+
+/// Samples the plant side keeps waiting for the controller's diagnostics before it logs them
+/// as not reported (a second at 1 kHz).
+pub const DIAGNOSTICS_WINDOW: usize = 1024;
 
 /// What the plant side does after a sample.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -19,35 +29,88 @@ pub enum Progress {
     Continue,
     /// Sample N was logged: the run is complete.
     Finished,
-    /// A state became non-finite or exceeded [`DIVERGENCE_LIMIT`]; the run stopped early.
+    /// The run stopped early: the state or torque left bounds, or the controller diverged.
     Diverged,
 }
 
-/// The plant half of the closed loop: clock, truth plant and metrics.
+/// Who found that the run diverged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DivergedBy {
+    /// The plant: its state or the applied torque left [`DIVERGENCE_LIMIT`] or became non-finite.
+    Plant,
+    /// The controller: its step could not stay finite or its own state left the limit.
+    Controller,
+}
+
+/// What the plant publishes at a sample: everything a controller needs to act on it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement {
+    /// Sample index k.
+    pub k: u64,
+    /// Sample time t_k [s].
+    pub t: f64,
+    /// Measured state X_k.
+    pub state: AttitudeState,
+    /// Commanded attitude θd [rad].
+    pub setpoint: [f64; 3],
+    /// Torque held over the period that ended at this sample, from k = 1 on.
+    pub applied_torque: Option<[f64; 3]>,
+}
+
+impl Measurement {
+    /// The controller's input for this measurement.
+    pub fn input(&self) -> ControlInput {
+        ControlInput {
+            sample: self.k,
+            state: self.state,
+            setpoint: self.setpoint,
+            applied_torque: self.applied_torque,
+        }
+    }
+}
+
+/// The plant half of the closed loop: clock, truth plant, reference trajectory and metrics.
 #[derive(Debug, Clone)]
 pub struct PlantSide {
     plant: Plant,
+    reference: Reference,
+    setpoint: [f64; 3],
     dt: f64,
     intervals: u64,
     k: u64,
     metrics: MetricsAccumulator,
-    diverged_at: Option<f64>,
-    last_sample: Sample,
+    diverged: Option<(f64, DivergedBy)>,
+    last_applied: Option<[f64; 3]>,
+    pending: VecDeque<Sample>,
+    settled_before: u64,
 }
 
 impl PlantSide {
-    /// A plant side at sample k = 0 for the given (validated) configuration.
+    /// A plant side at sample k = 0 for the given configuration.
     pub fn new(config: &SimConfig) -> Result<PlantSide, SimConfigError> {
         config.validate()?;
-        let controller = AttitudeController::new(config.controller).map_err(SimConfigError::Controller)?;
+        let design = Design::new(&config.controller).map_err(SimConfigError::Controller)?;
+        let reference = Reference::new(&config.controller.reference);
+        let spec = JudgeSpec {
+            setpoint: config.setpoint,
+            barrier: config.controller.j9,
+            angle_limit: config.angle_limit,
+            command: config.setpoint.map(|theta_d| reference.command(theta_d)),
+            design,
+        };
         Ok(PlantSide {
             plant: Plant::new(config.plant).map_err(SimConfigError::Plant)?,
+            reference,
+            setpoint: config.setpoint,
             dt: config.period(),
             intervals: config.intervals(),
             k: 0,
-            metrics: MetricsAccumulator::new(&controller, config.period()),
-            diverged_at: None,
-            last_sample: Sample::default(),
+            metrics: MetricsAccumulator::new(&spec, config.period()),
+            diverged: None,
+            last_applied: None,
+            pending: VecDeque::with_capacity(DIAGNOSTICS_WINDOW + 1),
+            settled_before: 0,
         })
     }
 
@@ -61,62 +124,109 @@ impl PlantSide {
         self.k
     }
 
+    /// The index N of the run's last sample.
+    pub fn last_index(&self) -> u64 {
+        self.intervals
+    }
+
     /// The current sample time t_k = k·dt [s].
     pub fn time(&self) -> f64 {
         self.k as f64 * self.dt
     }
 
-    /// The state X_k the controller measures at this sample.
-    pub fn measurement(&self) -> AttitudeState {
-        self.plant.state()
+    /// What the controller measures at this sample.
+    pub fn measurement(&self) -> Measurement {
+        Measurement {
+            k: self.k,
+            t: self.time(),
+            state: self.plant.state(),
+            setpoint: self.setpoint,
+            applied_torque: self.last_applied,
+        }
     }
 
-    /// The sample logged by the last [`PlantSide::apply`].
-    pub fn last_sample(&self) -> &Sample {
-        &self.last_sample
-    }
-
-    /// Logs sample k with the controller's output, then integrates the plant over
-    /// [t_k, t_k + dt) with the torque held, unless k = N or the run diverged.
-    pub fn apply(&mut self, output: &ControlOutput) -> Progress {
+    /// Logs sample k with the torque to apply, then integrates the plant over [t_k, t_k + dt)
+    /// with the torque held, unless k = N or the run diverged. Call [`PlantSide::drain`] after
+    /// each: the samples waiting for diagnostics then stay within the memory reserved up front.
+    pub fn apply(&mut self, torque: &[f64; 3]) -> Progress {
         let t = self.time();
         let x = self.plant.state();
-        let truth = self.plant.derivative(t, &x, &output.torque);
-        let mut axes = [AxisSample::default(); 3];
-        for (i, axis) in axes.iter_mut().enumerate() {
-            let c = output.axes[i];
-            let (x1, x2) = (x.angle[i], x.rate[i]);
-            let model = -x1 - x2 + c.mrac_input + c.xi_hat[0] * x1 + c.xi_hat[1] * x2;
-            *axis = AxisSample {
-                angle: x1,
-                rate: x2,
-                torque: output.torque[i],
-                disturbance: truth.rate[i] - model,
-                control: c,
-            };
-        }
-        self.last_sample = Sample { k: self.k, t, axes };
+        let truth = self.plant.derivative(t, &x, torque);
+        let psi = self.reference.psi();
+        let axes = [0, 1, 2].map(|i| AxisSample {
+            angle: x.angle[i],
+            rate: x.rate[i],
+            torque: torque[i],
+            reference: psi[i],
+            tracking_error: x.angle[i] - psi[i][0],
+            acceleration: truth.rate[i],
+        });
+        let sample = Sample {
+            k: self.k,
+            t,
+            axes,
+            reported: None,
+        };
         let applied = self.k < self.intervals;
-        self.metrics.add(&self.last_sample, applied);
-        if !output_is_bounded(output) {
-            self.diverged_at = Some(t);
+        self.metrics.add_truth(&sample, applied);
+        self.pending.push_back(sample);
+        if self.pending.len() > DIAGNOSTICS_WINDOW {
+            // The oldest has waited long enough for its diagnostics: it is final without them.
+            self.settled_before = self.settled_before.max(self.pending[0].k + 1);
+        }
+        if !torque.iter().all(|u| u.is_finite() && u.abs() <= DIVERGENCE_LIMIT) {
+            self.diverged = Some((t, DivergedBy::Plant));
             return Progress::Diverged;
         }
         if !applied {
             return Progress::Finished;
         }
-        self.plant.advance(t, self.dt, &output.torque);
+        self.plant.advance(t, self.dt, torque);
+        self.reference.advance(&self.setpoint, self.dt);
+        self.last_applied = Some(*torque);
         self.k += 1;
         if !self.plant.state().is_bounded_by(DIVERGENCE_LIMIT) {
-            self.diverged_at = Some(self.time());
+            self.diverged = Some((self.time(), DivergedBy::Plant));
             return Progress::Diverged;
         }
         Progress::Continue
     }
 
-    /// Ends the run as diverged at the current sample.
-    pub fn mark_diverged(&mut self) {
-        self.diverged_at = Some(self.time());
+    /// Records what the controller reported for sample `k`; samples before `k` that are still
+    /// without diagnostics will not get any (diagnostics arrive in order). Returns false when
+    /// sample `k` is not one waiting for its diagnostics.
+    pub fn report_diagnostics(&mut self, k: u64, reported: &[AxisDiagnostics; 3]) -> bool {
+        let Some(first) = self.pending.front().map(|s| s.k) else { return false };
+        let Some(offset) = k.checked_sub(first).and_then(|o| usize::try_from(o).ok()) else { return false };
+        let Some(sample) = self.pending.get_mut(offset) else { return false };
+        if sample.reported.is_some() {
+            return false;
+        }
+        sample.reported = Some(*reported);
+        self.settled_before = self.settled_before.max(k.saturating_add(1));
+        true
+    }
+
+    /// Hands every sample that is final (its diagnostics arrived, or can no longer arrive) to
+    /// `sink`, in order, and adds what was reported to the metrics.
+    pub fn drain(&mut self, mut sink: impl FnMut(&Sample)) {
+        while self.pending.front().is_some_and(|s| s.k < self.settled_before) {
+            if let Some(sample) = self.pending.pop_front() {
+                self.metrics.add_reported(&sample);
+                sink(&sample);
+            }
+        }
+    }
+
+    /// Hands every sample still waiting to `sink` (the run is over: no more diagnostics).
+    pub fn drain_all(&mut self, sink: impl FnMut(&Sample)) {
+        self.settled_before = u64::MAX;
+        self.drain(sink);
+    }
+
+    /// Ends the run as diverged at the current sample, as found by the controller.
+    pub fn end_diverged(&mut self) {
+        self.diverged = Some((self.time(), DivergedBy::Controller));
     }
 
     /// The run's summary over the samples logged so far.
@@ -127,8 +237,11 @@ impl PlantSide {
             rate_hz: config.rate_hz,
             duration: config.duration,
             samples: self.metrics.samples(),
-            diverged: self.diverged_at.is_some(),
-            diverged_at: self.diverged_at,
+            reported_samples: self.metrics.reported_samples(),
+            diverged: self.diverged.is_some(),
+            diverged_at: self.diverged.map(|d| d.0),
+            diverged_by: self.diverged.map(|d| d.1),
+            setpoint: config.setpoint,
             uncertainty: config.plant.uncertainty,
             inertia_scale: config.plant.inertia_scale,
             omega_r: config.plant.omega_r,
@@ -142,19 +255,65 @@ impl PlantSide {
     }
 }
 
-/// Whether the torque and the controller's evolving values are finite and bounded.
-fn output_is_bounded(output: &ControlOutput) -> bool {
-    let ok = |v: f64| v.is_finite() && v.abs() <= DIVERGENCE_LIMIT;
-    output.torque.iter().all(|&u| ok(u))
-        && output.axes.iter().all(|a| {
-            [a.psi[0], a.psi[1], a.disturbance_estimate, a.h[0], a.h[1], a.h1, a.h2, a.xi_hat[0], a.xi_hat[1]]
-                .into_iter()
-                .all(ok)
+/// What the controller side answers to a measurement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Answer {
+    /// The torque to apply, with the law's diagnostics.
+    Torque(ControlOutput),
+    /// The input was refused (invalid or out of order); nothing of it reached the law.
+    Refused(StepError),
+    /// The law could not stay finite, or its own state left [`DIVERGENCE_LIMIT`]: it stops.
+    Diverged,
+}
+
+/// The controller half of the closed loop: the law, its missed-sample protocol (in
+/// [`AttitudeController::step`]) and the divergence check.
+#[derive(Debug, Clone)]
+pub struct ControllerSide {
+    config: ControllerConfig,
+    controller: AttitudeController,
+    dt: f64,
+}
+
+impl ControllerSide {
+    /// A controller side at its initial state for a period of `dt` [s].
+    pub fn new(config: &ControllerConfig, dt: f64) -> Result<ControllerSide, SimConfigError> {
+        Ok(ControllerSide {
+            config: *config,
+            controller: AttitudeController::new(*config).map_err(SimConfigError::Controller)?,
+            dt,
         })
+    }
+
+    /// Starts afresh (a new plant started its run over).
+    pub fn restart(&mut self) {
+        if let Ok(controller) = AttitudeController::new(self.config) {
+            self.controller = controller;
+        }
+    }
+
+    /// One control step on `input`.
+    pub fn answer(&mut self, input: &ControlInput) -> Answer {
+        match self.controller.step(self.dt, input) {
+            Ok(output) if within_limit(&output) => Answer::Torque(output),
+            Ok(_) | Err(StepError::NonFiniteOutput) => Answer::Diverged,
+            Err(e) => Answer::Refused(e),
+        }
+    }
+}
+
+/// Whether the controller's evolving values stay within [`DIVERGENCE_LIMIT`].
+fn within_limit(output: &ControlOutput) -> bool {
+    let ok = |v: f64| v.is_finite() && v.abs() <= DIVERGENCE_LIMIT;
+    output.axes.iter().all(|a| {
+        [a.psi[0], a.psi[1], a.disturbance_estimate, a.h[0], a.h[1], a.h1, a.h2, a.xi_hat[0], a.xi_hat[1]]
+            .into_iter()
+            .all(ok)
+    })
 }
 
 /// The summary of one run: its options, its length and the per-axis metrics.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunReport {
     /// Control law name.
     pub controller: String,
@@ -166,10 +325,17 @@ pub struct RunReport {
     pub duration: f64,
     /// Logged samples (N + 1 for a complete run).
     pub samples: u64,
-    /// Whether the run stopped early on a non-finite or out-of-range state.
+    /// Samples for which the controller reported its diagnostics.
+    pub reported_samples: u64,
+    /// Whether the run stopped early on a non-finite or out-of-range state, torque or
+    /// controller value.
     pub diverged: bool,
-    /// Simulated time of the divergence [s].
+    /// Simulation time of the divergence [s].
     pub diverged_at: Option<f64>,
+    /// Who found the divergence.
+    pub diverged_by: Option<DivergedBy>,
+    /// Set-points θd [rad].
+    pub setpoint: [f64; 3],
     /// Whether the plant's matched uncertainty was on.
     pub uncertainty: bool,
     /// Plant inertia scale.
@@ -219,28 +385,39 @@ pub fn simulate(
     mut on_sample: impl FnMut(&Sample) -> io::Result<()>,
 ) -> Result<RunReport, SimulateError> {
     let mut plant = PlantSide::new(config).map_err(SimulateError::Config)?;
-    let mut controller = AttitudeController::new(config.controller)
-        .map_err(|e| SimulateError::Config(SimConfigError::Controller(e)))?;
+    let mut controller = ControllerSide::new(&config.controller, plant.period()).map_err(SimulateError::Config)?;
+    let mut written = Ok(());
+    let mut sink = |sample: &Sample| {
+        if written.is_ok() {
+            written = on_sample(sample);
+        }
+    };
     loop {
-        let output = match controller.step(plant.period(), &plant.measurement()) {
-            Ok(output) => output,
-            // The controller refuses a step it cannot keep finite: the run has diverged.
-            Err(StepError::NonFiniteOutput) => {
-                plant.mark_diverged();
-                return Ok(plant.report(config));
+        let measurement = plant.measurement();
+        let progress = match controller.answer(&measurement.input()) {
+            Answer::Torque(output) => {
+                let progress = plant.apply(&output.torque);
+                plant.report_diagnostics(measurement.k, &output.axes);
+                progress
             }
-            Err(e) => return Err(SimulateError::Step(e)),
+            Answer::Diverged => {
+                plant.end_diverged();
+                Progress::Diverged
+            }
+            Answer::Refused(e) => return Err(SimulateError::Step(e)),
         };
-        let progress = plant.apply(&output);
-        on_sample(plant.last_sample()).map_err(SimulateError::Io)?;
         if progress != Progress::Continue {
+            plant.drain_all(&mut sink);
+            written.map_err(SimulateError::Io)?;
             return Ok(plant.report(config));
         }
+        plant.drain(&mut sink);
     }
 }
 
 /// Writes the time series as CSV: a header, then one row per control sample, each value in
-/// Rust's shortest round-trip form so that a reader recovers the exact f64.
+/// Rust's shortest round-trip form so that a reader recovers the exact f64. Columns the
+/// controller did not report are left empty.
 pub struct CsvWriter<W: Write> {
     out: W,
 }
@@ -253,7 +430,7 @@ impl<W: Write> CsvWriter<W> {
     /// Writes the header line and returns the writer.
     pub fn new(mut out: W) -> io::Result<CsvWriter<W>> {
         write!(out, "t")?;
-        for axis in attitude_plant::AXES {
+        for axis in attitude_model::AXES {
             for column in CSV_AXIS_COLUMNS {
                 write!(out, ",{}_{}", axis.name(), column)?;
             }
@@ -265,26 +442,18 @@ impl<W: Write> CsvWriter<W> {
     /// Appends one sample as a row.
     pub fn write(&mut self, sample: &Sample) -> io::Result<()> {
         write!(self.out, "{}", sample.t)?;
-        for a in &sample.axes {
-            let c = &a.control;
-            for v in [
-                c.psi[0],
-                c.psi[1],
-                a.angle,
-                a.rate,
-                c.lambda1,
-                a.torque,
-                c.robust_input,
-                a.disturbance,
-                c.disturbance_estimate,
-                c.h[0],
-                c.h[1],
-                c.h1,
-                c.h2,
-                c.xi_hat[0],
-                c.xi_hat[1],
-            ] {
+        for (i, a) in sample.axes.iter().enumerate() {
+            for v in [a.reference[0], a.reference[1], a.angle, a.rate, a.tracking_error, a.torque] {
                 write!(self.out, ",{v}")?;
+            }
+            match (sample.reported, sample.lumped_disturbance(i)) {
+                (Some(reported), Some(d)) => {
+                    let c = &reported[i];
+                    for v in [c.robust_input, d, c.disturbance_estimate, c.h[0], c.h[1], c.h1, c.h2, c.xi_hat[0], c.xi_hat[1]] {
+                        write!(self.out, ",{v}")?;
+                    }
+                }
+                _ => write!(self.out, ",,,,,,,,,")?,
             }
         }
         writeln!(self.out)
@@ -294,5 +463,75 @@ impl<W: Write> CsvWriter<W> {
     pub fn finish(mut self) -> io::Result<W> {
         self.out.flush()?;
         Ok(self.out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_judge_ignores_what_the_controller_reports() {
+        let config = SimConfig {
+            duration: 0.5,
+            ..SimConfig::default()
+        };
+        let run = |report: &dyn Fn(&ControlOutput) -> Option<[AxisDiagnostics; 3]>| {
+            let mut plant = PlantSide::new(&config).unwrap();
+            let mut controller = ControllerSide::new(&config.controller, plant.period()).unwrap();
+            loop {
+                let m = plant.measurement();
+                let Answer::Torque(output) = controller.answer(&m.input()) else { panic!("no torque") };
+                let progress = plant.apply(&output.torque);
+                if let Some(diagnostics) = report(&output) {
+                    plant.report_diagnostics(m.k, &diagnostics);
+                }
+                plant.drain(|_| {});
+                if progress != Progress::Continue {
+                    plant.drain_all(|_| {});
+                    return plant.report(&config);
+                }
+            }
+        };
+        let honest = run(&|o| Some(o.axes));
+        let silent = run(&|_| None);
+        let garbage = run(&|_| {
+            Some([AxisDiagnostics {
+                lambda1: 0.0,
+                h1: 99.0,
+                ..AxisDiagnostics::default()
+            }; 3])
+        });
+        for other in [&silent, &garbage] {
+            for ((_, a), (_, b)) in honest.axes.iter().zip(other.axes.iter()) {
+                assert_eq!(
+                    (a.rmse_lambda1, a.max_abs_lambda1, a.barrier_violated, a.max_abs_angle, a.angle_within_limit, a.effort, a.tv),
+                    (b.rmse_lambda1, b.max_abs_lambda1, b.barrier_violated, b.max_abs_angle, b.angle_within_limit, b.effort, b.tv)
+                );
+            }
+        }
+        assert_eq!((honest.reported_samples, silent.reported_samples), (501, 0));
+        assert_eq!(honest.axes.roll.reported_lambda1_max_difference, Some(0.0));
+        assert_eq!((silent.axes.roll.do_rmse, silent.axes.roll.gains_final), (None, None));
+        let difference = garbage.axes.roll.reported_lambda1_max_difference.unwrap();
+        assert_eq!(difference, honest.axes.roll.max_abs_lambda1);
+    }
+
+    #[test]
+    fn diagnostics_that_never_come_leave_the_window_unreported() {
+        let mut plant = PlantSide::new(&SimConfig::default()).unwrap();
+        let mut logged = Vec::new();
+        for _ in 0..DIAGNOSTICS_WINDOW + 10 {
+            plant.apply(&[0.0; 3]);
+            plant.drain(|s| logged.push(s.k));
+        }
+        assert_eq!(logged, (0..10).collect::<Vec<u64>>());
+        // A late report for a sample already logged is refused; one in the window is taken,
+        // and settles every sample before it.
+        assert!(!plant.report_diagnostics(3, &[AxisDiagnostics::default(); 3]));
+        assert!(plant.report_diagnostics(20, &[AxisDiagnostics::default(); 3]));
+        assert!(!plant.report_diagnostics(20, &[AxisDiagnostics::default(); 3]));
+        plant.drain(|s| logged.push(s.k));
+        assert_eq!(logged.len(), 21);
     }
 }

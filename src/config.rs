@@ -59,6 +59,11 @@ pub struct SimConfig {
     pub rate_hz: f64,
     /// Simulated time T_end [s] (default 10).
     pub duration: f64,
+    /// Commanded attitude θd [rad] of roll, pitch, yaw (default [0.3, 0.25, 0.2]); the plant
+    /// publishes it with every state and judges tracking against its reference trajectory.
+    pub setpoint: [f64; 3],
+    /// Angle limits kc [rad] of roll, pitch, yaw the plant checks (default [0.5, 0.4, 0.3]).
+    pub angle_limit: [f64; 3],
     /// Controller gains and options.
     pub controller: ControllerConfig,
     /// Simulated airframe, uncertainty and disturbance.
@@ -71,6 +76,8 @@ impl Default for SimConfig {
             scenario: Scenario::ChirpB,
             rate_hz: 1000.0,
             duration: 10.0,
+            setpoint: [0.3, 0.25, 0.2],
+            angle_limit: [0.5, 0.4, 0.3],
             controller: ControllerConfig::default(),
             plant: PlantConfig {
                 disturbance: Disturbance::CHIRP_B,
@@ -117,14 +124,25 @@ pub const MAX_RATE_HZ: f64 = 1e6;
 pub const MAX_SAMPLES: f64 = 1e9;
 
 impl SimConfig {
-    /// Parses a TOML configuration; a named scenario fills `plant.disturbance`.
+    /// Parses a TOML configuration; a named scenario fills `plant.disturbance`. `setpoint` and
+    /// `angle_limit` are read at the top level, or from `[controller]` where earlier versions
+    /// kept them (not both).
     pub fn from_toml(text: &str) -> Result<SimConfig, SimConfigError> {
-        let table: toml::Table = toml::from_str(text).map_err(|e| SimConfigError::Parse(e.to_string()))?;
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| SimConfigError::Parse(e.to_string()))?;
         let explicit_disturbance = table
             .get("plant")
             .and_then(|p| p.as_table())
             .is_some_and(|p| p.contains_key("disturbance"));
-        let mut config: SimConfig = toml::from_str(text).map_err(|e| SimConfigError::Parse(e.to_string()))?;
+        for key in ["setpoint", "angle_limit"] {
+            let legacy = table.get_mut("controller").and_then(|c| c.as_table_mut()).and_then(|c| c.remove(key));
+            if let Some(value) = legacy {
+                if table.contains_key(key) {
+                    return Err(SimConfigError::Parse(format!("{key} is given twice: at the top level and in [controller]")));
+                }
+                table.insert(key.to_string(), value);
+            }
+        }
+        let mut config: SimConfig = table.try_into().map_err(|e: toml::de::Error| SimConfigError::Parse(e.to_string()))?;
         match (config.scenario.disturbance(), explicit_disturbance) {
             (Some(preset), true) if preset != config.plant.disturbance => {
                 return Err(SimConfigError::Run {
@@ -181,6 +199,22 @@ impl SimConfig {
                 requirement: "must be a number >= 0 s with duration·rate_hz <= 1e9",
             });
         }
+        for (i, &v) in self.setpoint.iter().enumerate() {
+            if !(v.is_finite() && v.abs() < core::f64::consts::FRAC_PI_2) {
+                return Err(SimConfigError::Run {
+                    field: ["setpoint[0]", "setpoint[1]", "setpoint[2]"][i],
+                    requirement: "must be a finite angle in (-pi/2, pi/2) rad",
+                });
+            }
+        }
+        for (i, &v) in self.angle_limit.iter().enumerate() {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(SimConfigError::Run {
+                    field: ["angle_limit[0]", "angle_limit[1]", "angle_limit[2]"][i],
+                    requirement: "must be a finite number > 0",
+                });
+            }
+        }
         attitude_controller::AttitudeController::new(self.controller).map_err(SimConfigError::Controller)?;
         self.plant.validate().map_err(SimConfigError::Plant)
     }
@@ -236,6 +270,20 @@ mod tests {
         assert!(err.to_string().contains("rate_hz"), "{err}");
         let err = SimConfig::from_toml("[plant]\ninertia_scale = -1.0\n").unwrap();
         assert!(err.validate().unwrap_err().to_string().starts_with("plant.inertia_scale"));
+    }
+
+    #[test]
+    fn setpoint_and_limits_are_read_where_earlier_versions_kept_them() {
+        let legacy = SimConfig::from_toml("[controller]\nsetpoint = [0.1, 0.2, 0.0]\nangle_limit = [0.4, 0.4, 0.4]\n").unwrap();
+        assert_eq!((legacy.setpoint, legacy.angle_limit), ([0.1, 0.2, 0.0], [0.4; 3]));
+        let top = SimConfig::from_toml("setpoint = [0.1, 0.2, 0.0]\n").unwrap();
+        assert_eq!(top.setpoint, legacy.setpoint);
+        let err = SimConfig::from_toml("setpoint = [0.1, 0.2, 0.0]\n[controller]\nsetpoint = [0.1, 0.2, 0.0]\n").unwrap_err();
+        assert!(err.to_string().contains("setpoint is given twice"), "{err}");
+        let wild = SimConfig::from_toml("setpoint = [0.3, 1.6, 0.2]\n").unwrap();
+        assert!(wild.validate().unwrap_err().to_string().starts_with("setpoint[1]"));
+        let flat = SimConfig::from_toml("angle_limit = [0.5, 0.4, 0.0]\n").unwrap();
+        assert!(flat.validate().unwrap_err().to_string().starts_with("angle_limit[2]"));
     }
 
     #[test]

@@ -12,4 +12,5 @@ pub mod config;
 pub mod figures;
 pub mod metrics;
 pub mod processes;
+pub mod wire;
 pub mod table;

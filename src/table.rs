@@ -24,8 +24,17 @@ pub fn format_report(report: &RunReport) -> String {
         if report.projection { "on" } else { "off" },
     );
     if let Some(t) = report.diverged_at {
-        let _ = writeln!(s, "DIVERGED at t = {t:.4} s: metrics cover the samples before it");
+        let by = match report.diverged_by {
+            Some(crate::closed_loop::DivergedBy::Controller) => "the controller's own state",
+            _ => "the plant's state or the applied torque",
+        };
+        let _ = writeln!(s, "DIVERGED at t = {t:.4} s ({by}): metrics cover the samples before it");
     }
+    let _ = writeln!(
+        s,
+        "judged by the plant from its own state and reference; DO RMSE and proj as reported by the controller ({} of {} samples)",
+        report.reported_samples, report.samples
+    );
     let _ = writeln!(
         s,
         "{:<6} {:>11} {:>11} {:>11} {:>8} {:>9} {:>8} {:>9} {:>11} {:>10} {:>10} {:>10} {:>5}",
@@ -35,7 +44,7 @@ pub fn format_report(report: &RunReport) -> String {
         let flag = |ok: bool| if ok { ' ' } else { '!' };
         let _ = writeln!(
             s,
-            "{:<6} {:>11.4e} {:>11.4e} {:>10.4e}{} {:>8.4} {:>8.5}{} {:>8.4} {:>9.4} {:>11.4e} {:>10.4} {:>10.4e} {:>10.4e} {:>5}",
+            "{:<6} {:>11.4e} {:>11.4e} {:>10.4e}{} {:>8.4} {:>8.5}{} {:>8.4} {:>9.4} {:>11.4e} {:>10.4} {:>10.4e} {:>10} {:>5}",
             name,
             a.rmse_lambda1,
             a.rmse_lambda1_after_4_5s,
@@ -49,9 +58,17 @@ pub fn format_report(report: &RunReport) -> String {
             a.effort,
             a.tv,
             a.tv2,
-            a.do_rmse,
-            a.projection_hits,
+            a.do_rmse.map_or("n/r".to_string(), |v| format!("{v:.4e}")),
+            a.projection_hits.map_or("n/r".to_string(), |v| v.to_string()),
         );
+    }
+    let differences: Vec<String> = report
+        .axes
+        .iter()
+        .filter_map(|(n, a)| a.reported_lambda1_max_difference.map(|d| format!("{n} {d:.3e}")))
+        .collect();
+    if !differences.is_empty() {
+        let _ = writeln!(s, "reported λ1 vs the plant's own, largest difference [rad]: {}", differences.join(", "));
     }
     let violated: Vec<&str> = report
         .axes

@@ -1,11 +1,13 @@
 //! The C header declares the same layout as the Rust wire types: a C program compiled against
-//! it prints every size, alignment and offset, which must equal Rust's.
+//! it prints every size, alignment and offset, and every constant, which must equal Rust's.
 
 mod common;
 
+use attitude_bridge::transport::{DIAGNOSTICS_BUFFER, MAX_SUBSCRIBERS, SUBSCRIBER_BUFFER};
 use attitude_bridge::wire::{
-    AxisDiagnosticsWire, StateSample, TorqueSample, STATE_FLAG_APPLIED, STATE_FLAG_LAST, STATE_TYPE_NAME,
-    TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED, TORQUE_TYPE_NAME, WIRE_VERSION,
+    AxisDiagnosticsWire, DiagnosticsSample, StateSample, TorqueSample, DIAGNOSTICS_TYPE_NAME, STATE_FLAG_APPLIED,
+    STATE_FLAG_LAST, STATE_TYPE_NAME, TORQUE_STATUS_DIVERGED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED,
+    TORQUE_TYPE_NAME, WIRE_VERSION,
 };
 use common::Scratch;
 use core::mem::{align_of, offset_of, size_of};
@@ -18,9 +20,11 @@ const PROGRAM: &str = r#"
 #define O(t, f) printf(#t "." #f " %zu\n", offsetof(t, f))
 int main(void) {
     S(attitude_rt_state_sample); S(attitude_rt_axis_diagnostics); S(attitude_rt_torque_sample);
+    S(attitude_rt_diagnostics_sample);
     O(attitude_rt_state_sample, version); O(attitude_rt_state_sample, flags); O(attitude_rt_state_sample, seq);
-    O(attitude_rt_state_sample, t_sim_ns); O(attitude_rt_state_sample, t_pub_ns); O(attitude_rt_state_sample, angle);
-    O(attitude_rt_state_sample, rate); O(attitude_rt_state_sample, applied_torque);
+    O(attitude_rt_state_sample, t_sim_ns); O(attitude_rt_state_sample, t_pub_ns); O(attitude_rt_state_sample, period_ns);
+    O(attitude_rt_state_sample, angle); O(attitude_rt_state_sample, rate); O(attitude_rt_state_sample, applied_torque);
+    O(attitude_rt_state_sample, setpoint);
     O(attitude_rt_axis_diagnostics, lambda1); O(attitude_rt_axis_diagnostics, lambda2); O(attitude_rt_axis_diagnostics, psi);
     O(attitude_rt_axis_diagnostics, sliding); O(attitude_rt_axis_diagnostics, robust_input);
     O(attitude_rt_axis_diagnostics, mrac_input); O(attitude_rt_axis_diagnostics, disturbance_estimate);
@@ -29,11 +33,16 @@ int main(void) {
     O(attitude_rt_axis_diagnostics, reserved);
     O(attitude_rt_torque_sample, version); O(attitude_rt_torque_sample, status); O(attitude_rt_torque_sample, seq);
     O(attitude_rt_torque_sample, state_t_pub_ns); O(attitude_rt_torque_sample, t_pub_ns);
-    O(attitude_rt_torque_sample, torque); O(attitude_rt_torque_sample, diagnostics);
-    printf("version %u\nstate_type %s\ntorque_type %s\nflag_last %u\nflag_applied %u\nstatus_ok %u\nstatus_rejected %u\n",
+    O(attitude_rt_torque_sample, torque);
+    O(attitude_rt_diagnostics_sample, version); O(attitude_rt_diagnostics_sample, flags);
+    O(attitude_rt_diagnostics_sample, seq); O(attitude_rt_diagnostics_sample, t_pub_ns);
+    O(attitude_rt_diagnostics_sample, axes);
+    printf("version %u\nstate_type %s\ntorque_type %s\ndiagnostics_type %s\nflag_last %u\nflag_applied %u\n"
+           "status_ok %u\nstatus_rejected %u\nstatus_diverged %u\nsubscribers %u\nbuffer %u\ndiagnostics_buffer %u\n",
         ATTITUDE_RT_WIRE_VERSION, ATTITUDE_RT_STATE_TYPE_NAME, ATTITUDE_RT_TORQUE_TYPE_NAME,
-        ATTITUDE_RT_STATE_FLAG_LAST, ATTITUDE_RT_STATE_FLAG_APPLIED,
-        ATTITUDE_RT_TORQUE_STATUS_OK, ATTITUDE_RT_TORQUE_STATUS_STATE_REJECTED);
+        ATTITUDE_RT_DIAGNOSTICS_TYPE_NAME, ATTITUDE_RT_STATE_FLAG_LAST, ATTITUDE_RT_STATE_FLAG_APPLIED,
+        ATTITUDE_RT_TORQUE_STATUS_OK, ATTITUDE_RT_TORQUE_STATUS_STATE_REJECTED, ATTITUDE_RT_TORQUE_STATUS_DIVERGED,
+        ATTITUDE_RT_MAX_SUBSCRIBERS, ATTITUDE_RT_SUBSCRIBER_BUFFER, ATTITUDE_RT_DIAGNOSTICS_BUFFER);
     return 0;
 }
 "#;
@@ -53,7 +62,21 @@ fn rust_layout() -> String {
         s!("attitude_rt_state_sample", StateSample),
         s!("attitude_rt_axis_diagnostics", AxisDiagnosticsWire),
         s!("attitude_rt_torque_sample", TorqueSample),
-        o!("attitude_rt_state_sample", StateSample, version, flags, seq, t_sim_ns, t_pub_ns, angle, rate, applied_torque),
+        s!("attitude_rt_diagnostics_sample", DiagnosticsSample),
+        o!(
+            "attitude_rt_state_sample",
+            StateSample,
+            version,
+            flags,
+            seq,
+            t_sim_ns,
+            t_pub_ns,
+            period_ns,
+            angle,
+            rate,
+            applied_torque,
+            setpoint
+        ),
         o!(
             "attitude_rt_axis_diagnostics",
             AxisDiagnosticsWire,
@@ -71,10 +94,14 @@ fn rust_layout() -> String {
             projection_hit,
             reserved
         ),
-        o!("attitude_rt_torque_sample", TorqueSample, version, status, seq, state_t_pub_ns, t_pub_ns, torque, diagnostics),
+        o!("attitude_rt_torque_sample", TorqueSample, version, status, seq, state_t_pub_ns, t_pub_ns, torque),
+        o!("attitude_rt_diagnostics_sample", DiagnosticsSample, version, flags, seq, t_pub_ns, axes),
         format!(
-            "version {WIRE_VERSION}\nstate_type {STATE_TYPE_NAME}\ntorque_type {TORQUE_TYPE_NAME}\nflag_last {STATE_FLAG_LAST}\n\
-             flag_applied {STATE_FLAG_APPLIED}\nstatus_ok {TORQUE_STATUS_OK}\nstatus_rejected {TORQUE_STATUS_STATE_REJECTED}\n"
+            "version {WIRE_VERSION}\nstate_type {STATE_TYPE_NAME}\ntorque_type {TORQUE_TYPE_NAME}\n\
+             diagnostics_type {DIAGNOSTICS_TYPE_NAME}\nflag_last {STATE_FLAG_LAST}\n\
+             flag_applied {STATE_FLAG_APPLIED}\nstatus_ok {TORQUE_STATUS_OK}\nstatus_rejected {TORQUE_STATUS_STATE_REJECTED}\n\
+             status_diverged {TORQUE_STATUS_DIVERGED}\nsubscribers {MAX_SUBSCRIBERS}\nbuffer {SUBSCRIBER_BUFFER}\n\
+             diagnostics_buffer {DIAGNOSTICS_BUFFER}\n"
         ),
     ]
     .concat()

@@ -5,7 +5,8 @@ mod common;
 
 use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::transport::{ControllerEndpoint, WakeUps};
-use attitude_bridge::wire::TorqueSample;
+use attitude_bridge::wire::{TorqueSample, TORQUE_STATUS_OK};
+use attitude_rt::wire::control_input;
 use attitude_controller::{AttitudeController, ControllerConfig};
 use common::{attitude_rt, command, csv_column, miss_count, one_pair_at_a_time, read_json, stderr, unique_prefix, Scratch};
 use hdrhistogram::serialization::interval_log::{IntervalLogIterator, LogEntry};
@@ -29,9 +30,9 @@ fn withholding_controller(prefix: String) -> std::thread::JoinHandle<u64> {
                 continue;
             };
             last_heard = Instant::now();
-            let output = controller.step(1e-3, &state.state().unwrap()).unwrap();
+            let output = controller.step(1e-3, &control_input(&state)).unwrap();
             if !WITHHELD.contains(&state.seq) {
-                endpoint.send(&TorqueSample::answer(&state, monotonic_ns(), &output)).unwrap();
+                endpoint.send(&TorqueSample::answer(&state, monotonic_ns(), TORQUE_STATUS_OK, output.torque)).unwrap();
                 answered += 1;
             }
             if state.is_last() {

@@ -23,7 +23,7 @@ fn barrier_and_angle_limits_hold_for_3_laws_3_scenarios_3_rates() {
                 for (axis, m) in report.axes.iter() {
                     assert!(!m.barrier_violated, "{case} {axis}: max|λ1| {} ≥ j9 {}", m.max_abs_lambda1, m.barrier);
                     assert!(m.angle_within_limit, "{case} {axis}: max|x1| {} ≥ kc {}", m.max_abs_angle, m.angle_limit);
-                    assert_eq!(m.projection_hits, 0, "{case} {axis}");
+                    assert_eq!(m.projection_hits, Some(0), "{case} {axis}");
                 }
             }
         }

@@ -1,7 +1,9 @@
 //! A counting global allocator shows that the control step and the plant step allocate nothing
 //! after construction.
 
-use attitude_controller::{AttitudeController, ControllerConfig, Law};
+use attitude_controller::{AttitudeController, ControlInput, ControllerConfig, Law};
+use attitude_rt::closed_loop::{Answer, ControllerSide, PlantSide};
+use attitude_rt::config::SimConfig;
 use attitude_plant::{Disturbance, Plant, PlantConfig};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -47,14 +49,30 @@ fn control_and_plant_steps_do_not_allocate() {
         let before = ALLOCATIONS.load(Ordering::SeqCst);
         let mut bad_state = plant.state();
         bad_state.angle[0] = f64::NAN;
-        for k in 0..5000 {
-            let out = controller.step(dt, &plant.state()).unwrap();
+        for k in 0..5000u64 {
+            let input = ControlInput::new(k, plant.state(), [0.3, 0.25, 0.2]);
+            let out = controller.step(dt, &input).unwrap();
             plant.advance(k as f64 * dt, dt, &out.torque);
-            assert!(controller.step(dt, &bad_state).is_err());
+            assert!(controller.step(dt, &ControlInput { state: bad_state, ..input }).is_err());
         }
         let after = ALLOCATIONS.load(Ordering::SeqCst);
         assert_eq!(after - before, 0, "{law:?}: {} allocations in 5000 steps", after - before);
     }
+    // The two halves of the closed loop, with the plant's judge and its diagnostics window.
+    let config = SimConfig { duration: 20.0, ..SimConfig::default() };
+    let mut plant_side = PlantSide::new(&config).unwrap();
+    let mut controller_side = ControllerSide::new(&config.controller, plant_side.period()).unwrap();
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let mut logged = 0;
+    for _ in 0..5000 {
+        let m = plant_side.measurement();
+        let Answer::Torque(out) = controller_side.answer(&m.input()) else { panic!("no torque") };
+        plant_side.apply(&out.torque);
+        plant_side.report_diagnostics(m.k, &out.axes);
+        plant_side.drain(|_| logged += 1);
+    }
+    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    assert_eq!((after - before, logged), (0, 5000), "closed-loop halves allocated");
     // The counter works: a Vec allocation is seen.
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     let v: Vec<u64> = Vec::with_capacity(16);

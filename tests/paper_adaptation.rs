@@ -32,7 +32,7 @@ fn paper_signs_with_projection_stay_bounded_but_track_far_worse() {
     let lyapunov = simulate(&SimConfig::default(), |_| Ok(())).unwrap();
     let paper = simulate(&paper_signs(Scenario::ChirpB, true), |_| Ok(())).unwrap();
     assert!(!paper.diverged);
-    assert!(paper.axes.roll.projection_hits > 0);
+    assert!(paper.axes.roll.projection_hits.unwrap() > 0);
     let ratio = paper.axes.roll.rmse_lambda1 / lyapunov.axes.roll.rmse_lambda1;
     assert!(ratio > 10.0, "paper/lyapunov roll RMSE ratio {ratio}");
 }

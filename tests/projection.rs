@@ -18,6 +18,6 @@ fn long_chirp_b_diverges_without_projection_and_stays_bounded_with_it() {
 
     let projected = simulate(&long, |_| Ok(())).unwrap();
     assert!(!projected.diverged);
-    assert!(projected.axes.roll.projection_hits > 0);
+    assert!(projected.axes.roll.projection_hits.unwrap() > 0);
     assert!(!projected.axes.roll.barrier_violated);
 }

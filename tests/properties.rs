@@ -3,8 +3,8 @@
 
 use attitude_bridge::validate::{check_state, check_torque};
 use attitude_bridge::wire::{StateSample, TorqueSample};
-use attitude_controller::{AttitudeController, ControlOutput, ControllerConfig, Law};
-use attitude_plant::AttitudeState;
+use attitude_controller::{AttitudeController, ControlInput, ControllerConfig, Law};
+use attitude_model::AttitudeState;
 use proptest::prelude::*;
 
 /// Any f64, with the special values over-represented.
@@ -35,18 +35,23 @@ proptest! {
         law in prop::sample::select(Law::ALL.to_vec()),
         warm_up in prop::collection::vec(any_state(), 0..5),
         x in any_state(),
+        setpoint in prop::array::uniform3(prop_oneof![Just(0.3), any_f64()]),
+        applied in prop::option::of(prop::array::uniform3(any_f64())),
+        sample in prop_oneof![Just(5u64), any::<u64>()],
         dt in prop_oneof![Just(1e-3), any_f64()],
     ) {
         let mut controller = AttitudeController::new(ControllerConfig { law, ..ControllerConfig::default() }).unwrap();
-        for w in &warm_up {
-            let _ = controller.step(1e-3, w);
+        let setpoints = [0.3, 0.25, 0.2];
+        for (k, w) in warm_up.iter().enumerate() {
+            let _ = controller.step(1e-3, &ControlInput::new(k as u64, *w, setpoints));
         }
         let before = controller.clone();
-        match controller.step(dt, &x) {
+        let input = ControlInput { applied_torque: applied, ..ControlInput::new(sample, x, setpoint) };
+        match controller.step(dt, &input) {
             Ok(out) => prop_assert!(out.torque.iter().all(|u| u.is_finite())),
             Err(_) => {
                 // A refused step changes nothing: the next good step answers as if it never came.
-                let good = AttitudeState::default();
+                let good = ControlInput::new(u64::MAX, AttitudeState::default(), setpoints);
                 let mut untouched = before;
                 prop_assert_eq!(controller.step(1e-3, &good), untouched.step(1e-3, &good));
             }
@@ -54,31 +59,35 @@ proptest! {
     }
 
     #[test]
-    fn accepted_states_are_finite_and_inside_the_model_domain(x in any_state(), t_pub in any::<u64>(), now in any::<u64>()) {
-        let sample = StateSample::new(1, 0, t_pub, &x, None, 0);
-        if let Ok(state) = check_state(&sample, now, Some(500_000)) {
-            prop_assert!(state.is_bounded_by(f64::MAX));
-            prop_assert!(state.angle[0].abs() < core::f64::consts::FRAC_PI_2);
-            prop_assert!(state.angle[1].abs() < core::f64::consts::FRAC_PI_2);
+    fn accepted_states_are_finite_and_inside_the_model_domain(
+        x in any_state(),
+        setpoint in prop::array::uniform3(any_f64()),
+        t_pub in any::<u64>(),
+        now in any::<u64>(),
+        period_ns in any::<u64>(),
+    ) {
+        let sample = StateSample { t_pub_ns: t_pub, period_ns, angle: x.angle, rate: x.rate, setpoint, ..StateSample::blank() };
+        if check_state(&sample, now, Some(500_000)).is_ok() {
+            prop_assert!(x.is_bounded_by(f64::MAX) && setpoint.iter().all(|v| v.abs() < core::f64::consts::FRAC_PI_2));
+            prop_assert!(x.angle[0].abs() < core::f64::consts::FRAC_PI_2);
+            prop_assert!(x.angle[1].abs() < core::f64::consts::FRAC_PI_2);
+            prop_assert!(period_ns > 0);
         }
     }
 
     #[test]
     fn accepted_torques_are_finite_and_within_the_limit(
         torque in prop::array::uniform3(any_f64()),
-        h1 in any_f64(),
-        d_hat in any_f64(),
+        status in prop_oneof![Just(0u32), any::<u32>()],
         limit in 0.0..10.0f64,
         t_pub in any::<u64>(),
+        echo in prop_oneof![Just(1_000u64), any::<u64>()],
     ) {
-        let state = StateSample::new(3, 0, 1_000, &AttitudeState::default(), None, 0);
-        let mut output = ControlOutput { torque, ..ControlOutput::default() };
-        output.axes[1].h1 = h1;
-        output.axes[2].disturbance_estimate = d_hat;
-        let sample = TorqueSample::answer(&state, t_pub, &output);
-        if let Ok(accepted) = check_torque(&sample, &state, 2_000, limit) {
-            prop_assert!(accepted.torque.iter().all(|u| u.is_finite() && u.abs() <= limit));
-            prop_assert!(accepted.axes[1].h1.is_finite() && accepted.axes[2].disturbance_estimate.is_finite());
+        let state = StateSample { seq: 3, t_pub_ns: 1_000, period_ns: 1_000_000, ..StateSample::blank() };
+        let sample = TorqueSample { state_t_pub_ns: echo, ..TorqueSample::answer(&state, t_pub, status, torque) };
+        if let Ok(accepted) = check_torque(&sample, state.t_pub_ns, 2_000, limit) {
+            prop_assert!(accepted.iter().all(|u| u.is_finite() && u.abs() <= limit));
+            prop_assert_eq!((status, echo), (0, 1_000));
         }
     }
 }

@@ -70,6 +70,11 @@ fn a_python_pd_controller_closes_the_loop_with_the_plant_in_lockstep() {
     let report = read_json(&scratch.file("plant.json"));
     assert_eq!(report["transport"]["answered"], 5001);
     assert_eq!(report["diverged"], false);
+    // It reports no diagnostics: the plant judges it from its own state and says what is missing.
+    assert_eq!(report["reported_samples"], 0);
+    let roll = &report["axes"]["roll"];
+    assert!(roll["do_rmse"].is_null() && roll["reported_lambda1_max_difference"].is_null(), "{roll}");
+    assert!(roll["max_abs_lambda1"].as_f64().unwrap() > 0.0 && roll["barrier_violated"].is_boolean(), "{roll}");
     for (axis, setpoint) in [("roll", 0.3), ("pitch", 0.25), ("yaw", 0.2)] {
         let angle = csv_column(&scratch.file("plant.csv"), &format!("{axis}_x1"));
         let error = |&(_, x): &(f64, f64)| (x - setpoint).abs();
@@ -102,6 +107,10 @@ fn the_python_listener_prints_live_samples_of_a_run() {
     let lines: Vec<String> = stdout(&listener).lines().filter(|l| l.starts_with("t+")).map(str::to_string).collect();
     assert!(lines.len() >= 2, "{lines:?}");
     for line in &lines {
-        assert!(line.contains("states") && line.contains("angle [") && line.contains("U ["), "{line}");
+        assert!(line.contains("states") && line.contains("angle [") && line.contains("U [") && line.contains("diagnostics"), "{line}");
     }
+    // Every diagnostics sample of the run reached the observer, none dropped.
+    let total = stdout(&listener).lines().find(|l| l.starts_with("total:")).map(str::to_string).unwrap_or_default();
+    let seen: u64 = total.split_whitespace().nth(2).and_then(|v| v.trim_end_matches(',').parse().ok()).unwrap_or(0);
+    assert!(seen > 1000 && total.ends_with("dropped 0"), "{total}");
 }

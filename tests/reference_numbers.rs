@@ -56,7 +56,7 @@ fn roll_metrics_match_the_reference_to_1e_6() {
             roll.max_abs_lambda1,
             roll.effort,
             roll.tv,
-            roll.do_rmse,
+            roll.do_rmse.expect("our controller reports its diagnostics"),
         ];
         for (name, (o, e)) in ["rmse", "rmse_after_4_5", "max_abs", "effort", "tv", "do_rmse"]
             .iter()
@@ -73,15 +73,16 @@ fn projection_never_activates_and_gains_stay_in_the_documented_ranges() {
     // Formulation D2: over 10 s of chirp_b, ĥ2 ∈ [−1.64, −0.36] and ĥ1 ∈ [1.33, 2.59].
     let report = simulate(&SimConfig::default(), |_| Ok(())).unwrap();
     let roll = report.axes.roll;
-    assert_eq!(roll.projection_hits, 0);
-    assert!((roll.h2_range[0] - -1.64).abs() < 0.01 && (roll.h2_range[1] - -0.36).abs() < 0.01, "{:?}", roll.h2_range);
-    assert!((roll.h1_range[0] - 1.33).abs() < 0.01 && (roll.h1_range[1] - 2.59).abs() < 0.01, "{:?}", roll.h1_range);
+    assert_eq!(roll.projection_hits, Some(0));
+    let (h1_range, h2_range) = (roll.h1_range.unwrap(), roll.h2_range.unwrap());
+    assert!((h2_range[0] - -1.64).abs() < 0.01 && (h2_range[1] - -0.36).abs() < 0.01, "{h2_range:?}");
+    assert!((h1_range[0] - 1.33).abs() < 0.01 && (h1_range[1] - 2.59).abs() < 0.01, "{h1_range:?}");
 }
 
 #[test]
 fn adaptive_mismatch_rms_matches_d13() {
     // Formulation D13: the MRAC gain mismatch has an RMS of 1.03 rad/s² on roll under chirp_b,
     // against a DO error of 1.56.
-    let roll = simulate(&SimConfig::default(), |_| Ok(())).unwrap().axes.roll;
-    assert!((roll.adaptive_mismatch_rms - 1.03).abs() < 0.01, "{}", roll.adaptive_mismatch_rms);
+    let mismatch = simulate(&SimConfig::default(), |_| Ok(())).unwrap().axes.roll.adaptive_mismatch_rms.unwrap();
+    assert!((mismatch - 1.03).abs() < 0.01, "{mismatch}");
 }

@@ -4,7 +4,6 @@ mod common;
 
 use attitude_bridge::transport::{PlantEndpoint, WakeUps};
 use attitude_bridge::wire::StateSample;
-use attitude_plant::AttitudeState;
 use common::{attitude_rt, command, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch};
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
@@ -107,13 +106,16 @@ fn a_state_of_another_wire_version_is_refused_by_the_controller() {
         assert!(Instant::now() < deadline, "controller never connected");
         std::thread::sleep(Duration::from_millis(5));
     }
-    let mut sample = StateSample::new(0, 0, 0, &AttitudeState::default(), None, 0);
-    sample.version = 99;
+    let sample = StateSample {
+        version: 1,
+        period_ns: 1_000_000,
+        ..StateSample::blank()
+    };
     plant.send(&sample).unwrap();
     let out = controller.wait_with_output().unwrap();
     assert_eq!(out.status.code(), Some(1));
     let message = stderr(&out);
-    assert!(message.contains("wire version 99") && message.contains("refusing"), "{message}");
+    assert!(message.contains("wire version 1") && message.contains("wire version 2"), "{message}");
 }
 
 #[test]
@@ -147,5 +149,7 @@ fn a_service_with_a_foreign_layout_is_refused() {
     let out = attitude_rt(&["controller", "--prefix", &prefix, "--rt", "off", "--connect-timeout", "1"]);
     assert_eq!(out.status.code(), Some(1));
     let message = stderr(&out);
-    assert!(message.contains("incompatible payload layout") && message.contains(&format!("{prefix}/state")), "{message}");
+    // A v1 peer: the message names its type (wire version 1) and ours.
+    assert!(message.contains("incompatible payload") && message.contains(&format!("{prefix}/state")), "{message}");
+    assert!(message.contains("StateSample.v1") && message.contains("wire version 2"), "{message}");
 }

@@ -1,10 +1,10 @@
 /*
- * attitude_rt.h: the attitude-rt wire format, version 1, for C and C++ peers.
+ * attitude_rt.h: the attitude-rt wire format, version 2, for C and C++ peers.
  *
  * Layout-compatible with the Rust types in bridge/src/wire.rs (a test compiles this header and
  * compares every size and offset). Documented field by field in docs/wire-format.md.
- * Transport: iceoryx2 0.10.0, service type ipc, publish-subscribe with the settings below and an
- * event service of the same name for wake-ups.
+ * Transport: iceoryx2 0.10.0, service type ipc, publish-subscribe with the settings below; the
+ * state and torque services each have an event service of the same name for wake-ups.
  */
 #ifndef ATTITUDE_RT_H
 #define ATTITUDE_RT_H
@@ -16,23 +16,28 @@ extern "C" {
 #endif
 
 /* Wire layout version carried in every sample's `version` field. */
-#define ATTITUDE_RT_WIRE_VERSION 1u
+#define ATTITUDE_RT_WIRE_VERSION 2u
 
 /* iceoryx2 type names: a peer must register its payload under exactly these names. */
-#define ATTITUDE_RT_STATE_TYPE_NAME "attitude_rt::StateSample.v1"
-#define ATTITUDE_RT_TORQUE_TYPE_NAME "attitude_rt::TorqueSample.v1"
+#define ATTITUDE_RT_STATE_TYPE_NAME "attitude_rt::StateSample.v2"
+#define ATTITUDE_RT_TORQUE_TYPE_NAME "attitude_rt::TorqueSample.v2"
+#define ATTITUDE_RT_DIAGNOSTICS_TYPE_NAME "attitude_rt::DiagnosticsSample.v2"
 
-/* Service names are "<prefix>/state" and "<prefix>/torque"; the default prefix: */
+/* Service names are "<prefix>/state", "<prefix>/torque" and "<prefix>/diagnostics"; the
+ * default prefix: */
 #define ATTITUDE_RT_DEFAULT_PREFIX "attitude-rt"
 #define ATTITUDE_RT_STATE_SERVICE_SUFFIX "/state"
 #define ATTITUDE_RT_TORQUE_SERVICE_SUFFIX "/torque"
+#define ATTITUDE_RT_DIAGNOSTICS_SERVICE_SUFFIX "/diagnostics"
 
-/* Publish-subscribe settings every opener must use. */
+/* Publish-subscribe settings every opener must use (state, torque). */
 #define ATTITUDE_RT_MAX_PUBLISHERS 1u
 #define ATTITUDE_RT_MAX_SUBSCRIBERS 8u
 #define ATTITUDE_RT_SUBSCRIBER_BUFFER 4u
 #define ATTITUDE_RT_HISTORY_SIZE 0u
 #define ATTITUDE_RT_SAFE_OVERFLOW 1
+/* The diagnostics service: the same, with this subscriber buffer. */
+#define ATTITUDE_RT_DIAGNOSTICS_BUFFER 1024u
 
 /* StateSample.flags bits. */
 #define ATTITUDE_RT_STATE_FLAG_LAST 1u    /* the run's last sample: answer it, then stop */
@@ -40,19 +45,32 @@ extern "C" {
 
 /* TorqueSample.status values. */
 #define ATTITUDE_RT_TORQUE_STATUS_OK 0u
-#define ATTITUDE_RT_TORQUE_STATUS_STATE_REJECTED 1u
+#define ATTITUDE_RT_TORQUE_STATUS_STATE_REJECTED 1u /* state refused; torque zero */
+#define ATTITUDE_RT_TORQUE_STATUS_DIVERGED 2u       /* controller diverged; the run ends */
 
-/* Measured attitude, plant -> controller, once per control period. 104 bytes, align 8. */
+/* Measured attitude, plant -> controller, once per control period. 136 bytes, align 8. */
 typedef struct attitude_rt_state_sample {
     uint32_t version;          /* ATTITUDE_RT_WIRE_VERSION */
     uint32_t flags;            /* ATTITUDE_RT_STATE_FLAG_* */
-    uint64_t seq;              /* sample index k, +1 per period */
+    uint64_t seq;              /* sample index k, +1 per period from 0 */
     uint64_t t_sim_ns;         /* simulation (rig) time k*dt [ns] */
     uint64_t t_pub_ns;         /* CLOCK_MONOTONIC at publish [ns] */
+    uint64_t period_ns;        /* control period dt [ns] */
     double angle[3];           /* roll, pitch, yaw [rad] */
     double rate[3];            /* roll, pitch, yaw rates [rad/s] */
     double applied_torque[3];  /* torque held over the period that ended here [N m] */
+    double setpoint[3];        /* commanded roll, pitch, yaw at this sample [rad] */
 } attitude_rt_state_sample;
+
+/* Torque command, controller -> plant, answering one state sample. 56 bytes, align 8. */
+typedef struct attitude_rt_torque_sample {
+    uint32_t version;        /* ATTITUDE_RT_WIRE_VERSION */
+    uint32_t status;         /* ATTITUDE_RT_TORQUE_STATUS_* */
+    uint64_t seq;            /* echo of the state's seq */
+    uint64_t state_t_pub_ns; /* echo of the state's t_pub_ns [ns] */
+    uint64_t t_pub_ns;       /* CLOCK_MONOTONIC at publish [ns] */
+    double torque[3];        /* roll, pitch, yaw torque to hold [N m] */
+} attitude_rt_torque_sample;
 
 /* What one controller axis computed for the answered state. 120 bytes, align 8. */
 typedef struct attitude_rt_axis_diagnostics {
@@ -71,16 +89,15 @@ typedef struct attitude_rt_axis_diagnostics {
     uint32_t reserved;           /* 0 */
 } attitude_rt_axis_diagnostics;
 
-/* Torque command, controller -> plant, answering one state sample. 416 bytes, align 8. */
-typedef struct attitude_rt_torque_sample {
-    uint32_t version;                            /* ATTITUDE_RT_WIRE_VERSION */
-    uint32_t status;                             /* ATTITUDE_RT_TORQUE_STATUS_* */
-    uint64_t seq;                                /* echo of the state's seq */
-    uint64_t state_t_pub_ns;                     /* echo of the state's t_pub_ns [ns] */
-    uint64_t t_pub_ns;                           /* CLOCK_MONOTONIC at publish [ns] */
-    double torque[3];                            /* roll, pitch, yaw torque to hold [N m] */
-    attitude_rt_axis_diagnostics diagnostics[3]; /* roll, pitch, yaw */
-} attitude_rt_torque_sample;
+/* Controller telemetry, controller -> observers (and the plant), after each torque. Optional
+ * for a foreign controller. 384 bytes, align 8. */
+typedef struct attitude_rt_diagnostics_sample {
+    uint32_t version;                     /* ATTITUDE_RT_WIRE_VERSION */
+    uint32_t flags;                       /* 0 */
+    uint64_t seq;                         /* seq of the state these belong to */
+    uint64_t t_pub_ns;                    /* CLOCK_MONOTONIC at publish [ns] */
+    attitude_rt_axis_diagnostics axes[3]; /* roll, pitch, yaw */
+} attitude_rt_diagnostics_sample;
 
 #ifdef __cplusplus
 }

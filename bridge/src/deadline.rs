@@ -1,7 +1,7 @@
 //! The deadline monitor: every missed budget is classified and counted with its worst case, and
 //! a policy decides what the plant applies instead of a torque that missed its budget.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The kinds of deadline miss.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -49,7 +49,7 @@ impl MissKind {
 }
 
 /// Count and worst case of one kind of miss.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct MissCount {
     /// How many times it happened.
     pub count: u64,
@@ -65,7 +65,7 @@ pub struct DeadlineMonitor {
 }
 
 /// The monitor's counts by kind name, for the report.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MissReport {
     /// Total misses of every kind.
     pub total: u64,
@@ -102,7 +102,7 @@ impl DeadlineMonitor {
 }
 
 /// What the plant does when the torque for a state misses its budget.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum MissPolicy {
     /// Hold the last torque, for at most `limit` consecutive misses; zero torque after that.

@@ -3,7 +3,7 @@
 use hdrhistogram::serialization::interval_log::{IntervalLogWriterBuilder, Tag};
 use hdrhistogram::serialization::V2Serializer;
 use hdrhistogram::Histogram;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::io;
 use std::time::{Duration, SystemTime};
 
@@ -18,7 +18,7 @@ pub struct LatencyHistogram {
 }
 
 /// Percentiles of one histogram [ns].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LatencySummary {
     /// What was measured.
     pub name: String,

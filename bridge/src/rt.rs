@@ -2,7 +2,7 @@
 //! stack and a 1 ns timer slack. Each step is tried when requested and reported as in force or
 //! not, with the OS error; nothing here aborts a run.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use thread_priority::{
     set_thread_priority_and_policy, thread_native_id, RealtimeThreadSchedulePolicy, ThreadPriority,
     ThreadPriorityValue, ThreadSchedulePolicy,
@@ -25,7 +25,7 @@ pub struct RtRequest {
 }
 
 /// One real-time setting and whether it is in force.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RtSetting {
     /// What was tried, e.g. `pin to cpu 1`.
     pub setting: String,
@@ -36,7 +36,7 @@ pub struct RtSetting {
 }
 
 /// The outcome of [`apply`]: every requested setting, in force or not.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Default)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub struct RtReport {
     /// Settings in the order they were tried.
     pub settings: Vec<RtSetting>,

@@ -1,9 +1,11 @@
 //! The iceoryx2 services between plant and controller under one prefix:
 //! `<prefix>/state` and `<prefix>/torque`, each a publish-subscribe service paired with an event
-//! service of the same name for wake-ups.
+//! service of the same name for wake-ups, and `<prefix>/diagnostics`, the controller's
+//! telemetry, a publish-subscribe service off the round trip with buffers deep enough for an
+//! observer to keep up at kilohertz rates.
 
 use crate::clock::{monotonic_ns, sleep_until};
-use crate::wire::{StateSample, TorqueSample};
+use crate::wire::{DiagnosticsSample, StateSample, TorqueSample, WIRE_VERSION};
 use core::fmt::Debug;
 use core::time::Duration;
 use iceoryx2::port::listener::{Listener, ListenerWaitError};
@@ -14,6 +16,7 @@ use iceoryx2::port::{ReceiveError, SendError};
 use iceoryx2::prelude::*;
 use iceoryx2::sample_mut_uninit::SampleMutUninit;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
+use iceoryx2::service::static_config::messaging_pattern::MessagingPattern;
 
 /// Default service prefix.
 pub const DEFAULT_PREFIX: &str = "attitude-rt";
@@ -24,6 +27,9 @@ pub const MAX_SUBSCRIBERS: usize = 8;
 /// Samples a subscriber buffers; older ones are overwritten (safe overflow).
 pub const SUBSCRIBER_BUFFER: usize = 4;
 
+/// Samples each subscriber of `<prefix>/diagnostics` buffers: a second at 1 kHz.
+pub const DIAGNOSTICS_BUFFER: usize = 1024;
+
 /// Name of the publish-subscribe and event service carrying plant state under `prefix`.
 pub fn state_service_name(prefix: &str) -> String {
     format!("{prefix}/state")
@@ -32,6 +38,11 @@ pub fn state_service_name(prefix: &str) -> String {
 /// Name of the publish-subscribe and event service carrying controller torque under `prefix`.
 pub fn torque_service_name(prefix: &str) -> String {
     format!("{prefix}/torque")
+}
+
+/// Name of the publish-subscribe service carrying the controller's diagnostics under `prefix`.
+pub fn diagnostics_service_name(prefix: &str) -> String {
+    format!("{prefix}/diagnostics")
 }
 
 /// Whether an endpoint listens for the peer's wake-up events.
@@ -79,6 +90,8 @@ pub enum TransportError {
     IncompatibleLayout {
         /// The service name.
         service: String,
+        /// The payload type name the service was created with, when it could be read.
+        found: Option<String>,
     },
     /// Sending a sample failed.
     Send(SendError),
@@ -98,10 +111,14 @@ impl core::fmt::Display for TransportError {
                 role.name(),
                 role.name()
             ),
-            TransportError::IncompatibleLayout { service } => write!(
-                f,
-                "service '{service}' exists with an incompatible payload layout (another wire version?): refusing to read it"
-            ),
+            TransportError::IncompatibleLayout { service, found } => {
+                write!(f, "service '{service}' exists with an incompatible payload")?;
+                match found {
+                    Some(name) => write!(f, " type '{name}'")?,
+                    None => write!(f, " layout")?,
+                }
+                write!(f, ": the peer speaks another wire version, this build speaks wire version {WIRE_VERSION}; refusing to use it")
+            }
             TransportError::Send(e) => write!(f, "sending a sample failed: {e:?}"),
             TransportError::Receive(e) => write!(f, "receiving a sample failed: {e:?}"),
             TransportError::Wait => f.write_str("waiting for a wake-up event failed"),
@@ -139,10 +156,31 @@ pub fn cleanup_dead_nodes<S: Service>() -> usize {
     removed
 }
 
+/// The payload type name a publish-subscribe service called `name` was created with.
+fn existing_payload_type<S: Service>(name: &str) -> Option<String> {
+    let mut found = None;
+    let _ = S::list(&iceoryx2_config(), |details| {
+        if details.static_details.name().as_str() == name {
+            if let MessagingPattern::PublishSubscribe(config) = details.static_details.messaging_pattern() {
+                found = Some(config.message_type_details().payload.type_name().to_string());
+            }
+        }
+        CallbackProgression::Continue
+    });
+    found
+}
+
 /// A payload that can travel through the services.
 pub trait Payload: Debug + ZeroCopySend + Copy + 'static {}
 impl Payload for StateSample {}
 impl Payload for TorqueSample {}
+impl Payload for DiagnosticsSample {}
+
+/// The diagnostics port of an endpoint: the controller publishes, the plant subscribes.
+enum Diagnostics<S: Service> {
+    Publishes(Publisher<S, DiagnosticsSample, ()>),
+    Receives(Subscriber<S, DiagnosticsSample, ()>),
+}
 
 /// One side of the loop: publishes `Out` with a wake-up, receives `In`.
 pub struct Endpoint<S: Service, Out: Payload, In: Payload> {
@@ -154,6 +192,7 @@ pub struct Endpoint<S: Service, Out: Payload, In: Payload> {
     notifier: Notifier<S>,
     subscriber: Subscriber<S, In, ()>,
     listener: Option<Listener<S>>,
+    diagnostics: Diagnostics<S>,
     /// Keeps the node, which owns the ports' liveness record, for the endpoint's lifetime.
     _node: Node<S>,
 }
@@ -173,6 +212,7 @@ fn setup_error(what: &str, name: &str, e: impl Debug) -> TransportError {
 fn open_pubsub<S: Service, T: Payload>(
     node: &Node<S>,
     name: &str,
+    buffer: usize,
 ) -> Result<publish_subscribe::PortFactory<S, T, ()>, TransportError> {
     let service_name: ServiceName = name
         .try_into()
@@ -181,7 +221,7 @@ fn open_pubsub<S: Service, T: Payload>(
         .publish_subscribe::<T>()
         .max_publishers(1)
         .max_subscribers(MAX_SUBSCRIBERS)
-        .subscriber_max_buffer_size(SUBSCRIBER_BUFFER)
+        .subscriber_max_buffer_size(buffer)
         .history_size(0)
         .enable_safe_overflow(true)
         .open_or_create()
@@ -190,9 +230,10 @@ fn open_pubsub<S: Service, T: Payload>(
                 PublishSubscribeOpenError as Open, PublishSubscribeOpenOrCreateError as OpenOrCreate,
             };
             match e {
-                OpenOrCreate::PublishSubscribeOpenError(Open::IncompatibleTypes) => {
-                    TransportError::IncompatibleLayout { service: name.to_string() }
-                }
+                OpenOrCreate::PublishSubscribeOpenError(Open::IncompatibleTypes) => TransportError::IncompatibleLayout {
+                    service: name.to_string(),
+                    found: existing_payload_type::<S>(name),
+                },
                 e => setup_error("open or create service", name, e),
             }
         })
@@ -227,8 +268,8 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<S>()
             .map_err(|e| setup_error("create node", role.name(), e))?;
-        let out_service = open_pubsub::<S, Out>(&node, out_name)?;
-        let in_service = open_pubsub::<S, In>(&node, in_name)?;
+        let out_service = open_pubsub::<S, Out>(&node, out_name, SUBSCRIBER_BUFFER)?;
+        let in_service = open_pubsub::<S, In>(&node, in_name, SUBSCRIBER_BUFFER)?;
         let publisher = out_service.publisher_builder().create().map_err(|e| {
             use iceoryx2::port::publisher::PublisherCreateError;
             match e {
@@ -243,6 +284,26 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
             .subscriber_builder()
             .create()
             .map_err(|e| setup_error("create subscriber on", in_name, e))?;
+        let diagnostics_name = diagnostics_service_name(prefix);
+        let diagnostics_service = open_pubsub::<S, DiagnosticsSample>(&node, &diagnostics_name, DIAGNOSTICS_BUFFER)?;
+        let diagnostics = match role {
+            Role::Controller => Diagnostics::Publishes(diagnostics_service.publisher_builder().create().map_err(|e| {
+                use iceoryx2::port::publisher::PublisherCreateError;
+                match e {
+                    PublisherCreateError::ExceedsMaxSupportedPublishers => TransportError::RoleTaken {
+                        role,
+                        prefix: prefix.to_string(),
+                    },
+                    e => setup_error("create publisher on", &diagnostics_name, e),
+                }
+            })?),
+            Role::Plant => Diagnostics::Receives(
+                diagnostics_service
+                    .subscriber_builder()
+                    .create()
+                    .map_err(|e| setup_error("create subscriber on", &diagnostics_name, e))?,
+            ),
+        };
         let wake_service = open_event(&node, out_name)?;
         let notifier = wake_service
             .notifier_builder()
@@ -266,6 +327,7 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
             notifier,
             subscriber,
             listener,
+            diagnostics,
             _node: node,
         })
     }
@@ -308,6 +370,27 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
             .receive()
             .map(|sample| sample.map(|s| *s))
             .map_err(TransportError::Receive)
+    }
+
+    /// Publishes the controller's diagnostics of one sample (a controller endpoint only; a
+    /// plant endpoint publishes none and returns at once).
+    pub fn publish_diagnostics(&self, sample: &DiagnosticsSample) -> Result<(), TransportError> {
+        if let Diagnostics::Publishes(publisher) = &self.diagnostics {
+            let loaned = publisher.loan_uninit().map_err(|e| TransportError::Send(SendError::LoanError(e)))?;
+            loaned.write_payload(*sample).send().map_err(TransportError::Send)?;
+        }
+        Ok(())
+    }
+
+    /// The oldest buffered diagnostics sample (a plant endpoint only; `None` otherwise).
+    pub fn try_receive_diagnostics(&self) -> Result<Option<DiagnosticsSample>, TransportError> {
+        match &self.diagnostics {
+            Diagnostics::Receives(subscriber) => subscriber
+                .receive()
+                .map(|sample| sample.map(|s| *s))
+                .map_err(TransportError::Receive),
+            Diagnostics::Publishes(_) => Ok(None),
+        }
     }
 
     /// Blocks until a wake-up event arrives or `timeout` passes, then drains pending events;

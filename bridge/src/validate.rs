@@ -1,20 +1,22 @@
 //! Checks every received sample before use. A sample that fails is rejected and counted by
 //! kind; the receiving loop then answers with its safe behaviour, and nothing of the sample
-//! reaches the control law or the simulation.
+//! reaches the control law or the simulation. Every peer-supplied integer is compared with
+//! checked or saturating arithmetic: a hostile value cannot overflow.
 
-use crate::wire::{StateSample, TorqueSample, TORQUE_STATUS_OK};
-use attitude_controller::ControlOutput;
-use attitude_plant::AttitudeState;
+use crate::wire::{DiagnosticsSample, StateSample, TorqueSample, TORQUE_STATUS_DIVERGED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED};
 use core::f64::consts::FRAC_PI_2;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Why a state sample was rejected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StateRejection {
-    /// An angle, rate or applied torque is NaN or infinite.
+    /// An angle, rate, applied torque or set-point is NaN or infinite.
     NonFinite,
-    /// Roll or pitch is outside (−π/2, π/2), the model's singularity (paper Assumption 1).
+    /// Roll or pitch (or a set-point) is outside (−π/2, π/2), the model's singularity (paper
+    /// Assumption 1).
     AngleOutOfRange,
+    /// The period is zero.
+    BadPeriod,
     /// Published longer ago than the allowed age, or stamped in the future.
     Stale,
 }
@@ -22,7 +24,7 @@ pub enum StateRejection {
 /// Why a torque sample was rejected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TorqueRejection {
-    /// A torque or diagnostic is NaN or infinite.
+    /// A torque is NaN or infinite.
     NonFinite,
     /// A torque exceeds the configured limit.
     OverLimit,
@@ -30,73 +32,86 @@ pub enum TorqueRejection {
     EchoMismatch,
     /// Stamped before the state it answers, or in the future.
     BadTimestamp,
-    /// The controller refused the state (status not OK).
+    /// The controller refused the state (status [`TORQUE_STATUS_STATE_REJECTED`]).
     ControllerRefused,
+    /// The controller's own state diverged (status [`TORQUE_STATUS_DIVERGED`]).
+    ControllerDiverged,
+    /// A status this version does not define.
+    UnknownStatus,
 }
 
 /// Tolerance for a time stamp ahead of the receiver's clock [ns].
 pub const FUTURE_TOLERANCE_NS: u64 = 1_000_000;
 
-/// Checks a state sample (of the right version) received at `now_ns`; `max_age_ns` bounds how
-/// old its publish time may be.
-pub fn check_state(sample: &StateSample, now_ns: u64, max_age_ns: Option<u64>) -> Result<AttitudeState, StateRejection> {
-    let state = AttitudeState {
-        angle: sample.angle,
-        rate: sample.rate,
-    };
-    if !state.is_bounded_by(f64::MAX) || !sample.applied_torque.iter().all(|u| u.is_finite()) {
-        return Err(StateRejection::NonFinite);
-    }
-    if sample.angle[..2].iter().any(|a| a.abs() >= FRAC_PI_2) {
-        return Err(StateRejection::AngleOutOfRange);
-    }
-    let too_old = max_age_ns.is_some_and(|age| now_ns.saturating_sub(sample.t_pub_ns) > age);
-    if too_old || sample.t_pub_ns > now_ns + FUTURE_TOLERANCE_NS {
-        return Err(StateRejection::Stale);
-    }
-    Ok(state)
+fn finite(values: &[f64]) -> bool {
+    values.iter().all(|v| v.is_finite())
 }
 
-/// Checks a torque sample (of the right version) answering `state`, received at `now_ns`.
+/// Checks a state sample (of the right version) received at `now_ns`; `max_age_ns` bounds how
+/// old its publish time may be.
+pub fn check_state(sample: &StateSample, now_ns: u64, max_age_ns: Option<u64>) -> Result<(), StateRejection> {
+    if !(finite(&sample.angle) && finite(&sample.rate) && finite(&sample.applied_torque) && finite(&sample.setpoint)) {
+        return Err(StateRejection::NonFinite);
+    }
+    if sample.angle[..2].iter().chain(sample.setpoint.iter()).any(|a| a.abs() >= FRAC_PI_2) {
+        return Err(StateRejection::AngleOutOfRange);
+    }
+    if sample.period_ns == 0 {
+        return Err(StateRejection::BadPeriod);
+    }
+    let too_old = max_age_ns.is_some_and(|age| now_ns.saturating_sub(sample.t_pub_ns) > age);
+    if too_old || sample.t_pub_ns > now_ns.saturating_add(FUTURE_TOLERANCE_NS) {
+        return Err(StateRejection::Stale);
+    }
+    Ok(())
+}
+
+/// Checks a torque sample (of the right version) answering the state published at
+/// `state_t_pub_ns`, received at `now_ns`; returns the torque [N·m].
 pub fn check_torque(
     sample: &TorqueSample,
-    state: &StateSample,
+    state_t_pub_ns: u64,
     now_ns: u64,
     max_abs_torque: f64,
-) -> Result<ControlOutput, TorqueRejection> {
-    if sample.status != TORQUE_STATUS_OK {
-        return Err(TorqueRejection::ControllerRefused);
+) -> Result<[f64; 3], TorqueRejection> {
+    match sample.status {
+        TORQUE_STATUS_OK => {}
+        TORQUE_STATUS_STATE_REJECTED => return Err(TorqueRejection::ControllerRefused),
+        TORQUE_STATUS_DIVERGED => return Err(TorqueRejection::ControllerDiverged),
+        _ => return Err(TorqueRejection::UnknownStatus),
     }
-    if sample.state_t_pub_ns != state.t_pub_ns {
+    if sample.state_t_pub_ns != state_t_pub_ns {
         return Err(TorqueRejection::EchoMismatch);
     }
-    if sample.t_pub_ns < state.t_pub_ns || sample.t_pub_ns > now_ns + FUTURE_TOLERANCE_NS {
+    if sample.t_pub_ns < state_t_pub_ns || sample.t_pub_ns > now_ns.saturating_add(FUTURE_TOLERANCE_NS) {
         return Err(TorqueRejection::BadTimestamp);
     }
-    let output = sample.output().map_err(|_| TorqueRejection::NonFinite)?;
-    let finite = output.torque.iter().all(|u| u.is_finite())
-        && output.axes.iter().all(|a| {
-            [a.lambda1, a.lambda2, a.psi[0], a.psi[1], a.sliding, a.robust_input, a.mrac_input, a.disturbance_estimate]
-                .into_iter()
-                .chain([a.h[0], a.h[1], a.h1, a.h2, a.xi_hat[0], a.xi_hat[1]])
-                .all(f64::is_finite)
-        });
-    if !finite {
+    if !finite(&sample.torque) {
         return Err(TorqueRejection::NonFinite);
     }
-    if output.torque.iter().any(|u| u.abs() > max_abs_torque) {
+    if sample.torque.iter().any(|u| u.abs() > max_abs_torque) {
         return Err(TorqueRejection::OverLimit);
     }
-    Ok(output)
+    Ok(sample.torque)
+}
+
+/// Whether every value of a diagnostics sample (of the right version) is finite.
+pub fn diagnostics_are_finite(sample: &DiagnosticsSample) -> bool {
+    sample.axes.iter().all(|a| {
+        finite(&[a.lambda1, a.lambda2, a.psi[0], a.psi[1], a.sliding, a.robust_input, a.mrac_input])
+            && finite(&[a.disturbance_estimate, a.h[0], a.h[1], a.h1, a.h2, a.xi_hat[0], a.xi_hat[1]])
+    })
 }
 
 /// Rejected state samples by kind.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct StateRejections {
     /// NaN or infinite values.
     pub non_finite: u64,
-    /// Roll or pitch outside (−π/2, π/2).
+    /// Roll, pitch or a set-point outside (−π/2, π/2).
     pub angle_out_of_range: u64,
+    /// Zero period.
+    pub bad_period: u64,
     /// Too old or stamped in the future.
     pub stale: u64,
     /// A seq not newer than the last one (duplicate or out of order); ignored, not answered.
@@ -109,18 +124,19 @@ impl StateRejections {
         match why {
             StateRejection::NonFinite => self.non_finite += 1,
             StateRejection::AngleOutOfRange => self.angle_out_of_range += 1,
+            StateRejection::BadPeriod => self.bad_period += 1,
             StateRejection::Stale => self.stale += 1,
         }
     }
 
     /// All rejections.
     pub fn total(&self) -> u64 {
-        self.non_finite + self.angle_out_of_range + self.stale + self.out_of_order
+        self.non_finite + self.angle_out_of_range + self.bad_period + self.stale + self.out_of_order
     }
 }
 
 /// Rejected torque samples by kind.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct TorqueRejections {
     /// NaN or infinite values.
     pub non_finite: u64,
@@ -132,6 +148,10 @@ pub struct TorqueRejections {
     pub bad_timestamp: u64,
     /// The controller refused the state.
     pub controller_refused: u64,
+    /// The controller reported that it diverged.
+    pub controller_diverged: u64,
+    /// A status this version does not define.
+    pub unknown_status: u64,
 }
 
 impl TorqueRejections {
@@ -143,21 +163,37 @@ impl TorqueRejections {
             TorqueRejection::EchoMismatch => self.echo_mismatch += 1,
             TorqueRejection::BadTimestamp => self.bad_timestamp += 1,
             TorqueRejection::ControllerRefused => self.controller_refused += 1,
+            TorqueRejection::ControllerDiverged => self.controller_diverged += 1,
+            TorqueRejection::UnknownStatus => self.unknown_status += 1,
         }
     }
 
     /// All rejections.
     pub fn total(&self) -> u64 {
-        self.non_finite + self.over_limit + self.echo_mismatch + self.bad_timestamp + self.controller_refused
+        self.non_finite
+            + self.over_limit
+            + self.echo_mismatch
+            + self.bad_timestamp
+            + self.controller_refused
+            + self.controller_diverged
+            + self.unknown_status
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::wire::AxisDiagnosticsWire;
 
     fn state(angle: [f64; 3], t_pub_ns: u64) -> StateSample {
-        StateSample::new(5, 0, t_pub_ns, &AttitudeState { angle, rate: [0.0; 3] }, None, 0)
+        StateSample {
+            seq: 5,
+            t_pub_ns,
+            period_ns: 1_000_000,
+            angle,
+            setpoint: [0.3, 0.25, 0.2],
+            ..StateSample::blank()
+        }
     }
 
     #[test]
@@ -166,29 +202,57 @@ mod tests {
         assert!(check_state(&state([0.1, 0.2, 3.0], now), now, Some(1000)).is_ok());
         assert_eq!(check_state(&state([f64::NAN, 0.0, 0.0], now), now, None), Err(StateRejection::NonFinite));
         assert_eq!(check_state(&state([0.0, -FRAC_PI_2, 0.0], now), now, None), Err(StateRejection::AngleOutOfRange));
+        let mut wild = state([0.0; 3], now);
+        wild.setpoint[2] = 2.0;
+        assert_eq!(check_state(&wild, now, None), Err(StateRejection::AngleOutOfRange));
+        wild.setpoint[2] = f64::INFINITY;
+        assert_eq!(check_state(&wild, now, None), Err(StateRejection::NonFinite));
+        let mut no_period = state([0.0; 3], now);
+        no_period.period_ns = 0;
+        assert_eq!(check_state(&no_period, now, None), Err(StateRejection::BadPeriod));
         assert_eq!(check_state(&state([0.0; 3], now - 2000), now, Some(1000)), Err(StateRejection::Stale));
         assert!(check_state(&state([0.0; 3], now - 2000), now, None).is_ok());
         assert_eq!(check_state(&state([0.0; 3], now + 2 * FUTURE_TOLERANCE_NS), now, None), Err(StateRejection::Stale));
+        // Hostile stamps at the ends of the range overflow nothing.
+        assert_eq!(check_state(&state([0.0; 3], u64::MAX), u64::MAX - 1, Some(u64::MAX)), Ok(()));
+        assert_eq!(check_state(&state([0.0; 3], u64::MAX), 0, Some(0)), Err(StateRejection::Stale));
     }
 
     #[test]
     fn torques_are_checked_against_the_state_they_answer() {
         let s = state([0.0; 3], 1_000);
-        let mut output = ControlOutput::default();
-        output.torque = [0.5, -0.5, 0.1];
-        let good = TorqueSample::answer(&s, 2_000, &output);
-        assert_eq!(check_torque(&good, &s, 3_000, 1.0), Ok(output));
-        assert_eq!(check_torque(&good, &s, 3_000, 0.4), Err(TorqueRejection::OverLimit));
-        let mut echo = good;
-        echo.state_t_pub_ns = 999;
-        assert_eq!(check_torque(&echo, &s, 3_000, 1.0), Err(TorqueRejection::EchoMismatch));
+        let good = TorqueSample::answer(&s, 2_000, TORQUE_STATUS_OK, [0.5, -0.5, 0.1]);
+        assert_eq!(check_torque(&good, 1_000, 3_000, 1.0), Ok([0.5, -0.5, 0.1]));
+        assert_eq!(check_torque(&good, 1_000, 3_000, 0.4), Err(TorqueRejection::OverLimit));
+        assert_eq!(check_torque(&good, 999, 3_000, 1.0), Err(TorqueRejection::EchoMismatch));
         let mut early = good;
         early.t_pub_ns = 500;
-        assert_eq!(check_torque(&early, &s, 3_000, 1.0), Err(TorqueRejection::BadTimestamp));
+        assert_eq!(check_torque(&early, 1_000, 3_000, 1.0), Err(TorqueRejection::BadTimestamp));
+        let mut late = good;
+        late.t_pub_ns = u64::MAX;
+        assert_eq!(check_torque(&late, 1_000, u64::MAX - 1, 1.0), Ok(good.torque));
         let mut nan = good;
-        nan.diagnostics[2].h1 = f64::NAN;
-        assert_eq!(check_torque(&nan, &s, 3_000, 1.0), Err(TorqueRejection::NonFinite));
-        let refused = TorqueSample::rejection(&s, 2_000);
-        assert_eq!(check_torque(&refused, &s, 3_000, 1.0), Err(TorqueRejection::ControllerRefused));
+        nan.torque[2] = f64::NAN;
+        assert_eq!(check_torque(&nan, 1_000, 3_000, 1.0), Err(TorqueRejection::NonFinite));
+        for (status, why) in [
+            (TORQUE_STATUS_STATE_REJECTED, TorqueRejection::ControllerRefused),
+            (TORQUE_STATUS_DIVERGED, TorqueRejection::ControllerDiverged),
+            (7, TorqueRejection::UnknownStatus),
+        ] {
+            let answer = TorqueSample::answer(&s, 2_000, status, [0.0; 3]);
+            assert_eq!(check_torque(&answer, 1_000, 3_000, 1.0), Err(why));
+        }
+        let mut counts = TorqueRejections::default();
+        counts.record(TorqueRejection::UnknownStatus);
+        counts.record(TorqueRejection::ControllerDiverged);
+        assert_eq!((counts.unknown_status, counts.controller_diverged, counts.total()), (1, 1, 2));
+    }
+
+    #[test]
+    fn diagnostics_with_a_non_finite_value_are_refused() {
+        let mut d = DiagnosticsSample::new(1, 0, [AxisDiagnosticsWire::default(); 3]);
+        assert!(diagnostics_are_finite(&d));
+        d.axes[2].xi_hat[1] = f64::NAN;
+        assert!(!diagnostics_are_finite(&d));
     }
 }

@@ -1,21 +1,23 @@
-//! The versioned `#[repr(C)]` samples exchanged between plant and controller.
+//! The versioned `#[repr(C)]` samples exchanged between plant and controller (wire version 2).
 //!
-//! Field order, sizes and offsets are a stable ABI documented in `docs/wire-format.md`; the
-//! iceoryx2 type names below let a process built elsewhere (C, C++, Python) open the services.
-//! Only fixed-size integers and f64 appear. A change of layout bumps [`WIRE_VERSION`] and the
-//! type names.
+//! Field order, sizes and offsets are a stable ABI documented in `docs/wire-format.md` and
+//! declared for C in `include/attitude_rt.h`; the iceoryx2 type names below let a process built
+//! elsewhere (C, C++, Python) open the services. Only fixed-size integers and f64 (plain arrays)
+//! appear, no padding: every type is `bytemuck::Pod`. A change of layout bumps
+//! [`WIRE_VERSION`] and the type names.
 
-use attitude_controller::{AxisDiagnostics, ControlOutput};
-use attitude_plant::AttitudeState;
+use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the wire layout carried in every sample's `version` field.
-pub const WIRE_VERSION: u32 = 1;
+pub const WIRE_VERSION: u32 = 2;
 
 /// iceoryx2 type name of [`StateSample`].
-pub const STATE_TYPE_NAME: &str = "attitude_rt::StateSample.v1";
+pub const STATE_TYPE_NAME: &str = "attitude_rt::StateSample.v2";
 /// iceoryx2 type name of [`TorqueSample`].
-pub const TORQUE_TYPE_NAME: &str = "attitude_rt::TorqueSample.v1";
+pub const TORQUE_TYPE_NAME: &str = "attitude_rt::TorqueSample.v2";
+/// iceoryx2 type name of [`DiagnosticsSample`].
+pub const DIAGNOSTICS_TYPE_NAME: &str = "attitude_rt::DiagnosticsSample.v2";
 
 /// `StateSample::flags` bit: this is the run's last sample; the controller answers it and stops.
 pub const STATE_FLAG_LAST: u32 = 1;
@@ -23,21 +25,24 @@ pub const STATE_FLAG_LAST: u32 = 1;
 /// that ended at this sample.
 pub const STATE_FLAG_APPLIED: u32 = 2;
 
-/// Measured attitude published by the plant (or a HIL rig) once per control period.
+/// Measured attitude published by the plant (or a HIL rig) once per control period, with what a
+/// controller needs to act on it alone: the period and the set-point.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("attitude_rt::StateSample.v1")]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
+#[type_name("attitude_rt::StateSample.v2")]
 pub struct StateSample {
     /// Wire layout version, [`WIRE_VERSION`].
     pub version: u32,
     /// Bit set of `STATE_FLAG_*`.
     pub flags: u32,
-    /// Sample index k, strictly increasing by one per control period.
+    /// Sample index k, increasing by one per control period from 0.
     pub seq: u64,
     /// Simulation (or rig) time of the sample t_k [ns].
     pub t_sim_ns: u64,
     /// CLOCK_MONOTONIC of the publisher at publish [ns].
     pub t_pub_ns: u64,
+    /// Control period dt [ns], the same in every sample of a run.
+    pub period_ns: u64,
     /// Roll, pitch, yaw angles [rad].
     pub angle: [f64; 3],
     /// Roll, pitch, yaw rates [rad/s].
@@ -45,17 +50,42 @@ pub struct StateSample {
     /// Torque actually held over the period that ended at this sample [N·m] (valid with
     /// `STATE_FLAG_APPLIED`): differs from the command when an answer was late or rejected.
     pub applied_torque: [f64; 3],
+    /// Commanded attitude θd of roll, pitch, yaw at this sample [rad], each in (−π/2, π/2).
+    pub setpoint: [f64; 3],
 }
 
 /// `TorqueSample::status`: the torque is the controller's output for the echoed state.
 pub const TORQUE_STATUS_OK: u32 = 0;
-/// `TorqueSample::status`: the echoed state was refused (non-finite); the torque is zero.
+/// `TorqueSample::status`: the echoed state was refused (invalid); the torque is zero.
 pub const TORQUE_STATUS_STATE_REJECTED: u32 = 1;
+/// `TorqueSample::status`: the controller's own state diverged and it cannot go on; the torque
+/// is zero and the plant ends the run as diverged.
+pub const TORQUE_STATUS_DIVERGED: u32 = 2;
 
-/// What one controller axis computed for the answered state, as carried on the wire.
+/// Torque command published by the controller in answer to one [`StateSample`]: the command
+/// only (56 bytes); diagnostics travel on their own service.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
-#[type_name("attitude_rt::AxisDiagnostics.v1")]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
+#[type_name("attitude_rt::TorqueSample.v2")]
+pub struct TorqueSample {
+    /// Wire layout version, [`WIRE_VERSION`].
+    pub version: u32,
+    /// `TORQUE_STATUS_*`.
+    pub status: u32,
+    /// `seq` of the state sample this answers.
+    pub seq: u64,
+    /// `t_pub_ns` of the state sample this answers [ns].
+    pub state_t_pub_ns: u64,
+    /// CLOCK_MONOTONIC of the controller at publish [ns].
+    pub t_pub_ns: u64,
+    /// Torque U = [Uα, Uβ, Uγ] to hold over the next period [N·m].
+    pub torque: [f64; 3],
+}
+
+/// What one controller axis computed for the answered state.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
+#[type_name("attitude_rt::AxisDiagnostics.v2")]
 pub struct AxisDiagnosticsWire {
     /// λ1 = x1 − ψ1 [rad].
     pub lambda1: f64,
@@ -85,25 +115,23 @@ pub struct AxisDiagnosticsWire {
     pub reserved: u32,
 }
 
-/// Torque command published by the controller in answer to one [`StateSample`].
+/// The controller's per-axis diagnostics for one answered state, published on
+/// `<prefix>/diagnostics` after the torque, off the round trip. Optional for a foreign
+/// controller: the plant judges from its own state either way.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("attitude_rt::TorqueSample.v1")]
-pub struct TorqueSample {
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
+#[type_name("attitude_rt::DiagnosticsSample.v2")]
+pub struct DiagnosticsSample {
     /// Wire layout version, [`WIRE_VERSION`].
     pub version: u32,
-    /// `TORQUE_STATUS_*`.
-    pub status: u32,
-    /// `seq` of the state sample this answers.
+    /// Zero (reserved).
+    pub flags: u32,
+    /// `seq` of the state sample these diagnostics belong to.
     pub seq: u64,
-    /// `t_pub_ns` of the state sample this answers [ns].
-    pub state_t_pub_ns: u64,
     /// CLOCK_MONOTONIC of the controller at publish [ns].
     pub t_pub_ns: u64,
-    /// Torque U = [Uα, Uβ, Uγ] to hold over the next period [N·m].
-    pub torque: [f64; 3],
-    /// Controller diagnostics, roll, pitch, yaw.
-    pub diagnostics: [AxisDiagnosticsWire; 3],
+    /// Roll, pitch, yaw.
+    pub axes: [AxisDiagnosticsWire; 3],
 }
 
 /// Why a received sample cannot be used.
@@ -121,7 +149,7 @@ impl core::fmt::Display for SampleError {
         match self {
             SampleError::VersionMismatch { found } => write!(
                 f,
-                "sample has wire version {found}, this build speaks version {WIRE_VERSION}: refusing to read it"
+                "the peer speaks wire version {found}, this build speaks wire version {WIRE_VERSION}: refusing its samples"
             ),
         }
     }
@@ -129,7 +157,8 @@ impl core::fmt::Display for SampleError {
 
 impl std::error::Error for SampleError {}
 
-fn check_version(found: u32) -> Result<(), SampleError> {
+/// Refuses a `version` field other than [`WIRE_VERSION`].
+pub fn check_version(found: u32) -> Result<(), SampleError> {
     if found == WIRE_VERSION {
         Ok(())
     } else {
@@ -138,45 +167,17 @@ fn check_version(found: u32) -> Result<(), SampleError> {
 }
 
 impl StateSample {
-    /// A state sample of the current wire version; `applied` is the torque held over the
-    /// period that ended at this sample, when there was one.
-    pub fn new(
-        seq: u64,
-        t_sim_ns: u64,
-        t_pub_ns: u64,
-        state: &AttitudeState,
-        applied: Option<[f64; 3]>,
-        flags: u32,
-    ) -> StateSample {
+    /// An all-zero sample of the current wire version, to fill in.
+    pub fn blank() -> StateSample {
         StateSample {
             version: WIRE_VERSION,
-            flags: flags | if applied.is_some() { STATE_FLAG_APPLIED } else { 0 },
-            seq,
-            t_sim_ns,
-            t_pub_ns,
-            angle: state.angle,
-            rate: state.rate,
-            applied_torque: applied.unwrap_or([0.0; 3]),
+            ..Zeroable::zeroed()
         }
-    }
-
-    /// Refuses a sample of another wire version.
-    pub fn check_version(&self) -> Result<(), SampleError> {
-        check_version(self.version)
     }
 
     /// The torque held over the period that ended at this sample, if the plant reported it.
     pub fn applied(&self) -> Option<[f64; 3]> {
         (self.flags & STATE_FLAG_APPLIED != 0).then_some(self.applied_torque)
-    }
-
-    /// The measured state, once the version is checked.
-    pub fn state(&self) -> Result<AttitudeState, SampleError> {
-        check_version(self.version)?;
-        Ok(AttitudeState {
-            angle: self.angle,
-            rate: self.rate,
-        })
     }
 
     /// Whether this is the run's last sample.
@@ -185,87 +186,30 @@ impl StateSample {
     }
 }
 
-impl From<&AxisDiagnostics> for AxisDiagnosticsWire {
-    fn from(d: &AxisDiagnostics) -> Self {
-        AxisDiagnosticsWire {
-            lambda1: d.lambda1,
-            lambda2: d.lambda2,
-            psi: d.psi,
-            sliding: d.sliding,
-            robust_input: d.robust_input,
-            mrac_input: d.mrac_input,
-            disturbance_estimate: d.disturbance_estimate,
-            h: d.h,
-            h1: d.h1,
-            h2: d.h2,
-            xi_hat: d.xi_hat,
-            projection_hit: u32::from(d.projection_hit),
-            reserved: 0,
-        }
-    }
-}
-
-impl From<&AxisDiagnosticsWire> for AxisDiagnostics {
-    fn from(d: &AxisDiagnosticsWire) -> Self {
-        AxisDiagnostics {
-            lambda1: d.lambda1,
-            lambda2: d.lambda2,
-            psi: d.psi,
-            sliding: d.sliding,
-            robust_input: d.robust_input,
-            mrac_input: d.mrac_input,
-            disturbance_estimate: d.disturbance_estimate,
-            h: d.h,
-            h1: d.h1,
-            h2: d.h2,
-            xi_hat: d.xi_hat,
-            projection_hit: d.projection_hit != 0,
-        }
-    }
-}
-
 impl TorqueSample {
-    /// The answer to `state` carrying the controller's output.
-    pub fn answer(state: &StateSample, t_pub_ns: u64, output: &ControlOutput) -> TorqueSample {
+    /// The answer to `state` with status `status` and torque `torque` [N·m].
+    pub fn answer(state: &StateSample, t_pub_ns: u64, status: u32, torque: [f64; 3]) -> TorqueSample {
         TorqueSample {
             version: WIRE_VERSION,
-            status: TORQUE_STATUS_OK,
+            status,
             seq: state.seq,
             state_t_pub_ns: state.t_pub_ns,
             t_pub_ns,
-            torque: output.torque,
-            diagnostics: [
-                (&output.axes[0]).into(),
-                (&output.axes[1]).into(),
-                (&output.axes[2]).into(),
-            ],
+            torque,
         }
     }
+}
 
-    /// The answer to a refused `state`: zero torque, status [`TORQUE_STATUS_STATE_REJECTED`].
-    pub fn rejection(state: &StateSample, t_pub_ns: u64) -> TorqueSample {
-        TorqueSample {
-            status: TORQUE_STATUS_STATE_REJECTED,
-            ..TorqueSample::answer(state, t_pub_ns, &ControlOutput::default())
+impl DiagnosticsSample {
+    /// The diagnostics of the state with index `seq`.
+    pub fn new(seq: u64, t_pub_ns: u64, axes: [AxisDiagnosticsWire; 3]) -> DiagnosticsSample {
+        DiagnosticsSample {
+            version: WIRE_VERSION,
+            flags: 0,
+            seq,
+            t_pub_ns,
+            axes,
         }
-    }
-
-    /// Refuses a sample of another wire version.
-    pub fn check_version(&self) -> Result<(), SampleError> {
-        check_version(self.version)
-    }
-
-    /// The controller output it carries, once the version is checked.
-    pub fn output(&self) -> Result<ControlOutput, SampleError> {
-        check_version(self.version)?;
-        Ok(ControlOutput {
-            torque: self.torque,
-            axes: [
-                (&self.diagnostics[0]).into(),
-                (&self.diagnostics[1]).into(),
-                (&self.diagnostics[2]).into(),
-            ],
-        })
     }
 }
 
@@ -276,55 +220,61 @@ mod tests {
 
     #[test]
     fn layout_is_the_documented_abi() {
-        assert_eq!((size_of::<StateSample>(), align_of::<StateSample>()), (104, 8));
+        assert_eq!((size_of::<StateSample>(), align_of::<StateSample>()), (136, 8));
         assert_eq!(offset_of!(StateSample, seq), 8);
         assert_eq!(offset_of!(StateSample, t_pub_ns), 24);
-        assert_eq!(offset_of!(StateSample, angle), 32);
-        assert_eq!(offset_of!(StateSample, rate), 56);
-        assert_eq!(offset_of!(StateSample, applied_torque), 80);
+        assert_eq!(offset_of!(StateSample, period_ns), 32);
+        assert_eq!(offset_of!(StateSample, angle), 40);
+        assert_eq!(offset_of!(StateSample, rate), 64);
+        assert_eq!(offset_of!(StateSample, applied_torque), 88);
+        assert_eq!(offset_of!(StateSample, setpoint), 112);
+        assert_eq!((size_of::<TorqueSample>(), align_of::<TorqueSample>()), (56, 8));
+        assert_eq!(offset_of!(TorqueSample, torque), 32);
         assert_eq!((size_of::<AxisDiagnosticsWire>(), align_of::<AxisDiagnosticsWire>()), (120, 8));
         assert_eq!(offset_of!(AxisDiagnosticsWire, projection_hit), 112);
-        assert_eq!((size_of::<TorqueSample>(), align_of::<TorqueSample>()), (416, 8));
-        assert_eq!(offset_of!(TorqueSample, torque), 32);
-        assert_eq!(offset_of!(TorqueSample, diagnostics), 56);
+        assert_eq!((size_of::<DiagnosticsSample>(), align_of::<DiagnosticsSample>()), (384, 8));
+        assert_eq!(offset_of!(DiagnosticsSample, axes), 24);
     }
 
     #[test]
     fn type_names_are_the_published_constants() {
         assert_eq!(unsafe { StateSample::type_name() }, STATE_TYPE_NAME);
         assert_eq!(unsafe { TorqueSample::type_name() }, TORQUE_TYPE_NAME);
+        assert_eq!(unsafe { DiagnosticsSample::type_name() }, DIAGNOSTICS_TYPE_NAME);
     }
 
     #[test]
-    fn output_survives_the_wire_bit_for_bit() {
-        let mut output = ControlOutput::default();
-        output.torque = [0.1, -1e-300, f64::MIN_POSITIVE];
-        output.axes[1].h = [-15.000000000000002, -1.0];
-        output.axes[2].projection_hit = true;
-        output.axes[0].disturbance_estimate = 1.0 / 3.0;
-        let state = StateSample::new(7, 7_000_000, 123, &AttitudeState::default(), None, 0);
-        let wire = TorqueSample::answer(&state, 456, &output);
-        assert_eq!((wire.seq, wire.state_t_pub_ns, wire.t_pub_ns), (7, 123, 456));
-        assert_eq!(wire.output().unwrap(), output);
+    fn an_answer_echoes_its_state_and_bytes_round_trip() {
+        let state = StateSample {
+            seq: 7,
+            t_pub_ns: 123,
+            setpoint: [0.3, -1e-300, f64::MIN_POSITIVE],
+            ..StateSample::blank()
+        };
+        let wire = TorqueSample::answer(&state, 456, TORQUE_STATUS_OK, [0.1, -0.2, 1.0 / 3.0]);
+        assert_eq!((wire.seq, wire.state_t_pub_ns, wire.t_pub_ns, wire.version), (7, 123, 456, WIRE_VERSION));
+        let bytes = bytemuck::bytes_of(&state);
+        assert_eq!(bytemuck::pod_read_unaligned::<StateSample>(bytes), state);
     }
 
     #[test]
     fn the_applied_torque_travels_with_its_flag() {
-        let s = StateSample::new(2, 0, 0, &AttitudeState::default(), Some([0.1, 0.0, -0.2]), STATE_FLAG_LAST);
+        let s = StateSample {
+            flags: STATE_FLAG_APPLIED | STATE_FLAG_LAST,
+            applied_torque: [0.1, 0.0, -0.2],
+            ..StateSample::blank()
+        };
         assert_eq!(s.applied(), Some([0.1, 0.0, -0.2]));
         assert!(s.is_last());
-        assert_eq!(StateSample::new(0, 0, 0, &AttitudeState::default(), None, 0).applied(), None);
+        assert_eq!(StateSample::blank().applied(), None);
     }
 
     #[test]
-    fn a_foreign_version_is_refused() {
-        let mut state = StateSample::new(1, 0, 0, &AttitudeState::default(), None, 0);
-        state.version = 2;
-        assert_eq!(state.state(), Err(SampleError::VersionMismatch { found: 2 }));
-        let mut torque = TorqueSample::rejection(&StateSample::new(1, 0, 0, &AttitudeState::default(), None, 0), 0);
-        assert_eq!(torque.status, TORQUE_STATUS_STATE_REJECTED);
-        torque.version = 0;
-        let err = torque.output().unwrap_err();
-        assert!(err.to_string().contains("wire version 0"), "{err}");
+    fn a_foreign_version_is_refused_naming_both_versions() {
+        assert_eq!(check_version(WIRE_VERSION), Ok(()));
+        let err = check_version(1).unwrap_err();
+        assert_eq!(err, SampleError::VersionMismatch { found: 1 });
+        let message = err.to_string();
+        assert!(message.contains("wire version 1") && message.contains("wire version 2"), "{message}");
     }
 }

@@ -18,7 +18,6 @@ pub(crate) struct Gains {
     projection: bool,
     a0: f64,
     a1: f64,
-    vr: f64,
     p_bar2: [f64; 2],
     zeta: f64,
     j1: f64,
@@ -53,7 +52,6 @@ impl Gains {
             projection: c.projection,
             a0: d.a0,
             a1: d.a1,
-            vr: c.reference.input_gain,
             p_bar2: d.p_bar2,
             zeta: c.zeta,
             j1: c.j1,
@@ -87,8 +85,6 @@ impl Gains {
 pub(crate) struct AxisConstants {
     /// Barrier width j9 [rad].
     pub j9: f64,
-    /// Command r.
-    pub command: f64,
     /// Nominal torque-to-acceleration gain v_in.
     pub input_gain: f64,
 }
@@ -102,13 +98,16 @@ pub(crate) struct AxisMeasurement {
     pub rate: f64,
     /// Nominal drift ξ(x) [rad/s²] from the measured rates.
     pub drift: f64,
+    /// Reference-model state ψ = [ψ1 (rad), ψ2 (rad/s)] at this sample.
+    pub psi: [f64; 2],
+    /// Command r of the set-point.
+    pub command: f64,
 }
 
 /// The evolving state of one axis controller.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct AxisController {
     started: bool,
-    psi: [f64; 2],
     filtered: f64,
     integral: f64,
     z: f64,
@@ -133,7 +132,6 @@ impl AxisController {
     pub(crate) fn new(design: &Design) -> AxisController {
         AxisController {
             started: false,
-            psi: [0.0, 0.0],
             filtered: 0.0,
             integral: 0.0,
             z: 0.0,
@@ -154,14 +152,14 @@ impl AxisController {
         dsc_decay: f64,
     ) -> (f64, AxisDiagnostics) {
         let (x1, x2) = (m.angle, m.rate);
-        let r = axis.command;
+        let r = m.command;
         if !self.started {
             self.z = -g.zeta * x2;
         }
 
         // Steps 1–2: errors and the dynamic surface.
-        let e1 = x1 - self.psi[0];
-        let e2 = x2 - self.psi[1];
+        let e1 = x1 - m.psi[0];
+        let e2 = x2 - m.psi[1];
         let lambda1 = e1;
         let virtual_control = -g.j1 * lambda1;
         if !self.started {
@@ -210,7 +208,7 @@ impl AxisController {
         let diagnostics = AxisDiagnostics {
             lambda1,
             lambda2,
-            psi: self.psi,
+            psi: m.psi,
             sliding: y,
             robust_input: u_bar,
             mrac_input: u,
@@ -245,7 +243,6 @@ impl AxisController {
         self.z += dt * (-g.zeta * self.z - g.zeta * (g.zeta * x2 - x1 - x2 + u + xi_term));
         self.integral += dt * lambda1;
         self.filtered = virtual_control + (self.filtered - virtual_control) * dsc_decay;
-        self.psi = reference_rk4(self.psi, g.a0, g.a1, g.vr * r, dt);
 
         (
             torque,
@@ -262,21 +259,9 @@ impl AxisController {
         self.z += -dt * g.zeta * delta_u;
     }
 
-    /// Advances the reference model ψ by one RK4 step of `dt`.
-    pub(crate) fn advance_reference(&mut self, g: &Gains, axis: &AxisConstants, dt: f64) {
-        self.psi = reference_rk4(self.psi, g.a0, g.a1, g.vr * axis.command, dt);
-    }
-
-    /// Sets the reference-model state ψ = [ψ1, ψ2].
-    pub(crate) fn start_reference_at(&mut self, psi: [f64; 2]) {
-        self.psi = psi;
-    }
-
     /// All evolving values are finite and within `limit` in magnitude.
     pub(crate) fn is_bounded_by(&self, limit: f64) -> bool {
         [
-            self.psi[0],
-            self.psi[1],
             self.filtered,
             self.integral,
             self.z,
@@ -290,20 +275,6 @@ impl AxisController {
         .iter()
         .all(|v| v.is_finite() && v.abs() <= limit)
     }
-}
-
-/// One classical RK4 step of ψ1' = ψ2, ψ2' = −a0·ψ1 − a1·ψ2 + forcing (constant forcing).
-fn reference_rk4(psi: [f64; 2], a0: f64, a1: f64, forcing: f64, dt: f64) -> [f64; 2] {
-    let f = |p: [f64; 2]| [p[1], -a0 * p[0] - a1 * p[1] + forcing];
-    let at = |k: [f64; 2], h: f64| [psi[0] + h * k[0], psi[1] + h * k[1]];
-    let k1 = f(psi);
-    let k2 = f(at(k1, dt / 2.0));
-    let k3 = f(at(k2, dt / 2.0));
-    let k4 = f(at(k3, dt));
-    [
-        psi[0] + dt / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
-        psi[1] + dt / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
-    ]
 }
 
 #[cfg(test)]
@@ -320,16 +291,4 @@ mod tests {
         }
     }
 
-    #[test]
-    fn reference_model_settles_at_the_setpoint_with_the_designed_overshoot() {
-        // ψ'' + 2ψ' + 16ψ = 2·2.4 → ψ → 0.3 with a 44.43 % overshoot.
-        let mut psi = [0.0, 0.0];
-        let mut peak: f64 = 0.0;
-        for _ in 0..20_000 {
-            psi = reference_rk4(psi, 16.0, 2.0, 4.8, 1e-3);
-            peak = peak.max(psi[0]);
-        }
-        assert!((psi[0] - 0.3).abs() < 1e-9);
-        assert!((peak - 0.43330).abs() < 1e-4, "peak {peak}");
-    }
 }

@@ -1,6 +1,6 @@
 //! Gains and options of the attitude controller, with the formulation's defaults and their checks.
 
-use attitude_plant::Airframe;
+use attitude_model::{Airframe, ReferenceModel};
 use serde::{Deserialize, Serialize};
 
 /// Which sliding surface the robust channel uses (formulation Section 5).
@@ -53,28 +53,6 @@ pub enum BarrierForm {
     None,
 }
 
-/// Second-order reference model ψ'' + 2ζr·w·ψ' + w²·ψ = vr·r (paper Eq. 8–9).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ReferenceModel {
-    /// Natural frequency w [rad/s]. Default 4.
-    pub natural_frequency: f64,
-    /// Damping ratio ζr. Default 0.25.
-    pub damping: f64,
-    /// Input gain vr. Default 2.
-    pub input_gain: f64,
-}
-
-impl Default for ReferenceModel {
-    fn default() -> Self {
-        ReferenceModel {
-            natural_frequency: 4.0,
-            damping: 0.25,
-            input_gain: 2.0,
-        }
-    }
-}
-
 /// Every gain and option of the three-axis controller; defaults are the formulation's Section 2.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -87,10 +65,6 @@ pub struct ControllerConfig {
     pub barrier: BarrierForm,
     /// Clamp ĥ1 and ĥ2 to their bounds after each update (default true; formulation D2).
     pub projection: bool,
-    /// Desired angles θd [rad] of roll, pitch, yaw. Default [0.3, 0.25, 0.2].
-    pub setpoint: [f64; 3],
-    /// Angle limits kc [rad] of roll, pitch, yaw, checked by the metrics. Default [0.5, 0.4, 0.3].
-    pub angle_limit: [f64; 3],
     /// Reference model (w, ζr, vr).
     pub reference: ReferenceModel,
     /// Weight Q of the Lyapunov equation Arᵀ·P + P·Ar = −Q. Default diag(1600, 100).
@@ -146,8 +120,6 @@ impl Default for ControllerConfig {
             adapt: Adaptation::Lyapunov,
             barrier: BarrierForm::Cross,
             projection: true,
-            setpoint: [0.3, 0.25, 0.2],
-            angle_limit: [0.5, 0.4, 0.3],
             reference: ReferenceModel::default(),
             q: [[1600.0, 0.0], [0.0, 100.0]],
             zeta: 70.0,
@@ -277,18 +249,6 @@ impl ControllerConfig {
                     finite(&format!("{name}[{r}][{c}]"), v)?;
                 }
             }
-        }
-        for (i, &v) in self.setpoint.iter().enumerate() {
-            if !(v.is_finite() && v.abs() < core::f64::consts::FRAC_PI_2) {
-                return Err(config_error(
-                    &format!("setpoint[{i}]"),
-                    "must be a finite angle in (-pi/2, pi/2) rad",
-                    v,
-                ));
-            }
-        }
-        for (i, &v) in self.angle_limit.iter().enumerate() {
-            positive(&format!("angle_limit[{i}]"), v)?;
         }
         positive("reference.natural_frequency", self.reference.natural_frequency)?;
         positive("reference.damping", self.reference.damping)?;

@@ -24,8 +24,6 @@ pub struct Design {
     pub p: [[f64; 2]; 2],
     /// P̄2 = P·B, the weights of the adaptation error s = eᵀ·P̄2; [50, 50] by default.
     pub p_bar2: [f64; 2],
-    /// Constant command r = θd·w²/vr of roll, pitch, yaw (formulation D9).
-    pub command: [f64; 3],
 }
 
 impl Design {
@@ -33,9 +31,7 @@ impl Design {
     /// admits no positive-definite P.
     pub fn new(config: &ControllerConfig) -> Result<Design, ConfigError> {
         let reference = config.reference;
-        let w = reference.natural_frequency;
-        let a0 = w * w;
-        let a1 = 2.0 * reference.damping * w;
+        let (a0, a1) = (reference.a0(), reference.a1());
         // Feedback-linearized plant x2' = −x1 − x2 + u (formulation D8) and the reference model.
         let a = Matrix2::new(0.0, 1.0, -1.0, -1.0);
         let b = Vector2::new(0.0, 1.0);
@@ -83,7 +79,6 @@ impl Design {
             h2_star,
             p: [[p[(0, 0)], p[(0, 1)]], [p[(1, 0)], p[(1, 1)]]],
             p_bar2: [p_bar2[0], p_bar2[1]],
-            command: config.setpoint.map(|theta_d| theta_d * a0 / reference.input_gain),
         })
     }
 }
@@ -102,7 +97,7 @@ fn solve_lyapunov(ar: &Matrix2<f64>, q: &Matrix2<f64>) -> Option<Matrix2<f64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::ReferenceModel;
+    use attitude_model::ReferenceModel;
 
     #[test]
     fn default_design_matches_the_paper_table_2() {
@@ -117,7 +112,6 @@ mod tests {
             }
         }
         assert!((d.p_bar2[0] - 50.0).abs() < 1e-9 && (d.p_bar2[1] - 50.0).abs() < 1e-9);
-        assert_eq!(d.command, [2.4, 2.0, 1.6]);
     }
 
     #[test]

@@ -5,14 +5,30 @@
 //! Each axis combines a disturbance observer, a dynamic-surface filter, a barrier-Lyapunov term,
 //! a sliding-mode robust input ū, an MRAC layer with projection and feedback linearization.
 //! [`AttitudeController::step`] is pure: no I/O, no clock reads and no allocation. The caller
-//! passes the period and the measured state and receives the torque and per-axis diagnostics.
+//! passes the period and one [`ControlInput`] per sample and receives the torque and per-axis
+//! diagnostics.
+//!
+//! # Missed samples
+//! A controller embedded in a real loop does not always see every sample. The input's `sample`
+//! index tells it how many it missed, and [`AttitudeController::step`] applies the protocol
+//! itself (formulation O10–O11 of `docs/paper-mapping.md`):
+//! - **join**: a first step at `sample > 0` starts the reference model at the measured state, so
+//!   that a controller joining a running loop commands no jump;
+//! - **catch-up**: after a gap of `g > 1` samples the reference model first advances `g − 1`
+//!   periods (it is a function of time), while the rest of the state keeps its per-sample
+//!   discretization;
+//! - **applied torque**: when the sample directly follows the last step and carries the torque
+//!   the plant actually held (`applied_torque`), the observer integrates that instead of the
+//!   command (formulation D7); equal torques change nothing;
+//! - a `sample` not newer than the last step's is refused ([`StepError::OutOfOrder`]).
 //!
 //! ```
-//! use attitude_controller::{AttitudeController, ControllerConfig};
-//! use attitude_plant::AttitudeState;
+//! use attitude_controller::{AttitudeController, ControlInput, ControllerConfig};
+//! use attitude_model::AttitudeState;
 //!
 //! let mut controller = AttitudeController::new(ControllerConfig::default()).unwrap();
-//! let output = controller.step(1e-3, &AttitudeState::default()).unwrap();
+//! let input = ControlInput::new(0, AttitudeState::default(), [0.3, 0.25, 0.2]);
+//! let output = controller.step(1e-3, &input).unwrap();
 //! assert!((output.torque[0] - 0.1035946667).abs() < 1e-9);
 //! ```
 
@@ -20,10 +36,11 @@ mod axis;
 mod config;
 mod design;
 
-pub use config::{Adaptation, BarrierForm, ConfigError, ControllerConfig, Law, ReferenceModel};
+pub use attitude_model::ReferenceModel;
+pub use config::{Adaptation, BarrierForm, ConfigError, ControllerConfig, Law};
 pub use design::Design;
 
-use attitude_plant::{AttitudeState, Coefficients};
+use attitude_model::{AttitudeState, Coefficients, Reference};
 use axis::{AxisConstants, AxisController, AxisMeasurement, Gains};
 
 /// What one axis of the controller computed at a sample (values before that sample's update).
@@ -55,6 +72,32 @@ pub struct AxisDiagnostics {
     pub projection_hit: bool,
 }
 
+/// What the controller measures at one sample of the loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlInput {
+    /// Index k of this sample in the loop (0 at the loop's start, +1 per period).
+    pub sample: u64,
+    /// Measured angles [rad] and rates [rad/s].
+    pub state: AttitudeState,
+    /// Set-point θd of roll, pitch, yaw [rad], each in (−π/2, π/2).
+    pub setpoint: [f64; 3],
+    /// Torque [N·m] the plant actually held over the period that ended at this sample, when it
+    /// reports one (it differs from the last command after a late or rejected answer).
+    pub applied_torque: Option<[f64; 3]>,
+}
+
+impl ControlInput {
+    /// The input of sample `sample` with no applied torque reported.
+    pub fn new(sample: u64, state: AttitudeState, setpoint: [f64; 3]) -> ControlInput {
+        ControlInput {
+            sample,
+            state,
+            setpoint,
+            applied_torque: None,
+        }
+    }
+}
+
 /// The result of one control step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ControlOutput {
@@ -62,6 +105,8 @@ pub struct ControlOutput {
     pub torque: [f64; 3],
     /// Per-axis diagnostics, roll, pitch, yaw.
     pub axes: [AxisDiagnostics; 3],
+    /// Samples missed between the previous step and this one (0 in an unbroken loop).
+    pub missed: u64,
 }
 
 /// Why a step was refused; the controller state is left untouched.
@@ -71,6 +116,10 @@ pub enum StepError {
     InvalidPeriod,
     /// An angle or rate of the measured state is NaN or infinite.
     NonFiniteState,
+    /// A set-point is not a finite angle in (−π/2, π/2).
+    InvalidSetpoint,
+    /// The sample index is not newer than the last step's.
+    OutOfOrder,
     /// The state was so extreme that the torque or an internal state would not be finite.
     NonFiniteOutput,
 }
@@ -80,12 +129,18 @@ impl core::fmt::Display for StepError {
         f.write_str(match self {
             StepError::InvalidPeriod => "control period is not a finite number > 0",
             StepError::NonFiniteState => "measured state contains NaN or infinity",
+            StepError::InvalidSetpoint => "set-point is not a finite angle in (-pi/2, pi/2) rad",
+            StepError::OutOfOrder => "sample index is not newer than the last step's",
             StepError::NonFiniteOutput => "the step would produce a non-finite torque or state",
         })
     }
 }
 
 impl std::error::Error for StepError {}
+
+/// Most periods the reference model catches up after a gap: it settles within seconds, so a
+/// longer catch-up (at 1 kHz, over a minute of missed samples) changes nothing but the cost.
+pub const MAX_REFERENCE_CATCH_UP: u64 = 65_536;
 
 /// A three-axis attitude controller: one independent copy of the law per axis.
 #[derive(Debug, Clone)]
@@ -96,9 +151,11 @@ pub struct AttitudeController {
     model: Coefficients,
     constants: [AxisConstants; 3],
     axes: [AxisController; 3],
+    reference: Reference,
     decay_period: f64,
     decay: f64,
     last_torque: Option<[f64; 3]>,
+    last_sample: Option<u64>,
 }
 
 impl AttitudeController {
@@ -111,7 +168,6 @@ impl AttitudeController {
         let input_gain = model.input_gain();
         let constants = [0, 1, 2].map(|i| AxisConstants {
             j9: config.j9[i],
-            command: design.command[i],
             input_gain: input_gain[i],
         });
         Ok(AttitudeController {
@@ -121,9 +177,11 @@ impl AttitudeController {
             model,
             constants,
             axes: [AxisController::new(&design); 3],
+            reference: Reference::new(&config.reference),
             decay_period: f64::NAN,
             decay: f64::NAN,
             last_torque: None,
+            last_sample: None,
         })
     }
 
@@ -137,77 +195,83 @@ impl AttitudeController {
         &self.design
     }
 
-    /// Computes the torque for the measured state `x` and advances the controller by `dt` [s].
+    /// Computes the torque for one sample and advances the controller by `dt` [s], applying
+    /// the missed-sample protocol of the crate documentation first.
     ///
-    /// The first call initializes the dynamic-surface filter Λ = c(0) and the observer
-    /// z = −ζ·x2(0) from `x`. An invalid `dt`, a non-finite `x`, or a step whose result would
-    /// not be finite is refused without changing any state.
-    pub fn step(&mut self, dt: f64, x: &AttitudeState) -> Result<ControlOutput, StepError> {
+    /// The first step initializes the dynamic-surface filter Λ = c(0) and the observer
+    /// z = −ζ·x2(0) from the measured state. An invalid `dt`, state, set-point or sample index,
+    /// or a step whose result would not be finite, is refused without changing any state (a
+    /// refused sample then counts as missed).
+    pub fn step(&mut self, dt: f64, input: &ControlInput) -> Result<ControlOutput, StepError> {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(StepError::InvalidPeriod);
         }
+        let x = &input.state;
         if !x.is_bounded_by(f64::MAX) {
             return Err(StepError::NonFiniteState);
         }
+        if !input.setpoint.iter().all(|v| v.is_finite() && v.abs() < core::f64::consts::FRAC_PI_2) {
+            return Err(StepError::InvalidSetpoint);
+        }
+        let gap = match self.last_sample {
+            Some(last) if input.sample <= last => return Err(StepError::OutOfOrder),
+            Some(last) => input.sample - last,
+            None => 1,
+        };
         if dt != self.decay_period {
             self.decay_period = dt;
             self.decay = self.gains.dsc_decay(dt);
         }
-        let drift = self.model.drift(&x.rate, self.config.omega_r);
-        let mut out = ControlOutput::default();
-        // Stepped on a copy: a step whose output or state is not finite is refused whole.
+        // Stepped on copies: a step whose output or state is not finite is refused whole.
         let mut axes = self.axes;
+        let mut reference = self.reference;
+        let command = input.setpoint.map(|theta_d| reference.command(theta_d));
+        match (self.last_sample, self.last_torque, input.applied_torque) {
+            (None, _, _) if input.sample > 0 => {
+                for i in 0..3 {
+                    reference.start_axis_at(i, [x.angle[i], x.rate[i]]);
+                }
+            }
+            (Some(_), Some(commanded), Some(applied)) if gap == 1 && applied != commanded => {
+                if applied.iter().all(|u| u.is_finite()) {
+                    for i in 0..3 {
+                        let delta_u = self.constants[i].input_gain * (applied[i] - commanded[i]);
+                        axes[i].correct_observer(&self.gains, self.decay_period, delta_u);
+                    }
+                }
+            }
+            _ => {}
+        }
+        for _ in 1..gap.min(MAX_REFERENCE_CATCH_UP + 1) {
+            for (i, &r) in command.iter().enumerate() {
+                reference.advance_axis(i, r, dt);
+            }
+        }
+        let drift = self.model.drift(&x.rate, self.config.omega_r);
+        let mut out = ControlOutput {
+            missed: gap - 1,
+            ..ControlOutput::default()
+        };
         for i in 0..3 {
             let measurement = AxisMeasurement {
                 angle: x.angle[i],
                 rate: x.rate[i],
                 drift: drift[i],
+                psi: reference.axis(i),
+                command: command[i],
             };
             (out.torque[i], out.axes[i]) = axes[i].step(&self.gains, &self.constants[i], measurement, dt, self.decay);
+            reference.advance_axis(i, command[i], dt);
         }
-        if !(out.torque.iter().all(|u| u.is_finite()) && axes.iter().all(|a| a.is_bounded_by(f64::MAX))) {
+        let reference_finite = reference.psi().iter().flatten().all(|v| v.is_finite());
+        if !(out.torque.iter().all(|u| u.is_finite()) && reference_finite && axes.iter().all(|a| a.is_bounded_by(f64::MAX))) {
             return Err(StepError::NonFiniteOutput);
         }
         self.axes = axes;
+        self.reference = reference;
         self.last_torque = Some(out.torque);
+        self.last_sample = Some(input.sample);
         Ok(out)
-    }
-
-    /// Tells the controller which torque the plant actually held over the period of the last
-    /// step (late or rejected answers make it differ from the command), so that the disturbance
-    /// observer integrates the applied input (formulation D7). Equal torques change nothing.
-    pub fn correct_applied_torque(&mut self, applied: &[f64; 3]) {
-        let Some(commanded) = self.last_torque else { return };
-        if !applied.iter().all(|u| u.is_finite()) {
-            return;
-        }
-        for i in 0..3 {
-            let delta_u = self.constants[i].input_gain * (applied[i] - commanded[i]);
-            self.axes[i].correct_observer(&self.gains, self.decay_period, delta_u);
-        }
-        self.last_torque = Some(*applied);
-    }
-
-    /// Advances only the reference model by `periods` steps of `dt` [s]: the reference is a
-    /// function of time, so control samples that were missed must not make it lag, while the
-    /// rest of the state keeps its per-sample discretization.
-    pub fn advance_reference(&mut self, dt: f64, periods: u64) {
-        if !(dt.is_finite() && dt > 0.0) {
-            return;
-        }
-        for (axis, constants) in self.axes.iter_mut().zip(self.constants.iter()) {
-            for _ in 0..periods {
-                axis.advance_reference(&self.gains, constants, dt);
-            }
-        }
-    }
-
-    /// Starts the reference model at the measured state instead of at rest, so that a
-    /// controller joining a running loop commands no jump; call before the first step.
-    pub fn start_at(&mut self, x: &AttitudeState) {
-        for (i, axis) in self.axes.iter_mut().enumerate() {
-            axis.start_reference_at([x.angle[i], x.rate[i]]);
-        }
     }
 }
 

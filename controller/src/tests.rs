@@ -1,5 +1,18 @@
 use super::*;
 
+const SETPOINT: [f64; 3] = [0.3, 0.25, 0.2];
+
+/// The input of the sample after the controller's last one.
+fn next(c: &AttitudeController, state: &AttitudeState) -> ControlInput {
+    ControlInput::new(c.last_sample.map_or(0, |k| k + 1), *state, SETPOINT)
+}
+
+/// One step on the sample after the last one, at 1 kHz.
+fn step(c: &mut AttitudeController, state: &AttitudeState) -> Result<ControlOutput, StepError> {
+    let input = next(c, state);
+    c.step(1e-3, &input)
+}
+
 fn refused(config: ControllerConfig) -> ConfigError {
     AttitudeController::new(config).expect_err("config should be refused")
 }
@@ -7,27 +20,30 @@ fn refused(config: ControllerConfig) -> ConfigError {
 #[test]
 fn first_step_matches_the_formulation_sanity_values() {
     let mut c = AttitudeController::new(ControllerConfig::default()).unwrap();
-    let out = c.step(1e-3, &AttitudeState::default()).unwrap();
+    let out = step(&mut c, &AttitudeState::default()).unwrap();
     let expected = [0.1035946667, 0.0863288889, 0.1251697778];
     for i in 0..3 {
         assert!((out.torque[i] - expected[i]).abs() < 1e-10, "axis {i}: {}", out.torque[i]);
         assert_eq!(out.axes[i].robust_input, 0.0);
-        assert_eq!(out.axes[i].mrac_input, 2.0 * c.design().command[i]);
+        assert_eq!(out.axes[i].mrac_input, 2.0 * ReferenceModel::default().command(SETPOINT[i]));
     }
 }
 
 #[test]
 fn refused_input_leaves_the_state_untouched() {
     let mut c = AttitudeController::new(ControllerConfig::default()).unwrap();
-    let reference = c.clone().step(1e-3, &AttitudeState::default()).unwrap();
+    let reference = step(&mut c.clone(), &AttitudeState::default()).unwrap();
     let mut bad = AttitudeState::default();
     bad.rate[1] = f64::NAN;
-    assert_eq!(c.step(1e-3, &bad), Err(StepError::NonFiniteState));
+    assert_eq!(step(&mut c, &bad), Err(StepError::NonFiniteState));
     bad.rate[1] = f64::NEG_INFINITY;
-    assert_eq!(c.step(1e-3, &bad), Err(StepError::NonFiniteState));
-    assert_eq!(c.step(0.0, &AttitudeState::default()), Err(StepError::InvalidPeriod));
-    assert_eq!(c.step(f64::NAN, &AttitudeState::default()), Err(StepError::InvalidPeriod));
-    assert_eq!(c.step(1e-3, &AttitudeState::default()).unwrap(), reference);
+    assert_eq!(step(&mut c, &bad), Err(StepError::NonFiniteState));
+    assert_eq!(c.step(0.0, &next(&c, &AttitudeState::default())), Err(StepError::InvalidPeriod));
+    assert_eq!(c.step(f64::NAN, &next(&c, &AttitudeState::default())), Err(StepError::InvalidPeriod));
+    let mut wild = next(&c, &AttitudeState::default());
+    wild.setpoint[1] = 1.6;
+    assert_eq!(c.step(1e-3, &wild), Err(StepError::InvalidSetpoint));
+    assert_eq!(step(&mut c, &AttitudeState::default()).unwrap(), reference);
 }
 
 #[test]
@@ -42,9 +58,9 @@ fn adaptation_off_keeps_the_ideal_gains() {
         rate: [0.1, 0.2, -0.1],
     };
     for _ in 0..100 {
-        c.step(1e-3, &x).unwrap();
+        step(&mut c, &x).unwrap();
     }
-    let d = c.step(1e-3, &x).unwrap().axes[0];
+    let d = step(&mut c, &x).unwrap().axes[0];
     assert_eq!((d.h, d.h1, d.h2, d.xi_hat), ([-15.0, -1.0], 2.0, -1.0, [0.0, 0.0]));
 }
 
@@ -61,8 +77,8 @@ fn paper_signs_move_the_gains_the_opposite_way() {
             ..ControllerConfig::default()
         })
         .unwrap();
-        c.step(1e-3, &x).unwrap();
-        c.step(1e-3, &x).unwrap().axes[0]
+        step(&mut c, &x).unwrap();
+        step(&mut c, &x).unwrap().axes[0]
     };
     let lyapunov = gains_after(Adaptation::Lyapunov);
     let paper = gains_after(Adaptation::Paper);
@@ -82,17 +98,17 @@ fn projection_clamps_and_reports() {
         angle: [0.1, 0.0, 0.0],
         rate: [0.0; 3],
     };
-    c.step(1e-3, &x).unwrap();
-    let first = c.step(1e-3, &x).unwrap().axes[0];
+    step(&mut c, &x).unwrap();
+    let first = step(&mut c, &x).unwrap().axes[0];
     assert_eq!(first.h1, 1.0);
     let mut unclamped = AttitudeController::new(ControllerConfig {
         projection: false,
         ..config
     })
     .unwrap();
-    let out = unclamped.step(1e-3, &x).unwrap().axes[0];
+    let out = step(&mut unclamped, &x).unwrap().axes[0];
     assert!(!out.projection_hit);
-    assert!(unclamped.step(1e-3, &x).unwrap().axes[0].h1 < 1.0);
+    assert!(step(&mut unclamped, &x).unwrap().axes[0].h1 < 1.0);
 }
 
 #[test]
@@ -108,9 +124,9 @@ fn the_three_laws_differ_only_in_the_surface() {
         })
         .unwrap();
         for _ in 0..10 {
-            c.step(1e-3, &x).unwrap();
+            step(&mut c, &x).unwrap();
         }
-        c.step(1e-3, &x).unwrap().axes[0]
+        step(&mut c, &x).unwrap().axes[0]
     };
     let p = sliding(Law::Pbntsmc);
     let b = sliding(Law::Bntsmc);
@@ -148,8 +164,6 @@ fn invalid_fields_are_named() {
         (ControllerConfig { g2: f64::INFINITY, ..d }, "controller.g2"),
         (ControllerConfig { gx: [[1.0, f64::NAN], [0.0, 1.0]], ..d }, "controller.gx[0][1]"),
         (ControllerConfig { gxi: [[1.0, 0.0], [f64::INFINITY, 1.0]], ..d }, "controller.gxi[1][0]"),
-        (ControllerConfig { setpoint: [0.3, 1.6, 0.2], ..d }, "controller.setpoint[1]"),
-        (ControllerConfig { angle_limit: [0.5, 0.4, 0.0], ..d }, "controller.angle_limit[2]"),
         (ControllerConfig { h1_bounds: [4.0, 1.0], ..d }, "controller.h1_bounds"),
         (ControllerConfig { h2_bounds: [-0.9, -0.25], ..d }, "controller.h2_bounds"),
         (ControllerConfig { q: [[1600.0, 0.0], [0.0, 0.0]], ..d }, "controller.q"),
@@ -177,7 +191,7 @@ fn invalid_fields_are_named() {
         ),
         (
             ControllerConfig {
-                model: attitude_plant::Airframe { iz: 0.0, ..d.model },
+                model: attitude_model::Airframe { iz: 0.0, ..d.model },
                 ..d
             },
             "controller.model.iz",
@@ -206,29 +220,28 @@ fn config_parses_from_toml_and_refuses_unknown_keys() {
 #[test]
 fn an_extreme_state_is_refused_whole() {
     let mut c = AttitudeController::new(ControllerConfig::default()).unwrap();
-    let reference = c.clone().step(1e-3, &AttitudeState::default()).unwrap();
+    let reference = step(&mut c.clone(), &AttitudeState::default()).unwrap();
     let extreme = AttitudeState {
         angle: [1e300, 0.0, 0.0],
         rate: [1e300, -1e300, 1e300],
     };
-    assert_eq!(c.step(1e-3, &extreme), Err(StepError::NonFiniteOutput));
-    assert_eq!(c.step(1e-3, &AttitudeState::default()).unwrap(), reference);
+    assert_eq!(step(&mut c, &extreme), Err(StepError::NonFiniteOutput));
+    assert_eq!(step(&mut c, &AttitudeState::default()).unwrap(), reference);
 }
 
 #[test]
-fn start_at_begins_the_reference_at_the_measured_state() {
+fn a_controller_joining_a_running_loop_starts_the_reference_at_the_measured_state() {
     let x = AttitudeState {
         angle: [0.3, 0.25, 0.2],
         rate: [0.0; 3],
     };
     let mut joined = AttitudeController::new(ControllerConfig::default()).unwrap();
-    joined.start_at(&x);
-    let out = joined.step(1e-3, &x).unwrap();
+    let out = joined.step(1e-3, &ControlInput::new(500, x, SETPOINT)).unwrap();
     for axis in out.axes {
         assert_eq!(axis.lambda1, 0.0);
     }
     let mut cold = AttitudeController::new(ControllerConfig::default()).unwrap();
-    assert_eq!(cold.step(1e-3, &x).unwrap().axes[0].lambda1, 0.3);
+    assert_eq!(step(&mut cold, &x).unwrap().axes[0].lambda1, 0.3);
 }
 
 #[test]
@@ -238,34 +251,50 @@ fn the_observer_integrates_the_torque_actually_applied() {
         angle: [1e-4, 0.0, 0.0],
         rate: [0.05, 0.04, 0.06],
     };
-    let mut commanded = AttitudeController::new(ControllerConfig::default()).unwrap();
-    let out = commanded.step(1e-3, &x0).unwrap();
+    let mut c = AttitudeController::new(ControllerConfig::default()).unwrap();
+    let out = step(&mut c, &x0).unwrap();
+    let applied = |torque| ControlInput {
+        applied_torque: Some(torque),
+        ..ControlInput::new(1, x1, SETPOINT)
+    };
+    let plain = c.clone().step(1e-3, &ControlInput::new(1, x1, SETPOINT)).unwrap();
     // Applying exactly the command changes nothing, bit for bit.
-    let mut echoed = commanded.clone();
-    echoed.correct_applied_torque(&out.torque);
-    assert_eq!(echoed.clone().step(1e-3, &x1), commanded.clone().step(1e-3, &x1));
+    assert_eq!(c.clone().step(1e-3, &applied(out.torque)).unwrap(), plain);
     // Holding zero instead: the observer's estimate moves by ζ·dt·v_in·U, and only it.
-    let mut zeroed = commanded.clone();
-    zeroed.correct_applied_torque(&[0.0; 3]);
-    let a = commanded.step(1e-3, &x1).unwrap().axes[0];
-    let b = zeroed.step(1e-3, &x1).unwrap().axes[0];
-    let v6 = attitude_plant::Airframe::default().coefficients().v6;
+    let zeroed = c.clone().step(1e-3, &applied([0.0; 3])).unwrap();
+    let (a, b) = (plain.axes[0], zeroed.axes[0]);
+    let v6 = attitude_model::Airframe::default().coefficients().v6;
     let expected = 70.0 * 1e-3 * v6 * out.torque[0];
     assert!(((b.disturbance_estimate - a.disturbance_estimate) - expected).abs() < 1e-12);
     assert_eq!((a.lambda1, a.h1), (b.lambda1, b.h1));
+    // After a gap the applied torque belongs to a period the controller did not step: ignored.
+    let after_gap = |input: ControlInput| c.clone().step(1e-3, &ControlInput { sample: 3, ..input }).unwrap();
+    assert_eq!(after_gap(applied([0.0; 3])), after_gap(ControlInput::new(3, x1, SETPOINT)));
 }
 
 #[test]
-fn advancing_the_reference_matches_stepping_through_the_missed_samples() {
+fn a_gap_advances_the_reference_as_if_the_missed_samples_had_been_stepped() {
     let x = AttitudeState::default();
     let mut stepped = AttitudeController::new(ControllerConfig::default()).unwrap();
     let mut skipped = stepped.clone();
-    for _ in 0..3 {
-        stepped.step(1e-3, &x).unwrap();
+    for _ in 0..4 {
+        step(&mut stepped, &x).unwrap();
     }
-    skipped.step(1e-3, &x).unwrap();
-    skipped.advance_reference(1e-3, 2);
-    let a = stepped.step(1e-3, &x).unwrap().axes[1];
-    let b = skipped.step(1e-3, &x).unwrap().axes[1];
-    assert_eq!(a.psi, b.psi);
+    step(&mut skipped, &x).unwrap();
+    let a = step(&mut stepped, &x).unwrap();
+    let b = skipped.step(1e-3, &ControlInput::new(4, x, SETPOINT)).unwrap();
+    assert_eq!(a.axes[1].psi, b.axes[1].psi);
+    assert_eq!((a.missed, b.missed), (0, 3));
+}
+
+#[test]
+fn an_old_or_repeated_sample_is_refused_and_changes_nothing() {
+    let x = AttitudeState::default();
+    let mut c = AttitudeController::new(ControllerConfig::default()).unwrap();
+    c.step(1e-3, &ControlInput::new(5, x, SETPOINT)).unwrap();
+    let before = c.clone().step(1e-3, &ControlInput::new(6, x, SETPOINT)).unwrap();
+    for old in [5, 4, 0] {
+        assert_eq!(c.step(1e-3, &ControlInput::new(old, x, SETPOINT)), Err(StepError::OutOfOrder));
+    }
+    assert_eq!(c.step(1e-3, &ControlInput::new(6, x, SETPOINT)).unwrap(), before);
 }

@@ -1,4 +1,4 @@
-"""The attitude-rt wire format (version 1) as ctypes structures, and the service settings.
+"""The attitude-rt wire format (version 2) as ctypes structures, and the service settings.
 
 Layout-compatible with bridge/src/wire.rs and bridge/include/attitude_rt.h; documented in
 docs/wire-format.md. Needs the `iceoryx2` package at exactly the Rust crate's version, 0.10.0.
@@ -9,15 +9,18 @@ import time
 
 import iceoryx2 as iox2
 
-WIRE_VERSION = 1
+WIRE_VERSION = 2
 STATE_FLAG_LAST = 1
 STATE_FLAG_APPLIED = 2
 TORQUE_STATUS_OK = 0
+TORQUE_STATUS_STATE_REJECTED = 1
+TORQUE_STATUS_DIVERGED = 2
+DIAGNOSTICS_BUFFER = 1024
 DEFAULT_PREFIX = "attitude-rt"
 
 
 class StateSample(ctypes.Structure):
-    """Measured attitude, plant -> controller (104 bytes)."""
+    """Measured attitude, plant -> controller (136 bytes), with the period and set-point."""
 
     _fields_ = [
         ("version", ctypes.c_uint32),
@@ -25,19 +28,21 @@ class StateSample(ctypes.Structure):
         ("seq", ctypes.c_uint64),
         ("t_sim_ns", ctypes.c_uint64),
         ("t_pub_ns", ctypes.c_uint64),
+        ("period_ns", ctypes.c_uint64),
         ("angle", ctypes.c_double * 3),
         ("rate", ctypes.c_double * 3),
         ("applied_torque", ctypes.c_double * 3),
+        ("setpoint", ctypes.c_double * 3),
     ]
 
     @staticmethod
     def type_name() -> str:
         """The iceoryx2 type name shared with the Rust and C definitions."""
-        return "attitude_rt::StateSample.v1"
+        return "attitude_rt::StateSample.v2"
 
 
 class AxisDiagnostics(ctypes.Structure):
-    """What one controller axis computed (120 bytes); zeros from a foreign controller."""
+    """What one controller axis computed (120 bytes)."""
 
     _fields_ = [
         ("lambda1", ctypes.c_double),
@@ -57,7 +62,7 @@ class AxisDiagnostics(ctypes.Structure):
 
 
 class TorqueSample(ctypes.Structure):
-    """Torque command, controller -> plant (416 bytes)."""
+    """Torque command, controller -> plant (56 bytes): the command only."""
 
     _fields_ = [
         ("version", ctypes.c_uint32),
@@ -66,13 +71,29 @@ class TorqueSample(ctypes.Structure):
         ("state_t_pub_ns", ctypes.c_uint64),
         ("t_pub_ns", ctypes.c_uint64),
         ("torque", ctypes.c_double * 3),
-        ("diagnostics", AxisDiagnostics * 3),
     ]
 
     @staticmethod
     def type_name() -> str:
         """The iceoryx2 type name shared with the Rust and C definitions."""
-        return "attitude_rt::TorqueSample.v1"
+        return "attitude_rt::TorqueSample.v2"
+
+
+class DiagnosticsSample(ctypes.Structure):
+    """The controller's per-axis diagnostics of one state, on <prefix>/diagnostics (384 bytes)."""
+
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("flags", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("t_pub_ns", ctypes.c_uint64),
+        ("axes", AxisDiagnostics * 3),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name shared with the Rust and C definitions."""
+        return "attitude_rt::DiagnosticsSample.v2"
 
 
 def monotonic_ns() -> int:
@@ -80,14 +101,15 @@ def monotonic_ns() -> int:
     return time.clock_gettime_ns(time.CLOCK_MONOTONIC)
 
 
-def open_service(node, name: str, payload):
-    """Opens (or creates) one of the loop's publish-subscribe services with its fixed settings."""
+def open_service(node, name: str, payload, buffer: int = 4):
+    """Opens (or creates) one of the loop's publish-subscribe services with its fixed settings
+    (`buffer` is DIAGNOSTICS_BUFFER for <prefix>/diagnostics, 4 for the others)."""
     return (
         node.service_builder(iox2.ServiceName.new(name))
         .publish_subscribe(payload)
         .max_publishers(1)
         .max_subscribers(8)
-        .subscriber_max_buffer_size(4)
+        .subscriber_max_buffer_size(buffer)
         .history_size(0)
         .enable_safe_overflow(True)
         .open_or_create()

@@ -2,8 +2,10 @@
 
     python3 listener.py [--prefix P] [--duration S]
 
-Subscribes to <prefix>/state and <prefix>/torque as an observer (the loop allows up to seven);
-it never publishes.
+Subscribes to <prefix>/state, <prefix>/torque and <prefix>/diagnostics as an observer (the loop
+allows up to seven); it never publishes. State and torque subscribers keep the newest few samples;
+the diagnostics subscriber buffers a second at 1 kHz, and every gap in its seq is counted as
+dropped.
 """
 
 import argparse
@@ -11,7 +13,16 @@ import ctypes
 import sys
 import time
 
-from attitude_rt_wire import DEFAULT_PREFIX, StateSample, TorqueSample, create_node, monotonic_ns, open_service
+from attitude_rt_wire import (
+    DEFAULT_PREFIX,
+    DIAGNOSTICS_BUFFER,
+    DiagnosticsSample,
+    StateSample,
+    TorqueSample,
+    create_node,
+    monotonic_ns,
+    open_service,
+)
 
 
 def main() -> int:
@@ -23,6 +34,15 @@ def main() -> int:
     node = create_node()
     states = open_service(node, f"{args.prefix}/state", StateSample).subscriber_builder().create()
     torques = open_service(node, f"{args.prefix}/torque", TorqueSample).subscriber_builder().create()
+    diagnostics = (
+        open_service(node, f"{args.prefix}/diagnostics", DiagnosticsSample, DIAGNOSTICS_BUFFER)
+        .subscriber_builder()
+        .create()
+    )
+    diagnostics_seen = 0
+    diagnostics_dropped = 0
+    last_diagnostics_seq = None
+    last_lambda1 = None
 
     start = time.monotonic()
     window_start = start
@@ -30,9 +50,21 @@ def main() -> int:
     last_state = None
     last_torque = None
     worst_one_way_us = 0.0
-    print(f"listening on {args.prefix}/state and {args.prefix}/torque")
+    print(f"listening on {args.prefix}/state, {args.prefix}/torque and {args.prefix}/diagnostics")
     while time.monotonic() - start < args.duration:
         got = False
+        while True:
+            sample = diagnostics.receive()
+            if sample is None:
+                break
+            got = True
+            payload = sample.payload().contents
+            if last_diagnostics_seq is not None and payload.seq > last_diagnostics_seq + 1:
+                diagnostics_dropped += payload.seq - last_diagnostics_seq - 1
+            last_diagnostics_seq = payload.seq
+            diagnostics_seen += 1
+            last_lambda1 = tuple(payload.axes[i].lambda1 for i in range(3))
+            del sample
         for name, subscriber in (("state", states), ("torque", torques)):
             sample = subscriber.receive()
             if sample is None:
@@ -55,6 +87,9 @@ def main() -> int:
                 line += f"  seq {seq}  t_sim {t_sim:.3f} s  angle [{angle[0]:+.4f} {angle[1]:+.4f} {angle[2]:+.4f}] rad"
             if last_torque:
                 line += f"  U [{last_torque[1][0]:+.4f} {last_torque[1][1]:+.4f} {last_torque[1][2]:+.4f}] N m"
+            line += f"  diagnostics {diagnostics_seen} (dropped {diagnostics_dropped})"
+            if last_lambda1:
+                line += f"  reported λ1 [{last_lambda1[0]:+.2e} {last_lambda1[1]:+.2e} {last_lambda1[2]:+.2e}] rad"
             line += f"  worst age seen {worst_one_way_us:.0f} µs"
             print(line, flush=True)
             counts = {"state": 0, "torque": 0}
@@ -62,6 +97,7 @@ def main() -> int:
             window_start = now
         if not got:
             time.sleep(0.0002)
+    print(f"total: diagnostics {diagnostics_seen}, dropped {diagnostics_dropped}", flush=True)
     return 0
 
 

@@ -1,9 +1,10 @@
 """An external controller for the attitude-rt plant: a PD law on every state sample.
 
-    python3 pd_controller.py [--prefix P] [--kp 25] [--kd 4] [--setpoint 0.3 0.25 0.2]
+    python3 pd_controller.py [--prefix P] [--kp 25] [--kd 4]
 
-Start it next to `attitude-rt plant --prefix P`; it answers each state with a torque that
-echoes the state's seq and publish time, and stops after the plant's last sample.
+Start it next to `attitude-rt plant --prefix P`; it answers each state with a torque towards the
+state's set-point that echoes the state's seq and publish time, and stops after the plant's last
+sample. It publishes no diagnostics: the plant judges it from its own state.
 """
 
 import argparse
@@ -31,7 +32,6 @@ def main() -> int:
     parser.add_argument("--prefix", default=DEFAULT_PREFIX)
     parser.add_argument("--kp", type=float, default=25.0, help="stiffness [1/s^2] of the closed loop")
     parser.add_argument("--kd", type=float, default=4.0, help="damping [1/s] of the closed loop")
-    parser.add_argument("--setpoint", type=float, nargs=3, default=(0.3, 0.25, 0.2), help="roll pitch yaw [rad]")
     parser.add_argument("--timeout", type=float, default=10.0, help="give up after this long without a state [s]")
     args = parser.parse_args()
 
@@ -52,7 +52,7 @@ def main() -> int:
             return 1
         answer = TorqueSample(version=WIRE_VERSION, status=TORQUE_STATUS_OK, seq=state.seq, state_t_pub_ns=state.t_pub_ns)
         for i in range(3):
-            acceleration = args.kp * (args.setpoint[i] - state.angle[i]) - args.kd * state.rate[i]
+            acceleration = args.kp * (state.setpoint[i] - state.angle[i]) - args.kd * state.rate[i]
             answer.torque[i] = acceleration / INPUT_GAIN[i]
         answer.t_pub_ns = monotonic_ns()
         torques.send_copy(answer)

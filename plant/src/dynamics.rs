@@ -1,6 +1,7 @@
 //! The truth plant: coupled three-axis attitude dynamics integrated with classical RK4.
 
-use crate::{Airframe, AttitudeState, Coefficients, Disturbance, DisturbanceAxes};
+use crate::{Disturbance, DisturbanceAxes};
+use attitude_model::{Airframe, AttitudeState, Coefficients};
 use serde::{Deserialize, Serialize};
 
 /// Configuration of the simulated airframe, its uncertainty and its disturbance.

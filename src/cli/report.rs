@@ -94,7 +94,7 @@ fn table3(cases: &[Case]) -> String {
             number(a.roll.tv2),
             number(barrier),
             number(limit),
-            number(a.roll.do_rmse),
+            number(a.roll.do_rmse.unwrap_or(f64::NAN)),
         );
     }
     s.push_str(
@@ -149,12 +149,12 @@ fn figures(cases: &[Case], out: &Path) -> Result<Vec<String>, Failure> {
         let base = find(Law::Pbntsmc, Scenario::ChirpB);
         let kc = base.report.axes.iter().nth(i).map(|(_, m)| m.angle_limit).unwrap_or(0.0);
         let j9 = base.report.axes.iter().nth(i).map(|(_, m)| m.barrier).unwrap_or(0.0);
-        let mut angle_curves = vec![curve("reference ψ1", RGBColor(0, 0, 0), &base.samples, |s| s.axes[i].control.psi[0])];
+        let mut angle_curves = vec![curve("reference ψ1", RGBColor(0, 0, 0), &base.samples, |s| s.axes[i].reference[0])];
         let mut error_curves = Vec::new();
         for (law, color) in Law::ALL.iter().zip(LAW_COLORS) {
             let case = find(*law, Scenario::ChirpB);
             angle_curves.push(curve(law.name(), color, &case.samples, |s| s.axes[i].angle));
-            error_curves.push(curve(law.name(), color, &case.samples, |s| s.axes[i].control.lambda1));
+            error_curves.push(curve(law.name(), color, &case.samples, |s| s.axes[i].tracking_error));
         }
         let file = format!("fig{}_{axis}_tracking.png", 3 + i);
         draw(
@@ -191,8 +191,8 @@ fn figures(cases: &[Case], out: &Path) -> Result<Vec<String>, Failure> {
             title: format!("roll disturbance and its observer estimate, {} (PBNTSMC)", scenario.name()),
             y_label: "[rad/s²]",
             curves: vec![
-                curve("true d", RGBColor(0, 0, 0), &case.samples, |s| s.axes[0].disturbance),
-                curve("estimate d_hat", LAW_COLORS[1], &case.samples, |s| s.axes[0].control.disturbance_estimate),
+                curve("true d", RGBColor(0, 0, 0), &case.samples, |s| s.lumped_disturbance(0).unwrap_or(f64::NAN)),
+                curve("estimate d_hat", LAW_COLORS[1], &case.samples, |s| s.reported.map_or(f64::NAN, |r| r[0].disturbance_estimate)),
             ],
             levels: vec![],
         });
@@ -221,8 +221,8 @@ fn figures(cases: &[Case], out: &Path) -> Result<Vec<String>, Failure> {
                 title: "PBNTSMC roll adaptive feedback gains, chirp (b)".into(),
                 y_label: "gain",
                 curves: vec![
-                    gain("Ĥ1", LAW_COLORS[0], |s| s.axes[0].control.h[0]),
-                    gain("Ĥ2", LAW_COLORS[1], |s| s.axes[0].control.h[1]),
+                    gain("Ĥ1", LAW_COLORS[0], |s| s.reported.map_or(f64::NAN, |r| r[0].h[0])),
+                    gain("Ĥ2", LAW_COLORS[1], |s| s.reported.map_or(f64::NAN, |r| r[0].h[1])),
                 ],
                 levels: vec![],
             },
@@ -230,8 +230,8 @@ fn figures(cases: &[Case], out: &Path) -> Result<Vec<String>, Failure> {
                 title: "PBNTSMC roll adaptive gains ĥ1, ĥ2 with their projection bounds".into(),
                 y_label: "gain",
                 curves: vec![
-                    gain("ĥ1", LAW_COLORS[0], |s| s.axes[0].control.h1),
-                    gain("ĥ2", LAW_COLORS[2], |s| s.axes[0].control.h2),
+                    gain("ĥ1", LAW_COLORS[0], |s| s.reported.map_or(f64::NAN, |r| r[0].h1)),
+                    gain("ĥ2", LAW_COLORS[2], |s| s.reported.map_or(f64::NAN, |r| r[0].h2)),
                 ],
                 levels: vec![
                     Level { label: "ĥ1 bounds [1, 4]", y: 1.0, color: BARRIER_COLOR },

@@ -84,7 +84,8 @@ pub fn csv_column(path: &std::path::Path, name: &str) -> Vec<(f64, f64)> {
     let index = lines.next().unwrap().split(',').position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"));
     lines
         .map(|l| {
-            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            // A column the controller did not report is empty: NaN here.
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
             (v[0], v[index])
         })
         .collect()

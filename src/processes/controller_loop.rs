@@ -1,0 +1,262 @@
+//! The controller process's loop: wait for the newest state, check it, let the controller side
+//! answer it, publish the torque, then the diagnostics.
+
+use super::liveness::{await_peer, peer_alive};
+use super::options::{period_ns, ControllerOptions, LoopOptions, PlantLoss};
+use super::report::{verdict, ControllerReport, ProcessError};
+use super::{cpu_percent, enter_realtime, seconds, write_hdr_log, Flow};
+use crate::closed_loop::{Answer, ControllerSide};
+use crate::config::SimConfig;
+use crate::wire::{control_input, diagnostics_sample, torque_sample};
+use attitude_bridge::clock::{monotonic_ns, process_cpu_ns, sleep_until};
+use attitude_bridge::deadline::{DeadlineMonitor, MissKind};
+use attitude_bridge::latency::LatencyHistogram;
+use attitude_bridge::signal::stop_requested;
+use attitude_bridge::transport::ControllerEndpoint;
+use attitude_bridge::validate::{check_state, StateRejections};
+use attitude_bridge::wait::Received;
+use attitude_bridge::wire::{check_version, StateSample};
+use iceoryx2::prelude::ipc;
+use std::time::SystemTime;
+
+/// The controller process's loop: set up by [`ControllerLoop::new`], run by
+/// [`ControllerLoop::cycle`] until [`Flow::Done`], reported by [`ControllerLoop::finish`].
+pub struct ControllerLoop<'a> {
+    options: &'a LoopOptions,
+    controller_options: ControllerOptions,
+    controller: ControllerSide,
+    endpoint: ControllerEndpoint<ipc::Service>,
+    period: u64,
+    compute: LatencyHistogram,
+    state_one_way: LatencyHistogram,
+    monitor: DeadlineMonitor,
+    report: ControllerReport,
+    /// The newest seq seen, accepted or rejected: older ones are out of order.
+    last_seq: Option<u64>,
+    /// Whether the last state answered was the run's last and got diagnostics.
+    ended_with_diagnostics: bool,
+    expected_ns: u64,
+    started_at: SystemTime,
+    first_ns: Option<u64>,
+    cpu_started: u64,
+}
+
+impl<'a> ControllerLoop<'a> {
+    /// Opens the services, waits for the plant, applies the real-time settings and allocates
+    /// everything the loop needs.
+    pub fn new(config: &'a SimConfig, options: &'a LoopOptions, controller_options: &ControllerOptions) -> Result<Self, ProcessError> {
+        let controller = ControllerSide::new(&config.controller, config.period()).map_err(ProcessError::Config)?;
+        let endpoint = ControllerEndpoint::<ipc::Service>::open(&options.prefix, options.wait.wake_ups())?;
+        await_peer(&endpoint, options, "plant")?;
+        let realtime = enter_realtime(&options.rt);
+        let compute = LatencyHistogram::new("compute");
+        let monitor = DeadlineMonitor::default();
+        let report = ControllerReport {
+            prefix: options.prefix.clone(),
+            received: 0,
+            published: 0,
+            diagnostics_published: 0,
+            rejected: StateRejections::default(),
+            step_refused: 0,
+            plant_losses: 0,
+            restarts: 0,
+            stopped_by_signal: false,
+            superseded: 0,
+            wall_time_s: 0.0,
+            cpu_percent: 0.0,
+            realtime,
+            latency: Vec::new(),
+            misses: monitor.report(),
+            verdict: verdict(options.budgets, 0, &monitor, &compute.summary()),
+        };
+        Ok(ControllerLoop {
+            options,
+            controller_options: *controller_options,
+            controller,
+            endpoint,
+            period: period_ns(config),
+            compute,
+            state_one_way: LatencyHistogram::new("state_one_way"),
+            monitor,
+            report,
+            last_seq: None,
+            ended_with_diagnostics: false,
+            expected_ns: monotonic_ns(),
+            started_at: SystemTime::now(),
+            first_ns: None,
+            cpu_started: process_cpu_ns(),
+        })
+    }
+
+    /// Samples published so far on the torque and diagnostics services (one iceoryx2 loan
+    /// each).
+    pub fn published(&self) -> u64 {
+        self.report.published + self.report.diagnostics_published
+    }
+
+    /// Waits for the next state; after `silence_periods` without one, checks whether the plant
+    /// is gone and then exits or waits for a new one as configured.
+    fn await_state(&mut self) -> Result<Option<StateSample>, ProcessError> {
+        let started = monotonic_ns();
+        let patience = if self.last_seq.is_none() { self.options.connect_timeout_ns } else { self.options.peer_timeout_ns };
+        let slice = self.options.silence_periods * self.period;
+        let mut waited = 0;
+        loop {
+            let deadline = started + waited + slice;
+            match self.options.wait.receive(&self.endpoint, self.expected_ns, deadline)? {
+                Received::Sample(state) => return Ok(Some(state)),
+                Received::Stopped => {
+                    self.report.stopped_by_signal = true;
+                    return Ok(None);
+                }
+                Received::TimedOut => waited += slice,
+            }
+            let Some(last_seq) = self.last_seq else {
+                if waited >= patience {
+                    return Err(ProcessError::NoPeer {
+                        peer: "plant",
+                        prefix: self.options.prefix.clone(),
+                        waited_s: seconds(waited),
+                    });
+                }
+                continue;
+            };
+            if !peer_alive(&self.endpoint) {
+                self.report.plant_losses += 1;
+                match self.controller_options.on_plant_loss {
+                    PlantLoss::Exit => {
+                        return Err(ProcessError::PeerLost {
+                            peer: "plant",
+                            last_seq,
+                            silent_s: seconds(monotonic_ns() - started),
+                        })
+                    }
+                    PlantLoss::Wait => {
+                        await_peer(&self.endpoint, self.options, "plant")?;
+                        waited = 0;
+                    }
+                }
+            } else if waited >= patience {
+                return Err(ProcessError::PeerSilent {
+                    peer: "plant",
+                    last_seq,
+                    silent_s: seconds(waited),
+                });
+            }
+        }
+    }
+
+    /// One cycle: wait for the newest state, check it, step the controller, publish the answer
+    /// and then the diagnostics.
+    pub fn cycle(&mut self) -> Result<Flow, ProcessError> {
+        let budgets = self.options.budgets;
+        let Some(mut state) = self.await_state()? else {
+            return Ok(Flow::Done);
+        };
+        self.report.received += 1;
+        // Control acts on the newest state: older buffered ones are superseded, never answered
+        // late one after the other.
+        while let Some(newer) = self.endpoint.try_receive()? {
+            self.report.received += 1;
+            self.report.superseded += 1;
+            state = newer;
+        }
+        let arrived = monotonic_ns();
+        if self.first_ns.is_none() {
+            self.first_ns = Some(arrived);
+            self.cpu_started = process_cpu_ns();
+        }
+        let one_way = arrived.saturating_sub(state.t_pub_ns);
+        self.state_one_way.record(one_way);
+        if one_way > budgets.round_trip_ns / 2 {
+            self.monitor.record(MissKind::StateLate, 1, one_way);
+        }
+        // Anchored on the plant's publish clock, not on our own (late) arrival, so that wake-up
+        // errors do not accumulate.
+        self.expected_ns = state.t_pub_ns.saturating_add(self.period);
+        check_version(state.version)?;
+        let flow = if state.is_last() { Flow::Done } else { Flow::Continue };
+        if let Some(last) = self.last_seq {
+            if state.seq == 0 && last > 0 {
+                // A new plant started over: so does the controller.
+                self.controller.restart();
+                self.report.restarts += 1;
+            } else if state.seq <= last {
+                self.report.rejected.out_of_order += 1;
+                return Ok(Flow::Continue);
+            }
+        }
+        self.last_seq = Some(state.seq);
+        if let Err(why) = check_state(&state, arrived, self.controller_options.max_state_age_ns) {
+            // Answered with zero torque; the control law never sees the sample.
+            self.report.rejected.record(why);
+            self.endpoint.send(&torque_sample(&state, monotonic_ns(), &Answer::Refused(attitude_controller::StepError::NonFiniteState)))?;
+            self.report.published += 1;
+            return Ok(flow);
+        }
+        if state.period_ns.abs_diff(self.period) > 1 {
+            return Err(ProcessError::PeriodMismatch {
+                plant_ns: state.period_ns,
+                controller_ns: self.period,
+            });
+        }
+        let step_start = monotonic_ns();
+        let answer = self.controller.answer(&control_input(&state));
+        let step_ns = monotonic_ns() - step_start;
+        self.compute.record(step_ns);
+        if step_ns > budgets.compute_ns {
+            self.monitor.record(MissKind::ComputeOverrun, 1, step_ns);
+        }
+        self.endpoint.send(&torque_sample(&state, monotonic_ns(), &answer))?;
+        self.report.published += 1;
+        match answer {
+            Answer::Torque(output) => {
+                if output.missed > 0 {
+                    self.monitor.record(MissKind::StateMissing, output.missed, output.missed);
+                }
+                self.endpoint.publish_diagnostics(&diagnostics_sample(state.seq, monotonic_ns(), &output.axes))?;
+                self.report.diagnostics_published += 1;
+                self.ended_with_diagnostics = flow == Flow::Done;
+            }
+            Answer::Refused(_) | Answer::Diverged => self.report.step_refused += 1,
+        }
+        Ok(flow)
+    }
+
+    /// After the last state: stays until the plant has taken the diagnostics (it leaves once it
+    /// has), at most one peer timeout: samples of a publisher that is gone cannot be received.
+    pub fn linger(&self) {
+        if !self.ended_with_diagnostics {
+            return;
+        }
+        let until = monotonic_ns() + self.options.peer_timeout_ns;
+        while self.endpoint.peer_connected() && monotonic_ns() < until && !stop_requested() {
+            sleep_until(monotonic_ns() + 200_000);
+        }
+    }
+
+    /// The report, and the interval log if asked for.
+    pub fn finish(mut self) -> Result<ControllerReport, ProcessError> {
+        let first = self.first_ns.unwrap_or_else(monotonic_ns);
+        let wall = monotonic_ns() - first;
+        self.report.wall_time_s = seconds(wall);
+        self.report.cpu_percent = cpu_percent(process_cpu_ns() - self.cpu_started, wall);
+        write_hdr_log(&self.options.hdr_log, self.started_at, wall, &[&self.compute, &self.state_one_way])?;
+        self.report.latency = vec![self.compute.summary(), self.state_one_way.summary()];
+        self.report.misses = self.monitor.report();
+        self.report.verdict = verdict(self.options.budgets, self.report.received, &self.monitor, &self.report.latency[0]);
+        Ok(self.report)
+    }
+}
+
+/// Runs the controller process until the plant's last sample.
+pub fn run_controller(
+    config: &SimConfig,
+    options: &LoopOptions,
+    controller_options: &ControllerOptions,
+) -> Result<ControllerReport, ProcessError> {
+    let mut controller = ControllerLoop::new(config, options, controller_options)?;
+    while controller.cycle()? == Flow::Continue {}
+    controller.linger();
+    controller.finish()
+}

@@ -1,0 +1,59 @@
+//! The plant and controller processes: thin loops that move samples between the iceoryx2
+//! services and the pure halves of the closed loop ([`crate::closed_loop`]), measure every
+//! cycle against its budget, and report. One job per module.
+
+mod controller_loop;
+mod liveness;
+mod options;
+mod outages;
+mod plant_loop;
+mod report;
+mod sample_log;
+
+pub use controller_loop::{run_controller, ControllerLoop};
+pub use options::{period_ns, Budgets, ControllerOptions, LoopOptions, Mode, PlantLoss, PlantOptions};
+pub use plant_loop::{run_plant, PlantLoop};
+pub use report::{verdict, ControllerReport, Outage, PlantReport, PlantTransportReport, ProcessError, Verdict};
+pub use sample_log::MAX_KEPT_SAMPLES;
+
+use attitude_bridge::clock::NANOS_PER_SEC;
+use attitude_bridge::latency::{write_interval_log, LatencyHistogram};
+use attitude_bridge::rt::{self, RtReport, RtRequest};
+use std::io;
+use std::path::PathBuf;
+use std::time::SystemTime;
+
+/// What a loop does after one cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flow {
+    /// Run another cycle.
+    Continue,
+    /// The run is complete.
+    Done,
+}
+
+fn seconds(ns: u64) -> f64 {
+    ns as f64 / NANOS_PER_SEC as f64
+}
+
+/// Applies the requested real-time settings to this (the loop) thread, warning once on stderr
+/// about those not in force.
+fn enter_realtime(request: &RtRequest) -> RtReport {
+    let report = rt::apply(request);
+    if let Some(warning) = report.warning() {
+        eprintln!("{warning}");
+    }
+    report
+}
+
+/// CPU use in % of one core between two readings of process CPU time and wall time.
+fn cpu_percent(cpu_ns: u64, wall_ns: u64) -> f64 {
+    100.0 * cpu_ns as f64 / wall_ns.max(1) as f64
+}
+
+fn write_hdr_log(path: &Option<PathBuf>, started: SystemTime, wall_ns: u64, hs: &[&LatencyHistogram]) -> Result<(), ProcessError> {
+    let Some(path) = path else { return Ok(()) };
+    let mut file = io::BufWriter::new(std::fs::File::create(path).map_err(ProcessError::Io)?);
+    write_interval_log(&mut file, started, std::time::Duration::from_nanos(wall_ns), hs).map_err(ProcessError::Io)?;
+    io::Write::flush(&mut file).map_err(ProcessError::Io)
+}

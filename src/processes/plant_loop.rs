@@ -1,0 +1,404 @@
+//! The plant process's loop: publish state k (on its deadline in real-time mode), wait for its
+//! torque, apply it or the miss policy's choice, integrate one period, take in the
+//! controller's diagnostics.
+
+use super::liveness::{await_peer, peer_alive};
+use super::options::{period_ns, LoopOptions, Mode, PlantOptions};
+use super::outages::Outages;
+use super::report::{verdict, PlantReport, PlantTransportReport, ProcessError};
+use super::sample_log::SampleLog;
+use super::{cpu_percent, enter_realtime, seconds, write_hdr_log, Flow};
+use crate::closed_loop::{PlantSide, Progress};
+use crate::config::SimConfig;
+use crate::wire::{reported_axes, state_sample};
+use attitude_bridge::clock::{monotonic_ns, process_cpu_ns, sleep_until, PeriodicClock};
+use attitude_bridge::deadline::{DeadlineMonitor, MissAction, MissHandler, MissKind};
+use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
+use attitude_bridge::rt::RtReport;
+use attitude_bridge::signal::stop_requested;
+use attitude_bridge::transport::PlantEndpoint;
+use attitude_bridge::validate::{check_torque, diagnostics_are_finite, TorqueRejection, TorqueRejections};
+use attitude_bridge::wait::Received;
+use attitude_bridge::wire::{check_version, StateSample, STATE_FLAG_LAST};
+use iceoryx2::prelude::ipc;
+use std::time::SystemTime;
+
+/// How the wait for one torque ended.
+enum Answered {
+    /// A valid torque in time.
+    Torque([f64; 3]),
+    /// None in time, or a rejected one.
+    Missing,
+    /// The controller reported that it diverged.
+    Diverged,
+}
+
+/// The plant process's loop: set up by [`PlantLoop::new`], run by [`PlantLoop::cycle`] until
+/// [`Flow::Done`], reported by [`PlantLoop::finish`]. Only `cycle` runs in steady state.
+pub struct PlantLoop<'a> {
+    config: &'a SimConfig,
+    options: &'a LoopOptions,
+    plant_options: PlantOptions,
+    plant: PlantSide,
+    endpoint: PlantEndpoint<ipc::Service>,
+    log: SampleLog,
+    log_error: Option<std::io::Error>,
+    realtime_settings: RtReport,
+    period: u64,
+    round_trip: LatencyHistogram,
+    torque_one_way: LatencyHistogram,
+    wake_up_error: LatencyHistogram,
+    period_jitter: LatencyHistogram,
+    monitor: DeadlineMonitor,
+    misses: MissHandler,
+    counts: PlantTransportReport,
+    outages: Outages,
+    clock: PeriodicClock,
+    last_torque: [f64; 3],
+    last_publish_ns: Option<u64>,
+    last_seq: u64,
+    last_reported: Option<u64>,
+    started_at: SystemTime,
+    started: u64,
+    cpu_started: u64,
+}
+
+impl<'a> PlantLoop<'a> {
+    /// Opens the services, waits for the controller, applies the real-time settings and
+    /// allocates everything the loop needs.
+    pub fn new(config: &'a SimConfig, options: &'a LoopOptions, plant_options: &PlantOptions) -> Result<Self, ProcessError> {
+        let plant = PlantSide::new(config).map_err(ProcessError::Config)?;
+        let log = SampleLog::open(plant_options, config.intervals() + 1)?;
+        let wake_ups = options.wait.wake_ups();
+        let endpoint = PlantEndpoint::<ipc::Service>::open(&options.prefix, wake_ups)?;
+        await_peer(&endpoint, options, "controller")?;
+        let realtime_settings = enter_realtime(&options.rt);
+        let period = period_ns(config);
+        Ok(PlantLoop {
+            config,
+            options,
+            plant_options: plant_options.clone(),
+            plant,
+            endpoint,
+            log,
+            log_error: None,
+            realtime_settings,
+            period,
+            round_trip: LatencyHistogram::new("round_trip"),
+            torque_one_way: LatencyHistogram::new("torque_one_way"),
+            wake_up_error: LatencyHistogram::new("wake_up_error"),
+            period_jitter: LatencyHistogram::new("period_jitter"),
+            monitor: DeadlineMonitor::default(),
+            misses: MissHandler::new(plant_options.miss_policy, plant_options.miss_limit),
+            counts: PlantTransportReport {
+                mode: plant_options.mode,
+                prefix: options.prefix.clone(),
+                published: 0,
+                received: 0,
+                answered: 0,
+                late: 0,
+                late_answers_discarded: 0,
+                lost: 0,
+                held: 0,
+                zeroed: 0,
+                worst_consecutive_late: 0,
+                rejected: TorqueRejections::default(),
+                diagnostics_received: 0,
+                diagnostics_rejected: 0,
+                outages: Vec::new(),
+                stopped_by_signal: false,
+                wall_time_s: 0.0,
+                steps_per_s: 0.0,
+                cpu_percent: 0.0,
+            },
+            outages: Outages::new(),
+            clock: PeriodicClock::new(monotonic_ns() + period, period, plant_options.spin_margin_ns),
+            last_torque: [0.0; 3],
+            last_publish_ns: None,
+            last_seq: 0,
+            last_reported: None,
+            started_at: SystemTime::now(),
+            started: monotonic_ns(),
+            cpu_started: process_cpu_ns(),
+        })
+    }
+
+    /// Lockstep: waits for a restarted controller after the previous one died.
+    fn await_new_controller(&mut self, k: u64) -> Result<(), ProcessError> {
+        let t = self.plant.time();
+        self.outages.open(t, t, true);
+        match await_peer(&self.endpoint, self.options, "controller") {
+            Err(ProcessError::NoPeer { .. }) if stop_requested() => {
+                self.counts.stopped_by_signal = true;
+                Ok(())
+            }
+            Err(ProcessError::NoPeer { waited_s, .. }) => Err(ProcessError::PeerLost {
+                peer: "controller",
+                last_seq: k,
+                silent_s: waited_s,
+            }),
+            other => other,
+        }
+    }
+
+    /// Publishes one state sample.
+    fn publish(&mut self, state: &StateSample) -> Result<(), ProcessError> {
+        self.endpoint.send(state)?;
+        self.counts.published += 1;
+        self.last_seq = state.seq;
+        Ok(())
+    }
+
+    /// Waits for the torque answering `state`.
+    fn await_answer(&mut self, state: &mut StateSample) -> Result<Answered, ProcessError> {
+        let budgets = self.options.budgets;
+        let realtime = self.plant_options.mode == Mode::Realtime;
+        let k = state.seq;
+        // Lockstep waits in slices of a few periods and checks on the controller in between.
+        let slice = if realtime { budgets.round_trip_ns } else { self.options.silence_periods * self.period };
+        let mut waited = 0;
+        loop {
+            let deadline = state.t_pub_ns + waited + slice;
+            match self.options.wait.receive(&self.endpoint, state.t_pub_ns, deadline)? {
+                Received::Sample(torque) => {
+                    let now = monotonic_ns();
+                    self.counts.received += 1;
+                    if torque.seq != k {
+                        self.counts.late_answers_discarded += 1;
+                        continue;
+                    }
+                    check_version(torque.version)?;
+                    let rtt = now - state.t_pub_ns;
+                    self.round_trip.record(rtt);
+                    self.torque_one_way.record(now.saturating_sub(torque.t_pub_ns));
+                    if rtt > budgets.round_trip_ns {
+                        self.monitor.record(MissKind::TorqueLate, 1, rtt);
+                    }
+                    return Ok(match check_torque(&torque, state.t_pub_ns, now, self.plant_options.torque_limit) {
+                        Ok(torque) => Answered::Torque(torque),
+                        Err(why) => {
+                            self.counts.rejected.record(why);
+                            if why == TorqueRejection::ControllerDiverged {
+                                Answered::Diverged
+                            } else {
+                                Answered::Missing
+                            }
+                        }
+                    });
+                }
+                Received::TimedOut if realtime => {
+                    self.counts.late += 1;
+                    self.monitor.record(MissKind::TorqueLate, 1, budgets.round_trip_ns);
+                    return Ok(Answered::Missing);
+                }
+                Received::TimedOut => {
+                    waited += slice;
+                    if !peer_alive(&self.endpoint) {
+                        self.await_new_controller(k)?;
+                        if self.counts.stopped_by_signal {
+                            return Ok(Answered::Missing);
+                        }
+                        // The new controller has not seen this state: publish it again.
+                        state.t_pub_ns = monotonic_ns();
+                        self.publish(state)?;
+                        waited = 0;
+                    } else if waited >= self.options.peer_timeout_ns {
+                        return Err(ProcessError::PeerSilent {
+                            peer: "controller",
+                            last_seq: k,
+                            silent_s: seconds(waited),
+                        });
+                    }
+                }
+                Received::Stopped => {
+                    self.counts.stopped_by_signal = true;
+                    return Ok(Answered::Missing);
+                }
+            }
+        }
+    }
+
+    /// Takes in the controller's diagnostics received so far and logs the samples that are
+    /// final.
+    fn take_diagnostics(&mut self) -> Result<(), ProcessError> {
+        while let Some(d) = self.endpoint.try_receive_diagnostics()? {
+            self.counts.diagnostics_received += 1;
+            let valid = check_version(d.version).is_ok() && diagnostics_are_finite(&d);
+            if valid && self.plant.report_diagnostics(d.seq, &reported_axes(&d)) {
+                self.last_reported = Some(d.seq);
+            } else {
+                self.counts.diagnostics_rejected += 1;
+            }
+        }
+        let (log, error) = (&mut self.log, &mut self.log_error);
+        self.plant.drain(|sample| {
+            if error.is_none() {
+                *error = log.record(sample).err();
+            }
+        });
+        match self.log_error.take() {
+            Some(e) => Err(ProcessError::Io(e)),
+            None => Ok(()),
+        }
+    }
+
+    /// State samples published so far.
+    pub fn published(&self) -> u64 {
+        self.counts.published
+    }
+
+    /// Keeps the services up until the controller has read the last state: until its
+    /// diagnostics of that state arrived, or it left, at most one peer timeout. A controller
+    /// that publishes diagnostics waits for the plant to take them before it leaves.
+    pub fn linger(&mut self) -> Result<(), ProcessError> {
+        let until = monotonic_ns() + self.options.peer_timeout_ns;
+        while self.endpoint.peer_connected() && monotonic_ns() < until && !stop_requested() {
+            self.take_diagnostics()?;
+            if self.last_reported == Some(self.last_seq) {
+                break;
+            }
+            sleep_until(monotonic_ns() + 200_000);
+        }
+        self.take_diagnostics()
+    }
+
+    /// Tells the controller the run ends early: a last state it answers into the void.
+    fn send_end(&mut self) -> Result<(), ProcessError> {
+        let mut measurement = self.plant.measurement();
+        measurement.k = self.plant.index() + 1;
+        let end = state_sample(&measurement, self.period, monotonic_ns(), STATE_FLAG_LAST);
+        self.publish(&end)
+    }
+
+    /// One cycle: publish state k (on its deadline in real-time mode), wait for its torque,
+    /// apply it or the miss policy's choice, integrate one period.
+    pub fn cycle(&mut self) -> Result<Flow, ProcessError> {
+        let budgets = self.options.budgets;
+        let realtime = self.plant_options.mode == Mode::Realtime;
+        let deadline = if realtime {
+            let tick = self.clock.tick();
+            if tick.skipped > 0 {
+                self.monitor.record(MissKind::DeadlineSkipped, tick.skipped, tick.skipped);
+            }
+            Some(tick.deadline_ns)
+        } else {
+            None
+        };
+        let measurement = self.plant.measurement();
+        let flags = if measurement.k == self.plant.last_index() { STATE_FLAG_LAST } else { 0 };
+        let mut state = state_sample(&measurement, self.period, monotonic_ns(), flags);
+        self.publish(&state)?;
+        if let Some(deadline) = deadline {
+            let wake_error = state.t_pub_ns.saturating_sub(deadline);
+            self.wake_up_error.record(wake_error);
+            if wake_error > budgets.wake_ns {
+                self.monitor.record(MissKind::LateWakeup, 1, wake_error);
+            }
+            if let Some(previous) = self.last_publish_ns {
+                self.period_jitter.record((state.t_pub_ns - previous).abs_diff(self.period));
+            }
+        }
+        self.last_publish_ns = Some(state.t_pub_ns);
+
+        // The round-trip budget runs from the publish: a late wake-up is the plant's own miss.
+        let answer = self.await_answer(&mut state)?;
+        if self.counts.stopped_by_signal {
+            self.send_end()?;
+            return Ok(Flow::Done);
+        }
+        let answer = match answer {
+            Answered::Diverged => {
+                self.plant.end_diverged();
+                self.send_end()?;
+                return Ok(Flow::Done);
+            }
+            Answered::Torque(torque) => Some(torque),
+            Answered::Missing => None,
+        };
+        let t = self.plant.time();
+        let action = self.misses.next(answer.is_some());
+        if action == MissAction::Fresh {
+            self.outages.fresh(t);
+        } else {
+            let endpoint = &self.endpoint;
+            self.outages.missed(self.misses.consecutive(), self.plant_options.miss_limit, t, || peer_alive(endpoint));
+        }
+        let torque = match (action, answer) {
+            (MissAction::Fresh, Some(torque)) => {
+                self.counts.answered += 1;
+                torque
+            }
+            (MissAction::Abort, _) => {
+                return Err(ProcessError::Aborted {
+                    consecutive: self.misses.worst_consecutive(),
+                    seq: measurement.k,
+                })
+            }
+            (MissAction::Zero, _) => {
+                self.counts.zeroed += 1;
+                [0.0; 3]
+            }
+            (MissAction::HoldLast | MissAction::Fresh, _) => {
+                self.counts.held += 1;
+                self.last_torque
+            }
+        };
+        self.last_torque = torque;
+        let progress = self.plant.apply(&torque);
+        self.take_diagnostics()?;
+        match progress {
+            Progress::Continue => Ok(Flow::Continue),
+            Progress::Finished => Ok(Flow::Done),
+            Progress::Diverged => {
+                self.send_end()?;
+                Ok(Flow::Done)
+            }
+        }
+    }
+
+    /// The report; writes the CSV and the interval log if asked for.
+    pub fn finish(mut self) -> Result<PlantReport, ProcessError> {
+        let wall = monotonic_ns() - self.started;
+        let (log, error) = (&mut self.log, &mut self.log_error);
+        self.plant.drain_all(|sample| {
+            if error.is_none() {
+                *error = log.record(sample).err();
+            }
+        });
+        if let Some(e) = self.log_error.take() {
+            return Err(ProcessError::Io(e));
+        }
+        let counts = &mut self.counts;
+        counts.cpu_percent = cpu_percent(process_cpu_ns() - self.cpu_started, wall);
+        counts.lost = counts.late.saturating_sub(counts.late_answers_discarded);
+        counts.worst_consecutive_late = self.misses.worst_consecutive();
+        counts.wall_time_s = seconds(wall);
+        counts.steps_per_s = self.plant.index() as f64 / counts.wall_time_s.max(1e-12);
+        counts.outages = self.outages.into_list();
+        let mut recorded: Vec<&LatencyHistogram> = vec![&self.round_trip, &self.torque_one_way];
+        if self.plant_options.mode == Mode::Realtime {
+            recorded.extend([&self.wake_up_error, &self.period_jitter]);
+        }
+        write_hdr_log(&self.options.hdr_log, self.started_at, wall, &recorded)?;
+        let latency: Vec<LatencySummary> = recorded.iter().map(|h| h.summary()).collect();
+        let verdict = verdict(self.options.budgets, self.counts.published, &self.monitor, &latency[0]);
+        let report = PlantReport {
+            run: self.plant.report(self.config),
+            transport: self.counts,
+            realtime: self.realtime_settings,
+            latency,
+            misses: self.monitor.report(),
+            verdict,
+        };
+        self.log.finish().map_err(ProcessError::Io)?;
+        Ok(report)
+    }
+}
+
+/// Runs the plant process to the end of the run.
+pub fn run_plant(config: &SimConfig, options: &LoopOptions, plant_options: &PlantOptions) -> Result<PlantReport, ProcessError> {
+    let mut plant = PlantLoop::new(config, options, plant_options)?;
+    while plant.cycle()? == Flow::Continue {}
+    plant.linger()?;
+    plant.finish()
+}

@@ -1,0 +1,269 @@
+//! What the processes report: transport counts, outages, the budget verdict, the reports
+//! themselves, and why a process stopped with an error.
+
+use super::options::{Budgets, Mode};
+use crate::closed_loop::RunReport;
+use crate::config::SimConfigError;
+use attitude_bridge::deadline::{DeadlineMonitor, MissReport};
+use attitude_bridge::latency::LatencySummary;
+use attitude_bridge::rt::RtReport;
+use attitude_bridge::transport::TransportError;
+use attitude_bridge::validate::{StateRejections, TorqueRejections};
+use attitude_bridge::wire::SampleError;
+use serde::{Deserialize, Serialize};
+use std::io;
+
+/// Sample counts and throughput of the plant's side of the transport.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlantTransportReport {
+    /// Pacing mode.
+    pub mode: Mode,
+    /// Service prefix.
+    pub prefix: String,
+    /// State samples published.
+    pub published: u64,
+    /// Torque samples received (any seq).
+    pub received: u64,
+    /// States answered within the budget (real-time) or at all (lockstep).
+    pub answered: u64,
+    /// Real-time: states whose torque missed the budget; the miss policy chose the torque.
+    pub late: u64,
+    /// Torque samples that arrived after their state's budget and were discarded.
+    pub late_answers_discarded: u64,
+    /// Late states whose torque had not arrived by the end of the run.
+    pub lost: u64,
+    /// Real-time: cycles that held the previous torque.
+    pub held: u64,
+    /// Real-time: cycles that applied zero torque.
+    pub zeroed: u64,
+    /// Longest run of consecutive late torques.
+    pub worst_consecutive_late: u32,
+    /// Torque samples rejected by validation, by kind (each counted late as well).
+    pub rejected: TorqueRejections,
+    /// Diagnostics samples received from the controller (any seq).
+    pub diagnostics_received: u64,
+    /// Diagnostics samples refused: another version, a non-finite value, or a seq that is not
+    /// waiting for its diagnostics.
+    pub diagnostics_rejected: u64,
+    /// Times the controller went silent or died, and what happened until it answered again.
+    pub outages: Vec<Outage>,
+    /// The run was stopped by SIGINT or SIGTERM before its end.
+    pub stopped_by_signal: bool,
+    /// Wall time of the loop [s].
+    pub wall_time_s: f64,
+    /// Closed-loop steps per wall-clock second.
+    pub steps_per_s: f64,
+    /// CPU used by the process over the loop, in % of one core.
+    pub cpu_percent: f64,
+}
+
+/// One stretch of cycles without a fresh torque from the controller, detected after
+/// `miss_limit` consecutive misses.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Outage {
+    /// Simulation time of the first cycle without an answer [s].
+    pub from_t: f64,
+    /// Simulation time the outage was detected [s].
+    pub detected_t: f64,
+    /// Whether the controller's node was found dead, at detection or while it stayed silent
+    /// (else it was alive but silent throughout).
+    pub peer_dead: bool,
+    /// Cycles without a fresh torque, held or zeroed by the miss policy.
+    pub cycles: u64,
+    /// Simulation time of the first fresh torque again; `None` if it never came.
+    pub resumed_t: Option<f64>,
+}
+
+/// Whether every cycle of a process met its budgets.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Verdict {
+    /// No miss of any kind.
+    pub pass: bool,
+    /// Cycles measured.
+    pub cycles: u64,
+    /// Misses of every kind.
+    pub misses: u64,
+    /// The budgets measured against.
+    pub budgets: Budgets,
+    /// One line: the verdict with its reason.
+    pub line: String,
+}
+
+/// The plant process's report: the run's metrics plus its transport counts and timing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlantReport {
+    /// Metrics of the run, as `sim` reports them.
+    #[serde(flatten)]
+    pub run: RunReport,
+    /// Counts of the plant's side of the transport.
+    pub transport: PlantTransportReport,
+    /// Real-time settings of the plant's loop thread.
+    pub realtime: RtReport,
+    /// Latency histograms of the plant's side.
+    pub latency: Vec<LatencySummary>,
+    /// Deadline misses by kind.
+    pub misses: MissReport,
+    /// The plant's budget verdict.
+    pub verdict: Verdict,
+}
+
+/// The controller process's report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ControllerReport {
+    /// Service prefix.
+    pub prefix: String,
+    /// State samples received.
+    pub received: u64,
+    /// Torque samples published.
+    pub published: u64,
+    /// Diagnostics samples published (one per torque answering with a step).
+    pub diagnostics_published: u64,
+    /// States rejected by validation (answered with zero torque) or ignored as out of order.
+    pub rejected: StateRejections,
+    /// States the control step refused (too extreme to keep finite); answered with zero torque.
+    pub step_refused: u64,
+    /// Times no state came for 3 periods and the plant's node was found gone.
+    pub plant_losses: u64,
+    /// Times a new plant started over and the controller started afresh.
+    pub restarts: u64,
+    /// The run was stopped by SIGINT or SIGTERM before its end.
+    pub stopped_by_signal: bool,
+    /// States skipped because a newer one was already buffered.
+    pub superseded: u64,
+    /// Wall time from the first state to the last [s].
+    pub wall_time_s: f64,
+    /// CPU used by the process over the loop, in % of one core.
+    pub cpu_percent: f64,
+    /// Real-time settings of the controller's loop thread.
+    pub realtime: RtReport,
+    /// Latency histograms of the controller's side.
+    pub latency: Vec<LatencySummary>,
+    /// Deadline misses by kind.
+    pub misses: MissReport,
+    /// The controller's budget verdict.
+    pub verdict: Verdict,
+}
+
+/// Why a process stopped with an error.
+#[derive(Debug)]
+pub enum ProcessError {
+    /// The configuration was refused.
+    Config(SimConfigError),
+    /// The transport failed.
+    Transport(TransportError),
+    /// A sample of another wire version arrived.
+    Sample(SampleError),
+    /// The peer did not connect in time.
+    NoPeer {
+        /// Which peer.
+        peer: &'static str,
+        /// The prefix waited on.
+        prefix: String,
+        /// How long we waited [s].
+        waited_s: f64,
+    },
+    /// The peer stopped answering.
+    PeerSilent {
+        /// Which peer.
+        peer: &'static str,
+        /// The last seq exchanged.
+        last_seq: u64,
+        /// How long it was silent [s].
+        silent_s: f64,
+    },
+    /// The peer's node died.
+    PeerLost {
+        /// Which peer.
+        peer: &'static str,
+        /// The last seq exchanged.
+        last_seq: u64,
+        /// How long it had been silent [s].
+        silent_s: f64,
+    },
+    /// The miss policy `abort` stopped the run.
+    Aborted {
+        /// Consecutive late torques that triggered it.
+        consecutive: u32,
+        /// The state seq at which it stopped.
+        seq: u64,
+    },
+    /// The plant runs at another period than this controller was configured for.
+    PeriodMismatch {
+        /// The plant's period [ns].
+        plant_ns: u64,
+        /// The controller's period [ns].
+        controller_ns: u64,
+    },
+    /// Writing an output file failed.
+    Io(io::Error),
+}
+
+impl core::fmt::Display for ProcessError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ProcessError::Config(e) => e.fmt(f),
+            ProcessError::Transport(e) => e.fmt(f),
+            ProcessError::Sample(e) => e.fmt(f),
+            ProcessError::NoPeer { peer, prefix, waited_s } => {
+                write!(f, "no {peer} connected on prefix '{prefix}' within {waited_s} s")
+            }
+            ProcessError::PeerSilent { peer, last_seq, silent_s } => {
+                write!(f, "the {peer} stopped answering after seq {last_seq} (silent for {silent_s} s)")
+            }
+            ProcessError::PeerLost { peer, last_seq, silent_s } => {
+                write!(f, "the {peer} is gone (its process died after seq {last_seq}; noticed after {silent_s:.4} s of silence)")
+            }
+            ProcessError::Aborted { consecutive, seq } => {
+                write!(f, "aborted by the miss policy: {consecutive} consecutive late torques at seq {seq}")
+            }
+            ProcessError::PeriodMismatch { plant_ns, controller_ns } => write!(
+                f,
+                "the plant runs with a period of {plant_ns} ns, this controller is configured for {controller_ns} ns: start both with the same rate"
+            ),
+            ProcessError::Io(e) => write!(f, "writing output failed: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for ProcessError {}
+
+impl From<TransportError> for ProcessError {
+    fn from(e: TransportError) -> Self {
+        ProcessError::Transport(e)
+    }
+}
+
+impl From<SampleError> for ProcessError {
+    fn from(e: SampleError) -> Self {
+        ProcessError::Sample(e)
+    }
+}
+
+/// The verdict of one process over its cycles, with the headline latency in the line.
+pub fn verdict(budgets: Budgets, cycles: u64, monitor: &DeadlineMonitor, headline: &LatencySummary) -> Verdict {
+    let misses = monitor.total();
+    let detail: Vec<String> = monitor
+        .report()
+        .kinds
+        .into_iter()
+        .filter(|(_, c)| c.count > 0)
+        .map(|(name, c)| format!("{name} {}", c.count))
+        .collect();
+    let pass = misses == 0;
+    let line = format!(
+        "{} ({} p99.99 {:.1} µs, max {:.1} µs, {misses} misses in {cycles} cycles{})",
+        if pass { "PASS" } else { "FAIL" },
+        headline.name,
+        headline.p99_99_ns as f64 / 1000.0,
+        headline.max_ns as f64 / 1000.0,
+        if detail.is_empty() { String::new() } else { format!(": {}", detail.join(", ")) }
+    );
+    Verdict {
+        pass,
+        cycles,
+        misses,
+        budgets,
+        line,
+    }
+}
+

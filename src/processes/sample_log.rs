@@ -1,0 +1,68 @@
+//! Where the plant's logged samples go: nowhere, streamed to CSV, or kept in memory reserved
+//! before the loop and written after it.
+
+use super::options::{Mode, PlantOptions};
+use super::report::ProcessError;
+use crate::closed_loop::CsvWriter;
+use crate::config::SimConfigError;
+use crate::metrics::Sample;
+use std::io;
+use std::path::PathBuf;
+
+/// Most samples a real-time run keeps in memory for its CSV (about 1 GB).
+pub const MAX_KEPT_SAMPLES: u64 = 2_000_000;
+
+/// The plant's sample log.
+pub(super) enum SampleLog {
+    /// No CSV.
+    Discard,
+    /// Lockstep: straight to the file.
+    Stream(CsvWriter<io::BufWriter<std::fs::File>>),
+    /// Real time: into memory reserved up front, no I/O in the loop; written to the path after.
+    Keep(Vec<Sample>, PathBuf),
+}
+
+impl SampleLog {
+    /// The log the options ask for, for a run of `samples` samples.
+    pub(super) fn open(options: &PlantOptions, samples: u64) -> Result<SampleLog, ProcessError> {
+        let Some(path) = &options.csv else { return Ok(SampleLog::Discard) };
+        match options.mode {
+            Mode::Lockstep => {
+                let file = std::fs::File::create(path).map_err(ProcessError::Io)?;
+                Ok(SampleLog::Stream(CsvWriter::new(io::BufWriter::new(file)).map_err(ProcessError::Io)?))
+            }
+            Mode::Realtime if samples > MAX_KEPT_SAMPLES => Err(ProcessError::Config(SimConfigError::Run {
+                field: "duration",
+                requirement: "times rate_hz must stay below 2e6 samples for a real-time run with --csv (kept in memory)",
+            })),
+            Mode::Realtime => Ok(SampleLog::Keep(Vec::with_capacity(samples as usize), path.clone())),
+        }
+    }
+
+    /// Logs one sample.
+    pub(super) fn record(&mut self, sample: &Sample) -> io::Result<()> {
+        match self {
+            SampleLog::Discard => Ok(()),
+            SampleLog::Stream(csv) => csv.write(sample),
+            SampleLog::Keep(samples, _) => {
+                samples.push(*sample);
+                Ok(())
+            }
+        }
+    }
+
+    /// Writes what is still buffered.
+    pub(super) fn finish(self) -> io::Result<()> {
+        match self {
+            SampleLog::Discard => Ok(()),
+            SampleLog::Stream(csv) => csv.finish().map(drop),
+            SampleLog::Keep(samples, path) => {
+                let mut csv = CsvWriter::new(io::BufWriter::new(std::fs::File::create(path)?))?;
+                for sample in &samples {
+                    csv.write(sample)?;
+                }
+                csv.finish().map(drop)
+            }
+        }
+    }
+}

@@ -1,0 +1,127 @@
+//! Conversions between the bridge's wire samples (plain arrays) and the libraries' types: the
+//! only place that knows both.
+
+use crate::closed_loop::{Answer, Measurement};
+use attitude_bridge::wire::{
+    AxisDiagnosticsWire, DiagnosticsSample, StateSample, TorqueSample, STATE_FLAG_APPLIED, TORQUE_STATUS_DIVERGED,
+    TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED,
+};
+use attitude_controller::{AxisDiagnostics, ControlInput};
+use attitude_model::AttitudeState;
+
+/// Simulation time `t` [s] in whole nanoseconds.
+pub fn nanos(t: f64) -> u64 {
+    (t * 1e9).round() as u64
+}
+
+/// The state sample of a measurement, published at `t_pub_ns` with the extra `flags`.
+pub fn state_sample(m: &Measurement, period_ns: u64, t_pub_ns: u64, flags: u32) -> StateSample {
+    StateSample {
+        flags: flags | if m.applied_torque.is_some() { STATE_FLAG_APPLIED } else { 0 },
+        seq: m.k,
+        t_sim_ns: nanos(m.t),
+        t_pub_ns,
+        period_ns,
+        angle: m.state.angle,
+        rate: m.state.rate,
+        applied_torque: m.applied_torque.unwrap_or([0.0; 3]),
+        setpoint: m.setpoint,
+        ..StateSample::blank()
+    }
+}
+
+/// The controller's input from a (validated) state sample.
+pub fn control_input(s: &StateSample) -> ControlInput {
+    ControlInput {
+        sample: s.seq,
+        state: AttitudeState {
+            angle: s.angle,
+            rate: s.rate,
+        },
+        setpoint: s.setpoint,
+        applied_torque: s.applied(),
+    }
+}
+
+/// The torque sample answering `state` with the controller side's answer.
+pub fn torque_sample(state: &StateSample, t_pub_ns: u64, answer: &Answer) -> TorqueSample {
+    match answer {
+        Answer::Torque(output) => TorqueSample::answer(state, t_pub_ns, TORQUE_STATUS_OK, output.torque),
+        Answer::Refused(_) => TorqueSample::answer(state, t_pub_ns, TORQUE_STATUS_STATE_REJECTED, [0.0; 3]),
+        Answer::Diverged => TorqueSample::answer(state, t_pub_ns, TORQUE_STATUS_DIVERGED, [0.0; 3]),
+    }
+}
+
+fn axis_to_wire(d: &AxisDiagnostics) -> AxisDiagnosticsWire {
+    AxisDiagnosticsWire {
+        lambda1: d.lambda1,
+        lambda2: d.lambda2,
+        psi: d.psi,
+        sliding: d.sliding,
+        robust_input: d.robust_input,
+        mrac_input: d.mrac_input,
+        disturbance_estimate: d.disturbance_estimate,
+        h: d.h,
+        h1: d.h1,
+        h2: d.h2,
+        xi_hat: d.xi_hat,
+        projection_hit: u32::from(d.projection_hit),
+        reserved: 0,
+    }
+}
+
+fn axis_from_wire(d: &AxisDiagnosticsWire) -> AxisDiagnostics {
+    AxisDiagnostics {
+        lambda1: d.lambda1,
+        lambda2: d.lambda2,
+        psi: d.psi,
+        sliding: d.sliding,
+        robust_input: d.robust_input,
+        mrac_input: d.mrac_input,
+        disturbance_estimate: d.disturbance_estimate,
+        h: d.h,
+        h1: d.h1,
+        h2: d.h2,
+        xi_hat: d.xi_hat,
+        projection_hit: d.projection_hit != 0,
+    }
+}
+
+/// The diagnostics sample of state `seq`.
+pub fn diagnostics_sample(seq: u64, t_pub_ns: u64, axes: &[AxisDiagnostics; 3]) -> DiagnosticsSample {
+    DiagnosticsSample::new(seq, t_pub_ns, axes.each_ref().map(axis_to_wire))
+}
+
+/// The per-axis diagnostics a (validated) diagnostics sample carries.
+pub fn reported_axes(sample: &DiagnosticsSample) -> [AxisDiagnostics; 3] {
+    sample.axes.each_ref().map(axis_from_wire)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn diagnostics_and_states_survive_the_wire_bit_for_bit() {
+        let mut axes = [AxisDiagnostics::default(); 3];
+        axes[1].h = [-15.000000000000002, -1.0];
+        axes[2].projection_hit = true;
+        axes[0].disturbance_estimate = 1.0 / 3.0;
+        let wire = diagnostics_sample(7, 456, &axes);
+        assert_eq!((wire.seq, wire.t_pub_ns), (7, 456));
+        assert_eq!(reported_axes(&wire), axes);
+        let m = Measurement {
+            k: 3,
+            t: 0.003,
+            state: AttitudeState {
+                angle: [0.1, -1e-300, 0.2],
+                rate: [f64::MIN_POSITIVE, 0.0, -0.5],
+            },
+            setpoint: [0.3, 0.25, 0.2],
+            applied_torque: Some([0.01, 0.0, -0.02]),
+        };
+        let s = state_sample(&m, 1_000_000, 99, 0);
+        assert_eq!((s.t_sim_ns, s.period_ns, s.flags), (3_000_000, 1_000_000, STATE_FLAG_APPLIED));
+        assert_eq!(control_input(&s), m.input());
+    }
+}
