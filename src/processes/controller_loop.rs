@@ -15,7 +15,7 @@ use attitude_bridge::signal::stop_requested;
 use attitude_bridge::transport::ControllerEndpoint;
 use attitude_bridge::validate::{check_state, StateRejections};
 use attitude_bridge::wait::Received;
-use attitude_bridge::wire::{check_version, StateSample};
+use attitude_bridge::wire::{check_version, StateSample, TorqueSample, TORQUE_STATUS_STATE_REJECTED};
 use iceoryx2::prelude::ipc;
 use std::time::SystemTime;
 
@@ -190,7 +190,7 @@ impl<'a> ControllerLoop<'a> {
         if let Err(why) = check_state(&state, arrived, self.controller_options.max_state_age_ns) {
             // Answered with zero torque; the control law never sees the sample.
             self.report.rejected.record(why);
-            self.endpoint.send(&torque_sample(&state, monotonic_ns(), &Answer::Refused(attitude_controller::StepError::NonFiniteState)))?;
+            self.endpoint.send(&TorqueSample::answer(&state, monotonic_ns(), TORQUE_STATUS_STATE_REJECTED, [0.0; 3]))?;
             self.report.published += 1;
             return Ok(flow);
         }

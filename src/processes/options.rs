@@ -103,5 +103,5 @@ pub struct ControllerOptions {
 
 /// The control period of a configuration in whole nanoseconds.
 pub fn period_ns(config: &SimConfig) -> u64 {
-    (config.period() * 1e9).round() as u64
+    crate::wire::nanos(config.period())
 }
