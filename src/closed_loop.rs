@@ -8,6 +8,9 @@
 
 use crate::config::{SimConfig, SimConfigError};
 use crate::metrics::{AxesMetrics, AxisSample, JudgeSpec, MetricsAccumulator, Sample};
+use crate::config::Actuation;
+use attitude_bridge::deadline::{MissAction, MissHandler};
+use attitude_bridge::validate::{check_torque_value, TorqueRejection};
 use attitude_controller::{AttitudeController, AxisDiagnostics, ControlInput, ControlOutput, ControllerConfig, Design, StepError};
 use attitude_model::{AttitudeState, Reference};
 use attitude_plant::Plant;
@@ -70,10 +73,23 @@ impl Measurement {
     }
 }
 
-/// The plant half of the closed loop: clock, truth plant, reference trajectory and metrics.
+/// The torque the plant applies at one sample and why.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Actuated {
+    /// The torque to apply [N·m].
+    pub torque: [f64; 3],
+    /// The controller's fresh torque, the last one held, or zero.
+    pub action: MissAction,
+}
+
+/// The plant half of the closed loop: clock, truth plant, reference trajectory, actuation rule
+/// and metrics.
 #[derive(Debug, Clone)]
 pub struct PlantSide {
     plant: Plant,
+    actuation: Actuation,
+    misses: MissHandler,
+    replaced: u64,
     reference: Reference,
     setpoint: [f64; 3],
     dt: f64,
@@ -101,6 +117,9 @@ impl PlantSide {
         };
         Ok(PlantSide {
             plant: Plant::new(config.plant).map_err(SimConfigError::Plant)?,
+            actuation: config.actuation,
+            misses: MissHandler::new(config.actuation.on_miss, config.actuation.miss_limit),
+            replaced: 0,
             reference,
             setpoint: config.setpoint,
             dt: config.period(),
@@ -143,6 +162,37 @@ impl PlantSide {
             setpoint: self.setpoint,
             applied_torque: self.last_applied,
         }
+    }
+
+    /// Checks the values of a torque from the controller against the actuation's limit.
+    pub fn accept(&self, torque: &[f64; 3]) -> Result<[f64; 3], TorqueRejection> {
+        check_torque_value(torque, self.actuation.torque_limit).map(|()| *torque)
+    }
+
+    /// The torque to apply at this sample: the fresh one (`Some`: valid and in time), else
+    /// what the miss policy chooses; `None` when the policy aborts the run.
+    pub fn actuate(&mut self, fresh: Option<[f64; 3]>) -> Option<Actuated> {
+        let action = self.misses.next(fresh.is_some());
+        let torque = match (action, fresh) {
+            (MissAction::Fresh, Some(torque)) => torque,
+            (MissAction::Abort, _) => return None,
+            (MissAction::Zero, _) => [0.0; 3],
+            (MissAction::HoldLast | MissAction::Fresh, _) => self.last_applied.unwrap_or([0.0; 3]),
+        };
+        if action != MissAction::Fresh {
+            self.replaced += 1;
+        }
+        Some(Actuated { torque, action })
+    }
+
+    /// The current run of consecutive samples without a fresh torque.
+    pub fn consecutive_misses(&self) -> u32 {
+        self.misses.consecutive()
+    }
+
+    /// The longest run of consecutive samples without a fresh torque.
+    pub fn worst_consecutive_misses(&self) -> u32 {
+        self.misses.worst_consecutive()
     }
 
     /// Logs sample k with the torque to apply, then integrates the plant over [t_k, t_k + dt)
@@ -237,6 +287,7 @@ impl PlantSide {
             rate_hz: config.rate_hz,
             duration: config.duration,
             samples: self.metrics.samples(),
+            torques_replaced: self.replaced,
             reported_samples: self.metrics.reported_samples(),
             diverged: self.diverged.is_some(),
             diverged_at: self.diverged.map(|d| d.0),
@@ -325,6 +376,9 @@ pub struct RunReport {
     pub duration: f64,
     /// Logged samples (N + 1 for a complete run).
     pub samples: u64,
+    /// Samples at which the plant applied the miss policy's torque instead of a fresh one
+    /// (missing, late or rejected).
+    pub torques_replaced: u64,
     /// Samples for which the controller reported its diagnostics.
     pub reported_samples: u64,
     /// Whether the run stopped early on a non-finite or out-of-range state, torque or
@@ -361,8 +415,13 @@ pub struct RunReport {
 pub enum SimulateError {
     /// The configuration was refused.
     Config(SimConfigError),
-    /// The controller refused a step.
-    Step(StepError),
+    /// The miss policy `abort` stopped the run.
+    Aborted {
+        /// Consecutive samples without a fresh torque.
+        consecutive: u32,
+        /// The sample it stopped at.
+        seq: u64,
+    },
     /// Writing the time series failed.
     Io(io::Error),
 }
@@ -371,7 +430,9 @@ impl core::fmt::Display for SimulateError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             SimulateError::Config(e) => e.fmt(f),
-            SimulateError::Step(e) => write!(f, "controller step refused: {e}"),
+            SimulateError::Aborted { consecutive, seq } => {
+                write!(f, "aborted by the miss policy: {consecutive} consecutive torques missing or rejected at seq {seq}")
+            }
             SimulateError::Io(e) => write!(f, "writing the time series failed: {e}"),
         }
     }
@@ -392,27 +453,34 @@ pub fn simulate(
             written = on_sample(sample);
         }
     };
-    loop {
+    let ended = loop {
         let measurement = plant.measurement();
-        let progress = match controller.answer(&measurement.input()) {
-            Answer::Torque(output) => {
-                let progress = plant.apply(&output.torque);
-                plant.report_diagnostics(measurement.k, &output.axes);
-                progress
-            }
+        let (fresh, reported) = match controller.answer(&measurement.input()) {
+            Answer::Torque(output) => (plant.accept(&output.torque).ok(), Some(output.axes)),
+            Answer::Refused(_) => (None, None),
             Answer::Diverged => {
                 plant.end_diverged();
-                Progress::Diverged
+                break Ok(());
             }
-            Answer::Refused(e) => return Err(SimulateError::Step(e)),
         };
+        let Some(actuated) = plant.actuate(fresh) else {
+            break Err(SimulateError::Aborted {
+                consecutive: plant.worst_consecutive_misses(),
+                seq: measurement.k,
+            });
+        };
+        let progress = plant.apply(&actuated.torque);
+        if let Some(axes) = reported {
+            plant.report_diagnostics(measurement.k, &axes);
+        }
         if progress != Progress::Continue {
-            plant.drain_all(&mut sink);
-            written.map_err(SimulateError::Io)?;
-            return Ok(plant.report(config));
+            break Ok(());
         }
         plant.drain(&mut sink);
-    }
+    };
+    plant.drain_all(&mut sink);
+    written.map_err(SimulateError::Io)?;
+    ended.map(|()| plant.report(config))
 }
 
 /// Writes the time series as CSV: a header, then one row per control sample, each value in
@@ -469,6 +537,7 @@ impl<W: Write> CsvWriter<W> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use attitude_bridge::deadline::MissPolicy;
 
     #[test]
     fn the_judge_ignores_what_the_controller_reports() {
@@ -533,5 +602,48 @@ mod tests {
         assert!(!plant.report_diagnostics(20, &[AxisDiagnostics::default(); 3]));
         plant.drain(|s| logged.push(s.k));
         assert_eq!(logged.len(), 21);
+    }
+
+    #[test]
+    fn a_torque_over_the_limit_is_replaced_by_the_miss_policy() {
+        let config = SimConfig {
+            actuation: Actuation {
+                torque_limit: 1.0,
+                on_miss: MissPolicy::Hold,
+                miss_limit: 2,
+            },
+            ..SimConfig::default()
+        };
+        let mut plant = PlantSide::new(&config).unwrap();
+        assert_eq!(plant.accept(&[0.5, -1.0, 0.0]), Ok([0.5, -1.0, 0.0]));
+        assert_eq!(plant.accept(&[0.0, 1.5, 0.0]), Err(TorqueRejection::OverLimit));
+        assert_eq!(plant.accept(&[f64::NAN, 0.0, 0.0]), Err(TorqueRejection::NonFinite));
+        let mut applied = Vec::new();
+        for fresh in [Some([0.5; 3]), None, None, None, Some([0.25; 3])] {
+            let a = plant.actuate(fresh).unwrap();
+            plant.apply(&a.torque);
+            applied.push((a.action, a.torque[0]));
+        }
+        use MissAction::*;
+        assert_eq!(applied, [(Fresh, 0.5), (HoldLast, 0.5), (HoldLast, 0.5), (Zero, 0.0), (Fresh, 0.25)]);
+        assert_eq!((plant.worst_consecutive_misses(), plant.consecutive_misses()), (3, 0));
+        assert_eq!(plant.report(&config).torques_replaced, 3);
+    }
+
+    #[test]
+    fn simulate_applies_the_same_rule_and_can_abort() {
+        let mut config = SimConfig {
+            duration: 0.5,
+            ..SimConfig::default()
+        };
+        // The default torques peak near 0.13 N·m: a 0.1 N·m limit rejects some of them.
+        config.actuation.torque_limit = 0.1;
+        let held = simulate(&config, |_| Ok(())).unwrap();
+        assert!(held.torques_replaced > 0, "{held:?}");
+        config.actuation.on_miss = MissPolicy::Abort;
+        match simulate(&config, |_| Ok(())) {
+            Err(SimulateError::Aborted { consecutive: 3, seq }) => assert!(seq > 0),
+            other => panic!("expected an abort, got {other:?}"),
+        }
     }
 }

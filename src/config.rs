@@ -1,12 +1,14 @@
 //! The configuration of one closed-loop run: scenario, rate, duration, controller and plant,
 //! read from TOML and overridden by command-line options.
 
+use attitude_bridge::deadline::MissPolicy;
 use attitude_controller::{ConfigError, ControllerConfig};
 use attitude_plant::{Disturbance, PlantConfig, PlantConfigError};
 use serde::{Deserialize, Serialize};
 
 /// A named disturbance scenario (formulation Section 1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[value(rename_all = "snake_case")]
 #[serde(rename_all = "snake_case")]
 pub enum Scenario {
     /// No disturbance.
@@ -49,6 +51,32 @@ impl Scenario {
     }
 }
 
+/// What the plant applies: the controller's torque when it is valid and in time, otherwise what
+/// the miss policy chooses. The same rule holds in `sim` and in both pacing modes of the plant
+/// process.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Actuation {
+    /// Largest torque magnitude accepted on any axis [N·m] (default 5); a larger one is
+    /// rejected like a missing one.
+    pub torque_limit: f64,
+    /// What to apply instead of a missing, late or rejected torque (default `hold`).
+    pub on_miss: MissPolicy,
+    /// Consecutive misses that `hold` tolerates before zero torque and `abort` before it stops
+    /// (default 3); also when a silent controller is reported as an outage.
+    pub miss_limit: u32,
+}
+
+impl Default for Actuation {
+    fn default() -> Self {
+        Actuation {
+            torque_limit: 5.0,
+            on_miss: MissPolicy::Hold,
+            miss_limit: 3,
+        }
+    }
+}
+
 /// Everything that defines one closed-loop run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -64,6 +92,8 @@ pub struct SimConfig {
     pub setpoint: [f64; 3],
     /// Angle limits kc [rad] of roll, pitch, yaw the plant checks (default [0.5, 0.4, 0.3]).
     pub angle_limit: [f64; 3],
+    /// What the plant applies when the controller's torque is missing or rejected.
+    pub actuation: Actuation,
     /// Controller gains and options.
     pub controller: ControllerConfig,
     /// Simulated airframe, uncertainty and disturbance.
@@ -78,6 +108,7 @@ impl Default for SimConfig {
             duration: 10.0,
             setpoint: [0.3, 0.25, 0.2],
             angle_limit: [0.5, 0.4, 0.3],
+            actuation: Actuation::default(),
             controller: ControllerConfig::default(),
             plant: PlantConfig {
                 disturbance: Disturbance::CHIRP_B,
@@ -128,7 +159,11 @@ impl SimConfig {
     /// `angle_limit` are read at the top level, or from `[controller]` where earlier versions
     /// kept them (not both).
     pub fn from_toml(text: &str) -> Result<SimConfig, SimConfigError> {
-        let mut table: toml::Table = toml::from_str(text).map_err(|e| SimConfigError::Parse(e.to_string()))?;
+        SimConfig::from_table(toml::from_str(text).map_err(|e| SimConfigError::Parse(e.to_string()))?)
+    }
+
+    /// [`SimConfig::from_toml`] of an already parsed TOML table.
+    pub fn from_table(mut table: toml::Table) -> Result<SimConfig, SimConfigError> {
         let explicit_disturbance = table
             .get("plant")
             .and_then(|p| p.as_table())
@@ -214,6 +249,19 @@ impl SimConfig {
                     requirement: "must be a finite number > 0",
                 });
             }
+        }
+        let limit = self.actuation.torque_limit;
+        if !(limit.is_finite() && limit > 0.0) {
+            return Err(SimConfigError::Run {
+                field: "actuation.torque_limit",
+                requirement: "must be a finite number > 0 N·m",
+            });
+        }
+        if self.actuation.miss_limit == 0 {
+            return Err(SimConfigError::Run {
+                field: "actuation.miss_limit",
+                requirement: "must be at least 1",
+            });
         }
         attitude_controller::AttitudeController::new(self.controller).map_err(SimConfigError::Controller)?;
         self.plant.validate().map_err(SimConfigError::Plant)

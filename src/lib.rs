@@ -12,5 +12,6 @@ pub mod config;
 pub mod figures;
 pub mod metrics;
 pub mod processes;
+pub mod settings;
 pub mod wire;
 pub mod table;

@@ -66,7 +66,7 @@ fn main() -> ExitCode {
         }
         Err(Failure::BudgetMissed) => {
             eprintln!("error: a cycle missed its budget (--fail-on-miss)");
-            ExitCode::from(3)
+            ExitCode::from(cli::BUDGET_MISSED_EXIT)
         }
     }
 }

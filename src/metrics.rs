@@ -76,8 +76,8 @@ pub struct FinalGains {
 pub struct AxisMetrics {
     /// √(mean λ1²) over all samples, λ1 against the plant's reference [rad].
     pub rmse_lambda1: f64,
-    /// √(mean λ1²) over samples with t > 4.5 s [rad].
-    pub rmse_lambda1_after_4_5s: f64,
+    /// √(mean λ1²) over samples with t > 4.5 s [rad]; `None` (JSON `null`) for a shorter run.
+    pub rmse_lambda1_after_4_5s: Option<f64>,
     /// max |λ1| [rad].
     pub max_abs_lambda1: f64,
     /// Barrier width j9 of this axis [rad].
@@ -303,7 +303,7 @@ impl MetricsAccumulator {
             let (acc, rep) = (&self.truth[i], &self.reported[i]);
             AxisMetrics {
                 rmse_lambda1: rms(acc.sum_sq_lambda1, self.samples),
-                rmse_lambda1_after_4_5s: rms(acc.sum_sq_lambda1_steady, acc.steady_samples),
+                rmse_lambda1_after_4_5s: (acc.steady_samples > 0).then(|| rms(acc.sum_sq_lambda1_steady, acc.steady_samples)),
                 max_abs_lambda1: acc.max_abs_lambda1,
                 barrier: acc.spec.barrier,
                 barrier_violated: !(acc.max_abs_lambda1 < acc.spec.barrier),

@@ -44,10 +44,10 @@ pub fn format_report(report: &RunReport) -> String {
         let flag = |ok: bool| if ok { ' ' } else { '!' };
         let _ = writeln!(
             s,
-            "{:<6} {:>11.4e} {:>11.4e} {:>10.4e}{} {:>8.4} {:>8.5}{} {:>8.4} {:>9.4} {:>11.4e} {:>10.4} {:>10.4e} {:>10} {:>5}",
+            "{:<6} {:>11.4e} {:>11} {:>10.4e}{} {:>8.4} {:>8.5}{} {:>8.4} {:>9.4} {:>11.4e} {:>10.4} {:>10.4e} {:>10} {:>5}",
             name,
             a.rmse_lambda1,
-            a.rmse_lambda1_after_4_5s,
+            a.rmse_lambda1_after_4_5s.map_or("—".to_string(), |v| format!("{v:.4e}")),
             a.max_abs_lambda1,
             flag(!a.barrier_violated),
             a.barrier,

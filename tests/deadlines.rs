@@ -133,11 +133,10 @@ fn a_missed_compute_budget_fails_the_verdict_and_the_exit_code() {
 fn histograms_reach_the_json_and_an_interval_log_the_hdr_tools_read() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("hdr");
-    let dir = scratch.file("hlog");
-    std::fs::create_dir_all(&dir).unwrap();
     let mut run = command(&[
         "run", "--mode", "realtime", "--wait", "hybrid", "--duration", "0.3", "--rt", "off",
-        "--prefix", &unique_prefix("hdr"), "--hdr-dir", dir.to_str().unwrap(), "--json", &scratch.arg("plant.json"),
+        "--prefix", &unique_prefix("hdr"), "--hdr-log", &scratch.arg("plant.hlog"),
+        "--controller-hdr-log", &scratch.arg("controller.hlog"), "--json", &scratch.arg("plant.json"),
         "--controller-json", &scratch.arg("controller.json"),
     ]);
     let out = run.output().unwrap();
@@ -146,7 +145,7 @@ fn histograms_reach_the_json_and_an_interval_log_the_hdr_tools_read() {
         ("plant.hlog", vec!["round_trip", "torque_one_way", "wake_up_error", "period_jitter"]),
         ("controller.hlog", vec!["compute", "state_one_way"]),
     ] {
-        let log = std::fs::read(dir.join(file)).unwrap();
+        let log = std::fs::read(scratch.file(file)).unwrap();
         let found: Vec<String> = IntervalLogIterator::new(&log)
             .filter_map(|e| match e.unwrap() {
                 LogEntry::Interval(h) => {

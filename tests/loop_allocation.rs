@@ -2,7 +2,6 @@
 //! calls included: nothing but the one small block iceoryx2 0.10 allocates for every loaned
 //! sample (its shared state, freed again when the sample is sent).
 
-use attitude_bridge::deadline::MissPolicy;
 use attitude_bridge::rt::RtRequest;
 use attitude_bridge::wait::WaitStrategy;
 use attitude_rt::config::SimConfig;
@@ -99,10 +98,7 @@ fn check(mode: Mode, wait: WaitStrategy, duration: f64, name: &str) {
     let plant_options = PlantOptions {
         mode,
         spin_margin_ns: 0,
-        miss_policy: MissPolicy::Hold,
-        miss_limit: 3,
         csv: Some(std::env::temp_dir().join(format!("attitude-rt-test-{}-{name}.csv", std::process::id()))),
-        torque_limit: 5.0,
     };
     let controller_options = options.clone();
     let controller = std::thread::spawn(move || {

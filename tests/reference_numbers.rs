@@ -52,7 +52,7 @@ fn roll_metrics_match_the_reference_to_1e_6() {
         let roll = report.axes.roll;
         let ours = [
             roll.rmse_lambda1,
-            roll.rmse_lambda1_after_4_5s,
+            roll.rmse_lambda1_after_4_5s.expect("a 10 s run has samples after 4.5 s"),
             roll.max_abs_lambda1,
             roll.effort,
             roll.tv,

@@ -43,6 +43,69 @@ fn lockstep_run_equals_sim_bit_for_bit_for_every_controller() {
 }
 
 #[test]
+fn a_diverging_lockstep_run_equals_sim_bit_for_bit() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("diverging_equals_sim");
+    // The paper's adaptation signs without projection diverge within 0.1 s; on the way the
+    // controller asks for more than the plant's 5 N·m and the miss policy replaces those torques.
+    for on_miss in ["hold", "safe"] {
+        let diverging = ["--adapt", "paper", "--projection", "off", "--on-miss", on_miss];
+        let run = attitude_rt(&[
+            &["run", "--rt", "off", "--prefix", &unique_prefix(&format!("diverging-{on_miss}"))][..],
+            &diverging,
+            &["--json", &scratch.arg("run.json"), "--csv", &scratch.arg("run.csv")],
+        ]
+        .concat());
+        assert!(run.status.success(), "{on_miss}: {}", stderr(&run));
+        let sim = attitude_rt(&[&["sim"][..], &diverging, &["--json", &scratch.arg("sim.json"), "--csv", &scratch.arg("sim.csv")]].concat());
+        assert!(sim.status.success(), "{on_miss}: {}", stderr(&sim));
+        let (run_json, sim_json) = (read_json(&scratch.file("run.json")), read_json(&scratch.file("sim.json")));
+        assert_eq!(run_json["diverged"], true, "{on_miss}");
+        for key in ["diverged_at", "diverged_by", "samples", "torques_replaced", "axes"] {
+            assert_eq!(run_json[key], sim_json[key], "{on_miss}: {key} differs");
+        }
+        assert!(sim_json["torques_replaced"].as_u64().unwrap() > 0, "{on_miss}: the limit never acted");
+        assert!(std::fs::read(scratch.file("run.csv")).unwrap() == std::fs::read(scratch.file("sim.csv")).unwrap(), "{on_miss}: CSV differs");
+    }
+}
+
+#[test]
+fn run_hands_both_children_the_resolved_settings_and_their_cpus() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("resolved_settings");
+    let config = scratch.file("run.toml");
+    std::fs::write(
+        &config,
+        "duration = 0.3\n[transport]\nbudget_us = 400\nwait = \"event\"\n[plant_process]\nmode = \"realtime\"\n",
+    )
+    .unwrap();
+    // The automatic choice pins the plant to the first CPU and the controller to the last: ask
+    // for the opposite.
+    let run = attitude_rt(&[
+        "run", "--config", config.to_str().unwrap(), "--cpu", "1,0", "--compute-budget-us", "700",
+        "--prefix", &unique_prefix("resolved"), "--json", &scratch.arg("plant.json"),
+        "--controller-json", &scratch.arg("controller.json"),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let plant = read_json(&scratch.file("plant.json"));
+    let controller = read_json(&scratch.file("controller.json"));
+    assert_eq!(plant["transport"]["mode"], "realtime");
+    assert_eq!(plant["samples"], 301);
+    for (who, report, cpu) in [("plant", &plant, 1), ("controller", &controller, 0)] {
+        let budgets = &report["verdict"]["budgets"];
+        assert_eq!((budgets["round_trip_ns"].as_u64(), budgets["compute_ns"].as_u64()), (Some(400_000), Some(700_000)), "{who}");
+        let pin = report["realtime"]["settings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["setting"].as_str().unwrap().starts_with("pin to cpu"))
+            .unwrap_or_else(|| panic!("{who}: no pinning requested"));
+        assert_eq!(pin["setting"], format!("pin to cpu {cpu}"), "{who}");
+        assert_eq!(pin["in_force"], true, "{who}: {pin}");
+    }
+}
+
+#[test]
 fn realtime_run_accounts_for_every_state() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("realtime_accounts");

@@ -86,13 +86,20 @@ pub fn check_torque(
     if sample.t_pub_ns < state_t_pub_ns || sample.t_pub_ns > now_ns.saturating_add(FUTURE_TOLERANCE_NS) {
         return Err(TorqueRejection::BadTimestamp);
     }
-    if !finite(&sample.torque) {
+    check_torque_value(&sample.torque, max_abs_torque)?;
+    Ok(sample.torque)
+}
+
+/// Checks a torque's values, however it arrived: finite, and at most `max_abs_torque` [N·m]
+/// in magnitude on every axis.
+pub fn check_torque_value(torque: &[f64; 3], max_abs_torque: f64) -> Result<(), TorqueRejection> {
+    if !finite(torque) {
         return Err(TorqueRejection::NonFinite);
     }
-    if sample.torque.iter().any(|u| u.abs() > max_abs_torque) {
+    if torque.iter().any(|u| u.abs() > max_abs_torque) {
         return Err(TorqueRejection::OverLimit);
     }
-    Ok(sample.torque)
+    Ok(())
 }
 
 /// Whether every value of a diagnostics sample (of the right version) is finite.

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 /// Which sliding surface the robust channel uses (formulation Section 5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum), value(rename_all = "snake_case"))]
 #[serde(rename_all = "snake_case")]
 pub enum Law {
     /// MRA-BLF-PBNTSMC: PID-type backstepping nonsingular terminal sliding mode (the paper's proposal).
@@ -31,6 +32,7 @@ impl Law {
 
 /// Sign convention of the MRAC adaptive laws.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum), value(rename_all = "snake_case"))]
 #[serde(rename_all = "snake_case")]
 pub enum Adaptation {
     /// Signs consistent with the Lyapunov function for e = x − ψ (formulation D1; default).
@@ -43,6 +45,7 @@ pub enum Adaptation {
 
 /// Form of the barrier-Lyapunov term in the robust law.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum), value(rename_all = "snake_case"))]
 #[serde(rename_all = "snake_case")]
 pub enum BarrierForm {
     /// j8·λ1/(j9² − λ1²), the BLF cross term (formulation D3; default).

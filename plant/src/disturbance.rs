@@ -101,6 +101,7 @@ impl Disturbance {
 
 /// Which axes the disturbance acts on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum), value(rename_all = "snake_case"))]
 #[serde(rename_all = "snake_case")]
 pub enum DisturbanceAxes {
     /// Roll only (the paper's scenarios).

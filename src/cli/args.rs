@@ -1,24 +1,13 @@
 //! Command-line options of every subcommand and their conversion to the library's options.
 
-use attitude_bridge::clock::NANOS_PER_SEC;
 use attitude_bridge::deadline::MissPolicy;
-use attitude_bridge::rt::RtRequest;
-use attitude_bridge::transport::Role;
-use attitude_bridge::wait::WaitStrategy;
 use attitude_controller::{Adaptation, BarrierForm, Law};
 use attitude_plant::DisturbanceAxes;
-use attitude_rt::config::{Scenario, SimConfig};
-use attitude_rt::processes::{Budgets, ControllerOptions, LoopOptions, Mode, PlantLoss, PlantOptions};
+use attitude_rt::config::Scenario;
+use attitude_rt::processes::{Mode, PlantLoss};
+use attitude_rt::settings::{RtChoice, Settings, Wait};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
-
-use super::Failure;
-
-/// Parses a config-file name (`chirp_b`, `pbntsmc`, …) of a serde enum, listing the allowed
-/// names on error.
-fn name_of<T: serde::de::DeserializeOwned>(name: &str) -> Result<T, String> {
-    serde_json::from_value(serde_json::Value::String(name.to_string())).map_err(|e| e.to_string())
-}
 
 /// `on` or `off`.
 #[derive(Clone, Copy, ValueEnum)]
@@ -36,14 +25,15 @@ impl From<Switch> for bool {
 /// Options shared by every command that runs a scenario; each overrides the config file.
 #[derive(Args)]
 pub struct ScenarioArgs {
-    /// TOML configuration (sections [controller] and [plant]); options below override it.
+    /// TOML configuration: the closed loop (sections [controller], [plant]) and the processes
+    /// ([transport], [plant_process], [controller_process]); options below override it.
     #[arg(long, value_name = "FILE.toml")]
     config: Option<PathBuf>,
     /// Control law [default: pbntsmc].
-    #[arg(long, value_parser = name_of::<Law>)]
+    #[arg(long, value_enum)]
     controller: Option<Law>,
     /// Disturbance scenario [default: chirp_b].
-    #[arg(long, value_parser = name_of::<Scenario>)]
+    #[arg(long, value_enum)]
     scenario: Option<Scenario>,
     /// Control rate [Hz] [default: 1000].
     #[arg(long, value_name = "HZ")]
@@ -61,13 +51,13 @@ pub struct ScenarioArgs {
     #[arg(long, value_name = "W")]
     omega_r: Option<f64>,
     /// Axes the disturbance acts on [default: roll].
-    #[arg(long, value_parser = name_of::<DisturbanceAxes>)]
+    #[arg(long, value_enum)]
     dist_axes: Option<DisturbanceAxes>,
     /// Adaptive-law signs [default: lyapunov].
-    #[arg(long, value_parser = name_of::<Adaptation>)]
+    #[arg(long, value_enum)]
     adapt: Option<Adaptation>,
     /// Barrier term form [default: cross].
-    #[arg(long, value_parser = name_of::<BarrierForm>)]
+    #[arg(long, value_enum)]
     barrier: Option<BarrierForm>,
     /// Projection of ĥ1, ĥ2 onto their bounds [default: on].
     #[arg(long, value_enum)]
@@ -75,18 +65,31 @@ pub struct ScenarioArgs {
     /// Boundary layer ε of sat(Y/ε) [default: 0.2].
     #[arg(long, value_name = "EPS")]
     epsilon: Option<f64>,
+    /// What the plant applies instead of a torque that is missing, late or rejected (`limit`
+    /// is --miss-limit) [default: hold].
+    #[arg(long, value_enum)]
+    on_miss: Option<MissPolicy>,
+    /// Consecutive misses that `hold` tolerates before zero torque, and `abort` before it
+    /// stops; also when a silent controller is reported as an outage [default: 3].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    miss_limit: Option<u32>,
+    /// Largest torque the plant accepts from the controller [N·m]; a larger one is rejected
+    /// and replaced by the miss policy's [default: 5].
+    #[arg(long, value_name = "NM")]
+    torque_limit: Option<f64>,
 }
 
 impl ScenarioArgs {
-    /// The config file (or the defaults) with every given option applied, validated.
-    pub fn resolve(&self) -> Result<SimConfig, String> {
-        let mut c = match &self.config {
+    /// The config file (or the defaults) with the scenario options applied, not yet validated.
+    pub fn resolve(&self) -> Result<Settings, String> {
+        let mut settings = match &self.config {
             Some(path) => {
                 let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-                SimConfig::from_toml(&text).map_err(|e| format!("{}: {e}", path.display()))?
+                Settings::from_toml(&text).map_err(|e| format!("{}: {e}", path.display()))?
             }
-            None => SimConfig::default(),
+            None => Settings::default(),
         };
+        let c = &mut settings.config;
         if let Some(s) = self.scenario {
             if s == Scenario::Custom {
                 return Err("--scenario custom needs a [plant.disturbance] table in --config; set scenario = \"custom\" there".into());
@@ -127,72 +130,66 @@ impl ScenarioArgs {
         if let Some(v) = self.epsilon {
             c.controller.epsilon = v;
         }
-        c.validate().map_err(|e| e.to_string())?;
-        Ok(c)
+        set(&mut c.actuation.on_miss, self.on_miss);
+        set(&mut c.actuation.miss_limit, self.miss_limit);
+        set(&mut c.actuation.torque_limit, self.torque_limit);
+        Ok(settings)
     }
 }
 
+/// Where a command writes what it measured, shared by `sim`, `run`, `plant` and `controller`.
+/// Under `run` the files are the plant's (the judge's); see `--controller-json`.
+#[derive(Args)]
+pub struct OutputArgs {
+    /// Write the report (metrics, counts, latency, misses) as JSON to this file.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Write the time series (one row per control sample) to this CSV file (not `controller`).
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Write the latency histograms as an HdrHistogram interval log to this file (not `sim`).
+    #[arg(long, value_name = "FILE")]
+    pub hdr_log: Option<PathBuf>,
+    /// Print nothing on success.
+    #[arg(long)]
+    pub quiet: bool,
+}
 
+/// `sim`: the closed loop in this process.
 #[derive(Args)]
 pub struct SimArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// Write the time series (one row per control sample) to this CSV file.
-    #[arg(long, value_name = "FILE")]
-    pub csv: Option<PathBuf>,
-    /// Write the metrics as JSON to this file.
-    #[arg(long, value_name = "FILE")]
-    pub json: Option<PathBuf>,
-}
-
-/// How the waiting side waits for the peer's next sample.
-#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum WaitArg {
-    /// Busy receive (lowest latency, a whole core).
-    Poll,
-    /// Block on the iceoryx2 listener.
-    Event,
-    /// Sleep until the sample is expected minus --hybrid-margin-us, then poll.
-    Hybrid,
-}
-
-/// Whether to try real-time settings.
-#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum RtArg {
-    /// Try the settings that suit the role (see --rt).
-    Auto,
-    /// Try none.
-    Off,
+    #[command(flatten)]
+    pub output: OutputArgs,
 }
 
 /// Options of the transport, the real-time setup and the budgets, shared by `run`, `plant` and
-/// `controller`.
-#[derive(Args, Clone)]
+/// `controller`; each overrides `[transport]` of the config file.
+#[derive(Args)]
 pub struct LoopArgs {
-    /// Service prefix: services are <prefix>/state and <prefix>/torque [default: attitude-rt;
-    /// for `run`: attitude-rt/run-<pid>].
+    /// Service prefix: services are <prefix>/state, <prefix>/torque and <prefix>/diagnostics
+    /// [default: attitude-rt; for `run`: attitude-rt/run-<pid>].
     #[arg(long)]
     pub prefix: Option<String>,
-    /// How the waiting side waits for the peer's sample.
-    #[arg(long, value_enum, default_value = "poll")]
-    pub wait: WaitArg,
-    /// With --wait hybrid: start polling this long before the sample is expected [µs].
-    #[arg(long, value_name = "US", default_value_t = 100)]
-    pub hybrid_margin_us: u64,
-    /// How long to wait for the peer process to connect [s].
-    #[arg(long, value_name = "S", default_value_t = 10.0)]
-    pub connect_timeout: f64,
-    /// How long the peer may stay silent before the run fails [s].
-    #[arg(long, value_name = "S", default_value_t = 2.0)]
-    pub peer_timeout: f64,
+    /// How the waiting side waits for the peer's sample [default: poll].
+    #[arg(long, value_enum)]
+    pub wait: Option<Wait>,
+    /// With --wait hybrid: start polling this long before the sample is expected [µs]
+    /// [default: 100].
+    #[arg(long, value_name = "US")]
+    pub hybrid_margin_us: Option<u64>,
+    /// How long to wait for the peer process to connect [s] [default: 10].
+    #[arg(long, value_name = "S")]
+    pub connect_timeout: Option<f64>,
+    /// How long the peer may stay silent before the run fails [s] [default: 2].
+    #[arg(long, value_name = "S")]
+    pub peer_timeout: Option<f64>,
     /// Real-time settings: `auto` pins plant and controller to different CPUs, locks memory,
     /// sets a 1 ns timer slack and uses SCHED_FIFO on a side that does not busy-poll without
-    /// end; `off` changes nothing.
-    #[arg(long, value_enum, default_value = "auto")]
-    pub rt: RtArg,
-    /// Pin the loop thread to this CPU instead of the automatic choice.
-    #[arg(long, value_name = "N")]
-    pub cpu: Option<usize>,
+    /// end; `off` changes nothing [default: auto].
+    #[arg(long, value_enum)]
+    pub rt: Option<RtChoice>,
     /// SCHED_FIFO priority (1–99) instead of the automatic choice; 0 keeps SCHED_OTHER.
     #[arg(long, value_name = "P", value_parser = clap::value_parser!(u8).range(0..=99))]
     pub fifo_priority: Option<u8>,
@@ -209,173 +206,88 @@ pub struct LoopArgs {
     #[arg(long)]
     pub fail_on_miss: bool,
     /// Periods without the peer's sample after which the waiting side checks whether the
-    /// peer's process is gone.
-    #[arg(long, value_name = "N", default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..))]
-    pub silence_periods: u64,
+    /// peer's process is gone [default: 3].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub silence_periods: Option<u64>,
 }
 
-fn nanos(seconds: f64, option: &str) -> Result<u64, Failure> {
-    if seconds.is_finite() && seconds > 0.0 {
-        Ok((seconds * NANOS_PER_SEC as f64).round() as u64)
-    } else {
-        Err(Failure::Usage(format!("--{option} must be a number of seconds > 0 (got {seconds})")))
+fn set<T>(target: &mut T, value: Option<T>) {
+    if let Some(v) = value {
+        *target = v;
     }
 }
 
 impl LoopArgs {
-    /// The loop options of one side; `busy_polls` tells whether that side spins without end.
-    pub fn loop_options(
-        &self,
-        config: &SimConfig,
-        default_prefix: &str,
-        role: Role,
-        busy_polls: bool,
-        hdr_log: Option<PathBuf>,
-    ) -> Result<LoopOptions, Failure> {
-        let mut rt = match self.rt {
-            RtArg::Auto => RtRequest::automatic(role, busy_polls),
-            RtArg::Off => RtRequest::default(),
-        };
-        if let Some(cpu) = self.cpu {
-            rt.cpu = Some(cpu);
+    /// Applies every given option to `settings`.
+    pub fn apply(&self, settings: &mut Settings) {
+        let t = &mut settings.transport;
+        if self.prefix.is_some() {
+            t.prefix = self.prefix.clone();
         }
-        if let Some(priority) = self.fifo_priority {
-            rt.fifo_priority = (priority > 0).then_some(priority);
+        set(&mut t.wait, self.wait);
+        set(&mut t.hybrid_margin_us, self.hybrid_margin_us);
+        set(&mut t.connect_timeout, self.connect_timeout);
+        set(&mut t.peer_timeout, self.peer_timeout);
+        set(&mut t.rt, self.rt);
+        if self.fifo_priority.is_some() {
+            t.fifo_priority = self.fifo_priority;
         }
-        let defaults = Budgets::for_period((config.period() * NANOS_PER_SEC as f64).round() as u64);
-        Ok(LoopOptions {
-            prefix: self.prefix.clone().unwrap_or_else(|| default_prefix.to_string()),
-            wait: match self.wait {
-                WaitArg::Poll => WaitStrategy::Poll,
-                WaitArg::Event => WaitStrategy::Event,
-                WaitArg::Hybrid => WaitStrategy::Hybrid {
-                    margin_ns: self.hybrid_margin_us * 1000,
-                },
-            },
-            connect_timeout_ns: nanos(self.connect_timeout, "connect-timeout")?,
-            peer_timeout_ns: nanos(self.peer_timeout, "peer-timeout")?,
-            rt,
-            budgets: Budgets {
-                round_trip_ns: self.budget_us.map_or(defaults.round_trip_ns, |us| us * 1000),
-                compute_ns: self.compute_budget_us.map_or(defaults.compute_ns, |us| us * 1000),
-                wake_ns: self.wake_budget_us.map_or(defaults.wake_ns, |us| us * 1000),
-            },
-            hdr_log,
-            silence_periods: self.silence_periods,
-        })
-    }
-
-    /// The same options as command-line arguments for a child process on `prefix`.
-    pub fn to_args(&self, prefix: &str) -> Vec<String> {
-        let wait = match self.wait {
-            WaitArg::Poll => "poll",
-            WaitArg::Event => "event",
-            WaitArg::Hybrid => "hybrid",
-        };
-        let rt = match self.rt {
-            RtArg::Auto => "auto",
-            RtArg::Off => "off",
-        };
-        let mut args: Vec<String> = [
-            ("--rt", rt.to_string()),
-            ("--prefix", prefix.to_string()),
-            ("--wait", wait.to_string()),
-            ("--hybrid-margin-us", self.hybrid_margin_us.to_string()),
-            ("--connect-timeout", self.connect_timeout.to_string()),
-            ("--peer-timeout", self.peer_timeout.to_string()),
-            ("--silence-periods", self.silence_periods.to_string()),
-        ]
-        .into_iter()
-        .flat_map(|(k, v)| [k.to_string(), v])
-        .collect();
-        for (flag, value) in [
-            ("--fifo-priority", self.fifo_priority.map(u64::from)),
-            ("--budget-us", self.budget_us),
-            ("--compute-budget-us", self.compute_budget_us),
-            ("--wake-budget-us", self.wake_budget_us),
+        for (target, value) in [
+            (&mut t.budget_us, self.budget_us),
+            (&mut t.compute_budget_us, self.compute_budget_us),
+            (&mut t.wake_budget_us, self.wake_budget_us),
         ] {
-            if let Some(v) = value {
-                args.extend([flag.to_string(), v.to_string()]);
+            if value.is_some() {
+                *target = value;
             }
         }
-        args
+        t.fail_on_miss |= self.fail_on_miss;
+        set(&mut t.silence_periods, self.silence_periods);
     }
 }
 
-/// What the plant applies when a torque misses its budget.
-#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum MissArg {
-    /// Hold the last torque for up to --miss-limit consecutive misses, then zero torque.
-    Hold,
-    /// Zero torque at once.
-    Safe,
-    /// Hold the last torque; stop the run at --miss-limit consecutive misses.
-    Abort,
-}
-
-/// Options of the plant's pacing.
-#[derive(Args, Clone)]
+/// Options of the plant's pacing, shared by `run` and `plant`; each overrides `[plant_process]`.
+#[derive(Args)]
 pub struct PacingArgs {
-    /// lockstep: as fast as the controller answers; realtime: one sample per period of wall time.
-    #[arg(long, value_parser = name_of::<Mode>, default_value = "lockstep")]
-    pub mode: Mode,
-    /// Real-time mode: sleep to each deadline minus this margin, then spin [µs].
-    #[arg(long, value_name = "US", default_value_t = 0)]
-    pub spin_margin_us: u64,
-    /// Real-time mode: what to apply when the torque misses the round-trip budget.
-    #[arg(long, value_enum, default_value = "hold")]
-    pub on_miss: MissArg,
-    /// Consecutive misses that `hold` tolerates before zero torque, and `abort` before it
-    /// stops; also when a silent controller is reported as an outage.
-    #[arg(long, value_name = "N", default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
-    pub miss_limit: u32,
-    /// Largest torque accepted from the controller [N·m]; a larger one is rejected and counts
-    /// as a miss.
-    #[arg(long, value_name = "NM", default_value_t = 5.0)]
-    pub torque_limit: f64,
+    /// lockstep: as fast as the controller answers; realtime: one sample per period of wall time
+    /// [default: lockstep].
+    #[arg(long, value_enum)]
+    pub mode: Option<Mode>,
+    /// Real-time mode: sleep to each deadline minus this margin, then spin [µs] [default: 0].
+    #[arg(long, value_name = "US")]
+    pub spin_margin_us: Option<u64>,
 }
 
 impl PacingArgs {
-    /// The plant's options, writing the time series to `csv` if given.
-    pub fn plant_options(&self, csv: Option<PathBuf>) -> PlantOptions {
-        PlantOptions {
-            mode: self.mode,
-            spin_margin_ns: self.spin_margin_us * 1000,
-            miss_policy: match self.on_miss {
-                MissArg::Hold => MissPolicy::Hold,
-                MissArg::Safe => MissPolicy::Safe,
-                MissArg::Abort => MissPolicy::Abort,
-            },
-            miss_limit: self.miss_limit,
-            csv,
-            torque_limit: self.torque_limit,
-        }
-    }
-
-    /// The same options as command-line arguments for the plant child.
-    pub fn to_args(&self) -> Vec<String> {
-        let mode = match self.mode {
-            Mode::Lockstep => "lockstep",
-            Mode::Realtime => "realtime",
-        };
-        let on_miss = match self.on_miss {
-            MissArg::Hold => "hold",
-            MissArg::Safe => "safe",
-            MissArg::Abort => "abort",
-        };
-        [
-            ("--mode", mode.to_string()),
-            ("--spin-margin-us", self.spin_margin_us.to_string()),
-            ("--on-miss", on_miss.to_string()),
-            ("--miss-limit", self.miss_limit.to_string()),
-            ("--torque-limit", self.torque_limit.to_string()),
-        ]
-        .into_iter()
-        .flat_map(|(k, v)| [k.to_string(), v])
-        .collect()
+    /// Applies every given option to `settings`.
+    pub fn apply(&self, settings: &mut Settings) {
+        let p = &mut settings.plant_process;
+        set(&mut p.mode, self.mode);
+        set(&mut p.spin_margin_us, self.spin_margin_us);
     }
 }
 
+/// The CPUs of the two processes of `run`.
+#[derive(Clone, Copy, Debug)]
+pub struct CpuPair {
+    /// The plant's CPU.
+    pub plant: usize,
+    /// The controller's CPU.
+    pub controller: usize,
+}
+
+fn cpu_pair(text: &str) -> Result<CpuPair, String> {
+    let cpu = |s: &str| s.trim().parse::<usize>().map_err(|e| format!("`{s}`: {e}"));
+    match text.split_once(',') {
+        Some((plant, controller)) => Ok(CpuPair {
+            plant: cpu(plant)?,
+            controller: cpu(controller)?,
+        }),
+        None => Err("two CPUs are needed, the plant's and the controller's: P,C".into()),
+    }
+}
+
+/// `run`: both processes.
 #[derive(Args)]
 pub struct RunArgs {
     #[command(flatten)]
@@ -384,20 +296,21 @@ pub struct RunArgs {
     pub transport: LoopArgs,
     #[command(flatten)]
     pub pacing: PacingArgs,
-    /// Write the time series (one row per control sample) to this CSV file.
-    #[arg(long, value_name = "FILE")]
-    pub csv: Option<PathBuf>,
-    /// Write the plant's report (metrics, counts, latency, misses) as JSON to this file.
-    #[arg(long, value_name = "FILE")]
-    pub json: Option<PathBuf>,
+    #[command(flatten)]
+    pub output: OutputArgs,
+    /// Pin the plant's loop thread to CPU P and the controller's to CPU C (`--cpu 1,0`) instead
+    /// of the automatic choice.
+    #[arg(long, value_name = "P,C", value_parser = cpu_pair)]
+    pub cpu: Option<CpuPair>,
     /// Write the controller's report as JSON to this file.
     #[arg(long, value_name = "FILE")]
     pub controller_json: Option<PathBuf>,
-    /// Write plant.hlog and controller.hlog (HdrHistogram interval logs) into this directory.
-    #[arg(long, value_name = "DIR")]
-    pub hdr_dir: Option<PathBuf>,
+    /// Write the controller's latency histograms as an HdrHistogram interval log to this file.
+    #[arg(long, value_name = "FILE")]
+    pub controller_hdr_log: Option<PathBuf>,
 }
 
+/// `plant`: the plant process.
 #[derive(Args)]
 pub struct PlantArgs {
     #[command(flatten)]
@@ -406,62 +319,44 @@ pub struct PlantArgs {
     pub transport: LoopArgs,
     #[command(flatten)]
     pub pacing: PacingArgs,
-    /// Write the time series (one row per control sample) to this CSV file.
-    #[arg(long, value_name = "FILE")]
-    pub csv: Option<PathBuf>,
-    /// Write the report (metrics, counts, latency, misses) as JSON to this file.
-    #[arg(long, value_name = "FILE")]
-    pub json: Option<PathBuf>,
-    /// Write the latency histograms as an HdrHistogram interval log to this file.
-    #[arg(long, value_name = "FILE")]
-    pub hdr_log: Option<PathBuf>,
-    /// Print nothing on success.
-    #[arg(long)]
-    pub quiet: bool,
+    #[command(flatten)]
+    pub output: OutputArgs,
+    /// Pin the loop thread to this CPU instead of the automatic choice.
+    #[arg(long, value_name = "N")]
+    pub cpu: Option<usize>,
 }
 
-/// What the controller does when the plant process is gone.
-#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum PlantLossArg {
-    /// Exit with an error.
-    Exit,
-    /// Wait for a plant to connect again.
-    Wait,
-}
-
+/// `controller`: the controller process.
 #[derive(Args)]
 pub struct ControllerArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     #[command(flatten)]
     pub transport: LoopArgs,
-    /// When no state comes for 3 periods and the plant's process is gone: exit, or wait for a
-    /// new plant.
-    #[arg(long, value_enum, default_value = "exit")]
-    pub on_plant_loss: PlantLossArg,
+    #[command(flatten)]
+    pub output: OutputArgs,
+    /// Pin the loop thread to this CPU instead of the automatic choice.
+    #[arg(long, value_name = "N")]
+    pub cpu: Option<usize>,
+    /// When no state comes for --silence-periods and the plant's process is gone: exit, or wait
+    /// for a new plant [default: exit].
+    #[arg(long, value_enum)]
+    pub on_plant_loss: Option<PlantLoss>,
     /// Reject states published longer ago than this [µs] (real-time use; none by default).
     #[arg(long, value_name = "US")]
     pub max_state_age_us: Option<u64>,
-    /// Write the report (counts, latency, misses) as JSON to this file.
-    #[arg(long, value_name = "FILE")]
-    pub json: Option<PathBuf>,
-    /// Write the latency histograms as an HdrHistogram interval log to this file.
-    #[arg(long, value_name = "FILE")]
-    pub hdr_log: Option<PathBuf>,
-    /// Print nothing on success.
-    #[arg(long)]
-    pub quiet: bool,
 }
 
 impl ControllerArgs {
-    /// The controller's own options.
-    pub fn controller_options(&self) -> ControllerOptions {
-        ControllerOptions {
-            max_state_age_ns: self.max_state_age_us.map(|us| us * 1000),
-            on_plant_loss: match self.on_plant_loss {
-                PlantLossArg::Exit => PlantLoss::Exit,
-                PlantLossArg::Wait => PlantLoss::Wait,
-            },
+    /// Applies the controller's own options to `settings`.
+    pub fn apply(&self, settings: &mut Settings) {
+        let c = &mut settings.controller_process;
+        if self.cpu.is_some() {
+            c.cpu = self.cpu;
+        }
+        set(&mut c.on_plant_loss, self.on_plant_loss);
+        if self.max_state_age_us.is_some() {
+            c.max_state_age_us = self.max_state_age_us;
         }
     }
 }

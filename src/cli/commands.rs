@@ -1,10 +1,11 @@
 //! What each subcommand does, from resolved options to printed report.
 
-use super::args::{ControllerArgs, PlantArgs, RunArgs, SimArgs, WaitArg};
-use super::Failure;
+use super::args::{ControllerArgs, PlantArgs, RunArgs, ScenarioArgs, SimArgs};
+use super::{Failure, BUDGET_MISSED_EXIT};
 use attitude_bridge::transport::{Role, DEFAULT_PREFIX};
 use attitude_rt::closed_loop::{simulate, CsvWriter};
-use attitude_rt::processes::{run_controller, run_plant, Mode, Verdict};
+use attitude_rt::processes::{run_controller, run_plant, ControllerReport, Mode, PlantReport};
+use attitude_rt::settings::{Settings, Wait};
 use attitude_rt::table::{format_controller, format_plant, format_report, format_verdict};
 use serde::Serialize;
 use std::fs::File;
@@ -27,10 +28,21 @@ fn write_json(path: Option<&PathBuf>, value: &impl Serialize) -> Result<(), Fail
         .map_err(|e| Failure::Run(format!("writing {}: {e}", path.display())))
 }
 
+/// The config file with the scenario options and `apply`'s applied, validated.
+fn settings(scenario: &ScenarioArgs, apply: impl FnOnce(&mut Settings)) -> Result<Settings, Failure> {
+    let mut settings = scenario.resolve().map_err(Failure::Usage)?;
+    apply(&mut settings);
+    settings.validate().map_err(|e| Failure::Usage(e.to_string()))?;
+    Ok(settings)
+}
+
 /// `sim`: the closed loop in this process.
 pub fn sim(args: &SimArgs) -> Result<(), Failure> {
-    let config = args.scenario.resolve().map_err(Failure::Usage)?;
-    let mut csv = match &args.csv {
+    if args.output.hdr_log.is_some() {
+        return Err(Failure::Usage("sim measures no latency: --hdr-log is for run, plant and controller".into()));
+    }
+    let config = settings(&args.scenario, |_| {})?.config;
+    let mut csv = match &args.output.csv {
         Some(path) => Some(
             CsvWriter::new(create(path)?).map_err(|e| Failure::Run(format!("writing {}: {e}", path.display())))?,
         ),
@@ -41,27 +53,33 @@ pub fn sim(args: &SimArgs) -> Result<(), Failure> {
     if let Some(w) = csv {
         w.finish().map_err(|e| Failure::Run(format!("writing CSV: {e}")))?;
     }
-    write_json(args.json.as_ref(), &report)?;
-    print!("{}", format_report(&report));
+    write_json(args.output.json.as_ref(), &report)?;
+    if !args.output.quiet {
+        print!("{}", format_report(&report));
+    }
     Ok(())
 }
 
 /// `plant`: the plant process.
 pub fn plant(args: &PlantArgs) -> Result<(), Failure> {
-    let config = args.scenario.resolve().map_err(Failure::Usage)?;
+    let settings = settings(&args.scenario, |s| {
+        args.transport.apply(s);
+        args.pacing.apply(s);
+        if args.cpu.is_some() {
+            s.plant_process.cpu = args.cpu;
+        }
+    })?;
     // In real-time mode the plant polls only within each cycle's budget, then sleeps.
-    let busy = args.transport.wait == WaitArg::Poll && args.pacing.mode == Mode::Lockstep;
-    let options = args
-        .transport
-        .loop_options(&config, DEFAULT_PREFIX, Role::Plant, busy, args.hdr_log.clone())?;
-    let report = run_plant(&config, &options, &args.pacing.plant_options(args.csv.clone()))
+    let busy = settings.transport.wait == Wait::Poll && settings.plant_process.mode == Mode::Lockstep;
+    let options = settings.loop_options(DEFAULT_PREFIX, Role::Plant, busy, args.output.hdr_log.clone());
+    let report = run_plant(&settings.config, &options, &settings.plant_options(args.output.csv.clone()))
         .map_err(|e| Failure::Run(format!("plant: {e}")))?;
-    write_json(args.json.as_ref(), &report)?;
-    if !args.quiet {
+    write_json(args.output.json.as_ref(), &report)?;
+    if !args.output.quiet {
         print!("{}{}", format_report(&report.run), format_plant(&report));
         println!("plant budget: {}", report.verdict.line);
     }
-    if args.transport.fail_on_miss && !report.verdict.pass {
+    if settings.transport.fail_on_miss && !report.verdict.pass {
         return Err(Failure::BudgetMissed);
     }
     Ok(())
@@ -69,18 +87,23 @@ pub fn plant(args: &PlantArgs) -> Result<(), Failure> {
 
 /// `controller`: the controller process.
 pub fn controller(args: &ControllerArgs) -> Result<(), Failure> {
-    let config = args.scenario.resolve().map_err(Failure::Usage)?;
-    let busy = args.transport.wait == WaitArg::Poll;
-    let options = args
-        .transport
-        .loop_options(&config, DEFAULT_PREFIX, Role::Controller, busy, args.hdr_log.clone())?;
-    let report = run_controller(&config, &options, &args.controller_options()).map_err(|e| Failure::Run(format!("controller: {e}")))?;
-    write_json(args.json.as_ref(), &report)?;
-    if !args.quiet {
+    if args.output.csv.is_some() {
+        return Err(Failure::Usage("the controller writes no time series: --csv is the plant's".into()));
+    }
+    let settings = settings(&args.scenario, |s| {
+        args.transport.apply(s);
+        args.apply(s);
+    })?;
+    let busy = settings.transport.wait == Wait::Poll;
+    let options = settings.loop_options(DEFAULT_PREFIX, Role::Controller, busy, args.output.hdr_log.clone());
+    let report = run_controller(&settings.config, &options, &settings.controller_options())
+        .map_err(|e| Failure::Run(format!("controller: {e}")))?;
+    write_json(args.output.json.as_ref(), &report)?;
+    if !args.output.quiet {
         print!("{}", format_controller(&report));
         println!("controller budget: {}", report.verdict.line);
     }
-    if args.transport.fail_on_miss && !report.verdict.pass {
+    if settings.transport.fail_on_miss && !report.verdict.pass {
         return Err(Failure::BudgetMissed);
     }
     Ok(())
@@ -111,50 +134,61 @@ fn describe(status: &Result<std::process::ExitStatus, String>) -> String {
     }
 }
 
-fn read_verdict(path: &Path, who: &str) -> Result<Verdict, Failure> {
-    let text = std::fs::read_to_string(path).map_err(|e| Failure::Run(format!("{who} wrote no report: {e}")))?;
-    let mut report: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| Failure::Run(format!("{who} report unreadable: {e}")))?;
-    serde_json::from_value(report["verdict"].take())
-        .map_err(|e| Failure::Run(format!("{who} report has no verdict: {e}")))
+/// Whether a child ran to the end: success, or only a missed budget.
+fn completed(status: &Result<std::process::ExitStatus, String>) -> bool {
+    status
+        .as_ref()
+        .is_ok_and(|s| s.success() || s.code() == Some(i32::from(BUDGET_MISSED_EXIT)))
 }
 
-/// `run`: plant and controller as two child processes on a private prefix, one report.
+/// A child's JSON report read back as its typed struct.
+pub fn read_report<T: serde::de::DeserializeOwned>(path: &Path, who: &str) -> Result<T, Failure> {
+    let text = std::fs::read_to_string(path).map_err(|e| Failure::Run(format!("{who} wrote no report: {e}")))?;
+    serde_json::from_str(&text).map_err(|e| Failure::Run(format!("{who} report unreadable: {e}")))
+}
+
+/// `run`: plant and controller as two child processes on a private prefix, one report. Both
+/// children read the resolved settings from one TOML file; only their output paths are given
+/// on their command lines.
 pub fn run(args: &RunArgs) -> Result<(), Failure> {
-    let config = args.scenario.resolve().map_err(Failure::Usage)?;
-    let prefix = args
-        .transport
-        .prefix
-        .clone()
-        .unwrap_or_else(|| format!("{DEFAULT_PREFIX}/run-{}", std::process::id()));
-    args.transport.loop_options(&config, &prefix, Role::Plant, false, None)?;
+    let settings = settings(&args.scenario, |s| {
+        args.transport.apply(s);
+        args.pacing.apply(s);
+        if let Some(cpu) = args.cpu {
+            s.plant_process.cpu = Some(cpu.plant);
+            s.controller_process.cpu = Some(cpu.controller);
+        }
+        if s.transport.prefix.is_none() {
+            s.transport.prefix = Some(format!("{DEFAULT_PREFIX}/run-{}", std::process::id()));
+        }
+    })?;
     let dir = RunDir::new()?;
     let config_path = dir.0.join("config.toml");
-    std::fs::write(&config_path, config.to_toml()).map_err(|e| Failure::Run(format!("writing the run config: {e}")))?;
-    let plant_json = args.json.clone().unwrap_or_else(|| dir.0.join("plant.json"));
+    std::fs::write(&config_path, settings.to_toml()).map_err(|e| Failure::Run(format!("writing the run config: {e}")))?;
+    let plant_json = args.output.json.clone().unwrap_or_else(|| dir.0.join("plant.json"));
     let controller_json = args.controller_json.clone().unwrap_or_else(|| dir.0.join("controller.json"));
     let exe = std::env::current_exe().map_err(|e| Failure::Run(format!("cannot find own executable: {e}")))?;
-    let child = |role: &str, json: &Path| {
+    let child = |role: &str, json: &Path, hdr_log: &Option<PathBuf>| {
         let mut cmd = std::process::Command::new(&exe);
         cmd.arg(role)
             .arg("--config")
             .arg(&config_path)
-            .args(args.transport.to_args(&prefix))
             .arg("--json")
             .arg(json)
             .stdout(std::process::Stdio::piped());
-        if let Some(dir) = &args.hdr_dir {
-            cmd.arg("--hdr-log").arg(dir.join(format!("{role}.hlog")));
+        if let Some(path) = hdr_log {
+            cmd.arg("--hdr-log").arg(path);
+        }
+        if args.output.quiet {
+            cmd.arg("--quiet");
         }
         cmd
     };
-    let mut controller_cmd = child("controller", &controller_json);
-    let controller = controller_cmd
+    let controller = child("controller", &controller_json, &args.controller_hdr_log)
         .spawn()
         .map_err(|e| Failure::Run(format!("cannot start the controller process: {e}")))?;
-    let mut plant_cmd = child("plant", &plant_json);
-    plant_cmd.args(args.pacing.to_args());
-    if let Some(csv) = &args.csv {
+    let mut plant_cmd = child("plant", &plant_json, &args.output.hdr_log);
+    if let Some(csv) = &args.output.csv {
         plant_cmd.arg("--csv").arg(csv);
     }
     let plant = plant_cmd.output();
@@ -164,17 +198,20 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     }
     let status = |o: &io::Result<std::process::Output>| o.as_ref().map(|o| o.status).map_err(|e| e.to_string());
     let (plant_status, controller_status) = (status(&plant), status(&controller));
-    if !(plant_status.as_ref().is_ok_and(|s| s.success()) && controller_status.as_ref().is_ok_and(|s| s.success())) {
+    if !(completed(&plant_status) && completed(&controller_status)) {
         return Err(Failure::Run(format!(
             "plant process {}, controller process {}",
             describe(&plant_status),
             describe(&controller_status)
         )));
     }
-    let plant_verdict = read_verdict(&plant_json, "plant")?;
-    let controller_verdict = read_verdict(&controller_json, "controller")?;
-    print!("{}", format_verdict(&plant_verdict, &controller_verdict));
-    if args.transport.fail_on_miss && !(plant_verdict.pass && controller_verdict.pass) {
+    let plant_report: PlantReport = read_report(&plant_json, "plant")?;
+    let controller_report: ControllerReport = read_report(&controller_json, "controller")?;
+    let (plant_verdict, controller_verdict) = (plant_report.verdict, controller_report.verdict);
+    if !args.output.quiet {
+        print!("{}", format_verdict(&plant_verdict, &controller_verdict));
+    }
+    if settings.transport.fail_on_miss && !(plant_verdict.pass && controller_verdict.pass) {
         return Err(Failure::BudgetMissed);
     }
     Ok(())

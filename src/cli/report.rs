@@ -2,6 +2,7 @@
 //! paper's, the figures of the paper, and the latency of a real-time run.
 
 use super::args::ReportArgs;
+use super::commands::read_report;
 use super::Failure;
 use attitude_bridge::latency::LatencySummary;
 use attitude_controller::Law;
@@ -9,6 +10,7 @@ use attitude_rt::closed_loop::{simulate, RunReport};
 use attitude_rt::config::{Scenario, SimConfig};
 use attitude_rt::figures::{curve, draw, draw_latency, Level, Panel, BARRIER_COLOR, LAW_COLORS};
 use attitude_rt::metrics::Sample;
+use attitude_rt::processes::{ControllerReport, PlantReport};
 use std::fmt::Write;
 use std::io::Write as _;
 use std::path::Path;
@@ -264,41 +266,21 @@ fn realtime(duration: f64, out: &Path) -> Result<String, Failure> {
     if !status.success() {
         return Err(Failure::Run(format!("the real-time run failed ({status})")));
     }
-    let read = |p: &Path| -> Result<serde_json::Value, Failure> {
-        let text = std::fs::read_to_string(p).map_err(|e| Failure::Run(e.to_string()))?;
-        serde_json::from_str(&text).map_err(|e| Failure::Run(e.to_string()))
-    };
-    let (plant, controller) = (read(&plant_json)?, read(&controller_json)?);
-    let summaries: Vec<LatencySummary> = [&plant, &controller]
-        .iter()
-        .flat_map(|r| r["latency"].as_array().cloned().unwrap_or_default())
-        .filter_map(|v| {
-            let n = |k: &str| v[k].as_u64().unwrap_or(0);
-            Some(LatencySummary {
-                name: v["name"].as_str()?.to_string(),
-                count: n("count"),
-                p50_ns: n("p50_ns"),
-                p90_ns: n("p90_ns"),
-                p99_ns: n("p99_ns"),
-                p99_9_ns: n("p99_9_ns"),
-                p99_99_ns: n("p99_99_ns"),
-                max_ns: n("max_ns"),
-            })
-        })
-        .collect();
+    let plant: PlantReport = read_report(&plant_json, "plant")?;
+    let controller: ControllerReport = read_report(&controller_json, "controller")?;
+    let summaries: Vec<LatencySummary> = plant.latency.iter().chain(&controller.latency).cloned().collect();
     draw_latency(&out.join("realtime_latency.png"), &format!("latency percentiles, real-time run at 1 kHz for {duration} s (hybrid wait)"), &summaries)
         .map_err(|e| Failure::Run(format!("drawing the latency plot: {e}")))?;
     let mut md = format!("# Real-time run, 1 kHz, {duration} s, `--wait hybrid`\n\n| process | miss class | count | worst |\n|---|---|---|---|\n");
-    for (who, report) in [("plant", &plant), ("controller", &controller)] {
-        for kind in report["misses"]["kinds"].as_array().cloned().unwrap_or_default() {
-            let _ = writeln!(md, "| {who} | {} | {} | {} |", kind[0].as_str().unwrap_or(""), kind[1]["count"], kind[1]["worst"]);
+    for (who, misses) in [("plant", &plant.misses), ("controller", &controller.misses)] {
+        for (kind, count) in &misses.kinds {
+            let _ = writeln!(md, "| {who} | {kind} | {} | {} |", count.count, count.worst);
         }
     }
     let _ = writeln!(
         md,
         "\nWorst is in ns, or in periods/states at once for deadline_skipped and state_missing.\n\nPlant verdict: {}\n\nController verdict: {}",
-        plant["verdict"]["line"].as_str().unwrap_or(""),
-        controller["verdict"]["line"].as_str().unwrap_or("")
+        plant.verdict.line, controller.verdict.line
     );
     std::fs::write(out.join("realtime_misses.md"), md).map_err(|e| Failure::Run(e.to_string()))?;
     Ok("realtime_latency.png, realtime_misses.md".into())

@@ -1,14 +1,14 @@
 //! The options of the two processes: pacing, budgets, transport and fault handling.
 
 use crate::config::SimConfig;
-use attitude_bridge::deadline::MissPolicy;
 use attitude_bridge::rt::RtRequest;
 use attitude_bridge::wait::WaitStrategy;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
 /// How the plant paces the loop.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[value(rename_all = "snake_case")]
 #[serde(rename_all = "snake_case")]
 pub enum Mode {
     /// Publish state k, wait for the torque answering k, integrate, repeat, as fast as the
@@ -70,19 +70,14 @@ pub struct PlantOptions {
     pub mode: Mode,
     /// Real-time mode: sleep to each deadline minus this, then spin [ns].
     pub spin_margin_ns: u64,
-    /// What to apply when a torque misses its budget (real-time mode).
-    pub miss_policy: MissPolicy,
-    /// Consecutive misses the policy tolerates (see [`MissPolicy`]).
-    pub miss_limit: u32,
     /// Write the time series to this CSV file: streamed in lockstep mode, kept in memory
     /// reserved before the loop and written after it in real-time mode.
     pub csv: Option<PathBuf>,
-    /// Largest torque accepted from the controller [N·m]; larger ones are rejected.
-    pub torque_limit: f64,
 }
 
 /// What the controller does when the plant is gone.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[value(rename_all = "snake_case")]
 #[serde(rename_all = "snake_case")]
 pub enum PlantLoss {
     /// Exit with an error.

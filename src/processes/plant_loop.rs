@@ -12,7 +12,7 @@ use crate::closed_loop::{PlantSide, Progress};
 use crate::config::SimConfig;
 use crate::wire::{reported_axes, state_sample};
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns, sleep_until, PeriodicClock};
-use attitude_bridge::deadline::{DeadlineMonitor, MissAction, MissHandler, MissKind};
+use attitude_bridge::deadline::{DeadlineMonitor, MissAction, MissKind};
 use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::signal::stop_requested;
@@ -50,11 +50,9 @@ pub struct PlantLoop<'a> {
     wake_up_error: LatencyHistogram,
     period_jitter: LatencyHistogram,
     monitor: DeadlineMonitor,
-    misses: MissHandler,
     counts: PlantTransportReport,
     outages: Outages,
     clock: PeriodicClock,
-    last_torque: [f64; 3],
     last_publish_ns: Option<u64>,
     last_seq: u64,
     last_reported: Option<u64>,
@@ -89,7 +87,6 @@ impl<'a> PlantLoop<'a> {
             wake_up_error: LatencyHistogram::new("wake_up_error"),
             period_jitter: LatencyHistogram::new("period_jitter"),
             monitor: DeadlineMonitor::default(),
-            misses: MissHandler::new(plant_options.miss_policy, plant_options.miss_limit),
             counts: PlantTransportReport {
                 mode: plant_options.mode,
                 prefix: options.prefix.clone(),
@@ -113,7 +110,6 @@ impl<'a> PlantLoop<'a> {
             },
             outages: Outages::new(),
             clock: PeriodicClock::new(monotonic_ns() + period, period, plant_options.spin_margin_ns),
-            last_torque: [0.0; 3],
             last_publish_ns: None,
             last_seq: 0,
             last_reported: None,
@@ -174,7 +170,7 @@ impl<'a> PlantLoop<'a> {
                     if rtt > budgets.round_trip_ns {
                         self.monitor.record(MissKind::TorqueLate, 1, rtt);
                     }
-                    return Ok(match check_torque(&torque, state.t_pub_ns, now, self.plant_options.torque_limit) {
+                    return Ok(match check_torque(&torque, state.t_pub_ns, now, self.config.actuation.torque_limit) {
                         Ok(torque) => Answered::Torque(torque),
                         Err(why) => {
                             self.counts.rejected.record(why);
@@ -316,35 +312,29 @@ impl<'a> PlantLoop<'a> {
             Answered::Missing => None,
         };
         let t = self.plant.time();
-        let action = self.misses.next(answer.is_some());
-        if action == MissAction::Fresh {
-            self.outages.fresh(t);
-        } else {
-            let endpoint = &self.endpoint;
-            self.outages.missed(self.misses.consecutive(), self.plant_options.miss_limit, t, || peer_alive(endpoint));
-        }
-        let torque = match (action, answer) {
-            (MissAction::Fresh, Some(torque)) => {
-                self.counts.answered += 1;
-                torque
-            }
-            (MissAction::Abort, _) => {
-                return Err(ProcessError::Aborted {
-                    consecutive: self.misses.worst_consecutive(),
-                    seq: measurement.k,
-                })
-            }
-            (MissAction::Zero, _) => {
-                self.counts.zeroed += 1;
-                [0.0; 3]
-            }
-            (MissAction::HoldLast | MissAction::Fresh, _) => {
-                self.counts.held += 1;
-                self.last_torque
-            }
+        let Some(actuated) = self.plant.actuate(answer) else {
+            return Err(ProcessError::Aborted {
+                consecutive: self.plant.worst_consecutive_misses(),
+                seq: measurement.k,
+            });
         };
-        self.last_torque = torque;
-        let progress = self.plant.apply(&torque);
+        match actuated.action {
+            MissAction::Fresh => {
+                self.counts.answered += 1;
+                self.outages.fresh(t);
+            }
+            action => {
+                if action == MissAction::Zero {
+                    self.counts.zeroed += 1;
+                } else {
+                    self.counts.held += 1;
+                }
+                let endpoint = &self.endpoint;
+                let limit = self.config.actuation.miss_limit;
+                self.outages.missed(self.plant.consecutive_misses(), limit, t, || peer_alive(endpoint));
+            }
+        }
+        let progress = self.plant.apply(&actuated.torque);
         self.take_diagnostics()?;
         match progress {
             Progress::Continue => Ok(Flow::Continue),
@@ -371,7 +361,7 @@ impl<'a> PlantLoop<'a> {
         let counts = &mut self.counts;
         counts.cpu_percent = cpu_percent(process_cpu_ns() - self.cpu_started, wall);
         counts.lost = counts.late.saturating_sub(counts.late_answers_discarded);
-        counts.worst_consecutive_late = self.misses.worst_consecutive();
+        counts.worst_consecutive_late = self.plant.worst_consecutive_misses();
         counts.wall_time_s = seconds(wall);
         counts.steps_per_s = self.plant.index() as f64 / counts.wall_time_s.max(1e-12);
         counts.outages = self.outages.into_list();
