@@ -308,6 +308,8 @@ impl PlantSide {
 
 /// What the controller side answers to a measurement.
 #[derive(Debug, Clone, Copy, PartialEq)]
+// Returned by value in the control cycle: boxing the large variant would allocate there.
+#[allow(clippy::large_enum_variant)]
 pub enum Answer {
     /// The torque to apply, with the law's diagnostics.
     Torque(ControlOutput),

@@ -44,7 +44,9 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     quiet_iceoryx2_logs();
-    attitude_bridge::signal::install_stop_handlers();
+    if let Err(e) = attitude_bridge::signal::install_stop_handlers() {
+        eprintln!("warning: SIGINT and SIGTERM will end the process without its report: {e}");
+    }
     let result = match &cli.command {
         Command::Sim(args) => commands::sim(args),
         Command::Run(args) => commands::run(args),

@@ -1,35 +1,32 @@
 //! CLOCK_MONOTONIC time and a periodic clock on absolute deadlines.
 
+use nix::errno::Errno;
+use nix::sys::time::TimeSpec;
+use nix::time::{clock_gettime, clock_nanosleep, ClockId, ClockNanosleepFlags};
+
 /// Nanoseconds per second.
 pub const NANOS_PER_SEC: u64 = 1_000_000_000;
 
+fn now_ns(clock: ClockId) -> u64 {
+    // Both clocks exist on every Linux; a failure would leave the time at 0.
+    clock_gettime(clock).map_or(0, |ts| ts.tv_sec() as u64 * NANOS_PER_SEC + ts.tv_nsec() as u64)
+}
+
 /// CLOCK_MONOTONIC now [ns]; the clock of every `t_pub_ns` on the wire.
 pub fn monotonic_ns() -> u64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: `ts` is a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
-    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
-    ts.tv_sec as u64 * NANOS_PER_SEC + ts.tv_nsec as u64
+    now_ns(ClockId::CLOCK_MONOTONIC)
 }
 
 /// CPU time this process has used so far, user and system [ns].
 pub fn process_cpu_ns() -> u64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: `ts` is a valid, writable timespec.
-    unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
-    ts.tv_sec as u64 * NANOS_PER_SEC + ts.tv_nsec as u64
+    now_ns(ClockId::CLOCK_PROCESS_CPUTIME_ID)
 }
 
 /// Sleeps until CLOCK_MONOTONIC reaches `deadline_ns` (absolute, so no drift), retrying when
 /// a signal interrupts the sleep.
 pub fn sleep_until(deadline_ns: u64) {
-    let ts = libc::timespec {
-        tv_sec: (deadline_ns / NANOS_PER_SEC) as libc::time_t,
-        tv_nsec: (deadline_ns % NANOS_PER_SEC) as libc::c_long,
-    };
-    // SAFETY: `ts` is a valid timespec; a null remainder is allowed with TIMER_ABSTIME.
-    while unsafe { libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, core::ptr::null_mut()) }
-        == libc::EINTR
-    {}
+    let deadline = TimeSpec::new((deadline_ns / NANOS_PER_SEC) as _, (deadline_ns % NANOS_PER_SEC) as _);
+    while clock_nanosleep(ClockId::CLOCK_MONOTONIC, ClockNanosleepFlags::TIMER_ABSTIME, &deadline) == Err(Errno::EINTR) {}
 }
 
 /// Waits until `deadline_ns`: sleeps until `deadline_ns − spin_margin_ns`, then spins.

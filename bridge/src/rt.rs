@@ -2,6 +2,9 @@
 //! stack and a 1 ns timer slack. Each step is tried when requested and reported as in force or
 //! not, with the OS error; nothing here aborts a run.
 
+use nix::sys::mman::{mlockall, MlockAllFlags};
+use nix::sys::prctl::set_timerslack;
+use nix::unistd::{sysconf, SysconfVar};
 use serde::{Deserialize, Serialize};
 use thread_priority::{
     set_thread_priority_and_policy, thread_native_id, RealtimeThreadSchedulePolicy, ThreadPriority,
@@ -118,9 +121,10 @@ fn last_os_error() -> String {
 
 /// CPUs online on this machine, whatever this thread's affinity mask.
 fn online_cpus() -> usize {
-    // SAFETY: sysconf has no preconditions.
-    let n = unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) };
-    usize::try_from(n).unwrap_or(0)
+    match sysconf(SysconfVar::_NPROCESSORS_ONLN) {
+        Ok(Some(n)) => usize::try_from(n).unwrap_or(0),
+        _ => 0,
+    }
 }
 
 fn pin(cpu: usize) -> Result<(), String> {
@@ -145,13 +149,9 @@ fn fifo(priority: u8) -> Result<(), String> {
 }
 
 fn lock_memory() -> Result<(), String> {
-    // SAFETY: mlockall has no memory-safety preconditions.
-    if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } == 0 {
-        prefault_stack();
-        Ok(())
-    } else {
-        Err(last_os_error())
-    }
+    mlockall(MlockAllFlags::MCL_CURRENT | MlockAllFlags::MCL_FUTURE).map_err(|e| e.desc().to_string())?;
+    prefault_stack();
+    Ok(())
 }
 
 #[inline(never)]
@@ -164,12 +164,7 @@ fn prefault_stack() {
 }
 
 fn timer_slack(ns: u64) -> Result<(), String> {
-    // SAFETY: PR_SET_TIMERSLACK takes an unsigned long and touches no memory of ours.
-    if unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, ns as libc::c_ulong, 0, 0, 0) } == 0 {
-        Ok(())
-    } else {
-        Err(last_os_error())
-    }
+    set_timerslack(ns).map_err(|e| e.desc().to_string())
 }
 
 /// Tries every requested setting on the calling thread and reports each.

@@ -1,21 +1,17 @@
 //! A process-wide stop request set by SIGINT or SIGTERM, read by the loops once per cycle.
 
 use core::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, LazyLock};
 
-static STOP: AtomicBool = AtomicBool::new(false);
+static STOP: LazyLock<Arc<AtomicBool>> = LazyLock::new(|| Arc::new(AtomicBool::new(false)));
 
-extern "C" fn request_stop(_signal: libc::c_int) {
-    STOP.store(true, Ordering::SeqCst);
-}
-
-/// Installs the SIGINT and SIGTERM handlers that request a stop.
-pub fn install_stop_handlers() {
-    let handler: extern "C" fn(libc::c_int) = request_stop;
-    // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
-    unsafe {
-        libc::signal(libc::SIGINT, handler as libc::sighandler_t);
-        libc::signal(libc::SIGTERM, handler as libc::sighandler_t);
+/// Installs the SIGINT and SIGTERM handlers that request a stop (through `signal-hook`, whose
+/// handler only stores to the flag).
+pub fn install_stop_handlers() -> std::io::Result<()> {
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(signal, Arc::clone(&STOP))?;
     }
+    Ok(())
 }
 
 /// Whether SIGINT or SIGTERM arrived.
