@@ -7,7 +7,11 @@ use attitude_bridge::transport::{ControllerEndpoint, PlantEndpoint, TransportErr
 use attitude_bridge::wait::{Received, WaitStrategy};
 use attitude_bridge::wire::{StateSample, TorqueSample, STATE_FLAG_APPLIED, TORQUE_STATUS_OK};
 use bytemuck::{bytes_of, Pod};
-use iceoryx2::prelude::ipc;
+use core::fmt::Debug;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::publish_subscribe;
 use serde::Serialize;
 use std::io::{self, ErrorKind};
 use std::net::UdpSocket;
@@ -16,9 +20,12 @@ use std::path::Path;
 use std::time::Duration;
 
 /// A transport and the way its receiving sides wait.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum Transport {
+    /// iceoryx2 publish-subscribe alone, default service settings, busy receive: the floor our
+    /// endpoint is compared with (no wake-up events, loan-ahead or validation).
+    Iceoryx2Bare,
     /// iceoryx2 shared memory, busy receive.
     Iceoryx2Poll,
     /// iceoryx2 shared memory, blocking on the event listener.
@@ -36,7 +43,8 @@ pub enum Transport {
 }
 
 /// Every transport, in table order.
-pub const TRANSPORTS: [Transport; 7] = [
+pub const TRANSPORTS: [Transport; 8] = [
+    Transport::Iceoryx2Bare,
     Transport::Iceoryx2Poll,
     Transport::Iceoryx2Event,
     Transport::Iceoryx2Hybrid,
@@ -57,6 +65,7 @@ impl Transport {
     /// The command-line name.
     pub fn name(self) -> &'static str {
         match self {
+            Transport::Iceoryx2Bare => "iceoryx2-bare",
             Transport::Iceoryx2Poll => "iceoryx2-poll",
             Transport::Iceoryx2Event => "iceoryx2-event",
             Transport::Iceoryx2Hybrid => "iceoryx2-hybrid",
@@ -65,11 +74,6 @@ impl Transport {
             Transport::UnixPoll => "unix-poll",
             Transport::UnixBlocking => "unix-blocking",
         }
-    }
-
-    /// The transport of a command-line name.
-    pub fn from_name(name: &str) -> Option<Transport> {
-        TRANSPORTS.into_iter().find(|t| t.name() == name)
     }
 
     /// Whether the round trips are paced at [`HYBRID_PERIOD_NS`] instead of back to back.
@@ -90,6 +94,78 @@ impl Transport {
     fn blocking(self) -> bool {
         matches!(self, Transport::UdpBlocking | Transport::UnixBlocking)
     }
+
+    /// Whether `endpoint` is an iceoryx2 prefix (else a socket directory).
+    pub fn iceoryx2(self) -> bool {
+        matches!(self, Transport::Iceoryx2Bare | Transport::Iceoryx2Poll | Transport::Iceoryx2Event | Transport::Iceoryx2Hybrid)
+    }
+}
+
+/// A bare iceoryx2 ping-pong side: one publisher and one subscriber on services created with
+/// iceoryx2's default settings, nothing of our endpoint.
+struct Bare<Out: ZeroCopySend + Debug + Copy + 'static, In: ZeroCopySend + Debug + Copy + 'static> {
+    out_service: publish_subscribe::PortFactory<ipc::Service, Out, ()>,
+    in_service: publish_subscribe::PortFactory<ipc::Service, In, ()>,
+    publisher: Publisher<ipc::Service, Out, ()>,
+    subscriber: Subscriber<ipc::Service, In, ()>,
+    _node: Node<ipc::Service>,
+}
+
+fn bare_error(what: &str, e: impl Debug) -> BenchError {
+    BenchError::Transport(TransportError::Setup(format!("bare iceoryx2: {what}: {e:?}")))
+}
+
+impl<Out: ZeroCopySend + Debug + Copy + 'static, In: ZeroCopySend + Debug + Copy + 'static> Bare<Out, In> {
+    fn open(out_name: &str, in_name: &str) -> Result<Self, BenchError> {
+        let node = NodeBuilder::new().create::<ipc::Service>().map_err(|e| bare_error("node", e))?;
+        let service = |name: &str| -> Result<ServiceName, BenchError> { name.try_into().map_err(|e| bare_error(name, e)) };
+        let out_service = node
+            .service_builder(&service(out_name)?)
+            .publish_subscribe::<Out>()
+            .open_or_create()
+            .map_err(|e| bare_error(out_name, e))?;
+        let in_service = node
+            .service_builder(&service(in_name)?)
+            .publish_subscribe::<In>()
+            .open_or_create()
+            .map_err(|e| bare_error(in_name, e))?;
+        Ok(Bare {
+            subscriber: in_service.subscriber_builder().create().map_err(|e| bare_error("subscriber", e))?,
+            publisher: out_service.publisher_builder().create().map_err(|e| bare_error("publisher", e))?,
+            out_service,
+            in_service,
+            _node: node,
+        })
+    }
+
+    fn peer_connected(&self) -> bool {
+        self.out_service.dynamic_config().number_of_subscribers() >= 1
+            && self.in_service.dynamic_config().number_of_publishers() >= 1
+    }
+
+    fn send(&self, sample: Out) -> Result<(), BenchError> {
+        let loaned = self.publisher.loan_uninit().map_err(|e| bare_error("loan", e))?;
+        loaned.write_payload(sample).send().map_err(|e| bare_error("send", e))?;
+        Ok(())
+    }
+
+    /// Spins until a sample arrives; `None` after the answer timeout.
+    fn receive(&self) -> Result<Option<In>, BenchError> {
+        let deadline = monotonic_ns() + ANSWER_TIMEOUT_NS;
+        loop {
+            if let Some(sample) = self.subscriber.receive().map_err(|e| bare_error("receive", e))? {
+                return Ok(Some(*sample));
+            }
+            if monotonic_ns() > deadline {
+                return Ok(None);
+            }
+            core::hint::spin_loop();
+        }
+    }
+}
+
+fn bare_names(endpoint: &str) -> (String, String) {
+    (format!("{endpoint}/bare-state"), format!("{endpoint}/bare-torque"))
 }
 
 fn state(seq: u64) -> StateSample {
@@ -184,8 +260,8 @@ pub enum BenchError {
 impl core::fmt::Display for BenchError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
-            BenchError::Transport(e) => e.fmt(f),
-            BenchError::Io(e) => e.fmt(f),
+            BenchError::Transport(e) => write!(f, "{e}"),
+            BenchError::Io(e) => write!(f, "{e}"),
             BenchError::Timeout(seq) => write!(f, "no answer to round trip {seq} within 2 s"),
         }
     }
@@ -217,6 +293,17 @@ pub fn echo(transport: Transport, endpoint: &str, round_trips: u64) -> Result<(u
     };
     let (cpu_end, wall_end);
     match transport {
+        Transport::Iceoryx2Bare => {
+            let (state_name, torque_name) = bare_names(endpoint);
+            let bare = Bare::<TorqueSample, StateSample>::open(&torque_name, &state_name)?;
+            for seq in 0..round_trips {
+                let state = bare.receive()?.ok_or(BenchError::Timeout(seq))?;
+                started(seq);
+                bare.send(TorqueSample::answer(&state, monotonic_ns(), TORQUE_STATUS_OK, [0.0; 3]))?;
+            }
+            (cpu_end, wall_end) = (process_cpu_ns(), monotonic_ns());
+            std::thread::sleep(Duration::from_millis(100));
+        }
         Transport::Iceoryx2Poll | Transport::Iceoryx2Event | Transport::Iceoryx2Hybrid => {
             let mut ep = ControllerEndpoint::<ipc::Service>::open(endpoint, transport.wait().wake_ups())?;
             let mut expected = monotonic_ns();
@@ -314,6 +401,20 @@ pub fn measure(
         }
     };
     match transport {
+        Transport::Iceoryx2Bare => {
+            let (state_name, torque_name) = bare_names(endpoint);
+            let bare = Bare::<StateSample, TorqueSample>::open(&state_name, &torque_name)?;
+            start_echo()?;
+            while !bare.peer_connected() {
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            for seq in 0..total {
+                let sent = state(seq);
+                bare.send(sent)?;
+                bare.receive()?.ok_or(BenchError::Timeout(seq))?;
+                timed(seq, &mut histogram, monotonic_ns() - sent.t_pub_ns);
+            }
+        }
         Transport::Iceoryx2Poll | Transport::Iceoryx2Event | Transport::Iceoryx2Hybrid => {
             let mut ep = PlantEndpoint::<ipc::Service>::open(endpoint, transport.wait().wake_ups())?;
             start_echo()?;
@@ -379,4 +480,18 @@ pub fn measure(
         round_trips_per_s: round_trips as f64 * 1e9 / wall.max(1) as f64,
         cpu_percent: 100.0 * (process_cpu_ns() - cpu_start) as f64 / wall.max(1) as f64,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::ValueEnum;
+
+    #[test]
+    fn table_names_are_the_command_line_names() {
+        for t in TRANSPORTS {
+            assert_eq!(t.to_possible_value().unwrap().get_name(), t.name());
+        }
+        assert_eq!(Transport::value_variants().len(), TRANSPORTS.len());
+    }
 }

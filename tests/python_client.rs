@@ -93,12 +93,12 @@ fn the_python_listener_prints_live_samples_of_a_run() {
     let prefix = unique_prefix("python-listener");
     let listener = std::process::Command::new(python())
         .arg(examples().join("listener.py"))
-        .args(["--prefix", &prefix, "--duration", "2.5"])
+        .args(["--prefix", &prefix, "--duration", "10"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let run = command(&["run", "--prefix", &prefix, "--mode", "realtime", "--duration", "3", "--wait", "event", "--rt", "off"])
+    let run = command(&["run", "--prefix", &prefix, "--mode", "realtime", "--duration", "10", "--wait", "hybrid", "--rt", "off"])
         .output()
         .unwrap();
     let listener = listener.wait_with_output().unwrap();
@@ -109,8 +109,8 @@ fn the_python_listener_prints_live_samples_of_a_run() {
     for line in &lines {
         assert!(line.contains("states") && line.contains("angle [") && line.contains("U [") && line.contains("diagnostics"), "{line}");
     }
-    // Every diagnostics sample of the run reached the observer, none dropped.
+    // Every diagnostics sample of a 10 s run at 1 kHz reached the observer, none dropped.
     let total = stdout(&listener).lines().find(|l| l.starts_with("total:")).map(str::to_string).unwrap_or_default();
     let seen: u64 = total.split_whitespace().nth(2).and_then(|v| v.trim_end_matches(',').parse().ok()).unwrap_or(0);
-    assert!(seen > 1000 && total.ends_with("dropped 0"), "{total}");
+    assert!(seen >= 9000 && total.ends_with("dropped 0"), "{total}");
 }

@@ -4,6 +4,7 @@ use attitude_bridge::deadline::MissPolicy;
 use attitude_controller::{Adaptation, BarrierForm, Law};
 use attitude_plant::DisturbanceAxes;
 use attitude_rt::config::Scenario;
+use attitude_rt::bench::Transport;
 use attitude_rt::processes::{Mode, PlantLoss};
 use attitude_rt::settings::{RtChoice, Settings, Wait};
 use clap::{Args, ValueEnum};
@@ -380,10 +381,9 @@ pub struct BenchArgs {
     /// Untimed round trips before the timed ones.
     #[arg(long, value_name = "N", default_value_t = 1000)]
     pub warm_up: u64,
-    /// Transports to measure, comma-separated [default: all: iceoryx2-poll, iceoryx2-event,
-    /// iceoryx2-hybrid, udp-poll, udp-blocking, unix-poll, unix-blocking].
-    #[arg(long, value_delimiter = ',')]
-    pub transports: Vec<String>,
+    /// Transports to measure, comma-separated [default: all].
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub transports: Vec<Transport>,
     /// Pinned, unpinned or both.
     #[arg(long, value_enum, default_value = "both")]
     pub placement: PlacementArg,
@@ -401,9 +401,9 @@ pub struct BenchArgs {
 /// The echoing side of `bench`, started by it.
 #[derive(Args)]
 pub struct BenchEchoArgs {
-    /// Transport name.
-    #[arg(long)]
-    pub transport: String,
+    /// Transport.
+    #[arg(long, value_enum)]
+    pub transport: Transport,
     /// iceoryx2 prefix or socket directory.
     #[arg(long)]
     pub endpoint: String,

@@ -38,7 +38,7 @@ struct Report {
 
 /// `bench-echo`: answers the round trips of one transport, then prints its CPU use.
 pub fn echo(args: &BenchEchoArgs) -> Result<(), Failure> {
-    let transport = Transport::from_name(&args.transport).ok_or_else(|| Failure::Usage(format!("unknown transport {}", args.transport)))?;
+    let transport = args.transport;
     // Sleeping waits wake on time only with a fine timer slack; both sides set it.
     rt::apply(&RtRequest {
         cpu: args.cpu,
@@ -62,11 +62,10 @@ fn machine() -> String {
 fn run_one(transport: Transport, pinned: bool, cpus: &[usize], args: &BenchArgs, tag: &str) -> Result<Row, Failure> {
     let dir = std::env::temp_dir().join(format!("attitude-rt-bench-{}-{tag}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| Failure::Run(e.to_string()))?;
-    let endpoint = match transport {
-        Transport::Iceoryx2Poll | Transport::Iceoryx2Event | Transport::Iceoryx2Hybrid => {
-            format!("attitude-rt-bench/{}/{tag}", std::process::id())
-        }
-        _ => dir.to_string_lossy().into_owned(),
+    let endpoint = if transport.iceoryx2() {
+        format!("attitude-rt-bench/{}/{tag}", std::process::id())
+    } else {
+        dir.to_string_lossy().into_owned()
     };
     let round_trips = if transport.paced() { (args.round_trips / 10).max(1) } else { args.round_trips };
     let warm_up = if transport.paced() { (args.warm_up / 10).max(1) } else { args.warm_up };
@@ -170,6 +169,22 @@ fn table(report: &Report) -> String {
             ratio(l.p99_9_ns, base.map(|b| b.p99_9_ns)),
         );
     }
+    for pinned in [false, true] {
+        let find = |t: Transport| report.rows.iter().find(|r| r.transport == t && r.pinned == pinned);
+        if let (Some(ours), Some(bare)) = (find(Transport::Iceoryx2Poll), find(Transport::Iceoryx2Bare)) {
+            let (o, b) = (&ours.measured.round_trip, &bare.measured.round_trip);
+            let ratio = |a: u64, b: u64| a as f64 / b.max(1) as f64;
+            let _ = writeln!(
+                s,
+                "\nOur endpoint (iceoryx2-poll) over bare iceoryx2, {}: p50 {:.2}×, p99 {:.2}×, p99.9 {:.2}×, p99.99 {:.2}×.",
+                if pinned { "pinned" } else { "unpinned" },
+                ratio(o.p50_ns, b.p50_ns),
+                ratio(o.p99_ns, b.p99_ns),
+                ratio(o.p99_9_ns, b.p99_9_ns),
+                ratio(o.p99_99_ns, b.p99_99_ns),
+            );
+        }
+    }
     if let Some(l) = &report.lockstep {
         let _ = writeln!(
             s,
@@ -187,15 +202,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), Failure> {
     let transports: Vec<Transport> = if args.transports.is_empty() {
         TRANSPORTS.to_vec()
     } else {
-        args.transports
-            .iter()
-            .map(|name| {
-                Transport::from_name(name).ok_or_else(|| {
-                    let names: Vec<&str> = TRANSPORTS.iter().map(|t| t.name()).collect();
-                    Failure::Usage(format!("unknown transport '{name}'; expected one of {}", names.join(", ")))
-                })
-            })
-            .collect::<Result<_, _>>()?
+        args.transports.clone()
     };
     if args.round_trips == 0 {
         return Err(Failure::Usage("--round-trips must be at least 1".into()));
