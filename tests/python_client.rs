@@ -6,6 +6,7 @@
 mod common;
 
 use common::{command, csv_column, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch};
+use std::io::{BufRead, BufReader, Read};
 use std::path::PathBuf;
 use std::process::Stdio;
 use std::sync::OnceLock;
@@ -91,26 +92,43 @@ fn a_python_pd_controller_closes_the_loop_with_the_plant_in_lockstep() {
 fn the_python_listener_prints_live_samples_of_a_run() {
     let _pair = one_pair_at_a_time();
     let prefix = unique_prefix("python-listener");
-    let listener = std::process::Command::new(python())
+    let mut listener = std::process::Command::new(python())
         .arg(examples().join("listener.py"))
-        .args(["--prefix", &prefix, "--duration", "10"])
+        .args(["--prefix", &prefix, "--duration", "12"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let run = command(&["run", "--prefix", &prefix, "--mode", "realtime", "--duration", "10", "--wait", "hybrid", "--rt", "off"])
-        .output()
-        .unwrap();
+    // The listener prints its first line once it subscribes; a run started before that would
+    // publish its first samples to nobody.
+    let mut listener_out = BufReader::new(listener.stdout.take().unwrap());
+    let mut first = String::new();
+    listener_out.read_line(&mut first).unwrap();
+    assert!(first.starts_with("listening on"), "{first}");
+    let scratch = Scratch::new("python_listener");
+    let run = command(&[
+        "run", "--prefix", &prefix, "--mode", "realtime", "--duration", "10", "--wait", "hybrid", "--rt", "off",
+        "--controller-json", &scratch.arg("controller.json"),
+    ])
+    .output()
+    .unwrap();
+    let mut printed = String::new();
+    listener_out.read_to_string(&mut printed).unwrap();
     let listener = listener.wait_with_output().unwrap();
     assert!(run.status.success(), "{}", stderr(&run));
     assert!(listener.status.success(), "{}", stderr(&listener));
-    let lines: Vec<String> = stdout(&listener).lines().filter(|l| l.starts_with("t+")).map(str::to_string).collect();
+    let lines: Vec<String> = printed.lines().filter(|l| l.starts_with("t+")).map(str::to_string).collect();
     assert!(lines.len() >= 2, "{lines:?}");
     for line in &lines {
         assert!(line.contains("states") && line.contains("angle [") && line.contains("U [") && line.contains("diagnostics"), "{line}");
     }
-    // Every diagnostics sample of a 10 s run at 1 kHz reached the observer, none dropped.
-    let total = stdout(&listener).lines().find(|l| l.starts_with("total:")).map(str::to_string).unwrap_or_default();
+    // Every diagnostics sample the controller published in a 10 s run at 1 kHz reached the
+    // observer: none dropped.
+    let total = printed.lines().find(|l| l.starts_with("total:")).map(str::to_string).unwrap_or_default();
     let seen: u64 = total.split_whitespace().nth(2).and_then(|v| v.trim_end_matches(',').parse().ok()).unwrap_or(0);
-    assert!(seen >= 9000 && total.ends_with("dropped 0"), "{total}");
+    let published = read_json(&scratch.file("controller.json"))["diagnostics_published"].as_u64().unwrap();
+    // A stall of this VM can end the real-time run early (a diverged run ends as it should):
+    // whatever the controller published, the listener must have seen all of it.
+    assert!(published > 0, "published nothing:\n{}", stdout(&run));
+    assert_eq!(seen, published, "{total}; the controller published {published}");
 }

@@ -4,8 +4,10 @@
 
 Subscribes to <prefix>/state, <prefix>/torque and <prefix>/diagnostics as an observer (the loop
 allows up to seven); it never publishes. State and torque subscribers keep the newest few samples;
-the diagnostics subscriber buffers a second at 1 kHz, and every gap in its seq is counted as
-dropped.
+the diagnostics subscriber buffers a second at 1 kHz. Gaps in the diagnostics' seq are counted:
+a gap is a state the controller did not answer (it was superseded by a newer one, or never
+arrived) or a sample this listener lost; compare the count seen with the controller report's
+`diagnostics_published` to tell them apart.
 """
 
 import argparse
@@ -40,7 +42,7 @@ def main() -> int:
         .create()
     )
     diagnostics_seen = 0
-    diagnostics_dropped = 0
+    diagnostics_gaps = 0
     last_diagnostics_seq = None
     last_lambda1 = None
 
@@ -60,7 +62,7 @@ def main() -> int:
             got = True
             payload = sample.payload().contents
             if last_diagnostics_seq is not None and payload.seq > last_diagnostics_seq + 1:
-                diagnostics_dropped += payload.seq - last_diagnostics_seq - 1
+                diagnostics_gaps += payload.seq - last_diagnostics_seq - 1
             last_diagnostics_seq = payload.seq
             diagnostics_seen += 1
             last_lambda1 = tuple(payload.axes[i].lambda1 for i in range(3))
@@ -87,7 +89,7 @@ def main() -> int:
                 line += f"  seq {seq}  t_sim {t_sim:.3f} s  angle [{angle[0]:+.4f} {angle[1]:+.4f} {angle[2]:+.4f}] rad"
             if last_torque:
                 line += f"  U [{last_torque[1][0]:+.4f} {last_torque[1][1]:+.4f} {last_torque[1][2]:+.4f}] N m"
-            line += f"  diagnostics {diagnostics_seen} (dropped {diagnostics_dropped})"
+            line += f"  diagnostics {diagnostics_seen} (seq gaps {diagnostics_gaps})"
             if last_lambda1:
                 line += f"  reported λ1 [{last_lambda1[0]:+.2e} {last_lambda1[1]:+.2e} {last_lambda1[2]:+.2e}] rad"
             line += f"  worst age seen {worst_one_way_us:.0f} µs"
@@ -97,7 +99,7 @@ def main() -> int:
             window_start = now
         if not got:
             time.sleep(0.0002)
-    print(f"total: diagnostics {diagnostics_seen}, dropped {diagnostics_dropped}", flush=True)
+    print(f"total: diagnostics {diagnostics_seen}, seq gaps {diagnostics_gaps}", flush=True)
     return 0
 
 
