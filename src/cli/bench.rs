@@ -1,11 +1,13 @@
 //! `bench`: runs every transport in both placements, side by side, and prints one table.
 
 use super::args::{BenchArgs, BenchEchoArgs, PlacementArg};
+use super::commands::read_report;
 use super::Failure;
 use attitude_bridge::rt::{self, available_cpus, RtRequest};
 use attitude_rt::bench::{self, Measured, Transport, TRANSPORTS};
 use attitude_rt::closed_loop::simulate;
 use attitude_rt::config::SimConfig;
+use attitude_rt::processes::PlantReport;
 use serde::Serialize;
 use std::fmt::Write;
 use std::io::BufRead;
@@ -121,12 +123,11 @@ fn lockstep(duration: f64) -> Result<Lockstep, Failure> {
         .stdout(Stdio::null())
         .status()
         .map_err(|e| Failure::Run(e.to_string()))?;
-    let text = std::fs::read_to_string(&json).map_err(|e| Failure::Run(format!("lockstep run wrote no report ({status}): {e}")))?;
+    let report: Result<PlantReport, Failure> = read_report(&json, &format!("the lockstep run ({status})"));
     let _ = std::fs::remove_file(&json);
-    let report: serde_json::Value = serde_json::from_str(&text).map_err(|e| Failure::Run(e.to_string()))?;
     Ok(Lockstep {
         in_process_steps_per_s,
-        iceoryx2_steps_per_s: report["transport"]["steps_per_s"].as_f64().unwrap_or(0.0),
+        iceoryx2_steps_per_s: report?.transport.steps_per_s,
     })
 }
 
