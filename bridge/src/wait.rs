@@ -71,10 +71,37 @@ impl WaitStrategy {
             match self {
                 WaitStrategy::Poll | WaitStrategy::Hybrid { .. } => core::hint::spin_loop(),
                 WaitStrategy::Event => {
-                    let block = (deadline_ns - now).min(MAX_BLOCK_NS);
-                    endpoint.wait_for_event(Duration::from_nanos(block))?;
+                    // Whole microseconds, rounded up: the listener's socket timeout has a
+                    // resolution of 1 µs, and one under it would become 0, which blocks forever.
+                    let block_us = (deadline_ns - now).min(MAX_BLOCK_NS).div_ceil(1000);
+                    endpoint.wait_for_event(Duration::from_micros(block_us))?;
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::transport::PlantEndpoint;
+    use iceoryx2::prelude::ipc;
+
+    #[test]
+    fn an_event_wait_with_under_a_microsecond_left_times_out() {
+        let (done, finished) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let prefix = format!("attitude-rt-test/{}/sub-microsecond", std::process::id());
+            let endpoint = PlantEndpoint::<ipc::Service>::open(&prefix, WakeUps::Listen).unwrap();
+            for left in [1, 500, 999, 1_001] {
+                let now = monotonic_ns();
+                let received = WaitStrategy::Event.receive(&endpoint, now, now + left).unwrap();
+                assert_eq!(received, Received::TimedOut);
+            }
+            done.send(()).unwrap();
+        });
+        finished
+            .recv_timeout(Duration::from_secs(5))
+            .expect("a wait with under a microsecond left blocked");
     }
 }
