@@ -13,9 +13,9 @@
 
 use attitude_bridge::clock::{monotonic_ns, PeriodicClock};
 use attitude_bridge::transport::{PlantEndpoint, WakeUps};
-use attitude_bridge::validate::{check_torque, TorqueRejections};
+use attitude_bridge::validate::{check_torque, TorqueRejection, TorqueRejections};
 use attitude_bridge::wait::{Received, WaitStrategy};
-use attitude_bridge::wire::{check_version, StateSample, STATE_FLAG_APPLIED, STATE_FLAG_LAST};
+use attitude_bridge::wire::{StateSample, STATE_FLAG_APPLIED, STATE_FLAG_LAST};
 use attitude_model::AttitudeState;
 use attitude_plant::{Plant, PlantConfig};
 use iceoryx2::prelude::ipc;
@@ -85,9 +85,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let deadline = state.t_pub_ns + period_ns / 2;
         let fresh = loop {
             match WaitStrategy::Poll.receive(&endpoint, state.t_pub_ns, deadline)? {
-                Received::Sample(answer) if answer.seq != k => continue,
+                // An answer to an earlier state is late: skip it.
+                Received::Sample(answer) if answer.seq < k => continue,
+                Received::Sample(answer) if answer.seq > k => rejected.record(TorqueRejection::SeqFuture),
                 Received::Sample(answer) => {
-                    check_version(answer.version)?;
                     match check_torque(&answer, state.t_pub_ns, monotonic_ns(), TORQUE_LIMIT) {
                         Ok(answered) => break Some(answered),
                         Err(why) => {

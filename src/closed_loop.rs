@@ -9,6 +9,7 @@
 use crate::config::{SimConfig, SimConfigError};
 use crate::metrics::{AxesMetrics, AxisSample, JudgeSpec, MetricsAccumulator, Sample};
 use crate::config::Actuation;
+use crate::exit::ExitCause;
 use attitude_bridge::deadline::{MissAction, MissHandler};
 use attitude_bridge::validate::{check_torque_value, TorqueRejection};
 use attitude_controller::{AttitudeController, AxisDiagnostics, ControlInput, ControlOutput, ControllerConfig, Design, StepError};
@@ -44,6 +45,16 @@ pub enum DivergedBy {
     Plant,
     /// The controller: its step could not stay finite or its own state left the limit.
     Controller,
+}
+
+impl DivergedBy {
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            DivergedBy::Plant => "plant",
+            DivergedBy::Controller => "controller",
+        }
+    }
 }
 
 /// What the plant publishes at a sample: everything a controller needs to act on it.
@@ -279,9 +290,17 @@ impl PlantSide {
         self.diverged = Some((self.time(), DivergedBy::Controller));
     }
 
-    /// The run's summary over the samples logged so far.
+    /// The run's summary over the samples logged so far, as completed (or diverged); a caller
+    /// that ended it otherwise sets the exit cause.
     pub fn report(&self, config: &SimConfig) -> RunReport {
+        let exit_reason = match self.diverged {
+            Some((t, by)) => format!("completed: diverged at t = {t} s, found by the {}", by.name()),
+            None if self.k == self.intervals && self.metrics.samples() > self.intervals => "completed".to_string(),
+            None => format!("completed {} of {} samples", self.metrics.samples(), self.intervals + 1),
+        };
         RunReport {
+            exit_cause: ExitCause::Completed,
+            exit_reason,
             controller: config.controller.law.name().to_string(),
             scenario: config.scenario.name().to_string(),
             rate_hz: config.rate_hz,
@@ -368,6 +387,10 @@ fn within_limit(output: &ControlOutput) -> bool {
 /// The summary of one run: its options, its length and the per-axis metrics.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunReport {
+    /// Why the run ended.
+    pub exit_cause: ExitCause,
+    /// Why the run ended, in words.
+    pub exit_reason: String,
     /// Control law name.
     pub controller: String,
     /// Scenario name.
@@ -417,13 +440,6 @@ pub struct RunReport {
 pub enum SimulateError {
     /// The configuration was refused.
     Config(SimConfigError),
-    /// The miss policy `abort` stopped the run.
-    Aborted {
-        /// Consecutive samples without a fresh torque.
-        consecutive: u32,
-        /// The sample it stopped at.
-        seq: u64,
-    },
     /// Writing the time series failed.
     Io(io::Error),
 }
@@ -432,9 +448,6 @@ impl core::fmt::Display for SimulateError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             SimulateError::Config(e) => e.fmt(f),
-            SimulateError::Aborted { consecutive, seq } => {
-                write!(f, "aborted by the miss policy: {consecutive} consecutive torques missing or rejected at seq {seq}")
-            }
             SimulateError::Io(e) => write!(f, "writing the time series failed: {e}"),
         }
     }
@@ -442,7 +455,13 @@ impl core::fmt::Display for SimulateError {
 
 impl std::error::Error for SimulateError {}
 
-/// Runs the closed loop in this process, handing every logged sample to `on_sample`.
+/// The exit reason of a run the miss policy `abort` stopped.
+pub fn aborted_reason(consecutive: u32, seq: u64) -> String {
+    format!("aborted by the miss policy: {consecutive} consecutive torques missing or rejected at seq {seq}")
+}
+
+/// Runs the closed loop in this process, handing every logged sample to `on_sample`; a run the
+/// miss policy aborts is reported with the exit cause [`ExitCause::Aborted`].
 pub fn simulate(
     config: &SimConfig,
     mut on_sample: impl FnMut(&Sample) -> io::Result<()>,
@@ -455,34 +474,36 @@ pub fn simulate(
             written = on_sample(sample);
         }
     };
-    let ended = loop {
+    let aborted = loop {
         let measurement = plant.measurement();
         let (fresh, reported) = match controller.answer(&measurement.input()) {
             Answer::Torque(output) => (plant.accept(&output.torque).ok(), Some(output.axes)),
             Answer::Refused(_) => (None, None),
             Answer::Diverged => {
                 plant.end_diverged();
-                break Ok(());
+                break None;
             }
         };
         let Some(actuated) = plant.actuate(fresh) else {
-            break Err(SimulateError::Aborted {
-                consecutive: plant.worst_consecutive_misses(),
-                seq: measurement.k,
-            });
+            break Some(aborted_reason(plant.worst_consecutive_misses(), measurement.k));
         };
         let progress = plant.apply(&actuated.torque);
         if let Some(axes) = reported {
             plant.report_diagnostics(measurement.k, &axes);
         }
         if progress != Progress::Continue {
-            break Ok(());
+            break None;
         }
         plant.drain(&mut sink);
     };
     plant.drain_all(&mut sink);
     written.map_err(SimulateError::Io)?;
-    ended.map(|()| plant.report(config))
+    let mut report = plant.report(config);
+    if let Some(reason) = aborted {
+        report.exit_cause = ExitCause::Aborted;
+        report.exit_reason = reason;
+    }
+    Ok(report)
 }
 
 /// Writes the time series as CSV: a header, then one row per control sample, each value in
@@ -643,9 +664,9 @@ mod tests {
         let held = simulate(&config, |_| Ok(())).unwrap();
         assert!(held.torques_replaced > 0, "{held:?}");
         config.actuation.on_miss = MissPolicy::Abort;
-        match simulate(&config, |_| Ok(())) {
-            Err(SimulateError::Aborted { consecutive: 3, seq }) => assert!(seq > 0),
-            other => panic!("expected an abort, got {other:?}"),
-        }
+        let aborted = simulate(&config, |_| Ok(())).unwrap();
+        assert_eq!(aborted.exit_cause, ExitCause::Aborted);
+        assert!(aborted.exit_reason.starts_with("aborted by the miss policy: 3 consecutive"), "{}", aborted.exit_reason);
+        assert!(aborted.samples > 0 && aborted.samples < held.samples, "{aborted:?}");
     }
 }

@@ -9,6 +9,7 @@
 pub mod bench;
 pub mod closed_loop;
 pub mod config;
+pub mod exit;
 pub mod figures;
 pub mod metrics;
 pub mod processes;

@@ -58,17 +58,12 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(Failure::Usage(message)) => {
-            eprintln!("error: {message}");
-            ExitCode::from(2)
-        }
-        Err(Failure::Run(message)) => {
-            eprintln!("error: {message}");
-            ExitCode::FAILURE
-        }
-        Err(Failure::BudgetMissed) => {
-            eprintln!("error: a cycle missed its budget (--fail-on-miss)");
-            ExitCode::from(cli::BUDGET_MISSED_EXIT)
+        Err(failure) => {
+            match &failure {
+                Failure::Usage(message) | Failure::Run(message) | Failure::Ended(_, message) => eprintln!("error: {message}"),
+                Failure::BudgetMissed => eprintln!("error: a cycle missed its budget (--fail-on-miss)"),
+            }
+            ExitCode::from(failure.cause().code())
         }
     }
 }

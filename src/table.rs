@@ -30,6 +30,9 @@ pub fn format_report(report: &RunReport) -> String {
         };
         let _ = writeln!(s, "DIVERGED at t = {t:.4} s ({by}): metrics cover the samples before it");
     }
+    if report.exit_cause != crate::exit::ExitCause::Completed {
+        let _ = writeln!(s, "ENDED EARLY ({}): {}; metrics cover the samples before it", report.exit_cause.code(), report.exit_reason);
+    }
     let _ = writeln!(
         s,
         "judged by the plant from its own state and reference; DO RMSE and proj as reported by the controller ({} of {} samples)",
@@ -92,9 +95,10 @@ pub fn format_plant(report: &PlantReport) -> String {
         Mode::Realtime => "realtime",
     };
     let mut s = format!(
-        "plant ({mode}, prefix {}): published {}, received {}, answered {}, late {} (held {}, zeroed {}, worst run {}), late answers discarded {}, lost {}; {:.3} s wall, {:.0} steps/s, CPU {:.1} %\n",
+        "plant ({mode}, prefix {}): published {} (republished {}), received {}, answered {}, late {} (held {}, zeroed {}, worst run {}), late answers discarded {}, lost {}; {:.3} s wall, {:.0} steps/s, CPU {:.1} %\n",
         t.prefix,
         t.published,
+        t.republished,
         t.received,
         t.answered,
         t.late,
@@ -110,13 +114,18 @@ pub fn format_plant(report: &PlantReport) -> String {
     let r = &t.rejected;
     let _ = writeln!(
         s,
-        "plant rejected torques {}: non-finite {}, over limit {}, echo mismatch {}, bad timestamp {}, refused by controller {}",
+        "plant rejected torques {}: wrong version {}, seq past {}, seq future {}, non-finite {}, over limit {}, echo mismatch {}, bad timestamp {}, refused by controller {}, controller diverged {}, unknown status {}",
         r.total(),
+        r.wrong_version,
+        r.seq_past,
+        r.seq_future,
         r.non_finite,
         r.over_limit,
         r.echo_mismatch,
         r.bad_timestamp,
-        r.controller_refused
+        r.controller_refused,
+        r.controller_diverged,
+        r.unknown_status
     );
     /// Outages listed one by one; the rest are summed up.
     const LISTED: usize = 5;
@@ -153,7 +162,7 @@ pub fn format_controller(c: &ControllerReport) -> String {
     let r = &c.rejected;
     let mut s = format!(
         "controller (prefix {}): received {}, published {}, superseded {}, step refused {}, plant lost {}, restarts {}; {:.3} s wall, CPU {:.1} %\n\
-         controller rejected states {}: non-finite {}, angle out of range {}, stale {}, out of order {}\n",
+         controller rejected states {}: wrong version {}, non-finite {}, angle out of range {}, bad period {}, stale {}, out of order {}\n",
         c.prefix,
         c.received,
         c.published,
@@ -164,8 +173,10 @@ pub fn format_controller(c: &ControllerReport) -> String {
         c.wall_time_s,
         c.cpu_percent,
         r.total(),
+        r.wrong_version,
         r.non_finite,
         r.angle_out_of_range,
+        r.bad_period,
         r.stale,
         r.out_of_order
     );

@@ -8,7 +8,7 @@ use attitude_bridge::transport::{ControllerEndpoint, WakeUps};
 use attitude_bridge::wire::{TorqueSample, TORQUE_STATUS_OK};
 use attitude_rt::wire::control_input;
 use attitude_controller::{AttitudeController, ControllerConfig};
-use common::{attitude_rt, command, csv_column, miss_count, one_pair_at_a_time, read_json, stderr, unique_prefix, Scratch};
+use common::{Scratch, assert_controller_counters, assert_plant_counters, attitude_rt, command, csv_column, miss_count, one_pair_at_a_time, read_json, stderr, unique_prefix};
 use hdrhistogram::serialization::interval_log::{IntervalLogIterator, LogEntry};
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
@@ -75,6 +75,7 @@ fn hold_holds_the_last_torque_up_to_the_limit_then_applies_zero() {
     assert_eq!(&u[103..105], &[0.0; 2], "zero after the limit");
     assert!(u[105] != 0.0 && u[105] != u[99], "fresh torque again");
     let report = read_json(&scratch.file("plant.json"));
+    assert_plant_counters(&report);
     let t = &report["transport"];
     assert_eq!((t["late"].as_u64(), t["held"].as_u64(), t["zeroed"].as_u64()), (Some(5), Some(3), Some(2)));
     assert_eq!(t["worst_consecutive_late"], 5);
@@ -91,7 +92,9 @@ fn safe_applies_zero_torque_at_once() {
     let u = roll_torque(&scratch);
     assert_eq!(&u[100..105], &[0.0; 5]);
     assert!(u[99] != 0.0 && u[105] != 0.0);
-    let t = &read_json(&scratch.file("plant.json"))["transport"];
+    let report = read_json(&scratch.file("plant.json"));
+    assert_plant_counters(&report);
+    let t = &report["transport"];
     assert_eq!((t["late"].as_u64(), t["held"].as_u64(), t["zeroed"].as_u64()), (Some(5), Some(0), Some(5)));
 }
 
@@ -100,9 +103,17 @@ fn abort_stops_the_run_at_the_limit_with_a_clear_error() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("miss_abort");
     let out = plant_against_withholding("abort", &scratch);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(7), "the code of an abort");
     let message = stderr(&out);
-    assert!(message.contains("aborted by the miss policy: 3 consecutive late torques at seq 102"), "{message}");
+    let reason = "aborted by the miss policy: 3 consecutive torques missing or rejected at seq 102";
+    assert!(message.contains(reason), "{message}");
+    // Nothing of the cycles that ran is lost: report, CSV and reason are written.
+    let report = read_json(&scratch.file("plant.json"));
+    assert_plant_counters(&report);
+    assert_eq!(report["exit_cause"], "aborted");
+    assert_eq!(report["exit_reason"], reason);
+    assert_eq!(report["samples"], 102);
+    assert_eq!(roll_torque(&scratch).len(), 102);
 }
 
 #[test]
@@ -120,6 +131,7 @@ fn a_missed_compute_budget_fails_the_verdict_and_the_exit_code() {
     assert!(last.starts_with("budget round trip 500 µs, compute 0 µs: FAIL"), "{last}");
     assert!(last.contains("compute_overrun 201"), "{last}");
     let controller = read_json(&scratch.file("controller.json"));
+    assert_controller_counters(&controller);
     assert_eq!(controller["verdict"]["pass"], false);
     assert_eq!(miss_count(&controller, "compute_overrun"), 201);
     assert!(controller["verdict"]["misses"].as_u64().unwrap() >= 201);
@@ -158,6 +170,7 @@ fn histograms_reach_the_json_and_an_interval_log_the_hdr_tools_read() {
         assert_eq!(found, tags, "{file}");
     }
     let plant = read_json(&scratch.file("plant.json"));
+    assert_plant_counters(&plant);
     let round_trip = &plant["latency"][0];
     assert_eq!(round_trip["name"], "round_trip");
     for key in ["p50_ns", "p90_ns", "p99_ns", "p99_9_ns", "p99_99_ns", "max_ns"] {
@@ -165,6 +178,7 @@ fn histograms_reach_the_json_and_an_interval_log_the_hdr_tools_read() {
     }
     assert!(round_trip["p50_ns"].as_u64() <= round_trip["max_ns"].as_u64());
     let controller = read_json(&scratch.file("controller.json"));
+    assert_controller_counters(&controller);
     assert_eq!(controller["latency"][0]["name"], "compute");
     assert!(controller["cpu_percent"].as_f64().unwrap() > 0.0);
 }

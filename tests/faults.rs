@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{command, csv_column, miss_count, one_pair_at_a_time, read_json, stderr, unique_prefix, Scratch};
+use common::{Scratch, assert_controller_counters, assert_plant_counters, command, csv_column, miss_count, one_pair_at_a_time, read_json, stderr, unique_prefix};
 use iceoryx2::prelude::*;
 use std::process::{Child, Stdio};
 use std::time::Duration;
@@ -12,12 +12,16 @@ fn spawn(args: &[&str]) -> Child {
     command(args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap()
 }
 
-fn terminate(child: &Child) {
+fn signal(child: &Child, name: &str) {
     let status = std::process::Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
+        .args([&format!("-{name}"), &child.id().to_string()])
         .status()
         .unwrap();
     assert!(status.success());
+}
+
+fn terminate(child: &Child) {
+    signal(child, "TERM");
 }
 
 fn service_exists(name: &str) -> bool {
@@ -56,6 +60,7 @@ fn a_killed_controller_is_detected_handled_and_replaced_without_cleanup() {
     assert!(second_out.status.success(), "{}", stderr(&second_out));
 
     let report = read_json(&scratch.file("plant.json"));
+    assert_plant_counters(&report);
     let t = &report["transport"];
     let n = |key: &str| t[key].as_u64().unwrap();
     assert_eq!(n("published"), 1601);
@@ -101,7 +106,7 @@ fn a_killed_plant_makes_the_controller_exit_or_wait_for_a_new_one() {
     plant.kill().unwrap();
     plant.wait().unwrap();
     let out = exiting.wait_with_output().unwrap();
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(5), "the code of a lost peer");
     let message = stderr(&out);
     assert!(message.contains("the plant is gone"), "{message}");
 
@@ -119,6 +124,7 @@ fn a_killed_plant_makes_the_controller_exit_or_wait_for_a_new_one() {
     let out = waiting.wait_with_output().unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     let report = read_json(&scratch.file("controller.json"));
+    assert_controller_counters(&report);
     assert!(report["plant_losses"].as_u64().unwrap() >= 1);
     assert_eq!(report["restarts"], 1);
 }
@@ -133,7 +139,7 @@ fn a_second_process_in_a_taken_role_is_refused() {
         let second = command(&[role, "--prefix", &prefix, "--rt", "off", "--connect-timeout", "1"]).output().unwrap();
         first.kill().unwrap();
         first.wait().unwrap();
-        assert_eq!(second.status.code(), Some(1), "{role}");
+        assert_eq!(second.status.code(), Some(9), "{role}: the code of a taken role");
         let message = stderr(&second);
         assert!(message.contains(&format!("a {role} is already running on prefix '{prefix}'")), "{message}");
     }
@@ -154,18 +160,23 @@ fn sigterm_stops_both_processes_cleanly_with_their_outputs_written() {
     std::thread::sleep(Duration::from_millis(700));
     terminate(&plant);
     let plant_out = plant.wait_with_output().unwrap();
-    assert!(plant_out.status.success(), "{}", stderr(&plant_out));
+    assert_eq!(plant_out.status.code(), Some(10), "the code of a stop on request: {}", stderr(&plant_out));
+    // The plant told the controller the run ends: it completes.
     let controller_out = controller.wait_with_output().unwrap();
     assert!(controller_out.status.success(), "{}", stderr(&controller_out));
 
     let report = read_json(&scratch.file("plant.json"));
+    assert_plant_counters(&report);
     assert_eq!(report["transport"]["stopped_by_signal"], true);
+    assert_eq!(report["exit_cause"], "stopped");
     let samples = report["samples"].as_u64().unwrap();
     assert!(samples > 10);
     let rows = std::fs::read_to_string(scratch.file("plant.csv")).unwrap().lines().count() as u64;
     assert_eq!(rows, samples + 1, "CSV has every logged sample");
     assert!(std::fs::metadata(scratch.file("plant.hlog")).unwrap().len() > 0);
-    assert!(read_json(&scratch.file("controller.json"))["received"].as_u64().unwrap() >= samples);
+    let controller = read_json(&scratch.file("controller.json"));
+    assert_controller_counters(&controller);
+    assert!(controller["received"].as_u64().unwrap() >= samples);
     for service in ["state", "torque"] {
         assert!(!service_exists(&format!("{prefix}/{service}")), "{service} left behind");
     }
@@ -176,14 +187,49 @@ fn sigterm_stops_both_processes_cleanly_with_their_outputs_written() {
     std::thread::sleep(Duration::from_millis(700));
     terminate(&controller);
     let controller_out = controller.wait_with_output().unwrap();
-    assert!(controller_out.status.success(), "{}", stderr(&controller_out));
+    assert_eq!(controller_out.status.code(), Some(10), "{}", stderr(&controller_out));
+    assert_controller_counters(&read_json(&scratch.file("c2.json")));
     assert_eq!(read_json(&scratch.file("c2.json"))["stopped_by_signal"], true);
+    assert_eq!(read_json(&scratch.file("c2.json"))["exit_cause"], "stopped");
     std::thread::sleep(Duration::from_millis(100));
     terminate(&plant);
     let plant_out = plant.wait_with_output().unwrap();
-    assert!(plant_out.status.success(), "{}", stderr(&plant_out));
+    assert_eq!(plant_out.status.code(), Some(10), "{}", stderr(&plant_out));
+    assert_plant_counters(&read_json(&scratch.file("p2.json")));
     assert_eq!(read_json(&scratch.file("p2.json"))["transport"]["stopped_by_signal"], true);
     assert!(!service_exists(&format!("{prefix}/state")));
+}
+
+#[test]
+fn a_stalled_controller_is_picked_up_again_when_it_resumes() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("stall");
+    let prefix = unique_prefix("stall");
+    let controller = spawn(&[
+        "controller", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--json", &scratch.arg("controller.json"), "--quiet",
+    ]);
+    let plant = spawn(&[
+        "plant", "--mode", "realtime", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--duration", "2",
+        "--scenario", "nominal", "--json", &scratch.arg("plant.json"), "--quiet",
+    ]);
+    std::thread::sleep(Duration::from_millis(800));
+    signal(&controller, "STOP");
+    std::thread::sleep(Duration::from_millis(100));
+    signal(&controller, "CONT");
+    let plant_out = plant.wait_with_output().unwrap();
+    assert!(plant_out.status.success(), "{}", stderr(&plant_out));
+    let controller_out = controller.wait_with_output().unwrap();
+    assert!(controller_out.status.success(), "{}", stderr(&controller_out));
+    let report = read_json(&scratch.file("plant.json"));
+    assert_plant_counters(&report);
+    assert_controller_counters(&read_json(&scratch.file("controller.json")));
+    assert_eq!(report["diverged"], false);
+    let outages = report["transport"]["outages"].as_array().unwrap();
+    // The stall is one outage, of a live controller, that ends.
+    let stall = outages.iter().max_by_key(|o| o["cycles"].as_u64()).expect("the stall is an outage");
+    assert!(stall["cycles"].as_u64().unwrap() >= 50, "{stall}");
+    assert_eq!(stall["peer_dead"], false);
+    assert!(stall["resumed_t"].as_f64().is_some(), "control resumed: {stall}");
 }
 
 #[test]
@@ -204,6 +250,7 @@ fn a_loaded_machine_completes_the_run_and_counts_every_miss() {
     load.wait().unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     let report = read_json(&scratch.file("plant.json"));
+    assert_plant_counters(&report);
     let t = &report["transport"];
     let n = |key: &str| t[key].as_u64().unwrap();
     let rejected: u64 = t["rejected"].as_object().unwrap().values().map(|v| v.as_u64().unwrap()).sum();

@@ -2,6 +2,7 @@
 //! calls included: nothing but the one small block iceoryx2 0.10 allocates for every loaned
 //! sample (its shared state, freed again when the sample is sent).
 
+use attitude_rt::exit::ExitCause;
 use attitude_bridge::rt::RtRequest;
 use attitude_bridge::wait::WaitStrategy;
 use attitude_rt::config::SimConfig;
@@ -108,12 +109,12 @@ fn check(mode: Mode, wait: WaitStrategy, duration: f64, name: &str) {
         };
         let mut controller = ControllerLoop::new(&config, &controller_options, &own).unwrap();
         let counts = counted(|| (controller.cycle().unwrap(), controller.published()));
-        controller.finish().unwrap();
+        assert_eq!(controller.finish(None).exit_cause, ExitCause::Completed);
         counts
     });
     let mut plant = PlantLoop::new(&config, &options, &plant_options).unwrap();
     let (plant_allocations, plant_sends) = counted(|| (plant.cycle().unwrap(), plant.published()));
-    plant.finish().unwrap();
+    assert_eq!(plant.finish(None).run.exit_cause, ExitCause::Completed);
     let _ = std::fs::remove_file(plant_options.csv.as_ref().unwrap());
     let (controller_allocations, controller_sends) = controller.join().unwrap();
     for (side, allocations, sends) in [

@@ -64,14 +64,15 @@ proptest! {
         setpoint in prop::array::uniform3(any_f64()),
         t_pub in any::<u64>(),
         now in any::<u64>(),
-        period_ns in any::<u64>(),
+        period_ns in prop_oneof![Just(1_000_000u64), any::<u64>()],
+        version in prop_oneof![Just(2u32), any::<u32>()],
     ) {
-        let sample = StateSample { t_pub_ns: t_pub, period_ns, angle: x.angle, rate: x.rate, setpoint, ..StateSample::blank() };
-        if check_state(&sample, now, Some(500_000)).is_ok() {
+        let sample = StateSample { version, t_pub_ns: t_pub, period_ns, angle: x.angle, rate: x.rate, setpoint, ..StateSample::blank() };
+        if check_state(&sample, now, 1_000_000, Some(500_000)).is_ok() {
             prop_assert!(x.is_bounded_by(f64::MAX) && setpoint.iter().all(|v| v.abs() < core::f64::consts::FRAC_PI_2));
             prop_assert!(x.angle[0].abs() < core::f64::consts::FRAC_PI_2);
             prop_assert!(x.angle[1].abs() < core::f64::consts::FRAC_PI_2);
-            prop_assert!(period_ns > 0);
+            prop_assert!(period_ns.abs_diff(1_000_000) <= 1 && version == 2);
         }
     }
 

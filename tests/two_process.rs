@@ -3,8 +3,8 @@
 mod common;
 
 use attitude_bridge::transport::{PlantEndpoint, WakeUps};
-use attitude_bridge::wire::StateSample;
-use common::{attitude_rt, command, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch};
+use attitude_bridge::wire::{StateSample, STATE_FLAG_LAST, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED};
+use common::{Scratch, assert_controller_counters, assert_plant_counters, attitude_rt, command, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix};
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 
@@ -25,6 +25,7 @@ fn lockstep_run_equals_sim_bit_for_bit_for_every_controller() {
         assert!(sim.status.success(), "{}", stderr(&sim));
 
         let run_json = read_json(&scratch.file("run.json"));
+        assert_plant_counters(&run_json);
         let sim_json = read_json(&scratch.file("sim.json"));
         assert_eq!(run_json["axes"], sim_json["axes"], "{law}: metrics differ");
         assert_eq!(run_json["samples"], sim_json["samples"]);
@@ -60,6 +61,7 @@ fn a_diverging_lockstep_run_equals_sim_bit_for_bit() {
         let sim = attitude_rt(&[&["sim"][..], &diverging, &["--json", &scratch.arg("sim.json"), "--csv", &scratch.arg("sim.csv")]].concat());
         assert!(sim.status.success(), "{on_miss}: {}", stderr(&sim));
         let (run_json, sim_json) = (read_json(&scratch.file("run.json")), read_json(&scratch.file("sim.json")));
+        assert_plant_counters(&run_json);
         assert_eq!(run_json["diverged"], true, "{on_miss}");
         for key in ["diverged_at", "diverged_by", "samples", "torques_replaced", "axes"] {
             assert_eq!(run_json[key], sim_json[key], "{on_miss}: {key} differs");
@@ -89,6 +91,8 @@ fn run_hands_both_children_the_resolved_settings_and_their_cpus() {
     assert!(run.status.success(), "{}", stderr(&run));
     let plant = read_json(&scratch.file("plant.json"));
     let controller = read_json(&scratch.file("controller.json"));
+    assert_plant_counters(&plant);
+    assert_controller_counters(&controller);
     assert_eq!(plant["transport"]["mode"], "realtime");
     assert_eq!(plant["samples"], 301);
     for (who, report, cpu) in [("plant", &plant, 1), ("controller", &controller, 0)] {
@@ -116,6 +120,7 @@ fn realtime_run_accounts_for_every_state() {
     ]);
     assert!(run.status.success(), "{}", stderr(&run));
     let report = read_json(&scratch.file("rt.json"));
+    assert_plant_counters(&report);
     assert_eq!(report["diverged"], false);
     assert_eq!(report["samples"], 1001);
     let t = &report["transport"];
@@ -156,29 +161,54 @@ fn runs_on_different_prefixes_do_not_see_each_other() {
 }
 
 #[test]
-fn a_state_of_another_wire_version_is_refused_by_the_controller() {
+fn a_state_of_another_wire_version_is_rejected_counted_and_answered() {
     let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("version");
     let prefix = unique_prefix("version");
-    let controller = command(&["controller", "--prefix", &prefix, "--wait", "event", "--rt", "off", "--quiet"])
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let controller = command(&[
+        "controller", "--prefix", &prefix, "--wait", "event", "--rt", "off", "--quiet", "--json", &scratch.arg("controller.json"),
+    ])
+    .stderr(std::process::Stdio::piped())
+    .spawn()
+    .unwrap();
     let mut plant = PlantEndpoint::<ipc::Service>::open(&prefix, WakeUps::Ignore).unwrap();
     let deadline = Instant::now() + Duration::from_secs(10);
     while !plant.peer_connected() {
         assert!(Instant::now() < deadline, "controller never connected");
         std::thread::sleep(Duration::from_millis(5));
     }
-    let sample = StateSample {
-        version: 1,
+    let answer = |plant: &mut PlantEndpoint<ipc::Service>, sample: StateSample| {
+        plant.send(&sample).unwrap();
+        let deadline = Instant::now() + Duration::from_secs(5);
+        loop {
+            if let Some(torque) = plant.try_receive().unwrap() {
+                return torque;
+            }
+            assert!(Instant::now() < deadline, "no answer to seq {}", sample.seq);
+            std::thread::sleep(Duration::from_micros(100));
+        }
+    };
+    let valid = StateSample {
         period_ns: 1_000_000,
+        t_pub_ns: attitude_bridge::clock::monotonic_ns(),
         ..StateSample::blank()
     };
-    plant.send(&sample).unwrap();
+    let foreign = answer(&mut plant, StateSample { version: 1, ..valid });
+    assert_eq!((foreign.seq, foreign.status, foreign.torque), (0, TORQUE_STATUS_STATE_REJECTED, [0.0; 3]));
+    let last = StateSample {
+        seq: 1,
+        flags: STATE_FLAG_LAST,
+        t_pub_ns: attitude_bridge::clock::monotonic_ns(),
+        ..valid
+    };
+    assert_eq!(answer(&mut plant, last).status, TORQUE_STATUS_OK);
+    drop(plant);
     let out = controller.wait_with_output().unwrap();
-    assert_eq!(out.status.code(), Some(1));
-    let message = stderr(&out);
-    assert!(message.contains("wire version 1") && message.contains("wire version 2"), "{message}");
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report = read_json(&scratch.file("controller.json"));
+    assert_controller_counters(&report);
+    assert_eq!(report["rejected"]["wrong_version"], 1);
+    assert_eq!(report["published"], 2);
 }
 
 #[test]
@@ -210,7 +240,7 @@ fn a_service_with_a_foreign_layout_is_refused() {
         .create()
         .unwrap();
     let out = attitude_rt(&["controller", "--prefix", &prefix, "--rt", "off", "--connect-timeout", "1"]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(8), "the code of an incompatible peer");
     let message = stderr(&out);
     // A v1 peer: the message names its type (wire version 1) and ours.
     assert!(message.contains("incompatible payload") && message.contains(&format!("{prefix}/state")), "{message}");

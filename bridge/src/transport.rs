@@ -394,7 +394,8 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
     }
 
     /// Blocks until a wake-up event arrives or `timeout` passes, then drains pending events;
-    /// without a listener (opened with [`WakeUps::Ignore`]) sleeps for `timeout`.
+    /// without a listener (opened with [`WakeUps::Ignore`]) sleeps for `timeout`. A timeout under
+    /// 1 µs blocks until an event arrives (iceoryx2 0.10 rounds it down to a socket timeout of 0).
     pub fn wait_for_event(&self, timeout: Duration) -> Result<(), TransportError> {
         match &self.listener {
             Some(listener) => match listener.timed_wait(|_| {}, timeout) {

@@ -3,19 +3,23 @@
 //! reaches the control law or the simulation. Every peer-supplied integer is compared with
 //! checked or saturating arithmetic: a hostile value cannot overflow.
 
-use crate::wire::{DiagnosticsSample, StateSample, TorqueSample, TORQUE_STATUS_DIVERGED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED};
+use crate::wire::{
+    DiagnosticsSample, StateSample, TorqueSample, TORQUE_STATUS_DIVERGED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED, WIRE_VERSION,
+};
 use core::f64::consts::FRAC_PI_2;
 use serde::{Deserialize, Serialize};
 
 /// Why a state sample was rejected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StateRejection {
+    /// Its `version` is not this build's wire version.
+    WrongVersion,
     /// An angle, rate, applied torque or set-point is NaN or infinite.
     NonFinite,
     /// Roll or pitch (or a set-point) is outside (−π/2, π/2), the model's singularity (paper
     /// Assumption 1).
     AngleOutOfRange,
-    /// The period is zero.
+    /// The period is not the receiver's (more than 1 ns apart: a plant at another rate).
     BadPeriod,
     /// Published longer ago than the allowed age, or stamped in the future.
     Stale,
@@ -24,6 +28,13 @@ pub enum StateRejection {
 /// Why a torque sample was rejected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TorqueRejection {
+    /// Its `version` is not this build's wire version.
+    WrongVersion,
+    /// It answers a state older than the one awaited a second time (lockstep; in real time
+    /// such an answer is a late one, discarded).
+    SeqPast,
+    /// It claims to answer a state not yet published.
+    SeqFuture,
     /// A torque is NaN or infinite.
     NonFinite,
     /// A torque exceeds the configured limit.
@@ -47,16 +58,19 @@ fn finite(values: &[f64]) -> bool {
     values.iter().all(|v| v.is_finite())
 }
 
-/// Checks a state sample (of the right version) received at `now_ns`; `max_age_ns` bounds how
-/// old its publish time may be.
-pub fn check_state(sample: &StateSample, now_ns: u64, max_age_ns: Option<u64>) -> Result<(), StateRejection> {
+/// Checks a state sample received at `now_ns` by a controller running at `period_ns`;
+/// `max_age_ns` bounds how old its publish time may be.
+pub fn check_state(sample: &StateSample, now_ns: u64, period_ns: u64, max_age_ns: Option<u64>) -> Result<(), StateRejection> {
+    if sample.version != WIRE_VERSION {
+        return Err(StateRejection::WrongVersion);
+    }
     if !(finite(&sample.angle) && finite(&sample.rate) && finite(&sample.applied_torque) && finite(&sample.setpoint)) {
         return Err(StateRejection::NonFinite);
     }
     if sample.angle[..2].iter().chain(sample.setpoint.iter()).any(|a| a.abs() >= FRAC_PI_2) {
         return Err(StateRejection::AngleOutOfRange);
     }
-    if sample.period_ns == 0 {
+    if sample.period_ns.abs_diff(period_ns) > 1 {
         return Err(StateRejection::BadPeriod);
     }
     let too_old = max_age_ns.is_some_and(|age| now_ns.saturating_sub(sample.t_pub_ns) > age);
@@ -66,14 +80,17 @@ pub fn check_state(sample: &StateSample, now_ns: u64, max_age_ns: Option<u64>) -
     Ok(())
 }
 
-/// Checks a torque sample (of the right version) answering the state published at
-/// `state_t_pub_ns`, received at `now_ns`; returns the torque [N·m].
+/// Checks a torque sample whose `seq` is the awaited state's, published at `state_t_pub_ns`,
+/// received at `now_ns`; returns the torque [N·m].
 pub fn check_torque(
     sample: &TorqueSample,
     state_t_pub_ns: u64,
     now_ns: u64,
     max_abs_torque: f64,
 ) -> Result<[f64; 3], TorqueRejection> {
+    if sample.version != WIRE_VERSION {
+        return Err(TorqueRejection::WrongVersion);
+    }
     match sample.status {
         TORQUE_STATUS_OK => {}
         TORQUE_STATUS_STATE_REJECTED => return Err(TorqueRejection::ControllerRefused),
@@ -102,9 +119,10 @@ pub fn check_torque_value(torque: &[f64; 3], max_abs_torque: f64) -> Result<(), 
     Ok(())
 }
 
-/// Whether every value of a diagnostics sample (of the right version) is finite.
-pub fn diagnostics_are_finite(sample: &DiagnosticsSample) -> bool {
-    sample.axes.iter().all(|a| {
+/// Whether a diagnostics sample is of this build's wire version and every value is finite.
+pub fn diagnostics_are_valid(sample: &DiagnosticsSample) -> bool {
+    sample.version == WIRE_VERSION
+        && sample.axes.iter().all(|a| {
         finite(&[a.lambda1, a.lambda2, a.psi[0], a.psi[1], a.sliding, a.robust_input, a.mrac_input])
             && finite(&[a.disturbance_estimate, a.h[0], a.h[1], a.h1, a.h2, a.xi_hat[0], a.xi_hat[1]])
     })
@@ -113,6 +131,8 @@ pub fn diagnostics_are_finite(sample: &DiagnosticsSample) -> bool {
 /// Rejected state samples by kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct StateRejections {
+    /// Another wire version.
+    pub wrong_version: u64,
     /// NaN or infinite values.
     pub non_finite: u64,
     /// Roll, pitch or a set-point outside (−π/2, π/2).
@@ -129,6 +149,7 @@ impl StateRejections {
     /// Counts one rejection.
     pub fn record(&mut self, why: StateRejection) {
         match why {
+            StateRejection::WrongVersion => self.wrong_version += 1,
             StateRejection::NonFinite => self.non_finite += 1,
             StateRejection::AngleOutOfRange => self.angle_out_of_range += 1,
             StateRejection::BadPeriod => self.bad_period += 1,
@@ -138,13 +159,19 @@ impl StateRejections {
 
     /// All rejections.
     pub fn total(&self) -> u64 {
-        self.non_finite + self.angle_out_of_range + self.bad_period + self.stale + self.out_of_order
+        self.wrong_version + self.non_finite + self.angle_out_of_range + self.bad_period + self.stale + self.out_of_order
     }
 }
 
 /// Rejected torque samples by kind.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct TorqueRejections {
+    /// Another wire version.
+    pub wrong_version: u64,
+    /// The seq of a state older than the awaited one (lockstep).
+    pub seq_past: u64,
+    /// The seq of a state not yet published.
+    pub seq_future: u64,
     /// NaN or infinite values.
     pub non_finite: u64,
     /// Torque beyond the limit.
@@ -165,6 +192,9 @@ impl TorqueRejections {
     /// Counts one rejection.
     pub fn record(&mut self, why: TorqueRejection) {
         match why {
+            TorqueRejection::WrongVersion => self.wrong_version += 1,
+            TorqueRejection::SeqPast => self.seq_past += 1,
+            TorqueRejection::SeqFuture => self.seq_future += 1,
             TorqueRejection::NonFinite => self.non_finite += 1,
             TorqueRejection::OverLimit => self.over_limit += 1,
             TorqueRejection::EchoMismatch => self.echo_mismatch += 1,
@@ -177,7 +207,10 @@ impl TorqueRejections {
 
     /// All rejections.
     pub fn total(&self) -> u64 {
-        self.non_finite
+        self.wrong_version
+            + self.seq_past
+            + self.seq_future
+            + self.non_finite
             + self.over_limit
             + self.echo_mismatch
             + self.bad_timestamp
@@ -206,23 +239,29 @@ mod tests {
     #[test]
     fn states_are_checked_in_order_of_severity() {
         let now = 10_000_000;
-        assert!(check_state(&state([0.1, 0.2, 3.0], now), now, Some(1000)).is_ok());
-        assert_eq!(check_state(&state([f64::NAN, 0.0, 0.0], now), now, None), Err(StateRejection::NonFinite));
-        assert_eq!(check_state(&state([0.0, -FRAC_PI_2, 0.0], now), now, None), Err(StateRejection::AngleOutOfRange));
+        assert!(check_state(&state([0.1, 0.2, 3.0], now), now, 1_000_000, Some(1000)).is_ok());
+        assert_eq!(check_state(&state([f64::NAN, 0.0, 0.0], now), now, 1_000_000, None), Err(StateRejection::NonFinite));
+        assert_eq!(check_state(&state([0.0, -FRAC_PI_2, 0.0], now), now, 1_000_000, None), Err(StateRejection::AngleOutOfRange));
         let mut wild = state([0.0; 3], now);
         wild.setpoint[2] = 2.0;
-        assert_eq!(check_state(&wild, now, None), Err(StateRejection::AngleOutOfRange));
+        assert_eq!(check_state(&wild, now, 1_000_000, None), Err(StateRejection::AngleOutOfRange));
         wild.setpoint[2] = f64::INFINITY;
-        assert_eq!(check_state(&wild, now, None), Err(StateRejection::NonFinite));
+        assert_eq!(check_state(&wild, now, 1_000_000, None), Err(StateRejection::NonFinite));
         let mut no_period = state([0.0; 3], now);
         no_period.period_ns = 0;
-        assert_eq!(check_state(&no_period, now, None), Err(StateRejection::BadPeriod));
-        assert_eq!(check_state(&state([0.0; 3], now - 2000), now, Some(1000)), Err(StateRejection::Stale));
-        assert!(check_state(&state([0.0; 3], now - 2000), now, None).is_ok());
-        assert_eq!(check_state(&state([0.0; 3], now + 2 * FUTURE_TOLERANCE_NS), now, None), Err(StateRejection::Stale));
+        assert_eq!(check_state(&no_period, now, 1_000_000, None), Err(StateRejection::BadPeriod));
+        no_period.period_ns = 2_000_000;
+        assert_eq!(check_state(&no_period, now, 1_000_000, None), Err(StateRejection::BadPeriod));
+        no_period.period_ns = 1_000_001;
+        assert_eq!(check_state(&no_period, now, 1_000_000, None), Ok(()));
+        let foreign = StateSample { version: 1, ..state([f64::NAN; 3], now) };
+        assert_eq!(check_state(&foreign, now, 1_000_000, None), Err(StateRejection::WrongVersion));
+        assert_eq!(check_state(&state([0.0; 3], now - 2000), now, 1_000_000, Some(1000)), Err(StateRejection::Stale));
+        assert!(check_state(&state([0.0; 3], now - 2000), now, 1_000_000, None).is_ok());
+        assert_eq!(check_state(&state([0.0; 3], now + 2 * FUTURE_TOLERANCE_NS), now, 1_000_000, None), Err(StateRejection::Stale));
         // Hostile stamps at the ends of the range overflow nothing.
-        assert_eq!(check_state(&state([0.0; 3], u64::MAX), u64::MAX - 1, Some(u64::MAX)), Ok(()));
-        assert_eq!(check_state(&state([0.0; 3], u64::MAX), 0, Some(0)), Err(StateRejection::Stale));
+        assert_eq!(check_state(&state([0.0; 3], u64::MAX), u64::MAX - 1, 1_000_000, Some(u64::MAX)), Ok(()));
+        assert_eq!(check_state(&state([0.0; 3], u64::MAX), 0, 1_000_000, Some(0)), Err(StateRejection::Stale));
     }
 
     #[test]
@@ -241,6 +280,8 @@ mod tests {
         let mut nan = good;
         nan.torque[2] = f64::NAN;
         assert_eq!(check_torque(&nan, 1_000, 3_000, 1.0), Err(TorqueRejection::NonFinite));
+        let foreign = TorqueSample { version: 3, ..nan };
+        assert_eq!(check_torque(&foreign, 1_000, 3_000, 1.0), Err(TorqueRejection::WrongVersion));
         for (status, why) in [
             (TORQUE_STATUS_STATE_REJECTED, TorqueRejection::ControllerRefused),
             (TORQUE_STATUS_DIVERGED, TorqueRejection::ControllerDiverged),
@@ -258,8 +299,8 @@ mod tests {
     #[test]
     fn diagnostics_with_a_non_finite_value_are_refused() {
         let mut d = DiagnosticsSample::new(1, 0, [AxisDiagnosticsWire::default(); 3]);
-        assert!(diagnostics_are_finite(&d));
+        assert!(diagnostics_are_valid(&d));
         d.axes[2].xi_hat[1] = f64::NAN;
-        assert!(!diagnostics_are_finite(&d));
+        assert!(!diagnostics_are_valid(&d));
     }
 }

@@ -134,38 +134,6 @@ pub struct DiagnosticsSample {
     pub axes: [AxisDiagnosticsWire; 3],
 }
 
-/// Why a received sample cannot be used.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SampleError {
-    /// The `version` field is not [`WIRE_VERSION`]: the peer uses another layout.
-    VersionMismatch {
-        /// The version found in the sample.
-        found: u32,
-    },
-}
-
-impl core::fmt::Display for SampleError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            SampleError::VersionMismatch { found } => write!(
-                f,
-                "the peer speaks wire version {found}, this build speaks wire version {WIRE_VERSION}: refusing its samples"
-            ),
-        }
-    }
-}
-
-impl std::error::Error for SampleError {}
-
-/// Refuses a `version` field other than [`WIRE_VERSION`].
-pub fn check_version(found: u32) -> Result<(), SampleError> {
-    if found == WIRE_VERSION {
-        Ok(())
-    } else {
-        Err(SampleError::VersionMismatch { found })
-    }
-}
-
 impl StateSample {
     /// An all-zero sample of the current wire version, to fill in.
     pub fn blank() -> StateSample {
@@ -267,14 +235,5 @@ mod tests {
         assert_eq!(s.applied(), Some([0.1, 0.0, -0.2]));
         assert!(s.is_last());
         assert_eq!(StateSample::blank().applied(), None);
-    }
-
-    #[test]
-    fn a_foreign_version_is_refused_naming_both_versions() {
-        assert_eq!(check_version(WIRE_VERSION), Ok(()));
-        let err = check_version(1).unwrap_err();
-        assert_eq!(err, SampleError::VersionMismatch { found: 1 });
-        let message = err.to_string();
-        assert!(message.contains("wire version 1") && message.contains("wire version 2"), "{message}");
     }
 }

@@ -40,6 +40,7 @@ def main() -> int:
     torques = open_service(node, f"{args.prefix}/torque", TorqueSample).publisher_builder().create()
 
     answered = 0
+    last_seq = None
     last_heard = monotonic_ns()
     while monotonic_ns() - last_heard < args.timeout * 1e9:
         sample = states.receive()
@@ -50,6 +51,10 @@ def main() -> int:
         if state.version != WIRE_VERSION:
             print(f"refusing a state of wire version {state.version}", file=sys.stderr)
             return 1
+        # A state the plant republished after a silence: answered already.
+        if last_seq is not None and 0 < state.seq <= last_seq:
+            continue
+        last_seq = state.seq
         answer = TorqueSample(version=WIRE_VERSION, status=TORQUE_STATUS_OK, seq=state.seq, state_t_pub_ns=state.t_pub_ns)
         for i in range(3):
             acceleration = args.kp * (state.setpoint[i] - state.angle[i]) - args.kd * state.rate[i]

@@ -1,7 +1,8 @@
 //! What each subcommand does, from resolved options to printed report.
 
 use super::args::{ControllerArgs, PlantArgs, RunArgs, ScenarioArgs, SimArgs};
-use super::{Failure, BUDGET_MISSED_EXIT};
+use super::Failure;
+use attitude_rt::exit::ExitCause;
 use attitude_bridge::transport::{Role, DEFAULT_PREFIX};
 use attitude_rt::closed_loop::{simulate, CsvWriter};
 use attitude_rt::processes::{run_controller, run_plant, ControllerReport, Mode, PlantReport};
@@ -57,7 +58,16 @@ pub fn sim(args: &SimArgs) -> Result<(), Failure> {
     if !args.output.quiet {
         print!("{}", format_report(&report));
     }
-    Ok(())
+    ended("sim", report.exit_cause, &report.exit_reason)
+}
+
+/// The failure of a run that ended for `cause`, after its report was written.
+fn ended(who: &str, cause: ExitCause, reason: &str) -> Result<(), Failure> {
+    if cause == ExitCause::Completed {
+        Ok(())
+    } else {
+        Err(Failure::Ended(cause, format!("{who}: {reason}")))
+    }
 }
 
 /// `plant`: the plant process.
@@ -73,12 +83,13 @@ pub fn plant(args: &PlantArgs) -> Result<(), Failure> {
     let busy = settings.transport.wait == Wait::Poll && settings.plant_process.mode == Mode::Lockstep;
     let options = settings.loop_options(DEFAULT_PREFIX, Role::Plant, busy, args.output.hdr_log.clone());
     let report = run_plant(&settings.config, &options, &settings.plant_options(args.output.csv.clone()))
-        .map_err(|e| Failure::Run(format!("plant: {e}")))?;
+        .map_err(|e| Failure::Ended(e.cause(), format!("plant: {e}")))?;
     write_json(args.output.json.as_ref(), &report)?;
     if !args.output.quiet {
         print!("{}{}", format_report(&report.run), format_plant(&report));
         println!("plant budget: {}", report.verdict.line);
     }
+    ended("plant", report.run.exit_cause, &report.run.exit_reason)?;
     if settings.transport.fail_on_miss && !report.verdict.pass {
         return Err(Failure::BudgetMissed);
     }
@@ -97,12 +108,13 @@ pub fn controller(args: &ControllerArgs) -> Result<(), Failure> {
     let busy = settings.transport.wait == Wait::Poll;
     let options = settings.loop_options(DEFAULT_PREFIX, Role::Controller, busy, args.output.hdr_log.clone());
     let report = run_controller(&settings.config, &options, &settings.controller_options())
-        .map_err(|e| Failure::Run(format!("controller: {e}")))?;
+        .map_err(|e| Failure::Ended(e.cause(), format!("controller: {e}")))?;
     write_json(args.output.json.as_ref(), &report)?;
     if !args.output.quiet {
         print!("{}", format_controller(&report));
         println!("controller budget: {}", report.verdict.line);
     }
+    ended("controller", report.exit_cause, &report.exit_reason)?;
     if settings.transport.fail_on_miss && !report.verdict.pass {
         return Err(Failure::BudgetMissed);
     }
@@ -134,11 +146,26 @@ fn describe(status: &Result<std::process::ExitStatus, String>) -> String {
     }
 }
 
-/// Whether a child ran to the end: success, or only a missed budget.
-fn completed(status: &Result<std::process::ExitStatus, String>) -> bool {
+/// A child's report; a child that wrote none failed before its first cycle, for the cause its
+/// exit code names.
+fn child_report<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    who: &str,
+    status: &Result<std::process::ExitStatus, String>,
+) -> Result<T, Failure> {
+    read_report(path, who).map_err(|_| {
+        Failure::Ended(child_cause(status), format!("{who} process {} before its first cycle (no report)", describe(status)))
+    })
+}
+
+/// The cause a child without a report exited for, from its exit code.
+fn child_cause(status: &Result<std::process::ExitStatus, String>) -> ExitCause {
     status
         .as_ref()
-        .is_ok_and(|s| s.success() || s.code() == Some(i32::from(BUDGET_MISSED_EXIT)))
+        .ok()
+        .and_then(|s| s.code())
+        .and_then(ExitCause::of_code)
+        .unwrap_or(ExitCause::Failed)
 }
 
 /// A child's JSON report read back as its typed struct.
@@ -167,6 +194,10 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     std::fs::write(&config_path, settings.to_toml()).map_err(|e| Failure::Run(format!("writing the run config: {e}")))?;
     let plant_json = args.output.json.clone().unwrap_or_else(|| dir.0.join("plant.json"));
     let controller_json = args.controller_json.clone().unwrap_or_else(|| dir.0.join("controller.json"));
+    for json in [&plant_json, &controller_json] {
+        // A report left from an earlier run must not pass for this one's.
+        let _ = std::fs::remove_file(json);
+    }
     let exe = std::env::current_exe().map_err(|e| Failure::Run(format!("cannot find own executable: {e}")))?;
     let child = |role: &str, json: &Path, hdr_log: &Option<PathBuf>| {
         let mut cmd = std::process::Command::new(&exe);
@@ -198,19 +229,14 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     }
     let status = |o: &io::Result<std::process::Output>| o.as_ref().map(|o| o.status).map_err(|e| e.to_string());
     let (plant_status, controller_status) = (status(&plant), status(&controller));
-    if !(completed(&plant_status) && completed(&controller_status)) {
-        return Err(Failure::Run(format!(
-            "plant process {}, controller process {}",
-            describe(&plant_status),
-            describe(&controller_status)
-        )));
-    }
-    let plant_report: PlantReport = read_report(&plant_json, "plant")?;
-    let controller_report: ControllerReport = read_report(&controller_json, "controller")?;
-    let (plant_verdict, controller_verdict) = (plant_report.verdict, controller_report.verdict);
+    let plant_report: PlantReport = child_report(&plant_json, "plant", &plant_status)?;
+    let controller_report: ControllerReport = child_report(&controller_json, "controller", &controller_status)?;
     if !args.output.quiet {
-        print!("{}", format_verdict(&plant_verdict, &controller_verdict));
+        print!("{}", format_verdict(&plant_report.verdict, &controller_report.verdict));
     }
+    ended("plant", plant_report.run.exit_cause, &plant_report.run.exit_reason)?;
+    ended("controller", controller_report.exit_cause, &controller_report.exit_reason)?;
+    let (plant_verdict, controller_verdict) = (plant_report.verdict, controller_report.verdict);
     if settings.transport.fail_on_miss && !(plant_verdict.pass && controller_verdict.pass) {
         return Err(Failure::BudgetMissed);
     }

@@ -6,16 +6,28 @@ pub mod bench;
 pub mod commands;
 pub mod report;
 
-/// Exit code of a run that completed but missed a budget under `--fail-on-miss`.
-pub const BUDGET_MISSED_EXIT: u8 = 3;
+use attitude_rt::exit::ExitCause;
 
-/// A failure to report: a user error (exit code 2), a run that failed (1), or a run that missed
-/// its budget under `--fail-on-miss` (3).
+/// A failure to report, each with its exit code (`ExitCause::code`).
 pub enum Failure {
     /// Bad option, config or input file.
     Usage(String),
-    /// The run itself failed.
+    /// The command itself failed (an output, a child process).
     Run(String),
     /// The run completed but missed a budget.
     BudgetMissed,
+    /// A run ended for this cause; its report was written.
+    Ended(ExitCause, String),
+}
+
+impl Failure {
+    /// The exit cause, whose code the process exits with.
+    pub fn cause(&self) -> ExitCause {
+        match self {
+            Failure::Usage(_) => ExitCause::BadConfig,
+            Failure::Run(_) => ExitCause::Failed,
+            Failure::BudgetMissed => ExitCause::BudgetMissed,
+            Failure::Ended(cause, _) => *cause,
+        }
+    }
 }

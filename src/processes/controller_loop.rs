@@ -7,6 +7,7 @@ use super::report::{verdict, ControllerReport, ProcessError};
 use super::{cpu_percent, enter_realtime, seconds, write_hdr_log, Flow};
 use crate::closed_loop::{Answer, ControllerSide};
 use crate::config::SimConfig;
+use crate::exit::ExitCause;
 use crate::wire::{control_input, diagnostics_sample, torque_sample};
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns, sleep_until};
 use attitude_bridge::deadline::{DeadlineMonitor, MissKind};
@@ -15,7 +16,7 @@ use attitude_bridge::signal::stop_requested;
 use attitude_bridge::transport::ControllerEndpoint;
 use attitude_bridge::validate::{check_state, StateRejections};
 use attitude_bridge::wait::Received;
-use attitude_bridge::wire::{check_version, StateSample, TorqueSample, TORQUE_STATUS_STATE_REJECTED};
+use attitude_bridge::wire::{StateSample, TorqueSample, TORQUE_STATUS_STATE_REJECTED};
 use iceoryx2::prelude::ipc;
 use std::time::SystemTime;
 
@@ -52,6 +53,8 @@ impl<'a> ControllerLoop<'a> {
         let compute = LatencyHistogram::new("compute");
         let monitor = DeadlineMonitor::default();
         let report = ControllerReport {
+            exit_cause: ExitCause::Completed,
+            exit_reason: "completed".into(),
             prefix: options.prefix.clone(),
             received: 0,
             published: 0,
@@ -166,6 +169,14 @@ impl<'a> ControllerLoop<'a> {
             self.first_ns = Some(arrived);
             self.cpu_started = process_cpu_ns();
         }
+        // Nothing of a rejected state is trusted, not its seq, stamps or flags: it is answered
+        // with zero torque, and neither the control law nor the loop's timing sees it.
+        if let Err(why) = check_state(&state, arrived, self.period, self.controller_options.max_state_age_ns) {
+            self.report.rejected.record(why);
+            self.endpoint.send(&TorqueSample::answer(&state, monotonic_ns(), TORQUE_STATUS_STATE_REJECTED, [0.0; 3]))?;
+            self.report.published += 1;
+            return Ok(Flow::Continue);
+        }
         let one_way = arrived.saturating_sub(state.t_pub_ns);
         self.state_one_way.record(one_way);
         if one_way > budgets.round_trip_ns / 2 {
@@ -174,7 +185,6 @@ impl<'a> ControllerLoop<'a> {
         // Anchored on the plant's publish clock, not on our own (late) arrival, so that wake-up
         // errors do not accumulate.
         self.expected_ns = state.t_pub_ns.saturating_add(self.period);
-        check_version(state.version)?;
         let flow = if state.is_last() { Flow::Done } else { Flow::Continue };
         if let Some(last) = self.last_seq {
             if state.seq == 0 && last > 0 {
@@ -187,19 +197,6 @@ impl<'a> ControllerLoop<'a> {
             }
         }
         self.last_seq = Some(state.seq);
-        if let Err(why) = check_state(&state, arrived, self.controller_options.max_state_age_ns) {
-            // Answered with zero torque; the control law never sees the sample.
-            self.report.rejected.record(why);
-            self.endpoint.send(&TorqueSample::answer(&state, monotonic_ns(), TORQUE_STATUS_STATE_REJECTED, [0.0; 3]))?;
-            self.report.published += 1;
-            return Ok(flow);
-        }
-        if state.period_ns.abs_diff(self.period) > 1 {
-            return Err(ProcessError::PeriodMismatch {
-                plant_ns: state.period_ns,
-                controller_ns: self.period,
-            });
-        }
         let step_start = monotonic_ns();
         let answer = self.controller.answer(&control_input(&state));
         let step_ns = monotonic_ns() - step_start;
@@ -235,28 +232,45 @@ impl<'a> ControllerLoop<'a> {
         }
     }
 
-    /// The report, and the interval log if asked for.
-    pub fn finish(mut self) -> Result<ControllerReport, ProcessError> {
+    /// The report of the cycles that ran, however the run `ended` (`None`: as planned), and
+    /// the interval log if asked for.
+    pub fn finish(mut self, ended: Option<ProcessError>) -> ControllerReport {
         let first = self.first_ns.unwrap_or_else(monotonic_ns);
         let wall = monotonic_ns() - first;
         self.report.wall_time_s = seconds(wall);
         self.report.cpu_percent = cpu_percent(process_cpu_ns() - self.cpu_started, wall);
-        write_hdr_log(&self.options.hdr_log, self.started_at, wall, &[&self.compute, &self.state_one_way])?;
+        let logged = write_hdr_log(&self.options.hdr_log, self.started_at, wall, &[&self.compute, &self.state_one_way]);
         self.report.latency = vec![self.compute.summary(), self.state_one_way.summary()];
         self.report.misses = self.monitor.report();
         self.report.verdict = verdict(self.options.budgets, self.report.received, &self.monitor, &self.report.latency[0]);
-        Ok(self.report)
+        match ended.or(logged.err()) {
+            Some(e) => (self.report.exit_cause, self.report.exit_reason) = (e.cause(), e.to_string()),
+            None if self.report.stopped_by_signal => {
+                (self.report.exit_cause, self.report.exit_reason) = (ExitCause::Stopped, "stopped by SIGINT or SIGTERM".into());
+            }
+            None => {}
+        }
+        self.report
     }
 }
 
-/// Runs the controller process until the plant's last sample.
+/// Runs the controller process until the plant's last sample. Fails only when no cycle could
+/// run; after the first cycle every ending is the report's exit cause.
 pub fn run_controller(
     config: &SimConfig,
     options: &LoopOptions,
     controller_options: &ControllerOptions,
 ) -> Result<ControllerReport, ProcessError> {
     let mut controller = ControllerLoop::new(config, options, controller_options)?;
-    while controller.cycle()? == Flow::Continue {}
-    controller.linger();
-    controller.finish()
+    let ended = loop {
+        match controller.cycle() {
+            Ok(Flow::Continue) => {}
+            Ok(Flow::Done) => {
+                controller.linger();
+                break None;
+            }
+            Err(e) => break Some(e),
+        }
+    };
+    Ok(controller.finish(ended))
 }

@@ -10,6 +10,7 @@ use super::sample_log::SampleLog;
 use super::{cpu_percent, enter_realtime, seconds, write_hdr_log, Flow};
 use crate::closed_loop::{PlantSide, Progress};
 use crate::config::SimConfig;
+use crate::exit::ExitCause;
 use crate::wire::{reported_axes, state_sample};
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns, sleep_until, PeriodicClock};
 use attitude_bridge::deadline::{DeadlineMonitor, MissAction, MissKind};
@@ -17,9 +18,10 @@ use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::signal::stop_requested;
 use attitude_bridge::transport::PlantEndpoint;
-use attitude_bridge::validate::{check_torque, diagnostics_are_finite, TorqueRejection, TorqueRejections};
+use attitude_bridge::validate::{check_torque, diagnostics_are_valid, TorqueRejection, TorqueRejections};
 use attitude_bridge::wait::Received;
-use attitude_bridge::wire::{check_version, StateSample, STATE_FLAG_LAST};
+use attitude_bridge::wire::{StateSample, STATE_FLAG_LAST, WIRE_VERSION};
+use core::cmp::Ordering;
 use iceoryx2::prelude::ipc;
 use std::time::SystemTime;
 
@@ -27,8 +29,10 @@ use std::time::SystemTime;
 enum Answered {
     /// A valid torque in time.
     Torque([f64; 3]),
-    /// None in time, or a rejected one.
-    Missing,
+    /// None within the budget (real time), or the run was stopped while waiting.
+    Late,
+    /// An answer to this state (or, in lockstep, one with a wrong seq) that failed validation.
+    Rejected,
     /// The controller reported that it diverged.
     Diverged,
 }
@@ -95,6 +99,7 @@ impl<'a> PlantLoop<'a> {
                 answered: 0,
                 late: 0,
                 late_answers_discarded: 0,
+                republished: 0,
                 lost: 0,
                 held: 0,
                 zeroed: 0,
@@ -153,31 +158,62 @@ impl<'a> PlantLoop<'a> {
         // Lockstep waits in slices of a few periods and checks on the controller in between.
         let slice = if realtime { budgets.round_trip_ns } else { self.options.silence_periods * self.period };
         let mut waited = 0;
+        // The first publish of this state: a republished state keeps its budget and accepts
+        // answers echoing any of its publish times.
+        let mut first_pub = state.t_pub_ns;
         loop {
-            let deadline = state.t_pub_ns + waited + slice;
+            let deadline = first_pub + waited + slice;
             match self.options.wait.receive(&self.endpoint, state.t_pub_ns, deadline)? {
                 Received::Sample(torque) => {
                     let now = monotonic_ns();
                     self.counts.received += 1;
-                    if torque.seq != k {
-                        self.counts.late_answers_discarded += 1;
-                        continue;
+                    // A sample of another version cannot be read, its seq included.
+                    if torque.version != WIRE_VERSION {
+                        self.counts.rejected.record(TorqueRejection::WrongVersion);
+                        if realtime {
+                            continue;
+                        }
+                        return Ok(Answered::Rejected);
                     }
-                    check_version(torque.version)?;
-                    let rtt = now - state.t_pub_ns;
+                    // An older seq answers an earlier state: in real time after its budget (late),
+                    // in lockstep a second time (a republished state answered twice); either
+                    // way this state may still be answered. A newer seq answers no state: in
+                    // lockstep, where only this state is outstanding, it is the wrong answer to it.
+                    match (torque.seq.cmp(&k), realtime) {
+                        (Ordering::Equal, _) => {}
+                        (Ordering::Less, true) => {
+                            self.counts.late_answers_discarded += 1;
+                            continue;
+                        }
+                        (Ordering::Less, false) => {
+                            self.counts.rejected.record(TorqueRejection::SeqPast);
+                            continue;
+                        }
+                        (Ordering::Greater, true) => {
+                            self.counts.rejected.record(TorqueRejection::SeqFuture);
+                            continue;
+                        }
+                        (Ordering::Greater, false) => {
+                            self.counts.rejected.record(TorqueRejection::SeqFuture);
+                            return Ok(Answered::Rejected);
+                        }
+                    }
+                    let echoed = torque.state_t_pub_ns;
+                    let published = if (first_pub..=state.t_pub_ns).contains(&echoed) { echoed } else { state.t_pub_ns };
+                    let rtt = now - published;
                     self.round_trip.record(rtt);
                     self.torque_one_way.record(now.saturating_sub(torque.t_pub_ns));
                     if rtt > budgets.round_trip_ns {
                         self.monitor.record(MissKind::TorqueLate, 1, rtt);
                     }
-                    return Ok(match check_torque(&torque, state.t_pub_ns, now, self.config.actuation.torque_limit) {
+                    return Ok(match check_torque(&torque, published, now, self.config.actuation.torque_limit) {
                         Ok(torque) => Answered::Torque(torque),
                         Err(why) => {
                             self.counts.rejected.record(why);
                             if why == TorqueRejection::ControllerDiverged {
                                 Answered::Diverged
                             } else {
-                                Answered::Missing
+                                Answered::Rejected
                             }
                         }
                     });
@@ -185,19 +221,17 @@ impl<'a> PlantLoop<'a> {
                 Received::TimedOut if realtime => {
                     self.counts.late += 1;
                     self.monitor.record(MissKind::TorqueLate, 1, budgets.round_trip_ns);
-                    return Ok(Answered::Missing);
+                    return Ok(Answered::Late);
                 }
                 Received::TimedOut => {
                     waited += slice;
                     if !peer_alive(&self.endpoint) {
                         self.await_new_controller(k)?;
                         if self.counts.stopped_by_signal {
-                            return Ok(Answered::Missing);
+                            return Ok(Answered::Late);
                         }
-                        // The new controller has not seen this state: publish it again.
-                        state.t_pub_ns = monotonic_ns();
-                        self.publish(state)?;
                         waited = 0;
+                        first_pub = monotonic_ns();
                     } else if waited >= self.options.peer_timeout_ns {
                         return Err(ProcessError::PeerSilent {
                             peer: "controller",
@@ -205,10 +239,15 @@ impl<'a> PlantLoop<'a> {
                             silent_s: seconds(waited),
                         });
                     }
+                    // A new controller has not seen this state, a stalled one may have lost
+                    // it: publish it again (a controller ignores a seq it has already seen).
+                    state.t_pub_ns = monotonic_ns();
+                    self.endpoint.send(state)?;
+                    self.counts.republished += 1;
                 }
                 Received::Stopped => {
                     self.counts.stopped_by_signal = true;
-                    return Ok(Answered::Missing);
+                    return Ok(Answered::Late);
                 }
             }
         }
@@ -219,8 +258,7 @@ impl<'a> PlantLoop<'a> {
     fn take_diagnostics(&mut self) -> Result<(), ProcessError> {
         while let Some(d) = self.endpoint.try_receive_diagnostics()? {
             self.counts.diagnostics_received += 1;
-            let valid = check_version(d.version).is_ok() && diagnostics_are_finite(&d);
-            if valid && self.plant.report_diagnostics(d.seq, &reported_axes(&d)) {
+            if diagnostics_are_valid(&d) && self.plant.report_diagnostics(d.seq, &reported_axes(&d)) {
                 self.last_reported = Some(d.seq);
             } else {
                 self.counts.diagnostics_rejected += 1;
@@ -302,17 +340,17 @@ impl<'a> PlantLoop<'a> {
             self.send_end()?;
             return Ok(Flow::Done);
         }
-        let answer = match answer {
+        let fresh = match answer {
             Answered::Diverged => {
                 self.plant.end_diverged();
                 self.send_end()?;
                 return Ok(Flow::Done);
             }
             Answered::Torque(torque) => Some(torque),
-            Answered::Missing => None,
+            Answered::Late | Answered::Rejected => None,
         };
         let t = self.plant.time();
-        let Some(actuated) = self.plant.actuate(answer) else {
+        let Some(actuated) = self.plant.actuate(fresh) else {
             return Err(ProcessError::Aborted {
                 consecutive: self.plant.worst_consecutive_misses(),
                 seq: measurement.k,
@@ -329,9 +367,12 @@ impl<'a> PlantLoop<'a> {
                 } else {
                     self.counts.held += 1;
                 }
-                let endpoint = &self.endpoint;
-                let limit = self.config.actuation.miss_limit;
-                self.outages.missed(self.plant.consecutive_misses(), limit, t, || peer_alive(endpoint));
+                // An outage is a silence: a controller that answers, if wrongly, is not silent.
+                if matches!(answer, Answered::Late) {
+                    let endpoint = &self.endpoint;
+                    let limit = self.config.actuation.miss_limit;
+                    self.outages.missed(self.plant.consecutive_misses(), limit, t, || peer_alive(endpoint));
+                }
             }
         }
         let progress = self.plant.apply(&actuated.torque);
@@ -346,18 +387,22 @@ impl<'a> PlantLoop<'a> {
         }
     }
 
-    /// The report; writes the CSV and the interval log if asked for.
-    pub fn finish(mut self) -> Result<PlantReport, ProcessError> {
+    /// The report of the cycles that ran, however the run `ended` (`None`: as planned); writes
+    /// the CSV and the interval log if asked for. An output that cannot be written is the exit
+    /// reason unless the run had already failed.
+    pub fn finish(mut self, ended: Option<ProcessError>) -> PlantReport {
         let wall = monotonic_ns() - self.started;
+        if ended.is_some() && self.endpoint.peer_connected() {
+            // The controller is told the run ends, so that it ends too; it may be gone already.
+            let _ = self.send_end();
+        }
         let (log, error) = (&mut self.log, &mut self.log_error);
         self.plant.drain_all(|sample| {
             if error.is_none() {
                 *error = log.record(sample).err();
             }
         });
-        if let Some(e) = self.log_error.take() {
-            return Err(ProcessError::Io(e));
-        }
+        let mut ended = ended.or_else(|| self.log_error.take().map(ProcessError::Io));
         let counts = &mut self.counts;
         counts.cpu_percent = cpu_percent(process_cpu_ns() - self.cpu_started, wall);
         counts.lost = counts.late.saturating_sub(counts.late_answers_discarded);
@@ -369,26 +414,43 @@ impl<'a> PlantLoop<'a> {
         if self.plant_options.mode == Mode::Realtime {
             recorded.extend([&self.wake_up_error, &self.period_jitter]);
         }
-        write_hdr_log(&self.options.hdr_log, self.started_at, wall, &recorded)?;
+        if let Err(e) = write_hdr_log(&self.options.hdr_log, self.started_at, wall, &recorded) {
+            ended = ended.or(Some(e));
+        }
         let latency: Vec<LatencySummary> = recorded.iter().map(|h| h.summary()).collect();
         let verdict = verdict(self.options.budgets, self.counts.published, &self.monitor, &latency[0]);
-        let report = PlantReport {
-            run: self.plant.report(self.config),
+        if let Err(e) = self.log.finish() {
+            ended = ended.or(Some(ProcessError::Io(e)));
+        }
+        let mut run = self.plant.report(self.config);
+        match ended {
+            Some(e) => (run.exit_cause, run.exit_reason) = (e.cause(), e.to_string()),
+            None if self.counts.stopped_by_signal => {
+                (run.exit_cause, run.exit_reason) = (ExitCause::Stopped, "stopped by SIGINT or SIGTERM".into());
+            }
+            None => {}
+        }
+        PlantReport {
+            run,
             transport: self.counts,
             realtime: self.realtime_settings,
             latency,
             misses: self.monitor.report(),
             verdict,
-        };
-        self.log.finish().map_err(ProcessError::Io)?;
-        Ok(report)
+        }
     }
 }
 
-/// Runs the plant process to the end of the run.
+/// Runs the plant process to the end of the run. Fails only when no cycle could run (bad
+/// configuration, no controller); after the first cycle every ending is the report's exit cause.
 pub fn run_plant(config: &SimConfig, options: &LoopOptions, plant_options: &PlantOptions) -> Result<PlantReport, ProcessError> {
     let mut plant = PlantLoop::new(config, options, plant_options)?;
-    while plant.cycle()? == Flow::Continue {}
-    plant.linger()?;
-    plant.finish()
+    let ended = loop {
+        match plant.cycle() {
+            Ok(Flow::Continue) => {}
+            Ok(Flow::Done) => break plant.linger().err(),
+            Err(e) => break Some(e),
+        }
+    };
+    Ok(plant.finish(ended))
 }

@@ -2,14 +2,14 @@
 //! themselves, and why a process stopped with an error.
 
 use super::options::{Budgets, Mode};
-use crate::closed_loop::RunReport;
+use crate::closed_loop::{aborted_reason, RunReport};
+use crate::exit::ExitCause;
 use crate::config::SimConfigError;
 use attitude_bridge::deadline::{DeadlineMonitor, MissReport};
 use attitude_bridge::latency::LatencySummary;
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::transport::TransportError;
 use attitude_bridge::validate::{StateRejections, TorqueRejections};
-use attitude_bridge::wire::SampleError;
 use serde::{Deserialize, Serialize};
 use std::io;
 
@@ -30,6 +30,8 @@ pub struct PlantTransportReport {
     pub late: u64,
     /// Torque samples that arrived after their state's budget and were discarded.
     pub late_answers_discarded: u64,
+    /// Lockstep: publications of a state again after a silence (not counted in `published`).
+    pub republished: u64,
     /// Late states whose torque had not arrived by the end of the run.
     pub lost: u64,
     /// Real-time: cycles that held the previous torque.
@@ -38,7 +40,7 @@ pub struct PlantTransportReport {
     pub zeroed: u64,
     /// Longest run of consecutive late torques.
     pub worst_consecutive_late: u32,
-    /// Torque samples rejected by validation, by kind (each counted late as well).
+    /// Torque samples rejected, by cause; never counted as late.
     pub rejected: TorqueRejections,
     /// Diagnostics samples received from the controller (any seq).
     pub diagnostics_received: u64,
@@ -110,6 +112,10 @@ pub struct PlantReport {
 /// The controller process's report.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ControllerReport {
+    /// Why the process ended.
+    pub exit_cause: ExitCause,
+    /// Why the process ended, in words.
+    pub exit_reason: String,
     /// Service prefix.
     pub prefix: String,
     /// State samples received.
@@ -151,8 +157,6 @@ pub enum ProcessError {
     Config(SimConfigError),
     /// The transport failed.
     Transport(TransportError),
-    /// A sample of another wire version arrived.
-    Sample(SampleError),
     /// The peer did not connect in time.
     NoPeer {
         /// Which peer.
@@ -187,13 +191,6 @@ pub enum ProcessError {
         /// The state seq at which it stopped.
         seq: u64,
     },
-    /// The plant runs at another period than this controller was configured for.
-    PeriodMismatch {
-        /// The plant's period [ns].
-        plant_ns: u64,
-        /// The controller's period [ns].
-        controller_ns: u64,
-    },
     /// Writing an output file failed.
     Io(io::Error),
 }
@@ -203,7 +200,6 @@ impl core::fmt::Display for ProcessError {
         match self {
             ProcessError::Config(e) => e.fmt(f),
             ProcessError::Transport(e) => e.fmt(f),
-            ProcessError::Sample(e) => e.fmt(f),
             ProcessError::NoPeer { peer, prefix, waited_s } => {
                 write!(f, "no {peer} connected on prefix '{prefix}' within {waited_s} s")
             }
@@ -213,13 +209,7 @@ impl core::fmt::Display for ProcessError {
             ProcessError::PeerLost { peer, last_seq, silent_s } => {
                 write!(f, "the {peer} is gone (its process died after seq {last_seq}; noticed after {silent_s:.4} s of silence)")
             }
-            ProcessError::Aborted { consecutive, seq } => {
-                write!(f, "aborted by the miss policy: {consecutive} consecutive late torques at seq {seq}")
-            }
-            ProcessError::PeriodMismatch { plant_ns, controller_ns } => write!(
-                f,
-                "the plant runs with a period of {plant_ns} ns, this controller is configured for {controller_ns} ns: start both with the same rate"
-            ),
+            ProcessError::Aborted { consecutive, seq } => f.write_str(&aborted_reason(*consecutive, *seq)),
             ProcessError::Io(e) => write!(f, "writing output failed: {e}"),
         }
     }
@@ -227,15 +217,25 @@ impl core::fmt::Display for ProcessError {
 
 impl std::error::Error for ProcessError {}
 
-impl From<TransportError> for ProcessError {
-    fn from(e: TransportError) -> Self {
-        ProcessError::Transport(e)
+impl ProcessError {
+    /// The exit cause of this error.
+    pub fn cause(&self) -> ExitCause {
+        match self {
+            ProcessError::Config(_) => ExitCause::BadConfig,
+            ProcessError::Transport(TransportError::RoleTaken { .. }) => ExitCause::RoleTaken,
+            ProcessError::Transport(TransportError::IncompatibleLayout { .. }) => ExitCause::Incompatible,
+            ProcessError::Transport(_) | ProcessError::Io(_) => ExitCause::Failed,
+            ProcessError::NoPeer { .. } => ExitCause::NoPeer,
+            ProcessError::PeerSilent { .. } => ExitCause::PeerSilent,
+            ProcessError::PeerLost { .. } => ExitCause::PeerLost,
+            ProcessError::Aborted { .. } => ExitCause::Aborted,
+        }
     }
 }
 
-impl From<SampleError> for ProcessError {
-    fn from(e: SampleError) -> Self {
-        ProcessError::Sample(e)
+impl From<TransportError> for ProcessError {
+    fn from(e: TransportError) -> Self {
+        ProcessError::Transport(e)
     }
 }
 

@@ -102,3 +102,48 @@ pub fn miss_count(report: &serde_json::Value, kind: &str) -> u64 {
         .as_u64()
         .unwrap()
 }
+
+fn count(v: &serde_json::Value) -> u64 {
+    v.as_u64().unwrap_or_else(|| panic!("not a count: {v}"))
+}
+
+fn sum(v: &serde_json::Value) -> u64 {
+    v.as_object().unwrap().values().map(count).sum()
+}
+
+/// Checks the identities of the plant's counters (docs/wire-format.md, "Counters").
+pub fn assert_plant_counters(report: &serde_json::Value) {
+    let t = &report["transport"];
+    let rejected = sum(&t["rejected"]);
+    assert_eq!(
+        count(&t["received"]),
+        count(&t["answered"]) + rejected + count(&t["late_answers_discarded"]),
+        "received = answered + rejected + late_answers_discarded: {t}"
+    );
+    assert_eq!(
+        count(&t["answered"]) + count(&t["held"]) + count(&t["zeroed"]),
+        count(&report["samples"]),
+        "answered + held + zeroed = samples: {t}"
+    );
+    assert_eq!(count(&t["held"]) + count(&t["zeroed"]), count(&report["torques_replaced"]), "held + zeroed = torques_replaced");
+    assert!(count(&t["lost"]) <= count(&t["late"]), "lost <= late: {t}");
+    if t["mode"] == "lockstep" {
+        assert_eq!(count(&t["late"]), 0, "lockstep has no late torques: {t}");
+    }
+}
+
+/// Checks the identities of the controller's counters (docs/wire-format.md, "Counters").
+pub fn assert_controller_counters(report: &serde_json::Value) {
+    let out_of_order = count(&report["rejected"]["out_of_order"]);
+    let rejected = sum(&report["rejected"]);
+    assert_eq!(
+        count(&report["received"]),
+        count(&report["published"]) + count(&report["superseded"]) + out_of_order,
+        "received = published + superseded + out_of_order: {report}"
+    );
+    assert_eq!(
+        count(&report["published"]),
+        count(&report["diagnostics_published"]) + count(&report["step_refused"]) + rejected - out_of_order,
+        "published = diagnostics_published + step_refused + rejected states: {report}"
+    );
+}

@@ -1,0 +1,232 @@
+//! Peers that misbehave on the wire: a controller that falls silent, answers with a wrong seq or
+//! with arbitrary bytes, and a plant that publishes arbitrary bytes. Every sample is accepted or
+//! rejected under a named cause, the counters' identities hold, and every exit writes its report.
+
+mod common;
+
+use attitude_bridge::transport::{ControllerEndpoint, PlantEndpoint, WakeUps};
+use attitude_bridge::wire::{StateSample, TorqueSample, STATE_FLAG_LAST, TORQUE_STATUS_OK};
+use common::{
+    assert_controller_counters, assert_plant_counters, command, one_pair_at_a_time, read_json, stderr, unique_prefix, Scratch,
+};
+use iceoryx2::prelude::*;
+use std::process::Child;
+use std::time::{Duration, Instant};
+
+/// A lockstep plant child on `prefix`, writing its report and CSV into `scratch`.
+fn plant(prefix: &str, duration: &str, scratch: &Scratch) -> Child {
+    command(&[
+        "plant", "--mode", "lockstep", "--prefix", prefix, "--rt", "off", "--wait", "event", "--scenario", "nominal",
+        "--duration", duration, "--connect-timeout", "5", "--json", &scratch.arg("plant.json"), "--csv",
+        &scratch.arg("plant.csv"), "--quiet",
+    ])
+    .stderr(std::process::Stdio::piped())
+    .spawn()
+    .unwrap()
+}
+
+/// A hand-made controller: answers each state through `answer` (`None`: no answer) until the
+/// last state or `give_up` without one.
+fn fake_controller(prefix: &str, give_up: Duration, mut answer: impl FnMut(&StateSample) -> Option<TorqueSample>) -> u64 {
+    let mut endpoint = ControllerEndpoint::<ipc::Service>::open(prefix, WakeUps::Ignore).unwrap();
+    let mut answered = 0;
+    let mut last = Instant::now();
+    while last.elapsed() < give_up {
+        let Some(state) = endpoint.try_receive().unwrap() else {
+            std::thread::sleep(Duration::from_micros(50));
+            continue;
+        };
+        last = Instant::now();
+        if let Some(torque) = answer(&state) {
+            endpoint.send(&torque).unwrap();
+            answered += 1;
+        }
+        if state.is_last() {
+            break;
+        }
+    }
+    answered
+}
+
+fn ok(state: &StateSample) -> TorqueSample {
+    TorqueSample::answer(state, attitude_bridge::clock::monotonic_ns(), TORQUE_STATUS_OK, [0.0; 3])
+}
+
+#[test]
+fn a_controller_that_falls_silent_ends_the_run_with_its_report() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("silent_controller");
+    let prefix = unique_prefix("silent");
+    let child = plant(&prefix, "1", &scratch);
+    // Answers five states, then stays connected and says nothing.
+    let answered = fake_controller(&prefix, Duration::from_secs(4), |s| (s.seq < 5).then(|| ok(s)));
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(answered, 5);
+    assert_eq!(out.status.code(), Some(6), "the code of a silent peer: {}", stderr(&out));
+    assert!(stderr(&out).contains("the controller stopped answering after seq 5"), "{}", stderr(&out));
+    let report = read_json(&scratch.file("plant.json"));
+    assert_plant_counters(&report);
+    assert_eq!(report["exit_cause"], "peer_silent");
+    assert_eq!(report["samples"], 5, "the cycles that ran");
+    // The pending state went out again after each silence.
+    assert!(report["transport"]["republished"].as_u64().unwrap() >= 10, "{}", report["transport"]);
+    let rows = std::fs::read_to_string(scratch.file("plant.csv")).unwrap().lines().count();
+    assert_eq!(rows, 6, "header and the five samples");
+}
+
+#[test]
+fn answers_with_a_wrong_seq_are_rejected_counted_and_do_not_end_the_run() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("wrong_seq");
+    let prefix = unique_prefix("wrong-seq");
+    let child = plant(&prefix, "0.05", &scratch);
+    let mut wrong_once = true;
+    fake_controller(&prefix, Duration::from_secs(4), |s| {
+        let mut torque = ok(s);
+        match s.seq {
+            // Once, then the state is republished and answered right.
+            10 if wrong_once => {
+                wrong_once = false;
+                torque.seq = 9;
+            }
+            20 => torque.seq = u64::MAX,
+            30 => torque.version = 7,
+            _ => {}
+        }
+        Some(torque)
+    });
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report = read_json(&scratch.file("plant.json"));
+    assert_plant_counters(&report);
+    let t = &report["transport"];
+    let r = &t["rejected"];
+    // A republished state may be answered twice: the second answer is counted, not applied.
+    assert!(r["seq_past"].as_u64().unwrap() >= 1, "{r}");
+    assert_eq!((r["seq_future"].as_u64(), r["wrong_version"].as_u64()), (Some(1), Some(1)));
+    assert_eq!((t["answered"].as_u64(), t["held"].as_u64(), t["late"].as_u64()), (Some(49), Some(2), Some(0)));
+    assert!(t["republished"].as_u64().unwrap() >= 1, "{t}");
+    assert!(t["outages"].as_array().unwrap().is_empty(), "a controller that answers is not silent: {t}");
+    assert_eq!(report["exit_cause"], "completed");
+}
+
+/// xorshift64*: reproducible arbitrary bits without a dependency.
+struct Bits(u64);
+
+impl Bits {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+
+    fn fill<T: bytemuck::Pod>(&mut self, value: &mut T) {
+        for chunk in bytemuck::bytes_of_mut(value).chunks_mut(8) {
+            let bits = self.next().to_le_bytes();
+            chunk.copy_from_slice(&bits[..chunk.len()]);
+        }
+    }
+}
+
+#[test]
+fn arbitrary_torque_samples_are_each_rejected_under_a_named_cause() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("fuzz_torque");
+    let prefix = unique_prefix("fuzz-torque");
+    let child = plant(&prefix, "3", &scratch);
+    let mut bits = Bits(0x9e37_79b9_7f4a_7c15);
+    let answered = fake_controller(&prefix, Duration::from_secs(4), |s| {
+        let valid = ok(s);
+        let mut torque = valid;
+        bits.fill(&mut torque);
+        // Each of the checked fields keeps its valid value in half the samples, so that every
+        // later check is reached too.
+        let keep = bits.next();
+        if keep & 1 != 0 {
+            torque.version = valid.version;
+        }
+        if keep & 2 != 0 {
+            torque.seq = valid.seq;
+        }
+        if keep & 4 != 0 {
+            torque.status = valid.status;
+        }
+        if keep & 8 != 0 {
+            torque.state_t_pub_ns = valid.state_t_pub_ns;
+        }
+        Some(torque)
+    });
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report = read_json(&scratch.file("plant.json"));
+    assert_plant_counters(&report);
+    let t = &report["transport"];
+    // Every state got one answer, republished ones too.
+    assert_eq!(answered, 3001 + t["republished"].as_u64().unwrap());
+    assert_eq!(t["received"].as_u64(), Some(answered));
+    assert_eq!(t["answered"].as_u64(), Some(0), "no arbitrary sample passes: {t}");
+    let r = &t["rejected"];
+    for cause in ["wrong_version", "seq_future", "unknown_status", "echo_mismatch", "bad_timestamp"] {
+        assert!(r[cause].as_u64().unwrap() > 0, "{cause}: {r}");
+    }
+}
+
+#[test]
+fn arbitrary_state_samples_are_each_rejected_or_ignored_under_a_named_cause() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("fuzz_state");
+    let prefix = unique_prefix("fuzz-state");
+    let controller = command(&[
+        "controller", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--quiet", "--json", &scratch.arg("controller.json"),
+    ])
+    .stderr(std::process::Stdio::piped())
+    .spawn()
+    .unwrap();
+    let mut plant = PlantEndpoint::<ipc::Service>::open(&prefix, WakeUps::Ignore).unwrap();
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while !plant.peer_connected() {
+        assert!(Instant::now() < deadline, "controller never connected");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let mut bits = Bits(0x2545_f491_4f6c_dd1d);
+    let mut answers = 0;
+    let sent = 3000;
+    for i in 0..sent {
+        let mut state = StateSample::blank();
+        bits.fill(&mut state);
+        if i % 2 == 0 {
+            state.version = 2;
+        }
+        // The flag that ends the run is kept for the last state.
+        state.flags &= !STATE_FLAG_LAST;
+        plant.send(&state).unwrap();
+        // One at a time: its answer, or a second for a state the controller ignores (out of
+        // order), so that no state is overwritten in its buffer before it reads it.
+        let waited = Instant::now();
+        while waited.elapsed() < Duration::from_secs(1) {
+            if plant.try_receive().unwrap().is_some() {
+                answers += 1;
+                break;
+            }
+            std::thread::sleep(Duration::from_micros(20));
+        }
+    }
+    let last = StateSample {
+        seq: u64::MAX,
+        flags: STATE_FLAG_LAST,
+        period_ns: 1_000_000,
+        t_pub_ns: attitude_bridge::clock::monotonic_ns(),
+        ..StateSample::blank()
+    };
+    plant.send(&last).unwrap();
+    let out = controller.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report = read_json(&scratch.file("controller.json"));
+    assert_controller_counters(&report);
+    assert_eq!(report["received"].as_u64(), Some(sent + 1), "{report}");
+    let r = &report["rejected"];
+    assert!(r["wrong_version"].as_u64().unwrap() > 1000, "{r}");
+    assert!(r["non_finite"].as_u64().unwrap() + r["angle_out_of_range"].as_u64().unwrap() > 0, "{r}");
+    assert_eq!(answers + 1, report["published"].as_u64().unwrap(), "every answer was read but the last");
+}

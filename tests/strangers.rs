@@ -1,0 +1,66 @@
+//! Who may connect: a loop's services belong to the user that runs it. Another user can neither
+//! read its states nor answer them (docs/wire-format.md, "Who may connect").
+
+mod common;
+
+use common::{command, one_pair_at_a_time, read_json, stderr, unique_prefix, Scratch};
+use std::os::unix::fs::PermissionsExt;
+use std::process::Stdio;
+use std::time::Duration;
+
+/// The shared-memory and iceoryx2 files of this machine with their modes.
+fn iceoryx2_files() -> Vec<(std::path::PathBuf, u32)> {
+    let mut files = Vec::new();
+    for dir in ["/dev/shm", "/tmp/iceoryx2/services", "/tmp/iceoryx2/nodes"] {
+        let Ok(entries) = std::fs::read_dir(dir) else { continue };
+        for entry in entries.flatten() {
+            if let Ok(meta) = entry.metadata() {
+                files.push((entry.path(), meta.permissions().mode() & 0o777));
+            }
+        }
+    }
+    files
+}
+
+#[test]
+fn another_user_can_neither_read_nor_answer_a_loop() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("strangers");
+    let prefix = unique_prefix("strangers");
+    let before: Vec<_> = iceoryx2_files().into_iter().map(|(p, _)| p).collect();
+    // A controller waits for its plant on the prefix.
+    let controller = command(&[
+        "controller", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--connect-timeout", "3",
+        "--json", &scratch.arg("controller.json"),
+    ])
+    .stdout(Stdio::null())
+    .stderr(Stdio::piped())
+    .spawn()
+    .unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+
+    // What the loop created is its user's alone: no file of it is writable, and no service
+    // data readable, by others.
+    let created: Vec<_> = iceoryx2_files().into_iter().filter(|(p, _)| !before.contains(p)).collect();
+    assert!(!created.is_empty(), "the controller created no iceoryx2 files");
+    for (path, mode) in &created {
+        assert_eq!(mode & 0o007, 0, "{} is open to other users (mode {mode:o})", path.display());
+    }
+
+    // As the user nobody, a plant on the same prefix cannot open the services.
+    let stranger = std::process::Command::new("setpriv")
+        .args(["--reuid", "nobody", "--regid", "nogroup", "--clear-groups"])
+        .arg(env!("CARGO_BIN_EXE_attitude-rt"))
+        .args(["plant", "--prefix", &prefix, "--rt", "off", "--duration", "0.1", "--connect-timeout", "1"])
+        .env("HOME", "/nonexistent")
+        .output()
+        .expect("setpriv runs (the tests run as root)");
+    assert!(!stranger.status.success(), "a stranger ran a plant against the loop: {}", stderr(&stranger));
+    let message = stderr(&stranger);
+    assert!(!message.contains("already running"), "refused for the wrong reason: {message}");
+
+    // The controller never saw a plant: it gives up waiting, having answered nothing.
+    let out = controller.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(4), "no plant reached the controller: {}", stderr(&out));
+    assert!(!scratch.file("controller.json").exists() || read_json(&scratch.file("controller.json"))["received"] == 0);
+}
