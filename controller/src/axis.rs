@@ -111,6 +111,7 @@ pub(crate) struct AxisController {
     filtered: f64,
     integral: f64,
     z: f64,
+    d_hat: f64,
     h: [f64; 2],
     h1: f64,
     h2: f64,
@@ -135,6 +136,7 @@ impl AxisController {
             filtered: 0.0,
             integral: 0.0,
             z: 0.0,
+            d_hat: 0.0,
             h: design.h_star,
             h1: design.h1_star,
             h2: design.h2_star,
@@ -189,6 +191,7 @@ impl AxisController {
 
         // Steps 4–8: observer estimate, barrier and reaching terms, robust input ū.
         let d_hat = self.z + g.zeta * x2;
+        self.d_hat = d_hat;
         let sigma = (y / g.epsilon).clamp(-1.0, 1.0);
         let clip = BARRIER_CLIP * axis.j9;
         let l1 = if lambda1.abs() < clip { lambda1 } else { clip * sign(lambda1) };
@@ -257,6 +260,13 @@ impl AxisController {
     /// [rad/s²] over `dt`: the update is linear in u.
     pub(crate) fn correct_observer(&mut self, g: &Gains, dt: f64, delta_u: f64) {
         self.z += -dt * g.zeta * delta_u;
+    }
+
+    /// Bridges a gap in the samples: the observer restarts from its last estimate at the
+    /// measured rate `x2`. Its state z integrated one period, not the gap, so its estimate would
+    /// jump by ζ times the rate change it did not see.
+    pub(crate) fn bridge_gap(&mut self, g: &Gains, x2: f64) {
+        self.z = self.d_hat - g.zeta * x2;
     }
 
     /// All evolving values are finite and within `limit` in magnitude.

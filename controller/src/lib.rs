@@ -15,8 +15,10 @@
 //! - **join**: a first step at `sample > 0` starts the reference model at the measured state, so
 //!   that a controller joining a running loop commands no jump;
 //! - **catch-up**: after a gap of `g > 1` samples the reference model first advances `g − 1`
-//!   periods (it is a function of time), while the rest of the state keeps its per-sample
-//!   discretization;
+//!   periods (it is a function of time), and the disturbance observer restarts from its last
+//!   estimate at the measured rate (it integrated one period, not the gap, and would otherwise
+//!   take the rate change it did not see for a disturbance); the rest of the state keeps its
+//!   per-sample discretization;
 //! - **applied torque**: when the sample directly follows the last step and carries the torque
 //!   the plant actually held (`applied_torque`), the observer integrates that instead of the
 //!   command (formulation D7); equal torques change nothing;
@@ -238,6 +240,11 @@ impl AttitudeController {
                         let delta_u = self.constants[i].input_gain * (applied[i] - commanded[i]);
                         axes[i].correct_observer(&self.gains, self.decay_period, delta_u);
                     }
+                }
+            }
+            (Some(_), _, _) if gap > 1 => {
+                for (i, axis) in axes.iter_mut().enumerate() {
+                    axis.bridge_gap(&self.gains, x.rate[i]);
                 }
             }
             _ => {}

@@ -298,3 +298,30 @@ fn an_old_or_repeated_sample_is_refused_and_changes_nothing() {
     }
     assert_eq!(c.step(1e-3, &ControlInput::new(6, x, SETPOINT)).unwrap(), before);
 }
+
+#[test]
+fn the_observer_estimate_carries_across_a_gap_instead_of_jumping() {
+    let mut c = AttitudeController::new(ControllerConfig::default()).unwrap();
+    let x = AttitudeState::default();
+    let mut last = step(&mut c, &x).unwrap();
+    for _ in 0..4 {
+        last = step(&mut c, &x).unwrap();
+    }
+    // Over the 5 missed periods the rates changed; the observer did not see it happen.
+    let moved = AttitudeState {
+        angle: [0.01, -0.01, 0.0],
+        rate: [0.3, -0.2, 0.1],
+    };
+    let after = c.step(1e-3, &ControlInput::new(10, moved, SETPOINT)).unwrap();
+    for i in 0..3 {
+        let (before, now) = (last.axes[i].disturbance_estimate, after.axes[i].disturbance_estimate);
+        assert!((now - before).abs() < 1e-12, "axis {i}: d̂ {before} → {now}");
+    }
+    // Without a gap the same change is the observer's to see: its estimate moves by ζ·Δx2.
+    let mut unbroken = AttitudeController::new(ControllerConfig::default()).unwrap();
+    for _ in 0..5 {
+        step(&mut unbroken, &x).unwrap();
+    }
+    let seen = step(&mut unbroken, &moved).unwrap();
+    assert!((seen.axes[0].disturbance_estimate - last.axes[0].disturbance_estimate).abs() > 1.0);
+}
