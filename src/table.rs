@@ -210,9 +210,13 @@ fn format_timing(who: &str, realtime: &RtReport, latency: &[LatencySummary], mis
 /// The combined budget verdict line of both processes.
 pub fn format_verdict(plant: &Verdict, controller: &Verdict) -> String {
     let pass = plant.pass && controller.pass;
+    let round_trip = if plant.deadline {
+        format!("round trip {} µs", plant.budgets.round_trip_ns / 1000)
+    } else {
+        "no round-trip deadline (lockstep)".to_string()
+    };
     format!(
-        "budget round trip {} µs, compute {} µs: {} (plant {}; controller {})\n",
-        plant.budgets.round_trip_ns / 1000,
+        "budget {round_trip}, compute {} µs: {} (plant {}; controller {})\n",
         controller.budgets.compute_ns / 1000,
         if pass { "PASS" } else { "FAIL" },
         plant.line,

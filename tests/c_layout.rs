@@ -6,7 +6,7 @@ mod common;
 use attitude_bridge::transport::{DIAGNOSTICS_BUFFER, MAX_SUBSCRIBERS, SUBSCRIBER_BUFFER};
 use attitude_bridge::wire::{
     AxisDiagnosticsWire, DiagnosticsSample, StateSample, TorqueSample, DIAGNOSTICS_TYPE_NAME, STATE_FLAG_APPLIED,
-    STATE_FLAG_LAST, STATE_TYPE_NAME, TORQUE_STATUS_DIVERGED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED,
+    STATE_FLAG_LAST, STATE_FLAG_PACED, STATE_TYPE_NAME, TORQUE_STATUS_DIVERGED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED,
     TORQUE_TYPE_NAME, WIRE_VERSION,
 };
 use common::Scratch;
@@ -37,10 +37,10 @@ int main(void) {
     O(attitude_rt_diagnostics_sample, version); O(attitude_rt_diagnostics_sample, flags);
     O(attitude_rt_diagnostics_sample, seq); O(attitude_rt_diagnostics_sample, t_pub_ns);
     O(attitude_rt_diagnostics_sample, axes);
-    printf("version %u\nstate_type %s\ntorque_type %s\ndiagnostics_type %s\nflag_last %u\nflag_applied %u\n"
+    printf("version %u\nstate_type %s\ntorque_type %s\ndiagnostics_type %s\nflag_last %u\nflag_applied %u\nflag_paced %u\n"
            "status_ok %u\nstatus_rejected %u\nstatus_diverged %u\nsubscribers %u\nbuffer %u\ndiagnostics_buffer %u\n",
         ATTITUDE_RT_WIRE_VERSION, ATTITUDE_RT_STATE_TYPE_NAME, ATTITUDE_RT_TORQUE_TYPE_NAME,
-        ATTITUDE_RT_DIAGNOSTICS_TYPE_NAME, ATTITUDE_RT_STATE_FLAG_LAST, ATTITUDE_RT_STATE_FLAG_APPLIED,
+        ATTITUDE_RT_DIAGNOSTICS_TYPE_NAME, ATTITUDE_RT_STATE_FLAG_LAST, ATTITUDE_RT_STATE_FLAG_APPLIED, ATTITUDE_RT_STATE_FLAG_PACED,
         ATTITUDE_RT_TORQUE_STATUS_OK, ATTITUDE_RT_TORQUE_STATUS_STATE_REJECTED, ATTITUDE_RT_TORQUE_STATUS_DIVERGED,
         ATTITUDE_RT_MAX_SUBSCRIBERS, ATTITUDE_RT_SUBSCRIBER_BUFFER, ATTITUDE_RT_DIAGNOSTICS_BUFFER);
     return 0;
@@ -99,7 +99,7 @@ fn rust_layout() -> String {
         format!(
             "version {WIRE_VERSION}\nstate_type {STATE_TYPE_NAME}\ntorque_type {TORQUE_TYPE_NAME}\n\
              diagnostics_type {DIAGNOSTICS_TYPE_NAME}\nflag_last {STATE_FLAG_LAST}\n\
-             flag_applied {STATE_FLAG_APPLIED}\nstatus_ok {TORQUE_STATUS_OK}\nstatus_rejected {TORQUE_STATUS_STATE_REJECTED}\n\
+             flag_applied {STATE_FLAG_APPLIED}\nflag_paced {STATE_FLAG_PACED}\nstatus_ok {TORQUE_STATUS_OK}\nstatus_rejected {TORQUE_STATUS_STATE_REJECTED}\n\
              status_diverged {TORQUE_STATUS_DIVERGED}\nsubscribers {MAX_SUBSCRIBERS}\nbuffer {SUBSCRIBER_BUFFER}\n\
              diagnostics_buffer {DIAGNOSTICS_BUFFER}\n"
         ),

@@ -128,7 +128,7 @@ fn a_missed_compute_budget_fails_the_verdict_and_the_exit_code() {
     assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
     let report = String::from_utf8(out.stdout).unwrap();
     let last = report.lines().last().unwrap();
-    assert!(last.starts_with("budget round trip 500 µs, compute 0 µs: FAIL"), "{last}");
+    assert!(last.starts_with("budget no round-trip deadline (lockstep), compute 0 µs: FAIL"), "{last}");
     assert!(last.contains("compute_overrun 201"), "{last}");
     let controller = read_json(&scratch.file("controller.json"));
     assert_controller_counters(&controller);
@@ -136,9 +136,18 @@ fn a_missed_compute_budget_fails_the_verdict_and_the_exit_code() {
     assert_eq!(miss_count(&controller, "compute_overrun"), 201);
     assert!(controller["verdict"]["misses"].as_u64().unwrap() >= 201);
 
-    let out = attitude_rt(&["run", "--duration", "0.2", "--rt", "off", "--prefix", &unique_prefix("verdict-ok"), "--fail-on-miss", "--compute-budget-us", "1000000", "--budget-us", "10000000"]);
+    // Lockstep has no wall-clock deadline: however long a round trip takes, the plant judges
+    // nothing (the default round-trip budget is not applied).
+    let out = attitude_rt(&[
+        "run", "--duration", "0.2", "--rt", "off", "--prefix", &unique_prefix("verdict-ok"), "--fail-on-miss",
+        "--compute-budget-us", "1000000", "--json", &scratch.arg("plant.json"),
+    ]);
     assert!(out.status.success(), "{}", stderr(&out));
-    assert!(String::from_utf8(out.stdout).unwrap().lines().last().unwrap().contains(": PASS"));
+    let last = String::from_utf8(out.stdout).unwrap().lines().last().unwrap().to_string();
+    assert!(last.contains(": PASS (plant no deadline in lockstep"), "{last}");
+    let plant = read_json(&scratch.file("plant.json"));
+    assert_eq!((plant["verdict"]["deadline"].as_bool(), plant["verdict"]["misses"].as_u64()), (Some(false), Some(0)));
+    assert_eq!(miss_count(&plant, "torque_late"), 0);
 }
 
 #[test]

@@ -42,6 +42,7 @@ extern "C" {
 /* StateSample.flags bits. */
 #define ATTITUDE_RT_STATE_FLAG_LAST 1u    /* the run's last sample: answer it, then stop */
 #define ATTITUDE_RT_STATE_FLAG_APPLIED 2u /* applied_torque is valid */
+#define ATTITUDE_RT_STATE_FLAG_PACED 4u   /* published on a wall-clock schedule: a late state is a miss */
 
 /* TorqueSample.status values. */
 #define ATTITUDE_RT_TORQUE_STATUS_OK 0u

@@ -24,6 +24,9 @@ pub const STATE_FLAG_LAST: u32 = 1;
 /// `StateSample::flags` bit: `applied_torque` holds the torque the plant held over the period
 /// that ended at this sample.
 pub const STATE_FLAG_APPLIED: u32 = 2;
+/// `StateSample::flags` bit: the plant publishes on a wall-clock schedule (real-time pacing), so
+/// that a state arriving late is a miss; without it (lockstep) there is no deadline.
+pub const STATE_FLAG_PACED: u32 = 4;
 
 /// Measured attitude published by the plant (or a HIL rig) once per control period, with what a
 /// controller needs to act on it alone: the period and the set-point.
@@ -151,6 +154,11 @@ impl StateSample {
     /// Whether this is the run's last sample.
     pub fn is_last(&self) -> bool {
         self.flags & STATE_FLAG_LAST != 0
+    }
+
+    /// Whether the plant publishes on a wall-clock schedule (`STATE_FLAG_PACED`).
+    pub fn is_paced(&self) -> bool {
+        self.flags & STATE_FLAG_PACED != 0
     }
 }
 

@@ -70,7 +70,7 @@ impl<'a> ControllerLoop<'a> {
             realtime,
             latency: Vec::new(),
             misses: monitor.report(),
-            verdict: verdict(options.budgets, 0, &monitor, &compute.summary()),
+            verdict: verdict(options.budgets, 0, &monitor, &compute.summary(), true),
         };
         Ok(ControllerLoop {
             options,
@@ -179,7 +179,8 @@ impl<'a> ControllerLoop<'a> {
         }
         let one_way = arrived.saturating_sub(state.t_pub_ns);
         self.state_one_way.record(one_way);
-        if one_way > budgets.round_trip_ns / 2 {
+        // Only a paced state has a deadline to be late for.
+        if state.is_paced() && one_way > budgets.round_trip_ns / 2 {
             self.monitor.record(MissKind::StateLate, 1, one_way);
         }
         // Anchored on the plant's publish clock, not on our own (late) arrival, so that wake-up
@@ -242,7 +243,8 @@ impl<'a> ControllerLoop<'a> {
         let logged = write_hdr_log(&self.options.hdr_log, self.started_at, wall, &[&self.compute, &self.state_one_way]);
         self.report.latency = vec![self.compute.summary(), self.state_one_way.summary()];
         self.report.misses = self.monitor.report();
-        self.report.verdict = verdict(self.options.budgets, self.report.received, &self.monitor, &self.report.latency[0]);
+        // The compute budget is the controller's own in either pacing mode.
+        self.report.verdict = verdict(self.options.budgets, self.report.received, &self.monitor, &self.report.latency[0], true);
         match ended.or(logged.err()) {
             Some(e) => (self.report.exit_cause, self.report.exit_reason) = (e.cause(), e.to_string()),
             None if self.report.stopped_by_signal => {

@@ -20,7 +20,7 @@ use attitude_bridge::signal::stop_requested;
 use attitude_bridge::transport::PlantEndpoint;
 use attitude_bridge::validate::{check_torque, diagnostics_are_valid, TorqueRejection, TorqueRejections};
 use attitude_bridge::wait::Received;
-use attitude_bridge::wire::{StateSample, STATE_FLAG_LAST, WIRE_VERSION};
+use attitude_bridge::wire::{StateSample, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
 use core::cmp::Ordering;
 use iceoryx2::prelude::ipc;
 use std::time::SystemTime;
@@ -203,7 +203,7 @@ impl<'a> PlantLoop<'a> {
                     let rtt = now - published;
                     self.round_trip.record(rtt);
                     self.torque_one_way.record(now.saturating_sub(torque.t_pub_ns));
-                    if rtt > budgets.round_trip_ns {
+                    if realtime && rtt > budgets.round_trip_ns {
                         self.monitor.record(MissKind::TorqueLate, 1, rtt);
                     }
                     return Ok(match check_torque(&torque, published, now, self.config.actuation.torque_limit) {
@@ -300,7 +300,8 @@ impl<'a> PlantLoop<'a> {
     fn send_end(&mut self) -> Result<(), ProcessError> {
         let mut measurement = self.plant.measurement();
         measurement.k = self.plant.index() + 1;
-        let end = state_sample(&measurement, self.period, monotonic_ns(), STATE_FLAG_LAST);
+        let paced = if self.plant_options.mode == Mode::Realtime { STATE_FLAG_PACED } else { 0 };
+        let end = state_sample(&measurement, self.period, monotonic_ns(), STATE_FLAG_LAST | paced);
         self.publish(&end)
     }
 
@@ -319,7 +320,8 @@ impl<'a> PlantLoop<'a> {
             None
         };
         let measurement = self.plant.measurement();
-        let flags = if measurement.k == self.plant.last_index() { STATE_FLAG_LAST } else { 0 };
+        let last = if measurement.k == self.plant.last_index() { STATE_FLAG_LAST } else { 0 };
+        let flags = last | if realtime { STATE_FLAG_PACED } else { 0 };
         let mut state = state_sample(&measurement, self.period, monotonic_ns(), flags);
         self.publish(&state)?;
         if let Some(deadline) = deadline {
@@ -418,7 +420,8 @@ impl<'a> PlantLoop<'a> {
             ended = ended.or(Some(e));
         }
         let latency: Vec<LatencySummary> = recorded.iter().map(|h| h.summary()).collect();
-        let verdict = verdict(self.options.budgets, self.counts.published, &self.monitor, &latency[0]);
+        let paced = self.plant_options.mode == Mode::Realtime;
+        let verdict = verdict(self.options.budgets, self.counts.published, &self.monitor, &latency[0], paced);
         if let Err(e) = self.log.finish() {
             ended = ended.or(Some(ProcessError::Io(e)));
         }

@@ -81,6 +81,9 @@ pub struct Outage {
 pub struct Verdict {
     /// No miss of any kind.
     pub pass: bool,
+    /// Whether the cycles had a wall-clock deadline (false: a lockstep plant, whose round trip
+    /// is measured but judged against nothing).
+    pub deadline: bool,
     /// Cycles measured.
     pub cycles: u64,
     /// Misses of every kind.
@@ -239,8 +242,24 @@ impl From<TransportError> for ProcessError {
     }
 }
 
-/// The verdict of one process over its cycles, with the headline latency in the line.
-pub fn verdict(budgets: Budgets, cycles: u64, monitor: &DeadlineMonitor, headline: &LatencySummary) -> Verdict {
+/// The verdict of one process over its cycles, with the headline latency in the line; without a
+/// `deadline` (a lockstep plant) nothing is judged and the line says so.
+pub fn verdict(budgets: Budgets, cycles: u64, monitor: &DeadlineMonitor, headline: &LatencySummary, deadline: bool) -> Verdict {
+    if !deadline {
+        return Verdict {
+            pass: true,
+            deadline,
+            cycles,
+            misses: 0,
+            budgets,
+            line: format!(
+                "no deadline in lockstep ({} p99.99 {:.1} µs, max {:.1} µs over {cycles} cycles, measured only)",
+                headline.name,
+                headline.p99_99_ns as f64 / 1000.0,
+                headline.max_ns as f64 / 1000.0
+            ),
+        };
+    }
     let misses = monitor.total();
     let detail: Vec<String> = monitor
         .report()
@@ -260,6 +279,7 @@ pub fn verdict(budgets: Budgets, cycles: u64, monitor: &DeadlineMonitor, headlin
     );
     Verdict {
         pass,
+        deadline,
         cycles,
         misses,
         budgets,
