@@ -4,11 +4,9 @@
 
 mod common;
 
-use attitude_bridge::transport::{ControllerEndpoint, PlantEndpoint, WakeUps};
+use attitude_bridge::transport::{ControllerEndpoint, WakeUps};
 use attitude_bridge::wire::{StateSample, TorqueSample, STATE_FLAG_LAST, TORQUE_STATUS_OK};
-use common::{
-    assert_controller_counters, assert_plant_counters, command, one_pair_at_a_time, read_json, stderr, unique_prefix, Scratch,
-};
+use common::{Scratch, assert_controller_counters, assert_plant_counters, command, controller_and_hand_plant, one_pair_at_a_time, read_json, stderr, unique_prefix};
 use iceoryx2::prelude::*;
 use std::process::Child;
 use std::time::{Duration, Instant};
@@ -177,18 +175,7 @@ fn arbitrary_state_samples_are_each_rejected_or_ignored_under_a_named_cause() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("fuzz_state");
     let prefix = unique_prefix("fuzz-state");
-    let controller = command(&[
-        "controller", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--quiet", "--json", &scratch.arg("controller.json"),
-    ])
-    .stderr(std::process::Stdio::piped())
-    .spawn()
-    .unwrap();
-    let mut plant = PlantEndpoint::<ipc::Service>::open(&prefix, WakeUps::Ignore).unwrap();
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while !plant.peer_connected() {
-        assert!(Instant::now() < deadline, "controller never connected");
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    let (controller, mut plant) = controller_and_hand_plant(&prefix, &scratch.arg("controller.json"));
     let mut bits = Bits(0x2545_f491_4f6c_dd1d);
     let mut answers = 0;
     let sent = 3000;

@@ -2,9 +2,9 @@
 
 mod common;
 
-use attitude_bridge::transport::{PlantEndpoint, WakeUps};
+use attitude_bridge::transport::PlantEndpoint;
 use attitude_bridge::wire::{StateSample, STATE_FLAG_LAST, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED};
-use common::{Scratch, assert_controller_counters, assert_plant_counters, attitude_rt, command, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix};
+use common::{Scratch, assert_controller_counters, assert_plant_counters, attitude_rt, command, controller_and_hand_plant, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix};
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 
@@ -165,18 +165,7 @@ fn a_state_of_another_wire_version_is_rejected_counted_and_answered() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("version");
     let prefix = unique_prefix("version");
-    let controller = command(&[
-        "controller", "--prefix", &prefix, "--wait", "event", "--rt", "off", "--quiet", "--json", &scratch.arg("controller.json"),
-    ])
-    .stderr(std::process::Stdio::piped())
-    .spawn()
-    .unwrap();
-    let mut plant = PlantEndpoint::<ipc::Service>::open(&prefix, WakeUps::Ignore).unwrap();
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while !plant.peer_connected() {
-        assert!(Instant::now() < deadline, "controller never connected");
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    let (controller, mut plant) = controller_and_hand_plant(&prefix, &scratch.arg("controller.json"));
     let answer = |plant: &mut PlantEndpoint<ipc::Service>, sample: StateSample| {
         plant.send(&sample).unwrap();
         let deadline = Instant::now() + Duration::from_secs(5);

@@ -147,3 +147,22 @@ pub fn assert_controller_counters(report: &serde_json::Value) {
         "published = diagnostics_published + step_refused + rejected states: {report}"
     );
 }
+
+/// A controller process on `prefix` writing its report to `json`, and a plant endpoint of this
+/// test connected to it: for tests that play the plant by hand.
+pub fn controller_and_hand_plant(
+    prefix: &str,
+    json: &str,
+) -> (std::process::Child, attitude_bridge::transport::PlantEndpoint<iceoryx2::prelude::ipc::Service>) {
+    let controller = command(&["controller", "--prefix", prefix, "--wait", "event", "--rt", "off", "--quiet", "--json", json])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let plant = attitude_bridge::transport::PlantEndpoint::open(prefix, attitude_bridge::transport::WakeUps::Ignore).unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+    while !plant.peer_connected() {
+        assert!(std::time::Instant::now() < deadline, "controller never connected");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    (controller, plant)
+}
