@@ -96,8 +96,9 @@ pub struct PlantProcessSettings {
     pub cpu: Option<usize>,
     /// Lockstep or real-time pacing.
     pub mode: Mode,
-    /// Real-time mode: sleep to each deadline minus this margin, then spin [µs].
-    pub spin_margin_us: u64,
+    /// Real-time mode: sleep to each deadline minus this margin, then spin [µs]; unset: measured
+    /// at start-up (`bridge::clock::calibrate_spin_margin`) and reported.
+    pub spin_margin_us: Option<u64>,
 }
 
 impl Default for PlantProcessSettings {
@@ -105,7 +106,7 @@ impl Default for PlantProcessSettings {
         PlantProcessSettings {
             cpu: None,
             mode: Mode::Lockstep,
-            spin_margin_us: 0,
+            spin_margin_us: None,
         }
     }
 }
@@ -261,7 +262,7 @@ impl Settings {
         let p = &self.plant_process;
         PlantOptions {
             mode: p.mode,
-            spin_margin_ns: p.spin_margin_us.saturating_mul(1000),
+            spin_margin_ns: p.spin_margin_us.map(|us| us.saturating_mul(1000)),
             csv,
         }
     }
@@ -303,7 +304,7 @@ mod tests {
             plant_process: PlantProcessSettings {
                 cpu: Some(1),
                 mode: Mode::Realtime,
-                spin_margin_us: 40,
+                spin_margin_us: Some(40),
             },
             controller_process: ControllerProcessSettings {
                 cpu: Some(0),

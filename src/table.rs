@@ -153,6 +153,19 @@ pub fn format_plant(report: &PlantReport) -> String {
     if t.stopped_by_signal {
         let _ = writeln!(s, "plant stopped by signal before the end of the run");
     }
+    if let Some(c) = &t.spin_calibration {
+        let _ = writeln!(
+            s,
+            "plant spin margin {:.1} µs, chosen at start-up: {} sleeps woke late by p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs",
+            t.spin_margin_us,
+            c.sleeps,
+            c.p50_ns as f64 / 1000.0,
+            c.p99_ns as f64 / 1000.0,
+            c.max_ns as f64 / 1000.0
+        );
+    } else if t.mode == Mode::Realtime {
+        let _ = writeln!(s, "plant spin margin {:.1} µs (--spin-margin-us)", t.spin_margin_us);
+    }
     s.push_str(&format_timing("plant", &report.realtime, &report.latency, &report.misses));
     s
 }

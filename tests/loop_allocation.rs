@@ -98,7 +98,7 @@ fn check(mode: Mode, wait: WaitStrategy, duration: f64, name: &str) {
     };
     let plant_options = PlantOptions {
         mode,
-        spin_margin_ns: 0,
+        spin_margin_ns: Some(0),
         csv: Some(std::env::temp_dir().join(format!("attitude-rt-test-{}-{name}.csv", std::process::id()))),
     };
     let controller_options = options.clone();

@@ -131,6 +131,11 @@ fn realtime_run_accounts_for_every_state() {
     assert_eq!(count("answered") + count("late"), count("published"));
     assert_eq!(count("answered") + count("late_answers_discarded"), count("received"));
     assert_eq!(t["mode"], "realtime");
+    // Without --spin-margin-us the plant measured its sleeps and chose its margin from them.
+    let calibration = &t["spin_calibration"];
+    assert_eq!(calibration["sleeps"], 200, "{t}");
+    assert_eq!(t["spin_margin_us"].as_f64().unwrap() * 1000.0, calibration["margin_ns"].as_f64().unwrap());
+    assert!(t["spin_margin_us"].as_f64().unwrap() > 0.0 && t["spin_margin_us"].as_f64().unwrap() <= 250.0, "{t}");
 }
 
 #[test]

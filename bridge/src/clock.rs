@@ -41,6 +41,52 @@ pub fn wait_until(deadline_ns: u64, spin_margin_ns: u64) {
     }
 }
 
+/// How late this thread's absolute sleeps wake up, measured under the settings in force, and the
+/// spin margin chosen from it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct SpinCalibration {
+    /// Sleeps measured.
+    pub sleeps: u32,
+    /// Median wake-up lateness [ns].
+    pub p50_ns: u64,
+    /// 99th-percentile wake-up lateness [ns].
+    pub p99_ns: u64,
+    /// Largest wake-up lateness [ns].
+    pub max_ns: u64,
+    /// The margin chosen: the 99th percentile plus a quarter, at least [`MIN_SPIN_MARGIN_NS`], at
+    /// most a quarter of the period [ns].
+    pub margin_ns: u64,
+}
+
+/// Smallest spin margin a calibration chooses [ns].
+pub const MIN_SPIN_MARGIN_NS: u64 = 10_000;
+
+/// Sleeps a calibration measures.
+pub const CALIBRATION_SLEEPS: usize = 200;
+
+/// Measures how late [`sleep_until`] wakes this thread for sleeps of half a `period_ns` (as a
+/// cycle sleeps) and chooses a spin margin that covers it: sleep to the deadline minus the
+/// margin, spin the rest. Takes about `CALIBRATION_SLEEPS` half periods; call it on the loop
+/// thread after its real-time settings, before the loop.
+pub fn calibrate_spin_margin(period_ns: u64) -> SpinCalibration {
+    let mut lateness = [0u64; CALIBRATION_SLEEPS];
+    for late in lateness.iter_mut() {
+        let target = monotonic_ns() + period_ns / 2;
+        sleep_until(target);
+        *late = monotonic_ns().saturating_sub(target);
+    }
+    lateness.sort_unstable();
+    let at = |q: usize| lateness[(CALIBRATION_SLEEPS * q / 100).min(CALIBRATION_SLEEPS - 1)];
+    let p99 = at(99);
+    SpinCalibration {
+        sleeps: CALIBRATION_SLEEPS as u32,
+        p50_ns: at(50),
+        p99_ns: p99,
+        max_ns: lateness[CALIBRATION_SLEEPS - 1],
+        margin_ns: (p99 + p99 / 4).max(MIN_SPIN_MARGIN_NS).min(period_ns / 4),
+    }
+}
+
 /// One wake-up of a [`PeriodicClock`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Tick {
@@ -115,6 +161,17 @@ mod tests {
         let a = monotonic_ns();
         sleep_until(a + 1_000_000);
         assert!(monotonic_ns() >= a + 1_000_000);
+    }
+
+    #[test]
+    fn a_calibrated_margin_covers_the_measured_lateness_within_a_quarter_period() {
+        let c = calibrate_spin_margin(1_000_000);
+        assert_eq!(c.sleeps as usize, CALIBRATION_SLEEPS);
+        assert!(c.p50_ns <= c.p99_ns && c.p99_ns <= c.max_ns, "{c:?}");
+        assert!(c.margin_ns >= MIN_SPIN_MARGIN_NS.min(250_000) && c.margin_ns <= 250_000, "{c:?}");
+        assert!(c.margin_ns >= c.p99_ns.min(250_000), "{c:?}");
+        // A short period caps the margin at a quarter of it.
+        assert!(calibrate_spin_margin(20_000).margin_ns <= 5_000);
     }
 
     #[test]

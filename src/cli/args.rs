@@ -254,7 +254,9 @@ pub struct PacingArgs {
     /// [default: lockstep].
     #[arg(long, value_enum)]
     pub mode: Option<Mode>,
-    /// Real-time mode: sleep to each deadline minus this margin, then spin [µs] [default: 0].
+    /// Real-time mode: sleep to each deadline minus this margin, then spin [µs] [default: measured
+    /// at start-up: the 99th percentile of this machine's sleep lateness plus a quarter, at most a
+    /// quarter period].
     #[arg(long, value_name = "US")]
     pub spin_margin_us: Option<u64>,
 }
@@ -264,7 +266,9 @@ impl PacingArgs {
     pub fn apply(&self, settings: &mut Settings) {
         let p = &mut settings.plant_process;
         set(&mut p.mode, self.mode);
-        set(&mut p.spin_margin_us, self.spin_margin_us);
+        if self.spin_margin_us.is_some() {
+            p.spin_margin_us = self.spin_margin_us;
+        }
     }
 }
 

@@ -68,8 +68,9 @@ pub struct LoopOptions {
 pub struct PlantOptions {
     /// Lockstep or real-time pacing.
     pub mode: Mode,
-    /// Real-time mode: sleep to each deadline minus this, then spin [ns].
-    pub spin_margin_ns: u64,
+    /// Real-time mode: sleep to each deadline minus this, then spin [ns]; `None`: calibrated at
+    /// start-up.
+    pub spin_margin_ns: Option<u64>,
     /// Write the time series to this CSV file: streamed in lockstep mode, kept in memory
     /// reserved before the loop and written after it in real-time mode.
     pub csv: Option<PathBuf>,

@@ -12,7 +12,7 @@ use crate::closed_loop::{PlantSide, Progress};
 use crate::config::SimConfig;
 use crate::exit::ExitCause;
 use crate::wire::{reported_axes, state_sample};
-use attitude_bridge::clock::{monotonic_ns, process_cpu_ns, sleep_until, PeriodicClock};
+use attitude_bridge::clock::{calibrate_spin_margin, monotonic_ns, process_cpu_ns, sleep_until, PeriodicClock};
 use attitude_bridge::deadline::{DeadlineMonitor, MissAction, MissKind};
 use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
 use attitude_bridge::rt::RtReport;
@@ -76,6 +76,10 @@ impl<'a> PlantLoop<'a> {
         await_peer(&endpoint, options, "controller")?;
         let realtime_settings = enter_realtime(&options.rt);
         let period = period_ns(config);
+        // Measured under the settings just applied, on this thread; lockstep has no schedule.
+        let calibration = (plant_options.mode == Mode::Realtime && plant_options.spin_margin_ns.is_none())
+            .then(|| calibrate_spin_margin(period));
+        let spin_margin_ns = plant_options.spin_margin_ns.or(calibration.map(|c| c.margin_ns)).unwrap_or(0);
         Ok(PlantLoop {
             config,
             options,
@@ -100,6 +104,8 @@ impl<'a> PlantLoop<'a> {
                 late: 0,
                 late_answers_discarded: 0,
                 republished: 0,
+                spin_margin_us: spin_margin_ns as f64 / 1000.0,
+                spin_calibration: calibration,
                 lost: 0,
                 held: 0,
                 zeroed: 0,
@@ -114,7 +120,7 @@ impl<'a> PlantLoop<'a> {
                 cpu_percent: 0.0,
             },
             outages: Outages::new(),
-            clock: PeriodicClock::new(monotonic_ns() + period, period, plant_options.spin_margin_ns),
+            clock: PeriodicClock::new(monotonic_ns() + period, period, spin_margin_ns),
             last_publish_ns: None,
             last_seq: 0,
             last_reported: None,

@@ -5,6 +5,7 @@ use super::options::{Budgets, Mode};
 use crate::closed_loop::{aborted_reason, RunReport};
 use crate::exit::ExitCause;
 use crate::config::SimConfigError;
+use attitude_bridge::clock::SpinCalibration;
 use attitude_bridge::deadline::{DeadlineMonitor, MissReport};
 use attitude_bridge::latency::LatencySummary;
 use attitude_bridge::rt::RtReport;
@@ -32,6 +33,10 @@ pub struct PlantTransportReport {
     pub late_answers_discarded: u64,
     /// Lockstep: publications of a state again after a silence (not counted in `published`).
     pub republished: u64,
+    /// Real time: the spin margin in force [µs] (0 in lockstep).
+    pub spin_margin_us: f64,
+    /// Real time without `--spin-margin-us`: the start-up measurement the margin was chosen from.
+    pub spin_calibration: Option<SpinCalibration>,
     /// Late states whose torque had not arrived by the end of the run.
     pub lost: u64,
     /// Real-time: cycles that held the previous torque.
