@@ -22,6 +22,11 @@ pub fn process_cpu_ns() -> u64 {
     now_ns(ClockId::CLOCK_PROCESS_CPUTIME_ID)
 }
 
+/// CPU time the calling thread has used so far [ns] (CLOCK_THREAD_CPUTIME_ID, a system call).
+pub fn thread_cpu_ns() -> u64 {
+    now_ns(ClockId::CLOCK_THREAD_CPUTIME_ID)
+}
+
 /// Sleeps until CLOCK_MONOTONIC reaches `deadline_ns` (absolute, so no drift), retrying when
 /// a signal interrupts the sleep.
 pub fn sleep_until(deadline_ns: u64) {

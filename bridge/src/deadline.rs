@@ -10,8 +10,11 @@ pub enum MissKind {
     LateWakeup,
     /// Whole periods skipped by the plant's clock after an overrun.
     DeadlineSkipped,
-    /// The control step took longer than the compute budget.
+    /// The control step took longer than the compute budget on the CPU: the software's own miss.
     ComputeOverrun,
+    /// The control step took longer than the compute budget in wall time while its on-CPU time
+    /// stayed within it: the OS (another thread) or the machine (a stalled vCPU) took the CPU.
+    ComputePreempted,
     /// A state reached the controller later than half the round-trip budget after its publish.
     StateLate,
     /// States the controller never stepped on (superseded by a newer one, or never received).
@@ -21,10 +24,11 @@ pub enum MissKind {
 }
 
 /// Every [`MissKind`], in report order.
-pub const MISS_KINDS: [MissKind; 6] = [
+pub const MISS_KINDS: [MissKind; 7] = [
     MissKind::LateWakeup,
     MissKind::DeadlineSkipped,
     MissKind::ComputeOverrun,
+    MissKind::ComputePreempted,
     MissKind::StateLate,
     MissKind::StateMissing,
     MissKind::TorqueLate,
@@ -37,6 +41,7 @@ impl MissKind {
             MissKind::LateWakeup => "late_wakeup",
             MissKind::DeadlineSkipped => "deadline_skipped",
             MissKind::ComputeOverrun => "compute_overrun",
+            MissKind::ComputePreempted => "compute_preempted",
             MissKind::StateLate => "state_late",
             MissKind::StateMissing => "state_missing",
             MissKind::TorqueLate => "torque_late",
@@ -45,6 +50,17 @@ impl MissKind {
 
     fn index(self) -> usize {
         MISS_KINDS.iter().position(|k| *k == self).expect("every kind is listed")
+    }
+}
+
+/// The miss of a control step that took `wall_ns` of wall time and `cpu_ns` on the CPU against a
+/// budget of `budget_ns`: none within the budget, the software's own overrun when its CPU time
+/// alone exceeds it, else a preemption or stall of the thread.
+pub fn compute_miss(wall_ns: u64, cpu_ns: u64, budget_ns: u64) -> Option<MissKind> {
+    match (wall_ns > budget_ns, cpu_ns > budget_ns) {
+        (false, _) => None,
+        (true, true) => Some(MissKind::ComputeOverrun),
+        (true, false) => Some(MissKind::ComputePreempted),
     }
 }
 
@@ -61,7 +77,7 @@ pub struct MissCount {
 /// Counts every miss by kind; fixed size, no allocation.
 #[derive(Debug, Clone, Default)]
 pub struct DeadlineMonitor {
-    counts: [MissCount; 6],
+    counts: [MissCount; MISS_KINDS.len()],
 }
 
 /// The monitor's counts by kind name, for the report.
@@ -180,6 +196,14 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_step_over_budget_is_its_own_overrun_only_when_its_cpu_time_is() {
+        assert_eq!(compute_miss(90, 80, 100), None);
+        assert_eq!(compute_miss(150, 120, 100), Some(MissKind::ComputeOverrun));
+        // 116 µs of wall time for a step that ran 0.8 µs on the CPU: the CPU was taken.
+        assert_eq!(compute_miss(116_000, 800, 100_000), Some(MissKind::ComputePreempted));
+    }
+
+    #[test]
     fn hold_holds_up_to_the_limit_then_zeroes() {
         let mut h = MissHandler::new(MissPolicy::Hold, 3);
         assert_eq!(h.next(true), MissAction::Fresh);
@@ -216,7 +240,7 @@ mod tests {
         assert_eq!(m.count(MissKind::TorqueLate), MissCount { count: 2, worst: 900_000 });
         assert_eq!(m.total(), 5);
         let r = m.report();
-        assert_eq!(r.kinds.len(), 6);
+        assert_eq!(r.kinds.len(), MISS_KINDS.len());
         assert_eq!(r.kinds[1], ("deadline_skipped".to_string(), MissCount { count: 3, worst: 3 }));
     }
 }

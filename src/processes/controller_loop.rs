@@ -9,8 +9,8 @@ use crate::closed_loop::{Answer, ControllerSide};
 use crate::config::SimConfig;
 use crate::exit::ExitCause;
 use crate::wire::{control_input, diagnostics_sample, torque_sample};
-use attitude_bridge::clock::{monotonic_ns, process_cpu_ns, sleep_until};
-use attitude_bridge::deadline::{DeadlineMonitor, MissKind};
+use attitude_bridge::clock::{monotonic_ns, process_cpu_ns, sleep_until, thread_cpu_ns};
+use attitude_bridge::deadline::{compute_miss, DeadlineMonitor, MissKind};
 use attitude_bridge::latency::LatencyHistogram;
 use attitude_bridge::signal::stop_requested;
 use attitude_bridge::transport::ControllerEndpoint;
@@ -198,12 +198,16 @@ impl<'a> ControllerLoop<'a> {
             }
         }
         self.last_seq = Some(state.seq);
+        // On-CPU time around the wall-clock window: a step over budget in wall time but not on
+        // the CPU was preempted or stalled, not slow.
+        let cpu_start = thread_cpu_ns();
         let step_start = monotonic_ns();
         let answer = self.controller.answer(&control_input(&state));
         let step_ns = monotonic_ns() - step_start;
+        let step_cpu_ns = thread_cpu_ns().saturating_sub(cpu_start);
         self.compute.record(step_ns);
-        if step_ns > budgets.compute_ns {
-            self.monitor.record(MissKind::ComputeOverrun, 1, step_ns);
+        if let Some(kind) = compute_miss(step_ns, step_cpu_ns, budgets.compute_ns) {
+            self.monitor.record(kind, 1, step_ns);
         }
         self.endpoint.send(&torque_sample(&state, monotonic_ns(), &answer))?;
         self.report.published += 1;
