@@ -56,8 +56,10 @@ fn a_controller_that_falls_silent_ends_the_run_with_its_report() {
     let scratch = Scratch::new("silent_controller");
     let prefix = unique_prefix("silent");
     let child = plant(&prefix, "1", &scratch);
-    // Answers five states, then stays connected and says nothing.
-    let answered = fake_controller(&prefix, Duration::from_secs(4), |s| (s.seq < 5).then(|| ok(s)));
+    // Answers five states (each once, however often the plant republishes it), then stays
+    // connected and says nothing.
+    let mut seen = std::collections::HashSet::new();
+    let answered = fake_controller(&prefix, Duration::from_secs(4), |s| (s.seq < 5 && seen.insert(s.seq)).then(|| ok(s)));
     let out = child.wait_with_output().unwrap();
     assert_eq!(answered, 5);
     assert_eq!(out.status.code(), Some(6), "the code of a silent peer: {}", stderr(&out));
@@ -78,18 +80,18 @@ fn answers_with_a_wrong_seq_are_rejected_counted_and_do_not_end_the_run() {
     let scratch = Scratch::new("wrong_seq");
     let prefix = unique_prefix("wrong-seq");
     let child = plant(&prefix, "0.05", &scratch);
-    let mut wrong_once = true;
+    // Only the first copy of a state gets the wrong answer: a state republished after a
+    // silence (or a hiccup of this machine) is answered right.
+    let mut answered_once = std::collections::HashSet::new();
     fake_controller(&prefix, Duration::from_secs(4), |s| {
         let mut torque = ok(s);
-        match s.seq {
-            // Once, then the state is republished and answered right.
-            10 if wrong_once => {
-                wrong_once = false;
-                torque.seq = 9;
+        if answered_once.insert(s.seq) {
+            match s.seq {
+                10 => torque.seq = 9,
+                20 => torque.seq = u64::MAX,
+                30 => torque.version = 7,
+                _ => {}
             }
-            20 => torque.seq = u64::MAX,
-            30 => torque.version = 7,
-            _ => {}
         }
         Some(torque)
     });
@@ -160,8 +162,10 @@ fn arbitrary_torque_samples_are_each_rejected_under_a_named_cause() {
     let report = read_json(&scratch.file("plant.json"));
     assert_plant_counters(&report);
     let t = &report["transport"];
-    // Every state got one answer, republished ones too.
-    assert_eq!(answered, 3001 + t["republished"].as_u64().unwrap());
+    // Every state got an answer; a state republished after a silence may have been answered
+    // again (or its copy overwritten in the fake's buffer before it read it).
+    let republished = t["republished"].as_u64().unwrap();
+    assert!((3001..=3001 + republished).contains(&answered), "{answered} answers, {republished} republished");
     assert_eq!(t["received"].as_u64(), Some(answered));
     assert_eq!(t["answered"].as_u64(), Some(0), "no arbitrary sample passes: {t}");
     let r = &t["rejected"];

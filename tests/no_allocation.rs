@@ -6,15 +6,28 @@ use attitude_rt::closed_loop::{Answer, ControllerSide, PlantSide};
 use attitude_rt::config::SimConfig;
 use attitude_plant::{Disturbance, Plant, PlantConfig};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct CountingAllocator;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Allocations made by this thread. Only the test's own thread is counted: the test
+    /// harness's thread may allocate while it waits for the test (it did once on a slow run).
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    // During thread teardown the counter may be gone: nothing to count then.
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(|c| c.get())
+}
 
 unsafe impl GlobalAlloc for CountingAllocator {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.alloc(layout) }
     }
 
@@ -23,7 +36,7 @@ unsafe impl GlobalAlloc for CountingAllocator {
     }
 
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -33,7 +46,6 @@ static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn control_and_plant_steps_do_not_allocate() {
-    // One test in this binary, so no other thread allocates while we count.
     for law in Law::ALL {
         let mut controller = AttitudeController::new(ControllerConfig {
             law,
@@ -46,7 +58,7 @@ fn control_and_plant_steps_do_not_allocate() {
         })
         .unwrap();
         let dt = 1e-3;
-        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let before = allocations();
         let mut bad_state = plant.state();
         bad_state.angle[0] = f64::NAN;
         for k in 0..5000u64 {
@@ -55,14 +67,14 @@ fn control_and_plant_steps_do_not_allocate() {
             plant.advance(k as f64 * dt, dt, &out.torque);
             assert!(controller.step(dt, &ControlInput { state: bad_state, ..input }).is_err());
         }
-        let after = ALLOCATIONS.load(Ordering::SeqCst);
+        let after = allocations();
         assert_eq!(after - before, 0, "{law:?}: {} allocations in 5000 steps", after - before);
     }
     // The two halves of the closed loop, with the plant's judge and its diagnostics window.
     let config = SimConfig { duration: 20.0, ..SimConfig::default() };
     let mut plant_side = PlantSide::new(&config).unwrap();
     let mut controller_side = ControllerSide::new(&config.controller, plant_side.period()).unwrap();
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     let mut logged = 0;
     for _ in 0..5000 {
         let m = plant_side.measurement();
@@ -71,11 +83,11 @@ fn control_and_plant_steps_do_not_allocate() {
         plant_side.report_diagnostics(m.k, &out.axes);
         plant_side.drain(|_| logged += 1);
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = allocations();
     assert_eq!((after - before, logged), (0, 5000), "closed-loop halves allocated");
     // The counter works: a Vec allocation is seen.
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     let v: Vec<u64> = Vec::with_capacity(16);
-    assert!(ALLOCATIONS.load(Ordering::SeqCst) > before);
+    assert!(allocations() > before);
     drop(v);
 }
