@@ -394,11 +394,14 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
     }
 
     /// Blocks until a wake-up event arrives or `timeout` passes, then drains pending events;
-    /// without a listener (opened with [`WakeUps::Ignore`]) sleeps for `timeout`. A timeout under
-    /// 1 µs blocks until an event arrives (iceoryx2 0.10 rounds it down to a socket timeout of 0).
+    /// without a listener (opened with [`WakeUps::Ignore`]) sleeps for `timeout`.
     pub fn wait_for_event(&self, timeout: Duration) -> Result<(), TransportError> {
+        // Whole microseconds, rounded up and at least one: the listener's socket timeout has a
+        // resolution of 1 µs, and iceoryx2 0.10 turns one under it into 0, which blocks until an
+        // event arrives, however long that takes.
+        let whole_us = Duration::from_micros((timeout.as_nanos().div_ceil(1000) as u64).max(1));
         match &self.listener {
-            Some(listener) => match listener.timed_wait(|_| {}, timeout) {
+            Some(listener) => match listener.timed_wait(|_| {}, whole_us) {
                 // A signal woke us: the caller checks for a stop request.
                 Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
                 Err(_) => return Err(TransportError::Wait),

@@ -71,10 +71,8 @@ impl WaitStrategy {
             match self {
                 WaitStrategy::Poll | WaitStrategy::Hybrid { .. } => core::hint::spin_loop(),
                 WaitStrategy::Event => {
-                    // Whole microseconds, rounded up: the listener's socket timeout has a
-                    // resolution of 1 µs, and one under it would become 0, which blocks forever.
-                    let block_us = (deadline_ns - now).min(MAX_BLOCK_NS).div_ceil(1000);
-                    endpoint.wait_for_event(Duration::from_micros(block_us))?;
+                    let block = (deadline_ns - now).min(MAX_BLOCK_NS);
+                    endpoint.wait_for_event(Duration::from_nanos(block))?;
                 }
             }
         }
