@@ -68,11 +68,6 @@ impl ExitCause {
     pub fn of_code(code: i32) -> Option<ExitCause> {
         ExitCause::ALL.into_iter().find(|c| i32::from(c.code()) == code)
     }
-
-    /// Whether the run ended as asked: completed, or stopped on request.
-    pub fn is_success(self) -> bool {
-        matches!(self, ExitCause::Completed | ExitCause::Stopped)
-    }
 }
 
 #[cfg(test)]

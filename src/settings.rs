@@ -5,7 +5,6 @@
 
 use crate::config::{SimConfig, SimConfigError};
 use crate::processes::{Budgets, ControllerOptions, LoopOptions, Mode, PlantLoss, PlantOptions};
-use attitude_bridge::clock::NANOS_PER_SEC;
 use attitude_bridge::rt::RtRequest;
 use attitude_bridge::transport::Role;
 use attitude_bridge::wait::WaitStrategy;
@@ -167,10 +166,6 @@ fn invalid(field: &'static str, requirement: &'static str) -> SimConfigError {
     SimConfigError::Run { field, requirement }
 }
 
-fn nanos(seconds: f64) -> u64 {
-    (seconds * NANOS_PER_SEC as f64).round() as u64
-}
-
 impl Settings {
     /// Parses the document; every table is optional and defaults as documented.
     pub fn from_toml(text: &str) -> Result<Settings, SimConfigError> {
@@ -244,8 +239,8 @@ impl Settings {
                     margin_ns: t.hybrid_margin_us.saturating_mul(1000),
                 },
             },
-            connect_timeout_ns: nanos(t.connect_timeout),
-            peer_timeout_ns: nanos(t.peer_timeout),
+            connect_timeout_ns: crate::wire::nanos(t.connect_timeout),
+            peer_timeout_ns: crate::wire::nanos(t.peer_timeout),
             rt,
             budgets: Budgets {
                 round_trip_ns: us(t.budget_us, defaults.round_trip_ns),

@@ -3,7 +3,7 @@
 
 use super::liveness::{await_peer, peer_alive};
 use super::options::{period_ns, ControllerOptions, LoopOptions, PlantLoss};
-use super::report::{verdict, ControllerReport, ProcessError};
+use super::report::{loop_exit, verdict, ControllerReport, ProcessError};
 use super::{cpu_percent, enter_realtime, seconds, write_hdr_log, Flow};
 use crate::closed_loop::{Answer, ControllerSide};
 use crate::config::SimConfig;
@@ -199,18 +199,19 @@ impl<'a> ControllerLoop<'a> {
         }
         self.last_seq = Some(state.seq);
         // On-CPU time around the wall-clock window: a step over budget in wall time but not on
-        // the CPU was preempted or stalled, not slow.
+        // the CPU was preempted or stalled, not slow. The second reading (a system call) waits
+        // until the torque is out; the send's CPU time it adds is far below any budget.
         let cpu_start = thread_cpu_ns();
         let step_start = monotonic_ns();
         let answer = self.controller.answer(&control_input(&state));
         let step_ns = monotonic_ns() - step_start;
+        self.endpoint.send(&torque_sample(&state, monotonic_ns(), &answer))?;
         let step_cpu_ns = thread_cpu_ns().saturating_sub(cpu_start);
+        self.report.published += 1;
         self.compute.record(step_ns);
         if let Some(kind) = compute_miss(step_ns, step_cpu_ns, budgets.compute_ns) {
             self.monitor.record(kind, 1, step_ns);
         }
-        self.endpoint.send(&torque_sample(&state, monotonic_ns(), &answer))?;
-        self.report.published += 1;
         match answer {
             Answer::Torque(output) => {
                 if output.missed > 0 {
@@ -249,12 +250,8 @@ impl<'a> ControllerLoop<'a> {
         self.report.misses = self.monitor.report();
         // The compute budget is the controller's own in either pacing mode.
         self.report.verdict = verdict(self.options.budgets, self.report.received, &self.monitor, &self.report.latency[0], true);
-        match ended.or(logged.err()) {
-            Some(e) => (self.report.exit_cause, self.report.exit_reason) = (e.cause(), e.to_string()),
-            None if self.report.stopped_by_signal => {
-                (self.report.exit_cause, self.report.exit_reason) = (ExitCause::Stopped, "stopped by SIGINT or SIGTERM".into());
-            }
-            None => {}
+        if let Some(exit) = loop_exit(ended.or(logged.err()).as_ref(), self.report.stopped_by_signal) {
+            (self.report.exit_cause, self.report.exit_reason) = exit;
         }
         self.report
     }

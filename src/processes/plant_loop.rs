@@ -5,12 +5,11 @@
 use super::liveness::{await_peer, peer_alive};
 use super::options::{period_ns, LoopOptions, Mode, PlantOptions};
 use super::outages::Outages;
-use super::report::{verdict, PlantReport, PlantTransportReport, ProcessError};
+use super::report::{loop_exit, verdict, PlantReport, PlantTransportReport, ProcessError};
 use super::sample_log::SampleLog;
 use super::{cpu_percent, enter_realtime, seconds, write_hdr_log, Flow};
 use crate::closed_loop::{PlantSide, Progress};
 use crate::config::SimConfig;
-use crate::exit::ExitCause;
 use crate::wire::{reported_axes, state_sample};
 use attitude_bridge::clock::{calibrate_spin_margin, monotonic_ns, process_cpu_ns, sleep_until, PeriodicClock};
 use attitude_bridge::deadline::{DeadlineMonitor, MissAction, MissKind};
@@ -432,12 +431,8 @@ impl<'a> PlantLoop<'a> {
             ended = ended.or(Some(ProcessError::Io(e)));
         }
         let mut run = self.plant.report(self.config);
-        match ended {
-            Some(e) => (run.exit_cause, run.exit_reason) = (e.cause(), e.to_string()),
-            None if self.counts.stopped_by_signal => {
-                (run.exit_cause, run.exit_reason) = (ExitCause::Stopped, "stopped by SIGINT or SIGTERM".into());
-            }
-            None => {}
+        if let Some(exit) = loop_exit(ended.as_ref(), self.counts.stopped_by_signal) {
+            (run.exit_cause, run.exit_reason) = exit;
         }
         PlantReport {
             run,

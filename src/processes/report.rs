@@ -225,6 +225,16 @@ impl core::fmt::Display for ProcessError {
 
 impl std::error::Error for ProcessError {}
 
+/// The exit cause and reason of a process loop that `ended` with an error (`None`: as planned)
+/// or was stopped by a signal; `None` when it completed.
+pub(super) fn loop_exit(ended: Option<&ProcessError>, stopped_by_signal: bool) -> Option<(ExitCause, String)> {
+    match ended {
+        Some(e) => Some((e.cause(), e.to_string())),
+        None if stopped_by_signal => Some((ExitCause::Stopped, "stopped by SIGINT or SIGTERM".into())),
+        None => None,
+    }
+}
+
 impl ProcessError {
     /// The exit cause of this error.
     pub fn cause(&self) -> ExitCause {
