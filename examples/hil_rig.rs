@@ -15,7 +15,7 @@ use attitude_bridge::clock::{monotonic_ns, PeriodicClock};
 use attitude_bridge::transport::{PlantEndpoint, WakeUps};
 use attitude_bridge::validate::{check_torque, TorqueRejection, TorqueRejections};
 use attitude_bridge::wait::{Received, WaitStrategy};
-use attitude_bridge::wire::{StateSample, STATE_FLAG_APPLIED, STATE_FLAG_LAST};
+use attitude_bridge::wire::{StateSample, STATE_FLAG_APPLIED, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
 use attitude_model::AttitudeState;
 use attitude_plant::{Plant, PlantConfig};
 use iceoryx2::prelude::ipc;
@@ -69,7 +69,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         clock.tick();
         let x = rig.measure();
         let state = StateSample {
-            flags: if k == samples { STATE_FLAG_LAST } else { 0 } | if k > 0 { STATE_FLAG_APPLIED } else { 0 },
+            flags: STATE_FLAG_PACED | if k == samples { STATE_FLAG_LAST } else { 0 } | if k > 0 { STATE_FLAG_APPLIED } else { 0 },
             seq: k,
             t_sim_ns: k * period_ns,
             t_pub_ns: monotonic_ns(),
@@ -85,7 +85,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let deadline = state.t_pub_ns + period_ns / 2;
         let fresh = loop {
             match WaitStrategy::Poll.receive(&endpoint, state.t_pub_ns, deadline)? {
-                // An answer to an earlier state is late: skip it.
+                // As the plant does: a sample of another version cannot be read, its seq
+                // included; an answer to an earlier state is late: skip it.
+                Received::Sample(answer) if answer.version != WIRE_VERSION => rejected.record(TorqueRejection::WrongVersion),
                 Received::Sample(answer) if answer.seq < k => continue,
                 Received::Sample(answer) if answer.seq > k => rejected.record(TorqueRejection::SeqFuture),
                 Received::Sample(answer) => {
