@@ -66,7 +66,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (mut late, mut misses_in_a_row) = (0u64, 0u32);
     let mut rejected = TorqueRejections::default();
     for k in 0..=samples {
-        clock.tick();
+        clock.tick(|| {});
         let x = rig.measure();
         let state = StateSample {
             flags: STATE_FLAG_PACED | if k == samples { STATE_FLAG_LAST } else { 0 } | if k > 0 { STATE_FLAG_APPLIED } else { 0 },
@@ -84,7 +84,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         // Wait at most half a period for the answer to this state (older answers are skipped).
         let deadline = state.t_pub_ns + period_ns / 2;
         let fresh = loop {
-            match WaitStrategy::Poll.receive(&endpoint, state.t_pub_ns, deadline)? {
+            match WaitStrategy::Poll.receive(&mut endpoint, state.t_pub_ns, deadline, |_| {})? {
                 // As the plant does: a sample of another version cannot be read, its seq
                 // included; an answer to an earlier state is late: skip it.
                 Received::Sample(answer) if answer.version != WIRE_VERSION => rejected.record(TorqueRejection::WrongVersion),

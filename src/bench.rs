@@ -308,7 +308,7 @@ pub fn echo(transport: Transport, endpoint: &str, round_trips: u64) -> Result<(u
             let mut ep = ControllerEndpoint::<ipc::Service>::open(endpoint, transport.wait().wake_ups())?;
             let mut expected = monotonic_ns();
             for seq in 0..round_trips {
-                let state = match transport.wait().receive(&ep, expected, monotonic_ns() + ANSWER_TIMEOUT_NS)? {
+                let state = match transport.wait().receive(&mut ep, expected, monotonic_ns() + ANSWER_TIMEOUT_NS, |_| {})? {
                     Received::Sample(s) => s,
                     _ => return Err(BenchError::Timeout(seq)),
                 };
@@ -428,7 +428,7 @@ pub fn measure(
                 }
                 let sent = state(seq);
                 ep.send(&sent)?;
-                let received = transport.wait().receive(&ep, sent.t_pub_ns, sent.t_pub_ns + ANSWER_TIMEOUT_NS)?;
+                let received = transport.wait().receive(&mut ep, sent.t_pub_ns, sent.t_pub_ns + ANSWER_TIMEOUT_NS, |_| {})?;
                 let Received::Sample(_) = received else { return Err(BenchError::Timeout(seq)) };
                 timed(seq, &mut histogram, monotonic_ns() - sent.t_pub_ns);
             }

@@ -45,8 +45,13 @@ pub struct TransportSettings {
     pub prefix: Option<String>,
     /// How the waiting side waits for the peer's sample (default `poll`).
     pub wait: Wait,
-    /// With `wait = "hybrid"`: start polling this long before the sample is expected [µs].
-    pub hybrid_margin_us: u64,
+    /// With `wait = "hybrid"`: start polling this long before the sample is expected [µs];
+    /// unset: measured by the controller at start-up, as the plant's spin margin, and reported.
+    pub hybrid_margin_us: Option<u64>,
+    /// Keep the cycle's working set in the cache while busy-waiting: the endpoint's next send,
+    /// and on the controller the law stepped on a scratch copy (`docs/benchmarks.md`, "Warm
+    /// path").
+    pub warm_path: bool,
     /// How long to wait for the peer process to connect [s].
     pub connect_timeout: f64,
     /// How long the peer may stay silent before the run fails [s].
@@ -73,7 +78,8 @@ impl Default for TransportSettings {
         TransportSettings {
             prefix: None,
             wait: Wait::Poll,
-            hybrid_margin_us: 100,
+            hybrid_margin_us: None,
+            warm_path: true,
             connect_timeout: 10.0,
             peer_timeout: 2.0,
             rt: RtChoice::Auto,
@@ -236,9 +242,11 @@ impl Settings {
                 Wait::Poll => WaitStrategy::Poll,
                 Wait::Event => WaitStrategy::Event,
                 Wait::Hybrid => WaitStrategy::Hybrid {
-                    margin_ns: t.hybrid_margin_us.saturating_mul(1000),
+                    margin_ns: t.hybrid_margin_us.unwrap_or(0).saturating_mul(1000),
                 },
             },
+            calibrate_hybrid: t.wait == Wait::Hybrid && t.hybrid_margin_us.is_none(),
+            warm_path: t.warm_path,
             connect_timeout_ns: crate::wire::nanos(t.connect_timeout),
             peer_timeout_ns: crate::wire::nanos(t.peer_timeout),
             rt,
@@ -289,7 +297,8 @@ mod tests {
             transport: TransportSettings {
                 prefix: Some("p/q".into()),
                 wait: Wait::Hybrid,
-                hybrid_margin_us: 7,
+                hybrid_margin_us: Some(7),
+                warm_path: false,
                 connect_timeout: 0.1 + 0.2,
                 fifo_priority: Some(0),
                 budget_us: Some(300),

@@ -2,6 +2,7 @@
 
 use crate::closed_loop::RunReport;
 use crate::processes::{ControllerReport, Mode, PlantReport, Verdict};
+use attitude_bridge::clock::SpinCalibration;
 use attitude_bridge::deadline::MissReport;
 use attitude_bridge::latency::LatencySummary;
 use attitude_bridge::rt::RtReport;
@@ -153,18 +154,8 @@ pub fn format_plant(report: &PlantReport) -> String {
     if t.stopped_by_signal {
         let _ = writeln!(s, "plant stopped by signal before the end of the run");
     }
-    if let Some(c) = &t.spin_calibration {
-        let _ = writeln!(
-            s,
-            "plant spin margin {:.1} µs, chosen at start-up: {} sleeps woke late by p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs",
-            t.spin_margin_us,
-            c.sleeps,
-            c.p50_ns as f64 / 1000.0,
-            c.p99_ns as f64 / 1000.0,
-            c.max_ns as f64 / 1000.0
-        );
-    } else if t.mode == Mode::Realtime {
-        let _ = writeln!(s, "plant spin margin {:.1} µs (--spin-margin-us)", t.spin_margin_us);
+    if t.mode == Mode::Realtime {
+        s.push_str(&format_margin("plant spin margin", t.spin_margin_us, t.spin_calibration.as_ref(), "--spin-margin-us"));
     }
     s.push_str(&format_timing("plant", &report.realtime, &report.latency, &report.misses));
     s
@@ -196,8 +187,25 @@ pub fn format_controller(c: &ControllerReport) -> String {
     if c.stopped_by_signal {
         s.push_str("controller stopped by signal before the end of the run\n");
     }
+    if let Some(margin) = c.hybrid_margin_us {
+        s.push_str(&format_margin("controller hybrid margin", margin, c.hybrid_calibration.as_ref(), "--hybrid-margin-us"));
+    }
     s.push_str(&format_timing("controller", &c.realtime, &c.latency, &c.misses));
     s
+}
+
+/// One line on a margin in force: measured at start-up (`calibration`), or given by `option`.
+fn format_margin(what: &str, margin_us: f64, calibration: Option<&SpinCalibration>, option: &str) -> String {
+    match calibration {
+        Some(c) => format!(
+            "{what} {margin_us:.1} µs, chosen at start-up: {} sleeps woke late by p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs\n",
+            c.sleeps,
+            c.p50_ns as f64 / 1000.0,
+            c.p99_ns as f64 / 1000.0,
+            c.max_ns as f64 / 1000.0
+        ),
+        None => format!("{what} {margin_us:.1} µs ({option})\n"),
+    }
 }
 
 fn format_timing(who: &str, realtime: &RtReport, latency: &[LatencySummary], misses: &MissReport) -> String {

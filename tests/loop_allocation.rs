@@ -81,6 +81,10 @@ fn check(mode: Mode, wait: WaitStrategy, duration: f64, name: &str) {
     let options = LoopOptions {
         prefix: format!("attitude-rt-test/{}/{name}", std::process::id()),
         wait,
+        calibrate_hybrid: false,
+        // The warm-up of the spins (the plant's margin, the controller's busy receive) is in
+        // every cycle counted.
+        warm_path: true,
         connect_timeout_ns: 10_000_000_000,
         peer_timeout_ns: 2_000_000_000,
         rt: RtRequest::default(),
@@ -98,7 +102,7 @@ fn check(mode: Mode, wait: WaitStrategy, duration: f64, name: &str) {
     };
     let plant_options = PlantOptions {
         mode,
-        spin_margin_ns: Some(0),
+        spin_margin_ns: Some(100_000),
         csv: Some(std::env::temp_dir().join(format!("attitude-rt-test-{}-{name}.csv", std::process::id()))),
     };
     let controller_options = options.clone();

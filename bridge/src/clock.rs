@@ -34,11 +34,13 @@ pub fn sleep_until(deadline_ns: u64) {
     while clock_nanosleep(ClockId::CLOCK_MONOTONIC, ClockNanosleepFlags::TIMER_ABSTIME, &deadline) == Err(Errno::EINTR) {}
 }
 
-/// Waits until `deadline_ns`: sleeps until `deadline_ns − spin_margin_ns`, then spins.
-pub fn wait_until(deadline_ns: u64, spin_margin_ns: u64) {
+/// Waits until `deadline_ns`: sleeps until `deadline_ns − spin_margin_ns`, then spins, calling
+/// `warm` between clock reads.
+pub fn wait_until(deadline_ns: u64, spin_margin_ns: u64, mut warm: impl FnMut()) {
     if spin_margin_ns > 0 {
         sleep_until(deadline_ns.saturating_sub(spin_margin_ns));
         while monotonic_ns() < deadline_ns {
+            warm();
             core::hint::spin_loop();
         }
     } else {
@@ -141,11 +143,11 @@ impl PeriodicClock {
         }
     }
 
-    /// Waits for the next deadline and returns it; after an overrun, skips the deadlines
-    /// already missed and counts them.
-    pub fn tick(&mut self) -> Tick {
+    /// Waits for the next deadline and returns it, calling `warm` while it spins; after an
+    /// overrun, skips the deadlines already missed and counts them.
+    pub fn tick(&mut self, warm: impl FnMut()) -> Tick {
         let (deadline_ns, skipped) = self.plan(monotonic_ns());
-        wait_until(deadline_ns, self.spin_margin_ns);
+        wait_until(deadline_ns, self.spin_margin_ns, warm);
         let woke_ns = monotonic_ns();
         self.skipped_total += skipped;
         self.next_deadline_ns = deadline_ns + self.period_ns;
@@ -200,16 +202,16 @@ mod tests {
         let period = 2_000_000;
         let start = monotonic_ns() + period;
         let mut clock = PeriodicClock::new(start, period, 0);
-        let first = clock.tick();
+        let first = clock.tick(|| {});
         assert_eq!((first.deadline_ns, first.skipped), (start, 0));
         // A slow step of 5.5 periods.
         sleep_until(first.deadline_ns + 11 * period / 2);
-        let next = clock.tick();
+        let next = clock.tick(|| {});
         assert!(next.skipped >= 4, "skipped {}", next.skipped);
         assert_eq!(next.deadline_ns, start + (1 + next.skipped) * period);
         assert_eq!(clock.skipped_total(), next.skipped);
         // The schedule stays on the grid start + j·period, whatever this machine's noise adds.
-        let after = clock.tick();
+        let after = clock.tick(|| {});
         assert_eq!(after.deadline_ns, next.deadline_ns + (1 + after.skipped) * period);
         assert_eq!(clock.skipped_total(), next.skipped + after.skipped);
     }

@@ -364,6 +364,17 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
         Ok(())
     }
 
+    /// Touches what the next [`Endpoint::send`] and [`Endpoint::try_receive`] will touch (the
+    /// pre-loaned chunk, the listener count, the subscriber's queue) without publishing or
+    /// taking anything, so that a cycle after a sleep finds them in the cache.
+    pub fn warm(&mut self, sample: &Out) {
+        if let Some(loaned) = self.next_loan.as_mut() {
+            loaned.payload_mut().write(*sample);
+        }
+        core::hint::black_box(self.wake_service.dynamic_config().number_of_listeners());
+        core::hint::black_box(self.subscriber.has_samples().ok());
+    }
+
     /// The oldest buffered sample, if any, copied out of shared memory.
     pub fn try_receive(&self) -> Result<Option<In>, TransportError> {
         self.subscriber

@@ -44,12 +44,14 @@ impl WaitStrategy {
     }
 
     /// Waits for the endpoint's next sample until `deadline_ns` (CLOCK_MONOTONIC), expecting it
-    /// at `expected_ns` (used by `Hybrid`).
+    /// at `expected_ns` (used by `Hybrid`). While it busy-receives it calls `warm` between
+    /// receives, so that the caller can keep what it does next in the cache.
     pub fn receive<S: Service, Out: Payload, In: Payload>(
         self,
-        endpoint: &Endpoint<S, Out, In>,
+        endpoint: &mut Endpoint<S, Out, In>,
         expected_ns: u64,
         deadline_ns: u64,
+        mut warm: impl FnMut(&mut Endpoint<S, Out, In>),
     ) -> Result<Received<In>, TransportError> {
         if let WaitStrategy::Hybrid { margin_ns } = self {
             let wake = expected_ns.saturating_sub(margin_ns).min(deadline_ns);
@@ -69,7 +71,10 @@ impl WaitStrategy {
                 return Ok(Received::TimedOut);
             }
             match self {
-                WaitStrategy::Poll | WaitStrategy::Hybrid { .. } => core::hint::spin_loop(),
+                WaitStrategy::Poll | WaitStrategy::Hybrid { .. } => {
+                    warm(endpoint);
+                    core::hint::spin_loop();
+                }
                 WaitStrategy::Event => {
                     let block = (deadline_ns - now).min(MAX_BLOCK_NS);
                     endpoint.wait_for_event(Duration::from_nanos(block))?;
@@ -90,10 +95,10 @@ mod tests {
         let (done, finished) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
             let prefix = format!("attitude-rt-test/{}/sub-microsecond", std::process::id());
-            let endpoint = PlantEndpoint::<ipc::Service>::open(&prefix, WakeUps::Listen).unwrap();
+            let mut endpoint = PlantEndpoint::<ipc::Service>::open(&prefix, WakeUps::Listen).unwrap();
             for left in [1, 500, 999, 1_001] {
                 let now = monotonic_ns();
-                let received = WaitStrategy::Event.receive(&endpoint, now, now + left).unwrap();
+                let received = WaitStrategy::Event.receive(&mut endpoint, now, now + left, |_| {}).unwrap();
                 assert_eq!(received, Received::TimedOut);
             }
             done.send(()).unwrap();

@@ -177,9 +177,12 @@ pub struct LoopArgs {
     #[arg(long, value_enum)]
     pub wait: Option<Wait>,
     /// With --wait hybrid: start polling this long before the sample is expected [µs]
-    /// [default: 100].
+    /// [default: measured by the controller at start-up and reported].
     #[arg(long, value_name = "US")]
     pub hybrid_margin_us: Option<u64>,
+    /// Keep the cycle's working set in the cache while busy-waiting [default: true].
+    #[arg(long, value_name = "BOOL")]
+    pub warm_path: Option<bool>,
     /// How long to wait for the peer process to connect [s] [default: 10].
     #[arg(long, value_name = "S")]
     pub connect_timeout: Option<f64>,
@@ -226,7 +229,10 @@ impl LoopArgs {
             t.prefix = self.prefix.clone();
         }
         set(&mut t.wait, self.wait);
-        set(&mut t.hybrid_margin_us, self.hybrid_margin_us);
+        if self.hybrid_margin_us.is_some() {
+            t.hybrid_margin_us = self.hybrid_margin_us;
+        }
+        set(&mut t.warm_path, self.warm_path);
         set(&mut t.connect_timeout, self.connect_timeout);
         set(&mut t.peer_timeout, self.peer_timeout);
         set(&mut t.rt, self.rt);

@@ -9,16 +9,42 @@ use crate::closed_loop::{Answer, ControllerSide};
 use crate::config::SimConfig;
 use crate::exit::ExitCause;
 use crate::wire::{control_input, diagnostics_sample, torque_sample};
-use attitude_bridge::clock::{monotonic_ns, process_cpu_ns, sleep_until, thread_cpu_ns};
+use attitude_bridge::clock::{calibrate_spin_margin, monotonic_ns, process_cpu_ns, sleep_until, thread_cpu_ns};
 use attitude_bridge::deadline::{compute_miss, DeadlineMonitor, MissKind};
 use attitude_bridge::latency::LatencyHistogram;
 use attitude_bridge::signal::stop_requested;
 use attitude_bridge::transport::ControllerEndpoint;
 use attitude_bridge::validate::{check_state, StateRejections};
-use attitude_bridge::wait::Received;
+use attitude_bridge::wait::{Received, WaitStrategy};
+use attitude_controller::ControlInput;
 use attitude_bridge::wire::{StateSample, TorqueSample, TORQUE_STATUS_STATE_REJECTED};
 use iceoryx2::prelude::ipc;
 use std::time::SystemTime;
+
+/// Busy-wait iterations between two rehearsals of the law.
+const REHEARSE_EVERY: u32 = 16;
+
+/// What the controller keeps in the cache while it busy-waits for a state: a scratch copy of
+/// the law, stepped every [`REHEARSE_EVERY`] spins on the last input, and the endpoint's send
+/// path, written with the last answer. The real law never sees it.
+struct Rehearsal {
+    scratch: ControllerSide,
+    input: ControlInput,
+    torque: TorqueSample,
+    spins: u32,
+}
+
+impl Rehearsal {
+    /// One warm-up between two receives.
+    fn warm(&mut self, controller: &ControllerSide, endpoint: &mut ControllerEndpoint<ipc::Service>) {
+        endpoint.warm(&self.torque);
+        self.spins = self.spins.wrapping_add(1);
+        if self.spins % REHEARSE_EVERY == 0 {
+            self.scratch.clone_from(controller);
+            core::hint::black_box(self.scratch.answer(&self.input));
+        }
+    }
+}
 
 /// The controller process's loop: set up by [`ControllerLoop::new`], run by
 /// [`ControllerLoop::cycle`] until [`Flow::Done`], reported by [`ControllerLoop::finish`].
@@ -26,7 +52,9 @@ pub struct ControllerLoop<'a> {
     options: &'a LoopOptions,
     controller_options: ControllerOptions,
     controller: ControllerSide,
+    rehearsal: Option<Rehearsal>,
     endpoint: ControllerEndpoint<ipc::Service>,
+    wait: WaitStrategy,
     period: u64,
     compute: LatencyHistogram,
     state_one_way: LatencyHistogram,
@@ -48,14 +76,31 @@ impl<'a> ControllerLoop<'a> {
     pub fn new(config: &'a SimConfig, options: &'a LoopOptions, controller_options: &ControllerOptions) -> Result<Self, ProcessError> {
         let controller = ControllerSide::new(&config.controller, config.period()).map_err(ProcessError::Config)?;
         let endpoint = ControllerEndpoint::<ipc::Service>::open(&options.prefix, options.wait.wake_ups())?;
-        await_peer(&endpoint, options, "plant")?;
         let realtime = enter_realtime(&options.rt);
+        // Measured under the settings just applied, on this thread, before the plant publishes.
+        let calibration = options.calibrate_hybrid.then(|| calibrate_spin_margin(period_ns(config)));
+        let wait = match (options.wait, calibration) {
+            (WaitStrategy::Hybrid { .. }, Some(c)) => WaitStrategy::Hybrid { margin_ns: c.margin_ns },
+            (wait, _) => wait,
+        };
+        await_peer(&endpoint, options, "plant")?;
+        let rehearsal = options.warm_path.then(|| Rehearsal {
+            scratch: controller.clone(),
+            input: control_input(&StateSample::blank()),
+            torque: TorqueSample::answer(&StateSample::blank(), 0, TORQUE_STATUS_STATE_REJECTED, [0.0; 3]),
+            spins: 0,
+        });
         let compute = LatencyHistogram::new("compute");
         let monitor = DeadlineMonitor::default();
         let report = ControllerReport {
             exit_cause: ExitCause::Completed,
             exit_reason: "completed".into(),
             prefix: options.prefix.clone(),
+            hybrid_margin_us: match wait {
+                WaitStrategy::Hybrid { margin_ns } => Some(margin_ns as f64 / 1000.0),
+                _ => None,
+            },
+            hybrid_calibration: calibration,
             received: 0,
             published: 0,
             diagnostics_published: 0,
@@ -76,7 +121,9 @@ impl<'a> ControllerLoop<'a> {
             options,
             controller_options: *controller_options,
             controller,
+            rehearsal,
             endpoint,
+            wait,
             period: period_ns(config),
             compute,
             state_one_way: LatencyHistogram::new("state_one_way"),
@@ -106,7 +153,13 @@ impl<'a> ControllerLoop<'a> {
         let mut waited = 0;
         loop {
             let deadline = started + waited + slice;
-            match self.options.wait.receive(&self.endpoint, self.expected_ns, deadline)? {
+            let (controller, rehearsal) = (&self.controller, &mut self.rehearsal);
+            let warm = |endpoint: &mut ControllerEndpoint<ipc::Service>| {
+                if let Some(r) = rehearsal.as_mut() {
+                    r.warm(controller, endpoint);
+                }
+            };
+            match self.wait.receive(&mut self.endpoint, self.expected_ns, deadline, warm)? {
                 Received::Sample(state) => return Ok(Some(state)),
                 Received::Stopped => {
                     self.report.stopped_by_signal = true;
@@ -177,12 +230,6 @@ impl<'a> ControllerLoop<'a> {
             self.report.published += 1;
             return Ok(Flow::Continue);
         }
-        let one_way = arrived.saturating_sub(state.t_pub_ns);
-        self.state_one_way.record(one_way);
-        // Only a paced state has a deadline to be late for.
-        if state.is_paced() && one_way > budgets.round_trip_ns / 2 {
-            self.monitor.record(MissKind::StateLate, 1, one_way);
-        }
         // Anchored on the plant's publish clock, not on our own (late) arrival, so that wake-up
         // errors do not accumulate.
         self.expected_ns = state.t_pub_ns.saturating_add(self.period);
@@ -203,11 +250,23 @@ impl<'a> ControllerLoop<'a> {
         // until the torque is out; the send's CPU time it adds is far below any budget.
         let cpu_start = thread_cpu_ns();
         let step_start = monotonic_ns();
-        let answer = self.controller.answer(&control_input(&state));
+        let input = control_input(&state);
+        let answer = self.controller.answer(&input);
         let step_ns = monotonic_ns() - step_start;
-        self.endpoint.send(&torque_sample(&state, monotonic_ns(), &answer))?;
+        let torque = torque_sample(&state, monotonic_ns(), &answer);
+        self.endpoint.send(&torque)?;
         let step_cpu_ns = thread_cpu_ns().saturating_sub(cpu_start);
         self.report.published += 1;
+        // The bookkeeping of the state waits until its answer is out.
+        let one_way = arrived.saturating_sub(state.t_pub_ns);
+        self.state_one_way.record(one_way);
+        // Only a paced state has a deadline to be late for.
+        if state.is_paced() && one_way > budgets.round_trip_ns / 2 {
+            self.monitor.record(MissKind::StateLate, 1, one_way);
+        }
+        if let Some(r) = self.rehearsal.as_mut() {
+            (r.input, r.torque) = (input, torque);
+        }
         self.compute.record(step_ns);
         if let Some(kind) = compute_miss(step_ns, step_cpu_ns, budgets.compute_ns) {
             self.monitor.record(kind, 1, step_ns);

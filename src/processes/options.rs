@@ -48,6 +48,11 @@ pub struct LoopOptions {
     pub prefix: String,
     /// How the waiting side waits for the peer's sample.
     pub wait: WaitStrategy,
+    /// With a hybrid wait: the controller measures its margin at start-up and replaces the one
+    /// in `wait`.
+    pub calibrate_hybrid: bool,
+    /// Keep the cycle's working set in the cache while busy-waiting.
+    pub warm_path: bool,
     /// How long to wait for the peer to connect at start-up [ns].
     pub connect_timeout_ns: u64,
     /// How long the peer may stay silent before the run fails [ns].

@@ -72,12 +72,13 @@ impl<'a> PlantLoop<'a> {
         let log = SampleLog::open(plant_options, config.intervals() + 1)?;
         let wake_ups = options.wait.wake_ups();
         let endpoint = PlantEndpoint::<ipc::Service>::open(&options.prefix, wake_ups)?;
-        await_peer(&endpoint, options, "controller")?;
         let realtime_settings = enter_realtime(&options.rt);
         let period = period_ns(config);
-        // Measured under the settings just applied, on this thread; lockstep has no schedule.
+        // Measured under the settings just applied, on this thread, before the controller is
+        // there to wait for us; lockstep has no schedule.
         let calibration = (plant_options.mode == Mode::Realtime && plant_options.spin_margin_ns.is_none())
             .then(|| calibrate_spin_margin(period));
+        await_peer(&endpoint, options, "controller")?;
         let spin_margin_ns = plant_options.spin_margin_ns.or(calibration.map(|c| c.margin_ns)).unwrap_or(0);
         Ok(PlantLoop {
             config,
@@ -168,7 +169,7 @@ impl<'a> PlantLoop<'a> {
         let mut first_pub = state.t_pub_ns;
         loop {
             let deadline = first_pub + waited + slice;
-            match self.options.wait.receive(&self.endpoint, state.t_pub_ns, deadline)? {
+            match self.options.wait.receive(&mut self.endpoint, state.t_pub_ns, deadline, |_| {})? {
                 Received::Sample(torque) => {
                     let now = monotonic_ns();
                     self.counts.received += 1;
@@ -316,7 +317,15 @@ impl<'a> PlantLoop<'a> {
         let budgets = self.options.budgets;
         let realtime = self.plant_options.mode == Mode::Realtime;
         let deadline = if realtime {
-            let tick = self.clock.tick();
+            let (plant, endpoint, period) = (&self.plant, &mut self.endpoint, self.period);
+            let warm_path = self.options.warm_path;
+            // While the clock spins, the state this cycle will publish is built and written into
+            // the loaned chunk, again and again, so that publishing finds it all in the cache.
+            let tick = self.clock.tick(|| {
+                if warm_path {
+                    endpoint.warm(&state_sample(&plant.measurement(), period, monotonic_ns(), 0));
+                }
+            });
             if tick.skipped > 0 {
                 self.monitor.record(MissKind::DeadlineSkipped, tick.skipped, tick.skipped);
             }

@@ -126,6 +126,11 @@ pub struct ControllerReport {
     pub exit_reason: String,
     /// Service prefix.
     pub prefix: String,
+    /// With a hybrid wait: the margin in force [µs].
+    pub hybrid_margin_us: Option<f64>,
+    /// With a hybrid wait and no `--hybrid-margin-us`: the start-up measurement the margin was
+    /// chosen from.
+    pub hybrid_calibration: Option<SpinCalibration>,
     /// State samples received.
     pub received: u64,
     /// Torque samples published.
