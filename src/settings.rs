@@ -218,7 +218,7 @@ impl Settings {
     }
 
     /// The loop options of one side; `busy_polls` tells whether that side spins without end.
-    pub fn loop_options(&self, default_prefix: &str, role: Role, busy_polls: bool, hdr_log: Option<PathBuf>) -> LoopOptions {
+    pub fn loop_options(&self, default_prefix: &str, role: Role, busy_polls: bool, hdr_log: Option<PathBuf>, miss_log: Option<PathBuf>) -> LoopOptions {
         let t = &self.transport;
         let mut rt = match t.rt {
             RtChoice::Auto => RtRequest::automatic(role, busy_polls),
@@ -256,6 +256,7 @@ impl Settings {
                 wake_ns: us(t.wake_budget_us, defaults.wake_ns),
             },
             hdr_log,
+            miss_log,
             silence_periods: t.silence_periods,
         }
     }
@@ -343,11 +344,11 @@ mod tests {
         let mut s = Settings::default();
         s.plant_process.cpu = Some(5);
         s.controller_process.cpu = Some(6);
-        assert_eq!(s.loop_options("p", Role::Plant, false, None).rt.cpu, Some(5));
-        assert_eq!(s.loop_options("p", Role::Controller, true, None).rt.cpu, Some(6));
+        assert_eq!(s.loop_options("p", Role::Plant, false, None, None).rt.cpu, Some(5));
+        assert_eq!(s.loop_options("p", Role::Controller, true, None, None).rt.cpu, Some(6));
         s.transport.rt = RtChoice::Off;
         s.transport.fifo_priority = Some(0);
-        let off = s.loop_options("p", Role::Plant, false, None).rt;
+        let off = s.loop_options("p", Role::Plant, false, None, None).rt;
         assert_eq!((off.cpu, off.fifo_priority, off.lock_memory), (Some(5), None, false));
     }
 

@@ -228,19 +228,23 @@ fn format_timing(who: &str, realtime: &RtReport, latency: &[LatencySummary], mis
     s
 }
 
-/// The combined budget verdict line of both processes.
+/// The combined budget verdict line of both processes: the software's PASS/FAIL (its own
+/// overruns) and what the platform took; each process prints its own line before it.
 pub fn format_verdict(plant: &Verdict, controller: &Verdict) -> String {
-    let pass = plant.pass && controller.pass;
     let round_trip = if plant.deadline {
         format!("round trip {} µs", plant.budgets.round_trip_ns / 1000)
     } else {
         "no round-trip deadline (lockstep)".to_string()
     };
+    let software = if plant.software_pass && controller.software_pass { "PASS" } else { "FAIL" };
+    let (p, c) = (&plant.classes, &controller.classes);
     format!(
-        "budget {round_trip}, compute {} µs: {} (plant {}; controller {})\n",
+        "budget {round_trip}, compute {} µs: software {software} ({} own overruns); platform: {} misses (preempted {}, machine stall {}); peer late {} (charged by the other side)\n",
         controller.budgets.compute_ns / 1000,
-        if pass { "PASS" } else { "FAIL" },
-        plant.line,
-        controller.line
+        p.own_overrun + c.own_overrun,
+        p.platform() + c.platform(),
+        p.preempted + c.preempted,
+        p.machine_stall + c.machine_stall,
+        p.peer_late + c.peer_late
     )
 }

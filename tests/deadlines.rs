@@ -128,8 +128,8 @@ fn a_missed_compute_budget_fails_the_verdict_and_the_exit_code() {
     assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
     let report = String::from_utf8(out.stdout).unwrap();
     let last = report.lines().last().unwrap();
-    assert!(last.starts_with("budget no round-trip deadline (lockstep), compute 0 µs: FAIL"), "{last}");
-    assert!(last.contains("compute_overrun 201"), "{last}");
+    // A step over a budget of 0 on the CPU is the software's own miss.
+    assert!(last.starts_with("budget no round-trip deadline (lockstep), compute 0 µs: software FAIL (201 own overruns)"), "{last}");
     let controller = read_json(&scratch.file("controller.json"));
     assert_controller_counters(&controller);
     assert_eq!(controller["verdict"]["pass"], false);
@@ -143,8 +143,10 @@ fn a_missed_compute_budget_fails_the_verdict_and_the_exit_code() {
         "--compute-budget-us", "1000000", "--json", &scratch.arg("plant.json"),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let last = String::from_utf8(out.stdout).unwrap().lines().last().unwrap().to_string();
-    assert!(last.contains(": PASS (plant no deadline in lockstep"), "{last}");
+    let text = String::from_utf8(out.stdout).unwrap();
+    let last = text.lines().last().unwrap().to_string();
+    assert!(last.contains(": software PASS (0 own overruns); platform: 0 misses"), "{last}");
+    assert!(text.contains("plant budget: no deadline in lockstep"), "{text}");
     let plant = read_json(&scratch.file("plant.json"));
     assert_eq!((plant["verdict"]["deadline"].as_bool(), plant["verdict"]["misses"].as_u64()), (Some(false), Some(0)));
     assert_eq!(miss_count(&plant, "torque_late"), 0);

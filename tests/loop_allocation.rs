@@ -96,6 +96,7 @@ fn check(mode: Mode, wait: WaitStrategy, duration: f64, name: &str) {
             wake_ns: 1_000_000_000,
         },
         hdr_log: None,
+        miss_log: None,
         // This machine stalls for milliseconds now and then; the peer check that a silence
         // triggers reads iceoryx2's node list (allocating) and is not a steady-state cycle.
         silence_periods: 1000,

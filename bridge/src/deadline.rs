@@ -4,16 +4,19 @@
 use serde::{Deserialize, Serialize};
 
 /// The kinds of deadline miss.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum MissKind {
     /// The plant published its state later than the wake-up budget after its deadline.
     LateWakeup,
     /// Whole periods skipped by the plant's clock after an overrun.
     DeadlineSkipped,
-    /// The control step took longer than the compute budget on the CPU: the software's own miss.
+    /// The control step took longer than the compute budget on the CPU, and so did its replay
+    /// from the same state: the software's own miss.
     ComputeOverrun,
-    /// The control step took longer than the compute budget in wall time while its on-CPU time
-    /// stayed within it: the OS (another thread) or the machine (a stalled vCPU) took the CPU.
+    /// The control step took longer than the compute budget in wall time while its on-CPU time,
+    /// or that of its replay, stayed within it: the OS (another thread) or the machine (a
+    /// stalled vCPU, whose stolen time a VM counts as the thread's) took the CPU.
     ComputePreempted,
     /// A state reached the controller later than half the round-trip budget after its publish.
     StateLate,

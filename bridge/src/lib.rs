@@ -3,6 +3,7 @@
 //!
 //! This is the only crate that knows about iceoryx2.
 
+pub mod attribution;
 pub mod clock;
 pub mod deadline;
 pub mod latency;

@@ -151,6 +151,10 @@ pub struct OutputArgs {
     /// Write the latency histograms as an HdrHistogram interval log to this file (not `sim`).
     #[arg(long, value_name = "FILE")]
     pub hdr_log: Option<PathBuf>,
+    /// Write every deadline miss with its class and evidence as CSV to this file (not `sim`;
+    /// under `run` both processes' misses, ordered by time).
+    #[arg(long, value_name = "FILE")]
+    pub miss_log: Option<PathBuf>,
     /// Print nothing on success.
     #[arg(long)]
     pub quiet: bool,
@@ -436,4 +440,25 @@ pub struct ReportArgs {
     /// Seconds of the real-time two-process run (0 skips it).
     #[arg(long, value_name = "S", default_value_t = 10.0)]
     pub rt_duration: f64,
+}
+
+/// `check`: the platform's real-time set-up and a wake-up histogram against a rate and budget.
+#[derive(Args)]
+pub struct CheckArgs {
+    /// Loop rate to check [Hz].
+    #[arg(long, value_name = "HZ", default_value_t = 1000.0)]
+    pub rate: f64,
+    /// Round-trip budget to check [µs] [default: half the period].
+    #[arg(long, value_name = "US")]
+    pub budget_us: Option<f64>,
+    /// Seconds of the wake-up histogram.
+    #[arg(long, value_name = "S", default_value_t = 10.0)]
+    pub seconds: f64,
+    /// CPUs to measure, comma-separated [default: the plant's and the controller's automatic
+    /// choice].
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub cpu: Vec<usize>,
+    /// Write the check as JSON to this file.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
 }

@@ -5,7 +5,7 @@ use super::Failure;
 use attitude_rt::exit::ExitCause;
 use attitude_bridge::transport::{Role, DEFAULT_PREFIX};
 use attitude_rt::closed_loop::{simulate, CsvWriter};
-use attitude_rt::processes::{run_controller, run_plant, ControllerReport, Mode, PlantReport};
+use attitude_rt::processes::{run_controller, run_plant, ControllerReport, Mode, PlantReport, JOURNAL_HEADER};
 use attitude_rt::settings::{Settings, Wait};
 use attitude_rt::table::{format_controller, format_plant, format_report, format_verdict};
 use serde::Serialize;
@@ -19,7 +19,7 @@ fn create(path: &Path) -> Result<BufWriter<File>, Failure> {
         .map_err(|e| Failure::Usage(format!("cannot create {}: {e}", path.display())))
 }
 
-fn write_json(path: Option<&PathBuf>, value: &impl Serialize) -> Result<(), Failure> {
+pub(super) fn write_json(path: Option<&PathBuf>, value: &impl Serialize) -> Result<(), Failure> {
     let Some(path) = path else { return Ok(()) };
     let mut w = create(path)?;
     serde_json::to_writer_pretty(&mut w, value)
@@ -39,8 +39,8 @@ fn settings(scenario: &ScenarioArgs, apply: impl FnOnce(&mut Settings)) -> Resul
 
 /// `sim`: the closed loop in this process.
 pub fn sim(args: &SimArgs) -> Result<(), Failure> {
-    if args.output.hdr_log.is_some() {
-        return Err(Failure::Usage("sim measures no latency: --hdr-log is for run, plant and controller".into()));
+    if args.output.hdr_log.is_some() || args.output.miss_log.is_some() {
+        return Err(Failure::Usage("sim has no deadlines: --hdr-log and --miss-log are for run, plant and controller".into()));
     }
     let config = settings(&args.scenario, |_| {})?.config;
     let mut csv = match &args.output.csv {
@@ -81,7 +81,7 @@ pub fn plant(args: &PlantArgs) -> Result<(), Failure> {
     })?;
     // In real-time mode the plant polls only within each cycle's budget, then sleeps.
     let busy = settings.transport.wait == Wait::Poll && settings.plant_process.mode == Mode::Lockstep;
-    let options = settings.loop_options(DEFAULT_PREFIX, Role::Plant, busy, args.output.hdr_log.clone());
+    let options = settings.loop_options(DEFAULT_PREFIX, Role::Plant, busy, args.output.hdr_log.clone(), args.output.miss_log.clone());
     let report = run_plant(&settings.config, &options, &settings.plant_options(args.output.csv.clone()))
         .map_err(|e| Failure::Ended(e.cause(), format!("plant: {e}")))?;
     write_json(args.output.json.as_ref(), &report)?;
@@ -106,7 +106,7 @@ pub fn controller(args: &ControllerArgs) -> Result<(), Failure> {
         args.apply(s);
     })?;
     let busy = settings.transport.wait == Wait::Poll;
-    let options = settings.loop_options(DEFAULT_PREFIX, Role::Controller, busy, args.output.hdr_log.clone());
+    let options = settings.loop_options(DEFAULT_PREFIX, Role::Controller, busy, args.output.hdr_log.clone(), args.output.miss_log.clone());
     let report = run_controller(&settings.config, &options, &settings.controller_options())
         .map_err(|e| Failure::Ended(e.cause(), format!("controller: {e}")))?;
     write_json(args.output.json.as_ref(), &report)?;
@@ -119,6 +119,26 @@ pub fn controller(args: &ControllerArgs) -> Result<(), Failure> {
         return Err(Failure::BudgetMissed);
     }
     Ok(())
+}
+
+/// Merges the children's miss journals into one at `to`, ordered by time; a child that wrote
+/// none (it ended before its first cycle) adds nothing.
+fn merge_journals(parts: &[PathBuf], to: &Path) -> io::Result<()> {
+    let mut lines: Vec<(u64, String)> = Vec::new();
+    for part in parts {
+        let Ok(text) = std::fs::read_to_string(part) else { continue };
+        for line in text.lines().skip(1) {
+            let t_ns = line.split(',').next().and_then(|t| t.parse().ok()).unwrap_or(0);
+            lines.push((t_ns, line.to_string()));
+        }
+    }
+    lines.sort_by_key(|(t, _)| *t);
+    let mut out = format!("{JOURNAL_HEADER}\n");
+    for (_, line) in lines {
+        out.push_str(&line);
+        out.push('\n');
+    }
+    std::fs::write(to, out)
 }
 
 /// A scratch directory for the files `run` exchanges with its children, removed on drop.
@@ -199,6 +219,8 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         let _ = std::fs::remove_file(json);
     }
     let exe = std::env::current_exe().map_err(|e| Failure::Run(format!("cannot find own executable: {e}")))?;
+    // Each child journals its own misses; `run` merges them into the one file asked for.
+    let miss_log = |role: &str| args.output.miss_log.as_ref().map(|_| dir.0.join(format!("{role}.misses.csv")));
     let child = |role: &str, json: &Path, hdr_log: &Option<PathBuf>| {
         let mut cmd = std::process::Command::new(&exe);
         cmd.arg(role)
@@ -209,6 +231,9 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             .stdout(std::process::Stdio::piped());
         if let Some(path) = hdr_log {
             cmd.arg("--hdr-log").arg(path);
+        }
+        if let Some(path) = miss_log(role) {
+            cmd.arg("--miss-log").arg(path);
         }
         if args.output.quiet {
             cmd.arg("--quiet");
@@ -231,6 +256,10 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     let (plant_status, controller_status) = (status(&plant), status(&controller));
     let plant_report: PlantReport = child_report(&plant_json, "plant", &plant_status)?;
     let controller_report: ControllerReport = child_report(&controller_json, "controller", &controller_status)?;
+    if let Some(path) = &args.output.miss_log {
+        let parts = [miss_log("plant"), miss_log("controller")].map(|p| p.expect("set with --miss-log"));
+        merge_journals(&parts, path).map_err(|e| Failure::Run(format!("writing {}: {e}", path.display())))?;
+    }
     if !args.output.quiet {
         print!("{}", format_verdict(&plant_report.verdict, &controller_report.verdict));
     }

@@ -2,6 +2,7 @@
 //! answer it, publish the torque, then the diagnostics.
 
 use super::liveness::{await_peer, peer_alive};
+use super::misses::Misses;
 use super::options::{period_ns, ControllerOptions, LoopOptions, PlantLoss};
 use super::report::{loop_exit, verdict, ControllerReport, ProcessError};
 use super::{cpu_percent, enter_realtime, seconds, write_hdr_log, Flow};
@@ -10,7 +11,7 @@ use crate::config::SimConfig;
 use crate::exit::ExitCause;
 use crate::wire::{control_input, diagnostics_sample, torque_sample};
 use attitude_bridge::clock::{calibrate_spin_margin, monotonic_ns, process_cpu_ns, sleep_until, thread_cpu_ns};
-use attitude_bridge::deadline::{compute_miss, DeadlineMonitor, MissKind};
+use attitude_bridge::deadline::{compute_miss, MissKind};
 use attitude_bridge::latency::LatencyHistogram;
 use attitude_bridge::signal::stop_requested;
 use attitude_bridge::transport::ControllerEndpoint;
@@ -20,6 +21,32 @@ use attitude_controller::ControlInput;
 use attitude_bridge::wire::{StateSample, TorqueSample, TORQUE_STATUS_STATE_REJECTED};
 use iceoryx2::prelude::ipc;
 use std::time::SystemTime;
+
+/// Test-only: `US/EVERY` adds US µs of busy work to every EVERY-th control step, inside the
+/// step's measured window, so that tests can inject the software's own overrun.
+pub const INJECT_BUSY_STEP_ENV: &str = "ATTITUDE_RT_TEST_BUSY_STEP";
+
+/// The busy work [`INJECT_BUSY_STEP_ENV`] asks for: nanoseconds, and every how many steps.
+fn injected_busy_step() -> Option<(u64, u64)> {
+    let value = std::env::var(INJECT_BUSY_STEP_ENV).ok()?;
+    let (us, every) = value.split_once('/')?;
+    Some((us.parse::<u64>().ok()?.saturating_mul(1000), every.parse::<u64>().ok()?.max(1)))
+}
+
+/// One control step of `controller` on `input`, the `n`-th state received, with the test-only
+/// busy work `injected` asks for; the same for the step and its replay.
+fn step(controller: &mut ControllerSide, input: &ControlInput, injected: Option<(u64, u64)>, n: u64) -> Answer {
+    let start = monotonic_ns();
+    let answer = controller.answer(input);
+    if let Some((busy_ns, every)) = injected {
+        if n % every == 0 {
+            while monotonic_ns() < start + busy_ns {
+                core::hint::spin_loop();
+            }
+        }
+    }
+    answer
+}
 
 /// Busy-wait iterations between two rehearsals of the law.
 const REHEARSE_EVERY: u32 = 16;
@@ -58,7 +85,13 @@ pub struct ControllerLoop<'a> {
     period: u64,
     compute: LatencyHistogram,
     state_one_way: LatencyHistogram,
-    monitor: DeadlineMonitor,
+    misses: Misses,
+    /// Whether the last state stepped on was paced (a real-time plant's).
+    last_paced: bool,
+    /// Test-only busy work in the step ([`INJECT_BUSY_STEP_ENV`]).
+    injected: Option<(u64, u64)>,
+    /// The controller as it was before its next step, to replay a step that overran.
+    before_step: ControllerSide,
     report: ControllerReport,
     /// The newest seq seen, accepted or rejected: older ones are out of order.
     last_seq: Option<u64>,
@@ -91,7 +124,7 @@ impl<'a> ControllerLoop<'a> {
             spins: 0,
         });
         let compute = LatencyHistogram::new("compute");
-        let monitor = DeadlineMonitor::default();
+        let misses = Misses::new(monotonic_ns());
         let report = ControllerReport {
             exit_cause: ExitCause::Completed,
             exit_reason: "completed".into(),
@@ -114,12 +147,14 @@ impl<'a> ControllerLoop<'a> {
             cpu_percent: 0.0,
             realtime,
             latency: Vec::new(),
-            misses: monitor.report(),
-            verdict: verdict(options.budgets, 0, &monitor, &compute.summary(), true),
+            misses: misses.report(),
+            misses_not_journaled: 0,
+            verdict: verdict(options.budgets, 0, misses.monitor(), misses.classes(), &compute.summary(), true),
         };
         Ok(ControllerLoop {
             options,
             controller_options: *controller_options,
+            before_step: controller.clone(),
             controller,
             rehearsal,
             endpoint,
@@ -127,7 +162,9 @@ impl<'a> ControllerLoop<'a> {
             period: period_ns(config),
             compute,
             state_one_way: LatencyHistogram::new("state_one_way"),
-            monitor,
+            misses,
+            last_paced: false,
+            injected: injected_busy_step(),
             report,
             last_seq: None,
             ended_with_diagnostics: false,
@@ -206,6 +243,8 @@ impl<'a> ControllerLoop<'a> {
     /// and then the diagnostics.
     pub fn cycle(&mut self) -> Result<Flow, ProcessError> {
         let budgets = self.options.budgets;
+        // The previous cycle's misses are charged now, before the wait for this one's state.
+        self.misses.end_cycle(self.last_seq.unwrap_or(0), monotonic_ns(), self.last_paced);
         let Some(mut state) = self.await_state()? else {
             return Ok(Flow::Done);
         };
@@ -238,6 +277,7 @@ impl<'a> ControllerLoop<'a> {
             if state.seq == 0 && last > 0 {
                 // A new plant started over: so does the controller.
                 self.controller.restart();
+                self.before_step.clone_from(&self.controller);
                 self.report.restarts += 1;
             } else if state.seq <= last {
                 self.report.rejected.out_of_order += 1;
@@ -245,13 +285,14 @@ impl<'a> ControllerLoop<'a> {
             }
         }
         self.last_seq = Some(state.seq);
+        self.last_paced = state.is_paced();
         // On-CPU time around the wall-clock window: a step over budget in wall time but not on
         // the CPU was preempted or stalled, not slow. The second reading (a system call) waits
         // until the torque is out; the send's CPU time it adds is far below any budget.
         let cpu_start = thread_cpu_ns();
         let step_start = monotonic_ns();
         let input = control_input(&state);
-        let answer = self.controller.answer(&input);
+        let answer = step(&mut self.controller, &input, self.injected, self.report.received);
         let step_ns = monotonic_ns() - step_start;
         let torque = torque_sample(&state, monotonic_ns(), &answer);
         self.endpoint.send(&torque)?;
@@ -262,19 +303,32 @@ impl<'a> ControllerLoop<'a> {
         self.state_one_way.record(one_way);
         // Only a paced state has a deadline to be late for.
         if state.is_paced() && one_way > budgets.round_trip_ns / 2 {
-            self.monitor.record(MissKind::StateLate, 1, one_way);
+            self.misses.record(MissKind::StateLate, 1, one_way, one_way - budgets.round_trip_ns / 2, None);
         }
         if let Some(r) = self.rehearsal.as_mut() {
             (r.input, r.torque) = (input, torque);
         }
         self.compute.record(step_ns);
-        if let Some(kind) = compute_miss(step_ns, step_cpu_ns, budgets.compute_ns) {
-            self.monitor.record(kind, 1, step_ns);
+        if let Some(mut kind) = compute_miss(step_ns, step_cpu_ns, budgets.compute_ns) {
+            // A virtual machine counts the time the host stole as the thread's CPU time: a step
+            // over budget on the CPU is the software's own only if it is again when replayed
+            // from the same state on the same input (the law is deterministic).
+            if kind == MissKind::ComputeOverrun {
+                let mut replay = self.before_step.clone();
+                let replay_start = thread_cpu_ns();
+                core::hint::black_box(step(&mut replay, &input, self.injected, self.report.received));
+                if thread_cpu_ns().saturating_sub(replay_start) <= budgets.compute_ns {
+                    kind = MissKind::ComputePreempted;
+                }
+            }
+            self.misses.record(kind, 1, step_ns, step_ns - budgets.compute_ns, Some((step_ns, step_cpu_ns)));
         }
+        self.before_step.clone_from(&self.controller);
         match answer {
             Answer::Torque(output) => {
                 if output.missed > 0 {
-                    self.monitor.record(MissKind::StateMissing, output.missed, output.missed);
+                    let late = output.missed.saturating_mul(self.period);
+                    self.misses.record(MissKind::StateMissing, output.missed, output.missed, late, None);
                 }
                 self.endpoint.publish_diagnostics(&diagnostics_sample(state.seq, monotonic_ns(), &output.axes))?;
                 self.report.diagnostics_published += 1;
@@ -306,10 +360,16 @@ impl<'a> ControllerLoop<'a> {
         self.report.cpu_percent = cpu_percent(process_cpu_ns() - self.cpu_started, wall);
         let logged = write_hdr_log(&self.options.hdr_log, self.started_at, wall, &[&self.compute, &self.state_one_way]);
         self.report.latency = vec![self.compute.summary(), self.state_one_way.summary()];
-        self.report.misses = self.monitor.report();
+        self.misses.end_cycle(self.last_seq.unwrap_or(0), monotonic_ns(), self.last_paced);
+        let journaled = match &self.options.miss_log {
+            Some(path) => self.misses.write_journal(path, "controller").map_err(ProcessError::Io).err(),
+            None => None,
+        };
+        self.report.misses = self.misses.report();
+        self.report.misses_not_journaled = self.misses.journal_dropped();
         // The compute budget is the controller's own in either pacing mode.
-        self.report.verdict = verdict(self.options.budgets, self.report.received, &self.monitor, &self.report.latency[0], true);
-        if let Some(exit) = loop_exit(ended.or(logged.err()).as_ref(), self.report.stopped_by_signal) {
+        self.report.verdict = verdict(self.options.budgets, self.report.received, self.misses.monitor(), self.misses.classes(), &self.report.latency[0], true);
+        if let Some(exit) = loop_exit(ended.or(logged.err()).or(journaled).as_ref(), self.report.stopped_by_signal) {
             (self.report.exit_cause, self.report.exit_reason) = exit;
         }
         self.report

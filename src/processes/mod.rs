@@ -4,16 +4,18 @@
 
 mod controller_loop;
 mod liveness;
+mod misses;
 mod options;
 mod outages;
 mod plant_loop;
 mod report;
 mod sample_log;
 
-pub use controller_loop::{run_controller, ControllerLoop};
+pub use controller_loop::{run_controller, ControllerLoop, INJECT_BUSY_STEP_ENV};
 pub use options::{period_ns, Budgets, ControllerOptions, LoopOptions, Mode, PlantLoss, PlantOptions};
 pub use plant_loop::{run_plant, PlantLoop};
 pub use report::{verdict, ControllerReport, Outage, PlantReport, PlantTransportReport, ProcessError, Verdict};
+pub use misses::{JOURNAL_CAPACITY, JOURNAL_HEADER};
 pub use sample_log::MAX_KEPT_SAMPLES;
 
 use attitude_bridge::clock::NANOS_PER_SEC;

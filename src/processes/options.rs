@@ -63,6 +63,8 @@ pub struct LoopOptions {
     pub budgets: Budgets,
     /// Write the latency histograms as an HdrHistogram interval log here.
     pub hdr_log: Option<PathBuf>,
+    /// Write every miss with its class and evidence as CSV here.
+    pub miss_log: Option<PathBuf>,
     /// Periods without the awaited sample after which the waiting side checks whether its
     /// peer is gone (the check reads iceoryx2's node list, which allocates).
     pub silence_periods: u64,

@@ -6,13 +6,14 @@ use super::liveness::{await_peer, peer_alive};
 use super::options::{period_ns, LoopOptions, Mode, PlantOptions};
 use super::outages::Outages;
 use super::report::{loop_exit, verdict, PlantReport, PlantTransportReport, ProcessError};
+use super::misses::Misses;
 use super::sample_log::SampleLog;
 use super::{cpu_percent, enter_realtime, seconds, write_hdr_log, Flow};
 use crate::closed_loop::{PlantSide, Progress};
 use crate::config::SimConfig;
 use crate::wire::{reported_axes, state_sample};
 use attitude_bridge::clock::{calibrate_spin_margin, monotonic_ns, process_cpu_ns, sleep_until, PeriodicClock};
-use attitude_bridge::deadline::{DeadlineMonitor, MissAction, MissKind};
+use attitude_bridge::deadline::{MissAction, MissKind};
 use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::signal::stop_requested;
@@ -52,7 +53,7 @@ pub struct PlantLoop<'a> {
     torque_one_way: LatencyHistogram,
     wake_up_error: LatencyHistogram,
     period_jitter: LatencyHistogram,
-    monitor: DeadlineMonitor,
+    misses: Misses,
     counts: PlantTransportReport,
     outages: Outages,
     clock: PeriodicClock,
@@ -94,7 +95,7 @@ impl<'a> PlantLoop<'a> {
             torque_one_way: LatencyHistogram::new("torque_one_way"),
             wake_up_error: LatencyHistogram::new("wake_up_error"),
             period_jitter: LatencyHistogram::new("period_jitter"),
-            monitor: DeadlineMonitor::default(),
+            misses: Misses::new(monotonic_ns()),
             counts: PlantTransportReport {
                 mode: plant_options.mode,
                 prefix: options.prefix.clone(),
@@ -210,7 +211,7 @@ impl<'a> PlantLoop<'a> {
                     self.round_trip.record(rtt);
                     self.torque_one_way.record(now.saturating_sub(torque.t_pub_ns));
                     if realtime && rtt > budgets.round_trip_ns {
-                        self.monitor.record(MissKind::TorqueLate, 1, rtt);
+                        self.misses.record(MissKind::TorqueLate, 1, rtt, rtt - budgets.round_trip_ns, None);
                     }
                     return Ok(match check_torque(&torque, published, now, self.config.actuation.torque_limit) {
                         Ok(torque) => Answered::Torque(torque),
@@ -226,7 +227,8 @@ impl<'a> PlantLoop<'a> {
                 }
                 Received::TimedOut if realtime => {
                     self.counts.late += 1;
-                    self.monitor.record(MissKind::TorqueLate, 1, budgets.round_trip_ns);
+                    // How late it will be is unknown: at least the whole budget went by.
+                    self.misses.record(MissKind::TorqueLate, 1, budgets.round_trip_ns, budgets.round_trip_ns, None);
                     return Ok(Answered::Late);
                 }
                 Received::TimedOut => {
@@ -316,6 +318,8 @@ impl<'a> PlantLoop<'a> {
     pub fn cycle(&mut self) -> Result<Flow, ProcessError> {
         let budgets = self.options.budgets;
         let realtime = self.plant_options.mode == Mode::Realtime;
+        // The previous cycle's misses are charged now, before the sleep to this one's deadline.
+        self.misses.end_cycle(self.last_seq, monotonic_ns(), realtime);
         let deadline = if realtime {
             let (plant, endpoint, period) = (&self.plant, &mut self.endpoint, self.period);
             let warm_path = self.options.warm_path;
@@ -327,7 +331,8 @@ impl<'a> PlantLoop<'a> {
                 }
             });
             if tick.skipped > 0 {
-                self.monitor.record(MissKind::DeadlineSkipped, tick.skipped, tick.skipped);
+                let late = tick.skipped.saturating_mul(self.period);
+                self.misses.record(MissKind::DeadlineSkipped, tick.skipped, tick.skipped, late, None);
             }
             Some(tick.deadline_ns)
         } else {
@@ -342,7 +347,7 @@ impl<'a> PlantLoop<'a> {
             let wake_error = state.t_pub_ns.saturating_sub(deadline);
             self.wake_up_error.record(wake_error);
             if wake_error > budgets.wake_ns {
-                self.monitor.record(MissKind::LateWakeup, 1, wake_error);
+                self.misses.record(MissKind::LateWakeup, 1, wake_error, wake_error - budgets.wake_ns, None);
             }
             if let Some(previous) = self.last_publish_ns {
                 self.period_jitter.record((state.t_pub_ns - previous).abs_diff(self.period));
@@ -435,7 +440,13 @@ impl<'a> PlantLoop<'a> {
         }
         let latency: Vec<LatencySummary> = recorded.iter().map(|h| h.summary()).collect();
         let paced = self.plant_options.mode == Mode::Realtime;
-        let verdict = verdict(self.options.budgets, self.counts.published, &self.monitor, &latency[0], paced);
+        self.misses.end_cycle(self.last_seq, monotonic_ns(), paced);
+        if let Some(path) = &self.options.miss_log {
+            if let Err(e) = self.misses.write_journal(path, "plant") {
+                ended = ended.or(Some(ProcessError::Io(e)));
+            }
+        }
+        let verdict = verdict(self.options.budgets, self.counts.published, self.misses.monitor(), self.misses.classes(), &latency[0], paced);
         if let Err(e) = self.log.finish() {
             ended = ended.or(Some(ProcessError::Io(e)));
         }
@@ -448,7 +459,8 @@ impl<'a> PlantLoop<'a> {
             transport: self.counts,
             realtime: self.realtime_settings,
             latency,
-            misses: self.monitor.report(),
+            misses: self.misses.report(),
+            misses_not_journaled: self.misses.journal_dropped(),
             verdict,
         }
     }

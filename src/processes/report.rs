@@ -5,6 +5,7 @@ use super::options::{Budgets, Mode};
 use crate::closed_loop::{aborted_reason, RunReport};
 use crate::exit::ExitCause;
 use crate::config::SimConfigError;
+use attitude_bridge::attribution::ClassCounts;
 use attitude_bridge::clock::SpinCalibration;
 use attitude_bridge::deadline::{DeadlineMonitor, MissReport};
 use attitude_bridge::latency::LatencySummary;
@@ -81,11 +82,13 @@ pub struct Outage {
     pub resumed_t: Option<f64>,
 }
 
-/// Whether every cycle of a process met its budgets.
+/// Whether every cycle of a process met its budgets, and whose the misses were.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Verdict {
     /// No miss of any kind.
     pub pass: bool,
+    /// No miss of the software's own: its on-CPU time never overran a budget.
+    pub software_pass: bool,
     /// Whether the cycles had a wall-clock deadline (false: a lockstep plant, whose round trip
     /// is measured but judged against nothing).
     pub deadline: bool,
@@ -93,6 +96,8 @@ pub struct Verdict {
     pub cycles: u64,
     /// Misses of every kind.
     pub misses: u64,
+    /// The misses by whom they are charged to; they add up to `misses`.
+    pub classes: ClassCounts,
     /// The budgets measured against.
     pub budgets: Budgets,
     /// One line: the verdict with its reason.
@@ -113,6 +118,9 @@ pub struct PlantReport {
     pub latency: Vec<LatencySummary>,
     /// Deadline misses by kind.
     pub misses: MissReport,
+    /// Misses counted but left out of the miss journal, which keeps the first
+    /// [`super::misses::JOURNAL_CAPACITY`].
+    pub misses_not_journaled: u64,
     /// The plant's budget verdict.
     pub verdict: Verdict,
 }
@@ -137,6 +145,8 @@ pub struct ControllerReport {
     pub published: u64,
     /// Diagnostics samples published (one per torque answering with a step).
     pub diagnostics_published: u64,
+    /// Misses counted but left out of the miss journal.
+    pub misses_not_journaled: u64,
     /// States rejected by validation (answered with zero torque) or ignored as out of order.
     pub rejected: StateRejections,
     /// States the control step refused (too extreme to keep finite); answered with zero torque.
@@ -262,46 +272,54 @@ impl From<TransportError> for ProcessError {
     }
 }
 
-/// The verdict of one process over its cycles, with the headline latency in the line; without a
-/// `deadline` (a lockstep plant) nothing is judged and the line says so.
-pub fn verdict(budgets: Budgets, cycles: u64, monitor: &DeadlineMonitor, headline: &LatencySummary, deadline: bool) -> Verdict {
-    if !deadline {
-        return Verdict {
-            pass: true,
-            deadline,
-            cycles,
-            misses: 0,
-            budgets,
-            line: format!(
-                "no deadline in lockstep ({} p99.99 {:.1} µs, max {:.1} µs over {cycles} cycles, measured only)",
-                headline.name,
-                headline.p99_99_ns as f64 / 1000.0,
-                headline.max_ns as f64 / 1000.0
-            ),
-        };
-    }
-    let misses = monitor.total();
-    let detail: Vec<String> = monitor
-        .report()
-        .kinds
-        .into_iter()
-        .filter(|(_, c)| c.count > 0)
-        .map(|(name, c)| format!("{name} {}", c.count))
-        .collect();
-    let pass = misses == 0;
-    let line = format!(
-        "{} ({} p99.99 {:.1} µs, max {:.1} µs, {misses} misses in {cycles} cycles{})",
-        if pass { "PASS" } else { "FAIL" },
+/// The verdict of one process's cycles against its budgets, in two parts: the software's
+/// (PASS unless its own on-CPU time overran a budget) and the platform's (the misses the OS,
+/// the machine or the peer caused), from the misses by kind and by class. A lockstep plant
+/// (`deadline` false) is judged against no deadline: its `headline` is measured only.
+pub fn verdict(budgets: Budgets, cycles: u64, monitor: &DeadlineMonitor, classes: ClassCounts, headline: &LatencySummary, deadline: bool) -> Verdict {
+    let measured = format!(
+        "{} p99.99 {:.1} µs, max {:.1} µs",
         headline.name,
         headline.p99_99_ns as f64 / 1000.0,
-        headline.max_ns as f64 / 1000.0,
-        if detail.is_empty() { String::new() } else { format!(": {}", detail.join(", ")) }
+        headline.max_ns as f64 / 1000.0
     );
+    let misses = monitor.total();
+    let software_pass = classes.own_overrun == 0;
+    let line = if !deadline {
+        format!("no deadline in lockstep ({measured} over {cycles} cycles, measured only)")
+    } else {
+        let software = format!(
+            "software {} ({measured}, {} own overruns)",
+            if software_pass { "PASS" } else { "FAIL" },
+            classes.own_overrun
+        );
+        let kinds: Vec<String> = monitor
+            .report()
+            .kinds
+            .into_iter()
+            .filter(|(_, c)| c.count > 0)
+            .map(|(name, c)| format!("{name} {}", c.count))
+            .collect();
+        let platform = match misses {
+            0 => format!("no miss in {cycles} cycles"),
+            _ if classes.machine_stall == misses => format!("{misses} misses in {cycles} cycles, every one a machine stall: {}", kinds.join(", ")),
+            _ => format!(
+                "{misses} misses in {cycles} cycles (preempted {}, machine stall {}, peer late {}): {}",
+                classes.preempted,
+                classes.machine_stall,
+                classes.peer_late,
+                kinds.join(", ")
+            ),
+        };
+        format!("{software}; platform: {platform}")
+    };
     Verdict {
-        pass,
+        pass: misses == 0,
+        software_pass,
         deadline,
         cycles,
         misses,
+        classes,
         budgets,
         line,
     }

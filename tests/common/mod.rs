@@ -130,6 +130,14 @@ pub fn assert_plant_counters(report: &serde_json::Value) {
     if t["mode"] == "lockstep" {
         assert_eq!(count(&t["late"]), 0, "lockstep has no late torques: {t}");
     }
+    assert_classes_add_up(report);
+}
+
+/// Every miss is charged to exactly one class (docs/wire-format.md, "Misses").
+fn assert_classes_add_up(report: &serde_json::Value) {
+    let verdict = &report["verdict"];
+    assert_eq!(sum(&verdict["classes"]), count(&verdict["misses"]), "classes add up to the misses: {verdict}");
+    assert_eq!(count(&verdict["misses"]), count(&report["misses"]["total"]), "the verdict counts every miss: {verdict}");
 }
 
 /// Checks the identities of the controller's counters (docs/wire-format.md, "Counters").
@@ -146,6 +154,7 @@ pub fn assert_controller_counters(report: &serde_json::Value) {
         count(&report["diagnostics_published"]) + count(&report["step_refused"]) + rejected - out_of_order,
         "published = diagnostics_published + step_refused + rejected states: {report}"
     );
+    assert_classes_add_up(report);
 }
 
 /// A controller process on `prefix` writing its report to `json`, and a plant endpoint of this

@@ -1,0 +1,113 @@
+//! Every miss is charged to whoever caused it: an injected overrun of the control step to the
+//! software, a competing real-time thread on the controller's CPU to preemption; the classes
+//! add up to the misses, and the miss journal lists each with its evidence.
+
+mod common;
+
+use attitude_bridge::rt::{apply, RtRequest};
+use attitude_rt::processes::{INJECT_BUSY_STEP_ENV, JOURNAL_HEADER};
+use common::*;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// A real-time run at 1 kHz with both sides pinned (plant on CPU 0, controller on CPU 1),
+/// writing both reports and the merged miss journal into `scratch`.
+fn realtime_run(scratch: &Scratch, test: &str, seconds: &str) -> std::process::Command {
+    command(&[
+        "run", "--mode", "realtime", "--rate", "1000", "--duration", seconds, "--wait", "hybrid", "--cpu", "0,1",
+        "--prefix", &unique_prefix(test), "--json", &scratch.arg("plant.json"),
+        "--controller-json", &scratch.arg("controller.json"), "--miss-log", &scratch.arg("misses.csv"),
+    ])
+}
+
+/// The journal's lines as (process, kind, class, cpu µs) after checking its header.
+fn journal(scratch: &Scratch) -> Vec<(String, String, String, f64)> {
+    let text = std::fs::read_to_string(scratch.file("misses.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some(JOURNAL_HEADER));
+    lines
+        .map(|line| {
+            let f: Vec<&str> = line.split(',').collect();
+            assert_eq!(f.len(), JOURNAL_HEADER.split(',').count(), "{line}");
+            (f[2].to_string(), f[3].to_string(), f[4].to_string(), f[8].parse().unwrap())
+        })
+        .collect()
+}
+
+fn class(report: &serde_json::Value, name: &str) -> u64 {
+    report["verdict"]["classes"][name].as_u64().unwrap()
+}
+
+#[test]
+fn an_injected_overrun_of_the_step_is_the_softwares_own() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("own_overrun");
+    // 300 µs of busy work in every 50th step against a compute budget of 100 µs.
+    let out = realtime_run(&scratch, "own_overrun", "2").env(INJECT_BUSY_STEP_ENV, "300/50").output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let controller = read_json(&scratch.file("controller.json"));
+    assert_controller_counters(&controller);
+    assert_plant_counters(&read_json(&scratch.file("plant.json")));
+    let own = class(&controller, "own_overrun");
+    let steps = controller["received"].as_u64().unwrap();
+    assert!(own >= steps / 50 - 2 && own <= steps / 50 + 1, "{own} own overruns in {steps} steps, one in 50 injected");
+    assert_eq!(controller["verdict"]["software_pass"], false);
+    let last = stdout(&out).lines().last().unwrap().to_string();
+    assert!(last.contains(&format!("software FAIL ({own} own overruns)")), "{last}");
+    // Each is in the journal with the on-CPU time that proves it.
+    let overruns: Vec<_> = journal(&scratch).into_iter().filter(|(_, _, c, _)| c == "own_overrun").collect();
+    assert_eq!(overruns.len() as u64, own);
+    assert!(overruns.iter().all(|(p, k, _, cpu)| p == "controller" && k == "compute_overrun" && *cpu > 100.0), "{overruns:?}");
+}
+
+#[test]
+fn a_higher_priority_fifo_thread_on_the_controllers_cpu_is_a_preemption() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("preempted");
+    let run = realtime_run(&scratch, "preempted", "3").stdout(std::process::Stdio::piped()).spawn().unwrap();
+    let stop = Arc::new(AtomicBool::new(false));
+    // A SCHED_FIFO 90 thread (above the loops' 80) pinned on the controller's CPU takes it for
+    // 3 ms every 100 ms.
+    let hog = {
+        let stop = stop.clone();
+        std::thread::spawn(move || {
+            let rt = apply(&RtRequest { cpu: Some(1), fifo_priority: Some(90), ..RtRequest::default() });
+            if rt.settings.iter().any(|s| !s.in_force) {
+                return Some(rt.summary());
+            }
+            std::thread::sleep(Duration::from_millis(500));
+            while !stop.load(Ordering::Relaxed) {
+                let until = Instant::now() + Duration::from_millis(3);
+                while Instant::now() < until {}
+                std::thread::sleep(Duration::from_millis(100));
+            }
+            None
+        })
+    };
+    let out = run.wait_with_output().unwrap();
+    stop.store(true, Ordering::Relaxed);
+    if let Some(why) = hog.join().unwrap() {
+        println!("skipped: no competing SCHED_FIFO thread on this machine ({why})");
+        return;
+    }
+    assert!(out.status.success(), "{}", stderr(&out));
+    let controller = read_json(&scratch.file("controller.json"));
+    let plant = read_json(&scratch.file("plant.json"));
+    assert_controller_counters(&controller);
+    assert_plant_counters(&plant);
+    if controller["realtime"]["settings"].as_array().unwrap().iter().any(|s| s["in_force"] == false) {
+        println!("skipped: the controller's real-time settings are not in force");
+        return;
+    }
+    // About 25 bursts: each takes the CPU from the controller for 3 ms, several periods.
+    let preempted = class(&controller, "preempted");
+    assert!(preempted >= 10, "controller preempted {preempted} times: {}", controller["verdict"]);
+    assert_eq!(class(&controller, "own_overrun"), 0, "{}", controller["verdict"]);
+    assert_eq!(controller["verdict"]["software_pass"], true);
+    // The plant, on another CPU, was not preempted: what it missed was the controller's.
+    assert!(class(&plant, "peer_late") > 0, "{}", plant["verdict"]);
+    println!("controller: {}\nplant: {}", controller["verdict"]["line"], plant["verdict"]["line"]);
+    let preemptions = journal(&scratch).into_iter().filter(|(p, _, c, _)| p == "controller" && c == "preempted").count();
+    assert!(preemptions > 0);
+}
