@@ -7,6 +7,7 @@
 //! controller runs.
 
 pub mod bench;
+pub mod check;
 pub mod closed_loop;
 pub mod config;
 pub mod exit;

@@ -4,7 +4,7 @@ mod cli;
 
 use attitude_bridge::transport::quiet_iceoryx2_logs;
 use clap::{Parser, Subcommand};
-use cli::args::{BenchArgs, BenchEchoArgs, ControllerArgs, PlantArgs, ReportArgs, RunArgs, SimArgs};
+use cli::args::{BenchArgs, BenchEchoArgs, CheckArgs, ControllerArgs, PlantArgs, ReportArgs, RunArgs, SimArgs};
 use cli::{commands, Failure};
 use std::process::ExitCode;
 
@@ -36,6 +36,9 @@ enum Command {
     /// Run the paper's scenarios and write Table 3, the paper's figures and a real-time run's
     /// latency into a directory.
     Report(ReportArgs),
+    /// Check this machine's real-time set-up and whether it can meet a rate and a budget:
+    /// the checklist, a wake-up histogram on the loop CPUs, a verdict (exit code 3: cannot).
+    Check(CheckArgs),
     /// The echoing process of `bench` (started by it).
     #[command(hide = true)]
     BenchEcho(BenchEchoArgs),
@@ -54,6 +57,7 @@ fn main() -> ExitCode {
         Command::Controller(args) => commands::controller(args),
         Command::Bench(args) => cli::bench::bench(args),
         Command::Report(args) => cli::report::report(args),
+        Command::Check(args) => cli::check::check(args),
         Command::BenchEcho(args) => cli::bench::echo(args),
     };
     match result {

@@ -3,6 +3,7 @@
 
 pub mod args;
 pub mod bench;
+pub mod check;
 pub mod commands;
 pub mod report;
 

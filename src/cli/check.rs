@@ -1,0 +1,39 @@
+//! `check`: the platform check and its feasibility verdict; exits with `budget_missed` (3) when
+//! the rate and budget cannot be met here.
+
+use super::args::CheckArgs;
+use super::commands::write_json;
+use super::Failure;
+use attitude_bridge::rt::RtRequest;
+use attitude_bridge::transport::Role;
+use attitude_rt::exit::ExitCause;
+use attitude_rt::check::{checklist, feasibility, format_check, wake_ups, CheckReport};
+
+/// Runs the check and prints it.
+pub fn check(args: &CheckArgs) -> Result<(), Failure> {
+    if !(args.rate > 0.0 && args.rate.is_finite()) || !(args.seconds > 0.0 && args.seconds.is_finite()) {
+        return Err(Failure::Usage("--rate and --seconds must be positive".into()));
+    }
+    let budget_us = args.budget_us.unwrap_or(5e5 / args.rate);
+    let cpus: Vec<usize> = if args.cpu.is_empty() {
+        let mut cpus: Vec<usize> = [Role::Plant, Role::Controller].iter().filter_map(|r| RtRequest::automatic(*r, false).cpu).collect();
+        cpus.dedup();
+        if cpus.is_empty() {
+            cpus.push(0);
+        }
+        cpus
+    } else {
+        args.cpu.clone()
+    };
+    let items = checklist(&cpus);
+    let measured = wake_ups(&cpus, args.rate, args.seconds);
+    let verdict = feasibility(args.rate, budget_us, &measured);
+    let report = CheckReport { rate_hz: args.rate, budget_us, items, wake_ups: measured, feasibility: verdict };
+    write_json(args.json.as_ref(), &report)?;
+    print!("{}", format_check(&report));
+    if report.feasibility.feasible {
+        Ok(())
+    } else {
+        Err(Failure::Ended(ExitCause::BudgetMissed, format!("not feasible: {}", report.feasibility.line)))
+    }
+}
