@@ -198,7 +198,8 @@ pub fn format_controller(c: &ControllerReport) -> String {
 fn format_margin(what: &str, margin_us: f64, calibration: Option<&SpinCalibration>, option: &str) -> String {
     match calibration {
         Some(c) => format!(
-            "{what} {margin_us:.1} µs, chosen at start-up: {} sleeps woke late by p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs\n",
+            "{what} {margin_us:.1} µs{}, chosen at start-up: {} sleeps woke late by p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs\n",
+            if c.whole_periods { " (the whole period: no sleep)" } else { "" },
             c.sleeps,
             c.p50_ns as f64 / 1000.0,
             c.p99_ns as f64 / 1000.0,

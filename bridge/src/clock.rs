@@ -61,8 +61,11 @@ pub struct SpinCalibration {
     /// Largest wake-up lateness [ns].
     pub max_ns: u64,
     /// The margin chosen: the 99th percentile plus a quarter, at least [`MIN_SPIN_MARGIN_NS`], at
-    /// most a quarter of the period [ns].
+    /// most a quarter of the period; the whole period when [`SpinCalibration::whole_periods`] [ns].
     pub margin_ns: u64,
+    /// The median sleep woke later than a quarter period: sleeping would make most cycles late,
+    /// so the loop spins whole periods instead (and must not hold SCHED_FIFO while it does).
+    pub whole_periods: bool,
 }
 
 /// Smallest spin margin a calibration chooses [ns].
@@ -85,12 +88,14 @@ pub fn calibrate_spin_margin(period_ns: u64) -> SpinCalibration {
     lateness.sort_unstable();
     let at = |q: usize| lateness[(CALIBRATION_SLEEPS * q / 100).min(CALIBRATION_SLEEPS - 1)];
     let p99 = at(99);
+    let whole_periods = at(50) > period_ns / 4;
     SpinCalibration {
         sleeps: CALIBRATION_SLEEPS as u32,
         p50_ns: at(50),
         p99_ns: p99,
         max_ns: lateness[CALIBRATION_SLEEPS - 1],
-        margin_ns: (p99 + p99 / 4).max(MIN_SPIN_MARGIN_NS).min(period_ns / 4),
+        margin_ns: if whole_periods { period_ns } else { (p99 + p99 / 4).max(MIN_SPIN_MARGIN_NS).min(period_ns / 4) },
+        whole_periods,
     }
 }
 
@@ -175,10 +180,18 @@ mod tests {
         let c = calibrate_spin_margin(1_000_000);
         assert_eq!(c.sleeps as usize, CALIBRATION_SLEEPS);
         assert!(c.p50_ns <= c.p99_ns && c.p99_ns <= c.max_ns, "{c:?}");
-        assert!(c.margin_ns >= MIN_SPIN_MARGIN_NS.min(250_000) && c.margin_ns <= 250_000, "{c:?}");
-        assert!(c.margin_ns >= c.p99_ns.min(250_000), "{c:?}");
-        // A short period caps the margin at a quarter of it.
-        assert!(calibrate_spin_margin(20_000).margin_ns <= 5_000);
+        if c.whole_periods {
+            assert!(c.p50_ns > 250_000 && c.margin_ns == 1_000_000, "{c:?}");
+        } else {
+            assert!(c.margin_ns >= MIN_SPIN_MARGIN_NS.min(250_000) && c.margin_ns <= 250_000, "{c:?}");
+            assert!(c.margin_ns >= c.p99_ns.min(250_000), "{c:?}");
+        }
+        // A short period caps the margin at a quarter of it, or spins it whole when a typical
+        // sleep overshoots that.
+        let short = calibrate_spin_margin(20_000);
+        assert!(short.margin_ns <= 5_000 || (short.whole_periods && short.margin_ns == 20_000 && short.p50_ns > 5_000), "{short:?}");
+        // No sleep wakes within a nanosecond: a 4 ns period is always spun whole.
+        assert!(calibrate_spin_margin(4).whole_periods);
     }
 
     #[test]

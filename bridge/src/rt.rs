@@ -54,6 +54,26 @@ impl RtReport {
         self.settings.push(RtSetting { setting, in_force, error });
     }
 
+    /// Leaves SCHED_FIFO if it is in force (for a loop that is about to spin whole periods, which
+    /// a FIFO thread must not: it would hold its CPU against every other thread) and marks the
+    /// setting not in force with `why`. Returns whether it did.
+    pub fn leave_fifo(&mut self, why: &str) -> bool {
+        let Some(setting) = self.settings.iter_mut().find(|s| s.in_force && s.setting.starts_with("SCHED_FIFO")) else {
+            return false;
+        };
+        let normal = set_thread_priority_and_policy(
+            thread_native_id(),
+            ThreadPriority::Crossplatform(ThreadPriorityValue::try_from(0u8).expect("0 is a priority")),
+            ThreadSchedulePolicy::Normal(thread_priority::NormalThreadSchedulePolicy::Other),
+        );
+        if normal.is_err() {
+            return false;
+        }
+        setting.in_force = false;
+        setting.error = why.to_string();
+        true
+    }
+
     /// One warning line naming every setting that is not in force, if any.
     pub fn warning(&self) -> Option<String> {
         let missing: Vec<String> = self

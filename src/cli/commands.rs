@@ -228,7 +228,9 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             .arg(&config_path)
             .arg("--json")
             .arg(json)
-            .stdout(std::process::Stdio::piped());
+            .stdout(std::process::Stdio::piped())
+            // Warnings and errors of both children reach the user as they happen.
+            .stderr(std::process::Stdio::inherit());
         if let Some(path) = hdr_log {
             cmd.arg("--hdr-log").arg(path);
         }

@@ -5,7 +5,7 @@ use super::liveness::{await_peer, peer_alive};
 use super::misses::Misses;
 use super::options::{period_ns, ControllerOptions, LoopOptions, PlantLoss};
 use super::report::{loop_exit, verdict, ControllerReport, ProcessError};
-use super::{cpu_percent, enter_realtime, seconds, write_hdr_log, Flow};
+use super::{cpu_percent, enter_realtime, seconds, spin_whole_periods_if_needed, write_hdr_log, Flow};
 use crate::closed_loop::{Answer, ControllerSide};
 use crate::config::SimConfig;
 use crate::exit::ExitCause;
@@ -109,9 +109,10 @@ impl<'a> ControllerLoop<'a> {
     pub fn new(config: &'a SimConfig, options: &'a LoopOptions, controller_options: &ControllerOptions) -> Result<Self, ProcessError> {
         let controller = ControllerSide::new(&config.controller, config.period()).map_err(ProcessError::Config)?;
         let endpoint = ControllerEndpoint::<ipc::Service>::open(&options.prefix, options.wait.wake_ups())?;
-        let realtime = enter_realtime(&options.rt);
+        let mut realtime = enter_realtime(&options.rt);
         // Measured under the settings just applied, on this thread, before the plant publishes.
         let calibration = options.calibrate_hybrid.then(|| calibrate_spin_margin(period_ns(config)));
+        spin_whole_periods_if_needed(calibration.as_ref(), &mut realtime, "controller");
         let wait = match (options.wait, calibration) {
             (WaitStrategy::Hybrid { .. }, Some(c)) => WaitStrategy::Hybrid { margin_ns: c.margin_ns },
             (wait, _) => wait,

@@ -18,7 +18,7 @@ pub use report::{verdict, ControllerReport, Outage, PlantReport, PlantTransportR
 pub use misses::{JOURNAL_CAPACITY, JOURNAL_HEADER};
 pub use sample_log::MAX_KEPT_SAMPLES;
 
-use attitude_bridge::clock::NANOS_PER_SEC;
+use attitude_bridge::clock::{SpinCalibration, NANOS_PER_SEC};
 use attitude_bridge::latency::{write_interval_log, LatencyHistogram};
 use attitude_bridge::rt::{self, RtReport, RtRequest};
 use std::io;
@@ -46,6 +46,16 @@ fn enter_realtime(request: &RtRequest) -> RtReport {
         eprintln!("{warning}");
     }
     report
+}
+
+/// After a calibration that found sleeping too late for the period, leaves SCHED_FIFO (the loop
+/// will spin whole periods) and says so once on stderr.
+fn spin_whole_periods_if_needed(calibration: Option<&SpinCalibration>, realtime: &mut RtReport, who: &str) {
+    let Some(c) = calibration.filter(|c| c.whole_periods) else { return };
+    let why = format!("left: the {who} spins whole periods, its sleeps wake {:.1} µs late at p50", c.p50_ns as f64 / 1000.0);
+    if realtime.leave_fifo(&why) {
+        eprintln!("warning: {why}, more than a quarter period; SCHED_FIFO would hold the CPU against every other thread");
+    }
 }
 
 /// CPU use in % of one core between two readings of process CPU time and wall time.

@@ -8,7 +8,7 @@ use super::outages::Outages;
 use super::report::{loop_exit, verdict, PlantReport, PlantTransportReport, ProcessError};
 use super::misses::Misses;
 use super::sample_log::SampleLog;
-use super::{cpu_percent, enter_realtime, seconds, write_hdr_log, Flow};
+use super::{cpu_percent, enter_realtime, seconds, spin_whole_periods_if_needed, write_hdr_log, Flow};
 use crate::closed_loop::{PlantSide, Progress};
 use crate::config::SimConfig;
 use crate::wire::{reported_axes, state_sample};
@@ -73,12 +73,13 @@ impl<'a> PlantLoop<'a> {
         let log = SampleLog::open(plant_options, config.intervals() + 1)?;
         let wake_ups = options.wait.wake_ups();
         let endpoint = PlantEndpoint::<ipc::Service>::open(&options.prefix, wake_ups)?;
-        let realtime_settings = enter_realtime(&options.rt);
+        let mut realtime_settings = enter_realtime(&options.rt);
         let period = period_ns(config);
         // Measured under the settings just applied, on this thread, before the controller is
         // there to wait for us; lockstep has no schedule.
         let calibration = (plant_options.mode == Mode::Realtime && plant_options.spin_margin_ns.is_none())
             .then(|| calibrate_spin_margin(period));
+        spin_whole_periods_if_needed(calibration.as_ref(), &mut realtime_settings, "plant");
         await_peer(&endpoint, options, "controller")?;
         let spin_margin_ns = plant_options.spin_margin_ns.or(calibration.map(|c| c.margin_ns)).unwrap_or(0);
         Ok(PlantLoop {
