@@ -26,3 +26,24 @@ fn bench_measures_bare_iceoryx2_beside_our_endpoint() {
     assert!(table.contains("| iceoryx2-bare | unpinned |"), "{table}");
     assert!(table.contains("Our endpoint (iceoryx2-poll) over bare iceoryx2, unpinned: p50 "), "{table}");
 }
+
+#[test]
+fn bench_pairs_runs_n_loops_at_once_and_charges_every_miss() {
+    let _pair = one_pair_at_a_time();
+    let out = attitude_rt(&["bench", "--pairs", "1,2", "--pairs-seconds", "1"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let table = stdout(&out);
+    let rows: Vec<Vec<String>> = table
+        .lines()
+        .filter(|l| l.starts_with("| 1 |") || l.starts_with("| 2 |"))
+        .map(|l| l.trim_matches('|').split('|').map(|c| c.trim().to_string()).collect())
+        .collect();
+    assert_eq!(rows.len(), 2, "{table}");
+    for (n, row) in [1u64, 2].iter().zip(&rows) {
+        // Every pair published each of its 1001 states.
+        assert_eq!(row[1].parse::<u64>().unwrap(), n * 1001, "{table}");
+        let classes: u64 = row[7].split('/').map(|c| c.trim().parse::<u64>().unwrap()).sum();
+        assert_eq!(classes, row[6].parse::<u64>().unwrap(), "the classes add up to the misses: {table}");
+        assert!(row[3].parse::<f64>().unwrap() > 0.0, "{table}");
+    }
+}

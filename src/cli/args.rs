@@ -410,6 +410,13 @@ pub struct BenchArgs {
     /// Write the Markdown table to this file too.
     #[arg(long, value_name = "FILE")]
     pub markdown: Option<PathBuf>,
+    /// Instead of the transports: N plant/controller pairs at once for each N listed
+    /// (comma-separated, e.g. 1,2,4,8,16), each a real-time run at 1 kHz with event waits.
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub pairs: Vec<usize>,
+    /// Seconds each count of pairs runs.
+    #[arg(long, value_name = "S", default_value_t = 10.0)]
+    pub pairs_seconds: f64,
 }
 
 /// The echoing side of `bench`, started by it.

@@ -205,6 +205,14 @@ pub fn bench(args: &BenchArgs) -> Result<(), Failure> {
     } else {
         args.transports.clone()
     };
+    if !args.pairs.is_empty() {
+        let text = super::pairs::pairs(args)?;
+        print!("{text}");
+        if let Some(path) = &args.markdown {
+            std::fs::write(path, &text).map_err(|e| Failure::Run(format!("writing {}: {e}", path.display())))?;
+        }
+        return Ok(());
+    }
     if args.round_trips == 0 {
         return Err(Failure::Usage("--round-trips must be at least 1".into()));
     }

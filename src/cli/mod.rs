@@ -4,6 +4,7 @@
 pub mod args;
 pub mod bench;
 pub mod check;
+pub mod pairs;
 pub mod commands;
 pub mod report;
 
