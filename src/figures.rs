@@ -172,3 +172,62 @@ pub fn draw_latency(path: &Path, title: &str, summaries: &[LatencySummary]) -> R
         .map_err(|e| e.to_string())?;
     root.present().map_err(|e| e.to_string())
 }
+
+/// One miss on the plot of misses over time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MissPoint {
+    /// Time since the first cycle [s].
+    pub t_s: f64,
+    /// Lateness over the budget [µs] (counted misses: a period per state or deadline).
+    pub excess_us: f64,
+    /// The class it is charged to (`attribution::MissClass::name`).
+    pub class: String,
+    /// Whether the plant (else the controller) missed.
+    pub plant: bool,
+}
+
+/// Misses over time, lateness on a log scale, one colour per class; the plant's as filled
+/// circles, the controller's as open ones.
+pub fn draw_misses(path: &Path, title: &str, misses: &[MissPoint], duration_s: f64) -> Result<(), String> {
+    let root = BitMapBackend::new(path, (1100, 500)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let y_max = misses.iter().map(|m| m.excess_us).fold(10.0, f64::max) * 2.0;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(48)
+        .y_label_area_size(80)
+        .build_cartesian_2d(0.0..duration_s.max(1e-3), (0.1..y_max).log_scale())
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("time [s]")
+        .y_desc("lateness over budget [µs]")
+        .label_style(("sans-serif", 15))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let classes = [
+        ("own_overrun", RGBColor(220, 50, 32)),
+        ("preempted", RGBColor(230, 140, 0)),
+        ("machine_stall", RGBColor(0, 90, 181)),
+        ("peer_late", RGBColor(128, 128, 128)),
+    ];
+    for (class, color) in classes {
+        let of_class: Vec<&MissPoint> = misses.iter().filter(|m| m.class == class).collect();
+        let at = |m: &MissPoint| (m.t_s, m.excess_us.max(0.1));
+        chart
+            .draw_series(of_class.iter().map(|m| Circle::new(at(m), 4, if m.plant { color.filled() } else { color.stroke_width(1) })))
+            .map_err(|e| e.to_string())?
+            .label(format!("{class} ({})", of_class.len()))
+            .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}

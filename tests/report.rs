@@ -21,6 +21,8 @@ fn report_writes_every_file_and_its_table_matches_sim() {
         "fig8_adaptive_gains.png",
         "realtime_latency.png",
         "realtime_misses.md",
+        "realtime_misses.csv",
+        "realtime_misses.png",
     ] {
         let bytes = std::fs::read(out.join(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
         if file.ends_with(".png") {

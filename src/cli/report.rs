@@ -4,11 +4,12 @@
 use super::args::ReportArgs;
 use super::commands::read_report;
 use super::Failure;
+use attitude_bridge::attribution::MISS_CLASSES;
 use attitude_bridge::latency::LatencySummary;
 use attitude_controller::Law;
 use attitude_rt::closed_loop::{simulate, RunReport};
 use attitude_rt::config::{Scenario, SimConfig};
-use attitude_rt::figures::{curve, draw, draw_latency, Level, Panel, BARRIER_COLOR, LAW_COLORS};
+use attitude_rt::figures::{curve, draw, draw_latency, draw_misses, Level, MissPoint, Panel, BARRIER_COLOR, LAW_COLORS};
 use attitude_rt::metrics::Sample;
 use attitude_rt::processes::{ControllerReport, PlantReport};
 use std::fmt::Write;
@@ -255,11 +256,14 @@ fn realtime(duration: f64, out: &Path) -> Result<String, Failure> {
     let exe = std::env::current_exe().map_err(|e| Failure::Run(e.to_string()))?;
     let plant_json = out.join("realtime_plant.json");
     let controller_json = out.join("realtime_controller.json");
+    let miss_log = out.join("realtime_misses.csv");
     let status = Command::new(exe)
         .args(["run", "--mode", "realtime", "--wait", "hybrid", "--duration", &duration.to_string(), "--json"])
         .arg(&plant_json)
         .arg("--controller-json")
         .arg(&controller_json)
+        .arg("--miss-log")
+        .arg(&miss_log)
         .stdout(Stdio::null())
         .status()
         .map_err(|e| Failure::Run(e.to_string()))?;
@@ -271,19 +275,48 @@ fn realtime(duration: f64, out: &Path) -> Result<String, Failure> {
     let summaries: Vec<LatencySummary> = plant.latency.iter().chain(&controller.latency).cloned().collect();
     draw_latency(&out.join("realtime_latency.png"), &format!("latency percentiles, real-time run at 1 kHz for {duration} s (hybrid wait)"), &summaries)
         .map_err(|e| Failure::Run(format!("drawing the latency plot: {e}")))?;
-    let mut md = format!("# Real-time run, 1 kHz, {duration} s, `--wait hybrid`\n\n| process | miss class | count | worst |\n|---|---|---|---|\n");
+    let journal = std::fs::read_to_string(&miss_log).map_err(|e| Failure::Run(format!("reading {}: {e}", miss_log.display())))?;
+    let points = miss_points(&journal, plant.run.rate_hz);
+    draw_misses(&out.join("realtime_misses.png"), &format!("misses over time by class, real-time run at 1 kHz for {duration} s"), &points, duration)
+        .map_err(|e| Failure::Run(format!("drawing the miss plot: {e}")))?;
+    let mut md = format!("# Real-time run, 1 kHz, {duration} s, `--wait hybrid`\n\n| process | miss kind | count | worst |\n|---|---|---|---|\n");
     for (who, misses) in [("plant", &plant.misses), ("controller", &controller.misses)] {
         for (kind, count) in &misses.kinds {
             let _ = writeln!(md, "| {who} | {kind} | {} | {} |", count.count, count.worst);
         }
     }
+    md.push_str("\n| process | charged to | count |\n|---|---|---|\n");
+    for (who, verdict) in [("plant", &plant.verdict), ("controller", &controller.verdict)] {
+        for class in MISS_CLASSES {
+            let _ = writeln!(md, "| {who} | {} | {} |", class.name(), verdict.classes.get(class));
+        }
+    }
     let _ = writeln!(
         md,
-        "\nWorst is in ns, or in periods/states at once for deadline_skipped and state_missing.\n\nPlant verdict: {}\n\nController verdict: {}",
+        "\nEach miss, with its evidence, is in realtime_misses.csv and on realtime_misses.png over time.\n\nWorst is in ns, or in periods/states at once for deadline_skipped and state_missing.\n\nPlant verdict: {}\n\nController verdict: {}",
         plant.verdict.line, controller.verdict.line
     );
     std::fs::write(out.join("realtime_misses.md"), md).map_err(|e| Failure::Run(e.to_string()))?;
-    Ok("realtime_latency.png, realtime_misses.md".into())
+    Ok("realtime_latency.png, realtime_misses.md, realtime_misses.csv, realtime_misses.png".into())
+}
+
+/// The misses of a miss journal (`--miss-log`) of a run at `rate_hz`, timed by their seq (in
+/// real time, seq k is published k periods after the first).
+fn miss_points(journal: &str, rate_hz: f64) -> Vec<MissPoint> {
+    journal
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect::<Vec<&str>>())
+        .filter(|f| f.len() >= 7)
+        .filter_map(|f| {
+            Some(MissPoint {
+                t_s: f[1].parse::<u64>().ok()? as f64 / rate_hz,
+                excess_us: f[6].parse().ok()?,
+                class: f[4].to_string(),
+                plant: f[2] == "plant",
+            })
+        })
+        .collect()
 }
 
 /// `report`: every scenario, the table, the figures and a real-time run.
