@@ -1,10 +1,13 @@
-//! A counting global allocator shows that the control step and the plant step allocate nothing
-//! after construction.
+//! A counting global allocator shows that the control step, the plant step and the charging of
+//! misses allocate nothing after construction.
 
 use attitude_controller::{AttitudeController, ControlInput, ControllerConfig, Law};
 use attitude_rt::closed_loop::{Answer, ControllerSide, PlantSide};
 use attitude_rt::config::SimConfig;
 use attitude_plant::{Disturbance, Plant, PlantConfig};
+use attitude_bridge::attribution::Attributor;
+use attitude_bridge::clock::monotonic_ns;
+use attitude_bridge::deadline::MissKind;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -85,6 +88,18 @@ fn control_and_plant_steps_do_not_allocate() {
     }
     let after = allocations();
     assert_eq!((after - before, logged), (0, 5000), "closed-loop halves allocated");
+    // A cycle's misses are charged (getrusage, schedstat and /proc/stat read into fixed
+    // buffers) and journaled into room reserved before the loop.
+    let mut attributor = Attributor::new(1000, monotonic_ns());
+    let before = allocations();
+    for seq in 0..500 {
+        attributor.note(MissKind::LateWakeup, 1, 150_000, None);
+        attributor.note(MissKind::ComputeOverrun, 1, 20_000, Some((120_000, 110_000)));
+        attributor.end_cycle(seq, monotonic_ns(), true);
+    }
+    assert_eq!(allocations() - before, 0, "charging misses allocated");
+    assert_eq!(attributor.classes().total(), 1000);
+    assert_eq!(attributor.journal().0.len(), 1000);
     // The counter works: a Vec allocation is seen.
     let before = allocations();
     let v: Vec<u64> = Vec::with_capacity(16);
