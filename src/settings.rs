@@ -43,6 +43,9 @@ pub struct TransportSettings {
     /// Service prefix (`<prefix>/state`, `<prefix>/torque`, `<prefix>/diagnostics`); unset: the
     /// command's default.
     pub prefix: Option<String>,
+    /// iceoryx2 domain: its own file prefix, so that loops of two domains never meet in shared
+    /// memory, whatever their service prefix; unset: iceoryx2's default domain.
+    pub domain: Option<String>,
     /// How the waiting side waits for the peer's sample (default `poll`).
     pub wait: Wait,
     /// With `wait = "hybrid"`: start polling this long before the sample is expected [µs];
@@ -77,6 +80,7 @@ impl Default for TransportSettings {
     fn default() -> Self {
         TransportSettings {
             prefix: None,
+            domain: None,
             wait: Wait::Poll,
             hybrid_margin_us: None,
             warm_path: true,
@@ -214,6 +218,11 @@ impl Settings {
         if t.silence_periods == 0 {
             return Err(invalid("transport.silence_periods", "must be at least 1"));
         }
+        if let Some(domain) = &t.domain {
+            if domain.is_empty() || attitude_bridge::transport::iceoryx2_config(domain).is_err() {
+                return Err(invalid("transport.domain", "must be 1 to 64 ASCII letters, digits, '-' or '_'"));
+            }
+        }
         Ok(())
     }
 
@@ -237,6 +246,7 @@ impl Settings {
         let defaults = Budgets::for_period(crate::processes::period_ns(&self.config));
         let us = |v: Option<u64>, default: u64| v.map_or(default, |us| us.saturating_mul(1000));
         LoopOptions {
+            domain: t.domain.clone().unwrap_or_default(),
             prefix: t.prefix.clone().unwrap_or_else(|| default_prefix.to_string()),
             wait: match t.wait {
                 Wait::Poll => WaitStrategy::Poll,

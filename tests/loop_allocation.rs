@@ -79,6 +79,7 @@ fn check(mode: Mode, wait: WaitStrategy, duration: f64, name: &str) {
         ..SimConfig::default()
     };
     let options = LoopOptions {
+        domain: String::new(),
         prefix: format!("attitude-rt-test/{}/{name}", std::process::id()),
         wait,
         calibrate_hybrid: false,

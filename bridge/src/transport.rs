@@ -128,10 +128,27 @@ impl core::fmt::Display for TransportError {
 
 impl std::error::Error for TransportError {}
 
-/// The iceoryx2 configuration used by every process: the built-in defaults, never a config file
-/// from the working directory or the user's home.
-pub fn iceoryx2_config() -> Config {
-    Config::default()
+/// The iceoryx2 configuration of `domain`: the built-in defaults, never a config file from the
+/// working directory or the user's home. The default domain (`""`) is iceoryx2's own; any other
+/// gets the file prefix `attrt_<domain>_`, so that its services never meet another domain's in
+/// shared memory even under the same service prefix. A domain is 1 to 64 ASCII letters, digits,
+/// `-` or `_`.
+pub fn iceoryx2_config(domain: &str) -> Result<Config, TransportError> {
+    let mut config = Config::default();
+    if domain.is_empty() {
+        return Ok(config);
+    }
+    let valid = domain.len() <= 64 && domain.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'_');
+    let prefix = format!("attrt_{domain}_");
+    config.global.prefix = match FileName::new(prefix.as_bytes()) {
+        Ok(name) if valid => name,
+        _ => {
+            return Err(TransportError::Setup(format!(
+                "domain '{domain}': 1 to 64 ASCII letters, digits, '-' or '_' expected"
+            )))
+        }
+    };
+    Ok(config)
 }
 
 /// Silences iceoryx2's own logging below errors unless `IOX2_LOG_LEVEL` asks for more.
@@ -142,10 +159,10 @@ pub fn quiet_iceoryx2_logs() {
 /// Removes the stale resources of every dead iceoryx2 node (a process that died without
 /// cleaning up, e.g. after SIGKILL), so that a restarted peer can take its place; returns how
 /// many nodes were removed.
-pub fn cleanup_dead_nodes<S: Service>() -> usize {
+pub fn cleanup_dead_nodes<S: Service>(config: &Config) -> usize {
     let mut removed = 0;
     // A node list that cannot be read leaves nothing to remove.
-    let _ = Node::<S>::list(&iceoryx2_config(), |state| {
+    let _ = Node::<S>::list(config, |state| {
         if let NodeState::Dead(dead) = state {
             if dead.try_remove_stale_resources().is_ok() {
                 removed += 1;
@@ -157,9 +174,9 @@ pub fn cleanup_dead_nodes<S: Service>() -> usize {
 }
 
 /// The payload type name a publish-subscribe service called `name` was created with.
-fn existing_payload_type<S: Service>(name: &str) -> Option<String> {
+fn existing_payload_type<S: Service>(config: &Config, name: &str) -> Option<String> {
     let mut found = None;
-    let _ = S::list(&iceoryx2_config(), |details| {
+    let _ = S::list(config, |details| {
         if details.static_details.name().as_str() == name {
             if let MessagingPattern::PublishSubscribe(config) = details.static_details.messaging_pattern() {
                 found = Some(config.message_type_details().payload.type_name().to_string());
@@ -232,7 +249,7 @@ fn open_pubsub<S: Service, T: Payload>(
             match e {
                 OpenOrCreate::PublishSubscribeOpenError(Open::IncompatibleTypes) => TransportError::IncompatibleLayout {
                     service: name.to_string(),
-                    found: existing_payload_type::<S>(name),
+                    found: existing_payload_type::<S>(node.config(), name),
                 },
                 e => setup_error("open or create service", name, e),
             }
@@ -251,20 +268,22 @@ fn open_event<S: Service>(node: &Node<S>, name: &str) -> Result<event::PortFacto
 
 impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
     fn open_named(
+        domain: &str,
         prefix: &str,
         role: Role,
         out_name: &str,
         in_name: &str,
         wake_ups: WakeUps,
     ) -> Result<Self, TransportError> {
-        cleanup_dead_nodes::<S>();
+        let config = iceoryx2_config(domain)?;
+        cleanup_dead_nodes::<S>(&config);
         let node_name: NodeName = format!("attitude-rt-{}", role.name())
             .as_str()
             .try_into()
             .map_err(|e| setup_error("use node name", role.name(), e))?;
         let node = NodeBuilder::new()
             .name(&node_name)
-            .config(&iceoryx2_config())
+            .config(&config)
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<S>()
             .map_err(|e| setup_error("create node", role.name(), e))?;
@@ -330,6 +349,12 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
             diagnostics,
             _node: node,
         })
+    }
+
+    /// Removes the stale resources of dead nodes in this endpoint's domain (see
+    /// [`cleanup_dead_nodes`]); reads iceoryx2's node list, which allocates.
+    pub fn cleanup_dead_nodes(&self) -> usize {
+        cleanup_dead_nodes::<S>(self._node.config())
     }
 
     /// Whether the peer's ports are connected: it subscribes to what we publish and publishes
@@ -424,16 +449,28 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
 }
 
 impl<S: Service> PlantEndpoint<S> {
-    /// Opens (creating if needed) the services under `prefix` as the plant.
+    /// Opens (creating if needed) the services under `prefix` as the plant, in the default domain.
     pub fn open(prefix: &str, wake_ups: WakeUps) -> Result<Self, TransportError> {
-        Endpoint::open_named(prefix, Role::Plant, &state_service_name(prefix), &torque_service_name(prefix), wake_ups)
+        Self::open_in("", prefix, wake_ups)
+    }
+
+    /// Opens the services under `prefix` as the plant in `domain` (see [`iceoryx2_config`]).
+    pub fn open_in(domain: &str, prefix: &str, wake_ups: WakeUps) -> Result<Self, TransportError> {
+        Endpoint::open_named(domain, prefix, Role::Plant, &state_service_name(prefix), &torque_service_name(prefix), wake_ups)
     }
 }
 
 impl<S: Service> ControllerEndpoint<S> {
-    /// Opens (creating if needed) the services under `prefix` as the controller.
+    /// Opens (creating if needed) the services under `prefix` as the controller, in the default
+    /// domain.
     pub fn open(prefix: &str, wake_ups: WakeUps) -> Result<Self, TransportError> {
+        Self::open_in("", prefix, wake_ups)
+    }
+
+    /// Opens the services under `prefix` as the controller in `domain` (see [`iceoryx2_config`]).
+    pub fn open_in(domain: &str, prefix: &str, wake_ups: WakeUps) -> Result<Self, TransportError> {
         Endpoint::open_named(
+            domain,
             prefix,
             Role::Controller,
             &torque_service_name(prefix),

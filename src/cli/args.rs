@@ -177,6 +177,10 @@ pub struct LoopArgs {
     /// [default: attitude-rt; for `run`: attitude-rt/run-<pid>].
     #[arg(long)]
     pub prefix: Option<String>,
+    /// iceoryx2 domain: loops in different domains never meet in shared memory, whatever their
+    /// prefix [default: iceoryx2's own].
+    #[arg(long, value_name = "D")]
+    pub domain: Option<String>,
     /// How the waiting side waits for the peer's sample [default: poll].
     #[arg(long, value_enum)]
     pub wait: Option<Wait>,
@@ -231,6 +235,9 @@ impl LoopArgs {
         let t = &mut settings.transport;
         if self.prefix.is_some() {
             t.prefix = self.prefix.clone();
+        }
+        if self.domain.is_some() {
+            t.domain = self.domain.clone();
         }
         set(&mut t.wait, self.wait);
         if self.hybrid_margin_us.is_some() {

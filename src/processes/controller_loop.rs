@@ -108,7 +108,7 @@ impl<'a> ControllerLoop<'a> {
     /// everything the loop needs.
     pub fn new(config: &'a SimConfig, options: &'a LoopOptions, controller_options: &ControllerOptions) -> Result<Self, ProcessError> {
         let controller = ControllerSide::new(&config.controller, config.period()).map_err(ProcessError::Config)?;
-        let endpoint = ControllerEndpoint::<ipc::Service>::open(&options.prefix, options.wait.wake_ups())?;
+        let endpoint = ControllerEndpoint::<ipc::Service>::open_in(&options.domain, &options.prefix, options.wait.wake_ups())?;
         let mut realtime = enter_realtime(&options.rt);
         // Measured under the settings just applied, on this thread, before the plant publishes.
         let calibration = options.calibrate_hybrid.then(|| calibrate_spin_margin(period_ns(config)));

@@ -5,7 +5,7 @@ use super::report::ProcessError;
 use super::seconds;
 use attitude_bridge::clock::{monotonic_ns, sleep_until};
 use attitude_bridge::signal::stop_requested;
-use attitude_bridge::transport::{cleanup_dead_nodes, Endpoint, Payload};
+use attitude_bridge::transport::{Endpoint, Payload};
 use iceoryx2::prelude::ipc;
 
 /// Polls until the endpoint's peer has connected, or fails after the connect timeout (or at a
@@ -34,6 +34,6 @@ pub(super) fn await_peer<Out: Payload, In: Payload>(
 /// ports disappear and a restarted one can take its place. Reads iceoryx2's node list, which
 /// allocates: call it only after a silence, never in a steady-state cycle.
 pub(super) fn peer_alive<Out: Payload, In: Payload>(endpoint: &Endpoint<ipc::Service, Out, In>) -> bool {
-    cleanup_dead_nodes::<ipc::Service>();
+    endpoint.cleanup_dead_nodes();
     endpoint.peer_connected()
 }

@@ -44,6 +44,8 @@ impl Budgets {
 /// Options of the transport and the loop, shared by both processes.
 #[derive(Debug, Clone)]
 pub struct LoopOptions {
+    /// iceoryx2 domain (`""`: the default one; see `attitude_bridge::transport::iceoryx2_config`).
+    pub domain: String,
     /// Service prefix.
     pub prefix: String,
     /// How the waiting side waits for the peer's sample.

@@ -72,7 +72,7 @@ impl<'a> PlantLoop<'a> {
         let plant = PlantSide::new(config).map_err(ProcessError::Config)?;
         let log = SampleLog::open(plant_options, config.intervals() + 1)?;
         let wake_ups = options.wait.wake_ups();
-        let endpoint = PlantEndpoint::<ipc::Service>::open(&options.prefix, wake_ups)?;
+        let endpoint = PlantEndpoint::<ipc::Service>::open_in(&options.domain, &options.prefix, wake_ups)?;
         let mut realtime_settings = enter_realtime(&options.rt);
         let period = period_ns(config);
         // Measured under the settings just applied, on this thread, before the controller is
