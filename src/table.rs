@@ -165,7 +165,7 @@ pub fn format_plant(report: &PlantReport) -> String {
 pub fn format_controller(c: &ControllerReport) -> String {
     let r = &c.rejected;
     let mut s = format!(
-        "controller (prefix {}): received {}, published {}, superseded {}, step refused {}, plant lost {}, restarts {}; {:.3} s wall, CPU {:.1} %\n\
+        "controller (prefix {}): received {}, published {}, superseded {}, step refused {}, plant lost {}, restarts {}, answered again {}; {:.3} s wall, CPU {:.1} %\n\
          controller rejected states {}: wrong version {}, non-finite {}, angle out of range {}, bad period {}, stale {}, out of order {}\n",
         c.prefix,
         c.received,
@@ -174,6 +174,7 @@ pub fn format_controller(c: &ControllerReport) -> String {
         c.step_refused,
         c.plant_losses,
         c.restarts,
+        c.reanswered,
         c.wall_time_s,
         c.cpu_percent,
         r.total(),

@@ -5,7 +5,7 @@
 mod common;
 
 use attitude_bridge::transport::{ControllerEndpoint, WakeUps};
-use attitude_bridge::wire::{StateSample, TorqueSample, STATE_FLAG_LAST, TORQUE_STATUS_OK};
+use attitude_bridge::wire::{StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, TORQUE_STATUS_OK};
 use common::{Scratch, assert_controller_counters, assert_plant_counters, command, controller_and_hand_plant, one_pair_at_a_time, read_json, stderr, unique_prefix};
 use iceoryx2::prelude::*;
 use std::process::Child;
@@ -220,4 +220,51 @@ fn arbitrary_state_samples_are_each_rejected_or_ignored_under_a_named_cause() {
     assert!(r["wrong_version"].as_u64().unwrap() > 1000, "{r}");
     assert!(r["non_finite"].as_u64().unwrap() + r["angle_out_of_range"].as_u64().unwrap() > 0, "{r}");
     assert_eq!(answers + 1, report["published"].as_u64().unwrap(), "every answer was read but the last");
+}
+
+#[test]
+fn a_lockstep_state_republished_after_a_lost_answer_gets_the_same_answer_again() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("reanswer");
+    let prefix = unique_prefix("reanswer");
+    let (controller, mut plant) = controller_and_hand_plant(&prefix, &scratch.arg("controller.json"));
+    let answer = |plant: &attitude_bridge::transport::PlantEndpoint<iceoryx2::prelude::ipc::Service>| {
+        let waited = Instant::now();
+        loop {
+            if let Some(torque) = plant.try_receive().unwrap() {
+                return Some(torque);
+            }
+            if waited.elapsed() > Duration::from_millis(500) {
+                return None;
+            }
+            std::thread::sleep(Duration::from_micros(50));
+        }
+    };
+    let state = |seq: u64, flags: u32| StateSample {
+        seq,
+        flags,
+        period_ns: 1_000_000,
+        t_sim_ns: seq * 1_000_000,
+        t_pub_ns: attitude_bridge::clock::monotonic_ns(),
+        ..StateSample::blank()
+    };
+    plant.send(&state(0, 0)).unwrap();
+    let first = answer(&plant).expect("an answer to state 0");
+    // The answer was "lost": the plant republishes state 0 with a new publish time.
+    plant.send(&state(0, 0)).unwrap();
+    let again = answer(&plant).expect("state 0 answered again");
+    assert_eq!(again, first, "the same torque sample, not a second step");
+    // A real-time (paced) duplicate is no republish: it is ignored.
+    plant.send(&state(1, STATE_FLAG_PACED)).unwrap();
+    answer(&plant).expect("an answer to state 1");
+    plant.send(&state(1, STATE_FLAG_PACED)).unwrap();
+    assert_eq!(answer(&plant), None, "a paced duplicate is out of order");
+    plant.send(&state(2, STATE_FLAG_LAST)).unwrap();
+    let out = controller.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report = read_json(&scratch.file("controller.json"));
+    assert_controller_counters(&report);
+    assert_eq!(report["reanswered"], 1, "{report}");
+    assert_eq!(report["rejected"]["out_of_order"], 1, "{report}");
+    assert_eq!(report["diagnostics_published"], 3, "three steps for three states: {report}");
 }

@@ -92,6 +92,8 @@ pub struct ControllerLoop<'a> {
     injected: Option<(u64, u64)>,
     /// The controller as it was before its next step, to replay a step that overran.
     before_step: ControllerSide,
+    /// The torque answering the last state stepped on, for a lockstep plant that republishes it.
+    last_answer: Option<TorqueSample>,
     report: ControllerReport,
     /// The newest seq seen, accepted or rejected: older ones are out of order.
     last_seq: Option<u64>,
@@ -142,6 +144,7 @@ impl<'a> ControllerLoop<'a> {
             step_refused: 0,
             plant_losses: 0,
             restarts: 0,
+            reanswered: 0,
             stopped_by_signal: false,
             superseded: 0,
             wall_time_s: 0.0,
@@ -156,6 +159,7 @@ impl<'a> ControllerLoop<'a> {
             options,
             controller_options: *controller_options,
             before_step: controller.clone(),
+            last_answer: None,
             controller,
             rehearsal,
             endpoint,
@@ -280,6 +284,15 @@ impl<'a> ControllerLoop<'a> {
                 self.controller.restart();
                 self.before_step.clone_from(&self.controller);
                 self.report.restarts += 1;
+            } else if state.seq == last && !state.is_paced() && self.last_answer.is_some_and(|a| a.seq == last) {
+                // A lockstep plant republished the state it still awaits: our answer was lost
+                // on the way (a network between, a stall). It gets the same answer again; the
+                // law steps once per state.
+                let answer = self.last_answer.expect("checked");
+                self.endpoint.send(&answer)?;
+                self.report.published += 1;
+                self.report.reanswered += 1;
+                return Ok(flow);
             } else if state.seq <= last {
                 self.report.rejected.out_of_order += 1;
                 return Ok(Flow::Continue);
@@ -297,6 +310,7 @@ impl<'a> ControllerLoop<'a> {
         let step_ns = monotonic_ns() - step_start;
         let torque = torque_sample(&state, monotonic_ns(), &answer);
         self.endpoint.send(&torque)?;
+        self.last_answer = Some(torque);
         let step_cpu_ns = thread_cpu_ns().saturating_sub(cpu_start);
         self.report.published += 1;
         // The bookkeeping of the state waits until its answer is out.

@@ -155,6 +155,9 @@ pub struct ControllerReport {
     pub plant_losses: u64,
     /// Times a new plant started over and the controller started afresh.
     pub restarts: u64,
+    /// Lockstep: states republished by the plant after our answer was lost, answered again with
+    /// the same torque (counted in `published`).
+    pub reanswered: u64,
     /// The run was stopped by SIGINT or SIGTERM before its end.
     pub stopped_by_signal: bool,
     /// States skipped because a newer one was already buffered.

@@ -151,8 +151,8 @@ pub fn assert_controller_counters(report: &serde_json::Value) {
     );
     assert_eq!(
         count(&report["published"]),
-        count(&report["diagnostics_published"]) + count(&report["step_refused"]) + rejected - out_of_order,
-        "published = diagnostics_published + step_refused + rejected states: {report}"
+        count(&report["diagnostics_published"]) + count(&report["step_refused"]) + rejected - out_of_order + count(&report["reanswered"]),
+        "published = diagnostics_published + step_refused + rejected states + reanswered: {report}"
     );
     assert_classes_add_up(report);
 }
