@@ -1,0 +1,263 @@
+//! The attitude-rt gateway: forwards one loop's iceoryx2 services between this host and a Zenoh
+//! session, sample bytes unchanged, so that plant and controller can run on different hosts.
+//!
+//! On the plant's host (`Side::Plant`) it stands in for the controller: local `P/state` goes
+//! out to `attitude-rt/P/state`, and `attitude-rt/P/torque` and `attitude-rt/P/diagnostics`
+//! come in to local `P/torque` and `P/diagnostics`. On the controller's host (`Side::Controller`)
+//! it stands in for the plant, the other way round. Validation stays at the endpoints: the
+//! gateway checks only that a sample has its type's size.
+
+use attitude_bridge::clock::monotonic_ns;
+use attitude_bridge::signal::stop_requested;
+use attitude_bridge::transport::{ControllerEndpoint, Payload, PlantEndpoint, TransportError, WakeUps};
+use attitude_bridge::wire::{DiagnosticsSample, StateSample, TorqueSample};
+use bytemuck::Pod;
+use iceoryx2::prelude::ipc;
+use serde::Serialize;
+use std::path::PathBuf;
+use std::time::Duration;
+use zenoh::pubsub::{Publisher, Subscriber};
+use zenoh::qos::{CongestionControl, Priority};
+use zenoh::Wait;
+
+/// Which host this gateway is on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Side {
+    /// The plant's host: the gateway plays the controller locally.
+    Plant,
+    /// The controller's host: the gateway plays the plant locally.
+    Controller,
+}
+
+/// How a gateway is set up.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Service prefix of the loop.
+    pub prefix: String,
+    /// Which host this is.
+    pub side: Side,
+    /// iceoryx2 domain of the local services (`""`: the default).
+    pub domain: String,
+    /// Zenoh endpoints to listen on, e.g. `tcp/10.0.0.1:7447`.
+    pub listen: Vec<String>,
+    /// Zenoh endpoints to connect to.
+    pub connect: Vec<String>,
+    /// A Zenoh configuration file to start from.
+    pub zenoh_config: Option<PathBuf>,
+}
+
+/// Samples of one service that crossed, in one direction.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Flow {
+    /// Forwarded.
+    pub forwarded: u64,
+    /// Not forwarded: the other side refused it (a Zenoh put or a local send failed).
+    pub dropped: u64,
+    /// From the network with the wrong size for its type: not forwarded.
+    pub malformed: u64,
+}
+
+/// What a gateway did, written when it stops.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// Service prefix.
+    pub prefix: String,
+    /// Which host.
+    pub side: Side,
+    /// iceoryx2 domain.
+    pub domain: String,
+    /// `P/state`.
+    pub state: Flow,
+    /// `P/torque`.
+    pub torque: Flow,
+    /// `P/diagnostics`.
+    pub diagnostics: Flow,
+    /// Wall time from start to stop [s].
+    pub wall_time_s: f64,
+    /// Why it stopped.
+    pub exit_reason: String,
+}
+
+/// The Zenoh key expression of one of a loop's services: `attitude-rt/<prefix>/<service>`.
+pub fn key(prefix: &str, service: &str) -> String {
+    format!("attitude-rt/{prefix}/{service}")
+}
+
+/// A wire sample from network bytes, if they have its size.
+pub fn decode<T: Pod>(bytes: &[u8]) -> Option<T> {
+    (bytes.len() == core::mem::size_of::<T>()).then(|| bytemuck::pod_read_unaligned(bytes))
+}
+
+/// The Zenoh configuration: the file if given, else the defaults, as a peer that finds its
+/// peers only through `listen` and `connect` (multicast scouting off: nothing is sent to an
+/// address nobody named).
+pub fn zenoh_config(options: &Options) -> Result<zenoh::Config, String> {
+    let mut config = match &options.zenoh_config {
+        Some(path) => zenoh::Config::from_file(path).map_err(|e| format!("{}: {e}", path.display()))?,
+        None => zenoh::Config::default(),
+    };
+    let set = |config: &mut zenoh::Config, key: &str, value: String| config.insert_json5(key, &value).map_err(|e| format!("zenoh config {key}: {e}"));
+    if options.zenoh_config.is_none() {
+        set(&mut config, "mode", "\"peer\"".into())?;
+        set(&mut config, "scouting/multicast/enabled", "false".into())?;
+    }
+    let list = |endpoints: &[String]| serde_json::to_string(endpoints).expect("strings serialize");
+    if !options.listen.is_empty() {
+        set(&mut config, "listen/endpoints", list(&options.listen))?;
+    }
+    if !options.connect.is_empty() {
+        set(&mut config, "connect/endpoints", list(&options.connect))?;
+    }
+    Ok(config)
+}
+
+/// Longest block on the network side while the local side has nothing: the latency the local
+/// side's samples can wait for, and no busy core (a spinning gateway starves Zenoh's own I/O
+/// threads on a small machine: measured, lockstep through two spinning gateways on 2 vCPUs
+/// ran at 216 steps/s and lost a torque).
+const NETWORK_WAIT: Duration = Duration::from_micros(20);
+
+/// Forwards the loop's services until SIGINT or SIGTERM; fails only when it cannot start.
+pub fn run(options: &Options) -> Result<Report, String> {
+    let started = monotonic_ns();
+    // Short waits wake on time only with a fine timer slack (the default is 50 µs).
+    let slack = attitude_bridge::rt::apply(&attitude_bridge::rt::RtRequest { timer_slack_ns: Some(1), ..Default::default() });
+    if let Some(warning) = slack.warning() {
+        eprintln!("{warning}");
+    }
+    let session = zenoh::open(zenoh_config(options)?).wait().map_err(|e| format!("cannot open the Zenoh session: {e}"))?;
+    let publisher = |service: &str| {
+        // Express (no batching), real-time priority, and drop rather than block: a sample that
+        // waits is late, and the endpoints count what never arrives.
+        session
+            .declare_publisher(key(&options.prefix, service))
+            .congestion_control(CongestionControl::Drop)
+            .priority(Priority::RealTime)
+            .express(true)
+            .wait()
+            .map_err(|e| format!("cannot declare the Zenoh publisher of {service}: {e}"))
+    };
+    let subscriber = |service: &str| {
+        session
+            .declare_subscriber(key(&options.prefix, service))
+            .wait()
+            .map_err(|e| format!("cannot declare the Zenoh subscriber of {service}: {e}"))
+    };
+    let mut report = Report {
+        prefix: options.prefix.clone(),
+        side: options.side,
+        domain: options.domain.clone(),
+        state: Flow::default(),
+        torque: Flow::default(),
+        diagnostics: Flow::default(),
+        wall_time_s: 0.0,
+        exit_reason: "stopped by signal".into(),
+    };
+    let setup = |e: TransportError| e.to_string();
+    let ended = match options.side {
+        Side::Plant => {
+            let mut local = ControllerEndpoint::<ipc::Service>::open_in(&options.domain, &options.prefix, WakeUps::Ignore).map_err(setup)?;
+            let (state_out, torque_in, diagnostics_in) = (publisher("state")?, subscriber("torque")?, subscriber("diagnostics")?);
+            forward(|| {
+                let idle = !outgoing(&mut || local.try_receive(), &state_out, &mut report.state)?;
+                incoming(&diagnostics_in, &mut report.diagnostics, None, |d: DiagnosticsSample| local.publish_diagnostics(&d))?;
+                incoming(&torque_in, &mut report.torque, idle.then_some(NETWORK_WAIT), |t: TorqueSample| local.send(&t))
+            })
+        }
+        Side::Controller => {
+            let mut local = PlantEndpoint::<ipc::Service>::open_in(&options.domain, &options.prefix, WakeUps::Ignore).map_err(setup)?;
+            let (state_in, torque_out, diagnostics_out) = (subscriber("state")?, publisher("torque")?, publisher("diagnostics")?);
+            forward(|| {
+                let mut moved = outgoing(&mut || local.try_receive(), &torque_out, &mut report.torque)?;
+                moved |= outgoing(&mut || local.try_receive_diagnostics(), &diagnostics_out, &mut report.diagnostics)?;
+                incoming(&state_in, &mut report.state, (!moved).then_some(NETWORK_WAIT), |s: StateSample| local.send(&s))
+            })
+        }
+    };
+    if let Err(e) = ended {
+        report.exit_reason = e.to_string();
+    }
+    report.wall_time_s = (monotonic_ns() - started) as f64 / 1e9;
+    Ok(report)
+}
+
+/// Runs `step` (one pass over every service, blocking briefly on the network when the local
+/// side had nothing) until a stop request or an error.
+fn forward(mut step: impl FnMut() -> Result<(), TransportError>) -> Result<(), TransportError> {
+    while !stop_requested() {
+        step()?;
+    }
+    Ok(())
+}
+
+/// Puts every sample `receive` has onto the network.
+fn outgoing<T: Payload + Pod>(
+    receive: &mut dyn FnMut() -> Result<Option<T>, TransportError>,
+    publisher: &Publisher<'_>,
+    flow: &mut Flow,
+) -> Result<bool, TransportError> {
+    let mut moved = false;
+    while let Some(sample) = receive()? {
+        moved = true;
+        match publisher.put(bytemuck::bytes_of(&sample).to_vec()).wait() {
+            Ok(()) => flow.forwarded += 1,
+            Err(_) => flow.dropped += 1,
+        }
+    }
+    Ok(moved)
+}
+
+/// Hands every sample the network brought to `send`, waiting up to `wait` for the first.
+fn incoming<T: Pod>(
+    subscriber: &Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+    flow: &mut Flow,
+    wait: Option<Duration>,
+    mut send: impl FnMut(T) -> Result<(), TransportError>,
+) -> Result<(), TransportError> {
+    let mut next = match wait {
+        Some(timeout) => subscriber.recv_timeout(timeout),
+        None => subscriber.try_recv(),
+    };
+    while let Ok(Some(sample)) = next {
+        match decode::<T>(&sample.payload().to_bytes()) {
+            Some(value) => match send(value) {
+                Ok(()) => flow.forwarded += 1,
+                Err(_) => flow.dropped += 1,
+            },
+            None => flow.malformed += 1,
+        }
+        next = subscriber.try_recv();
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn samples_cross_as_their_own_bytes_and_nothing_of_another_size_does() {
+        let state = StateSample { seq: 7, ..StateSample::blank() };
+        let bytes = bytemuck::bytes_of(&state).to_vec();
+        assert_eq!(decode::<StateSample>(&bytes), Some(state));
+        assert_eq!(decode::<StateSample>(&bytes[1..]), None);
+        assert_eq!(decode::<TorqueSample>(&bytes), None);
+        assert_eq!(key("x", "torque"), "attitude-rt/x/torque");
+    }
+
+    #[test]
+    fn the_default_zenoh_config_scouts_nothing_and_takes_the_endpoints() {
+        let options = Options {
+            prefix: "p".into(),
+            side: Side::Plant,
+            domain: String::new(),
+            listen: vec!["tcp/127.0.0.1:7447".into()],
+            connect: vec![],
+            zenoh_config: None,
+        };
+        let config = zenoh_config(&options).unwrap();
+        assert_eq!(config.get_json("scouting/multicast/enabled").unwrap(), "false");
+        assert!(config.get_json("listen/endpoints").unwrap().contains("tcp/127.0.0.1:7447"));
+    }
+}
