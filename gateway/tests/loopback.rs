@@ -64,13 +64,17 @@ fn lockstep_through_two_gateways_equals_sim_bit_for_bit() {
     assert_eq!(plant_report["samples"], 2001);
 
     // Every state crossed one way and every answer and its diagnostics the other; what the
-    // plant republished after a silence (the controller's side coming up) crosses too.
+    // plant republished after a silence crosses too, and what the network lost (congestion
+    // control drops) was answered again.
     let (gp, gc) = (json(&dir.join("gw-plant.json")), json(&dir.join("gw-controller.json")));
     let published = plant_report["transport"]["published"].as_u64().unwrap() + plant_report["transport"]["republished"].as_u64().unwrap();
     assert!(gp["state"]["forwarded"].as_u64().unwrap() <= published);
     assert!(gc["state"]["forwarded"].as_u64().unwrap() >= 2001, "{gc}");
-    assert_eq!(gc["torque"]["forwarded"], gp["torque"]["forwarded"], "{gc} {gp}");
+    assert!(gp["torque"]["forwarded"].as_u64().unwrap() <= gc["torque"]["forwarded"].as_u64().unwrap(), "{gc} {gp}");
     assert!(gp["torque"]["forwarded"].as_u64().unwrap() >= 2001, "{gp}");
+    let controller_report = json(&dir.join("controller.json"));
+    let lost = gc["torque"]["forwarded"].as_u64().unwrap() - gp["torque"]["forwarded"].as_u64().unwrap();
+    assert!(controller_report["reanswered"].as_u64().unwrap() >= lost.min(1), "{controller_report}");
     assert_eq!(gp["diagnostics"]["forwarded"], plant_report["transport"]["diagnostics_received"], "{gp}");
     for flow in ["state", "torque", "diagnostics"] {
         assert_eq!((gp[flow]["malformed"].as_u64(), gc[flow]["malformed"].as_u64()), (Some(0), Some(0)));
