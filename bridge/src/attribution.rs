@@ -259,11 +259,21 @@ pub struct JournalEntry {
 /// Most misses one cycle can record before its end.
 const PENDING: usize = 8;
 
+/// A miss noted in the current cycle, not yet charged.
+#[derive(Debug, Clone, Copy)]
+struct Pending {
+    kind: MissKind,
+    count: u64,
+    excess_ns: u64,
+    /// A compute miss's own (wall, cpu) window.
+    step: Option<(u64, u64)>,
+}
+
 /// Attributes each cycle's misses at the cycle's end and keeps them in a journal allocated
 /// before the loop; what does not fit is counted, not kept.
 pub struct Attributor {
     probe: SchedProbe,
-    pending: [(MissKind, u64, u64, Option<(u64, u64)>); PENDING],
+    pending: [Pending; PENDING],
     pending_len: usize,
     cycle_start: (u64, u64, u64),
     classes: ClassCounts,
@@ -277,7 +287,7 @@ impl Attributor {
         let (cpu_ns, switches) = thread_usage();
         Attributor {
             probe: SchedProbe::open(),
-            pending: [(MissKind::LateWakeup, 0, 0, None); PENDING],
+            pending: [Pending { kind: MissKind::LateWakeup, count: 0, excess_ns: 0, step: None }; PENDING],
             pending_len: 0,
             cycle_start: (now_ns, cpu_ns, switches),
             classes: ClassCounts::default(),
@@ -290,11 +300,11 @@ impl Attributor {
     /// compute miss brings the step's own `(wall, cpu)` window.
     pub fn note(&mut self, kind: MissKind, count: u64, excess_ns: u64, window: Option<(u64, u64)>) {
         if self.pending_len < PENDING {
-            self.pending[self.pending_len] = (kind, count, excess_ns, window);
+            self.pending[self.pending_len] = Pending { kind, count, excess_ns, step: window };
             self.pending_len += 1;
         } else {
             // More kinds than one cycle can have: charge to the last noted evidence.
-            self.pending[PENDING - 1].1 += count;
+            self.pending[PENDING - 1].count += count;
         }
     }
 
@@ -313,8 +323,8 @@ impl Attributor {
         }
         let (run_delay_ns, steal_ns) = self.probe.since_last();
         for i in 0..self.pending_len {
-            let (kind, count, excess_ns, window) = self.pending[i];
-            let (wall_ns, window_cpu) = window.unwrap_or((now_ns.saturating_sub(start), cpu_ns.saturating_sub(start_cpu)));
+            let Pending { kind, count, excess_ns, step } = self.pending[i];
+            let (wall_ns, window_cpu) = step.unwrap_or((now_ns.saturating_sub(start), cpu_ns.saturating_sub(start_cpu)));
             let evidence = Evidence {
                 wall_ns,
                 cpu_ns: window_cpu,
@@ -414,7 +424,7 @@ mod tests {
         while crate::clock::monotonic_ns() < until {}
         let busy = thread_usage().0 - cpu;
         // 5 ms of wall time spinning: on the CPU for most of it, unless the machine stalled.
-        assert!(busy >= 1_000_000 && busy <= 6_000_000, "on-CPU {busy} ns of 5 ms spinning");
+        assert!((1_000_000..=6_000_000).contains(&busy), "on-CPU {busy} ns of 5 ms spinning");
         let (run_delay, _) = probe.since_last();
         assert!(run_delay < 1_000_000_000, "run delay {run_delay} ns over 5 ms");
     }

@@ -11,7 +11,8 @@ use attitude_rt::check::{checklist, feasibility, format_check, wake_ups, CheckRe
 
 /// Runs the check and prints it.
 pub fn check(args: &CheckArgs) -> Result<(), Failure> {
-    if !(args.rate > 0.0 && args.rate.is_finite()) || !(args.seconds > 0.0 && args.seconds.is_finite()) {
+    let positive = |v: f64| v > 0.0 && v.is_finite();
+    if !positive(args.rate) || !positive(args.seconds) {
         return Err(Failure::Usage("--rate and --seconds must be positive".into()));
     }
     let budget_us = args.budget_us.unwrap_or(5e5 / args.rate);

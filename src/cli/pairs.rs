@@ -99,7 +99,7 @@ fn run_pairs(n: usize, seconds: f64) -> Result<PairsRow, Failure> {
 
 /// The scaling table for each count in `args.pairs`.
 pub fn pairs(args: &BenchArgs) -> Result<String, Failure> {
-    if args.pairs.contains(&0) || !(args.pairs_seconds > 0.0) {
+    if args.pairs.contains(&0) || args.pairs_seconds.is_nan() || args.pairs_seconds <= 0.0 {
         return Err(Failure::Usage("--pairs counts and --pairs-seconds must be positive".into()));
     }
     let mut s = format!(
