@@ -81,6 +81,15 @@ fn lockstep_through_gateways(test: &str, meddle: impl FnOnce(String, Arc<AtomicB
     assert!(plant.status.success(), "{}", String::from_utf8_lossy(&plant.stderr));
     assert!(controller.status.success(), "{}", String::from_utf8_lossy(&controller.stderr));
     assert!(plant_gateway.status.success() && controller_gateway.status.success());
+    // What iceoryx2 keeps of a domain after its last process (its global management segment).
+    for domain in [&plant_domain, &controller_domain] {
+        let prefix = format!("attrt_{domain}_");
+        for entry in std::fs::read_dir("/dev/shm").into_iter().flatten().flatten() {
+            if entry.file_name().to_string_lossy().starts_with(&prefix) {
+                let _ = std::fs::remove_file(entry.path());
+            }
+        }
+    }
     let sim = Command::new(attitude_rt()).args(["sim", "--duration", "2", "--json", &file("sim.json")]).output().unwrap();
     assert!(sim.status.success());
     let reports = Reports {
