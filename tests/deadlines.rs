@@ -193,3 +193,40 @@ fn histograms_reach_the_json_and_an_interval_log_the_hdr_tools_read() {
     assert_eq!(controller["latency"][0]["name"], "compute");
     assert!(controller["cpu_percent"].as_f64().unwrap() > 0.0);
 }
+
+#[test]
+fn a_plant_that_blocks_for_answers_keeps_its_schedule_while_the_controller_is_silent() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("silent_event");
+    let prefix = unique_prefix("silent-event");
+    // A controller that is there but never answers (its process alive, its loop stalled).
+    let silent = {
+        let prefix = prefix.clone();
+        std::thread::spawn(move || {
+            let endpoint = ControllerEndpoint::<ipc::Service>::open(&prefix, WakeUps::Ignore).unwrap();
+            let started = Instant::now();
+            while started.elapsed() < Duration::from_secs(4) {
+                match endpoint.try_receive().unwrap() {
+                    Some(state) if state.is_last() => break,
+                    _ => std::thread::sleep(Duration::from_millis(1)),
+                }
+            }
+        })
+    };
+    // Blocking on the listener for each answer, at 1 kHz with a 500 µs budget: every cycle's
+    // wait must end at its budget. A socket timeout (in scheduler ticks) made each one last
+    // 4-8 ms, and the plant fell behind by several periods per cycle.
+    let out = attitude_rt(&[
+        "plant", "--mode", "realtime", "--prefix", &prefix, "--wait", "event", "--duration", "1",
+        "--json", &scratch.arg("plant.json"), "--quiet",
+    ]);
+    silent.join().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report = read_json(&scratch.file("plant.json"));
+    assert_plant_counters(&report);
+    assert_eq!(report["transport"]["late"], 1001, "no answer came: {}", report["transport"]);
+    let skipped = miss_count(&report, "deadline_skipped");
+    // This machine stalls now and then; a schedule lost to the waits would skip thousands.
+    assert!(skipped < 100, "{skipped} deadlines skipped in 1001 cycles");
+    assert!(report["transport"]["wall_time_s"].as_f64().unwrap() < 1.5, "{}", report["transport"]);
+}

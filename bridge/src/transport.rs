@@ -8,7 +8,11 @@ use crate::clock::{monotonic_ns, sleep_until};
 use crate::wire::{DiagnosticsSample, StateSample, TorqueSample, WIRE_VERSION};
 use core::fmt::Debug;
 use core::time::Duration;
-use iceoryx2::port::listener::{Listener, ListenerWaitError};
+use iceoryx2::port::listener::Listener;
+use nix::errno::Errno;
+use nix::poll::{ppoll, PollFd, PollFlags};
+use nix::sys::time::TimeSpec;
+use std::os::fd::BorrowedFd;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -431,19 +435,31 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
 
     /// Blocks until a wake-up event arrives or `timeout` passes, then drains pending events;
     /// without a listener (opened with [`WakeUps::Ignore`]) sleeps for `timeout`.
-    pub fn wait_for_event(&self, timeout: Duration) -> Result<(), TransportError> {
-        // Whole microseconds, rounded up and at least one: the listener's socket timeout has a
-        // resolution of 1 µs, and iceoryx2 0.10 turns one under it into 0, which blocks until an
-        // event arrives, however long that takes.
-        let whole_us = Duration::from_micros((timeout.as_nanos().div_ceil(1000) as u64).max(1));
-        match &self.listener {
-            Some(listener) => match listener.timed_wait(|_| {}, whole_us) {
-                // A signal woke us: the caller checks for a stop request.
-                Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
-                Err(_) => return Err(TransportError::Wait),
-            },
-            None => sleep_until(monotonic_ns() + timeout.as_nanos() as u64),
+    ///
+    /// The listener's own `timed_wait` is a socket receive timeout, which Linux keeps in
+    /// scheduler ticks: a wait of 500 µs lasted 4–8 ms (measured: a plant whose controller went
+    /// silent skipped 2 640 deadlines in 3 s). The wait is therefore a `ppoll` on the listener's
+    /// descriptor, whose timeout is a high-resolution timer, and the events are then taken
+    /// without blocking.
+    pub fn wait_for_event(&self, timeout: Duration) -> Result<(), TransportError>
+    where
+        Listener<S>: FileDescriptorBased,
+    {
+        let Some(listener) = &self.listener else {
+            sleep_until(monotonic_ns() + timeout.as_nanos() as u64);
+            return Ok(());
+        };
+        // SAFETY: the descriptor belongs to the listener, which this endpoint owns and keeps open
+        // for as long as it lives; it is only polled here, for the duration of the call.
+        let fd = unsafe { BorrowedFd::borrow_raw(listener.file_descriptor().native_handle()) };
+        let mut fds = [PollFd::new(fd, PollFlags::POLLIN)];
+        match ppoll(&mut fds, Some(TimeSpec::from_duration(timeout)), None) {
+            // A signal woke us: the caller checks for a stop request.
+            Ok(_) | Err(Errno::EINTR) => {}
+            Err(_) => return Err(TransportError::Wait),
         }
+        // Level-triggered: take what is pending, so that the next wait blocks again.
+        listener.try_wait(|_| {}).map_err(|_| TransportError::Wait)?;
         Ok(())
     }
 }

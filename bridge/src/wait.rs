@@ -52,7 +52,10 @@ impl WaitStrategy {
         expected_ns: u64,
         deadline_ns: u64,
         mut warm: impl FnMut(&mut Endpoint<S, Out, In>),
-    ) -> Result<Received<In>, TransportError> {
+    ) -> Result<Received<In>, TransportError>
+    where
+        iceoryx2::port::listener::Listener<S>: iceoryx2::prelude::FileDescriptorBased,
+    {
         if let WaitStrategy::Hybrid { margin_ns } = self {
             let wake = expected_ns.saturating_sub(margin_ns).min(deadline_ns);
             if wake > monotonic_ns() {
