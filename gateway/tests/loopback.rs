@@ -1,6 +1,7 @@
 //! Two "hosts" on one machine: plant and gateway in one iceoryx2 domain, controller and
-//! gateway in another, the gateways joined by Zenoh over TCP on loopback. Lockstep through the
-//! gateways equals `sim` bit for bit.
+//! gateway in another, the gateways joined by Zenoh over TCP, on loopback or between two
+//! network namespaces of the test's own joined by a veth pair. Lockstep through the gateways
+//! equals `sim` bit for bit, whatever the network does to it.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
@@ -22,8 +23,90 @@ fn attitude_rt() -> PathBuf {
     path
 }
 
-fn gateway(args: &[&str]) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_attitude-gateway")).args(args).stdout(Stdio::piped()).spawn().unwrap()
+/// `program` to run in network namespace `ns` (`None`: this one).
+fn command_on(ns: &Option<String>, program: &Path) -> Command {
+    match ns {
+        Some(ns) => {
+            let mut command = Command::new("ip");
+            command.args(["netns", "exec", ns]).arg(program);
+            command
+        }
+        None => Command::new(program),
+    }
+}
+
+fn gateway(ns: &Option<String>, args: &[&str]) -> Child {
+    command_on(ns, Path::new(env!("CARGO_BIN_EXE_attitude-gateway"))).args(args).stdout(Stdio::piped()).spawn().unwrap()
+}
+
+/// Where the two sides run, and the Zenoh endpoint the plant's gateway listens on.
+struct Hosts {
+    plant: Option<String>,
+    controller: Option<String>,
+    endpoint: String,
+}
+
+impl Hosts {
+    /// Both sides here, on loopback.
+    fn loopback() -> Hosts {
+        Hosts { plant: None, controller: None, endpoint: format!("tcp/127.0.0.1:{}", free_port()) }
+    }
+}
+
+/// Two network namespaces of this test, `a` (the plant's host, 10.77.N.1) and `b` (the
+/// controller's, 10.77.N.2), joined by the veth pair `va<pid>`/`vb<pid>`; removed on drop.
+struct TwoHosts {
+    a: String,
+    b: String,
+    link: String,
+}
+
+impl TwoHosts {
+    /// The namespaces, or `None` where this user may not make them.
+    fn create() -> Option<TwoHosts> {
+        let pid = std::process::id();
+        let hosts = TwoHosts { a: format!("atrt-a-{pid}"), b: format!("atrt-b-{pid}"), link: format!("va{pid}") };
+        let net = pid % 250;
+        let (a, b, va, vb) = (&hosts.a, &hosts.b, &hosts.link, &format!("vb{pid}"));
+        let (address_a, address_b) = (format!("10.77.{net}.1/24"), format!("10.77.{net}.2/24"));
+        let steps: [Vec<&str>; 8] = [
+            vec!["netns", "add", a],
+            vec!["netns", "add", b],
+            vec!["link", "add", va, "netns", a, "type", "veth", "peer", "name", vb, "netns", b],
+            vec!["-n", a, "addr", "add", &address_a, "dev", va],
+            vec!["-n", b, "addr", "add", &address_b, "dev", vb],
+            vec!["-n", a, "link", "set", va, "up"],
+            vec!["-n", b, "link", "set", vb, "up"],
+            vec!["-n", a, "link", "set", "lo", "up"],
+        ];
+        for step in steps {
+            if !Command::new("ip").args(&step).stderr(Stdio::null()).status().is_ok_and(|s| s.success()) {
+                return None;
+            }
+        }
+        Some(hosts)
+    }
+
+    fn hosts(&self) -> Hosts {
+        Hosts {
+            plant: Some(self.a.clone()),
+            controller: Some(self.b.clone()),
+            endpoint: format!("tcp/10.77.{}.1:7447", std::process::id() % 250),
+        }
+    }
+
+    /// Takes the plant host's end of the link down or up.
+    fn link(&self, state: &str) {
+        assert!(Command::new("ip").args(["-n", &self.a, "link", "set", &self.link, state]).status().unwrap().success());
+    }
+}
+
+impl Drop for TwoHosts {
+    fn drop(&mut self) {
+        for ns in [&self.a, &self.b] {
+            let _ = Command::new("ip").args(["netns", "del", ns]).status();
+        }
+    }
 }
 
 /// Stops a gateway as a user would (SIGTERM) and returns what it printed.
@@ -51,29 +134,29 @@ struct Reports {
     sim: serde_json::Value,
 }
 
-/// A 2 s lockstep run through two gateways in two iceoryx2 domains over TCP on loopback;
+/// A 2 s lockstep run through two gateways in two iceoryx2 domains over TCP between `hosts`;
 /// `meddle` gets the Zenoh endpoint while the run goes on and is stopped (its flag set) at
 /// its end.
-fn lockstep_through_gateways(test: &str, meddle: impl FnOnce(String, Arc<AtomicBool>) -> std::thread::JoinHandle<()>) -> Reports {
+fn lockstep_through_gateways(test: &str, hosts: &Hosts, meddle: impl FnOnce(String, Arc<AtomicBool>) -> std::thread::JoinHandle<()>) -> Reports {
     let pid = std::process::id();
     let dir = std::env::temp_dir().join(format!("attitude-gateway-test-{test}-{pid}"));
     std::fs::create_dir_all(&dir).unwrap();
     let file = |name: &str| dir.join(name).to_str().unwrap().to_string();
     let (prefix, plant_domain, controller_domain) = (format!("{test}{pid}"), format!("plant{test}{pid}"), format!("ctrl{test}{pid}"));
-    let endpoint = format!("tcp/127.0.0.1:{}", free_port());
-    let plant_gateway = gateway(&["--prefix", &prefix, "--side", "plant", "--domain", &plant_domain, "--listen", &endpoint, "--json", &file("gw-plant.json")]);
-    let controller_gateway = gateway(&["--prefix", &prefix, "--side", "controller", "--domain", &controller_domain, "--connect", &endpoint, "--json", &file("gw-controller.json")]);
+    let endpoint = hosts.endpoint.clone();
+    let plant_gateway = gateway(&hosts.plant, &["--prefix", &prefix, "--side", "plant", "--domain", &plant_domain, "--listen", &endpoint, "--json", &file("gw-plant.json")]);
+    let controller_gateway = gateway(&hosts.controller, &["--prefix", &prefix, "--side", "controller", "--domain", &controller_domain, "--connect", &endpoint, "--json", &file("gw-controller.json")]);
     let stop_meddling = Arc::new(AtomicBool::new(false));
     let meddler = meddle(endpoint.clone(), stop_meddling.clone());
-    let side = |role: &str, domain: &str, json: &str| {
-        Command::new(attitude_rt())
+    let side = |ns: &Option<String>, role: &str, domain: &str, json: &str| {
+        command_on(ns, &attitude_rt())
             .args([role, "--prefix", &prefix, "--domain", domain, "--wait", "event", "--rt", "off", "--duration", "2", "--quiet", "--json", json])
             .stderr(Stdio::piped())
             .spawn()
             .unwrap()
     };
-    let controller = side("controller", &controller_domain, &file("controller.json"));
-    let plant = side("plant", &plant_domain, &file("plant.json")).wait_with_output().unwrap();
+    let controller = side(&hosts.controller, "controller", &controller_domain, &file("controller.json"));
+    let plant = side(&hosts.plant, "plant", &plant_domain, &file("plant.json")).wait_with_output().unwrap();
     let controller = controller.wait_with_output().unwrap();
     stop_meddling.store(true, Ordering::Relaxed);
     meddler.join().unwrap();
@@ -106,7 +189,7 @@ fn lockstep_through_gateways(test: &str, meddle: impl FnOnce(String, Arc<AtomicB
 #[test]
 fn lockstep_through_two_gateways_equals_sim_bit_for_bit() {
     let _loop = one_loop_at_a_time();
-    let r = lockstep_through_gateways("gw", |_, _| std::thread::spawn(|| {}));
+    let r = lockstep_through_gateways("gw", &Hosts::loopback(), |_, _| std::thread::spawn(|| {}));
     assert_eq!(r.plant["axes"], r.sim["axes"], "through the gateways the loop is the same loop");
     assert_eq!(r.plant["samples"], 2001);
 
@@ -132,7 +215,7 @@ fn a_torque_the_network_duplicates_is_rejected_by_the_plant_and_changes_nothing(
     let _loop = one_loop_at_a_time();
     let key = format!("attitude-rt/dup{}/torque", std::process::id());
     // A third Zenoh peer on the plant gateway's endpoint puts every torque it sees once more.
-    let r = lockstep_through_gateways("dup", move |endpoint, stop| {
+    let r = lockstep_through_gateways("dup", &Hosts::loopback(), move |endpoint, stop| {
         std::thread::spawn(move || {
             let mut config = zenoh::Config::default();
             config.insert_json5("mode", "\"peer\"").unwrap();
@@ -157,4 +240,33 @@ fn a_torque_the_network_duplicates_is_rejected_by_the_plant_and_changes_nothing(
     // A duplicate arrives after its original was taken: an answer to a state already answered.
     assert!(rejected["seq_past"].as_u64().unwrap() > 100, "{rejected}");
     assert_eq!(r.plant["transport"]["answered"], 2001);
+}
+
+#[test]
+fn two_hosts_joined_by_a_veth_pair_close_the_loop_through_a_link_cut() {
+    let _loop = one_loop_at_a_time();
+    let Some(two) = TwoHosts::create() else {
+        println!("no network namespaces for this user: ran the two hosts over loopback instead");
+        let r = lockstep_through_gateways("nons", &Hosts::loopback(), |_, _| std::thread::spawn(|| {}));
+        assert_eq!(r.plant["axes"], r.sim["axes"]);
+        return;
+    };
+    let two = Arc::new(two);
+    let cut = two.clone();
+    // Mid-run the plant's host loses its link for a second, then gets it back.
+    let r = lockstep_through_gateways("veth", &two.hosts(), move |_, _| {
+        std::thread::spawn(move || {
+            std::thread::sleep(std::time::Duration::from_millis(400));
+            cut.link("down");
+            std::thread::sleep(std::time::Duration::from_secs(1));
+            cut.link("up");
+        })
+    });
+    assert_eq!(r.plant["axes"], r.sim["axes"], "the same loop across the two hosts and the cut");
+    assert_eq!(r.plant["transport"]["answered"], 2001);
+    // The cut was a silence the run waited through: 2001 steps take under a second here, and
+    // the link was down from 0.4 to 1.4 s; the plant republished what it awaited meanwhile.
+    assert!(r.plant["transport"]["wall_time_s"].as_f64().unwrap() > 1.4, "{}", r.plant["transport"]);
+    assert!(r.plant["transport"]["republished"].as_u64().unwrap() > 0, "{}", r.plant["transport"]);
+    println!("through the veth pair and a 1 s cut: {}", r.plant["transport"]);
 }
