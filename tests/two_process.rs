@@ -161,7 +161,13 @@ fn runs_on_different_prefixes_do_not_see_each_other() {
         assert!(sim.status.success());
         let run = read_json(&scratch.file(&format!("{name}.json")));
         assert_eq!(run["axes"], read_json(&scratch.file("sim.json"))["axes"], "{name} saw foreign samples");
-        assert_eq!(run["transport"]["received"], 2001, "{name}");
+        assert_plant_counters(&run);
+        // Every torque beyond one per state is its own controller's answer to a state the plant
+        // republished after a silence (two pairs share two cores), taken twice: nothing foreign.
+        let t = &run["transport"];
+        let extra = t["received"].as_u64().unwrap() - 2001;
+        assert_eq!(t["rejected"]["seq_past"].as_u64(), Some(extra), "{name}: {t}");
+        assert_eq!(t["answered"], 2001, "{name}");
     }
 }
 
