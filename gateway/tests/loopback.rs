@@ -216,13 +216,15 @@ fn a_torque_the_network_duplicates_is_rejected_by_the_plant_and_changes_nothing(
     let key = format!("attitude-rt/dup{}/torque", std::process::id());
     // A third Zenoh peer on the plant gateway's endpoint puts every torque it sees once more.
     let r = lockstep_through_gateways("dup", &Hosts::loopback(), move |endpoint, stop| {
+        // Connected and subscribed before the loop starts (the run takes under a second).
+        let mut config = zenoh::Config::default();
+        config.insert_json5("mode", "\"peer\"").unwrap();
+        config.insert_json5("scouting/multicast/enabled", "false").unwrap();
+        config.insert_json5("connect/endpoints", &format!("[\"{endpoint}\"]")).unwrap();
+        let session = zenoh::open(config).wait().unwrap();
+        let subscriber = session.declare_subscriber(&key).wait().unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(500));
         std::thread::spawn(move || {
-            let mut config = zenoh::Config::default();
-            config.insert_json5("mode", "\"peer\"").unwrap();
-            config.insert_json5("scouting/multicast/enabled", "false").unwrap();
-            config.insert_json5("connect/endpoints", &format!("[\"{endpoint}\"]")).unwrap();
-            let session = zenoh::open(config).wait().unwrap();
-            let subscriber = session.declare_subscriber(&key).wait().unwrap();
             let mut seen = std::collections::HashSet::new();
             while !stop.load(Ordering::Relaxed) {
                 if let Ok(Some(sample)) = subscriber.recv_timeout(std::time::Duration::from_millis(10)) {
