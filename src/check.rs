@@ -124,12 +124,14 @@ fn throttling() -> Item {
 }
 
 fn governor(cpus: &[usize]) -> Item {
+    let governors: Vec<Option<String>> = cpus.iter().map(|c| read(format!("/sys/devices/system/cpu/cpu{c}/cpufreq/scaling_governor"))).collect();
     let found: Vec<String> = cpus
         .iter()
-        .map(|c| format!("cpu{c} {}", read(format!("/sys/devices/system/cpu/cpu{c}/cpufreq/scaling_governor")).unwrap_or_else(|| "none".into())))
+        .zip(&governors)
+        .map(|(c, g)| format!("cpu{c} {}", g.as_deref().unwrap_or("none")))
         .collect();
-    let all_perf = cpus.iter().all(|c| read(format!("/sys/devices/system/cpu/cpu{c}/cpufreq/scaling_governor")).as_deref() == Some("performance"));
-    let none = found.iter().all(|f| f.ends_with(" none"));
+    let all_perf = governors.iter().all(|g| g.as_deref() == Some("performance"));
+    let none = governors.iter().all(Option::is_none);
     let standing = if all_perf {
         Standing::Good
     } else if none {

@@ -221,6 +221,13 @@ impl ClassCounts {
         }
     }
 
+    /// Adds every count of `other`.
+    pub fn add_all(&mut self, other: &ClassCounts) {
+        for class in MISS_CLASSES {
+            self.add(class, other.get(class));
+        }
+    }
+
     /// The count of one class.
     pub fn get(&self, class: MissClass) -> u64 {
         [self.own_overrun, self.preempted, self.machine_stall, self.peer_late][class.index()]

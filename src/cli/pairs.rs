@@ -85,11 +85,8 @@ fn run_pairs(n: usize, seconds: f64) -> Result<PairsRow, Failure> {
         row.cycles += plant.transport.published;
         row.cpu_per_pair += (plant.transport.cpu_percent + controller.cpu_percent) / n as f64;
         row.misses += plant.verdict.misses + controller.verdict.misses;
-        for (class, count) in [plant.verdict.classes, controller.verdict.classes].iter().flat_map(|c| {
-            attitude_bridge::attribution::MISS_CLASSES.iter().map(move |k| (*k, c.get(*k)))
-        }) {
-            row.classes.add(class, count);
-        }
+        row.classes.add_all(&plant.verdict.classes);
+        row.classes.add_all(&controller.verdict.classes);
     }
     row.round_trip_p50_us = median(rt_p50);
     row.wake_p50_us = median(wake_p50);
