@@ -57,14 +57,15 @@ const REHEARSE_EVERY: u32 = 16;
 struct Rehearsal {
     scratch: ControllerSide,
     input: ControlInput,
-    torque: TorqueSample,
     spins: u32,
 }
 
 impl Rehearsal {
-    /// One warm-up between two receives.
-    fn warm(&mut self, controller: &ControllerSide, endpoint: &mut ControllerEndpoint<ipc::Service>) {
-        endpoint.warm(&self.torque);
+    /// One warm-up between two receives, writing `last_answer` (if any) into the loaned chunk.
+    fn warm(&mut self, controller: &ControllerSide, last_answer: Option<&TorqueSample>, endpoint: &mut ControllerEndpoint<ipc::Service>) {
+        if let Some(answer) = last_answer {
+            endpoint.warm(answer);
+        }
         self.spins = self.spins.wrapping_add(1);
         if self.spins % REHEARSE_EVERY == 0 {
             self.scratch.clone_from(controller);
@@ -123,7 +124,6 @@ impl<'a> ControllerLoop<'a> {
         let rehearsal = options.warm_path.then(|| Rehearsal {
             scratch: controller.clone(),
             input: control_input(&StateSample::blank()),
-            torque: TorqueSample::answer(&StateSample::blank(), 0, TORQUE_STATUS_STATE_REJECTED, [0.0; 3]),
             spins: 0,
         });
         let compute = LatencyHistogram::new("compute");
@@ -195,10 +195,10 @@ impl<'a> ControllerLoop<'a> {
         let mut waited = 0;
         loop {
             let deadline = started + waited + slice;
-            let (controller, rehearsal) = (&self.controller, &mut self.rehearsal);
+            let (controller, rehearsal, last_answer) = (&self.controller, &mut self.rehearsal, self.last_answer.as_ref());
             let warm = |endpoint: &mut ControllerEndpoint<ipc::Service>| {
                 if let Some(r) = rehearsal.as_mut() {
-                    r.warm(controller, endpoint);
+                    r.warm(controller, last_answer, endpoint);
                 }
             };
             match self.wait.receive(&mut self.endpoint, self.expected_ns, deadline, warm)? {
@@ -321,7 +321,7 @@ impl<'a> ControllerLoop<'a> {
             self.misses.record(MissKind::StateLate, 1, one_way, one_way - budgets.round_trip_ns / 2, None);
         }
         if let Some(r) = self.rehearsal.as_mut() {
-            (r.input, r.torque) = (input, torque);
+            r.input = input;
         }
         self.compute.record(step_ns);
         if let Some(mut kind) = compute_miss(step_ns, step_cpu_ns, budgets.compute_ns) {
