@@ -3,6 +3,7 @@
 
 mod common;
 
+use attitude_bridge::transport::remove_domain_leftovers;
 use common::*;
 
 #[test]
@@ -20,7 +21,7 @@ fn a_run_in_its_own_domain_equals_one_in_the_default_domain() {
         let out = attitude_rt(&args);
         assert!(out.status.success(), "{}", stderr(&out));
     }
-    remove_domain(&format!("t{}", std::process::id()));
+    remove_domain_leftovers(&format!("t{}", std::process::id()));
     let (default, own) = (read_json(&scratch.file("default.json")), read_json(&scratch.file("own.json")));
     assert_eq!(default["samples"], 501);
     assert_eq!(default["axes"], own["axes"], "the same loop in another domain");
@@ -41,8 +42,8 @@ fn a_plant_and_a_controller_in_different_domains_never_meet() {
     let controller = side("controller", &b);
     let plant = side("plant", &a).wait_with_output().unwrap();
     let controller = controller.wait_with_output().unwrap();
-    remove_domain(&a);
-    remove_domain(&b);
+    remove_domain_leftovers(&a);
+    remove_domain_leftovers(&b);
     // Each waited its connect timeout for a peer that was there, under the same prefix, in
     // the other domain.
     assert_eq!(plant.status.code(), Some(4), "{}", stderr(&plant));

@@ -155,6 +155,20 @@ pub fn iceoryx2_config(domain: &str) -> Result<Config, TransportError> {
     Ok(config)
 }
 
+/// Removes what iceoryx2 keeps in `/dev/shm` of a domain after its last process ended (its
+/// global management segment, `attrt_<domain>_*`); call it only when no process of `domain`
+/// runs any more. Returns how many files went.
+pub fn remove_domain_leftovers(domain: &str) -> usize {
+    let prefix = format!("attrt_{domain}_");
+    let mut removed = 0;
+    for entry in std::fs::read_dir("/dev/shm").into_iter().flatten().flatten() {
+        if entry.file_name().to_string_lossy().starts_with(&prefix) && std::fs::remove_file(entry.path()).is_ok() {
+            removed += 1;
+        }
+    }
+    removed
+}
+
 /// Silences iceoryx2's own logging below errors unless `IOX2_LOG_LEVEL` asks for more.
 pub fn quiet_iceoryx2_logs() {
     set_log_level_from_env_or(LogLevel::Error);

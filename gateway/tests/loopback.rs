@@ -166,12 +166,7 @@ fn lockstep_through_gateways(test: &str, hosts: &Hosts, meddle: impl FnOnce(Stri
     assert!(plant_gateway.status.success() && controller_gateway.status.success());
     // What iceoryx2 keeps of a domain after its last process (its global management segment).
     for domain in [&plant_domain, &controller_domain] {
-        let prefix = format!("attrt_{domain}_");
-        for entry in std::fs::read_dir("/dev/shm").into_iter().flatten().flatten() {
-            if entry.file_name().to_string_lossy().starts_with(&prefix) {
-                let _ = std::fs::remove_file(entry.path());
-            }
-        }
+        attitude_bridge::transport::remove_domain_leftovers(domain);
     }
     let sim = Command::new(attitude_rt()).args(["sim", "--duration", "2", "--json", &file("sim.json")]).output().unwrap();
     assert!(sim.status.success());

@@ -59,17 +59,6 @@ impl Drop for Scratch {
     }
 }
 
-/// Removes what iceoryx2 keeps of a domain after its last process ended (its global management
-/// segment, `/dev/shm/attrt_<domain>_*`), so that a test's own domains do not outlive it.
-pub fn remove_domain(domain: &str) {
-    let prefix = format!("attrt_{domain}_");
-    for entry in std::fs::read_dir("/dev/shm").into_iter().flatten().flatten() {
-        if entry.file_name().to_string_lossy().starts_with(&prefix) {
-            let _ = std::fs::remove_file(entry.path());
-        }
-    }
-}
-
 /// A service prefix no other test or run uses.
 pub fn unique_prefix(test: &str) -> String {
     format!("attitude-rt-test/{}/{test}", std::process::id())
