@@ -226,7 +226,9 @@ fn a_plant_that_blocks_for_answers_keeps_its_schedule_while_the_controller_is_si
     assert_plant_counters(&report);
     assert_eq!(report["transport"]["late"], 1001, "no answer came: {}", report["transport"]);
     let skipped = miss_count(&report, "deadline_skipped");
-    // This machine stalls now and then; a schedule lost to the waits would skip thousands.
-    assert!(skipped < 100, "{skipped} deadlines skipped in 1001 cycles");
+    // Waits that last scheduler ticks skip several deadlines in every cycle (6 999 in 1001
+    // measured); this machine's own stalls skip some now and then (over 100 in one full-suite
+    // run), never one per cycle.
+    assert!(skipped < 1001, "{skipped} deadlines skipped in 1001 cycles");
     assert!(report["transport"]["wall_time_s"].as_f64().unwrap() < 1.5, "{}", report["transport"]);
 }
