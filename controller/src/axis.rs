@@ -87,6 +87,8 @@ pub(crate) struct AxisConstants {
     pub j9: f64,
     /// Nominal torque-to-acceleration gain v_in.
     pub input_gain: f64,
+    /// Largest torque magnitude the actuator applies [N·m] (infinite: unsaturated).
+    pub torque_limit: f64,
 }
 
 /// Measured quantities of one axis at a sample.
@@ -144,7 +146,8 @@ impl AxisController {
         }
     }
 
-    /// Computes the torque of this sample and advances the controller state by `dt`.
+    /// Computes the torque of this sample, saturated at the axis' limit (and whether it was), and
+    /// advances the controller state by `dt`.
     pub(crate) fn step(
         &mut self,
         g: &Gains,
@@ -152,7 +155,7 @@ impl AxisController {
         m: AxisMeasurement,
         dt: f64,
         dsc_decay: f64,
-    ) -> (f64, AxisDiagnostics) {
+    ) -> (f64, bool, AxisDiagnostics) {
         let (x1, x2) = (m.angle, m.rate);
         let r = m.command;
         if !self.started {
@@ -206,7 +209,10 @@ impl AxisController {
         // Steps 9–10: MRAC law (Eq. 10) and feedback linearization (Eq. 6).
         let xi_term = self.xi_hat[0] * x1 + self.xi_hat[1] * x2;
         let u = self.h[0] * x1 + self.h[1] * x2 + self.h1 * r - self.h2 * u_bar - xi_term;
-        let torque = (u - x1 - x2 - m.drift) / axis.input_gain;
+        let command = (u - x1 - x2 - m.drift) / axis.input_gain;
+        let torque = command.clamp(-axis.torque_limit, axis.torque_limit);
+        // The observer integrates the MRAC input the saturated torque actually produces.
+        let u_applied = if torque == command { u } else { torque * axis.input_gain + x1 + x2 + m.drift };
 
         let diagnostics = AxisDiagnostics {
             lambda1,
@@ -243,12 +249,13 @@ impl AxisController {
             self.xi_hat[0] += sg * dt * (gxi[0][0] * x1 + gxi[0][1] * x2) * s;
             self.xi_hat[1] += sg * dt * (gxi[1][0] * x1 + gxi[1][1] * x2) * s;
         }
-        self.z += dt * (-g.zeta * self.z - g.zeta * (g.zeta * x2 - x1 - x2 + u + xi_term));
+        self.z += dt * (-g.zeta * self.z - g.zeta * (g.zeta * x2 - x1 - x2 + u_applied + xi_term));
         self.integral += dt * lambda1;
         self.filtered = virtual_control + (self.filtered - virtual_control) * dsc_decay;
 
         (
             torque,
+            torque != command,
             AxisDiagnostics {
                 projection_hit,
                 ..diagnostics

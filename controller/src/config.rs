@@ -114,6 +114,9 @@ pub struct ControllerConfig {
     pub model: Airframe,
     /// Residual rotor speed Ωr [rad/s] known to the controller. Default 0.
     pub omega_r: f64,
+    /// Actuator limit [N·m]: each axis' torque saturates at ±limit and the observer integrates
+    /// the saturated torque. Default none (the paper's unsaturated law).
+    pub torque_limit: Option<f64>,
 }
 
 impl Default for ControllerConfig {
@@ -146,6 +149,7 @@ impl Default for ControllerConfig {
             h2_bounds: [-2.0, -0.25],
             model: Airframe::default(),
             omega_r: 0.0,
+            torque_limit: None,
         }
     }
 }
@@ -269,7 +273,11 @@ impl ControllerConfig {
                 value,
             ));
         }
-        finite("omega_r", self.omega_r)
+        finite("omega_r", self.omega_r)?;
+        match self.torque_limit {
+            Some(limit) => positive("torque_limit", limit),
+            None => Ok(()),
+        }
     }
 
     /// Checks the projection bounds against the ideal gains h1* and h2*.

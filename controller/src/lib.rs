@@ -19,6 +19,13 @@
 //!   estimate at the measured rate (it integrated one period, not the gap, and would otherwise
 //!   take the rate change it did not see for a disturbance); the rest of the state keeps its
 //!   per-sample discretization;
+//! - **re-join**: when, after the catch-up, any axis' tracking error lies outside its barrier
+//!   width j9 (the region in which the barrier-Lyapunov design holds), the gap has left the
+//!   state where the caught-up law no longer applies: the controller then starts afresh and joins
+//!   at the measured state, as a restarted controller would;
+//! - **saturation**: with a `torque_limit`, each axis' torque saturates at ±limit and the
+//!   observer integrates the saturated torque, so that a command the actuator cannot apply is
+//!   not mistaken for a disturbance;
 //! - **applied torque**: when the sample directly follows the last step and carries the torque
 //!   the plant actually held (`applied_torque`), the observer integrates that instead of the
 //!   command (formulation D7); equal torques change nothing;
@@ -109,6 +116,11 @@ pub struct ControlOutput {
     pub axes: [AxisDiagnostics; 3],
     /// Samples missed between the previous step and this one (0 in an unbroken loop).
     pub missed: u64,
+    /// Whether the gap before this sample left the state outside the barrier, so that the
+    /// controller joined again at the measured state.
+    pub rejoined: bool,
+    /// Per axis, whether the torque was saturated at the configured torque limit.
+    pub saturated: [bool; 3],
 }
 
 /// Why a step was refused; the controller state is left untouched.
@@ -171,6 +183,7 @@ impl AttitudeController {
         let constants = [0, 1, 2].map(|i| AxisConstants {
             j9: config.j9[i],
             input_gain: input_gain[i],
+            torque_limit: config.torque_limit.unwrap_or(f64::INFINITY),
         });
         Ok(AttitudeController {
             config,
@@ -254,9 +267,18 @@ impl AttitudeController {
                 reference.advance_axis(i, r, dt);
             }
         }
+        let outside_barrier = |i: usize| !((x.angle[i] - reference.axis(i)[0]).abs() < self.config.j9[i]);
+        let rejoined = gap > 1 && (0..3).any(outside_barrier);
+        if rejoined {
+            axes = [AxisController::new(&self.design); 3];
+            for i in 0..3 {
+                reference.start_axis_at(i, [x.angle[i], x.rate[i]]);
+            }
+        }
         let drift = self.model.drift(&x.rate, self.config.omega_r);
         let mut out = ControlOutput {
             missed: gap - 1,
+            rejoined,
             ..ControlOutput::default()
         };
         for i in 0..3 {
@@ -267,7 +289,7 @@ impl AttitudeController {
                 psi: reference.axis(i),
                 command: command[i],
             };
-            (out.torque[i], out.axes[i]) = axes[i].step(&self.gains, &self.constants[i], measurement, dt, self.decay);
+            (out.torque[i], out.saturated[i], out.axes[i]) = axes[i].step(&self.gains, &self.constants[i], measurement, dt, self.decay);
             reference.advance_axis(i, command[i], dt);
         }
         let reference_finite = reference.psi().iter().flatten().all(|v| v.is_finite());

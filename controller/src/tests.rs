@@ -325,3 +325,80 @@ fn the_observer_estimate_carries_across_a_gap_instead_of_jumping() {
     let seen = step(&mut unbroken, &moved).unwrap();
     assert!((seen.axes[0].disturbance_estimate - last.axes[0].disturbance_estimate).abs() > 1.0);
 }
+
+#[test]
+fn a_torque_limit_saturates_the_command_and_the_observer_integrates_what_was_applied() {
+    let x0 = AttitudeState::default();
+    let x1 = AttitudeState {
+        angle: [0.0, 0.0, 0.001],
+        rate: [0.0, 0.0, 0.2],
+    };
+    let mut free = AttitudeController::new(ControllerConfig::default()).unwrap();
+    let unlimited = free.clone().step(1e-3, &ControlInput::new(0, x0, SETPOINT)).unwrap();
+    // A limit between the roll and the yaw command: only yaw saturates.
+    let limit = 0.11;
+    assert!(unlimited.torque[0].abs() < limit && unlimited.torque[1].abs() < limit && unlimited.torque[2] > limit);
+    let mut limited = AttitudeController::new(ControllerConfig {
+        torque_limit: Some(limit),
+        ..ControllerConfig::default()
+    })
+    .unwrap();
+    let out = limited.step(1e-3, &ControlInput::new(0, x0, SETPOINT)).unwrap();
+    assert_eq!(out.torque, [unlimited.torque[0], unlimited.torque[1], limit]);
+    assert_eq!(out.saturated, [false, false, true]);
+    assert!(!unlimited.saturated.contains(&true));
+    // The saturated law's next step is the free law's told that the plant applied the limit.
+    free.step(1e-3, &ControlInput::new(0, x0, SETPOINT)).unwrap();
+    let told = ControlInput {
+        applied_torque: Some(out.torque),
+        ..ControlInput::new(1, x1, SETPOINT)
+    };
+    let a = free.step(1e-3, &told).unwrap().axes[2];
+    let b = limited.step(1e-3, &ControlInput::new(1, x1, SETPOINT)).unwrap().axes[2];
+    assert!((a.disturbance_estimate - b.disturbance_estimate).abs() < 1e-12, "{a:?} vs {b:?}");
+    assert!(refused(ControllerConfig {
+        torque_limit: Some(0.0),
+        ..ControllerConfig::default()
+    })
+    .to_string()
+    .contains("torque_limit"));
+}
+
+#[test]
+fn a_gap_that_leaves_the_state_outside_the_barrier_joins_again_at_the_measured_state() {
+    let x = AttitudeState::default();
+    let mut c = AttitudeController::new(ControllerConfig::default()).unwrap();
+    for _ in 0..20 {
+        step(&mut c, &x).unwrap();
+    }
+    // Where the reference stands at sample 120: an unbroken loop's ψ there.
+    let mut unbroken = c.clone();
+    let psi = loop {
+        let out = step(&mut unbroken, &x).unwrap();
+        if unbroken.last_sample == Some(120) {
+            break out.axes.map(|a| a.psi[0]);
+        }
+    };
+    let off_by = |delta: [f64; 3]| AttitudeState {
+        angle: [0, 1, 2].map(|i| psi[i] + delta[i]),
+        rate: [0.1, 0.0, 0.0],
+    };
+    // Inside every barrier (j9 = 0.05, 0.035, 0.01 rad) after the gap: the law carries on.
+    let inside = off_by([0.02, 0.01, 0.005]);
+    let carried = c.clone().step(1e-3, &ControlInput::new(120, inside, SETPOINT)).unwrap();
+    assert!(!carried.rejoined);
+    assert_eq!(carried.axes.map(|a| a.psi[0]), psi);
+    // Yaw 0.02 rad off its reference is outside its 0.01 rad barrier: start afresh there, exactly
+    // as a controller joining at that sample would.
+    let outside = off_by([0.02, 0.01, 0.02]);
+    let rejoined = c.clone().step(1e-3, &ControlInput::new(120, outside, SETPOINT)).unwrap();
+    let joined = AttitudeController::new(ControllerConfig::default())
+        .unwrap()
+        .step(1e-3, &ControlInput::new(120, outside, SETPOINT))
+        .unwrap();
+    assert!(rejoined.rejoined && !joined.rejoined);
+    assert_eq!(rejoined.torque, joined.torque);
+    assert_eq!(rejoined.axes, joined.axes);
+    // An unbroken loop never joins again, however far the state is from the reference.
+    assert!(!step(&mut c.clone(), &outside).unwrap().rejoined);
+}
