@@ -48,7 +48,7 @@ fn plant_step(c: &mut Criterion) {
 fn closed_loop_step(c: &mut Criterion) {
     let config = SimConfig { duration: 1e6, ..SimConfig::default() };
     let mut plant = PlantSide::new(&config).unwrap();
-    let mut controller = ControllerSide::new(&config.controller, plant.period()).unwrap();
+    let mut controller = ControllerSide::new(&config.controller_config(), plant.period()).unwrap();
     c.bench_function("closed-loop step (control + plant + metrics)", |b| {
         b.iter(|| {
             let m = plant.measurement();

@@ -467,7 +467,7 @@ pub fn simulate(
     mut on_sample: impl FnMut(&Sample) -> io::Result<()>,
 ) -> Result<RunReport, SimulateError> {
     let mut plant = PlantSide::new(config).map_err(SimulateError::Config)?;
-    let mut controller = ControllerSide::new(&config.controller, plant.period()).map_err(SimulateError::Config)?;
+    let mut controller = ControllerSide::new(&config.controller_config(), plant.period()).map_err(SimulateError::Config)?;
     let mut written = Ok(());
     let mut sink = |sample: &Sample| {
         if written.is_ok() {
@@ -570,7 +570,7 @@ mod tests {
         };
         let run = |report: &dyn Fn(&ControlOutput) -> Option<[AxisDiagnostics; 3]>| {
             let mut plant = PlantSide::new(&config).unwrap();
-            let mut controller = ControllerSide::new(&config.controller, plant.period()).unwrap();
+            let mut controller = ControllerSide::new(&config.controller_config(), plant.period()).unwrap();
             loop {
                 let m = plant.measurement();
                 let Answer::Torque(output) = controller.answer(&m.input()) else { panic!("no torque") };
@@ -659,8 +659,10 @@ mod tests {
             duration: 0.5,
             ..SimConfig::default()
         };
-        // The default torques peak near 0.13 N·m: a 0.1 N·m limit rejects some of them.
+        // The default torques peak near 0.13 N·m: a 0.1 N·m limit rejects some of them, from a
+        // controller that saturates at 1 N·m.
         config.actuation.torque_limit = 0.1;
+        config.controller.torque_limit = Some(1.0);
         let held = simulate(&config, |_| Ok(())).unwrap();
         assert!(held.torques_replaced > 0, "{held:?}");
         config.actuation.on_miss = MissPolicy::Abort;

@@ -220,6 +220,15 @@ impl SimConfig {
         (self.duration * self.rate_hz).round() as u64
     }
 
+    /// The controller's configuration as run: unless `controller.torque_limit` is set, it
+    /// saturates its torque at the actuator's `actuation.torque_limit`.
+    pub fn controller_config(&self) -> ControllerConfig {
+        ControllerConfig {
+            torque_limit: self.controller.torque_limit.or(Some(self.actuation.torque_limit)),
+            ..self.controller
+        }
+    }
+
     /// Checks the run parameters, then the controller and the plant.
     pub fn validate(&self) -> Result<(), SimConfigError> {
         if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.rate_hz <= MAX_RATE_HZ) {
@@ -263,7 +272,7 @@ impl SimConfig {
                 requirement: "must be at least 1",
             });
         }
-        attitude_controller::AttitudeController::new(self.controller).map_err(SimConfigError::Controller)?;
+        attitude_controller::AttitudeController::new(self.controller_config()).map_err(SimConfigError::Controller)?;
         self.plant.validate().map_err(SimConfigError::Plant)
     }
 }

@@ -165,7 +165,7 @@ pub fn format_plant(report: &PlantReport) -> String {
 pub fn format_controller(c: &ControllerReport) -> String {
     let r = &c.rejected;
     let mut s = format!(
-        "controller (prefix {}): received {}, published {}, superseded {}, step refused {}, plant lost {}, restarts {}, answered again {}; {:.3} s wall, CPU {:.1} %\n\
+        "controller (prefix {}): received {}, published {}, superseded {}, step refused {}, plant lost {}, restarts {}, answered again {}, saturated {}, joined again {}; {:.3} s wall, CPU {:.1} %\n\
          controller rejected states {}: wrong version {}, non-finite {}, angle out of range {}, bad period {}, stale {}, out of order {}\n",
         c.prefix,
         c.received,
@@ -175,6 +175,8 @@ pub fn format_controller(c: &ControllerReport) -> String {
         c.plant_losses,
         c.restarts,
         c.reanswered,
+        c.saturated,
+        c.rejoined,
         c.wall_time_s,
         c.cpu_percent,
         r.total(),

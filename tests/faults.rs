@@ -208,12 +208,8 @@ fn a_stalled_controller_is_picked_up_again_when_it_resumes() {
     let controller = spawn(&[
         "controller", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--json", &scratch.arg("controller.json"), "--quiet",
     ]);
-    // 3 s, not 2: after a 100 ms stall the controller's first answers exceed the torque limit
-    // and are rejected (zero torque applied), and control comes back only about 1 s later
-    // (measured: 1.72-1.76 s into the run, six runs). That is an open weakness of the plant's
-    // actuation after gaps (docs/cross-host.md); a 2 s run ended before it under load.
     let plant = spawn(&[
-        "plant", "--mode", "realtime", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--duration", "3",
+        "plant", "--mode", "realtime", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--duration", "2",
         "--scenario", "nominal", "--json", &scratch.arg("plant.json"), "--quiet",
     ]);
     std::thread::sleep(Duration::from_millis(800));
@@ -234,6 +230,9 @@ fn a_stalled_controller_is_picked_up_again_when_it_resumes() {
     assert!(stall["cycles"].as_u64().unwrap() >= 50, "{stall}");
     assert_eq!(stall["peer_dead"], false);
     assert!(stall["resumed_t"].as_f64().is_some(), "control resumed: {stall}");
+    // The controller's first answers after the stall saturate at the limit instead of exceeding
+    // it: the plant applies them (before saturation it rejected about 950 and lost control).
+    assert_eq!(report["transport"]["rejected"]["over_limit"], 0, "{report}");
 }
 
 #[test]

@@ -76,7 +76,7 @@ fn control_and_plant_steps_do_not_allocate() {
     // The two halves of the closed loop, with the plant's judge and its diagnostics window.
     let config = SimConfig { duration: 20.0, ..SimConfig::default() };
     let mut plant_side = PlantSide::new(&config).unwrap();
-    let mut controller_side = ControllerSide::new(&config.controller, plant_side.period()).unwrap();
+    let mut controller_side = ControllerSide::new(&config.controller_config(), plant_side.period()).unwrap();
     let before = allocations();
     let mut logged = 0;
     for _ in 0..5000 {

@@ -47,10 +47,14 @@ fn lockstep_run_equals_sim_bit_for_bit_for_every_controller() {
 fn a_diverging_lockstep_run_equals_sim_bit_for_bit() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("diverging_equals_sim");
-    // The paper's adaptation signs without projection diverge within 0.1 s; on the way the
-    // controller asks for more than the plant's 5 N·m and the miss policy replaces those torques.
-    for on_miss in ["hold", "safe"] {
-        let diverging = ["--adapt", "paper", "--projection", "off", "--on-miss", on_miss];
+    // The paper's adaptation signs without projection diverge within 0.1 s. On the way the law
+    // asks for more than the plant's 5 N·m: a controller allowed 1000 N·m has those torques
+    // replaced by the miss policy; ours by default saturates at 5 N·m instead.
+    let unsaturated = scratch.file("unsaturated.toml");
+    std::fs::write(&unsaturated, "[controller]\ntorque_limit = 1000.0\n").unwrap();
+    let unsaturated = ["--config", unsaturated.to_str().unwrap()];
+    for (on_miss, config) in [("hold", &unsaturated[..]), ("safe", &unsaturated[..]), ("hold", &[][..])] {
+        let diverging = [&["--adapt", "paper", "--projection", "off", "--on-miss", on_miss][..], config].concat();
         let run = attitude_rt(&[
             &["run", "--rt", "off", "--prefix", &unique_prefix(&format!("diverging-{on_miss}"))][..],
             &diverging,
@@ -66,7 +70,8 @@ fn a_diverging_lockstep_run_equals_sim_bit_for_bit() {
         for key in ["diverged_at", "diverged_by", "samples", "torques_replaced", "axes"] {
             assert_eq!(run_json[key], sim_json[key], "{on_miss}: {key} differs");
         }
-        assert!(sim_json["torques_replaced"].as_u64().unwrap() > 0, "{on_miss}: the limit never acted");
+        let replaced = sim_json["torques_replaced"].as_u64().unwrap();
+        assert_eq!(replaced > 0, !config.is_empty(), "{on_miss} {config:?}: {replaced} torques replaced");
         assert!(std::fs::read(scratch.file("run.csv")).unwrap() == std::fs::read(scratch.file("sim.csv")).unwrap(), "{on_miss}: CSV differs");
     }
 }

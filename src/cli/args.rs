@@ -74,8 +74,9 @@ pub struct ScenarioArgs {
     /// stops; also when a silent controller is reported as an outage [default: 3].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     miss_limit: Option<u32>,
-    /// Largest torque the plant accepts from the controller [N·m]; a larger one is rejected
-    /// and replaced by the miss policy's [default: 5].
+    /// Largest torque the actuator applies [N·m]: the plant rejects a larger one (replaced by
+    /// the miss policy's) and the controller saturates at it, unless `[controller]
+    /// torque_limit` says otherwise [default: 5].
     #[arg(long, value_name = "NM")]
     torque_limit: Option<f64>,
 }

@@ -110,7 +110,8 @@ impl<'a> ControllerLoop<'a> {
     /// Opens the services, waits for the plant, applies the real-time settings and allocates
     /// everything the loop needs.
     pub fn new(config: &'a SimConfig, options: &'a LoopOptions, controller_options: &ControllerOptions) -> Result<Self, ProcessError> {
-        let controller = ControllerSide::new(&config.controller, config.period()).map_err(ProcessError::Config)?;
+        let controller_config = config.controller_config();
+        let controller = ControllerSide::new(&controller_config, config.period()).map_err(ProcessError::Config)?;
         let endpoint = ControllerEndpoint::<ipc::Service>::open_in(&options.domain, &options.prefix, options.wait.wake_ups())?;
         let mut realtime = enter_realtime(&options.rt);
         // Measured under the settings just applied, on this thread, before the plant publishes.
@@ -145,6 +146,9 @@ impl<'a> ControllerLoop<'a> {
             plant_losses: 0,
             restarts: 0,
             reanswered: 0,
+            torque_limit: controller_config.torque_limit,
+            saturated: 0,
+            rejoined: 0,
             stopped_by_signal: false,
             superseded: 0,
             wall_time_s: 0.0,
@@ -341,6 +345,8 @@ impl<'a> ControllerLoop<'a> {
         self.before_step.clone_from(&self.controller);
         match answer {
             Answer::Torque(output) => {
+                self.report.saturated += u64::from(output.saturated.contains(&true));
+                self.report.rejoined += u64::from(output.rejoined);
                 if output.missed > 0 {
                     let late = output.missed.saturating_mul(self.period);
                     self.misses.record(MissKind::StateMissing, output.missed, output.missed, late, None);

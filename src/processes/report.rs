@@ -158,6 +158,13 @@ pub struct ControllerReport {
     /// Lockstep: states republished by the plant after our answer was lost, answered again with
     /// the same torque (counted in `published`).
     pub reanswered: u64,
+    /// Torque limit the law saturates at [N·m].
+    pub torque_limit: Option<f64>,
+    /// Answers with the torque of at least one axis saturated at the limit.
+    pub saturated: u64,
+    /// Gaps that left the state outside the barrier, after which the law joined again at the
+    /// measured state.
+    pub rejoined: u64,
     /// The run was stopped by SIGINT or SIGTERM before its end.
     pub stopped_by_signal: bool,
     /// States skipped because a newer one was already buffered.
