@@ -13,7 +13,7 @@
 
 use attitude_bridge::clock::{monotonic_ns, PeriodicClock};
 use attitude_bridge::transport::{PlantEndpoint, WakeUps};
-use attitude_bridge::validate::{check_torque, TorqueRejection, TorqueRejections};
+use attitude_bridge::validate::{check_torque, PeerClock, TorqueRejection, TorqueRejections};
 use attitude_bridge::wait::{Received, WaitStrategy};
 use attitude_bridge::wire::{StateSample, STATE_FLAG_APPLIED, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
 use attitude_model::AttitudeState;
@@ -91,7 +91,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 Received::Sample(answer) if answer.seq < k => continue,
                 Received::Sample(answer) if answer.seq > k => rejected.record(TorqueRejection::SeqFuture),
                 Received::Sample(answer) => {
-                    match check_torque(&answer, state.t_pub_ns, monotonic_ns(), TORQUE_LIMIT) {
+                    match check_torque(&answer, state.t_pub_ns, monotonic_ns(), TORQUE_LIMIT, PeerClock::Same) {
                         Ok(answered) => break Some(answered),
                         Err(why) => {
                             rejected.record(why);

@@ -7,6 +7,7 @@ use crate::config::{SimConfig, SimConfigError};
 use crate::processes::{Budgets, ControllerOptions, LoopOptions, Mode, PlantLoss, PlantOptions};
 use attitude_bridge::rt::RtRequest;
 use attitude_bridge::transport::Role;
+use attitude_bridge::validate::PeerClock;
 use attitude_bridge::wait::WaitStrategy;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -74,6 +75,9 @@ pub struct TransportSettings {
     /// Periods without the peer's sample after which the waiting side checks whether the peer's
     /// process is gone.
     pub silence_periods: u64,
+    /// `other` when the peer runs on another host (behind a Zenoh gateway): its time stamps
+    /// are on its own clock and are not compared with ours (default `same`).
+    pub peer_clock: PeerClock,
 }
 
 impl Default for TransportSettings {
@@ -93,6 +97,7 @@ impl Default for TransportSettings {
             wake_budget_us: None,
             fail_on_miss: false,
             silence_periods: 3,
+            peer_clock: PeerClock::Same,
         }
     }
 }
@@ -218,6 +223,9 @@ impl Settings {
         if t.silence_periods == 0 {
             return Err(invalid("transport.silence_periods", "must be at least 1"));
         }
+        if t.peer_clock == PeerClock::Other && self.controller_process.max_state_age_us.is_some() {
+            return Err(invalid("controller_process.max_state_age_us", "needs the plant's clock: not with transport.peer_clock = \"other\""));
+        }
         if let Some(domain) = &t.domain {
             if domain.is_empty() || attitude_bridge::transport::iceoryx2_config(domain).is_err() {
                 return Err(invalid("transport.domain", "must be 1 to 64 ASCII letters, digits, '-' or '_'"));
@@ -268,6 +276,7 @@ impl Settings {
             hdr_log,
             miss_log,
             silence_periods: t.silence_periods,
+            peer_clock: t.peer_clock,
         }
     }
 
@@ -341,6 +350,7 @@ mod tests {
             ("[transport]\npeer_timeout = nan\n", "transport.peer_timeout"),
             ("[transport]\nfifo_priority = 100\n", "transport.fifo_priority"),
             ("[transport]\nsilence_periods = 0\n", "transport.silence_periods"),
+            ("[transport]\npeer_clock = \"other\"\n[controller_process]\nmax_state_age_us = 900\n", "controller_process.max_state_age_us"),
             ("[actuation]\nmiss_limit = 0\n", "actuation.miss_limit"),
             ("[actuation]\ntorque_limit = inf\n", "actuation.torque_limit"),
         ] {

@@ -4,6 +4,7 @@
 
 use attitude_rt::exit::ExitCause;
 use attitude_bridge::rt::RtRequest;
+use attitude_bridge::validate::PeerClock;
 use attitude_bridge::wait::WaitStrategy;
 use attitude_rt::config::SimConfig;
 use attitude_rt::processes::{
@@ -98,6 +99,7 @@ fn check(mode: Mode, wait: WaitStrategy, duration: f64, name: &str) {
         },
         hdr_log: None,
         miss_log: None,
+        peer_clock: PeerClock::Same,
         // This machine stalls for milliseconds now and then; the peer check that a silence
         // triggers reads iceoryx2's node list (allocating) and is not a steady-state cycle.
         silence_periods: 1000,

@@ -1,7 +1,7 @@
 //! Property tests: the sample checks and the control step never panic on arbitrary f64 input
 //! (NaN, ±Inf, subnormals, huge values), and what they let through is always finite.
 
-use attitude_bridge::validate::{check_state, check_torque};
+use attitude_bridge::validate::{check_state, check_torque, PeerClock};
 use attitude_bridge::wire::{StateSample, TorqueSample};
 use attitude_controller::{AttitudeController, ControlInput, ControllerConfig, Law};
 use attitude_model::AttitudeState;
@@ -68,7 +68,7 @@ proptest! {
         version in prop_oneof![Just(2u32), any::<u32>()],
     ) {
         let sample = StateSample { version, t_pub_ns: t_pub, period_ns, angle: x.angle, rate: x.rate, setpoint, ..StateSample::blank() };
-        if check_state(&sample, now, 1_000_000, Some(500_000)).is_ok() {
+        if check_state(&sample, now, 1_000_000, Some(500_000), PeerClock::Same).is_ok() {
             prop_assert!(x.is_bounded_by(f64::MAX) && setpoint.iter().all(|v| v.abs() < core::f64::consts::FRAC_PI_2));
             prop_assert!(x.angle[0].abs() < core::f64::consts::FRAC_PI_2);
             prop_assert!(x.angle[1].abs() < core::f64::consts::FRAC_PI_2);
@@ -86,7 +86,7 @@ proptest! {
     ) {
         let state = StateSample { seq: 3, t_pub_ns: 1_000, period_ns: 1_000_000, ..StateSample::blank() };
         let sample = TorqueSample { state_t_pub_ns: echo, ..TorqueSample::answer(&state, t_pub, status, torque) };
-        if let Ok(accepted) = check_torque(&sample, state.t_pub_ns, 2_000, limit) {
+        if let Ok(accepted) = check_torque(&sample, state.t_pub_ns, 2_000, limit, PeerClock::Same) {
             prop_assert!(accepted.iter().all(|u| u.is_finite() && u.abs() <= limit));
             prop_assert_eq!((status, echo), (0, 1_000));
         }

@@ -58,9 +58,21 @@ fn finite(values: &[f64]) -> bool {
     values.iter().all(|v| v.is_finite())
 }
 
+/// Whose clock the peer's `t_pub_ns` stamps are read on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum), value(rename_all = "snake_case"))]
+#[serde(rename_all = "snake_case")]
+pub enum PeerClock {
+    /// This host's CLOCK_MONOTONIC: the peer runs here (or behind a gateway on this host).
+    #[default]
+    Same,
+    /// Another host's: its stamps are not compared with ours, only echoes of our own are.
+    Other,
+}
+
 /// Checks a state sample received at `now_ns` by a controller running at `period_ns`;
-/// `max_age_ns` bounds how old its publish time may be.
-pub fn check_state(sample: &StateSample, now_ns: u64, period_ns: u64, max_age_ns: Option<u64>) -> Result<(), StateRejection> {
+/// `max_age_ns` bounds how old its publish time may be, on a plant of the `same` clock.
+pub fn check_state(sample: &StateSample, now_ns: u64, period_ns: u64, max_age_ns: Option<u64>, clock: PeerClock) -> Result<(), StateRejection> {
     if sample.version != WIRE_VERSION {
         return Err(StateRejection::WrongVersion);
     }
@@ -74,19 +86,20 @@ pub fn check_state(sample: &StateSample, now_ns: u64, period_ns: u64, max_age_ns
         return Err(StateRejection::BadPeriod);
     }
     let too_old = max_age_ns.is_some_and(|age| now_ns.saturating_sub(sample.t_pub_ns) > age);
-    if too_old || sample.t_pub_ns > now_ns.saturating_add(FUTURE_TOLERANCE_NS) {
+    if clock == PeerClock::Same && (too_old || sample.t_pub_ns > now_ns.saturating_add(FUTURE_TOLERANCE_NS)) {
         return Err(StateRejection::Stale);
     }
     Ok(())
 }
 
 /// Checks a torque sample whose `seq` is the awaited state's, published at `state_t_pub_ns`,
-/// received at `now_ns`; returns the torque [N·m].
+/// received at `now_ns` from a controller on `clock`; returns the torque [N·m].
 pub fn check_torque(
     sample: &TorqueSample,
     state_t_pub_ns: u64,
     now_ns: u64,
     max_abs_torque: f64,
+    clock: PeerClock,
 ) -> Result<[f64; 3], TorqueRejection> {
     if sample.version != WIRE_VERSION {
         return Err(TorqueRejection::WrongVersion);
@@ -100,7 +113,8 @@ pub fn check_torque(
     if sample.state_t_pub_ns != state_t_pub_ns {
         return Err(TorqueRejection::EchoMismatch);
     }
-    if sample.t_pub_ns < state_t_pub_ns || sample.t_pub_ns > now_ns.saturating_add(FUTURE_TOLERANCE_NS) {
+    let outside = sample.t_pub_ns < state_t_pub_ns || sample.t_pub_ns > now_ns.saturating_add(FUTURE_TOLERANCE_NS);
+    if clock == PeerClock::Same && outside {
         return Err(TorqueRejection::BadTimestamp);
     }
     check_torque_value(&sample.torque, max_abs_torque)?;
@@ -224,6 +238,7 @@ impl TorqueRejections {
 mod tests {
     use super::*;
     use crate::wire::AxisDiagnosticsWire;
+    use PeerClock::{Other, Same};
 
     fn state(angle: [f64; 3], t_pub_ns: u64) -> StateSample {
         StateSample {
@@ -239,56 +254,59 @@ mod tests {
     #[test]
     fn states_are_checked_in_order_of_severity() {
         let now = 10_000_000;
-        assert!(check_state(&state([0.1, 0.2, 3.0], now), now, 1_000_000, Some(1000)).is_ok());
-        assert_eq!(check_state(&state([f64::NAN, 0.0, 0.0], now), now, 1_000_000, None), Err(StateRejection::NonFinite));
-        assert_eq!(check_state(&state([0.0, -FRAC_PI_2, 0.0], now), now, 1_000_000, None), Err(StateRejection::AngleOutOfRange));
+        assert!(check_state(&state([0.1, 0.2, 3.0], now), now, 1_000_000, Some(1000), Same).is_ok());
+        assert_eq!(check_state(&state([f64::NAN, 0.0, 0.0], now), now, 1_000_000, None, Same), Err(StateRejection::NonFinite));
+        assert_eq!(check_state(&state([0.0, -FRAC_PI_2, 0.0], now), now, 1_000_000, None, Same), Err(StateRejection::AngleOutOfRange));
         let mut wild = state([0.0; 3], now);
         wild.setpoint[2] = 2.0;
-        assert_eq!(check_state(&wild, now, 1_000_000, None), Err(StateRejection::AngleOutOfRange));
+        assert_eq!(check_state(&wild, now, 1_000_000, None, Same), Err(StateRejection::AngleOutOfRange));
         wild.setpoint[2] = f64::INFINITY;
-        assert_eq!(check_state(&wild, now, 1_000_000, None), Err(StateRejection::NonFinite));
+        assert_eq!(check_state(&wild, now, 1_000_000, None, Same), Err(StateRejection::NonFinite));
         let mut no_period = state([0.0; 3], now);
         no_period.period_ns = 0;
-        assert_eq!(check_state(&no_period, now, 1_000_000, None), Err(StateRejection::BadPeriod));
+        assert_eq!(check_state(&no_period, now, 1_000_000, None, Same), Err(StateRejection::BadPeriod));
         no_period.period_ns = 2_000_000;
-        assert_eq!(check_state(&no_period, now, 1_000_000, None), Err(StateRejection::BadPeriod));
+        assert_eq!(check_state(&no_period, now, 1_000_000, None, Same), Err(StateRejection::BadPeriod));
         no_period.period_ns = 1_000_001;
-        assert_eq!(check_state(&no_period, now, 1_000_000, None), Ok(()));
+        assert_eq!(check_state(&no_period, now, 1_000_000, None, Same), Ok(()));
         let foreign = StateSample { version: 1, ..state([f64::NAN; 3], now) };
-        assert_eq!(check_state(&foreign, now, 1_000_000, None), Err(StateRejection::WrongVersion));
-        assert_eq!(check_state(&state([0.0; 3], now - 2000), now, 1_000_000, Some(1000)), Err(StateRejection::Stale));
-        assert!(check_state(&state([0.0; 3], now - 2000), now, 1_000_000, None).is_ok());
-        assert_eq!(check_state(&state([0.0; 3], now + 2 * FUTURE_TOLERANCE_NS), now, 1_000_000, None), Err(StateRejection::Stale));
+        assert_eq!(check_state(&foreign, now, 1_000_000, None, Same), Err(StateRejection::WrongVersion));
+        assert_eq!(check_state(&state([0.0; 3], now - 2000), now, 1_000_000, Some(1000), Same), Err(StateRejection::Stale));
+        assert!(check_state(&state([0.0; 3], now - 2000), now, 1_000_000, None, Same).is_ok());
+        assert_eq!(check_state(&state([0.0; 3], now + 2 * FUTURE_TOLERANCE_NS), now, 1_000_000, None, Same), Err(StateRejection::Stale));
         // Hostile stamps at the ends of the range overflow nothing.
-        assert_eq!(check_state(&state([0.0; 3], u64::MAX), u64::MAX - 1, 1_000_000, Some(u64::MAX)), Ok(()));
-        assert_eq!(check_state(&state([0.0; 3], u64::MAX), 0, 1_000_000, Some(0)), Err(StateRejection::Stale));
+        assert_eq!(check_state(&state([0.0; 3], u64::MAX), u64::MAX - 1, 1_000_000, Some(u64::MAX), Same), Ok(()));
+        assert_eq!(check_state(&state([0.0; 3], u64::MAX), 0, 1_000_000, Some(0), Same), Err(StateRejection::Stale));
     }
 
     #[test]
     fn torques_are_checked_against_the_state_they_answer() {
         let s = state([0.0; 3], 1_000);
         let good = TorqueSample::answer(&s, 2_000, TORQUE_STATUS_OK, [0.5, -0.5, 0.1]);
-        assert_eq!(check_torque(&good, 1_000, 3_000, 1.0), Ok([0.5, -0.5, 0.1]));
-        assert_eq!(check_torque(&good, 1_000, 3_000, 0.4), Err(TorqueRejection::OverLimit));
-        assert_eq!(check_torque(&good, 999, 3_000, 1.0), Err(TorqueRejection::EchoMismatch));
+        assert_eq!(check_torque(&good, 1_000, 3_000, 1.0, Same), Ok([0.5, -0.5, 0.1]));
+        assert_eq!(check_torque(&good, 1_000, 3_000, 0.4, Same), Err(TorqueRejection::OverLimit));
+        assert_eq!(check_torque(&good, 999, 3_000, 1.0, Same), Err(TorqueRejection::EchoMismatch));
         let mut early = good;
         early.t_pub_ns = 500;
-        assert_eq!(check_torque(&early, 1_000, 3_000, 1.0), Err(TorqueRejection::BadTimestamp));
+        assert_eq!(check_torque(&early, 1_000, 3_000, 1.0, Same), Err(TorqueRejection::BadTimestamp));
+        // A controller on another host: its stamp is its own clock's, the echo is still ours.
+        assert_eq!(check_torque(&early, 1_000, 3_000, 1.0, Other), Ok(good.torque));
+        assert_eq!(check_torque(&early, 999, 3_000, 1.0, Other), Err(TorqueRejection::EchoMismatch));
         let mut late = good;
         late.t_pub_ns = u64::MAX;
-        assert_eq!(check_torque(&late, 1_000, u64::MAX - 1, 1.0), Ok(good.torque));
+        assert_eq!(check_torque(&late, 1_000, u64::MAX - 1, 1.0, Same), Ok(good.torque));
         let mut nan = good;
         nan.torque[2] = f64::NAN;
-        assert_eq!(check_torque(&nan, 1_000, 3_000, 1.0), Err(TorqueRejection::NonFinite));
+        assert_eq!(check_torque(&nan, 1_000, 3_000, 1.0, Same), Err(TorqueRejection::NonFinite));
         let foreign = TorqueSample { version: 3, ..nan };
-        assert_eq!(check_torque(&foreign, 1_000, 3_000, 1.0), Err(TorqueRejection::WrongVersion));
+        assert_eq!(check_torque(&foreign, 1_000, 3_000, 1.0, Same), Err(TorqueRejection::WrongVersion));
         for (status, why) in [
             (TORQUE_STATUS_STATE_REJECTED, TorqueRejection::ControllerRefused),
             (TORQUE_STATUS_DIVERGED, TorqueRejection::ControllerDiverged),
             (7, TorqueRejection::UnknownStatus),
         ] {
             let answer = TorqueSample::answer(&s, 2_000, status, [0.0; 3]);
-            assert_eq!(check_torque(&answer, 1_000, 3_000, 1.0), Err(why));
+            assert_eq!(check_torque(&answer, 1_000, 3_000, 1.0, Same), Err(why));
         }
         let mut counts = TorqueRejections::default();
         counts.record(TorqueRejection::UnknownStatus);

@@ -1,6 +1,7 @@
 //! Command-line options of every subcommand and their conversion to the library's options.
 
 use attitude_bridge::deadline::MissPolicy;
+use attitude_bridge::validate::PeerClock;
 use attitude_controller::{Adaptation, BarrierForm, Law};
 use attitude_plant::DisturbanceAxes;
 use attitude_rt::config::Scenario;
@@ -222,6 +223,11 @@ pub struct LoopArgs {
     /// peer's process is gone [default: 3].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub silence_periods: Option<u64>,
+    /// `other` when the peer runs on another host (behind a Zenoh gateway): its time stamps are
+    /// on its own clock and are not compared with ours; only echoes of our own are
+    /// [default: same].
+    #[arg(long, value_enum)]
+    pub peer_clock: Option<PeerClock>,
 }
 
 fn set<T>(target: &mut T, value: Option<T>) {
@@ -262,6 +268,7 @@ impl LoopArgs {
         }
         t.fail_on_miss |= self.fail_on_miss;
         set(&mut t.silence_periods, self.silence_periods);
+        set(&mut t.peer_clock, self.peer_clock);
     }
 }
 

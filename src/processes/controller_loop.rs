@@ -15,7 +15,7 @@ use attitude_bridge::deadline::{compute_miss, MissKind};
 use attitude_bridge::latency::LatencyHistogram;
 use attitude_bridge::signal::stop_requested;
 use attitude_bridge::transport::ControllerEndpoint;
-use attitude_bridge::validate::{check_state, StateRejections};
+use attitude_bridge::validate::{check_state, PeerClock, StateRejections};
 use attitude_bridge::wait::{Received, WaitStrategy};
 use attitude_controller::ControlInput;
 use attitude_bridge::wire::{StateSample, TorqueSample, TORQUE_STATUS_STATE_REJECTED};
@@ -272,15 +272,17 @@ impl<'a> ControllerLoop<'a> {
         }
         // Nothing of a rejected state is trusted, not its seq, stamps or flags: it is answered
         // with zero torque, and neither the control law nor the loop's timing sees it.
-        if let Err(why) = check_state(&state, arrived, self.period, self.controller_options.max_state_age_ns) {
+        let same_clock = self.options.peer_clock == PeerClock::Same;
+        if let Err(why) = check_state(&state, arrived, self.period, self.controller_options.max_state_age_ns, self.options.peer_clock) {
             self.report.rejected.record(why);
             self.endpoint.send(&TorqueSample::answer(&state, monotonic_ns(), TORQUE_STATUS_STATE_REJECTED, [0.0; 3]))?;
             self.report.published += 1;
             return Ok(Flow::Continue);
         }
         // Anchored on the plant's publish clock, not on our own (late) arrival, so that wake-up
-        // errors do not accumulate.
-        self.expected_ns = state.t_pub_ns.saturating_add(self.period);
+        // errors do not accumulate; a plant on another clock leaves only the arrival.
+        let anchor = if same_clock { state.t_pub_ns } else { arrived };
+        self.expected_ns = anchor.saturating_add(self.period);
         let flow = if state.is_last() { Flow::Done } else { Flow::Continue };
         if let Some(last) = self.last_seq {
             if state.seq == 0 && last > 0 {
@@ -317,12 +319,14 @@ impl<'a> ControllerLoop<'a> {
         self.last_answer = Some(torque);
         let step_cpu_ns = thread_cpu_ns().saturating_sub(cpu_start);
         self.report.published += 1;
-        // The bookkeeping of the state waits until its answer is out.
+        // The bookkeeping of the state waits until its answer is out. Its one-way time needs
+        // the plant's clock; only a paced state has a deadline to be late for.
         let one_way = arrived.saturating_sub(state.t_pub_ns);
-        self.state_one_way.record(one_way);
-        // Only a paced state has a deadline to be late for.
-        if state.is_paced() && one_way > budgets.round_trip_ns / 2 {
-            self.misses.record(MissKind::StateLate, 1, one_way, one_way - budgets.round_trip_ns / 2, None);
+        if same_clock {
+            self.state_one_way.record(one_way);
+            if state.is_paced() && one_way > budgets.round_trip_ns / 2 {
+                self.misses.record(MissKind::StateLate, 1, one_way, one_way - budgets.round_trip_ns / 2, None);
+            }
         }
         if let Some(r) = self.rehearsal.as_mut() {
             r.input = input;

@@ -2,6 +2,7 @@
 
 use crate::config::SimConfig;
 use attitude_bridge::rt::RtRequest;
+use attitude_bridge::validate::PeerClock;
 use attitude_bridge::wait::WaitStrategy;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -70,6 +71,8 @@ pub struct LoopOptions {
     /// Periods without the awaited sample after which the waiting side checks whether its
     /// peer is gone (the check reads iceoryx2's node list, which allocates).
     pub silence_periods: u64,
+    /// Whose clock the peer's time stamps are on.
+    pub peer_clock: PeerClock,
 }
 
 /// Options of the plant process only.

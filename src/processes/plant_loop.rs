@@ -18,7 +18,7 @@ use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::signal::stop_requested;
 use attitude_bridge::transport::PlantEndpoint;
-use attitude_bridge::validate::{check_torque, diagnostics_are_valid, TorqueRejection, TorqueRejections};
+use attitude_bridge::validate::{check_torque, diagnostics_are_valid, PeerClock, TorqueRejection, TorqueRejections};
 use attitude_bridge::wait::Received;
 use attitude_bridge::wire::{StateSample, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
 use core::cmp::Ordering;
@@ -210,11 +210,13 @@ impl<'a> PlantLoop<'a> {
                     let published = if (first_pub..=state.t_pub_ns).contains(&echoed) { echoed } else { state.t_pub_ns };
                     let rtt = now - published;
                     self.round_trip.record(rtt);
-                    self.torque_one_way.record(now.saturating_sub(torque.t_pub_ns));
+                    if self.options.peer_clock == PeerClock::Same {
+                        self.torque_one_way.record(now.saturating_sub(torque.t_pub_ns));
+                    }
                     if realtime && rtt > budgets.round_trip_ns {
                         self.misses.record(MissKind::TorqueLate, 1, rtt, rtt - budgets.round_trip_ns, None);
                     }
-                    return Ok(match check_torque(&torque, published, now, self.config.actuation.torque_limit) {
+                    return Ok(match check_torque(&torque, published, now, self.config.actuation.torque_limit, self.options.peer_clock) {
                         Ok(torque) => Answered::Torque(torque),
                         Err(why) => {
                             self.counts.rejected.record(why);
