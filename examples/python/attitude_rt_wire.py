@@ -1,13 +1,13 @@
 """The attitude-rt wire format (version 2) as ctypes structures, and the service settings.
 
 Layout-compatible with bridge/src/wire.rs and bridge/include/attitude_rt.h; documented in
-docs/wire-format.md. Needs the `iceoryx2` package at exactly the Rust crate's version, 0.10.0.
+docs/wire-format.md. The services (`open_service`, `create_node`) need the `iceoryx2` package at
+exactly the Rust crate's version, 0.10.0; the structures alone need nothing (a client on Zenoh,
+`zenoh_controller.py`, uses only them).
 """
 
 import ctypes
 import time
-
-import iceoryx2 as iox2
 
 WIRE_VERSION = 2
 STATE_FLAG_LAST = 1
@@ -105,6 +105,8 @@ def monotonic_ns() -> int:
 def open_service(node, name: str, payload, buffer: int = 4):
     """Opens (or creates) one of the loop's publish-subscribe services with its fixed settings
     (`buffer` is DIAGNOSTICS_BUFFER for <prefix>/diagnostics, 4 for the others)."""
+    import iceoryx2 as iox2
+
     return (
         node.service_builder(iox2.ServiceName.new(name))
         .publish_subscribe(payload)
@@ -119,5 +121,7 @@ def open_service(node, name: str, payload, buffer: int = 4):
 
 def create_node():
     """An ipc node with iceoryx2's built-in defaults, as the Rust processes use."""
+    import iceoryx2 as iox2
+
     iox2.set_log_level_from_env_or(iox2.LogLevel.Error)
     return iox2.NodeBuilder.new().config(iox2.config.default()).create(iox2.ServiceType.Ipc)
