@@ -40,6 +40,7 @@ fn gateway(ns: &Option<String>, args: &[&str]) -> Child {
 }
 
 /// Where the two sides run, and the Zenoh endpoint the plant's gateway listens on.
+#[derive(Clone)]
 struct Hosts {
     plant: Option<String>,
     controller: Option<String>,
@@ -266,4 +267,169 @@ fn two_hosts_joined_by_a_veth_pair_close_the_loop_through_a_link_cut() {
     assert!(r.plant["transport"]["wall_time_s"].as_f64().unwrap() > 1.4, "{}", r.plant["transport"]);
     assert!(r.plant["transport"]["republished"].as_u64().unwrap() > 0, "{}", r.plant["transport"]);
     println!("through the veth pair and a 1 s cut: {}", r.plant["transport"]);
+}
+
+/// A real-time loop at 1 kHz through two gateways between `hosts`: event waits (spinning FIFO
+/// loops starve the gateways on two vCPUs, docs/cross-host.md) and a 900 µs budget. The
+/// controller waits for its plant when its local one (the gateway) goes away.
+struct RealtimeLoop {
+    dir: PathBuf,
+    prefix: String,
+    domains: [String; 2],
+    hosts: Hosts,
+    plant_gateway: Child,
+    controller_gateway: Option<Child>,
+    controller: Child,
+    plant: Child,
+}
+
+impl RealtimeLoop {
+    /// Starts the gateways, then both sides for `seconds`.
+    fn start(test: &str, hosts: &Hosts, seconds: &str) -> RealtimeLoop {
+        let pid = std::process::id();
+        let dir = std::env::temp_dir().join(format!("attitude-gateway-test-{test}-{pid}"));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (prefix, plant_domain, controller_domain) = (format!("{test}{pid}"), format!("plant{test}{pid}"), format!("ctrl{test}{pid}"));
+        let file = |name: &str| dir.join(name).to_str().unwrap().to_string();
+        let plant_gateway = gateway(&hosts.plant, &["--prefix", &prefix, "--side", "plant", "--domain", &plant_domain, "--listen", &hosts.endpoint]);
+        let controller_gateway = controller_gateway(hosts, &prefix, &controller_domain);
+        // Both gateways joined before the first state.
+        std::thread::sleep(std::time::Duration::from_millis(500));
+        let side = |ns: &Option<String>, args: &[&str]| command_on(ns, &attitude_rt()).args(args).stderr(Stdio::piped()).spawn().unwrap();
+        let common = ["--prefix", &prefix, "--wait", "event", "--rt", "off", "--quiet"];
+        let controller = side(&hosts.controller, &[&["controller", "--domain", &controller_domain, "--on-plant-loss", "wait", "--json", &file("controller.json")][..], &common].concat());
+        let plant = side(
+            &hosts.plant,
+            &[
+                &["plant", "--domain", &plant_domain, "--mode", "realtime", "--budget-us", "900", "--duration", seconds][..],
+                &["--json", &file("plant.json"), "--csv", &file("plant.csv")],
+                &common,
+            ]
+            .concat(),
+        );
+        RealtimeLoop {
+            hosts: hosts.clone(),
+            prefix,
+            domains: [plant_domain, controller_domain],
+            plant_gateway,
+            controller_gateway: Some(controller_gateway),
+            controller,
+            plant,
+            dir,
+        }
+    }
+
+    /// Starts a controller-side gateway again.
+    fn restart_controller_gateway(&mut self) {
+        self.controller_gateway = Some(controller_gateway(&self.hosts, &self.prefix, &self.domains[1]));
+    }
+
+    /// Kills the controller host's gateway (SIGKILL: nothing of it is cleaned up).
+    fn kill_controller_gateway(&mut self) {
+        let mut gateway = self.controller_gateway.take().expect("a controller-side gateway runs");
+        gateway.kill().unwrap();
+        gateway.wait().unwrap();
+    }
+
+    /// Waits for both sides, stops the gateways; the plant's and the controller's reports, and
+    /// the largest error |x1 − θd| per axis over the run's last second [rad].
+    fn finish(mut self) -> (serde_json::Value, serde_json::Value, [f64; 3]) {
+        let plant = self.plant.wait_with_output().unwrap();
+        let controller = self.controller.wait_with_output().unwrap();
+        stop(self.plant_gateway);
+        if let Some(gateway) = self.controller_gateway.take() {
+            stop(gateway);
+        }
+        for domain in &self.domains {
+            attitude_bridge::transport::remove_domain_leftovers(domain);
+        }
+        assert!(plant.status.success(), "{}", String::from_utf8_lossy(&plant.stderr));
+        assert!(controller.status.success(), "{}", String::from_utf8_lossy(&controller.stderr));
+        let text = std::fs::read_to_string(self.dir.join("plant.csv")).unwrap();
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        let rows: Vec<Vec<f64>> = text.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap_or(f64::NAN)).collect()).collect();
+        let end = rows.last().unwrap()[0];
+        let mut final_error = [0.0f64; 3];
+        for (i, (axis, setpoint)) in [("roll", 0.3), ("pitch", 0.25), ("yaw", 0.2)].into_iter().enumerate() {
+            let column = header.iter().position(|c| *c == format!("{axis}_x1")).unwrap();
+            for row in rows.iter().filter(|r| r[0] > end - 1.0) {
+                final_error[i] = final_error[i].max((row[column] - setpoint).abs());
+            }
+        }
+        let reports = (json(&self.dir.join("plant.json")), json(&self.dir.join("controller.json")), final_error);
+        let _ = std::fs::remove_dir_all(&self.dir);
+        reports
+    }
+}
+
+/// The controller host's gateway of a loop through `hosts`.
+fn controller_gateway(hosts: &Hosts, prefix: &str, domain: &str) -> Child {
+    gateway(&hosts.controller, &["--prefix", prefix, "--side", "controller", "--domain", domain, "--connect", &hosts.endpoint])
+}
+
+/// The largest outage of a plant's report.
+fn longest_outage(plant: &serde_json::Value) -> serde_json::Value {
+    plant["transport"]["outages"].as_array().unwrap().iter().max_by_key(|o| o["cycles"].as_u64()).cloned().expect("an outage")
+}
+
+/// What every real-time run through gateways reports: the whole run published, a round-trip
+/// histogram to p99.99, and control back on the set-points by the end.
+fn assert_realtime_run(plant: &serde_json::Value, final_error: [f64; 3], seconds: u64) {
+    assert_eq!(plant["transport"]["published"], seconds * 1000 + 1, "{}", plant["transport"]);
+    assert_eq!(plant["diverged"], false);
+    let round_trip = plant["latency"].as_array().unwrap().iter().find(|h| h["name"] == "round_trip").unwrap();
+    assert!(round_trip["count"].as_u64().unwrap() > seconds * 500 && round_trip["p99_99_ns"].as_u64().is_some(), "{round_trip}");
+    // Measured 0.004-0.005 rad under chirp_b after a 1.5 s outage and a fresh join.
+    assert!(final_error.iter().all(|&e| e < 0.02), "error over the last second {final_error:?}");
+}
+
+#[test]
+fn a_killed_gateway_is_an_outage_and_a_restarted_one_brings_control_back() {
+    let _loop = one_loop_at_a_time();
+    let mut r = RealtimeLoop::start("kill", &Hosts::loopback(), "8");
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    r.kill_controller_gateway();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    // No cleanup by hand: the new gateway removes what the dead one left in its domain.
+    r.restart_controller_gateway();
+    let (plant, controller, final_error) = r.finish();
+    assert_realtime_run(&plant, final_error, 8);
+    // To the plant its controller went silent (its local peer, the gateway, lives on) ...
+    let outage = longest_outage(&plant);
+    assert!(outage["cycles"].as_u64().unwrap() > 1000 && outage["peer_dead"] == false, "{outage}");
+    assert!(outage["resumed_t"].as_f64().is_some(), "{outage}");
+    // ... and to the controller its plant was lost, then found again after 1.5 s, beyond the
+    // barrier: it joined again at the measured state.
+    assert!(controller["plant_losses"].as_u64().unwrap() >= 1, "{controller}");
+    assert!(controller["rejoined"].as_u64().unwrap() >= 1, "{controller}");
+}
+
+#[test]
+fn real_time_across_two_hosts_rides_through_a_link_cut() {
+    let _loop = one_loop_at_a_time();
+    let two = TwoHosts::create();
+    let hosts = match &two {
+        Some(two) => two.hosts(),
+        None => {
+            println!("no network namespaces for this user: ran the two hosts over loopback, the link cut as a frozen gateway");
+            Hosts::loopback()
+        }
+    };
+    let r = RealtimeLoop::start("rtcut", &hosts, "8");
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let frozen = r.controller_gateway.as_ref().unwrap().id().to_string();
+    let cut = |down: bool| match &two {
+        Some(two) => two.link(if down { "down" } else { "up" }),
+        None => assert!(Command::new("kill").args([if down { "-STOP" } else { "-CONT" }, &frozen]).status().unwrap().success()),
+    };
+    cut(true);
+    std::thread::sleep(std::time::Duration::from_secs(1));
+    cut(false);
+    let (plant, _, final_error) = r.finish();
+    assert_realtime_run(&plant, final_error, 8);
+    let outage = longest_outage(&plant);
+    assert!(outage["cycles"].as_u64().unwrap() > 500 && outage["peer_dead"] == false, "{outage}");
+    assert!(outage["resumed_t"].as_f64().is_some(), "{outage}");
+    let round_trip = plant["latency"].as_array().unwrap().iter().find(|h| h["name"] == "round_trip").unwrap();
+    println!("real time across the hosts through a 1 s cut: outage {outage}, round trip {round_trip}");
 }
