@@ -280,8 +280,9 @@ impl From<io::Error> for BenchError {
 }
 
 /// The echoing side, run in its own process: answers `round_trips` states with a torque.
-/// `endpoint` is the iceoryx2 prefix, or the socket directory for the socket transports.
-pub fn echo(transport: Transport, endpoint: &str, round_trips: u64) -> Result<(u64, u64), BenchError> {
+/// `endpoint` is the iceoryx2 prefix, or the socket directory for the socket transports;
+/// `domain` the iceoryx2 domain of our endpoint's transports (`""`: the default one).
+pub fn echo(transport: Transport, domain: &str, endpoint: &str, round_trips: u64) -> Result<(u64, u64), BenchError> {
     // CPU and wall time from the first request to the last answer.
     let mut cpu_start = 0;
     let mut wall_start = 0;
@@ -305,7 +306,7 @@ pub fn echo(transport: Transport, endpoint: &str, round_trips: u64) -> Result<(u
             std::thread::sleep(Duration::from_millis(100));
         }
         Transport::Iceoryx2Poll | Transport::Iceoryx2Event | Transport::Iceoryx2Hybrid => {
-            let mut ep = ControllerEndpoint::<ipc::Service>::open(endpoint, transport.wait().wake_ups())?;
+            let mut ep = ControllerEndpoint::<ipc::Service>::open_in(domain, endpoint, transport.wait().wake_ups())?;
             let mut expected = monotonic_ns();
             for seq in 0..round_trips {
                 let state = match transport.wait().receive(&mut ep, expected, monotonic_ns() + ANSWER_TIMEOUT_NS, |_| {})? {
@@ -377,10 +378,12 @@ pub struct Measured {
     pub cpu_percent: f64,
 }
 
-/// The measuring side: sends `round_trips` states and times each answer.
-/// `start_echo` is called once the side is ready for the echo process to connect.
+/// The measuring side: sends `round_trips` states and times each answer, in iceoryx2 domain
+/// `domain` as [`echo`]. `start_echo` is called once the side is ready for the echo process to
+/// connect.
 pub fn measure(
     transport: Transport,
+    domain: &str,
     endpoint: &str,
     round_trips: u64,
     warm_up: u64,
@@ -416,7 +419,7 @@ pub fn measure(
             }
         }
         Transport::Iceoryx2Poll | Transport::Iceoryx2Event | Transport::Iceoryx2Hybrid => {
-            let mut ep = PlantEndpoint::<ipc::Service>::open(endpoint, transport.wait().wake_ups())?;
+            let mut ep = PlantEndpoint::<ipc::Service>::open_in(domain, endpoint, transport.wait().wake_ups())?;
             start_echo()?;
             while !ep.peer_connected() {
                 std::thread::sleep(Duration::from_millis(1));

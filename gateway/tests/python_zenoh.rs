@@ -9,6 +9,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::Mutex;
 
+mod hosts;
+
 /// One loop at a time, and one installation of the package.
 static LOOPS: Mutex<()> = Mutex::new(());
 
@@ -62,7 +64,7 @@ fn run_with_python(test: &str, seconds: &str, plant_args: &[&str]) -> (serde_jso
     let dir = std::env::temp_dir().join(format!("attitude-gateway-python-{test}-{pid}"));
     std::fs::create_dir_all(&dir).unwrap();
     let (prefix, domain) = (format!("py{test}{pid}"), format!("pyd{test}{pid}"));
-    let endpoint = format!("tcp/127.0.0.1:{}", std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port());
+    let endpoint = format!("tcp/127.0.0.1:{}", hosts::free_port());
     let gateway = Command::new(env!("CARGO_BIN_EXE_attitude-gateway"))
         .args(["--prefix", &prefix, "--side", "plant", "--domain", &domain, "--listen", &endpoint])
         .stdout(Stdio::null())

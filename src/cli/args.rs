@@ -443,6 +443,9 @@ pub struct BenchEchoArgs {
     /// iceoryx2 prefix or socket directory.
     #[arg(long)]
     pub endpoint: String,
+    /// iceoryx2 domain of the endpoint's services [default: iceoryx2's own].
+    #[arg(long, value_name = "D", default_value = "")]
+    pub domain: String,
     /// Round trips to answer.
     #[arg(long)]
     pub round_trips: u64,

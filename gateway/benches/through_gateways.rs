@@ -1,0 +1,127 @@
+//! The round trip through two gateways, side by side with iceoryx2 alone and with UDP on
+//! loopback, in one run: a state sample out and its torque back, event waits (blocking
+//! receives) at both ends, the echo in its own process.
+//!
+//!     cargo bench -p attitude-gateway --bench through_gateways [-- --round-trips N]
+//!
+//! Rows: iceoryx2 in one domain; UDP on 127.0.0.1 (blocking and busy receive, `attitude-rt
+//! bench`'s rows); the two ends in two iceoryx2 domains joined by two `attitude-gateway`s over
+//! TCP on loopback; and the same with the gateways in two network namespaces of our own joined
+//! by a veth pair, where this user may make them. Percentiles to p99.99 and the ratio to UDP's.
+
+#[path = "../tests/hosts/mod.rs"]
+mod hosts;
+
+use attitude_bridge::latency::LatencySummary;
+use attitude_rt::bench::{echo, measure, Measured, Transport};
+use hosts::{command_on, Hosts, TwoHosts};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+
+/// One row: what was measured and where.
+struct Row {
+    name: String,
+    measured: Measured,
+}
+
+/// The benchmark's own process, run again as the echoing side.
+fn echo_process(transport: Transport, domain: &str, endpoint: &str, round_trips: u64) -> Command {
+    let mut command = Command::new(std::env::current_exe().expect("the benchmark's path"));
+    command.args(["--echo", transport.name(), domain, endpoint, &round_trips.to_string()]).stdout(Stdio::null());
+    command
+}
+
+fn gateway(ns: &Option<String>, args: &[&str]) -> Child {
+    command_on(ns, Path::new(env!("CARGO_BIN_EXE_attitude-gateway"))).args(args).stdout(Stdio::null()).spawn().expect("attitude-gateway starts")
+}
+
+/// `round_trips` (after `warm_up`) of `transport` between domains `domains` (the same one: no
+/// gateways), with gateways between `hosts` when the domains differ.
+fn row(name: &str, transport: Transport, domains: [&str; 2], hosts: Option<&Hosts>, round_trips: u64, warm_up: u64) -> Row {
+    let pid = std::process::id();
+    let dir = std::env::temp_dir().join(format!("attitude-gateway-bench-{pid}-{name}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let prefix = format!("gwbench{pid}/{name}");
+    let endpoint = if transport.iceoryx2() { prefix.clone() } else { dir.to_string_lossy().into_owned() };
+    let gateways = hosts.map(|h| {
+        let plant = gateway(&h.plant, &["--prefix", &prefix, "--side", "plant", "--domain", domains[0], "--listen", &h.endpoint]);
+        let controller = gateway(&h.controller, &["--prefix", &prefix, "--side", "controller", "--domain", domains[1], "--connect", &h.endpoint]);
+        std::thread::sleep(std::time::Duration::from_millis(500));
+        [plant, controller]
+    });
+    let mut child = None;
+    let measured = measure(transport, domains[0], &endpoint, round_trips, warm_up, || {
+        child = Some(echo_process(transport, domains[1], &endpoint, round_trips + warm_up).spawn()?);
+        // Behind gateways the measuring side's peer is its gateway, there already: the echo
+        // must be subscribed before the first state, which nothing would send again.
+        if hosts.is_some() {
+            std::thread::sleep(std::time::Duration::from_millis(500));
+        }
+        Ok(())
+    });
+    let echoed = child.expect("the echo started").wait().unwrap();
+    for mut gateway in gateways.into_iter().flatten() {
+        Command::new("kill").args(["-TERM", &gateway.id().to_string()]).status().unwrap();
+        gateway.wait().unwrap();
+    }
+    for domain in domains.iter().filter(|d| !d.is_empty()) {
+        attitude_bridge::transport::remove_domain_leftovers(domain);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(echoed.success(), "{name}: the echo failed");
+    Row { name: name.to_string(), measured: measured.unwrap_or_else(|e| panic!("{name}: {e}")) }
+}
+
+fn us(ns: u64) -> String {
+    format!("{:.1}", ns as f64 / 1000.0)
+}
+
+fn table(rows: &[Row], round_trips: u64) -> String {
+    let udp = &rows.iter().find(|r| r.name == "udp-blocking").expect("the UDP row").measured.round_trip;
+    let mut s = format!("{round_trips} round trips per row, in µs; × = against udp-blocking's same percentile\n\n");
+    s.push_str("| path | p50 | p90 | p99 | p99.9 | p99.99 | max | p50 × | p99.99 × | round trips/s |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    for r in rows {
+        let l: &LatencySummary = &r.measured.round_trip;
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} | {:.0} |\n",
+            r.name,
+            us(l.p50_ns),
+            us(l.p90_ns),
+            us(l.p99_ns),
+            us(l.p99_9_ns),
+            us(l.p99_99_ns),
+            us(l.max_ns),
+            l.p50_ns as f64 / udp.p50_ns as f64,
+            l.p99_99_ns as f64 / udp.p99_99_ns as f64,
+            r.measured.round_trips_per_s,
+        ));
+    }
+    s
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().map(String::as_str) == Some("--echo") {
+        let transport = [Transport::Iceoryx2Event, Transport::UdpBlocking, Transport::UdpPoll]
+            .into_iter()
+            .find(|t| t.name() == args[1])
+            .expect("a transport of this benchmark");
+        echo(transport, &args[2], &args[3], args[4].parse().unwrap()).expect("the echo answers");
+        return;
+    }
+    let round_trips = args.iter().position(|a| a == "--round-trips").map_or(20_000, |i| args[i + 1].parse().expect("--round-trips N"));
+    let warm_up = round_trips / 10;
+    let pid = std::process::id();
+    let (a, b) = (format!("gwba{pid}"), format!("gwbb{pid}"));
+    let mut rows = vec![
+        row("iceoryx2-event", Transport::Iceoryx2Event, ["", ""], None, round_trips, warm_up),
+        row("udp-blocking", Transport::UdpBlocking, ["", ""], None, round_trips, warm_up),
+        row("udp-poll", Transport::UdpPoll, ["", ""], None, round_trips, warm_up),
+        row("gateways, loopback", Transport::Iceoryx2Event, [&a, &b], Some(&Hosts::loopback()), round_trips, warm_up),
+    ];
+    match TwoHosts::create() {
+        Some(two) => rows.push(row("gateways, veth", Transport::Iceoryx2Event, [&a, &b], Some(&two.hosts()), round_trips, warm_up)),
+        None => eprintln!("no network namespaces for this user: no veth row"),
+    }
+    print!("{}", table(&rows, round_trips));
+}

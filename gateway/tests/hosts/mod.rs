@@ -1,0 +1,99 @@
+//! Two "hosts" on one machine for the gateway's tests and benchmark: network namespaces of
+//! our own joined by a veth pair, with addresses of our own test hosts (10.77.N.1 and .2).
+
+#![allow(dead_code)]
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+/// `program` to run in network namespace `ns` (`None`: this one).
+pub fn command_on(ns: &Option<String>, program: &Path) -> Command {
+    match ns {
+        Some(ns) => {
+            let mut command = Command::new("ip");
+            command.args(["netns", "exec", ns]).arg(program);
+            command
+        }
+        None => Command::new(program),
+    }
+}
+
+/// Where the two sides run, and the Zenoh endpoint the plant's gateway listens on.
+#[derive(Clone)]
+pub struct Hosts {
+    /// The plant host's namespace (`None`: this one).
+    pub plant: Option<String>,
+    /// The controller host's namespace.
+    pub controller: Option<String>,
+    /// The Zenoh endpoint the plant's gateway listens on.
+    pub endpoint: String,
+}
+
+impl Hosts {
+    /// Both sides here, on loopback.
+    pub fn loopback() -> Hosts {
+        Hosts { plant: None, controller: None, endpoint: format!("tcp/127.0.0.1:{}", free_port()) }
+    }
+}
+
+/// Two network namespaces of this test, `a` (the plant's host, 10.77.N.1) and `b` (the
+/// controller's, 10.77.N.2), joined by the veth pair `va<pid>`/`vb<pid>`; removed on drop.
+pub struct TwoHosts {
+    a: String,
+    b: String,
+    link: String,
+}
+
+impl TwoHosts {
+    /// The namespaces, or `None` where this user may not make them.
+    pub fn create() -> Option<TwoHosts> {
+        let pid = std::process::id();
+        let hosts = TwoHosts { a: format!("atrt-a-{pid}"), b: format!("atrt-b-{pid}"), link: format!("va{pid}") };
+        let net = pid % 250;
+        let (a, b, va, vb) = (&hosts.a, &hosts.b, &hosts.link, &format!("vb{pid}"));
+        let (address_a, address_b) = (format!("10.77.{net}.1/24"), format!("10.77.{net}.2/24"));
+        let steps: [Vec<&str>; 8] = [
+            vec!["netns", "add", a],
+            vec!["netns", "add", b],
+            vec!["link", "add", va, "netns", a, "type", "veth", "peer", "name", vb, "netns", b],
+            vec!["-n", a, "addr", "add", &address_a, "dev", va],
+            vec!["-n", b, "addr", "add", &address_b, "dev", vb],
+            vec!["-n", a, "link", "set", va, "up"],
+            vec!["-n", b, "link", "set", vb, "up"],
+            vec!["-n", a, "link", "set", "lo", "up"],
+        ];
+        for step in steps {
+            if !Command::new("ip").args(&step).stderr(Stdio::null()).status().is_ok_and(|s| s.success()) {
+                return None;
+            }
+        }
+        Some(hosts)
+    }
+
+    /// The plant's side in `a`, the controller's in `b`, the endpoint on `a`'s address.
+    pub fn hosts(&self) -> Hosts {
+        Hosts {
+            plant: Some(self.a.clone()),
+            controller: Some(self.b.clone()),
+            endpoint: format!("tcp/10.77.{}.1:7447", std::process::id() % 250),
+        }
+    }
+
+    /// Takes the plant host's end of the link down or up.
+    pub fn link(&self, state: &str) {
+        assert!(Command::new("ip").args(["-n", &self.a, "link", "set", &self.link, state]).status().unwrap().success());
+    }
+}
+
+impl Drop for TwoHosts {
+    fn drop(&mut self) {
+        for ns in [&self.a, &self.b] {
+            let _ = Command::new("ip").args(["netns", "del", ns]).status();
+        }
+    }
+}
+
+/// A TCP port free on loopback now.
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
