@@ -164,6 +164,11 @@ impl PlantSide {
         self.k as f64 * self.dt
     }
 
+    /// The plant's reference ψ = [ψ1, ψ2] per axis at the current sample.
+    pub fn reference(&self) -> [[f64; 2]; 3] {
+        self.reference.psi()
+    }
+
     /// What the controller measures at this sample.
     pub fn measurement(&self) -> Measurement {
         Measurement {

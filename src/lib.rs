@@ -13,6 +13,7 @@ pub mod config;
 pub mod exit;
 pub mod figures;
 pub mod metrics;
+pub mod monitor;
 pub mod processes;
 pub mod settings;
 pub mod wire;

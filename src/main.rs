@@ -4,7 +4,7 @@ mod cli;
 
 use attitude_bridge::transport::quiet_iceoryx2_logs;
 use clap::{Parser, Subcommand};
-use cli::args::{BenchArgs, BenchEchoArgs, CheckArgs, ControllerArgs, PlantArgs, ReportArgs, RunArgs, SimArgs};
+use cli::args::{BenchArgs, BenchEchoArgs, CheckArgs, ControllerArgs, MonitorArgs, PlantArgs, ReportArgs, RunArgs, SimArgs};
 use cli::{commands, Failure};
 use std::process::ExitCode;
 
@@ -39,6 +39,9 @@ enum Command {
     /// Check this machine's real-time set-up and whether it can meet a rate and a budget:
     /// the checklist, a wake-up histogram on the loop CPUs, a verdict (exit code 3: cannot).
     Check(CheckArgs),
+    /// Watch the loops running on this host as they run: latencies, misses by class, outages,
+    /// settings and tracking, from their live statistics (`P/stats`).
+    Monitor(MonitorArgs),
     /// The echoing process of `bench` (started by it).
     #[command(hide = true)]
     BenchEcho(BenchEchoArgs),
@@ -58,6 +61,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => cli::bench::bench(args),
         Command::Report(args) => cli::report::report(args),
         Command::Check(args) => cli::check::check(args),
+        Command::Monitor(args) => cli::monitor::monitor(args),
         Command::BenchEcho(args) => cli::bench::echo(args),
     };
     match result {

@@ -53,6 +53,11 @@ impl LatencyHistogram {
         self.histogram.saturating_record(ns.max(1));
     }
 
+    /// Forgets every value recorded; never allocates.
+    pub fn reset(&mut self) {
+        self.histogram.reset();
+    }
+
     /// The percentile summary.
     pub fn summary(&self) -> LatencySummary {
         let h = &self.histogram;

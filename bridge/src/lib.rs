@@ -9,6 +9,7 @@ pub mod deadline;
 pub mod latency;
 pub mod rt;
 pub mod signal;
+pub mod stats;
 pub mod transport;
 pub mod validate;
 pub mod wait;

@@ -487,3 +487,20 @@ pub struct CheckArgs {
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
 }
+
+/// Options of `monitor`.
+#[derive(Args)]
+pub struct MonitorArgs {
+    /// Show only the loop of this service prefix [default: every loop on this host].
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// iceoryx2 domain of the loops [default: iceoryx2's own].
+    #[arg(long, value_name = "D", default_value = "")]
+    pub domain: String,
+    /// Print one line per loop and second instead of the terminal UI (for logs and CI).
+    #[arg(long)]
+    pub plain: bool,
+    /// Stop after this many seconds [default: until q, SIGINT or SIGTERM].
+    #[arg(long, value_name = "S")]
+    pub seconds: Option<f64>,
+}

@@ -6,6 +6,7 @@ pub mod bench;
 pub mod check;
 pub mod pairs;
 pub mod commands;
+pub mod monitor;
 pub mod report;
 
 use attitude_rt::exit::ExitCause;

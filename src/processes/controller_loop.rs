@@ -3,6 +3,7 @@
 
 use super::liveness::{await_peer, peer_alive};
 use super::misses::Misses;
+use super::stats::{self, StatsTap};
 use super::options::{period_ns, ControllerOptions, LoopOptions, PlantLoss};
 use super::report::{loop_exit, verdict, ControllerReport, ProcessError};
 use super::{cpu_percent, enter_realtime, seconds, spin_whole_periods_if_needed, write_hdr_log, Flow};
@@ -14,6 +15,7 @@ use attitude_bridge::clock::{calibrate_spin_margin, monotonic_ns, process_cpu_ns
 use attitude_bridge::deadline::{compute_miss, MissKind};
 use attitude_bridge::latency::LatencyHistogram;
 use attitude_bridge::signal::stop_requested;
+use attitude_bridge::stats::ROLE_CONTROLLER;
 use attitude_bridge::transport::ControllerEndpoint;
 use attitude_bridge::validate::{check_state, PeerClock, StateRejections};
 use attitude_bridge::wait::{Received, WaitStrategy};
@@ -104,7 +106,12 @@ pub struct ControllerLoop<'a> {
     started_at: SystemTime,
     first_ns: Option<u64>,
     cpu_started: u64,
+    stats: Option<StatsTap>,
 }
+
+/// Slots of the controller's histograms in its live statistics.
+const STATS_COMPUTE: usize = 0;
+const STATS_ONE_WAY: usize = 1;
 
 impl<'a> ControllerLoop<'a> {
     /// Opens the services, waits for the plant, applies the real-time settings and allocates
@@ -113,6 +120,9 @@ impl<'a> ControllerLoop<'a> {
         let controller_config = config.controller_config();
         let controller = ControllerSide::new(&controller_config, config.period()).map_err(ProcessError::Config)?;
         let endpoint = ControllerEndpoint::<ipc::Service>::open_in(&options.domain, &options.prefix, options.wait.wake_ups())?;
+        // Started before the real-time settings, so that its thread keeps the normal ones.
+        let template = stats::template(ROLE_CONTROLLER, period_ns(config), &["compute", "state_one_way"]);
+        let mut stats = StatsTap::start(&options.domain, &options.prefix, template);
         let mut realtime = enter_realtime(&options.rt);
         // Measured under the settings just applied, on this thread, before the plant publishes.
         let calibration = options.calibrate_hybrid.then(|| calibrate_spin_margin(period_ns(config)));
@@ -121,6 +131,9 @@ impl<'a> ControllerLoop<'a> {
             (WaitStrategy::Hybrid { .. }, Some(c)) => WaitStrategy::Hybrid { margin_ns: c.margin_ns },
             (wait, _) => wait,
         };
+        if let Some(stats) = stats.as_mut() {
+            stats.settings(&realtime);
+        }
         await_peer(&endpoint, options, "plant")?;
         let rehearsal = options.warm_path.then(|| Rehearsal {
             scratch: controller.clone(),
@@ -181,6 +194,7 @@ impl<'a> ControllerLoop<'a> {
             started_at: SystemTime::now(),
             first_ns: None,
             cpu_started: process_cpu_ns(),
+            stats,
         })
     }
 
@@ -254,6 +268,9 @@ impl<'a> ControllerLoop<'a> {
         let budgets = self.options.budgets;
         // The previous cycle's misses are charged now, before the wait for this one's state.
         self.misses.end_cycle(self.last_seq.unwrap_or(0), monotonic_ns(), self.last_paced);
+        if let Some(stats) = self.stats.as_mut() {
+            stats.end_cycle(self.report.received, self.misses.class_array(), self.report.plant_losses, 0);
+        }
         let Some(mut state) = self.await_state()? else {
             return Ok(Flow::Done);
         };
@@ -324,6 +341,9 @@ impl<'a> ControllerLoop<'a> {
         let one_way = arrived.saturating_sub(state.t_pub_ns);
         if same_clock {
             self.state_one_way.record(one_way);
+            if let Some(stats) = self.stats.as_mut() {
+                stats.latency(STATS_ONE_WAY, one_way);
+            }
             if state.is_paced() && one_way > budgets.round_trip_ns / 2 {
                 self.misses.record(MissKind::StateLate, 1, one_way, one_way - budgets.round_trip_ns / 2, None);
             }
@@ -332,6 +352,9 @@ impl<'a> ControllerLoop<'a> {
             r.input = input;
         }
         self.compute.record(step_ns);
+        if let Some(stats) = self.stats.as_mut() {
+            stats.latency(STATS_COMPUTE, step_ns);
+        }
         if let Some(mut kind) = compute_miss(step_ns, step_cpu_ns, budgets.compute_ns) {
             // A virtual machine counts the time the host stole as the thread's CPU time: a step
             // over budget on the CPU is the software's own only if it is again when replayed
@@ -386,6 +409,9 @@ impl<'a> ControllerLoop<'a> {
         let logged = write_hdr_log(&self.options.hdr_log, self.started_at, wall, &[&self.compute, &self.state_one_way]);
         self.report.latency = vec![self.compute.summary(), self.state_one_way.summary()];
         self.misses.end_cycle(self.last_seq.unwrap_or(0), monotonic_ns(), self.last_paced);
+        if let Some(stats) = self.stats.as_mut() {
+            stats.end_cycle(self.report.received, self.misses.class_array(), self.report.plant_losses, 0);
+        }
         let journaled = match &self.options.miss_log {
             Some(path) => self.misses.write_journal(path, "controller").map_err(ProcessError::Io).err(),
             None => None,

@@ -10,6 +10,7 @@ mod outages;
 mod plant_loop;
 mod report;
 mod sample_log;
+mod stats;
 
 pub use controller_loop::{run_controller, ControllerLoop, INJECT_BUSY_STEP_ENV};
 pub use options::{period_ns, Budgets, ControllerOptions, LoopOptions, Mode, PlantLoss, PlantOptions};

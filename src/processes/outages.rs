@@ -35,6 +35,11 @@ impl Outages {
         }
     }
 
+    /// Outages recorded so far.
+    pub(super) fn count(&self) -> usize {
+        self.list.len()
+    }
+
     fn open_outage(&mut self) -> Option<&mut Outage> {
         self.list.last_mut().filter(|o| o.resumed_t.is_none())
     }

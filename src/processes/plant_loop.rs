@@ -7,6 +7,7 @@ use super::options::{period_ns, LoopOptions, Mode, PlantOptions};
 use super::outages::Outages;
 use super::report::{loop_exit, verdict, PlantReport, PlantTransportReport, ProcessError};
 use super::misses::Misses;
+use super::stats::{self, StatsTap};
 use super::sample_log::SampleLog;
 use super::{cpu_percent, enter_realtime, seconds, spin_whole_periods_if_needed, write_hdr_log, Flow};
 use crate::closed_loop::{PlantSide, Progress};
@@ -17,6 +18,7 @@ use attitude_bridge::deadline::{MissAction, MissKind};
 use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::signal::stop_requested;
+use attitude_bridge::stats::{TrackingStats, ROLE_PLANT, STATS_FLAG_PACED};
 use attitude_bridge::transport::PlantEndpoint;
 use attitude_bridge::validate::{check_torque, diagnostics_are_valid, PeerClock, TorqueRejection, TorqueRejections};
 use attitude_bridge::wait::Received;
@@ -63,7 +65,13 @@ pub struct PlantLoop<'a> {
     started_at: SystemTime,
     started: u64,
     cpu_started: u64,
+    stats: Option<StatsTap>,
 }
+
+/// Slots of the plant's histograms in its live statistics.
+const STATS_ROUND_TRIP: usize = 0;
+const STATS_WAKE_UP: usize = 1;
+const STATS_JITTER: usize = 2;
 
 impl<'a> PlantLoop<'a> {
     /// Opens the services, waits for the controller, applies the real-time settings and
@@ -73,13 +81,22 @@ impl<'a> PlantLoop<'a> {
         let log = SampleLog::open(plant_options, config.intervals() + 1)?;
         let wake_ups = options.wait.wake_ups();
         let endpoint = PlantEndpoint::<ipc::Service>::open_in(&options.domain, &options.prefix, wake_ups)?;
-        let mut realtime_settings = enter_realtime(&options.rt);
         let period = period_ns(config);
+        // Started before the real-time settings, so that its thread keeps the normal ones.
+        let mut template = stats::template(ROLE_PLANT, period, &["round_trip", "wake_up_error", "period_jitter"]);
+        if plant_options.mode == Mode::Realtime {
+            template.flags |= STATS_FLAG_PACED;
+        }
+        let mut stats = StatsTap::start(&options.domain, &options.prefix, template);
+        let mut realtime_settings = enter_realtime(&options.rt);
         // Measured under the settings just applied, on this thread, before the controller is
         // there to wait for us; lockstep has no schedule.
         let calibration = (plant_options.mode == Mode::Realtime && plant_options.spin_margin_ns.is_none())
             .then(|| calibrate_spin_margin(period));
         spin_whole_periods_if_needed(calibration.as_ref(), &mut realtime_settings, "plant");
+        if let Some(stats) = stats.as_mut() {
+            stats.settings(&realtime_settings);
+        }
         await_peer(&endpoint, options, "controller")?;
         let spin_margin_ns = plant_options.spin_margin_ns.or(calibration.map(|c| c.margin_ns)).unwrap_or(0);
         Ok(PlantLoop {
@@ -129,6 +146,7 @@ impl<'a> PlantLoop<'a> {
             started_at: SystemTime::now(),
             started: monotonic_ns(),
             cpu_started: process_cpu_ns(),
+            stats,
         })
     }
 
@@ -210,6 +228,9 @@ impl<'a> PlantLoop<'a> {
                     let published = if (first_pub..=state.t_pub_ns).contains(&echoed) { echoed } else { state.t_pub_ns };
                     let rtt = now - published;
                     self.round_trip.record(rtt);
+                    if let Some(stats) = self.stats.as_mut() {
+                        stats.latency(STATS_ROUND_TRIP, rtt);
+                    }
                     if self.options.peer_clock == PeerClock::Same {
                         self.torque_one_way.record(now.saturating_sub(torque.t_pub_ns));
                     }
@@ -349,11 +370,18 @@ impl<'a> PlantLoop<'a> {
         if let Some(deadline) = deadline {
             let wake_error = state.t_pub_ns.saturating_sub(deadline);
             self.wake_up_error.record(wake_error);
+            if let Some(stats) = self.stats.as_mut() {
+                stats.latency(STATS_WAKE_UP, wake_error);
+            }
             if wake_error > budgets.wake_ns {
                 self.misses.record(MissKind::LateWakeup, 1, wake_error, wake_error - budgets.wake_ns, None);
             }
             if let Some(previous) = self.last_publish_ns {
-                self.period_jitter.record((state.t_pub_ns - previous).abs_diff(self.period));
+                let jitter = (state.t_pub_ns - previous).abs_diff(self.period);
+                self.period_jitter.record(jitter);
+                if let Some(stats) = self.stats.as_mut() {
+                    stats.latency(STATS_JITTER, jitter);
+                }
             }
         }
         self.last_publish_ns = Some(state.t_pub_ns);
@@ -400,6 +428,20 @@ impl<'a> PlantLoop<'a> {
             }
         }
         let progress = self.plant.apply(&actuated.torque);
+        if let Some(stats) = self.stats.as_mut() {
+            let psi = self.plant.reference();
+            stats.tracking(TrackingStats {
+                t,
+                angle: measurement.state.angle,
+                setpoint: measurement.setpoint,
+                reference: psi.map(|p| p[0]),
+                torque: actuated.torque,
+                angle_limit: self.config.angle_limit,
+                torque_limit: self.config.actuation.torque_limit,
+            });
+            let silent = self.plant.consecutive_misses();
+            stats.end_cycle(self.counts.published, self.misses.class_array(), self.outages.count() as u64, silent);
+        }
         self.take_diagnostics()?;
         match progress {
             Progress::Continue => Ok(Flow::Continue),

@@ -1,0 +1,142 @@
+//! `attitude-rt monitor` beside running loops: its plain lines agree with the runs' final
+//! reports, and its terminal UI, driven in tmux, switches loops and quits.
+
+mod common;
+
+use common::{command, one_pair_at_a_time, read_json, stderr, unique_prefix, Scratch};
+use std::collections::HashMap;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// The `key=value` fields of one plain line.
+fn fields(line: &str) -> HashMap<String, String> {
+    line.split_whitespace().filter_map(|f| f.split_once('=')).map(|(k, v)| (k.to_string(), v.to_string())).collect()
+}
+
+fn number(f: &HashMap<String, String>, key: &str) -> f64 {
+    f.get(key).unwrap_or_else(|| panic!("{key} missing")).parse().unwrap()
+}
+
+fn latency(report: &serde_json::Value, name: &str) -> serde_json::Value {
+    report["latency"].as_array().unwrap().iter().find(|h| h["name"] == name).unwrap().clone()
+}
+
+#[test]
+fn plain_lines_each_second_agree_with_the_runs_final_report() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("monitor_plain");
+    let prefix = unique_prefix("monitor-plain");
+    let monitor = command(&["monitor", "--prefix", &prefix, "--plain", "--seconds", "7"]).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    let run = command(&[
+        "run", "--mode", "realtime", "--prefix", &prefix, "--duration", "5", "--rt", "off", "--quiet",
+        "--json", &scratch.arg("plant.json"), "--controller-json", &scratch.arg("controller.json"),
+    ])
+    .output()
+    .unwrap();
+    assert!(run.status.success(), "{}", stderr(&run));
+    let monitor = monitor.wait_with_output().unwrap();
+    assert!(monitor.status.success(), "{}", stderr(&monitor));
+    let lines: Vec<HashMap<String, String>> = String::from_utf8(monitor.stdout).unwrap().lines().map(fields).collect();
+    let (plant, controller) = (read_json(&scratch.file("plant.json")), read_json(&scratch.file("controller.json")));
+    // One line a second, each with the round trip's p50 and p99.9 and the misses by class.
+    assert_eq!(lines.len(), 7, "{lines:?}");
+    let running: Vec<&HashMap<String, String>> = lines.iter().filter(|l| l["status"] == "running").collect();
+    assert!(running.len() >= 4, "{lines:?}");
+    for l in &lines {
+        for key in ["round_trip_last_p50_us", "round_trip_last_p99_9_us", "round_trip_run_p50_us", "round_trip_run_p99_9_us", "plant_machine_stall", "controller_peer_late"] {
+            assert!(l.contains_key(key), "{key} missing from {l:?}");
+        }
+    }
+    // Counts only grow, and the last line while it ran is within its last second of the end.
+    let final_n = latency(&plant, "round_trip")["count"].as_u64().unwrap() as f64;
+    for pair in running.windows(2) {
+        assert!(number(pair[0], "round_trip_run_n") <= number(pair[1], "round_trip_run_n"));
+    }
+    let last_running = running.last().unwrap();
+    assert!(final_n - number(last_running, "round_trip_run_n") <= 1.2 * number(last_running, "round_trip_last_n") + 100.0, "{last_running:?}");
+    // After the run its processes' last snapshots say it ended, with the final report's numbers.
+    let last = lines.last().unwrap();
+    assert_eq!(last["status"], "ended", "{last:?}");
+    let rtt = latency(&plant, "round_trip");
+    assert_eq!(number(last, "round_trip_run_n"), final_n);
+    assert_eq!(number(last, "round_trip_run_p50_us"), (rtt["p50_ns"].as_f64().unwrap() / 1000.0 * 100.0).round() / 100.0);
+    assert_eq!(number(last, "round_trip_run_p99_9_us"), (rtt["p99_9_ns"].as_f64().unwrap() / 1000.0 * 100.0).round() / 100.0);
+    for (who, report) in [("plant", &plant), ("controller", &controller)] {
+        for class in ["own_overrun", "preempted", "machine_stall", "peer_late"] {
+            assert_eq!(number(last, &format!("{who}_{class}")), report["verdict"]["classes"][class].as_f64().unwrap(), "{who} {class}");
+        }
+    }
+    assert_eq!(number(last, "plant_cycles"), plant["transport"]["published"].as_f64().unwrap());
+    let compute = latency(&controller, "compute");
+    assert_eq!(number(last, "compute_run_n"), compute["count"].as_f64().unwrap());
+    println!("monitor: {}", String::from_utf8_lossy(&monitor.stderr));
+}
+
+/// tmux on a private socket, removed (server killed) on drop.
+struct Tmux {
+    socket: String,
+}
+
+impl Tmux {
+    fn run(&self, args: &[&str]) -> std::process::Output {
+        Command::new("tmux").args(["-L", &self.socket]).args(args).output().expect("tmux runs")
+    }
+
+    fn screen(&self) -> String {
+        String::from_utf8_lossy(&self.run(&["capture-pane", "-p", "-t", "mon"]).stdout).into_owned()
+    }
+
+    /// Waits up to 10 s for the screen to satisfy `ok`; the last screen either way.
+    fn wait_for(&self, ok: impl Fn(&str) -> bool) -> (bool, String) {
+        let until = Instant::now() + Duration::from_secs(10);
+        loop {
+            let screen = self.screen();
+            if ok(&screen) || Instant::now() > until {
+                return (ok(&screen), screen);
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+}
+
+impl Drop for Tmux {
+    fn drop(&mut self) {
+        let _ = self.run(&["kill-server"]);
+    }
+}
+
+#[test]
+fn the_terminal_ui_in_tmux_switches_loops_and_quits() {
+    let _pair = one_pair_at_a_time();
+    let tmux = Tmux { socket: format!("attitude-rt-test-{}", std::process::id()) };
+    let (a, b) = (unique_prefix("monitor-ui-a"), unique_prefix("monitor-ui-b"));
+    let program = env!("CARGO_BIN_EXE_attitude-rt");
+    // Two loops at once: event waits and no spin margin, so that neither pair busy-polls.
+    let quiet = ["--mode", "realtime", "--duration", "8", "--rt", "off", "--wait", "event", "--spin-margin-us", "0", "--quiet"];
+    let mut runs: Vec<std::process::Child> = [&a, &b]
+        .iter()
+        .map(|p| command(&[&["run", "--prefix", p][..], &quiet].concat()).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap())
+        .collect();
+    let started = tmux.run(&["new-session", "-d", "-s", "mon", "-x", "200", "-y", "60", program, "monitor"]);
+    assert!(started.status.success(), "{}", String::from_utf8_lossy(&started.stderr));
+    let (seen, screen) = tmux.wait_for(|s| s.contains(&format!("{a} (running)")) && s.contains(&format!("{b} (running)")) && s.contains("round_trip"));
+    assert!(seen, "both loops listed and running:\n{screen}");
+    // The detail pane names the selected loop; the arrow key selects the other.
+    let detail = |s: &str| s.lines().find(|l| l.contains("restarts")).unwrap_or("").to_string();
+    let first = detail(&screen);
+    assert!(first.contains(&a) || first.contains(&b), "{screen}");
+    let other = if first.contains(&a) { &b } else { &a };
+    assert!(tmux.run(&["send-keys", "-t", "mon", "Right"]).status.success());
+    let (switched, screen) = tmux.wait_for(|s| detail(s).contains(other.as_str()));
+    assert!(switched, "the other loop selected:\n{screen}");
+    assert!(screen.contains("misses: own_overrun") && screen.contains("roll angle"), "{screen}");
+    assert!(tmux.run(&["send-keys", "-t", "mon", "q"]).status.success());
+    let until = Instant::now() + Duration::from_secs(5);
+    while tmux.run(&["has-session", "-t", "mon"]).status.success() {
+        assert!(Instant::now() < until, "the monitor did not quit on q:\n{}", tmux.screen());
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    for run in &mut runs {
+        assert!(run.wait().unwrap().success());
+    }
+}
