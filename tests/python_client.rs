@@ -122,6 +122,10 @@ fn the_python_listener_prints_live_samples_of_a_run() {
     for line in &lines {
         assert!(line.contains("states") && line.contains("angle [") && line.contains("U [") && line.contains("diagnostics"), "{line}");
     }
+    // From the second line on it has the processes' own statistics (P/stats), as the monitor.
+    for line in &lines[1..] {
+        assert!(line.contains("round trip p50") && line.contains("plant misses: own_overrun") && line.contains("controller misses: own_overrun"), "{line}");
+    }
     // Every diagnostics sample the controller published in a 10 s run at 1 kHz reached the
     // observer: none dropped.
     let total = printed.lines().find(|l| l.starts_with("total:")).map(str::to_string).unwrap_or_default();

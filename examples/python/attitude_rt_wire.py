@@ -97,6 +97,112 @@ class DiagnosticsSample(ctypes.Structure):
         return "attitude_rt::DiagnosticsSample.v2"
 
 
+STATS_VERSION = 1
+STATS_ROLE_PLANT = 1
+STATS_ROLE_CONTROLLER = 2
+STATS_FLAG_ENDED = 1
+STATS_CLASSES = ("own_overrun", "preempted", "machine_stall", "peer_late")
+
+
+class LatencyStats(ctypes.Structure):
+    """Percentiles of one histogram [ns] (56 bytes)."""
+
+    _fields_ = [
+        ("count", ctypes.c_uint64),
+        ("p50_ns", ctypes.c_uint64),
+        ("p90_ns", ctypes.c_uint64),
+        ("p99_ns", ctypes.c_uint64),
+        ("p99_9_ns", ctypes.c_uint64),
+        ("p99_99_ns", ctypes.c_uint64),
+        ("max_ns", ctypes.c_uint64),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name shared with the Rust definition."""
+        return "attitude_rt::LatencyStats.v1"
+
+
+class HistogramStats(ctypes.Structure):
+    """One named histogram since the start and over the last whole second (128 bytes)."""
+
+    _fields_ = [("name", ctypes.c_char * 16), ("total", LatencyStats), ("last_second", LatencyStats)]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name shared with the Rust definition."""
+        return "attitude_rt::HistogramStats.v1"
+
+
+class TrackingStats(ctypes.Structure):
+    """The plant's latest sample (136 bytes)."""
+
+    _fields_ = [
+        ("t", ctypes.c_double),
+        ("angle", ctypes.c_double * 3),
+        ("setpoint", ctypes.c_double * 3),
+        ("reference", ctypes.c_double * 3),
+        ("torque", ctypes.c_double * 3),
+        ("angle_limit", ctypes.c_double * 3),
+        ("torque_limit", ctypes.c_double),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name shared with the Rust definition."""
+        return "attitude_rt::TrackingStats.v1"
+
+
+class StatsSample(ctypes.Structure):
+    """One process's live statistics on <prefix>/stats (624 bytes), about ten a second."""
+
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("role", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("t_pub_ns", ctypes.c_uint64),
+        ("period_ns", ctypes.c_uint64),
+        ("cycles", ctypes.c_uint64),
+        ("flags", ctypes.c_uint32),
+        ("fifo_priority", ctypes.c_uint32),
+        ("cpu", ctypes.c_int32),
+        ("silent_cycles", ctypes.c_uint32),
+        ("cpu_percent", ctypes.c_double),
+        ("histograms", HistogramStats * 3),
+        ("misses", ctypes.c_uint64 * 4),
+        ("outages", ctypes.c_uint64),
+        ("tracking", TrackingStats),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name shared with the Rust definition."""
+        return "attitude_rt::StatsSample.v1"
+
+    def histogram(self, name: str):
+        """The histogram called `name`, or None."""
+        for h in self.histograms:
+            if h.name.decode() == name:
+                return h
+        return None
+
+
+def open_stats_service(node, prefix: str):
+    """Opens (or creates) <prefix>/stats with the settings of the Rust processes."""
+    import iceoryx2 as iox2
+
+    return (
+        node.service_builder(iox2.ServiceName.new(f"{prefix}/stats"))
+        .publish_subscribe(StatsSample)
+        .max_publishers(2)
+        .max_subscribers(8)
+        .subscriber_max_buffer_size(64)
+        .history_size(1)
+        .enable_safe_overflow(True)
+        .open_or_create()
+    )
+
+
 def monotonic_ns() -> int:
     """CLOCK_MONOTONIC [ns], the clock of every t_pub_ns."""
     return time.clock_gettime_ns(time.CLOCK_MONOTONIC)

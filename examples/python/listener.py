@@ -7,7 +7,9 @@ allows up to seven); it never publishes. State and torque subscribers keep the n
 the diagnostics subscriber buffers a second at 1 kHz. Gaps in the diagnostics' seq are counted:
 a gap is a state the controller did not answer (it was superseded by a newer one, or never
 arrived) or a sample this listener lost; compare the count seen with the controller report's
-`diagnostics_published` to tell them apart.
+`diagnostics_published` to tell them apart. It also reads <prefix>/stats, the processes' own
+statistics that `attitude-rt monitor` shows: each line ends with the round trip over the last
+second and the misses by class of both processes.
 """
 
 import argparse
@@ -18,12 +20,16 @@ import time
 from attitude_rt_wire import (
     DEFAULT_PREFIX,
     DIAGNOSTICS_BUFFER,
+    STATS_CLASSES,
+    STATS_ROLE_PLANT,
     DiagnosticsSample,
     StateSample,
+    StatsSample,
     TorqueSample,
     create_node,
     monotonic_ns,
     open_service,
+    open_stats_service,
 )
 
 
@@ -41,6 +47,8 @@ def main() -> int:
         .subscriber_builder()
         .create()
     )
+    stats = open_stats_service(node, args.prefix).subscriber_builder().create()
+    latest_stats = {}
     diagnostics_seen = 0
     diagnostics_gaps = 0
     last_diagnostics_seq = None
@@ -66,6 +74,13 @@ def main() -> int:
             last_diagnostics_seq = payload.seq
             diagnostics_seen += 1
             last_lambda1 = tuple(payload.axes[i].lambda1 for i in range(3))
+            del sample
+        while True:
+            sample = stats.receive()
+            if sample is None:
+                break
+            snapshot = sample.payload().contents
+            latest_stats["plant" if snapshot.role == STATS_ROLE_PLANT else "controller"] = StatsSample.from_buffer_copy(snapshot)
             del sample
         for name, subscriber in (("state", states), ("torque", torques)):
             sample = subscriber.receive()
@@ -93,6 +108,14 @@ def main() -> int:
             if last_lambda1:
                 line += f"  reported λ1 [{last_lambda1[0]:+.2e} {last_lambda1[1]:+.2e} {last_lambda1[2]:+.2e}] rad"
             line += f"  worst age seen {worst_one_way_us:.0f} µs"
+            plant = latest_stats.get("plant")
+            round_trip = plant.histogram("round_trip") if plant else None
+            if round_trip:
+                last = round_trip.last_second
+                line += f"  round trip p50 {last.p50_ns / 1e3:.1f} µs p99.9 {last.p99_9_ns / 1e3:.1f} µs (last s)"
+            for who, snapshot in sorted(latest_stats.items()):
+                misses = " ".join(f"{c} {n}" for c, n in zip(STATS_CLASSES, snapshot.misses))
+                line += f"  {who} misses: {misses}"
             print(line, flush=True)
             counts = {"state": 0, "torque": 0}
             worst_one_way_us = 0.0
