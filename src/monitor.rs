@@ -262,7 +262,7 @@ fn percentile_bars(h: Option<&HistogramStats>) -> BarChart<'static> {
     };
     BarChart::default()
         .block(Block::bordered().title("round trip over the run, µs"))
-        .bar_width(7)
+        .bar_width(6)
         .bar_gap(1)
         .data(BarGroup::default().bars(&bars))
 }
@@ -303,7 +303,7 @@ pub fn render(frame: &mut Frame, monitor: &Monitor, now_ns: u64) {
         return;
     };
     frame.render_widget(Paragraph::new(state_text(l, now_ns)).block(Block::bordered().title("loop")), top);
-    let [table_area, bars_area] = Layout::horizontal([Constraint::Min(80), Constraint::Length(52)]).areas(middle);
+    let [table_area, bars_area] = Layout::horizontal([Constraint::Min(80), Constraint::Length(44)]).areas(middle);
     frame.render_widget(latency_table(l), table_area);
     frame.render_widget(percentile_bars(l.histogram("round_trip")), bars_area);
     render_plots(frame, l, plots);
