@@ -1,15 +1,18 @@
 //! A counting allocator shows what the loops allocate per cycle, on both sides, transport
-//! calls included: nothing but the one small block iceoryx2 0.10 allocates for every loaned
-//! sample (its shared state, freed again when the sample is sent).
+//! calls and the hand-over to the live statistics (`P/stats`) included: nothing but the one
+//! small block iceoryx2 0.10 allocates for every loaned sample (its shared state, freed again
+//! when the sample is sent).
 
 use attitude_rt::exit::ExitCause;
 use attitude_bridge::rt::RtRequest;
+use attitude_bridge::stats::{StatsSubscriber, ROLE_PLANT};
 use attitude_bridge::validate::PeerClock;
 use attitude_bridge::wait::WaitStrategy;
 use attitude_rt::config::SimConfig;
 use attitude_rt::processes::{
     Budgets, ControllerLoop, ControllerOptions, Flow, LoopOptions, Mode, PlantLoop, PlantLoss, PlantOptions,
 };
+use iceoryx2::prelude::ipc;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -120,9 +123,30 @@ fn check(mode: Mode, wait: WaitStrategy, duration: f64, name: &str) {
         assert_eq!(controller.finish(None).exit_cause, ExitCause::Completed);
         counts
     });
+    // A monitor beside the loops: their statistics threads ran while the cycles were counted.
+    let stop_monitor = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let monitor = {
+        let (prefix, stop) = (options.prefix.clone(), stop_monitor.clone());
+        std::thread::spawn(move || {
+            let subscriber = StatsSubscriber::<ipc::Service>::open("", &prefix).unwrap();
+            let mut most = 0;
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                while let Some(s) = subscriber.try_receive().unwrap() {
+                    if s.role == ROLE_PLANT {
+                        most = most.max(s.cycles);
+                    }
+                }
+                std::thread::sleep(std::time::Duration::from_millis(10));
+            }
+            most
+        })
+    };
     let mut plant = PlantLoop::new(&config, &options, &plant_options).unwrap();
     let (plant_allocations, plant_sends) = counted(|| (plant.cycle().unwrap(), plant.published()));
     assert_eq!(plant.finish(None).run.exit_cause, ExitCause::Completed);
+    stop_monitor.store(true, std::sync::atomic::Ordering::Relaxed);
+    let seen = monitor.join().unwrap();
+    assert!(seen > 500, "{name}: the plant's statistics reached the monitor only up to cycle {seen}");
     let _ = std::fs::remove_file(plant_options.csv.as_ref().unwrap());
     let (controller_allocations, controller_sends) = controller.join().unwrap();
     for (side, allocations, sends) in [

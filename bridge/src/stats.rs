@@ -206,6 +206,7 @@ fn stats_node<S: Service>(domain: &str, name: &str) -> Result<Node<S>, Transport
 /// A process's publisher of its snapshots, owned by its statistics thread.
 pub struct StatsPublisher<S: Service> {
     publisher: iceoryx2::port::publisher::Publisher<S, StatsSample, ()>,
+    service: iceoryx2::service::port_factory::publish_subscribe::PortFactory<S, StatsSample, ()>,
     _node: Node<S>,
 }
 
@@ -214,11 +215,15 @@ impl<S: Service> StatsPublisher<S> {
     pub fn open(domain: &str, prefix: &str) -> Result<Self, TransportError> {
         let name = stats_service_name(prefix);
         let node = stats_node::<S>(domain, "attitude-rt-stats")?;
-        let publisher = open_stats(&node, &name)?
-            .publisher_builder()
-            .create()
-            .map_err(|e| setup_error("create publisher on", &name, e))?;
-        Ok(StatsPublisher { publisher, _node: node })
+        let service = open_stats(&node, &name)?;
+        let publisher = service.publisher_builder().create().map_err(|e| setup_error("create publisher on", &name, e))?;
+        Ok(StatsPublisher { publisher, service, _node: node })
+    }
+
+    /// Subscribers connected now (monitors). What a publisher sent and a subscriber has not
+    /// read yet is gone with the publisher.
+    pub fn subscribers(&self) -> usize {
+        self.service.dynamic_config().number_of_subscribers()
     }
 
     /// Publishes one snapshot.

@@ -202,6 +202,10 @@ fn publish_snapshots(mut consumer: rtrb::Consumer<CycleRecord>, publisher: Stats
         let _ = publisher.publish(&snapshot);
         snapshot.seq += 1;
         if ended {
+            // A monitor polls ten times a second; the last snapshot dies with the publisher.
+            if publisher.subscribers() > 0 {
+                std::thread::sleep(2 * SNAPSHOT_PERIOD);
+            }
             return;
         }
     }
