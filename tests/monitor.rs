@@ -59,8 +59,11 @@ fn plain_lines_each_second_agree_with_the_runs_final_report() {
     assert_eq!(last["status"], "ended", "{last:?}");
     let rtt = latency(&plant, "round_trip");
     assert_eq!(number(last, "round_trip_run_n"), final_n);
-    assert_eq!(number(last, "round_trip_run_p50_us"), (rtt["p50_ns"].as_f64().unwrap() / 1000.0 * 100.0).round() / 100.0);
-    assert_eq!(number(last, "round_trip_run_p99_9_us"), (rtt["p99_9_ns"].as_f64().unwrap() / 1000.0 * 100.0).round() / 100.0);
+    // The line prints µs to two decimals: equal to the report's ns within that.
+    for (key, field) in [("round_trip_run_p50_us", "p50_ns"), ("round_trip_run_p99_9_us", "p99_9_ns")] {
+        let reported = rtt[field].as_f64().unwrap() / 1000.0;
+        assert!((number(last, key) - reported).abs() <= 0.005 + 1e-9, "{key} {} against the report's {reported} µs", number(last, key));
+    }
     for (who, report) in [("plant", &plant), ("controller", &controller)] {
         for class in ["own_overrun", "preempted", "machine_stall", "peer_late"] {
             assert_eq!(number(last, &format!("{who}_{class}")), report["verdict"]["classes"][class].as_f64().unwrap(), "{who} {class}");

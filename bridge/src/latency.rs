@@ -76,6 +76,11 @@ impl LatencyHistogram {
 }
 
 impl LatencySummary {
+    /// p50, p90, p99, p99.9, p99.99 and max [µs], for the columns of a table.
+    pub fn percentiles_us(&self) -> [f64; 6] {
+        [self.p50_ns, self.p90_ns, self.p99_ns, self.p99_9_ns, self.p99_99_ns, self.max_ns].map(|ns| ns as f64 / 1000.0)
+    }
+
     /// One aligned table row in microseconds.
     pub fn row(&self) -> String {
         let us = |ns: u64| ns as f64 / 1000.0;

@@ -72,10 +72,6 @@ fn row(name: &str, transport: Transport, domains: [&str; 2], hosts: Option<&Host
     Row { name: name.to_string(), measured: measured.unwrap_or_else(|e| panic!("{name}: {e}")) }
 }
 
-fn us(ns: u64) -> String {
-    format!("{:.1}", ns as f64 / 1000.0)
-}
-
 fn table(rows: &[Row], round_trips: u64) -> String {
     let udp = &rows.iter().find(|r| r.name == "udp-blocking").expect("the UDP row").measured.round_trip;
     let mut s = format!("{round_trips} round trips per row, in µs; × = against udp-blocking's same percentile\n\n");
@@ -83,14 +79,9 @@ fn table(rows: &[Row], round_trips: u64) -> String {
     for r in rows {
         let l: &LatencySummary = &r.measured.round_trip;
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} | {:.0} |\n",
+            "| {} | {} | {:.1} | {:.1} | {:.0} |\n",
             r.name,
-            us(l.p50_ns),
-            us(l.p90_ns),
-            us(l.p99_ns),
-            us(l.p99_9_ns),
-            us(l.p99_99_ns),
-            us(l.max_ns),
+            l.percentiles_us().map(|v| format!("{v:.1}")).join(" | "),
             l.p50_ns as f64 / udp.p50_ns as f64,
             l.p99_99_ns as f64 / udp.p99_99_ns as f64,
             r.measured.round_trips_per_s,

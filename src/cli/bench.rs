@@ -132,7 +132,6 @@ fn lockstep(duration: f64) -> Result<Lockstep, Failure> {
 }
 
 fn table(report: &Report) -> String {
-    let us = |ns: u64| ns as f64 / 1000.0;
     let mut s = format!(
         "Round trip, state sample ({} B) out and torque sample ({} B) back, {} timed round trips \
          (paced ones: a tenth, at 1 kHz); {}.\n\n\
@@ -153,16 +152,11 @@ fn table(report: &Report) -> String {
         let ratio = |a: u64, b: Option<u64>| b.map_or("–".to_string(), |b| format!("{:.1}×", a as f64 / b.max(1) as f64));
         let _ = writeln!(
             s,
-            "| {}{} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.0} | {:.0} | {:.0} | {} | {} |",
+            "| {}{} | {} | {} | {:.0} | {:.0} | {:.0} | {} | {} |",
             row.transport.name(),
             if row.paced { " (paced)" } else { "" },
             if row.pinned { "pinned" } else { "unpinned" },
-            us(l.p50_ns),
-            us(l.p90_ns),
-            us(l.p99_ns),
-            us(l.p99_9_ns),
-            us(l.p99_99_ns),
-            us(l.max_ns),
+            l.percentiles_us().map(|v| format!("{v:.2}")).join(" | "),
             row.measured.round_trips_per_s,
             row.measured.cpu_percent,
             row.echo_cpu_percent,
