@@ -4,7 +4,8 @@
 
 Start it next to `attitude-rt plant --prefix P`; it answers each state with a torque towards the
 state's set-point that echoes the state's seq and publish time, and stops after the plant's last
-sample. It publishes no diagnostics: the plant judges it from its own state.
+sample. A state that a lockstep plant republished (its answer was lost or slow) gets the same
+answer again. It publishes no diagnostics: the plant judges it from its own state.
 """
 
 import argparse
@@ -14,6 +15,7 @@ import sys
 from attitude_rt_wire import (
     DEFAULT_PREFIX,
     STATE_FLAG_LAST,
+    STATE_FLAG_PACED,
     TORQUE_STATUS_OK,
     WIRE_VERSION,
     StateSample,
@@ -41,6 +43,7 @@ def main() -> int:
 
     answered = 0
     last_seq = None
+    last_answer = None
     last_heard = monotonic_ns()
     while monotonic_ns() - last_heard < args.timeout * 1e9:
         sample = states.receive()
@@ -51,8 +54,14 @@ def main() -> int:
         if state.version != WIRE_VERSION:
             print(f"refusing a state of wire version {state.version}", file=sys.stderr)
             return 1
-        # A state the plant republished after a silence: answered already.
-        if last_seq is not None and 0 < state.seq <= last_seq:
+        # A state a lockstep plant republished after a silence (seq 0 included): our answer was
+        # lost or slow; it gets the same one again. An older one is out of order; seq 0 after
+        # others is a plant that started over.
+        if last_seq is not None and state.seq == last_seq:
+            if not state.flags & STATE_FLAG_PACED:
+                torques.send_copy(last_answer)
+            continue
+        if last_seq is not None and 0 < state.seq < last_seq:
             continue
         last_seq = state.seq
         answer = TorqueSample(version=WIRE_VERSION, status=TORQUE_STATUS_OK, seq=state.seq, state_t_pub_ns=state.t_pub_ns)
@@ -61,6 +70,7 @@ def main() -> int:
             answer.torque[i] = acceleration / INPUT_GAIN[i]
         answer.t_pub_ns = monotonic_ns()
         torques.send_copy(answer)
+        last_answer = answer
         answered += 1
         last = state.flags & STATE_FLAG_LAST
         del sample

@@ -58,10 +58,13 @@ class PdController:
             self.refused += 1
             return None
         last = bool(state.flags & STATE_FLAG_LAST)
-        if self.last_seq is not None and 0 < state.seq <= self.last_seq:
-            if state.seq == self.last_seq and not state.flags & STATE_FLAG_PACED:
-                self.answered_again += 1
-                return self.last_answer, last
+        if self.last_seq is not None and state.seq == self.last_seq:
+            # Republished by a lockstep plant (seq 0 included): the first answer was lost.
+            if state.flags & STATE_FLAG_PACED:
+                return None
+            self.answered_again += 1
+            return self.last_answer, last
+        if self.last_seq is not None and 0 < state.seq < self.last_seq:
             return None
         self.last_seq = state.seq
         answer = TorqueSample(version=WIRE_VERSION, status=TORQUE_STATUS_OK, seq=state.seq, state_t_pub_ns=state.t_pub_ns)
