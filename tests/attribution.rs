@@ -51,7 +51,12 @@ fn an_injected_overrun_of_the_step_is_the_softwares_own() {
     assert_plant_counters(&read_json(&scratch.file("plant.json")));
     let own = class(&controller, "own_overrun");
     let steps = controller["received"].as_u64().unwrap();
-    assert!(own >= steps / 50 - 2 && own <= steps / 50 + 1, "{own} own overruns in {steps} steps, one in 50 injected");
+    // Each injected step is a compute miss. It is the software's own unless the machine took
+    // the CPU during that very step (the busy work runs for 300 µs of wall time): a clean-clone
+    // CI run lost 66 states to such stalls and charged 31 of about 38 injected steps as own.
+    let compute_misses = journal(&scratch).into_iter().filter(|(p, k, _, _)| p == "controller" && k.starts_with("compute_")).count() as u64;
+    assert!(own <= steps / 50 + 1 && compute_misses >= steps / 50 - 2, "{own} own of {compute_misses} compute misses in {steps} steps, one in 50 injected");
+    assert!(own >= (steps / 50) * 3 / 4, "{own} own overruns in {steps} steps, one in 50 injected");
     assert_eq!(controller["verdict"]["software_pass"], false);
     let last = stdout(&out).lines().last().unwrap().to_string();
     assert!(last.contains(&format!("software FAIL ({own} own overruns)")), "{last}");
