@@ -3,6 +3,7 @@
 
 mod common;
 
+use attitude_bridge::stats::{HistogramStats, LatencyStats, StatsSample, TrackingStats, STATS_FLAG_ENDED, STATS_FLAG_TRACKING, STATS_TYPE_NAME, STATS_VERSION};
 use attitude_bridge::transport::{DIAGNOSTICS_BUFFER, MAX_SUBSCRIBERS, SUBSCRIBER_BUFFER};
 use attitude_bridge::wire::{
     AxisDiagnosticsWire, DiagnosticsSample, StateSample, TorqueSample, DIAGNOSTICS_TYPE_NAME, STATE_FLAG_APPLIED,
@@ -21,6 +22,14 @@ const PROGRAM: &str = r#"
 int main(void) {
     S(attitude_rt_state_sample); S(attitude_rt_axis_diagnostics); S(attitude_rt_torque_sample);
     S(attitude_rt_diagnostics_sample);
+    S(attitude_rt_latency_stats); S(attitude_rt_histogram_stats); S(attitude_rt_tracking_stats); S(attitude_rt_stats_sample);
+    O(attitude_rt_histogram_stats, total); O(attitude_rt_histogram_stats, last_second);
+    O(attitude_rt_tracking_stats, angle); O(attitude_rt_tracking_stats, torque_limit);
+    O(attitude_rt_stats_sample, seq); O(attitude_rt_stats_sample, cycles); O(attitude_rt_stats_sample, flags);
+    O(attitude_rt_stats_sample, cpu); O(attitude_rt_stats_sample, cpu_percent); O(attitude_rt_stats_sample, histograms);
+    O(attitude_rt_stats_sample, misses); O(attitude_rt_stats_sample, outages); O(attitude_rt_stats_sample, tracking);
+    printf("stats_version %u\nstats_type %s\nstats_ended %u\nstats_tracking %u\n", ATTITUDE_RT_STATS_VERSION,
+        ATTITUDE_RT_STATS_TYPE_NAME, ATTITUDE_RT_STATS_FLAG_ENDED, ATTITUDE_RT_STATS_FLAG_TRACKING);
     O(attitude_rt_state_sample, version); O(attitude_rt_state_sample, flags); O(attitude_rt_state_sample, seq);
     O(attitude_rt_state_sample, t_sim_ns); O(attitude_rt_state_sample, t_pub_ns); O(attitude_rt_state_sample, period_ns);
     O(attitude_rt_state_sample, angle); O(attitude_rt_state_sample, rate); O(attitude_rt_state_sample, applied_torque);
@@ -63,6 +72,14 @@ fn rust_layout() -> String {
         s!("attitude_rt_axis_diagnostics", AxisDiagnosticsWire),
         s!("attitude_rt_torque_sample", TorqueSample),
         s!("attitude_rt_diagnostics_sample", DiagnosticsSample),
+        s!("attitude_rt_latency_stats", LatencyStats),
+        s!("attitude_rt_histogram_stats", HistogramStats),
+        s!("attitude_rt_tracking_stats", TrackingStats),
+        s!("attitude_rt_stats_sample", StatsSample),
+        o!("attitude_rt_histogram_stats", HistogramStats, total, last_second),
+        o!("attitude_rt_tracking_stats", TrackingStats, angle, torque_limit),
+        o!("attitude_rt_stats_sample", StatsSample, seq, cycles, flags, cpu, cpu_percent, histograms, misses, outages, tracking),
+        format!("stats_version {STATS_VERSION}\nstats_type {STATS_TYPE_NAME}\nstats_ended {STATS_FLAG_ENDED}\nstats_tracking {STATS_FLAG_TRACKING}\n"),
         o!(
             "attitude_rt_state_sample",
             StateSample,

@@ -100,6 +100,68 @@ typedef struct attitude_rt_diagnostics_sample {
     attitude_rt_axis_diagnostics axes[3]; /* roll, pitch, yaw */
 } attitude_rt_diagnostics_sample;
 
+/* Live statistics on <prefix>/stats, published by the plant and the controller about ten times
+ * a second (docs/wire-format.md, "Statistics"). A layout of its own, version 1; service settings:
+ * 2 publishers, 8 subscribers, subscriber buffer 64, history 1, safe overflow. */
+#define ATTITUDE_RT_STATS_VERSION 1u
+#define ATTITUDE_RT_STATS_TYPE_NAME "attitude_rt::StatsSample.v1"
+#define ATTITUDE_RT_STATS_SERVICE_SUFFIX "/stats"
+#define ATTITUDE_RT_STATS_ROLE_PLANT 1u
+#define ATTITUDE_RT_STATS_ROLE_CONTROLLER 2u
+#define ATTITUDE_RT_STATS_FLAG_ENDED 1u     /* the process's last snapshot */
+#define ATTITUDE_RT_STATS_FLAG_PACED 2u     /* the plant paces in real time */
+#define ATTITUDE_RT_STATS_FLAG_FIFO 4u      /* the loop thread runs under SCHED_FIFO */
+#define ATTITUDE_RT_STATS_FLAG_MLOCKED 8u   /* memory locked */
+#define ATTITUDE_RT_STATS_FLAG_TRACKING 16u /* tracking is valid */
+
+/* Percentiles of one histogram [ns]. 56 bytes. */
+typedef struct attitude_rt_latency_stats {
+    uint64_t count;
+    uint64_t p50_ns;
+    uint64_t p90_ns;
+    uint64_t p99_ns;
+    uint64_t p99_9_ns;
+    uint64_t p99_99_ns;
+    uint64_t max_ns;
+} attitude_rt_latency_stats;
+
+/* One named histogram. 128 bytes. */
+typedef struct attitude_rt_histogram_stats {
+    char name[16];                          /* ASCII, zero-padded; empty: unused slot */
+    attitude_rt_latency_stats total;        /* since the loop's first cycle */
+    attitude_rt_latency_stats last_second;  /* over the last whole second */
+} attitude_rt_histogram_stats;
+
+/* The plant's latest sample. 136 bytes. */
+typedef struct attitude_rt_tracking_stats {
+    double t;              /* simulation time [s] */
+    double angle[3];       /* x1 [rad] */
+    double setpoint[3];    /* theta_d [rad] */
+    double reference[3];   /* the plant's psi1 [rad] */
+    double torque[3];      /* applied [N m] */
+    double angle_limit[3]; /* kc [rad] */
+    double torque_limit;   /* [N m] */
+} attitude_rt_tracking_stats;
+
+/* One process's snapshot. 624 bytes, align 8. */
+typedef struct attitude_rt_stats_sample {
+    uint32_t version;       /* ATTITUDE_RT_STATS_VERSION */
+    uint32_t role;          /* ATTITUDE_RT_STATS_ROLE_* */
+    uint64_t seq;           /* snapshot index from 0 */
+    uint64_t t_pub_ns;      /* CLOCK_MONOTONIC at publish [ns] */
+    uint64_t period_ns;     /* control period [ns] */
+    uint64_t cycles;        /* states published (plant) or received (controller) */
+    uint32_t flags;         /* ATTITUDE_RT_STATS_FLAG_* */
+    uint32_t fifo_priority; /* 0: none */
+    int32_t cpu;            /* pinned CPU, -1: none */
+    uint32_t silent_cycles; /* plant: consecutive states without a fresh torque */
+    double cpu_percent;     /* process CPU since the start, % of a core */
+    attitude_rt_histogram_stats histograms[3];
+    uint64_t misses[4];     /* own_overrun, preempted, machine_stall, peer_late */
+    uint64_t outages;       /* plant: outages; controller: plants lost */
+    attitude_rt_tracking_stats tracking;
+} attitude_rt_stats_sample;
+
 #ifdef __cplusplus
 }
 #endif
