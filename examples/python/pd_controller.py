@@ -9,7 +9,6 @@ answer again. It publishes no diagnostics: the plant judges it from its own stat
 """
 
 import argparse
-import ctypes
 import sys
 
 from attitude_rt_wire import (
@@ -24,9 +23,8 @@ from attitude_rt_wire import (
     monotonic_ns,
     open_service,
 )
+from pd_law import pd_torque
 
-# Torque-to-acceleration gains l/I of the nominal airframe (paper Table 1) [1/(kg m)].
-INPUT_GAIN = (0.225 / 4.856e-3, 0.225 / 4.856e-3, 0.225 / 8.801e-3)
 
 
 def main() -> int:
@@ -65,9 +63,7 @@ def main() -> int:
             continue
         last_seq = state.seq
         answer = TorqueSample(version=WIRE_VERSION, status=TORQUE_STATUS_OK, seq=state.seq, state_t_pub_ns=state.t_pub_ns)
-        for i in range(3):
-            acceleration = args.kp * (state.setpoint[i] - state.angle[i]) - args.kd * state.rate[i]
-            answer.torque[i] = acceleration / INPUT_GAIN[i]
+        answer.torque[:] = pd_torque(state, args.kp, args.kd)
         answer.t_pub_ns = monotonic_ns()
         torques.send_copy(answer)
         last_answer = answer

@@ -31,9 +31,8 @@ from attitude_rt_wire import (
     TorqueSample,
     monotonic_ns,
 )
+from pd_law import pd_torque
 
-# Torque-to-acceleration gains l/I of the nominal airframe (paper Table 1) [1/(kg m)].
-INPUT_GAIN = (0.225 / 4.856e-3, 0.225 / 4.856e-3, 0.225 / 8.801e-3)
 
 
 class PdController:
@@ -68,9 +67,7 @@ class PdController:
             return None
         self.last_seq = state.seq
         answer = TorqueSample(version=WIRE_VERSION, status=TORQUE_STATUS_OK, seq=state.seq, state_t_pub_ns=state.t_pub_ns)
-        for i in range(3):
-            acceleration = self.kp * (state.setpoint[i] - state.angle[i]) - self.kd * state.rate[i]
-            answer.torque[i] = acceleration / INPUT_GAIN[i]
+        answer.torque[:] = pd_torque(state, self.kp, self.kd)
         answer.t_pub_ns = monotonic_ns() + self.clock_offset_ns
         self.last_answer = bytes(answer)
         self.answered += 1
