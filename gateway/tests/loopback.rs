@@ -313,8 +313,10 @@ fn a_killed_gateway_is_an_outage_and_a_restarted_one_brings_control_back() {
     let (plant, controller, final_error) = r.finish();
     assert_realtime_run(&plant, final_error, 8);
     // To the plant its controller went silent (its local peer, the gateway, lives on) ...
+    // for 1.5 s of wall time: 1 300 cycles here, 985 in a CI run whose plant skipped
+    // deadlines meanwhile; the other outages of these runs last 3 to 12 cycles.
     let outage = longest_outage(&plant);
-    assert!(outage["cycles"].as_u64().unwrap() > 1000 && outage["peer_dead"] == false, "{outage}");
+    assert!(outage["cycles"].as_u64().unwrap() > 500 && outage["peer_dead"] == false, "{outage}");
     assert!(outage["resumed_t"].as_f64().is_some(), "{outage}");
     // ... and to the controller its plant was lost, then found again after 1.5 s, beyond the
     // barrier: it joined again at the measured state.
