@@ -2,6 +2,7 @@
 //! statistics (`P/stats`, [`attitude_bridge::stats`]), as a terminal UI (ratatui) or as one
 //! plain line per loop and second.
 
+use attitude_bridge::attribution::MISS_CLASSES;
 use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::stats::{loops, HistogramStats, LatencyStats, StatsSample, StatsSubscriber, TrackingStats, ROLE_PLANT, STATS_FLAG_FIFO, STATS_FLAG_MLOCKED, STATS_FLAG_PACED, STATS_FLAG_TRACKING};
 use attitude_bridge::transport::TransportError;
@@ -19,8 +20,6 @@ const HISTORY: usize = 600;
 /// A loop whose processes published nothing for this long, without saying that they ended,
 /// is shown as silent [ns].
 const SILENT_AFTER_NS: u64 = 2_000_000_000;
-/// Names of the miss classes, in the order of `StatsSample::misses`.
-pub const CLASS_NAMES: [&str; 4] = ["own_overrun", "preempted", "machine_stall", "peer_late"];
 
 /// What the monitor knows of one loop: the latest snapshot of each process and the plant's
 /// recent samples.
@@ -195,8 +194,8 @@ pub fn plain_line(t_s: u64, l: &LoopState, now_ns: u64) -> String {
                 n = h.name()
             ));
         }
-        for (name, n) in CLASS_NAMES.iter().zip(x.misses) {
-            s.push_str(&format!(" {who}_{name}={n}"));
+        for (class, n) in MISS_CLASSES.iter().zip(x.misses) {
+            s.push_str(&format!(" {who}_{}={n}", class.name()));
         }
     }
     s
@@ -242,7 +241,7 @@ fn state_text(l: &LoopState, now_ns: u64) -> Vec<Line<'static>> {
         let rate = if s.period_ns > 0 { 1e9 / s.period_ns as f64 } else { 0.0 };
         let paced = if s.role == ROLE_PLANT { if s.flags & STATS_FLAG_PACED != 0 { ", real time" } else { ", lockstep" } } else { "" };
         lines.push(Line::from(format!("{who}: {:.0} Hz{paced}, {} cycles, CPU {:.1} %, {}", rate, s.cycles, s.cpu_percent, settings_text(s))));
-        let misses: Vec<String> = CLASS_NAMES.iter().zip(s.misses).map(|(n, v)| format!("{n} {v}")).collect();
+        let misses: Vec<String> = MISS_CLASSES.iter().zip(s.misses).map(|(c, v)| format!("{} {v}", c.name())).collect();
         let outages = if s.role == ROLE_PLANT { "outages" } else { "plants lost" };
         lines.push(Line::from(format!("  misses: {}; {outages} {}{}", misses.join(", "), s.outages, if s.silent_cycles > 0 { format!(", silent for {} cycles", s.silent_cycles) } else { String::new() })));
     }

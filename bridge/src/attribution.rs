@@ -228,9 +228,14 @@ impl ClassCounts {
         }
     }
 
+    /// The counts in [`MISS_CLASSES`] order.
+    pub fn counts(&self) -> [u64; 4] {
+        [self.own_overrun, self.preempted, self.machine_stall, self.peer_late]
+    }
+
     /// The count of one class.
     pub fn get(&self, class: MissClass) -> u64 {
-        [self.own_overrun, self.preempted, self.machine_stall, self.peer_late][class.index()]
+        self.counts()[class.index()]
     }
 
     /// All misses counted.

@@ -38,6 +38,11 @@ pub struct RtSetting {
     pub error: String,
 }
 
+/// How [`apply`] names its settings; [`RtReport`]'s accessors read them back.
+const PIN: &str = "pin to cpu ";
+const FIFO: &str = "SCHED_FIFO priority ";
+const MLOCK: &str = "mlockall + pre-faulted stack";
+
 /// The outcome of [`apply`]: every requested setting, in force or not.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub struct RtReport {
@@ -54,11 +59,31 @@ impl RtReport {
         self.settings.push(RtSetting { setting, in_force, error });
     }
 
+    /// What follows `prefix` in the name of a setting that is in force.
+    fn in_force(&self, prefix: &str) -> Option<&str> {
+        self.settings.iter().filter(|s| s.in_force).find_map(|s| s.setting.strip_prefix(prefix))
+    }
+
+    /// The SCHED_FIFO priority in force, if any.
+    pub fn fifo_priority(&self) -> Option<u32> {
+        self.in_force(FIFO).and_then(|p| p.parse().ok())
+    }
+
+    /// The CPU the thread is pinned to, if pinning is in force.
+    pub fn pinned_cpu(&self) -> Option<usize> {
+        self.in_force(PIN).and_then(|c| c.parse().ok())
+    }
+
+    /// Whether the process's memory is locked.
+    pub fn memory_locked(&self) -> bool {
+        self.in_force(MLOCK).is_some()
+    }
+
     /// Leaves SCHED_FIFO if it is in force (for a loop that is about to spin whole periods, which
     /// a FIFO thread must not: it would hold its CPU against every other thread) and marks the
     /// setting not in force with `why`. Returns whether it did.
     pub fn leave_fifo(&mut self, why: &str) -> bool {
-        let Some(setting) = self.settings.iter_mut().find(|s| s.in_force && s.setting.starts_with("SCHED_FIFO")) else {
+        let Some(setting) = self.settings.iter_mut().find(|s| s.in_force && s.setting.starts_with(FIFO)) else {
             return false;
         };
         let normal = set_thread_priority_and_policy(
@@ -191,13 +216,13 @@ fn timer_slack(ns: u64) -> Result<(), String> {
 pub fn apply(request: &RtRequest) -> RtReport {
     let mut report = RtReport::default();
     if let Some(cpu) = request.cpu {
-        report.record(format!("pin to cpu {cpu}"), pin(cpu));
+        report.record(format!("{PIN}{cpu}"), pin(cpu));
     }
     if let Some(priority) = request.fifo_priority {
-        report.record(format!("SCHED_FIFO priority {priority}"), fifo(priority));
+        report.record(format!("{FIFO}{priority}"), fifo(priority));
     }
     if request.lock_memory {
-        report.record("mlockall + pre-faulted stack".into(), lock_memory());
+        report.record(MLOCK.into(), lock_memory());
     }
     if let Some(ns) = request.timer_slack_ns {
         report.record(format!("timer slack {ns} ns"), timer_slack(ns));
@@ -242,5 +267,16 @@ mod tests {
         .unwrap();
         assert!(report.settings[0].in_force, "{:?}", report.settings[0]);
         assert_eq!(report.warning(), None);
+    }
+
+    #[test]
+    fn the_settings_in_force_are_read_back_from_their_names() {
+        let mut report = RtReport::default();
+        report.record(format!("{PIN}1"), Ok(()));
+        report.record(format!("{FIFO}80"), Err("not permitted".into()));
+        report.record(MLOCK.into(), Ok(()));
+        assert_eq!((report.pinned_cpu(), report.fifo_priority(), report.memory_locked()), (Some(1), None, true));
+        report.record(format!("{FIFO}70"), Ok(()));
+        assert_eq!(report.fifo_priority(), Some(70));
     }
 }

@@ -269,7 +269,7 @@ impl<'a> ControllerLoop<'a> {
         // The previous cycle's misses are charged now, before the wait for this one's state.
         self.misses.end_cycle(self.last_seq.unwrap_or(0), monotonic_ns(), self.last_paced);
         if let Some(stats) = self.stats.as_mut() {
-            stats.end_cycle(self.report.received, self.misses.class_array(), self.report.plant_losses, 0);
+            stats.end_cycle(self.report.received, self.misses.classes().counts(), self.report.plant_losses, 0);
         }
         let Some(mut state) = self.await_state()? else {
             return Ok(Flow::Done);
@@ -410,7 +410,7 @@ impl<'a> ControllerLoop<'a> {
         self.report.latency = vec![self.compute.summary(), self.state_one_way.summary()];
         self.misses.end_cycle(self.last_seq.unwrap_or(0), monotonic_ns(), self.last_paced);
         if let Some(stats) = self.stats.as_mut() {
-            stats.end_cycle(self.report.received, self.misses.class_array(), self.report.plant_losses, 0);
+            stats.end_cycle(self.report.received, self.misses.classes().counts(), self.report.plant_losses, 0);
         }
         let journaled = match &self.options.miss_log {
             Some(path) => self.misses.write_journal(path, "controller").map_err(ProcessError::Io).err(),

@@ -55,12 +55,6 @@ impl Misses {
         self.attributor.classes()
     }
 
-    /// The counts by class in `MISS_CLASSES` order, for the live statistics.
-    pub fn class_array(&self) -> [u64; 4] {
-        let c = self.attributor.classes();
-        [c.own_overrun, c.preempted, c.machine_stall, c.peer_late]
-    }
-
     /// Misses that did not fit in the journal.
     pub fn journal_dropped(&self) -> u64 {
         self.attributor.journal().1

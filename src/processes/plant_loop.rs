@@ -440,7 +440,7 @@ impl<'a> PlantLoop<'a> {
                 torque_limit: self.config.actuation.torque_limit,
             });
             let silent = self.plant.consecutive_misses();
-            stats.end_cycle(self.counts.published, self.misses.class_array(), self.outages.count() as u64, silent);
+            stats.end_cycle(self.counts.published, self.misses.classes().counts(), self.outages.count() as u64, silent);
         }
         self.take_diagnostics()?;
         match progress {

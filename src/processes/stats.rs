@@ -49,19 +49,10 @@ pub struct StatsTap {
 
 /// The real-time settings in force as snapshot fields: flags, FIFO priority, pinned CPU.
 fn settings_in_force(rt: &RtReport) -> (u32, u32, i32) {
-    let mut flags = 0;
-    let (mut priority, mut cpu) = (0, -1);
-    for s in rt.settings.iter().filter(|s| s.in_force) {
-        if let Some(p) = s.setting.strip_prefix("SCHED_FIFO priority ") {
-            priority = p.parse().unwrap_or(0);
-            flags |= STATS_FLAG_FIFO;
-        } else if let Some(c) = s.setting.strip_prefix("pin to cpu ") {
-            cpu = c.parse().unwrap_or(-1);
-        } else if s.setting.starts_with("mlockall") {
-            flags |= STATS_FLAG_MLOCKED;
-        }
-    }
-    (flags, priority, cpu)
+    let priority = rt.fifo_priority();
+    let flags = if priority.is_some() { STATS_FLAG_FIFO } else { 0 } | if rt.memory_locked() { STATS_FLAG_MLOCKED } else { 0 };
+    let cpu = rt.pinned_cpu().and_then(|c| i32::try_from(c).ok()).unwrap_or(-1);
+    (flags, priority.unwrap_or(0), cpu)
 }
 
 impl StatsTap {
