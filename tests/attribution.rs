@@ -93,18 +93,15 @@ fn a_higher_priority_fifo_thread_on_the_controllers_cpu_is_a_preemption() {
     let out = run.wait_with_output().unwrap();
     stop.store(true, Ordering::Relaxed);
     if let Some(why) = hog.join().unwrap() {
-        println!("skipped: no competing SCHED_FIFO thread on this machine ({why})");
-        return;
+        panic!("precondition missing: a SCHED_FIFO 90 thread pinned to CPU 1 (the tests run as root on two CPUs): {why}");
     }
     assert!(out.status.success(), "{}", stderr(&out));
     let controller = read_json(&scratch.file("controller.json"));
     let plant = read_json(&scratch.file("plant.json"));
     assert_controller_counters(&controller);
     assert_plant_counters(&plant);
-    if controller["realtime"]["settings"].as_array().unwrap().iter().any(|s| s["in_force"] == false) {
-        println!("skipped: the controller's real-time settings are not in force");
-        return;
-    }
+    let missing: Vec<_> = controller["realtime"]["settings"].as_array().unwrap().iter().filter(|s| s["in_force"] == false).collect();
+    assert!(missing.is_empty(), "precondition missing: the controller's real-time settings (the tests run as root): {missing:?}");
     // About 25 bursts: each takes the CPU from the controller for 3 ms, several periods.
     let preempted = class(&controller, "preempted");
     assert!(preempted >= 10, "controller preempted {preempted} times: {}", controller["verdict"]);

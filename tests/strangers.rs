@@ -47,7 +47,17 @@ fn another_user_can_neither_read_nor_answer_a_loop() {
         assert_eq!(mode & 0o007, 0, "{} is open to other users (mode {mode:o})", path.display());
     }
 
-    // As the user nobody, a plant on the same prefix cannot open the services.
+    // As the user nobody, a plant on the same prefix cannot open the services. First, that
+    // setpriv can switch to nobody at all: otherwise the plant's failure below proves nothing.
+    let whoami = std::process::Command::new("setpriv")
+        .args(["--reuid", "nobody", "--regid", "nogroup", "--clear-groups", "id", "-un"])
+        .output()
+        .expect("setpriv runs (util-linux; the tests run as root)");
+    assert!(
+        whoami.status.success() && String::from_utf8_lossy(&whoami.stdout).trim() == "nobody",
+        "precondition missing: setpriv cannot run a command as the user nobody (the tests run as root): {}",
+        stderr(&whoami)
+    );
     let stranger = std::process::Command::new("setpriv")
         .args(["--reuid", "nobody", "--regid", "nogroup", "--clear-groups"])
         .arg(env!("CARGO_BIN_EXE_attitude-rt"))

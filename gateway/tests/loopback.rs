@@ -161,13 +161,7 @@ fn a_torque_the_network_duplicates_is_rejected_by_the_plant_and_changes_nothing(
 #[test]
 fn two_hosts_joined_by_a_veth_pair_close_the_loop_through_a_link_cut() {
     let _loop = one_loop_at_a_time();
-    let Some(two) = TwoHosts::create() else {
-        println!("no network namespaces for this user: ran the two hosts over loopback instead");
-        let r = lockstep_through_gateways("nons", &Hosts::loopback(), |_, _| std::thread::spawn(|| {}));
-        assert_eq!(r.plant["axes"], r.sim["axes"]);
-        return;
-    };
-    let two = Arc::new(two);
+    let two = Arc::new(TwoHosts::create().unwrap_or_else(|why| panic!("{why}")));
     let cut = two.clone();
     // Mid-run the plant's host loses its link for a second, then gets it back.
     let r = lockstep_through_gateways("veth", &two.hosts(), move |_, _| {
@@ -327,24 +321,12 @@ fn a_killed_gateway_is_an_outage_and_a_restarted_one_brings_control_back() {
 #[test]
 fn real_time_across_two_hosts_rides_through_a_link_cut() {
     let _loop = one_loop_at_a_time();
-    let two = TwoHosts::create();
-    let hosts = match &two {
-        Some(two) => two.hosts(),
-        None => {
-            println!("no network namespaces for this user: ran the two hosts over loopback, the link cut as a frozen gateway");
-            Hosts::loopback()
-        }
-    };
-    let r = RealtimeLoop::start("rtcut", &hosts, "8");
+    let two = TwoHosts::create().unwrap_or_else(|why| panic!("{why}"));
+    let r = RealtimeLoop::start("rtcut", &two.hosts(), "8");
     std::thread::sleep(std::time::Duration::from_millis(1500));
-    let frozen = r.controller_gateway.as_ref().unwrap().id().to_string();
-    let cut = |down: bool| match &two {
-        Some(two) => two.link(if down { "down" } else { "up" }),
-        None => assert!(Command::new("kill").args([if down { "-STOP" } else { "-CONT" }, &frozen]).status().unwrap().success()),
-    };
-    cut(true);
+    two.link("down");
     std::thread::sleep(std::time::Duration::from_secs(1));
-    cut(false);
+    two.link("up");
     let (plant, _, final_error) = r.finish();
     assert_realtime_run(&plant, final_error, 8);
     let outage = longest_outage(&plant);

@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 /// `program` to run in network namespace `ns` (`None`: this one).
 pub fn command_on(ns: &Option<String>, program: &Path) -> Command {
@@ -45,8 +45,9 @@ pub struct TwoHosts {
 }
 
 impl TwoHosts {
-    /// The namespaces, or `None` where this user may not make them.
-    pub fn create() -> Option<TwoHosts> {
+    /// The namespaces; a failure names the `ip` step that failed and what it said, so that a
+    /// test without namespaces fails saying what is missing. A partial setup is removed on drop.
+    pub fn create() -> Result<TwoHosts, String> {
         let pid = std::process::id();
         let hosts = TwoHosts { a: format!("atrt-a-{pid}"), b: format!("atrt-b-{pid}"), link: format!("va{pid}") };
         let net = pid % 250;
@@ -63,11 +64,19 @@ impl TwoHosts {
             vec!["-n", a, "link", "set", "lo", "up"],
         ];
         for step in steps {
-            if !Command::new("ip").args(&step).stderr(Stdio::null()).status().is_ok_and(|s| s.success()) {
-                return None;
+            match Command::new("ip").args(&step).output() {
+                Ok(out) if out.status.success() => {}
+                Ok(out) => {
+                    return Err(format!(
+                        "precondition missing: network namespaces and a veth pair (the tests run as root): `ip {}` failed: {}",
+                        step.join(" "),
+                        String::from_utf8_lossy(&out.stderr).trim()
+                    ))
+                }
+                Err(e) => return Err(format!("precondition missing: the `ip` command (iproute2) cannot run: {e}")),
             }
         }
-        Some(hosts)
+        Ok(hosts)
     }
 
     /// The plant's side in `a`, the controller's in `b`, the endpoint on `a`'s address.
