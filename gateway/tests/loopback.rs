@@ -69,7 +69,9 @@ fn lockstep_through_gateways(test: &str, hosts: &Hosts, meddle: impl FnOnce(Stri
     let meddler = meddle(endpoint.clone(), stop_meddling.clone());
     let side = |ns: &Option<String>, role: &str, domain: &str, json: &str| {
         command_on(ns, &attitude_rt())
-            .args([role, "--prefix", &prefix, "--domain", domain, "--wait", "event", "--rt", "off", "--duration", "2", "--quiet", "--json", json])
+            // 5 s of patience: a silence through a cut link lasts past it until TCP's next
+            // retransmission (see `RealtimeLoop::start`), beyond the default 2 s.
+            .args([role, "--prefix", &prefix, "--domain", domain, "--wait", "event", "--rt", "off", "--duration", "2", "--quiet", "--json", json, "--peer-timeout", "5"])
             .stderr(Stdio::piped())
             .spawn()
             .unwrap()
@@ -208,7 +210,10 @@ impl RealtimeLoop {
         // Both gateways joined before the first state.
         std::thread::sleep(std::time::Duration::from_millis(500));
         let side = |ns: &Option<String>, args: &[&str]| command_on(ns, &attitude_rt()).args(args).stderr(Stdio::piped()).spawn().unwrap();
-        let common = ["--prefix", &prefix, "--wait", "event", "--rt", "off", "--quiet"];
+        // A cut link resumes at TCP's next retransmission: with RTOs doubling from at least
+        // 200 ms (more under load) after a 1 s cut, at 1.4 s to 2.1 s of silence or later, past
+        // the default 2 s peer timeout; the sides wait 5 s before they give the peer up.
+        let common = ["--prefix", &prefix, "--wait", "event", "--rt", "off", "--quiet", "--peer-timeout", "5"];
         let controller = side(&hosts.controller, &[&["controller", "--domain", &controller_domain, "--on-plant-loss", "wait", "--json", &file("controller.json")][..], &common].concat());
         let plant = side(
             &hosts.plant,
