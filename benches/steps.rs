@@ -53,12 +53,10 @@ fn closed_loop_step(c: &mut Criterion) {
         b.iter(|| {
             let m = plant.measurement();
             let Answer::Torque(out) = controller.answer(&m.input()) else { panic!("the loop stopped") };
-            let progress = plant.apply(&out.torque);
-            plant.report_diagnostics(m.k, &out.axes);
-            plant.drain(|s| {
+            let stepped = plant.step(Some(out.torque), &[(m.k, out.axes)], |s| {
                 black_box(s);
             });
-            black_box(progress)
+            black_box(stepped)
         })
     });
 }

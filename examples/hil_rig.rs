@@ -18,6 +18,7 @@ use attitude_bridge::wait::{Received, WaitStrategy};
 use attitude_bridge::wire::{StateSample, STATE_FLAG_APPLIED, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
 use attitude_model::AttitudeState;
 use attitude_plant::{Plant, PlantConfig};
+use attitude_rt::actuation::Actuation;
 use iceoryx2::prelude::ipc;
 
 /// Largest torque the rig's actuators accept [N·m].
@@ -65,6 +66,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut torque = [0.0; 3];
     let (mut late, mut misses_in_a_row) = (0u64, 0u32);
     let mut rejected = TorqueRejections::default();
+    let actuation = Actuation { torque_limit: TORQUE_LIMIT, ..Actuation::default() };
     for k in 0..=samples {
         clock.tick(|| {});
         let x = rig.measure();
@@ -91,7 +93,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 Received::Sample(answer) if answer.seq < k => continue,
                 Received::Sample(answer) if answer.seq > k => rejected.record(TorqueRejection::SeqFuture),
                 Received::Sample(answer) => {
-                    match check_torque(&answer, state.t_pub_ns, monotonic_ns(), TORQUE_LIMIT, PeerClock::Same) {
+                    match check_torque(&answer, state.t_pub_ns, monotonic_ns(), PeerClock::Same).and_then(|t| actuation.check(&t).map_err(Into::into)) {
                         Ok(answered) => break Some(answered),
                         Err(why) => {
                             rejected.record(why);

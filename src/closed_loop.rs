@@ -6,12 +6,10 @@
 //! [`ControllerSide`] owns the control law and answers each measurement with an [`Answer`].
 //! [`simulate`] runs both in this process.
 
+use crate::actuation::{Actuation, ActuationRejection, MissAction, MissHandler};
 use crate::config::{SimConfig, SimConfigError};
 use crate::metrics::{AxesMetrics, AxisSample, JudgeSpec, MetricsAccumulator, Sample};
-use crate::config::Actuation;
 use crate::exit::ExitCause;
-use attitude_bridge::deadline::{MissAction, MissHandler};
-use attitude_bridge::validate::{check_torque_value, TorqueRejection};
 use attitude_controller::{AttitudeController, AxisDiagnostics, ControlInput, ControlOutput, ControllerConfig, Design, StepError};
 use attitude_model::{AttitudeState, Reference};
 use attitude_plant::Plant;
@@ -91,6 +89,35 @@ pub struct Actuated {
     pub torque: [f64; 3],
     /// The controller's fresh torque, the last one held, or zero.
     pub action: MissAction,
+}
+
+/// What the controller reported for sample `k`: its law's diagnostics per axis.
+pub type Report = (u64, [AxisDiagnostics; 3]);
+
+/// What one [`PlantSide::step`] did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stepped {
+    /// The sample stepped, k.
+    pub k: u64,
+    /// Its time t_k [s].
+    pub t: f64,
+    /// Why the fresh torque's values were not applied, if they were not.
+    pub refused: Option<ActuationRejection>,
+    /// What was applied over the period, and why.
+    pub actuated: Actuated,
+    /// Reports that were not taken: their sample was not waiting for diagnostics.
+    pub reports_refused: u64,
+    /// Whether the run goes on.
+    pub progress: Progress,
+}
+
+/// The miss policy `abort` stopped the run at sample `k`, after `consecutive` misses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Aborted {
+    /// Consecutive samples without a fresh torque.
+    pub consecutive: u32,
+    /// The sample at which the run stopped.
+    pub k: u64,
 }
 
 /// The plant half of the closed loop: clock, truth plant, reference trajectory, actuation rule
@@ -180,25 +207,43 @@ impl PlantSide {
         }
     }
 
-    /// Checks the values of a torque from the controller against the actuation's limit.
-    pub fn accept(&self, torque: &[f64; 3]) -> Result<[f64; 3], TorqueRejection> {
-        check_torque_value(torque, self.actuation.torque_limit).map(|()| *torque)
-    }
-
-    /// The torque to apply at this sample: the fresh one (`Some`: valid and in time), else
-    /// what the miss policy chooses; `None` when the policy aborts the run.
-    pub fn actuate(&mut self, fresh: Option<[f64; 3]>) -> Option<Actuated> {
-        let action = self.misses.next(fresh.is_some());
-        let torque = match (action, fresh) {
-            (MissAction::Fresh, Some(torque)) => torque,
-            (MissAction::Abort, _) => return None,
+    /// One sample of the plant, in the one order every caller shares: the controller's fresh
+    /// torque (`None`: none came in time, or the wire refused it) is checked against the
+    /// actuator's limit, the miss policy chooses what to apply, sample k is logged and the
+    /// plant integrated over the period; then the controller's `reported` diagnostics are taken
+    /// and every sample that is final goes to `sink`. `Err` when the policy aborts the run
+    /// (nothing is applied then).
+    pub fn step(&mut self, fresh: Option<[f64; 3]>, reported: &[Report], sink: impl FnMut(&Sample)) -> Result<Stepped, Aborted> {
+        let (k, t) = (self.k, self.time());
+        let checked = fresh.map(|torque| self.actuation.check(&torque));
+        let action = self.misses.next(matches!(checked, Some(Ok(_))));
+        let torque = match (action, checked) {
+            (MissAction::Fresh, Some(Ok(torque))) => torque,
+            (MissAction::Abort, _) => return Err(Aborted { consecutive: self.misses.worst_consecutive(), k }),
             (MissAction::Zero, _) => [0.0; 3],
             (MissAction::HoldLast | MissAction::Fresh, _) => self.last_applied.unwrap_or([0.0; 3]),
         };
         if action != MissAction::Fresh {
             self.replaced += 1;
         }
-        Some(Actuated { torque, action })
+        let progress = self.apply(&torque);
+        let reports_refused = self.take_reports(reported, sink);
+        Ok(Stepped {
+            k,
+            t,
+            refused: checked.and_then(Result::err),
+            actuated: Actuated { torque, action },
+            reports_refused,
+            progress,
+        })
+    }
+
+    /// Takes the controller's `reported` diagnostics and hands every sample that is final to
+    /// `sink`; returns how many reports were refused (their sample was not waiting for them).
+    pub fn take_reports(&mut self, reported: &[Report], sink: impl FnMut(&Sample)) -> u64 {
+        let refused = reported.iter().filter(|(k, axes)| !self.report_diagnostics(*k, axes)).count() as u64;
+        self.drain(sink);
+        refused
     }
 
     /// The current run of consecutive samples without a fresh torque.
@@ -212,9 +257,9 @@ impl PlantSide {
     }
 
     /// Logs sample k with the torque to apply, then integrates the plant over [t_k, t_k + dt)
-    /// with the torque held, unless k = N or the run diverged. Call [`PlantSide::drain`] after
+    /// with the torque held, unless k = N or the run diverged. [`PlantSide::drain`] follows
     /// each: the samples waiting for diagnostics then stay within the memory reserved up front.
-    pub fn apply(&mut self, torque: &[f64; 3]) -> Progress {
+    fn apply(&mut self, torque: &[f64; 3]) -> Progress {
         let t = self.time();
         let x = self.plant.state();
         let truth = self.plant.derivative(t, &x, torque);
@@ -261,7 +306,7 @@ impl PlantSide {
     /// Records what the controller reported for sample `k`; samples before `k` that are still
     /// without diagnostics will not get any (diagnostics arrive in order). Returns false when
     /// sample `k` is not one waiting for its diagnostics.
-    pub fn report_diagnostics(&mut self, k: u64, reported: &[AxisDiagnostics; 3]) -> bool {
+    fn report_diagnostics(&mut self, k: u64, reported: &[AxisDiagnostics; 3]) -> bool {
         let Some(first) = self.pending.front().map(|s| s.k) else { return false };
         let Some(offset) = k.checked_sub(first).and_then(|o| usize::try_from(o).ok()) else { return false };
         let Some(sample) = self.pending.get_mut(offset) else { return false };
@@ -275,7 +320,7 @@ impl PlantSide {
 
     /// Hands every sample that is final (its diagnostics arrived, or can no longer arrive) to
     /// `sink`, in order, and adds what was reported to the metrics.
-    pub fn drain(&mut self, mut sink: impl FnMut(&Sample)) {
+    fn drain(&mut self, mut sink: impl FnMut(&Sample)) {
         while self.pending.front().is_some_and(|s| s.k < self.settled_before) {
             if let Some(sample) = self.pending.pop_front() {
                 self.metrics.add_reported(&sample);
@@ -482,24 +527,18 @@ pub fn simulate(
     let aborted = loop {
         let measurement = plant.measurement();
         let (fresh, reported) = match controller.answer(&measurement.input()) {
-            Answer::Torque(output) => (plant.accept(&output.torque).ok(), Some(output.axes)),
+            Answer::Torque(output) => (Some(output.torque), Some((measurement.k, output.axes))),
             Answer::Refused(_) => (None, None),
             Answer::Diverged => {
                 plant.end_diverged();
                 break None;
             }
         };
-        let Some(actuated) = plant.actuate(fresh) else {
-            break Some(aborted_reason(plant.worst_consecutive_misses(), measurement.k));
-        };
-        let progress = plant.apply(&actuated.torque);
-        if let Some(axes) = reported {
-            plant.report_diagnostics(measurement.k, &axes);
+        match plant.step(fresh, reported.as_slice(), &mut sink) {
+            Ok(stepped) if stepped.progress == Progress::Continue => {}
+            Ok(_) => break None,
+            Err(aborted) => break Some(aborted_reason(aborted.consecutive, aborted.k)),
         }
-        if progress != Progress::Continue {
-            break None;
-        }
-        plant.drain(&mut sink);
     };
     plant.drain_all(&mut sink);
     written.map_err(SimulateError::Io)?;
@@ -565,7 +604,7 @@ impl<W: Write> CsvWriter<W> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use attitude_bridge::deadline::MissPolicy;
+    use crate::actuation::MissPolicy;
 
     #[test]
     fn the_judge_ignores_what_the_controller_reports() {
@@ -579,12 +618,9 @@ mod tests {
             loop {
                 let m = plant.measurement();
                 let Answer::Torque(output) = controller.answer(&m.input()) else { panic!("no torque") };
-                let progress = plant.apply(&output.torque);
-                if let Some(diagnostics) = report(&output) {
-                    plant.report_diagnostics(m.k, &diagnostics);
-                }
-                plant.drain(|_| {});
-                if progress != Progress::Continue {
+                let reported = report(&output).map(|diagnostics| (m.k, diagnostics));
+                let stepped = plant.step(Some(output.torque), reported.as_slice(), |_| {}).unwrap();
+                if stepped.progress != Progress::Continue {
                     plant.drain_all(|_| {});
                     return plant.report(&config);
                 }
@@ -619,16 +655,13 @@ mod tests {
         let mut plant = PlantSide::new(&SimConfig::default()).unwrap();
         let mut logged = Vec::new();
         for _ in 0..DIAGNOSTICS_WINDOW + 10 {
-            plant.apply(&[0.0; 3]);
-            plant.drain(|s| logged.push(s.k));
+            plant.step(Some([0.0; 3]), &[], |s| logged.push(s.k)).unwrap();
         }
         assert_eq!(logged, (0..10).collect::<Vec<u64>>());
         // A late report for a sample already logged is refused; one in the window is taken,
-        // and settles every sample before it.
-        assert!(!plant.report_diagnostics(3, &[AxisDiagnostics::default(); 3]));
-        assert!(plant.report_diagnostics(20, &[AxisDiagnostics::default(); 3]));
-        assert!(!plant.report_diagnostics(20, &[AxisDiagnostics::default(); 3]));
-        plant.drain(|s| logged.push(s.k));
+        // and settles every sample before it; a second one for it is refused.
+        let report = |k: u64| (k, [AxisDiagnostics::default(); 3]);
+        assert_eq!(plant.take_reports(&[report(3), report(20), report(20)], |s| logged.push(s.k)), 2);
         assert_eq!(logged.len(), 21);
     }
 
@@ -643,17 +676,17 @@ mod tests {
             ..SimConfig::default()
         };
         let mut plant = PlantSide::new(&config).unwrap();
-        assert_eq!(plant.accept(&[0.5, -1.0, 0.0]), Ok([0.5, -1.0, 0.0]));
-        assert_eq!(plant.accept(&[0.0, 1.5, 0.0]), Err(TorqueRejection::OverLimit));
-        assert_eq!(plant.accept(&[f64::NAN, 0.0, 0.0]), Err(TorqueRejection::NonFinite));
         let mut applied = Vec::new();
-        for fresh in [Some([0.5; 3]), None, None, None, Some([0.25; 3])] {
-            let a = plant.actuate(fresh).unwrap();
-            plant.apply(&a.torque);
-            applied.push((a.action, a.torque[0]));
+        for fresh in [Some([0.5; 3]), None, Some([0.0, 1.5, 0.0]), Some([f64::NAN, 0.0, 0.0]), Some([0.25; 3])] {
+            let s = plant.step(fresh, &[], |_| {}).unwrap();
+            applied.push((s.refused, s.actuated.action, s.actuated.torque[0]));
         }
+        use ActuationRejection::*;
         use MissAction::*;
-        assert_eq!(applied, [(Fresh, 0.5), (HoldLast, 0.5), (HoldLast, 0.5), (Zero, 0.0), (Fresh, 0.25)]);
+        assert_eq!(
+            applied,
+            [(None, Fresh, 0.5), (None, HoldLast, 0.5), (Some(OverLimit), HoldLast, 0.5), (Some(NonFinite), Zero, 0.0), (None, Fresh, 0.25)]
+        );
         assert_eq!((plant.worst_consecutive_misses(), plant.consecutive_misses()), (3, 0));
         assert_eq!(plant.report(&config).torques_replaced, 3);
     }

@@ -1,7 +1,7 @@
 //! The configuration of one closed-loop run: scenario, rate, duration, controller and plant,
 //! read from TOML and overridden by command-line options.
 
-use attitude_bridge::deadline::MissPolicy;
+use crate::actuation::Actuation;
 use attitude_controller::{ConfigError, ControllerConfig};
 use attitude_plant::{Disturbance, PlantConfig, PlantConfigError};
 use serde::{Deserialize, Serialize};
@@ -47,32 +47,6 @@ impl Scenario {
             Scenario::Step => Some(Disturbance::STEP),
             Scenario::ChirpStress => Some(Disturbance::CHIRP_STRESS),
             Scenario::Custom => None,
-        }
-    }
-}
-
-/// What the plant applies: the controller's torque when it is valid and in time, otherwise what
-/// the miss policy chooses. The same rule holds in `sim` and in both pacing modes of the plant
-/// process.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Actuation {
-    /// Largest torque magnitude accepted on any axis [N·m] (default 5); a larger one is
-    /// rejected like a missing one.
-    pub torque_limit: f64,
-    /// What to apply instead of a missing, late or rejected torque (default `hold`).
-    pub on_miss: MissPolicy,
-    /// Consecutive misses that `hold` tolerates before zero torque and `abort` before it stops
-    /// (default 3); also when a silent controller is reported as an outage.
-    pub miss_limit: u32,
-}
-
-impl Default for Actuation {
-    fn default() -> Self {
-        Actuation {
-            torque_limit: 5.0,
-            on_miss: MissPolicy::Hold,
-            miss_limit: 3,
         }
     }
 }

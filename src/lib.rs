@@ -6,6 +6,7 @@
 //! metrics, and accepts one [`attitude_controller::ControlOutput`] per sample, wherever the
 //! controller runs.
 
+pub mod actuation;
 pub mod bench;
 pub mod check;
 pub mod closed_loop;

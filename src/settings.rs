@@ -386,7 +386,7 @@ mod tests {
         same_names::<attitude_controller::BarrierForm>();
         same_names::<attitude_plant::DisturbanceAxes>();
         same_names::<crate::config::Scenario>();
-        same_names::<attitude_bridge::deadline::MissPolicy>();
+        same_names::<crate::actuation::MissPolicy>();
         same_names::<Mode>();
         same_names::<PlantLoss>();
         same_names::<Wait>();

@@ -1,7 +1,7 @@
 //! The human-readable per-axis summary printed on the terminal.
 
 use crate::closed_loop::RunReport;
-use crate::processes::{ControllerReport, Mode, PlantReport, Verdict};
+use crate::processes::{ControllerReport, Mode, PlantReport, Verdict, MAX_LISTED_OUTAGES};
 use attitude_bridge::clock::SpinCalibration;
 use attitude_bridge::deadline::MissReport;
 use attitude_bridge::latency::LatencySummary;
@@ -141,14 +141,16 @@ pub fn format_plant(report: &PlantReport) -> String {
             o.resumed_t.map_or("never resumed".to_string(), |t| format!("resumed at t = {t:.3} s"))
         );
     }
-    if t.outages.len() > LISTED {
-        let rest = &t.outages[LISTED..];
+    if t.outage_count > LISTED as u64 {
+        let rest = &t.outages[LISTED.min(t.outages.len())..];
         let _ = writeln!(
             s,
-            "controller outages: {} more ({} with a dead controller), {} cycles without control in all (the JSON lists each)",
+            "controller outages: {} more; of the {} listed after these, {} with a dead controller, {} cycles without control (the JSON lists the first {})",
+            t.outage_count - LISTED as u64,
             rest.len(),
             rest.iter().filter(|o| o.peer_dead).count(),
-            rest.iter().map(|o| o.cycles).sum::<u64>()
+            rest.iter().map(|o| o.cycles).sum::<u64>(),
+            MAX_LISTED_OUTAGES
         );
     }
     if t.stopped_by_signal {

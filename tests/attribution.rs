@@ -50,13 +50,21 @@ fn an_injected_overrun_of_the_step_is_the_softwares_own() {
     assert_controller_counters(&controller);
     assert_plant_counters(&read_json(&scratch.file("plant.json")));
     let own = class(&controller, "own_overrun");
-    let steps = controller["received"].as_u64().unwrap();
-    // Each injected step is a compute miss. It is the software's own unless the machine took
-    // the CPU during that very step (the busy work runs for 300 µs of wall time): a clean-clone
-    // CI run lost 66 states to such stalls and charged 31 of about 38 injected steps as own.
+    // Counted where the controller injected it: superseded and rejected states are received
+    // without a step, so the number of injected steps is the controller's to say.
+    // Every step ends in diagnostics or a refusal (the counters' identity), and every 50th
+    // step is injected.
+    let injected = controller["injected_busy_steps"].as_u64().unwrap();
+    let steps = controller["diagnostics_published"].as_u64().unwrap() + controller["step_refused"].as_u64().unwrap();
+    assert!(injected == steps / 50 && injected > 0, "{injected} injected steps in {steps} steps, one in 50");
+    // Each injected step is a compute miss (its 300 µs of wall time exceed the 100 µs budget
+    // whatever the machine does). It is the software's own unless the machine took the CPU
+    // during that very step or its replay (the busy work runs for wall time): a clean-clone CI
+    // run lost 66 states to such stalls and charged 31 of about 38 injected steps as own. A
+    // step without busy work (under 3 µs on the CPU) cannot be its own overrun.
     let compute_misses = journal(&scratch).into_iter().filter(|(p, k, _, _)| p == "controller" && k.starts_with("compute_")).count() as u64;
-    assert!(own <= steps / 50 + 1 && compute_misses >= steps / 50 - 2, "{own} own of {compute_misses} compute misses in {steps} steps, one in 50 injected");
-    assert!(own >= (steps / 50) * 3 / 4, "{own} own overruns in {steps} steps, one in 50 injected");
+    assert!(compute_misses >= injected && own <= injected, "{own} own of {compute_misses} compute misses, {injected} steps injected");
+    assert!(own >= injected * 3 / 4, "{own} own overruns of {injected} injected steps");
     assert_eq!(controller["verdict"]["software_pass"], false);
     let last = stdout(&out).lines().last().unwrap().to_string();
     assert!(last.contains(&format!("software FAIL ({own} own overruns)")), "{last}");

@@ -46,9 +46,7 @@ fn run_with_gap(config: &SimConfig, gap: std::ops::Range<u64>) -> GapRun {
                 Answer::Torque(out) => {
                     run.saturated += u64::from(out.saturated.contains(&true));
                     run.rejoined += u64::from(out.rejoined);
-                    let accepted = plant.accept(&out.torque).ok();
-                    run.rejected += u64::from(accepted.is_none());
-                    accepted
+                    Some(out.torque)
                 }
                 Answer::Refused(e) => panic!("refused at {}: {e}", m.k),
                 Answer::Diverged => {
@@ -57,9 +55,10 @@ fn run_with_gap(config: &SimConfig, gap: std::ops::Range<u64>) -> GapRun {
                 }
             },
         };
-        let actuated = plant.actuate(fresh).expect("the default miss policy never aborts");
-        match plant.apply(&actuated.torque) {
-            Progress::Continue => plant.drain(|_| {}),
+        let stepped = plant.step(fresh, &[], |_| {}).expect("the default miss policy never aborts");
+        run.rejected += u64::from(stepped.refused.is_some());
+        match stepped.progress {
+            Progress::Continue => {}
             Progress::Finished => return run,
             Progress::Diverged => {
                 run.diverged = true;

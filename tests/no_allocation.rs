@@ -82,9 +82,7 @@ fn control_and_plant_steps_do_not_allocate() {
     for _ in 0..5000 {
         let m = plant_side.measurement();
         let Answer::Torque(out) = controller_side.answer(&m.input()) else { panic!("no torque") };
-        plant_side.apply(&out.torque);
-        plant_side.report_diagnostics(m.k, &out.axes);
-        plant_side.drain(|_| logged += 1);
+        plant_side.step(Some(out.torque), &[(m.k, out.axes)], |_| logged += 1).unwrap();
     }
     let after = allocations();
     assert_eq!((after - before, logged), (0, 5000), "closed-loop halves allocated");

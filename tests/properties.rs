@@ -2,6 +2,7 @@
 //! (NaN, ±Inf, subnormals, huge values), and what they let through is always finite.
 
 use attitude_bridge::validate::{check_state, check_torque, PeerClock};
+use attitude_rt::actuation::Actuation;
 use attitude_bridge::wire::{StateSample, TorqueSample};
 use attitude_controller::{AttitudeController, ControlInput, ControllerConfig, Law};
 use attitude_model::AttitudeState;
@@ -80,15 +81,18 @@ proptest! {
     fn accepted_torques_are_finite_and_within_the_limit(
         torque in prop::array::uniform3(any_f64()),
         status in prop_oneof![Just(0u32), any::<u32>()],
-        limit in 0.0..10.0f64,
+        torque_limit in 0.0..10.0f64,
         t_pub in any::<u64>(),
         echo in prop_oneof![Just(1_000u64), any::<u64>()],
     ) {
         let state = StateSample { seq: 3, t_pub_ns: 1_000, period_ns: 1_000_000, ..StateSample::blank() };
         let sample = TorqueSample { state_t_pub_ns: echo, ..TorqueSample::answer(&state, t_pub, status, torque) };
-        if let Ok(accepted) = check_torque(&sample, state.t_pub_ns, 2_000, limit, PeerClock::Same) {
-            prop_assert!(accepted.iter().all(|u| u.is_finite() && u.abs() <= limit));
+        let actuation = Actuation { torque_limit, ..Actuation::default() };
+        if let Ok(torque) = check_torque(&sample, state.t_pub_ns, 2_000, PeerClock::Same) {
             prop_assert_eq!((status, echo), (0, 1_000));
+            if let Ok(accepted) = actuation.check(&torque) {
+                prop_assert!(accepted.iter().all(|u| u.is_finite() && u.abs() <= torque_limit));
+            }
         }
     }
 }

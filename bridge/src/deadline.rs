@@ -120,80 +120,6 @@ impl DeadlineMonitor {
     }
 }
 
-/// What the plant does when the torque for a state misses its budget.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[cfg_attr(feature = "clap", derive(clap::ValueEnum), value(rename_all = "snake_case"))]
-#[serde(rename_all = "snake_case")]
-pub enum MissPolicy {
-    /// Hold the last torque, for at most `limit` consecutive misses; zero torque after that.
-    Hold,
-    /// Apply zero torque at once.
-    Safe,
-    /// Hold the last torque; stop the run at `limit` consecutive misses.
-    Abort,
-}
-
-/// What to apply for one cycle.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum MissAction {
-    /// Apply the fresh torque.
-    Fresh,
-    /// Apply the previous torque again.
-    HoldLast,
-    /// Apply zero torque.
-    Zero,
-    /// Stop the run.
-    Abort,
-}
-
-/// Applies a [`MissPolicy`] cycle by cycle, tracking consecutive misses.
-#[derive(Debug, Clone, Copy)]
-pub struct MissHandler {
-    policy: MissPolicy,
-    limit: u32,
-    consecutive: u32,
-    worst_consecutive: u32,
-}
-
-impl MissHandler {
-    /// A handler for `policy` with the consecutive-miss limit `limit` (at least 1).
-    pub fn new(policy: MissPolicy, limit: u32) -> MissHandler {
-        MissHandler {
-            policy,
-            limit: limit.max(1),
-            consecutive: 0,
-            worst_consecutive: 0,
-        }
-    }
-
-    /// The action for this cycle: `on_time` tells whether the fresh torque met its budget.
-    pub fn next(&mut self, on_time: bool) -> MissAction {
-        if on_time {
-            self.consecutive = 0;
-            return MissAction::Fresh;
-        }
-        self.consecutive += 1;
-        self.worst_consecutive = self.worst_consecutive.max(self.consecutive);
-        match self.policy {
-            MissPolicy::Safe => MissAction::Zero,
-            MissPolicy::Hold if self.consecutive <= self.limit => MissAction::HoldLast,
-            MissPolicy::Hold => MissAction::Zero,
-            MissPolicy::Abort if self.consecutive >= self.limit => MissAction::Abort,
-            MissPolicy::Abort => MissAction::HoldLast,
-        }
-    }
-
-    /// The current run of consecutive misses.
-    pub fn consecutive(&self) -> u32 {
-        self.consecutive
-    }
-
-    /// The longest run of consecutive misses so far.
-    pub fn worst_consecutive(&self) -> u32 {
-        self.worst_consecutive
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -204,34 +130,6 @@ mod tests {
         assert_eq!(compute_miss(150, 120, 100), Some(MissKind::ComputeOverrun));
         // 116 µs of wall time for a step that ran 0.8 µs on the CPU: the CPU was taken.
         assert_eq!(compute_miss(116_000, 800, 100_000), Some(MissKind::ComputePreempted));
-    }
-
-    #[test]
-    fn hold_holds_up_to_the_limit_then_zeroes() {
-        let mut h = MissHandler::new(MissPolicy::Hold, 3);
-        assert_eq!(h.next(true), MissAction::Fresh);
-        let actions: Vec<MissAction> = (0..5).map(|_| h.next(false)).collect();
-        use MissAction::*;
-        assert_eq!(actions, [HoldLast, HoldLast, HoldLast, Zero, Zero]);
-        assert_eq!(h.next(true), Fresh);
-        assert_eq!(h.next(false), HoldLast);
-        assert_eq!(h.worst_consecutive(), 5);
-    }
-
-    #[test]
-    fn safe_zeroes_at_once() {
-        let mut h = MissHandler::new(MissPolicy::Safe, 3);
-        assert_eq!(h.next(false), MissAction::Zero);
-        assert_eq!(h.next(true), MissAction::Fresh);
-    }
-
-    #[test]
-    fn abort_holds_then_aborts_at_the_limit() {
-        let mut h = MissHandler::new(MissPolicy::Abort, 2);
-        assert_eq!(h.next(false), MissAction::HoldLast);
-        assert_eq!(h.next(true), MissAction::Fresh);
-        assert_eq!(h.next(false), MissAction::HoldLast);
-        assert_eq!(h.next(false), MissAction::Abort);
     }
 
     #[test]

@@ -93,14 +93,10 @@ pub fn check_state(sample: &StateSample, now_ns: u64, period_ns: u64, max_age_ns
 }
 
 /// Checks a torque sample whose `seq` is the awaited state's, published at `state_t_pub_ns`,
-/// received at `now_ns` from a controller on `clock`; returns the torque [N·m].
-pub fn check_torque(
-    sample: &TorqueSample,
-    state_t_pub_ns: u64,
-    now_ns: u64,
-    max_abs_torque: f64,
-    clock: PeerClock,
-) -> Result<[f64; 3], TorqueRejection> {
+/// received at `now_ns` from a controller on `clock`, as a sample: version, status, echo and
+/// stamp. Returns the torque [N·m]; whether its values may be applied (finite, within the
+/// actuator's limit) is the plant's rule, not the wire's.
+pub fn check_torque(sample: &TorqueSample, state_t_pub_ns: u64, now_ns: u64, clock: PeerClock) -> Result<[f64; 3], TorqueRejection> {
     if sample.version != WIRE_VERSION {
         return Err(TorqueRejection::WrongVersion);
     }
@@ -117,20 +113,7 @@ pub fn check_torque(
     if clock == PeerClock::Same && outside {
         return Err(TorqueRejection::BadTimestamp);
     }
-    check_torque_value(&sample.torque, max_abs_torque)?;
     Ok(sample.torque)
-}
-
-/// Checks a torque's values, however it arrived: finite, and at most `max_abs_torque` [N·m]
-/// in magnitude on every axis.
-pub fn check_torque_value(torque: &[f64; 3], max_abs_torque: f64) -> Result<(), TorqueRejection> {
-    if !finite(torque) {
-        return Err(TorqueRejection::NonFinite);
-    }
-    if torque.iter().any(|u| u.abs() > max_abs_torque) {
-        return Err(TorqueRejection::OverLimit);
-    }
-    Ok(())
 }
 
 /// Whether a diagnostics sample is of this build's wire version and every value is finite.
@@ -151,7 +134,7 @@ pub struct StateRejections {
     pub non_finite: u64,
     /// Roll, pitch or a set-point outside (−π/2, π/2).
     pub angle_out_of_range: u64,
-    /// Zero period.
+    /// A period more than 1 ns from the receiver's (a plant at another rate).
     pub bad_period: u64,
     /// Too old or stamped in the future.
     pub stale: u64,
@@ -283,30 +266,26 @@ mod tests {
     fn torques_are_checked_against_the_state_they_answer() {
         let s = state([0.0; 3], 1_000);
         let good = TorqueSample::answer(&s, 2_000, TORQUE_STATUS_OK, [0.5, -0.5, 0.1]);
-        assert_eq!(check_torque(&good, 1_000, 3_000, 1.0, Same), Ok([0.5, -0.5, 0.1]));
-        assert_eq!(check_torque(&good, 1_000, 3_000, 0.4, Same), Err(TorqueRejection::OverLimit));
-        assert_eq!(check_torque(&good, 999, 3_000, 1.0, Same), Err(TorqueRejection::EchoMismatch));
+        assert_eq!(check_torque(&good, 1_000, 3_000, Same), Ok([0.5, -0.5, 0.1]));
+        assert_eq!(check_torque(&good, 999, 3_000, Same), Err(TorqueRejection::EchoMismatch));
         let mut early = good;
         early.t_pub_ns = 500;
-        assert_eq!(check_torque(&early, 1_000, 3_000, 1.0, Same), Err(TorqueRejection::BadTimestamp));
+        assert_eq!(check_torque(&early, 1_000, 3_000, Same), Err(TorqueRejection::BadTimestamp));
         // A controller on another host: its stamp is its own clock's, the echo is still ours.
-        assert_eq!(check_torque(&early, 1_000, 3_000, 1.0, Other), Ok(good.torque));
-        assert_eq!(check_torque(&early, 999, 3_000, 1.0, Other), Err(TorqueRejection::EchoMismatch));
+        assert_eq!(check_torque(&early, 1_000, 3_000, Other), Ok(good.torque));
+        assert_eq!(check_torque(&early, 999, 3_000, Other), Err(TorqueRejection::EchoMismatch));
         let mut late = good;
         late.t_pub_ns = u64::MAX;
-        assert_eq!(check_torque(&late, 1_000, u64::MAX - 1, 1.0, Same), Ok(good.torque));
-        let mut nan = good;
-        nan.torque[2] = f64::NAN;
-        assert_eq!(check_torque(&nan, 1_000, 3_000, 1.0, Same), Err(TorqueRejection::NonFinite));
-        let foreign = TorqueSample { version: 3, ..nan };
-        assert_eq!(check_torque(&foreign, 1_000, 3_000, 1.0, Same), Err(TorqueRejection::WrongVersion));
+        assert_eq!(check_torque(&late, 1_000, u64::MAX - 1, Same), Ok(good.torque));
+        let foreign = TorqueSample { version: 3, ..good };
+        assert_eq!(check_torque(&foreign, 1_000, 3_000, Same), Err(TorqueRejection::WrongVersion));
         for (status, why) in [
             (TORQUE_STATUS_STATE_REJECTED, TorqueRejection::ControllerRefused),
             (TORQUE_STATUS_DIVERGED, TorqueRejection::ControllerDiverged),
             (7, TorqueRejection::UnknownStatus),
         ] {
             let answer = TorqueSample::answer(&s, 2_000, status, [0.0; 3]);
-            assert_eq!(check_torque(&answer, 1_000, 3_000, 1.0, Same), Err(why));
+            assert_eq!(check_torque(&answer, 1_000, 3_000, Same), Err(why));
         }
         let mut counts = TorqueRejections::default();
         counts.record(TorqueRejection::UnknownStatus);

@@ -1,6 +1,6 @@
 //! Command-line options of every subcommand and their conversion to the library's options.
 
-use attitude_bridge::deadline::MissPolicy;
+use attitude_rt::actuation::MissPolicy;
 use attitude_bridge::validate::PeerClock;
 use attitude_controller::{Adaptation, BarrierForm, Law};
 use attitude_plant::DisturbanceAxes;

@@ -3,11 +3,13 @@
 //! cycle against its budget, and report. One job per module.
 
 mod controller_loop;
+mod controller_recorder;
 mod liveness;
 mod misses;
 mod options;
 mod outages;
 mod plant_loop;
+mod plant_recorder;
 mod report;
 mod sample_log;
 mod stats;
@@ -17,6 +19,7 @@ pub use options::{period_ns, Budgets, ControllerOptions, LoopOptions, Mode, Plan
 pub use plant_loop::{run_plant, PlantLoop};
 pub use report::{verdict, ControllerReport, Outage, PlantReport, PlantTransportReport, ProcessError, Verdict};
 pub use misses::{JOURNAL_CAPACITY, JOURNAL_HEADER};
+pub use outages::MAX_LISTED_OUTAGES;
 pub use sample_log::MAX_KEPT_SAMPLES;
 
 use attitude_bridge::clock::{SpinCalibration, NANOS_PER_SEC};

@@ -4,12 +4,17 @@
 
 use super::report::Outage;
 
-/// Most outages a report lists; later ones are counted in the last.
-const MAX_OUTAGES: usize = 64;
+/// Most outages a report lists (the first ones); every outage is counted.
+pub const MAX_LISTED_OUTAGES: usize = 64;
 
 /// The plant's outages so far.
 pub(super) struct Outages {
+    /// The outages that ended, the first [`MAX_LISTED_OUTAGES`] of them.
     list: Vec<Outage>,
+    /// The outage under way, if any.
+    open: Option<Outage>,
+    /// Every outage opened, listed or not.
+    count: u64,
     first_miss_t: f64,
 }
 
@@ -17,38 +22,47 @@ impl Outages {
     /// No outage yet; room for all that a report lists is reserved now.
     pub(super) fn new() -> Outages {
         Outages {
-            list: Vec::with_capacity(MAX_OUTAGES),
+            list: Vec::with_capacity(MAX_LISTED_OUTAGES),
+            open: None,
+            count: 0,
             first_miss_t: 0.0,
         }
     }
 
-    /// Records an outage that started at `from_t` and was detected at `detected_t`.
-    pub(super) fn open(&mut self, from_t: f64, detected_t: f64, peer_dead: bool) {
-        if self.list.len() < MAX_OUTAGES {
-            self.list.push(Outage {
-                from_t,
-                detected_t,
-                peer_dead,
-                cycles: 0,
-                resumed_t: None,
-            });
+    /// Records an outage that started at `from_t` and was detected at `detected_t`, after
+    /// `cycles` cycles without a fresh torque.
+    pub(super) fn open(&mut self, from_t: f64, detected_t: f64, peer_dead: bool, cycles: u64) {
+        self.close();
+        self.count += 1;
+        self.open = Some(Outage {
+            from_t,
+            detected_t,
+            peer_dead,
+            cycles,
+            resumed_t: None,
+        });
+    }
+
+    /// Outages opened so far, listed or not.
+    pub(super) fn count(&self) -> u64 {
+        self.count
+    }
+
+    /// Moves the open outage to the list if there is room (its count stays).
+    fn close(&mut self) {
+        if let Some(outage) = self.open.take() {
+            if self.list.len() < MAX_LISTED_OUTAGES {
+                self.list.push(outage);
+            }
         }
-    }
-
-    /// Outages recorded so far.
-    pub(super) fn count(&self) -> usize {
-        self.list.len()
-    }
-
-    fn open_outage(&mut self) -> Option<&mut Outage> {
-        self.list.last_mut().filter(|o| o.resumed_t.is_none())
     }
 
     /// A fresh torque arrived at `t`: an open outage ends.
     pub(super) fn fresh(&mut self, t: f64) {
-        if let Some(outage) = self.open_outage() {
+        if let Some(outage) = self.open.as_mut() {
             outage.resumed_t = Some(t);
         }
+        self.close();
     }
 
     /// The `consecutive`-th miss in a row happened at `t`; `alive` asks whether the controller
@@ -58,24 +72,22 @@ impl Outages {
             self.first_miss_t = t;
         }
         if consecutive == limit {
-            self.open(self.first_miss_t, t, !alive());
-            if let Some(outage) = self.list.last_mut() {
-                outage.cycles = u64::from(limit) - 1;
-            }
-        } else if consecutive % limit == 0 && self.open_outage().is_some_and(|o| !o.peer_dead) {
+            self.open(self.first_miss_t, t, !alive(), u64::from(limit) - 1);
+        } else if consecutive % limit == 0 && self.open.as_ref().is_some_and(|o| !o.peer_dead) {
             // A silent controller may die during its silence: look again every `limit` misses.
             let dead = !alive();
-            if let Some(outage) = self.open_outage() {
+            if let Some(outage) = self.open.as_mut() {
                 outage.peer_dead = dead;
             }
         }
-        if let Some(outage) = self.open_outage() {
+        if let Some(outage) = self.open.as_mut() {
             outage.cycles += 1;
         }
     }
 
-    /// The outages, for the report.
-    pub(super) fn into_list(self) -> Vec<Outage> {
+    /// The listed outages (the first [`MAX_LISTED_OUTAGES`], the open one last), for the report.
+    pub(super) fn into_list(mut self) -> Vec<Outage> {
+        self.close();
         self.list
     }
 }
@@ -95,5 +107,30 @@ mod tests {
         assert_eq!(list.len(), 1);
         let o = &list[0];
         assert_eq!((o.from_t, o.detected_t, o.peer_dead, o.cycles, o.resumed_t), (0.001, 0.003, false, 4, Some(0.005)));
+    }
+
+    #[test]
+    fn every_outage_is_counted_and_the_list_keeps_the_first_ones_intact() {
+        let mut outages = Outages::new();
+        let total = MAX_LISTED_OUTAGES + 36;
+        for n in 0..total {
+            let t0 = n as f64;
+            // Outage n lasts 3 + n % 5 misses (limit 3), then resumes.
+            let misses = 3 + n % 5;
+            for i in 0..misses {
+                outages.missed(i as u32 + 1, 3, t0 + i as f64 * 0.001, || true);
+            }
+            outages.fresh(t0 + 0.5);
+        }
+        // One more, still open at the end.
+        for i in 0..4 {
+            outages.missed(i + 1, 3, 1000.0, || false);
+        }
+        assert_eq!(outages.count(), total as u64 + 1);
+        let list = outages.into_list();
+        assert_eq!(list.len(), MAX_LISTED_OUTAGES);
+        for (n, o) in list.iter().enumerate() {
+            assert_eq!((o.from_t, o.cycles, o.resumed_t), (n as f64, 3 + n as u64 % 5, Some(n as f64 + 0.5)), "outage {n}");
+        }
     }
 }

@@ -53,8 +53,11 @@ pub struct PlantTransportReport {
     /// Diagnostics samples refused: another version, a non-finite value, or a seq that is not
     /// waiting for its diagnostics.
     pub diagnostics_rejected: u64,
-    /// Times the controller went silent or died, and what happened until it answered again.
+    /// Times the controller went silent or died, and what happened until it answered again:
+    /// the first [`super::MAX_LISTED_OUTAGES`].
     pub outages: Vec<Outage>,
+    /// Every outage, listed in `outages` or not.
+    pub outage_count: u64,
     /// The run was stopped by SIGINT or SIGTERM before its end.
     pub stopped_by_signal: bool,
     /// Wall time of the loop [s].
@@ -165,6 +168,8 @@ pub struct ControllerReport {
     /// Gaps that left the state outside the barrier, after which the law joined again at the
     /// measured state.
     pub rejoined: u64,
+    /// Test-only: steps into which the busy work of `ATTITUDE_RT_TEST_BUSY_STEP` was injected.
+    pub injected_busy_steps: u64,
     /// The run was stopped by SIGINT or SIGTERM before its end.
     pub stopped_by_signal: bool,
     /// States skipped because a newer one was already buffered.

@@ -1,0 +1,225 @@
+//! Everything the controller loop counts or logs, fed from one place: the loop reports what
+//! happened in a cycle as [`ControllerEvent`]s, and the [`ControllerRecorder`] hands each to
+//! the consumers that care (the report's counters, the latency histograms, the deadline misses
+//! and their attribution, the live statistics). A new consumer is added here, not in the cycle.
+
+use super::misses::Misses;
+use super::options::Budgets;
+use super::report::{ControllerReport, ProcessError};
+use super::stats::StatsTap;
+use super::write_hdr_log;
+use attitude_bridge::clock::{monotonic_ns, process_cpu_ns};
+use attitude_bridge::deadline::{compute_miss, MissKind};
+use attitude_bridge::latency::LatencyHistogram;
+use attitude_bridge::validate::StateRejection;
+use std::path::{Path, PathBuf};
+use std::time::SystemTime;
+
+/// How long one control step took, and, for a step over budget on the CPU, its replay.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct StepTiming {
+    /// Wall time of the step [ns].
+    pub wall_ns: u64,
+    /// The loop thread's CPU time over the step (and the send after it) [ns].
+    pub cpu_ns: u64,
+    /// CPU time of the same step replayed from the same state on the same input, when the
+    /// step overran on the CPU [ns].
+    pub replay_cpu_ns: Option<u64>,
+}
+
+/// What happened in a controller cycle.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum ControllerEvent {
+    /// A state arrived at `arrived_ns` (the first of the run starts the wall-time count).
+    Received {
+        /// When it arrived [ns].
+        arrived_ns: u64,
+        /// Older states buffered before it, superseded by it without an answer.
+        superseded: u64,
+    },
+    /// A state failed validation; it is answered with zero torque.
+    Rejected(StateRejection),
+    /// A state with a seq not newer than the last one's was ignored.
+    OutOfOrder,
+    /// A new plant started its run over: the law starts afresh.
+    Restarted,
+    /// A lockstep plant republished the state it awaits: it got the last answer again.
+    Reanswered,
+    /// A torque went out.
+    Sent,
+    /// The law stepped on a state published `one_way_ns` before it arrived (when both stamps
+    /// are on this clock).
+    Stepped {
+        /// How long the step took.
+        timing: StepTiming,
+        /// State publish → arrival [ns], on one clock only.
+        one_way_ns: Option<u64>,
+        /// Whether the state was paced (it had a deadline to be late for).
+        paced: bool,
+        /// Samples the law found missing before this one.
+        missed: u64,
+        /// Whether an axis saturated at the torque limit.
+        saturated: bool,
+        /// Whether the law joined again at the measured state.
+        rejoined: bool,
+        /// Whether the law refused the state or diverged instead of answering.
+        refused: bool,
+        /// Whether the test-only busy work was injected into the step.
+        injected: bool,
+    },
+    /// The law's diagnostics went out; `last`: for the run's last state.
+    DiagnosticsSent {
+        /// Whether the state was the run's last.
+        last: bool,
+    },
+    /// The plant's process was found gone.
+    PlantLost,
+    /// SIGINT or SIGTERM asked the loop to stop.
+    Stopped,
+}
+
+/// Slots of the controller's histograms in its live statistics.
+const STATS_COMPUTE: usize = 0;
+const STATS_ONE_WAY: usize = 1;
+
+/// The controller loop's one recorder.
+pub(super) struct ControllerRecorder {
+    budgets: Budgets,
+    period_ns: u64,
+    report: ControllerReport,
+    compute: LatencyHistogram,
+    state_one_way: LatencyHistogram,
+    misses: Misses,
+    stats: Option<StatsTap>,
+    /// When the first state arrived [ns], and the process's CPU time then.
+    first: Option<(u64, u64)>,
+    /// Whether the last diagnostics sent were the run's last state's.
+    ended_with_diagnostics: bool,
+    started_at: SystemTime,
+}
+
+impl ControllerRecorder {
+    /// A recorder for a loop at `period_ns` with `budgets`, counting into `report`.
+    pub(super) fn new(budgets: Budgets, period_ns: u64, report: ControllerReport, stats: Option<StatsTap>) -> ControllerRecorder {
+        ControllerRecorder {
+            budgets,
+            period_ns,
+            report,
+            compute: LatencyHistogram::new("compute"),
+            state_one_way: LatencyHistogram::new("state_one_way"),
+            misses: Misses::new(monotonic_ns()),
+            stats,
+            first: None,
+            ended_with_diagnostics: false,
+            started_at: SystemTime::now(),
+        }
+    }
+
+    /// Hands `event` to every consumer that keeps something of it.
+    pub(super) fn record(&mut self, event: ControllerEvent) {
+        let r = &mut self.report;
+        match event {
+            ControllerEvent::Received { arrived_ns, superseded } => {
+                r.received += 1 + superseded;
+                r.superseded += superseded;
+                if self.first.is_none() {
+                    self.first = Some((arrived_ns, process_cpu_ns()));
+                }
+            }
+            ControllerEvent::Rejected(why) => r.rejected.record(why),
+            ControllerEvent::OutOfOrder => r.rejected.out_of_order += 1,
+            ControllerEvent::Restarted => r.restarts += 1,
+            ControllerEvent::Reanswered => r.reanswered += 1,
+            ControllerEvent::Sent => r.published += 1,
+            ControllerEvent::Stepped { timing, one_way_ns, paced, missed, saturated, rejoined, refused, injected } => {
+                r.injected_busy_steps += u64::from(injected);
+                r.saturated += u64::from(saturated);
+                r.rejoined += u64::from(rejoined);
+                r.step_refused += u64::from(refused);
+                self.stepped(timing, one_way_ns, paced, missed);
+            }
+            ControllerEvent::DiagnosticsSent { last } => {
+                r.diagnostics_published += 1;
+                self.ended_with_diagnostics = last;
+            }
+            ControllerEvent::PlantLost => r.plant_losses += 1,
+            ControllerEvent::Stopped => r.stopped_by_signal = true,
+        }
+    }
+
+    /// The step's latencies and misses: a state late on arrival, a step over its budget (its
+    /// own overrun only if the replay overran too: a virtual machine counts the time the host
+    /// stole as the thread's CPU time), samples the law found missing.
+    fn stepped(&mut self, timing: StepTiming, one_way_ns: Option<u64>, paced: bool, missed: u64) {
+        let half_round_trip = self.budgets.round_trip_ns / 2;
+        if let Some(one_way) = one_way_ns {
+            self.state_one_way.record(one_way);
+            if let Some(stats) = self.stats.as_mut() {
+                stats.latency(STATS_ONE_WAY, one_way);
+            }
+            if paced && one_way > half_round_trip {
+                self.misses.record(MissKind::StateLate, 1, one_way, one_way - half_round_trip, None);
+            }
+        }
+        let StepTiming { wall_ns, cpu_ns, replay_cpu_ns } = timing;
+        self.compute.record(wall_ns);
+        if let Some(stats) = self.stats.as_mut() {
+            stats.latency(STATS_COMPUTE, wall_ns);
+        }
+        let budget = self.budgets.compute_ns;
+        if let Some(mut kind) = compute_miss(wall_ns, cpu_ns, budget) {
+            if kind == MissKind::ComputeOverrun && replay_cpu_ns.is_some_and(|replay| replay <= budget) {
+                kind = MissKind::ComputePreempted;
+            }
+            self.misses.record(kind, 1, wall_ns, wall_ns - budget, Some((wall_ns, cpu_ns)));
+        }
+        if missed > 0 {
+            let late = missed.saturating_mul(self.period_ns);
+            self.misses.record(MissKind::StateMissing, missed, missed, late, None);
+        }
+    }
+
+    /// Whether the replay of a step is needed to classify it: it overran on the CPU.
+    pub(super) fn overran(&self, wall_ns: u64, cpu_ns: u64) -> bool {
+        compute_miss(wall_ns, cpu_ns, self.budgets.compute_ns) == Some(MissKind::ComputeOverrun)
+    }
+
+    /// Ends a cycle, the one of state `seq`: charges its misses and hands its record to the
+    /// live statistics.
+    pub(super) fn end_cycle(&mut self, seq: u64, paced: bool) {
+        self.misses.end_cycle(seq, monotonic_ns(), paced);
+        if let Some(stats) = self.stats.as_mut() {
+            stats.end_cycle(self.report.received, self.misses.classes().counts(), self.report.plant_losses, 0);
+        }
+    }
+
+    /// Torque and diagnostics samples published so far.
+    pub(super) fn published(&self) -> u64 {
+        self.report.published + self.report.diagnostics_published
+    }
+
+    /// Whether the last state answered was the run's last and got diagnostics.
+    pub(super) fn ended_with_diagnostics(&self) -> bool {
+        self.ended_with_diagnostics
+    }
+
+    /// The report of the run after its last cycle `seq`, with the histogram log and the miss
+    /// journal written where asked; an output that cannot be written is returned with it.
+    pub(super) fn finish(mut self, seq: u64, paced: bool, hdr_log: &Option<PathBuf>, miss_log: Option<&Path>) -> (ControllerReport, Option<ProcessError>) {
+        let (first, cpu_started) = self.first.unwrap_or_else(|| (monotonic_ns(), process_cpu_ns()));
+        let wall = monotonic_ns() - first;
+        let r = &mut self.report;
+        r.wall_time_s = super::seconds(wall);
+        r.cpu_percent = super::cpu_percent(process_cpu_ns() - cpu_started, wall);
+        let logged = write_hdr_log(hdr_log, self.started_at, wall, &[&self.compute, &self.state_one_way]);
+        r.latency = vec![self.compute.summary(), self.state_one_way.summary()];
+        self.end_cycle(seq, paced);
+        let journaled = miss_log.and_then(|path| self.misses.write_journal(path, "controller").map_err(ProcessError::Io).err());
+        let r = &mut self.report;
+        r.misses = self.misses.report();
+        r.misses_not_journaled = self.misses.journal_dropped();
+        // The compute budget is the controller's own in either pacing mode.
+        r.verdict = super::verdict(self.budgets, r.received, self.misses.monitor(), self.misses.classes(), &r.latency[0], true);
+        (self.report, logged.err().or(journaled))
+    }
+}

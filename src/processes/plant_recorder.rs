@@ -1,0 +1,320 @@
+//! Everything the plant loop counts or logs, fed from one place: the loop reports what
+//! happened in a cycle as [`PlantEvent`]s, and the [`PlantRecorder`] hands each to the
+//! consumers that care (the transport counters, the latency histograms, the deadline misses
+//! and their attribution, the outages, the live statistics, the sample log). A new consumer
+//! is added here, not in the cycle.
+
+use super::misses::Misses;
+use super::options::Budgets;
+use super::outages::Outages;
+use super::report::{PlantTransportReport, ProcessError};
+use super::sample_log::SampleLog;
+use super::stats::StatsTap;
+use super::write_hdr_log;
+use crate::actuation::MissAction;
+use crate::closed_loop::Stepped;
+use crate::metrics::Sample;
+use attitude_bridge::clock::monotonic_ns;
+use attitude_bridge::deadline::MissKind;
+use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
+use attitude_bridge::stats::TrackingStats;
+use attitude_bridge::validate::TorqueRejection;
+use std::path::Path;
+use std::time::SystemTime;
+
+/// What happened in a plant cycle.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum PlantEvent {
+    /// The clock woke for its deadline after skipping `skipped` deadlines (real time).
+    Woke {
+        /// Whole periods skipped because the previous cycle overran.
+        skipped: u64,
+    },
+    /// A state went out at `t_pub_ns`; `deadline_ns` is the one it served (real time).
+    Published {
+        /// When it was published [ns].
+        t_pub_ns: u64,
+        /// Its wall-clock deadline [ns], if paced.
+        deadline_ns: Option<u64>,
+    },
+    /// The awaited state went out again after a silence (lockstep).
+    Republished,
+    /// SIGINT or SIGTERM asked the loop to stop.
+    Stopped,
+    /// A torque sample arrived, whatever it answers.
+    TorqueReceived,
+    /// An answer to an earlier state arrived after that state's budget (real time).
+    LateAnswer,
+    /// A torque sample was refused.
+    Rejected(TorqueRejection),
+    /// The answer to the awaited state arrived after `round_trip_ns`.
+    Answered {
+        /// State publish → torque receive [ns].
+        round_trip_ns: u64,
+        /// Torque publish → receive, when both stamps are on this clock [ns].
+        one_way_ns: Option<u64>,
+    },
+    /// No answer within the round-trip budget (real time).
+    Late,
+    /// The controller's process was found dead at `t` (lockstep): the plant waits for another.
+    ControllerLost {
+        /// Simulation time [s].
+        t: f64,
+    },
+    /// Diagnostics that the plant side refused after the run's last step: their sample was
+    /// not waiting for them.
+    ReportsRefused(u64),
+    /// A diagnostics sample arrived; `valid`: it passed the wire's checks.
+    Diagnostics {
+        /// Whether it was taken.
+        valid: bool,
+    },
+    /// The plant stepped.
+    Stepped {
+        /// What the step did.
+        stepped: Stepped,
+        /// Whether no answer came at all (a silence, unlike a wrong answer).
+        silent: bool,
+        /// Consecutive samples without a fresh torque, after this one.
+        consecutive: u32,
+        /// Whether the controller was found alive, when the loop looked (after a silence).
+        alive: Option<bool>,
+        /// The sample as the monitor shows it.
+        tracking: TrackingStats,
+    },
+}
+
+/// The plant's latency histograms and what they are derived from.
+struct Latencies {
+    round_trip: LatencyHistogram,
+    torque_one_way: LatencyHistogram,
+    wake_up_error: LatencyHistogram,
+    period_jitter: LatencyHistogram,
+    last_publish_ns: Option<u64>,
+}
+
+/// Slots of the plant's histograms in its live statistics.
+const STATS_ROUND_TRIP: usize = 0;
+const STATS_WAKE_UP: usize = 1;
+const STATS_JITTER: usize = 2;
+
+/// The plant loop's one recorder.
+pub(super) struct PlantRecorder {
+    budgets: Budgets,
+    period_ns: u64,
+    miss_limit: u32,
+    paced: bool,
+    counts: PlantTransportReport,
+    latencies: Latencies,
+    misses: Misses,
+    outages: Outages,
+    stats: Option<StatsTap>,
+    log: SampleLog,
+    log_error: Option<std::io::Error>,
+    started_at: SystemTime,
+}
+
+impl PlantRecorder {
+    /// A recorder for a loop at `period_ns` with `budgets`, counting into `counts`.
+    pub(super) fn new(
+        budgets: Budgets,
+        period_ns: u64,
+        miss_limit: u32,
+        counts: PlantTransportReport,
+        stats: Option<StatsTap>,
+        log: SampleLog,
+    ) -> PlantRecorder {
+        PlantRecorder {
+            budgets,
+            period_ns,
+            miss_limit,
+            paced: counts.mode == super::Mode::Realtime,
+            counts,
+            latencies: Latencies {
+                round_trip: LatencyHistogram::new("round_trip"),
+                torque_one_way: LatencyHistogram::new("torque_one_way"),
+                wake_up_error: LatencyHistogram::new("wake_up_error"),
+                period_jitter: LatencyHistogram::new("period_jitter"),
+                last_publish_ns: None,
+            },
+            misses: Misses::new(monotonic_ns()),
+            outages: Outages::new(),
+            stats,
+            log,
+            log_error: None,
+            started_at: SystemTime::now(),
+        }
+    }
+
+    /// Hands `event` to every consumer that keeps something of it.
+    pub(super) fn record(&mut self, event: PlantEvent) {
+        let c = &mut self.counts;
+        match event {
+            PlantEvent::Woke { skipped } => {
+                if skipped > 0 {
+                    let late = skipped.saturating_mul(self.period_ns);
+                    self.misses.record(MissKind::DeadlineSkipped, skipped, skipped, late, None);
+                }
+            }
+            PlantEvent::Published { t_pub_ns, deadline_ns } => {
+                c.published += 1;
+                self.wake_up(t_pub_ns, deadline_ns);
+            }
+            PlantEvent::Republished => c.republished += 1,
+            PlantEvent::Stopped => c.stopped_by_signal = true,
+            PlantEvent::TorqueReceived => c.received += 1,
+            PlantEvent::LateAnswer => c.late_answers_discarded += 1,
+            PlantEvent::Rejected(why) => c.rejected.record(why),
+            PlantEvent::Answered { round_trip_ns, one_way_ns } => {
+                self.latencies.round_trip.record(round_trip_ns);
+                if let Some(ns) = one_way_ns {
+                    self.latencies.torque_one_way.record(ns);
+                }
+                if let Some(stats) = self.stats.as_mut() {
+                    stats.latency(STATS_ROUND_TRIP, round_trip_ns);
+                }
+                let budget = self.budgets.round_trip_ns;
+                if self.paced && round_trip_ns > budget {
+                    self.misses.record(MissKind::TorqueLate, 1, round_trip_ns, round_trip_ns - budget, None);
+                }
+            }
+            PlantEvent::Late => {
+                c.late += 1;
+                // How late it will be is unknown: at least the whole budget went by.
+                let budget = self.budgets.round_trip_ns;
+                self.misses.record(MissKind::TorqueLate, 1, budget, budget, None);
+            }
+            PlantEvent::ControllerLost { t } => self.outages.open(t, t, true, 0),
+            PlantEvent::ReportsRefused(n) => c.diagnostics_rejected += n,
+            PlantEvent::Diagnostics { valid } => {
+                c.diagnostics_received += 1;
+                c.diagnostics_rejected += u64::from(!valid);
+            }
+            PlantEvent::Stepped { stepped, silent, consecutive, alive, tracking } => self.stepped(&stepped, silent, consecutive, alive, tracking),
+        }
+    }
+
+    /// The wake-up error and period jitter of a publish.
+    fn wake_up(&mut self, t_pub_ns: u64, deadline_ns: Option<u64>) {
+        let Some(deadline) = deadline_ns else { return };
+        let l = &mut self.latencies;
+        let wake_error = t_pub_ns.saturating_sub(deadline);
+        l.wake_up_error.record(wake_error);
+        if let Some(stats) = self.stats.as_mut() {
+            stats.latency(STATS_WAKE_UP, wake_error);
+        }
+        if wake_error > self.budgets.wake_ns {
+            self.misses.record(MissKind::LateWakeup, 1, wake_error, wake_error - self.budgets.wake_ns, None);
+        }
+        if let Some(previous) = l.last_publish_ns {
+            let jitter = t_pub_ns.saturating_sub(previous).abs_diff(self.period_ns);
+            l.period_jitter.record(jitter);
+            if let Some(stats) = self.stats.as_mut() {
+                stats.latency(STATS_JITTER, jitter);
+            }
+        }
+        l.last_publish_ns = Some(t_pub_ns);
+    }
+
+    /// What the plant applied, and whether that opens, continues or ends an outage.
+    fn stepped(&mut self, stepped: &Stepped, silent: bool, consecutive: u32, alive: Option<bool>, tracking: TrackingStats) {
+        let c = &mut self.counts;
+        c.diagnostics_rejected += stepped.reports_refused;
+        if let Some(why) = stepped.refused {
+            c.rejected.record(why.into());
+        }
+        match stepped.actuated.action {
+            MissAction::Fresh => {
+                c.answered += 1;
+                self.outages.fresh(stepped.t);
+            }
+            action => {
+                if action == MissAction::Zero {
+                    c.zeroed += 1;
+                } else {
+                    c.held += 1;
+                }
+                // An outage is a silence: a controller that answers, if wrongly, is not silent.
+                if silent {
+                    self.outages.missed(consecutive, self.miss_limit, stepped.t, || alive.unwrap_or(true));
+                }
+            }
+        }
+        if let Some(stats) = self.stats.as_mut() {
+            stats.tracking(tracking);
+        }
+    }
+
+    /// Logs a sample that is final (the plant's CSV); the first error is kept for the cycle.
+    pub(super) fn log(&mut self, sample: &Sample) {
+        if self.log_error.is_none() {
+            self.log_error = self.log.record(sample).err();
+        }
+    }
+
+    /// The sample log's first error since the last call.
+    pub(super) fn log_error(&mut self) -> Result<(), ProcessError> {
+        self.log_error.take().map_or(Ok(()), |e| Err(ProcessError::Io(e)))
+    }
+
+    /// Ends a cycle: hands its record to the live statistics with the counters after it;
+    /// `silent` is the run of samples without a fresh torque.
+    pub(super) fn end_cycle(&mut self, silent: u32) {
+        if let Some(stats) = self.stats.as_mut() {
+            stats.end_cycle(self.counts.published, self.misses.classes().counts(), self.outages.count(), silent);
+        }
+    }
+
+    /// Charges the misses of the cycle that ended, the one of state `seq`.
+    pub(super) fn charge(&mut self, seq: u64) {
+        self.misses.end_cycle(seq, monotonic_ns(), self.paced);
+    }
+
+    /// States published so far.
+    pub(super) fn published(&self) -> u64 {
+        self.counts.published
+    }
+
+    /// The counters, histograms, misses and outages of the run, after its last cycle `seq`;
+    /// writes the histogram log, the miss journal and the CSV where asked. An output that
+    /// cannot be written is returned with the rest (the caller makes it the exit reason
+    /// unless the run had already failed).
+    pub(super) fn finish(mut self, seq: u64, wall_ns: u64, hdr_log: &Option<std::path::PathBuf>, miss_log: Option<&Path>) -> PlantRecord {
+        let mut failed = self.log_error.take().map(ProcessError::Io);
+        let l = &self.latencies;
+        let mut recorded: Vec<&LatencyHistogram> = vec![&l.round_trip, &l.torque_one_way];
+        if self.paced {
+            recorded.extend([&l.wake_up_error, &l.period_jitter]);
+        }
+        if let Err(e) = write_hdr_log(hdr_log, self.started_at, wall_ns, &recorded) {
+            failed = failed.or(Some(e));
+        }
+        let latency: Vec<LatencySummary> = recorded.iter().map(|h| h.summary()).collect();
+        self.misses.end_cycle(seq, monotonic_ns(), self.paced);
+        if let Some(path) = miss_log {
+            if let Err(e) = self.misses.write_journal(path, "plant") {
+                failed = failed.or(Some(ProcessError::Io(e)));
+            }
+        }
+        if let Err(e) = self.log.finish() {
+            failed = failed.or(Some(ProcessError::Io(e)));
+        }
+        let mut counts = self.counts;
+        counts.lost = counts.late.saturating_sub(counts.late_answers_discarded);
+        counts.outage_count = self.outages.count();
+        counts.outages = self.outages.into_list();
+        PlantRecord { counts, latency, misses: self.misses, failed }
+    }
+}
+
+/// What the recorder kept of a run.
+pub(super) struct PlantRecord {
+    /// The transport counters.
+    pub counts: PlantTransportReport,
+    /// The latency summaries, the round trip first.
+    pub latency: Vec<LatencySummary>,
+    /// The misses by kind and class.
+    pub misses: Misses,
+    /// An output that could not be written.
+    pub failed: Option<ProcessError>,
+}
