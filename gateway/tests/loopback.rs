@@ -69,9 +69,7 @@ fn lockstep_through_gateways(test: &str, hosts: &Hosts, meddle: impl FnOnce(Stri
     let meddler = meddle(endpoint.clone(), stop_meddling.clone());
     let side = |ns: &Option<String>, role: &str, domain: &str, json: &str| {
         command_on(ns, &attitude_rt())
-            // 5 s of patience: a silence through a cut link lasts past it until TCP's next
-            // retransmission (see `RealtimeLoop::start`), beyond the default 2 s.
-            .args([role, "--prefix", &prefix, "--domain", domain, "--wait", "event", "--rt", "off", "--duration", "2", "--quiet", "--json", json, "--peer-timeout", "5"])
+            .args([role, "--prefix", &prefix, "--domain", domain, "--wait", "event", "--rt", "off", "--duration", "2", "--quiet", "--json", json])
             .stderr(Stdio::piped())
             .spawn()
             .unwrap()
