@@ -111,8 +111,8 @@ fn main() {
         row("gateways, loopback", Transport::Iceoryx2Event, [&a, &b], Some(&Hosts::loopback()), round_trips, warm_up),
     ];
     match TwoHosts::create() {
-        Some(two) => rows.push(row("gateways, veth", Transport::Iceoryx2Event, [&a, &b], Some(&two.hosts()), round_trips, warm_up)),
-        None => eprintln!("no network namespaces for this user: no veth row"),
+        Ok(two) => rows.push(row("gateways, veth", Transport::Iceoryx2Event, [&a, &b], Some(&two.hosts()), round_trips, warm_up)),
+        Err(why) => eprintln!("no veth row: {why}"),
     }
     print!("{}", table(&rows, round_trips));
 }

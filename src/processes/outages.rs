@@ -65,19 +65,19 @@ impl Outages {
         self.close();
     }
 
-    /// The `consecutive`-th miss in a row happened at `t`; `alive` asks whether the controller
-    /// is still there (only at detection, and every `limit` misses while it is silent).
-    pub(super) fn missed(&mut self, consecutive: u32, limit: u32, t: f64, alive: impl FnOnce() -> bool) {
+    /// The `consecutive`-th silent miss in a row happened at `t`; `alive` is whether the
+    /// controller was found alive, if the loop looked (it looks every `limit` silent misses,
+    /// so at the outage's detection and while it lasts). A controller found dead once stays
+    /// dead for the outage.
+    pub(super) fn missed(&mut self, consecutive: u32, limit: u32, t: f64, alive: Option<bool>) {
         if consecutive == 1 {
             self.first_miss_t = t;
         }
         if consecutive == limit {
-            self.open(self.first_miss_t, t, !alive(), u64::from(limit) - 1);
-        } else if consecutive % limit == 0 && self.open.as_ref().is_some_and(|o| !o.peer_dead) {
-            // A silent controller may die during its silence: look again every `limit` misses.
-            let dead = !alive();
+            self.open(self.first_miss_t, t, alive == Some(false), u64::from(limit) - 1);
+        } else if alive == Some(false) {
             if let Some(outage) = self.open.as_mut() {
-                outage.peer_dead = dead;
+                outage.peer_dead = true;
             }
         }
         if let Some(outage) = self.open.as_mut() {
@@ -100,7 +100,7 @@ mod tests {
     fn an_outage_opens_at_the_limit_counts_its_cycles_and_resumes() {
         let mut outages = Outages::new();
         for (i, t) in [0.001, 0.002, 0.003, 0.004].into_iter().enumerate() {
-            outages.missed(i as u32 + 1, 3, t, || true);
+            outages.missed(i as u32 + 1, 3, t, Some(true));
         }
         outages.fresh(0.005);
         let list = outages.into_list();
@@ -118,13 +118,13 @@ mod tests {
             // Outage n lasts 3 + n % 5 misses (limit 3), then resumes.
             let misses = 3 + n % 5;
             for i in 0..misses {
-                outages.missed(i as u32 + 1, 3, t0 + i as f64 * 0.001, || true);
+                outages.missed(i as u32 + 1, 3, t0 + i as f64 * 0.001, Some(true));
             }
             outages.fresh(t0 + 0.5);
         }
         // One more, still open at the end.
         for i in 0..4 {
-            outages.missed(i + 1, 3, 1000.0, || false);
+            outages.missed(i + 1, 3, 1000.0, Some(false));
         }
         assert_eq!(outages.count(), total as u64 + 1);
         let list = outages.into_list();

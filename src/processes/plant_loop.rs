@@ -17,7 +17,7 @@ use attitude_bridge::rt::RtReport;
 use attitude_bridge::signal::stop_requested;
 use attitude_bridge::stats::{TrackingStats, ROLE_PLANT, STATS_FLAG_PACED};
 use attitude_bridge::transport::PlantEndpoint;
-use attitude_bridge::validate::{check_torque, diagnostics_are_valid, PeerClock, TorqueRejection, TorqueRejections};
+use attitude_bridge::validate::{check_torque, diagnostics_are_valid, PeerClock, TorqueRejection};
 use attitude_bridge::wait::Received;
 use attitude_bridge::wire::{StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
 use core::cmp::Ordering;
@@ -106,6 +106,8 @@ pub struct PlantLoop<'a> {
     plant: PlantSide,
     endpoint: PlantEndpoint<ipc::Service>,
     pacing: Pacing,
+    /// The control period [ns].
+    period_ns: u64,
     recorder: PlantRecorder,
     /// The controller's diagnostics received this cycle, in room reserved up front.
     reports: Vec<Report>,
@@ -154,6 +156,7 @@ impl<'a> PlantLoop<'a> {
             plant,
             endpoint,
             pacing,
+            period_ns: period,
             recorder,
             reports: Vec::with_capacity(REPORTS_PER_CYCLE),
             realtime_settings,
@@ -194,7 +197,7 @@ impl<'a> PlantLoop<'a> {
     /// the cache meanwhile; returns the deadline. Lockstep has none.
     fn wait_for_deadline(&mut self) -> Option<u64> {
         let Pacing::Paced(clock) = &mut self.pacing else { return None };
-        let (plant, endpoint, period, warm_path) = (&self.plant, &mut self.endpoint, period_ns(self.config), self.options.warm_path);
+        let (plant, endpoint, period, warm_path) = (&self.plant, &mut self.endpoint, self.period_ns, self.options.warm_path);
         // While the clock spins, the state this cycle will publish is built and written into
         // the loaned chunk, again and again, so that publishing finds it all in the cache.
         let tick = clock.tick(|| {
@@ -208,7 +211,7 @@ impl<'a> PlantLoop<'a> {
 
     /// Publishes the state of `measurement` with `flags` (and the pacing's), serving `deadline`.
     fn publish(&mut self, measurement: &Measurement, flags: u32, deadline: Option<u64>) -> Result<StateSample, ProcessError> {
-        let state = state_sample(measurement, period_ns(self.config), monotonic_ns(), flags | self.pacing.flags());
+        let state = state_sample(measurement, self.period_ns, monotonic_ns(), flags | self.pacing.flags());
         self.endpoint.send(&state)?;
         self.last_seq = state.seq;
         self.recorder.record(PlantEvent::Published { t_pub_ns: state.t_pub_ns, deadline_ns: deadline });
@@ -218,7 +221,7 @@ impl<'a> PlantLoop<'a> {
     /// Waits for the torque answering `state`, as the pacing says; a republished state keeps
     /// its first publish's budget and accepts answers echoing any of its publish times.
     fn read(&mut self, state: &mut StateSample) -> Result<Answered, ProcessError> {
-        let slice = self.pacing.slice(self.options, period_ns(self.config));
+        let slice = self.pacing.slice(self.options, self.period_ns);
         let (mut waited, mut first_pub) = (0, state.t_pub_ns);
         loop {
             let torque = match self.options.wait.receive(&mut self.endpoint, state.t_pub_ns, first_pub + waited + slice, |_| {})? {
@@ -413,37 +416,6 @@ impl<'a> PlantLoop<'a> {
             misses: record.misses.report(),
             misses_not_journaled: record.misses.journal_dropped(),
             verdict,
-        }
-    }
-}
-
-impl PlantTransportReport {
-    /// No sample yet, in `mode` on `prefix`, with the spin margin in force and its calibration.
-    fn new(mode: Mode, prefix: &str, spin_margin_ns: u64, spin_calibration: Option<attitude_bridge::clock::SpinCalibration>) -> Self {
-        PlantTransportReport {
-            mode,
-            prefix: prefix.to_string(),
-            published: 0,
-            received: 0,
-            answered: 0,
-            late: 0,
-            late_answers_discarded: 0,
-            republished: 0,
-            spin_margin_us: spin_margin_ns as f64 / 1000.0,
-            spin_calibration,
-            lost: 0,
-            held: 0,
-            zeroed: 0,
-            worst_consecutive_late: 0,
-            rejected: TorqueRejections::default(),
-            diagnostics_received: 0,
-            diagnostics_rejected: 0,
-            outages: Vec::new(),
-            outage_count: 0,
-            stopped_by_signal: false,
-            wall_time_s: 0.0,
-            steps_per_s: 0.0,
-            cpu_percent: 0.0,
         }
     }
 }

@@ -236,7 +236,7 @@ impl PlantRecorder {
                 }
                 // An outage is a silence: a controller that answers, if wrongly, is not silent.
                 if silent {
-                    self.outages.missed(consecutive, self.miss_limit, stepped.t, || alive.unwrap_or(true));
+                    self.outages.missed(consecutive, self.miss_limit, stepped.t, alive);
                 }
             }
         }

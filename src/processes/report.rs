@@ -68,6 +68,37 @@ pub struct PlantTransportReport {
     pub cpu_percent: f64,
 }
 
+impl PlantTransportReport {
+    /// No sample yet, in `mode` on `prefix`, with the spin margin in force and its calibration.
+    pub(super) fn new(mode: Mode, prefix: &str, spin_margin_ns: u64, spin_calibration: Option<SpinCalibration>) -> Self {
+        PlantTransportReport {
+            mode,
+            prefix: prefix.to_string(),
+            published: 0,
+            received: 0,
+            answered: 0,
+            late: 0,
+            late_answers_discarded: 0,
+            republished: 0,
+            spin_margin_us: spin_margin_ns as f64 / 1000.0,
+            spin_calibration,
+            lost: 0,
+            held: 0,
+            zeroed: 0,
+            worst_consecutive_late: 0,
+            rejected: TorqueRejections::default(),
+            diagnostics_received: 0,
+            diagnostics_rejected: 0,
+            outages: Vec::new(),
+            outage_count: 0,
+            stopped_by_signal: false,
+            wall_time_s: 0.0,
+            steps_per_s: 0.0,
+            cpu_percent: 0.0,
+        }
+    }
+}
+
 /// One stretch of cycles without a fresh torque from the controller, detected after
 /// `miss_limit` consecutive misses.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
