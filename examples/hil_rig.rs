@@ -13,9 +13,9 @@
 
 use attitude_bridge::clock::{monotonic_ns, PeriodicClock};
 use attitude_bridge::transport::{PlantEndpoint, WakeUps};
-use attitude_bridge::validate::{check_torque, PeerClock, TorqueRejection, TorqueRejections};
+use attitude_wire::validate::{check_torque, PeerClock, TorqueRejection, TorqueRejections};
 use attitude_bridge::wait::{Received, WaitStrategy};
-use attitude_bridge::wire::{StateSample, STATE_FLAG_APPLIED, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
+use attitude_wire::samples::{StateSample, STATE_FLAG_APPLIED, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
 use attitude_model::AttitudeState;
 use attitude_plant::{Plant, PlantConfig};
 use attitude_rt::actuation::Actuation;

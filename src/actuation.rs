@@ -2,7 +2,7 @@
 //! fresh torque is applied when its values are fit (finite, within the limit), otherwise the
 //! miss policy chooses what to apply instead.
 
-use attitude_bridge::validate::TorqueRejection;
+use attitude_wire::validate::TorqueRejection;
 use serde::{Deserialize, Serialize};
 
 /// What the plant applies: the controller's torque when it is valid and in time, otherwise what

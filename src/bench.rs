@@ -5,7 +5,7 @@ use attitude_bridge::clock::{monotonic_ns, process_cpu_ns, sleep_until};
 use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
 use attitude_bridge::transport::{ControllerEndpoint, PlantEndpoint, TransportError};
 use attitude_bridge::wait::{Received, WaitStrategy};
-use attitude_bridge::wire::{StateSample, TorqueSample, STATE_FLAG_APPLIED, TORQUE_STATUS_OK};
+use attitude_wire::samples::{StateSample, TorqueSample, STATE_FLAG_APPLIED, TORQUE_STATUS_OK};
 use bytemuck::{bytes_of, Pod};
 use core::fmt::Debug;
 use iceoryx2::port::publisher::Publisher;

@@ -1,10 +1,11 @@
 //! `attitude-rt monitor`: the loops running on this host, from their processes' live
-//! statistics (`P/stats`, [`attitude_bridge::stats`]), as a terminal UI (ratatui) or as one
+//! statistics (`P/stats`, [`attitude_wire::statistics`]), as a terminal UI (ratatui) or as one
 //! plain line per loop and second.
 
 use attitude_bridge::attribution::MISS_CLASSES;
 use attitude_bridge::clock::monotonic_ns;
-use attitude_bridge::stats::{loops, HistogramStats, LatencyStats, StatsSample, StatsSubscriber, TrackingStats, ROLE_PLANT, STATS_FLAG_FIFO, STATS_FLAG_MLOCKED, STATS_FLAG_PACED, STATS_FLAG_TRACKING};
+use attitude_bridge::stats::{loops, StatsSubscriber};
+use attitude_wire::statistics::{HistogramStats, LatencyStats, StatsSample, TrackingStats, ROLE_PLANT, STATS_FLAG_FIFO, STATS_FLAG_MLOCKED, STATS_FLAG_PACED, STATS_FLAG_TRACKING};
 use attitude_bridge::transport::TransportError;
 use iceoryx2::prelude::ipc;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -344,7 +345,7 @@ fn render_plots(frame: &mut Frame, l: &LoopState, area: Rect) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use attitude_bridge::stats::{ROLE_CONTROLLER, STATS_FLAG_ENDED};
+    use attitude_wire::statistics::{ROLE_CONTROLLER, STATS_FLAG_ENDED};
     use ratatui::backend::TestBackend;
     use ratatui::Terminal;
 

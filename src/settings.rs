@@ -7,7 +7,7 @@ use crate::config::{SimConfig, SimConfigError};
 use crate::processes::{Budgets, ControllerOptions, LoopOptions, Mode, PlantLoss, PlantOptions};
 use attitude_bridge::rt::RtRequest;
 use attitude_bridge::transport::Role;
-use attitude_bridge::validate::PeerClock;
+use attitude_wire::validate::PeerClock;
 use attitude_bridge::wait::WaitStrategy;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;

@@ -2,7 +2,7 @@
 //! only place that knows both.
 
 use crate::closed_loop::{Answer, Measurement};
-use attitude_bridge::wire::{
+use attitude_wire::samples::{
     AxisDiagnosticsWire, DiagnosticsSample, StateSample, TorqueSample, STATE_FLAG_APPLIED, TORQUE_STATUS_DIVERGED,
     TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED,
 };

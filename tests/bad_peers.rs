@@ -5,7 +5,7 @@
 mod common;
 
 use attitude_bridge::transport::{ControllerEndpoint, WakeUps};
-use attitude_bridge::wire::{StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, TORQUE_STATUS_OK};
+use attitude_wire::samples::{StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, TORQUE_STATUS_OK};
 use common::{Scratch, assert_controller_counters, assert_plant_counters, command, controller_and_hand_plant, one_pair_at_a_time, read_json, stderr, unique_prefix};
 use iceoryx2::prelude::*;
 use std::process::Child;

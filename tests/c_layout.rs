@@ -3,9 +3,9 @@
 
 mod common;
 
-use attitude_bridge::stats::{HistogramStats, LatencyStats, StatsSample, TrackingStats, STATS_FLAG_ENDED, STATS_FLAG_TRACKING, STATS_TYPE_NAME, STATS_VERSION};
+use attitude_wire::statistics::{HistogramStats, LatencyStats, StatsSample, TrackingStats, STATS_FLAG_ENDED, STATS_FLAG_TRACKING, STATS_TYPE_NAME, STATS_VERSION};
 use attitude_bridge::transport::{DIAGNOSTICS_BUFFER, MAX_SUBSCRIBERS, SUBSCRIBER_BUFFER};
-use attitude_bridge::wire::{
+use attitude_wire::samples::{
     AxisDiagnosticsWire, DiagnosticsSample, StateSample, TorqueSample, DIAGNOSTICS_TYPE_NAME, STATE_FLAG_APPLIED,
     STATE_FLAG_LAST, STATE_FLAG_PACED, STATE_TYPE_NAME, TORQUE_STATUS_DIVERGED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED,
     TORQUE_TYPE_NAME, WIRE_VERSION,
@@ -130,7 +130,7 @@ fn the_c_header_matches_the_rust_wire_layout() {
     let source = scratch.file("layout.c");
     let binary = scratch.file("layout");
     std::fs::write(&source, PROGRAM).unwrap();
-    let include = concat!(env!("CARGO_MANIFEST_DIR"), "/bridge/include");
+    let include = concat!(env!("CARGO_MANIFEST_DIR"), "/wire/include");
     let compiler = std::env::var("CC").unwrap_or_else(|_| "cc".to_string());
     let built = std::process::Command::new(&compiler)
         .args(["-std=c11", "-Wall", "-Werror", "-I", include, "-o"])

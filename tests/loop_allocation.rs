@@ -5,8 +5,9 @@
 
 use attitude_rt::exit::ExitCause;
 use attitude_bridge::rt::RtRequest;
-use attitude_bridge::stats::{StatsSubscriber, ROLE_PLANT};
-use attitude_bridge::validate::PeerClock;
+use attitude_bridge::stats::StatsSubscriber;
+use attitude_wire::statistics::ROLE_PLANT;
+use attitude_wire::validate::PeerClock;
 use attitude_bridge::wait::WaitStrategy;
 use attitude_rt::config::SimConfig;
 use attitude_rt::processes::{

@@ -1,9 +1,9 @@
 //! Property tests: the sample checks and the control step never panic on arbitrary f64 input
 //! (NaN, ±Inf, subnormals, huge values), and what they let through is always finite.
 
-use attitude_bridge::validate::{check_state, check_torque, PeerClock};
+use attitude_wire::validate::{check_state, check_torque, PeerClock};
 use attitude_rt::actuation::Actuation;
-use attitude_bridge::wire::{StateSample, TorqueSample};
+use attitude_wire::samples::{StateSample, TorqueSample};
 use attitude_controller::{AttitudeController, ControlInput, ControllerConfig, Law};
 use attitude_model::AttitudeState;
 use proptest::prelude::*;

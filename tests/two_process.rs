@@ -3,7 +3,7 @@
 mod common;
 
 use attitude_bridge::transport::PlantEndpoint;
-use attitude_bridge::wire::{StateSample, STATE_FLAG_LAST, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED};
+use attitude_wire::samples::{StateSample, STATE_FLAG_LAST, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED};
 use common::{Scratch, assert_controller_counters, assert_plant_counters, attitude_rt, command, controller_and_hand_plant, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix};
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};

@@ -3,6 +3,7 @@
 use hdrhistogram::serialization::interval_log::{IntervalLogWriterBuilder, Tag};
 use hdrhistogram::serialization::V2Serializer;
 use hdrhistogram::Histogram;
+use attitude_wire::statistics::LatencyStats;
 use serde::{Deserialize, Serialize};
 use std::io;
 use std::time::{Duration, SystemTime};
@@ -128,6 +129,20 @@ pub fn write_interval_log(
             .map_err(|e| io::Error::other(format!("{e:?}")))?;
     }
     Ok(())
+}
+
+impl From<&LatencySummary> for LatencyStats {
+    fn from(s: &LatencySummary) -> Self {
+        LatencyStats {
+            count: s.count,
+            p50_ns: s.p50_ns,
+            p90_ns: s.p90_ns,
+            p99_ns: s.p99_ns,
+            p99_9_ns: s.p99_9_ns,
+            p99_99_ns: s.p99_99_ns,
+            max_ns: s.max_ns,
+        }
+    }
 }
 
 #[cfg(test)]

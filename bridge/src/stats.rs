@@ -1,174 +1,16 @@
 //! Live statistics of a running loop: the `P/stats` service, on which the plant and the
-//! controller each publish a [`StatsSample`] about ten times a second, from a thread of their
-//! own, never from the control cycle (`docs/wire-format.md`, "Statistics").
+//! controller each publish an [`attitude_wire::statistics::StatsSample`] about ten times a second,
+//! from a thread of their own, never from the control cycle (`docs/wire-format.md`, "Statistics").
 
-use crate::latency::LatencySummary;
 use crate::transport::{iceoryx2_config, TransportError};
-use bytemuck::{Pod, Zeroable};
+use attitude_wire::statistics::StatsSample;
 use iceoryx2::prelude::*;
 use iceoryx2::service::Service;
 
-/// Version of the statistics layout carried in every [`StatsSample`].
-pub const STATS_VERSION: u32 = 1;
-/// iceoryx2 type name of [`StatsSample`].
-pub const STATS_TYPE_NAME: &str = "attitude_rt::StatsSample.v1";
-/// `StatsSample::role` of the plant.
-pub const ROLE_PLANT: u32 = 1;
-/// `StatsSample::role` of the controller.
-pub const ROLE_CONTROLLER: u32 = 2;
-/// `StatsSample::flags` bit: the process's loop has ended; this is its last snapshot.
-pub const STATS_FLAG_ENDED: u32 = 1;
-/// `StatsSample::flags` bit: the plant paces the loop on a wall-clock schedule (real time).
-pub const STATS_FLAG_PACED: u32 = 2;
-/// `StatsSample::flags` bit: the loop thread runs under SCHED_FIFO.
-pub const STATS_FLAG_FIFO: u32 = 4;
-/// `StatsSample::flags` bit: the process's memory is locked.
-pub const STATS_FLAG_MLOCKED: u32 = 8;
-/// `StatsSample::flags` bit: `tracking` holds the plant's latest sample.
-pub const STATS_FLAG_TRACKING: u32 = 16;
-/// Histograms per snapshot.
-pub const STATS_HISTOGRAMS: usize = 3;
 /// Snapshots kept per publisher for a subscriber that connects late.
 const HISTORY: usize = 1;
 /// Snapshots a subscriber buffers between two reads.
 const BUFFER: usize = 64;
-
-/// Percentiles of one latency histogram [ns] (all 0 while it is empty).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
-#[type_name("attitude_rt::LatencyStats.v1")]
-pub struct LatencyStats {
-    /// Values recorded.
-    pub count: u64,
-    /// Median.
-    pub p50_ns: u64,
-    /// 90th percentile.
-    pub p90_ns: u64,
-    /// 99th percentile.
-    pub p99_ns: u64,
-    /// 99.9th percentile.
-    pub p99_9_ns: u64,
-    /// 99.99th percentile.
-    pub p99_99_ns: u64,
-    /// Largest value.
-    pub max_ns: u64,
-}
-
-impl From<&LatencySummary> for LatencyStats {
-    fn from(s: &LatencySummary) -> Self {
-        LatencyStats {
-            count: s.count,
-            p50_ns: s.p50_ns,
-            p90_ns: s.p90_ns,
-            p99_ns: s.p99_ns,
-            p99_9_ns: s.p99_9_ns,
-            p99_99_ns: s.p99_99_ns,
-            max_ns: s.max_ns,
-        }
-    }
-}
-
-/// One named histogram: since the loop started and over the last whole second.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
-#[type_name("attitude_rt::HistogramStats.v1")]
-pub struct HistogramStats {
-    /// The histogram's name, ASCII, zero-padded (`round_trip`, `wake_up_error`, `compute`, …).
-    pub name: [u8; 16],
-    /// Since the loop's first cycle.
-    pub total: LatencyStats,
-    /// Over the last whole second.
-    pub last_second: LatencyStats,
-}
-
-impl HistogramStats {
-    /// The name as text (empty for an unused slot).
-    pub fn name(&self) -> &str {
-        let end = self.name.iter().position(|&b| b == 0).unwrap_or(self.name.len());
-        core::str::from_utf8(&self.name[..end]).unwrap_or("")
-    }
-}
-
-/// What the plant measured at its latest sample, per axis roll, pitch, yaw.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
-#[type_name("attitude_rt::TrackingStats.v1")]
-pub struct TrackingStats {
-    /// Simulation time of the sample [s].
-    pub t: f64,
-    /// Angle x1 [rad].
-    pub angle: [f64; 3],
-    /// Set-point θd [rad].
-    pub setpoint: [f64; 3],
-    /// The plant's reference ψ1 [rad].
-    pub reference: [f64; 3],
-    /// Torque applied [N·m].
-    pub torque: [f64; 3],
-    /// Angle limits kc (the barrier of the plots) [rad].
-    pub angle_limit: [f64; 3],
-    /// Largest torque the plant accepts [N·m].
-    pub torque_limit: f64,
-}
-
-/// One process's snapshot of its loop (the plant's or the controller's, `role`).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
-#[type_name("attitude_rt::StatsSample.v1")]
-pub struct StatsSample {
-    /// Layout version, [`STATS_VERSION`].
-    pub version: u32,
-    /// [`ROLE_PLANT`] or [`ROLE_CONTROLLER`].
-    pub role: u32,
-    /// Snapshot index, from 0.
-    pub seq: u64,
-    /// CLOCK_MONOTONIC at publish [ns].
-    pub t_pub_ns: u64,
-    /// Control period [ns].
-    pub period_ns: u64,
-    /// Cycles so far: states published (plant) or received (controller).
-    pub cycles: u64,
-    /// Bit set of `STATS_FLAG_*`.
-    pub flags: u32,
-    /// SCHED_FIFO priority of the loop thread (0: none).
-    pub fifo_priority: u32,
-    /// CPU the loop thread is pinned to, −1 when not pinned.
-    pub cpu: i32,
-    /// Consecutive cycles without the peer's sample now (0: none missing).
-    pub silent_cycles: u32,
-    /// CPU used by the process since the loop started, % of one core.
-    pub cpu_percent: f64,
-    /// Latency histograms (plant: `round_trip`, `wake_up_error`, `period_jitter`; controller:
-    /// `compute`, `state_one_way`; unused slots have an empty name).
-    pub histograms: [HistogramStats; STATS_HISTOGRAMS],
-    /// Deadline misses so far by class: own_overrun, preempted, machine_stall, peer_late.
-    pub misses: [u64; 4],
-    /// Outages so far (plant: silences of `--miss-limit` states; controller: plants lost).
-    pub outages: u64,
-    /// The plant's latest sample (with `STATS_FLAG_TRACKING`).
-    pub tracking: TrackingStats,
-}
-
-impl StatsSample {
-    /// An empty snapshot of `role`.
-    pub fn new(role: u32) -> StatsSample {
-        StatsSample {
-            version: STATS_VERSION,
-            role,
-            cpu: -1,
-            ..Zeroable::zeroed()
-        }
-    }
-
-    /// The histogram named `name`, if this snapshot has one.
-    pub fn histogram(&self, name: &str) -> Option<&HistogramStats> {
-        self.histograms.iter().find(|h| h.name() == name)
-    }
-
-    /// Whether this is the process's last snapshot.
-    pub fn ended(&self) -> bool {
-        self.flags & STATS_FLAG_ENDED != 0
-    }
-}
 
 /// The service name of a loop's statistics.
 pub fn stats_service_name(prefix: &str) -> String {
@@ -274,35 +116,4 @@ pub fn loops<S: Service>(domain: &str) -> Result<Vec<String>, TransportError> {
     prefixes.sort();
     prefixes.dedup();
     Ok(prefixes)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use core::mem::{offset_of, size_of};
-
-    #[test]
-    fn layout_is_the_documented_abi() {
-        assert_eq!(size_of::<LatencyStats>(), 56);
-        assert_eq!(size_of::<HistogramStats>(), 128);
-        assert_eq!(size_of::<TrackingStats>(), 136);
-        assert_eq!(offset_of!(StatsSample, cpu), 48);
-        assert_eq!(offset_of!(StatsSample, cpu_percent), 56);
-        assert_eq!(offset_of!(StatsSample, histograms), 64);
-        assert_eq!(offset_of!(StatsSample, misses), 448);
-        assert_eq!(offset_of!(StatsSample, outages), 480);
-        assert_eq!(offset_of!(StatsSample, tracking), 488);
-        assert_eq!(size_of::<StatsSample>(), 624);
-        assert_eq!(unsafe { StatsSample::type_name() }, STATS_TYPE_NAME);
-    }
-
-    #[test]
-    fn histograms_are_found_by_name() {
-        let mut s = StatsSample::new(ROLE_PLANT);
-        s.histograms[1].name[..10].copy_from_slice(b"round_trip");
-        s.histograms[1].total.count = 7;
-        assert_eq!(s.histogram("round_trip").map(|h| h.total.count), Some(7));
-        assert!(s.histogram("compute").is_none());
-        assert_eq!((s.version, s.cpu, s.ended()), (STATS_VERSION, -1, false));
-    }
 }

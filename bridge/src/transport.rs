@@ -5,7 +5,7 @@
 //! observer to keep up at kilohertz rates.
 
 use crate::clock::{monotonic_ns, sleep_until};
-use crate::wire::{DiagnosticsSample, StateSample, TorqueSample, WIRE_VERSION};
+use attitude_wire::samples::{DiagnosticsSample, StateSample, TorqueSample, WIRE_VERSION};
 use core::fmt::Debug;
 use core::time::Duration;
 use iceoryx2::port::listener::Listener;

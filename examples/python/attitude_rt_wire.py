@@ -1,6 +1,6 @@
 """The attitude-rt wire format (version 2) as ctypes structures, and the service settings.
 
-Layout-compatible with bridge/src/wire.rs and bridge/include/attitude_rt.h; documented in
+Layout-compatible with wire/src/samples.rs and wire/include/attitude_rt.h; documented in
 docs/wire-format.md. The services (`open_service`, `create_node`) need the `iceoryx2` package at
 exactly the Rust crate's version, 0.10.0; the structures alone need nothing (a client on Zenoh,
 `zenoh_controller.py`, uses only them).

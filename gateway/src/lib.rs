@@ -10,7 +10,7 @@
 use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::signal::stop_requested;
 use attitude_bridge::transport::{ControllerEndpoint, Payload, PlantEndpoint, TransportError, WakeUps};
-use attitude_bridge::wire::{DiagnosticsSample, StateSample, TorqueSample};
+use attitude_wire::samples::{DiagnosticsSample, StateSample, TorqueSample};
 use bytemuck::Pod;
 use iceoryx2::prelude::ipc;
 use serde::Serialize;

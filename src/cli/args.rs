@@ -1,7 +1,7 @@
 //! Command-line options of every subcommand and their conversion to the library's options.
 
 use attitude_rt::actuation::MissPolicy;
-use attitude_bridge::validate::PeerClock;
+use attitude_wire::validate::PeerClock;
 use attitude_controller::{Adaptation, BarrierForm, Law};
 use attitude_plant::DisturbanceAxes;
 use attitude_rt::config::Scenario;

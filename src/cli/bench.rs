@@ -137,8 +137,8 @@ fn table(report: &Report) -> String {
          (paced ones: a tenth, at 1 kHz); {}.\n\n\
          | transport | placement | p50 µs | p90 µs | p99 µs | p99.9 µs | p99.99 µs | max µs | round trips/s | CPU measuring % | CPU echo % | p50 / iceoryx2-poll | p99.9 / iceoryx2-poll |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
-        size_of::<attitude_bridge::wire::StateSample>(),
-        size_of::<attitude_bridge::wire::TorqueSample>(),
+        size_of::<attitude_wire::samples::StateSample>(),
+        size_of::<attitude_wire::samples::TorqueSample>(),
         report.round_trips,
         report.machine
     );

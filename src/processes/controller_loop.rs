@@ -17,11 +17,11 @@ use attitude_bridge::clock::{calibrate_spin_margin, monotonic_ns, sleep_until, t
 use attitude_bridge::deadline::DeadlineMonitor;
 use attitude_bridge::latency::LatencyHistogram;
 use attitude_bridge::signal::stop_requested;
-use attitude_bridge::stats::ROLE_CONTROLLER;
+use attitude_wire::statistics::ROLE_CONTROLLER;
 use attitude_bridge::transport::ControllerEndpoint;
-use attitude_bridge::validate::{check_state, PeerClock, StateRejection, StateRejections};
+use attitude_wire::validate::{check_state, PeerClock, StateRejection, StateRejections};
 use attitude_bridge::wait::{Received, WaitStrategy};
-use attitude_bridge::wire::{StateSample, TorqueSample, TORQUE_STATUS_STATE_REJECTED};
+use attitude_wire::samples::{StateSample, TorqueSample, TORQUE_STATUS_STATE_REJECTED};
 use attitude_controller::ControlInput;
 use iceoryx2::prelude::ipc;
 

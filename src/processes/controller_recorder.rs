@@ -11,7 +11,7 @@ use super::write_hdr_log;
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns};
 use attitude_bridge::deadline::{compute_miss, MissKind};
 use attitude_bridge::latency::LatencyHistogram;
-use attitude_bridge::validate::StateRejection;
+use attitude_wire::validate::StateRejection;
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 

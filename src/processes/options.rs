@@ -2,7 +2,7 @@
 
 use crate::config::SimConfig;
 use attitude_bridge::rt::RtRequest;
-use attitude_bridge::validate::PeerClock;
+use attitude_wire::validate::PeerClock;
 use attitude_bridge::wait::WaitStrategy;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;

@@ -15,11 +15,11 @@ use crate::wire::{reported_axes, state_sample};
 use attitude_bridge::clock::{calibrate_spin_margin, monotonic_ns, process_cpu_ns, sleep_until, PeriodicClock};
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::signal::stop_requested;
-use attitude_bridge::stats::{TrackingStats, ROLE_PLANT, STATS_FLAG_PACED};
+use attitude_wire::statistics::{TrackingStats, ROLE_PLANT, STATS_FLAG_PACED};
 use attitude_bridge::transport::PlantEndpoint;
-use attitude_bridge::validate::{check_torque, diagnostics_are_valid, PeerClock, TorqueRejection};
+use attitude_wire::validate::{check_torque, diagnostics_are_valid, PeerClock, TorqueRejection};
 use attitude_bridge::wait::Received;
-use attitude_bridge::wire::{StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
+use attitude_wire::samples::{StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
 use core::cmp::Ordering;
 use iceoryx2::prelude::ipc;
 

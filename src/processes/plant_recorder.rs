@@ -17,8 +17,8 @@ use crate::metrics::Sample;
 use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::deadline::MissKind;
 use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
-use attitude_bridge::stats::TrackingStats;
-use attitude_bridge::validate::TorqueRejection;
+use attitude_wire::statistics::TrackingStats;
+use attitude_wire::validate::TorqueRejection;
 use std::path::Path;
 use std::time::SystemTime;
 

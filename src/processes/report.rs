@@ -11,7 +11,7 @@ use attitude_bridge::deadline::{DeadlineMonitor, MissReport};
 use attitude_bridge::latency::LatencySummary;
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::transport::TransportError;
-use attitude_bridge::validate::{StateRejections, TorqueRejections};
+use attitude_wire::validate::{StateRejections, TorqueRejections};
 use serde::{Deserialize, Serialize};
 use std::io;
 

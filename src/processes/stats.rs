@@ -7,9 +7,10 @@
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns};
 use attitude_bridge::latency::LatencyHistogram;
 use attitude_bridge::rt::RtReport;
-use attitude_bridge::stats::{
-    LatencyStats, StatsPublisher, StatsSample, TrackingStats, STATS_FLAG_ENDED, STATS_FLAG_FIFO, STATS_FLAG_MLOCKED,
-    STATS_FLAG_TRACKING, STATS_HISTOGRAMS,
+use attitude_bridge::stats::StatsPublisher;
+use attitude_wire::statistics::{
+    LatencyStats, StatsSample, TrackingStats, STATS_FLAG_ENDED, STATS_FLAG_FIFO, STATS_FLAG_MLOCKED, STATS_FLAG_TRACKING,
+    STATS_HISTOGRAMS,
 };
 use iceoryx2::prelude::ipc;
 use std::thread::JoinHandle;

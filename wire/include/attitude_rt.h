@@ -1,7 +1,7 @@
 /*
  * attitude_rt.h: the attitude-rt wire format, version 2, for C and C++ peers.
  *
- * Layout-compatible with the Rust types in bridge/src/wire.rs (a test compiles this header and
+ * Layout-compatible with the Rust types in wire/src/samples.rs (a test compiles this header and
  * compares every size and offset). Documented field by field in docs/wire-format.md.
  * Transport: iceoryx2 0.10.0, service type ipc, publish-subscribe with the settings below; the
  * state and torque services each have an event service of the same name for wake-ups.

@@ -3,7 +3,7 @@
 //! reaches the control law or the simulation. Every peer-supplied integer is compared with
 //! checked or saturating arithmetic: a hostile value cannot overflow.
 
-use crate::wire::{
+use crate::samples::{
     DiagnosticsSample, StateSample, TorqueSample, TORQUE_STATUS_DIVERGED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED, WIRE_VERSION,
 };
 use core::f64::consts::FRAC_PI_2;
@@ -220,7 +220,7 @@ impl TorqueRejections {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::wire::AxisDiagnosticsWire;
+    use crate::samples::AxisDiagnosticsWire;
     use PeerClock::{Other, Same};
 
     fn state(angle: [f64; 3], t_pub_ns: u64) -> StateSample {

@@ -1,12 +1,14 @@
 //! The versioned `#[repr(C)]` samples exchanged between plant and controller (wire version 2).
 //!
 //! Field order, sizes and offsets are a stable ABI documented in `docs/wire-format.md` and
-//! declared for C in `include/attitude_rt.h`; the iceoryx2 type names below let a process built
+//! declared for C in `include/attitude_rt.h`; the iceoryx2 type names below (with the `iceoryx2`
+//! feature, which derives iceoryx2's `ZeroCopySend`) let a process built
 //! elsewhere (C, C++, Python) open the services. Only fixed-size integers and f64 (plain arrays)
 //! appear, no padding: every type is `bytemuck::Pod`. A change of layout bumps
 //! [`WIRE_VERSION`] and the type names.
 
 use bytemuck::{Pod, Zeroable};
+#[cfg(feature = "iceoryx2")]
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the wire layout carried in every sample's `version` field.
@@ -31,8 +33,8 @@ pub const STATE_FLAG_PACED: u32 = 4;
 /// Measured attitude published by the plant (or a HIL rig) once per control period, with what a
 /// controller needs to act on it alone: the period and the set-point.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
-#[type_name("attitude_rt::StateSample.v2")]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::StateSample.v2"))]
 pub struct StateSample {
     /// Wire layout version, [`WIRE_VERSION`].
     pub version: u32,
@@ -68,8 +70,8 @@ pub const TORQUE_STATUS_DIVERGED: u32 = 2;
 /// Torque command published by the controller in answer to one [`StateSample`]: the command
 /// only (56 bytes); diagnostics travel on their own service.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
-#[type_name("attitude_rt::TorqueSample.v2")]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::TorqueSample.v2"))]
 pub struct TorqueSample {
     /// Wire layout version, [`WIRE_VERSION`].
     pub version: u32,
@@ -87,8 +89,8 @@ pub struct TorqueSample {
 
 /// What one controller axis computed for the answered state.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, Pod, Zeroable)]
-#[type_name("attitude_rt::AxisDiagnostics.v2")]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Pod, Zeroable)]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::AxisDiagnostics.v2"))]
 pub struct AxisDiagnosticsWire {
     /// λ1 = x1 − ψ1 [rad].
     pub lambda1: f64,
@@ -122,8 +124,8 @@ pub struct AxisDiagnosticsWire {
 /// `<prefix>/diagnostics` after the torque, off the round trip. Optional for a foreign
 /// controller: the plant judges from its own state either way.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, Pod, Zeroable)]
-#[type_name("attitude_rt::DiagnosticsSample.v2")]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::DiagnosticsSample.v2"))]
 pub struct DiagnosticsSample {
     /// Wire layout version, [`WIRE_VERSION`].
     pub version: u32,
@@ -213,6 +215,7 @@ mod tests {
     }
 
     #[test]
+    #[cfg(feature = "iceoryx2")]
     fn type_names_are_the_published_constants() {
         assert_eq!(unsafe { StateSample::type_name() }, STATE_TYPE_NAME);
         assert_eq!(unsafe { TorqueSample::type_name() }, TORQUE_TYPE_NAME);
