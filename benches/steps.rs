@@ -3,8 +3,8 @@
 
 use attitude_controller::{AttitudeController, ControlInput, ControllerConfig, Law};
 use attitude_plant::{Disturbance, Plant, PlantConfig};
-use attitude_rt::closed_loop::{Answer, ControllerSide, PlantSide};
-use attitude_rt::config::SimConfig;
+use attitude_closed_loop::{Answer, ControllerSide, PlantSide};
+use attitude_closed_loop::sim_config::SimConfig;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use std::hint::black_box;
 

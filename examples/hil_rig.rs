@@ -18,7 +18,7 @@ use attitude_bridge::wait::{Received, WaitStrategy};
 use attitude_wire::samples::{StateSample, STATE_FLAG_APPLIED, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
 use attitude_model::AttitudeState;
 use attitude_plant::{Plant, PlantConfig};
-use attitude_rt::actuation::Actuation;
+use attitude_closed_loop::actuation::Actuation;
 use iceoryx2::prelude::ipc;
 
 /// Largest torque the rig's actuators accept [N·m].

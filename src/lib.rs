@@ -1,21 +1,14 @@
-//! attitude-rt: the closed-loop simulation shared by the in-process simulator and the
-//! two-process runs, its configuration and its metrics.
+//! attitude-rt: the plant and controller processes around the pure closed loop
+//! (`attitude-closed-loop`), the options of a run, and the transport benchmark.
 //!
-//! The control law lives in `attitude-controller`, the airframe in `attitude-plant`; this crate
-//! only connects them: [`closed_loop::PlantSide`] owns the simulation clock, the plant and the
-//! metrics, and accepts one [`attitude_controller::ControlOutput`] per sample, wherever the
-//! controller runs.
+//! [`processes`] holds the two loops: each cycle reads a sample from iceoryx2, steps its pure half
+//! ([`attitude_closed_loop::PlantSide`] or [`attitude_closed_loop::ControllerSide`]) and writes the
+//! answer, reporting what happened to one recorder. [`settings`] is every option of a run as one
+//! document, [`codec`] converts between the wire samples and the libraries' types, and
+//! [`transport_bench`] measures round trips over iceoryx2 and sockets. The command-line program,
+//! the monitor's UI, the figures and the tables are the `attitude-rt` binary's (`src/cli/`).
 
-pub mod actuation;
-pub mod bench;
-pub mod check;
-pub mod closed_loop;
-pub mod config;
-pub mod exit;
-pub mod figures;
-pub mod metrics;
-pub mod monitor;
+pub mod codec;
 pub mod processes;
 pub mod settings;
-pub mod wire;
-pub mod table;
+pub mod transport_bench;

@@ -59,7 +59,7 @@ fn main() -> ExitCode {
         Command::Plant(args) => commands::plant(args),
         Command::Controller(args) => commands::controller(args),
         Command::Bench(args) => cli::bench::bench(args),
-        Command::Report(args) => cli::report::report(args),
+        Command::Report(args) => cli::paper_report::report(args),
         Command::Check(args) => cli::check::check(args),
         Command::Monitor(args) => cli::monitor::monitor(args),
         Command::BenchEcho(args) => cli::bench::echo(args),

@@ -3,7 +3,7 @@
 //! file; `run` writes the resolved document and both children read it, so each side runs with
 //! exactly the options the user gave and nothing is rebuilt by hand.
 
-use crate::config::{SimConfig, SimConfigError};
+use attitude_closed_loop::sim_config::{SimConfig, SimConfigError};
 use crate::processes::{Budgets, ControllerOptions, LoopOptions, Mode, PlantLoss, PlantOptions};
 use attitude_bridge::rt::RtRequest;
 use attitude_bridge::transport::Role;
@@ -265,8 +265,8 @@ impl Settings {
             },
             calibrate_hybrid: t.wait == Wait::Hybrid && t.hybrid_margin_us.is_none(),
             warm_path: t.warm_path,
-            connect_timeout_ns: crate::wire::nanos(t.connect_timeout),
-            peer_timeout_ns: crate::wire::nanos(t.peer_timeout),
+            connect_timeout_ns: crate::codec::nanos(t.connect_timeout),
+            peer_timeout_ns: crate::codec::nanos(t.peer_timeout),
             rt,
             budgets: Budgets {
                 round_trip_ns: us(t.budget_us, defaults.round_trip_ns),
@@ -385,8 +385,8 @@ mod tests {
         same_names::<attitude_controller::Adaptation>();
         same_names::<attitude_controller::BarrierForm>();
         same_names::<attitude_plant::DisturbanceAxes>();
-        same_names::<crate::config::Scenario>();
-        same_names::<crate::actuation::MissPolicy>();
+        same_names::<attitude_closed_loop::sim_config::Scenario>();
+        same_names::<attitude_closed_loop::actuation::MissPolicy>();
         same_names::<Mode>();
         same_names::<PlantLoss>();
         same_names::<Wait>();

@@ -2,8 +2,8 @@
 //! misses states (stalled, descheduled, behind a cut link) while the plant holds and then zeroes
 //! the torque regains control when the states come back, at every gap length.
 
-use attitude_rt::closed_loop::{Answer, ControllerSide, PlantSide, Progress};
-use attitude_rt::config::SimConfig;
+use attitude_closed_loop::{Answer, ControllerSide, PlantSide, Progress};
+use attitude_closed_loop::sim_config::SimConfig;
 
 /// What one run with a gap came to.
 #[derive(Debug)]

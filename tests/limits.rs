@@ -2,8 +2,8 @@
 //! paper scenario and rate.
 
 use attitude_controller::Law;
-use attitude_rt::closed_loop::simulate;
-use attitude_rt::config::{Scenario, SimConfig};
+use attitude_closed_loop::simulate;
+use attitude_closed_loop::sim_config::{Scenario, SimConfig};
 
 #[test]
 fn barrier_and_angle_limits_hold_for_3_laws_3_scenarios_3_rates() {

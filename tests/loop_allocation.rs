@@ -3,13 +3,13 @@
 //! small block iceoryx2 0.10 allocates for every loaned sample (its shared state, freed again
 //! when the sample is sent).
 
-use attitude_rt::exit::ExitCause;
+use attitude_closed_loop::exit::ExitCause;
 use attitude_bridge::rt::RtRequest;
 use attitude_bridge::stats::StatsSubscriber;
 use attitude_wire::statistics::ROLE_PLANT;
 use attitude_wire::validate::PeerClock;
 use attitude_bridge::wait::WaitStrategy;
-use attitude_rt::config::SimConfig;
+use attitude_closed_loop::sim_config::SimConfig;
 use attitude_rt::processes::{
     Budgets, ControllerLoop, ControllerOptions, Flow, LoopOptions, Mode, PlantLoop, PlantLoss, PlantOptions,
 };

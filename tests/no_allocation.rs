@@ -2,8 +2,8 @@
 //! misses allocate nothing after construction.
 
 use attitude_controller::{AttitudeController, ControlInput, ControllerConfig, Law};
-use attitude_rt::closed_loop::{Answer, ControllerSide, PlantSide};
-use attitude_rt::config::SimConfig;
+use attitude_closed_loop::{Answer, ControllerSide, PlantSide};
+use attitude_closed_loop::sim_config::SimConfig;
 use attitude_plant::{Disturbance, Plant, PlantConfig};
 use attitude_bridge::attribution::Attributor;
 use attitude_bridge::clock::monotonic_ns;

@@ -2,8 +2,8 @@
 //! and reported as diverged, without a panic (formulation D1).
 
 use attitude_controller::Adaptation;
-use attitude_rt::closed_loop::simulate;
-use attitude_rt::config::{Scenario, SimConfig};
+use attitude_closed_loop::simulate;
+use attitude_closed_loop::sim_config::{Scenario, SimConfig};
 
 fn paper_signs(scenario: Scenario, projection: bool) -> SimConfig {
     let mut config = SimConfig::default();

@@ -1,7 +1,7 @@
 //! Projection of ĥ1, ĥ2 (formulation D2) is what keeps a long chirp_b run bounded.
 
-use attitude_rt::closed_loop::simulate;
-use attitude_rt::config::SimConfig;
+use attitude_closed_loop::simulate;
+use attitude_closed_loop::sim_config::SimConfig;
 
 #[test]
 fn long_chirp_b_diverges_without_projection_and_stays_bounded_with_it() {

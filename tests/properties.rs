@@ -2,7 +2,7 @@
 //! (NaN, ±Inf, subnormals, huge values), and what they let through is always finite.
 
 use attitude_wire::validate::{check_state, check_torque, PeerClock};
-use attitude_rt::actuation::Actuation;
+use attitude_closed_loop::actuation::Actuation;
 use attitude_wire::samples::{StateSample, TorqueSample};
 use attitude_controller::{AttitudeController, ControlInput, ControllerConfig, Law};
 use attitude_model::AttitudeState;

@@ -1,7 +1,7 @@
 //! The in-process simulator reproduces the formulation's Section 9 reference numbers.
 
-use attitude_rt::closed_loop::simulate;
-use attitude_rt::config::{Scenario, SimConfig};
+use attitude_closed_loop::simulate;
+use attitude_closed_loop::sim_config::{Scenario, SimConfig};
 
 /// Full-precision reference values (PBNTSMC, roll, 1 kHz, defaults) from formulation Section 9:
 /// RMSE(λ1), RMSE t > 4.5 s, max |λ1|, ∫U² dt, TV(U), DO-error RMSE.

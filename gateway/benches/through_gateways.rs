@@ -13,7 +13,7 @@
 mod hosts;
 
 use attitude_bridge::latency::LatencySummary;
-use attitude_rt::bench::{echo, measure, Measured, Transport};
+use attitude_rt::transport_bench::{echo, measure, Measured, Transport};
 use hosts::{command_on, Hosts, TwoHosts};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};

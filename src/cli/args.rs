@@ -1,11 +1,11 @@
 //! Command-line options of every subcommand and their conversion to the library's options.
 
-use attitude_rt::actuation::MissPolicy;
+use attitude_closed_loop::actuation::MissPolicy;
 use attitude_wire::validate::PeerClock;
 use attitude_controller::{Adaptation, BarrierForm, Law};
 use attitude_plant::DisturbanceAxes;
-use attitude_rt::config::Scenario;
-use attitude_rt::bench::Transport;
+use attitude_closed_loop::sim_config::Scenario;
+use attitude_rt::transport_bench::Transport;
 use attitude_rt::processes::{Mode, PlantLoss};
 use attitude_rt::settings::{RtChoice, Settings, Wait};
 use clap::{Args, ValueEnum};

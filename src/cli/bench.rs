@@ -4,9 +4,9 @@ use super::args::{BenchArgs, BenchEchoArgs, PlacementArg};
 use super::commands::read_report;
 use super::Failure;
 use attitude_bridge::rt::{self, available_cpus, RtRequest};
-use attitude_rt::bench::{self, Measured, Transport, TRANSPORTS};
-use attitude_rt::closed_loop::simulate;
-use attitude_rt::config::SimConfig;
+use attitude_rt::transport_bench::{self, Measured, Transport, TRANSPORTS};
+use attitude_closed_loop::simulate;
+use attitude_closed_loop::sim_config::SimConfig;
 use attitude_rt::processes::PlantReport;
 use serde::Serialize;
 use std::fmt::Write;
@@ -47,7 +47,7 @@ pub fn echo(args: &BenchEchoArgs) -> Result<(), Failure> {
         timer_slack_ns: Some(1),
         ..RtRequest::default()
     });
-    let (cpu_ns, wall_ns) = bench::echo(transport, &args.domain, &args.endpoint, args.round_trips).map_err(|e| Failure::Run(format!("bench echo: {e}")))?;
+    let (cpu_ns, wall_ns) = transport_bench::echo(transport, &args.domain, &args.endpoint, args.round_trips).map_err(|e| Failure::Run(format!("bench echo: {e}")))?;
     println!("cpu_ns {cpu_ns} wall_ns {wall_ns}");
     Ok(())
 }
@@ -81,7 +81,7 @@ fn run_one(transport: Transport, pinned: bool, cpus: &[usize], args: &BenchArgs,
         command.args(["--cpu", &cpus[cpus.len() - 1].to_string()]);
     }
     let mut child = None;
-    let measured = bench::measure(transport, "", &endpoint, round_trips, warm_up, || {
+    let measured = transport_bench::measure(transport, "", &endpoint, round_trips, warm_up, || {
         child = Some(command.spawn()?);
         Ok(())
     });

@@ -2,12 +2,12 @@
 
 use super::args::{ControllerArgs, PlantArgs, RunArgs, ScenarioArgs, SimArgs};
 use super::Failure;
-use attitude_rt::exit::ExitCause;
+use attitude_closed_loop::exit::ExitCause;
 use attitude_bridge::transport::{Role, DEFAULT_PREFIX};
-use attitude_rt::closed_loop::{simulate, CsvWriter};
+use attitude_closed_loop::{simulate, CsvWriter};
 use attitude_rt::processes::{run_controller, run_plant, ControllerReport, Mode, PlantReport, JOURNAL_HEADER};
 use attitude_rt::settings::{Settings, Wait};
-use attitude_rt::table::{format_controller, format_plant, format_report, format_verdict};
+use super::table::{format_controller, format_plant, format_report, format_verdict};
 use serde::Serialize;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};

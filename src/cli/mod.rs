@@ -1,15 +1,20 @@
 //! The `attitude-rt` program's subcommands: option parsing and the thin shells over the
-//! libraries.
+//! libraries, with what only the program shows: the tables, the figures, the monitor's view and
+//! the machine checklist.
 
 pub mod args;
 pub mod bench;
 pub mod check;
-pub mod pairs;
+pub mod checklist;
 pub mod commands;
+pub mod figures;
 pub mod monitor;
-pub mod report;
+pub mod monitor_view;
+pub mod pairs;
+pub mod paper_report;
+pub mod table;
 
-use attitude_rt::exit::ExitCause;
+use attitude_closed_loop::exit::ExitCause;
 
 /// A failure to report, each with its exit code (`ExitCause::code`).
 pub enum Failure {

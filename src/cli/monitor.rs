@@ -5,7 +5,7 @@ use super::args::MonitorArgs;
 use super::Failure;
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns};
 use attitude_bridge::signal::stop_requested;
-use attitude_rt::monitor::{plain_line, render, Monitor};
+use super::monitor_view::{plain_line, render, Monitor};
 use ratatui::crossterm::event::{self, Event, KeyCode, KeyEventKind};
 use std::time::Duration;
 

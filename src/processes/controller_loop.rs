@@ -6,12 +6,12 @@ use super::controller_recorder::{ControllerEvent, ControllerRecorder, StepTiming
 use super::liveness::{await_peer, peer_alive};
 use super::options::{period_ns, ControllerOptions, LoopOptions, PlantLoss};
 use super::report::{loop_exit, verdict, ControllerReport, ProcessError};
-use super::stats::{self, StatsTap};
+use super::stats_tap::{self, StatsTap};
 use super::{enter_realtime, seconds, spin_whole_periods_if_needed, Flow};
-use crate::closed_loop::{Answer, ControllerSide};
-use crate::config::SimConfig;
-use crate::exit::ExitCause;
-use crate::wire::{control_input, diagnostics_sample, torque_sample};
+use attitude_closed_loop::{Answer, ControllerSide};
+use attitude_closed_loop::sim_config::SimConfig;
+use attitude_closed_loop::exit::ExitCause;
+use crate::codec::{control_input, diagnostics_sample, torque_sample};
 use attitude_bridge::attribution::ClassCounts;
 use attitude_bridge::clock::{calibrate_spin_margin, monotonic_ns, sleep_until, thread_cpu_ns};
 use attitude_bridge::deadline::DeadlineMonitor;
@@ -138,7 +138,7 @@ impl<'a> ControllerLoop<'a> {
         let endpoint = ControllerEndpoint::<ipc::Service>::open_in(&options.domain, &options.prefix, options.wait.wake_ups())?;
         let period = period_ns(config);
         // Started before the real-time settings, so that its thread keeps the normal ones.
-        let template = stats::template(ROLE_CONTROLLER, period, &["compute", "state_one_way"]);
+        let template = stats_tap::template(ROLE_CONTROLLER, period, &["compute", "state_one_way"]);
         let mut stats = StatsTap::start(&options.domain, &options.prefix, template);
         let mut realtime = enter_realtime(&options.rt);
         // Measured under the settings just applied, on this thread, before the plant publishes.

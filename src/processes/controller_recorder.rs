@@ -6,7 +6,7 @@
 use super::misses::Misses;
 use super::options::Budgets;
 use super::report::{ControllerReport, ProcessError};
-use super::stats::StatsTap;
+use super::stats_tap::StatsTap;
 use super::write_hdr_log;
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns};
 use attitude_bridge::deadline::{compute_miss, MissKind};

@@ -1,5 +1,5 @@
 //! The plant and controller processes: thin loops that move samples between the iceoryx2
-//! services and the pure halves of the closed loop ([`crate::closed_loop`]), measure every
+//! services and the pure halves of the closed loop ([`attitude_closed_loop`]), measure every
 //! cycle against its budget, and report. One job per module.
 
 mod controller_loop;
@@ -12,7 +12,7 @@ mod plant_loop;
 mod plant_recorder;
 mod report;
 mod sample_log;
-mod stats;
+mod stats_tap;
 
 pub use controller_loop::{run_controller, ControllerLoop, INJECT_BUSY_STEP_ENV};
 pub use options::{period_ns, Budgets, ControllerOptions, LoopOptions, Mode, PlantLoss, PlantOptions};

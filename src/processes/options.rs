@@ -1,6 +1,6 @@
 //! The options of the two processes: pacing, budgets, transport and fault handling.
 
-use crate::config::SimConfig;
+use attitude_closed_loop::sim_config::SimConfig;
 use attitude_bridge::rt::RtRequest;
 use attitude_wire::validate::PeerClock;
 use attitude_bridge::wait::WaitStrategy;
@@ -111,5 +111,5 @@ pub struct ControllerOptions {
 
 /// The control period of a configuration in whole nanoseconds.
 pub fn period_ns(config: &SimConfig) -> u64 {
-    crate::wire::nanos(config.period())
+    crate::codec::nanos(config.period())
 }

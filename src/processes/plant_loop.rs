@@ -7,11 +7,11 @@ use super::options::{period_ns, LoopOptions, Mode, PlantOptions};
 use super::plant_recorder::{PlantEvent, PlantRecorder};
 use super::report::{loop_exit, verdict, PlantReport, PlantTransportReport, ProcessError};
 use super::sample_log::SampleLog;
-use super::stats::{self, StatsTap};
+use super::stats_tap::{self, StatsTap};
 use super::{cpu_percent, enter_realtime, seconds, spin_whole_periods_if_needed, Flow};
-use crate::closed_loop::{Measurement, PlantSide, Progress, Report};
-use crate::config::SimConfig;
-use crate::wire::{reported_axes, state_sample};
+use attitude_closed_loop::{Measurement, PlantSide, Progress, Report};
+use attitude_closed_loop::sim_config::SimConfig;
+use crate::codec::{reported_axes, state_sample};
 use attitude_bridge::clock::{calibrate_spin_margin, monotonic_ns, process_cpu_ns, sleep_until, PeriodicClock};
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::signal::stop_requested;
@@ -129,7 +129,7 @@ impl<'a> PlantLoop<'a> {
         let period = period_ns(config);
         let realtime = plant_options.mode == Mode::Realtime;
         // Started before the real-time settings, so that its thread keeps the normal ones.
-        let mut template = stats::template(ROLE_PLANT, period, &["round_trip", "wake_up_error", "period_jitter"]);
+        let mut template = stats_tap::template(ROLE_PLANT, period, &["round_trip", "wake_up_error", "period_jitter"]);
         if realtime {
             template.flags |= STATS_FLAG_PACED;
         }

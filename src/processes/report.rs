@@ -2,9 +2,9 @@
 //! themselves, and why a process stopped with an error.
 
 use super::options::{Budgets, Mode};
-use crate::closed_loop::{aborted_reason, RunReport};
-use crate::exit::ExitCause;
-use crate::config::SimConfigError;
+use attitude_closed_loop::{aborted_reason, RunReport};
+use attitude_closed_loop::exit::ExitCause;
+use attitude_closed_loop::sim_config::SimConfigError;
 use attitude_bridge::attribution::ClassCounts;
 use attitude_bridge::clock::SpinCalibration;
 use attitude_bridge::deadline::{DeadlineMonitor, MissReport};

@@ -3,9 +3,9 @@
 
 use super::options::{Mode, PlantOptions};
 use super::report::ProcessError;
-use crate::closed_loop::CsvWriter;
-use crate::config::SimConfigError;
-use crate::metrics::Sample;
+use attitude_closed_loop::CsvWriter;
+use attitude_closed_loop::sim_config::SimConfigError;
+use attitude_closed_loop::metrics::Sample;
 use std::io;
 use std::path::PathBuf;
 

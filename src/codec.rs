@@ -1,7 +1,7 @@
 //! Conversions between the bridge's wire samples (plain arrays) and the libraries' types: the
 //! only place that knows both.
 
-use crate::closed_loop::{Answer, Measurement};
+use attitude_closed_loop::{Answer, Measurement};
 use attitude_wire::samples::{
     AxisDiagnosticsWire, DiagnosticsSample, StateSample, TorqueSample, STATE_FLAG_APPLIED, TORQUE_STATUS_DIVERGED,
     TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED,

@@ -1,7 +1,7 @@
 //! The human-readable per-axis summary printed on the terminal.
 
-use crate::closed_loop::RunReport;
-use crate::processes::{ControllerReport, Mode, PlantReport, Verdict, MAX_LISTED_OUTAGES};
+use attitude_closed_loop::RunReport;
+use attitude_rt::processes::{ControllerReport, Mode, PlantReport, Verdict, MAX_LISTED_OUTAGES};
 use attitude_bridge::clock::SpinCalibration;
 use attitude_bridge::deadline::MissReport;
 use attitude_bridge::latency::LatencySummary;
@@ -26,12 +26,12 @@ pub fn format_report(report: &RunReport) -> String {
     );
     if let Some(t) = report.diverged_at {
         let by = match report.diverged_by {
-            Some(crate::closed_loop::DivergedBy::Controller) => "the controller's own state",
+            Some(attitude_closed_loop::DivergedBy::Controller) => "the controller's own state",
             _ => "the plant's state or the applied torque",
         };
         let _ = writeln!(s, "DIVERGED at t = {t:.4} s ({by}): metrics cover the samples before it");
     }
-    if report.exit_cause != crate::exit::ExitCause::Completed {
+    if report.exit_cause != attitude_closed_loop::exit::ExitCause::Completed {
         let _ = writeln!(s, "ENDED EARLY ({}): {}; metrics cover the samples before it", report.exit_cause.code(), report.exit_reason);
     }
     let _ = writeln!(

@@ -7,8 +7,8 @@ use attitude_plant::{Disturbance, PlantConfig, PlantConfigError};
 use serde::{Deserialize, Serialize};
 
 /// A named disturbance scenario (formulation Section 1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[value(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum), value(rename_all = "snake_case"))]
 #[serde(rename_all = "snake_case")]
 pub enum Scenario {
     /// No disturbance.

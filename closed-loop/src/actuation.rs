@@ -65,8 +65,8 @@ pub enum ActuationRejection {
 }
 
 /// What the plant does when the torque for a state misses its budget.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[value(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum), value(rename_all = "snake_case"))]
 #[serde(rename_all = "snake_case")]
 pub enum MissPolicy {
     /// Hold the last torque, for at most `limit` consecutive misses; zero torque after that.

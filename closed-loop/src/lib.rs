@@ -5,9 +5,19 @@
 //! one torque per sample and, separately, whatever diagnostics the controller reports.
 //! [`ControllerSide`] owns the control law and answers each measurement with an [`Answer`].
 //! [`simulate`] runs both in this process.
+//!
+//! With them: the plant's actuation rule ([`actuation`]), the run's configuration ([`sim_config`]),
+//! the judge's metrics ([`metrics`]) and why a run ended ([`exit`]). This crate links no
+//! transport, command-line or UI crate (the optional `clap` feature only derives
+//! `clap::ValueEnum` on its option enums); the processes and the program are `attitude-rt`.
+
+pub mod actuation;
+pub mod exit;
+pub mod metrics;
+pub mod sim_config;
 
 use crate::actuation::{Actuation, ActuationRejection, MissAction, MissHandler};
-use crate::config::{SimConfig, SimConfigError};
+use crate::sim_config::{SimConfig, SimConfigError};
 use crate::metrics::{AxesMetrics, AxisSample, JudgeSpec, MetricsAccumulator, Sample};
 use crate::exit::ExitCause;
 use attitude_controller::{AttitudeController, AxisDiagnostics, ControlInput, ControlOutput, ControllerConfig, Design, StepError};

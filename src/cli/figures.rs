@@ -1,7 +1,7 @@
 //! PNG figures in the style of the paper's Figs. 3–8, and the latency distribution of a
 //! real-time run, drawn with plotters.
 
-use crate::metrics::Sample;
+use attitude_closed_loop::metrics::Sample;
 use attitude_bridge::latency::LatencySummary;
 use plotters::prelude::*;
 use std::path::Path;
