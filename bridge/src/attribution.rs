@@ -8,6 +8,8 @@
 //! its CPU (`/proc/stat`) are read from files opened before the loop, into fixed buffers.
 
 use crate::deadline::MissKind;
+use attitude_wire::tally::Cause;
+use attitude_wire::tally::Tally;
 use nix::sys::resource::{getrusage, UsageWho};
 use serde::{Deserialize, Serialize};
 use std::fs::File;
@@ -32,9 +34,11 @@ pub enum MissClass {
 /// Every [`MissClass`], in report order.
 pub const MISS_CLASSES: [MissClass; 4] = [MissClass::OwnOverrun, MissClass::Preempted, MissClass::MachineStall, MissClass::PeerLate];
 
-impl MissClass {
+impl Cause for MissClass {
+    const ALL: &'static [MissClass] = &MISS_CLASSES;
+
     /// Snake-case name used in reports and the miss journal.
-    pub fn name(self) -> &'static str {
+    fn name(self) -> &'static str {
         match self {
             MissClass::OwnOverrun => "own_overrun",
             MissClass::Preempted => "preempted",
@@ -42,14 +46,12 @@ impl MissClass {
             MissClass::PeerLate => "peer_late",
         }
     }
+}
 
+impl MissClass {
     /// Whether the miss is the software's own (the rest are the platform's or the peer's).
     pub fn is_software(self) -> bool {
         self == MissClass::OwnOverrun
-    }
-
-    fn index(self) -> usize {
-        MISS_CLASSES.iter().position(|c| *c == self).expect("every class is listed")
     }
 }
 
@@ -194,59 +196,11 @@ fn parse(digits: &[u8]) -> Option<u64> {
 }
 
 /// Misses counted by class.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub struct ClassCounts {
-    /// The software's own on-CPU time over budget.
-    pub own_overrun: u64,
-    /// Another thread of this OS had the CPU.
-    pub preempted: u64,
-    /// The machine under the OS took the CPU.
-    pub machine_stall: u64,
-    /// The peer's sample came late while this side ran undisturbed.
-    pub peer_late: u64,
-}
+pub type ClassCounts = Tally<MissClass, 4>;
 
-impl ClassCounts {
-    /// Counts `n` misses of `class`.
-    pub fn add(&mut self, class: MissClass, n: u64) {
-        *self.slot(class) += n;
-    }
-
-    fn slot(&mut self, class: MissClass) -> &mut u64 {
-        match class {
-            MissClass::OwnOverrun => &mut self.own_overrun,
-            MissClass::Preempted => &mut self.preempted,
-            MissClass::MachineStall => &mut self.machine_stall,
-            MissClass::PeerLate => &mut self.peer_late,
-        }
-    }
-
-    /// Adds every count of `other`.
-    pub fn add_all(&mut self, other: &ClassCounts) {
-        for class in MISS_CLASSES {
-            self.add(class, other.get(class));
-        }
-    }
-
-    /// The counts in [`MISS_CLASSES`] order.
-    pub fn counts(&self) -> [u64; 4] {
-        [self.own_overrun, self.preempted, self.machine_stall, self.peer_late]
-    }
-
-    /// The count of one class.
-    pub fn get(&self, class: MissClass) -> u64 {
-        self.counts()[class.index()]
-    }
-
-    /// All misses counted.
-    pub fn total(&self) -> u64 {
-        self.own_overrun + self.preempted + self.machine_stall + self.peer_late
-    }
-
-    /// The misses that are the platform's (preempted or machine stall).
-    pub fn platform(&self) -> u64 {
-        self.preempted + self.machine_stall
-    }
+/// The misses of `classes` that are the platform's (preempted or machine stall).
+pub fn platform_misses(classes: &ClassCounts) -> u64 {
+    classes[MissClass::Preempted] + classes[MissClass::MachineStall]
 }
 
 /// One line of the miss journal.

@@ -18,25 +18,15 @@ pub struct LatencyHistogram {
     histogram: Histogram<u64>,
 }
 
-/// Percentiles of one histogram [ns].
+/// The percentiles of one named histogram, as the reports carry them (the numbers flattened
+/// beside the name in JSON).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LatencySummary {
     /// What was measured.
     pub name: String,
-    /// Number of values recorded.
-    pub count: u64,
-    /// Median [ns].
-    pub p50_ns: u64,
-    /// 90th percentile [ns].
-    pub p90_ns: u64,
-    /// 99th percentile [ns].
-    pub p99_ns: u64,
-    /// 99.9th percentile [ns].
-    pub p99_9_ns: u64,
-    /// 99.99th percentile [ns].
-    pub p99_99_ns: u64,
-    /// Largest value [ns].
-    pub max_ns: u64,
+    /// Its percentiles [ns].
+    #[serde(flatten)]
+    pub stats: LatencyStats,
 }
 
 impl LatencyHistogram {
@@ -59,12 +49,11 @@ impl LatencyHistogram {
         self.histogram.reset();
     }
 
-    /// The percentile summary.
-    pub fn summary(&self) -> LatencySummary {
+    /// The percentiles, never allocating.
+    pub fn stats(&self) -> LatencyStats {
         let h = &self.histogram;
         let q = |quantile: f64| if h.is_empty() { 0 } else { h.value_at_quantile(quantile) };
-        LatencySummary {
-            name: self.name.to_string(),
+        LatencyStats {
             count: h.len(),
             p50_ns: q(0.5),
             p90_ns: q(0.9),
@@ -74,27 +63,20 @@ impl LatencyHistogram {
             max_ns: if h.is_empty() { 0 } else { h.max() },
         }
     }
+
+    /// The percentiles under the histogram's name.
+    pub fn summary(&self) -> LatencySummary {
+        LatencySummary { name: self.name.to_string(), stats: self.stats() }
+    }
 }
 
 impl LatencySummary {
-    /// p50, p90, p99, p99.9, p99.99 and max [µs], for the columns of a table.
-    pub fn percentiles_us(&self) -> [f64; 6] {
-        [self.p50_ns, self.p90_ns, self.p99_ns, self.p99_9_ns, self.p99_99_ns, self.max_ns].map(|ns| ns as f64 / 1000.0)
-    }
-
     /// One aligned table row in microseconds.
     pub fn row(&self) -> String {
-        let us = |ns: u64| ns as f64 / 1000.0;
+        let [p50, p90, p99, p99_9, p99_99, max] = self.stats.percentiles_us();
         format!(
-            "{:<26} {:>9} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>10.2}",
-            self.name,
-            self.count,
-            us(self.p50_ns),
-            us(self.p90_ns),
-            us(self.p99_ns),
-            us(self.p99_9_ns),
-            us(self.p99_99_ns),
-            us(self.max_ns)
+            "{:<26} {:>9} {p50:>9.2} {p90:>9.2} {p99:>9.2} {p99_9:>9.2} {p99_99:>9.2} {max:>10.2}",
+            self.name, self.stats.count,
         )
     }
 
@@ -131,20 +113,6 @@ pub fn write_interval_log(
     Ok(())
 }
 
-impl From<&LatencySummary> for LatencyStats {
-    fn from(s: &LatencySummary) -> Self {
-        LatencyStats {
-            count: s.count,
-            p50_ns: s.p50_ns,
-            p90_ns: s.p90_ns,
-            p99_ns: s.p99_ns,
-            p99_9_ns: s.p99_9_ns,
-            p99_99_ns: s.p99_99_ns,
-            max_ns: s.max_ns,
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -156,7 +124,7 @@ mod tests {
         for v in 1..=10_000u64 {
             h.record(v * 1000);
         }
-        let s = h.summary();
+        let s = h.stats();
         assert_eq!(s.count, 10_000);
         assert!((s.p50_ns as f64 - 5_000_000.0).abs() / 5e6 < 1e-3, "{}", s.p50_ns);
         assert!((s.p99_ns as f64 - 9_900_000.0).abs() / 9.9e6 < 1e-3);
@@ -168,8 +136,8 @@ mod tests {
         let mut h = LatencyHistogram::new("wake_up_error");
         h.record(0);
         h.record(u64::MAX);
-        assert_eq!(h.summary().count, 2);
-        assert!(h.summary().max_ns >= HIGHEST_NS / 2);
+        assert_eq!(h.stats().count, 2);
+        assert!(h.stats().max_ns >= HIGHEST_NS / 2);
     }
 
     #[test]

@@ -27,21 +27,52 @@ pub struct RtRequest {
     pub timer_slack_ns: Option<u64>,
 }
 
+/// One real-time setting that [`apply`] tries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RtKind {
+    /// Pin the thread to this CPU.
+    Pin {
+        /// The CPU's id.
+        cpu: usize,
+    },
+    /// SCHED_FIFO at this priority.
+    Fifo {
+        /// 1..=99.
+        priority: u8,
+    },
+    /// `mlockall(MCL_CURRENT | MCL_FUTURE)` and a pre-faulted stack.
+    LockMemory,
+    /// The thread's timer slack.
+    TimerSlack {
+        /// Slack [ns].
+        ns: u64,
+    },
+}
+
+impl core::fmt::Display for RtKind {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            RtKind::Pin { cpu } => write!(f, "pin to cpu {cpu}"),
+            RtKind::Fifo { priority } => write!(f, "SCHED_FIFO priority {priority}"),
+            RtKind::LockMemory => write!(f, "mlockall + pre-faulted stack"),
+            RtKind::TimerSlack { ns } => write!(f, "timer slack {ns} ns"),
+        }
+    }
+}
+
 /// One real-time setting and whether it is in force.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RtSetting {
-    /// What was tried, e.g. `pin to cpu 1`.
+    /// What was tried.
+    pub kind: RtKind,
+    /// The same in words, e.g. `pin to cpu 1`, for people and for readers of the JSON.
     pub setting: String,
     /// Whether the OS accepted it.
     pub in_force: bool,
     /// Empty when in force, else why not.
     pub error: String,
 }
-
-/// How [`apply`] names its settings; [`RtReport`]'s accessors read them back.
-const PIN: &str = "pin to cpu ";
-const FIFO: &str = "SCHED_FIFO priority ";
-const MLOCK: &str = "mlockall + pre-faulted stack";
 
 /// The outcome of [`apply`]: every requested setting, in force or not.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -51,39 +82,45 @@ pub struct RtReport {
 }
 
 impl RtReport {
-    fn record(&mut self, setting: String, result: Result<(), String>) {
+    fn record(&mut self, kind: RtKind, result: Result<(), String>) {
         let (in_force, error) = match result {
             Ok(()) => (true, String::new()),
             Err(e) => (false, e),
         };
-        self.settings.push(RtSetting { setting, in_force, error });
+        self.settings.push(RtSetting { kind, setting: kind.to_string(), in_force, error });
     }
 
-    /// What follows `prefix` in the name of a setting that is in force.
-    fn in_force(&self, prefix: &str) -> Option<&str> {
-        self.settings.iter().filter(|s| s.in_force).find_map(|s| s.setting.strip_prefix(prefix))
+    /// The settings in force, latest last.
+    fn in_force(&self) -> impl DoubleEndedIterator<Item = RtKind> + '_ {
+        self.settings.iter().filter(|s| s.in_force).map(|s| s.kind)
     }
 
     /// The SCHED_FIFO priority in force, if any.
     pub fn fifo_priority(&self) -> Option<u32> {
-        self.in_force(FIFO).and_then(|p| p.parse().ok())
+        self.in_force().rev().find_map(|k| match k {
+            RtKind::Fifo { priority } => Some(u32::from(priority)),
+            _ => None,
+        })
     }
 
     /// The CPU the thread is pinned to, if pinning is in force.
     pub fn pinned_cpu(&self) -> Option<usize> {
-        self.in_force(PIN).and_then(|c| c.parse().ok())
+        self.in_force().rev().find_map(|k| match k {
+            RtKind::Pin { cpu } => Some(cpu),
+            _ => None,
+        })
     }
 
     /// Whether the process's memory is locked.
     pub fn memory_locked(&self) -> bool {
-        self.in_force(MLOCK).is_some()
+        self.in_force().any(|k| k == RtKind::LockMemory)
     }
 
     /// Leaves SCHED_FIFO if it is in force (for a loop that is about to spin whole periods, which
     /// a FIFO thread must not: it would hold its CPU against every other thread) and marks the
     /// setting not in force with `why`. Returns whether it did.
     pub fn leave_fifo(&mut self, why: &str) -> bool {
-        let Some(setting) = self.settings.iter_mut().find(|s| s.in_force && s.setting.starts_with(FIFO)) else {
+        let Some(setting) = self.settings.iter_mut().find(|s| s.in_force && matches!(s.kind, RtKind::Fifo { .. })) else {
             return false;
         };
         let normal = set_thread_priority_and_policy(
@@ -216,16 +253,16 @@ fn timer_slack(ns: u64) -> Result<(), String> {
 pub fn apply(request: &RtRequest) -> RtReport {
     let mut report = RtReport::default();
     if let Some(cpu) = request.cpu {
-        report.record(format!("{PIN}{cpu}"), pin(cpu));
+        report.record(RtKind::Pin { cpu }, pin(cpu));
     }
     if let Some(priority) = request.fifo_priority {
-        report.record(format!("{FIFO}{priority}"), fifo(priority));
+        report.record(RtKind::Fifo { priority }, fifo(priority));
     }
     if request.lock_memory {
-        report.record(MLOCK.into(), lock_memory());
+        report.record(RtKind::LockMemory, lock_memory());
     }
     if let Some(ns) = request.timer_slack_ns {
-        report.record(format!("timer slack {ns} ns"), timer_slack(ns));
+        report.record(RtKind::TimerSlack { ns }, timer_slack(ns));
     }
     report
 }
@@ -270,13 +307,14 @@ mod tests {
     }
 
     #[test]
-    fn the_settings_in_force_are_read_back_from_their_names() {
+    fn the_settings_in_force_are_read_from_their_kinds() {
         let mut report = RtReport::default();
-        report.record(format!("{PIN}1"), Ok(()));
-        report.record(format!("{FIFO}80"), Err("not permitted".into()));
-        report.record(MLOCK.into(), Ok(()));
+        report.record(RtKind::Pin { cpu: 1 }, Ok(()));
+        report.record(RtKind::Fifo { priority: 80 }, Err("not permitted".into()));
+        report.record(RtKind::LockMemory, Ok(()));
         assert_eq!((report.pinned_cpu(), report.fifo_priority(), report.memory_locked()), (Some(1), None, true));
-        report.record(format!("{FIFO}70"), Ok(()));
+        report.record(RtKind::Fifo { priority: 70 }, Ok(()));
         assert_eq!(report.fifo_priority(), Some(70));
+        assert_eq!(report.settings[0].setting, "pin to cpu 1");
     }
 }

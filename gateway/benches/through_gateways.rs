@@ -12,7 +12,7 @@
 #[path = "../tests/hosts/mod.rs"]
 mod hosts;
 
-use attitude_bridge::latency::LatencySummary;
+use attitude_wire::statistics::LatencyStats;
 use attitude_rt::transport_bench::{echo, measure, Measured, Transport};
 use hosts::{command_on, Hosts, TwoHosts};
 use std::path::Path;
@@ -77,13 +77,13 @@ fn table(rows: &[Row], round_trips: u64) -> String {
     let mut s = format!("{round_trips} round trips per row, in µs; × = against udp-blocking's same percentile\n\n");
     s.push_str("| path | p50 | p90 | p99 | p99.9 | p99.99 | max | p50 × | p99.99 × | round trips/s |\n|---|---|---|---|---|---|---|---|---|---|\n");
     for r in rows {
-        let l: &LatencySummary = &r.measured.round_trip;
+        let l: &LatencyStats = &r.measured.round_trip.stats;
         s.push_str(&format!(
             "| {} | {} | {:.1} | {:.1} | {:.0} |\n",
             r.name,
             l.percentiles_us().map(|v| format!("{v:.1}")).join(" | "),
-            l.p50_ns as f64 / udp.p50_ns as f64,
-            l.p99_99_ns as f64 / udp.p99_99_ns as f64,
+            l.p50_ns as f64 / udp.stats.p50_ns as f64,
+            l.p99_99_ns as f64 / udp.stats.p99_99_ns as f64,
             r.measured.round_trips_per_s,
         ));
     }

@@ -156,12 +156,12 @@ fn table(report: &Report) -> String {
             row.transport.name(),
             if row.paced { " (paced)" } else { "" },
             if row.pinned { "pinned" } else { "unpinned" },
-            l.percentiles_us().map(|v| format!("{v:.2}")).join(" | "),
+            l.stats.percentiles_us().map(|v| format!("{v:.2}")).join(" | "),
             row.measured.round_trips_per_s,
             row.measured.cpu_percent,
             row.echo_cpu_percent,
-            ratio(l.p50_ns, base.map(|b| b.p50_ns)),
-            ratio(l.p99_9_ns, base.map(|b| b.p99_9_ns)),
+            ratio(l.stats.p50_ns, base.map(|b| b.stats.p50_ns)),
+            ratio(l.stats.p99_9_ns, base.map(|b| b.stats.p99_9_ns)),
         );
     }
     for pinned in [false, true] {
@@ -173,10 +173,10 @@ fn table(report: &Report) -> String {
                 s,
                 "\nOur endpoint (iceoryx2-poll) over bare iceoryx2, {}: p50 {:.2}×, p99 {:.2}×, p99.9 {:.2}×, p99.99 {:.2}×.",
                 if pinned { "pinned" } else { "unpinned" },
-                ratio(o.p50_ns, b.p50_ns),
-                ratio(o.p99_ns, b.p99_ns),
-                ratio(o.p99_9_ns, b.p99_9_ns),
-                ratio(o.p99_99_ns, b.p99_99_ns),
+                ratio(o.stats.p50_ns, b.stats.p50_ns),
+                ratio(o.stats.p99_ns, b.stats.p99_ns),
+                ratio(o.stats.p99_9_ns, b.stats.p99_9_ns),
+                ratio(o.stats.p99_99_ns, b.stats.p99_99_ns),
             );
         }
     }

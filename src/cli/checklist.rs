@@ -290,12 +290,12 @@ pub struct Feasibility {
 /// later than its budget cannot answer within it, whatever the software does.
 pub fn feasibility(rate_hz: f64, budget_us: f64, measured: &[WakeUps]) -> Feasibility {
     let period_us = 1e6 / rate_hz;
-    let worst = measured.iter().max_by_key(|w| w.lateness.p99_99_ns);
+    let worst = measured.iter().max_by_key(|w| w.lateness.stats.p99_99_ns);
     let Some(worst) = worst else {
         return Feasibility { feasible: false, line: "no wake-up could be measured".into() };
     };
-    let p9999 = worst.lateness.p99_99_ns as f64 / 1000.0;
-    let max = worst.lateness.max_ns as f64 / 1000.0;
+    let p9999 = worst.lateness.stats.p99_99_ns as f64 / 1000.0;
+    let max = worst.lateness.stats.max_ns as f64 / 1000.0;
     let (feasible, line) = if budget_us > period_us {
         (false, format!("a {budget_us} µs budget is longer than the {period_us:.1} µs period at {rate_hz} Hz"))
     } else if p9999 > budget_us {

@@ -119,12 +119,12 @@ pub fn draw_latency(path: &Path, title: &str, summaries: &[LatencySummary]) -> R
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let points = |s: &LatencySummary| {
         [
-            (2.0, s.p50_ns),
-            (10.0, s.p90_ns),
-            (100.0, s.p99_ns),
-            (1000.0, s.p99_9_ns),
-            (10000.0, s.p99_99_ns),
-            (100000.0, s.max_ns),
+            (2.0, s.stats.p50_ns),
+            (10.0, s.stats.p90_ns),
+            (100.0, s.stats.p99_ns),
+            (1000.0, s.stats.p99_9_ns),
+            (10000.0, s.stats.p99_99_ns),
+            (100000.0, s.stats.max_ns),
         ]
         .map(|(x, ns)| (x, (ns as f64 / 1000.0).max(0.01)))
     };
@@ -149,7 +149,7 @@ pub fn draw_latency(path: &Path, title: &str, summaries: &[LatencySummary]) -> R
         chart
             .draw_series(LineSeries::new(points(summary), color.stroke_width(2)))
             .map_err(|e| e.to_string())?
-            .label(format!("{} ({} samples)", summary.name, summary.count))
+            .label(format!("{} ({} samples)", summary.name, summary.stats.count))
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
         chart
             .draw_series(points(summary).map(|p| Circle::new(p, 4, color.filled())))

@@ -2,6 +2,7 @@
 //! statistics (`P/stats`, [`attitude_wire::statistics`]), as a terminal UI (ratatui) or as one
 //! plain line per loop and second.
 
+use attitude_wire::tally::Cause;
 use attitude_bridge::attribution::MISS_CLASSES;
 use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::stats::{loops, StatsSubscriber};

@@ -4,7 +4,7 @@
 use super::args::BenchArgs;
 use super::commands::read_report;
 use super::Failure;
-use attitude_bridge::attribution::ClassCounts;
+use attitude_bridge::attribution::{ClassCounts, MissClass};
 use attitude_rt::processes::{ControllerReport, PlantReport};
 use std::fmt::Write;
 use std::process::{Command, Stdio};
@@ -73,14 +73,14 @@ fn run_pairs(n: usize, seconds: f64) -> Result<PairsRow, Failure> {
         let us = |ns: u64| ns as f64 / 1000.0;
         let find = |name: &str| plant.latency.iter().find(|l| l.name == name).cloned();
         if let Some(rt) = find("round_trip") {
-            rt_p50.push(us(rt.p50_ns));
-            for (tail, ns) in row.round_trip_tail_us.iter_mut().zip([rt.p99_ns, rt.p99_9_ns, rt.p99_99_ns]) {
+            rt_p50.push(us(rt.stats.p50_ns));
+            for (tail, ns) in row.round_trip_tail_us.iter_mut().zip([rt.stats.p99_ns, rt.stats.p99_9_ns, rt.stats.p99_99_ns]) {
                 *tail = tail.max(us(ns));
             }
         }
         if let Some(wake) = find("wake_up_error") {
-            wake_p50.push(us(wake.p50_ns));
-            row.wake_p9999_us = row.wake_p9999_us.max(us(wake.p99_99_ns));
+            wake_p50.push(us(wake.stats.p50_ns));
+            row.wake_p9999_us = row.wake_p9999_us.max(us(wake.stats.p99_99_ns));
         }
         row.cycles += plant.transport.published;
         row.cpu_per_pair += (plant.transport.cpu_percent + controller.cpu_percent) / n as f64;
@@ -123,10 +123,10 @@ pub fn pairs(args: &BenchArgs) -> Result<String, Failure> {
             r.wake_p50_us,
             r.wake_p9999_us,
             r.misses,
-            c.own_overrun,
-            c.preempted,
-            c.machine_stall,
-            c.peer_late
+            c[MissClass::OwnOverrun],
+            c[MissClass::Preempted],
+            c[MissClass::MachineStall],
+            c[MissClass::PeerLate]
         );
     }
     Ok(s)

@@ -1,6 +1,7 @@
 //! `report`: the paper's scenarios for the three controllers, Table 3 side by side with the
 //! paper's, the figures of the paper, and the latency of a real-time run.
 
+use attitude_wire::tally::Cause;
 use super::args::ReportArgs;
 use super::commands::read_report;
 use super::Failure;

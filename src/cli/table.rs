@@ -5,7 +5,9 @@ use attitude_rt::processes::{ControllerReport, Mode, PlantReport, Verdict, MAX_L
 use attitude_bridge::clock::SpinCalibration;
 use attitude_bridge::deadline::MissReport;
 use attitude_bridge::latency::LatencySummary;
+use attitude_bridge::attribution::{platform_misses, MissClass};
 use attitude_bridge::rt::RtReport;
+use attitude_wire::validate::{StateRejection, TorqueRejection};
 use std::fmt::Write;
 
 /// Formats a run report as a short header and a per-axis table.
@@ -117,16 +119,16 @@ pub fn format_plant(report: &PlantReport) -> String {
         s,
         "plant rejected torques {}: wrong version {}, seq past {}, seq future {}, non-finite {}, over limit {}, echo mismatch {}, bad timestamp {}, refused by controller {}, controller diverged {}, unknown status {}",
         r.total(),
-        r.wrong_version,
-        r.seq_past,
-        r.seq_future,
-        r.non_finite,
-        r.over_limit,
-        r.echo_mismatch,
-        r.bad_timestamp,
-        r.controller_refused,
-        r.controller_diverged,
-        r.unknown_status
+        r[TorqueRejection::WrongVersion],
+        r[TorqueRejection::SeqPast],
+        r[TorqueRejection::SeqFuture],
+        r[TorqueRejection::NonFinite],
+        r[TorqueRejection::OverLimit],
+        r[TorqueRejection::EchoMismatch],
+        r[TorqueRejection::BadTimestamp],
+        r[TorqueRejection::ControllerRefused],
+        r[TorqueRejection::ControllerDiverged],
+        r[TorqueRejection::UnknownStatus]
     );
     /// Outages listed one by one; the rest are summed up.
     const LISTED: usize = 5;
@@ -182,12 +184,12 @@ pub fn format_controller(c: &ControllerReport) -> String {
         c.wall_time_s,
         c.cpu_percent,
         r.total(),
-        r.wrong_version,
-        r.non_finite,
-        r.angle_out_of_range,
-        r.bad_period,
-        r.stale,
-        r.out_of_order
+        r[StateRejection::WrongVersion],
+        r[StateRejection::NonFinite],
+        r[StateRejection::AngleOutOfRange],
+        r[StateRejection::BadPeriod],
+        r[StateRejection::Stale],
+        r[StateRejection::OutOfOrder]
     );
     if c.stopped_by_signal {
         s.push_str("controller stopped by signal before the end of the run\n");
@@ -247,10 +249,10 @@ pub fn format_verdict(plant: &Verdict, controller: &Verdict) -> String {
     format!(
         "budget {round_trip}, compute {} µs: software {software} ({} own overruns); platform: {} misses (preempted {}, machine stall {}); peer late {} (charged by the other side)\n",
         controller.budgets.compute_ns / 1000,
-        p.own_overrun + c.own_overrun,
-        p.platform() + c.platform(),
-        p.preempted + c.preempted,
-        p.machine_stall + c.machine_stall,
-        p.peer_late + c.peer_late
+        p[MissClass::OwnOverrun] + c[MissClass::OwnOverrun],
+        platform_misses(p) + platform_misses(c),
+        p[MissClass::Preempted] + c[MissClass::Preempted],
+        p[MissClass::MachineStall] + c[MissClass::MachineStall],
+        p[MissClass::PeerLate] + c[MissClass::PeerLate]
     )
 }

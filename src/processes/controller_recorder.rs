@@ -127,7 +127,7 @@ impl ControllerRecorder {
                 }
             }
             ControllerEvent::Rejected(why) => r.rejected.record(why),
-            ControllerEvent::OutOfOrder => r.rejected.out_of_order += 1,
+            ControllerEvent::OutOfOrder => r.rejected.record(StateRejection::OutOfOrder),
             ControllerEvent::Restarted => r.restarts += 1,
             ControllerEvent::Reanswered => r.reanswered += 1,
             ControllerEvent::Sent => r.published += 1,

@@ -2,6 +2,7 @@
 //! cycle's end, and journaled for `--miss-log`.
 
 use attitude_bridge::attribution::{Attributor, ClassCounts, JournalEntry};
+use attitude_wire::tally::Cause;
 use attitude_bridge::deadline::{DeadlineMonitor, MissKind, MissReport};
 use std::io::{self, Write};
 use std::path::Path;

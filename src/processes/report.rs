@@ -5,7 +5,7 @@ use super::options::{Budgets, Mode};
 use attitude_closed_loop::{aborted_reason, RunReport};
 use attitude_closed_loop::exit::ExitCause;
 use attitude_closed_loop::sim_config::SimConfigError;
-use attitude_bridge::attribution::ClassCounts;
+use attitude_bridge::attribution::{ClassCounts, MissClass};
 use attitude_bridge::clock::SpinCalibration;
 use attitude_bridge::deadline::{DeadlineMonitor, MissReport};
 use attitude_bridge::latency::LatencySummary;
@@ -326,18 +326,18 @@ pub fn verdict(budgets: Budgets, cycles: u64, monitor: &DeadlineMonitor, classes
     let measured = format!(
         "{} p99.99 {:.1} µs, max {:.1} µs",
         headline.name,
-        headline.p99_99_ns as f64 / 1000.0,
-        headline.max_ns as f64 / 1000.0
+        headline.stats.p99_99_ns as f64 / 1000.0,
+        headline.stats.max_ns as f64 / 1000.0
     );
     let misses = monitor.total();
-    let software_pass = classes.own_overrun == 0;
+    let software_pass = classes[MissClass::OwnOverrun] == 0;
     let line = if !deadline {
         format!("no deadline in lockstep ({measured} over {cycles} cycles, measured only)")
     } else {
         let software = format!(
             "software {} ({measured}, {} own overruns)",
             if software_pass { "PASS" } else { "FAIL" },
-            classes.own_overrun
+            classes[MissClass::OwnOverrun]
         );
         let kinds: Vec<String> = monitor
             .report()
@@ -348,12 +348,12 @@ pub fn verdict(budgets: Budgets, cycles: u64, monitor: &DeadlineMonitor, classes
             .collect();
         let platform = match misses {
             0 => format!("no miss in {cycles} cycles"),
-            _ if classes.machine_stall == misses => format!("{misses} misses in {cycles} cycles, every one a machine stall: {}", kinds.join(", ")),
+            _ if classes[MissClass::MachineStall] == misses => format!("{misses} misses in {cycles} cycles, every one a machine stall: {}", kinds.join(", ")),
             _ => format!(
                 "{misses} misses in {cycles} cycles (preempted {}, machine stall {}, peer late {}): {}",
-                classes.preempted,
-                classes.machine_stall,
-                classes.peer_late,
+                classes[MissClass::Preempted],
+                classes[MissClass::MachineStall],
+                classes[MissClass::PeerLate],
                 kinds.join(", ")
             ),
         };

@@ -9,7 +9,7 @@ use attitude_bridge::latency::LatencyHistogram;
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::stats::StatsPublisher;
 use attitude_wire::statistics::{
-    LatencyStats, StatsSample, TrackingStats, STATS_FLAG_ENDED, STATS_FLAG_FIFO, STATS_FLAG_MLOCKED, STATS_FLAG_TRACKING,
+    StatsSample, TrackingStats, STATS_FLAG_ENDED, STATS_FLAG_FIFO, STATS_FLAG_MLOCKED, STATS_FLAG_TRACKING,
     STATS_HISTOGRAMS,
 };
 use iceoryx2::prelude::ipc;
@@ -178,13 +178,13 @@ fn publish_snapshots(mut consumer: rtrb::Consumer<CycleRecord>, publisher: Stats
         let now = monotonic_ns();
         if now >= second_ends {
             for (slot, second) in seconds.iter_mut().enumerate() {
-                snapshot.histograms[slot].last_second = LatencyStats::from(&second.summary());
+                snapshot.histograms[slot].last_second = second.stats();
                 second.reset();
             }
             second_ends = now + SECOND_NS;
         }
         for (slot, total) in totals.iter().enumerate() {
-            snapshot.histograms[slot].total = LatencyStats::from(&total.summary());
+            snapshot.histograms[slot].total = total.stats();
         }
         snapshot.cpu_percent = 100.0 * process_cpu_ns().saturating_sub(cpu_started) as f64 / now.saturating_sub(started).max(1) as f64;
         snapshot.t_pub_ns = now;

@@ -3,6 +3,7 @@
 //! "Statistics"). The service itself is `attitude_bridge::stats`.
 
 use bytemuck::{Pod, Zeroable};
+use serde::{Deserialize, Serialize};
 #[cfg(feature = "iceoryx2")]
 use iceoryx2::prelude::ZeroCopySend;
 
@@ -27,9 +28,11 @@ pub const STATS_FLAG_TRACKING: u32 = 16;
 /// Histograms per snapshot.
 pub const STATS_HISTOGRAMS: usize = 3;
 
-/// Percentiles of one latency histogram [ns] (all 0 while it is empty).
+/// Percentiles of one latency histogram [ns] (all 0 while it is empty): the one latency
+/// summary of the project, in the live statistics, the reports (`attitude_bridge::latency::LatencySummary`
+/// names one) and the benchmarks.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Default, Pod, Zeroable)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Pod, Zeroable, Serialize, Deserialize)]
 #[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::LatencyStats.v1"))]
 pub struct LatencyStats {
     /// Values recorded.
@@ -46,6 +49,13 @@ pub struct LatencyStats {
     pub p99_99_ns: u64,
     /// Largest value.
     pub max_ns: u64,
+}
+
+impl LatencyStats {
+    /// p50, p90, p99, p99.9, p99.99 and max [µs], for the columns of a table.
+    pub fn percentiles_us(&self) -> [f64; 6] {
+        [self.p50_ns, self.p90_ns, self.p99_ns, self.p99_9_ns, self.p99_99_ns, self.max_ns].map(|ns| ns as f64 / 1000.0)
+    }
 }
 
 /// One named histogram: since the loop started and over the last whole second.

@@ -7,6 +7,7 @@ use crate::samples::{
     DiagnosticsSample, StateSample, TorqueSample, TORQUE_STATUS_DIVERGED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED, WIRE_VERSION,
 };
 use core::f64::consts::FRAC_PI_2;
+use crate::tally::{Cause, Tally};
 use serde::{Deserialize, Serialize};
 
 /// Why a state sample was rejected.
@@ -23,6 +24,31 @@ pub enum StateRejection {
     BadPeriod,
     /// Published longer ago than the allowed age, or stamped in the future.
     Stale,
+    /// A seq not newer than the last one (duplicate or out of order): ignored, not answered.
+    /// The receiving loop decides it; [`check_state`] never returns it.
+    OutOfOrder,
+}
+
+impl Cause for StateRejection {
+    const ALL: &'static [StateRejection] = &[
+        StateRejection::WrongVersion,
+        StateRejection::NonFinite,
+        StateRejection::AngleOutOfRange,
+        StateRejection::BadPeriod,
+        StateRejection::Stale,
+        StateRejection::OutOfOrder,
+    ];
+
+    fn name(self) -> &'static str {
+        match self {
+            StateRejection::WrongVersion => "wrong_version",
+            StateRejection::NonFinite => "non_finite",
+            StateRejection::AngleOutOfRange => "angle_out_of_range",
+            StateRejection::BadPeriod => "bad_period",
+            StateRejection::Stale => "stale",
+            StateRejection::OutOfOrder => "out_of_order",
+        }
+    }
 }
 
 /// Why a torque sample was rejected.
@@ -49,6 +75,36 @@ pub enum TorqueRejection {
     ControllerDiverged,
     /// A status this version does not define.
     UnknownStatus,
+}
+
+impl Cause for TorqueRejection {
+    const ALL: &'static [TorqueRejection] = &[
+        TorqueRejection::WrongVersion,
+        TorqueRejection::SeqPast,
+        TorqueRejection::SeqFuture,
+        TorqueRejection::NonFinite,
+        TorqueRejection::OverLimit,
+        TorqueRejection::EchoMismatch,
+        TorqueRejection::BadTimestamp,
+        TorqueRejection::ControllerRefused,
+        TorqueRejection::ControllerDiverged,
+        TorqueRejection::UnknownStatus,
+    ];
+
+    fn name(self) -> &'static str {
+        match self {
+            TorqueRejection::WrongVersion => "wrong_version",
+            TorqueRejection::SeqPast => "seq_past",
+            TorqueRejection::SeqFuture => "seq_future",
+            TorqueRejection::NonFinite => "non_finite",
+            TorqueRejection::OverLimit => "over_limit",
+            TorqueRejection::EchoMismatch => "echo_mismatch",
+            TorqueRejection::BadTimestamp => "bad_timestamp",
+            TorqueRejection::ControllerRefused => "controller_refused",
+            TorqueRejection::ControllerDiverged => "controller_diverged",
+            TorqueRejection::UnknownStatus => "unknown_status",
+        }
+    }
 }
 
 /// Tolerance for a time stamp ahead of the receiver's clock [ns].
@@ -125,97 +181,11 @@ pub fn diagnostics_are_valid(sample: &DiagnosticsSample) -> bool {
     })
 }
 
-/// Rejected state samples by kind.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub struct StateRejections {
-    /// Another wire version.
-    pub wrong_version: u64,
-    /// NaN or infinite values.
-    pub non_finite: u64,
-    /// Roll, pitch or a set-point outside (−π/2, π/2).
-    pub angle_out_of_range: u64,
-    /// A period more than 1 ns from the receiver's (a plant at another rate).
-    pub bad_period: u64,
-    /// Too old or stamped in the future.
-    pub stale: u64,
-    /// A seq not newer than the last one (duplicate or out of order); ignored, not answered.
-    pub out_of_order: u64,
-}
+/// Rejected state samples by why.
+pub type StateRejections = Tally<StateRejection, 6>;
 
-impl StateRejections {
-    /// Counts one rejection.
-    pub fn record(&mut self, why: StateRejection) {
-        match why {
-            StateRejection::WrongVersion => self.wrong_version += 1,
-            StateRejection::NonFinite => self.non_finite += 1,
-            StateRejection::AngleOutOfRange => self.angle_out_of_range += 1,
-            StateRejection::BadPeriod => self.bad_period += 1,
-            StateRejection::Stale => self.stale += 1,
-        }
-    }
-
-    /// All rejections.
-    pub fn total(&self) -> u64 {
-        self.wrong_version + self.non_finite + self.angle_out_of_range + self.bad_period + self.stale + self.out_of_order
-    }
-}
-
-/// Rejected torque samples by kind.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub struct TorqueRejections {
-    /// Another wire version.
-    pub wrong_version: u64,
-    /// The seq of a state older than the awaited one (lockstep).
-    pub seq_past: u64,
-    /// The seq of a state not yet published.
-    pub seq_future: u64,
-    /// NaN or infinite values.
-    pub non_finite: u64,
-    /// Torque beyond the limit.
-    pub over_limit: u64,
-    /// Echo of another state's publish time.
-    pub echo_mismatch: u64,
-    /// Time stamp before the state or in the future.
-    pub bad_timestamp: u64,
-    /// The controller refused the state.
-    pub controller_refused: u64,
-    /// The controller reported that it diverged.
-    pub controller_diverged: u64,
-    /// A status this version does not define.
-    pub unknown_status: u64,
-}
-
-impl TorqueRejections {
-    /// Counts one rejection.
-    pub fn record(&mut self, why: TorqueRejection) {
-        match why {
-            TorqueRejection::WrongVersion => self.wrong_version += 1,
-            TorqueRejection::SeqPast => self.seq_past += 1,
-            TorqueRejection::SeqFuture => self.seq_future += 1,
-            TorqueRejection::NonFinite => self.non_finite += 1,
-            TorqueRejection::OverLimit => self.over_limit += 1,
-            TorqueRejection::EchoMismatch => self.echo_mismatch += 1,
-            TorqueRejection::BadTimestamp => self.bad_timestamp += 1,
-            TorqueRejection::ControllerRefused => self.controller_refused += 1,
-            TorqueRejection::ControllerDiverged => self.controller_diverged += 1,
-            TorqueRejection::UnknownStatus => self.unknown_status += 1,
-        }
-    }
-
-    /// All rejections.
-    pub fn total(&self) -> u64 {
-        self.wrong_version
-            + self.seq_past
-            + self.seq_future
-            + self.non_finite
-            + self.over_limit
-            + self.echo_mismatch
-            + self.bad_timestamp
-            + self.controller_refused
-            + self.controller_diverged
-            + self.unknown_status
-    }
-}
+/// Rejected torque samples by why.
+pub type TorqueRejections = Tally<TorqueRejection, 10>;
 
 #[cfg(test)]
 mod tests {
@@ -290,7 +260,7 @@ mod tests {
         let mut counts = TorqueRejections::default();
         counts.record(TorqueRejection::UnknownStatus);
         counts.record(TorqueRejection::ControllerDiverged);
-        assert_eq!((counts.unknown_status, counts.controller_diverged, counts.total()), (1, 1, 2));
+        assert_eq!((counts[TorqueRejection::UnknownStatus], counts[TorqueRejection::ControllerDiverged], counts.total()), (1, 1, 2));
     }
 
     #[test]
