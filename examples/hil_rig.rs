@@ -14,7 +14,7 @@
 use attitude_bridge::clock::{monotonic_ns, PeriodicClock};
 use attitude_bridge::transport::{PlantEndpoint, WakeUps};
 use attitude_wire::validate::{check_torque, PeerClock, TorqueRejection, TorqueRejections};
-use attitude_bridge::wait::{Received, WaitStrategy};
+use attitude_bridge::wait::{Received, Wait};
 use attitude_wire::samples::{StateSample, STATE_FLAG_APPLIED, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
 use attitude_model::AttitudeState;
 use attitude_plant::{Plant, PlantConfig};
@@ -86,7 +86,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         // Wait at most half a period for the answer to this state (older answers are skipped).
         let deadline = state.t_pub_ns + period_ns / 2;
         let fresh = loop {
-            match WaitStrategy::Poll.receive(&mut endpoint, state.t_pub_ns, deadline, |_| {})? {
+            match Wait::Poll.receive(0, &mut endpoint, state.t_pub_ns, deadline, |_| {})? {
                 // As the plant does: a sample of another version cannot be read, its seq
                 // included; an answer to an earlier state is late: skip it.
                 Received::Sample(answer) if answer.version != WIRE_VERSION => rejected.record(TorqueRejection::WrongVersion),

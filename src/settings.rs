@@ -1,29 +1,17 @@
-//! Every option of a run as one TOML document: the closed loop's [`SimConfig`] plus the tables
-//! `[transport]`, `[plant_process]` and `[controller_process]`. Command-line options override the
-//! file; `run` writes the resolved document and both children read it, so each side runs with
-//! exactly the options the user gave and nothing is rebuilt by hand.
+//! Every option of a run as one TOML document, and the one typed layer of options: the closed
+//! loop's [`SimConfig`] plus the tables `[transport]`, `[plant_process]` and
+//! `[controller_process]`. Durations are [`Duration`]s, written in the document in the unit
+//! their key names (`…_us` in microseconds, timeouts in seconds). Command-line options are
+//! merged into it once; `run` writes the resolved document and both children read it, and the
+//! process loops read it as it is, so each side runs with exactly the options the user gave.
 
-use attitude_closed_loop::sim_config::{SimConfig, SimConfigError};
-use crate::processes::{Budgets, ControllerOptions, LoopOptions, Mode, PlantLoss, PlantOptions};
 use attitude_bridge::rt::RtRequest;
-use attitude_bridge::transport::Role;
+use attitude_bridge::transport::{Role, DEFAULT_PREFIX};
+use attitude_bridge::wait::Wait;
+use attitude_closed_loop::sim_config::{SimConfig, SimConfigError};
 use attitude_wire::validate::PeerClock;
-use attitude_bridge::wait::WaitStrategy;
 use serde::{Deserialize, Serialize};
-use std::path::PathBuf;
-
-/// How the waiting side waits for the peer's next sample.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[value(rename_all = "snake_case")]
-#[serde(rename_all = "snake_case")]
-pub enum Wait {
-    /// Busy receive (lowest latency, a whole core).
-    Poll,
-    /// Block on the iceoryx2 listener.
-    Event,
-    /// Sleep until the sample is expected minus `hybrid_margin_us`, then poll.
-    Hybrid,
-}
+use std::time::Duration;
 
 /// Whether to try real-time settings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -49,31 +37,43 @@ pub struct TransportSettings {
     pub domain: Option<String>,
     /// How the waiting side waits for the peer's sample (default `poll`).
     pub wait: Wait,
-    /// With `wait = "hybrid"`: start polling this long before the sample is expected [µs];
-    /// unset: measured by the controller at start-up, as the plant's spin margin, and reported.
-    pub hybrid_margin_us: Option<u64>,
+    /// With `wait = "hybrid"`: start polling this long before the sample is expected (key
+    /// `hybrid_margin_us`, µs); unset: measured by the controller at start-up, as the plant's
+    /// spin margin, and reported.
+    #[serde(rename = "hybrid_margin_us", with = "micros")]
+    pub hybrid_margin: Option<Duration>,
     /// Keep the cycle's working set in the cache while busy-waiting: the endpoint's next send,
     /// and on the controller the law stepped on a scratch copy (`docs/benchmarks.md`, "Warm
     /// path").
     pub warm_path: bool,
-    /// How long to wait for the peer process to connect [s].
-    pub connect_timeout: f64,
-    /// How long the peer may stay silent before the run fails [s].
-    pub peer_timeout: f64,
+    /// How long to wait for the peer process to connect (seconds in the document; > 0, default
+    /// 10 s).
+    #[serde(with = "seconds")]
+    pub connect_timeout: Duration,
+    /// How long the peer may stay silent before the run fails (seconds in the document; > 0,
+    /// default 2 s).
+    #[serde(with = "seconds")]
+    pub peer_timeout: Duration,
     /// Real-time settings to try.
     pub rt: RtChoice,
     /// SCHED_FIFO priority (1–99) instead of the automatic choice; 0 keeps SCHED_OTHER.
     pub fifo_priority: Option<u8>,
-    /// Round-trip budget, state publish → torque receive [µs]; unset: half the period.
-    pub budget_us: Option<u64>,
-    /// Budget of one control step [µs]; unset: a tenth of the period.
-    pub compute_budget_us: Option<u64>,
-    /// Budget of the plant's wake-up, deadline → publish [µs]; unset: a tenth of the period.
-    pub wake_budget_us: Option<u64>,
+    /// Round-trip budget, state publish → torque receive (key `budget_us`, µs); unset: half
+    /// the period.
+    #[serde(rename = "budget_us", with = "micros")]
+    pub budget: Option<Duration>,
+    /// Budget of one control step (key `compute_budget_us`, µs); unset: a tenth of the period.
+    #[serde(rename = "compute_budget_us", with = "micros")]
+    pub compute_budget: Option<Duration>,
+    /// Budget of the plant's wake-up, deadline → publish (key `wake_budget_us`, µs); unset: a
+    /// tenth of the period.
+    #[serde(rename = "wake_budget_us", with = "micros")]
+    pub wake_budget: Option<Duration>,
     /// Exit with code 3 when any cycle missed a budget.
     pub fail_on_miss: bool,
     /// Periods without the peer's sample after which the waiting side checks whether the peer's
-    /// process is gone.
+    /// process is gone (at least 1, default 3; the check reads iceoryx2's node list, which
+    /// allocates).
     pub silence_periods: u64,
     /// `other` when the peer runs on another host (behind a Zenoh gateway): its time stamps
     /// are on its own clock and are not compared with ours (default `same`).
@@ -86,15 +86,15 @@ impl Default for TransportSettings {
             prefix: None,
             domain: None,
             wait: Wait::Poll,
-            hybrid_margin_us: None,
+            hybrid_margin: None,
             warm_path: true,
-            connect_timeout: 10.0,
-            peer_timeout: 2.0,
+            connect_timeout: Duration::from_secs(10),
+            peer_timeout: Duration::from_secs(2),
             rt: RtChoice::Auto,
             fifo_priority: None,
-            budget_us: None,
-            compute_budget_us: None,
-            wake_budget_us: None,
+            budget: None,
+            compute_budget: None,
+            wake_budget: None,
             fail_on_miss: false,
             silence_periods: 3,
             peer_clock: PeerClock::Same,
@@ -110,9 +110,11 @@ pub struct PlantProcessSettings {
     pub cpu: Option<usize>,
     /// Lockstep or real-time pacing.
     pub mode: Mode,
-    /// Real-time mode: sleep to each deadline minus this margin, then spin [µs]; unset: measured
-    /// at start-up (`bridge::clock::calibrate_spin_margin`) and reported.
-    pub spin_margin_us: Option<u64>,
+    /// Real-time mode: sleep to each deadline minus this margin, then spin (key
+    /// `spin_margin_us`, µs); unset: measured at start-up (`bridge::clock::calibrate_spin_margin`)
+    /// and reported.
+    #[serde(rename = "spin_margin_us", with = "micros")]
+    pub spin_margin: Option<Duration>,
 }
 
 impl Default for PlantProcessSettings {
@@ -120,7 +122,7 @@ impl Default for PlantProcessSettings {
         PlantProcessSettings {
             cpu: None,
             mode: Mode::Lockstep,
-            spin_margin_us: None,
+            spin_margin: None,
         }
     }
 }
@@ -133,8 +135,10 @@ pub struct ControllerProcessSettings {
     pub cpu: Option<usize>,
     /// What to do when the plant's process is gone: exit, or wait for a new plant.
     pub on_plant_loss: PlantLoss,
-    /// Reject states published longer ago than this [µs]; unset: no age check.
-    pub max_state_age_us: Option<u64>,
+    /// Reject states published longer ago than this (key `max_state_age_us`, µs); unset: no
+    /// age check.
+    #[serde(rename = "max_state_age_us", with = "micros")]
+    pub max_state_age: Option<Duration>,
 }
 
 impl Default for ControllerProcessSettings {
@@ -142,7 +146,7 @@ impl Default for ControllerProcessSettings {
         ControllerProcessSettings {
             cpu: None,
             on_plant_loss: PlantLoss::Exit,
-            max_state_age_us: None,
+            max_state_age: None,
         }
     }
 }
@@ -211,10 +215,10 @@ impl Settings {
     pub fn validate(&self) -> Result<(), SimConfigError> {
         self.config.validate()?;
         let t = &self.transport;
-        if !(t.connect_timeout.is_finite() && t.connect_timeout > 0.0) {
+        if t.connect_timeout.is_zero() {
             return Err(invalid("transport.connect_timeout", "must be a number of seconds > 0"));
         }
-        if !(t.peer_timeout.is_finite() && t.peer_timeout > 0.0) {
+        if t.peer_timeout.is_zero() {
             return Err(invalid("transport.peer_timeout", "must be a number of seconds > 0"));
         }
         if t.fifo_priority.is_some_and(|p| p > 99) {
@@ -223,7 +227,7 @@ impl Settings {
         if t.silence_periods == 0 {
             return Err(invalid("transport.silence_periods", "must be at least 1"));
         }
-        if t.peer_clock == PeerClock::Other && self.controller_process.max_state_age_us.is_some() {
+        if t.peer_clock == PeerClock::Other && self.controller_process.max_state_age.is_some() {
             return Err(invalid("controller_process.max_state_age_us", "needs the plant's clock: not with transport.peer_clock = \"other\""));
         }
         if let Some(domain) = &t.domain {
@@ -234,11 +238,33 @@ impl Settings {
         Ok(())
     }
 
-    /// The loop options of one side; `busy_polls` tells whether that side spins without end.
-    pub fn loop_options(&self, default_prefix: &str, role: Role, busy_polls: bool, hdr_log: Option<PathBuf>, miss_log: Option<PathBuf>) -> LoopOptions {
+    /// The service prefix: the one given, else the default (`attitude-rt`).
+    pub fn prefix(&self) -> &str {
+        self.transport.prefix.as_deref().unwrap_or(DEFAULT_PREFIX)
+    }
+
+    /// The iceoryx2 domain (`""`: iceoryx2's default one).
+    pub fn domain(&self) -> &str {
+        self.transport.domain.as_deref().unwrap_or_default()
+    }
+
+    /// The control period in whole nanoseconds.
+    pub fn period_ns(&self) -> u64 {
+        period_ns(&self.config)
+    }
+
+    /// Whether `role` busy-polls without end: a polling controller, and a polling plant in
+    /// lockstep (in real time the plant polls only within each cycle's budget, then sleeps).
+    pub fn busy_polls(&self, role: Role) -> bool {
+        self.transport.wait == Wait::Poll && (role == Role::Controller || self.plant_process.mode == Mode::Lockstep)
+    }
+
+    /// The real-time settings `role`'s loop thread asks for: the automatic choice (or none with
+    /// `rt = "off"`), with the CPU and FIFO priority given in force over it.
+    pub fn rt_request(&self, role: Role) -> RtRequest {
         let t = &self.transport;
         let mut rt = match t.rt {
-            RtChoice::Auto => RtRequest::automatic(role, busy_polls),
+            RtChoice::Auto => RtRequest::automatic(role, self.busy_polls(role)),
             RtChoice::Off => RtRequest::default(),
         };
         let cpu = match role {
@@ -251,51 +277,108 @@ impl Settings {
         if let Some(priority) = t.fifo_priority {
             rt.fifo_priority = (priority > 0).then_some(priority);
         }
-        let defaults = Budgets::for_period(crate::processes::period_ns(&self.config));
-        let us = |v: Option<u64>, default: u64| v.map_or(default, |us| us.saturating_mul(1000));
-        LoopOptions {
-            domain: t.domain.clone().unwrap_or_default(),
-            prefix: t.prefix.clone().unwrap_or_else(|| default_prefix.to_string()),
-            wait: match t.wait {
-                Wait::Poll => WaitStrategy::Poll,
-                Wait::Event => WaitStrategy::Event,
-                Wait::Hybrid => WaitStrategy::Hybrid {
-                    margin_ns: t.hybrid_margin_us.unwrap_or(0).saturating_mul(1000),
-                },
-            },
-            calibrate_hybrid: t.wait == Wait::Hybrid && t.hybrid_margin_us.is_none(),
-            warm_path: t.warm_path,
-            connect_timeout_ns: crate::codec::nanos(t.connect_timeout),
-            peer_timeout_ns: crate::codec::nanos(t.peer_timeout),
-            rt,
-            budgets: Budgets {
-                round_trip_ns: us(t.budget_us, defaults.round_trip_ns),
-                compute_ns: us(t.compute_budget_us, defaults.compute_ns),
-                wake_ns: us(t.wake_budget_us, defaults.wake_ns),
-            },
-            hdr_log,
-            miss_log,
-            silence_periods: t.silence_periods,
-            peer_clock: t.peer_clock,
+        rt
+    }
+
+    /// The budgets every cycle is measured against: those given, else the period's defaults.
+    pub fn budgets(&self) -> Budgets {
+        let defaults = Budgets::for_period(self.period_ns());
+        let t = &self.transport;
+        Budgets {
+            round_trip_ns: t.budget.map_or(defaults.round_trip_ns, nanos),
+            compute_ns: t.compute_budget.map_or(defaults.compute_ns, nanos),
+            wake_ns: t.wake_budget.map_or(defaults.wake_ns, nanos),
+        }
+    }
+}
+
+/// How the plant paces the loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[value(rename_all = "snake_case")]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    /// Publish state k, wait for the torque answering k, integrate, repeat, as fast as the
+    /// controller answers.
+    Lockstep,
+    /// Publish state k at its wall-clock deadline, wait for its torque until the round-trip
+    /// budget, then integrate with it (or with what the miss policy says).
+    Realtime,
+}
+
+/// What the controller does when the plant is gone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[value(rename_all = "snake_case")]
+#[serde(rename_all = "snake_case")]
+pub enum PlantLoss {
+    /// Exit with an error.
+    Exit,
+    /// Wait for a plant to connect again; a plant that starts over (seq 0) gets a fresh
+    /// controller, one that continues is picked up where it is.
+    Wait,
+}
+
+/// The time budgets every cycle is measured against, resolved for the period [ns] (as the
+/// reports show them).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Budgets {
+    /// State publish → torque receive at the plant.
+    pub round_trip_ns: u64,
+    /// One control step.
+    pub compute_ns: u64,
+    /// Plant deadline → state publish.
+    pub wake_ns: u64,
+}
+
+impl Budgets {
+    /// Defaults for a period: round trip half the period, compute and wake-up a tenth.
+    pub fn for_period(period_ns: u64) -> Budgets {
+        Budgets {
+            round_trip_ns: period_ns / 2,
+            compute_ns: period_ns / 10,
+            wake_ns: period_ns / 10,
+        }
+    }
+}
+
+/// The control period of a configuration in whole nanoseconds.
+pub fn period_ns(config: &SimConfig) -> u64 {
+    crate::codec::nanos(config.period())
+}
+
+/// A duration in whole nanoseconds, saturating at `u64::MAX` (about 584 years).
+pub fn nanos(d: Duration) -> u64 {
+    u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)
+}
+
+/// An optional duration written as whole microseconds.
+mod micros {
+    use serde::{Deserialize, Deserializer, Serializer};
+    use std::time::Duration;
+
+    pub fn serialize<S: Serializer>(d: &Option<Duration>, s: S) -> Result<S::Ok, S::Error> {
+        match d {
+            Some(d) => s.serialize_u64(u64::try_from(d.as_micros()).unwrap_or(u64::MAX)),
+            None => s.serialize_none(),
         }
     }
 
-    /// The plant's options, writing the time series to `csv` if given.
-    pub fn plant_options(&self, csv: Option<PathBuf>) -> PlantOptions {
-        let p = &self.plant_process;
-        PlantOptions {
-            mode: p.mode,
-            spin_margin_ns: p.spin_margin_us.map(|us| us.saturating_mul(1000)),
-            csv,
-        }
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Duration>, D::Error> {
+        Ok(Option::<u64>::deserialize(d)?.map(Duration::from_micros))
+    }
+}
+
+/// A duration written as a number of seconds.
+mod seconds {
+    use serde::{de, Deserialize, Deserializer, Serializer};
+    use std::time::Duration;
+
+    pub fn serialize<S: Serializer>(d: &Duration, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_f64(d.as_secs_f64())
     }
 
-    /// The controller's own options.
-    pub fn controller_options(&self) -> ControllerOptions {
-        ControllerOptions {
-            max_state_age_ns: self.controller_process.max_state_age_us.map(|us| us.saturating_mul(1000)),
-            on_plant_loss: self.controller_process.on_plant_loss,
-        }
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Duration, D::Error> {
+        let secs = f64::deserialize(d)?;
+        Duration::try_from_secs_f64(secs).map_err(|_| de::Error::custom(format!("{secs} is not a number of seconds ≥ 0")))
     }
 }
 
@@ -317,23 +400,23 @@ mod tests {
             transport: TransportSettings {
                 prefix: Some("p/q".into()),
                 wait: Wait::Hybrid,
-                hybrid_margin_us: Some(7),
+                hybrid_margin: Some(Duration::from_micros(7)),
                 warm_path: false,
-                connect_timeout: 0.1 + 0.2,
+                connect_timeout: Duration::from_millis(300),
                 fifo_priority: Some(0),
-                budget_us: Some(300),
+                budget: Some(Duration::from_micros(300)),
                 fail_on_miss: true,
                 ..TransportSettings::default()
             },
             plant_process: PlantProcessSettings {
                 cpu: Some(1),
                 mode: Mode::Realtime,
-                spin_margin_us: Some(40),
+                spin_margin: Some(Duration::from_micros(40)),
             },
             controller_process: ControllerProcessSettings {
                 cpu: Some(0),
                 on_plant_loss: PlantLoss::Wait,
-                max_state_age_us: Some(900),
+                max_state_age: Some(Duration::from_micros(900)),
             },
         };
         assert_eq!(Settings::from_toml(&s.to_toml()).unwrap(), s);
@@ -345,9 +428,13 @@ mod tests {
         assert!(err.contains("[transport]") && err.contains("wiat"), "{err}");
         let err = Settings::from_toml("[plant_process]\nmode = \"fast\"\n").unwrap_err().to_string();
         assert!(err.contains("[plant_process]") && err.contains("fast"), "{err}");
+        for (text, what) in [("[transport]\nconnect_timeout = -1.0\n", "-1"), ("[transport]\npeer_timeout = nan\n", "NaN")] {
+            let err = Settings::from_toml(text).unwrap_err().to_string();
+            assert!(err.contains("[transport]") && err.contains(what) && err.contains("seconds"), "{text}: {err}");
+        }
         for (text, field) in [
-            ("[transport]\nconnect_timeout = -1.0\n", "transport.connect_timeout"),
-            ("[transport]\npeer_timeout = nan\n", "transport.peer_timeout"),
+            ("[transport]\nconnect_timeout = 0.0\n", "transport.connect_timeout"),
+            ("[transport]\npeer_timeout = 0\n", "transport.peer_timeout"),
             ("[transport]\nfifo_priority = 100\n", "transport.fifo_priority"),
             ("[transport]\nsilence_periods = 0\n", "transport.silence_periods"),
             ("[transport]\npeer_clock = \"other\"\n[controller_process]\nmax_state_age_us = 900\n", "controller_process.max_state_age_us"),
@@ -364,12 +451,34 @@ mod tests {
         let mut s = Settings::default();
         s.plant_process.cpu = Some(5);
         s.controller_process.cpu = Some(6);
-        assert_eq!(s.loop_options("p", Role::Plant, false, None, None).rt.cpu, Some(5));
-        assert_eq!(s.loop_options("p", Role::Controller, true, None, None).rt.cpu, Some(6));
+        assert_eq!(s.rt_request(Role::Plant).cpu, Some(5));
+        assert_eq!(s.rt_request(Role::Controller).cpu, Some(6));
         s.transport.rt = RtChoice::Off;
         s.transport.fifo_priority = Some(0);
-        let off = s.loop_options("p", Role::Plant, false, None, None).rt;
+        let off = s.rt_request(Role::Plant);
         assert_eq!((off.cpu, off.fifo_priority, off.lock_memory), (Some(5), None, false));
+    }
+
+    #[test]
+    fn fifo_is_chosen_only_for_a_side_that_does_not_poll_without_end() {
+        let mut s = Settings::default();
+        s.transport.fifo_priority = None;
+        assert_eq!((s.busy_polls(Role::Plant), s.busy_polls(Role::Controller)), (true, true));
+        s.plant_process.mode = Mode::Realtime;
+        assert_eq!((s.busy_polls(Role::Plant), s.busy_polls(Role::Controller)), (false, true));
+        s.transport.wait = Wait::Hybrid;
+        assert_eq!((s.busy_polls(Role::Plant), s.busy_polls(Role::Controller)), (false, false));
+    }
+
+    #[test]
+    fn budgets_are_the_given_durations_else_the_periods_share() {
+        let mut s = Settings::default();
+        s.config.rate_hz = 1000.0;
+        assert_eq!(s.budgets(), Budgets { round_trip_ns: 500_000, compute_ns: 100_000, wake_ns: 100_000 });
+        s.transport.compute_budget = Some(Duration::from_micros(30));
+        assert_eq!(s.budgets().compute_ns, 30_000);
+        let text = s.to_toml();
+        assert!(text.contains("compute_budget_us = 30"), "{text}");
     }
 
     fn same_names<T: clap::ValueEnum + Serialize>() {

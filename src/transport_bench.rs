@@ -4,7 +4,7 @@
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns, sleep_until};
 use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
 use attitude_bridge::transport::{ControllerEndpoint, PlantEndpoint, TransportError};
-use attitude_bridge::wait::{Received, WaitStrategy};
+use attitude_bridge::wait::{Received, Wait};
 use attitude_wire::samples::{StateSample, TorqueSample, STATE_FLAG_APPLIED, TORQUE_STATUS_OK};
 use bytemuck::{bytes_of, Pod};
 use core::fmt::Debug;
@@ -81,13 +81,11 @@ impl Transport {
         self == Transport::Iceoryx2Hybrid
     }
 
-    fn wait(self) -> WaitStrategy {
+    fn wait(self) -> Wait {
         match self {
-            Transport::Iceoryx2Event => WaitStrategy::Event,
-            Transport::Iceoryx2Hybrid => WaitStrategy::Hybrid {
-                margin_ns: HYBRID_MARGIN_NS,
-            },
-            _ => WaitStrategy::Poll,
+            Transport::Iceoryx2Event => Wait::Event,
+            Transport::Iceoryx2Hybrid => Wait::Hybrid,
+            _ => Wait::Poll,
         }
     }
 
@@ -309,7 +307,7 @@ pub fn echo(transport: Transport, domain: &str, endpoint: &str, round_trips: u64
             let mut ep = ControllerEndpoint::<ipc::Service>::open_in(domain, endpoint, transport.wait().wake_ups())?;
             let mut expected = monotonic_ns();
             for seq in 0..round_trips {
-                let state = match transport.wait().receive(&mut ep, expected, monotonic_ns() + ANSWER_TIMEOUT_NS, |_| {})? {
+                let state = match transport.wait().receive(HYBRID_MARGIN_NS, &mut ep, expected, monotonic_ns() + ANSWER_TIMEOUT_NS, |_| {})? {
                     Received::Sample(s) => s,
                     _ => return Err(BenchError::Timeout(seq)),
                 };
@@ -431,7 +429,7 @@ pub fn measure(
                 }
                 let sent = state(seq);
                 ep.send(&sent)?;
-                let received = transport.wait().receive(&mut ep, sent.t_pub_ns, sent.t_pub_ns + ANSWER_TIMEOUT_NS, |_| {})?;
+                let received = transport.wait().receive(HYBRID_MARGIN_NS, &mut ep, sent.t_pub_ns, sent.t_pub_ns + ANSWER_TIMEOUT_NS, |_| {})?;
                 let Received::Sample(_) = received else { return Err(BenchError::Timeout(seq)) };
                 timed(seq, &mut histogram, monotonic_ns() - sent.t_pub_ns);
             }

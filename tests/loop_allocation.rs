@@ -3,19 +3,17 @@
 //! small block iceoryx2 0.10 allocates for every loaned sample (its shared state, freed again
 //! when the sample is sent).
 
-use attitude_closed_loop::exit::ExitCause;
-use attitude_bridge::rt::RtRequest;
 use attitude_bridge::stats::StatsSubscriber;
-use attitude_wire::statistics::ROLE_PLANT;
-use attitude_wire::validate::PeerClock;
-use attitude_bridge::wait::WaitStrategy;
+use attitude_bridge::wait::Wait;
+use attitude_closed_loop::exit::ExitCause;
 use attitude_closed_loop::sim_config::SimConfig;
-use attitude_rt::processes::{
-    Budgets, ControllerLoop, ControllerOptions, Flow, LoopOptions, Mode, PlantLoop, PlantLoss, PlantOptions,
-};
+use attitude_rt::processes::{ControllerLoop, Flow, Outputs, PlantLoop};
+use attitude_rt::settings::{Mode, PlantProcessSettings, RtChoice, Settings, TransportSettings};
+use attitude_wire::statistics::ROLE_PLANT;
 use iceoryx2::prelude::ipc;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
+use std::time::Duration;
 
 struct CountingAllocator;
 
@@ -78,48 +76,47 @@ fn counted(mut cycle: impl FnMut() -> (Flow, u64)) -> (u64, u64) {
     (COUNTED.with(|c| c.get()), published - at_start)
 }
 
-fn check(mode: Mode, wait: WaitStrategy, duration: f64, name: &str) {
-    let config = SimConfig {
-        duration,
-        ..SimConfig::default()
-    };
-    let options = LoopOptions {
-        domain: String::new(),
-        prefix: format!("attitude-rt-test/{}/{name}", std::process::id()),
-        wait,
-        calibrate_hybrid: false,
-        // The warm-up of the spins (the plant's margin, the controller's busy receive) is in
-        // every cycle counted.
-        warm_path: true,
-        connect_timeout_ns: 10_000_000_000,
-        peer_timeout_ns: 2_000_000_000,
-        rt: RtRequest::default(),
-        // Budgets no noise can miss: a miss runs the (allocating) peer check, which is not a
-        // steady-state cycle.
-        budgets: Budgets {
-            round_trip_ns: 1_000_000_000,
-            compute_ns: 1_000_000_000,
-            wake_ns: 1_000_000_000,
+fn check(mode: Mode, wait: Wait, duration: f64, name: &str) {
+    let second = Some(Duration::from_secs(1));
+    let settings = Settings {
+        config: SimConfig {
+            duration,
+            ..SimConfig::default()
         },
-        hdr_log: None,
-        miss_log: None,
-        peer_clock: PeerClock::Same,
-        // This machine stalls for milliseconds now and then; the peer check that a silence
-        // triggers reads iceoryx2's node list (allocating) and is not a steady-state cycle.
-        silence_periods: 1000,
+        transport: TransportSettings {
+            prefix: Some(format!("attitude-rt-test/{}/{name}", std::process::id())),
+            wait,
+            // Given, so that the controller does not calibrate it.
+            hybrid_margin: Some(Duration::from_micros(100)),
+            // The warm-up of the spins (the plant's margin, the controller's busy receive) is in
+            // every cycle counted.
+            warm_path: true,
+            rt: RtChoice::Off,
+            // Budgets no noise can miss: a miss runs the (allocating) peer check, which is not a
+            // steady-state cycle.
+            budget: second,
+            compute_budget: second,
+            wake_budget: second,
+            // This machine stalls for milliseconds now and then; the peer check that a silence
+            // triggers reads iceoryx2's node list (allocating) and is not a steady-state cycle.
+            silence_periods: 1000,
+            ..TransportSettings::default()
+        },
+        plant_process: PlantProcessSettings {
+            mode,
+            spin_margin: Some(Duration::from_micros(100)),
+            ..PlantProcessSettings::default()
+        },
+        ..Settings::default()
     };
-    let plant_options = PlantOptions {
-        mode,
-        spin_margin_ns: Some(100_000),
+    let outputs = Outputs {
         csv: Some(std::env::temp_dir().join(format!("attitude-rt-test-{}-{name}.csv", std::process::id()))),
+        ..Outputs::default()
     };
-    let controller_options = options.clone();
+    let controller_settings = settings.clone();
     let controller = std::thread::spawn(move || {
-        let own = ControllerOptions {
-            max_state_age_ns: None,
-            on_plant_loss: PlantLoss::Exit,
-        };
-        let mut controller = ControllerLoop::new(&config, &controller_options, &own).unwrap();
+        let no_outputs = Outputs::default();
+        let mut controller = ControllerLoop::new(&controller_settings, &no_outputs).unwrap();
         let counts = counted(|| (controller.cycle().unwrap(), controller.published()));
         assert_eq!(controller.finish(None).exit_cause, ExitCause::Completed);
         counts
@@ -127,7 +124,7 @@ fn check(mode: Mode, wait: WaitStrategy, duration: f64, name: &str) {
     // A monitor beside the loops: their statistics threads ran while the cycles were counted.
     let stop_monitor = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let monitor = {
-        let (prefix, stop) = (options.prefix.clone(), stop_monitor.clone());
+        let (prefix, stop) = (settings.prefix().to_string(), stop_monitor.clone());
         std::thread::spawn(move || {
             let subscriber = StatsSubscriber::<ipc::Service>::open("", &prefix).unwrap();
             let mut most = 0;
@@ -142,13 +139,13 @@ fn check(mode: Mode, wait: WaitStrategy, duration: f64, name: &str) {
             most
         })
     };
-    let mut plant = PlantLoop::new(&config, &options, &plant_options).unwrap();
+    let mut plant = PlantLoop::new(&settings, &outputs).unwrap();
     let (plant_allocations, plant_sends) = counted(|| (plant.cycle().unwrap(), plant.published()));
     assert_eq!(plant.finish(None).run.exit_cause, ExitCause::Completed);
     stop_monitor.store(true, std::sync::atomic::Ordering::Relaxed);
     let seen = monitor.join().unwrap();
     assert!(seen > 500, "{name}: the plant's statistics reached the monitor only up to cycle {seen}");
-    let _ = std::fs::remove_file(plant_options.csv.as_ref().unwrap());
+    let _ = std::fs::remove_file(outputs.csv.as_ref().unwrap());
     let (controller_allocations, controller_sends) = controller.join().unwrap();
     for (side, allocations, sends) in [
         ("plant", plant_allocations, plant_sends),
@@ -165,7 +162,7 @@ fn check(mode: Mode, wait: WaitStrategy, duration: f64, name: &str) {
 #[test]
 fn each_cycle_allocates_only_the_transport_loan() {
     // One test in this binary: the thread-local counters see only these loops.
-    check(Mode::Lockstep, WaitStrategy::Poll, 2.0, "alloc-lockstep-poll");
-    check(Mode::Lockstep, WaitStrategy::Event, 1.0, "alloc-lockstep-event");
-    check(Mode::Realtime, WaitStrategy::Hybrid { margin_ns: 100_000 }, 1.0, "alloc-realtime-hybrid");
+    check(Mode::Lockstep, Wait::Poll, 2.0, "alloc-lockstep-poll");
+    check(Mode::Lockstep, Wait::Event, 1.0, "alloc-lockstep-event");
+    check(Mode::Realtime, Wait::Hybrid, 1.0, "alloc-realtime-hybrid");
 }

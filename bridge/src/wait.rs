@@ -5,22 +5,22 @@ use crate::signal::stop_requested;
 use crate::transport::{Endpoint, Payload, TransportError, WakeUps};
 use core::time::Duration;
 use iceoryx2::prelude::Service;
+use serde::{Deserialize, Serialize};
 
 /// Longest single blocking wait, so that a stop request is seen promptly.
 const MAX_BLOCK_NS: u64 = 50_000_000;
 
-/// A wait strategy for the next sample.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum WaitStrategy {
+/// How the waiting side waits for the peer's next sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum), value(rename_all = "snake_case"))]
+#[serde(rename_all = "snake_case")]
+pub enum Wait {
     /// Busy receive: lowest latency, a whole core.
     Poll,
     /// Block on the iceoryx2 listener until the peer's wake-up event.
     Event,
-    /// Sleep until the sample is expected minus a margin, then busy receive.
-    Hybrid {
-        /// How long before the expected arrival polling starts [ns].
-        margin_ns: u64,
-    },
+    /// Sleep until the sample is expected minus the hybrid margin, then busy receive.
+    Hybrid,
 }
 
 /// How a wait for a sample ended.
@@ -34,20 +34,22 @@ pub enum Received<T> {
     Stopped,
 }
 
-impl WaitStrategy {
-    /// Whether this strategy blocks on the peer's wake-up events.
+impl Wait {
+    /// Whether this way of waiting blocks on the peer's wake-up events.
     pub fn wake_ups(self) -> WakeUps {
         match self {
-            WaitStrategy::Event => WakeUps::Listen,
-            WaitStrategy::Poll | WaitStrategy::Hybrid { .. } => WakeUps::Ignore,
+            Wait::Event => WakeUps::Listen,
+            Wait::Poll | Wait::Hybrid => WakeUps::Ignore,
         }
     }
 
     /// Waits for the endpoint's next sample until `deadline_ns` (CLOCK_MONOTONIC), expecting it
-    /// at `expected_ns` (used by `Hybrid`). While it busy-receives it calls `warm` between
-    /// receives, so that the caller can keep what it does next in the cache.
+    /// at `expected_ns`: `Hybrid` sleeps until `hybrid_margin_ns` before it (the others ignore
+    /// the margin). While it busy-receives it calls `warm` between receives, so that the caller
+    /// can keep what it does next in the cache.
     pub fn receive<S: Service, Out: Payload, In: Payload>(
         self,
+        hybrid_margin_ns: u64,
         endpoint: &mut Endpoint<S, Out, In>,
         expected_ns: u64,
         deadline_ns: u64,
@@ -56,8 +58,8 @@ impl WaitStrategy {
     where
         iceoryx2::port::listener::Listener<S>: iceoryx2::prelude::FileDescriptorBased,
     {
-        if let WaitStrategy::Hybrid { margin_ns } = self {
-            let wake = expected_ns.saturating_sub(margin_ns).min(deadline_ns);
+        if self == Wait::Hybrid {
+            let wake = expected_ns.saturating_sub(hybrid_margin_ns).min(deadline_ns);
             if wake > monotonic_ns() {
                 sleep_until(wake);
             }
@@ -74,11 +76,11 @@ impl WaitStrategy {
                 return Ok(Received::TimedOut);
             }
             match self {
-                WaitStrategy::Poll | WaitStrategy::Hybrid { .. } => {
+                Wait::Poll | Wait::Hybrid => {
                     warm(endpoint);
                     core::hint::spin_loop();
                 }
-                WaitStrategy::Event => {
+                Wait::Event => {
                     let block = (deadline_ns - now).min(MAX_BLOCK_NS);
                     endpoint.wait_for_event(Duration::from_nanos(block))?;
                 }
@@ -101,7 +103,7 @@ mod tests {
             let mut endpoint = PlantEndpoint::<ipc::Service>::open(&prefix, WakeUps::Listen).unwrap();
             for left in [1, 500, 999, 1_001] {
                 let now = monotonic_ns();
-                let received = WaitStrategy::Event.receive(&mut endpoint, now, now + left, |_| {}).unwrap();
+                let received = Wait::Event.receive(0, &mut endpoint, now, now + left, |_| {}).unwrap();
                 assert_eq!(received, Received::TimedOut);
             }
             done.send(()).unwrap();

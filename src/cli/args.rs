@@ -6,10 +6,11 @@ use attitude_controller::{Adaptation, BarrierForm, Law};
 use attitude_plant::DisturbanceAxes;
 use attitude_closed_loop::sim_config::Scenario;
 use attitude_rt::transport_bench::Transport;
-use attitude_rt::processes::{Mode, PlantLoss};
-use attitude_rt::settings::{RtChoice, Settings, Wait};
+use attitude_bridge::wait::Wait;
+use attitude_rt::settings::{Mode, PlantLoss, RtChoice, Settings};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
+use std::time::Duration;
 
 /// `on` or `off`.
 #[derive(Clone, Copy, ValueEnum)]
@@ -194,11 +195,11 @@ pub struct LoopArgs {
     #[arg(long, value_name = "BOOL")]
     pub warm_path: Option<bool>,
     /// How long to wait for the peer process to connect [s] [default: 10].
-    #[arg(long, value_name = "S")]
-    pub connect_timeout: Option<f64>,
+    #[arg(long, value_name = "S", value_parser = seconds)]
+    pub connect_timeout: Option<Duration>,
     /// How long the peer may stay silent before the run fails [s] [default: 2].
-    #[arg(long, value_name = "S")]
-    pub peer_timeout: Option<f64>,
+    #[arg(long, value_name = "S", value_parser = seconds)]
+    pub peer_timeout: Option<Duration>,
     /// Real-time settings: `auto` pins plant and controller to different CPUs, locks memory,
     /// sets a 1 ns timer slack and uses SCHED_FIFO on a side that does not busy-poll without
     /// end; `off` changes nothing [default: auto].
@@ -230,6 +231,12 @@ pub struct LoopArgs {
     pub peer_clock: Option<PeerClock>,
 }
 
+/// A number of seconds (fractions allowed) as a duration.
+fn seconds(text: &str) -> Result<Duration, String> {
+    let secs: f64 = text.parse().map_err(|_| format!("`{text}` is not a number of seconds"))?;
+    Duration::try_from_secs_f64(secs).map_err(|_| format!("`{text}` is not a number of seconds ≥ 0"))
+}
+
 fn set<T>(target: &mut T, value: Option<T>) {
     if let Some(v) = value {
         *target = v;
@@ -248,7 +255,7 @@ impl LoopArgs {
         }
         set(&mut t.wait, self.wait);
         if self.hybrid_margin_us.is_some() {
-            t.hybrid_margin_us = self.hybrid_margin_us;
+            t.hybrid_margin = self.hybrid_margin_us.map(Duration::from_micros);
         }
         set(&mut t.warm_path, self.warm_path);
         set(&mut t.connect_timeout, self.connect_timeout);
@@ -258,12 +265,12 @@ impl LoopArgs {
             t.fifo_priority = self.fifo_priority;
         }
         for (target, value) in [
-            (&mut t.budget_us, self.budget_us),
-            (&mut t.compute_budget_us, self.compute_budget_us),
-            (&mut t.wake_budget_us, self.wake_budget_us),
+            (&mut t.budget, self.budget_us),
+            (&mut t.compute_budget, self.compute_budget_us),
+            (&mut t.wake_budget, self.wake_budget_us),
         ] {
             if value.is_some() {
-                *target = value;
+                *target = value.map(Duration::from_micros);
             }
         }
         t.fail_on_miss |= self.fail_on_miss;
@@ -292,7 +299,7 @@ impl PacingArgs {
         let p = &mut settings.plant_process;
         set(&mut p.mode, self.mode);
         if self.spin_margin_us.is_some() {
-            p.spin_margin_us = self.spin_margin_us;
+            p.spin_margin = self.spin_margin_us.map(Duration::from_micros);
         }
     }
 }
@@ -386,7 +393,7 @@ impl ControllerArgs {
         }
         set(&mut c.on_plant_loss, self.on_plant_loss);
         if self.max_state_age_us.is_some() {
-            c.max_state_age_us = self.max_state_age_us;
+            c.max_state_age = self.max_state_age_us.map(Duration::from_micros);
         }
     }
 }

@@ -3,10 +3,10 @@
 use super::args::{ControllerArgs, PlantArgs, RunArgs, ScenarioArgs, SimArgs};
 use super::Failure;
 use attitude_closed_loop::exit::ExitCause;
-use attitude_bridge::transport::{Role, DEFAULT_PREFIX};
+use attitude_bridge::transport::DEFAULT_PREFIX;
 use attitude_closed_loop::{simulate, CsvWriter};
-use attitude_rt::processes::{run_controller, run_plant, ControllerReport, Mode, PlantReport, JOURNAL_HEADER};
-use attitude_rt::settings::{Settings, Wait};
+use attitude_rt::processes::{run_controller, run_plant, ControllerReport, Outputs, PlantReport, JOURNAL_HEADER};
+use attitude_rt::settings::Settings;
 use super::table::{format_controller, format_plant, format_report, format_verdict};
 use serde::Serialize;
 use std::fs::File;
@@ -79,10 +79,12 @@ pub fn plant(args: &PlantArgs) -> Result<(), Failure> {
             s.plant_process.cpu = args.cpu;
         }
     })?;
-    // In real-time mode the plant polls only within each cycle's budget, then sleeps.
-    let busy = settings.transport.wait == Wait::Poll && settings.plant_process.mode == Mode::Lockstep;
-    let options = settings.loop_options(DEFAULT_PREFIX, Role::Plant, busy, args.output.hdr_log.clone(), args.output.miss_log.clone());
-    let report = run_plant(&settings.config, &options, &settings.plant_options(args.output.csv.clone()))
+    let outputs = Outputs {
+        hdr_log: args.output.hdr_log.clone(),
+        miss_log: args.output.miss_log.clone(),
+        csv: args.output.csv.clone(),
+    };
+    let report = run_plant(&settings, &outputs)
         .map_err(|e| Failure::Ended(e.cause(), format!("plant: {e}")))?;
     write_json(args.output.json.as_ref(), &report)?;
     if !args.output.quiet {
@@ -105,9 +107,12 @@ pub fn controller(args: &ControllerArgs) -> Result<(), Failure> {
         args.transport.apply(s);
         args.apply(s);
     })?;
-    let busy = settings.transport.wait == Wait::Poll;
-    let options = settings.loop_options(DEFAULT_PREFIX, Role::Controller, busy, args.output.hdr_log.clone(), args.output.miss_log.clone());
-    let report = run_controller(&settings.config, &options, &settings.controller_options())
+    let outputs = Outputs {
+        hdr_log: args.output.hdr_log.clone(),
+        miss_log: args.output.miss_log.clone(),
+        csv: None,
+    };
+    let report = run_controller(&settings, &outputs)
         .map_err(|e| Failure::Ended(e.cause(), format!("controller: {e}")))?;
     write_json(args.output.json.as_ref(), &report)?;
     if !args.output.quiet {

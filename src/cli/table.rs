@@ -1,7 +1,8 @@
 //! The human-readable per-axis summary printed on the terminal.
 
 use attitude_closed_loop::RunReport;
-use attitude_rt::processes::{ControllerReport, Mode, PlantReport, Verdict, MAX_LISTED_OUTAGES};
+use attitude_rt::processes::{ControllerReport, PlantReport, Verdict, MAX_LISTED_OUTAGES};
+use attitude_rt::settings::Mode;
 use attitude_bridge::clock::SpinCalibration;
 use attitude_bridge::deadline::MissReport;
 use attitude_bridge::latency::LatencySummary;

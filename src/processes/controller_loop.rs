@@ -4,12 +4,13 @@
 
 use super::controller_recorder::{ControllerEvent, ControllerRecorder, StepTiming};
 use super::liveness::{await_peer, peer_alive};
-use super::options::{period_ns, ControllerOptions, LoopOptions, PlantLoss};
+use super::Outputs;
+use crate::settings::{nanos, PlantLoss, Settings};
+use attitude_bridge::wait::Wait;
 use super::report::{loop_exit, verdict, ControllerReport, ProcessError};
 use super::stats_tap::{self, StatsTap};
 use super::{enter_realtime, seconds, spin_whole_periods_if_needed, Flow};
 use attitude_closed_loop::{Answer, ControllerSide};
-use attitude_closed_loop::sim_config::SimConfig;
 use attitude_closed_loop::exit::ExitCause;
 use crate::codec::{control_input, diagnostics_sample, torque_sample};
 use attitude_bridge::attribution::ClassCounts;
@@ -18,9 +19,9 @@ use attitude_bridge::deadline::DeadlineMonitor;
 use attitude_bridge::latency::LatencyHistogram;
 use attitude_bridge::signal::stop_requested;
 use attitude_wire::statistics::ROLE_CONTROLLER;
-use attitude_bridge::transport::ControllerEndpoint;
+use attitude_bridge::transport::{ControllerEndpoint, Role};
 use attitude_wire::validate::{check_state, PeerClock, StateRejection, StateRejections};
-use attitude_bridge::wait::{Received, WaitStrategy};
+use attitude_bridge::wait::Received;
 use attitude_wire::samples::{StateSample, TorqueSample, TORQUE_STATUS_STATE_REJECTED};
 use attitude_controller::ControlInput;
 use iceoryx2::prelude::ipc;
@@ -112,11 +113,13 @@ enum Triage {
 /// The controller process's loop: set up by [`ControllerLoop::new`], run by
 /// [`ControllerLoop::cycle`] until [`Flow::Done`], reported by [`ControllerLoop::finish`].
 pub struct ControllerLoop<'a> {
-    options: &'a LoopOptions,
-    controller_options: ControllerOptions,
+    settings: &'a Settings,
+    outputs: &'a Outputs,
     law: Law,
     endpoint: ControllerEndpoint<ipc::Service>,
-    wait: WaitStrategy,
+    /// With a hybrid wait: how long before the state is expected polling starts, as given or
+    /// calibrated [ns].
+    hybrid_margin_ns: u64,
     period: u64,
     recorder: ControllerRecorder,
     /// The newest seq seen, accepted or rejected (older ones are out of order), and whether
@@ -132,27 +135,26 @@ pub struct ControllerLoop<'a> {
 impl<'a> ControllerLoop<'a> {
     /// Opens the services, waits for the plant, applies the real-time settings and allocates
     /// everything the loop needs.
-    pub fn new(config: &'a SimConfig, options: &'a LoopOptions, controller_options: &ControllerOptions) -> Result<Self, ProcessError> {
+    pub fn new(settings: &'a Settings, outputs: &'a Outputs) -> Result<Self, ProcessError> {
+        let (config, wait) = (&settings.config, settings.transport.wait);
         let controller_config = config.controller_config();
         let controller = ControllerSide::new(&controller_config, config.period()).map_err(ProcessError::Config)?;
-        let endpoint = ControllerEndpoint::<ipc::Service>::open_in(&options.domain, &options.prefix, options.wait.wake_ups())?;
-        let period = period_ns(config);
+        let endpoint = ControllerEndpoint::<ipc::Service>::open_in(settings.domain(), settings.prefix(), wait.wake_ups())?;
+        let period = settings.period_ns();
         // Started before the real-time settings, so that its thread keeps the normal ones.
         let template = stats_tap::template(ROLE_CONTROLLER, period, &["compute", "state_one_way"]);
-        let mut stats = StatsTap::start(&options.domain, &options.prefix, template);
-        let mut realtime = enter_realtime(&options.rt);
+        let mut stats = StatsTap::start(settings.domain(), settings.prefix(), template);
+        let mut realtime = enter_realtime(&settings.rt_request(Role::Controller));
         // Measured under the settings just applied, on this thread, before the plant publishes.
-        let calibration = options.calibrate_hybrid.then(|| calibrate_spin_margin(period));
+        let given_margin = settings.transport.hybrid_margin.map(nanos);
+        let calibration = (wait == Wait::Hybrid && given_margin.is_none()).then(|| calibrate_spin_margin(period));
         spin_whole_periods_if_needed(calibration.as_ref(), &mut realtime, "controller");
-        let wait = match (options.wait, calibration) {
-            (WaitStrategy::Hybrid { .. }, Some(c)) => WaitStrategy::Hybrid { margin_ns: c.margin_ns },
-            (wait, _) => wait,
-        };
+        let hybrid_margin_ns = given_margin.or(calibration.map(|c| c.margin_ns)).unwrap_or(0);
         if let Some(stats) = stats.as_mut() {
             stats.settings(&realtime);
         }
-        await_peer(&endpoint, options, "plant")?;
-        let rehearsal = options.warm_path.then(|| Rehearsal {
+        await_peer(&endpoint, settings, "plant")?;
+        let rehearsal = settings.transport.warm_path.then(|| Rehearsal {
             scratch: controller.clone(),
             input: control_input(&StateSample::blank()),
             spins: 0,
@@ -160,11 +162,8 @@ impl<'a> ControllerLoop<'a> {
         let report = ControllerReport {
             exit_cause: ExitCause::Completed,
             exit_reason: "completed".into(),
-            prefix: options.prefix.clone(),
-            hybrid_margin_us: match wait {
-                WaitStrategy::Hybrid { margin_ns } => Some(margin_ns as f64 / 1000.0),
-                _ => None,
-            },
+            prefix: settings.prefix().to_string(),
+            hybrid_margin_us: (wait == Wait::Hybrid).then_some(hybrid_margin_ns as f64 / 1000.0),
             hybrid_calibration: calibration,
             received: 0,
             published: 0,
@@ -186,16 +185,16 @@ impl<'a> ControllerLoop<'a> {
             latency: Vec::new(),
             misses: DeadlineMonitor::default().report(),
             misses_not_journaled: 0,
-            verdict: verdict(options.budgets, 0, &DeadlineMonitor::default(), ClassCounts::default(), &LatencyHistogram::new("compute").summary(), true),
+            verdict: verdict(settings.budgets(), 0, &DeadlineMonitor::default(), ClassCounts::default(), &LatencyHistogram::new("compute").summary(), true),
         };
         Ok(ControllerLoop {
-            options,
-            controller_options: *controller_options,
+            settings,
+            outputs,
             law: Law { before_step: controller.clone(), controller, rehearsal, injected: injected_busy_step(), steps: 0 },
             endpoint,
-            wait,
+            hybrid_margin_ns,
             period,
-            recorder: ControllerRecorder::new(options.budgets, period, report, stats),
+            recorder: ControllerRecorder::new(settings.budgets(), period, report, stats),
             last_seq: None,
             last_paced: false,
             last_answer: None,
@@ -260,8 +259,8 @@ impl<'a> ControllerLoop<'a> {
     /// What to do with `state`, which arrived at `arrived`: the seq-0 rule (a new plant that
     /// started over) and the re-answer of a republished state are decided here.
     fn triage(&mut self, state: &StateSample, arrived: u64) -> Triage {
-        let same_clock = self.options.peer_clock == PeerClock::Same;
-        if let Err(why) = check_state(state, arrived, self.period, self.controller_options.max_state_age_ns, self.options.peer_clock) {
+        let same_clock = self.settings.transport.peer_clock == PeerClock::Same;
+        if let Err(why) = check_state(state, arrived, self.period, self.settings.controller_process.max_state_age.map(nanos), self.settings.transport.peer_clock) {
             return Triage::Reject(why);
         }
         // Anchored on the plant's publish clock, not on our own (late) arrival, so that wake-up
@@ -310,7 +309,7 @@ impl<'a> ControllerLoop<'a> {
         if let Some(r) = self.law.rehearsal.as_mut() {
             r.input = input;
         }
-        let same_clock = self.options.peer_clock == PeerClock::Same;
+        let same_clock = self.settings.transport.peer_clock == PeerClock::Same;
         let output = match &answer {
             Answer::Torque(output) => Some(output),
             Answer::Refused(_) | Answer::Diverged => None,
@@ -343,8 +342,8 @@ impl<'a> ControllerLoop<'a> {
     /// is gone and then exits or waits for a new one as configured.
     fn await_state(&mut self) -> Result<Option<StateSample>, ProcessError> {
         let started = monotonic_ns();
-        let patience = if self.last_seq.is_none() { self.options.connect_timeout_ns } else { self.options.peer_timeout_ns };
-        let slice = self.options.silence_periods * self.period;
+        let patience = nanos(if self.last_seq.is_none() { self.settings.transport.connect_timeout } else { self.settings.transport.peer_timeout });
+        let slice = self.settings.transport.silence_periods * self.period;
         let mut waited = 0;
         loop {
             let deadline = started + waited + slice;
@@ -354,7 +353,7 @@ impl<'a> ControllerLoop<'a> {
                     r.warm(&law.controller, last_answer, endpoint);
                 }
             };
-            match self.wait.receive(&mut self.endpoint, self.expected_ns, deadline, warm)? {
+            match self.settings.transport.wait.receive(self.hybrid_margin_ns, &mut self.endpoint, self.expected_ns, deadline, warm)? {
                 Received::Sample(state) => return Ok(Some(state)),
                 Received::Stopped => {
                     self.recorder.record(ControllerEvent::Stopped);
@@ -365,19 +364,19 @@ impl<'a> ControllerLoop<'a> {
             let Some(last_seq) = self.last_seq else {
                 if waited >= patience {
                     let waited_s = seconds(waited);
-                    return Err(ProcessError::NoPeer { peer: "plant", prefix: self.options.prefix.clone(), waited_s });
+                    return Err(ProcessError::NoPeer { peer: "plant", prefix: self.settings.prefix().to_string(), waited_s });
                 }
                 continue;
             };
             if !peer_alive(&self.endpoint) {
                 self.recorder.record(ControllerEvent::PlantLost);
-                match self.controller_options.on_plant_loss {
+                match self.settings.controller_process.on_plant_loss {
                     PlantLoss::Exit => {
                         let silent_s = seconds(monotonic_ns() - started);
                         return Err(ProcessError::PeerLost { peer: "plant", last_seq, silent_s });
                     }
                     PlantLoss::Wait => {
-                        await_peer(&self.endpoint, self.options, "plant")?;
+                        await_peer(&self.endpoint, self.settings, "plant")?;
                         waited = 0;
                     }
                 }
@@ -393,7 +392,7 @@ impl<'a> ControllerLoop<'a> {
         if !self.recorder.ended_with_diagnostics() {
             return;
         }
-        let until = monotonic_ns() + self.options.peer_timeout_ns;
+        let until = monotonic_ns() + nanos(self.settings.transport.peer_timeout);
         while self.endpoint.peer_connected() && monotonic_ns() < until && !stop_requested() {
             sleep_until(monotonic_ns() + 200_000);
         }
@@ -403,7 +402,7 @@ impl<'a> ControllerLoop<'a> {
     /// the interval log if asked for.
     pub fn finish(self, ended: Option<ProcessError>) -> ControllerReport {
         let seq = self.last_seq.unwrap_or(0);
-        let (mut report, failed) = self.recorder.finish(seq, self.last_paced, &self.options.hdr_log, self.options.miss_log.as_deref());
+        let (mut report, failed) = self.recorder.finish(seq, self.last_paced, &self.outputs.hdr_log, self.outputs.miss_log.as_deref());
         if let Some(exit) = loop_exit(ended.or(failed).as_ref(), report.stopped_by_signal) {
             (report.exit_cause, report.exit_reason) = exit;
         }
@@ -413,12 +412,8 @@ impl<'a> ControllerLoop<'a> {
 
 /// Runs the controller process until the plant's last sample. Fails only when no cycle could
 /// run; after the first cycle every ending is the report's exit cause.
-pub fn run_controller(
-    config: &SimConfig,
-    options: &LoopOptions,
-    controller_options: &ControllerOptions,
-) -> Result<ControllerReport, ProcessError> {
-    let mut controller = ControllerLoop::new(config, options, controller_options)?;
+pub fn run_controller(settings: &Settings, outputs: &Outputs) -> Result<ControllerReport, ProcessError> {
+    let mut controller = ControllerLoop::new(settings, outputs)?;
     let ended = loop {
         match controller.cycle() {
             Ok(Flow::Continue) => {}

@@ -4,7 +4,7 @@
 //! and their attribution, the live statistics). A new consumer is added here, not in the cycle.
 
 use super::misses::Misses;
-use super::options::Budgets;
+use crate::settings::Budgets;
 use super::report::{ControllerReport, ProcessError};
 use super::stats_tap::StatsTap;
 use super::write_hdr_log;

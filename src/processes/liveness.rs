@@ -1,8 +1,8 @@
 //! Peer liveness: waiting for the peer to connect and checking whether it is still there.
 
-use super::options::LoopOptions;
 use super::report::ProcessError;
 use super::seconds;
+use crate::settings::{nanos, Settings};
 use attitude_bridge::clock::{monotonic_ns, sleep_until};
 use attitude_bridge::signal::stop_requested;
 use attitude_bridge::transport::{Endpoint, Payload};
@@ -12,17 +12,18 @@ use iceoryx2::prelude::ipc;
 /// stop request).
 pub(super) fn await_peer<Out: Payload, In: Payload>(
     endpoint: &Endpoint<ipc::Service, Out, In>,
-    options: &LoopOptions,
+    settings: &Settings,
     peer: &'static str,
 ) -> Result<(), ProcessError> {
     let start = monotonic_ns();
+    let timeout_ns = nanos(settings.transport.connect_timeout);
     while !endpoint.peer_connected() {
         let waited = monotonic_ns() - start;
-        if stop_requested() || waited > options.connect_timeout_ns {
+        if stop_requested() || waited > timeout_ns {
             return Err(ProcessError::NoPeer {
                 peer,
-                prefix: options.prefix.clone(),
-                waited_s: seconds(waited.min(options.connect_timeout_ns)),
+                prefix: settings.prefix().to_string(),
+                waited_s: seconds(waited.min(timeout_ns)),
             });
         }
         sleep_until(monotonic_ns() + 1_000_000);

@@ -6,7 +6,6 @@ mod controller_loop;
 mod controller_recorder;
 mod liveness;
 mod misses;
-mod options;
 mod outages;
 mod plant_loop;
 mod plant_recorder;
@@ -15,7 +14,6 @@ mod sample_log;
 mod stats_tap;
 
 pub use controller_loop::{run_controller, ControllerLoop, INJECT_BUSY_STEP_ENV};
-pub use options::{period_ns, Budgets, ControllerOptions, LoopOptions, Mode, PlantLoss, PlantOptions};
 pub use plant_loop::{run_plant, PlantLoop};
 pub use report::{verdict, ControllerReport, Outage, PlantReport, PlantTransportReport, ProcessError, Verdict};
 pub use misses::{JOURNAL_CAPACITY, JOURNAL_HEADER};
@@ -28,6 +26,19 @@ use attitude_bridge::rt::{self, RtReport, RtRequest};
 use std::io;
 use std::path::PathBuf;
 use std::time::SystemTime;
+
+/// The files a process writes besides its JSON report (not options of the run: each process
+/// of a run writes its own).
+#[derive(Debug, Clone, Default)]
+pub struct Outputs {
+    /// Write the latency histograms as an HdrHistogram interval log here.
+    pub hdr_log: Option<PathBuf>,
+    /// Write every miss with its class and evidence as CSV here.
+    pub miss_log: Option<PathBuf>,
+    /// The plant's time series as CSV: streamed in lockstep mode, kept in memory reserved
+    /// before the loop and written after it in real-time mode.
+    pub csv: Option<PathBuf>,
+}
 
 /// What a loop does after one cycle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

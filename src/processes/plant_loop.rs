@@ -3,20 +3,20 @@
 //! goes to the loop's [`PlantRecorder`]. How the plant paces and waits is its [`Pacing`].
 
 use super::liveness::{await_peer, peer_alive};
-use super::options::{period_ns, LoopOptions, Mode, PlantOptions};
+use super::Outputs;
+use crate::settings::{nanos, Budgets, Mode, Settings};
 use super::plant_recorder::{PlantEvent, PlantRecorder};
 use super::report::{loop_exit, verdict, PlantReport, PlantTransportReport, ProcessError};
 use super::sample_log::SampleLog;
 use super::stats_tap::{self, StatsTap};
 use super::{cpu_percent, enter_realtime, seconds, spin_whole_periods_if_needed, Flow};
 use attitude_closed_loop::{Measurement, PlantSide, Progress, Report};
-use attitude_closed_loop::sim_config::SimConfig;
 use crate::codec::{reported_axes, state_sample};
 use attitude_bridge::clock::{calibrate_spin_margin, monotonic_ns, process_cpu_ns, sleep_until, PeriodicClock};
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::signal::stop_requested;
 use attitude_wire::statistics::{TrackingStats, ROLE_PLANT, STATS_FLAG_PACED};
-use attitude_bridge::transport::PlantEndpoint;
+use attitude_bridge::transport::{PlantEndpoint, Role};
 use attitude_wire::validate::{check_torque, diagnostics_are_valid, PeerClock, TorqueRejection};
 use attitude_bridge::wait::Received;
 use attitude_wire::samples::{StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
@@ -67,10 +67,10 @@ impl Pacing {
     }
 
     /// How long one wait for an answer lasts before the loop looks again [ns].
-    fn slice(&self, options: &LoopOptions, period_ns: u64) -> u64 {
+    fn slice(&self, settings: &Settings, budgets: &Budgets, period_ns: u64) -> u64 {
         match self {
-            Pacing::Lockstep => options.silence_periods * period_ns,
-            Pacing::Paced(_) => options.budgets.round_trip_ns,
+            Pacing::Lockstep => settings.transport.silence_periods * period_ns,
+            Pacing::Paced(_) => budgets.round_trip_ns,
         }
     }
 
@@ -101,8 +101,9 @@ const REPORTS_PER_CYCLE: usize = 64;
 /// The plant process's loop: set up by [`PlantLoop::new`], run by [`PlantLoop::cycle`] until
 /// [`Flow::Done`], reported by [`PlantLoop::finish`]. Only `cycle` runs in steady state.
 pub struct PlantLoop<'a> {
-    config: &'a SimConfig,
-    options: &'a LoopOptions,
+    settings: &'a Settings,
+    outputs: &'a Outputs,
+    budgets: Budgets,
     plant: PlantSide,
     endpoint: PlantEndpoint<ipc::Service>,
     pacing: Pacing,
@@ -122,37 +123,41 @@ pub struct PlantLoop<'a> {
 impl<'a> PlantLoop<'a> {
     /// Opens the services, waits for the controller, applies the real-time settings and
     /// allocates everything the loop needs.
-    pub fn new(config: &'a SimConfig, options: &'a LoopOptions, plant_options: &PlantOptions) -> Result<Self, ProcessError> {
+    pub fn new(settings: &'a Settings, outputs: &'a Outputs) -> Result<Self, ProcessError> {
+        let (config, mode, wait) = (&settings.config, settings.plant_process.mode, settings.transport.wait);
         let plant = PlantSide::new(config).map_err(ProcessError::Config)?;
-        let log = SampleLog::open(plant_options, config.intervals() + 1)?;
-        let endpoint = PlantEndpoint::<ipc::Service>::open_in(&options.domain, &options.prefix, options.wait.wake_ups())?;
-        let period = period_ns(config);
-        let realtime = plant_options.mode == Mode::Realtime;
+        let log = SampleLog::open(outputs.csv.as_ref(), mode, config.intervals() + 1)?;
+        let endpoint = PlantEndpoint::<ipc::Service>::open_in(settings.domain(), settings.prefix(), wait.wake_ups())?;
+        let period = settings.period_ns();
+        let realtime = mode == Mode::Realtime;
         // Started before the real-time settings, so that its thread keeps the normal ones.
         let mut template = stats_tap::template(ROLE_PLANT, period, &["round_trip", "wake_up_error", "period_jitter"]);
         if realtime {
             template.flags |= STATS_FLAG_PACED;
         }
-        let mut stats = StatsTap::start(&options.domain, &options.prefix, template);
-        let mut realtime_settings = enter_realtime(&options.rt);
+        let mut stats = StatsTap::start(settings.domain(), settings.prefix(), template);
+        let mut realtime_settings = enter_realtime(&settings.rt_request(Role::Plant));
         // Measured under the settings just applied, on this thread, before the controller is
         // there to wait for us; lockstep has no schedule.
-        let calibration = (realtime && plant_options.spin_margin_ns.is_none()).then(|| calibrate_spin_margin(period));
+        let given_margin = settings.plant_process.spin_margin.map(nanos);
+        let calibration = (realtime && given_margin.is_none()).then(|| calibrate_spin_margin(period));
         spin_whole_periods_if_needed(calibration.as_ref(), &mut realtime_settings, "plant");
         if let Some(stats) = stats.as_mut() {
             stats.settings(&realtime_settings);
         }
-        await_peer(&endpoint, options, "controller")?;
-        let spin_margin_ns = plant_options.spin_margin_ns.or(calibration.map(|c| c.margin_ns)).unwrap_or(0);
-        let counts = PlantTransportReport::new(plant_options.mode, &options.prefix, spin_margin_ns, calibration);
-        let recorder = PlantRecorder::new(options.budgets, period, config.actuation.miss_limit, counts, stats, log);
-        let pacing = match plant_options.mode {
+        await_peer(&endpoint, settings, "controller")?;
+        let spin_margin_ns = given_margin.or(calibration.map(|c| c.margin_ns)).unwrap_or(0);
+        let counts = PlantTransportReport::new(mode, settings.prefix(), spin_margin_ns, calibration);
+        let budgets = settings.budgets();
+        let recorder = PlantRecorder::new(budgets, period, config.actuation.miss_limit, counts, stats, log);
+        let pacing = match mode {
             Mode::Lockstep => Pacing::Lockstep,
             Mode::Realtime => Pacing::Paced(PeriodicClock::new(monotonic_ns() + period, period, spin_margin_ns)),
         };
         Ok(PlantLoop {
-            config,
-            options,
+            settings,
+            outputs,
+            budgets,
             plant,
             endpoint,
             pacing,
@@ -169,6 +174,12 @@ impl<'a> PlantLoop<'a> {
     /// State samples published so far.
     pub fn published(&self) -> u64 {
         self.recorder.published()
+    }
+
+    /// With a hybrid wait: how long before the torque is expected polling starts [ns] (the
+    /// plant's is never calibrated: unset, it polls from the publish).
+    fn hybrid_margin_ns(&self) -> u64 {
+        self.settings.transport.hybrid_margin.map_or(0, nanos)
     }
 
     /// One cycle: write state k (on its deadline in real time), read the torque answering it,
@@ -197,7 +208,7 @@ impl<'a> PlantLoop<'a> {
     /// the cache meanwhile; returns the deadline. Lockstep has none.
     fn wait_for_deadline(&mut self) -> Option<u64> {
         let Pacing::Paced(clock) = &mut self.pacing else { return None };
-        let (plant, endpoint, period, warm_path) = (&self.plant, &mut self.endpoint, self.period_ns, self.options.warm_path);
+        let (plant, endpoint, period, warm_path) = (&self.plant, &mut self.endpoint, self.period_ns, self.settings.transport.warm_path);
         // While the clock spins, the state this cycle will publish is built and written into
         // the loaned chunk, again and again, so that publishing finds it all in the cache.
         let tick = clock.tick(|| {
@@ -221,10 +232,10 @@ impl<'a> PlantLoop<'a> {
     /// Waits for the torque answering `state`, as the pacing says; a republished state keeps
     /// its first publish's budget and accepts answers echoing any of its publish times.
     fn read(&mut self, state: &mut StateSample) -> Result<Answered, ProcessError> {
-        let slice = self.pacing.slice(self.options, self.period_ns);
+        let slice = self.pacing.slice(self.settings, &self.budgets, self.period_ns);
         let (mut waited, mut first_pub) = (0, state.t_pub_ns);
         loop {
-            let torque = match self.options.wait.receive(&mut self.endpoint, state.t_pub_ns, first_pub + waited + slice, |_| {})? {
+            let torque = match self.settings.transport.wait.receive(self.hybrid_margin_ns(), &mut self.endpoint, state.t_pub_ns, first_pub + waited + slice, |_| {})? {
                 Received::Sample(torque) => torque,
                 Received::Stopped => return Ok(self.stopped()),
                 Received::TimedOut if matches!(self.pacing, Pacing::Paced(_)) => {
@@ -259,12 +270,12 @@ impl<'a> PlantLoop<'a> {
     fn answered(&mut self, torque: &TorqueSample, published: core::ops::RangeInclusive<u64>, now: u64) -> Answered {
         let echoed = torque.state_t_pub_ns;
         let answered_pub = if published.contains(&echoed) { echoed } else { *published.end() };
-        let same_clock = self.options.peer_clock == PeerClock::Same;
+        let same_clock = self.settings.transport.peer_clock == PeerClock::Same;
         self.recorder.record(PlantEvent::Answered {
             round_trip_ns: now - answered_pub,
             one_way_ns: same_clock.then(|| now.saturating_sub(torque.t_pub_ns)),
         });
-        match check_torque(torque, answered_pub, now, self.options.peer_clock) {
+        match check_torque(torque, answered_pub, now, self.settings.transport.peer_clock) {
             Ok(torque) => Answered::Torque(torque),
             Err(why) => {
                 self.recorder.record(PlantEvent::Rejected(why));
@@ -286,7 +297,7 @@ impl<'a> PlantLoop<'a> {
         if !peer_alive(&self.endpoint) {
             let t = self.plant.time();
             self.recorder.record(PlantEvent::ControllerLost { t });
-            match await_peer(&self.endpoint, self.options, "controller") {
+            match await_peer(&self.endpoint, self.settings, "controller") {
                 Err(ProcessError::NoPeer { .. }) if stop_requested() => return Ok(Some(self.stopped())),
                 Err(ProcessError::NoPeer { waited_s, .. }) => {
                     return Err(ProcessError::PeerLost { peer: "controller", last_seq: state.seq, silent_s: waited_s })
@@ -294,7 +305,7 @@ impl<'a> PlantLoop<'a> {
                 other => other?,
             }
             replaced = Some(Answered::Late);
-        } else if waited >= self.options.peer_timeout_ns {
+        } else if waited >= nanos(self.settings.transport.peer_timeout) {
             return Err(ProcessError::PeerSilent { peer: "controller", last_seq: state.seq, silent_s: seconds(waited) });
         }
         state.t_pub_ns = monotonic_ns();
@@ -322,7 +333,7 @@ impl<'a> PlantLoop<'a> {
         let consecutive = self.plant.consecutive_misses();
         // A silent controller is looked for at `miss_limit` silent samples, and every
         // `miss_limit` more (the look reads iceoryx2's node list: never in a steady cycle).
-        let limit = self.config.actuation.miss_limit.max(1);
+        let limit = self.settings.config.actuation.miss_limit.max(1);
         let alive = (silent && consecutive % limit == 0).then(|| peer_alive(&self.endpoint));
         let tracking = TrackingStats {
             t: stepped.t,
@@ -330,8 +341,8 @@ impl<'a> PlantLoop<'a> {
             setpoint: measurement.setpoint,
             reference: self.plant.reference().map(|p| p[0]),
             torque: stepped.actuated.torque,
-            angle_limit: self.config.angle_limit,
-            torque_limit: self.config.actuation.torque_limit,
+            angle_limit: self.settings.config.angle_limit,
+            torque_limit: self.settings.config.actuation.torque_limit,
         };
         self.recorder.record(PlantEvent::Stepped { stepped, silent, consecutive, alive, tracking });
         self.recorder.end_cycle(consecutive);
@@ -362,7 +373,7 @@ impl<'a> PlantLoop<'a> {
     /// diagnostics of that state arrived, or it left, at most one peer timeout. A controller
     /// that publishes diagnostics waits for the plant to take them before it leaves.
     pub fn linger(&mut self) -> Result<(), ProcessError> {
-        let until = monotonic_ns() + self.options.peer_timeout_ns;
+        let until = monotonic_ns() + nanos(self.settings.transport.peer_timeout);
         loop {
             self.receive_reports()?;
             let recorder = &mut self.recorder;
@@ -396,15 +407,15 @@ impl<'a> PlantLoop<'a> {
         let recorder = &mut self.recorder;
         self.plant.drain_all(|sample| recorder.log(sample));
         let paced = matches!(self.pacing, Pacing::Paced(_));
-        let record = self.recorder.finish(self.last_seq, wall, &self.options.hdr_log, self.options.miss_log.as_deref());
+        let record = self.recorder.finish(self.last_seq, wall, &self.outputs.hdr_log, self.outputs.miss_log.as_deref());
         let ended = ended.or(record.failed);
         let mut counts = record.counts;
         counts.cpu_percent = cpu_percent(process_cpu_ns() - self.started.1, wall);
         counts.worst_consecutive_late = self.plant.worst_consecutive_misses();
         counts.wall_time_s = seconds(wall);
         counts.steps_per_s = self.plant.index() as f64 / counts.wall_time_s.max(1e-12);
-        let verdict = verdict(self.options.budgets, counts.published, record.misses.monitor(), record.misses.classes(), &record.latency[0], paced);
-        let mut run = self.plant.report(self.config);
+        let verdict = verdict(self.budgets, counts.published, record.misses.monitor(), record.misses.classes(), &record.latency[0], paced);
+        let mut run = self.plant.report(&self.settings.config);
         if let Some(exit) = loop_exit(ended.as_ref(), counts.stopped_by_signal) {
             (run.exit_cause, run.exit_reason) = exit;
         }
@@ -422,8 +433,8 @@ impl<'a> PlantLoop<'a> {
 
 /// Runs the plant process to the end of the run. Fails only when no cycle could run (bad
 /// configuration, no controller); after the first cycle every ending is the report's exit cause.
-pub fn run_plant(config: &SimConfig, options: &LoopOptions, plant_options: &PlantOptions) -> Result<PlantReport, ProcessError> {
-    let mut plant = PlantLoop::new(config, options, plant_options)?;
+pub fn run_plant(settings: &Settings, outputs: &Outputs) -> Result<PlantReport, ProcessError> {
+    let mut plant = PlantLoop::new(settings, outputs)?;
     let ended = loop {
         match plant.cycle() {
             Ok(Flow::Continue) => {}

@@ -5,7 +5,7 @@
 //! is added here, not in the cycle.
 
 use super::misses::Misses;
-use super::options::Budgets;
+use crate::settings::Budgets;
 use super::outages::Outages;
 use super::report::{PlantTransportReport, ProcessError};
 use super::sample_log::SampleLog;
@@ -128,7 +128,7 @@ impl PlantRecorder {
             budgets,
             period_ns,
             miss_limit,
-            paced: counts.mode == super::Mode::Realtime,
+            paced: counts.mode == crate::settings::Mode::Realtime,
             counts,
             latencies: Latencies {
                 round_trip: LatencyHistogram::new("round_trip"),

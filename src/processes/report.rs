@@ -1,7 +1,7 @@
 //! What the processes report: transport counts, outages, the budget verdict, the reports
 //! themselves, and why a process stopped with an error.
 
-use super::options::{Budgets, Mode};
+use crate::settings::{Budgets, Mode};
 use attitude_closed_loop::{aborted_reason, RunReport};
 use attitude_closed_loop::exit::ExitCause;
 use attitude_closed_loop::sim_config::SimConfigError;

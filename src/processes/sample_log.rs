@@ -1,7 +1,7 @@
 //! Where the plant's logged samples go: nowhere, streamed to CSV, or kept in memory reserved
 //! before the loop and written after it.
 
-use super::options::{Mode, PlantOptions};
+use crate::settings::Mode;
 use super::report::ProcessError;
 use attitude_closed_loop::CsvWriter;
 use attitude_closed_loop::sim_config::SimConfigError;
@@ -23,10 +23,10 @@ pub(super) enum SampleLog {
 }
 
 impl SampleLog {
-    /// The log the options ask for, for a run of `samples` samples.
-    pub(super) fn open(options: &PlantOptions, samples: u64) -> Result<SampleLog, ProcessError> {
-        let Some(path) = &options.csv else { return Ok(SampleLog::Discard) };
-        match options.mode {
+    /// The log to `csv`, if asked for, of a run of `samples` samples paced by `mode`.
+    pub(super) fn open(csv: Option<&PathBuf>, mode: Mode, samples: u64) -> Result<SampleLog, ProcessError> {
+        let Some(path) = csv else { return Ok(SampleLog::Discard) };
+        match mode {
             Mode::Lockstep => {
                 let file = std::fs::File::create(path).map_err(ProcessError::Io)?;
                 Ok(SampleLog::Stream(CsvWriter::new(io::BufWriter::new(file)).map_err(ProcessError::Io)?))
