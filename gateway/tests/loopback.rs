@@ -7,6 +7,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
+use attitude_bridge::stats::StatsSubscriber;
+use attitude_wire::statistics::ROLE_PLANT;
+use iceoryx2::prelude::ipc;
 use zenoh::Wait;
 
 mod hosts;
@@ -53,15 +56,42 @@ struct Reports {
     sim: serde_json::Value,
 }
 
-/// A 2 s lockstep run through two gateways in two iceoryx2 domains over TCP between `hosts`;
-/// `meddle` gets the Zenoh endpoint while the run goes on and is stopped (its flag set) at
-/// its end.
-fn lockstep_through_gateways(test: &str, hosts: &Hosts, meddle: impl FnOnce(String, Arc<AtomicBool>) -> std::thread::JoinHandle<()>) -> Reports {
+/// The service prefix and the plant's and the controller's iceoryx2 domains of `test`'s loop.
+fn names(test: &str) -> (String, String, String) {
+    let pid = std::process::id();
+    (format!("{test}{pid}"), format!("plant{test}{pid}"), format!("ctrl{test}{pid}"))
+}
+
+/// Waits until the plant of `test`'s loop has published its second state: the controller
+/// answered the first one through both gateways, so the loop runs. Its live statistics say
+/// so, about ten times a second.
+fn await_running_loop(test: &str) {
+    let (prefix, plant_domain, _) = names(test);
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    let mut subscriber = None;
+    while std::time::Instant::now() < deadline {
+        subscriber = subscriber.or_else(|| StatsSubscriber::<ipc::Service>::open(&plant_domain, &prefix).ok());
+        if let Some(s) = &subscriber {
+            while let Ok(Some(snapshot)) = s.try_receive() {
+                if snapshot.role == ROLE_PLANT && snapshot.cycles >= 2 {
+                    return;
+                }
+            }
+        }
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    panic!("{test}: the loop did not start within 30 s");
+}
+
+/// A lockstep run of `duration` simulated seconds through two gateways in two iceoryx2
+/// domains over TCP between `hosts`; `meddle` gets the Zenoh endpoint while the run goes on
+/// and is stopped (its flag set) at its end.
+fn lockstep_through_gateways(test: &str, hosts: &Hosts, duration: &str, meddle: impl FnOnce(String, Arc<AtomicBool>) -> std::thread::JoinHandle<()>) -> Reports {
     let pid = std::process::id();
     let dir = std::env::temp_dir().join(format!("attitude-gateway-test-{test}-{pid}"));
     std::fs::create_dir_all(&dir).unwrap();
     let file = |name: &str| dir.join(name).to_str().unwrap().to_string();
-    let (prefix, plant_domain, controller_domain) = (format!("{test}{pid}"), format!("plant{test}{pid}"), format!("ctrl{test}{pid}"));
+    let (prefix, plant_domain, controller_domain) = names(test);
     let endpoint = hosts.endpoint.clone();
     let plant_gateway = gateway(&hosts.plant, &["--prefix", &prefix, "--side", "plant", "--domain", &plant_domain, "--listen", &endpoint, "--json", &file("gw-plant.json")]);
     let controller_gateway = gateway(&hosts.controller, &["--prefix", &prefix, "--side", "controller", "--domain", &controller_domain, "--connect", &endpoint, "--json", &file("gw-controller.json")]);
@@ -69,7 +99,7 @@ fn lockstep_through_gateways(test: &str, hosts: &Hosts, meddle: impl FnOnce(Stri
     let meddler = meddle(endpoint.clone(), stop_meddling.clone());
     let side = |ns: &Option<String>, role: &str, domain: &str, json: &str| {
         command_on(ns, &attitude_rt())
-            .args([role, "--prefix", &prefix, "--domain", domain, "--wait", "event", "--rt", "off", "--duration", "2", "--quiet", "--json", json])
+            .args([role, "--prefix", &prefix, "--domain", domain, "--wait", "event", "--rt", "off", "--duration", duration, "--quiet", "--json", json])
             .stderr(Stdio::piped())
             .spawn()
             .unwrap()
@@ -87,7 +117,7 @@ fn lockstep_through_gateways(test: &str, hosts: &Hosts, meddle: impl FnOnce(Stri
     for domain in [&plant_domain, &controller_domain] {
         attitude_bridge::transport::remove_domain_leftovers(domain);
     }
-    let sim = Command::new(attitude_rt()).args(["sim", "--duration", "2", "--json", &file("sim.json")]).output().unwrap();
+    let sim = Command::new(attitude_rt()).args(["sim", "--duration", duration, "--json", &file("sim.json")]).output().unwrap();
     assert!(sim.status.success());
     let reports = Reports {
         plant: json(&dir.join("plant.json")),
@@ -103,7 +133,7 @@ fn lockstep_through_gateways(test: &str, hosts: &Hosts, meddle: impl FnOnce(Stri
 #[test]
 fn lockstep_through_two_gateways_equals_sim_bit_for_bit() {
     let _loop = one_loop_at_a_time();
-    let r = lockstep_through_gateways("gw", &Hosts::loopback(), |_, _| std::thread::spawn(|| {}));
+    let r = lockstep_through_gateways("gw", &Hosts::loopback(), "2", |_, _| std::thread::spawn(|| {}));
     assert_eq!(r.plant["axes"], r.sim["axes"], "through the gateways the loop is the same loop");
     assert_eq!(r.plant["samples"], 2001);
 
@@ -129,7 +159,7 @@ fn a_torque_the_network_duplicates_is_rejected_by_the_plant_and_changes_nothing(
     let _loop = one_loop_at_a_time();
     let key = format!("attitude-rt/dup{}/torque", std::process::id());
     // A third Zenoh peer on the plant gateway's endpoint puts every torque it sees once more.
-    let r = lockstep_through_gateways("dup", &Hosts::loopback(), move |endpoint, stop| {
+    let r = lockstep_through_gateways("dup", &Hosts::loopback(), "2", move |endpoint, stop| {
         // Connected and subscribed before the loop starts (the run takes under a second).
         let mut config = zenoh::Config::default();
         config.insert_json5("mode", "\"peer\"").unwrap();
@@ -163,20 +193,23 @@ fn two_hosts_joined_by_a_veth_pair_close_the_loop_through_a_link_cut() {
     let _loop = one_loop_at_a_time();
     let two = Arc::new(TwoHosts::create().unwrap_or_else(|why| panic!("{why}")));
     let cut = two.clone();
-    // Mid-run the plant's host loses its link for a second, then gets it back.
-    let r = lockstep_through_gateways("veth", &two.hosts(), move |_, _| {
+    // Once the loop runs (not at a time guessed from the start: the gateways' Zenoh session
+    // may take longer to open than a whole run) the plant's host loses its link for a second,
+    // then gets it back. 10 s of simulation, 10001 lockstep steps through Zenoh, outlast the
+    // tenth of a second the loop's statistics take to show that it started.
+    let r = lockstep_through_gateways("veth", &two.hosts(), "10", move |_, _| {
         std::thread::spawn(move || {
-            std::thread::sleep(std::time::Duration::from_millis(400));
+            await_running_loop("veth");
             cut.link("down");
             std::thread::sleep(std::time::Duration::from_secs(1));
             cut.link("up");
         })
     });
     assert_eq!(r.plant["axes"], r.sim["axes"], "the same loop across the two hosts and the cut");
-    assert_eq!(r.plant["transport"]["answered"], 2001);
-    // The cut was a silence the run waited through: 2001 steps take under a second here, and
-    // the link was down from 0.4 to 1.4 s; the plant republished what it awaited meanwhile.
-    assert!(r.plant["transport"]["wall_time_s"].as_f64().unwrap() > 1.4, "{}", r.plant["transport"]);
+    assert_eq!(r.plant["transport"]["answered"], 10001);
+    // The cut was a silence the run waited through: the link was down for 1 s while the loop
+    // ran; the plant republished what it awaited meanwhile.
+    assert!(r.plant["transport"]["wall_time_s"].as_f64().unwrap() > 1.0, "{}", r.plant["transport"]);
     assert!(r.plant["transport"]["republished"].as_u64().unwrap() > 0, "{}", r.plant["transport"]);
     println!("through the veth pair and a 1 s cut: {}", r.plant["transport"]);
 }
@@ -201,7 +234,7 @@ impl RealtimeLoop {
         let pid = std::process::id();
         let dir = std::env::temp_dir().join(format!("attitude-gateway-test-{test}-{pid}"));
         std::fs::create_dir_all(&dir).unwrap();
-        let (prefix, plant_domain, controller_domain) = (format!("{test}{pid}"), format!("plant{test}{pid}"), format!("ctrl{test}{pid}"));
+        let (prefix, plant_domain, controller_domain) = names(test);
         let file = |name: &str| dir.join(name).to_str().unwrap().to_string();
         let plant_gateway = gateway(&hosts.plant, &["--prefix", &prefix, "--side", "plant", "--domain", &plant_domain, "--listen", &hosts.endpoint]);
         let controller_gateway = controller_gateway(hosts, &prefix, &controller_domain);
