@@ -40,7 +40,7 @@ fn a_killed_controller_is_detected_handled_and_replaced_without_cleanup() {
     let mut controller_args = vec!["controller", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--quiet"];
     controller_args.extend(scenario);
     let mut plant_args = vec![
-        "plant", "--mode", "realtime", "--rt", "off", "--prefix", &prefix, "--duration", "8",
+        "plant", "--mode", "realtime", "--rt", "off", "--prefix", &prefix, "--duration", "10",
     ];
     plant_args.extend(scenario);
     let json = scratch.arg("plant.json");
@@ -63,7 +63,7 @@ fn a_killed_controller_is_detected_handled_and_replaced_without_cleanup() {
     assert_plant_counters(&report);
     let t = &report["transport"];
     let n = |key: &str| t[key].as_u64().unwrap();
-    assert_eq!(n("published"), 1601);
+    assert_eq!(n("published"), 2001);
     let rejected: u64 = t["rejected"].as_object().unwrap().values().map(|v| v.as_u64().unwrap()).sum();
     assert_eq!(n("answered") + n("late") + rejected, n("published"), "every cycle accounted for");
     let outages = t["outages"].as_array().unwrap();
@@ -76,18 +76,39 @@ fn a_killed_controller_is_detected_handled_and_replaced_without_cleanup() {
     let resumed = death["resumed_t"].as_f64().expect("the restarted controller resumed control");
     assert!(n("zeroed") > 0, "the safe policy zeroed the torque");
 
-    // Judged by the plant against the scenario's reference: the restarted controller joins at
-    // the measured state (bumpless) and its reference converges to the scenario's at the
-    // reference model's rate, e^(−ζr·w·t) = e^(−t); the plant's tracking error must shrink
-    // accordingly once control resumed: over the run's last second at most a fifth of its
-    // largest value in the half second after resuming.
-    let lambda1 = csv_column(&scratch.file("plant.csv"), "roll_lambda1");
-    let end = lambda1.last().unwrap().0;
-    let max_in = |from: f64, to: f64| lambda1.iter().filter(|(t, _)| (from..to).contains(t)).map(|(_, l)| l.abs()).fold(0.0, f64::max);
-    let after_resume = max_in(resumed, resumed + 0.5);
-    let at_end = max_in(end - 1.0, end + 1.0);
-    assert!(at_end < after_resume / 5.0, "tracking error after resuming {after_resume}, over the last second {at_end}");
-    eprintln!("tracking error after resuming {after_resume:.3e} rad, over the last second {at_end:.3e} rad");
+    // How soon control is back, judged by the plant against the scenario's reference. The
+    // restarted controller joins at the state it first measures (bumpless): its reference
+    // model starts there, so the gap δ between its reference and the scenario's obeys the
+    // reference model's free response, δ'' + a1·δ' + a0·δ = 0, from δ0 = λ1 and
+    // δ0' = x2 − ψ2 at the resume: |δ(t)| ≤ A·e^(−a1/2·t), A = √(δ0² + ((δ0' + a1/2·δ0)/ωd)²),
+    // ωd = √(a0 − a1²/4). The plant's λ1 is δ plus the controller's own error against its
+    // reference, which the barrier design keeps well inside the barrier b (at most b/2 here).
+    // So every axis is within its barrier for good from T = ln(2A/b)/(a1/2) after the resume.
+    // One second is not reachable: A is the drift of the outage (0.3 to 0.55 rad in our runs)
+    // and a1/2 = ζr·w = 1/s, so T is about three to four seconds (measured: back for good after
+    // 2.0 s on roll and pitch, 3.5 s on yaw, whose barrier is 0.01); the test asserts T. The
+    // run lasts 10 s so that a longer outage (a larger A) still leaves T inside it.
+    let model = attitude_model::ReferenceModel::default();
+    let (a0, a1) = (model.a0(), model.a1());
+    let (decay, omega_d) = (a1 / 2.0, (a0 - a1 * a1 / 4.0).sqrt());
+    let csv = scratch.file("plant.csv");
+    for axis in ["roll", "pitch", "yaw"] {
+        let column = |name: &str| csv_column(&csv, &format!("{axis}_{name}"));
+        let (lambda1, x2, psi2) = (column("lambda1"), column("x2"), column("psi2"));
+        let at_resume = lambda1.iter().position(|(t, _)| *t >= resumed - 1e-9).expect("a sample at the resume");
+        let (d0, d0_rate) = (lambda1[at_resume].1, x2[at_resume].1 - psi2[at_resume].1);
+        let envelope = (d0 * d0 + ((d0_rate + decay * d0) / omega_d).powi(2)).sqrt();
+        let barrier = report["axes"][axis]["barrier"].as_f64().unwrap();
+        let back_within = (2.0 * envelope / barrier).ln().max(0.0) / decay;
+        let end = lambda1.last().unwrap().0;
+        assert!(resumed + back_within < end - 1.0, "{axis}: the run ends {end} s, too soon to see control back by {back_within:.3} s after {resumed} s");
+        let last_outside = lambda1.iter().filter(|(t, l)| *t >= resumed && l.abs() >= barrier).map(|(t, _)| t - resumed).fold(0.0, f64::max);
+        eprintln!("{axis}: |λ1| {:.3e} rad at the resume, A = {envelope:.3e} rad; within the barrier {barrier} for good {last_outside:.3} s after it, bound {back_within:.3} s", d0.abs());
+        assert!(
+            last_outside <= back_within,
+            "{axis}: |λ1| was outside its barrier {barrier} {last_outside:.3} s after the resume, later than ln(2A/b)/(ζr·w) = {back_within:.3} s (A = {envelope:.3e})"
+        );
+    }
     assert!(!service_exists(&format!("{prefix}/state")), "services left behind");
 }
 
