@@ -1,6 +1,7 @@
 //! The deadline monitor: every missed budget is classified and counted with its worst case, and
 //! a policy decides what the plant applies instead of a torque that missed its budget.
 
+use attitude_wire::tally::{Cause, Count, Tally};
 use serde::{Deserialize, Serialize};
 
 /// The kinds of deadline miss.
@@ -51,8 +52,13 @@ impl MissKind {
         }
     }
 
-    fn index(self) -> usize {
-        MISS_KINDS.iter().position(|k| *k == self).expect("every kind is listed")
+}
+
+impl Cause for MissKind {
+    const ALL: &'static [MissKind] = &MISS_KINDS;
+
+    fn name(self) -> &'static str {
+        MissKind::name(self)
     }
 }
 
@@ -77,46 +83,55 @@ pub struct MissCount {
     pub worst: u64,
 }
 
+impl Count for MissCount {
+    fn count(&self) -> u64 {
+        self.count
+    }
+
+    fn merge(&mut self, other: &MissCount) {
+        self.count = self.count.saturating_add(other.count);
+        self.worst = self.worst.max(other.worst);
+    }
+}
+
+/// Every miss counted by kind, with its worst case.
+pub type MissCounts = Tally<MissKind, 7, MissCount>;
+
 /// Counts every miss by kind; fixed size, no allocation.
 #[derive(Debug, Clone, Default)]
 pub struct DeadlineMonitor {
-    counts: [MissCount; MISS_KINDS.len()],
+    counts: MissCounts,
 }
 
-/// The monitor's counts by kind name, for the report.
+/// The monitor's counts by kind, for the report (`kinds` by kind name).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MissReport {
     /// Total misses of every kind.
     pub total: u64,
-    /// Per kind: name, count, worst.
-    pub kinds: Vec<(String, MissCount)>,
+    /// Per kind: count and worst.
+    pub kinds: MissCounts,
 }
 
 impl DeadlineMonitor {
     /// Counts `n` misses of one kind whose worst instance is `worst`.
     #[inline]
     pub fn record(&mut self, kind: MissKind, n: u64, worst: u64) {
-        let c = &mut self.counts[kind.index()];
-        c.count += n;
-        c.worst = c.worst.max(worst);
+        self.counts.get_mut(kind).merge(&MissCount { count: n, worst });
     }
 
     /// The count of one kind.
     pub fn count(&self, kind: MissKind) -> MissCount {
-        self.counts[kind.index()]
+        self.counts.get(kind)
     }
 
     /// All misses.
     pub fn total(&self) -> u64 {
-        self.counts.iter().map(|c| c.count).sum()
+        self.counts.total()
     }
 
-    /// The counts by kind name.
+    /// The counts by kind.
     pub fn report(&self) -> MissReport {
-        MissReport {
-            total: self.total(),
-            kinds: MISS_KINDS.iter().map(|k| (k.name().to_string(), self.count(*k))).collect(),
-        }
+        MissReport { total: self.total(), kinds: self.counts }
     }
 }
 
@@ -141,7 +156,7 @@ mod tests {
         assert_eq!(m.count(MissKind::TorqueLate), MissCount { count: 2, worst: 900_000 });
         assert_eq!(m.total(), 5);
         let r = m.report();
-        assert_eq!(r.kinds.len(), MISS_KINDS.len());
-        assert_eq!(r.kinds[1], ("deadline_skipped".to_string(), MissCount { count: 3, worst: 3 }));
+        assert_eq!(r.kinds[MissKind::DeadlineSkipped], MissCount { count: 3, worst: 3 });
+        assert_eq!(r.kinds.iter().count(), MISS_KINDS.len());
     }
 }

@@ -282,8 +282,8 @@ fn realtime(duration: f64, out: &Path) -> Result<String, Failure> {
         .map_err(|e| Failure::Run(format!("drawing the miss plot: {e}")))?;
     let mut md = format!("# Real-time run, 1 kHz, {duration} s, `--wait hybrid`\n\n| process | miss kind | count | worst |\n|---|---|---|---|\n");
     for (who, misses) in [("plant", &plant.misses), ("controller", &controller.misses)] {
-        for (kind, count) in &misses.kinds {
-            let _ = writeln!(md, "| {who} | {kind} | {} | {} |", count.count, count.worst);
+        for (kind, count) in misses.kinds.iter() {
+            let _ = writeln!(md, "| {who} | {} | {} | {} |", kind.name(), count.count, count.worst);
         }
     }
     md.push_str("\n| process | charged to | count |\n|---|---|---|\n");

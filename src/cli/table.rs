@@ -4,7 +4,7 @@ use attitude_closed_loop::RunReport;
 use attitude_rt::processes::{ControllerReport, PlantReport, Verdict, MAX_LISTED_OUTAGES};
 use attitude_rt::settings::Mode;
 use attitude_bridge::clock::SpinCalibration;
-use attitude_bridge::deadline::MissReport;
+use attitude_bridge::deadline::{MissKind, MissReport};
 use attitude_bridge::latency::LatencySummary;
 use attitude_bridge::attribution::{platform_misses, MissClass};
 use attitude_bridge::rt::RtReport;
@@ -225,8 +225,9 @@ fn format_timing(who: &str, realtime: &RtReport, latency: &[LatencySummary], mis
     let kinds: Vec<String> = misses
         .kinds
         .iter()
-        .map(|(name, c)| {
-            if name == "deadline_skipped" || name == "state_missing" {
+        .map(|(kind, c)| {
+            let name = kind.name();
+            if matches!(kind, MissKind::DeadlineSkipped | MissKind::StateMissing) {
                 format!("{name} {} (worst {} at once)", c.count, c.worst)
             } else {
                 format!("{name} {} (worst {:.1} µs)", c.count, c.worst as f64 / 1000.0)

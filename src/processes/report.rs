@@ -342,9 +342,9 @@ pub fn verdict(budgets: Budgets, cycles: u64, monitor: &DeadlineMonitor, classes
         let kinds: Vec<String> = monitor
             .report()
             .kinds
-            .into_iter()
+            .iter()
             .filter(|(_, c)| c.count > 0)
-            .map(|(name, c)| format!("{name} {}", c.count))
+            .map(|(kind, c)| format!("{} {}", kind.name(), c.count))
             .collect();
         let platform = match misses {
             0 => format!("no miss in {cycles} cycles"),

@@ -91,16 +91,9 @@ pub fn csv_column(path: &std::path::Path, name: &str) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// The count of one miss class (`torque_late`, …) in a process report.
+/// The count of one miss kind (`torque_late`, …) in a process report.
 pub fn miss_count(report: &serde_json::Value, kind: &str) -> u64 {
-    report["misses"]["kinds"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|k| k[0] == kind)
-        .unwrap_or_else(|| panic!("no miss class {kind}"))[1]["count"]
-        .as_u64()
-        .unwrap()
+    report["misses"]["kinds"][kind]["count"].as_u64().unwrap_or_else(|| panic!("no miss kind {kind}: {}", report["misses"]))
 }
 
 fn count(v: &serde_json::Value) -> u64 {
