@@ -103,7 +103,6 @@ const REPORTS_PER_CYCLE: usize = 64;
 pub struct PlantLoop<'a> {
     settings: &'a Settings,
     outputs: &'a Outputs,
-    budgets: Budgets,
     plant: PlantSide,
     endpoint: PlantEndpoint<ipc::Service>,
     pacing: Pacing,
@@ -148,8 +147,7 @@ impl<'a> PlantLoop<'a> {
         await_peer(&endpoint, settings, "controller")?;
         let spin_margin_ns = given_margin.or(calibration.map(|c| c.margin_ns)).unwrap_or(0);
         let counts = PlantTransportReport::new(mode, settings.prefix(), spin_margin_ns, calibration);
-        let budgets = settings.budgets();
-        let recorder = PlantRecorder::new(budgets, period, config.actuation.miss_limit, counts, stats, log);
+        let recorder = PlantRecorder::new(settings.budgets(), period, config.actuation.miss_limit, counts, stats, log);
         let pacing = match mode {
             Mode::Lockstep => Pacing::Lockstep,
             Mode::Realtime => Pacing::Paced(PeriodicClock::new(monotonic_ns() + period, period, spin_margin_ns)),
@@ -157,7 +155,6 @@ impl<'a> PlantLoop<'a> {
         Ok(PlantLoop {
             settings,
             outputs,
-            budgets,
             plant,
             endpoint,
             pacing,
@@ -232,7 +229,7 @@ impl<'a> PlantLoop<'a> {
     /// Waits for the torque answering `state`, as the pacing says; a republished state keeps
     /// its first publish's budget and accepts answers echoing any of its publish times.
     fn read(&mut self, state: &mut StateSample) -> Result<Answered, ProcessError> {
-        let slice = self.pacing.slice(self.settings, &self.budgets, self.period_ns);
+        let slice = self.pacing.slice(self.settings, &self.recorder.budgets(), self.period_ns);
         let (mut waited, mut first_pub) = (0, state.t_pub_ns);
         loop {
             let torque = match self.settings.transport.wait.receive(self.hybrid_margin_ns(), &mut self.endpoint, state.t_pub_ns, first_pub + waited + slice, |_| {})? {
@@ -407,6 +404,7 @@ impl<'a> PlantLoop<'a> {
         let recorder = &mut self.recorder;
         self.plant.drain_all(|sample| recorder.log(sample));
         let paced = matches!(self.pacing, Pacing::Paced(_));
+        let budgets = self.recorder.budgets();
         let record = self.recorder.finish(self.last_seq, wall, &self.outputs.hdr_log, self.outputs.miss_log.as_deref());
         let ended = ended.or(record.failed);
         let mut counts = record.counts;
@@ -414,7 +412,7 @@ impl<'a> PlantLoop<'a> {
         counts.worst_consecutive_late = self.plant.worst_consecutive_misses();
         counts.wall_time_s = seconds(wall);
         counts.steps_per_s = self.plant.index() as f64 / counts.wall_time_s.max(1e-12);
-        let verdict = verdict(self.budgets, counts.published, record.misses.monitor(), record.misses.classes(), &record.latency[0], paced);
+        let verdict = verdict(budgets, counts.published, record.misses.monitor(), record.misses.classes(), &record.latency[0], paced);
         let mut run = self.plant.report(&self.settings.config);
         if let Some(exit) = loop_exit(ended.as_ref(), counts.stopped_by_signal) {
             (run.exit_cause, run.exit_reason) = exit;

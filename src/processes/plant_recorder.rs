@@ -275,6 +275,11 @@ impl PlantRecorder {
         self.counts.published
     }
 
+    /// The budgets the cycles are measured against.
+    pub(super) fn budgets(&self) -> Budgets {
+        self.budgets
+    }
+
     /// The counters, histograms, misses and outages of the run, after its last cycle `seq`;
     /// writes the histogram log, the miss journal and the CSV where asked. An output that
     /// cannot be written is returned with the rest (the caller makes it the exit reason
