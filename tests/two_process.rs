@@ -216,20 +216,9 @@ fn a_state_of_another_wire_version_is_rejected_counted_and_answered() {
     assert_eq!(report["published"], 2);
 }
 
-#[test]
-fn a_service_with_a_foreign_layout_is_refused() {
-    let _pair = one_pair_at_a_time();
-    let prefix = unique_prefix("layout");
-
-    /// Claims the state sample's type name with another size.
-    #[repr(C)]
-    #[derive(Debug, Clone, Copy, ZeroCopySend)]
-    #[type_name("attitude_rt::StateSample.v1")]
-    struct Imposter {
-        version: u32,
-        angle: f32,
-    }
-
+/// The controller's message when `prefix/state` was created with the payload `T`: exit code 8
+/// and the message on stderr.
+fn refused_state_payload<T: ZeroCopySend + core::fmt::Debug + Copy + 'static>(prefix: &str) -> String {
     let node = NodeBuilder::new()
         .config(&Config::default())
         .create::<ipc::Service>()
@@ -237,17 +226,47 @@ fn a_service_with_a_foreign_layout_is_refused() {
     let name: ServiceName = format!("{prefix}/state").as_str().try_into().unwrap();
     let _service = node
         .service_builder(&name)
-        .publish_subscribe::<Imposter>()
+        .publish_subscribe::<T>()
         .max_publishers(1)
         .max_subscribers(8)
         .subscriber_max_buffer_size(4)
         .history_size(0)
         .create()
         .unwrap();
-    let out = attitude_rt(&["controller", "--prefix", &prefix, "--rt", "off", "--connect-timeout", "1"]);
+    let out = attitude_rt(&["controller", "--prefix", prefix, "--rt", "off", "--connect-timeout", "1"]);
     assert_eq!(out.status.code(), Some(8), "the code of an incompatible peer");
     let message = stderr(&out);
-    // A v1 peer: the message names its type (wire version 1) and ours.
     assert!(message.contains("incompatible payload") && message.contains(&format!("{prefix}/state")), "{message}");
+    message
+}
+
+#[test]
+fn a_service_with_a_foreign_layout_is_refused() {
+    let _pair = one_pair_at_a_time();
+
+    /// A peer of wire version 1.
+    #[repr(C)]
+    #[derive(Debug, Clone, Copy, ZeroCopySend)]
+    #[type_name("attitude_rt::StateSample.v1")]
+    struct OlderVersion {
+        version: u32,
+        angle: f32,
+    }
+
+    /// Our type name over another layout.
+    #[repr(C)]
+    #[derive(Debug, Clone, Copy, ZeroCopySend)]
+    #[type_name("attitude_rt::StateSample.v2")]
+    struct Imposter {
+        version: u32,
+        angle: f32,
+    }
+
+    // A v1 peer: the message names its type (wire version 1) and ours.
+    let message = refused_state_payload::<OlderVersion>(&unique_prefix("layout-v1"));
     assert!(message.contains("StateSample.v1") && message.contains("wire version 2"), "{message}");
+    // Our own type name with 8 bytes: not another version, another size.
+    let message = refused_state_payload::<Imposter>(&unique_prefix("layout-size"));
+    assert!(message.contains("size is 8 bytes") && message.contains("foreign layout under our type name"), "{message}");
+    assert!(!message.contains("another wire version"), "{message}");
 }

@@ -94,8 +94,10 @@ pub enum TransportError {
     IncompatibleLayout {
         /// The service name.
         service: String,
-        /// The payload type name the service was created with, when it could be read.
-        found: Option<String>,
+        /// The payload the service was created with, when it could be read.
+        found: Option<PayloadLayout>,
+        /// This build's payload for the service.
+        ours: PayloadLayout,
     },
     /// Sending a sample failed.
     Send(SendError),
@@ -115,13 +117,24 @@ impl core::fmt::Display for TransportError {
                 role.name(),
                 role.name()
             ),
-            TransportError::IncompatibleLayout { service, found } => {
+            TransportError::IncompatibleLayout { service, found, ours } => {
                 write!(f, "service '{service}' exists with an incompatible payload")?;
                 match found {
-                    Some(name) => write!(f, " type '{name}'")?,
-                    None => write!(f, " layout")?,
+                    Some(theirs) if theirs.type_name == ours.type_name => write!(
+                        f,
+                        ": type '{}' is this build's, but its size is {} bytes (alignment {}) where this build's is {} bytes (alignment {}): \
+                         a foreign layout under our type name",
+                        theirs.type_name, theirs.size, theirs.alignment, ours.size, ours.alignment
+                    )?,
+                    Some(theirs) => write!(
+                        f,
+                        " type '{}' ({} bytes) where this build's is '{}' ({} bytes): the peer speaks another wire version or layout, \
+                         this build speaks wire version {WIRE_VERSION}",
+                        theirs.type_name, theirs.size, ours.type_name, ours.size
+                    )?,
+                    None => write!(f, " layout: this build speaks wire version {WIRE_VERSION} ('{}', {} bytes)", ours.type_name, ours.size)?,
                 }
-                write!(f, ": the peer speaks another wire version, this build speaks wire version {WIRE_VERSION}; refusing to use it")
+                f.write_str("; refusing to use it")
             }
             TransportError::Send(e) => write!(f, "sending a sample failed: {e:?}"),
             TransportError::Receive(e) => write!(f, "receiving a sample failed: {e:?}"),
@@ -192,12 +205,41 @@ pub fn cleanup_dead_nodes<S: Service>(config: &Config) -> usize {
 }
 
 /// The payload type name a publish-subscribe service called `name` was created with.
-fn existing_payload_type<S: Service>(config: &Config, name: &str) -> Option<String> {
+/// A payload's iceoryx2 type name, size and alignment, as a service records them.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PayloadLayout {
+    /// The type name (`attitude_rt::StateSample.v2`, …).
+    pub type_name: String,
+    /// Size [bytes].
+    pub size: usize,
+    /// Alignment [bytes].
+    pub alignment: usize,
+}
+
+impl PayloadLayout {
+    /// This build's layout of `T`.
+    pub fn of<T: ZeroCopySend>() -> PayloadLayout {
+        PayloadLayout {
+            // SAFETY: the name is only read for a message; nothing is sent or received as `T`.
+            type_name: unsafe { <T as ZeroCopySend>::type_name() }.to_string(),
+            size: core::mem::size_of::<T>(),
+            alignment: core::mem::align_of::<T>(),
+        }
+    }
+}
+
+/// The payload layout the existing service `name` was created with, if it can be read.
+fn existing_payload<S: Service>(config: &Config, name: &str) -> Option<PayloadLayout> {
     let mut found = None;
     let _ = S::list(config, |details| {
         if details.static_details.name().as_str() == name {
             if let MessagingPattern::PublishSubscribe(config) = details.static_details.messaging_pattern() {
-                found = Some(config.message_type_details().payload.type_name().to_string());
+                let payload = &config.message_type_details().payload;
+                found = Some(PayloadLayout {
+                    type_name: payload.type_name().to_string(),
+                    size: payload.size(),
+                    alignment: payload.alignment(),
+                });
             }
         }
         CallbackProgression::Continue
@@ -267,7 +309,8 @@ fn open_pubsub<S: Service, T: Payload>(
             match e {
                 OpenOrCreate::PublishSubscribeOpenError(Open::IncompatibleTypes) => TransportError::IncompatibleLayout {
                     service: name.to_string(),
-                    found: existing_payload_type::<S>(node.config(), name),
+                    found: existing_payload::<S>(node.config(), name),
+                    ours: PayloadLayout::of::<T>(),
                 },
                 e => setup_error("open or create service", name, e),
             }
