@@ -3,6 +3,7 @@
 mod cli;
 
 use attitude_bridge::transport::quiet_iceoryx2_logs;
+use attitude_closed_loop::exit::ExitCause;
 use clap::{Parser, Subcommand};
 use cli::args::{BenchArgs, BenchEchoArgs, CheckArgs, ControllerArgs, MonitorArgs, PlantArgs, ReportArgs, RunArgs, SimArgs};
 use cli::{commands, Failure};
@@ -68,6 +69,8 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(failure) => {
             match &failure {
+                // A stop the user asked for is no error: the run ended as asked, its report written.
+                Failure::Ended(ExitCause::Stopped, message) => eprintln!("{message}; the report covers the cycles that ran"),
                 Failure::Usage(message) | Failure::Run(message) | Failure::Ended(_, message) => eprintln!("error: {message}"),
                 Failure::BudgetMissed => eprintln!("error: a cycle missed its budget (--fail-on-miss)"),
             }

@@ -182,6 +182,9 @@ fn sigterm_stops_both_processes_cleanly_with_their_outputs_written() {
     terminate(&plant);
     let plant_out = plant.wait_with_output().unwrap();
     assert_eq!(plant_out.status.code(), Some(10), "the code of a stop on request: {}", stderr(&plant_out));
+    // A stop on request is not an error, and says what it was.
+    let message = stderr(&plant_out);
+    assert!(!message.contains("error") && message.contains("plant: stopped by SIGINT or SIGTERM"), "{message}");
     // The plant told the controller the run ends: it completes.
     let controller_out = controller.wait_with_output().unwrap();
     assert!(controller_out.status.success(), "{}", stderr(&controller_out));
@@ -209,6 +212,8 @@ fn sigterm_stops_both_processes_cleanly_with_their_outputs_written() {
     terminate(&controller);
     let controller_out = controller.wait_with_output().unwrap();
     assert_eq!(controller_out.status.code(), Some(10), "{}", stderr(&controller_out));
+    let message = stderr(&controller_out);
+    assert!(!message.contains("error") && message.contains("controller: stopped by SIGINT or SIGTERM"), "{message}");
     assert_controller_counters(&read_json(&scratch.file("c2.json")));
     assert_eq!(read_json(&scratch.file("c2.json"))["stopped_by_signal"], true);
     assert_eq!(read_json(&scratch.file("c2.json"))["exit_cause"], "stopped");
