@@ -113,6 +113,38 @@ fn a_killed_controller_is_detected_handled_and_replaced_without_cleanup() {
 }
 
 #[test]
+fn a_lockstep_outage_reports_its_wall_time() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("lockstep_outage");
+    let prefix = unique_prefix("lockstep-outage");
+    let controller_args = ["controller", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--quiet"];
+    let json = scratch.arg("plant.json");
+    let plant = spawn(&["plant", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--duration", "1000", "--json", &json, "--quiet"]);
+    let mut first = spawn(&controller_args);
+    std::thread::sleep(Duration::from_millis(500));
+    first.kill().unwrap();
+    first.wait().unwrap();
+    let restart = Duration::from_millis(1000);
+    std::thread::sleep(restart);
+    let second = spawn(&controller_args);
+    std::thread::sleep(Duration::from_millis(300));
+    terminate(&plant);
+    let plant_out = plant.wait_with_output().unwrap();
+    assert_eq!(plant_out.status.code(), Some(10), "{}", stderr(&plant_out));
+    second.wait_with_output().unwrap();
+    let report = read_json(&scratch.file("plant.json"));
+    assert_plant_counters(&report);
+    let outages = report["transport"]["outages"].as_array().unwrap();
+    let death = outages.iter().find(|o| o["peer_dead"] == true).unwrap_or_else(|| panic!("the kill was an outage: {outages:?}"));
+    // Lockstep waits: simulation time stands still, so the outage has no cycles, and its
+    // wall-clock time covers at least the time no controller ran (the kill to the restart).
+    assert_eq!(death["cycles"], 0, "{death}");
+    assert_eq!(death["from_t"], death["resumed_t"], "{death}");
+    let wall = death["wall_s"].as_f64().expect("the new controller resumed control");
+    assert!(wall >= restart.as_secs_f64(), "{death}");
+}
+
+#[test]
 fn a_killed_plant_makes_the_controller_exit_or_wait_for_a_new_one() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("kill_plant");
@@ -256,6 +288,11 @@ fn a_stalled_controller_is_picked_up_again_when_it_resumes() {
     assert!(stall["cycles"].as_u64().unwrap() >= 50, "{stall}");
     assert_eq!(stall["peer_dead"], false);
     assert!(stall["resumed_t"].as_f64().is_some(), "control resumed: {stall}");
+    // On the wall clock it spans the stop: from the first deadline missed after SIGSTOP (at
+    // most a period and the 0.5 ms budget after it) to the first answer after SIGCONT, which
+    // came at least 100 ms after SIGSTOP.
+    let wall = stall["wall_s"].as_f64().expect("a resumed outage has its wall time");
+    assert!(wall >= 0.100 - 0.0015, "{stall}");
     // The controller's first answers after the stall saturate at the limit instead of exceeding
     // it: the plant applies them (before saturation it rejected about 950 and lost control).
     assert_eq!(report["transport"]["rejected"]["over_limit"], 0, "{report}");

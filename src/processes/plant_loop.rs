@@ -293,7 +293,8 @@ impl<'a> PlantLoop<'a> {
         let mut replaced = None;
         if !peer_alive(&self.endpoint) {
             let t = self.plant.time();
-            self.recorder.record(PlantEvent::ControllerLost { t });
+            let silent_since_ns = monotonic_ns().saturating_sub(waited);
+            self.recorder.record(PlantEvent::ControllerLost { t, silent_since_ns });
             match await_peer(&self.endpoint, self.settings, "controller") {
                 Err(ProcessError::NoPeer { .. }) if stop_requested() => return Ok(Some(self.stopped())),
                 Err(ProcessError::NoPeer { waited_s, .. }) => {
@@ -307,7 +308,7 @@ impl<'a> PlantLoop<'a> {
         }
         state.t_pub_ns = monotonic_ns();
         self.endpoint.send(state)?;
-        self.recorder.record(PlantEvent::Republished);
+        self.recorder.record(PlantEvent::Republished { t_pub_ns: state.t_pub_ns });
         Ok(replaced)
     }
 

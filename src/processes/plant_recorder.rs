@@ -37,8 +37,11 @@ pub(super) enum PlantEvent {
         /// Its wall-clock deadline [ns], if paced.
         deadline_ns: Option<u64>,
     },
-    /// The awaited state went out again after a silence (lockstep).
-    Republished,
+    /// The awaited state went out again after a silence (lockstep), at `t_pub_ns`.
+    Republished {
+        /// When it went out again [ns].
+        t_pub_ns: u64,
+    },
     /// SIGINT or SIGTERM asked the loop to stop.
     Stopped,
     /// A torque sample arrived, whatever it answers.
@@ -60,6 +63,8 @@ pub(super) enum PlantEvent {
     ControllerLost {
         /// Simulation time [s].
         t: f64,
+        /// CLOCK_MONOTONIC since when the awaited answer is missing [ns].
+        silent_since_ns: u64,
     },
     /// Diagnostics that the plant side refused after the run's last step: their sample was
     /// not waiting for them.
@@ -112,6 +117,10 @@ pub(super) struct PlantRecorder {
     log: SampleLog,
     log_error: Option<std::io::Error>,
     started_at: SystemTime,
+    /// CLOCK_MONOTONIC of the loop's first state and of this cycle's latest (re)publish [ns]:
+    /// the outages' wall clock.
+    first_publish_ns: Option<u64>,
+    cycle_ns: u64,
 }
 
 impl PlantRecorder {
@@ -143,6 +152,8 @@ impl PlantRecorder {
             log,
             log_error: None,
             started_at: SystemTime::now(),
+            first_publish_ns: None,
+            cycle_ns: 0,
         }
     }
 
@@ -158,9 +169,14 @@ impl PlantRecorder {
             }
             PlantEvent::Published { t_pub_ns, deadline_ns } => {
                 c.published += 1;
+                self.first_publish_ns.get_or_insert(t_pub_ns);
+                self.cycle_ns = t_pub_ns;
                 self.wake_up(t_pub_ns, deadline_ns);
             }
-            PlantEvent::Republished => c.republished += 1,
+            PlantEvent::Republished { t_pub_ns } => {
+                c.republished += 1;
+                self.cycle_ns = t_pub_ns;
+            }
             PlantEvent::Stopped => c.stopped_by_signal = true,
             PlantEvent::TorqueReceived => c.received += 1,
             PlantEvent::LateAnswer => c.late_answers_discarded += 1,
@@ -184,7 +200,7 @@ impl PlantRecorder {
                 let budget = self.budgets.round_trip_ns;
                 self.misses.record(MissKind::TorqueLate, 1, budget, budget, None);
             }
-            PlantEvent::ControllerLost { t } => self.outages.open(t, t, true, 0),
+            PlantEvent::ControllerLost { t, silent_since_ns } => self.outages.open(t, self.wall_s(silent_since_ns), t, true, 0),
             PlantEvent::ReportsRefused(n) => c.diagnostics_rejected += n,
             PlantEvent::Diagnostics { valid } => {
                 c.diagnostics_received += 1;
@@ -192,6 +208,11 @@ impl PlantRecorder {
             }
             PlantEvent::Stepped { stepped, silent, consecutive, alive, tracking } => self.stepped(&stepped, silent, consecutive, alive, tracking),
         }
+    }
+
+    /// Wall-clock seconds from the loop's first state to `ns` (CLOCK_MONOTONIC).
+    fn wall_s(&self, ns: u64) -> f64 {
+        ns.saturating_sub(self.first_publish_ns.unwrap_or(ns)) as f64 / 1e9
     }
 
     /// The wake-up error and period jitter of a publish.
@@ -226,7 +247,7 @@ impl PlantRecorder {
         match stepped.actuated.action {
             MissAction::Fresh => {
                 c.answered += 1;
-                self.outages.fresh(stepped.t);
+                self.outages.fresh(stepped.t, self.wall_s(self.cycle_ns));
             }
             action => {
                 if action == MissAction::Zero {
@@ -236,7 +257,7 @@ impl PlantRecorder {
                 }
                 // An outage is a silence: a controller that answers, if wrongly, is not silent.
                 if silent {
-                    self.outages.missed(consecutive, self.miss_limit, stepped.t, alive);
+                    self.outages.missed(consecutive, self.miss_limit, stepped.t, self.wall_s(self.cycle_ns), alive);
                 }
             }
         }

@@ -114,6 +114,12 @@ pub struct Outage {
     pub cycles: u64,
     /// Simulation time of the first fresh torque again; `None` if it never came.
     pub resumed_t: Option<f64>,
+    /// Wall-clock time of the first cycle without an answer, since the loop's first state [s]
+    /// (in lockstep, simulation time stands still while the plant waits).
+    pub from_wall_s: f64,
+    /// Wall-clock time from `from_wall_s` to the first fresh torque again [s]; `None` if it
+    /// never came.
+    pub wall_s: Option<f64>,
 }
 
 /// Whether every cycle of a process met its budgets, and whose the misses were.
