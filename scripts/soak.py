@@ -102,7 +102,8 @@ def main():
     rejected = sum(t["rejected"].values())
     accounted = t["answered"] + t["held"] + t["zeroed"]
     identities = {
-        "received = answered + rejected + late_answers_discarded": t["received"] == t["answered"] + rejected + t["late_answers_discarded"],
+        "received = answered + rejected + late_answers_discarded + duplicate_answers": t["received"]
+        == t["answered"] + rejected + t["late_answers_discarded"] + t["duplicate_answers"],
         "answered + held + zeroed = samples": accounted == report["samples"],
         "samples = N + 1": report["samples"] == round(duration * 1000) + 1,
     }
@@ -129,7 +130,7 @@ def main():
         ("controller killed (SIGKILL) and restarted", f"{kills} times (every {args.kill_every:g} s)"),
         ("CPU hog on the controller's core", f"{len(hogs)} times, {args.hog_seconds:g} s each (every {args.hog_every:g} s)"),
         ("samples / published / answered / held / zeroed", f"{report['samples']} / {t['published']} / {t['answered']} / {t['held']} / {t['zeroed']}"),
-        ("late / lost / late answers discarded / rejected", f"{t['late']} / {t['lost']} / {t['late_answers_discarded']} / {rejected}"),
+        ("late / lost / late answers discarded / duplicate answers / rejected", f"{t['late']} / {t['lost']} / {t['late_answers_discarded']} / {t['duplicate_answers']} / {rejected}"),
         ("outages (with a dead controller, resumed)", f"{len(outages)} ({dead}, {resumed})"),
         ("counter identities", ", ".join(f"{k}: {'holds' if v else 'FAILS'}" for k, v in identities.items())),
         ("diverged", str(report["diverged"])),

@@ -268,3 +268,75 @@ fn a_lockstep_state_republished_after_a_lost_answer_gets_the_same_answer_again()
     assert_eq!(report["rejected"]["out_of_order"], 1, "{report}");
     assert_eq!(report["diagnostics_published"], 3, "three steps for three states: {report}");
 }
+
+#[test]
+fn in_real_time_refusals_are_not_late_duplicates_have_their_counter_and_lost_is_exact() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("realtime_answers");
+    let prefix = unique_prefix("rt-answers");
+    // 100 Hz: a 5 ms round-trip budget, far above this machine's usual answer time.
+    let child = command(&[
+        "plant", "--mode", "realtime", "--rate", "100", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--scenario", "nominal",
+        "--duration", "0.6", "--connect-timeout", "5", "--json", &scratch.arg("plant.json"), "--miss-log",
+        &scratch.arg("misses.csv"), "--quiet",
+    ])
+    .stderr(std::process::Stdio::piped())
+    .spawn()
+    .unwrap();
+    let mut endpoint = ControllerEndpoint::<ipc::Service>::open(&prefix, WakeUps::Ignore).unwrap();
+    let start = Instant::now();
+    loop {
+        assert!(start.elapsed() < Duration::from_secs(10), "the plant's last state never came");
+        let Some(state) = endpoint.try_receive().unwrap() else {
+            std::thread::sleep(Duration::from_micros(50));
+            continue;
+        };
+        match state.seq {
+            // Answered twice: the second is a duplicate.
+            10..=12 => {
+                endpoint.send(&ok(&state)).unwrap();
+                endpoint.send(&ok(&state)).unwrap();
+            }
+            // Only a sample for a state not yet published: refused, three in a row (the miss
+            // limit), which is not a silence.
+            20..=22 => endpoint.send(&TorqueSample { seq: u64::MAX, ..ok(&state) }).unwrap(),
+            // Not answered in time: answered when the next state comes, before that one.
+            30 => {}
+            31 => {
+                let previous = StateSample { seq: 30, ..state };
+                endpoint.send(&ok(&previous)).unwrap();
+                endpoint.send(&ok(&state)).unwrap();
+            }
+            // Never answered.
+            40 => {}
+            _ => endpoint.send(&ok(&state)).unwrap(),
+        }
+        if state.is_last() {
+            break;
+        }
+    }
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report = read_json(&scratch.file("plant.json"));
+    assert_plant_counters(&report);
+    let t = &report["transport"];
+    let n = |key: &str| t[key].as_u64().unwrap();
+    // Whatever this machine did to the other answers' timing, each of these is counted once.
+    assert_eq!(n("duplicate_answers"), 3, "{t}");
+    assert_eq!(t["rejected"]["seq_future"], 3, "{t}");
+    // States 30 and 40 had no answer in time; 30's came later, 40's never (lost is exact).
+    assert!(n("late") >= 2 && n("late_answers_discarded") >= 1 && n("lost") >= 1, "{t}");
+    // The refused states 20–22 are neither late nor an outage: the controller answered.
+    let refused_then = |o: &serde_json::Value| (0.195..0.235).contains(&o["from_t"].as_f64().unwrap());
+    assert!(!t["outages"].as_array().unwrap().iter().any(refused_then), "refusals opened an outage: {t}");
+    // The miss journal names each miss's state: 30 and 40 are torque_late, 20–22 are not.
+    let journal = std::fs::read_to_string(scratch.file("misses.csv")).unwrap();
+    let late_seqs: Vec<u64> = journal
+        .lines()
+        .skip(1)
+        .filter(|l| l.split(',').nth(3) == Some("torque_late"))
+        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+        .collect();
+    assert!(late_seqs.contains(&30) && late_seqs.contains(&40), "{journal}");
+    assert!(!late_seqs.iter().any(|seq| (20..=22).contains(seq)), "a refused state is no torque_late miss: {journal}");
+}

@@ -99,7 +99,7 @@ pub fn format_plant(report: &PlantReport) -> String {
         Mode::Realtime => "realtime",
     };
     let mut s = format!(
-        "plant ({mode}, prefix {}): published {} (republished {}), received {}, answered {}, late {} (held {}, zeroed {}, worst run {}), late answers discarded {}, lost {}; {:.3} s wall, {:.0} steps/s, CPU {:.1} %\n",
+        "plant ({mode}, prefix {}): published {} (republished {}), received {}, answered {}, late {} (held {}, zeroed {}, worst run {}), late answers discarded {}, duplicate answers {}, lost {}; {:.3} s wall, {:.0} steps/s, CPU {:.1} %\n",
         t.prefix,
         t.published,
         t.republished,
@@ -110,6 +110,7 @@ pub fn format_plant(report: &PlantReport) -> String {
         t.zeroed,
         t.worst_consecutive_late,
         t.late_answers_discarded,
+        t.duplicate_answers,
         t.lost,
         t.wall_time_s,
         t.steps_per_s,

@@ -18,6 +18,7 @@ pub use plant_loop::{run_plant, PlantLoop};
 pub use report::{verdict, ControllerReport, Outage, PlantReport, PlantTransportReport, ProcessError, Verdict};
 pub use misses::{JOURNAL_CAPACITY, JOURNAL_HEADER};
 pub use outages::MAX_LISTED_OUTAGES;
+pub use plant_recorder::ANSWER_WINDOW;
 pub use sample_log::MAX_KEPT_SAMPLES;
 
 use attitude_bridge::clock::{SpinCalibration, NANOS_PER_SEC};

@@ -87,7 +87,7 @@ impl Pacing {
         }
         match (torque.seq.cmp(&k), paced) {
             (Ordering::Equal, _) => Triage::Take,
-            (Ordering::Less, true) => Triage::Skip(PlantEvent::LateAnswer),
+            (Ordering::Less, true) => Triage::Skip(PlantEvent::EarlierAnswer { seq: torque.seq }),
             (Ordering::Less, false) => Triage::Skip(PlantEvent::Rejected(TorqueRejection::SeqPast)),
             (Ordering::Greater, true) => Triage::Skip(PlantEvent::Rejected(TorqueRejection::SeqFuture)),
             (Ordering::Greater, false) => Triage::End(PlantEvent::Rejected(TorqueRejection::SeqFuture)),
@@ -222,7 +222,7 @@ impl<'a> PlantLoop<'a> {
         let state = state_sample(measurement, self.period_ns, monotonic_ns(), flags | self.pacing.flags());
         self.endpoint.send(&state)?;
         self.last_seq = state.seq;
-        self.recorder.record(PlantEvent::Published { t_pub_ns: state.t_pub_ns, deadline_ns: deadline });
+        self.recorder.record(PlantEvent::Published { seq: state.seq, t_pub_ns: state.t_pub_ns, deadline_ns: deadline });
         Ok(state)
     }
 
@@ -231,13 +231,15 @@ impl<'a> PlantLoop<'a> {
     fn read(&mut self, state: &mut StateSample) -> Result<Answered, ProcessError> {
         let slice = self.pacing.slice(self.settings, &self.recorder.budgets(), self.period_ns);
         let (mut waited, mut first_pub) = (0, state.t_pub_ns);
+        // Real time: a wait that saw only refused samples ends refused, not late.
+        let mut refused = false;
         loop {
             let torque = match self.settings.transport.wait.receive(self.hybrid_margin_ns(), &mut self.endpoint, state.t_pub_ns, first_pub + waited + slice, |_| {})? {
                 Received::Sample(torque) => torque,
                 Received::Stopped => return Ok(self.stopped()),
                 Received::TimedOut if matches!(self.pacing, Pacing::Paced(_)) => {
-                    self.recorder.record(PlantEvent::Late);
-                    return Ok(Answered::Late);
+                    self.recorder.record(PlantEvent::NoAnswer { refused });
+                    return Ok(if refused { Answered::Rejected } else { Answered::Late });
                 }
                 Received::TimedOut => {
                     waited += slice;
@@ -253,7 +255,10 @@ impl<'a> PlantLoop<'a> {
             self.recorder.record(PlantEvent::TorqueReceived);
             match self.pacing.triage(&torque, state.seq) {
                 Triage::Take => return Ok(self.answered(&torque, first_pub..=state.t_pub_ns, now)),
-                Triage::Skip(event) => self.recorder.record(event),
+                Triage::Skip(event) => {
+                    refused |= matches!(event, PlantEvent::Rejected(_));
+                    self.recorder.record(event);
+                }
                 Triage::End(event) => {
                     self.recorder.record(event);
                     return Ok(Answered::Rejected);

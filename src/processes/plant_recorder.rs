@@ -30,8 +30,10 @@ pub(super) enum PlantEvent {
         /// Whole periods skipped because the previous cycle overran.
         skipped: u64,
     },
-    /// A state went out at `t_pub_ns`; `deadline_ns` is the one it served (real time).
+    /// State `seq` went out at `t_pub_ns`; `deadline_ns` is the one it served (real time).
     Published {
+        /// Its seq.
+        seq: u64,
         /// When it was published [ns].
         t_pub_ns: u64,
         /// Its wall-clock deadline [ns], if paced.
@@ -46,8 +48,12 @@ pub(super) enum PlantEvent {
     Stopped,
     /// A torque sample arrived, whatever it answers.
     TorqueReceived,
-    /// An answer to an earlier state arrived after that state's budget (real time).
-    LateAnswer,
+    /// An answer to the earlier state `seq` arrived (real time): the first to a late state,
+    /// or one more to a state that had its answer.
+    EarlierAnswer {
+        /// The state it answers.
+        seq: u64,
+    },
     /// A torque sample was refused.
     Rejected(TorqueRejection),
     /// The answer to the awaited state arrived after `round_trip_ns`.
@@ -57,8 +63,12 @@ pub(super) enum PlantEvent {
         /// Torque publish → receive, when both stamps are on this clock [ns].
         one_way_ns: Option<u64>,
     },
-    /// No answer within the round-trip budget (real time).
-    Late,
+    /// No answer within the round-trip budget (real time); `refused`: samples came meanwhile
+    /// and were refused (a controller that answers wrongly is not late).
+    NoAnswer {
+        /// Whether a refused sample ended the silence.
+        refused: bool,
+    },
     /// The controller's process was found dead at `t` (lockstep): the plant waits for another.
     ControllerLost {
         /// Simulation time [s].
@@ -87,6 +97,67 @@ pub(super) enum PlantEvent {
         /// The sample as the monitor shows it.
         tracking: TrackingStats,
     },
+}
+
+/// How many of the latest states' fates the plant keeps, to tell the first answer to a late
+/// state from one more answer to a state that had its answer.
+pub const ANSWER_WINDOW: u64 = 4096;
+
+/// What became of a state (real time).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Fate {
+    /// Published; its answer is awaited.
+    Awaited,
+    /// Answered within its budget, or late and answered since.
+    Answered,
+    /// No answer within its budget (and none since).
+    Late,
+    /// Its wait ended on refused samples.
+    Refused,
+}
+
+/// The fates of the latest [`ANSWER_WINDOW`] states, in a ring reserved up front.
+struct Fates {
+    ring: Vec<Fate>,
+    awaited: u64,
+}
+
+impl Fates {
+    fn new() -> Fates {
+        Fates {
+            ring: vec![Fate::Answered; ANSWER_WINDOW as usize],
+            awaited: 0,
+        }
+    }
+
+    fn slot(&mut self, seq: u64) -> &mut Fate {
+        &mut self.ring[(seq % ANSWER_WINDOW) as usize]
+    }
+
+    /// State `seq` went out: its answer is awaited.
+    fn published(&mut self, seq: u64) {
+        self.awaited = seq;
+        *self.slot(seq) = Fate::Awaited;
+    }
+
+    /// The awaited state's wait ended with `fate`.
+    fn settle(&mut self, fate: Fate) {
+        *self.slot(self.awaited) = fate;
+    }
+
+    /// An answer to the earlier state `seq` arrived: whether it is the first to a late state
+    /// (which is answered from now on). One beyond the window is taken for such a first.
+    fn answered_late(&mut self, seq: u64) -> bool {
+        if self.awaited.saturating_sub(seq) >= ANSWER_WINDOW {
+            return true;
+        }
+        let slot = self.slot(seq);
+        let first = *slot == Fate::Late;
+        if first {
+            *slot = Fate::Answered;
+        }
+        first
+    }
 }
 
 /// The plant's latency histograms and what they are derived from.
@@ -121,6 +192,7 @@ pub(super) struct PlantRecorder {
     /// the outages' wall clock.
     first_publish_ns: Option<u64>,
     cycle_ns: u64,
+    fates: Fates,
 }
 
 impl PlantRecorder {
@@ -154,6 +226,7 @@ impl PlantRecorder {
             started_at: SystemTime::now(),
             first_publish_ns: None,
             cycle_ns: 0,
+            fates: Fates::new(),
         }
     }
 
@@ -167,8 +240,9 @@ impl PlantRecorder {
                     self.misses.record(MissKind::DeadlineSkipped, skipped, skipped, late, None);
                 }
             }
-            PlantEvent::Published { t_pub_ns, deadline_ns } => {
+            PlantEvent::Published { seq, t_pub_ns, deadline_ns } => {
                 c.published += 1;
+                self.fates.published(seq);
                 self.first_publish_ns.get_or_insert(t_pub_ns);
                 self.cycle_ns = t_pub_ns;
                 self.wake_up(t_pub_ns, deadline_ns);
@@ -179,9 +253,13 @@ impl PlantRecorder {
             }
             PlantEvent::Stopped => c.stopped_by_signal = true,
             PlantEvent::TorqueReceived => c.received += 1,
-            PlantEvent::LateAnswer => c.late_answers_discarded += 1,
+            PlantEvent::EarlierAnswer { seq } => match self.fates.answered_late(seq) {
+                true => c.late_answers_discarded += 1,
+                false => c.duplicate_answers += 1,
+            },
             PlantEvent::Rejected(why) => c.rejected.record(why),
             PlantEvent::Answered { round_trip_ns, one_way_ns } => {
+                self.fates.settle(Fate::Answered);
                 self.latencies.round_trip.record(round_trip_ns);
                 if let Some(ns) = one_way_ns {
                     self.latencies.torque_one_way.record(ns);
@@ -194,8 +272,10 @@ impl PlantRecorder {
                     self.misses.record(MissKind::TorqueLate, 1, round_trip_ns, round_trip_ns - budget, None);
                 }
             }
-            PlantEvent::Late => {
+            PlantEvent::NoAnswer { refused: true } => self.fates.settle(Fate::Refused),
+            PlantEvent::NoAnswer { refused: false } => {
                 c.late += 1;
+                self.fates.settle(Fate::Late);
                 // How late it will be is unknown: at least the whole budget went by.
                 let budget = self.budgets.round_trip_ns;
                 self.misses.record(MissKind::TorqueLate, 1, budget, budget, None);

@@ -30,15 +30,21 @@ pub struct PlantTransportReport {
     pub answered: u64,
     /// Real-time: states whose torque missed the budget; the miss policy chose the torque.
     pub late: u64,
-    /// Torque samples that arrived after their state's budget and were discarded.
+    /// Real time: answers to `late` states that arrived after the budget and were discarded
+    /// (each late state's first; exact for answers up to
+    /// [`super::ANSWER_WINDOW`] states late).
     pub late_answers_discarded: u64,
+    /// Real time: further answers to an earlier state that already had one, in time, late or
+    /// refused (a network or a controller that sends twice), discarded.
+    pub duplicate_answers: u64,
     /// Lockstep: publications of a state again after a silence (not counted in `published`).
     pub republished: u64,
     /// Real time: the spin margin in force [µs] (0 in lockstep).
     pub spin_margin_us: f64,
     /// Real time without `--spin-margin-us`: the start-up measurement the margin was chosen from.
     pub spin_calibration: Option<SpinCalibration>,
-    /// Late states whose torque had not arrived by the end of the run.
+    /// Late states whose torque had not arrived by the end of the run
+    /// (`late − late_answers_discarded`).
     pub lost: u64,
     /// Real-time: cycles that held the previous torque.
     pub held: u64,
@@ -79,6 +85,7 @@ impl PlantTransportReport {
             answered: 0,
             late: 0,
             late_answers_discarded: 0,
+            duplicate_answers: 0,
             republished: 0,
             spin_margin_us: spin_margin_ns as f64 / 1000.0,
             spin_calibration,

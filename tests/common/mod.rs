@@ -110,8 +110,8 @@ pub fn assert_plant_counters(report: &serde_json::Value) {
     let rejected = sum(&t["rejected"]);
     assert_eq!(
         count(&t["received"]),
-        count(&t["answered"]) + rejected + count(&t["late_answers_discarded"]),
-        "received = answered + rejected + late_answers_discarded: {t}"
+        count(&t["answered"]) + rejected + count(&t["late_answers_discarded"]) + count(&t["duplicate_answers"]),
+        "received = answered + rejected + late_answers_discarded + duplicate_answers: {t}"
     );
     assert_eq!(
         count(&t["answered"]) + count(&t["held"]) + count(&t["zeroed"]),
@@ -119,7 +119,7 @@ pub fn assert_plant_counters(report: &serde_json::Value) {
         "answered + held + zeroed = samples: {t}"
     );
     assert_eq!(count(&t["held"]) + count(&t["zeroed"]), count(&report["torques_replaced"]), "held + zeroed = torques_replaced");
-    assert!(count(&t["lost"]) <= count(&t["late"]), "lost <= late: {t}");
+    assert_eq!(count(&t["lost"]), count(&t["late"]) - count(&t["late_answers_discarded"]), "lost = late - late_answers_discarded: {t}");
     if t["mode"] == "lockstep" {
         assert_eq!(count(&t["late"]), 0, "lockstep has no late torques: {t}");
     }
