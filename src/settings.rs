@@ -71,10 +71,15 @@ pub struct TransportSettings {
     pub wake_budget: Option<Duration>,
     /// Exit with code 3 when any cycle missed a budget.
     pub fail_on_miss: bool,
-    /// Periods without the peer's sample after which the waiting side checks whether the peer's
-    /// process is gone (at least 1, default 3; the check reads iceoryx2's node list, which
-    /// allocates).
+    /// Periods without a state after which the controller checks whether the plant's process
+    /// is gone (at least 1, default 3; the check reads iceoryx2's node list, which allocates).
     pub silence_periods: u64,
+    /// Lockstep: how long the plant waits for an answer before it checks whether the
+    /// controller is gone and publishes the awaited state again (key `lockstep_silence_ms`,
+    /// ms; > 0, default 100 ms: wall time, whatever the rate, so that a slower peer, an
+    /// interpreted one or one behind a gateway, does not trip it in a fault-free run).
+    #[serde(rename = "lockstep_silence_ms", with = "millis")]
+    pub lockstep_silence: Duration,
     /// `other` when the peer runs on another host (behind a Zenoh gateway): its time stamps
     /// are on its own clock and are not compared with ours (default `same`).
     pub peer_clock: PeerClock,
@@ -97,6 +102,7 @@ impl Default for TransportSettings {
             wake_budget: None,
             fail_on_miss: false,
             silence_periods: 3,
+            lockstep_silence: Duration::from_millis(100),
             peer_clock: PeerClock::Same,
         }
     }
@@ -226,6 +232,9 @@ impl Settings {
         }
         if t.silence_periods == 0 {
             return Err(invalid("transport.silence_periods", "must be at least 1"));
+        }
+        if t.lockstep_silence.is_zero() {
+            return Err(invalid("transport.lockstep_silence_ms", "must be a number of milliseconds > 0"));
         }
         if t.peer_clock == PeerClock::Other && self.controller_process.max_state_age.is_some() {
             return Err(invalid("controller_process.max_state_age_us", "needs the plant's clock: not with transport.peer_clock = \"other\""));
@@ -367,6 +376,20 @@ mod micros {
     }
 }
 
+/// A duration written as whole milliseconds.
+mod millis {
+    use serde::{Deserialize, Deserializer, Serializer};
+    use std::time::Duration;
+
+    pub fn serialize<S: Serializer>(d: &Duration, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_u64(u64::try_from(d.as_millis()).unwrap_or(u64::MAX))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Duration, D::Error> {
+        Ok(Duration::from_millis(u64::deserialize(d)?))
+    }
+}
+
 /// A duration written as a number of seconds.
 mod seconds {
     use serde::{de, Deserialize, Deserializer, Serializer};
@@ -437,6 +460,7 @@ mod tests {
             ("[transport]\npeer_timeout = 0\n", "transport.peer_timeout"),
             ("[transport]\nfifo_priority = 100\n", "transport.fifo_priority"),
             ("[transport]\nsilence_periods = 0\n", "transport.silence_periods"),
+            ("[transport]\nlockstep_silence_ms = 0\n", "transport.lockstep_silence_ms"),
             ("[transport]\npeer_clock = \"other\"\n[controller_process]\nmax_state_age_us = 900\n", "controller_process.max_state_age_us"),
             ("[actuation]\nmiss_limit = 0\n", "actuation.miss_limit"),
             ("[actuation]\ntorque_limit = inf\n", "actuation.torque_limit"),

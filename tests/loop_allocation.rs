@@ -100,6 +100,7 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str) {
             // This machine stalls for milliseconds now and then; the peer check that a silence
             // triggers reads iceoryx2's node list (allocating) and is not a steady-state cycle.
             silence_periods: 1000,
+            lockstep_silence: second.unwrap(),
             ..TransportSettings::default()
         },
         plant_process: PlantProcessSettings {

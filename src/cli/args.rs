@@ -220,10 +220,15 @@ pub struct LoopArgs {
     /// Exit with code 3 when any cycle missed a budget.
     #[arg(long)]
     pub fail_on_miss: bool,
-    /// Periods without the peer's sample after which the waiting side checks whether the
-    /// peer's process is gone [default: 3].
+    /// Periods without a state after which the controller checks whether the plant's process
+    /// is gone [default: 3].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub silence_periods: Option<u64>,
+    /// Lockstep: how long the plant waits for an answer before it checks whether the
+    /// controller is gone and publishes the awaited state again [ms] [default: 100, whatever
+    /// the rate, so that a slower peer does not trip it].
+    #[arg(long, value_name = "MS", value_parser = clap::value_parser!(u64).range(1..))]
+    pub lockstep_silence_ms: Option<u64>,
     /// `other` when the peer runs on another host (behind a Zenoh gateway): its time stamps are
     /// on its own clock and are not compared with ours; only echoes of our own are
     /// [default: same].
@@ -275,6 +280,7 @@ impl LoopArgs {
         }
         t.fail_on_miss |= self.fail_on_miss;
         set(&mut t.silence_periods, self.silence_periods);
+        set(&mut t.lockstep_silence, self.lockstep_silence_ms.map(Duration::from_millis));
         set(&mut t.peer_clock, self.peer_clock);
     }
 }

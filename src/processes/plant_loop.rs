@@ -67,9 +67,9 @@ impl Pacing {
     }
 
     /// How long one wait for an answer lasts before the loop looks again [ns].
-    fn slice(&self, settings: &Settings, budgets: &Budgets, period_ns: u64) -> u64 {
+    fn slice(&self, settings: &Settings, budgets: &Budgets) -> u64 {
         match self {
-            Pacing::Lockstep => settings.transport.silence_periods * period_ns,
+            Pacing::Lockstep => nanos(settings.transport.lockstep_silence),
             Pacing::Paced(_) => budgets.round_trip_ns,
         }
     }
@@ -229,7 +229,7 @@ impl<'a> PlantLoop<'a> {
     /// Waits for the torque answering `state`, as the pacing says; a republished state keeps
     /// its first publish's budget and accepts answers echoing any of its publish times.
     fn read(&mut self, state: &mut StateSample) -> Result<Answered, ProcessError> {
-        let slice = self.pacing.slice(self.settings, &self.recorder.budgets(), self.period_ns);
+        let slice = self.pacing.slice(self.settings, &self.recorder.budgets());
         let (mut waited, mut first_pub) = (0, state.t_pub_ns);
         // Real time: a wait that saw only refused samples ends refused, not late.
         let mut refused = false;
