@@ -77,7 +77,7 @@ fn counted(mut cycle: impl FnMut() -> (Flow, u64)) -> (u64, u64) {
 }
 
 fn check(mode: Mode, wait: Wait, duration: f64, name: &str) {
-    let second = Some(Duration::from_secs(1));
+    let second = Duration::from_secs(1);
     let settings = Settings {
         config: SimConfig {
             duration,
@@ -94,13 +94,13 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str) {
             rt: RtChoice::Off,
             // Budgets no noise can miss: a miss runs the (allocating) peer check, which is not a
             // steady-state cycle.
-            budget: second,
-            compute_budget: second,
-            wake_budget: second,
+            budget: Some(second),
+            compute_budget: Some(second),
+            wake_budget: Some(second),
             // This machine stalls for milliseconds now and then; the peer check that a silence
             // triggers reads iceoryx2's node list (allocating) and is not a steady-state cycle.
             silence_periods: 1000,
-            lockstep_silence: second.unwrap(),
+            lockstep_silence: second,
             ..TransportSettings::default()
         },
         plant_process: PlantProcessSettings {
