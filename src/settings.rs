@@ -259,7 +259,7 @@ impl Settings {
 
     /// The control period in whole nanoseconds.
     pub fn period_ns(&self) -> u64 {
-        period_ns(&self.config)
+        crate::codec::nanos(self.config.period())
     }
 
     /// Whether `role` busy-polls without end: a polling controller, and a polling plant in
@@ -294,9 +294,9 @@ impl Settings {
         let defaults = Budgets::for_period(self.period_ns());
         let t = &self.transport;
         Budgets {
-            round_trip_ns: t.budget.map_or(defaults.round_trip_ns, nanos),
-            compute_ns: t.compute_budget.map_or(defaults.compute_ns, nanos),
-            wake_ns: t.wake_budget.map_or(defaults.wake_ns, nanos),
+            round_trip_ns: t.budget.map_or(defaults.round_trip_ns, duration_ns),
+            compute_ns: t.compute_budget.map_or(defaults.compute_ns, duration_ns),
+            wake_ns: t.wake_budget.map_or(defaults.wake_ns, duration_ns),
         }
     }
 }
@@ -349,13 +349,8 @@ impl Budgets {
     }
 }
 
-/// The control period of a configuration in whole nanoseconds.
-pub fn period_ns(config: &SimConfig) -> u64 {
-    crate::codec::nanos(config.period())
-}
-
 /// A duration in whole nanoseconds, saturating at `u64::MAX` (about 584 years).
-pub fn nanos(d: Duration) -> u64 {
+pub fn duration_ns(d: Duration) -> u64 {
     u64::try_from(d.as_nanos()).unwrap_or(u64::MAX)
 }
 

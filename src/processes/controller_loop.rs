@@ -5,7 +5,7 @@
 use super::controller_recorder::{ControllerEvent, ControllerRecorder, StepTiming};
 use super::liveness::{await_peer, peer_alive};
 use super::Outputs;
-use crate::settings::{nanos, PlantLoss, Settings};
+use crate::settings::{duration_ns, PlantLoss, Settings};
 use attitude_bridge::wait::Wait;
 use super::report::{loop_exit, verdict, ControllerReport, ProcessError};
 use super::stats_tap::{self, StatsTap};
@@ -140,13 +140,13 @@ impl<'a> ControllerLoop<'a> {
         let controller_config = config.controller_config();
         let controller = ControllerSide::new(&controller_config, config.period()).map_err(ProcessError::Config)?;
         let endpoint = ControllerEndpoint::<ipc::Service>::open_in(settings.domain(), settings.prefix(), wait.wake_ups())?;
-        let period = settings.period_ns();
+        let (period, budgets) = (settings.period_ns(), settings.budgets());
         // Started before the real-time settings, so that its thread keeps the normal ones.
         let template = stats_tap::template(ROLE_CONTROLLER, period, &["compute", "state_one_way"]);
         let mut stats = StatsTap::start(settings.domain(), settings.prefix(), template);
         let mut realtime = enter_realtime(&settings.rt_request(Role::Controller));
         // Measured under the settings just applied, on this thread, before the plant publishes.
-        let given_margin = settings.transport.hybrid_margin.map(nanos);
+        let given_margin = settings.transport.hybrid_margin.map(duration_ns);
         let calibration = (wait == Wait::Hybrid && given_margin.is_none()).then(|| calibrate_spin_margin(period));
         spin_whole_periods_if_needed(calibration.as_ref(), &mut realtime, "controller");
         let hybrid_margin_ns = given_margin.or(calibration.map(|c| c.margin_ns)).unwrap_or(0);
@@ -185,7 +185,7 @@ impl<'a> ControllerLoop<'a> {
             latency: Vec::new(),
             misses: DeadlineMonitor::default().report(),
             misses_not_journaled: 0,
-            verdict: verdict(settings.budgets(), 0, &DeadlineMonitor::default(), ClassCounts::default(), &LatencyHistogram::new("compute").summary(), true),
+            verdict: verdict(budgets, 0, &DeadlineMonitor::default(), ClassCounts::default(), &LatencyHistogram::new("compute").summary(), true),
         };
         Ok(ControllerLoop {
             settings,
@@ -194,7 +194,7 @@ impl<'a> ControllerLoop<'a> {
             endpoint,
             hybrid_margin_ns,
             period,
-            recorder: ControllerRecorder::new(settings.budgets(), period, report, stats),
+            recorder: ControllerRecorder::new(budgets, period, report, stats),
             last_seq: None,
             last_paced: false,
             last_answer: None,
@@ -260,7 +260,7 @@ impl<'a> ControllerLoop<'a> {
     /// started over) and the re-answer of a republished state are decided here.
     fn triage(&mut self, state: &StateSample, arrived: u64) -> Triage {
         let same_clock = self.settings.transport.peer_clock == PeerClock::Same;
-        if let Err(why) = check_state(state, arrived, self.period, self.settings.controller_process.max_state_age.map(nanos), self.settings.transport.peer_clock) {
+        if let Err(why) = check_state(state, arrived, self.period, self.settings.controller_process.max_state_age.map(duration_ns), self.settings.transport.peer_clock) {
             return Triage::Reject(why);
         }
         // Anchored on the plant's publish clock, not on our own (late) arrival, so that wake-up
@@ -342,7 +342,7 @@ impl<'a> ControllerLoop<'a> {
     /// is gone and then exits or waits for a new one as configured.
     fn await_state(&mut self) -> Result<Option<StateSample>, ProcessError> {
         let started = monotonic_ns();
-        let patience = nanos(if self.last_seq.is_none() { self.settings.transport.connect_timeout } else { self.settings.transport.peer_timeout });
+        let patience = duration_ns(if self.last_seq.is_none() { self.settings.transport.connect_timeout } else { self.settings.transport.peer_timeout });
         let slice = self.settings.transport.silence_periods * self.period;
         let mut waited = 0;
         loop {
@@ -392,7 +392,7 @@ impl<'a> ControllerLoop<'a> {
         if !self.recorder.ended_with_diagnostics() {
             return;
         }
-        let until = monotonic_ns() + nanos(self.settings.transport.peer_timeout);
+        let until = monotonic_ns() + duration_ns(self.settings.transport.peer_timeout);
         while self.endpoint.peer_connected() && monotonic_ns() < until && !stop_requested() {
             sleep_until(monotonic_ns() + 200_000);
         }

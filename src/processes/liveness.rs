@@ -2,7 +2,7 @@
 
 use super::report::ProcessError;
 use super::seconds;
-use crate::settings::{nanos, Settings};
+use crate::settings::{duration_ns, Settings};
 use attitude_bridge::clock::{monotonic_ns, sleep_until};
 use attitude_bridge::signal::stop_requested;
 use attitude_bridge::transport::{Endpoint, Payload};
@@ -16,7 +16,7 @@ pub(super) fn await_peer<Out: Payload, In: Payload>(
     peer: &'static str,
 ) -> Result<(), ProcessError> {
     let start = monotonic_ns();
-    let timeout_ns = nanos(settings.transport.connect_timeout);
+    let timeout_ns = duration_ns(settings.transport.connect_timeout);
     while !endpoint.peer_connected() {
         let waited = monotonic_ns() - start;
         if stop_requested() || waited > timeout_ns {

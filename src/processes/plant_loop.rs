@@ -4,7 +4,7 @@
 
 use super::liveness::{await_peer, peer_alive};
 use super::Outputs;
-use crate::settings::{nanos, Budgets, Mode, Settings};
+use crate::settings::{duration_ns, Budgets, Mode, Settings};
 use super::plant_recorder::{PlantEvent, PlantRecorder};
 use super::report::{loop_exit, verdict, PlantReport, PlantTransportReport, ProcessError};
 use super::sample_log::SampleLog;
@@ -69,7 +69,7 @@ impl Pacing {
     /// How long one wait for an answer lasts before the loop looks again [ns].
     fn slice(&self, settings: &Settings, budgets: &Budgets) -> u64 {
         match self {
-            Pacing::Lockstep => nanos(settings.transport.lockstep_silence),
+            Pacing::Lockstep => duration_ns(settings.transport.lockstep_silence),
             Pacing::Paced(_) => budgets.round_trip_ns,
         }
     }
@@ -138,7 +138,7 @@ impl<'a> PlantLoop<'a> {
         let mut realtime_settings = enter_realtime(&settings.rt_request(Role::Plant));
         // Measured under the settings just applied, on this thread, before the controller is
         // there to wait for us; lockstep has no schedule.
-        let given_margin = settings.plant_process.spin_margin.map(nanos);
+        let given_margin = settings.plant_process.spin_margin.map(duration_ns);
         let calibration = (realtime && given_margin.is_none()).then(|| calibrate_spin_margin(period));
         spin_whole_periods_if_needed(calibration.as_ref(), &mut realtime_settings, "plant");
         if let Some(stats) = stats.as_mut() {
@@ -176,7 +176,7 @@ impl<'a> PlantLoop<'a> {
     /// With a hybrid wait: how long before the torque is expected polling starts [ns] (the
     /// plant's is never calibrated: unset, it polls from the publish).
     fn hybrid_margin_ns(&self) -> u64 {
-        self.settings.transport.hybrid_margin.map_or(0, nanos)
+        self.settings.transport.hybrid_margin.map_or(0, duration_ns)
     }
 
     /// One cycle: write state k (on its deadline in real time), read the torque answering it,
@@ -308,7 +308,7 @@ impl<'a> PlantLoop<'a> {
                 other => other?,
             }
             replaced = Some(Answered::Late);
-        } else if waited >= nanos(self.settings.transport.peer_timeout) {
+        } else if waited >= duration_ns(self.settings.transport.peer_timeout) {
             return Err(ProcessError::PeerSilent { peer: "controller", last_seq: state.seq, silent_s: seconds(waited) });
         }
         state.t_pub_ns = monotonic_ns();
@@ -376,7 +376,7 @@ impl<'a> PlantLoop<'a> {
     /// diagnostics of that state arrived, or it left, at most one peer timeout. A controller
     /// that publishes diagnostics waits for the plant to take them before it leaves.
     pub fn linger(&mut self) -> Result<(), ProcessError> {
-        let until = monotonic_ns() + nanos(self.settings.transport.peer_timeout);
+        let until = monotonic_ns() + duration_ns(self.settings.transport.peer_timeout);
         loop {
             self.receive_reports()?;
             let recorder = &mut self.recorder;

@@ -160,13 +160,12 @@ impl Fates {
     }
 }
 
-/// The plant's latency histograms and what they are derived from.
+/// The plant's latency histograms.
 struct Latencies {
     round_trip: LatencyHistogram,
     torque_one_way: LatencyHistogram,
     wake_up_error: LatencyHistogram,
     period_jitter: LatencyHistogram,
-    last_publish_ns: Option<u64>,
 }
 
 /// Slots of the plant's histograms in its live statistics.
@@ -216,7 +215,6 @@ impl PlantRecorder {
                 torque_one_way: LatencyHistogram::new("torque_one_way"),
                 wake_up_error: LatencyHistogram::new("wake_up_error"),
                 period_jitter: LatencyHistogram::new("period_jitter"),
-                last_publish_ns: None,
             },
             misses: Misses::new(monotonic_ns()),
             outages: Outages::new(),
@@ -243,9 +241,10 @@ impl PlantRecorder {
             PlantEvent::Published { seq, t_pub_ns, deadline_ns } => {
                 c.published += 1;
                 self.fates.published(seq);
+                let previous_ns = self.first_publish_ns.map(|_| self.cycle_ns);
                 self.first_publish_ns.get_or_insert(t_pub_ns);
                 self.cycle_ns = t_pub_ns;
-                self.wake_up(t_pub_ns, deadline_ns);
+                self.wake_up(t_pub_ns, deadline_ns, previous_ns);
             }
             PlantEvent::Republished { t_pub_ns } => {
                 c.republished += 1;
@@ -295,8 +294,9 @@ impl PlantRecorder {
         ns.saturating_sub(self.first_publish_ns.unwrap_or(ns)) as f64 / 1e9
     }
 
-    /// The wake-up error and period jitter of a publish.
-    fn wake_up(&mut self, t_pub_ns: u64, deadline_ns: Option<u64>) {
+    /// The wake-up error of a publish, and its period jitter against the `previous_ns` one (a
+    /// paced plant republishes nothing, so that is the previous cycle's).
+    fn wake_up(&mut self, t_pub_ns: u64, deadline_ns: Option<u64>, previous_ns: Option<u64>) {
         let Some(deadline) = deadline_ns else { return };
         let l = &mut self.latencies;
         let wake_error = t_pub_ns.saturating_sub(deadline);
@@ -307,14 +307,13 @@ impl PlantRecorder {
         if wake_error > self.budgets.wake_ns {
             self.misses.record(MissKind::LateWakeup, 1, wake_error, wake_error - self.budgets.wake_ns, None);
         }
-        if let Some(previous) = l.last_publish_ns {
+        if let Some(previous) = previous_ns {
             let jitter = t_pub_ns.saturating_sub(previous).abs_diff(self.period_ns);
             l.period_jitter.record(jitter);
             if let Some(stats) = self.stats.as_mut() {
                 stats.latency(STATS_JITTER, jitter);
             }
         }
-        l.last_publish_ns = Some(t_pub_ns);
     }
 
     /// What the plant applied, and whether that opens, continues or ends an outage.
