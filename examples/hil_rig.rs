@@ -16,7 +16,7 @@ use attitude_bridge::transport::{PlantEndpoint, WakeUps};
 use attitude_wire::validate::{check_torque, PeerClock, TorqueRejection, TorqueRejections};
 use attitude_bridge::wait::{Received, Wait};
 use attitude_wire::samples::{StateSample, STATE_FLAG_APPLIED, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
-use attitude_model::AttitudeState;
+use attitude_model::{Airframe, AttitudeState, Reference, ReferenceModel};
 use attitude_plant::{Plant, PlantConfig};
 use attitude_closed_loop::actuation::Actuation;
 use iceoryx2::prelude::ipc;
@@ -27,6 +27,11 @@ const TORQUE_LIMIT: f64 = 5.0;
 const MISS_LIMIT: u32 = 3;
 /// The attitude the rig is commanded to [rad] (the default scenario's set-points).
 const SETPOINT: [f64; 3] = [0.3, 0.25, 0.2];
+/// What the rig holds the controller to, published in every state: |angle − ψ1| below the
+/// barrier and |angle| below the angle limit [rad] (the default scenario's).
+const BARRIER: [f64; 3] = [0.05, 0.035, 0.01];
+/// See [`BARRIER`].
+const ANGLE_LIMIT: [f64; 3] = [0.5, 0.4, 0.3];
 
 /// Your rig: a simulated airframe stands in for the sensors and motors here.
 struct Rig {
@@ -67,9 +72,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (mut late, mut misses_in_a_row) = (0u64, 0u32);
     let mut rejected = TorqueRejections::default();
     let actuation = Actuation { torque_limit: TORQUE_LIMIT, ..Actuation::default() };
+    // The trajectory the rig judges against, from the default reference model.
+    let mut reference = Reference::new(&ReferenceModel::default());
+    let airframe = Airframe::default();
     for k in 0..=samples {
         clock.tick(|| {});
         let x = rig.measure();
+        let psi = reference.psi();
         let state = StateSample {
             flags: STATE_FLAG_PACED | if k == samples { STATE_FLAG_LAST } else { 0 } | if k > 0 { STATE_FLAG_APPLIED } else { 0 },
             seq: k,
@@ -80,6 +89,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             rate: x.rate,
             applied_torque: torque,
             setpoint: SETPOINT,
+            reference_angle: psi.map(|p| p[0]),
+            reference_rate: psi.map(|p| p[1]),
+            barrier: BARRIER,
+            angle_limit: ANGLE_LIMIT,
+            torque_limit: [TORQUE_LIMIT; 3],
+            inertia: [airframe.ix, airframe.iy, airframe.iz],
+            arm_length: airframe.arm_length,
             ..StateSample::blank()
         };
         endpoint.send(&state)?;
@@ -120,6 +136,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
         }
         rig.apply(state.t_sim_ns as f64 * 1e-9, period_ns as f64 * 1e-9, &torque);
+        reference.advance(&SETPOINT, period_ns as f64 * 1e-9);
     }
     println!(
         "done: {late} late answers, {} rejected {rejected:?}; final attitude {:?} rad",

@@ -3,7 +3,7 @@
 
 use attitude_closed_loop::{Answer, Measurement};
 use attitude_wire::samples::{
-    AxisDiagnosticsWire, DiagnosticsSample, StateSample, TorqueSample, STATE_FLAG_APPLIED, TORQUE_STATUS_DIVERGED,
+    AxisDiagnosticsWire, DiagnosticsSample, JudgeDescription, StateSample, TorqueSample, STATE_FLAG_APPLIED, TORQUE_STATUS_DIVERGED,
     TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED,
 };
 use attitude_controller::{AxisDiagnostics, ControlInput};
@@ -14,8 +14,9 @@ pub fn nanos(t: f64) -> u64 {
     (t * 1e9).round() as u64
 }
 
-/// The state sample of a measurement, published at `t_pub_ns` with the extra `flags`.
-pub fn state_sample(m: &Measurement, period_ns: u64, t_pub_ns: u64, flags: u32) -> StateSample {
+/// The state sample of a measurement under the run's `judge`, published at `t_pub_ns` with the
+/// extra `flags`.
+pub fn state_sample(m: &Measurement, judge: &JudgeDescription, period_ns: u64, t_pub_ns: u64, flags: u32) -> StateSample {
     StateSample {
         flags: flags | if m.applied_torque.is_some() { STATE_FLAG_APPLIED } else { 0 },
         seq: m.k,
@@ -26,6 +27,13 @@ pub fn state_sample(m: &Measurement, period_ns: u64, t_pub_ns: u64, flags: u32) 
         rate: m.state.rate,
         applied_torque: m.applied_torque.unwrap_or([0.0; 3]),
         setpoint: m.setpoint,
+        reference_angle: m.reference.map(|psi| psi[0]),
+        reference_rate: m.reference.map(|psi| psi[1]),
+        barrier: judge.barrier,
+        angle_limit: judge.angle_limit,
+        torque_limit: judge.torque_limit,
+        inertia: judge.inertia,
+        arm_length: judge.arm_length,
         ..StateSample::blank()
     }
 }
@@ -119,9 +127,17 @@ mod tests {
             },
             setpoint: [0.3, 0.25, 0.2],
             applied_torque: Some([0.01, 0.0, -0.02]),
+            reference: [[0.01, 0.1], [0.02, 0.2], [0.03, -0.3]],
         };
-        let s = state_sample(&m, 1_000_000, 99, 0);
+        let judge = JudgeDescription {
+            barrier: [0.05, 0.035, 0.01],
+            arm_length: 0.225,
+            ..JudgeDescription::default()
+        };
+        let s = state_sample(&m, &judge, 1_000_000, 99, 0);
         assert_eq!((s.t_sim_ns, s.period_ns, s.flags), (3_000_000, 1_000_000, STATE_FLAG_APPLIED));
+        assert_eq!((s.reference_angle, s.reference_rate), ([0.01, 0.02, 0.03], [0.1, 0.2, -0.3]));
+        assert_eq!(s.judge(), judge);
         assert_eq!(control_input(&s), m.input());
     }
 }

@@ -5,7 +5,7 @@
 mod common;
 
 use attitude_bridge::transport::{ControllerEndpoint, WakeUps};
-use attitude_wire::samples::{StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, TORQUE_STATUS_OK};
+use attitude_wire::samples::{StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, TORQUE_STATUS_OK, WIRE_VERSION};
 use common::{Scratch, assert_controller_counters, assert_plant_counters, command, controller_and_hand_plant, one_pair_at_a_time, read_json, stderr, unique_prefix};
 use iceoryx2::prelude::*;
 use std::process::Child;
@@ -108,6 +108,9 @@ fn answers_with_a_wrong_seq_are_rejected_counted_and_do_not_end_the_run() {
     assert!(t["republished"].as_u64().unwrap() >= 1, "{t}");
     assert!(t["outages"].as_array().unwrap().is_empty(), "a controller that answers is not silent: {t}");
     assert_eq!(report["exit_cause"], "completed");
+    // It never said who it is: the plant does not name it after its own configuration.
+    assert_eq!((report["controller"].as_str(), report["controller_identity"].is_null()), (Some("unknown"), true));
+    assert_eq!(t["identities_received"], 0);
 }
 
 /// xorshift64*: reproducible arbitrary bits without a dependency.
@@ -187,7 +190,7 @@ fn arbitrary_state_samples_are_each_rejected_or_ignored_under_a_named_cause() {
         let mut state = StateSample::blank();
         bits.fill(&mut state);
         if i % 2 == 0 {
-            state.version = 2;
+            state.version = WIRE_VERSION;
         }
         // The flag that ends the run is kept for the last state.
         state.flags &= !STATE_FLAG_LAST;
@@ -250,23 +253,55 @@ fn a_lockstep_state_republished_after_a_lost_answer_gets_the_same_answer_again()
     };
     plant.send(&state(0, 0)).unwrap();
     let first = answer(&plant).expect("an answer to state 0");
-    // The answer was "lost": the plant republishes state 0 with a new publish time.
-    plant.send(&state(0, 0)).unwrap();
+    // The answer was "lost": the plant republishes state 0 (the same measurement) with a new
+    // publish time. The re-answer is the same torque, echoing the new publish, stamped anew.
+    let republished = state(0, 0);
+    plant.send(&republished).unwrap();
     let again = answer(&plant).expect("state 0 answered again");
-    assert_eq!(again, first, "the same torque sample, not a second step");
+    assert_eq!((again.seq, again.status, again.torque), (first.seq, first.status, first.torque), "the same torque, not a second step");
+    assert_eq!(again.state_t_pub_ns, republished.t_pub_ns, "the echo is of the publish it answers");
+    assert!(again.t_pub_ns >= republished.t_pub_ns && again.t_pub_ns > first.t_pub_ns, "{again:?}");
     // A real-time (paced) duplicate is no republish: it is ignored.
     plant.send(&state(1, STATE_FLAG_PACED)).unwrap();
     answer(&plant).expect("an answer to state 1");
     plant.send(&state(1, STATE_FLAG_PACED)).unwrap();
     assert_eq!(answer(&plant), None, "a paced duplicate is out of order");
+    // Seq 0 after others is a new plant: the law starts over. Republished, that state 0 is
+    // answered again; seq 0 with another measurement is one more new plant, even right after
+    // a seq 0, and the law starts over again and steps on it.
+    let new_plant = state(0, 0);
+    plant.send(&new_plant).unwrap();
+    let restarted = answer(&plant).expect("a new plant's state 0 is answered");
+    assert_eq!(restarted.torque, first.torque, "a fresh law on the same first state");
+    plant.send(&StateSample { t_pub_ns: attitude_bridge::clock::monotonic_ns(), ..new_plant }).unwrap();
+    assert_eq!(answer(&plant).expect("answered again").torque, first.torque);
+    let other_start = StateSample { angle: [0.1, 0.0, 0.0], ..state(0, 0) };
+    plant.send(&other_start).unwrap();
+    let fresh = answer(&plant).expect("a new plant's state 0 is answered");
+    assert_eq!(fresh.state_t_pub_ns, other_start.t_pub_ns);
+    assert_ne!(fresh.torque, first.torque, "stepped on the new measurement");
+    plant.send(&state(1, 0)).unwrap();
+    answer(&plant).expect("an answer to the new plant's state 1");
+    // It said who it is with its first answer, and again to each new plant (read while it
+    // is there: a publisher's samples go with it).
+    let mut identities = Vec::new();
+    while let Some(identity) = plant.try_receive_identity().unwrap() {
+        identities.push(identity.texts());
+    }
     plant.send(&state(2, STATE_FLAG_LAST)).unwrap();
     let out = controller.wait_with_output().unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     let report = read_json(&scratch.file("controller.json"));
     assert_controller_counters(&report);
-    assert_eq!(report["reanswered"], 1, "{report}");
+    assert_eq!(report["reanswered"], 2, "{report}");
+    assert_eq!(report["restarts"], 2, "{report}");
     assert_eq!(report["rejected"]["out_of_order"], 1, "{report}");
-    assert_eq!(report["diagnostics_published"], 3, "three steps for three states: {report}");
+    assert_eq!(report["diagnostics_published"], 6, "six steps: 0, 1, the new 0, the other 0, 1, 2: {report}");
+    assert_eq!(identities.len(), 3, "{identities:?}");
+    for [name, law, software, summary] in &identities {
+        assert_eq!((name.as_str(), law.as_str(), software.as_str()), ("attitude-rt", "pbntsmc", env!("CARGO_PKG_VERSION")));
+        assert!(summary.contains("adapt Lyapunov") && summary.contains("j9 [0.05, 0.035, 0.01]"), "{summary}");
+    }
 }
 
 #[test]

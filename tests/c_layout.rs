@@ -6,7 +6,8 @@ mod common;
 use attitude_wire::statistics::{HistogramStats, LatencyStats, StatsSample, TrackingStats, STATS_FLAG_ENDED, STATS_FLAG_TRACKING, STATS_TYPE_NAME, STATS_VERSION};
 use attitude_bridge::transport::{DIAGNOSTICS_BUFFER, MAX_SUBSCRIBERS, SUBSCRIBER_BUFFER};
 use attitude_wire::samples::{
-    AxisDiagnosticsWire, DiagnosticsSample, StateSample, TorqueSample, DIAGNOSTICS_TYPE_NAME, STATE_FLAG_APPLIED,
+    AxisDiagnosticsWire, DiagnosticsSample, IdentitySample, StateSample, TorqueSample, DIAGNOSTICS_TYPE_NAME,
+    IDENTITY_FIELD_BYTES, IDENTITY_SUMMARY_BYTES, IDENTITY_TYPE_NAME, STATE_FLAG_APPLIED,
     STATE_FLAG_LAST, STATE_FLAG_PACED, STATE_TYPE_NAME, TORQUE_STATUS_DIVERGED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED,
     TORQUE_TYPE_NAME, WIRE_VERSION,
 };
@@ -21,7 +22,7 @@ const PROGRAM: &str = r#"
 #define O(t, f) printf(#t "." #f " %zu\n", offsetof(t, f))
 int main(void) {
     S(attitude_rt_state_sample); S(attitude_rt_axis_diagnostics); S(attitude_rt_torque_sample);
-    S(attitude_rt_diagnostics_sample);
+    S(attitude_rt_diagnostics_sample); S(attitude_rt_identity_sample);
     S(attitude_rt_latency_stats); S(attitude_rt_histogram_stats); S(attitude_rt_tracking_stats); S(attitude_rt_stats_sample);
     O(attitude_rt_histogram_stats, total); O(attitude_rt_histogram_stats, last_second);
     O(attitude_rt_tracking_stats, angle); O(attitude_rt_tracking_stats, torque_limit);
@@ -33,7 +34,14 @@ int main(void) {
     O(attitude_rt_state_sample, version); O(attitude_rt_state_sample, flags); O(attitude_rt_state_sample, seq);
     O(attitude_rt_state_sample, t_sim_ns); O(attitude_rt_state_sample, t_pub_ns); O(attitude_rt_state_sample, period_ns);
     O(attitude_rt_state_sample, angle); O(attitude_rt_state_sample, rate); O(attitude_rt_state_sample, applied_torque);
-    O(attitude_rt_state_sample, setpoint);
+    O(attitude_rt_state_sample, setpoint); O(attitude_rt_state_sample, reference_angle);
+    O(attitude_rt_state_sample, reference_rate); O(attitude_rt_state_sample, barrier);
+    O(attitude_rt_state_sample, angle_limit); O(attitude_rt_state_sample, torque_limit);
+    O(attitude_rt_state_sample, inertia); O(attitude_rt_state_sample, arm_length);
+    O(attitude_rt_identity_sample, version); O(attitude_rt_identity_sample, flags); O(attitude_rt_identity_sample, name);
+    O(attitude_rt_identity_sample, law); O(attitude_rt_identity_sample, software); O(attitude_rt_identity_sample, summary);
+    printf("identity_type %s\nidentity_field %u\nidentity_summary %u\n", ATTITUDE_RT_IDENTITY_TYPE_NAME,
+        ATTITUDE_RT_IDENTITY_FIELD_BYTES, ATTITUDE_RT_IDENTITY_SUMMARY_BYTES);
     O(attitude_rt_axis_diagnostics, lambda1); O(attitude_rt_axis_diagnostics, lambda2); O(attitude_rt_axis_diagnostics, psi);
     O(attitude_rt_axis_diagnostics, sliding); O(attitude_rt_axis_diagnostics, robust_input);
     O(attitude_rt_axis_diagnostics, mrac_input); O(attitude_rt_axis_diagnostics, disturbance_estimate);
@@ -72,6 +80,7 @@ fn rust_layout() -> String {
         s!("attitude_rt_axis_diagnostics", AxisDiagnosticsWire),
         s!("attitude_rt_torque_sample", TorqueSample),
         s!("attitude_rt_diagnostics_sample", DiagnosticsSample),
+        s!("attitude_rt_identity_sample", IdentitySample),
         s!("attitude_rt_latency_stats", LatencyStats),
         s!("attitude_rt_histogram_stats", HistogramStats),
         s!("attitude_rt_tracking_stats", TrackingStats),
@@ -92,8 +101,17 @@ fn rust_layout() -> String {
             angle,
             rate,
             applied_torque,
-            setpoint
+            setpoint,
+            reference_angle,
+            reference_rate,
+            barrier,
+            angle_limit,
+            torque_limit,
+            inertia,
+            arm_length
         ),
+        o!("attitude_rt_identity_sample", IdentitySample, version, flags, name, law, software, summary),
+        format!("identity_type {IDENTITY_TYPE_NAME}\nidentity_field {IDENTITY_FIELD_BYTES}\nidentity_summary {IDENTITY_SUMMARY_BYTES}\n"),
         o!(
             "attitude_rt_axis_diagnostics",
             AxisDiagnosticsWire,

@@ -24,7 +24,7 @@ fn a_run_in_its_own_domain_equals_one_in_the_default_domain() {
     remove_domain_leftovers(&format!("t{}", std::process::id()));
     let (default, own) = (read_json(&scratch.file("default.json")), read_json(&scratch.file("own.json")));
     assert_eq!(default["samples"], 501);
-    assert_eq!(default["axes"], own["axes"], "the same loop in another domain");
+    assert_eq!(all_axes(&default), all_axes(&own), "the same loop in another domain");
 }
 
 #[test]

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{command, csv_column, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch};
+use common::{all_axes, assert_plant_counters, command, csv_column, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch};
 use std::io::{BufRead, BufReader, Read};
 use std::path::PathBuf;
 use std::process::Stdio;
@@ -46,13 +46,14 @@ fn python() -> &'static PathBuf {
     })
 }
 
-#[test]
-fn a_python_pd_controller_closes_the_loop_with_the_plant_in_lockstep() {
+/// Runs the plant (`mode`, the default scenario, 5 s at 1 kHz, as docs/outside-controller.md
+/// gives it) with the example PD controller; returns the plant's report.
+fn plant_with_python_pd(test: &str, mode: &str, controller_args: &[&str]) -> serde_json::Value {
     let _pair = one_pair_at_a_time();
-    let scratch = Scratch::new("python_pd");
-    let prefix = unique_prefix("python-pd");
+    let scratch = Scratch::new(test);
+    let prefix = unique_prefix(test);
     let plant = command(&[
-        "plant", "--prefix", &prefix, "--scenario", "nominal", "--duration", "5", "--rt", "off",
+        "plant", "--prefix", &prefix, "--mode", mode, "--duration", "5", "--rt", "off", "--wait", "event",
         "--json", &scratch.arg("plant.json"), "--csv", &scratch.arg("plant.csv"), "--quiet",
     ])
     .stderr(Stdio::piped())
@@ -61,31 +62,108 @@ fn a_python_pd_controller_closes_the_loop_with_the_plant_in_lockstep() {
     let controller = std::process::Command::new(python())
         .arg(examples().join("pd_controller.py"))
         .args(["--prefix", &prefix])
+        .args(controller_args)
         .output()
         .unwrap();
     let plant = plant.wait_with_output().unwrap();
     assert!(controller.status.success(), "{}", stderr(&controller));
     assert!(plant.status.success(), "{}", stderr(&plant));
     assert!(stdout(&controller).contains("answered 5001 states"), "{}", stdout(&controller));
-
     let report = read_json(&scratch.file("plant.json"));
-    assert_eq!(report["transport"]["answered"], 5001);
+    // The CSV names the columns that would come from diagnostics as reported; none came.
+    assert!(csv_column(&scratch.file("plant.csv"), "roll_reported_d_hat").iter().all(|(_, v)| v.is_nan()));
+    report
+}
+
+/// What both modes share: every state answered, nothing rejected, the controller named, and
+/// the plant's verdict from its own truth passed; nothing reported, so nothing cross-checked.
+fn assert_judged_and_passed(report: &serde_json::Value) {
+    let t = &report["transport"];
+    assert_eq!(t["answered"], 5001, "{t}");
+    let rejected: u64 = t["rejected"].as_object().unwrap().values().map(|v| v.as_u64().unwrap()).sum();
+    assert_eq!(rejected, 0, "{t}");
+    assert_eq!(report["controller"], "pd");
+    assert!(["pd_controller.py", "pd_answer.c"].contains(&report["controller_identity"]["name"].as_str().unwrap()), "{report}");
+    assert_eq!(t["identities_received"], 1, "{t}");
     assert_eq!(report["diverged"], false);
-    // It reports no diagnostics: the plant judges it from its own state and says what is missing.
     assert_eq!(report["reported_samples"], 0);
-    let roll = &report["axes"]["roll"];
-    assert!(roll["do_rmse"].is_null() && roll["reported_lambda1_max_difference"].is_null(), "{roll}");
-    assert!(roll["max_abs_lambda1"].as_f64().unwrap() > 0.0 && roll["barrier_violated"].is_boolean(), "{roll}");
-    for (axis, setpoint) in [("roll", 0.3), ("pitch", 0.25), ("yaw", 0.2)] {
-        let angle = csv_column(&scratch.file("plant.csv"), &format!("{axis}_x1"));
-        let error = |&(_, x): &(f64, f64)| (x - setpoint).abs();
-        let final_error = error(angle.last().unwrap());
-        // From rest (error = set-point) towards the set-point; the PD law keeps the small
-        // offset that the plant's uncertainty spring Ξ1 = −2 leaves (2/27 of the set-point).
-        assert!(final_error < 0.1 * setpoint, "{axis}: final error {final_error}");
-        let late_max = angle[angle.len() * 3 / 4..].iter().map(error).fold(0.0, f64::max);
-        assert!(late_max < 0.15 * setpoint, "{axis}: error {late_max} in the last quarter");
+    for axis in ["roll", "pitch", "yaw"] {
+        let (judged, reported) = (&report["axes"][axis], &report["reported_by_controller"][axis]);
+        assert_eq!((judged["barrier_violated"].as_bool(), judged["angle_within_limit"].as_bool()), (Some(false), Some(true)), "{axis}: {judged}");
+        assert!(judged.get("do_rmse").is_none() && reported["do_rmse"].is_null() && reported["reported_lambda1_disagreements"].is_null(), "{reported}");
     }
+}
+
+#[test]
+fn the_python_pd_example_passes_the_plants_verdict_in_lockstep_and_in_real_time() {
+    let lockstep = plant_with_python_pd("python-pd-lockstep", "lockstep", &[]);
+    assert_judged_and_passed(&lockstep);
+    // A republish needs a silence of the lockstep window (100 ms of wall time): a Python peer
+    // takes far less per state, so a republished state is one the plant reported an outage
+    // of, at least that long.
+    let t = &lockstep["transport"];
+    let outages = t["outages"].as_array().unwrap();
+    assert!(outages.iter().all(|o| o["wall_s"].as_f64().unwrap() >= 0.1), "{t}");
+    if outages.is_empty() {
+        assert_eq!(t["republished"], 0, "{t}");
+    }
+
+    let realtime = plant_with_python_pd("python-pd-realtime", "realtime", &[]);
+    assert_plant_counters(&realtime);
+    let t = &realtime["transport"];
+    assert_eq!((t["published"].as_u64(), t["duplicate_answers"].as_u64()), (Some(5001), Some(0)), "{t}");
+    // Whether an answer is late is this VM's timing; what the plant did with it is not: every
+    // late answer's torque was replaced. With every torque fresh the plant integrated exactly
+    // the lockstep run, so its verdict is the lockstep verdict, bit for bit.
+    assert_eq!(realtime["torques_replaced"], t["late"], "{t}");
+    if t["late"] == 0 {
+        assert_judged_and_passed(&realtime);
+        assert_eq!(all_axes(&realtime), all_axes(&lockstep));
+    } else {
+        eprintln!("real time: {} late answers held the previous torque; the verdict is this run's, not compared", t["late"]);
+        assert_eq!(realtime["controller_identity"]["name"], "pd_controller.py");
+    }
+}
+
+#[test]
+fn the_c_pd_example_answers_as_the_python_one_bit_for_bit() {
+    let scratch = Scratch::new("c_pd");
+    let library = scratch.file("libpd_answer.so");
+    let compiler = std::env::var("CC").unwrap_or_else(|_| "cc".to_string());
+    let source = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/c/pd_answer.c");
+    let include = concat!(env!("CARGO_MANIFEST_DIR"), "/wire/include");
+    let built = std::process::Command::new(&compiler)
+        .args(["-std=c11", "-Wall", "-Werror", "-O2", "-shared", "-fPIC", "-I", include, "-o"])
+        .arg(&library)
+        .arg(&source)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run the C compiler {compiler}: {e}"));
+    assert!(built.status.success(), "{}", stderr(&built));
+    let python = plant_with_python_pd("python-pd-law", "lockstep", &[]);
+    let c = plant_with_python_pd("c-pd-law", "lockstep", &["--c-law", library.to_str().unwrap()]);
+    assert_judged_and_passed(&c);
+    assert_eq!(c["controller_identity"]["name"], "pd_answer.c");
+    assert_eq!(all_axes(&c), all_axes(&python), "the C law is the Python law, operation for operation");
+}
+
+#[test]
+fn the_python_module_has_the_rust_wire_layout() {
+    use attitude_wire::samples::{IdentitySample, StateSample, IDENTITY_TYPE_NAME, STATE_TYPE_NAME, WIRE_VERSION};
+    use core::mem::{offset_of, size_of};
+    let script = "import ctypes, attitude_rt_wire as w\n\
+        print(w.WIRE_VERSION, ctypes.sizeof(w.StateSample), w.StateSample.reference_angle.offset, w.StateSample.arm_length.offset, \
+        ctypes.sizeof(w.IdentitySample), w.IdentitySample.summary.offset, w.StateSample.type_name(), w.IdentitySample.type_name())";
+    let out = std::process::Command::new(python()).current_dir(examples()).args(["-c", script]).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let expected = format!(
+        "{WIRE_VERSION} {} {} {} {} {} {STATE_TYPE_NAME} {IDENTITY_TYPE_NAME}",
+        size_of::<StateSample>(),
+        offset_of!(StateSample, reference_angle),
+        offset_of!(StateSample, arm_length),
+        size_of::<IdentitySample>(),
+        offset_of!(IdentitySample, summary)
+    );
+    assert_eq!(stdout(&out).trim(), expected);
 }
 
 #[test]

@@ -4,7 +4,7 @@ mod common;
 
 use attitude_bridge::transport::PlantEndpoint;
 use attitude_wire::samples::{StateSample, STATE_FLAG_LAST, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED};
-use common::{Scratch, assert_controller_counters, assert_plant_counters, attitude_rt, command, controller_and_hand_plant, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix};
+use common::{Scratch, all_axes, assert_same_samples, assert_controller_counters, assert_plant_counters, attitude_rt, command, controller_and_hand_plant, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix};
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 
@@ -27,12 +27,10 @@ fn lockstep_run_equals_sim_bit_for_bit_for_every_controller() {
         let run_json = read_json(&scratch.file("run.json"));
         assert_plant_counters(&run_json);
         let sim_json = read_json(&scratch.file("sim.json"));
-        assert_eq!(run_json["axes"], sim_json["axes"], "{law}: metrics differ");
+        assert_eq!(all_axes(&run_json), sim_json["axes"], "{law}: metrics differ");
         assert_eq!(run_json["samples"], sim_json["samples"]);
         assert_eq!(run_json["samples"], 10_001);
-        let run_csv = std::fs::read(scratch.file("run.csv")).unwrap();
-        let sim_csv = std::fs::read(scratch.file("sim.csv")).unwrap();
-        assert!(run_csv == sim_csv, "{law}: CSV differs");
+        assert_same_samples(&scratch.file("run.csv"), &scratch.file("sim.csv"));
 
         let transport = &run_json["transport"];
         assert_eq!(transport["published"], 10_001);
@@ -67,12 +65,13 @@ fn a_diverging_lockstep_run_equals_sim_bit_for_bit() {
         let (run_json, sim_json) = (read_json(&scratch.file("run.json")), read_json(&scratch.file("sim.json")));
         assert_plant_counters(&run_json);
         assert_eq!(run_json["diverged"], true, "{on_miss}");
-        for key in ["diverged_at", "diverged_by", "samples", "torques_replaced", "axes"] {
+        for key in ["diverged_at", "diverged_by", "samples", "torques_replaced"] {
             assert_eq!(run_json[key], sim_json[key], "{on_miss}: {key} differs");
         }
+        assert_eq!(all_axes(&run_json), sim_json["axes"], "{on_miss}: metrics differ");
         let replaced = sim_json["torques_replaced"].as_u64().unwrap();
         assert_eq!(replaced > 0, !config.is_empty(), "{on_miss} {config:?}: {replaced} torques replaced");
-        assert!(std::fs::read(scratch.file("run.csv")).unwrap() == std::fs::read(scratch.file("sim.csv")).unwrap(), "{on_miss}: CSV differs");
+        assert_same_samples(&scratch.file("run.csv"), &scratch.file("sim.csv"));
     }
 }
 
@@ -165,7 +164,7 @@ fn runs_on_different_prefixes_do_not_see_each_other() {
         let sim = attitude_rt(&["sim", "--scenario", scenario, "--duration", "2", "--json", &scratch.arg("sim.json")]);
         assert!(sim.status.success());
         let run = read_json(&scratch.file(&format!("{name}.json")));
-        assert_eq!(run["axes"], read_json(&scratch.file("sim.json"))["axes"], "{name} saw foreign samples");
+        assert_eq!(all_axes(&run), read_json(&scratch.file("sim.json"))["axes"], "{name} saw foreign samples");
         assert_plant_counters(&run);
         // Every torque beyond one per state is its own controller's answer to a state the plant
         // republished after a silence (two pairs share two cores), taken twice: nothing foreign.
@@ -244,27 +243,27 @@ fn refused_state_payload<T: ZeroCopySend + core::fmt::Debug + Copy + 'static>(pr
 fn a_service_with_a_foreign_layout_is_refused() {
     let _pair = one_pair_at_a_time();
 
-    /// A peer of wire version 1.
+    /// A peer of wire version 2: the state without the reference and the judge (136 bytes).
     #[repr(C)]
     #[derive(Debug, Clone, Copy, ZeroCopySend)]
-    #[type_name("attitude_rt::StateSample.v1")]
+    #[type_name("attitude_rt::StateSample.v2")]
     struct OlderVersion {
-        version: u32,
-        angle: f32,
+        head: [u64; 5],
+        values: [f64; 12],
     }
 
     /// Our type name over another layout.
     #[repr(C)]
     #[derive(Debug, Clone, Copy, ZeroCopySend)]
-    #[type_name("attitude_rt::StateSample.v2")]
+    #[type_name("attitude_rt::StateSample.v3")]
     struct Imposter {
         version: u32,
         angle: f32,
     }
 
-    // A v1 peer: the message names its type (wire version 1) and ours.
-    let message = refused_state_payload::<OlderVersion>(&unique_prefix("layout-v1"));
-    assert!(message.contains("StateSample.v1") && message.contains("wire version 2"), "{message}");
+    // A v2 peer: the message names its type (wire version 2, 136 bytes) and ours.
+    let message = refused_state_payload::<OlderVersion>(&unique_prefix("layout-v2"));
+    assert!(message.contains("'attitude_rt::StateSample.v2' (136 bytes)") && message.contains("wire version 3"), "{message}");
     // Our own type name with 8 bytes: not another version, another size.
     let message = refused_state_payload::<Imposter>(&unique_prefix("layout-size"));
     assert!(message.contains("size is 8 bytes") && message.contains("foreign layout under our type name"), "{message}");

@@ -2,10 +2,10 @@
 //! `<prefix>/state` and `<prefix>/torque`, each a publish-subscribe service paired with an event
 //! service of the same name for wake-ups, and `<prefix>/diagnostics`, the controller's
 //! telemetry, a publish-subscribe service off the round trip with buffers deep enough for an
-//! observer to keep up at kilohertz rates.
+//! observer to keep up at kilohertz rates, and `<prefix>/identity`, who the controller is.
 
 use crate::clock::{monotonic_ns, sleep_until};
-use attitude_wire::samples::{DiagnosticsSample, StateSample, TorqueSample, WIRE_VERSION};
+use attitude_wire::samples::{DiagnosticsSample, IdentitySample, StateSample, TorqueSample, WIRE_VERSION};
 use core::fmt::Debug;
 use core::time::Duration;
 use iceoryx2::port::listener::Listener;
@@ -47,6 +47,11 @@ pub fn torque_service_name(prefix: &str) -> String {
 /// Name of the publish-subscribe service carrying the controller's diagnostics under `prefix`.
 pub fn diagnostics_service_name(prefix: &str) -> String {
     format!("{prefix}/diagnostics")
+}
+
+/// Name of the publish-subscribe service carrying the controller's identity under `prefix`.
+pub fn identity_service_name(prefix: &str) -> String {
+    format!("{prefix}/identity")
 }
 
 /// Whether an endpoint listens for the peer's wake-up events.
@@ -252,11 +257,31 @@ pub trait Payload: Debug + ZeroCopySend + Copy + 'static {}
 impl Payload for StateSample {}
 impl Payload for TorqueSample {}
 impl Payload for DiagnosticsSample {}
+impl Payload for IdentitySample {}
 
-/// The diagnostics port of an endpoint: the controller publishes, the plant subscribes.
-enum Diagnostics<S: Service> {
-    Publishes(Publisher<S, DiagnosticsSample, ()>),
-    Receives(Subscriber<S, DiagnosticsSample, ()>),
+/// The ports of an endpoint off the round trip, diagnostics and identity: the controller
+/// publishes them, the plant subscribes.
+enum Telemetry<S: Service> {
+    Publishes {
+        diagnostics: Publisher<S, DiagnosticsSample, ()>,
+        identity: Publisher<S, IdentitySample, ()>,
+    },
+    Receives {
+        diagnostics: Subscriber<S, DiagnosticsSample, ()>,
+        identity: Subscriber<S, IdentitySample, ()>,
+    },
+}
+
+/// Publishes one sample on `publisher` (loaned, written and sent at once).
+fn publish_once<S: Service, T: Payload>(publisher: &Publisher<S, T, ()>, sample: &T) -> Result<(), TransportError> {
+    let loaned = publisher.loan_uninit().map_err(|e| TransportError::Send(SendError::LoanError(e)))?;
+    loaned.write_payload(*sample).send().map_err(TransportError::Send)?;
+    Ok(())
+}
+
+/// The oldest sample buffered on `subscriber`, copied out of shared memory.
+fn receive_once<S: Service, T: Payload>(subscriber: &Subscriber<S, T, ()>) -> Result<Option<T>, TransportError> {
+    subscriber.receive().map(|sample| sample.map(|s| *s)).map_err(TransportError::Receive)
 }
 
 /// One side of the loop: publishes `Out` with a wake-up, receives `In`.
@@ -269,7 +294,7 @@ pub struct Endpoint<S: Service, Out: Payload, In: Payload> {
     notifier: Notifier<S>,
     subscriber: Subscriber<S, In, ()>,
     listener: Option<Listener<S>>,
-    diagnostics: Diagnostics<S>,
+    telemetry: Telemetry<S>,
     /// Keeps the node, which owns the ports' liveness record, for the endpoint's lifetime.
     _node: Node<S>,
 }
@@ -366,23 +391,33 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
             .map_err(|e| setup_error("create subscriber on", in_name, e))?;
         let diagnostics_name = diagnostics_service_name(prefix);
         let diagnostics_service = open_pubsub::<S, DiagnosticsSample>(&node, &diagnostics_name, DIAGNOSTICS_BUFFER)?;
-        let diagnostics = match role {
-            Role::Controller => Diagnostics::Publishes(diagnostics_service.publisher_builder().create().map_err(|e| {
-                use iceoryx2::port::publisher::PublisherCreateError;
-                match e {
-                    PublisherCreateError::ExceedsMaxSupportedPublishers => TransportError::RoleTaken {
-                        role,
-                        prefix: prefix.to_string(),
-                    },
-                    e => setup_error("create publisher on", &diagnostics_name, e),
-                }
-            })?),
-            Role::Plant => Diagnostics::Receives(
-                diagnostics_service
+        let identity_name = identity_service_name(prefix);
+        let identity_service = open_pubsub::<S, IdentitySample>(&node, &identity_name, SUBSCRIBER_BUFFER)?;
+        let publisher_on = |name: &str, e| {
+            use iceoryx2::port::publisher::PublisherCreateError;
+            match e {
+                PublisherCreateError::ExceedsMaxSupportedPublishers => TransportError::RoleTaken {
+                    role,
+                    prefix: prefix.to_string(),
+                },
+                e => setup_error("create publisher on", name, e),
+            }
+        };
+        let telemetry = match role {
+            Role::Controller => Telemetry::Publishes {
+                diagnostics: diagnostics_service.publisher_builder().create().map_err(|e| publisher_on(&diagnostics_name, e))?,
+                identity: identity_service.publisher_builder().create().map_err(|e| publisher_on(&identity_name, e))?,
+            },
+            Role::Plant => Telemetry::Receives {
+                diagnostics: diagnostics_service
                     .subscriber_builder()
                     .create()
                     .map_err(|e| setup_error("create subscriber on", &diagnostics_name, e))?,
-            ),
+                identity: identity_service
+                    .subscriber_builder()
+                    .create()
+                    .map_err(|e| setup_error("create subscriber on", &identity_name, e))?,
+            },
         };
         let wake_service = open_event(&node, out_name)?;
         let notifier = wake_service
@@ -407,7 +442,7 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
             notifier,
             subscriber,
             listener,
-            diagnostics,
+            telemetry,
             _node: node,
         })
     }
@@ -463,30 +498,40 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
 
     /// The oldest buffered sample, if any, copied out of shared memory.
     pub fn try_receive(&self) -> Result<Option<In>, TransportError> {
-        self.subscriber
-            .receive()
-            .map(|sample| sample.map(|s| *s))
-            .map_err(TransportError::Receive)
+        receive_once(&self.subscriber)
     }
 
     /// Publishes the controller's diagnostics of one sample (a controller endpoint only; a
     /// plant endpoint publishes none and returns at once).
     pub fn publish_diagnostics(&self, sample: &DiagnosticsSample) -> Result<(), TransportError> {
-        if let Diagnostics::Publishes(publisher) = &self.diagnostics {
-            let loaned = publisher.loan_uninit().map_err(|e| TransportError::Send(SendError::LoanError(e)))?;
-            loaned.write_payload(*sample).send().map_err(TransportError::Send)?;
+        match &self.telemetry {
+            Telemetry::Publishes { diagnostics, .. } => publish_once(diagnostics, sample),
+            Telemetry::Receives { .. } => Ok(()),
         }
-        Ok(())
     }
 
     /// The oldest buffered diagnostics sample (a plant endpoint only; `None` otherwise).
     pub fn try_receive_diagnostics(&self) -> Result<Option<DiagnosticsSample>, TransportError> {
-        match &self.diagnostics {
-            Diagnostics::Receives(subscriber) => subscriber
-                .receive()
-                .map(|sample| sample.map(|s| *s))
-                .map_err(TransportError::Receive),
-            Diagnostics::Publishes(_) => Ok(None),
+        match &self.telemetry {
+            Telemetry::Receives { diagnostics, .. } => receive_once(diagnostics),
+            Telemetry::Publishes { .. } => Ok(None),
+        }
+    }
+
+    /// Publishes the controller's identity (a controller endpoint only; a plant endpoint
+    /// publishes none and returns at once).
+    pub fn publish_identity(&self, sample: &IdentitySample) -> Result<(), TransportError> {
+        match &self.telemetry {
+            Telemetry::Publishes { identity, .. } => publish_once(identity, sample),
+            Telemetry::Receives { .. } => Ok(()),
+        }
+    }
+
+    /// The oldest buffered identity sample (a plant endpoint only; `None` otherwise).
+    pub fn try_receive_identity(&self) -> Result<Option<IdentitySample>, TransportError> {
+        match &self.telemetry {
+            Telemetry::Receives { identity, .. } => receive_once(identity),
+            Telemetry::Publishes { .. } => Ok(None),
         }
     }
 

@@ -23,6 +23,7 @@ use crate::exit::ExitCause;
 use attitude_controller::{AttitudeController, AxisDiagnostics, ControlInput, ControlOutput, ControllerConfig, Design, StepError};
 use attitude_model::{AttitudeState, Reference};
 use attitude_plant::Plant;
+use attitude_wire::samples::JudgeDescription;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use std::io::{self, Write};
@@ -78,6 +79,9 @@ pub struct Measurement {
     pub setpoint: [f64; 3],
     /// Torque held over the period that ended at this sample, from k = 1 on.
     pub applied_torque: Option<[f64; 3]>,
+    /// The plant's reference [ψ1 (rad), ψ2 (rad/s)] per axis at this sample: what the judge
+    /// holds the controller to (our controller computes its own and does not read it).
+    pub reference: [[f64; 2]; 3],
 }
 
 impl Measurement {
@@ -148,6 +152,7 @@ pub struct PlantSide {
     last_applied: Option<[f64; 3]>,
     pending: VecDeque<Sample>,
     settled_before: u64,
+    judge: JudgeDescription,
 }
 
 impl PlantSide {
@@ -178,6 +183,13 @@ impl PlantSide {
             last_applied: None,
             pending: VecDeque::with_capacity(DIAGNOSTICS_WINDOW + 1),
             settled_before: 0,
+            judge: JudgeDescription {
+                barrier: spec.barrier,
+                angle_limit: spec.angle_limit,
+                torque_limit: [config.actuation.torque_limit; 3],
+                inertia: [config.plant.airframe.ix, config.plant.airframe.iy, config.plant.airframe.iz],
+                arm_length: config.plant.airframe.arm_length,
+            },
         })
     }
 
@@ -214,7 +226,14 @@ impl PlantSide {
             state: self.plant.state(),
             setpoint: self.setpoint,
             applied_torque: self.last_applied,
+            reference: self.reference.psi(),
         }
+    }
+
+    /// What the judge holds the controller to, and the airframe's nominal parameters: the same
+    /// at every sample of the run.
+    pub fn judge(&self) -> JudgeDescription {
+        self.judge
     }
 
     /// One sample of the plant, in the one order every caller shares: the controller's fresh
@@ -567,16 +586,53 @@ pub struct CsvWriter<W: Write> {
     out: W,
 }
 
-const CSV_AXIS_COLUMNS: [&str; 15] = [
-    "psi1", "psi2", "x1", "x2", "lambda1", "U", "u_bar", "d", "d_hat", "H1", "H2", "h1", "h2", "xi_hat1", "xi_hat2",
-];
+/// The columns of each axis from the plant's own truth.
+const CSV_TRUTH_COLUMNS: [&str; 6] = ["psi1", "psi2", "x1", "x2", "lambda1", "U"];
+
+/// How the columns from the controller's diagnostics are named.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DiagnosticsColumns {
+    /// By the paper's symbols (`sim`: our own controller, in the same process).
+    Paper,
+    /// As what the controller reported (the plant process: any controller): `reported_u_bar`,
+    /// `d_from_reported` (the plant's acceleration less the model with the reported u and Ξ̂),
+    /// `reported_d_hat`, `reported_H1`, …
+    Reported,
+}
+
+impl DiagnosticsColumns {
+    /// The names of the columns from the diagnostics, per axis.
+    fn names(self) -> [&'static str; 9] {
+        match self {
+            DiagnosticsColumns::Paper => ["u_bar", "d", "d_hat", "H1", "H2", "h1", "h2", "xi_hat1", "xi_hat2"],
+            DiagnosticsColumns::Reported => [
+                "reported_u_bar",
+                "d_from_reported",
+                "reported_d_hat",
+                "reported_H1",
+                "reported_H2",
+                "reported_h1",
+                "reported_h2",
+                "reported_xi_hat1",
+                "reported_xi_hat2",
+            ],
+        }
+    }
+}
 
 impl<W: Write> CsvWriter<W> {
-    /// Writes the header line and returns the writer.
-    pub fn new(mut out: W) -> io::Result<CsvWriter<W>> {
+    /// Writes the header line, naming the diagnostics' columns by the paper's symbols, and
+    /// returns the writer.
+    pub fn new(out: W) -> io::Result<CsvWriter<W>> {
+        CsvWriter::with_columns(out, DiagnosticsColumns::Paper)
+    }
+
+    /// Writes the header line, naming the diagnostics' columns as `columns` says, and returns
+    /// the writer.
+    pub fn with_columns(mut out: W, columns: DiagnosticsColumns) -> io::Result<CsvWriter<W>> {
         write!(out, "t")?;
         for axis in attitude_model::AXES {
-            for column in CSV_AXIS_COLUMNS {
+            for column in CSV_TRUTH_COLUMNS.into_iter().chain(columns.names()) {
                 write!(out, ",{}_{}", axis.name(), column)?;
             }
         }
@@ -655,9 +711,19 @@ mod tests {
         }
         assert_eq!((honest.reported_samples, silent.reported_samples), (501, 0));
         assert_eq!(honest.axes.roll.reported_lambda1_max_difference, Some(0.0));
+        assert_eq!(honest.axes.roll.reported_lambda1_disagreements, Some(0));
         assert_eq!((silent.axes.roll.do_rmse, silent.axes.roll.gains_final), (None, None));
         let difference = garbage.axes.roll.reported_lambda1_max_difference.unwrap();
         assert_eq!(difference, honest.axes.roll.max_abs_lambda1);
+        // Reported λ1 = 0: wrong wherever the plant's own |λ1| exceeds the tolerance.
+        let off = garbage.axes.roll.reported_lambda1_disagreements.unwrap();
+        assert!(off > 400 && off <= 501, "{off}");
+        // Every key that is null without diagnostics is one of the reported keys, and the
+        // other way round (the time window of a shorter run aside).
+        let json = serde_json::to_value(silent.axes.roll).unwrap();
+        let nulls: Vec<&str> = json.as_object().unwrap().iter().filter(|(k, v)| v.is_null() && *k != "rmse_lambda1_after_4_5s").map(|(k, _)| k.as_str()).collect();
+        assert_eq!(nulls.len(), metrics::REPORTED_KEYS.len(), "{nulls:?}");
+        assert!(nulls.iter().all(|k| metrics::REPORTED_KEYS.contains(k)), "{nulls:?}");
     }
 
     #[test]

@@ -116,7 +116,31 @@ pub struct AxisMetrics {
     pub adaptive_mismatch_rms: Option<f64>,
     /// Cross-check: max |λ1 reported − λ1 of the plant| over the reported samples [rad].
     pub reported_lambda1_max_difference: Option<f64>,
+    /// Cross-check: reported samples whose λ1 differs from the plant's own by more than
+    /// [`LAMBDA1_TOLERANCE`]: diagnostics that disagree with the plant's truth (a count, not a
+    /// verdict).
+    pub reported_lambda1_disagreements: Option<u64>,
 }
+
+/// How far a reported λ1 may be from the plant's own before it counts as a disagreement
+/// [rad]: far above rounding (a controller computing x1 − ψ1 from the published state and
+/// reference agrees to the last bit), far below any barrier.
+pub const LAMBDA1_TOLERANCE: f64 = 1e-9;
+
+/// The keys of [`AxisMetrics`] that come from what the controller reported, not from the
+/// plant's truth: `null` when it reported nothing.
+pub const REPORTED_KEYS: [&str; 10] = [
+    "do_rmse",
+    "gains_final",
+    "max_abs_h_deviation",
+    "h1_range",
+    "h2_range",
+    "max_abs_xi_hat",
+    "projection_hits",
+    "adaptive_mismatch_rms",
+    "reported_lambda1_max_difference",
+    "reported_lambda1_disagreements",
+];
 
 /// Per-axis constants the metrics need.
 #[derive(Debug, Clone, Copy)]
@@ -168,6 +192,7 @@ struct ReportedAxis {
     projection_hits: u64,
     sum_sq_mismatch: f64,
     max_lambda1_difference: f64,
+    lambda1_disagreements: u64,
 }
 
 /// Streaming accumulator of the metrics of all three axes.
@@ -214,6 +239,7 @@ impl MetricsAccumulator {
             projection_hits: 0,
             sum_sq_mismatch: 0.0,
             max_lambda1_difference: 0.0,
+            lambda1_disagreements: 0,
         };
         MetricsAccumulator {
             dt,
@@ -276,7 +302,9 @@ impl MetricsAccumulator {
             let mismatch = dh[0] * s.angle + dh[1] * s.rate + (c.h1 - self.h1_star) * truth.spec.command
                 - (c.h2 - self.h2_star) * c.robust_input;
             acc.sum_sq_mismatch += mismatch * mismatch;
-            acc.max_lambda1_difference = acc.max_lambda1_difference.max((c.lambda1 - s.tracking_error).abs());
+            let difference = (c.lambda1 - s.tracking_error).abs();
+            acc.max_lambda1_difference = acc.max_lambda1_difference.max(difference);
+            acc.lambda1_disagreements += u64::from(difference > LAMBDA1_TOLERANCE || difference.is_nan());
             acc.last = *c;
         }
         self.reported_samples += 1;
@@ -328,6 +356,7 @@ impl MetricsAccumulator {
                 projection_hits: when(reported, rep.projection_hits),
                 adaptive_mismatch_rms: when(reported, rms(rep.sum_sq_mismatch, reported)),
                 reported_lambda1_max_difference: when(reported, rep.max_lambda1_difference),
+                reported_lambda1_disagreements: when(reported, rep.lambda1_disagreements),
             }
         })
     }

@@ -223,6 +223,17 @@ fn interval(field: &str, bounds: [f64; 2], must_contain: f64) -> Check {
 }
 
 impl ControllerConfig {
+    /// Its options and gains in one line, as the controller's identity publishes them.
+    pub fn summary(&self) -> String {
+        let r = &self.reference;
+        format!(
+            "adapt {:?}, barrier {:?}, projection {}, w {} zeta_r {} vr {}, zeta {}, j1 {}, theta {}, j2 {}, j3 {}, j5/j6 {}/{}, j8 {}, j9 {:?}, j12 {}, j13 {}, kb {}, eps {}, g1 {}, g2 {}",
+            self.adapt, self.barrier, if self.projection { "on" } else { "off" }, r.natural_frequency, r.damping, r.input_gain,
+            self.zeta, self.j1, self.theta, self.j2, self.j3, self.j5, self.j6, self.j8, self.j9, self.j12, self.j13, self.kb,
+            self.epsilon, self.g1, self.g2
+        )
+    }
+
     /// Checks every field that the design does not derive; `Design::new` checks the rest.
     pub(crate) fn validate_fields(&self) -> Check {
         positive("zeta", self.zeta)?;

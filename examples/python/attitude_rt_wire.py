@@ -1,4 +1,4 @@
-"""The attitude-rt wire format (version 2) as ctypes structures, and the service settings.
+"""The attitude-rt wire format (version 3) as ctypes structures, and the service settings.
 
 Layout-compatible with wire/src/samples.rs and wire/include/attitude_rt.h; documented in
 docs/wire-format.md. The services (`open_service`, `create_node`) need the `iceoryx2` package at
@@ -9,7 +9,7 @@ exactly the Rust crate's version, 0.10.0; the structures alone need nothing (a c
 import ctypes
 import time
 
-WIRE_VERSION = 2
+WIRE_VERSION = 3
 STATE_FLAG_LAST = 1
 STATE_FLAG_APPLIED = 2
 STATE_FLAG_PACED = 4
@@ -17,11 +17,14 @@ TORQUE_STATUS_OK = 0
 TORQUE_STATUS_STATE_REJECTED = 1
 TORQUE_STATUS_DIVERGED = 2
 DIAGNOSTICS_BUFFER = 1024
+IDENTITY_FIELD_BYTES = 32
+IDENTITY_SUMMARY_BYTES = 256
 DEFAULT_PREFIX = "attitude-rt"
 
 
 class StateSample(ctypes.Structure):
-    """Measured attitude, plant -> controller (136 bytes), with the period and set-point."""
+    """Measured attitude, plant -> controller (288 bytes), with the period, the set-point, the
+    reference the plant judges against and the judge's limits."""
 
     _fields_ = [
         ("version", ctypes.c_uint32),
@@ -34,12 +37,19 @@ class StateSample(ctypes.Structure):
         ("rate", ctypes.c_double * 3),
         ("applied_torque", ctypes.c_double * 3),
         ("setpoint", ctypes.c_double * 3),
+        ("reference_angle", ctypes.c_double * 3),
+        ("reference_rate", ctypes.c_double * 3),
+        ("barrier", ctypes.c_double * 3),
+        ("angle_limit", ctypes.c_double * 3),
+        ("torque_limit", ctypes.c_double * 3),
+        ("inertia", ctypes.c_double * 3),
+        ("arm_length", ctypes.c_double),
     ]
 
     @staticmethod
     def type_name() -> str:
         """The iceoryx2 type name shared with the Rust and C definitions."""
-        return "attitude_rt::StateSample.v2"
+        return "attitude_rt::StateSample.v3"
 
 
 class AxisDiagnostics(ctypes.Structure):
@@ -77,7 +87,7 @@ class TorqueSample(ctypes.Structure):
     @staticmethod
     def type_name() -> str:
         """The iceoryx2 type name shared with the Rust and C definitions."""
-        return "attitude_rt::TorqueSample.v2"
+        return "attitude_rt::TorqueSample.v3"
 
 
 class DiagnosticsSample(ctypes.Structure):
@@ -94,7 +104,40 @@ class DiagnosticsSample(ctypes.Structure):
     @staticmethod
     def type_name() -> str:
         """The iceoryx2 type name shared with the Rust and C definitions."""
-        return "attitude_rt::DiagnosticsSample.v2"
+        return "attitude_rt::DiagnosticsSample.v3"
+
+
+class IdentitySample(ctypes.Structure):
+    """Who the controller is, controller -> plant on <prefix>/identity (360 bytes): UTF-8 texts,
+    NUL-padded."""
+
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("flags", ctypes.c_uint32),
+        ("name", ctypes.c_char * IDENTITY_FIELD_BYTES),
+        ("law", ctypes.c_char * IDENTITY_FIELD_BYTES),
+        ("software", ctypes.c_char * IDENTITY_FIELD_BYTES),
+        ("summary", ctypes.c_char * IDENTITY_SUMMARY_BYTES),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name shared with the Rust and C definitions."""
+        return "attitude_rt::IdentitySample.v3"
+
+    @staticmethod
+    def of(name: str, law: str, software: str, summary: str) -> "IdentitySample":
+        """The identity with these texts, each cut to its field."""
+        def cut(text: str, size: int) -> bytes:
+            return text.encode()[:size].decode(errors="ignore").encode()
+
+        return IdentitySample(
+            version=WIRE_VERSION,
+            name=cut(name, IDENTITY_FIELD_BYTES),
+            law=cut(law, IDENTITY_FIELD_BYTES),
+            software=cut(software, IDENTITY_FIELD_BYTES),
+            summary=cut(summary, IDENTITY_SUMMARY_BYTES),
+        )
 
 
 STATS_VERSION = 1
@@ -210,7 +253,8 @@ def monotonic_ns() -> int:
 
 def open_service(node, name: str, payload, buffer: int = 4):
     """Opens (or creates) one of the loop's publish-subscribe services with its fixed settings
-    (`buffer` is DIAGNOSTICS_BUFFER for <prefix>/diagnostics, 4 for the others)."""
+    (`buffer` is DIAGNOSTICS_BUFFER for <prefix>/diagnostics, 4 for the others: state, torque,
+    identity)."""
     import iceoryx2 as iox2
 
     return (
@@ -223,6 +267,15 @@ def open_service(node, name: str, payload, buffer: int = 4):
         .enable_safe_overflow(True)
         .open_or_create()
     )
+
+
+def open_notifier(node, name: str):
+    """A notifier on the event service of the same name as a loop's state or torque service, with
+    iceoryx2's defaults as the Rust processes open it: a peer that waits with `--wait event` or
+    `hybrid` wakes on it (a polling one does not need it)."""
+    import iceoryx2 as iox2
+
+    return node.service_builder(iox2.ServiceName.new(name)).event().open_or_create().notifier_builder().create()
 
 
 def create_node():

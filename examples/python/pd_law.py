@@ -1,9 +1,155 @@
-"""The PD law of the example controllers: a torque towards the state's set-point."""
+"""The PD controller of the examples, written from docs/wire-format.md alone: a law that makes
+each angle track the plant's reference psi1 (every state sample carries it, with its rate psi2,
+the judge's limits and the nominal airframe), and the answering rules of the wire."""
 
-# Torque-to-acceleration gains l/I of the nominal airframe (paper Table 1) [1/(kg m)].
-INPUT_GAIN = (0.225 / 4.856e-3, 0.225 / 4.856e-3, 0.225 / 8.801e-3)
+from attitude_rt_wire import (
+    STATE_FLAG_LAST,
+    STATE_FLAG_PACED,
+    TORQUE_STATUS_OK,
+    WIRE_VERSION,
+    IdentitySample,
+    TorqueSample,
+)
+
+# Gains that pass the judge of the default scenario at 1 kHz (docs/outside-controller.md).
+DEFAULT_KP = 400.0
+DEFAULT_KD = 40.0
 
 
-def pd_torque(state, kp: float, kd: float):
-    """Per axis the torque [N m] giving the angular acceleration kp·(θd − x1) − kd·x2."""
-    return [(kp * (state.setpoint[i] - state.angle[i]) - kd * state.rate[i]) / INPUT_GAIN[i] for i in range(3)]
+class PdLaw:
+    """Per axis, the angular acceleration psi2' + kp*(psi1 - x1) + kd*(psi2 - x2), as a torque
+    through the nominal airframe's acceleration per torque l/I, within the torque limit. psi2' is
+    the difference of the last two reference rates (zero at the first sample)."""
+
+    def __init__(self, kp: float, kd: float):
+        self.kp = kp
+        self.kd = kd
+        self.last_rate = None
+
+    def restart(self):
+        """Forgets the previous sample (a new plant started over)."""
+        self.last_rate = None
+
+    def torque(self, state):
+        """The torque [N m] per axis answering `state`; called once per new state, in order."""
+        dt = state.period_ns * 1e-9
+        rate = list(state.reference_rate)
+        accel = [0.0] * 3 if self.last_rate is None else [(rate[i] - self.last_rate[i]) / dt for i in range(3)]
+        self.last_rate = rate
+        torque = []
+        for i in range(3):
+            wanted = accel[i] + self.kp * (state.reference_angle[i] - state.angle[i]) + self.kd * (rate[i] - state.rate[i])
+            limit = state.torque_limit[i]
+            torque.append(max(-limit, min(limit, wanted * state.inertia[i] / state.arm_length)))
+        return torque
+
+
+def identity(name: str, kp: float, kd: float) -> IdentitySample:
+    """What the example tells the plant about itself."""
+    return IdentitySample.of(name, "pd", "1", f"psi-tracking PD, kp {kp}, kd {kd}")
+
+
+class PdController:
+    """Answers state samples with torque samples by the rules of docs/wire-format.md:
+
+    - a state of another wire version is not answered;
+    - a republished state (lockstep, not PACED: the same seq and the same measurement as the
+      state last answered) gets the same torque again, echoing the new publish, stamped now;
+    - seq 0 that is not such a republish is a new plant: the law starts over;
+    - any other seq not newer than the last is out of order: not answered.
+    """
+
+    def __init__(self, kp: float, kd: float):
+        self.law = PdLaw(kp, kd)
+        self.last_state = None
+        self.last_torque = None
+        self.answered = 0
+        self.answered_again = 0
+        self.restarts = 0
+        self.refused = 0
+
+    def answer(self, state, now_ns: int):
+        """The TorqueSample answering `state` at `now_ns`, or None for a state not to answer."""
+        if state.version != WIRE_VERSION:
+            self.refused += 1
+            return None
+        last = self.last_state
+        again = last is not None and state.seq == last.seq and _measurement(state) == _measurement(last)
+        if again:
+            if state.flags & STATE_FLAG_PACED:
+                return None
+            self.answered_again += 1
+            return self._torque_sample(state, self.last_torque, now_ns)
+        if last is not None and state.seq == 0:
+            self.restarts += 1
+            self.law.restart()
+        elif last is not None and state.seq <= last.seq:
+            return None
+        # A copy: the state may live in shared memory that the transport reuses.
+        self.last_state = type(state).from_buffer_copy(bytes(state))
+        self.last_torque = self.law.torque(state)
+        self.answered += 1
+        return self._torque_sample(state, self.last_torque, now_ns)
+
+    @staticmethod
+    def _torque_sample(state, torque, now_ns: int) -> TorqueSample:
+        answer = TorqueSample(version=WIRE_VERSION, status=TORQUE_STATUS_OK, seq=state.seq, state_t_pub_ns=state.t_pub_ns, t_pub_ns=now_ns)
+        answer.torque[:] = torque
+        return answer
+
+    @staticmethod
+    def is_last(state) -> bool:
+        """Whether `state` is the run's last: answer it, then stop."""
+        return bool(state.flags & STATE_FLAG_LAST)
+
+
+class CPdController:
+    """The same controller in C (examples/c/pd_answer.c, built as a shared library `library`),
+    called through ctypes: the answers are the Python controller's, bit for bit."""
+
+    def __init__(self, library: str, kp: float, kd: float):
+        import ctypes
+
+        self.lib = ctypes.CDLL(library)
+        self.lib.pd_size.restype = ctypes.c_ulong
+        self.lib.pd_init.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double]
+        self.lib.pd_answer.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_uint64, ctypes.c_void_p]
+        self.lib.pd_answer.restype = ctypes.c_int
+        self.lib.pd_counts.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+        self.state = ctypes.create_string_buffer(self.lib.pd_size())
+        self.lib.pd_init(self.state, kp, kd)
+        self.counts = (ctypes.c_ulonglong * 4)()
+
+    def answer(self, state, now_ns: int):
+        """The TorqueSample answering `state` at `now_ns`, or None for a state not to answer."""
+        import ctypes
+
+        answer = TorqueSample()
+        if not self.lib.pd_answer(self.state, ctypes.byref(state), now_ns, ctypes.byref(answer)):
+            return None
+        return answer
+
+    def _count(self, i: int) -> int:
+        self.lib.pd_counts(self.state, self.counts)
+        return self.counts[i]
+
+    @property
+    def answered(self) -> int:
+        """States stepped on."""
+        return self._count(0)
+
+    @property
+    def answered_again(self) -> int:
+        """Republished states answered again."""
+        return self._count(1)
+
+    @property
+    def restarts(self) -> int:
+        """New plants found."""
+        return self._count(2)
+
+    is_last = staticmethod(PdController.is_last)
+
+
+def _measurement(state):
+    return (state.t_sim_ns, tuple(state.angle), tuple(state.rate), tuple(state.setpoint))

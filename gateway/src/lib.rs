@@ -2,15 +2,15 @@
 //! session, sample bytes unchanged, so that plant and controller can run on different hosts.
 //!
 //! On the plant's host (`Side::Plant`) it stands in for the controller: local `P/state` goes
-//! out to `attitude-rt/P/state`, and `attitude-rt/P/torque` and `attitude-rt/P/diagnostics`
-//! come in to local `P/torque` and `P/diagnostics`. On the controller's host (`Side::Controller`)
+//! out to `attitude-rt/P/state`, and `attitude-rt/P/torque`, `attitude-rt/P/diagnostics` and
+//! `attitude-rt/P/identity` come in to local `P/torque`, `P/diagnostics` and `P/identity`. On the controller's host (`Side::Controller`)
 //! it stands in for the plant, the other way round. Validation stays at the endpoints: the
 //! gateway checks only that a sample has its type's size.
 
 use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::signal::stop_requested;
 use attitude_bridge::transport::{ControllerEndpoint, Payload, PlantEndpoint, TransportError, WakeUps};
-use attitude_wire::samples::{DiagnosticsSample, StateSample, TorqueSample};
+use attitude_wire::samples::{DiagnosticsSample, IdentitySample, StateSample, TorqueSample};
 use bytemuck::Pod;
 use iceoryx2::prelude::ipc;
 use serde::Serialize;
@@ -73,6 +73,8 @@ pub struct Report {
     pub torque: Flow,
     /// `P/diagnostics`.
     pub diagnostics: Flow,
+    /// `P/identity`.
+    pub identity: Flow,
     /// Wall time from start to stop [s].
     pub wall_time_s: f64,
     /// Why it stopped.
@@ -151,6 +153,7 @@ pub fn run(options: &Options) -> Result<Report, String> {
         state: Flow::default(),
         torque: Flow::default(),
         diagnostics: Flow::default(),
+        identity: Flow::default(),
         wall_time_s: 0.0,
         exit_reason: "stopped by signal".into(),
     };
@@ -159,8 +162,10 @@ pub fn run(options: &Options) -> Result<Report, String> {
         Side::Plant => {
             let mut local = ControllerEndpoint::<ipc::Service>::open_in(&options.domain, &options.prefix, WakeUps::Ignore).map_err(setup)?;
             let (state_out, torque_in, diagnostics_in) = (publisher("state")?, subscriber("torque")?, subscriber("diagnostics")?);
+            let identity_in = subscriber("identity")?;
             forward(|| {
                 let idle = !outgoing(&mut || local.try_receive(), &state_out, &mut report.state)?;
+                incoming(&identity_in, &mut report.identity, None, |i: IdentitySample| local.publish_identity(&i))?;
                 incoming(&diagnostics_in, &mut report.diagnostics, None, |d: DiagnosticsSample| local.publish_diagnostics(&d))?;
                 incoming(&torque_in, &mut report.torque, idle.then_some(NETWORK_WAIT), |t: TorqueSample| local.send(&t))
             })
@@ -168,8 +173,10 @@ pub fn run(options: &Options) -> Result<Report, String> {
         Side::Controller => {
             let mut local = PlantEndpoint::<ipc::Service>::open_in(&options.domain, &options.prefix, WakeUps::Ignore).map_err(setup)?;
             let (state_in, torque_out, diagnostics_out) = (subscriber("state")?, publisher("torque")?, publisher("diagnostics")?);
+            let identity_out = publisher("identity")?;
             forward(|| {
                 let mut moved = outgoing(&mut || local.try_receive(), &torque_out, &mut report.torque)?;
+                moved |= outgoing(&mut || local.try_receive_identity(), &identity_out, &mut report.identity)?;
                 moved |= outgoing(&mut || local.try_receive_diagnostics(), &diagnostics_out, &mut report.diagnostics)?;
                 incoming(&state_in, &mut report.state, (!moved).then_some(NETWORK_WAIT), |s: StateSample| local.send(&s))
             })

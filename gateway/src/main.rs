@@ -57,12 +57,13 @@ fn main() -> ExitCode {
     };
     let flow = |name: &str, f: &attitude_gateway::Flow| format!("{name} {} forwarded, {} dropped, {} malformed", f.forwarded, f.dropped, f.malformed);
     println!(
-        "gateway ({:?} side, prefix {}): {}; {}; {}; {:.3} s, {}",
+        "gateway ({:?} side, prefix {}): {}; {}; {}; {}; {:.3} s, {}",
         report.side,
         report.prefix,
         flow("state", &report.state),
         flow("torque", &report.torque),
         flow("diagnostics", &report.diagnostics),
+        flow("identity", &report.identity),
         report.wall_time_s,
         report.exit_reason
     );

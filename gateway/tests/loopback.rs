@@ -42,6 +42,16 @@ fn stop(child: Child) -> Output {
 }
 
 
+/// The plant report's per-axis numbers as `sim` writes them: `axes` (judged) with
+/// `reported_by_controller` merged back in.
+fn all_axes(plant: &serde_json::Value) -> serde_json::Value {
+    let mut axes = plant["axes"].clone();
+    for (name, reported) in plant["reported_by_controller"].as_object().expect("a plant report groups the reported numbers") {
+        axes[name.as_str()].as_object_mut().expect("an axis object").extend(reported.as_object().unwrap().clone());
+    }
+    axes
+}
+
 fn json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).unwrap()
 }
@@ -134,7 +144,7 @@ fn lockstep_through_gateways(test: &str, hosts: &Hosts, duration: &str, meddle: 
 fn lockstep_through_two_gateways_equals_sim_bit_for_bit() {
     let _loop = one_loop_at_a_time();
     let r = lockstep_through_gateways("gw", &Hosts::loopback(), "2", |_, _| std::thread::spawn(|| {}));
-    assert_eq!(r.plant["axes"], r.sim["axes"], "through the gateways the loop is the same loop");
+    assert_eq!(all_axes(&r.plant), r.sim["axes"], "through the gateways the loop is the same loop");
     assert_eq!(r.plant["samples"], 2001);
 
     // Every state crossed one way and every answer and its diagnostics the other; what the
@@ -181,7 +191,7 @@ fn a_torque_the_network_duplicates_is_rejected_by_the_plant_and_changes_nothing(
             }
         })
     });
-    assert_eq!(r.plant["axes"], r.sim["axes"], "duplicates change nothing");
+    assert_eq!(all_axes(&r.plant), r.sim["axes"], "duplicates change nothing");
     let rejected = &r.plant["transport"]["rejected"];
     // A duplicate arrives after its original was taken: an answer to a state already answered.
     assert!(rejected["seq_past"].as_u64().unwrap() > 100, "{rejected}");
@@ -205,7 +215,7 @@ fn two_hosts_joined_by_a_veth_pair_close_the_loop_through_a_link_cut() {
             cut.link("up");
         })
     });
-    assert_eq!(r.plant["axes"], r.sim["axes"], "the same loop across the two hosts and the cut");
+    assert_eq!(all_axes(&r.plant), r.sim["axes"], "the same loop across the two hosts and the cut");
     assert_eq!(r.plant["transport"]["answered"], 10001);
     // The cut was a silence the run waited through: the link was down for 1 s while the loop
     // ran; the plant republished what it awaited meanwhile.

@@ -106,12 +106,15 @@ fn a_python_zenoh_controller_on_another_clock_closes_the_loop_through_the_gatewa
     let rejected: u64 = t["rejected"].as_object().unwrap().values().map(|v| v.as_u64().unwrap()).sum();
     assert_eq!(rejected, t["rejected"]["seq_past"].as_u64().unwrap(), "{t}");
     assert!(rejected <= t["republished"].as_u64().unwrap(), "{t}");
-    // From rest towards the set-points; the PD law keeps the small offset that the plant's
-    // uncertainty spring leaves (tests/python_client.rs).
-    for (axis, setpoint) in [("roll", 0.3), ("pitch", 0.25), ("yaw", 0.2)] {
-        let error = (last_value(&csv, &format!("{axis}_x1")) - setpoint).abs();
-        assert!(error < 0.1 * setpoint, "{axis}: final error {error}");
+    // Lockstep: the judged numbers do not depend on timing. The PD law tracks the reference
+    // the state carries and holds the barrier; the identity crossed the gateway too.
+    for axis in ["roll", "pitch", "yaw"] {
+        assert_eq!(report["axes"][axis]["barrier_violated"], false, "{axis}: {}", report["axes"][axis]);
+        let (angle, reference) = (last_value(&csv, &format!("{axis}_x1")), last_value(&csv, &format!("{axis}_psi1")));
+        assert!((angle - reference).abs() < report["axes"][axis]["barrier"].as_f64().unwrap(), "{axis}: {angle} vs {reference}");
     }
+    assert_eq!(report["controller_identity"]["name"], "zenoh_controller.py", "{report}");
+    assert_eq!(report["controller"], "pd");
 }
 
 #[test]

@@ -7,7 +7,7 @@ use attitude_bridge::transport::DEFAULT_PREFIX;
 use attitude_closed_loop::{simulate, CsvWriter};
 use attitude_rt::processes::{run_controller, run_plant, ControllerReport, Outputs, PlantReport, JOURNAL_HEADER};
 use attitude_rt::settings::Settings;
-use super::table::{format_controller, format_plant, format_report, format_verdict};
+use super::table::{format_controller, format_judged, format_plant, format_report, format_verdict};
 use serde::Serialize;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
@@ -88,7 +88,7 @@ pub fn plant(args: &PlantArgs) -> Result<(), Failure> {
         .map_err(|e| Failure::Ended(e.cause(), format!("plant: {e}")))?;
     write_json(args.output.json.as_ref(), &report)?;
     if !args.output.quiet {
-        print!("{}{}", format_report(&report.run), format_plant(&report));
+        print!("{}{}", format_judged(&report), format_plant(&report));
         println!("plant budget: {}", report.verdict.line);
     }
     ended("plant", report.run.exit_cause, &report.run.exit_reason)?;

@@ -77,6 +77,20 @@ pub fn format_report(report: &RunReport) -> String {
     if !differences.is_empty() {
         let _ = writeln!(s, "reported λ1 vs the plant's own, largest difference [rad]: {}", differences.join(", "));
     }
+    let _ = writeln!(s, "{}", tracking_line(report));
+    s
+}
+
+/// The tracking verdict of a run in one line: what the judge applied, and where it failed.
+pub fn tracking_line(report: &RunReport) -> String {
+    let list = |f: &dyn Fn(&attitude_closed_loop::metrics::AxisMetrics) -> f64| {
+        report.axes.iter().map(|(_, a)| format!("{}", f(a))).collect::<Vec<_>>().join(", ")
+    };
+    let applied = format!(
+        "|x1 − ψ1| < j9 [{}] rad and |x1| < kc [{}] rad at every sample, ψ1 the plant's reference (published in every state)",
+        list(&|a| a.barrier),
+        list(&|a| a.angle_limit)
+    );
     let violated: Vec<&str> = report
         .axes
         .iter()
@@ -84,10 +98,76 @@ pub fn format_report(report: &RunReport) -> String {
         .map(|(n, _)| n)
         .collect();
     if violated.is_empty() {
-        let _ = writeln!(s, "barrier |λ1| < j9 and angle |x1| < kc held on every axis");
+        format!("tracking verdict PASS: {applied}")
     } else {
-        let _ = writeln!(s, "LIMIT VIOLATED ('!') on: {}", violated.join(", "));
+        format!("tracking verdict FAIL ('!') on {}: {applied}", violated.join(", "))
     }
+}
+
+/// Formats the plant's judgement of the controller under test: who it is, the numbers judged
+/// from the plant's own truth, apart from those the controller reported, and the verdict.
+pub fn format_judged(report: &PlantReport) -> String {
+    let run = &report.run;
+    let mut s = String::new();
+    match &report.controller_identity {
+        Some(id) => {
+            let _ = writeln!(s, "controller under test: {} (law {}, version {}): {}", id.name, id.law, id.software, id.summary);
+        }
+        None => {
+            let _ = writeln!(s, "controller under test: unknown (it published no identity)");
+        }
+    }
+    let _ = writeln!(s, "scenario {}  rate {} Hz  samples {}", run.scenario, run.rate_hz, run.samples);
+    if let Some(t) = run.diverged_at {
+        let _ = writeln!(s, "DIVERGED at t = {t:.4} s: metrics cover the samples before it");
+    }
+    if run.exit_cause != attitude_closed_loop::exit::ExitCause::Completed {
+        let _ = writeln!(s, "ENDED EARLY ({}): {}; metrics cover the samples before it", run.exit_cause.code(), run.exit_reason);
+    }
+    let _ = writeln!(s, "judged by the plant from its own state and reference:");
+    let _ = writeln!(
+        s,
+        "{:<6} {:>11} {:>11} {:>11} {:>8} {:>9} {:>8} {:>9} {:>11} {:>10} {:>10}",
+        "axis", "RMSE(λ1)", "RMSE t>4.5", "max|λ1|", "j9", "max|x1|", "kc", "settle s", "∫U²dt", "TV", "TV2"
+    );
+    for (name, a) in run.axes.iter() {
+        let flag = |ok: bool| if ok { ' ' } else { '!' };
+        let _ = writeln!(
+            s,
+            "{:<6} {:>11.4e} {:>11} {:>10.4e}{} {:>8.4} {:>8.5}{} {:>8.4} {:>9.4} {:>11.4e} {:>10.4} {:>10.4e}",
+            name,
+            a.rmse_lambda1,
+            a.rmse_lambda1_after_4_5s.map_or("—".to_string(), |v| format!("{v:.4e}")),
+            a.max_abs_lambda1,
+            flag(!a.barrier_violated),
+            a.barrier,
+            a.max_abs_angle,
+            flag(a.angle_within_limit),
+            a.angle_limit,
+            a.settling_time,
+            a.effort,
+            a.tv,
+            a.tv2,
+        );
+    }
+    if run.reported_samples == 0 {
+        let _ = writeln!(s, "reported by the controller: nothing (no diagnostics), so nothing of it is cross-checked");
+    } else {
+        let _ = writeln!(s, "reported by the controller, not judged ({} of {} samples):", run.reported_samples, run.samples);
+        for (name, a) in run.axes.iter() {
+            let _ = writeln!(
+                s,
+                "{:<6} DO RMSE {}  projection hits {}  λ1 vs the plant's: largest difference {} rad, {} samples off by more than {:e} rad",
+                name,
+                a.do_rmse.map_or("n/r".to_string(), |v| format!("{v:.4e}")),
+                a.projection_hits.map_or("n/r".to_string(), |v| v.to_string()),
+                a.reported_lambda1_max_difference.map_or("n/r".to_string(), |v| format!("{v:.3e}")),
+                a.reported_lambda1_disagreements.map_or("n/r".to_string(), |v| v.to_string()),
+                attitude_closed_loop::metrics::LAMBDA1_TOLERANCE,
+            );
+        }
+    }
+    let _ = writeln!(s, "{}", tracking_line(run));
     s
 }
 

@@ -22,7 +22,7 @@ use attitude_wire::statistics::ROLE_CONTROLLER;
 use attitude_bridge::transport::{ControllerEndpoint, Role};
 use attitude_wire::validate::{check_state, PeerClock, StateRejection, StateRejections};
 use attitude_bridge::wait::Received;
-use attitude_wire::samples::{StateSample, TorqueSample, TORQUE_STATUS_STATE_REJECTED};
+use attitude_wire::samples::{IdentitySample, StateSample, TorqueSample, TORQUE_STATUS_STATE_REJECTED};
 use attitude_controller::ControlInput;
 use iceoryx2::prelude::ipc;
 
@@ -61,6 +61,11 @@ impl Rehearsal {
             core::hint::black_box(self.scratch.answer(&self.input));
         }
     }
+}
+
+/// Whether two states carry the same measurement: one state published twice.
+fn same_measurement(a: &StateSample, b: &StateSample) -> bool {
+    (a.t_sim_ns, a.angle, a.rate, a.setpoint) == (b.t_sim_ns, b.angle, b.rate, b.setpoint)
 }
 
 /// The law and what the loop keeps of it between cycles.
@@ -126,8 +131,14 @@ pub struct ControllerLoop<'a> {
     /// the state stepped on last was paced (a real-time plant's).
     last_seq: Option<u64>,
     last_paced: bool,
-    /// The torque answering the last state stepped on, for a lockstep plant that republishes it.
+    /// The last state stepped on and the torque answering it, for a lockstep plant that
+    /// republishes it.
+    last_stepped: Option<StateSample>,
     last_answer: Option<TorqueSample>,
+    /// Who this controller is, and whether the plant still has to be told (before the first
+    /// answer to a plant, and again after a new plant started over).
+    identity: IdentitySample,
+    identity_due: bool,
     /// When the next state is expected [ns].
     expected_ns: u64,
 }
@@ -197,7 +208,10 @@ impl<'a> ControllerLoop<'a> {
             recorder: ControllerRecorder::new(budgets, period, report, stats),
             last_seq: None,
             last_paced: false,
+            last_stepped: None,
             last_answer: None,
+            identity: IdentitySample::new("attitude-rt", controller_config.law.name(), env!("CARGO_PKG_VERSION"), &controller_config.summary()),
+            identity_due: true,
             expected_ns: monotonic_ns(),
         })
     }
@@ -237,6 +251,10 @@ impl<'a> ControllerLoop<'a> {
             Triage::Step => {}
         }
         self.step_and_write(&state, arrived)?;
+        if self.identity_due {
+            self.endpoint.publish_identity(&self.identity)?;
+            self.identity_due = false;
+        }
         Ok(flow)
     }
 
@@ -257,7 +275,10 @@ impl<'a> ControllerLoop<'a> {
     }
 
     /// What to do with `state`, which arrived at `arrived`: the seq-0 rule (a new plant that
-    /// started over) and the re-answer of a republished state are decided here.
+    /// started over) and the re-answer of a republished state are decided here. A republished
+    /// state is the same state again: the seq and the measurement (t_sim_ns, angle, rate,
+    /// set-point) of the state last stepped on. A seq 0 that is not that is a new plant, even
+    /// when the last state stepped on was a seq 0 too.
     fn triage(&mut self, state: &StateSample, arrived: u64) -> Triage {
         let same_clock = self.settings.transport.peer_clock == PeerClock::Same;
         if let Err(why) = check_state(state, arrived, self.period, self.settings.controller_process.max_state_age.map(duration_ns), self.settings.transport.peer_clock) {
@@ -268,14 +289,17 @@ impl<'a> ControllerLoop<'a> {
         let anchor = if same_clock { state.t_pub_ns } else { arrived };
         self.expected_ns = anchor.saturating_add(self.period);
         if let Some(last) = self.last_seq {
-            if state.seq == 0 && last > 0 {
-                // A new plant started over: so does the controller.
+            let again = self.last_stepped.is_some_and(|s| s.seq == state.seq && same_measurement(&s, state));
+            if state.seq == 0 && !again {
+                // A new plant started over: so does the controller, and it tells who it is.
                 self.law.controller.restart();
                 self.law.before_step.clone_from(&self.law.controller);
                 self.recorder.record(ControllerEvent::Restarted);
-            } else if state.seq == last && !state.is_paced() {
-                if let Some(answer) = self.last_answer.filter(|a| a.seq == last) {
-                    return Triage::Reanswer(answer);
+                self.identity_due = true;
+            } else if again && !state.is_paced() {
+                // The same answer again, echoing this publish and stamped now.
+                if let Some(answer) = self.last_answer.filter(|a| a.seq == state.seq) {
+                    return Triage::Reanswer(TorqueSample { state_t_pub_ns: state.t_pub_ns, t_pub_ns: monotonic_ns(), ..answer });
                 }
                 return Triage::Ignore;
             } else if state.seq <= last {
@@ -284,6 +308,7 @@ impl<'a> ControllerLoop<'a> {
         }
         self.last_seq = Some(state.seq);
         self.last_paced = state.is_paced();
+        self.last_stepped = Some(*state);
         Triage::Step
     }
 

@@ -6,7 +6,7 @@ use super::liveness::{await_peer, peer_alive};
 use super::Outputs;
 use crate::settings::{duration_ns, Budgets, Mode, Settings};
 use super::plant_recorder::{PlantEvent, PlantRecorder};
-use super::report::{loop_exit, verdict, PlantReport, PlantTransportReport, ProcessError};
+use super::report::{loop_exit, verdict, ControllerIdentity, PlantReport, PlantTransportReport, ProcessError};
 use super::sample_log::SampleLog;
 use super::stats_tap::{self, StatsTap};
 use super::{cpu_percent, enter_realtime, seconds, spin_whole_periods_if_needed, Flow};
@@ -19,7 +19,7 @@ use attitude_wire::statistics::{TrackingStats, ROLE_PLANT, STATS_FLAG_PACED};
 use attitude_bridge::transport::{PlantEndpoint, Role};
 use attitude_wire::validate::{check_torque, diagnostics_are_valid, PeerClock, TorqueRejection};
 use attitude_bridge::wait::Received;
-use attitude_wire::samples::{StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
+use attitude_wire::samples::{IdentitySample, StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
 use core::cmp::Ordering;
 use iceoryx2::prelude::ipc;
 
@@ -112,6 +112,8 @@ pub struct PlantLoop<'a> {
     /// The controller's diagnostics received this cycle, in room reserved up front.
     reports: Vec<Report>,
     realtime_settings: RtReport,
+    /// The controller's identity, once it sent one.
+    identity: Option<IdentitySample>,
     /// The seq of the last state published, and the newest the controller reported on.
     last_seq: u64,
     last_reported: Option<u64>,
@@ -162,6 +164,7 @@ impl<'a> PlantLoop<'a> {
             recorder,
             reports: Vec::with_capacity(REPORTS_PER_CYCLE),
             realtime_settings,
+            identity: None,
             last_seq: 0,
             last_reported: None,
             started: (monotonic_ns(), process_cpu_ns()),
@@ -206,11 +209,12 @@ impl<'a> PlantLoop<'a> {
     fn wait_for_deadline(&mut self) -> Option<u64> {
         let Pacing::Paced(clock) = &mut self.pacing else { return None };
         let (plant, endpoint, period, warm_path) = (&self.plant, &mut self.endpoint, self.period_ns, self.settings.transport.warm_path);
+        let judge = plant.judge();
         // While the clock spins, the state this cycle will publish is built and written into
         // the loaned chunk, again and again, so that publishing finds it all in the cache.
         let tick = clock.tick(|| {
             if warm_path {
-                endpoint.warm(&state_sample(&plant.measurement(), period, monotonic_ns(), 0));
+                endpoint.warm(&state_sample(&plant.measurement(), &judge, period, monotonic_ns(), 0));
             }
         });
         self.recorder.record(PlantEvent::Woke { skipped: tick.skipped });
@@ -219,7 +223,7 @@ impl<'a> PlantLoop<'a> {
 
     /// Publishes the state of `measurement` with `flags` (and the pacing's), serving `deadline`.
     fn publish(&mut self, measurement: &Measurement, flags: u32, deadline: Option<u64>) -> Result<StateSample, ProcessError> {
-        let state = state_sample(measurement, self.period_ns, monotonic_ns(), flags | self.pacing.flags());
+        let state = state_sample(measurement, &self.plant.judge(), self.period_ns, monotonic_ns(), flags | self.pacing.flags());
         self.endpoint.send(&state)?;
         self.last_seq = state.seq;
         self.recorder.record(PlantEvent::Published { seq: state.seq, t_pub_ns: state.t_pub_ns, deadline_ns: deadline });
@@ -359,6 +363,13 @@ impl<'a> PlantLoop<'a> {
     /// Receives the controller's diagnostics that arrived so far into `reports` (at most its
     /// capacity; the rest wait for the next cycle).
     fn receive_reports(&mut self) -> Result<(), ProcessError> {
+        while let Some(identity) = self.endpoint.try_receive_identity()? {
+            let valid = identity.version == WIRE_VERSION;
+            self.recorder.record(PlantEvent::Identity { valid });
+            if valid {
+                self.identity = Some(identity);
+            }
+        }
         self.reports.clear();
         while self.reports.len() < self.reports.capacity() {
             let Some(d) = self.endpoint.try_receive_diagnostics()? else { break };
@@ -423,8 +434,14 @@ impl<'a> PlantLoop<'a> {
         if let Some(exit) = loop_exit(ended.as_ref(), counts.stopped_by_signal) {
             (run.exit_cause, run.exit_reason) = exit;
         }
+        let controller_identity = self.identity.map(|identity| {
+            let [name, law, software, summary] = identity.texts();
+            ControllerIdentity { name, law, software, summary }
+        });
+        run.controller = controller_identity.as_ref().map_or_else(|| "unknown".to_string(), |id| id.law.clone());
         PlantReport {
             run,
+            controller_identity,
             transport: counts,
             realtime: self.realtime_settings,
             latency: record.latency,

@@ -79,6 +79,11 @@ pub(super) enum PlantEvent {
     /// Diagnostics that the plant side refused after the run's last step: their sample was
     /// not waiting for them.
     ReportsRefused(u64),
+    /// An identity sample arrived; `valid`: it is of this wire version.
+    Identity {
+        /// Whether it was taken.
+        valid: bool,
+    },
     /// A diagnostics sample arrived; `valid`: it passed the wire's checks.
     Diagnostics {
         /// Whether it was taken.
@@ -281,6 +286,10 @@ impl PlantRecorder {
             }
             PlantEvent::ControllerLost { t, silent_since_ns } => self.outages.open(t, self.wall_s(silent_since_ns), t, true, 0),
             PlantEvent::ReportsRefused(n) => c.diagnostics_rejected += n,
+            PlantEvent::Identity { valid } => {
+                c.identities_received += 1;
+                c.identities_rejected += u64::from(!valid);
+            }
             PlantEvent::Diagnostics { valid } => {
                 c.diagnostics_received += 1;
                 c.diagnostics_rejected += u64::from(!valid);

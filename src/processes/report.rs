@@ -59,6 +59,11 @@ pub struct PlantTransportReport {
     /// Diagnostics samples refused: another version, a non-finite value, or a seq that is not
     /// waiting for its diagnostics.
     pub diagnostics_rejected: u64,
+    /// Identity samples received (`<prefix>/identity`), and of those refused as another wire
+    /// version.
+    pub identities_received: u64,
+    /// See `identities_received`.
+    pub identities_rejected: u64,
     /// Times the controller went silent or died, and what happened until it answered again:
     /// the first [`super::MAX_LISTED_OUTAGES`].
     pub outages: Vec<Outage>,
@@ -96,6 +101,8 @@ impl PlantTransportReport {
             rejected: TorqueRejections::default(),
             diagnostics_received: 0,
             diagnostics_rejected: 0,
+            identities_received: 0,
+            identities_rejected: 0,
             outages: Vec::new(),
             outage_count: 0,
             stopped_by_signal: false,
@@ -151,12 +158,31 @@ pub struct Verdict {
     pub line: String,
 }
 
+/// Who the controller said it is ([`attitude_wire::samples::IdentitySample`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ControllerIdentity {
+    /// Its name.
+    pub name: String,
+    /// Its control law.
+    pub law: String,
+    /// Its software version.
+    pub software: String,
+    /// Its gains or settings in one line.
+    pub summary: String,
+}
+
 /// The plant process's report: the run's metrics plus its transport counts and timing.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlantReport {
-    /// Metrics of the run, as `sim` reports them.
-    #[serde(flatten)]
+    /// Metrics of the run, as `sim` reports them; `controller` is the law the controller named
+    /// in its identity, or `unknown` when it sent none. In the JSON, `axes` holds what the
+    /// plant judged from its own truth and `reported_by_controller` per axis what comes from
+    /// the controller's diagnostics ([`grouped`]).
+    #[serde(flatten, with = "grouped")]
     pub run: RunReport,
+    /// The identity the controller published (the last one, if it restarted), `null` when it
+    /// sent none.
+    pub controller_identity: Option<ControllerIdentity>,
     /// Counts of the plant's side of the transport.
     pub transport: PlantTransportReport,
     /// Real-time settings of the plant's loop thread.
@@ -170,6 +196,54 @@ pub struct PlantReport {
     pub misses_not_journaled: u64,
     /// The plant's budget verdict.
     pub verdict: Verdict,
+}
+
+/// The plant's JSON of a [`RunReport`]: the keys of every axis that come from the controller's
+/// diagnostics ([`REPORTED_KEYS`]) are moved out of `axes` into `reported_by_controller`, so
+/// that what the plant judged and what it was told stand apart.
+pub mod grouped {
+    use super::RunReport;
+    use attitude_closed_loop::metrics::REPORTED_KEYS;
+    use serde::de::Error as _;
+    use serde::ser::Error as _;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+    use serde_json::{Map, Value};
+
+    /// The key of the reported numbers.
+    pub const REPORTED: &str = "reported_by_controller";
+
+    /// Writes `run` with its reported numbers apart.
+    pub fn serialize<S: Serializer>(run: &RunReport, serializer: S) -> Result<S::Ok, S::Error> {
+        let mut value = serde_json::to_value(run).map_err(S::Error::custom)?;
+        let Some(root) = value.as_object_mut() else { return Err(S::Error::custom("a run report is an object")) };
+        let mut reported = Map::new();
+        if let Some(axes) = root.get_mut("axes").and_then(Value::as_object_mut) {
+            for (name, axis) in axes.iter_mut() {
+                let Some(axis) = axis.as_object_mut() else { continue };
+                let moved: Map<String, Value> = REPORTED_KEYS.iter().filter_map(|&k| axis.remove(k).map(|v| (k.to_string(), v))).collect();
+                reported.insert(name.clone(), Value::Object(moved));
+            }
+        }
+        root.insert(REPORTED.to_string(), Value::Object(reported));
+        value.serialize(serializer)
+    }
+
+    /// Reads a run written by [`serialize`].
+    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<RunReport, D::Error> {
+        let mut value = Value::deserialize(deserializer)?;
+        if let Some(root) = value.as_object_mut() {
+            if let Some(Value::Object(reported)) = root.remove(REPORTED) {
+                if let Some(axes) = root.get_mut("axes").and_then(Value::as_object_mut) {
+                    for (name, moved) in reported {
+                        if let (Some(Value::Object(axis)), Value::Object(moved)) = (axes.get_mut(&name), moved) {
+                            axis.extend(moved);
+                        }
+                    }
+                }
+            }
+        }
+        serde_json::from_value(value).map_err(D::Error::custom)
+    }
 }
 
 /// The controller process's report.
@@ -384,3 +458,32 @@ pub fn verdict(budgets: Budgets, cycles: u64, monitor: &DeadlineMonitor, classes
     }
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use attitude_closed_loop::sim_config::SimConfig;
+    use attitude_closed_loop::PlantSide;
+
+    #[derive(Debug, PartialEq, Serialize, Deserialize)]
+    struct Grouped {
+        #[serde(flatten, with = "grouped")]
+        run: RunReport,
+        other: u32,
+    }
+
+    #[test]
+    fn the_plant_json_keeps_reported_numbers_apart_and_reads_back_whole() {
+        let config = SimConfig { duration: 0.01, ..SimConfig::default() };
+        let mut plant = PlantSide::new(&config).unwrap();
+        plant.step(Some([0.0; 3]), &[], |_| {}).unwrap();
+        let report = Grouped { run: plant.report(&config), other: 7 };
+        let json = serde_json::to_value(&report).unwrap();
+        let roll = &json["axes"]["roll"];
+        assert!(roll["max_abs_lambda1"].is_number() && roll.get("do_rmse").is_none(), "{roll}");
+        let reported = &json[grouped::REPORTED]["roll"];
+        assert!(reported["do_rmse"].is_null() && reported["reported_lambda1_disagreements"].is_null(), "{reported}");
+        assert_eq!(json["other"], 7);
+        assert_eq!(serde_json::from_value::<Grouped>(json).unwrap(), report);
+    }
+}

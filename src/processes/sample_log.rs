@@ -3,7 +3,7 @@
 
 use crate::settings::Mode;
 use super::report::ProcessError;
-use attitude_closed_loop::CsvWriter;
+use attitude_closed_loop::{CsvWriter, DiagnosticsColumns};
 use attitude_closed_loop::sim_config::SimConfigError;
 use attitude_closed_loop::metrics::Sample;
 use std::io;
@@ -29,7 +29,7 @@ impl SampleLog {
         match mode {
             Mode::Lockstep => {
                 let file = std::fs::File::create(path).map_err(ProcessError::Io)?;
-                Ok(SampleLog::Stream(CsvWriter::new(io::BufWriter::new(file)).map_err(ProcessError::Io)?))
+                Ok(SampleLog::Stream(CsvWriter::with_columns(io::BufWriter::new(file), DiagnosticsColumns::Reported).map_err(ProcessError::Io)?))
             }
             Mode::Realtime if samples > MAX_KEPT_SAMPLES => Err(ProcessError::Config(SimConfigError::Run {
                 field: "duration",
@@ -57,7 +57,7 @@ impl SampleLog {
             SampleLog::Discard => Ok(()),
             SampleLog::Stream(csv) => csv.finish().map(drop),
             SampleLog::Keep(samples, path) => {
-                let mut csv = CsvWriter::new(io::BufWriter::new(std::fs::File::create(path)?))?;
+                let mut csv = CsvWriter::with_columns(io::BufWriter::new(std::fs::File::create(path)?), DiagnosticsColumns::Reported)?;
                 for sample in &samples {
                     csv.write(sample)?;
                 }

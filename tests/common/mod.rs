@@ -77,6 +77,37 @@ pub fn read_json(path: &std::path::Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
+/// The plant report's per-axis numbers as `sim` writes them: `axes` (judged) with
+/// `reported_by_controller` merged back in.
+#[allow(dead_code)]
+pub fn all_axes(plant: &serde_json::Value) -> serde_json::Value {
+    let mut axes = plant["axes"].clone();
+    for (name, reported) in plant["reported_by_controller"].as_object().expect("a plant report groups the reported numbers") {
+        let axis = axes[name.as_str()].as_object_mut().expect("an axis object");
+        axis.extend(reported.as_object().unwrap().clone());
+    }
+    axes
+}
+
+/// Asserts that the plant's CSV holds the samples of `sim`'s bit for bit: the same rows, and
+/// the same header but for the columns from the diagnostics, named as reported in the plant's.
+#[allow(dead_code)]
+pub fn assert_same_samples(plant_csv: &std::path::Path, sim_csv: &std::path::Path) {
+    let (plant, sim) = (std::fs::read_to_string(plant_csv).unwrap(), std::fs::read_to_string(sim_csv).unwrap());
+    let (plant_header, plant_rows) = plant.split_once('\n').unwrap();
+    let (sim_header, sim_rows) = sim.split_once('\n').unwrap();
+    assert!(plant_rows == sim_rows, "{} and {}: the samples differ", plant_csv.display(), sim_csv.display());
+    let renamed: Vec<String> = sim_header
+        .split(',')
+        .map(|column| match column.split_once('_') {
+            Some((axis, "d")) => format!("{axis}_d_from_reported"),
+            Some((axis, name)) if ["u_bar", "d_hat", "H1", "H2", "h1", "h2", "xi_hat1", "xi_hat2"].contains(&name) => format!("{axis}_reported_{name}"),
+            _ => column.to_string(),
+        })
+        .collect();
+    assert_eq!(plant_header, renamed.join(","));
+}
+
 /// Column `name` of a CSV written by `sim` or the plant, with the time column: (t, value).
 pub fn csv_column(path: &std::path::Path, name: &str) -> Vec<(f64, f64)> {
     let text = std::fs::read_to_string(path).unwrap();

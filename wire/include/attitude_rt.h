@@ -1,5 +1,5 @@
 /*
- * attitude_rt.h: the attitude-rt wire format, version 2, for C and C++ peers.
+ * attitude_rt.h: the attitude-rt wire format, version 3, for C and C++ peers.
  *
  * Layout-compatible with the Rust types in wire/src/samples.rs (a test compiles this header and
  * compares every size and offset). Documented field by field in docs/wire-format.md.
@@ -16,21 +16,23 @@ extern "C" {
 #endif
 
 /* Wire layout version carried in every sample's `version` field. */
-#define ATTITUDE_RT_WIRE_VERSION 2u
+#define ATTITUDE_RT_WIRE_VERSION 3u
 
 /* iceoryx2 type names: a peer must register its payload under exactly these names. */
-#define ATTITUDE_RT_STATE_TYPE_NAME "attitude_rt::StateSample.v2"
-#define ATTITUDE_RT_TORQUE_TYPE_NAME "attitude_rt::TorqueSample.v2"
-#define ATTITUDE_RT_DIAGNOSTICS_TYPE_NAME "attitude_rt::DiagnosticsSample.v2"
+#define ATTITUDE_RT_STATE_TYPE_NAME "attitude_rt::StateSample.v3"
+#define ATTITUDE_RT_TORQUE_TYPE_NAME "attitude_rt::TorqueSample.v3"
+#define ATTITUDE_RT_DIAGNOSTICS_TYPE_NAME "attitude_rt::DiagnosticsSample.v3"
+#define ATTITUDE_RT_IDENTITY_TYPE_NAME "attitude_rt::IdentitySample.v3"
 
-/* Service names are "<prefix>/state", "<prefix>/torque" and "<prefix>/diagnostics"; the
- * default prefix: */
+/* Service names are "<prefix>/state", "<prefix>/torque", "<prefix>/diagnostics" and
+ * "<prefix>/identity"; the default prefix: */
 #define ATTITUDE_RT_DEFAULT_PREFIX "attitude-rt"
 #define ATTITUDE_RT_STATE_SERVICE_SUFFIX "/state"
 #define ATTITUDE_RT_TORQUE_SERVICE_SUFFIX "/torque"
 #define ATTITUDE_RT_DIAGNOSTICS_SERVICE_SUFFIX "/diagnostics"
+#define ATTITUDE_RT_IDENTITY_SERVICE_SUFFIX "/identity"
 
-/* Publish-subscribe settings every opener must use (state, torque). */
+/* Publish-subscribe settings every opener must use (state, torque, identity). */
 #define ATTITUDE_RT_MAX_PUBLISHERS 1u
 #define ATTITUDE_RT_MAX_SUBSCRIBERS 8u
 #define ATTITUDE_RT_SUBSCRIBER_BUFFER 4u
@@ -49,7 +51,8 @@ extern "C" {
 #define ATTITUDE_RT_TORQUE_STATUS_STATE_REJECTED 1u /* state refused; torque zero */
 #define ATTITUDE_RT_TORQUE_STATUS_DIVERGED 2u       /* controller diverged; the run ends */
 
-/* Measured attitude, plant -> controller, once per control period. 136 bytes, align 8. */
+/* Measured attitude, plant -> controller, once per control period, with the reference the plant
+ * judges against and the judge's limits (the same in every sample of a run). 288 bytes, align 8. */
 typedef struct attitude_rt_state_sample {
     uint32_t version;          /* ATTITUDE_RT_WIRE_VERSION */
     uint32_t flags;            /* ATTITUDE_RT_STATE_FLAG_* */
@@ -61,6 +64,13 @@ typedef struct attitude_rt_state_sample {
     double rate[3];            /* roll, pitch, yaw rates [rad/s] */
     double applied_torque[3];  /* torque held over the period that ended here [N m] */
     double setpoint[3];        /* commanded roll, pitch, yaw at this sample [rad] */
+    double reference_angle[3]; /* the plant's reference psi1 [rad]; judged: angle - psi1 */
+    double reference_rate[3];  /* the plant's reference psi2 = d(psi1)/dt [rad/s] */
+    double barrier[3];         /* judged: |angle - psi1| < barrier at every sample [rad] */
+    double angle_limit[3];     /* judged: |angle| < angle_limit at every sample [rad] */
+    double torque_limit[3];    /* a torque above it is refused [N m] */
+    double inertia[3];         /* nominal Ix, Iy, Iz [kg m^2] */
+    double arm_length;         /* nominal arm length l [m]: acceleration per torque is l/I */
 } attitude_rt_state_sample;
 
 /* Torque command, controller -> plant, answering one state sample. 56 bytes, align 8. */
@@ -99,6 +109,20 @@ typedef struct attitude_rt_diagnostics_sample {
     uint64_t t_pub_ns;                    /* CLOCK_MONOTONIC at publish [ns] */
     attitude_rt_axis_diagnostics axes[3]; /* roll, pitch, yaw */
 } attitude_rt_diagnostics_sample;
+
+/* Who the controller is, controller -> plant on <prefix>/identity, before its first answer to a
+ * plant and again after it found a new plant. Texts are UTF-8, NUL-padded (a full field has no
+ * NUL). 360 bytes, align 4. */
+#define ATTITUDE_RT_IDENTITY_FIELD_BYTES 32u
+#define ATTITUDE_RT_IDENTITY_SUMMARY_BYTES 256u
+typedef struct attitude_rt_identity_sample {
+    uint32_t version;                                 /* ATTITUDE_RT_WIRE_VERSION */
+    uint32_t flags;                                   /* 0 */
+    char name[ATTITUDE_RT_IDENTITY_FIELD_BYTES];      /* e.g. "attitude-rt", "pd_controller.c" */
+    char law[ATTITUDE_RT_IDENTITY_FIELD_BYTES];       /* e.g. "pbntsmc", "pd" */
+    char software[ATTITUDE_RT_IDENTITY_FIELD_BYTES];  /* software version */
+    char summary[ATTITUDE_RT_IDENTITY_SUMMARY_BYTES]; /* gains or settings, one line */
+} attitude_rt_identity_sample;
 
 /* Live statistics on <prefix>/stats, published by the plant and the controller about ten times
  * a second (docs/wire-format.md, "Statistics"). A layout of its own, version 1; service settings:

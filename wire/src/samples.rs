@@ -1,4 +1,4 @@
-//! The versioned `#[repr(C)]` samples exchanged between plant and controller (wire version 2).
+//! The versioned `#[repr(C)]` samples exchanged between plant and controller (wire version 3).
 //!
 //! Field order, sizes and offsets are a stable ABI documented in `docs/wire-format.md` and
 //! declared for C in `include/attitude_rt.h`; the iceoryx2 type names below (with the `iceoryx2`
@@ -12,14 +12,16 @@ use bytemuck::{Pod, Zeroable};
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of the wire layout carried in every sample's `version` field.
-pub const WIRE_VERSION: u32 = 2;
+pub const WIRE_VERSION: u32 = 3;
 
 /// iceoryx2 type name of [`StateSample`].
-pub const STATE_TYPE_NAME: &str = "attitude_rt::StateSample.v2";
+pub const STATE_TYPE_NAME: &str = "attitude_rt::StateSample.v3";
 /// iceoryx2 type name of [`TorqueSample`].
-pub const TORQUE_TYPE_NAME: &str = "attitude_rt::TorqueSample.v2";
+pub const TORQUE_TYPE_NAME: &str = "attitude_rt::TorqueSample.v3";
 /// iceoryx2 type name of [`DiagnosticsSample`].
-pub const DIAGNOSTICS_TYPE_NAME: &str = "attitude_rt::DiagnosticsSample.v2";
+pub const DIAGNOSTICS_TYPE_NAME: &str = "attitude_rt::DiagnosticsSample.v3";
+/// iceoryx2 type name of [`IdentitySample`].
+pub const IDENTITY_TYPE_NAME: &str = "attitude_rt::IdentitySample.v3";
 
 /// `StateSample::flags` bit: this is the run's last sample; the controller answers it and stops.
 pub const STATE_FLAG_LAST: u32 = 1;
@@ -31,10 +33,12 @@ pub const STATE_FLAG_APPLIED: u32 = 2;
 pub const STATE_FLAG_PACED: u32 = 4;
 
 /// Measured attitude published by the plant (or a HIL rig) once per control period, with what a
-/// controller needs to act on it alone: the period and the set-point.
+/// controller needs to act on it alone: the period, the set-point, the reference trajectory the
+/// plant judges the controller against, and the judge's limits and the airframe's nominal
+/// inertias (the same in every sample of a run).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
-#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::StateSample.v2"))]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::StateSample.v3"))]
 pub struct StateSample {
     /// Wire layout version, [`WIRE_VERSION`].
     pub version: u32,
@@ -57,6 +61,37 @@ pub struct StateSample {
     pub applied_torque: [f64; 3],
     /// Commanded attitude θd of roll, pitch, yaw at this sample [rad], each in (−π/2, π/2).
     pub setpoint: [f64; 3],
+    /// The plant's reference angle ψ1 of roll, pitch, yaw at this sample [rad]: the judge's
+    /// tracking error is λ1 = angle − ψ1.
+    pub reference_angle: [f64; 3],
+    /// The plant's reference rate ψ2 = dψ1/dt of roll, pitch, yaw at this sample [rad/s].
+    pub reference_rate: [f64; 3],
+    /// Barrier j9 of roll, pitch, yaw [rad]: the judge requires |angle − ψ1| < j9 at every sample.
+    pub barrier: [f64; 3],
+    /// Angle limit kc of roll, pitch, yaw [rad]: the judge requires |angle| < kc at every sample.
+    pub angle_limit: [f64; 3],
+    /// Torque limit of roll, pitch, yaw [N·m]: the plant refuses a torque with |U| above it.
+    pub torque_limit: [f64; 3],
+    /// Nominal moments of inertia Ix, Iy, Iz of the airframe [kg·m²].
+    pub inertia: [f64; 3],
+    /// Nominal arm length l [m]: an axis' angular acceleration per torque is l/I.
+    pub arm_length: f64,
+}
+
+/// What the plant judges against and what a controller may assume of the airframe: the same in
+/// every state sample of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct JudgeDescription {
+    /// Barrier j9 on |angle − ψ1| per axis [rad].
+    pub barrier: [f64; 3],
+    /// Angle limit kc on |angle| per axis [rad].
+    pub angle_limit: [f64; 3],
+    /// Torque limit per axis [N·m].
+    pub torque_limit: [f64; 3],
+    /// Nominal moments of inertia Ix, Iy, Iz [kg·m²].
+    pub inertia: [f64; 3],
+    /// Nominal arm length l [m].
+    pub arm_length: f64,
 }
 
 /// `TorqueSample::status`: the torque is the controller's output for the echoed state.
@@ -71,7 +106,7 @@ pub const TORQUE_STATUS_DIVERGED: u32 = 2;
 /// only (56 bytes); diagnostics travel on their own service.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
-#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::TorqueSample.v2"))]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::TorqueSample.v3"))]
 pub struct TorqueSample {
     /// Wire layout version, [`WIRE_VERSION`].
     pub version: u32,
@@ -90,7 +125,7 @@ pub struct TorqueSample {
 /// What one controller axis computed for the answered state.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Default, Pod, Zeroable)]
-#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::AxisDiagnostics.v2"))]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::AxisDiagnostics.v3"))]
 pub struct AxisDiagnosticsWire {
     /// λ1 = x1 − ψ1 [rad].
     pub lambda1: f64,
@@ -125,7 +160,7 @@ pub struct AxisDiagnosticsWire {
 /// controller: the plant judges from its own state either way.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
-#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::DiagnosticsSample.v2"))]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::DiagnosticsSample.v3"))]
 pub struct DiagnosticsSample {
     /// Wire layout version, [`WIRE_VERSION`].
     pub version: u32,
@@ -139,7 +174,80 @@ pub struct DiagnosticsSample {
     pub axes: [AxisDiagnosticsWire; 3],
 }
 
+/// Bytes of [`IdentitySample::name`], [`IdentitySample::law`] and [`IdentitySample::software`].
+pub const IDENTITY_FIELD_BYTES: usize = 32;
+/// Bytes of [`IdentitySample::summary`].
+pub const IDENTITY_SUMMARY_BYTES: usize = 256;
+
+/// Who the controller is, published on `<prefix>/identity` before its first answer to a plant
+/// (and again after it found a new plant), so that the plant's report names the controller it
+/// judged. Each text is UTF-8, padded with NUL bytes; a text filling its field has no NUL.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::IdentitySample.v3"))]
+pub struct IdentitySample {
+    /// Wire layout version, [`WIRE_VERSION`].
+    pub version: u32,
+    /// Zero (reserved).
+    pub flags: u32,
+    /// The controller's name, e.g. `attitude-rt` or `pd_controller.py`.
+    pub name: [u8; IDENTITY_FIELD_BYTES],
+    /// Its control law, e.g. `pbntsmc` or `pd`.
+    pub law: [u8; IDENTITY_FIELD_BYTES],
+    /// Its software version.
+    pub software: [u8; IDENTITY_FIELD_BYTES],
+    /// Free text: its gains or settings in one line.
+    pub summary: [u8; IDENTITY_SUMMARY_BYTES],
+}
+
+/// `text` as a NUL-padded field of `N` bytes, cut at a character boundary if longer.
+fn text_field<const N: usize>(text: &str) -> [u8; N] {
+    let mut end = text.len().min(N);
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    let mut field = [0u8; N];
+    field[..end].copy_from_slice(&text.as_bytes()[..end]);
+    field
+}
+
+/// The text of a NUL-padded field: up to its first NUL, invalid UTF-8 replaced.
+fn field_text(field: &[u8]) -> String {
+    let end = field.iter().position(|&b| b == 0).unwrap_or(field.len());
+    String::from_utf8_lossy(&field[..end]).into_owned()
+}
+
+impl IdentitySample {
+    /// The identity of controller `name` with control law `law`, software version `software`
+    /// and a one-line `summary`; each text is cut to its field.
+    pub fn new(name: &str, law: &str, software: &str, summary: &str) -> IdentitySample {
+        IdentitySample {
+            version: WIRE_VERSION,
+            flags: 0,
+            name: text_field(name),
+            law: text_field(law),
+            software: text_field(software),
+            summary: text_field(summary),
+        }
+    }
+
+    /// The texts [name, law, software, summary], each up to its first NUL.
+    pub fn texts(&self) -> [String; 4] {
+        [field_text(&self.name), field_text(&self.law), field_text(&self.software), field_text(&self.summary)]
+    }
+}
 impl StateSample {
+    /// The judge's description this sample carries.
+    pub fn judge(&self) -> JudgeDescription {
+        JudgeDescription {
+            barrier: self.barrier,
+            angle_limit: self.angle_limit,
+            torque_limit: self.torque_limit,
+            inertia: self.inertia,
+            arm_length: self.arm_length,
+        }
+    }
+
     /// An all-zero sample of the current wire version, to fill in.
     pub fn blank() -> StateSample {
         StateSample {
@@ -198,7 +306,7 @@ mod tests {
 
     #[test]
     fn layout_is_the_documented_abi() {
-        assert_eq!((size_of::<StateSample>(), align_of::<StateSample>()), (136, 8));
+        assert_eq!((size_of::<StateSample>(), align_of::<StateSample>()), (288, 8));
         assert_eq!(offset_of!(StateSample, seq), 8);
         assert_eq!(offset_of!(StateSample, t_pub_ns), 24);
         assert_eq!(offset_of!(StateSample, period_ns), 32);
@@ -206,6 +314,18 @@ mod tests {
         assert_eq!(offset_of!(StateSample, rate), 64);
         assert_eq!(offset_of!(StateSample, applied_torque), 88);
         assert_eq!(offset_of!(StateSample, setpoint), 112);
+        assert_eq!(offset_of!(StateSample, reference_angle), 136);
+        assert_eq!(offset_of!(StateSample, reference_rate), 160);
+        assert_eq!(offset_of!(StateSample, barrier), 184);
+        assert_eq!(offset_of!(StateSample, angle_limit), 208);
+        assert_eq!(offset_of!(StateSample, torque_limit), 232);
+        assert_eq!(offset_of!(StateSample, inertia), 256);
+        assert_eq!(offset_of!(StateSample, arm_length), 280);
+        assert_eq!((size_of::<IdentitySample>(), align_of::<IdentitySample>()), (360, 4));
+        assert_eq!(offset_of!(IdentitySample, name), 8);
+        assert_eq!(offset_of!(IdentitySample, law), 40);
+        assert_eq!(offset_of!(IdentitySample, software), 72);
+        assert_eq!(offset_of!(IdentitySample, summary), 104);
         assert_eq!((size_of::<TorqueSample>(), align_of::<TorqueSample>()), (56, 8));
         assert_eq!(offset_of!(TorqueSample, torque), 32);
         assert_eq!((size_of::<AxisDiagnosticsWire>(), align_of::<AxisDiagnosticsWire>()), (120, 8));
@@ -220,6 +340,7 @@ mod tests {
         assert_eq!(unsafe { StateSample::type_name() }, STATE_TYPE_NAME);
         assert_eq!(unsafe { TorqueSample::type_name() }, TORQUE_TYPE_NAME);
         assert_eq!(unsafe { DiagnosticsSample::type_name() }, DIAGNOSTICS_TYPE_NAME);
+        assert_eq!(unsafe { IdentitySample::type_name() }, IDENTITY_TYPE_NAME);
     }
 
     #[test]
@@ -246,5 +367,21 @@ mod tests {
         assert_eq!(s.applied(), Some([0.1, 0.0, -0.2]));
         assert!(s.is_last());
         assert_eq!(StateSample::blank().applied(), None);
+    }
+
+    #[test]
+    fn identity_texts_are_nul_padded_and_cut_at_a_character() {
+        let id = IdentitySample::new("attitude-rt", "pbntsmc", "0.1.0", "");
+        assert_eq!(id.texts(), ["attitude-rt", "pbntsmc", "0.1.0", ""].map(String::from));
+        assert_eq!(&id.name[..12], b"attitude-rt\0");
+        // 31 ASCII bytes then a two-byte character: the character does not fit and is left out.
+        let long = format!("{}é", "a".repeat(31));
+        let cut = IdentitySample::new(&long, "", "", "");
+        assert_eq!(cut.texts()[0], "a".repeat(31));
+        // A field full to its last byte has no NUL and is read whole; bad UTF-8 is replaced.
+        let mut full = IdentitySample::new(&"b".repeat(40), "", "", "");
+        assert_eq!(full.texts()[0], "b".repeat(32));
+        full.law[0] = 0xff;
+        assert_eq!(full.texts()[1], "\u{fffd}");
     }
 }

@@ -247,7 +247,7 @@ mod tests {
         let mut late = good;
         late.t_pub_ns = u64::MAX;
         assert_eq!(check_torque(&late, 1_000, u64::MAX - 1, Same), Ok(good.torque));
-        let foreign = TorqueSample { version: 3, ..good };
+        let foreign = TorqueSample { version: WIRE_VERSION + 1, ..good };
         assert_eq!(check_torque(&foreign, 1_000, 3_000, Same), Err(TorqueRejection::WrongVersion));
         for (status, why) in [
             (TORQUE_STATUS_STATE_REJECTED, TorqueRejection::ControllerRefused),
