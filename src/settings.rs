@@ -145,6 +145,9 @@ pub struct ControllerProcessSettings {
     /// age check.
     #[serde(rename = "max_state_age_us", with = "micros")]
     pub max_state_age: Option<Duration>,
+    /// A compute fault (docs/faults.md): busy work added to every n-th control step, inside the
+    /// step's measured window; unset: none.
+    pub busy_step: Option<BusyStep>,
 }
 
 impl Default for ControllerProcessSettings {
@@ -153,7 +156,35 @@ impl Default for ControllerProcessSettings {
             cpu: None,
             on_plant_loss: PlantLoss::Exit,
             max_state_age: None,
+            busy_step: None,
         }
+    }
+}
+
+/// Busy work added to every `every`-th control step (`[controller_process.busy_step]`,
+/// `--busy-step US/EVERY`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BusyStep {
+    /// How long each faulted step busy-waits besides its work (key `busy_us`, µs).
+    #[serde(rename = "busy_us", with = "micros_required")]
+    pub busy: Duration,
+    /// Every how many steps (≥ 1; the first faulted step is the `every`-th).
+    pub every: u64,
+}
+
+impl core::str::FromStr for BusyStep {
+    type Err = String;
+
+    /// `US/EVERY`, e.g. `300/50`.
+    fn from_str(text: &str) -> Result<BusyStep, String> {
+        let (us, every) = text.split_once('/').ok_or("--busy-step is US/EVERY, e.g. 300/50")?;
+        let busy = Duration::from_micros(us.trim().parse().map_err(|_| format!("--busy-step: `{us}` is not a whole number of µs"))?);
+        let every: u64 = every.trim().parse().map_err(|_| format!("--busy-step: `{every}` is not a whole number of steps"))?;
+        if every == 0 {
+            return Err("--busy-step: EVERY must be at least 1".into());
+        }
+        Ok(BusyStep { busy, every })
     }
 }
 
@@ -236,6 +267,9 @@ impl Settings {
         if t.lockstep_silence.is_zero() {
             return Err(invalid("transport.lockstep_silence_ms", "must be a number of milliseconds > 0"));
         }
+        if self.controller_process.busy_step.is_some_and(|b| b.every == 0) {
+            return Err(invalid("controller_process.busy_step.every", "must be at least 1"));
+        }
         if t.peer_clock == PeerClock::Other && self.controller_process.max_state_age.is_some() {
             return Err(invalid("controller_process.max_state_age_us", "needs the plant's clock: not with transport.peer_clock = \"other\""));
         }
@@ -259,7 +293,7 @@ impl Settings {
 
     /// The control period in whole nanoseconds.
     pub fn period_ns(&self) -> u64 {
-        crate::codec::nanos(self.config.period())
+        self.config.period_ns()
     }
 
     /// Whether `role` busy-polls without end: a polling controller, and a polling plant in
@@ -371,6 +405,20 @@ mod micros {
     }
 }
 
+/// A required duration written as whole microseconds.
+mod micros_required {
+    use serde::{Deserialize, Deserializer, Serializer};
+    use std::time::Duration;
+
+    pub fn serialize<S: Serializer>(d: &Duration, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_u64(u64::try_from(d.as_micros()).unwrap_or(u64::MAX))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Duration, D::Error> {
+        Ok(Duration::from_micros(u64::deserialize(d)?))
+    }
+}
+
 /// A duration written as whole milliseconds.
 mod millis {
     use serde::{Deserialize, Deserializer, Serializer};
@@ -435,6 +483,7 @@ mod tests {
                 cpu: Some(0),
                 on_plant_loss: PlantLoss::Wait,
                 max_state_age: Some(Duration::from_micros(900)),
+                busy_step: Some(BusyStep { busy: Duration::from_micros(300), every: 50 }),
             },
         };
         assert_eq!(Settings::from_toml(&s.to_toml()).unwrap(), s);

@@ -5,7 +5,7 @@
 mod common;
 
 use attitude_bridge::rt::{apply, RtRequest};
-use attitude_rt::processes::{INJECT_BUSY_STEP_ENV, JOURNAL_HEADER};
+use attitude_rt::processes::JOURNAL_HEADER;
 use common::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -44,7 +44,7 @@ fn an_injected_overrun_of_the_step_is_the_softwares_own() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("own_overrun");
     // 300 µs of busy work in every 50th step against a compute budget of 100 µs.
-    let out = realtime_run(&scratch, "own_overrun", "2").env(INJECT_BUSY_STEP_ENV, "300/50").output().unwrap();
+    let out = realtime_run(&scratch, "own_overrun", "2").args(["--busy-step", "300/50"]).output().unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     let controller = read_json(&scratch.file("controller.json"));
     assert_controller_counters(&controller);

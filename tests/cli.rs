@@ -110,6 +110,8 @@ fn malformed_config_files_name_the_key_and_exit_2() {
         ("rate_hz = \"fast\"\n", "rate_hz"),
         ("[plant]\nsubsteps = 0\n", "plant.substeps"),
         ("scenario = \"windy\"\n", "windy"),
+        ("[[faults]]\ntarget = \"rate\"\ntype = \"delay\"\nvalue = 0.5\nstart = 0.0\nduration = 1.0\n", "faults[0].value of a delay"),
+        ("[[faults]]\ntarget = \"actuator\"\ntype = \"bias\"\nstart = 0.0\n", "duration"),
     ] {
         let path = scratch.file("bad.toml");
         std::fs::write(&path, text).unwrap();
@@ -121,6 +123,13 @@ fn malformed_config_files_name_the_key_and_exit_2() {
     let out = attitude_rt(&["sim", "--config", "/nonexistent/attitude.toml"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("/nonexistent/attitude.toml"));
+    // The same refusals for --fault, on every command that runs the plant.
+    for command in ["sim", "plant", "run"] {
+        let rt: &[&str] = if command == "sim" { &[] } else { &["--rt", "off"] };
+        let out = attitude_rt(&[&[command, "--fault", "target=rate,type=bais,start=0,duration=1"][..], rt].concat());
+        assert_eq!(out.status.code(), Some(2), "{command}: {}", stderr(&out));
+        assert!(stderr(&out).contains("unknown variant `bais`"), "{command}: {}", stderr(&out));
+    }
 }
 
 #[test]

@@ -269,3 +269,55 @@ fn a_service_with_a_foreign_layout_is_refused() {
     assert!(message.contains("size is 8 bytes") && message.contains("foreign layout under our type name"), "{message}");
     assert!(!message.contains("another wire version"), "{message}");
 }
+
+#[test]
+fn lockstep_run_equals_sim_bit_for_bit_with_every_fault_type() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("faults_lockstep");
+    // Every type, in two schedules of at most eight: sensors (withheld states included), then
+    // actuator and links. Noise and drops are seeded: as deterministic as the rest. Mild enough
+    // that the run does not diverge (a 200 ms stuck yaw angle makes PBNTSMC diverge: the
+    // equality would then cover only the first second).
+    let schedules: [&[&str]; 2] = [
+        &[
+            "target=angle,type=bias,value=0.02,axes=roll,start=0.5,duration=0.3",
+            "target=rate,type=scale,value=1.1,axes=pitch,start=0.6,duration=0.3",
+            "target=angle,type=stuck,axes=yaw,start=0.7,duration=0.02",
+            "target=rate,type=delay,value=3,axes=roll,start=0.9,duration=0.2",
+            "target=rate,type=noise,value=0.001,start=1.0,duration=0.3,seed=7",
+            "target=angle,type=garbage,axes=pitch,start=1.2,duration=0.005",
+            "target=rate,type=off,start=1.4,duration=0.01",
+        ],
+        &[
+            "target=actuator,type=effectiveness,value=0.5,axes=roll,start=0.5,duration=0.5",
+            "target=actuator,type=stuck,axes=pitch,start=0.6,duration=0.1",
+            "target=actuator,type=offset,value=0.01,axes=yaw,start=0.8,duration=0.2",
+            "target=actuator,type=limit,value=0.02,start=1.0,duration=0.2",
+            "target=state_link,type=drop,value=0.2,start=1.2,duration=0.2,seed=3",
+            "target=torque_link,type=drop,value=0.2,start=1.3,duration=0.2,seed=4",
+        ],
+    ];
+    for (i, schedule) in schedules.iter().enumerate() {
+        let faults: Vec<&str> = schedule.iter().flat_map(|f| ["--fault", f]).collect();
+        let common = [&["--duration", "2", "--scenario", "chirp_b"][..], &faults].concat();
+        let run = attitude_rt(&[&["run", "--rt", "off", "--prefix", &unique_prefix(&format!("faults-{i}"))][..], &common, &["--json", &scratch.arg(&format!("run{i}.json")), "--csv", &scratch.arg(&format!("run{i}.csv"))]].concat());
+        assert!(run.status.success(), "schedule {i}: {}", stderr(&run));
+        let sim = attitude_rt(&[&["sim"][..], &common, &["--json", &scratch.arg(&format!("sim{i}.json")), "--csv", &scratch.arg(&format!("sim{i}.csv"))]].concat());
+        assert!(sim.status.success(), "schedule {i}: {}", stderr(&sim));
+        let (run_json, sim_json) = (read_json(&scratch.file(&format!("run{i}.json"))), read_json(&scratch.file(&format!("sim{i}.json"))));
+        assert_plant_counters(&run_json);
+        assert_eq!(all_axes(&run_json), sim_json["axes"], "schedule {i}: metrics differ");
+        assert_eq!(run_json["torques_replaced"], sim_json["torques_replaced"], "schedule {i}");
+        assert_same_samples(&scratch.file(&format!("run{i}.csv")), &scratch.file(&format!("sim{i}.csv")));
+        assert_eq!(run_json["diverged"], false, "schedule {i}");
+        let t = &run_json["transport"];
+        if i == 0 {
+            // 10 samples of `off`; the garbage states were refused by the controller, answered
+            // with status 1, and replaced by the miss policy.
+            assert_eq!(t["states_withheld"], 10, "{t}");
+            assert_eq!(t["rejected"]["controller_refused"], 5, "{t}");
+        } else {
+            assert!(t["states_withheld"].as_u64().unwrap() > 0 && t["torques_dropped"].as_u64().unwrap() > 0, "{t}");
+        }
+    }
+}

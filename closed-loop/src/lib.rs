@@ -22,6 +22,7 @@ use crate::metrics::{AxesMetrics, AxisSample, JudgeSpec, MetricsAccumulator, Sam
 use crate::exit::ExitCause;
 use attitude_controller::{AttitudeController, AxisDiagnostics, ControlInput, ControlOutput, ControllerConfig, Design, StepError};
 use attitude_model::{AttitudeState, Reference};
+use attitude_plant::faults::Faults;
 use attitude_plant::Plant;
 use attitude_wire::samples::JudgeDescription;
 use serde::{Deserialize, Serialize};
@@ -121,6 +122,8 @@ pub struct Stepped {
     pub actuated: Actuated,
     /// Reports that were not taken: their sample was not waiting for diagnostics.
     pub reports_refused: u64,
+    /// Whether a `torque_link` fault dropped the fresh torque on its way.
+    pub torque_dropped: bool,
     /// Whether the run goes on.
     pub progress: Progress,
 }
@@ -153,6 +156,7 @@ pub struct PlantSide {
     pending: VecDeque<Sample>,
     settled_before: u64,
     judge: JudgeDescription,
+    faults: Faults,
 }
 
 impl PlantSide {
@@ -183,6 +187,7 @@ impl PlantSide {
             last_applied: None,
             pending: VecDeque::with_capacity(DIAGNOSTICS_WINDOW + 1),
             settled_before: 0,
+            faults: Faults::new(config.faults.0, config.period_ns(), config.plant.initial),
             judge: JudgeDescription {
                 barrier: spec.barrier,
                 angle_limit: spec.angle_limit,
@@ -218,16 +223,29 @@ impl PlantSide {
         self.reference.psi()
     }
 
-    /// What the controller measures at this sample.
+    /// What the controller measures at this sample: the truth through the sensor faults in
+    /// their windows.
     pub fn measurement(&self) -> Measurement {
         Measurement {
             k: self.k,
             t: self.time(),
-            state: self.plant.state(),
+            state: self.faults.measure(self.k, &self.plant.state()),
             setpoint: self.setpoint,
             applied_torque: self.last_applied,
             reference: self.reference.psi(),
         }
+    }
+
+    /// Whether a fault withholds this sample's state from the controller (a sensor `off` or a
+    /// dropped state): the controller never sees it, and the sample has no fresh torque. The
+    /// run's last state is never withheld, so that the controller learns that the run ended.
+    pub fn withheld(&self) -> bool {
+        self.k < self.intervals && self.faults.withholds_state(self.k)
+    }
+
+    /// The airframe's true state at this sample, whatever the sensors report.
+    pub fn truth(&self) -> AttitudeState {
+        self.plant.state()
     }
 
     /// What the judge holds the controller to, and the airframe's nominal parameters: the same
@@ -244,6 +262,9 @@ impl PlantSide {
     /// (nothing is applied then).
     pub fn step(&mut self, fresh: Option<[f64; 3]>, reported: &[Report], sink: impl FnMut(&Sample)) -> Result<Stepped, Aborted> {
         let (k, t) = (self.k, self.time());
+        // A torque the link dropped never reached the plant.
+        let torque_dropped = fresh.is_some() && self.faults.drops_torque(k);
+        let fresh = fresh.filter(|_| !torque_dropped);
         let checked = fresh.map(|torque| self.actuation.check(&torque));
         let action = self.misses.next(matches!(checked, Some(Ok(_))));
         let torque = match (action, checked) {
@@ -263,6 +284,7 @@ impl PlantSide {
             refused: checked.and_then(Result::err),
             actuated: Actuated { torque, action },
             reports_refused,
+            torque_dropped,
             progress,
         })
     }
@@ -291,7 +313,9 @@ impl PlantSide {
     fn apply(&mut self, torque: &[f64; 3]) -> Progress {
         let t = self.time();
         let x = self.plant.state();
-        let truth = self.plant.derivative(t, &x, torque);
+        // What the airframe gets: the actuation's torque through the actuator faults.
+        let airframe = self.faults.actuate(self.k, torque);
+        let truth = self.plant.derivative(t, &x, &airframe);
         let psi = self.reference.psi();
         let axes = [0, 1, 2].map(|i| AxisSample {
             angle: x.angle[i],
@@ -321,7 +345,8 @@ impl PlantSide {
         if !applied {
             return Progress::Finished;
         }
-        self.plant.advance(t, self.dt, torque);
+        self.plant.advance(t, self.dt, &airframe);
+        self.faults.advance(self.k, &airframe, &self.plant.state());
         self.reference.advance(&self.setpoint, self.dt);
         self.last_applied = Some(*torque);
         self.k += 1;
@@ -555,10 +580,12 @@ pub fn simulate(
     };
     let aborted = loop {
         let measurement = plant.measurement();
-        let (fresh, reported) = match controller.answer(&measurement.input()) {
-            Answer::Torque(output) => (Some(output.torque), Some((measurement.k, output.axes))),
-            Answer::Refused(_) => (None, None),
-            Answer::Diverged => {
+        // A withheld state never reaches the controller: nothing answers it.
+        let answer = (!plant.withheld()).then(|| controller.answer(&measurement.input()));
+        let (fresh, reported) = match answer {
+            Some(Answer::Torque(output)) => (Some(output.torque), Some((measurement.k, output.axes))),
+            Some(Answer::Refused(_)) | None => (None, None),
+            Some(Answer::Diverged) => {
                 plant.end_diverged();
                 break None;
             }
@@ -784,5 +811,163 @@ mod tests {
         assert_eq!(aborted.exit_cause, ExitCause::Aborted);
         assert!(aborted.exit_reason.starts_with("aborted by the miss policy: 3 consecutive"), "{}", aborted.exit_reason);
         assert!(aborted.samples > 0 && aborted.samples < held.samples, "{aborted:?}");
+    }
+
+    mod faults {
+        use super::*;
+        use crate::sim_config::{parse_fault, FaultSchedule};
+        use attitude_plant::faults::normal;
+
+        /// The torque every sample gets, so that the truth moves.
+        const U: [f64; 3] = [0.01, -0.02, 0.03];
+
+        fn config(specs: &[&str]) -> SimConfig {
+            let mut faults = FaultSchedule::default();
+            for spec in specs {
+                faults.push(parse_fault(spec).unwrap()).unwrap();
+            }
+            SimConfig { duration: 0.02, faults, ..SimConfig::default() }
+        }
+
+        /// (truth, measurement, withheld) of samples 0..=20 under `specs`, each stepped with `U`.
+        fn observed(specs: &[&str]) -> Vec<(AttitudeState, AttitudeState, bool)> {
+            let mut plant = PlantSide::new(&config(specs)).unwrap();
+            let mut seen = Vec::new();
+            loop {
+                seen.push((plant.truth(), plant.measurement().state, plant.withheld()));
+                if plant.step(Some(U), &[], |_| {}).unwrap().progress != Progress::Continue {
+                    return seen;
+                }
+            }
+        }
+
+        /// Samples 3 and 4: a window from 2.5 ms lasting 2 ms at 1 kHz (3 ms, 4 ms are in it).
+        const WINDOW: &str = "start=0.0025,duration=0.002";
+
+        fn in_window(k: usize) -> bool {
+            k == 3 || k == 4
+        }
+
+        #[test]
+        fn a_window_covers_the_samples_whose_time_is_in_it_in_whole_nanoseconds() {
+            let spec = parse_fault(&format!("target=rate,type=bias,value=1,{WINDOW}")).unwrap();
+            let covered: Vec<u64> = (0..10).filter(|&k| spec.covers(k, 1_000_000)).collect();
+            assert_eq!(covered, [3, 4]);
+            // [2 ms, 3 ms) holds sample 2 only: the end is open.
+            let exact = parse_fault("target=rate,type=bias,value=1,start=0.002,duration=0.001").unwrap();
+            assert_eq!((0..10).filter(|&k| exact.covers(k, 1_000_000)).collect::<Vec<u64>>(), [2]);
+        }
+
+        #[test]
+        fn sensor_faults_change_only_the_measurement_by_their_formula() {
+            let clean = observed(&[]);
+            type Expect = fn(&[(AttitudeState, AttitudeState, bool)], usize) -> f64;
+            let cases: [(&str, bool, usize, Expect); 6] = [
+                ("target=rate,type=bias,value=0.5,axes=roll", true, 0, |s, k| s[k].0.rate[0] + 0.5),
+                ("target=angle,type=scale,value=2,axes=pitch", false, 1, |s, k| 2.0 * s[k].0.angle[1]),
+                ("target=angle,type=stuck,axes=yaw", false, 2, |s, _| s[2].0.angle[2]),
+                ("target=rate,type=delay,value=2,axes=pitch", true, 1, |s, k| s[k - 2].0.rate[1]),
+                ("target=rate,type=noise,value=0.1,axes=yaw,seed=9", true, 2, |s, k| s[k].0.rate[2] + 0.1 * normal(9, k as u64, 2)),
+                ("target=angle,type=garbage,axes=roll", false, 0, |_, _| f64::NAN),
+            ];
+            for (spec, rate, axis, expect) in cases {
+                let seen = observed(&[&format!("{spec},{WINDOW}")]);
+                for (k, (truth, measured, withheld)) in seen.iter().enumerate() {
+                    // The truth is untouched: the controller's answers are the same torque U.
+                    assert_eq!(*truth, clean[k].0, "{spec}: the truth at {k}");
+                    assert!(!withheld);
+                    for (a, (&m, &t)) in measured.angle.iter().chain(&measured.rate).zip(truth.angle.iter().chain(&truth.rate)).enumerate() {
+                        let faulted = in_window(k) && a == axis + if rate { 3 } else { 0 };
+                        let want = if faulted { expect(&seen, k) } else { t };
+                        assert!(m.to_bits() == want.to_bits() || (m.is_nan() && want.is_nan()), "{spec}: sample {k} value {a}: {m} vs {want}");
+                    }
+                }
+            }
+            let off = observed(&[&format!("target=angle,type=off,{WINDOW}")]);
+            assert_eq!(off.iter().map(|s| s.2).collect::<Vec<_>>(), (0..=20).map(in_window).collect::<Vec<_>>());
+        }
+
+        /// The truth of samples 0..=20 under `specs` when the plant applies `torque(k)`.
+        fn truths(specs: &[&str], torque: impl Fn(usize) -> [f64; 3]) -> Vec<AttitudeState> {
+            let mut plant = PlantSide::new(&config(specs)).unwrap();
+            let mut seen = Vec::new();
+            loop {
+                seen.push(plant.truth());
+                if plant.step(Some(torque(seen.len() - 1)), &[], |_| {}).unwrap().progress != Progress::Continue {
+                    return seen;
+                }
+            }
+        }
+
+        #[test]
+        fn actuator_faults_change_only_what_the_airframe_gets_by_their_formula() {
+            let u = |_: usize| U;
+            type Torque = fn(usize) -> [f64; 3];
+            let cases: [(&str, Torque); 3] = [
+                ("type=effectiveness,value=0.5,axes=roll", |k| if in_window(k) { [0.5 * U[0], U[1], U[2]] } else { U }),
+                ("type=offset,value=0.25,axes=pitch", |k| if in_window(k) { [U[0], U[1] + 0.25, U[2]] } else { U }),
+                ("type=limit,value=0.015,axes=roll+yaw", |k| if in_window(k) { [0.01, U[1], 0.015] } else { U }),
+            ];
+            for (spec, equivalent) in cases {
+                let faulted = truths(&[&format!("target=actuator,{spec},{WINDOW}")], u);
+                assert_eq!(faulted, truths(&[], equivalent), "{spec}");
+            }
+            // Stuck holds the torque of the sample before the window, not the one commanded.
+            let stuck = truths(&["target=actuator,type=stuck,axes=roll,start=0.0025,duration=0.002"], |k| [k as f64 * 1e-3, 0.0, 0.0]);
+            let held = truths(&[], |k| [if in_window(k) { 2e-3 } else { k as f64 * 1e-3 }, 0.0, 0.0]);
+            assert_eq!(stuck, held);
+        }
+
+        #[test]
+        fn link_faults_drop_states_and_torques_as_the_miss_policy_sees_them() {
+            let mut plant = PlantSide::new(&config(&[&format!("target=torque_link,type=drop,value=1,{WINDOW}"), "target=state_link,type=drop,value=1,start=0.010,duration=0.001"])).unwrap();
+            let mut dropped = Vec::new();
+            let mut withheld = Vec::new();
+            loop {
+                withheld.push(plant.withheld());
+                let stepped = plant.step(Some(U), &[], |_| {}).unwrap();
+                if stepped.torque_dropped {
+                    assert_ne!(stepped.actuated.action, MissAction::Fresh, "a dropped torque is a miss");
+                    dropped.push(stepped.k);
+                }
+                if stepped.progress != Progress::Continue {
+                    break;
+                }
+            }
+            assert_eq!(dropped, [3, 4]);
+            assert_eq!(withheld.iter().enumerate().filter(|(_, w)| **w).map(|(k, _)| k).collect::<Vec<_>>(), [10]);
+            // With p = 0.3 the drops are the generator's, the same in every run.
+            let spec = parse_fault("target=state_link,type=drop,value=0.3,start=0,duration=1,seed=5").unwrap();
+            let drops = (0..1000).filter(|&k| attitude_plant::faults::dropped(spec.seed, k, spec.value)).count();
+            assert!((230..370).contains(&drops), "{drops} of 1000 at p = 0.3");
+        }
+
+        #[test]
+        fn a_bad_fault_spec_names_its_field() {
+            for (spec, says) in [
+                ("target=rate,type=bais,start=0,duration=1", "unknown variant `bais`"),
+                ("target=rate,type=bias,value=1,duration=1", "missing field `start`"),
+                ("target=rate,type=delay,value=1.5,start=0,duration=1", "value of a delay"),
+                ("target=actuator,type=noise,value=1,start=0,duration=1", "type does not fit the target"),
+                ("target=rate,type=bias,value=1,start=0,duration=0", "duration must be"),
+                ("target=rate,type=bias,value=1,axes=roll+tail,start=0,duration=1", "unknown axis `tail`"),
+                ("target=rate,type=bias,value=x,start=0,duration=1", "value must be a number"),
+                ("target=rate,type=bias,start=0,start=1,duration=1", "start is given twice"),
+            ] {
+                let err = parse_fault(spec).unwrap_err();
+                assert!(err.contains(says), "{spec}: {err}");
+            }
+            let mut c = config(&[]);
+            c.faults.push(parse_fault("target=rate,type=bias,value=1,start=0,duration=1").unwrap()).unwrap();
+            c.faults.0[0].as_mut().unwrap().value = f64::NAN;
+            assert_eq!(c.validate().unwrap_err().to_string(), "faults[0].value must be finite");
+        }
+
+        #[test]
+        fn no_fault_leaves_the_run_as_it_was_and_a_schedule_survives_the_toml() {
+            let with = config(&["target=rate,type=noise,value=0.01,start=0.001,duration=0.005,seed=3", "target=actuator,type=limit,value=0.1,axes=yaw,start=0,duration=1"]);
+            assert_eq!(SimConfig::from_toml(&with.to_toml()).unwrap(), with);
+            assert!(!SimConfig::default().to_toml().contains("faults"));
+        }
     }
 }

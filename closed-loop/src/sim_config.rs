@@ -3,6 +3,7 @@
 
 use crate::actuation::Actuation;
 use attitude_controller::{ConfigError, ControllerConfig};
+use attitude_plant::faults::{FaultSpec, FaultSpecError, MAX_FAULTS};
 use attitude_plant::{Disturbance, PlantConfig, PlantConfigError};
 use serde::{Deserialize, Serialize};
 
@@ -72,6 +73,79 @@ pub struct SimConfig {
     pub controller: ControllerConfig,
     /// Simulated airframe, uncertainty and disturbance.
     pub plant: PlantConfig,
+    /// Faults injected during the run (`[[faults]]`, docs/faults.md); none by default.
+    #[serde(skip_serializing_if = "FaultSchedule::is_empty")]
+    pub faults: FaultSchedule,
+}
+
+/// Up to [`MAX_FAULTS`] scheduled faults, in order, in room of fixed size (a configuration
+/// stays `Copy`, and a run allocates nothing for them); a list in TOML.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FaultSchedule(pub [Option<FaultSpec>; MAX_FAULTS]);
+
+impl FaultSchedule {
+    /// Whether no fault is scheduled.
+    pub fn is_empty(&self) -> bool {
+        self.0.iter().all(Option::is_none)
+    }
+
+    /// Appends `spec`; `Err` when [`MAX_FAULTS`] are scheduled already.
+    pub fn push(&mut self, spec: FaultSpec) -> Result<(), SimConfigError> {
+        let free = self.0.iter_mut().find(|s| s.is_none()).ok_or(SimConfigError::Run {
+            field: "faults",
+            requirement: "holds at most 8 faults",
+        })?;
+        *free = Some(spec);
+        Ok(())
+    }
+
+    /// The scheduled faults, in order.
+    pub fn iter(&self) -> impl Iterator<Item = &FaultSpec> {
+        self.0.iter().flatten()
+    }
+}
+
+/// A fault from its one-line form `key=value,key=value,…` with the keys of `[[faults]]`
+/// (`axes` as names joined by `+`), e.g.
+/// `target=rate,type=bias,value=0.1,axes=roll,start=2,duration=0.5`; the error names the field.
+pub fn parse_fault(spec: &str) -> Result<FaultSpec, String> {
+    let mut table = toml::Table::new();
+    for pair in spec.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+        let (key, value) = pair.split_once('=').ok_or_else(|| format!("fault `{spec}`: `{pair}` is not key=value"))?;
+        let (key, value) = (key.trim(), value.trim());
+        let value = match key {
+            "axes" => toml::Value::Array(value.split('+').map(|a| toml::Value::String(a.trim().to_string())).collect()),
+            "seed" => toml::Value::Integer(value.parse().map_err(|_| format!("fault `{spec}`: seed must be a whole number ≥ 0"))?),
+            "target" | "type" => toml::Value::String(value.to_string()),
+            _ => toml::Value::Float(value.parse().map_err(|_| format!("fault `{spec}`: {key} must be a number"))?),
+        };
+        if table.insert(key.to_string(), value).is_some() {
+            return Err(format!("fault `{spec}`: {key} is given twice"));
+        }
+    }
+    let fault: FaultSpec = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| format!("fault `{spec}`: {}", e.message()))?;
+    fault.validate().map_err(|e| format!("fault `{spec}`: {} {}", e.field, e.requirement))?;
+    Ok(fault)
+}
+
+impl Serialize for FaultSchedule {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_seq(self.iter())
+    }
+}
+
+impl<'de> Deserialize<'de> for FaultSchedule {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let specs = Vec::<FaultSpec>::deserialize(deserializer)?;
+        if specs.len() > MAX_FAULTS {
+            return Err(serde::de::Error::custom(format!("faults: at most {MAX_FAULTS}, found {}", specs.len())));
+        }
+        let mut schedule = FaultSchedule::default();
+        for (slot, spec) in schedule.0.iter_mut().zip(specs) {
+            *slot = Some(spec);
+        }
+        Ok(schedule)
+    }
 }
 
 impl Default for SimConfig {
@@ -88,6 +162,7 @@ impl Default for SimConfig {
                 disturbance: Disturbance::CHIRP_B,
                 ..PlantConfig::default()
             },
+            faults: FaultSchedule::default(),
         }
     }
 }
@@ -108,6 +183,13 @@ pub enum SimConfigError {
     Controller(ConfigError),
     /// A plant parameter is refused.
     Plant(PlantConfigError),
+    /// Scheduled fault `index` (from 0) is refused.
+    Fault {
+        /// Its place in the schedule.
+        index: usize,
+        /// The field and what it needs.
+        error: FaultSpecError,
+    },
 }
 
 impl core::fmt::Display for SimConfigError {
@@ -117,6 +199,7 @@ impl core::fmt::Display for SimConfigError {
             SimConfigError::Run { field, requirement } => write!(f, "{field} {requirement}"),
             SimConfigError::Controller(e) => e.fmt(f),
             SimConfigError::Plant(e) => e.fmt(f),
+            SimConfigError::Fault { index, error } => write!(f, "faults[{index}].{} {}", error.field, error.requirement),
         }
     }
 }
@@ -184,6 +267,12 @@ impl SimConfig {
         }
     }
 
+    /// The control period in whole nanoseconds, round(dt·1e9): the clock of fault windows and
+    /// of the processes.
+    pub fn period_ns(&self) -> u64 {
+        (self.period() * 1e9).round() as u64
+    }
+
     /// The control period dt = 1/f_c [s].
     pub fn period(&self) -> f64 {
         1.0 / self.rate_hz
@@ -245,6 +334,9 @@ impl SimConfig {
                 field: "actuation.miss_limit",
                 requirement: "must be at least 1",
             });
+        }
+        for (index, spec) in self.faults.iter().enumerate() {
+            spec.validate().map_err(|error| SimConfigError::Fault { index, error })?;
         }
         attitude_controller::AttitudeController::new(self.controller_config()).map_err(SimConfigError::Controller)?;
         self.plant.validate().map_err(SimConfigError::Plant)

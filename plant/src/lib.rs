@@ -8,6 +8,7 @@
 
 mod disturbance;
 mod dynamics;
+pub mod faults;
 
 pub use disturbance::{Disturbance, DisturbanceAxes};
 pub use dynamics::{Plant, PlantConfig, PlantConfigError};

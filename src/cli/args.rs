@@ -4,10 +4,10 @@ use attitude_closed_loop::actuation::MissPolicy;
 use attitude_wire::validate::PeerClock;
 use attitude_controller::{Adaptation, BarrierForm, Law};
 use attitude_plant::DisturbanceAxes;
-use attitude_closed_loop::sim_config::Scenario;
+use attitude_closed_loop::sim_config::{parse_fault, Scenario};
 use attitude_rt::transport_bench::Transport;
 use attitude_bridge::wait::Wait;
-use attitude_rt::settings::{Mode, PlantLoss, RtChoice, Settings};
+use attitude_rt::settings::{BusyStep, Mode, PlantLoss, RtChoice, Settings};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -81,6 +81,10 @@ pub struct ScenarioArgs {
     /// torque_limit` says otherwise [default: 5].
     #[arg(long, value_name = "NM")]
     torque_limit: Option<f64>,
+    /// Injects a fault, after the config file's `[[faults]]` (repeatable, at most 8 in all),
+    /// e.g. `target=rate,type=bias,value=0.1,axes=roll,start=2,duration=0.5` (docs/faults.md).
+    #[arg(long = "fault", value_name = "SPEC")]
+    faults: Vec<String>,
 }
 
 impl ScenarioArgs {
@@ -137,6 +141,9 @@ impl ScenarioArgs {
         set(&mut c.actuation.on_miss, self.on_miss);
         set(&mut c.actuation.miss_limit, self.miss_limit);
         set(&mut c.actuation.torque_limit, self.torque_limit);
+        for spec in &self.faults {
+            c.faults.push(parse_fault(spec)?).map_err(|e| e.to_string())?;
+        }
         Ok(settings)
     }
 }
@@ -351,6 +358,10 @@ pub struct RunArgs {
     /// Write the controller's latency histograms as an HdrHistogram interval log to this file.
     #[arg(long, value_name = "FILE")]
     pub controller_hdr_log: Option<PathBuf>,
+    /// A compute fault: US µs of busy work added to every EVERY-th control step, inside the
+    /// step's measured window (`300/50`; docs/faults.md).
+    #[arg(long, value_name = "US/EVERY")]
+    pub busy_step: Option<BusyStep>,
 }
 
 /// `plant`: the plant process.
@@ -388,6 +399,10 @@ pub struct ControllerArgs {
     /// Reject states published longer ago than this [µs] (real-time use; none by default).
     #[arg(long, value_name = "US")]
     pub max_state_age_us: Option<u64>,
+    /// A compute fault: US µs of busy work added to every EVERY-th control step, inside the
+    /// step's measured window (`300/50`; docs/faults.md).
+    #[arg(long, value_name = "US/EVERY")]
+    pub busy_step: Option<BusyStep>,
 }
 
 impl ControllerArgs {
@@ -400,6 +415,9 @@ impl ControllerArgs {
         set(&mut c.on_plant_loss, self.on_plant_loss);
         if self.max_state_age_us.is_some() {
             c.max_state_age = self.max_state_age_us.map(Duration::from_micros);
+        }
+        if self.busy_step.is_some() {
+            c.busy_step = self.busy_step;
         }
     }
 }

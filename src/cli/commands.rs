@@ -210,6 +210,9 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             s.plant_process.cpu = Some(cpu.plant);
             s.controller_process.cpu = Some(cpu.controller);
         }
+        if args.busy_step.is_some() {
+            s.controller_process.busy_step = args.busy_step;
+        }
         if s.transport.prefix.is_none() {
             s.transport.prefix = Some(format!("{DEFAULT_PREFIX}/run-{}", std::process::id()));
         }

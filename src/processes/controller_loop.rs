@@ -26,17 +26,6 @@ use attitude_wire::samples::{IdentitySample, StateSample, TorqueSample, TORQUE_S
 use attitude_controller::ControlInput;
 use iceoryx2::prelude::ipc;
 
-/// Test-only: `US/EVERY` adds US µs of busy work to every EVERY-th control step, inside the
-/// step's measured window, so that tests can inject the software's own overrun.
-pub const INJECT_BUSY_STEP_ENV: &str = "ATTITUDE_RT_TEST_BUSY_STEP";
-
-/// The busy work [`INJECT_BUSY_STEP_ENV`] asks for: nanoseconds, and every how many steps.
-fn injected_busy_step() -> Option<(u64, u64)> {
-    let value = std::env::var(INJECT_BUSY_STEP_ENV).ok()?;
-    let (us, every) = value.split_once('/')?;
-    Some((us.parse::<u64>().ok()?.saturating_mul(1000), every.parse::<u64>().ok()?.max(1)))
-}
-
 /// Busy-wait iterations between two rehearsals of the law.
 const REHEARSE_EVERY: u32 = 16;
 
@@ -74,7 +63,7 @@ struct Law {
     /// The controller as it was before its next step, to replay a step that overran.
     before_step: ControllerSide,
     rehearsal: Option<Rehearsal>,
-    /// Test-only busy work in every n-th step ([`INJECT_BUSY_STEP_ENV`]), and steps so far.
+    /// The compute fault: busy work [ns] in every n-th step (`busy_step`), and steps so far.
     injected: Option<(u64, u64)>,
     steps: u64,
 }
@@ -201,7 +190,7 @@ impl<'a> ControllerLoop<'a> {
         Ok(ControllerLoop {
             settings,
             outputs,
-            law: Law { before_step: controller.clone(), controller, rehearsal, injected: injected_busy_step(), steps: 0 },
+            law: Law { before_step: controller.clone(), controller, rehearsal, injected: settings.controller_process.busy_step.map(|b| (duration_ns(b.busy), b.every)), steps: 0 },
             endpoint,
             hybrid_margin_ns,
             period,

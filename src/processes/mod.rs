@@ -13,7 +13,7 @@ mod report;
 mod sample_log;
 mod stats_tap;
 
-pub use controller_loop::{run_controller, ControllerLoop, INJECT_BUSY_STEP_ENV};
+pub use controller_loop::{run_controller, ControllerLoop};
 pub use plant_loop::{run_plant, PlantLoop};
 pub use report::{verdict, ControllerReport, Outage, PlantReport, PlantTransportReport, ProcessError, Verdict};
 pub use misses::{JOURNAL_CAPACITY, JOURNAL_HEADER};

@@ -189,6 +189,11 @@ impl<'a> PlantLoop<'a> {
         self.recorder.charge(self.last_seq);
         let deadline = self.wait_for_deadline();
         let measurement = self.plant.measurement();
+        if self.plant.withheld() {
+            // A fault keeps this state from the controller: nothing to publish or wait for.
+            self.recorder.record(PlantEvent::Withheld);
+            return self.step(None, &measurement, false);
+        }
         let last = if measurement.k == self.plant.last_index() { STATE_FLAG_LAST } else { 0 };
         let mut state = self.publish(&measurement, last, deadline)?;
         // The round-trip budget runs from the publish: a late wake-up is the plant's own miss.
@@ -344,7 +349,7 @@ impl<'a> PlantLoop<'a> {
         let alive = (silent && consecutive % limit == 0).then(|| peer_alive(&self.endpoint));
         let tracking = TrackingStats {
             t: stepped.t,
-            angle: measurement.state.angle,
+            angle: self.plant.truth().angle,
             setpoint: measurement.setpoint,
             reference: self.plant.reference().map(|p| p[0]),
             torque: stepped.actuated.torque,

@@ -79,6 +79,8 @@ pub(super) enum PlantEvent {
     /// Diagnostics that the plant side refused after the run's last step: their sample was
     /// not waiting for them.
     ReportsRefused(u64),
+    /// A fault withheld this cycle's state from the controller: not published.
+    Withheld,
     /// An identity sample arrived; `valid`: it is of this wire version.
     Identity {
         /// Whether it was taken.
@@ -286,6 +288,7 @@ impl PlantRecorder {
             }
             PlantEvent::ControllerLost { t, silent_since_ns } => self.outages.open(t, self.wall_s(silent_since_ns), t, true, 0),
             PlantEvent::ReportsRefused(n) => c.diagnostics_rejected += n,
+            PlantEvent::Withheld => c.states_withheld += 1,
             PlantEvent::Identity { valid } => {
                 c.identities_received += 1;
                 c.identities_rejected += u64::from(!valid);
@@ -329,6 +332,7 @@ impl PlantRecorder {
     fn stepped(&mut self, stepped: &Stepped, silent: bool, consecutive: u32, alive: Option<bool>, tracking: TrackingStats) {
         let c = &mut self.counts;
         c.diagnostics_rejected += stepped.reports_refused;
+        c.torques_dropped += u64::from(stepped.torque_dropped);
         if let Some(why) = stepped.refused {
             c.rejected.record(why.into());
         }

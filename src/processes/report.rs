@@ -64,6 +64,11 @@ pub struct PlantTransportReport {
     pub identities_received: u64,
     /// See `identities_received`.
     pub identities_rejected: u64,
+    /// States a fault withheld from the controller (sensor `off`, `state_link` drop): not
+    /// published, counted in no other counter but `held` or `zeroed`.
+    pub states_withheld: u64,
+    /// Torques received that a `torque_link` fault then dropped (as if lost on the way).
+    pub torques_dropped: u64,
     /// Times the controller went silent or died, and what happened until it answered again:
     /// the first [`super::MAX_LISTED_OUTAGES`].
     pub outages: Vec<Outage>,
@@ -103,6 +108,8 @@ impl PlantTransportReport {
             diagnostics_rejected: 0,
             identities_received: 0,
             identities_rejected: 0,
+            states_withheld: 0,
+            torques_dropped: 0,
             outages: Vec::new(),
             outage_count: 0,
             stopped_by_signal: false,
@@ -286,7 +293,7 @@ pub struct ControllerReport {
     /// Gaps that left the state outside the barrier, after which the law joined again at the
     /// measured state.
     pub rejoined: u64,
-    /// Test-only: steps into which the busy work of `ATTITUDE_RT_TEST_BUSY_STEP` was injected.
+    /// Steps into which the compute fault (`busy_step`) injected its busy work.
     pub injected_busy_steps: u64,
     /// The run was stopped by SIGINT or SIGTERM before its end.
     pub stopped_by_signal: bool,

@@ -141,8 +141,8 @@ pub fn assert_plant_counters(report: &serde_json::Value) {
     let rejected = sum(&t["rejected"]);
     assert_eq!(
         count(&t["received"]),
-        count(&t["answered"]) + rejected + count(&t["late_answers_discarded"]) + count(&t["duplicate_answers"]),
-        "received = answered + rejected + late_answers_discarded + duplicate_answers: {t}"
+        count(&t["answered"]) + rejected + count(&t["late_answers_discarded"]) + count(&t["duplicate_answers"]) + count(&t["torques_dropped"]),
+        "received = answered + rejected + late_answers_discarded + duplicate_answers + torques_dropped: {t}"
     );
     assert_eq!(
         count(&t["answered"]) + count(&t["held"]) + count(&t["zeroed"]),

@@ -1,0 +1,325 @@
+//! Faults the bench injects (docs/faults.md): what a sensor, an actuator or the link does wrong
+//! during a window of control samples. Pure functions of the sample index and of values the
+//! caller keeps; no allocation, no clock, and no randomness but the documented generator, so that
+//! every run with the same schedule is the same run.
+
+use attitude_model::AttitudeState;
+use serde::{Deserialize, Serialize};
+
+/// Faults one run can schedule at most.
+pub const MAX_FAULTS: usize = 8;
+/// Largest sensor delay [samples]: the truths the plant keeps.
+pub const MAX_DELAY: u64 = 64;
+
+/// What a fault hits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FaultTarget {
+    /// The measured angles published to the controller.
+    Angle,
+    /// The measured rates published to the controller.
+    Rate,
+    /// The torque applied to the airframe.
+    Actuator,
+    /// The state samples on their way to the controller.
+    StateLink,
+    /// The torque samples on their way to the plant.
+    TorqueLink,
+}
+
+/// What the fault does; which types fit which target is checked by [`FaultSpec::validate`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FaultType {
+    /// Sensor: truth + `value`; actuator: torque + `value` (`offset`).
+    Bias,
+    /// Sensor: `value` · truth.
+    Scale,
+    /// Sensor: the truth of the last sample before the window, held; actuator: the torque applied
+    /// in the last sample before the window, held.
+    Stuck,
+    /// Sensor: the truth of sample k − `value` (whole samples, at most [`MAX_DELAY`]), not before
+    /// sample 0.
+    Delay,
+    /// Sensor: truth + `value` · N(0, 1) from the seeded generator ([`normal`]).
+    Noise,
+    /// Sensor: NaN.
+    Garbage,
+    /// Sensor (either target): no state is published for the samples of the window.
+    Off,
+    /// Actuator: `value` · the torque the plant would apply.
+    Effectiveness,
+    /// Actuator: the torque the plant would apply + `value` [N·m].
+    Offset,
+    /// Actuator: the torque the plant would apply, clamped to ±`value` [N·m].
+    Limit,
+    /// Link: each sample of the window is dropped with probability `value`, seeded.
+    Drop,
+}
+
+/// One scheduled fault as written in the scenario (`[[faults]]`) or given to `--fault`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultSpec {
+    /// What it hits.
+    pub target: FaultTarget,
+    /// What it does.
+    #[serde(rename = "type")]
+    pub kind: FaultType,
+    /// Its parameter (see [`FaultType`]); 0 for the types that take none.
+    #[serde(default)]
+    pub value: f64,
+    /// The axes it hits: roll, pitch, yaw (default all three; links and `off` hit the sample).
+    #[serde(default = "all_axes", with = "axis_names")]
+    pub axes: [bool; 3],
+    /// Start of the window [s].
+    pub start: f64,
+    /// Length of the window [s].
+    pub duration: f64,
+    /// Seed of `noise` and `drop` (default 1).
+    #[serde(default = "one")]
+    pub seed: u64,
+}
+
+fn all_axes() -> [bool; 3] {
+    [true; 3]
+}
+
+fn one() -> u64 {
+    1
+}
+
+/// `axes` as a list of axis names.
+mod axis_names {
+    use serde::de::Error as _;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    const NAMES: [&str; 3] = ["roll", "pitch", "yaw"];
+
+    pub fn serialize<S: Serializer>(axes: &[bool; 3], serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_seq(NAMES.iter().zip(axes).filter(|(_, on)| **on).map(|(n, _)| *n))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<[bool; 3], D::Error> {
+        let names = Vec::<String>::deserialize(deserializer)?;
+        let mut axes = [false; 3];
+        for name in &names {
+            let i = NAMES.iter().position(|n| n == name).ok_or_else(|| D::Error::custom(format!("unknown axis `{name}`: roll, pitch or yaw")))?;
+            axes[i] = true;
+        }
+        Ok(axes)
+    }
+}
+
+/// Why a fault cannot be scheduled: the field and what it needs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FaultSpecError {
+    /// The offending field (`type`, `value`, `start`, …).
+    pub field: &'static str,
+    /// What is required of it.
+    pub requirement: String,
+}
+
+impl FaultSpec {
+    /// Checks that the type fits the target and the parameter its type.
+    pub fn validate(&self) -> Result<(), FaultSpecError> {
+        use FaultTarget::*;
+        use FaultType::*;
+        let fail = |field, requirement: &str| Err(FaultSpecError { field, requirement: requirement.to_string() });
+        let fits = match self.target {
+            Angle | Rate => matches!(self.kind, Bias | Scale | Stuck | Delay | Noise | Garbage | Off),
+            Actuator => matches!(self.kind, Effectiveness | Stuck | Offset | Limit),
+            StateLink | TorqueLink => self.kind == Drop,
+        };
+        if !fits {
+            return fail("type", "does not fit the target: angle and rate take bias, scale, stuck, delay, noise, garbage or off; actuator effectiveness, stuck, offset or limit; state_link and torque_link drop");
+        }
+        if !(self.start.is_finite() && self.start >= 0.0) {
+            return fail("start", "must be a finite number of seconds ≥ 0");
+        }
+        if !(self.duration.is_finite() && self.duration > 0.0) {
+            return fail("duration", "must be a finite number of seconds > 0");
+        }
+        if !self.value.is_finite() {
+            return fail("value", "must be finite");
+        }
+        match self.kind {
+            Delay if !(self.value >= 1.0 && self.value <= MAX_DELAY as f64 && self.value.fract() == 0.0) => {
+                fail("value", "of a delay is a whole number of samples from 1 to 64")
+            }
+            Noise if self.value < 0.0 => fail("value", "of noise is a standard deviation ≥ 0"),
+            Limit if self.value < 0.0 => fail("value", "of a limit is a torque ≥ 0"),
+            Drop if !(0.0..=1.0).contains(&self.value) => fail("value", "of a drop is a probability in [0, 1]"),
+            Stuck | Garbage | Off if self.value != 0.0 => fail("value", "is not taken by this type (leave it out)"),
+            _ if !self.axes.contains(&true) => fail("axes", "must name at least one axis"),
+            _ => Ok(()),
+        }
+    }
+
+    /// The window [start, start + duration) in whole nanoseconds.
+    pub fn window_ns(&self) -> (u64, u64) {
+        let start = (self.start * 1e9).round() as u64;
+        (start, start.saturating_add((self.duration * 1e9).round() as u64))
+    }
+
+    /// Whether control sample `k` of a run with period `period_ns` is in the window:
+    /// start ≤ k·T < start + duration, in integer nanoseconds.
+    pub fn covers(&self, k: u64, period_ns: u64) -> bool {
+        let (start, end) = self.window_ns();
+        let t = k.saturating_mul(period_ns);
+        start <= t && t < end
+    }
+
+    /// Whether it acts on the measurement the controller gets.
+    pub fn is_sensor(&self) -> bool {
+        matches!(self.target, FaultTarget::Angle | FaultTarget::Rate)
+    }
+}
+
+/// SplitMix64 of `x`: the documented generator of `noise` and `drop`.
+pub fn splitmix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// A uniform number in (0, 1) from the generator at (`seed`, `k`, `lane`).
+fn uniform(seed: u64, k: u64, lane: u64) -> f64 {
+    let bits = splitmix64(seed ^ splitmix64(k.wrapping_mul(8).wrapping_add(lane)));
+    ((bits >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+}
+
+/// N(0, 1) for sample `k` and axis `axis` under `seed`: Box–Muller of two uniforms of
+/// SplitMix64 (docs/faults.md).
+pub fn normal(seed: u64, k: u64, axis: usize) -> f64 {
+    let (u1, u2) = (uniform(seed, k, 2 * axis as u64), uniform(seed, k, 2 * axis as u64 + 1));
+    (-2.0 * u1.ln()).sqrt() * (core::f64::consts::TAU * u2).cos()
+}
+
+/// Whether sample `k` is dropped under `seed` with probability `p`.
+pub fn dropped(seed: u64, k: u64, p: f64) -> bool {
+    uniform(seed, k, 7) < p
+}
+
+/// A run's fault schedule with what the faults need to remember: the truths of the last
+/// [`MAX_DELAY`] samples, the values a `stuck` fault holds, the torque last applied.
+#[derive(Debug, Clone, Copy)]
+pub struct Faults {
+    specs: [Option<FaultSpec>; MAX_FAULTS],
+    period_ns: u64,
+    history: [AttitudeState; MAX_DELAY as usize + 1],
+    held: [[f64; 3]; MAX_FAULTS],
+    last_applied: [f64; 3],
+}
+
+impl Faults {
+    /// The schedule `specs` for a run with period `period_ns` starting at `initial`.
+    pub fn new(specs: [Option<FaultSpec>; MAX_FAULTS], period_ns: u64, initial: AttitudeState) -> Faults {
+        let mut faults = Faults {
+            specs,
+            period_ns,
+            history: [initial; MAX_DELAY as usize + 1],
+            held: [[0.0; 3]; MAX_FAULTS],
+            last_applied: [0.0; 3],
+        };
+        // A window from sample 0 holds the initial state (or no torque).
+        faults.capture(0, &initial);
+        faults
+    }
+
+    /// The scheduled faults, in order.
+    pub fn specs(&self) -> impl Iterator<Item = &FaultSpec> {
+        self.specs.iter().flatten()
+    }
+
+    /// Whether nothing is scheduled.
+    pub fn is_empty(&self) -> bool {
+        self.specs().next().is_none()
+    }
+
+    /// What the controller measures at sample `k` whose truth is `truth`: the sensor faults in
+    /// schedule order, each on the value the previous left (`stuck` and `delay` replace it with
+    /// an earlier truth).
+    pub fn measure(&self, k: u64, truth: &AttitudeState) -> AttitudeState {
+        let mut measured = *truth;
+        for (i, spec) in self.specs.iter().enumerate() {
+            let Some(spec) = spec.filter(|s| s.is_sensor() && s.covers(k, self.period_ns)) else { continue };
+            let rate = spec.target == FaultTarget::Rate;
+            for axis in (0..3).filter(|&a| spec.axes[a]) {
+                let value = if rate { &mut measured.rate[axis] } else { &mut measured.angle[axis] };
+                *value = match spec.kind {
+                    FaultType::Bias => *value + spec.value,
+                    FaultType::Scale => spec.value * *value,
+                    FaultType::Stuck => self.held[i][axis],
+                    FaultType::Delay => {
+                        let past = &self.history[(k.saturating_sub(spec.value as u64) % (MAX_DELAY + 1)) as usize];
+                        if rate { past.rate[axis] } else { past.angle[axis] }
+                    }
+                    FaultType::Noise => *value + spec.value * normal(spec.seed, k, axis),
+                    FaultType::Garbage => f64::NAN,
+                    _ => *value,
+                };
+            }
+        }
+        measured
+    }
+
+    /// Whether no state is published at sample `k` (`off`, or a `state_link` drop).
+    pub fn withholds_state(&self, k: u64) -> bool {
+        self.specs().any(|s| {
+            s.covers(k, self.period_ns)
+                && ((s.is_sensor() && s.kind == FaultType::Off) || (s.target == FaultTarget::StateLink && dropped(s.seed, k, s.value)))
+        })
+    }
+
+    /// Whether the torque answering sample `k` is lost on its way (`torque_link` drop).
+    pub fn drops_torque(&self, k: u64) -> bool {
+        self.specs().any(|s| s.target == FaultTarget::TorqueLink && s.covers(k, self.period_ns) && dropped(s.seed, k, s.value))
+    }
+
+    /// The torque the airframe gets at sample `k` when the plant applies `torque`.
+    pub fn actuate(&self, k: u64, torque: &[f64; 3]) -> [f64; 3] {
+        let mut applied = *torque;
+        for (i, spec) in self.specs.iter().enumerate() {
+            let Some(spec) = spec.filter(|s| s.target == FaultTarget::Actuator && s.covers(k, self.period_ns)) else { continue };
+            for axis in (0..3).filter(|&a| spec.axes[a]) {
+                applied[axis] = match spec.kind {
+                    FaultType::Effectiveness => spec.value * applied[axis],
+                    FaultType::Stuck => self.held[i][axis],
+                    FaultType::Offset => applied[axis] + spec.value,
+                    FaultType::Limit => applied[axis].clamp(-spec.value, spec.value),
+                    _ => applied[axis],
+                };
+            }
+        }
+        applied
+    }
+
+    /// After sample `k` was applied with `airframe_torque` and the plant advanced to `next`
+    /// (the truth of sample k + 1): keeps the truth for delays and what the `stuck` faults
+    /// starting at k + 1 hold.
+    pub fn advance(&mut self, k: u64, airframe_torque: &[f64; 3], next: &AttitudeState) {
+        self.last_applied = *airframe_torque;
+        let next_k = k + 1;
+        self.history[(next_k % (MAX_DELAY + 1)) as usize] = *next;
+        let truth = self.history[(k % (MAX_DELAY + 1)) as usize];
+        self.capture(next_k, &truth);
+    }
+
+    /// For every `stuck` fault whose window begins at sample `k`: holds `before` (the truth of
+    /// the sample before, or the initial state at k = 0), or the torque last applied.
+    fn capture(&mut self, k: u64, before: &AttitudeState) {
+        for (i, spec) in self.specs.iter().enumerate() {
+            let Some(spec) = spec.filter(|s| s.kind == FaultType::Stuck) else { continue };
+            let begins = spec.covers(k, self.period_ns) && (k == 0 || !spec.covers(k - 1, self.period_ns));
+            if begins {
+                self.held[i] = match spec.target {
+                    FaultTarget::Angle => before.angle,
+                    FaultTarget::Rate => before.rate,
+                    _ => self.last_applied,
+                };
+            }
+        }
+    }
+}
