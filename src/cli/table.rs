@@ -11,6 +11,35 @@ use attitude_bridge::rt::RtReport;
 use attitude_wire::validate::{StateRejection, TorqueRejection};
 use std::fmt::Write;
 
+/// The header of the per-axis numbers the plant judges from its own truth.
+fn judged_header() -> String {
+    format!(
+        "{:<6} {:>11} {:>11} {:>11} {:>8} {:>9} {:>8} {:>9} {:>11} {:>10} {:>10}",
+        "axis", "RMSE(λ1)", "RMSE t>4.5", "max|λ1|", "j9", "max|x1|", "kc", "settle s", "∫U²dt", "TV", "TV2"
+    )
+}
+
+/// One axis' judged numbers under [`judged_header`], '!' after a limit it violated.
+fn judged_cells(name: &str, a: &attitude_closed_loop::metrics::AxisMetrics) -> String {
+    let flag = |ok: bool| if ok { ' ' } else { '!' };
+    format!(
+        "{:<6} {:>11.4e} {:>11} {:>10.4e}{} {:>8.4} {:>8.5}{} {:>8.4} {:>9.4} {:>11.4e} {:>10.4} {:>10.4e}",
+        name,
+        a.rmse_lambda1,
+        a.rmse_lambda1_after_4_5s.map_or("—".to_string(), |v| format!("{v:.4e}")),
+        a.max_abs_lambda1,
+        flag(!a.barrier_violated),
+        a.barrier,
+        a.max_abs_angle,
+        flag(a.angle_within_limit),
+        a.angle_limit,
+        a.settling_time,
+        a.effort,
+        a.tv,
+        a.tv2,
+    )
+}
+
 /// Formats a run report as a short header and a per-axis table.
 pub fn format_report(report: &RunReport) -> String {
     let mut s = String::new();
@@ -42,29 +71,12 @@ pub fn format_report(report: &RunReport) -> String {
         "judged by the plant from its own state and reference; DO RMSE and proj as reported by the controller ({} of {} samples)",
         report.reported_samples, report.samples
     );
-    let _ = writeln!(
-        s,
-        "{:<6} {:>11} {:>11} {:>11} {:>8} {:>9} {:>8} {:>9} {:>11} {:>10} {:>10} {:>10} {:>5}",
-        "axis", "RMSE(λ1)", "RMSE t>4.5", "max|λ1|", "j9", "max|x1|", "kc", "settle s", "∫U²dt", "TV", "TV2", "DO RMSE", "proj"
-    );
+    let _ = writeln!(s, "{} {:>10} {:>5}", judged_header(), "DO RMSE", "proj");
     for (name, a) in report.axes.iter() {
-        let flag = |ok: bool| if ok { ' ' } else { '!' };
         let _ = writeln!(
             s,
-            "{:<6} {:>11.4e} {:>11} {:>10.4e}{} {:>8.4} {:>8.5}{} {:>8.4} {:>9.4} {:>11.4e} {:>10.4} {:>10.4e} {:>10} {:>5}",
-            name,
-            a.rmse_lambda1,
-            a.rmse_lambda1_after_4_5s.map_or("—".to_string(), |v| format!("{v:.4e}")),
-            a.max_abs_lambda1,
-            flag(!a.barrier_violated),
-            a.barrier,
-            a.max_abs_angle,
-            flag(a.angle_within_limit),
-            a.angle_limit,
-            a.settling_time,
-            a.effort,
-            a.tv,
-            a.tv2,
+            "{} {:>10} {:>5}",
+            judged_cells(name, a),
             a.do_rmse.map_or("n/r".to_string(), |v| format!("{v:.4e}")),
             a.projection_hits.map_or("n/r".to_string(), |v| v.to_string()),
         );
@@ -125,30 +137,9 @@ pub fn format_judged(report: &PlantReport) -> String {
         let _ = writeln!(s, "ENDED EARLY ({}): {}; metrics cover the samples before it", run.exit_cause.code(), run.exit_reason);
     }
     let _ = writeln!(s, "judged by the plant from its own state and reference:");
-    let _ = writeln!(
-        s,
-        "{:<6} {:>11} {:>11} {:>11} {:>8} {:>9} {:>8} {:>9} {:>11} {:>10} {:>10}",
-        "axis", "RMSE(λ1)", "RMSE t>4.5", "max|λ1|", "j9", "max|x1|", "kc", "settle s", "∫U²dt", "TV", "TV2"
-    );
+    let _ = writeln!(s, "{}", judged_header());
     for (name, a) in run.axes.iter() {
-        let flag = |ok: bool| if ok { ' ' } else { '!' };
-        let _ = writeln!(
-            s,
-            "{:<6} {:>11.4e} {:>11} {:>10.4e}{} {:>8.4} {:>8.5}{} {:>8.4} {:>9.4} {:>11.4e} {:>10.4} {:>10.4e}",
-            name,
-            a.rmse_lambda1,
-            a.rmse_lambda1_after_4_5s.map_or("—".to_string(), |v| format!("{v:.4e}")),
-            a.max_abs_lambda1,
-            flag(!a.barrier_violated),
-            a.barrier,
-            a.max_abs_angle,
-            flag(a.angle_within_limit),
-            a.angle_limit,
-            a.settling_time,
-            a.effort,
-            a.tv,
-            a.tv2,
-        );
+        let _ = writeln!(s, "{}", judged_cells(name, a));
     }
     if run.reported_samples == 0 {
         let _ = writeln!(s, "reported by the controller: nothing (no diagnostics), so nothing of it is cross-checked");
