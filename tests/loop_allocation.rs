@@ -6,9 +6,9 @@
 use attitude_bridge::stats::StatsSubscriber;
 use attitude_bridge::wait::Wait;
 use attitude_closed_loop::exit::ExitCause;
-use attitude_closed_loop::sim_config::SimConfig;
+use attitude_closed_loop::sim_config::{parse_fault, FaultSchedule, SimConfig};
 use attitude_rt::processes::{ControllerLoop, Flow, Outputs, PlantLoop};
-use attitude_rt::settings::{Mode, PlantProcessSettings, RtChoice, Settings, TransportSettings};
+use attitude_rt::settings::{BusyStep, ControllerProcessSettings, Mode, PlantProcessSettings, RtChoice, Settings, TransportSettings};
 use attitude_wire::statistics::ROLE_PLANT;
 use iceoryx2::prelude::ipc;
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -76,11 +76,28 @@ fn counted(mut cycle: impl FnMut() -> (Flow, u64)) -> (u64, u64) {
     (COUNTED.with(|c| c.get()), published - at_start)
 }
 
-fn check(mode: Mode, wait: Wait, duration: f64, name: &str) {
+/// Every fault type at once, in the counted cycles (after the warm-up), at most eight.
+const FAULTS: [&str; 8] = [
+    "target=angle,type=bias,value=0.02,axes=roll,start=0.3,duration=0.3",
+    "target=rate,type=noise,value=0.001,start=0.35,duration=0.3,seed=7",
+    "target=angle,type=stuck,axes=yaw,start=0.4,duration=0.02",
+    "target=rate,type=delay,value=3,axes=roll,start=0.5,duration=0.2",
+    "target=angle,type=garbage,axes=pitch,start=0.7,duration=0.005",
+    "target=rate,type=off,start=0.8,duration=0.01",
+    "target=actuator,type=effectiveness,value=0.5,axes=roll,start=0.3,duration=0.5",
+    "target=torque_link,type=drop,value=0.2,start=0.9,duration=0.2,seed=4",
+];
+
+fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
     let second = Duration::from_secs(1);
+    let mut faults = FaultSchedule::default();
+    for spec in FAULTS.iter().filter(|_| faulted) {
+        faults.push(parse_fault(spec).unwrap()).unwrap();
+    }
     let settings = Settings {
         config: SimConfig {
             duration,
+            faults,
             ..SimConfig::default()
         },
         transport: TransportSettings {
@@ -107,6 +124,11 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str) {
             mode,
             spin_margin: Some(Duration::from_micros(100)),
             ..PlantProcessSettings::default()
+        },
+        // The compute fault too: 20 µs more in every 100th step, far inside the budget.
+        controller_process: ControllerProcessSettings {
+            busy_step: faulted.then_some(BusyStep { busy: Duration::from_micros(20), every: 100 }),
+            ..ControllerProcessSettings::default()
         },
         ..Settings::default()
     };
@@ -142,7 +164,14 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str) {
     };
     let mut plant = PlantLoop::new(&settings, &outputs).unwrap();
     let (plant_allocations, plant_sends) = counted(|| (plant.cycle().unwrap(), plant.published()));
-    assert_eq!(plant.finish(None).run.exit_cause, ExitCause::Completed);
+    let report = plant.finish(None);
+    assert_eq!(report.run.exit_cause, ExitCause::Completed);
+    if faulted {
+        // The faults did act: 10 samples of `off`, the dropped torques, the refused garbage.
+        let t = &report.transport;
+        assert_eq!(t.states_withheld, 10, "{name}");
+        assert!(t.torques_dropped > 0 && t.rejected.total() >= 1, "{name}: {t:?}");
+    }
     stop_monitor.store(true, std::sync::atomic::Ordering::Relaxed);
     let seen = monitor.join().unwrap();
     assert!(seen > 500, "{name}: the plant's statistics reached the monitor only up to cycle {seen}");
@@ -163,7 +192,10 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str) {
 #[test]
 fn each_cycle_allocates_only_the_transport_loan() {
     // One test in this binary: the thread-local counters see only these loops.
-    check(Mode::Lockstep, Wait::Poll, 2.0, "alloc-lockstep-poll");
-    check(Mode::Lockstep, Wait::Event, 1.0, "alloc-lockstep-event");
-    check(Mode::Realtime, Wait::Hybrid, 1.0, "alloc-realtime-hybrid");
+    check(Mode::Lockstep, Wait::Poll, 2.0, "alloc-lockstep-poll", false);
+    check(Mode::Lockstep, Wait::Event, 1.0, "alloc-lockstep-event", false);
+    check(Mode::Realtime, Wait::Hybrid, 1.0, "alloc-realtime-hybrid", false);
+    // With every fault type scheduled in the counted cycles, in both pacings.
+    check(Mode::Lockstep, Wait::Poll, 1.5, "alloc-lockstep-faults", true);
+    check(Mode::Realtime, Wait::Hybrid, 1.5, "alloc-realtime-faults", true);
 }
