@@ -128,9 +128,8 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
         // The compute fault too: 20 µs more in every 100th step, far inside the budget.
         controller_process: ControllerProcessSettings {
             busy_step: faulted.then_some(BusyStep { busy: Duration::from_micros(20), every: 100 }),
-            ..ControllerProcessSettings::default()
+            ..Default::default()
         },
-        ..Settings::default()
     };
     let outputs = Outputs {
         csv: Some(std::env::temp_dir().join(format!("attitude-rt-test-{}-{name}.csv", std::process::id()))),

@@ -308,6 +308,9 @@ fn lockstep_run_equals_sim_bit_for_bit_with_every_fault_type() {
         assert_plant_counters(&run_json);
         assert_eq!(all_axes(&run_json), sim_json["axes"], "schedule {i}: metrics differ");
         assert_eq!(run_json["torques_replaced"], sim_json["torques_replaced"], "schedule {i}");
+        // The judgement of every fault too, one per scheduled fault.
+        assert_eq!(run_json["faults"], sim_json["faults"], "schedule {i}");
+        assert_eq!(run_json["faults"].as_array().map(Vec::len), Some(schedule.len()), "schedule {i}");
         assert_same_samples(&scratch.file(&format!("run{i}.csv")), &scratch.file(&format!("sim{i}.csv")));
         assert_eq!(run_json["diverged"], false, "schedule {i}");
         let t = &run_json["transport"];

@@ -13,6 +13,7 @@
 
 pub mod actuation;
 pub mod exit;
+pub mod fault_judge;
 pub mod metrics;
 pub mod sim_config;
 
@@ -20,6 +21,7 @@ use crate::actuation::{Actuation, ActuationRejection, MissAction, MissHandler};
 use crate::sim_config::{SimConfig, SimConfigError};
 use crate::metrics::{AxesMetrics, AxisSample, JudgeSpec, MetricsAccumulator, Sample};
 use crate::exit::ExitCause;
+use crate::fault_judge::{FaultJudge, FaultJudgement};
 use attitude_controller::{AttitudeController, AxisDiagnostics, ControlInput, ControlOutput, ControllerConfig, Design, StepError};
 use attitude_model::{AttitudeState, Reference};
 use attitude_plant::faults::Faults;
@@ -157,6 +159,7 @@ pub struct PlantSide {
     settled_before: u64,
     judge: JudgeDescription,
     faults: Faults,
+    fault_judge: FaultJudge,
 }
 
 impl PlantSide {
@@ -188,6 +191,7 @@ impl PlantSide {
             pending: VecDeque::with_capacity(DIAGNOSTICS_WINDOW + 1),
             settled_before: 0,
             faults: Faults::new(config.faults.0, config.period_ns(), config.plant.initial),
+            fault_judge: FaultJudge::new(config.faults.0, config.period_ns(), spec.barrier),
             judge: JudgeDescription {
                 barrier: spec.barrier,
                 angle_limit: spec.angle_limit,
@@ -269,14 +273,17 @@ impl PlantSide {
         let action = self.misses.next(matches!(checked, Some(Ok(_))));
         let torque = match (action, checked) {
             (MissAction::Fresh, Some(Ok(torque))) => torque,
-            (MissAction::Abort, _) => return Err(Aborted { consecutive: self.misses.worst_consecutive(), k }),
+            (MissAction::Abort, _) => {
+                self.fault_judge.ended_at(k, true);
+                return Err(Aborted { consecutive: self.misses.worst_consecutive(), k });
+            }
             (MissAction::Zero, _) => [0.0; 3],
             (MissAction::HoldLast | MissAction::Fresh, _) => self.last_applied.unwrap_or([0.0; 3]),
         };
         if action != MissAction::Fresh {
             self.replaced += 1;
         }
-        let progress = self.apply(&torque);
+        let progress = self.apply(&torque, action != MissAction::Fresh);
         let reports_refused = self.take_reports(reported, sink);
         Ok(Stepped {
             k,
@@ -310,7 +317,7 @@ impl PlantSide {
     /// Logs sample k with the torque to apply, then integrates the plant over [t_k, t_k + dt)
     /// with the torque held, unless k = N or the run diverged. [`PlantSide::drain`] follows
     /// each: the samples waiting for diagnostics then stay within the memory reserved up front.
-    fn apply(&mut self, torque: &[f64; 3]) -> Progress {
+    fn apply(&mut self, torque: &[f64; 3], replaced: bool) -> Progress {
         let t = self.time();
         let x = self.plant.state();
         // What the airframe gets: the actuation's torque through the actuator faults.
@@ -333,6 +340,7 @@ impl PlantSide {
         };
         let applied = self.k < self.intervals;
         self.metrics.add_truth(&sample, applied);
+        self.fault_judge.add(self.k, &axes.map(|a| a.tracking_error), &x.angle, replaced);
         self.pending.push_back(sample);
         if self.pending.len() > DIAGNOSTICS_WINDOW {
             // The oldest has waited long enough for its diagnostics: it is final without them.
@@ -340,6 +348,7 @@ impl PlantSide {
         }
         if !torque.iter().all(|u| u.is_finite() && u.abs() <= DIVERGENCE_LIMIT) {
             self.diverged = Some((t, DivergedBy::Plant));
+            self.fault_judge.ended_at(self.k, false);
             return Progress::Diverged;
         }
         if !applied {
@@ -352,6 +361,7 @@ impl PlantSide {
         self.k += 1;
         if !self.plant.state().is_bounded_by(DIVERGENCE_LIMIT) {
             self.diverged = Some((self.time(), DivergedBy::Plant));
+            self.fault_judge.ended_at(self.k, false);
             return Progress::Diverged;
         }
         Progress::Continue
@@ -392,6 +402,7 @@ impl PlantSide {
     /// Ends the run as diverged at the current sample, as found by the controller.
     pub fn end_diverged(&mut self) {
         self.diverged = Some((self.time(), DivergedBy::Controller));
+        self.fault_judge.ended_at(self.k, false);
     }
 
     /// The run's summary over the samples logged so far, as completed (or diverged); a caller
@@ -425,6 +436,7 @@ impl PlantSide {
             projection: config.controller.projection,
             epsilon: config.controller.epsilon,
             axes: self.metrics.finish().into(),
+            faults: self.fault_judge.finish(),
         }
     }
 }
@@ -537,6 +549,9 @@ pub struct RunReport {
     pub epsilon: f64,
     /// Per-axis metrics.
     pub axes: AxesMetrics,
+    /// What the plant judged of each scheduled fault, in schedule order (absent without faults).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<FaultJudgement>,
 }
 
 /// Why an in-process simulation stopped with an error.
