@@ -295,6 +295,7 @@ fn lockstep_run_equals_sim_bit_for_bit_with_every_fault_type() {
             "target=actuator,type=limit,value=0.02,start=1.0,duration=0.2",
             "target=state_link,type=drop,value=0.2,start=1.2,duration=0.2,seed=3",
             "target=torque_link,type=drop,value=0.2,start=1.3,duration=0.2,seed=4",
+            "target=torque_link,type=delay,value=2,start=1.6,duration=0.2",
         ],
     ];
     for (i, schedule) in schedules.iter().enumerate() {

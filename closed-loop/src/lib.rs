@@ -266,9 +266,9 @@ impl PlantSide {
     /// (nothing is applied then).
     pub fn step(&mut self, fresh: Option<[f64; 3]>, reported: &[Report], sink: impl FnMut(&Sample)) -> Result<Stepped, Aborted> {
         let (k, t) = (self.k, self.time());
-        // A torque the link dropped never reached the plant.
+        // A torque the link dropped never reached the plant; a delayed one reaches it later.
         let torque_dropped = fresh.is_some() && self.faults.drops_torque(k);
-        let fresh = fresh.filter(|_| !torque_dropped);
+        let fresh = self.faults.deliver(k, fresh.filter(|_| !torque_dropped));
         let checked = fresh.map(|torque| self.actuation.check(&torque));
         let action = self.misses.next(matches!(checked, Some(Ok(_))));
         let torque = match (action, checked) {
@@ -950,6 +950,10 @@ mod tests {
                 }
             }
             assert_eq!(dropped, [3, 4]);
+            // A delay of two periods: samples 3 and 4 get the answers to 1 and 2.
+            let ramp = |k: usize| [k as f64 * 1e-3, 0.0, 0.0];
+            let delayed = truths(&[&format!("target=torque_link,type=delay,value=2,{WINDOW}")], ramp);
+            assert_eq!(delayed, truths(&[], |k| ramp(if in_window(k) { k - 2 } else { k })));
             assert_eq!(withheld.iter().enumerate().filter(|(_, w)| **w).map(|(k, _)| k).collect::<Vec<_>>(), [10]);
             // With p = 0.3 the drops are the generator's, the same in every run.
             let spec = parse_fault("target=state_link,type=drop,value=0.3,start=0,duration=1,seed=5").unwrap();

@@ -39,7 +39,8 @@ pub enum FaultType {
     /// in the last sample before the window, held.
     Stuck,
     /// Sensor: the truth of sample k − `value` (whole samples, at most [`MAX_DELAY`]), not before
-    /// sample 0.
+    /// sample 0. Torque link: the plant applies, at sample k, the torque that answered sample
+    /// k − `value` (the miss policy's when that one had none, or before sample 0).
     Delay,
     /// Sensor: truth + `value` · N(0, 1) from the seeded generator ([`normal`]).
     Noise,
@@ -129,10 +130,11 @@ impl FaultSpec {
         let fits = match self.target {
             Angle | Rate => matches!(self.kind, Bias | Scale | Stuck | Delay | Noise | Garbage | Off),
             Actuator => matches!(self.kind, Effectiveness | Stuck | Offset | Limit),
-            StateLink | TorqueLink => self.kind == Drop,
+            StateLink => self.kind == Drop,
+            TorqueLink => matches!(self.kind, Drop | Delay),
         };
         if !fits {
-            return fail("type", "does not fit the target: angle and rate take bias, scale, stuck, delay, noise, garbage or off; actuator effectiveness, stuck, offset or limit; state_link and torque_link drop");
+            return fail("type", "does not fit the target: angle and rate take bias, scale, stuck, delay, noise, garbage or off; actuator effectiveness, stuck, offset or limit; state_link drop; torque_link drop or delay");
         }
         if !(self.start.is_finite() && self.start >= 0.0) {
             return fail("start", "must be a finite number of seconds ≥ 0");
@@ -211,6 +213,8 @@ pub struct Faults {
     history: [AttitudeState; MAX_DELAY as usize + 1],
     held: [[f64; 3]; MAX_FAULTS],
     last_applied: [f64; 3],
+    /// The fresh torques of the last [`MAX_DELAY`] samples (`None`: none came), for delays.
+    fresh: [Option<[f64; 3]>; MAX_DELAY as usize + 1],
 }
 
 impl Faults {
@@ -222,6 +226,7 @@ impl Faults {
             history: [initial; MAX_DELAY as usize + 1],
             held: [[0.0; 3]; MAX_FAULTS],
             last_applied: [0.0; 3],
+            fresh: [None; MAX_DELAY as usize + 1],
         };
         // A window from sample 0 holds the initial state (or no torque).
         faults.capture(0, &initial);
@@ -275,7 +280,20 @@ impl Faults {
 
     /// Whether the torque answering sample `k` is lost on its way (`torque_link` drop).
     pub fn drops_torque(&self, k: u64) -> bool {
-        self.specs().any(|s| s.target == FaultTarget::TorqueLink && s.covers(k, self.period_ns) && dropped(s.seed, k, s.value))
+        self.specs().any(|s| s.target == FaultTarget::TorqueLink && s.kind == FaultType::Drop && s.covers(k, self.period_ns) && dropped(s.seed, k, s.value))
+    }
+
+    /// The fresh torque the plant gets at sample `k` when `fresh` answered it: the answer of
+    /// sample k − d under a `torque_link` delay of d, else `fresh`. Call once per sample, in
+    /// order (it keeps the answers for later samples).
+    pub fn deliver(&mut self, k: u64, fresh: Option<[f64; 3]>) -> Option<[f64; 3]> {
+        let ring = MAX_DELAY + 1;
+        self.fresh[(k % ring) as usize] = fresh;
+        let delay = self.specs().find(|s| s.target == FaultTarget::TorqueLink && s.kind == FaultType::Delay && s.covers(k, self.period_ns));
+        match delay {
+            Some(spec) => k.checked_sub(spec.value as u64).and_then(|past| self.fresh[(past % ring) as usize]),
+            None => fresh,
+        }
     }
 
     /// The torque the airframe gets at sample `k` when the plant applies `torque`.
