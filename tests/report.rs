@@ -54,3 +54,36 @@ fn report_writes_every_file_and_its_table_matches_sim() {
         assert_eq!(row[11], f(&axes["roll"]["do_rmse"]));
     }
 }
+
+#[test]
+fn the_fault_report_runs_every_law_through_every_fault_and_its_table_matches_sim() {
+    let scratch = Scratch::new("fault_report");
+    let out = scratch.file("faults");
+    let run = attitude_rt(&["report", "--faults", "--out", out.to_str().unwrap(), "--duration", "6"]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let faults = ["none", "roll_rate_bias", "rate_noise", "stuck_roll_angle", "roll_effectiveness", "state_drop", "torque_delay"];
+    for name in faults {
+        let bytes = std::fs::read(out.join(format!("fault_{name}.png"))).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{name}");
+    }
+    let cases = read_json(&out.join("faults.json"));
+    assert_eq!(cases.as_array().unwrap().len(), faults.len() * 3, "every law under every fault");
+    let table = std::fs::read_to_string(out.join("faults.md")).unwrap();
+    assert_eq!(table.lines().filter(|l| l.contains("| pbntsmc |") || l.contains("| bntsmc |") || l.contains("| bsmc |")).count(), 21);
+    // A row is what `sim` judges of the same fault.
+    let spec = "target=rate,type=bias,value=0.05,axes=roll,start=3,duration=2";
+    let sim = attitude_rt(&["sim", "--controller", "bsmc", "--duration", "6", "--fault", spec, "--json", &scratch.arg("sim.json")]);
+    assert!(sim.status.success(), "{}", stderr(&sim));
+    let judged = &read_json(&scratch.file("sim.json"))["faults"][0];
+    let row: Vec<&str> = table
+        .lines()
+        .find(|l| l.starts_with("| roll-rate bias") && l.contains("| bsmc |"))
+        .unwrap()
+        .split('|')
+        .map(str::trim)
+        .collect();
+    assert_eq!(row[3], format!("{:.3e}", judged["during"]["max_abs_lambda1"][0].as_f64().unwrap()));
+    assert_eq!(row[4], format!("{:.3e}", judged["after"]["max_abs_lambda1"][0].as_f64().unwrap()));
+    let case = cases.as_array().unwrap().iter().find(|c| c["fault"] == "roll_rate_bias" && c["law"] == "bsmc").unwrap();
+    assert_eq!(&case["judgement"], judged);
+}

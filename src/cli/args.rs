@@ -496,6 +496,10 @@ pub struct ReportArgs {
     /// Seconds of the real-time two-process run (0 skips it).
     #[arg(long, value_name = "S", default_value_t = 10.0)]
     pub rt_duration: f64,
+    /// Instead of the paper's scenarios: the three laws through the fault matrix on chirp (b),
+    /// faults.md, faults.json and one figure per fault (docs/faults.md).
+    #[arg(long)]
+    pub faults: bool,
 }
 
 /// `check`: the platform's real-time set-up and a wake-up histogram against a rate and budget.

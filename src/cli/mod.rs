@@ -7,6 +7,7 @@ pub mod bench;
 pub mod check;
 pub mod checklist;
 pub mod commands;
+pub mod fault_report;
 pub mod figures;
 pub mod monitor;
 pub mod monitor_view;

@@ -326,6 +326,9 @@ pub fn report(args: &ReportArgs) -> Result<(), Failure> {
         return Err(Failure::Usage(format!("--duration must be > 0 s (got {})", args.duration)));
     }
     std::fs::create_dir_all(&args.out).map_err(|e| Failure::Usage(format!("cannot create {}: {e}", args.out.display())))?;
+    if args.faults {
+        return super::fault_report::report(args);
+    }
     let total = Law::ALL.len() * SCENARIOS.len() + 2;
     let mut cases = Vec::new();
     for law in Law::ALL {
