@@ -1,7 +1,12 @@
 //! Conversions between the bridge's wire samples (plain arrays) and the libraries' types: the
 //! only place that knows both.
 
-use attitude_closed_loop::{Answer, Measurement};
+use attitude_closed_loop::{Answer, Measurement, PlantSide};
+use attitude_plant::faults::{FaultSpec, FaultTarget, FaultType, InjectError};
+use attitude_wire::fault_control::{
+    FaultRequest, FaultResponse, FaultSpecWire, FAULT_CONTROL_VERSION, FAULT_OP_ADD, FAULT_OP_CLEAR, FAULT_OP_LIST, FAULT_STATUS_OK,
+    FAULT_STATUS_REFUSED,
+};
 use attitude_wire::samples::{
     AxisDiagnosticsWire, DiagnosticsSample, JudgeDescription, StateSample, TorqueSample, STATE_FLAG_APPLIED, TORQUE_STATUS_DIVERGED,
     TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED,
@@ -103,6 +108,61 @@ pub fn diagnostics_sample(seq: u64, t_pub_ns: u64, axes: &[AxisDiagnostics; 3]) 
 /// The per-axis diagnostics a (validated) diagnostics sample carries.
 pub fn reported_axes(sample: &DiagnosticsSample) -> [AxisDiagnostics; 3] {
     sample.axes.each_ref().map(axis_from_wire)
+}
+
+/// A fault on the fault service's wire.
+pub fn fault_wire(spec: &FaultSpec) -> FaultSpecWire {
+    FaultSpecWire {
+        target: spec.target.code(),
+        kind: spec.kind.code(),
+        axes: spec.axes.iter().enumerate().map(|(i, &on)| u32::from(on) << i).sum(),
+        present: 1,
+        value: spec.value,
+        seed: spec.seed,
+        start: spec.start,
+        duration: spec.duration,
+    }
+}
+
+/// The fault a wire fault describes, if its codes are known (checked further by
+/// [`FaultSpec::validate`]).
+pub fn fault_from_wire(w: &FaultSpecWire) -> Option<FaultSpec> {
+    Some(FaultSpec {
+        target: FaultTarget::from_code(w.target)?,
+        kind: FaultType::from_code(w.kind)?,
+        value: w.value,
+        axes: [0, 1, 2].map(|i| w.axes & (1 << i) != 0),
+        start: w.start,
+        duration: w.duration,
+        seed: w.seed,
+    })
+}
+
+/// The plant side's answer to a request of the fault service (between cycles: no allocation).
+pub fn answer_fault_request(plant: &mut PlantSide, request: &FaultRequest) -> FaultResponse {
+    let slots = |plant: &PlantSide| plant.fault_slots().map(|s| s.as_ref().map_or(FaultSpecWire::default(), fault_wire));
+    let refused = |plant: &PlantSide, parts: &[&str]| FaultResponse::new(FAULT_STATUS_REFUSED, plant.index(), slots(plant), parts);
+    if request.version != FAULT_CONTROL_VERSION {
+        return refused(plant, &["another version of the fault service; this plant speaks version 1"]);
+    }
+    match request.op {
+        FAULT_OP_ADD => {
+            let Some(spec) = fault_from_wire(&request.spec) else {
+                return refused(plant, &["unknown target or type code"]);
+            };
+            match plant.inject(spec) {
+                Ok(first) => FaultResponse::new(FAULT_STATUS_OK, first, slots(plant), &[]),
+                Err(InjectError::Invalid(e)) => refused(plant, &[e.field, " ", e.requirement]),
+                Err(InjectError::Full) => refused(plant, &["the plant holds 8 faults already"]),
+            }
+        }
+        FAULT_OP_CLEAR => {
+            plant.clear_live_faults();
+            FaultResponse::new(FAULT_STATUS_OK, plant.index(), slots(plant), &[])
+        }
+        FAULT_OP_LIST => FaultResponse::new(FAULT_STATUS_OK, plant.index(), slots(plant), &[]),
+        _ => refused(plant, &["unknown operation"]),
+    }
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@ mod cli;
 use attitude_bridge::transport::quiet_iceoryx2_logs;
 use attitude_closed_loop::exit::ExitCause;
 use clap::{Parser, Subcommand};
-use cli::args::{BenchArgs, BenchEchoArgs, CheckArgs, ControllerArgs, MonitorArgs, PlantArgs, ReportArgs, RunArgs, SimArgs};
+use cli::args::{BenchArgs, BenchEchoArgs, CheckArgs, ControllerArgs, FaultArgs, MonitorArgs, PlantArgs, ReportArgs, RunArgs, SimArgs};
 use cli::{commands, Failure};
 use std::process::ExitCode;
 
@@ -43,6 +43,9 @@ enum Command {
     /// Watch the loops running on this host as they run: latencies, misses by class, outages,
     /// settings and tracking, from their live statistics (`P/stats`).
     Monitor(MonitorArgs),
+    /// Take, clear or list faults of a running plant (`--fault`'s form; docs/faults.md).
+    #[command(allow_negative_numbers = true)]
+    Fault(FaultArgs),
     /// The echoing process of `bench` (started by it).
     #[command(hide = true)]
     BenchEcho(BenchEchoArgs),
@@ -63,6 +66,7 @@ fn main() -> ExitCode {
         Command::Report(args) => cli::paper_report::report(args),
         Command::Check(args) => cli::check::check(args),
         Command::Monitor(args) => cli::monitor::monitor(args),
+        Command::Fault(args) => cli::live_fault::fault(args),
         Command::BenchEcho(args) => cli::bench::echo(args),
     };
     match result {

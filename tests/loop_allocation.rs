@@ -7,6 +7,7 @@ use attitude_bridge::stats::StatsSubscriber;
 use attitude_bridge::wait::Wait;
 use attitude_closed_loop::exit::ExitCause;
 use attitude_closed_loop::sim_config::{parse_fault, FaultSchedule, SimConfig};
+use attitude_wire::fault_control::{FaultRequest, FaultResponse, FaultSpecWire, FAULT_CONTROL_VERSION, FAULT_OP_ADD, FAULT_STATUS_OK};
 use attitude_rt::processes::{ControllerLoop, Flow, Outputs, PlantLoop};
 use attitude_rt::settings::{BusyStep, ControllerProcessSettings, Mode, PlantProcessSettings, RtChoice, Settings, TransportSettings};
 use attitude_wire::statistics::ROLE_PLANT;
@@ -76,9 +77,9 @@ fn counted(mut cycle: impl FnMut() -> (Flow, u64)) -> (u64, u64) {
     (COUNTED.with(|c| c.get()), published - at_start)
 }
 
-/// Every fault type at once, in the counted cycles (after the warm-up), at most eight.
-const FAULTS: [&str; 8] = [
-    "target=angle,type=bias,value=0.02,axes=roll,start=0.3,duration=0.3",
+/// Fault types of every target at once, in the counted cycles (after the warm-up): seven, so
+/// that the live one fits in the schedule's eight.
+const FAULTS: [&str; 7] = [
     "target=rate,type=noise,value=0.001,start=0.35,duration=0.3,seed=7",
     "target=angle,type=stuck,axes=yaw,start=0.4,duration=0.02",
     "target=rate,type=delay,value=3,axes=roll,start=0.5,duration=0.2",
@@ -162,14 +163,32 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
         })
     };
     let mut plant = PlantLoop::new(&settings, &outputs).unwrap();
+    // With faults in real time, one live fault is taken while the cycles are counted: half a
+    // second into a run of 1.5 s of wall time, well after the 200 cycles of warm-up. (A lockstep
+    // run is over before a request could land.)
+    let live = (faulted && mode == Mode::Realtime).then(|| {
+        let name = attitude_bridge::transport::fault_service_name(settings.prefix());
+        std::thread::spawn(move || {
+            std::thread::sleep(Duration::from_millis(500));
+            let spec = FaultSpecWire { target: 2, kind: 7, axes: 0b100, present: 1, value: 0.8, seed: 1, start: 0.0, duration: 0.1 };
+            let asked = FaultRequest { version: FAULT_CONTROL_VERSION, op: FAULT_OP_ADD, spec };
+            attitude_bridge::control::request::<ipc::Service, FaultRequest, FaultResponse>("", &name, asked, Duration::from_secs(2)).unwrap()
+        })
+    });
     let (plant_allocations, plant_sends) = counted(|| (plant.cycle().unwrap(), plant.published()));
+    let live_taken = live.map(|l| l.join().unwrap().expect("the plant answered the live fault"));
     let report = plant.finish(None);
     assert_eq!(report.run.exit_cause, ExitCause::Completed);
     if faulted {
-        // The faults did act: 10 samples of `off`, the dropped torques, the refused garbage.
+        // The faults did act: 10 samples of `off`, the dropped torques, the refused garbage,
+        // and the live fault was taken.
         let t = &report.transport;
         assert_eq!(t.states_withheld, 10, "{name}");
         assert!(t.torques_dropped > 0 && t.rejected.total() >= 1, "{name}: {t:?}");
+        let live = u64::from(mode == Mode::Realtime);
+        assert_eq!((t.fault_requests, t.fault_requests_refused), (live, 0), "{name}");
+        assert_eq!(live_taken.map(|r| r.status), (live == 1).then_some(FAULT_STATUS_OK), "{name}");
+        assert_eq!(report.run.faults.len() as u64, FAULTS.len() as u64 + live, "{name}");
     }
     stop_monitor.store(true, std::sync::atomic::Ordering::Relaxed);
     let seen = monitor.join().unwrap();

@@ -9,6 +9,7 @@
 
 pub mod attribution;
 pub mod clock;
+pub mod control;
 pub mod deadline;
 pub mod latency;
 pub mod rt;

@@ -54,6 +54,11 @@ pub fn identity_service_name(prefix: &str) -> String {
     format!("{prefix}/identity")
 }
 
+/// Name of the request-response service on which a running plant takes live faults.
+pub fn fault_service_name(prefix: &str) -> String {
+    format!("{prefix}/faults")
+}
+
 /// Whether an endpoint listens for the peer's wake-up events.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum WakeUps {
@@ -258,6 +263,8 @@ impl Payload for StateSample {}
 impl Payload for TorqueSample {}
 impl Payload for DiagnosticsSample {}
 impl Payload for IdentitySample {}
+impl Payload for attitude_wire::fault_control::FaultRequest {}
+impl Payload for attitude_wire::fault_control::FaultResponse {}
 
 /// The ports of an endpoint off the round trip, diagnostics and identity: the controller
 /// publishes them, the plant subscribes.

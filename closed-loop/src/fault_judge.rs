@@ -106,6 +106,15 @@ impl FaultJudge {
         FaultJudge { specs, acc: [FaultAcc::default(); MAX_FAULTS], period_ns, barrier, outside: [false; 3] }
     }
 
+    /// Follows the schedule's slot `slot` after a live change: a new fault starts with nothing
+    /// judged, an ended one keeps what was judged under its new window, a removed one goes.
+    pub fn set(&mut self, slot: usize, spec: Option<FaultSpec>) {
+        if self.specs[slot].is_none() || spec.is_none() {
+            self.acc[slot] = FaultAcc::default();
+        }
+        self.specs[slot] = spec;
+    }
+
     /// Adds sample `k`: its tracking error and angle per axis, and whether its torque was the
     /// miss policy's.
     pub fn add(&mut self, k: u64, lambda1: &[f64; 3], angle: &[f64; 3], replaced: bool) {

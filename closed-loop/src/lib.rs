@@ -24,7 +24,7 @@ use crate::exit::ExitCause;
 use crate::fault_judge::{FaultJudge, FaultJudgement};
 use attitude_controller::{AttitudeController, AxisDiagnostics, ControlInput, ControlOutput, ControllerConfig, Design, StepError};
 use attitude_model::{AttitudeState, Reference};
-use attitude_plant::faults::Faults;
+use attitude_plant::faults::{FaultSpec, Faults, InjectError};
 use attitude_plant::Plant;
 use attitude_wire::samples::JudgeDescription;
 use serde::{Deserialize, Serialize};
@@ -245,6 +245,28 @@ impl PlantSide {
     /// run's last state is never withheld, so that the controller learns that the run ended.
     pub fn withheld(&self) -> bool {
         self.k < self.intervals && self.faults.withholds_state(self.k)
+    }
+
+    /// Takes a fault while the run runs, before this sample is applied: a window that starts
+    /// before this sample starts at it. Returns the first sample it covers.
+    pub fn inject(&mut self, spec: FaultSpec) -> Result<u64, InjectError> {
+        let (slot, first) = self.faults.add_live(spec, self.k)?;
+        self.fault_judge.set(slot, self.faults.slots()[slot]);
+        Ok(first)
+    }
+
+    /// Ends every fault taken live: none covers this sample or a later one. Returns how many.
+    pub fn clear_live_faults(&mut self) -> usize {
+        let ended = self.faults.end_live(self.k);
+        for (slot, spec) in self.faults.slots().iter().enumerate() {
+            self.fault_judge.set(slot, *spec);
+        }
+        ended
+    }
+
+    /// The faults scheduled now, at their slots.
+    pub fn fault_slots(&self) -> &[Option<FaultSpec>; attitude_plant::faults::MAX_FAULTS] {
+        self.faults.slots()
     }
 
     /// The airframe's true state at this sample, whatever the sensors report.

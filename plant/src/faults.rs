@@ -27,6 +27,48 @@ pub enum FaultTarget {
     TorqueLink,
 }
 
+impl FaultTarget {
+    /// Every target, in the order of its wire code (docs/faults.md, "Live faults").
+    pub const ALL: [FaultTarget; 5] = [FaultTarget::Angle, FaultTarget::Rate, FaultTarget::Actuator, FaultTarget::StateLink, FaultTarget::TorqueLink];
+
+    /// Its wire code: its place in [`FaultTarget::ALL`].
+    pub fn code(self) -> u32 {
+        FaultTarget::ALL.iter().position(|t| *t == self).unwrap_or(0) as u32
+    }
+
+    /// The target of a wire code.
+    pub fn from_code(code: u32) -> Option<FaultTarget> {
+        FaultTarget::ALL.get(code as usize).copied()
+    }
+}
+
+impl FaultType {
+    /// Every type, in the order of its wire code.
+    pub const ALL: [FaultType; 11] = [
+        FaultType::Bias,
+        FaultType::Scale,
+        FaultType::Stuck,
+        FaultType::Delay,
+        FaultType::Noise,
+        FaultType::Garbage,
+        FaultType::Off,
+        FaultType::Effectiveness,
+        FaultType::Offset,
+        FaultType::Limit,
+        FaultType::Drop,
+    ];
+
+    /// Its wire code: its place in [`FaultType::ALL`].
+    pub fn code(self) -> u32 {
+        FaultType::ALL.iter().position(|t| *t == self).unwrap_or(0) as u32
+    }
+
+    /// The type of a wire code.
+    pub fn from_code(code: u32) -> Option<FaultType> {
+        FaultType::ALL.get(code as usize).copied()
+    }
+}
+
 /// What the fault does; which types fit which target is checked by [`FaultSpec::validate`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -113,12 +155,12 @@ mod axis_names {
 }
 
 /// Why a fault cannot be scheduled: the field and what it needs.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FaultSpecError {
     /// The offending field (`type`, `value`, `start`, …).
     pub field: &'static str,
     /// What is required of it.
-    pub requirement: String,
+    pub requirement: &'static str,
 }
 
 impl FaultSpec {
@@ -126,7 +168,7 @@ impl FaultSpec {
     pub fn validate(&self) -> Result<(), FaultSpecError> {
         use FaultTarget::*;
         use FaultType::*;
-        let fail = |field, requirement: &str| Err(FaultSpecError { field, requirement: requirement.to_string() });
+        let fail = |field, requirement| Err(FaultSpecError { field, requirement });
         let fits = match self.target {
             Angle | Rate => matches!(self.kind, Bias | Scale | Stuck | Delay | Noise | Garbage | Off),
             Actuator => matches!(self.kind, Effectiveness | Stuck | Offset | Limit),
@@ -215,6 +257,17 @@ pub struct Faults {
     last_applied: [f64; 3],
     /// The fresh torques of the last [`MAX_DELAY`] samples (`None`: none came), for delays.
     fresh: [Option<[f64; 3]>; MAX_DELAY as usize + 1],
+    /// Which slots hold a fault taken live (while the run was running).
+    live: [bool; MAX_FAULTS],
+}
+
+/// Why a live fault was not taken.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum InjectError {
+    /// The spec is refused.
+    Invalid(FaultSpecError),
+    /// [`MAX_FAULTS`] faults are scheduled already.
+    Full,
 }
 
 impl Faults {
@@ -227,6 +280,7 @@ impl Faults {
             held: [[0.0; 3]; MAX_FAULTS],
             last_applied: [0.0; 3],
             fresh: [None; MAX_DELAY as usize + 1],
+            live: [false; MAX_FAULTS],
         };
         // A window from sample 0 holds the initial state (or no torque).
         faults.capture(0, &initial);
@@ -236,6 +290,48 @@ impl Faults {
     /// The scheduled faults, in order.
     pub fn specs(&self) -> impl Iterator<Item = &FaultSpec> {
         self.specs.iter().flatten()
+    }
+
+    /// The slots: every scheduled fault at its place.
+    pub fn slots(&self) -> &[Option<FaultSpec>; MAX_FAULTS] {
+        &self.specs
+    }
+
+    /// Takes `spec` while the run is at sample `k` (not yet applied): a window that starts
+    /// before k starts at k. Returns its slot and the first sample it covers.
+    pub fn add_live(&mut self, mut spec: FaultSpec, k: u64) -> Result<(usize, u64), InjectError> {
+        spec.validate().map_err(InjectError::Invalid)?;
+        let slot = self.specs.iter().position(Option::is_none).ok_or(InjectError::Full)?;
+        let now_ns = k.saturating_mul(self.period_ns);
+        let (start, _) = spec.window_ns();
+        let first = if start <= now_ns { k } else { start.div_ceil(self.period_ns.max(1)) };
+        if start < now_ns {
+            spec.start = now_ns as f64 * 1e-9;
+        }
+        self.specs[slot] = Some(spec);
+        self.live[slot] = true;
+        let before = self.history[(k.saturating_sub(1) % (MAX_DELAY + 1)) as usize];
+        self.capture(k, &before);
+        Ok((slot, first))
+    }
+
+    /// Ends every fault taken live at sample `k`: it covers no sample from k on (one that had
+    /// not begun is removed). Returns how many ended.
+    pub fn end_live(&mut self, k: u64) -> usize {
+        let now_ns = k.saturating_mul(self.period_ns);
+        let mut ended = 0;
+        for (slot, live) in self.specs.iter_mut().zip(self.live.iter_mut()) {
+            let Some(spec) = slot.as_mut().filter(|_| *live) else { continue };
+            let (start, end) = spec.window_ns();
+            if start >= now_ns {
+                *slot = None;
+                *live = false;
+            } else if end > now_ns {
+                spec.duration = (now_ns - start) as f64 * 1e-9;
+            }
+            ended += 1;
+        }
+        ended
     }
 
     /// Whether nothing is scheduled.

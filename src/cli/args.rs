@@ -539,3 +539,23 @@ pub struct MonitorArgs {
     #[arg(long, value_name = "S")]
     pub seconds: Option<f64>,
 }
+
+/// `fault`: a running plant's live faults.
+#[derive(Args)]
+pub struct FaultArgs {
+    /// The fault to take, in `--fault`'s form; `start` (default: the plant's next sample) and
+    /// `duration` (default: until `--clear`) may be left out, e.g. `target=rate,type=stuck,axes=roll`.
+    pub spec: Option<String>,
+    /// End every fault taken live, from the plant's next sample on.
+    #[arg(long)]
+    pub clear: bool,
+    /// List the faults the plant holds now.
+    #[arg(long)]
+    pub list: bool,
+    /// Service prefix of the plant [default: attitude-rt].
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// iceoryx2 domain of the plant [default: the default one].
+    #[arg(long, value_name = "D")]
+    pub domain: Option<String>,
+}

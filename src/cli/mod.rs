@@ -9,6 +9,7 @@ pub mod checklist;
 pub mod commands;
 pub mod fault_report;
 pub mod figures;
+pub mod live_fault;
 pub mod monitor;
 pub mod monitor_view;
 pub mod pairs;

@@ -4,6 +4,7 @@
 
 mod controller_loop;
 mod controller_recorder;
+mod fault_desk;
 mod liveness;
 mod misses;
 mod outages;

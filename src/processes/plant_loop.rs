@@ -11,7 +11,9 @@ use super::sample_log::SampleLog;
 use super::stats_tap::{self, StatsTap};
 use super::{cpu_percent, enter_realtime, seconds, spin_whole_periods_if_needed, Flow};
 use attitude_closed_loop::{Measurement, PlantSide, Progress, Report};
-use crate::codec::{reported_axes, state_sample};
+use crate::codec::{answer_fault_request, reported_axes, state_sample};
+use super::fault_desk::FaultDesk;
+use attitude_wire::fault_control::FAULT_STATUS_OK;
 use attitude_bridge::clock::{calibrate_spin_margin, monotonic_ns, process_cpu_ns, sleep_until, PeriodicClock};
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::signal::stop_requested;
@@ -105,6 +107,8 @@ pub struct PlantLoop<'a> {
     outputs: &'a Outputs,
     plant: PlantSide,
     endpoint: PlantEndpoint<ipc::Service>,
+    /// The live fault service `<prefix>/faults`: its requests are answered between cycles.
+    fault_desk: FaultDesk,
     pacing: Pacing,
     /// The control period [ns].
     period_ns: u64,
@@ -129,6 +133,7 @@ impl<'a> PlantLoop<'a> {
         let plant = PlantSide::new(config).map_err(ProcessError::Config)?;
         let log = SampleLog::open(outputs.csv.as_ref(), mode, config.intervals() + 1)?;
         let endpoint = PlantEndpoint::<ipc::Service>::open_in(settings.domain(), settings.prefix(), wait.wake_ups())?;
+        let fault_desk = FaultDesk::start(settings.domain(), settings.prefix())?;
         let period = settings.period_ns();
         let realtime = mode == Mode::Realtime;
         // Started before the real-time settings, so that its thread keeps the normal ones.
@@ -159,6 +164,7 @@ impl<'a> PlantLoop<'a> {
             outputs,
             plant,
             endpoint,
+            fault_desk,
             pacing,
             period_ns: period,
             recorder,
@@ -187,6 +193,7 @@ impl<'a> PlantLoop<'a> {
     pub fn cycle(&mut self) -> Result<Flow, ProcessError> {
         // The previous cycle's misses are charged now, before the sleep to this one's deadline.
         self.recorder.charge(self.last_seq);
+        self.serve_fault_requests();
         let deadline = self.wait_for_deadline();
         let measurement = self.plant.measurement();
         if self.plant.withheld() {
@@ -207,6 +214,16 @@ impl<'a> PlantLoop<'a> {
             Answered::Stopped => return self.send_end().map(|()| Flow::Done),
         };
         self.step(fresh, &measurement, false)
+    }
+
+    /// Takes what `attitude-rt fault` asked for since the last cycle, before this cycle's sample.
+    fn serve_fault_requests(&mut self) {
+        let (plant, recorder) = (&mut self.plant, &mut self.recorder);
+        self.fault_desk.answer(|request| {
+            let response = answer_fault_request(plant, request);
+            recorder.record(PlantEvent::FaultRequest { taken: response.status == FAULT_STATUS_OK });
+            response
+        });
     }
 
     /// Real time: sleeps and spins to the next deadline, keeping the state it will publish in

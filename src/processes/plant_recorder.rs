@@ -81,6 +81,11 @@ pub(super) enum PlantEvent {
     ReportsRefused(u64),
     /// A fault withheld this cycle's state from the controller: not published.
     Withheld,
+    /// A request of the live fault service was answered; `taken`: it was done.
+    FaultRequest {
+        /// Whether it was done (not refused).
+        taken: bool,
+    },
     /// An identity sample arrived; `valid`: it is of this wire version.
     Identity {
         /// Whether it was taken.
@@ -289,6 +294,10 @@ impl PlantRecorder {
             PlantEvent::ControllerLost { t, silent_since_ns } => self.outages.open(t, self.wall_s(silent_since_ns), t, true, 0),
             PlantEvent::ReportsRefused(n) => c.diagnostics_rejected += n,
             PlantEvent::Withheld => c.states_withheld += 1,
+            PlantEvent::FaultRequest { taken } => {
+                c.fault_requests += 1;
+                c.fault_requests_refused += u64::from(!taken);
+            }
             PlantEvent::Identity { valid } => {
                 c.identities_received += 1;
                 c.identities_rejected += u64::from(!valid);

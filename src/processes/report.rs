@@ -69,6 +69,10 @@ pub struct PlantTransportReport {
     pub states_withheld: u64,
     /// Torques received that a `torque_link` fault then dropped (as if lost on the way).
     pub torques_dropped: u64,
+    /// Requests of the live fault service (`attitude-rt fault`) answered, and of those refused.
+    pub fault_requests: u64,
+    /// See `fault_requests`.
+    pub fault_requests_refused: u64,
     /// Times the controller went silent or died, and what happened until it answered again:
     /// the first [`super::MAX_LISTED_OUTAGES`].
     pub outages: Vec<Outage>,
@@ -110,6 +114,8 @@ impl PlantTransportReport {
             identities_rejected: 0,
             states_withheld: 0,
             torques_dropped: 0,
+            fault_requests: 0,
+            fault_requests_refused: 0,
             outages: Vec::new(),
             outage_count: 0,
             stopped_by_signal: false,

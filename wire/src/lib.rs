@@ -6,6 +6,7 @@
 //! `iceoryx2` feature adds iceoryx2's `ZeroCopySend` and type names for the programs that open
 //! the services (`attitude-bridge`).
 
+pub mod fault_control;
 pub mod samples;
 pub mod statistics;
 pub mod tally;

@@ -1,0 +1,85 @@
+//! `attitude-rt fault` against a running real-time plant at 1 kHz: a live fault takes effect at
+//! the sample the plant answers with, `--clear` ends it at the sample it answers with, a
+//! malformed spec changes nothing, and the report judges the window the plant said.
+
+mod common;
+
+use attitude_bridge::transport::fault_service_name;
+use attitude_wire::fault_control::{FaultRequest, FaultResponse, FaultSpecWire, FAULT_CONTROL_VERSION, FAULT_OP_ADD, FAULT_STATUS_REFUSED};
+use common::{attitude_rt, command, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch};
+use iceoryx2::prelude::ipc;
+use std::time::{Duration, Instant};
+
+/// The sample number of a `fault` reply line (`… sample K …`).
+fn sample_of(reply: &str) -> u64 {
+    let words: Vec<&str> = reply.split_whitespace().collect();
+    let at = words.iter().position(|w| *w == "sample").unwrap_or_else(|| panic!("no sample in {reply}"));
+    words[at + 1].trim_end_matches([':', ',']).parse().unwrap()
+}
+
+#[test]
+fn a_live_fault_takes_effect_at_the_sample_the_plant_says_and_clear_ends_it() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("live_faults");
+    let prefix = unique_prefix("live-faults");
+    let run = command(&[
+        "run", "--mode", "realtime", "--rate", "1000", "--duration", "6", "--wait", "hybrid", "--rt", "off", "--prefix", &prefix,
+        "--json", &scratch.arg("plant.json"),
+    ])
+    .spawn()
+    .unwrap();
+    // Until the plant serves the service (the run starts its children first).
+    let started = Instant::now();
+    loop {
+        let list = attitude_rt(&["fault", "--prefix", &prefix, "--list"]);
+        if list.status.success() {
+            break;
+        }
+        assert_eq!(list.status.code(), Some(4), "{}", stderr(&list));
+        assert!(started.elapsed() < Duration::from_secs(20), "the plant never served {prefix}/faults");
+    }
+    let add = attitude_rt(&["fault", "--prefix", &prefix, "target=actuator,type=effectiveness,value=0.5,axes=roll"]);
+    assert!(add.status.success(), "{}", stderr(&add));
+    let first = sample_of(&stdout(&add));
+    // A malformed spec is refused before it is sent: nothing changes in the plant.
+    let bad = attitude_rt(&["fault", "--prefix", &prefix, "target=rate,type=bais"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(stderr(&bad).contains("unknown variant `bais`") && stderr(&bad).contains("`target=rate,type=bais`"), "{}", stderr(&bad));
+    // One the plant itself refuses (a NaN the command line would not let through).
+    let nan = FaultSpecWire { target: 1, kind: 0, axes: 1, present: 1, value: f64::NAN, seed: 1, start: 0.0, duration: 1.0 };
+    let asked = FaultRequest { version: FAULT_CONTROL_VERSION, op: FAULT_OP_ADD, spec: nan };
+    let refused: FaultResponse = attitude_bridge::control::request::<ipc::Service, _, _>("", &fault_service_name(&prefix), asked, Duration::from_secs(2))
+        .unwrap()
+        .expect("the plant answers");
+    assert_eq!((refused.status, refused.message()), (FAULT_STATUS_REFUSED, "value must be finite".to_string()));
+    let list = attitude_rt(&["fault", "--prefix", &prefix, "--list"]);
+    let listed = stdout(&list);
+    assert_eq!(listed.lines().filter(|l| l.starts_with("fault ")).count(), 1, "{listed}");
+    assert!(listed.contains("target=actuator,type=effectiveness,value=0.5,axes=roll"), "{listed}");
+    std::thread::sleep(Duration::from_millis(300));
+    let clear = attitude_rt(&["fault", "--prefix", &prefix, "--clear"]);
+    assert!(clear.status.success(), "{}", stderr(&clear));
+    let end = sample_of(&stdout(&clear));
+    assert!(end > first, "{first}..{end}");
+    let out = run.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report = read_json(&scratch.file("plant.json"));
+    let t = &report["transport"];
+    // Five requests were answered (the first list that found the plant, add, the NaN, list,
+    // clear; a list that gave up just as the plant appeared may be answered too), one refused.
+    assert!(t["fault_requests"].as_u64().unwrap() >= 5, "{t}");
+    assert_eq!(t["fault_requests_refused"], 1, "{t}");
+    let judged = &report["faults"][0];
+    assert_eq!(judged["during"]["samples"].as_u64(), Some(end - first), "{judged}");
+    let start = judged["fault"]["start"].as_f64().unwrap();
+    let duration = judged["fault"]["duration"].as_f64().unwrap();
+    assert!((start - first as f64 * 1e-3).abs() < 1e-9 && (duration - (end - first) as f64 * 1e-3).abs() < 1e-9, "{judged}");
+    assert_eq!(report["faults"].as_array().unwrap().len(), 1);
+}
+
+#[test]
+fn without_a_plant_the_fault_command_says_so() {
+    let out = attitude_rt(&["fault", "--prefix", &unique_prefix("no-plant"), "--list"]);
+    assert_eq!(out.status.code(), Some(4), "{}", stderr(&out));
+    assert!(stderr(&out).contains("no plant answered"), "{}", stderr(&out));
+}
