@@ -141,7 +141,8 @@ pub fn fault_from_wire(w: &FaultSpecWire) -> Option<FaultSpec> {
 /// The plant side's answer to a request of the fault service (between cycles: no allocation).
 pub fn answer_fault_request(plant: &mut PlantSide, request: &FaultRequest) -> FaultResponse {
     let slots = |plant: &PlantSide| plant.fault_slots().map(|s| s.as_ref().map_or(FaultSpecWire::default(), fault_wire));
-    let refused = |plant: &PlantSide, parts: &[&str]| FaultResponse::new(FAULT_STATUS_REFUSED, plant.index(), slots(plant), parts);
+    let period_ns = plant.period_ns();
+    let refused = |plant: &PlantSide, parts: &[&str]| FaultResponse::new(FAULT_STATUS_REFUSED, plant.index(), period_ns, slots(plant), parts);
     if request.version != FAULT_CONTROL_VERSION {
         return refused(plant, &["another version of the fault service; this plant speaks version 1"]);
     }
@@ -151,16 +152,16 @@ pub fn answer_fault_request(plant: &mut PlantSide, request: &FaultRequest) -> Fa
                 return refused(plant, &["unknown target or type code"]);
             };
             match plant.inject(spec) {
-                Ok(first) => FaultResponse::new(FAULT_STATUS_OK, first, slots(plant), &[]),
+                Ok(first) => FaultResponse::new(FAULT_STATUS_OK, first, period_ns, slots(plant), &[]),
                 Err(InjectError::Invalid(e)) => refused(plant, &[e.field, " ", e.requirement]),
                 Err(InjectError::Full) => refused(plant, &["the plant holds 8 faults already"]),
             }
         }
         FAULT_OP_CLEAR => {
             plant.clear_live_faults();
-            FaultResponse::new(FAULT_STATUS_OK, plant.index(), slots(plant), &[])
+            FaultResponse::new(FAULT_STATUS_OK, plant.index(), period_ns, slots(plant), &[])
         }
-        FAULT_OP_LIST => FaultResponse::new(FAULT_STATUS_OK, plant.index(), slots(plant), &[]),
+        FAULT_OP_LIST => FaultResponse::new(FAULT_STATUS_OK, plant.index(), period_ns, slots(plant), &[]),
         _ => refused(plant, &["unknown operation"]),
     }
 }

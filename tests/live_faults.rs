@@ -1,6 +1,7 @@
 //! `attitude-rt fault` against a running real-time plant at 1 kHz: a live fault takes effect at
-//! the sample the plant answers with, `--clear` ends it at the sample it answers with, a
-//! malformed spec changes nothing, and the report judges the window the plant said.
+//! the sample the plant answers with, shows in the monitor, `--clear` ends it at the sample it
+//! answers with, a malformed spec changes nothing, and the report judges the window the plant
+//! said.
 
 mod common;
 
@@ -23,7 +24,7 @@ fn a_live_fault_takes_effect_at_the_sample_the_plant_says_and_clear_ends_it() {
     let scratch = Scratch::new("live_faults");
     let prefix = unique_prefix("live-faults");
     let run = command(&[
-        "run", "--mode", "realtime", "--rate", "1000", "--duration", "6", "--wait", "hybrid", "--rt", "off", "--prefix", &prefix,
+        "run", "--mode", "realtime", "--rate", "1000", "--duration", "8", "--wait", "hybrid", "--rt", "off", "--prefix", &prefix,
         "--json", &scratch.arg("plant.json"),
     ])
     .spawn()
@@ -56,7 +57,13 @@ fn a_live_fault_takes_effect_at_the_sample_the_plant_says_and_clear_ends_it() {
     let listed = stdout(&list);
     assert_eq!(listed.lines().filter(|l| l.starts_with("fault ")).count(), 1, "{listed}");
     assert!(listed.contains("target=actuator,type=effectiveness,value=0.5,axes=roll"), "{listed}");
-    std::thread::sleep(Duration::from_millis(300));
+    // The monitor shows it as active (it asks the plant once a second).
+    let monitor = attitude_rt(&["monitor", "--plain", "--prefix", &prefix, "--seconds", "2.5"]);
+    let shown = stdout(&monitor);
+    assert!(
+        shown.lines().any(|l| l.contains("faults_active=1") && l.contains("active_fault=\"target=actuator,type=effectiveness,value=0.5,axes=roll,")),
+        "{shown}"
+    );
     let clear = attitude_rt(&["fault", "--prefix", &prefix, "--clear"]);
     assert!(clear.status.success(), "{}", stderr(&clear));
     let end = sample_of(&stdout(&clear));

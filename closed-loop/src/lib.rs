@@ -207,6 +207,11 @@ impl PlantSide {
         self.dt
     }
 
+    /// The control period in whole nanoseconds, the clock of fault windows.
+    pub fn period_ns(&self) -> u64 {
+        self.faults.period_ns()
+    }
+
     /// The current sample index k.
     pub fn index(&self) -> u64 {
         self.k

@@ -292,6 +292,11 @@ impl Faults {
         self.specs.iter().flatten()
     }
 
+    /// The period the windows are counted in [ns].
+    pub fn period_ns(&self) -> u64 {
+        self.period_ns
+    }
+
     /// The slots: every scheduled fault at its place.
     pub fn slots(&self) -> &[Option<FaultSpec>; MAX_FAULTS] {
         &self.specs

@@ -52,11 +52,27 @@ pub fn fault(args: &FaultArgs) -> Result<(), Failure> {
         FAULT_OP_CLEAR => println!("cleared: no live fault from sample {} on", response.seq),
         _ => println!("at sample {}:", response.seq),
     }
-    for (slot, wire) in response.faults.iter().enumerate().filter(|(_, w)| w.present != 0) {
-        if let Some(f) = fault_from_wire(wire) {
+    for (slot, _, line) in listed(&response) {
+        println!("fault {slot}: {line}");
+    }
+    Ok(())
+}
+
+/// The faults of a response: slot, whether it covers the plant's current sample, and the spec.
+fn listed(response: &FaultResponse) -> Vec<(usize, bool, String)> {
+    response
+        .faults
+        .iter()
+        .enumerate()
+        .filter(|(_, w)| w.present != 0)
+        .filter_map(|(slot, wire)| {
+            let f = fault_from_wire(wire)?;
             let axes: Vec<&str> = ["roll", "pitch", "yaw"].into_iter().zip(f.axes).filter(|(_, on)| *on).map(|(n, _)| n).collect();
-            println!(
-                "fault {slot}: target={},type={},value={},axes={},start={},duration={},seed={}",
+            let (start, end) = f.window_ns();
+            let now = (response.period_ns > 0).then(|| response.seq.saturating_mul(response.period_ns));
+            let active = now.is_some_and(|t| start <= t && t < end);
+            let line = format!(
+                "target={},type={},value={},axes={},start={},duration={},seed={}",
                 name_of(&f.target),
                 name_of(&f.kind),
                 f.value,
@@ -65,9 +81,17 @@ pub fn fault(args: &FaultArgs) -> Result<(), Failure> {
                 f.duration,
                 f.seed
             );
-        }
-    }
-    Ok(())
+            Some((slot, active, line))
+        })
+        .collect()
+}
+
+/// The faults the plant on `prefix` holds, each with whether it is in effect now; `None` when no
+/// plant answered within `timeout`.
+pub fn list_faults(domain: &str, prefix: &str, timeout: Duration) -> Option<Vec<(bool, String)>> {
+    let asked = FaultRequest { version: FAULT_CONTROL_VERSION, op: FAULT_OP_LIST, spec: FaultSpecWire::default() };
+    let response: FaultResponse = request::<ipc::Service, _, _>(domain, &fault_service_name(prefix), asked, timeout).ok()??;
+    (response.status == FAULT_STATUS_OK).then(|| listed(&response).into_iter().map(|(_, active, line)| (active, line)).collect())
 }
 
 /// The configuration name of an enum (its serde name).

@@ -44,6 +44,7 @@ fn plain(monitor: &mut Monitor, started: u64, until: Option<u64>) -> Result<(), 
         let now = monotonic_ns();
         if now >= next_discovery {
             monitor.discover().map_err(failed)?;
+            monitor.refresh_faults(now);
             next_discovery = now + DISCOVER_NS;
         }
         monitor.poll().map_err(failed)?;
@@ -70,6 +71,7 @@ fn screen(monitor: &mut Monitor, until: Option<u64>) -> Result<(), Failure> {
             let now = monotonic_ns();
             if now >= next_discovery {
                 monitor.discover().map_err(failed)?;
+                monitor.refresh_faults(now);
                 next_discovery = now + DISCOVER_NS;
             }
             monitor.poll().map_err(failed)?;

@@ -8,6 +8,7 @@ use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::stats::{loops, StatsSubscriber};
 use attitude_wire::statistics::{HistogramStats, LatencyStats, StatsSample, TrackingStats, ROLE_PLANT, STATS_FLAG_FIFO, STATS_FLAG_MLOCKED, STATS_FLAG_PACED, STATS_FLAG_TRACKING};
 use attitude_bridge::transport::TransportError;
+use super::live_fault::list_faults;
 use iceoryx2::prelude::ipc;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
@@ -16,6 +17,9 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Axis, Bar, BarChart, BarGroup, Block, Cell, Chart, Dataset, GraphType, Paragraph, Row, Table, Tabs};
 use ratatui::Frame;
 use std::collections::VecDeque;
+
+/// How long the monitor waits for a plant to list its faults (once a second).
+const FAULTS_TIMEOUT: std::time::Duration = std::time::Duration::from_millis(100);
 
 /// Tracking points kept per loop for the plots: a minute at ten snapshots a second.
 const HISTORY: usize = 600;
@@ -37,6 +41,9 @@ pub struct LoopState {
     pub history: VecDeque<TrackingStats>,
     /// Times a process of the loop started over (a snapshot index that went back).
     pub restarts: u64,
+    /// The faults the plant holds, as `attitude-rt fault --list` prints them, with whether
+    /// each covers the plant's current sample; `None` until the plant answered.
+    pub faults: Option<Vec<(bool, String)>>,
     /// When the last snapshot arrived [ns, CLOCK_MONOTONIC].
     pub heard_ns: u64,
 }
@@ -153,6 +160,16 @@ impl Monitor {
         Ok(())
     }
 
+    /// Asks every running plant for the faults it holds (`P/faults`), waiting briefly: a plant
+    /// that does not answer keeps what it answered last.
+    pub fn refresh_faults(&mut self, now_ns: u64) {
+        for state in self.loops.iter_mut().filter(|l| l.plant.is_some() && l.status(now_ns) == LoopStatus::Running) {
+            if let Some(listed) = list_faults(&self.domain, &state.prefix, FAULTS_TIMEOUT) {
+                state.faults = Some(listed);
+            }
+        }
+    }
+
     /// Takes every snapshot waiting.
     pub fn poll(&mut self) -> Result<(), TransportError> {
         let now = monotonic_ns();
@@ -180,6 +197,12 @@ fn us(ns: u64) -> f64 {
 /// One plain line about `l` at `t_s` seconds: `key=value` fields, latencies in µs.
 pub fn plain_line(t_s: u64, l: &LoopState, now_ns: u64) -> String {
     let mut s = format!("t={t_s} prefix={} status={} restarts={}", l.prefix, l.status(now_ns).name(), l.restarts);
+    if let Some(faults) = &l.faults {
+        s.push_str(&format!(" faults_active={}", faults.iter().filter(|(active, _)| *active).count()));
+        for (_, line) in faults.iter().filter(|(active, _)| *active) {
+            s.push_str(&format!(" active_fault=\"{line}\""));
+        }
+    }
     for (who, snapshot) in [("plant", &l.plant), ("controller", &l.controller)] {
         let Some(x) = snapshot else { continue };
         s.push_str(&format!(" {who}_cycles={} {who}_cpu={:.1} {who}_outages={}", x.cycles, x.cpu_percent, x.outages));
@@ -247,7 +270,22 @@ fn state_text(l: &LoopState, now_ns: u64) -> Vec<Line<'static>> {
         let outages = if s.role == ROLE_PLANT { "outages" } else { "plants lost" };
         lines.push(Line::from(format!("  misses: {}; {outages} {}{}", misses.join(", "), s.outages, if s.silent_cycles > 0 { format!(", silent for {} cycles", s.silent_cycles) } else { String::new() })));
     }
+    if l.plant.is_some() {
+        lines.push(Line::from(faults_text(l)));
+    }
     lines
+}
+
+/// The faults line of a loop: the active ones first.
+fn faults_text(l: &LoopState) -> String {
+    match &l.faults {
+        None => "faults: not asked yet".to_string(),
+        Some(f) if f.is_empty() => "faults: none".to_string(),
+        Some(f) => {
+            let listed: Vec<String> = f.iter().map(|(active, line)| format!("{}{line}", if *active { "ACTIVE " } else { "" })).collect();
+            format!("faults: {}", listed.join("; "))
+        }
+    }
 }
 
 fn percentile_bars(h: Option<&HistogramStats>) -> BarChart<'static> {

@@ -84,7 +84,7 @@ fn serve(
     mut from_loop: rtrb::Consumer<FaultResponse>,
     stop: &AtomicBool,
 ) {
-    let refused = |why: &str| FaultResponse::new(FAULT_STATUS_REFUSED, 0, [FaultSpecWire::default(); FAULT_SLOTS], &[why]);
+    let refused = |why: &str| FaultResponse::new(FAULT_STATUS_REFUSED, 0, 0, [FaultSpecWire::default(); FAULT_SLOTS], &[why]);
     while !stop.load(Ordering::Relaxed) {
         let served = server.serve(|request| {
             if to_loop.push(*request).is_err() {

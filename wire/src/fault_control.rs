@@ -78,6 +78,8 @@ pub struct FaultResponse {
     /// Add: the first sample the fault covers; clear: the first sample no live fault covers;
     /// list: the plant's current sample.
     pub seq: u64,
+    /// The plant's control period [ns]: sample k is at k·period_ns.
+    pub period_ns: u64,
     /// The faults scheduled after the request, at their slots.
     pub faults: [FaultSpecWire; FAULT_SLOTS],
     /// Why a request was refused: UTF-8, NUL-padded.
@@ -85,9 +87,9 @@ pub struct FaultResponse {
 }
 
 impl FaultResponse {
-    /// A response of `status` at sample `seq` with the schedule `faults` and a message of the
+    /// A response of `status` at sample `seq` of a plant at `period_ns` with the schedule `faults` and a message of the
     /// `parts` one after the other (cut at a character to fit; no allocation).
-    pub fn new(status: u32, seq: u64, faults: [FaultSpecWire; FAULT_SLOTS], parts: &[&str]) -> FaultResponse {
+    pub fn new(status: u32, seq: u64, period_ns: u64, faults: [FaultSpecWire; FAULT_SLOTS], parts: &[&str]) -> FaultResponse {
         let mut text = [0u8; 128];
         let mut used = 0;
         for part in parts {
@@ -98,7 +100,7 @@ impl FaultResponse {
             text[used..used + end].copy_from_slice(&part.as_bytes()[..end]);
             used += end;
         }
-        FaultResponse { version: FAULT_CONTROL_VERSION, status, seq, faults, message: text }
+        FaultResponse { version: FAULT_CONTROL_VERSION, status, seq, period_ns, faults, message: text }
     }
 
     /// The message, up to its first NUL.
@@ -117,10 +119,10 @@ mod tests {
     fn the_layouts_have_no_padding() {
         assert_eq!(size_of::<FaultSpecWire>(), 48);
         assert_eq!(size_of::<FaultRequest>(), 56);
-        assert_eq!(size_of::<FaultResponse>(), 16 + 8 * 48 + 128);
-        let r = FaultResponse::new(FAULT_STATUS_REFUSED, 7, [FaultSpecWire::default(); FAULT_SLOTS], &["value", " ", "must be finite"]);
+        assert_eq!(size_of::<FaultResponse>(), 24 + 8 * 48 + 128);
+        let r = FaultResponse::new(FAULT_STATUS_REFUSED, 7, 1_000_000, [FaultSpecWire::default(); FAULT_SLOTS], &["value", " ", "must be finite"]);
         assert_eq!(r.message(), "value must be finite");
         let long = "é".repeat(100);
-        assert_eq!(FaultResponse::new(0, 0, [FaultSpecWire::default(); FAULT_SLOTS], &[&long]).message(), "é".repeat(64));
+        assert_eq!(FaultResponse::new(0, 0, 0, [FaultSpecWire::default(); FAULT_SLOTS], &[&long]).message(), "é".repeat(64));
     }
 }
