@@ -110,6 +110,9 @@ pub fn reported_axes(sample: &DiagnosticsSample) -> [AxisDiagnostics; 3] {
     sample.axes.each_ref().map(axis_from_wire)
 }
 
+// A fault-service response lists the plant's whole schedule.
+const _: () = assert!(attitude_wire::fault_control::FAULT_SLOTS == attitude_plant::faults::MAX_FAULTS);
+
 /// A fault on the fault service's wire.
 pub fn fault_wire(spec: &FaultSpec) -> FaultSpecWire {
     FaultSpecWire {
@@ -154,7 +157,7 @@ pub fn answer_fault_request(plant: &mut PlantSide, request: &FaultRequest) -> Fa
             match plant.inject(spec) {
                 Ok(first) => FaultResponse::new(FAULT_STATUS_OK, first, period_ns, slots(plant), &[]),
                 Err(InjectError::Invalid(e)) => refused(plant, &[e.field, " ", e.requirement]),
-                Err(InjectError::Full) => refused(plant, &["the plant holds 8 faults already"]),
+                Err(InjectError::Full) => refused(plant, &["the plant holds 16 faults already"]),
             }
         }
         FAULT_OP_CLEAR => {

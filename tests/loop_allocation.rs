@@ -77,9 +77,10 @@ fn counted(mut cycle: impl FnMut() -> (Flow, u64)) -> (u64, u64) {
     (COUNTED.with(|c| c.get()), published - at_start)
 }
 
-/// Fault types of every target at once, in the counted cycles (after the warm-up): seven, so
-/// that the live one fits in the schedule's eight.
-const FAULTS: [&str; 7] = [
+/// Fault types of every target at once, in the counted cycles (after the warm-up), and a free
+/// slot for the live one.
+const FAULTS: [&str; 8] = [
+    "target=angle,type=bias,value=0.02,axes=roll,start=0.3,duration=0.3",
     "target=rate,type=noise,value=0.001,start=0.35,duration=0.3,seed=7",
     "target=angle,type=stuck,axes=yaw,start=0.4,duration=0.02",
     "target=rate,type=delay,value=3,axes=roll,start=0.5,duration=0.2",

@@ -274,30 +274,30 @@ fn a_service_with_a_foreign_layout_is_refused() {
 fn lockstep_run_equals_sim_bit_for_bit_with_every_fault_type() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("faults_lockstep");
-    // Every type, in two schedules of at most eight: sensors (withheld states included), then
-    // actuator and links. Noise and drops are seeded: as deterministic as the rest. Mild enough
-    // that the run does not diverge (a 200 ms stuck yaw angle makes PBNTSMC diverge: the
-    // equality would then cover only the first second).
-    let schedules: [&[&str]; 2] = [
-        &[
-            "target=angle,type=bias,value=0.02,axes=roll,start=0.5,duration=0.3",
-            "target=rate,type=scale,value=1.1,axes=pitch,start=0.6,duration=0.3",
-            "target=angle,type=stuck,axes=yaw,start=0.7,duration=0.02",
-            "target=rate,type=delay,value=3,axes=roll,start=0.9,duration=0.2",
-            "target=rate,type=noise,value=0.001,start=1.0,duration=0.3,seed=7",
-            "target=angle,type=garbage,axes=pitch,start=1.2,duration=0.005",
-            "target=rate,type=off,start=1.4,duration=0.01",
-        ],
-        &[
-            "target=actuator,type=effectiveness,value=0.5,axes=roll,start=0.5,duration=0.5",
-            "target=actuator,type=stuck,axes=pitch,start=0.6,duration=0.1",
-            "target=actuator,type=offset,value=0.01,axes=yaw,start=0.8,duration=0.2",
-            "target=actuator,type=limit,value=0.02,start=1.0,duration=0.2",
-            "target=state_link,type=drop,value=0.2,start=1.2,duration=0.2,seed=3",
-            "target=torque_link,type=drop,value=0.2,start=1.3,duration=0.2,seed=4",
-            "target=torque_link,type=delay,value=2,start=1.6,duration=0.2",
-        ],
+    // Every type at once, in one schedule (and the sensor types alone, whose faulted
+    // measurements the other faults would hide). Noise and drops are seeded: as deterministic
+    // as the rest. Mild enough that the run does not diverge (a 200 ms stuck yaw angle makes
+    // PBNTSMC diverge: the equality would then cover only the first second).
+    let sensors = [
+        "target=angle,type=bias,value=0.02,axes=roll,start=0.5,duration=0.3",
+        "target=rate,type=scale,value=1.1,axes=pitch,start=0.6,duration=0.3",
+        "target=angle,type=stuck,axes=yaw,start=0.7,duration=0.02",
+        "target=rate,type=delay,value=3,axes=roll,start=0.9,duration=0.2",
+        "target=rate,type=noise,value=0.001,start=1.0,duration=0.3,seed=7",
+        "target=angle,type=garbage,axes=pitch,start=1.2,duration=0.005",
+        "target=rate,type=off,start=1.4,duration=0.01",
     ];
+    let others = [
+        "target=actuator,type=effectiveness,value=0.5,axes=roll,start=0.5,duration=0.5",
+        "target=actuator,type=stuck,axes=pitch,start=0.6,duration=0.1",
+        "target=actuator,type=offset,value=0.01,axes=yaw,start=0.8,duration=0.2",
+        "target=actuator,type=limit,value=0.02,start=1.0,duration=0.2",
+        "target=state_link,type=drop,value=0.2,start=1.2,duration=0.2,seed=3",
+        "target=torque_link,type=drop,value=0.2,start=1.3,duration=0.2,seed=4",
+        "target=torque_link,type=delay,value=2,start=1.6,duration=0.2",
+    ];
+    let all: Vec<&str> = sensors.iter().chain(&others).copied().collect();
+    let schedules: [&[&str]; 2] = [&sensors, &all];
     for (i, schedule) in schedules.iter().enumerate() {
         let faults: Vec<&str> = schedule.iter().flat_map(|f| ["--fault", f]).collect();
         let common = [&["--duration", "2", "--scenario", "chirp_b"][..], &faults].concat();
@@ -321,7 +321,7 @@ fn lockstep_run_equals_sim_bit_for_bit_with_every_fault_type() {
             assert_eq!(t["states_withheld"], 10, "{t}");
             assert_eq!(t["rejected"]["controller_refused"], 5, "{t}");
         } else {
-            assert!(t["states_withheld"].as_u64().unwrap() > 0 && t["torques_dropped"].as_u64().unwrap() > 0, "{t}");
+            assert!(t["states_withheld"].as_u64().unwrap() > 10 && t["torques_dropped"].as_u64().unwrap() > 0, "{t}");
         }
     }
 }

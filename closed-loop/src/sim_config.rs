@@ -93,7 +93,7 @@ impl FaultSchedule {
     pub fn push(&mut self, spec: FaultSpec) -> Result<(), SimConfigError> {
         let free = self.0.iter_mut().find(|s| s.is_none()).ok_or(SimConfigError::Run {
             field: "faults",
-            requirement: "holds at most 8 faults",
+            requirement: "holds at most 16 faults",
         })?;
         *free = Some(spec);
         Ok(())

@@ -7,7 +7,7 @@ use attitude_model::AttitudeState;
 use serde::{Deserialize, Serialize};
 
 /// Faults one run can schedule at most.
-pub const MAX_FAULTS: usize = 8;
+pub const MAX_FAULTS: usize = 16;
 /// Largest sensor delay [samples]: the truths the plant keeps.
 pub const MAX_DELAY: u64 = 64;
 

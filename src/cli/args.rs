@@ -81,7 +81,7 @@ pub struct ScenarioArgs {
     /// torque_limit` says otherwise [default: 5].
     #[arg(long, value_name = "NM")]
     torque_limit: Option<f64>,
-    /// Injects a fault, after the config file's `[[faults]]` (repeatable, at most 8 in all),
+    /// Injects a fault, after the config file's `[[faults]]` (repeatable, at most 16 in all),
     /// e.g. `target=rate,type=bias,value=0.1,axes=roll,start=2,duration=0.5` (docs/faults.md).
     #[arg(long = "fault", value_name = "SPEC")]
     faults: Vec<String>,

@@ -26,7 +26,7 @@ pub const FAULT_STATUS_OK: u32 = 0;
 pub const FAULT_STATUS_REFUSED: u32 = 1;
 
 /// Faults a response lists at most (the plant's schedule).
-pub const FAULT_SLOTS: usize = 8;
+pub const FAULT_SLOTS: usize = 16;
 
 /// One fault on the wire: the codes of its target and type (their order in docs/faults.md),
 /// its parameter, axes and window.
@@ -119,7 +119,7 @@ mod tests {
     fn the_layouts_have_no_padding() {
         assert_eq!(size_of::<FaultSpecWire>(), 48);
         assert_eq!(size_of::<FaultRequest>(), 56);
-        assert_eq!(size_of::<FaultResponse>(), 24 + 8 * 48 + 128);
+        assert_eq!(size_of::<FaultResponse>(), 24 + 16 * 48 + 128);
         let r = FaultResponse::new(FAULT_STATUS_REFUSED, 7, 1_000_000, [FaultSpecWire::default(); FAULT_SLOTS], &["value", " ", "must be finite"]);
         assert_eq!(r.message(), "value must be finite");
         let long = "é".repeat(100);
