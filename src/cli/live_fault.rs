@@ -7,6 +7,7 @@ use attitude_bridge::control::request;
 use attitude_bridge::transport::{fault_service_name, DEFAULT_PREFIX};
 use attitude_closed_loop::exit::ExitCause;
 use attitude_closed_loop::sim_config::parse_fault;
+use attitude_plant::faults::FaultSpec;
 use attitude_rt::codec::{fault_from_wire, fault_wire};
 use attitude_wire::fault_control::{
     FaultRequest, FaultResponse, FaultSpecWire, FAULT_CONTROL_VERSION, FAULT_OP_ADD, FAULT_OP_CLEAR, FAULT_OP_LIST, FAULT_STATUS_OK,
@@ -67,21 +68,10 @@ fn listed(response: &FaultResponse) -> Vec<(usize, bool, String)> {
         .filter(|(_, w)| w.present != 0)
         .filter_map(|(slot, wire)| {
             let f = fault_from_wire(wire)?;
-            let axes: Vec<&str> = ["roll", "pitch", "yaw"].into_iter().zip(f.axes).filter(|(_, on)| *on).map(|(n, _)| n).collect();
             let (start, end) = f.window_ns();
             let now = (response.period_ns > 0).then(|| response.seq.saturating_mul(response.period_ns));
             let active = now.is_some_and(|t| start <= t && t < end);
-            let line = format!(
-                "target={},type={},value={},axes={},start={},duration={},seed={}",
-                name_of(&f.target),
-                name_of(&f.kind),
-                f.value,
-                axes.join("+"),
-                f.start,
-                f.duration,
-                f.seed
-            );
-            Some((slot, active, line))
+            Some((slot, active, spec_text(&f)))
         })
         .collect()
 }
@@ -95,6 +85,21 @@ pub fn list_faults(domain: &str, prefix: &str, timeout: Duration) -> Option<Vec<
 }
 
 /// The configuration name of an enum (its serde name).
-fn name_of(value: &impl serde::Serialize) -> String {
+fn name(value: &impl serde::Serialize) -> String {
     serde_json::to_value(value).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default()
+}
+
+/// A fault in `--fault`'s form, which reads back as the same fault.
+pub fn spec_text(f: &FaultSpec) -> String {
+    let axes: Vec<&str> = ["roll", "pitch", "yaw"].into_iter().zip(f.axes).filter(|(_, on)| *on).map(|(n, _)| n).collect();
+    format!(
+        "target={},type={},value={},axes={},start={},duration={},seed={}",
+        name(&f.target),
+        name(&f.kind),
+        f.value,
+        axes.join("+"),
+        f.start,
+        f.duration,
+        f.seed
+    )
 }

@@ -94,28 +94,16 @@ pub fn format_report(report: &RunReport) -> String {
     s
 }
 
-/// The name an enum has in the configuration (its serde name).
-fn name(value: &impl serde::Serialize) -> String {
-    serde_json::to_value(value).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default()
-}
-
 /// One line per scheduled fault: what the plant judged during its window and after it.
 pub fn fault_lines(report: &RunReport) -> String {
     let mut s = String::new();
     let list = |v: &[f64; 3]| v.iter().map(|x| format!("{x:.3e}")).collect::<Vec<_>>().join(", ");
     for (i, j) in report.faults.iter().enumerate() {
-        let f = &j.fault;
-        let axes: Vec<&str> = ["roll", "pitch", "yaw"].into_iter().zip(f.axes).filter(|(_, on)| *on).map(|(n, _)| n).collect();
         let back: Vec<String> = j.back_within_barrier_s.iter().map(|b| b.map_or("never".to_string(), |t| format!("{t:.3} s"))).collect();
         let _ = writeln!(
             s,
-            "fault {i} ({} {} {} on {} from {} s for {} s): during max|λ1| [{}] rad, {} barrier crossings, {} torques replaced; after max|λ1| [{}] rad; back within the barrier after [{}]{}{}",
-            name(&f.target),
-            name(&f.kind),
-            f.value,
-            axes.join("+"),
-            f.start,
-            f.duration,
+            "fault {i} ({}): during max|λ1| [{}] rad, {} barrier crossings, {} torques replaced; after max|λ1| [{}] rad; back within the barrier after [{}]{}{}",
+            super::live_fault::spec_text(&j.fault),
             list(&j.during.max_abs_lambda1),
             j.during.barrier_crossings.iter().sum::<u64>(),
             j.during.torques_replaced,
