@@ -89,10 +89,11 @@ struct FaultAcc {
     aborted: bool,
 }
 
-/// The judgement of every scheduled fault, fed one sample at a time.
+/// The judgement of every scheduled fault, fed one sample at a time with the schedule's slots
+/// (which live faults change: a slot is freed only for a fault that covered no sample, so a
+/// slot's judgement never mixes two faults).
 #[derive(Debug, Clone, Copy)]
 pub struct FaultJudge {
-    specs: [Option<FaultSpec>; MAX_FAULTS],
     acc: [FaultAcc; MAX_FAULTS],
     period_ns: u64,
     barrier: [f64; 3],
@@ -101,29 +102,20 @@ pub struct FaultJudge {
 }
 
 impl FaultJudge {
-    /// A judge of `specs` for a run at `period_ns` with barriers `barrier` [rad].
-    pub fn new(specs: [Option<FaultSpec>; MAX_FAULTS], period_ns: u64, barrier: [f64; 3]) -> FaultJudge {
-        FaultJudge { specs, acc: [FaultAcc::default(); MAX_FAULTS], period_ns, barrier, outside: [false; 3] }
+    /// A judge for a run at `period_ns` with barriers `barrier` [rad].
+    pub fn new(period_ns: u64, barrier: [f64; 3]) -> FaultJudge {
+        FaultJudge { acc: [FaultAcc::default(); MAX_FAULTS], period_ns, barrier, outside: [false; 3] }
     }
 
-    /// Follows the schedule's slot `slot` after a live change: a new fault starts with nothing
-    /// judged, an ended one keeps what was judged under its new window, a removed one goes.
-    pub fn set(&mut self, slot: usize, spec: Option<FaultSpec>) {
-        if self.specs[slot].is_none() || spec.is_none() {
-            self.acc[slot] = FaultAcc::default();
-        }
-        self.specs[slot] = spec;
-    }
-
-    /// Adds sample `k`: its tracking error and angle per axis, and whether its torque was the
-    /// miss policy's.
-    pub fn add(&mut self, k: u64, lambda1: &[f64; 3], angle: &[f64; 3], replaced: bool) {
+    /// Adds sample `k` under the schedule `specs`: its tracking error and angle per axis, and
+    /// whether its torque was the miss policy's.
+    pub fn add(&mut self, specs: &[Option<FaultSpec>; MAX_FAULTS], k: u64, lambda1: &[f64; 3], angle: &[f64; 3], replaced: bool) {
         // NaN counts as outside, as in the run's own barrier check.
         let outside: [bool; 3] = core::array::from_fn(|i| lambda1[i].abs() >= self.barrier[i] || lambda1[i].is_nan());
         let crossed: [bool; 3] = core::array::from_fn(|i| outside[i] && !self.outside[i]);
         self.outside = outside;
         let t = k.saturating_mul(self.period_ns);
-        for (spec, acc) in self.specs.iter().zip(self.acc.iter_mut()) {
+        for (spec, acc) in specs.iter().zip(self.acc.iter_mut()) {
             let Some(spec) = spec else { continue };
             let (start, end) = spec.window_ns();
             if start <= t && t < end {
@@ -140,10 +132,11 @@ impl FaultJudge {
         }
     }
 
-    /// The run ended at sample `k`: diverged, or aborted by the miss policy.
-    pub fn ended_at(&mut self, k: u64, aborted: bool) {
+    /// The run ended at sample `k` under the schedule `specs`: diverged, or aborted by the miss
+    /// policy.
+    pub fn ended_at(&mut self, specs: &[Option<FaultSpec>; MAX_FAULTS], k: u64, aborted: bool) {
         let t = k.saturating_mul(self.period_ns);
-        for (spec, acc) in self.specs.iter().zip(self.acc.iter_mut()) {
+        for (spec, acc) in specs.iter().zip(self.acc.iter_mut()) {
             let Some(spec) = spec else { continue };
             let (start, end) = spec.window_ns();
             if start <= t && t < end {
@@ -156,9 +149,9 @@ impl FaultJudge {
         }
     }
 
-    /// The judgement of every scheduled fault, in schedule order.
-    pub fn finish(&self) -> Vec<FaultJudgement> {
-        self.specs
+    /// The judgement of every fault of the schedule `specs`, in schedule order.
+    pub fn finish(&self, specs: &[Option<FaultSpec>; MAX_FAULTS]) -> Vec<FaultJudgement> {
+        specs
             .iter()
             .zip(self.acc.iter())
             .filter_map(|(spec, acc)| {
@@ -195,13 +188,13 @@ mod tests {
     fn a_window_is_judged_during_and_after_with_its_recovery() {
         let mut specs = [None; MAX_FAULTS];
         specs[0] = Some(spec());
-        let mut judge = FaultJudge::new(specs, 1_000_000, [0.1; 3]);
+        let mut judge = FaultJudge::new(1_000_000, [0.1; 3]);
         // λ1 on roll: inside, inside, outside (in the window), inside (in it), outside, outside,
         // inside, inside (after it: back for good after sample 5).
         for (k, l) in [0.0, 0.05, 0.2, 0.05, 0.3, 0.15, 0.0, 0.01].into_iter().enumerate() {
-            judge.add(k as u64, &[l, 0.0, 0.0], &[l, 0.0, 0.0], k == 3);
+            judge.add(&specs, k as u64, &[l, 0.0, 0.0], &[l, 0.0, 0.0], k == 3);
         }
-        let j = &judge.finish()[0];
+        let j = &judge.finish(&specs)[0];
         assert_eq!((j.during.samples, j.after.samples), (2, 4));
         assert_eq!(j.during.max_abs_lambda1[0], 0.2);
         assert_eq!(j.during.barrier_crossings, [1, 0, 0]);
@@ -214,9 +207,9 @@ mod tests {
         assert_eq!(j.back_within_barrier_s[1], Some(0.0));
         assert_eq!(j.during.rmse_lambda1[0], Some(((0.2f64 * 0.2 + 0.05 * 0.05) / 2.0).sqrt()));
         // Still outside at the run's end: never back.
-        judge.add(8, &[0.5, 0.0, 0.0], &[0.0; 3], false);
-        assert_eq!(judge.finish()[0].back_within_barrier_s[0], None);
-        judge.ended_at(3, true);
-        assert!(judge.finish()[0].aborted_in_window);
+        judge.add(&specs, 8, &[0.5, 0.0, 0.0], &[0.0; 3], false);
+        assert_eq!(judge.finish(&specs)[0].back_within_barrier_s[0], None);
+        judge.ended_at(&specs, 3, true);
+        assert!(judge.finish(&specs)[0].aborted_in_window);
     }
 }

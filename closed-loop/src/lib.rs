@@ -191,7 +191,7 @@ impl PlantSide {
             pending: VecDeque::with_capacity(DIAGNOSTICS_WINDOW + 1),
             settled_before: 0,
             faults: Faults::new(config.faults.0, config.period_ns(), config.plant.initial),
-            fault_judge: FaultJudge::new(config.faults.0, config.period_ns(), spec.barrier),
+            fault_judge: FaultJudge::new(config.period_ns(), spec.barrier),
             judge: JudgeDescription {
                 barrier: spec.barrier,
                 angle_limit: spec.angle_limit,
@@ -255,18 +255,12 @@ impl PlantSide {
     /// Takes a fault while the run runs, before this sample is applied: a window that starts
     /// before this sample starts at it. Returns the first sample it covers.
     pub fn inject(&mut self, spec: FaultSpec) -> Result<u64, InjectError> {
-        let (slot, first) = self.faults.add_live(spec, self.k)?;
-        self.fault_judge.set(slot, self.faults.slots()[slot]);
-        Ok(first)
+        self.faults.add_live(spec, self.k)
     }
 
-    /// Ends every fault taken live: none covers this sample or a later one. Returns how many.
-    pub fn clear_live_faults(&mut self) -> usize {
-        let ended = self.faults.end_live(self.k);
-        for (slot, spec) in self.faults.slots().iter().enumerate() {
-            self.fault_judge.set(slot, *spec);
-        }
-        ended
+    /// Ends every fault taken live: none covers this sample or a later one.
+    pub fn clear_live_faults(&mut self) {
+        self.faults.end_live(self.k);
     }
 
     /// The faults scheduled now, at their slots.
@@ -301,7 +295,7 @@ impl PlantSide {
         let torque = match (action, checked) {
             (MissAction::Fresh, Some(Ok(torque))) => torque,
             (MissAction::Abort, _) => {
-                self.fault_judge.ended_at(k, true);
+                self.fault_judge.ended_at(self.faults.slots(), k, true);
                 return Err(Aborted { consecutive: self.misses.worst_consecutive(), k });
             }
             (MissAction::Zero, _) => [0.0; 3],
@@ -367,7 +361,7 @@ impl PlantSide {
         };
         let applied = self.k < self.intervals;
         self.metrics.add_truth(&sample, applied);
-        self.fault_judge.add(self.k, &axes.map(|a| a.tracking_error), &x.angle, replaced);
+        self.fault_judge.add(self.faults.slots(), self.k, &axes.map(|a| a.tracking_error), &x.angle, replaced);
         self.pending.push_back(sample);
         if self.pending.len() > DIAGNOSTICS_WINDOW {
             // The oldest has waited long enough for its diagnostics: it is final without them.
@@ -375,7 +369,7 @@ impl PlantSide {
         }
         if !torque.iter().all(|u| u.is_finite() && u.abs() <= DIVERGENCE_LIMIT) {
             self.diverged = Some((t, DivergedBy::Plant));
-            self.fault_judge.ended_at(self.k, false);
+            self.fault_judge.ended_at(self.faults.slots(), self.k, false);
             return Progress::Diverged;
         }
         if !applied {
@@ -388,7 +382,7 @@ impl PlantSide {
         self.k += 1;
         if !self.plant.state().is_bounded_by(DIVERGENCE_LIMIT) {
             self.diverged = Some((self.time(), DivergedBy::Plant));
-            self.fault_judge.ended_at(self.k, false);
+            self.fault_judge.ended_at(self.faults.slots(), self.k, false);
             return Progress::Diverged;
         }
         Progress::Continue
@@ -429,7 +423,7 @@ impl PlantSide {
     /// Ends the run as diverged at the current sample, as found by the controller.
     pub fn end_diverged(&mut self) {
         self.diverged = Some((self.time(), DivergedBy::Controller));
-        self.fault_judge.ended_at(self.k, false);
+        self.fault_judge.ended_at(self.faults.slots(), self.k, false);
     }
 
     /// The run's summary over the samples logged so far, as completed (or diverged); a caller
@@ -463,7 +457,7 @@ impl PlantSide {
             projection: config.controller.projection,
             epsilon: config.controller.epsilon,
             axes: self.metrics.finish().into(),
-            faults: self.fault_judge.finish(),
+            faults: self.fault_judge.finish(self.faults.slots()),
         }
     }
 }

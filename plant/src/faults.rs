@@ -246,6 +246,11 @@ pub fn dropped(seed: u64, k: u64, p: f64) -> bool {
     uniform(seed, k, 7) < p
 }
 
+/// The place of sample `k` in the rings of the last [`MAX_DELAY`] samples.
+fn ring(k: u64) -> usize {
+    (k % (MAX_DELAY + 1)) as usize
+}
+
 /// A run's fault schedule with what the faults need to remember: the truths of the last
 /// [`MAX_DELAY`] samples, the values a `stuck` fault holds, the torque last applied.
 #[derive(Debug, Clone, Copy)]
@@ -303,8 +308,8 @@ impl Faults {
     }
 
     /// Takes `spec` while the run is at sample `k` (not yet applied): a window that starts
-    /// before k starts at k. Returns its slot and the first sample it covers.
-    pub fn add_live(&mut self, mut spec: FaultSpec, k: u64) -> Result<(usize, u64), InjectError> {
+    /// before k starts at k. Returns the first sample it covers.
+    pub fn add_live(&mut self, mut spec: FaultSpec, k: u64) -> Result<u64, InjectError> {
         spec.validate().map_err(InjectError::Invalid)?;
         let slot = self.specs.iter().position(Option::is_none).ok_or(InjectError::Full)?;
         let now_ns = k.saturating_mul(self.period_ns);
@@ -315,16 +320,15 @@ impl Faults {
         }
         self.specs[slot] = Some(spec);
         self.live[slot] = true;
-        let before = self.history[(k.saturating_sub(1) % (MAX_DELAY + 1)) as usize];
+        let before = self.history[ring(k.saturating_sub(1))];
         self.capture(k, &before);
-        Ok((slot, first))
+        Ok(first)
     }
 
     /// Ends every fault taken live at sample `k`: it covers no sample from k on (one that had
-    /// not begun is removed). Returns how many ended.
-    pub fn end_live(&mut self, k: u64) -> usize {
+    /// not begun is removed, and its slot freed).
+    pub fn end_live(&mut self, k: u64) {
         let now_ns = k.saturating_mul(self.period_ns);
-        let mut ended = 0;
         for (slot, live) in self.specs.iter_mut().zip(self.live.iter_mut()) {
             let Some(spec) = slot.as_mut().filter(|_| *live) else { continue };
             let (start, end) = spec.window_ns();
@@ -334,14 +338,7 @@ impl Faults {
             } else if end > now_ns {
                 spec.duration = (now_ns - start) as f64 * 1e-9;
             }
-            ended += 1;
         }
-        ended
-    }
-
-    /// Whether nothing is scheduled.
-    pub fn is_empty(&self) -> bool {
-        self.specs().next().is_none()
     }
 
     /// What the controller measures at sample `k` whose truth is `truth`: the sensor faults in
@@ -359,7 +356,7 @@ impl Faults {
                     FaultType::Scale => spec.value * *value,
                     FaultType::Stuck => self.held[i][axis],
                     FaultType::Delay => {
-                        let past = &self.history[(k.saturating_sub(spec.value as u64) % (MAX_DELAY + 1)) as usize];
+                        let past = &self.history[ring(k.saturating_sub(spec.value as u64))];
                         if rate { past.rate[axis] } else { past.angle[axis] }
                     }
                     FaultType::Noise => *value + spec.value * normal(spec.seed, k, axis),
@@ -388,11 +385,10 @@ impl Faults {
     /// sample k − d under a `torque_link` delay of d, else `fresh`. Call once per sample, in
     /// order (it keeps the answers for later samples).
     pub fn deliver(&mut self, k: u64, fresh: Option<[f64; 3]>) -> Option<[f64; 3]> {
-        let ring = MAX_DELAY + 1;
-        self.fresh[(k % ring) as usize] = fresh;
+        self.fresh[ring(k)] = fresh;
         let delay = self.specs().find(|s| s.target == FaultTarget::TorqueLink && s.kind == FaultType::Delay && s.covers(k, self.period_ns));
         match delay {
-            Some(spec) => k.checked_sub(spec.value as u64).and_then(|past| self.fresh[(past % ring) as usize]),
+            Some(spec) => k.checked_sub(spec.value as u64).and_then(|past| self.fresh[ring(past)]),
             None => fresh,
         }
     }
@@ -421,8 +417,8 @@ impl Faults {
     pub fn advance(&mut self, k: u64, airframe_torque: &[f64; 3], next: &AttitudeState) {
         self.last_applied = *airframe_torque;
         let next_k = k + 1;
-        self.history[(next_k % (MAX_DELAY + 1)) as usize] = *next;
-        let truth = self.history[(k % (MAX_DELAY + 1)) as usize];
+        self.history[ring(next_k)] = *next;
+        let truth = self.history[ring(k)];
         self.capture(next_k, &truth);
     }
 
