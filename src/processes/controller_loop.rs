@@ -116,12 +116,8 @@ pub struct ControllerLoop<'a> {
     hybrid_margin_ns: u64,
     period: u64,
     recorder: ControllerRecorder,
-    /// The newest seq seen, accepted or rejected (older ones are out of order), and whether
-    /// the state stepped on last was paced (a real-time plant's).
-    last_seq: Option<u64>,
-    last_paced: bool,
-    /// The last state stepped on and the torque answering it, for a lockstep plant that
-    /// republishes it.
+    /// The last state stepped on (older seqs are out of order; a lockstep plant may republish
+    /// it) and the torque answering it.
     last_stepped: Option<StateSample>,
     last_answer: Option<TorqueSample>,
     /// Who this controller is, and whether the plant still has to be told (before the first
@@ -195,14 +191,22 @@ impl<'a> ControllerLoop<'a> {
             hybrid_margin_ns,
             period,
             recorder: ControllerRecorder::new(budgets, period, report, stats),
-            last_seq: None,
-            last_paced: false,
             last_stepped: None,
             last_answer: None,
             identity: IdentitySample::new("attitude-rt", controller_config.law.name(), env!("CARGO_PKG_VERSION"), &controller_config.summary()),
             identity_due: true,
             expected_ns: monotonic_ns(),
         })
+    }
+
+    /// The seq of the last state stepped on.
+    fn last_seq(&self) -> Option<u64> {
+        self.last_stepped.map(|s| s.seq)
+    }
+
+    /// Whether the last state stepped on was paced (a real-time plant's).
+    fn last_paced(&self) -> bool {
+        self.last_stepped.is_some_and(|s| s.is_paced())
     }
 
     /// Samples published so far on the torque and diagnostics services (one iceoryx2 loan
@@ -215,7 +219,7 @@ impl<'a> ControllerLoop<'a> {
     /// then the diagnostics.
     pub fn cycle(&mut self) -> Result<Flow, ProcessError> {
         // The previous cycle's misses are charged now, before the wait for this one's state.
-        self.recorder.end_cycle(self.last_seq.unwrap_or(0), self.last_paced);
+        self.recorder.end_cycle(self.last_seq().unwrap_or(0), self.last_paced());
         let Some((state, arrived)) = self.read()? else {
             return Ok(Flow::Done);
         };
@@ -277,7 +281,7 @@ impl<'a> ControllerLoop<'a> {
         // errors do not accumulate; a plant on another clock leaves only the arrival.
         let anchor = if same_clock { state.t_pub_ns } else { arrived };
         self.expected_ns = anchor.saturating_add(self.period);
-        if let Some(last) = self.last_seq {
+        if let Some(last) = self.last_seq() {
             let again = self.last_stepped.is_some_and(|s| s.seq == state.seq && same_measurement(&s, state));
             if state.seq == 0 && !again {
                 // A new plant started over: so does the controller, and it tells who it is.
@@ -295,8 +299,6 @@ impl<'a> ControllerLoop<'a> {
                 return Triage::Ignore;
             }
         }
-        self.last_seq = Some(state.seq);
-        self.last_paced = state.is_paced();
         self.last_stepped = Some(*state);
         Triage::Step
     }
@@ -356,7 +358,7 @@ impl<'a> ControllerLoop<'a> {
     /// is gone and then exits or waits for a new one as configured.
     fn await_state(&mut self) -> Result<Option<StateSample>, ProcessError> {
         let started = monotonic_ns();
-        let patience = duration_ns(if self.last_seq.is_none() { self.settings.transport.connect_timeout } else { self.settings.transport.peer_timeout });
+        let patience = duration_ns(if self.last_seq().is_none() { self.settings.transport.connect_timeout } else { self.settings.transport.peer_timeout });
         let slice = self.settings.transport.silence_periods * self.period;
         let mut waited = 0;
         loop {
@@ -375,7 +377,7 @@ impl<'a> ControllerLoop<'a> {
                 }
                 Received::TimedOut => waited += slice,
             }
-            let Some(last_seq) = self.last_seq else {
+            let Some(last_seq) = self.last_seq() else {
                 if waited >= patience {
                     let waited_s = seconds(waited);
                     return Err(ProcessError::NoPeer { peer: "plant", prefix: self.settings.prefix().to_string(), waited_s });
@@ -415,8 +417,8 @@ impl<'a> ControllerLoop<'a> {
     /// The report of the cycles that ran, however the run `ended` (`None`: as planned), and
     /// the interval log if asked for.
     pub fn finish(self, ended: Option<ProcessError>) -> ControllerReport {
-        let seq = self.last_seq.unwrap_or(0);
-        let (mut report, failed) = self.recorder.finish(seq, self.last_paced, &self.outputs.hdr_log, self.outputs.miss_log.as_deref());
+        let (seq, paced) = (self.last_seq().unwrap_or(0), self.last_paced());
+        let (mut report, failed) = self.recorder.finish(seq, paced, &self.outputs.hdr_log, self.outputs.miss_log.as_deref());
         if let Some(exit) = loop_exit(ended.or(failed).as_ref(), report.stopped_by_signal) {
             (report.exit_cause, report.exit_reason) = exit;
         }
