@@ -2,7 +2,7 @@
 //! controller each publish an [`attitude_wire::statistics::StatsSample`] about ten times a second,
 //! from a thread of their own, never from the control cycle (`docs/wire-format.md`, "Statistics").
 
-use crate::transport::{iceoryx2_config, TransportError};
+use crate::transport::{iceoryx2_config, open_node, setup_error, TransportError};
 use attitude_wire::statistics::StatsSample;
 use iceoryx2::prelude::*;
 use iceoryx2::service::Service;
@@ -15,10 +15,6 @@ const BUFFER: usize = 64;
 /// The service name of a loop's statistics.
 pub fn stats_service_name(prefix: &str) -> String {
     format!("{prefix}/stats")
-}
-
-fn setup_error(what: &str, name: &str, e: impl core::fmt::Debug) -> TransportError {
-    TransportError::Setup(format!("cannot {what} '{name}': {e:?}"))
 }
 
 fn open_stats<S: Service>(node: &Node<S>, name: &str) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<S, StatsSample, ()>, TransportError> {
@@ -34,17 +30,6 @@ fn open_stats<S: Service>(node: &Node<S>, name: &str) -> Result<iceoryx2::servic
         .map_err(|e| setup_error("open or create service", name, e))
 }
 
-fn stats_node<S: Service>(domain: &str, name: &str) -> Result<Node<S>, TransportError> {
-    let config = iceoryx2_config(domain)?;
-    let node_name: NodeName = name.try_into().map_err(|e| setup_error("use node name", name, e))?;
-    NodeBuilder::new()
-        .name(&node_name)
-        .config(&config)
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<S>()
-        .map_err(|e| setup_error("create node", name, e))
-}
-
 /// A process's publisher of its snapshots, owned by its statistics thread.
 pub struct StatsPublisher<S: Service> {
     publisher: iceoryx2::port::publisher::Publisher<S, StatsSample, ()>,
@@ -56,7 +41,7 @@ impl<S: Service> StatsPublisher<S> {
     /// Opens `P/stats` in `domain` for publishing.
     pub fn open(domain: &str, prefix: &str) -> Result<Self, TransportError> {
         let name = stats_service_name(prefix);
-        let node = stats_node::<S>(domain, "attitude-rt-stats")?;
+        let node = open_node::<S>(&iceoryx2_config(domain)?, "attitude-rt-stats")?;
         let service = open_stats(&node, &name)?;
         let publisher = service.publisher_builder().create().map_err(|e| setup_error("create publisher on", &name, e))?;
         Ok(StatsPublisher { publisher, service, _node: node })
@@ -84,7 +69,7 @@ impl<S: Service> StatsSubscriber<S> {
     /// Subscribes to `P/stats` in `domain`.
     pub fn open(domain: &str, prefix: &str) -> Result<Self, TransportError> {
         let name = stats_service_name(prefix);
-        let node = stats_node::<S>(domain, "attitude-rt-monitor")?;
+        let node = open_node::<S>(&iceoryx2_config(domain)?, "attitude-rt-monitor")?;
         let subscriber = open_stats(&node, &name)?
             .subscriber_builder()
             .create()

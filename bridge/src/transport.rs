@@ -314,8 +314,21 @@ pub type PlantEndpoint<S> = Endpoint<S, StateSample, TorqueSample>;
 /// The controller's endpoint: publishes torque, receives state.
 pub type ControllerEndpoint<S> = Endpoint<S, TorqueSample, StateSample>;
 
-fn setup_error(what: &str, name: &str, e: impl Debug) -> TransportError {
+/// A set-up failure: what could not be done to `name`, and iceoryx2's reason.
+pub(crate) fn setup_error(what: &str, name: &str, e: impl Debug) -> TransportError {
     TransportError::Setup(format!("cannot {what} '{name}': {e:?}"))
+}
+
+/// A node called `name` under `config`, with iceoryx2's signal handling off (the processes
+/// install their own).
+pub(crate) fn open_node<S: Service>(config: &Config, name: &str) -> Result<Node<S>, TransportError> {
+    let node_name: NodeName = name.try_into().map_err(|e| setup_error("use node name", name, e))?;
+    NodeBuilder::new()
+        .name(&node_name)
+        .config(config)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<S>()
+        .map_err(|e| setup_error("create node", name, e))
 }
 
 fn open_pubsub<S: Service, T: Payload>(
@@ -370,16 +383,7 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
     ) -> Result<Self, TransportError> {
         let config = iceoryx2_config(domain)?;
         cleanup_dead_nodes::<S>(&config);
-        let node_name: NodeName = format!("attitude-rt-{}", role.name())
-            .as_str()
-            .try_into()
-            .map_err(|e| setup_error("use node name", role.name(), e))?;
-        let node = NodeBuilder::new()
-            .name(&node_name)
-            .config(&config)
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<S>()
-            .map_err(|e| setup_error("create node", role.name(), e))?;
+        let node = open_node::<S>(&config, &format!("attitude-rt-{}", role.name()))?;
         let out_service = open_pubsub::<S, Out>(&node, out_name, SUBSCRIBER_BUFFER)?;
         let in_service = open_pubsub::<S, In>(&node, in_name, SUBSCRIBER_BUFFER)?;
         let publisher = out_service.publisher_builder().create().map_err(|e| {
