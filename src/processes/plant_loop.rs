@@ -19,7 +19,7 @@ use attitude_bridge::rt::RtReport;
 use attitude_bridge::signal::stop_requested;
 use attitude_wire::statistics::{TrackingStats, ROLE_PLANT, STATS_FLAG_PACED};
 use attitude_bridge::transport::{PlantEndpoint, Role};
-use attitude_wire::validate::{check_torque, diagnostics_are_valid, PeerClock, TorqueRejection};
+use attitude_wire::validate::{check_torque, diagnostics_are_valid, identity_is_valid, PeerClock, TorqueRejection};
 use attitude_bridge::wait::Received;
 use attitude_wire::samples::{IdentitySample, StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
 use core::cmp::Ordering;
@@ -386,7 +386,7 @@ impl<'a> PlantLoop<'a> {
     /// capacity; the rest wait for the next cycle).
     fn receive_reports(&mut self) -> Result<(), ProcessError> {
         while let Some(identity) = self.endpoint.try_receive_identity()? {
-            let valid = identity.version == WIRE_VERSION;
+            let valid = identity_is_valid(&identity);
             self.recorder.record(PlantEvent::Identity { valid });
             if valid {
                 self.identity = Some(identity);

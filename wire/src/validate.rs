@@ -4,7 +4,7 @@
 //! checked or saturating arithmetic: a hostile value cannot overflow.
 
 use crate::samples::{
-    DiagnosticsSample, StateSample, TorqueSample, TORQUE_STATUS_DIVERGED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED, WIRE_VERSION,
+    DiagnosticsSample, IdentitySample, StateSample, TorqueSample, TORQUE_STATUS_DIVERGED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED, WIRE_VERSION,
 };
 use core::f64::consts::FRAC_PI_2;
 use crate::tally::{Cause, Tally};
@@ -181,6 +181,12 @@ pub fn diagnostics_are_valid(sample: &DiagnosticsSample) -> bool {
     })
 }
 
+/// Whether an identity sample is of this build's wire version (its texts are read whatever
+/// their bytes: invalid UTF-8 is shown replaced).
+pub fn identity_is_valid(sample: &IdentitySample) -> bool {
+    sample.version == WIRE_VERSION
+}
+
 /// Rejected state samples by why.
 pub type StateRejections = Tally<StateRejection, 6>;
 
@@ -269,5 +275,13 @@ mod tests {
         assert!(diagnostics_are_valid(&d));
         d.axes[2].xi_hat[1] = f64::NAN;
         assert!(!diagnostics_are_valid(&d));
+    }
+
+    #[test]
+    fn an_identity_of_another_version_is_refused() {
+        let mut id = IdentitySample::new("pd", "pd", "1", "");
+        assert!(identity_is_valid(&id));
+        id.version = WIRE_VERSION - 1;
+        assert!(!identity_is_valid(&id));
     }
 }
