@@ -9,7 +9,8 @@ use super::Failure;
 use attitude_closed_loop::fault_judge::FaultJudgement;
 use attitude_closed_loop::metrics::Sample;
 use attitude_closed_loop::sim_config::{parse_fault, Scenario, SimConfig};
-use attitude_closed_loop::{simulate, RunReport};
+use attitude_closed_loop::RunReport;
+use super::paper_report::simulated;
 use attitude_controller::Law;
 use serde::Serialize;
 use std::fmt::Write;
@@ -50,12 +51,7 @@ fn run_case(fault: (&'static str, &'static str, Option<&'static str>), law: Law,
     if let Some(spec) = fault.2 {
         config.faults.push(parse_fault(spec).map_err(Failure::Run)?).map_err(|e| Failure::Run(e.to_string()))?;
     }
-    let mut samples = Vec::with_capacity(config.intervals() as usize + 1);
-    let run = simulate(&config, |s| {
-        samples.push(*s);
-        Ok(())
-    })
-    .map_err(|e| Failure::Run(e.to_string()))?;
+    let (run, samples) = simulated(&config)?;
     Ok(Case {
         fault: fault.0,
         description: fault.1,

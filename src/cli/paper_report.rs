@@ -45,6 +45,17 @@ fn progress(done: usize, total: usize, what: &str) {
     }
 }
 
+/// `config` simulated in this process: its report and every sample.
+pub fn simulated(config: &SimConfig) -> Result<(RunReport, Vec<Sample>), Failure> {
+    let mut samples = Vec::with_capacity(config.intervals() as usize + 1);
+    let report = simulate(config, |s| {
+        samples.push(*s);
+        Ok(())
+    })
+    .map_err(|e| Failure::Run(e.to_string()))?;
+    Ok((report, samples))
+}
+
 fn run_case(law: Law, scenario: Scenario, duration: f64) -> Result<Case, Failure> {
     let mut config = SimConfig {
         duration,
@@ -52,12 +63,7 @@ fn run_case(law: Law, scenario: Scenario, duration: f64) -> Result<Case, Failure
     };
     config.controller.law = law;
     config.set_scenario(scenario);
-    let mut samples = Vec::with_capacity(config.intervals() as usize + 1);
-    let report = simulate(&config, |s| {
-        samples.push(*s);
-        Ok(())
-    })
-    .map_err(|e| Failure::Run(e.to_string()))?;
+    let (report, samples) = simulated(&config)?;
     Ok(Case {
         law,
         scenario,
