@@ -11,6 +11,22 @@ use attitude_bridge::rt::RtReport;
 use attitude_wire::validate::{StateRejection, TorqueRejection};
 use std::fmt::Write;
 
+/// How a run ended early, if it did: a divergence (found by whom) or another exit cause.
+fn ending_lines(report: &RunReport) -> String {
+    let mut s = String::new();
+    if let Some(t) = report.diverged_at {
+        let by = match report.diverged_by {
+            Some(attitude_closed_loop::DivergedBy::Controller) => "the controller's own state",
+            _ => "the plant's state or the applied torque",
+        };
+        let _ = writeln!(s, "DIVERGED at t = {t:.4} s ({by}): metrics cover the samples before it");
+    }
+    if report.exit_cause != attitude_closed_loop::exit::ExitCause::Completed {
+        let _ = writeln!(s, "ENDED EARLY ({}): {}; metrics cover the samples before it", report.exit_cause.code(), report.exit_reason);
+    }
+    s
+}
+
 /// The header of the per-axis numbers the plant judges from its own truth.
 fn judged_header() -> String {
     format!(
@@ -56,16 +72,7 @@ pub fn format_report(report: &RunReport) -> String {
         report.barrier,
         if report.projection { "on" } else { "off" },
     );
-    if let Some(t) = report.diverged_at {
-        let by = match report.diverged_by {
-            Some(attitude_closed_loop::DivergedBy::Controller) => "the controller's own state",
-            _ => "the plant's state or the applied torque",
-        };
-        let _ = writeln!(s, "DIVERGED at t = {t:.4} s ({by}): metrics cover the samples before it");
-    }
-    if report.exit_cause != attitude_closed_loop::exit::ExitCause::Completed {
-        let _ = writeln!(s, "ENDED EARLY ({}): {}; metrics cover the samples before it", report.exit_cause.code(), report.exit_reason);
-    }
+    s.push_str(&ending_lines(report));
     let _ = writeln!(
         s,
         "judged by the plant from its own state and reference; DO RMSE and proj as reported by the controller ({} of {} samples)",
@@ -153,12 +160,7 @@ pub fn format_judged(report: &PlantReport) -> String {
         }
     }
     let _ = writeln!(s, "scenario {}  rate {} Hz  samples {}", run.scenario, run.rate_hz, run.samples);
-    if let Some(t) = run.diverged_at {
-        let _ = writeln!(s, "DIVERGED at t = {t:.4} s: metrics cover the samples before it");
-    }
-    if run.exit_cause != attitude_closed_loop::exit::ExitCause::Completed {
-        let _ = writeln!(s, "ENDED EARLY ({}): {}; metrics cover the samples before it", run.exit_cause.code(), run.exit_reason);
-    }
+    s.push_str(&ending_lines(run));
     let _ = writeln!(s, "judged by the plant from its own state and reference:");
     let _ = writeln!(s, "{}", judged_header());
     for (name, a) in run.axes.iter() {
