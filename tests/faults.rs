@@ -136,8 +136,11 @@ fn a_lockstep_outage_reports_its_wall_time() {
     assert_plant_counters(&report);
     let outages = report["transport"]["outages"].as_array().unwrap();
     let death = outages.iter().find(|o| o["peer_dead"] == true).unwrap_or_else(|| panic!("the kill was an outage: {outages:?}"));
-    // Lockstep waits: simulation time stands still, so the outage has no cycles, and its
-    // wall-clock time covers at least the time no controller ran (the kill to the restart).
+    // Lockstep waits: simulation time stands still, so the outage has no cycles. Its wall-clock
+    // time runs from the first publish of the state that got no answer (before the kill, or
+    // microseconds after the last answer that preceded it) to the arrival of the new
+    // controller's first torque (after its spawn and start-up, which follow the kill by the
+    // restart sleep), so it covers that sleep whatever the machine's speed.
     assert_eq!(death["cycles"], 0, "{death}");
     assert_eq!(death["from_t"], death["resumed_t"], "{death}");
     let wall = death["wall_s"].as_f64().expect("the new controller resumed control");

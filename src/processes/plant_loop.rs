@@ -269,7 +269,7 @@ impl<'a> PlantLoop<'a> {
                 }
                 Received::TimedOut => {
                     waited += slice;
-                    match self.look_after_controller(state, waited)? {
+                    match self.look_after_controller(state, first_pub, waited)? {
                         Some(Answered::Stopped) => return Ok(Answered::Stopped),
                         Some(_) => (waited, first_pub) = (0, state.t_pub_ns),
                         None => {}
@@ -278,7 +278,7 @@ impl<'a> PlantLoop<'a> {
                 }
             };
             let now = monotonic_ns();
-            self.recorder.record(PlantEvent::TorqueReceived);
+            self.recorder.record(PlantEvent::TorqueReceived { at_ns: now });
             match self.pacing.triage(&torque, state.seq) {
                 Triage::Take => return Ok(self.answered(&torque, first_pub..=state.t_pub_ns, now)),
                 Triage::Skip(event) => {
@@ -316,16 +316,16 @@ impl<'a> PlantLoop<'a> {
         }
     }
 
-    /// Lockstep, after `waited` without an answer: a dead controller is waited for until a new
-    /// one connects (`Some`), a silent one fails the run after the peer timeout. Either way the
-    /// state goes out again: a new controller has not seen it, a stalled one may have lost it
+    /// Lockstep, `waited` after `first_pub` (the awaited state's first publish, where a lost
+    /// controller's silence starts) without an answer: a dead controller is waited for until a
+    /// new one connects (`Some`), a silent one fails the run after the peer timeout. Either way
+    /// the state goes out again: a new controller has not seen it, a stalled one may have lost it
     /// (a controller ignores a seq it has already seen).
-    fn look_after_controller(&mut self, state: &mut StateSample, waited: u64) -> Result<Option<Answered>, ProcessError> {
+    fn look_after_controller(&mut self, state: &mut StateSample, first_pub: u64, waited: u64) -> Result<Option<Answered>, ProcessError> {
         let mut replaced = None;
         if !peer_alive(&self.endpoint) {
             let t = self.plant.time();
-            let silent_since_ns = monotonic_ns().saturating_sub(waited);
-            self.recorder.record(PlantEvent::ControllerLost { t, silent_since_ns });
+            self.recorder.record(PlantEvent::ControllerLost { t, silent_since_ns: first_pub });
             match await_peer(&self.endpoint, self.settings, "controller") {
                 Err(ProcessError::NoPeer { .. }) if stop_requested() => return Ok(Some(self.stopped())),
                 Err(ProcessError::NoPeer { waited_s, .. }) => {

@@ -46,8 +46,11 @@ pub(super) enum PlantEvent {
     },
     /// SIGINT or SIGTERM asked the loop to stop.
     Stopped,
-    /// A torque sample arrived, whatever it answers.
-    TorqueReceived,
+    /// A torque sample arrived at `at_ns` (CLOCK_MONOTONIC), whatever it answers.
+    TorqueReceived {
+        /// When it was taken from the transport [ns].
+        at_ns: u64,
+    },
     /// An answer to the earlier state `seq` arrived (real time): the first to a late state,
     /// or one more to a state that had its answer.
     EarlierAnswer {
@@ -199,10 +202,11 @@ pub(super) struct PlantRecorder {
     log: SampleLog,
     log_error: Option<std::io::Error>,
     started_at: SystemTime,
-    /// CLOCK_MONOTONIC of the loop's first state and of this cycle's latest (re)publish [ns]:
-    /// the outages' wall clock.
+    /// CLOCK_MONOTONIC of the loop's first state, of this cycle's latest (re)publish and of the
+    /// latest torque's arrival [ns]: the outages' wall clock.
     first_publish_ns: Option<u64>,
     cycle_ns: u64,
+    torque_ns: u64,
     fates: Fates,
 }
 
@@ -236,6 +240,7 @@ impl PlantRecorder {
             started_at: SystemTime::now(),
             first_publish_ns: None,
             cycle_ns: 0,
+            torque_ns: 0,
             fates: Fates::new(),
         }
     }
@@ -263,7 +268,10 @@ impl PlantRecorder {
                 self.cycle_ns = t_pub_ns;
             }
             PlantEvent::Stopped => c.stopped_by_signal = true,
-            PlantEvent::TorqueReceived => c.received += 1,
+            PlantEvent::TorqueReceived { at_ns } => {
+                c.received += 1;
+                self.torque_ns = at_ns;
+            }
             PlantEvent::EarlierAnswer { seq } => match self.fates.answered_late(seq) {
                 true => c.late_answers_discarded += 1,
                 false => c.duplicate_answers += 1,
@@ -348,7 +356,9 @@ impl PlantRecorder {
         match stepped.actuated.action {
             MissAction::Fresh => {
                 c.answered += 1;
-                self.outages.fresh(stepped.t, self.wall_s(self.cycle_ns));
+                // An outage ends when the fresh torque arrived, not when its state went out: in
+                // lockstep a restarted controller may answer a state published before it ran.
+                self.outages.fresh(stepped.t, self.wall_s(self.torque_ns));
             }
             action => {
                 if action == MissAction::Zero {
