@@ -135,7 +135,6 @@ impl<'a> ControllerLoop<'a> {
         let (config, wait) = (&settings.config, settings.transport.wait);
         let controller_config = config.controller_config();
         let controller = ControllerSide::new(&controller_config, config.period()).map_err(ProcessError::Config)?;
-        let endpoint = ControllerEndpoint::<ipc::Service>::open_in(settings.domain(), settings.prefix(), wait.wake_ups())?;
         let (period, budgets) = (settings.period_ns(), settings.budgets());
         // Started before the real-time settings, so that its thread keeps the normal ones.
         let template = stats_tap::template(ROLE_CONTROLLER, period, &["compute", "state_one_way"]);
@@ -149,6 +148,9 @@ impl<'a> ControllerLoop<'a> {
         if let Some(stats) = stats.as_mut() {
             stats.settings(&realtime);
         }
+        // Opened once ready: a plant starts its run when it sees the controller's ports, and a
+        // controller still calibrating would miss the run's first states and join it late.
+        let endpoint = ControllerEndpoint::<ipc::Service>::open_in(settings.domain(), settings.prefix(), wait.wake_ups())?;
         await_peer(&endpoint, settings, "plant")?;
         let rehearsal = settings.transport.warm_path.then(|| Rehearsal {
             scratch: controller.clone(),
