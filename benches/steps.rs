@@ -1,5 +1,6 @@
 //! ns per step: the 3-axis control step of each controller, the plant's period (10 RK4
-//! sub-steps), and one whole closed-loop step with its metrics, all in one process.
+//! sub-steps; whole, and split into the disturbance and the integration after the torque), and
+//! one whole closed-loop step with its metrics, all in one process.
 
 use attitude_controller::{AttitudeController, ControlInput, ControllerConfig, Law};
 use attitude_plant::{Disturbance, Plant, PlantConfig};
@@ -37,10 +38,39 @@ fn control_step(c: &mut Criterion) {
 fn plant_step(c: &mut Criterion) {
     let mut plant = Plant::new(PlantConfig { disturbance: Disturbance::CHIRP_B, ..PlantConfig::default() }).unwrap();
     let torque = [0.01, -0.02, 0.005];
+    for k in 0..2000u32 {
+        plant.advance(f64::from(k) * 1e-3, 1e-3, &torque);
+    }
+    // A fresh copy per period from the same mid-chirp state, as for the law: one period
+    // stepped forever would carry the airframe off under the constant torque.
     c.bench_function("plant period, 10 RK4 sub-steps", |b| {
+        b.iter_batched_ref(
+            || plant,
+            |plant| {
+                plant.advance(black_box(2.0), 1e-3, black_box(&torque));
+                black_box(plant.state())
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    // The part left after the torque arrives when the loop evaluated the disturbance while it
+    // waited (`PlantSide::prepare`), and that evaluation alone.
+    let mut table = vec![[0.0; 3]; plant.disturbance_evaluations()];
+    plant.period_disturbance(2.0, 1e-3, &mut table).unwrap();
+    c.bench_function("plant period, disturbance evaluated ahead", |b| {
+        b.iter_batched_ref(
+            || plant,
+            |plant| {
+                plant.advance_with(black_box(2.0), 1e-3, black_box(&torque), black_box(&table)).unwrap();
+                black_box(plant.state())
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    c.bench_function("plant disturbance of one period (30 sines)", |b| {
         b.iter(|| {
-            plant.advance(black_box(1.0), 1e-3, black_box(&torque));
-            black_box(plant.state())
+            plant.period_disturbance(black_box(2.0), 1e-3, &mut table).unwrap();
+            black_box(&table);
         })
     });
 }

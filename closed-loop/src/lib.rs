@@ -160,6 +160,8 @@ pub struct PlantSide {
     judge: JudgeDescription,
     faults: Faults,
     fault_judge: FaultJudge,
+    /// The disturbance over the period of sample `.1`, if [`PlantSide::prepare`] evaluated it.
+    disturbance: (Vec<[f64; 3]>, Option<u64>),
 }
 
 impl PlantSide {
@@ -175,8 +177,10 @@ impl PlantSide {
             command: config.setpoint.map(|theta_d| reference.command(theta_d)),
             design,
         };
+        let plant = Plant::new(config.plant).map_err(SimConfigError::Plant)?;
         Ok(PlantSide {
-            plant: Plant::new(config.plant).map_err(SimConfigError::Plant)?,
+            disturbance: (vec![[0.0; 3]; plant.disturbance_evaluations()], None),
+            plant,
             actuation: config.actuation,
             misses: MissHandler::new(config.actuation.on_miss, config.actuation.miss_limit),
             replaced: 0,
@@ -200,6 +204,17 @@ impl PlantSide {
                 arm_length: config.plant.airframe.arm_length,
             },
         })
+    }
+
+    /// Evaluates the disturbance over the current sample's period ahead of its step, which then
+    /// only integrates: a loop calls it while it waits for the torque. The step's result is
+    /// the same, bit for bit, whether it was called or not.
+    pub fn prepare(&mut self) {
+        let (table, prepared) = &mut self.disturbance;
+        if *prepared != Some(self.k) {
+            self.plant.period_disturbance(self.k as f64 * self.dt, self.dt, table).expect("the table is sized by its plant");
+            *prepared = Some(self.k);
+        }
     }
 
     /// The control period dt [s].
@@ -375,7 +390,8 @@ impl PlantSide {
         if !applied {
             return Progress::Finished;
         }
-        self.plant.advance(t, self.dt, &airframe);
+        self.prepare();
+        self.plant.advance_with(t, self.dt, &airframe, &self.disturbance.0).expect("the table is sized by its plant");
         self.faults.advance(self.k, &airframe, &self.plant.state());
         self.reference.advance(&self.setpoint, self.dt);
         self.last_applied = Some(*torque);

@@ -133,9 +133,13 @@ impl Plant {
 
     /// dX/dt of the truth model at time `t`, state `x` and torque `torque` [N·m].
     pub fn derivative(&self, t: f64, x: &AttitudeState, torque: &[f64; 3]) -> AttitudeState {
+        self.derivative_with(self.disturbance_at(t), x, torque)
+    }
+
+    /// dX/dt with the disturbance `n` already evaluated at the time of `x`.
+    fn derivative_with(&self, n: [f64; 3], x: &AttitudeState, torque: &[f64; 3]) -> AttitudeState {
         let drift = self.truth.drift(&x.rate, self.config.omega_r);
         let gain = self.truth.input_gain();
-        let n = self.disturbance_at(t);
         let mut accel = [0.0; 3];
         for i in 0..3 {
             accel[i] = drift[i]
@@ -151,23 +155,84 @@ impl Plant {
     }
 
     /// Integrates one control period `[t, t + dt)` with `torque` held constant (zero-order hold),
-    /// using the configured number of classical RK4 sub-steps.
+    /// using the configured number of classical RK4 sub-steps. The disturbance, the one costly
+    /// term (a sine per evaluation), is evaluated once per distinct time: k2 and k3 share theirs.
     pub fn advance(&mut self, t: f64, dt: f64, torque: &[f64; 3]) {
+        self.state = self.integrated(t, dt, torque, |_, time| self.disturbance_at(time));
+    }
+
+    /// The disturbance at every time [`Plant::advance`] evaluates it over `[t, t + dt)`, in its
+    /// order (per sub-step: start, midpoint, end), written into `table`: it depends on time
+    /// alone, so it can be evaluated before the period's torque is known. Fails, writing
+    /// nothing, when the table is not [`Plant::disturbance_evaluations`] long.
+    pub fn period_disturbance(&self, t: f64, dt: f64, table: &mut [[f64; 3]]) -> Result<(), TableLength> {
+        self.check_table(table.len())?;
+        self.integrate_times(t, dt, |index, time| table[index] = self.disturbance_at(time));
+        Ok(())
+    }
+
+    /// [`Plant::advance`] with the disturbance taken from `table`, as
+    /// [`Plant::period_disturbance`] wrote it for the same `t` and `dt`: the same state, bit for
+    /// bit. Fails, changing nothing, when the table does not hold one period's values.
+    pub fn advance_with(&mut self, t: f64, dt: f64, torque: &[f64; 3], table: &[[f64; 3]]) -> Result<(), TableLength> {
+        self.check_table(table.len())?;
+        self.state = self.integrated(t, dt, torque, |index, _| table[index]);
+        Ok(())
+    }
+
+    /// The number of disturbance evaluations one period needs.
+    pub fn disturbance_evaluations(&self) -> usize {
+        3 * self.config.substeps as usize
+    }
+
+    /// Whether a table of `found` values holds one period's.
+    fn check_table(&self, found: usize) -> Result<(), TableLength> {
+        let expected = self.disturbance_evaluations();
+        if found == expected { Ok(()) } else { Err(TableLength { expected, found }) }
+    }
+
+    /// Calls `at(index, time)` for every time one period's integration evaluates the
+    /// disturbance at, in order.
+    fn integrate_times(&self, t: f64, dt: f64, mut at: impl FnMut(usize, f64)) {
+        let h = dt / f64::from(self.config.substeps);
+        for i in 0..self.config.substeps {
+            let ts = t + f64::from(i) * h;
+            let index = 3 * i as usize;
+            at(index, ts);
+            at(index + 1, ts + h / 2.0);
+            at(index + 2, ts + h);
+        }
+    }
+
+    /// The state after the RK4 sub-steps of one period, the disturbance from `n(index, time)`
+    /// at the times [`Plant::integrate_times`] names.
+    fn integrated(&self, t: f64, dt: f64, torque: &[f64; 3], n: impl Fn(usize, f64) -> [f64; 3]) -> AttitudeState {
         let h = dt / f64::from(self.config.substeps);
         let mut x = self.state;
         for i in 0..self.config.substeps {
             let ts = t + f64::from(i) * h;
-            let k1 = self.derivative(ts, &x, torque);
-            let k2 = self.derivative(ts + h / 2.0, &x.add_scaled(h / 2.0, &k1), torque);
-            let k3 = self.derivative(ts + h / 2.0, &x.add_scaled(h / 2.0, &k2), torque);
-            let k4 = self.derivative(ts + h, &x.add_scaled(h, &k3), torque);
+            let index = 3 * i as usize;
+            let midpoint = n(index + 1, ts + h / 2.0);
+            let k1 = self.derivative_with(n(index, ts), &x, torque);
+            let k2 = self.derivative_with(midpoint, &x.add_scaled(h / 2.0, &k1), torque);
+            let k3 = self.derivative_with(midpoint, &x.add_scaled(h / 2.0, &k2), torque);
+            let k4 = self.derivative_with(n(index + 2, ts + h), &x.add_scaled(h, &k3), torque);
             for j in 0..3 {
                 x.angle[j] += h / 6.0 * (k1.angle[j] + 2.0 * k2.angle[j] + 2.0 * k3.angle[j] + k4.angle[j]);
                 x.rate[j] += h / 6.0 * (k1.rate[j] + 2.0 * k2.rate[j] + 2.0 * k3.rate[j] + k4.rate[j]);
             }
         }
-        self.state = x;
+        x
     }
+}
+
+/// A disturbance table of the wrong length for one period.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TableLength {
+    /// Values one period needs (three per sub-step).
+    pub expected: usize,
+    /// Values the table held.
+    pub found: usize,
 }
 
 #[cfg(test)]
@@ -180,6 +245,24 @@ mod tests {
             ..PlantConfig::default()
         })
         .unwrap()
+    }
+
+    #[test]
+    fn a_disturbance_table_gives_the_same_state_bit_for_bit() {
+        let config = PlantConfig { disturbance: Disturbance::CHIRP_B, ..PlantConfig::default() };
+        let (mut direct, mut tabled) = (Plant::new(config).unwrap(), Plant::new(config).unwrap());
+        let mut table = vec![[0.0; 3]; direct.disturbance_evaluations()];
+        for k in 0..500 {
+            let (t, torque) = (k as f64 * 1e-3, [0.01 * (k as f64 * 0.01).sin(), -0.02, 0.005]);
+            direct.advance(t, 1e-3, &torque);
+            tabled.period_disturbance(t, 1e-3, &mut table).unwrap();
+            tabled.advance_with(t, 1e-3, &torque, &table).unwrap();
+            assert_eq!(direct.state(), tabled.state(), "period {k}");
+        }
+        let before = tabled.state();
+        assert_eq!(tabled.advance_with(0.5, 1e-3, &[0.0; 3], &table[1..]), Err(TableLength { expected: 30, found: 29 }));
+        assert_eq!(tabled.state(), before);
+        assert_eq!(tabled.period_disturbance(0.5, 1e-3, &mut table[..2]), Err(TableLength { expected: 30, found: 2 }));
     }
 
     #[test]

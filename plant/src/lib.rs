@@ -11,4 +11,4 @@ mod dynamics;
 pub mod faults;
 
 pub use disturbance::{Disturbance, DisturbanceAxes};
-pub use dynamics::{Plant, PlantConfig, PlantConfigError};
+pub use dynamics::{Plant, PlantConfig, PlantConfigError, TableLength};

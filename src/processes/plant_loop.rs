@@ -203,6 +203,8 @@ impl<'a> PlantLoop<'a> {
         }
         let last = if measurement.k == self.plant.last_index() { STATE_FLAG_LAST } else { 0 };
         let mut state = self.publish(&measurement, last, deadline)?;
+        // While the controller computes: the period's disturbance depends on time alone.
+        self.plant.prepare();
         // The round-trip budget runs from the publish: a late wake-up is the plant's own miss.
         let fresh = match self.read(&mut state)? {
             Answered::Torque(torque) => Some(torque),
