@@ -166,7 +166,7 @@ fn histograms_reach_the_json_and_an_interval_log_the_hdr_tools_read() {
     assert!(out.status.success(), "{}", stderr(&out));
     for (file, tags) in [
         ("plant.hlog", vec!["round_trip", "torque_one_way", "wake_up_error", "period_jitter"]),
-        ("controller.hlog", vec!["compute", "state_one_way"]),
+        ("controller.hlog", vec!["compute", "state_one_way", "before_step", "after_step"]),
     ] {
         let log = std::fs::read(scratch.file(file)).unwrap();
         let found: Vec<String> = IntervalLogIterator::new(&log)

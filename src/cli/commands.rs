@@ -5,7 +5,7 @@ use super::Failure;
 use attitude_closed_loop::exit::ExitCause;
 use attitude_bridge::transport::DEFAULT_PREFIX;
 use attitude_closed_loop::{simulate, CsvWriter};
-use attitude_rt::processes::{run_controller, run_plant, ControllerReport, Outputs, PlantReport, JOURNAL_HEADER};
+use attitude_rt::processes::{run_controller, run_plant, ControllerReport, Outputs, PlantReport, RoundTripBreakdown, JOURNAL_HEADER};
 use attitude_rt::settings::Settings;
 use super::table::{format_controller, format_judged, format_plant, format_report, format_verdict};
 use serde::Serialize;
@@ -271,6 +271,9 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         merge_journals(&parts, path).map_err(|e| Failure::Run(format!("writing {}: {e}", path.display())))?;
     }
     if !args.output.quiet {
+        if let Some(breakdown) = RoundTripBreakdown::of(&plant_report, &controller_report) {
+            println!("{}", breakdown.line());
+        }
         print!("{}", format_verdict(&plant_report.verdict, &controller_report.verdict));
     }
     ended("plant", plant_report.run.exit_cause, &plant_report.run.exit_reason)?;

@@ -71,10 +71,10 @@ struct Law {
 impl Law {
     /// One control step on `input`, with the busy work asked for; whether it was injected.
     fn step(controller: &mut ControllerSide, input: &ControlInput, injected: Option<(u64, u64)>, n: u64) -> (Answer, bool) {
-        let start = monotonic_ns();
-        let answer = controller.answer(input);
         let busy = injected.filter(|(_, every)| n % every == 0);
-        if let Some((busy_ns, _)) = busy {
+        let start = busy.map(|_| monotonic_ns());
+        let answer = controller.answer(input);
+        if let (Some((busy_ns, _)), Some(start)) = (busy, start) {
             while monotonic_ns() < start + busy_ns {
                 core::hint::spin_loop();
             }
@@ -89,6 +89,14 @@ impl Law {
         core::hint::black_box(Law::step(&mut replay, input, self.injected, self.steps));
         thread_cpu_ns().saturating_sub(start)
     }
+}
+
+/// The newest state a cycle read, when it arrived and how many older ones it superseded.
+struct Read {
+    state: StateSample,
+    /// When the wait returned the first of them [ns].
+    arrived_ns: u64,
+    superseded: u64,
 }
 
 /// What the cycle does with a state it read.
@@ -218,20 +226,30 @@ impl<'a> ControllerLoop<'a> {
     }
 
     /// One cycle: read the newest state and check it, step the law on it, write the torque and
-    /// then the diagnostics.
+    /// then the diagnostics. Between the state's arrival and the torque's send there is only
+    /// the check and the step: what the cycle counts is recorded after the send.
     pub fn cycle(&mut self) -> Result<Flow, ProcessError> {
         // The previous cycle's misses are charged now, before the wait for this one's state.
         self.recorder.end_cycle(self.last_seq().unwrap_or(0), self.last_paced());
-        let Some((state, arrived)) = self.read()? else {
+        let Some(read) = self.read()? else {
             return Ok(Flow::Done);
         };
+        let flow = self.answer(&read);
+        self.recorder.record(ControllerEvent::Received { arrived_ns: read.arrived_ns, superseded: read.superseded });
+        flow
+    }
+
+    /// Answers the state `read`: a zero torque for a rejected one, the last answer again for a
+    /// republished one, else the law's step, then the diagnostics and the identity if due.
+    fn answer(&mut self, read: &Read) -> Result<Flow, ProcessError> {
+        let state = &read.state;
         let flow = if state.is_last() { Flow::Done } else { Flow::Continue };
-        match self.triage(&state, arrived) {
+        match self.triage(state, read.arrived_ns) {
             Triage::Reject(why) => {
                 // Nothing of a rejected state is trusted, not its seq, stamps or flags: it is
                 // answered with zero torque, and neither the law nor the loop's timing sees it.
+                self.send(&TorqueSample::answer(state, monotonic_ns(), TORQUE_STATUS_STATE_REJECTED, [0.0; 3]))?;
                 self.recorder.record(ControllerEvent::Rejected(why));
-                self.send(&TorqueSample::answer(&state, monotonic_ns(), TORQUE_STATUS_STATE_REJECTED, [0.0; 3]))?;
                 return Ok(Flow::Continue);
             }
             Triage::Ignore => {
@@ -239,13 +257,13 @@ impl<'a> ControllerLoop<'a> {
                 return Ok(Flow::Continue);
             }
             Triage::Reanswer(answer) => {
-                self.recorder.record(ControllerEvent::Reanswered);
                 self.send(&answer)?;
+                self.recorder.record(ControllerEvent::Reanswered);
                 return Ok(flow);
             }
             Triage::Step => {}
         }
-        self.step_and_write(&state, arrived)?;
+        self.step_and_write(read)?;
         if self.identity_due {
             self.endpoint.publish_identity(&self.identity)?;
             self.identity_due = false;
@@ -255,18 +273,17 @@ impl<'a> ControllerLoop<'a> {
 
     /// Waits for the newest state; older buffered ones are superseded, never answered late one
     /// after the other. `None`: the loop was asked to stop.
-    fn read(&mut self) -> Result<Option<(StateSample, u64)>, ProcessError> {
+    fn read(&mut self) -> Result<Option<Read>, ProcessError> {
         let Some(mut state) = self.await_state()? else {
             return Ok(None);
         };
+        let arrived_ns = monotonic_ns();
         let mut superseded = 0;
         while let Some(newer) = self.endpoint.try_receive()? {
             superseded += 1;
             state = newer;
         }
-        let arrived_ns = monotonic_ns();
-        self.recorder.record(ControllerEvent::Received { arrived_ns, superseded });
-        Ok(Some((state, arrived_ns)))
+        Ok(Some(Read { state, arrived_ns, superseded }))
     }
 
     /// What to do with `state`, which arrived at `arrived`: the seq-0 rule (a new plant that
@@ -305,24 +322,24 @@ impl<'a> ControllerLoop<'a> {
         Triage::Step
     }
 
-    /// Steps the law on `state` and writes its torque, then its diagnostics. On-CPU time is
-    /// read around the wall-clock window: a step over budget in wall time but not on the CPU
-    /// was preempted or stalled, not slow. The second reading (a system call) waits until the
-    /// torque is out; the send's CPU time it adds is far below any budget.
-    fn step_and_write(&mut self, state: &StateSample, arrived: u64) -> Result<(), ProcessError> {
-        let cpu_start = thread_cpu_ns();
-        let step_start = monotonic_ns();
+    /// Steps the law on the state `read` and writes its torque, then its diagnostics. Between
+    /// the two clock readings around the step only the step runs; whether a step over its
+    /// budget was the law's own is decided after the send, by replaying it on the CPU clock
+    /// (the step itself reads no CPU time: that is a system call on the way to the send).
+    fn step_and_write(&mut self, read: &Read) -> Result<(), ProcessError> {
+        let state = &read.state;
         let input = control_input(state);
         let law = &mut self.law;
         law.steps += 1;
+        let step_start = monotonic_ns();
         let (answer, injected) = Law::step(&mut law.controller, &input, law.injected, law.steps);
-        let wall_ns = monotonic_ns() - step_start;
+        let step_end = monotonic_ns();
         let torque = torque_sample(state, monotonic_ns(), &answer);
         self.send(&torque)?;
         self.last_answer = Some(torque);
-        let cpu_ns = thread_cpu_ns().saturating_sub(cpu_start);
         // The bookkeeping of the state waits until its answer is out.
-        let replay_cpu_ns = self.recorder.overran(wall_ns, cpu_ns).then(|| self.law.replay(&input));
+        let wall_ns = step_end - step_start;
+        let replay_cpu_ns = self.recorder.over_budget(wall_ns).then(|| self.law.replay(&input));
         self.law.before_step.clone_from(&self.law.controller);
         if let Some(r) = self.law.rehearsal.as_mut() {
             r.input = input;
@@ -333,8 +350,13 @@ impl<'a> ControllerLoop<'a> {
             Answer::Refused(_) | Answer::Diverged => None,
         };
         self.recorder.record(ControllerEvent::Stepped {
-            timing: StepTiming { wall_ns, cpu_ns, replay_cpu_ns },
-            one_way_ns: same_clock.then(|| arrived.saturating_sub(state.t_pub_ns)),
+            timing: StepTiming {
+                before_ns: step_start.saturating_sub(read.arrived_ns),
+                wall_ns,
+                after_ns: torque.t_pub_ns.saturating_sub(step_end),
+                replay_cpu_ns,
+            },
+            one_way_ns: same_clock.then(|| read.arrived_ns.saturating_sub(state.t_pub_ns)),
             paced: state.is_paced(),
             missed: output.map_or(0, |o| o.missed),
             saturated: output.is_some_and(|o| o.saturated.contains(&true)),

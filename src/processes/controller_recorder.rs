@@ -15,15 +15,18 @@ use attitude_wire::validate::StateRejection;
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 
-/// How long one control step took, and, for a step over budget on the CPU, its replay.
+/// How long one control step and the stretches around it took, and, for a step over its
+/// budget, the CPU time of its replay.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) struct StepTiming {
+    /// The state's arrival to the step's start: superseding and validation [ns].
+    pub before_ns: u64,
     /// Wall time of the step [ns].
     pub wall_ns: u64,
-    /// The loop thread's CPU time over the step (and the send after it) [ns].
-    pub cpu_ns: u64,
+    /// The step's end to the torque's publish stamp [ns].
+    pub after_ns: u64,
     /// CPU time of the same step replayed from the same state on the same input, when the
-    /// step overran on the CPU [ns].
+    /// step took longer than its budget [ns].
     pub replay_cpu_ns: Option<u64>,
 }
 
@@ -89,6 +92,8 @@ pub(super) struct ControllerRecorder {
     report: ControllerReport,
     compute: LatencyHistogram,
     state_one_way: LatencyHistogram,
+    before_step: LatencyHistogram,
+    after_step: LatencyHistogram,
     misses: Misses,
     stats: Option<StatsTap>,
     /// When the first state arrived [ns], and the process's CPU time then.
@@ -107,6 +112,8 @@ impl ControllerRecorder {
             report,
             compute: LatencyHistogram::new("compute"),
             state_one_way: LatencyHistogram::new("state_one_way"),
+            before_step: LatencyHistogram::new("before_step"),
+            after_step: LatencyHistogram::new("after_step"),
             misses: Misses::new(monotonic_ns()),
             stats,
             first: None,
@@ -148,8 +155,10 @@ impl ControllerRecorder {
     }
 
     /// The step's latencies and misses: a state late on arrival, a step over its budget (its
-    /// own overrun only if the replay overran too: a virtual machine counts the time the host
-    /// stole as the thread's CPU time), samples the law found missing.
+    /// own overrun only if its replay overran on the CPU too: the replay is the same work on
+    /// the same input, so a replay within the budget shows that the step lost its time to a
+    /// preemption or a stall; a virtual machine counts the time the host stole as the thread's
+    /// CPU time, which a replay seldom meets again), samples the law found missing.
     fn stepped(&mut self, timing: StepTiming, one_way_ns: Option<u64>, paced: bool, missed: u64) {
         let half_round_trip = self.budgets.round_trip_ns / 2;
         if let Some(one_way) = one_way_ns {
@@ -161,17 +170,18 @@ impl ControllerRecorder {
                 self.misses.record(MissKind::StateLate, 1, one_way, one_way - half_round_trip, None);
             }
         }
-        let StepTiming { wall_ns, cpu_ns, replay_cpu_ns } = timing;
+        let StepTiming { before_ns, wall_ns, after_ns, replay_cpu_ns } = timing;
+        self.before_step.record(before_ns);
+        self.after_step.record(after_ns);
         self.compute.record(wall_ns);
         if let Some(stats) = self.stats.as_mut() {
             stats.latency(STATS_COMPUTE, wall_ns);
         }
         let budget = self.budgets.compute_ns;
-        if let Some(mut kind) = compute_miss(wall_ns, cpu_ns, budget) {
-            if kind == MissKind::ComputeOverrun && replay_cpu_ns.is_some_and(|replay| replay <= budget) {
-                kind = MissKind::ComputePreempted;
+        if let Some(cpu_ns) = replay_cpu_ns {
+            if let Some(kind) = compute_miss(wall_ns, cpu_ns, budget) {
+                self.misses.record(kind, 1, wall_ns, wall_ns - budget, Some((wall_ns, cpu_ns)));
             }
-            self.misses.record(kind, 1, wall_ns, wall_ns - budget, Some((wall_ns, cpu_ns)));
         }
         if missed > 0 {
             let late = missed.saturating_mul(self.period_ns);
@@ -179,9 +189,9 @@ impl ControllerRecorder {
         }
     }
 
-    /// Whether the replay of a step is needed to classify it: it overran on the CPU.
-    pub(super) fn overran(&self, wall_ns: u64, cpu_ns: u64) -> bool {
-        compute_miss(wall_ns, cpu_ns, self.budgets.compute_ns) == Some(MissKind::ComputeOverrun)
+    /// Whether a step of `wall_ns` took longer than its budget: its replay classifies it.
+    pub(super) fn over_budget(&self, wall_ns: u64) -> bool {
+        wall_ns > self.budgets.compute_ns
     }
 
     /// Ends a cycle, the one of state `seq`: charges its misses and hands its record to the
@@ -211,8 +221,8 @@ impl ControllerRecorder {
         let r = &mut self.report;
         r.wall_time_s = super::seconds(wall);
         r.cpu_percent = super::cpu_percent(process_cpu_ns() - cpu_started, wall);
-        let logged = write_hdr_log(hdr_log, self.started_at, wall, &[&self.compute, &self.state_one_way]);
-        r.latency = vec![self.compute.summary(), self.state_one_way.summary()];
+        let logged = write_hdr_log(hdr_log, self.started_at, wall, &[&self.compute, &self.state_one_way, &self.before_step, &self.after_step]);
+        r.latency = vec![self.compute.summary(), self.state_one_way.summary(), self.before_step.summary(), self.after_step.summary()];
         self.end_cycle(seq, paced);
         let journaled = miss_log.and_then(|path| self.misses.write_journal(path, "controller").map_err(ProcessError::Io).err());
         let r = &mut self.report;

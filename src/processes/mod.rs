@@ -16,7 +16,7 @@ mod stats_tap;
 
 pub use controller_loop::{run_controller, ControllerLoop};
 pub use plant_loop::{run_plant, PlantLoop};
-pub use report::{verdict, ControllerReport, Outage, PlantReport, PlantTransportReport, ProcessError, Verdict};
+pub use report::{verdict, ControllerReport, Outage, PlantReport, PlantTransportReport, ProcessError, RoundTripBreakdown, Verdict};
 pub use misses::{JOURNAL_CAPACITY, JOURNAL_HEADER};
 pub use outages::MAX_LISTED_OUTAGES;
 pub use plant_recorder::ANSWER_WINDOW;

@@ -211,6 +211,67 @@ pub struct PlantReport {
     pub verdict: Verdict,
 }
 
+/// The paced round trip of a real-time run taken apart, median by median [ns]: the stretches
+/// follow one another on one clock (the state's publish, its arrival at the controller, the
+/// step's start and end, the torque's publish stamp, its arrival at the plant), so that in
+/// every cycle they add up to the round trip; medians need not add up, and `rest` is what the
+/// median round trip has beyond the sum of the medians.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RoundTripBreakdown {
+    /// State publish → the controller's wait returns it.
+    pub state_one_way_ns: u64,
+    /// → the step starts: superseding older states, validation.
+    pub before_step_ns: u64,
+    /// The control step.
+    pub step_ns: u64,
+    /// → the torque is stamped for its send.
+    pub after_step_ns: u64,
+    /// Torque stamp → the plant's wait returns it (the send itself included).
+    pub torque_one_way_ns: u64,
+    /// The plant's round trip, state publish → torque received.
+    pub round_trip_ns: u64,
+    /// The median round trip minus the sum of the medians above (negative when they add up
+    /// to more).
+    pub rest_ns: i64,
+}
+
+impl RoundTripBreakdown {
+    /// The breakdown of a paced run from both processes' reports; `None` in lockstep or when a
+    /// histogram is missing or empty.
+    pub fn of(plant: &PlantReport, controller: &ControllerReport) -> Option<RoundTripBreakdown> {
+        if plant.transport.mode != Mode::Realtime {
+            return None;
+        }
+        let p50 = |latency: &[LatencySummary], name: &str| latency.iter().find(|l| l.name == name && l.stats.count > 0).map(|l| l.stats.p50_ns);
+        let b = RoundTripBreakdown {
+            state_one_way_ns: p50(&controller.latency, "state_one_way")?,
+            before_step_ns: p50(&controller.latency, "before_step")?,
+            step_ns: p50(&controller.latency, "compute")?,
+            after_step_ns: p50(&controller.latency, "after_step")?,
+            torque_one_way_ns: p50(&plant.latency, "torque_one_way")?,
+            round_trip_ns: p50(&plant.latency, "round_trip")?,
+            rest_ns: 0,
+        };
+        let sum = b.state_one_way_ns + b.before_step_ns + b.step_ns + b.after_step_ns + b.torque_one_way_ns;
+        Some(RoundTripBreakdown { rest_ns: b.round_trip_ns as i64 - sum as i64, ..b })
+    }
+
+    /// One line: each stretch's median in µs.
+    pub fn line(&self) -> String {
+        let us = |ns: u64| ns as f64 / 1000.0;
+        format!(
+            "round trip p50 {:.2} µs = state one way {:.2} + before the step {:.2} + step {:.2} + after the step {:.2} + torque one way {:.2} + rest {:.2} (medians of each stretch)",
+            us(self.round_trip_ns),
+            us(self.state_one_way_ns),
+            us(self.before_step_ns),
+            us(self.step_ns),
+            us(self.after_step_ns),
+            us(self.torque_one_way_ns),
+            self.rest_ns as f64 / 1000.0
+        )
+    }
+}
+
 /// The plant's JSON of a [`RunReport`]: the keys of every axis that come from the controller's
 /// diagnostics ([`REPORTED_KEYS`]) are moved out of `axes` into `reported_by_controller`, so
 /// that what the plant judged and what it was told stand apart.
