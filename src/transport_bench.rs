@@ -26,6 +26,10 @@ pub enum Transport {
     /// iceoryx2 publish-subscribe alone, default service settings, busy receive: the floor our
     /// endpoint is compared with (no wake-up events, loan-ahead or validation).
     Iceoryx2Bare,
+    /// Bare iceoryx2 paced as the real-time loop is, at its best: the measuring side sleeps to
+    /// the deadline minus a margin and spins the rest with its next chunk loaned and written,
+    /// the echo spins with its answer's chunk loaned ahead; the floor of the paced round trip.
+    Iceoryx2BarePaced,
     /// iceoryx2 shared memory, busy receive.
     Iceoryx2Poll,
     /// iceoryx2 shared memory, blocking on the event listener.
@@ -43,8 +47,9 @@ pub enum Transport {
 }
 
 /// Every transport, in table order.
-pub const TRANSPORTS: [Transport; 8] = [
+pub const TRANSPORTS: [Transport; 9] = [
     Transport::Iceoryx2Bare,
+    Transport::Iceoryx2BarePaced,
     Transport::Iceoryx2Poll,
     Transport::Iceoryx2Event,
     Transport::Iceoryx2Hybrid,
@@ -58,6 +63,9 @@ pub const TRANSPORTS: [Transport; 8] = [
 pub const HYBRID_PERIOD_NS: u64 = 1_000_000;
 /// How long before the expected sample the hybrid side starts polling [ns].
 pub const HYBRID_MARGIN_NS: u64 = 100_000;
+/// How long before its deadline the bare paced side stops sleeping and spins [ns]: as the
+/// plant's calibrated spin margin on these machines (about 250 µs).
+const BARE_SPIN_MARGIN_NS: u64 = 250_000;
 /// Longest wait for one answer before the benchmark fails [ns].
 const ANSWER_TIMEOUT_NS: u64 = 2_000_000_000;
 
@@ -66,6 +74,7 @@ impl Transport {
     pub fn name(self) -> &'static str {
         match self {
             Transport::Iceoryx2Bare => "iceoryx2-bare",
+            Transport::Iceoryx2BarePaced => "iceoryx2-bare-paced",
             Transport::Iceoryx2Poll => "iceoryx2-poll",
             Transport::Iceoryx2Event => "iceoryx2-event",
             Transport::Iceoryx2Hybrid => "iceoryx2-hybrid",
@@ -78,7 +87,7 @@ impl Transport {
 
     /// Whether the round trips are paced at [`HYBRID_PERIOD_NS`] instead of back to back.
     pub fn paced(self) -> bool {
-        self == Transport::Iceoryx2Hybrid
+        matches!(self, Transport::Iceoryx2Hybrid | Transport::Iceoryx2BarePaced)
     }
 
     fn wait(self) -> Wait {
@@ -95,7 +104,7 @@ impl Transport {
 
     /// Whether `endpoint` is an iceoryx2 prefix (else a socket directory).
     pub fn iceoryx2(self) -> bool {
-        matches!(self, Transport::Iceoryx2Bare | Transport::Iceoryx2Poll | Transport::Iceoryx2Event | Transport::Iceoryx2Hybrid)
+        matches!(self, Transport::Iceoryx2Bare | Transport::Iceoryx2BarePaced | Transport::Iceoryx2Poll | Transport::Iceoryx2Event | Transport::Iceoryx2Hybrid)
     }
 }
 
@@ -142,7 +151,14 @@ impl<Out: ZeroCopySend + Debug + Copy + 'static, In: ZeroCopySend + Debug + Copy
     }
 
     fn send(&self, sample: Out) -> Result<(), BenchError> {
-        let loaned = self.publisher.loan_uninit().map_err(|e| bare_error("loan", e))?;
+        self.send_loaned(self.loan()?, sample)
+    }
+
+    fn loan(&self) -> Result<BareLoan<Out>, BenchError> {
+        self.publisher.loan_uninit().map_err(|e| bare_error("loan", e))
+    }
+
+    fn send_loaned(&self, loaned: BareLoan<Out>, sample: Out) -> Result<(), BenchError> {
         loaned.write_payload(sample).send().map_err(|e| bare_error("send", e))?;
         Ok(())
     }
@@ -161,6 +177,9 @@ impl<Out: ZeroCopySend + Debug + Copy + 'static, In: ZeroCopySend + Debug + Copy
         }
     }
 }
+
+/// A loaned, not yet written chunk of a bare publisher.
+type BareLoan<Out> = iceoryx2::sample_mut_uninit::SampleMutUninit<ipc::Service, core::mem::MaybeUninit<Out>, ()>;
 
 fn bare_names(endpoint: &str) -> (String, String) {
     (format!("{endpoint}/bare-state"), format!("{endpoint}/bare-torque"))
@@ -303,6 +322,19 @@ pub fn echo(transport: Transport, domain: &str, endpoint: &str, round_trips: u64
             (cpu_end, wall_end) = (process_cpu_ns(), monotonic_ns());
             std::thread::sleep(Duration::from_millis(100));
         }
+        Transport::Iceoryx2BarePaced => {
+            let (state_name, torque_name) = bare_names(endpoint);
+            let bare = Bare::<TorqueSample, StateSample>::open(&torque_name, &state_name)?;
+            let mut next = bare.loan()?;
+            for seq in 0..round_trips {
+                let state = bare.receive()?.ok_or(BenchError::Timeout(seq))?;
+                started(seq);
+                bare.send_loaned(next, TorqueSample::answer(&state, monotonic_ns(), TORQUE_STATUS_OK, [0.0; 3]))?;
+                next = bare.loan()?;
+            }
+            (cpu_end, wall_end) = (process_cpu_ns(), monotonic_ns());
+            std::thread::sleep(Duration::from_millis(100));
+        }
         Transport::Iceoryx2Poll | Transport::Iceoryx2Event | Transport::Iceoryx2Hybrid => {
             let mut ep = ControllerEndpoint::<ipc::Service>::open_in(domain, endpoint, transport.wait().wake_ups())?;
             let mut expected = monotonic_ns();
@@ -412,6 +444,27 @@ pub fn measure(
             for seq in 0..total {
                 let sent = state(seq);
                 bare.send(sent)?;
+                bare.receive()?.ok_or(BenchError::Timeout(seq))?;
+                timed(seq, &mut histogram, monotonic_ns() - sent.t_pub_ns);
+            }
+        }
+        Transport::Iceoryx2BarePaced => {
+            let (state_name, torque_name) = bare_names(endpoint);
+            let bare = Bare::<StateSample, TorqueSample>::open(&state_name, &torque_name)?;
+            start_echo()?;
+            while !bare.peer_connected() {
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            for seq in 0..total {
+                pace += HYBRID_PERIOD_NS;
+                let mut next = bare.loan()?;
+                sleep_until(pace.saturating_sub(BARE_SPIN_MARGIN_NS));
+                while monotonic_ns() < pace {
+                    next.payload_mut().write(state(seq));
+                    core::hint::spin_loop();
+                }
+                let sent = state(seq);
+                bare.send_loaned(next, sent)?;
                 bare.receive()?.ok_or(BenchError::Timeout(seq))?;
                 timed(seq, &mut histogram, monotonic_ns() - sent.t_pub_ns);
             }

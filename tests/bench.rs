@@ -1,4 +1,5 @@
-//! `attitude-rt bench`: the bare iceoryx2 row beside our endpoint's, in one table and JSON.
+//! `attitude-rt bench`: the bare iceoryx2 rows beside our endpoint's and our full real-time loop,
+//! in one table and JSON.
 
 mod common;
 
@@ -10,7 +11,7 @@ fn bench_measures_bare_iceoryx2_beside_our_endpoint() {
     let scratch = Scratch::new("bench_bare");
     let out = attitude_rt(&[
         "bench", "--transports", "iceoryx2-bare,iceoryx2-poll", "--round-trips", "500", "--warm-up", "10",
-        "--placement", "unpinned", "--lockstep-duration", "0", "--json", &scratch.arg("bench.json"),
+        "--placement", "unpinned", "--lockstep-duration", "0", "--realtime-duration", "0", "--json", &scratch.arg("bench.json"),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let report = read_json(&scratch.file("bench.json"));
@@ -25,6 +26,39 @@ fn bench_measures_bare_iceoryx2_beside_our_endpoint() {
     let table = stdout(&out);
     assert!(table.contains("| iceoryx2-bare | unpinned |"), "{table}");
     assert!(table.contains("Our endpoint (iceoryx2-poll) over bare iceoryx2, unpinned: p50 "), "{table}");
+}
+
+#[test]
+fn bench_puts_the_full_real_time_loop_beside_the_paced_floor_of_the_same_run() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("bench_full_loop");
+    let out = attitude_rt(&[
+        "bench", "--transports", "iceoryx2-bare-paced,iceoryx2-poll", "--round-trips", "500", "--warm-up", "10",
+        "--placement", "unpinned", "--lockstep-duration", "0", "--realtime-duration", "1", "--json", &scratch.arg("bench.json"),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report = read_json(&scratch.file("bench.json"));
+    let paced = &report["rows"][0];
+    assert_eq!((paced["transport"].as_str(), paced["paced"].as_bool()), (Some("iceoryx2_bare_paced"), Some(true)), "{paced}");
+    // Paced rows time a tenth of the round trips.
+    assert_eq!(paced["measured"]["round_trip"]["count"], 50, "{paced}");
+    let full = &report["full_loop"];
+    // The in-process loop answers each of the 1001 samples of one second at 1 kHz once.
+    assert_eq!(full["in_process_step"]["count"], 1001, "{full}");
+    let answered = full["round_trip"]["count"].as_u64().unwrap();
+    assert!(answered > 0 && answered <= 1001, "{full}");
+    // The breakdown is of the same run: its round trip is the full loop's median, and the
+    // stretches plus the rest make it up.
+    let b = &full["breakdown"];
+    let round_trip = b["round_trip_ns"].as_i64().unwrap();
+    assert_eq!(round_trip, full["round_trip"]["p50_ns"].as_i64().unwrap(), "{b}");
+    let parts: i64 = ["state_one_way_ns", "before_step_ns", "step_ns", "after_step_ns", "torque_one_way_ns", "rest_ns"].iter().map(|k| b[*k].as_i64().unwrap()).sum();
+    assert_eq!(parts, round_trip, "{b}");
+    assert_eq!(b["step_ns"], full["compute"]["p50_ns"], "{b}");
+    let table = stdout(&out);
+    assert!(table.contains("| iceoryx2-bare-paced round trip |") && table.contains("(loop / this)"), "{table}");
+    assert!(table.contains("| control step in-process |") && table.contains("(loop / in-process)"), "{table}");
+    assert!(table.contains("Where the loop's median round trip goes: state one way "), "{table}");
 }
 
 #[test]

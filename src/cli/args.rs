@@ -450,6 +450,10 @@ pub struct BenchArgs {
     /// Simulated seconds of the lockstep throughput comparison (0 skips it).
     #[arg(long, value_name = "S", default_value_t = 20.0)]
     pub lockstep_duration: f64,
+    /// Seconds of the full real-time loop (`run --mode realtime` at 1 kHz, its defaults) and
+    /// of the control step timed in-process beside it (0 skips both).
+    #[arg(long, value_name = "S", default_value_t = 10.0)]
+    pub realtime_duration: f64,
     /// Write the results as JSON to this file.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,

@@ -7,7 +7,10 @@ use attitude_bridge::rt::{self, available_cpus, RtRequest};
 use attitude_rt::transport_bench::{self, Measured, Transport, TRANSPORTS};
 use attitude_closed_loop::simulate;
 use attitude_closed_loop::sim_config::SimConfig;
-use attitude_rt::processes::PlantReport;
+use attitude_bridge::clock::monotonic_ns;
+use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
+use attitude_closed_loop::{Answer, ControllerSide, PlantSide, Progress};
+use attitude_rt::processes::{ControllerReport, PlantReport, RoundTripBreakdown};
 use serde::Serialize;
 use std::fmt::Write;
 use std::io::BufRead;
@@ -30,12 +33,24 @@ struct Lockstep {
     iceoryx2_steps_per_s: f64,
 }
 
+/// Our full real-time loop, measured in the same run as the floors, and the control step
+/// timed in this process beside it.
+#[derive(Serialize)]
+struct FullLoop {
+    duration_s: f64,
+    round_trip: LatencySummary,
+    compute: LatencySummary,
+    breakdown: RoundTripBreakdown,
+    in_process_step: LatencySummary,
+}
+
 #[derive(Serialize)]
 struct Report {
     machine: String,
     round_trips: u64,
     rows: Vec<Row>,
     lockstep: Option<Lockstep>,
+    full_loop: Option<FullLoop>,
 }
 
 /// `bench-echo`: answers the round trips of one transport, then prints its CPU use.
@@ -131,6 +146,60 @@ fn lockstep(duration: f64) -> Result<Lockstep, Failure> {
     })
 }
 
+/// `run --mode realtime` at 1 kHz with its defaults (the README's real-time run) for
+/// `duration` seconds, then the same closed loop in this process with each control step timed
+/// as the controller process times it (two clock readings around `answer`).
+fn full_loop(duration: f64) -> Result<FullLoop, Failure> {
+    let dir = std::env::temp_dir().join(format!("attitude-rt-bench-full-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| Failure::Run(e.to_string()))?;
+    let (plant_json, controller_json) = (dir.join("plant.json"), dir.join("controller.json"));
+    let exe = std::env::current_exe().map_err(|e| Failure::Run(e.to_string()))?;
+    let status = Command::new(exe)
+        .args(["run", "--mode", "realtime", "--rate", "1000", "--duration", &duration.to_string(), "--quiet", "--json"])
+        .arg(&plant_json)
+        .arg("--controller-json")
+        .arg(&controller_json)
+        .stdout(Stdio::null())
+        .status()
+        .map_err(|e| Failure::Run(e.to_string()))?;
+    let who = format!("the real-time run ({status})");
+    let plant: Result<PlantReport, Failure> = read_report(&plant_json, &who);
+    let controller: Result<ControllerReport, Failure> = read_report(&controller_json, &who);
+    let _ = std::fs::remove_dir_all(&dir);
+    let (plant, controller) = (plant?, controller?);
+    let summary = |latency: &[LatencySummary], name: &str| {
+        latency.iter().find(|l| l.name == name).cloned().ok_or_else(|| Failure::Run(format!("{who}: no {name} histogram")))
+    };
+    let breakdown = RoundTripBreakdown::of(&plant, &controller).ok_or_else(|| Failure::Run(format!("{who}: no round-trip breakdown")))?;
+    Ok(FullLoop {
+        duration_s: duration,
+        round_trip: summary(&plant.latency, "round_trip")?,
+        compute: summary(&controller.latency, "compute")?,
+        breakdown,
+        in_process_step: in_process_step(duration)?,
+    })
+}
+
+/// The control step of the default closed loop timed in this process, step by step.
+fn in_process_step(duration: f64) -> Result<LatencySummary, Failure> {
+    let config = SimConfig { duration, ..SimConfig::default() };
+    let mut plant = PlantSide::new(&config).map_err(|e| Failure::Run(e.to_string()))?;
+    let mut controller = ControllerSide::new(&config.controller_config(), plant.period()).map_err(|e| Failure::Run(e.to_string()))?;
+    let mut histogram = LatencyHistogram::new("in_process_step");
+    loop {
+        let measurement = plant.measurement();
+        let start = monotonic_ns();
+        let answer = controller.answer(&measurement.input());
+        histogram.record(monotonic_ns() - start);
+        let Answer::Torque(output) = answer else { break };
+        match plant.step(Some(output.torque), &[(measurement.k, output.axes)], |_| {}) {
+            Ok(stepped) if stepped.progress == Progress::Continue => {}
+            _ => break,
+        }
+    }
+    Ok(histogram.summary())
+}
+
 fn table(report: &Report) -> String {
     let mut s = format!(
         "Round trip, state sample ({} B) out and torque sample ({} B) back, {} timed round trips \
@@ -189,6 +258,52 @@ fn table(report: &Report) -> String {
             l.iceoryx2_steps_per_s / l.in_process_steps_per_s.max(1e-9)
         );
     }
+    if let Some(full) = &report.full_loop {
+        s.push_str(&full_loop_table(report, full));
+    }
+    s
+}
+
+/// The paced round trip of our full loop against the paced and the back-to-back floors of the
+/// same run, its breakdown, and its step against the step alone.
+fn full_loop_table(report: &Report, full: &FullLoop) -> String {
+    let find = |t: Transport| report.rows.iter().find(|r| r.transport == t && !r.pinned).map(|r| &r.measured.round_trip);
+    let mut s = format!(
+        "\nFull real-time loop (`run --mode realtime --rate 1000`, its defaults, {} s), beside the floors of this run (unpinned rows):\n\n\
+         | measure | p50 µs | p90 µs | p99 µs | p99.9 µs | p99.99 µs | max µs | p50 / this |\n|---|---|---|---|---|---|---|---|\n",
+        full.duration_s
+    );
+    let us = |ns: u64| ns as f64 / 1000.0;
+    let rows: [(&str, Option<&LatencySummary>); 6] = [
+        ("full loop round trip", Some(&full.round_trip)),
+        ("iceoryx2-bare-paced round trip", find(Transport::Iceoryx2BarePaced)),
+        ("iceoryx2-hybrid (paced) round trip", find(Transport::Iceoryx2Hybrid)),
+        ("iceoryx2-poll round trip (back to back)", find(Transport::Iceoryx2Poll)),
+        ("control step in the loop", Some(&full.compute)),
+        ("control step in-process", Some(&full.in_process_step)),
+    ];
+    for (i, (name, summary)) in rows.iter().enumerate() {
+        let Some(l) = summary else { continue };
+        // The loop's round trip over each floor; the loop's step over the step alone.
+        let ratio = match i {
+            0 | 4 => "–".to_string(),
+            5 => format!("{:.2}× (loop / in-process)", full.compute.stats.p50_ns as f64 / l.stats.p50_ns.max(1) as f64),
+            _ => format!("{:.2}× (loop / this)", full.round_trip.stats.p50_ns as f64 / l.stats.p50_ns.max(1) as f64),
+        };
+        let _ = writeln!(s, "| {name} | {} | {ratio} |", l.stats.percentiles_us().map(|v| format!("{v:.2}")).join(" | "));
+    }
+    let b = &full.breakdown;
+    let _ = writeln!(
+        s,
+        "\nWhere the loop's median round trip goes: state one way {:.2} µs, before the step {:.2}, step {:.2}, after the step {:.2}, torque one way {:.2}, rest {:.2} (of {:.2}).",
+        us(b.state_one_way_ns),
+        us(b.before_step_ns),
+        us(b.step_ns),
+        us(b.after_step_ns),
+        us(b.torque_one_way_ns),
+        b.rest_ns as f64 / 1000.0,
+        us(b.round_trip_ns)
+    );
     s
 }
 
@@ -225,10 +340,15 @@ pub fn bench(args: &BenchArgs) -> Result<(), Failure> {
         round_trips: args.round_trips,
         rows: Vec::new(),
         lockstep: None,
+        full_loop: None,
     };
     // Before any pinning: the two processes of `run` inherit this process's CPU mask.
     if args.lockstep_duration > 0.0 {
         report.lockstep = Some(lockstep(args.lockstep_duration)?);
+    }
+    if args.realtime_duration > 0.0 {
+        eprintln!("bench: the full real-time loop, {} s", args.realtime_duration);
+        report.full_loop = Some(full_loop(args.realtime_duration)?);
     }
     for pinned in placements {
         if pinned {
