@@ -30,8 +30,10 @@ use iceoryx2::prelude::ipc;
 const REHEARSE_EVERY: u32 = 16;
 
 /// What the controller keeps in the cache while it busy-waits for a state: a scratch copy of
-/// the law, stepped every [`REHEARSE_EVERY`] spins on the last input, and the endpoint's send
-/// path, written with the last answer. The real law never sees it.
+/// the law (copied from the real one, whose state is read each time), stepped every
+/// [`REHEARSE_EVERY`] spins on the last measurement as the next sample (the last sample itself
+/// would be refused as out of order before any of the law ran), and the endpoint's send path,
+/// written with the last answer. The real law never sees it.
 struct Rehearsal {
     scratch: ControllerSide,
     input: ControlInput,
@@ -50,6 +52,12 @@ impl Rehearsal {
             core::hint::black_box(self.scratch.answer(&self.input));
         }
     }
+}
+
+/// What a rehearsal steps on after the law stepped on `input`: its measurement as the next
+/// sample, which the law computes in full (the same sample again it refuses at once).
+fn rehearsal_input(input: &ControlInput) -> ControlInput {
+    ControlInput { sample: input.sample.saturating_add(1), ..*input }
 }
 
 /// Whether two states carry the same measurement: one state published twice.
@@ -342,7 +350,7 @@ impl<'a> ControllerLoop<'a> {
         let replay_cpu_ns = self.recorder.over_budget(wall_ns).then(|| self.law.replay(&input));
         self.law.before_step.clone_from(&self.law.controller);
         if let Some(r) = self.law.rehearsal.as_mut() {
-            r.input = input;
+            r.input = rehearsal_input(&input);
         }
         let same_clock = self.settings.transport.peer_clock == PeerClock::Same;
         let output = match &answer {
@@ -465,4 +473,22 @@ pub fn run_controller(settings: &Settings, outputs: &Outputs) -> Result<Controll
         }
     };
     Ok(controller.finish(ended))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use attitude_closed_loop::sim_config::SimConfig;
+
+    #[test]
+    fn a_rehearsal_runs_the_whole_law() {
+        let config = SimConfig::default();
+        let mut real = ControllerSide::new(&config.controller_config(), config.period()).unwrap();
+        let input = control_input(&StateSample { seq: 7, angle: [0.01, -0.02, 0.005], ..StateSample::blank() });
+        assert!(matches!(real.answer(&input), Answer::Torque(_)));
+        let mut scratch = real.clone();
+        // The last input again is refused before any of the law runs: it would warm nothing.
+        assert!(matches!(scratch.clone().answer(&input), Answer::Refused(_)));
+        assert!(matches!(scratch.answer(&rehearsal_input(&input)), Answer::Torque(_)));
+    }
 }
