@@ -162,6 +162,8 @@ pub struct PlantSide {
     fault_judge: FaultJudge,
     /// The disturbance over the period of sample `.1`, if [`PlantSide::prepare`] evaluated it.
     disturbance: (Vec<[f64; 3]>, Option<u64>),
+    /// Diagnostics of the current sample that came before its step.
+    early: Option<[AxisDiagnostics; 3]>,
 }
 
 impl PlantSide {
@@ -180,6 +182,7 @@ impl PlantSide {
         let plant = Plant::new(config.plant).map_err(SimConfigError::Plant)?;
         Ok(PlantSide {
             disturbance: (vec![[0.0; 3]; plant.disturbance_evaluations()], None),
+            early: None,
             plant,
             actuation: config.actuation,
             misses: MissHandler::new(config.actuation.on_miss, config.actuation.miss_limit),
@@ -301,6 +304,15 @@ impl PlantSide {
     /// and every sample that is final goes to `sink`. `Err` when the policy aborts the run
     /// (nothing is applied then).
     pub fn step(&mut self, fresh: Option<[f64; 3]>, reported: &[Report], sink: impl FnMut(&Sample)) -> Result<Stepped, Aborted> {
+        let stepped = self.advance(fresh)?;
+        let reports_refused = self.take_reports(reported, sink);
+        Ok(Stepped { reports_refused, ..stepped })
+    }
+
+    /// [`PlantSide::step`] without taking diagnostics (its `reports_refused` is 0): a loop that
+    /// has the next state to publish first calls [`PlantSide::take_reports`] after it, before
+    /// the next step, and gets the same samples in the same order.
+    pub fn advance(&mut self, fresh: Option<[f64; 3]>) -> Result<Stepped, Aborted> {
         let (k, t) = (self.k, self.time());
         // A torque the link dropped never reached the plant; a delayed one reaches it later.
         let torque_dropped = fresh.is_some() && self.faults.drops_torque(k);
@@ -320,13 +332,12 @@ impl PlantSide {
             self.replaced += 1;
         }
         let progress = self.apply(&torque, action != MissAction::Fresh);
-        let reports_refused = self.take_reports(reported, sink);
         Ok(Stepped {
             k,
             t,
             refused: checked.and_then(Result::err),
             actuated: Actuated { torque, action },
-            reports_refused,
+            reports_refused: 0,
             torque_dropped,
             progress,
         })
@@ -372,8 +383,11 @@ impl PlantSide {
             k: self.k,
             t,
             axes,
-            reported: None,
+            reported: self.early.take(),
         };
+        if sample.reported.is_some() {
+            self.settled_before = self.settled_before.max(self.k + 1);
+        }
         let applied = self.k < self.intervals;
         self.metrics.add_truth(&sample, applied);
         self.fault_judge.add(self.faults.slots(), self.k, &axes.map(|a| a.tracking_error), &x.angle, replaced);
@@ -408,6 +422,16 @@ impl PlantSide {
     /// without diagnostics will not get any (diagnostics arrive in order). Returns false when
     /// sample `k` is not one waiting for its diagnostics.
     fn report_diagnostics(&mut self, k: u64, reported: &[AxisDiagnostics; 3]) -> bool {
+        let waiting = self.pending.back().is_some_and(|s| s.k >= k);
+        if k == self.k && !waiting {
+            // The current sample's, taken before its step (a loop that takes diagnostics while
+            // it waits for the torque): it waits for its sample.
+            if self.early.is_some() {
+                return false;
+            }
+            self.early = Some(*reported);
+            return true;
+        }
         let Some(first) = self.pending.front().map(|s| s.k) else { return false };
         let Some(offset) = k.checked_sub(first).and_then(|o| usize::try_from(o).ok()) else { return false };
         let Some(sample) = self.pending.get_mut(offset) else { return false };
@@ -818,6 +842,34 @@ mod tests {
         let report = |k: u64| (k, [AxisDiagnostics::default(); 3]);
         assert_eq!(plant.take_reports(&[report(3), report(20), report(20)], |s| logged.push(s.k)), 2);
         assert_eq!(logged.len(), 21);
+    }
+
+    #[test]
+    fn diagnostics_taken_before_their_samples_step_wait_for_it() {
+        // As a plant loop that takes diagnostics while it waits for the torque: the answer to
+        // sample k can come with its diagnostics before k is stepped. The log is the same as
+        // when they are taken after the step (sim's order); one for a later sample is refused.
+        let config = SimConfig { duration: 0.05, ..SimConfig::default() };
+        let (mut early, mut after) = (PlantSide::new(&config).unwrap(), PlantSide::new(&config).unwrap());
+        let mut controller = ControllerSide::new(&config.controller_config(), early.period()).unwrap();
+        let (mut early_log, mut after_log) = (Vec::new(), Vec::new());
+        loop {
+            let m = after.measurement();
+            let Answer::Torque(out) = controller.answer(&m.input()) else { panic!("the law refused") };
+            let reports = [(m.k, out.axes)];
+            assert_eq!(early.take_reports(&[(m.k + 1, out.axes)], |s| early_log.push(*s)), 1);
+            assert_eq!(early.take_reports(&reports, |s| early_log.push(*s)), 0);
+            let stepped = early.advance(Some(out.torque)).unwrap();
+            after.step(Some(out.torque), &reports, |s| after_log.push(*s)).unwrap();
+            if stepped.progress != Progress::Continue {
+                break;
+            }
+        }
+        early.drain_all(|s| early_log.push(*s));
+        after.drain_all(|s| after_log.push(*s));
+        assert_eq!(early_log.len(), 51);
+        assert!(early_log.iter().all(|s| s.reported.is_some()));
+        assert_eq!(early_log, after_log);
     }
 
     #[test]

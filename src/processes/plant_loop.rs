@@ -199,12 +199,15 @@ impl<'a> PlantLoop<'a> {
         if self.plant.withheld() {
             // A fault keeps this state from the controller: nothing to publish or wait for.
             self.recorder.record(PlantEvent::Withheld);
+            self.take_reports()?;
             return self.step(None, &measurement, false);
         }
         let last = if measurement.k == self.plant.last_index() { STATE_FLAG_LAST } else { 0 };
         let mut state = self.publish(&measurement, last, deadline)?;
-        // While the controller computes: the period's disturbance depends on time alone.
+        // While the controller computes: the period's disturbance (it depends on time alone),
+        // and the diagnostics and samples of the cycles before.
         self.plant.prepare();
+        self.take_reports()?;
         // The round-trip budget runs from the publish: a late wake-up is the plant's own miss.
         let fresh = match self.read(&mut state)? {
             Answered::Torque(torque) => Some(torque),
@@ -351,16 +354,11 @@ impl<'a> PlantLoop<'a> {
         Answered::Stopped
     }
 
-    /// Steps the plant with the `fresh` torque (or the miss policy's choice), taking the
-    /// controller's diagnostics received so far; `silent`: no answer came at all.
+    /// Steps the plant with the `fresh` torque (or the miss policy's choice); `silent`: no
+    /// answer came at all. The diagnostics were taken before, once per cycle
+    /// ([`PlantLoop::take_reports`]).
     fn step(&mut self, fresh: Option<[f64; 3]>, measurement: &Measurement, silent: bool) -> Result<Flow, ProcessError> {
-        self.receive_reports()?;
-        let recorder = &mut self.recorder;
-        let stepped = self
-            .plant
-            .step(fresh, &self.reports, |sample| recorder.log(sample))
-            .map_err(|a| ProcessError::Aborted { consecutive: a.consecutive, seq: a.k })?;
-        self.recorder.log_error()?;
+        let stepped = self.plant.advance(fresh).map_err(|a| ProcessError::Aborted { consecutive: a.consecutive, seq: a.k })?;
         let consecutive = self.plant.consecutive_misses();
         // A silent controller is looked for at `miss_limit` silent samples, and every
         // `miss_limit` more (the look reads iceoryx2's node list: never in a steady cycle).
@@ -382,6 +380,17 @@ impl<'a> PlantLoop<'a> {
             Progress::Finished => Ok(Flow::Done),
             Progress::Diverged => self.send_end().map(|()| Flow::Done),
         }
+    }
+
+    /// Takes the controller's diagnostics that arrived so far, and logs every sample that is
+    /// final with them: once in every cycle, before its step, so that the samples waiting
+    /// for diagnostics stay within the memory reserved for them.
+    fn take_reports(&mut self) -> Result<(), ProcessError> {
+        self.receive_reports()?;
+        let recorder = &mut self.recorder;
+        let refused = self.plant.take_reports(&self.reports, |sample| recorder.log(sample));
+        self.recorder.record(PlantEvent::ReportsRefused(refused));
+        self.recorder.log_error()
     }
 
     /// Receives the controller's diagnostics that arrived so far into `reports` (at most its
@@ -413,11 +422,7 @@ impl<'a> PlantLoop<'a> {
     pub fn linger(&mut self) -> Result<(), ProcessError> {
         let until = monotonic_ns() + duration_ns(self.settings.transport.peer_timeout);
         loop {
-            self.receive_reports()?;
-            let recorder = &mut self.recorder;
-            let refused = self.plant.take_reports(&self.reports, |sample| recorder.log(sample));
-            self.recorder.record(PlantEvent::ReportsRefused(refused));
-            self.recorder.log_error()?;
+            self.take_reports()?;
             let done = self.last_reported == Some(self.last_seq) || !self.endpoint.peer_connected();
             if done || monotonic_ns() >= until || stop_requested() {
                 return Ok(());

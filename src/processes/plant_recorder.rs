@@ -79,8 +79,8 @@ pub(super) enum PlantEvent {
         /// CLOCK_MONOTONIC since when the awaited answer is missing [ns].
         silent_since_ns: u64,
     },
-    /// Diagnostics that the plant side refused after the run's last step: their sample was
-    /// not waiting for them.
+    /// Diagnostics that the plant side refused when it took them (once a cycle, and after the
+    /// run's last step): their sample was not waiting for them.
     ReportsRefused(u64),
     /// A fault withheld this cycle's state from the controller: not published.
     Withheld,
