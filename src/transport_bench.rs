@@ -311,26 +311,23 @@ pub fn echo(transport: Transport, domain: &str, endpoint: &str, round_trips: u64
     };
     let (cpu_end, wall_end);
     match transport {
-        Transport::Iceoryx2Bare => {
+        Transport::Iceoryx2Bare | Transport::Iceoryx2BarePaced => {
             let (state_name, torque_name) = bare_names(endpoint);
             let bare = Bare::<TorqueSample, StateSample>::open(&torque_name, &state_name)?;
+            // The paced echo loans its answer's chunk ahead; the back-to-back one, as bare
+            // iceoryx2 is used, in the round trip.
+            let mut next = if transport.paced() { Some(bare.loan()?) } else { None };
             for seq in 0..round_trips {
                 let state = bare.receive()?.ok_or(BenchError::Timeout(seq))?;
                 started(seq);
-                bare.send(TorqueSample::answer(&state, monotonic_ns(), TORQUE_STATUS_OK, [0.0; 3]))?;
-            }
-            (cpu_end, wall_end) = (process_cpu_ns(), monotonic_ns());
-            std::thread::sleep(Duration::from_millis(100));
-        }
-        Transport::Iceoryx2BarePaced => {
-            let (state_name, torque_name) = bare_names(endpoint);
-            let bare = Bare::<TorqueSample, StateSample>::open(&torque_name, &state_name)?;
-            let mut next = bare.loan()?;
-            for seq in 0..round_trips {
-                let state = bare.receive()?.ok_or(BenchError::Timeout(seq))?;
-                started(seq);
-                bare.send_loaned(next, TorqueSample::answer(&state, monotonic_ns(), TORQUE_STATUS_OK, [0.0; 3]))?;
-                next = bare.loan()?;
+                let answer = TorqueSample::answer(&state, monotonic_ns(), TORQUE_STATUS_OK, [0.0; 3]);
+                match next.take() {
+                    Some(loaned) => {
+                        bare.send_loaned(loaned, answer)?;
+                        next = Some(bare.loan()?);
+                    }
+                    None => bare.send(answer)?,
+                }
             }
             (cpu_end, wall_end) = (process_cpu_ns(), monotonic_ns());
             std::thread::sleep(Duration::from_millis(100));
@@ -434,7 +431,7 @@ pub fn measure(
         }
     };
     match transport {
-        Transport::Iceoryx2Bare => {
+        Transport::Iceoryx2Bare | Transport::Iceoryx2BarePaced => {
             let (state_name, torque_name) = bare_names(endpoint);
             let bare = Bare::<StateSample, TorqueSample>::open(&state_name, &torque_name)?;
             start_echo()?;
@@ -442,29 +439,22 @@ pub fn measure(
                 std::thread::sleep(Duration::from_millis(1));
             }
             for seq in 0..total {
-                let sent = state(seq);
-                bare.send(sent)?;
-                bare.receive()?.ok_or(BenchError::Timeout(seq))?;
-                timed(seq, &mut histogram, monotonic_ns() - sent.t_pub_ns);
-            }
-        }
-        Transport::Iceoryx2BarePaced => {
-            let (state_name, torque_name) = bare_names(endpoint);
-            let bare = Bare::<StateSample, TorqueSample>::open(&state_name, &torque_name)?;
-            start_echo()?;
-            while !bare.peer_connected() {
-                std::thread::sleep(Duration::from_millis(1));
-            }
-            for seq in 0..total {
-                pace += HYBRID_PERIOD_NS;
-                let mut next = bare.loan()?;
-                sleep_until(pace.saturating_sub(BARE_SPIN_MARGIN_NS));
-                while monotonic_ns() < pace {
-                    next.payload_mut().write(state(seq));
-                    core::hint::spin_loop();
-                }
-                let sent = state(seq);
-                bare.send_loaned(next, sent)?;
+                let sent = if transport.paced() {
+                    pace += HYBRID_PERIOD_NS;
+                    let mut next = bare.loan()?;
+                    sleep_until(pace.saturating_sub(BARE_SPIN_MARGIN_NS));
+                    while monotonic_ns() < pace {
+                        next.payload_mut().write(state(seq));
+                        core::hint::spin_loop();
+                    }
+                    let sent = state(seq);
+                    bare.send_loaned(next, sent)?;
+                    sent
+                } else {
+                    let sent = state(seq);
+                    bare.send(sent)?;
+                    sent
+                };
                 bare.receive()?.ok_or(BenchError::Timeout(seq))?;
                 timed(seq, &mut histogram, monotonic_ns() - sent.t_pub_ns);
             }
