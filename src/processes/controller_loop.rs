@@ -102,7 +102,7 @@ impl Law {
 /// The newest state a cycle read, when it arrived and how many older ones it superseded.
 struct Read {
     state: StateSample,
-    /// When the wait returned the first of them [ns].
+    /// When the wait returned it, or, when it superseded others, when it was taken [ns].
     arrived_ns: u64,
     superseded: u64,
 }
@@ -285,11 +285,15 @@ impl<'a> ControllerLoop<'a> {
         let Some(mut state) = self.await_state()? else {
             return Ok(None);
         };
-        let arrived_ns = monotonic_ns();
+        let mut arrived_ns = monotonic_ns();
         let mut superseded = 0;
         while let Some(newer) = self.endpoint.try_receive()? {
             superseded += 1;
             state = newer;
+        }
+        if superseded > 0 {
+            // The newest may have come after the wait returned: it arrived when it was taken.
+            arrived_ns = monotonic_ns();
         }
         Ok(Some(Read { state, arrived_ns, superseded }))
     }

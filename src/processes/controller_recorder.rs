@@ -19,7 +19,7 @@ use std::time::SystemTime;
 /// budget, the CPU time of its replay.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) struct StepTiming {
-    /// The state's arrival to the step's start: superseding and validation [ns].
+    /// The state's arrival to the step's start: looking for newer states, validation [ns].
     pub before_ns: u64,
     /// Wall time of the step [ns].
     pub wall_ns: u64,

@@ -220,7 +220,7 @@ pub struct PlantReport {
 pub struct RoundTripBreakdown {
     /// State publish → the controller's wait returns it.
     pub state_one_way_ns: u64,
-    /// → the step starts: superseding older states, validation.
+    /// → the step starts: looking for newer states (which supersede it), validation.
     pub before_step_ns: u64,
     /// The control step.
     pub step_ns: u64,
