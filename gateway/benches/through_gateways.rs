@@ -16,11 +16,10 @@ mod hosts;
 
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns};
 use attitude_bridge::latency::LatencyHistogram;
-use attitude_gateway::{decode, zenoh_config, Options, Side};
+use attitude_gateway::{decode, publisher, zenoh_config, Options, Side};
 use attitude_wire::samples::{StateSample, TorqueSample, TORQUE_STATUS_OK};
 use attitude_wire::statistics::LatencyStats;
 use std::time::Duration;
-use zenoh::qos::{CongestionControl, Priority};
 use zenoh::Wait;
 use attitude_rt::transport_bench::{echo, measure, Measured, Transport};
 use hosts::{command_on, Hosts, TwoHosts};
@@ -88,7 +87,7 @@ fn zenoh_keys() -> (String, String) {
 }
 
 /// A Zenoh peer as a gateway opens it (peer mode, no scouting), listening on or connecting to
-/// `endpoint`, and a publisher with the gateways' options on `key`.
+/// `endpoint`.
 fn zenoh_peer(listen: bool, endpoint: &str) -> zenoh::Session {
     let endpoints = vec![endpoint.to_string()];
     let options = Options {
@@ -102,16 +101,6 @@ fn zenoh_peer(listen: bool, endpoint: &str) -> zenoh::Session {
     zenoh::open(zenoh_config(&options).expect("the gateways' Zenoh configuration")).wait().expect("a Zenoh session")
 }
 
-fn zenoh_publisher<'a>(session: &'a zenoh::Session, key: &str) -> zenoh::pubsub::Publisher<'a> {
-    session
-        .declare_publisher(key.to_string())
-        .congestion_control(CongestionControl::Drop)
-        .priority(Priority::RealTime)
-        .express(true)
-        .wait()
-        .expect("a Zenoh publisher")
-}
-
 /// Waits until `publisher` has a subscriber.
 fn await_matching(publisher: &zenoh::pubsub::Publisher<'_>) {
     while !publisher.matching_status().wait().expect("the matching status").matching() {
@@ -123,7 +112,7 @@ fn await_matching(publisher: &zenoh::pubsub::Publisher<'_>) {
 fn zenoh_echo(endpoint: &str, round_trips: u64) {
     let session = zenoh_peer(false, endpoint);
     let (state_key, torque_key) = zenoh_keys();
-    let torque_out = zenoh_publisher(&session, &torque_key);
+    let torque_out = publisher(&session, torque_key).expect("a Zenoh publisher");
     // Subscribed only once the answers have somewhere to go: the first state is never resent.
     await_matching(&torque_out);
     let state_in = session.declare_subscriber(state_key).wait().expect("a Zenoh subscriber");
@@ -142,7 +131,7 @@ fn zenoh_row(round_trips: u64, warm_up: u64) -> Row {
     let session = zenoh_peer(true, &endpoint);
     let (state_key, torque_key) = zenoh_keys();
     let torque_in = session.declare_subscriber(torque_key).wait().expect("a Zenoh subscriber");
-    let state_out = zenoh_publisher(&session, &state_key);
+    let state_out = publisher(&session, state_key).expect("a Zenoh publisher");
     let mut echo = Command::new(std::env::current_exe().expect("the benchmark's path"))
         .args(["--zenoh-echo", &endpoint, &(round_trips + warm_up).to_string()])
         .env("ATTITUDE_GATEWAY_BENCH_PID", std::process::id().to_string())

@@ -114,6 +114,13 @@ pub fn zenoh_config(options: &Options) -> Result<zenoh::Config, String> {
     Ok(config)
 }
 
+/// A publisher on `key` with the gateways' options: express (no batching), real-time
+/// priority, and drop rather than block (a sample that waits is late, and the endpoints count
+/// what never arrives).
+pub fn publisher(session: &zenoh::Session, key: String) -> zenoh::Result<Publisher<'_>> {
+    session.declare_publisher(key).congestion_control(CongestionControl::Drop).priority(Priority::RealTime).express(true).wait()
+}
+
 /// Longest block on the network side while the local side has nothing: the latency the local
 /// side's samples can wait for, and no busy core (a spinning gateway starves Zenoh's own I/O
 /// threads on a small machine: measured, lockstep through two spinning gateways on 2 vCPUs
@@ -129,16 +136,8 @@ pub fn run(options: &Options) -> Result<Report, String> {
         eprintln!("{warning}");
     }
     let session = zenoh::open(zenoh_config(options)?).wait().map_err(|e| format!("cannot open the Zenoh session: {e}"))?;
-    let publisher = |service: &str| {
-        // Express (no batching), real-time priority, and drop rather than block: a sample that
-        // waits is late, and the endpoints count what never arrives.
-        session
-            .declare_publisher(key(&options.prefix, service))
-            .congestion_control(CongestionControl::Drop)
-            .priority(Priority::RealTime)
-            .express(true)
-            .wait()
-            .map_err(|e| format!("cannot declare the Zenoh publisher of {service}: {e}"))
+    let publisher_of = |service: &str| {
+        publisher(&session, key(&options.prefix, service)).map_err(|e| format!("cannot declare the Zenoh publisher of {service}: {e}"))
     };
     let subscriber = |service: &str| {
         session
@@ -161,7 +160,7 @@ pub fn run(options: &Options) -> Result<Report, String> {
     let ended = match options.side {
         Side::Plant => {
             let mut local = ControllerEndpoint::<ipc::Service>::open_in(&options.domain, &options.prefix, WakeUps::Ignore).map_err(setup)?;
-            let (state_out, torque_in, diagnostics_in) = (publisher("state")?, subscriber("torque")?, subscriber("diagnostics")?);
+            let (state_out, torque_in, diagnostics_in) = (publisher_of("state")?, subscriber("torque")?, subscriber("diagnostics")?);
             let identity_in = subscriber("identity")?;
             forward(|| {
                 let idle = !outgoing(&mut || local.try_receive(), &state_out, &mut report.state)?;
@@ -172,8 +171,8 @@ pub fn run(options: &Options) -> Result<Report, String> {
         }
         Side::Controller => {
             let mut local = PlantEndpoint::<ipc::Service>::open_in(&options.domain, &options.prefix, WakeUps::Ignore).map_err(setup)?;
-            let (state_in, torque_out, diagnostics_out) = (subscriber("state")?, publisher("torque")?, publisher("diagnostics")?);
-            let identity_out = publisher("identity")?;
+            let (state_in, torque_out, diagnostics_out) = (subscriber("state")?, publisher_of("torque")?, publisher_of("diagnostics")?);
+            let identity_out = publisher_of("identity")?;
             forward(|| {
                 let mut moved = outgoing(&mut || local.try_receive(), &torque_out, &mut report.torque)?;
                 moved |= outgoing(&mut || local.try_receive_identity(), &identity_out, &mut report.identity)?;
