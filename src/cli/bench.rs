@@ -273,7 +273,6 @@ fn full_loop_table(report: &Report, full: &FullLoop) -> String {
          | measure | p50 µs | p90 µs | p99 µs | p99.9 µs | p99.99 µs | max µs | p50 / this |\n|---|---|---|---|---|---|---|---|\n",
         full.duration_s
     );
-    let us = |ns: u64| ns as f64 / 1000.0;
     let rows: [(&str, Option<&LatencySummary>); 6] = [
         ("full loop round trip", Some(&full.round_trip)),
         ("iceoryx2-bare-paced round trip", find(Transport::Iceoryx2BarePaced)),
@@ -292,17 +291,11 @@ fn full_loop_table(report: &Report, full: &FullLoop) -> String {
         };
         let _ = writeln!(s, "| {name} | {} | {ratio} |", l.stats.percentiles_us().map(|v| format!("{v:.2}")).join(" | "));
     }
-    let b = &full.breakdown;
     let _ = writeln!(
         s,
-        "\nWhere the loop's median round trip goes: state one way {:.2} µs, before the step {:.2}, step {:.2}, after the step {:.2}, torque one way {:.2}, rest {:.2} (of {:.2}).",
-        us(b.state_one_way_ns),
-        us(b.before_step_ns),
-        us(b.step_ns),
-        us(b.after_step_ns),
-        us(b.torque_one_way_ns),
-        b.rest_ns as f64 / 1000.0,
-        us(b.round_trip_ns)
+        "\nWhere the loop's median round trip goes: {} (of {:.2} µs).",
+        full.breakdown.stretches(),
+        full.breakdown.round_trip_ns as f64 / 1000.0
     );
     s
 }

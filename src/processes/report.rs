@@ -256,12 +256,11 @@ impl RoundTripBreakdown {
         Some(RoundTripBreakdown { rest_ns: b.round_trip_ns as i64 - sum as i64, ..b })
     }
 
-    /// One line: each stretch's median in µs.
-    pub fn line(&self) -> String {
+    /// Each stretch's median in µs, in order, the rest last: `state one way … + rest …`.
+    pub fn stretches(&self) -> String {
         let us = |ns: u64| ns as f64 / 1000.0;
         format!(
-            "round trip p50 {:.2} µs = state one way {:.2} + before the step {:.2} + step {:.2} + after the step {:.2} + torque one way {:.2} + rest {:.2} (medians of each stretch)",
-            us(self.round_trip_ns),
+            "state one way {:.2} µs + before the step {:.2} + step {:.2} + after the step {:.2} + torque one way {:.2} + rest {:.2}",
             us(self.state_one_way_ns),
             us(self.before_step_ns),
             us(self.step_ns),
@@ -269,6 +268,11 @@ impl RoundTripBreakdown {
             us(self.torque_one_way_ns),
             self.rest_ns as f64 / 1000.0
         )
+    }
+
+    /// One line: the median round trip and its stretches.
+    pub fn line(&self) -> String {
+        format!("round trip p50 {:.2} µs = {} (medians of each stretch)", self.round_trip_ns as f64 / 1000.0, self.stretches())
     }
 }
 
