@@ -10,5 +10,6 @@
 
 pub mod codec;
 pub mod processes;
+pub mod recording;
 pub mod settings;
 pub mod transport_bench;

@@ -640,11 +640,33 @@ pub fn aborted_reason(consecutive: u32, seq: u64) -> String {
     format!("aborted by the miss policy: {consecutive} consecutive torques missing or rejected at seq {seq}")
 }
 
+/// What [`simulate_observed`] shows of every sample as it runs: the plant before the
+/// controller sees its measurement, the controller's answer, and the plant's step. Each
+/// method does nothing unless implemented.
+pub trait Observer {
+    /// The plant at sample k, before the controller answers; `withheld`: the controller
+    /// never sees this sample.
+    fn measured(&mut self, _plant: &PlantSide, _withheld: bool) {}
+    /// The controller's answer to the measurement of sample k.
+    fn answered(&mut self, _measurement: &Measurement, _answer: &Answer) {}
+    /// The `plant` stepped, given `fresh`.
+    fn stepped(&mut self, _plant: &PlantSide, _fresh: Option<[f64; 3]>, _stepped: &Stepped) {}
+}
+
+/// Observes nothing.
+impl Observer for () {}
+
 /// Runs the closed loop in this process, handing every logged sample to `on_sample`; a run the
 /// miss policy aborts is reported with the exit cause [`ExitCause::Aborted`].
-pub fn simulate(
+pub fn simulate(config: &SimConfig, on_sample: impl FnMut(&Sample) -> io::Result<()>) -> Result<RunReport, SimulateError> {
+    simulate_observed(config, on_sample, &mut ())
+}
+
+/// [`simulate`], showing every sample to `observer` as it runs.
+pub fn simulate_observed(
     config: &SimConfig,
     mut on_sample: impl FnMut(&Sample) -> io::Result<()>,
+    observer: &mut impl Observer,
 ) -> Result<RunReport, SimulateError> {
     let mut plant = PlantSide::new(config).map_err(SimulateError::Config)?;
     let mut controller = ControllerSide::new(&config.controller_config(), plant.period()).map_err(SimulateError::Config)?;
@@ -656,8 +678,12 @@ pub fn simulate(
     };
     let aborted = loop {
         let measurement = plant.measurement();
+        observer.measured(&plant, plant.withheld());
         // A withheld state never reaches the controller: nothing answers it.
         let answer = (!plant.withheld()).then(|| controller.answer(&measurement.input()));
+        if let Some(answer) = &answer {
+            observer.answered(&measurement, answer);
+        }
         let (fresh, reported) = match answer {
             Some(Answer::Torque(output)) => (Some(output.torque), Some((measurement.k, output.axes))),
             Some(Answer::Refused(_)) | None => (None, None),
@@ -666,7 +692,11 @@ pub fn simulate(
                 break None;
             }
         };
-        match plant.step(fresh, reported.as_slice(), &mut sink) {
+        let stepped = plant.step(fresh, reported.as_slice(), &mut sink);
+        if let Ok(stepped) = &stepped {
+            observer.stepped(&plant, fresh, stepped);
+        }
+        match stepped {
             Ok(stepped) if stepped.progress == Progress::Continue => {}
             Ok(_) => break None,
             Err(aborted) => break Some(aborted_reason(aborted.consecutive, aborted.k)),

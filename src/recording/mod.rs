@@ -1,0 +1,447 @@
+//! The recording of a run as MCAP (`--record FILE.mcap`): what each process published and
+//! received, when, and what it did with it, as ROS 2 messages (`msg/`, CDR encoded) that any
+//! MCAP reader decodes. The loop hands [`Record`]s to [`Recording::push`], a wait-free ring;
+//! a writer thread encodes and writes them, so that the loop never waits for the disk. A full
+//! ring drops the record and counts it, per channel. [`read`] reads a file back, [`replay`]
+//! reproduces a run from it. `docs/recording.md` has the channels and the definitions.
+
+pub mod msgs;
+pub mod read;
+pub mod replay;
+pub mod sim_tape;
+
+use msgs::{DiagnosticsMsg, EventMsg, FaultMsg, MissMsg, OutageMsg, RecordMessage, StateMsg, StepMsg, TorqueMsg};
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{self, BufWriter};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+/// The seconds of records the ring holds at the rate in force, [`RECORDS_PER_PERIOD`] a period.
+pub const RING_SECONDS: u64 = 2;
+/// The records a period may hand over: the state, the torque, the step or the diagnostics, and
+/// one more (an event, a superseded state, a fault request).
+pub const RECORDS_PER_PERIOD: u64 = 4;
+/// How long the writer sleeps when the ring is empty.
+const WRITER_NAP: Duration = Duration::from_millis(1);
+/// How often the writer ends its chunk and flushes the file: a process killed loses at most
+/// this much of its recording.
+const FLUSH_EVERY: Duration = Duration::from_secs(1);
+
+/// A channel of the recording: its topic and message type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Channel {
+    /// Every state the plant published.
+    PlantState,
+    /// Every torque the plant took from the transport, with its fate.
+    PlantTorque,
+    /// Every sample of the plant: the fresh torque and what was applied.
+    PlantStep,
+    /// Every live fault request the plant took.
+    PlantFault,
+    /// The plant loop's life: controller lost, stop, withheld states.
+    PlantEvent,
+    /// The plant's misses (written at the end, from its journal).
+    PlantMiss,
+    /// The plant's outages of control (written at the end).
+    PlantOutage,
+    /// Every state the controller took from the transport, with what it did with it.
+    ControllerState,
+    /// Every torque the controller sent.
+    ControllerTorque,
+    /// The law's diagnostics the controller sent.
+    ControllerDiagnostics,
+    /// The controller loop's life: plant lost, restarts, re-joins, stop.
+    ControllerEvent,
+    /// The controller's misses (written at the end, from its journal).
+    ControllerMiss,
+}
+
+impl Channel {
+    /// Every channel, in the order of [`Channel::index`].
+    pub const ALL: [Channel; 12] = [
+        Channel::PlantState,
+        Channel::PlantTorque,
+        Channel::PlantStep,
+        Channel::PlantFault,
+        Channel::PlantEvent,
+        Channel::PlantMiss,
+        Channel::PlantOutage,
+        Channel::ControllerState,
+        Channel::ControllerTorque,
+        Channel::ControllerDiagnostics,
+        Channel::ControllerEvent,
+        Channel::ControllerMiss,
+    ];
+
+    /// Its position in [`Channel::ALL`].
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// Its topic.
+    pub fn topic(self) -> &'static str {
+        match self {
+            Channel::PlantState => "/plant/state",
+            Channel::PlantTorque => "/plant/torque",
+            Channel::PlantStep => "/plant/step",
+            Channel::PlantFault => "/plant/fault",
+            Channel::PlantEvent => "/plant/event",
+            Channel::PlantMiss => "/plant/miss",
+            Channel::PlantOutage => "/plant/outage",
+            Channel::ControllerState => "/controller/state",
+            Channel::ControllerTorque => "/controller/torque",
+            Channel::ControllerDiagnostics => "/controller/diagnostics",
+            Channel::ControllerEvent => "/controller/event",
+            Channel::ControllerMiss => "/controller/miss",
+        }
+    }
+
+    /// The channel of `topic`.
+    pub fn of_topic(topic: &str) -> Option<Channel> {
+        Channel::ALL.into_iter().find(|c| c.topic() == topic)
+    }
+
+    /// Its message type's name and definition.
+    fn schema(self) -> (&'static str, &'static str) {
+        fn of<M: RecordMessage>() -> (&'static str, &'static str) {
+            (M::NAME, M::DEFINITION)
+        }
+        match self {
+            Channel::PlantState | Channel::ControllerState => of::<StateMsg>(),
+            Channel::PlantTorque | Channel::ControllerTorque => of::<TorqueMsg>(),
+            Channel::PlantStep => of::<StepMsg>(),
+            Channel::PlantFault => of::<FaultMsg>(),
+            Channel::PlantEvent | Channel::ControllerEvent => of::<EventMsg>(),
+            Channel::PlantMiss | Channel::ControllerMiss => of::<MissMsg>(),
+            Channel::PlantOutage => of::<OutageMsg>(),
+            Channel::ControllerDiagnostics => of::<DiagnosticsMsg>(),
+        }
+    }
+
+    /// Whether the channel belongs to `role`.
+    fn of_role(self, role: Role) -> bool {
+        let plant = self.index() < Channel::ControllerState.index();
+        match role {
+            Role::Plant => plant,
+            Role::Controller => !plant,
+            Role::Sim => true,
+        }
+    }
+}
+
+/// Who records.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// The plant process.
+    Plant,
+    /// The controller process.
+    Controller,
+    /// `sim`: both halves in one process, on simulation time.
+    Sim,
+}
+
+impl Role {
+    /// Its name in the file's metadata.
+    pub fn name(self) -> &'static str {
+        match self {
+            Role::Plant => "plant",
+            Role::Controller => "controller",
+            Role::Sim => "sim",
+        }
+    }
+}
+
+/// What one cycle hands over: a message of a ring channel. Plain data, copied into the ring.
+#[derive(Debug, Clone, Copy)]
+// Copied into a ring reserved up front: boxing the large variants would allocate in the cycle.
+#[allow(clippy::large_enum_variant)]
+pub enum Record {
+    /// A state, on the plant's or the controller's channel.
+    State(Channel, StateMsg),
+    /// A torque, on the plant's or the controller's channel.
+    Torque(Channel, TorqueMsg),
+    /// A plant sample.
+    Step(StepMsg),
+    /// The law's diagnostics.
+    Diagnostics(DiagnosticsMsg),
+    /// A live fault request.
+    Fault(FaultMsg),
+    /// A change in the loop's life, on the plant's or the controller's channel.
+    Event(Channel, EventMsg),
+}
+
+impl Record {
+    /// Its channel.
+    pub fn channel(&self) -> Channel {
+        match self {
+            Record::State(c, _) | Record::Torque(c, _) | Record::Event(c, _) => *c,
+            Record::Step(_) => Channel::PlantStep,
+            Record::Diagnostics(_) => Channel::ControllerDiagnostics,
+            Record::Fault(_) => Channel::PlantFault,
+        }
+    }
+
+    /// Its log time (CLOCK_MONOTONIC when it was seen; simulation time in sim) and its
+    /// simulation time, [ns].
+    fn times(&self, period_ns: u64, role: Role) -> (u64, u64) {
+        let (seen, sim) = match self {
+            Record::State(_, m) => (m.seen_ns, m.t_sim_ns),
+            Record::Torque(_, m) => (m.seen_ns, m.t_sim_ns),
+            Record::Step(m) => (m.seen_ns, m.k.saturating_mul(period_ns)),
+            Record::Diagnostics(m) => (m.seen_ns, m.seq.saturating_mul(period_ns)),
+            Record::Fault(m) => (m.seen_ns, m.at_sample.saturating_mul(period_ns)),
+            Record::Event(_, m) => (m.seen_ns, m.seq.saturating_mul(period_ns)),
+        };
+        (if role == Role::Sim { sim } else { seen }, sim)
+    }
+
+    /// The message, CDR encoded.
+    fn encode(&self) -> Vec<u8> {
+        match self {
+            Record::State(_, m) => cdr_encode(m),
+            Record::Torque(_, m) => cdr_encode(m),
+            Record::Step(m) => cdr_encode(m),
+            Record::Diagnostics(m) => cdr_encode(m),
+            Record::Fault(m) => cdr_encode(m),
+            Record::Event(_, m) => cdr_encode(m),
+        }
+    }
+}
+
+/// `message` as CDR, little endian, with its encapsulation header.
+pub fn cdr_encode(message: &impl serde::Serialize) -> Vec<u8> {
+    cdr::serialize::<_, _, cdr::CdrLe>(message, cdr::Infinite).expect("the recording's messages always encode")
+}
+
+/// The chunk compression of a recording.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(clap::ValueEnum)]
+pub enum Compression {
+    /// Chunks as they are.
+    None,
+    /// zstd chunks.
+    #[default]
+    Zstd,
+    /// lz4 chunks.
+    Lz4,
+}
+
+impl Compression {
+    fn mcap(self) -> Option<mcap::Compression> {
+        match self {
+            Compression::None => None,
+            Compression::Zstd => Some(mcap::Compression::Zstd),
+            Compression::Lz4 => Some(mcap::Compression::Lz4),
+        }
+    }
+}
+
+/// What to do with a record when the ring is full.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Overflow {
+    /// Count it as dropped (a real-time loop never waits for the disk).
+    Drop,
+    /// Wait for the writer (sim, which has no deadline).
+    Wait,
+}
+
+/// Where and how to record.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RecordTarget {
+    /// The MCAP file.
+    pub path: PathBuf,
+    /// Its chunk compression.
+    pub compression: Compression,
+}
+
+/// What the end of a run adds to its recording: everything not handed over cycle by cycle.
+#[derive(Debug, Clone, Default)]
+pub struct Ending {
+    /// Why the run ended, in words.
+    pub exit_reason: String,
+    /// The real-time settings that were in force, as the report gives them (JSON).
+    pub realtime: String,
+    /// The journal's misses.
+    pub misses: Vec<MissMsg>,
+    /// The plant's outages.
+    pub outages: Vec<OutageMsg>,
+}
+
+/// How many records of each channel a recording wrote and dropped.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct RecordingSummary {
+    /// Written, by channel.
+    pub written: BTreeMap<&'static str, u64>,
+    /// Dropped because the ring was full, by channel.
+    pub dropped: BTreeMap<&'static str, u64>,
+}
+
+/// A recording under way: the producer half of the ring and the writer thread.
+pub struct Recording {
+    ring: rtrb::Producer<Record>,
+    overflow: Overflow,
+    dropped: [u64; Channel::ALL.len()],
+    done: Arc<AtomicBool>,
+    writer: JoinHandle<io::Result<Writer>>,
+    path: PathBuf,
+}
+
+/// The writer thread's half: the MCAP writer and the channels' ids.
+struct Writer {
+    mcap: mcap::Writer<BufWriter<File>>,
+    ids: [u16; Channel::ALL.len()],
+    written: [u64; Channel::ALL.len()],
+    sequence: u32,
+    role: Role,
+    period_ns: u64,
+}
+
+fn mcap_error(path: &Path, e: mcap::McapError) -> io::Error {
+    io::Error::other(format!("recording {}: {e}", path.display()))
+}
+
+/// What a host calls itself.
+fn host_name() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname").map(|s| s.trim().to_string()).unwrap_or_else(|_| "unknown".into())
+}
+
+impl Writer {
+    fn create(target: &RecordTarget, role: Role, period_ns: u64, settings_toml: &str) -> io::Result<Writer> {
+        let path = &target.path;
+        let file = File::create(path).map_err(|e| io::Error::new(e.kind(), format!("cannot create {}: {e}", path.display())))?;
+        let options = mcap::WriteOptions::new().compression(target.compression.mcap()).profile("ros2").library(concat!("attitude-rt ", env!("CARGO_PKG_VERSION")));
+        let mut mcap = options.create(BufWriter::new(file)).map_err(|e| mcap_error(path, e))?;
+        let mut ids = [0; Channel::ALL.len()];
+        for channel in Channel::ALL.into_iter().filter(|c| c.of_role(role)) {
+            let (name, definition) = channel.schema();
+            let schema = mcap.add_schema(name, "ros2msg", definition.as_bytes()).map_err(|e| mcap_error(path, e))?;
+            ids[channel.index()] = mcap.add_channel(schema, channel.topic(), "cdr", &BTreeMap::new()).map_err(|e| mcap_error(path, e))?;
+        }
+        let metadata = BTreeMap::from([
+            ("role".to_string(), role.name().to_string()),
+            ("program_version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+            ("wire_version".to_string(), attitude_wire::samples::WIRE_VERSION.to_string()),
+            ("host".to_string(), host_name()),
+            ("settings".to_string(), settings_toml.to_string()),
+            ("period_ns".to_string(), period_ns.to_string()),
+            ("ring_capacity".to_string(), ring_capacity(period_ns).to_string()),
+        ]);
+        mcap.write_metadata(&mcap::records::Metadata { name: format!("attitude_rt.{}", role.name()), metadata }).map_err(|e| mcap_error(path, e))?;
+        // On disk before the run starts: a process killed later leaves a file that says what ran.
+        mcap.flush().map_err(|e| mcap_error(path, e))?;
+        Ok(Writer { mcap, ids, written: [0; Channel::ALL.len()], sequence: 0, role, period_ns })
+    }
+
+    fn write(&mut self, channel: Channel, log_time: u64, publish_time: u64, data: &[u8]) -> Result<(), mcap::McapError> {
+        let header = mcap::records::MessageHeader { channel_id: self.ids[channel.index()], sequence: self.sequence, log_time, publish_time };
+        self.sequence = self.sequence.wrapping_add(1);
+        self.written[channel.index()] += 1;
+        self.mcap.write_to_known_channel(&header, data)
+    }
+
+    fn write_record(&mut self, record: &Record) -> Result<(), mcap::McapError> {
+        let (log_time, sim) = record.times(self.period_ns, self.role);
+        self.write(record.channel(), log_time, sim, &record.encode())
+    }
+}
+
+/// The ring's capacity at a period of `period_ns`: [`RING_SECONDS`] of
+/// [`RECORDS_PER_PERIOD`] records a period.
+pub fn ring_capacity(period_ns: u64) -> usize {
+    let periods = (RING_SECONDS * 1_000_000_000).div_ceil(period_ns.max(1));
+    (periods * RECORDS_PER_PERIOD).max(1024) as usize
+}
+
+impl Recording {
+    /// Creates the file, writes its schemas, channels and the run's metadata (the resolved
+    /// `settings_toml` among them), and starts the writer thread. Call it before the loop
+    /// thread takes its real-time settings: the writer keeps the normal ones.
+    pub fn start(target: &RecordTarget, role: Role, period_ns: u64, settings_toml: &str, overflow: Overflow) -> io::Result<Recording> {
+        let mut writer = Writer::create(target, role, period_ns, settings_toml)?;
+        let (ring, mut from_ring) = rtrb::RingBuffer::new(ring_capacity(period_ns));
+        let done = Arc::new(AtomicBool::new(false));
+        let finished = Arc::clone(&done);
+        let path = target.path.clone();
+        let thread_path = path.clone();
+        let writer = std::thread::Builder::new().name("recording".into()).spawn(move || {
+            let mut flushed = std::time::Instant::now();
+            loop {
+                let last = finished.load(Ordering::Acquire);
+                let mut took = false;
+                while let Ok(record) = from_ring.pop() {
+                    took = true;
+                    writer.write_record(&record).map_err(|e| mcap_error(&thread_path, e))?;
+                }
+                if last {
+                    return Ok(writer);
+                }
+                if flushed.elapsed() >= FLUSH_EVERY {
+                    writer.mcap.flush().map_err(|e| mcap_error(&thread_path, e))?;
+                    flushed = std::time::Instant::now();
+                }
+                if !took {
+                    std::thread::sleep(WRITER_NAP);
+                }
+            }
+        })?;
+        Ok(Recording { ring, overflow, dropped: [0; Channel::ALL.len()], done, writer, path })
+    }
+
+    /// Hands `record` to the writer: wait-free, no allocation. A full ring drops it and counts
+    /// it (or, with [`Overflow::Wait`], waits for room).
+    pub fn push(&mut self, record: Record) {
+        let mut record = record;
+        loop {
+            match self.ring.push(record) {
+                Ok(()) => return,
+                Err(rtrb::PushError::Full(back)) if self.overflow == Overflow::Wait && !self.writer.is_finished() => {
+                    record = back;
+                    std::thread::yield_now();
+                }
+                Err(rtrb::PushError::Full(back)) => {
+                    self.dropped[back.channel().index()] += 1;
+                    return;
+                }
+            }
+        }
+    }
+
+    /// Ends the recording: the writer writes what is left in the ring, then `ending` (the
+    /// misses, the outages, and the end's metadata with the dropped counts), and the summary.
+    pub fn finish(self, ending: Ending) -> io::Result<RecordingSummary> {
+        self.done.store(true, Ordering::Release);
+        let mut writer = self.writer.join().map_err(|_| io::Error::other(format!("recording {}: the writer thread panicked", self.path.display())))??;
+        let path = &self.path;
+        let miss_channel = if writer.role == Role::Controller { Channel::ControllerMiss } else { Channel::PlantMiss };
+        if writer.role != Role::Sim {
+            for miss in &ending.misses {
+                writer.write(miss_channel, miss.t_ns, miss.seq.saturating_mul(writer.period_ns), &cdr_encode(miss)).map_err(|e| mcap_error(path, e))?;
+            }
+        }
+        if writer.role == Role::Plant {
+            for outage in &ending.outages {
+                let wall_ns = (outage.from_wall_s * 1e9) as u64;
+                writer.write(Channel::PlantOutage, wall_ns, (outage.from_t * 1e9) as u64, &cdr_encode(outage)).map_err(|e| mcap_error(path, e))?;
+            }
+        }
+        let mut summary = RecordingSummary::default();
+        let mut metadata = BTreeMap::from([
+            ("exit_reason".to_string(), ending.exit_reason.clone()),
+            ("realtime".to_string(), ending.realtime.clone()),
+        ]);
+        for channel in Channel::ALL.into_iter().filter(|c| c.of_role(writer.role)) {
+            let (written, dropped) = (writer.written[channel.index()], self.dropped[channel.index()]);
+            summary.written.insert(channel.topic(), written);
+            summary.dropped.insert(channel.topic(), dropped);
+            metadata.insert(format!("dropped{}", channel.topic()), dropped.to_string());
+        }
+        let name = format!("attitude_rt.{}.end", writer.role.name());
+        writer.mcap.write_metadata(&mcap::records::Metadata { name, metadata }).map_err(|e| mcap_error(path, e))?;
+        writer.mcap.finish().map_err(|e| mcap_error(path, e))?;
+        Ok(summary)
+    }
+}

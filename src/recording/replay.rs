@@ -1,0 +1,246 @@
+//! Replaying a recording bit for bit: each side rebuilt from the recorded settings and driven
+//! by what it recorded it was given, every result compared with what it recorded it produced.
+
+use super::msgs::{state_event, torque_event, FaultMsg, StateMsg, StepMsg, TorqueMsg};
+use super::read::Recorded;
+use super::{Channel, Role};
+use crate::codec::{answer_fault_request, control_input, state_sample, torque_sample};
+use attitude_closed_loop::{ControllerSide, PlantSide};
+use attitude_wire::fault_control::{FaultRequest, FaultSpecWire, FAULT_CONTROL_VERSION};
+use serde::Serialize;
+
+/// How one side's replay compared with its recording.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SideReplay {
+    /// `plant` or `controller`.
+    pub side: &'static str,
+    /// Results compared.
+    pub compared: u64,
+    /// Of them, identical to the recording bit for bit.
+    pub identical: u64,
+    /// The first difference: seq, field and both values.
+    pub difference: Option<String>,
+}
+
+impl SideReplay {
+    fn new(side: &'static str) -> SideReplay {
+        SideReplay { side, compared: 0, identical: 0, difference: None }
+    }
+
+    /// Whether every result was identical, and there was at least one.
+    pub fn identical(&self) -> bool {
+        self.difference.is_none() && self.compared > 0 && self.identical == self.compared
+    }
+
+    /// One line: "plant: N of N identical", or the first difference.
+    pub fn line(&self) -> String {
+        match &self.difference {
+            None => format!("{}: {} of {} identical", self.side, self.identical, self.compared),
+            Some(d) => format!("{}: {} of {} identical before the first difference: {d}", self.side, self.identical, self.compared),
+        }
+    }
+
+    /// Counts `recorded` against `replayed` of sample `seq`; the first difference is kept,
+    /// named by a field of the samples as `fields` shows them.
+    fn compare<T: bytemuck::Pod, M: Serialize>(&mut self, what: &str, seq: u64, recorded: &T, replayed: &T, fields: impl Fn(&T) -> M) {
+        if self.difference.is_some() {
+            return;
+        }
+        self.compared += 1;
+        if bytemuck::bytes_of(recorded) == bytemuck::bytes_of(replayed) {
+            self.identical += 1;
+        } else {
+            self.difference = Some(format!("{what} seq {seq}: {}", first_field_difference(&fields(recorded), &fields(replayed))));
+        }
+    }
+
+    fn differ(&mut self, text: String) {
+        if self.difference.is_none() {
+            self.difference = Some(text);
+        }
+    }
+}
+
+/// The first field in which two samples differ, with both values.
+fn first_field_difference<T: Serialize>(recorded: &T, replayed: &T) -> String {
+    let (a, b) = (serde_json::to_value(recorded).unwrap_or_default(), serde_json::to_value(replayed).unwrap_or_default());
+    if let (Some(a), Some(b)) = (a.as_object(), b.as_object()) {
+        for (field, value) in a {
+            if b.get(field) != Some(value) {
+                return format!("{field} recorded {value}, replayed {}", b.get(field).cloned().unwrap_or_default());
+            }
+        }
+    }
+    "the bits differ (a NaN's payload)".into()
+}
+
+/// Which of the file's roles holds `side`'s channels: the process's own, or sim's.
+fn role_of(recorded: &Recorded, side: Role) -> Option<Role> {
+    let roles = recorded.roles();
+    roles.contains(&side).then_some(side).or(roles.contains(&Role::Sim).then_some(Role::Sim))
+}
+
+/// Refuses a side whose recording is not whole.
+fn whole(recorded: &Recorded, role: Role) -> Result<(), String> {
+    let dropped: u64 = recorded.dropped(role).values().sum();
+    if dropped > 0 {
+        return Err(format!("the {} dropped {dropped} records (its ring was full): it cannot be replayed bit for bit", role.name()));
+    }
+    Ok(())
+}
+
+/// The plant side: a plant from the recorded settings, given at every recorded step the fresh
+/// torque it recorded, and the live faults it took before the samples it took them; every
+/// state it computes must equal the state recorded as published, bit for bit (its publish
+/// stamp and pacing flags taken from the recording).
+pub fn replay_plant(recorded: &Recorded) -> Result<Option<SideReplay>, String> {
+    let Some(role) = role_of(recorded, Role::Plant) else { return Ok(None) };
+    whole(recorded, role)?;
+    let settings = recorded.settings(role)?;
+    let mut plant = PlantSide::new(&settings.config).map_err(|e| format!("the recorded settings are refused: {e}"))?;
+    let (judge, period_ns) = (plant.judge(), plant.period_ns());
+    let mut published: std::collections::BTreeMap<u64, StateMsg> = std::collections::BTreeMap::new();
+    for state in recorded.decode::<StateMsg>(Channel::PlantState)?.into_iter().filter(|s| s.event == state_event::PUBLISHED) {
+        published.entry(state.seq).or_insert(state);
+    }
+    let faults: Vec<FaultMsg> = recorded.decode(Channel::PlantFault)?;
+    let mut faults = faults.iter().peekable();
+    let mut result = SideReplay::new("plant");
+    let mut compare_state = |plant: &PlantSide, result: &mut SideReplay| {
+        if let Some(rec) = published.remove(&plant.index()) {
+            let replayed = state_sample(&plant.measurement(), &judge, period_ns, rec.t_pub_ns, rec.flags);
+            result.compare("state", rec.seq, &rec.sample(), &replayed, |s| StateMsg::new(s, 0, 0, 0, 0));
+        }
+    };
+    for step in recorded.decode::<StepMsg>(Channel::PlantStep)? {
+        let k = plant.index();
+        while let Some(fault) = faults.next_if(|f| f.at_sample <= k) {
+            let response = answer_fault_request(&mut plant, &fault_request(fault));
+            if response.status != fault.status {
+                result.differ(format!("fault request before sample {k}: status recorded {}, replayed {}", fault.status, response.status));
+            }
+        }
+        if step.k != k {
+            result.differ(format!("step: recorded sample {}, the replay is at {k}", step.k));
+            break;
+        }
+        compare_state(&plant, &mut result);
+        match plant.advance(step.has_fresh.then_some(step.fresh)) {
+            Ok(stepped) if stepped.actuated.torque.map(f64::to_bits) != step.torque.map(f64::to_bits) => {
+                result.differ(format!("step seq {k}: applied torque recorded {:?}, replayed {:?}", step.torque, stepped.actuated.torque));
+            }
+            Ok(_) => {}
+            Err(aborted) => {
+                result.differ(format!("step seq {k}: the replay aborted ({} consecutive misses) where the recording went on", aborted.consecutive));
+                break;
+            }
+        }
+    }
+    // The state after the last step (the run's last one), unless the run ended early.
+    compare_state(&plant, &mut result);
+    Ok(Some(result))
+}
+
+/// A live fault request as the plant took it.
+fn fault_request(f: &FaultMsg) -> FaultRequest {
+    FaultRequest {
+        version: FAULT_CONTROL_VERSION,
+        op: f.op,
+        spec: FaultSpecWire { target: f.target, kind: f.kind, axes: f.axes, present: f.present, value: f.value, seed: f.seed, start: f.start, duration: f.duration },
+    }
+}
+
+/// The controller side: a controller from the recorded settings, stepped on every state it
+/// recorded it stepped on, in order, started over where it recorded a restart; every torque
+/// it computes must equal the torque recorded as sent for that state, bit for bit (its send
+/// stamp taken from the recording).
+pub fn replay_controller(recorded: &Recorded) -> Result<Option<SideReplay>, String> {
+    let Some(role) = role_of(recorded, Role::Controller) else { return Ok(None) };
+    whole(recorded, role)?;
+    let settings = recorded.settings(role)?;
+    let mut controller = ControllerSide::new(&settings.config.controller_config(), settings.config.period()).map_err(|e| format!("the recorded settings are refused: {e}"))?;
+    let stepped: Vec<StateMsg> = recorded.decode::<StateMsg>(Channel::ControllerState)?.into_iter().filter(|s| [state_event::STEPPED, state_event::RESTARTED].contains(&s.event)).collect();
+    let sent: Vec<TorqueMsg> = recorded.decode::<TorqueMsg>(Channel::ControllerTorque)?.into_iter().filter(|t| t.event == torque_event::SENT).collect();
+    let mut result = SideReplay::new("controller");
+    if stepped.len() != sent.len() {
+        result.differ(format!("{} states stepped on but {} answers sent", stepped.len(), sent.len()));
+    }
+    for (state, torque) in stepped.iter().zip(&sent) {
+        if state.event == state_event::RESTARTED {
+            controller.restart();
+        }
+        let sample = state.sample();
+        let replayed = torque_sample(&sample, torque.t_pub_ns, &controller.answer(&control_input(&sample)));
+        result.compare("torque", state.seq, &torque.sample(), &replayed, |t| TorqueMsg::new(t, 0, 0, 0, 0));
+    }
+    Ok(Some(result))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::recording::sim_tape::SimTape;
+    use crate::recording::{cdr_encode, Compression, RecordTarget};
+    use crate::settings::Settings;
+    use attitude_closed_loop::simulate_observed;
+
+    /// A 0.2 s sim run recorded and read back.
+    fn recorded_sim(name: &str) -> Recorded {
+        let path = std::env::temp_dir().join(format!("attitude-rt-replay-{}-{name}.mcap", std::process::id()));
+        let mut settings = Settings::default();
+        settings.config.duration = 0.2;
+        let target = RecordTarget { path: path.clone(), compression: Compression::None };
+        let mut tape = SimTape::start(&target, settings.period_ns(), &settings.to_toml()).unwrap();
+        let report = simulate_observed(&settings.config, |_| Ok(()), &mut tape).unwrap();
+        tape.finish(&report.exit_reason).unwrap();
+        let recorded = Recorded::open(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        recorded
+    }
+
+    /// Changes the `n`-th message of `channel` with `change`.
+    fn tamper<M: crate::recording::msgs::RecordMessage>(recorded: &mut Recorded, channel: Channel, n: usize, change: impl Fn(&mut M)) {
+        let message = recorded.messages.iter_mut().filter(|m| m.channel == channel).nth(n).unwrap();
+        let mut decoded: M = cdr::deserialize(&message.data).unwrap();
+        change(&mut decoded);
+        message.data = cdr_encode(&decoded);
+    }
+
+    #[test]
+    fn an_untouched_recording_replays_identical_on_both_sides() {
+        let recorded = recorded_sim("untouched");
+        let (plant, controller) = (replay_plant(&recorded).unwrap().unwrap(), replay_controller(&recorded).unwrap().unwrap());
+        assert!(plant.identical() && plant.compared == 201, "{}", plant.line());
+        assert!(controller.identical() && controller.compared == 201, "{}", controller.line());
+    }
+
+    #[test]
+    fn a_torque_one_ulp_off_is_the_first_difference_named_by_seq_and_field() {
+        let mut recorded = recorded_sim("torque");
+        tamper::<TorqueMsg>(&mut recorded, Channel::ControllerTorque, 57, |t| t.torque[1] = f64::from_bits(t.torque[1].to_bits() + 1));
+        let controller = replay_controller(&recorded).unwrap().unwrap();
+        assert!(!controller.identical());
+        assert_eq!(controller.identical, 57);
+        let difference = controller.difference.unwrap();
+        assert!(difference.starts_with("torque seq 57: torque recorded"), "{difference}");
+    }
+
+    #[test]
+    fn a_plant_given_another_torque_differs_at_the_next_state() {
+        let mut recorded = recorded_sim("step");
+        tamper::<StepMsg>(&mut recorded, Channel::PlantStep, 100, |s| s.fresh[0] += 1e-9);
+        let plant = replay_plant(&recorded).unwrap().unwrap();
+        let difference = plant.difference.unwrap();
+        // Step 100's own state is still the recorded one; the torque it applied is not.
+        assert!(difference.starts_with("step seq 100: applied torque"), "{difference}");
+        assert_eq!(plant.identical, 101);
+    }
+
+    #[test]
+    fn a_recording_with_dropped_records_is_refused() {
+        let mut recorded = recorded_sim("dropped");
+        recorded.metadata.insert("attitude_rt.sim.end".into(), [("dropped/plant/state".to_string(), "3".to_string())].into());
+        let refused = replay_plant(&recorded).unwrap_err();
+        assert!(refused.contains("dropped 3 records"), "{refused}");
+    }
+}
