@@ -5,7 +5,7 @@ mod cli;
 use attitude_bridge::transport::quiet_iceoryx2_logs;
 use attitude_closed_loop::exit::ExitCause;
 use clap::{Parser, Subcommand};
-use cli::args::{BenchArgs, BenchEchoArgs, CheckArgs, ControllerArgs, FaultArgs, MonitorArgs, PlantArgs, ReportArgs, RunArgs, SimArgs};
+use cli::args::{BenchArgs, BenchEchoArgs, CheckArgs, ControllerArgs, FaultArgs, InspectArgs, MonitorArgs, PlantArgs, ReplayArgs, ReportArgs, RunArgs, SimArgs};
 use cli::{commands, Failure};
 use std::process::ExitCode;
 
@@ -46,6 +46,12 @@ enum Command {
     /// Take, clear or list faults of a running plant (`--fault`'s form; docs/faults.md).
     #[command(allow_negative_numbers = true)]
     Fault(FaultArgs),
+    /// Reproduce a recorded run (`--record`) from its file and compare every state and torque
+    /// with the recording, bit for bit.
+    Replay(ReplayArgs),
+    /// What a recording holds: channels, counts, time span, dropped records, misses by class,
+    /// the settings in force.
+    Inspect(InspectArgs),
     /// The echoing process of `bench` (started by it).
     #[command(hide = true)]
     BenchEcho(BenchEchoArgs),
@@ -67,6 +73,8 @@ fn main() -> ExitCode {
         Command::Check(args) => cli::check::check(args),
         Command::Monitor(args) => cli::monitor::monitor(args),
         Command::Fault(args) => cli::live_fault::fault(args),
+        Command::Replay(args) => cli::recording::replay(args),
+        Command::Inspect(args) => cli::recording::inspect(args),
         Command::BenchEcho(args) => cli::bench::echo(args),
     };
     match result {

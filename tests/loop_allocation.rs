@@ -1,7 +1,7 @@
 //! A counting allocator shows what the loops allocate per cycle, on both sides, transport
-//! calls and the hand-over to the live statistics (`P/stats`) included: nothing but the one
-//! small block iceoryx2 0.10 allocates for every loaned sample (its shared state, freed again
-//! when the sample is sent).
+//! calls, the hand-over to the live statistics (`P/stats`) and to the recording included:
+//! nothing but the one small block iceoryx2 0.10 allocates for every loaned sample (its shared
+//! state, freed again when the sample is sent).
 
 use attitude_bridge::stats::StatsSubscriber;
 use attitude_bridge::wait::Wait;
@@ -9,6 +9,7 @@ use attitude_closed_loop::exit::ExitCause;
 use attitude_closed_loop::sim_config::{parse_fault, FaultSchedule, SimConfig};
 use attitude_wire::fault_control::{FaultRequest, FaultResponse, FaultSpecWire, FAULT_CONTROL_VERSION, FAULT_OP_ADD, FAULT_STATUS_OK};
 use attitude_rt::processes::{ControllerLoop, Flow, Outputs, PlantLoop};
+use attitude_rt::recording::{Compression, RecordTarget};
 use attitude_rt::settings::{BusyStep, ControllerProcessSettings, Mode, PlantProcessSettings, RtChoice, Settings, TransportSettings};
 use attitude_wire::statistics::ROLE_PLANT;
 use iceoryx2::prelude::ipc;
@@ -133,16 +134,29 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
             ..Default::default()
         },
     };
+    // The faulted runs are recorded too, on both sides: the cycles hand their records to the
+    // writer's ring, which was reserved before them.
+    let record = |side: &str| {
+        faulted.then(|| RecordTarget { path: std::env::temp_dir().join(format!("attitude-rt-test-{}-{name}-{side}.mcap", std::process::id())), compression: Compression::Zstd })
+    };
     let outputs = Outputs {
         csv: Some(std::env::temp_dir().join(format!("attitude-rt-test-{}-{name}.csv", std::process::id()))),
+        record: record("plant"),
         ..Outputs::default()
     };
     let controller_settings = settings.clone();
+    let controller_outputs = Outputs { record: record("controller"), ..Outputs::default() };
     let controller = std::thread::spawn(move || {
-        let no_outputs = Outputs::default();
-        let mut controller = ControllerLoop::new(&controller_settings, &no_outputs).unwrap();
+        let mut controller = ControllerLoop::new(&controller_settings, &controller_outputs).unwrap();
         let counts = counted(|| (controller.cycle().unwrap(), controller.published()));
-        assert_eq!(controller.finish(None).exit_cause, ExitCause::Completed);
+        let report = controller.finish(None);
+        assert_eq!(report.exit_cause, ExitCause::Completed);
+        if let Some(target) = &controller_outputs.record {
+            let recording = report.recording.expect("the controller's recording");
+            assert_eq!((recording.dropped, recording.error), (0, None));
+            assert_eq!(recording.written["/controller/torque"], report.published);
+            std::fs::remove_file(&target.path).unwrap();
+        }
         counts
     });
     // A monitor beside the loops: their statistics threads ran while the cycles were counted.
@@ -180,6 +194,13 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
     let live_taken = live.map(|l| l.join().unwrap().expect("the plant answered the live fault"));
     let report = plant.finish(None);
     assert_eq!(report.run.exit_cause, ExitCause::Completed);
+    if let Some(target) = &outputs.record {
+        let recording = report.recording.as_ref().expect("the plant's recording");
+        assert_eq!((recording.dropped, &recording.error), (0, &None), "{name}");
+        assert_eq!(recording.written["/plant/state"], report.transport.published, "{name}");
+        assert_eq!(recording.written["/plant/fault"], report.transport.fault_requests, "{name}");
+        std::fs::remove_file(&target.path).unwrap();
+    }
     if faulted {
         // The faults did act: 10 samples of `off`, the dropped torques, the refused garbage,
         // and the live fault was taken.
@@ -214,7 +235,8 @@ fn each_cycle_allocates_only_the_transport_loan() {
     check(Mode::Lockstep, Wait::Poll, 2.0, "alloc-lockstep-poll", false);
     check(Mode::Lockstep, Wait::Event, 1.0, "alloc-lockstep-event", false);
     check(Mode::Realtime, Wait::Hybrid, 1.0, "alloc-realtime-hybrid", false);
-    // With every fault type scheduled in the counted cycles, in both pacings.
+    // With every fault type scheduled in the counted cycles and the run recorded, in both
+    // pacings.
     check(Mode::Lockstep, Wait::Poll, 1.5, "alloc-lockstep-faults", true);
     check(Mode::Realtime, Wait::Hybrid, 1.5, "alloc-realtime-faults", true);
 }

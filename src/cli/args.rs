@@ -8,6 +8,7 @@ use attitude_closed_loop::sim_config::{parse_fault, Scenario};
 use attitude_rt::transport_bench::Transport;
 use attitude_bridge::wait::Wait;
 use attitude_rt::settings::{BusyStep, Mode, PlantLoss, RtChoice, Settings};
+use attitude_rt::recording::{Compression, RecordTarget};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -165,9 +166,41 @@ pub struct OutputArgs {
     /// under `run` both processes' misses, ordered by time).
     #[arg(long, value_name = "FILE")]
     pub miss_log: Option<PathBuf>,
+    /// Record the run to this MCAP file: every state, torque and step with when each was
+    /// seen, the misses, outages and settings in force (docs/recording.md); under `run` both
+    /// processes' channels in one file.
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
+    /// The recording's chunk compression.
+    #[arg(long, value_enum, value_name = "C", default_value = "zstd")]
+    pub record_compression: Compression,
     /// Print nothing on success.
     #[arg(long)]
     pub quiet: bool,
+}
+
+impl OutputArgs {
+    /// Where and how to record, if asked.
+    pub fn record_target(&self) -> Option<RecordTarget> {
+        self.record.clone().map(|path| RecordTarget { path, compression: self.record_compression })
+    }
+}
+
+/// `replay`: a recording reproduced and compared bit for bit.
+#[derive(Args)]
+pub struct ReplayArgs {
+    /// The recordings (`--record`): a run's one file, or each process's own; every side each
+    /// holds is replayed.
+    #[arg(required = true, value_name = "FILE.mcap")]
+    pub files: Vec<PathBuf>,
+}
+
+/// `inspect`: what a recording holds.
+#[derive(Args)]
+pub struct InspectArgs {
+    /// The recording.
+    #[arg(value_name = "FILE.mcap")]
+    pub file: PathBuf,
 }
 
 /// `sim`: the closed loop in this process.

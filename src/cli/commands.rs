@@ -4,7 +4,11 @@ use super::args::{ControllerArgs, PlantArgs, RunArgs, ScenarioArgs, SimArgs};
 use super::Failure;
 use attitude_closed_loop::exit::ExitCause;
 use attitude_bridge::transport::DEFAULT_PREFIX;
-use attitude_closed_loop::{simulate, CsvWriter};
+use attitude_closed_loop::{simulate, simulate_observed, CsvWriter};
+use attitude_rt::recording::read::merge;
+use attitude_rt::recording::sim_tape::SimTape;
+use attitude_rt::recording::{Compression, RecordTarget};
+use clap::ValueEnum;
 use attitude_rt::processes::{run_controller, run_plant, ControllerReport, Outputs, PlantReport, RoundTripBreakdown, JOURNAL_HEADER};
 use attitude_rt::settings::Settings;
 use super::table::{format_controller, format_judged, format_plant, format_report, format_verdict};
@@ -42,15 +46,27 @@ pub fn sim(args: &SimArgs) -> Result<(), Failure> {
     if args.output.hdr_log.is_some() || args.output.miss_log.is_some() {
         return Err(Failure::Usage("sim has no deadlines: --hdr-log and --miss-log are for run, plant and controller".into()));
     }
-    let config = settings(&args.scenario, |_| {})?.config;
+    let settings = settings(&args.scenario, |_| {})?;
+    let config = settings.config;
+    let mut tape = match args.output.record_target() {
+        Some(target) => Some(SimTape::start(&target, config.period_ns(), &settings.to_toml()).map_err(|e| Failure::Usage(e.to_string()))?),
+        None => None,
+    };
     let mut csv = match &args.output.csv {
         Some(path) => Some(
             CsvWriter::new(create(path)?).map_err(|e| Failure::Run(format!("writing {}: {e}", path.display())))?,
         ),
         None => None,
     };
-    let report = simulate(&config, |sample| csv.as_mut().map_or(Ok(()), |w| w.write(sample)))
-        .map_err(|e| Failure::Run(e.to_string()))?;
+    let on_sample = |sample: &attitude_closed_loop::metrics::Sample| csv.as_mut().map_or(Ok(()), |w| w.write(sample));
+    let report = match tape.as_mut() {
+        Some(tape) => simulate_observed(&config, on_sample, tape),
+        None => simulate(&config, on_sample),
+    }
+    .map_err(|e| Failure::Run(e.to_string()))?;
+    if let Some(tape) = tape {
+        tape.finish(&report.exit_reason).map_err(|e| Failure::Run(e.to_string()))?;
+    }
     if let Some(w) = csv {
         w.finish().map_err(|e| Failure::Run(format!("writing CSV: {e}")))?;
     }
@@ -59,6 +75,11 @@ pub fn sim(args: &SimArgs) -> Result<(), Failure> {
         print!("{}", format_report(&report));
     }
     ended("sim", report.exit_cause, &report.exit_reason)
+}
+
+/// The command-line name of a compression.
+fn compression_name(c: Compression) -> String {
+    c.to_possible_value().map(|v| v.get_name().to_string()).unwrap_or_default()
 }
 
 /// The failure of a run that ended for `cause`, after its report was written.
@@ -83,6 +104,7 @@ pub fn plant(args: &PlantArgs) -> Result<(), Failure> {
         hdr_log: args.output.hdr_log.clone(),
         miss_log: args.output.miss_log.clone(),
         csv: args.output.csv.clone(),
+        record: args.output.record_target(),
     };
     let report = run_plant(&settings, &outputs)
         .map_err(|e| Failure::Ended(e.cause(), format!("plant: {e}")))?;
@@ -111,6 +133,7 @@ pub fn controller(args: &ControllerArgs) -> Result<(), Failure> {
         hdr_log: args.output.hdr_log.clone(),
         miss_log: args.output.miss_log.clone(),
         csv: None,
+        record: args.output.record_target(),
     };
     let report = run_controller(&settings, &outputs)
         .map_err(|e| Failure::Ended(e.cause(), format!("controller: {e}")))?;
@@ -144,6 +167,22 @@ fn merge_journals(parts: &[PathBuf], to: &Path) -> io::Result<()> {
         out.push('\n');
     }
     std::fs::write(to, out)
+}
+
+/// Merges the children's recordings `parts` into the one file of `target`; if that fails,
+/// each part is kept beside it (`FILE.plant.mcap`, `FILE.controller.mcap`).
+fn merge_recordings(target: &RecordTarget, parts: &[PathBuf]) -> Result<(), Failure> {
+    let parts: Vec<PathBuf> = parts.iter().filter(|p| p.exists()).cloned().collect();
+    let Err(e) = merge(&parts, target) else { return Ok(()) };
+    let mut kept = Vec::new();
+    for part in &parts {
+        let name = part.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+        let to = target.path.with_extension(name);
+        if std::fs::copy(part, &to).is_ok() {
+            kept.push(to.display().to_string());
+        }
+    }
+    Err(Failure::Run(format!("{e}; each process's recording is kept: {}", kept.join(", "))))
 }
 
 /// A scratch directory for the files `run` exchanges with its children, removed on drop.
@@ -229,6 +268,8 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     let exe = std::env::current_exe().map_err(|e| Failure::Run(format!("cannot find own executable: {e}")))?;
     // Each child journals its own misses; `run` merges them into the one file asked for.
     let miss_log = |role: &str| args.output.miss_log.as_ref().map(|_| dir.0.join(format!("{role}.misses.csv")));
+    // Each child records its own channels; `run` merges them into the one file asked for.
+    let record = |role: &str| dir.0.join(format!("{role}.mcap"));
     let child = |role: &str, json: &Path, hdr_log: &Option<PathBuf>| {
         let mut cmd = std::process::Command::new(&exe);
         cmd.arg(role)
@@ -248,6 +289,9 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         if args.output.quiet {
             cmd.arg("--quiet");
         }
+        if args.output.record.is_some() {
+            cmd.arg("--record").arg(record(role)).arg("--record-compression").arg(compression_name(args.output.record_compression));
+        }
         cmd
     };
     let controller = child("controller", &controller_json, &args.controller_hdr_log)
@@ -264,11 +308,20 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     }
     let status = |o: &io::Result<std::process::Output>| o.as_ref().map(|o| o.status).map_err(|e| e.to_string());
     let (plant_status, controller_status) = (status(&plant), status(&controller));
-    let plant_report: PlantReport = child_report(&plant_json, "plant", &plant_status)?;
-    let controller_report: ControllerReport = child_report(&controller_json, "controller", &controller_status)?;
+    let mut plant_report: PlantReport = child_report(&plant_json, "plant", &plant_status)?;
+    let mut controller_report: ControllerReport = child_report(&controller_json, "controller", &controller_status)?;
     if let Some(path) = &args.output.miss_log {
         let parts = [miss_log("plant"), miss_log("controller")].map(|p| p.expect("set with --miss-log"));
         merge_journals(&parts, path).map_err(|e| Failure::Run(format!("writing {}: {e}", path.display())))?;
+    }
+    if let Some(target) = args.output.record_target() {
+        merge_recordings(&target, &["plant", "controller"].map(record))?;
+        let path = target.path.display().to_string();
+        for recording in [plant_report.recording.as_mut(), controller_report.recording.as_mut()].into_iter().flatten() {
+            recording.path.clone_from(&path);
+        }
+        write_json(args.output.json.as_ref(), &plant_report)?;
+        write_json(args.controller_json.as_ref(), &controller_report)?;
     }
     if !args.output.quiet {
         if let Some(breakdown) = RoundTripBreakdown::of(&plant_report, &controller_report) {

@@ -14,6 +14,7 @@ pub mod monitor;
 pub mod monitor_view;
 pub mod pairs;
 pub mod paper_report;
+pub mod recording;
 pub mod table;
 
 use attitude_closed_loop::exit::ExitCause;

@@ -24,6 +24,8 @@ use attitude_wire::validate::{check_state, PeerClock, StateRejection, StateRejec
 use attitude_bridge::wait::Received;
 use attitude_wire::samples::{IdentitySample, StateSample, TorqueSample, TORQUE_STATUS_STATE_REJECTED};
 use attitude_controller::ControlInput;
+use super::record_tap::ControllerTape;
+use crate::recording::msgs::{reason_code, state_event, torque_event};
 use iceoryx2::prelude::ipc;
 
 /// Busy-wait iterations between two rehearsals of the law.
@@ -116,8 +118,11 @@ enum Triage {
     /// A lockstep plant republished the state it awaits: our answer was lost on the way (a
     /// network between, a stall). It gets the same answer again; the law steps once per state.
     Reanswer(TorqueSample),
-    /// The law steps on it.
-    Step,
+    /// The law steps on it; `restarted`: after starting over for a new plant.
+    Step {
+        /// Whether the law started over first.
+        restarted: bool,
+    },
 }
 
 /// The controller process's loop: set up by [`ControllerLoop::new`], run by
@@ -155,6 +160,10 @@ impl<'a> ControllerLoop<'a> {
         // Started before the real-time settings, so that its thread keeps the normal ones.
         let template = stats_tap::template(ROLE_CONTROLLER, period, &["compute", "state_one_way"]);
         let mut stats = StatsTap::start(settings.domain(), settings.prefix(), template);
+        let tape = match &outputs.record {
+            Some(target) => Some(ControllerTape::start(target, settings).map_err(ProcessError::Io)?),
+            None => None,
+        };
         let mut realtime = enter_realtime(&settings.rt_request(Role::Controller));
         // Measured under the settings just applied, on this thread, before the plant publishes.
         let given_margin = settings.transport.hybrid_margin.map(duration_ns);
@@ -200,6 +209,7 @@ impl<'a> ControllerLoop<'a> {
             misses: DeadlineMonitor::default().report(),
             misses_not_journaled: 0,
             verdict: verdict(budgets, 0, &DeadlineMonitor::default(), ClassCounts::default(), &LatencyHistogram::new("compute").summary(), true),
+            recording: None,
         };
         Ok(ControllerLoop {
             settings,
@@ -208,7 +218,7 @@ impl<'a> ControllerLoop<'a> {
             endpoint,
             hybrid_margin_ns,
             period,
-            recorder: ControllerRecorder::new(budgets, period, report, stats),
+            recorder: ControllerRecorder::new(budgets, period, report, stats, tape),
             last_stepped: None,
             last_answer: None,
             identity: IdentitySample::new("attitude-rt", controller_config.law.name(), env!("CARGO_PKG_VERSION"), &controller_config.summary()),
@@ -242,41 +252,47 @@ impl<'a> ControllerLoop<'a> {
         let Some(read) = self.read()? else {
             return Ok(Flow::Done);
         };
-        let flow = self.answer(&read);
-        self.recorder.record(ControllerEvent::Received { arrived_ns: read.arrived_ns, superseded: read.superseded });
+        let (flow, (fate, reason)) = self.answer(&read);
+        self.recorder.record(ControllerEvent::Received { state: read.state, arrived_ns: read.arrived_ns, superseded: read.superseded, fate, reason });
         flow
     }
 
     /// Answers the state `read`: a zero torque for a rejected one, the last answer again for a
     /// republished one, else the law's step, then the diagnostics and the identity if due.
-    fn answer(&mut self, read: &Read) -> Result<Flow, ProcessError> {
+    /// Returns, besides the flow, what was done with the state (a `state_event` code of the
+    /// recording and a rejection's code).
+    fn answer(&mut self, read: &Read) -> (Result<Flow, ProcessError>, (u8, u8)) {
         let state = &read.state;
         let flow = if state.is_last() { Flow::Done } else { Flow::Continue };
         match self.triage(state, read.arrived_ns) {
             Triage::Reject(why) => {
                 // Nothing of a rejected state is trusted, not its seq, stamps or flags: it is
                 // answered with zero torque, and neither the law nor the loop's timing sees it.
-                self.send(&TorqueSample::answer(state, monotonic_ns(), TORQUE_STATUS_STATE_REJECTED, [0.0; 3]))?;
+                let sent = self.send(&TorqueSample::answer(state, monotonic_ns(), TORQUE_STATUS_STATE_REJECTED, [0.0; 3]), torque_event::SENT_ZERO);
                 self.recorder.record(ControllerEvent::Rejected(why));
-                return Ok(Flow::Continue);
+                (sent.map(|()| Flow::Continue), (state_event::REJECTED, reason_code(why)))
             }
             Triage::Ignore => {
                 self.recorder.record(ControllerEvent::OutOfOrder);
-                return Ok(Flow::Continue);
+                (Ok(Flow::Continue), (state_event::IGNORED, 0))
             }
             Triage::Reanswer(answer) => {
-                self.send(&answer)?;
+                let sent = self.send(&answer, torque_event::SENT_AGAIN);
                 self.recorder.record(ControllerEvent::Reanswered);
-                return Ok(flow);
+                (sent.map(|()| flow), (state_event::REANSWERED, 0))
             }
-            Triage::Step => {}
+            Triage::Step { restarted } => {
+                let fate = if restarted { state_event::RESTARTED } else { state_event::STEPPED };
+                let stepped = self.step_and_write(read).and_then(|()| {
+                    if self.identity_due {
+                        self.endpoint.publish_identity(&self.identity)?;
+                        self.identity_due = false;
+                    }
+                    Ok(flow)
+                });
+                (stepped, (fate, 0))
+            }
         }
-        self.step_and_write(read)?;
-        if self.identity_due {
-            self.endpoint.publish_identity(&self.identity)?;
-            self.identity_due = false;
-        }
-        Ok(flow)
     }
 
     /// Waits for the newest state; older buffered ones are superseded, never answered late one
@@ -289,6 +305,7 @@ impl<'a> ControllerLoop<'a> {
         let mut superseded = 0;
         while let Some(newer) = self.endpoint.try_receive()? {
             superseded += 1;
+            self.recorder.record(ControllerEvent::Superseded { state, arrived_ns });
             state = newer;
         }
         if superseded > 0 {
@@ -312,14 +329,16 @@ impl<'a> ControllerLoop<'a> {
         // errors do not accumulate; a plant on another clock leaves only the arrival.
         let anchor = if same_clock { state.t_pub_ns } else { arrived };
         self.expected_ns = anchor.saturating_add(self.period);
+        let mut restarted = false;
         if let Some(last) = self.last_seq() {
             let again = self.last_stepped.is_some_and(|s| s.seq == state.seq && same_measurement(&s, state));
             if state.seq == 0 && !again {
                 // A new plant started over: so does the controller, and it tells who it is.
                 self.law.controller.restart();
                 self.law.before_step.clone_from(&self.law.controller);
-                self.recorder.record(ControllerEvent::Restarted);
+                self.recorder.record(ControllerEvent::Restarted { seq: state.seq });
                 self.identity_due = true;
+                restarted = true;
             } else if again && !state.is_paced() {
                 // The same answer again, echoing this publish and stamped now.
                 if let Some(answer) = self.last_answer.filter(|a| a.seq == state.seq) {
@@ -331,7 +350,7 @@ impl<'a> ControllerLoop<'a> {
             }
         }
         self.last_stepped = Some(*state);
-        Triage::Step
+        Triage::Step { restarted }
     }
 
     /// Steps the law on the state `read` and writes its torque, then its diagnostics. Between
@@ -347,7 +366,7 @@ impl<'a> ControllerLoop<'a> {
         let (answer, injected) = Law::step(&mut law.controller, &input, law.injected, law.steps);
         let step_end = monotonic_ns();
         let torque = torque_sample(state, monotonic_ns(), &answer);
-        self.send(&torque)?;
+        self.send(&torque, torque_event::SENT)?;
         self.last_answer = Some(torque);
         // The bookkeeping of the state waits until its answer is out.
         let wall_ns = step_end - step_start;
@@ -362,6 +381,7 @@ impl<'a> ControllerLoop<'a> {
             Answer::Refused(_) | Answer::Diverged => None,
         };
         self.recorder.record(ControllerEvent::Stepped {
+            seq: state.seq,
             timing: StepTiming {
                 before_ns: step_start.saturating_sub(read.arrived_ns),
                 wall_ns,
@@ -377,16 +397,17 @@ impl<'a> ControllerLoop<'a> {
             injected,
         });
         if let Some(output) = output {
-            self.endpoint.publish_diagnostics(&diagnostics_sample(state.seq, monotonic_ns(), &output.axes))?;
-            self.recorder.record(ControllerEvent::DiagnosticsSent { last: state.is_last() });
+            let sample = diagnostics_sample(state.seq, monotonic_ns(), &output.axes);
+            self.endpoint.publish_diagnostics(&sample)?;
+            self.recorder.record(ControllerEvent::DiagnosticsSent { last: state.is_last(), sample });
         }
         Ok(())
     }
 
-    /// Sends a torque sample.
-    fn send(&mut self, torque: &TorqueSample) -> Result<(), ProcessError> {
+    /// Sends a torque sample, for the reason `kind` (a `torque_event` code of the recording).
+    fn send(&mut self, torque: &TorqueSample, kind: u8) -> Result<(), ProcessError> {
         self.endpoint.send(torque)?;
-        self.recorder.record(ControllerEvent::Sent);
+        self.recorder.record(ControllerEvent::Sent { torque: *torque, kind });
         Ok(())
     }
 
@@ -421,7 +442,7 @@ impl<'a> ControllerLoop<'a> {
                 continue;
             };
             if !peer_alive(&self.endpoint) {
-                self.recorder.record(ControllerEvent::PlantLost);
+                self.recorder.record(ControllerEvent::PlantLost { seq: self.last_seq().unwrap_or(0) });
                 match self.settings.controller_process.on_plant_loss {
                     PlantLoss::Exit => {
                         let silent_s = seconds(monotonic_ns() - started);
@@ -454,10 +475,11 @@ impl<'a> ControllerLoop<'a> {
     /// the interval log if asked for.
     pub fn finish(self, ended: Option<ProcessError>) -> ControllerReport {
         let (seq, paced) = (self.last_seq().unwrap_or(0), self.last_paced());
-        let (mut report, failed) = self.recorder.finish(seq, paced, &self.outputs.hdr_log, self.outputs.miss_log.as_deref());
+        let (mut report, failed, tape) = self.recorder.finish(seq, paced, &self.outputs.hdr_log, self.outputs.miss_log.as_deref());
         if let Some(exit) = loop_exit(ended.or(failed).as_ref(), report.stopped_by_signal) {
             (report.exit_cause, report.exit_reason) = exit;
         }
+        report.recording = tape.map(|tape| tape.finish(&report.exit_reason, serde_json::to_string(&report.realtime).unwrap_or_default()));
         report
     }
 }

@@ -7,11 +7,13 @@ use super::misses::Misses;
 use crate::settings::Budgets;
 use super::report::{ControllerReport, ProcessError};
 use super::stats_tap::StatsTap;
+use super::record_tap::ControllerTape;
 use super::write_hdr_log;
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns};
 use attitude_bridge::deadline::{compute_miss, MissKind};
 use attitude_bridge::latency::LatencyHistogram;
 use attitude_wire::validate::StateRejection;
+use attitude_wire::samples::{DiagnosticsSample, StateSample, TorqueSample};
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 
@@ -35,24 +37,48 @@ pub(super) struct StepTiming {
 pub(super) enum ControllerEvent {
     /// A state arrived at `arrived_ns` (the first of the run starts the wall-time count).
     Received {
+        /// The state.
+        state: StateSample,
         /// When it arrived [ns].
         arrived_ns: u64,
         /// Older states buffered before it, superseded by it without an answer.
         superseded: u64,
+        /// What the cycle did with it (a `state_event` code of the recording).
+        fate: u8,
+        /// With a rejection, its code; else 0.
+        reason: u8,
+    },
+    /// A state arrived at `arrived_ns` and a newer one was taken in the same read: it goes
+    /// unanswered.
+    Superseded {
+        /// The state.
+        state: StateSample,
+        /// When the read took it [ns].
+        arrived_ns: u64,
     },
     /// A state failed validation; it is answered with zero torque.
     Rejected(StateRejection),
     /// A state with a seq not newer than the last one's was ignored.
     OutOfOrder,
-    /// A new plant started its run over: the law starts afresh.
-    Restarted,
+    /// A new plant started its run over at state `seq`: the law starts afresh.
+    Restarted {
+        /// The state's seq.
+        seq: u64,
+    },
     /// A lockstep plant republished the state it awaits: it got the last answer again.
     Reanswered,
     /// A torque went out.
-    Sent,
+    Sent {
+        /// The sample.
+        torque: TorqueSample,
+        /// Why (a `torque_event` code of the recording: the law's answer, again, zero).
+        kind: u8,
+    },
     /// The law stepped on a state published `one_way_ns` before it arrived (when both stamps
     /// are on this clock).
     Stepped {
+        /// The state's seq.
+        seq: u64,
         /// How long the step took.
         timing: StepTiming,
         /// State publish → arrival [ns], on one clock only.
@@ -74,9 +100,14 @@ pub(super) enum ControllerEvent {
     DiagnosticsSent {
         /// Whether the state was the run's last.
         last: bool,
+        /// The sample.
+        sample: DiagnosticsSample,
     },
-    /// The plant's process was found gone.
-    PlantLost,
+    /// The plant's process was found gone, after state `seq`.
+    PlantLost {
+        /// The last state's seq.
+        seq: u64,
+    },
     /// SIGINT or SIGTERM asked the loop to stop.
     Stopped,
 }
@@ -101,11 +132,13 @@ pub(super) struct ControllerRecorder {
     /// Whether the last diagnostics sent were the run's last state's.
     ended_with_diagnostics: bool,
     started_at: SystemTime,
+    /// The recording, when asked for.
+    tape: Option<ControllerTape>,
 }
 
 impl ControllerRecorder {
     /// A recorder for a loop at `period_ns` with `budgets`, counting into `report`.
-    pub(super) fn new(budgets: Budgets, period_ns: u64, report: ControllerReport, stats: Option<StatsTap>) -> ControllerRecorder {
+    pub(super) fn new(budgets: Budgets, period_ns: u64, report: ControllerReport, stats: Option<StatsTap>, tape: Option<ControllerTape>) -> ControllerRecorder {
         ControllerRecorder {
             budgets,
             period_ns,
@@ -119,14 +152,18 @@ impl ControllerRecorder {
             first: None,
             ended_with_diagnostics: false,
             started_at: SystemTime::now(),
+            tape,
         }
     }
 
     /// Hands `event` to every consumer that keeps something of it.
     pub(super) fn record(&mut self, event: ControllerEvent) {
+        if let Some(tape) = self.tape.as_mut() {
+            tape.record(&event);
+        }
         let r = &mut self.report;
         match event {
-            ControllerEvent::Received { arrived_ns, superseded } => {
+            ControllerEvent::Received { arrived_ns, superseded, .. } => {
                 r.received += 1 + superseded;
                 r.superseded += superseded;
                 if self.first.is_none() {
@@ -135,21 +172,22 @@ impl ControllerRecorder {
             }
             ControllerEvent::Rejected(why) => r.rejected.record(why),
             ControllerEvent::OutOfOrder => r.rejected.record(StateRejection::OutOfOrder),
-            ControllerEvent::Restarted => r.restarts += 1,
+            ControllerEvent::Restarted { .. } => r.restarts += 1,
             ControllerEvent::Reanswered => r.reanswered += 1,
-            ControllerEvent::Sent => r.published += 1,
-            ControllerEvent::Stepped { timing, one_way_ns, paced, missed, saturated, rejoined, refused, injected } => {
+            ControllerEvent::Sent { .. } => r.published += 1,
+            ControllerEvent::Superseded { .. } => {}
+            ControllerEvent::Stepped { timing, one_way_ns, paced, missed, saturated, rejoined, refused, injected, .. } => {
                 r.injected_busy_steps += u64::from(injected);
                 r.saturated += u64::from(saturated);
                 r.rejoined += u64::from(rejoined);
                 r.step_refused += u64::from(refused);
                 self.stepped(timing, one_way_ns, paced, missed);
             }
-            ControllerEvent::DiagnosticsSent { last } => {
+            ControllerEvent::DiagnosticsSent { last, .. } => {
                 r.diagnostics_published += 1;
                 self.ended_with_diagnostics = last;
             }
-            ControllerEvent::PlantLost => r.plant_losses += 1,
+            ControllerEvent::PlantLost { .. } => r.plant_losses += 1,
             ControllerEvent::Stopped => r.stopped_by_signal = true,
         }
     }
@@ -214,8 +252,9 @@ impl ControllerRecorder {
     }
 
     /// The report of the run after its last cycle `seq`, with the histogram log and the miss
-    /// journal written where asked; an output that cannot be written is returned with it.
-    pub(super) fn finish(mut self, seq: u64, paced: bool, hdr_log: &Option<PathBuf>, miss_log: Option<&Path>) -> (ControllerReport, Option<ProcessError>) {
+    /// journal written where asked; an output that cannot be written is returned with it, and
+    /// so is the recording, to be ended once the report has its exit reason.
+    pub(super) fn finish(mut self, seq: u64, paced: bool, hdr_log: &Option<PathBuf>, miss_log: Option<&Path>) -> (ControllerReport, Option<ProcessError>, Option<ControllerTape>) {
         let (first, cpu_started) = self.first.unwrap_or_else(|| (monotonic_ns(), process_cpu_ns()));
         let wall = monotonic_ns() - first;
         let r = &mut self.report;
@@ -230,6 +269,9 @@ impl ControllerRecorder {
         r.misses_not_journaled = self.misses.journal_dropped();
         // The compute budget is the controller's own in either pacing mode.
         r.verdict = super::verdict(self.budgets, r.received, self.misses.monitor(), self.misses.classes(), &r.latency[0], true);
-        (self.report, logged.err().or(journaled))
+        if let Some(tape) = self.tape.as_mut() {
+            tape.journal(self.misses.journal());
+        }
+        (self.report, logged.err().or(journaled), self.tape)
     }
 }

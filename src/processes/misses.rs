@@ -56,6 +56,11 @@ impl Misses {
         self.attributor.classes()
     }
 
+    /// The journal: every miss with its class and evidence, up to [`JOURNAL_CAPACITY`].
+    pub fn journal(&self) -> &[JournalEntry] {
+        self.attributor.journal().0
+    }
+
     /// Misses that did not fit in the journal.
     pub fn journal_dropped(&self) -> u64 {
         self.attributor.journal().1

@@ -10,13 +10,14 @@ mod misses;
 mod outages;
 mod plant_loop;
 mod plant_recorder;
+mod record_tap;
 mod report;
 mod sample_log;
 mod stats_tap;
 
 pub use controller_loop::{run_controller, ControllerLoop};
 pub use plant_loop::{run_plant, PlantLoop};
-pub use report::{verdict, ControllerReport, Outage, PlantReport, PlantTransportReport, ProcessError, RoundTripBreakdown, Verdict};
+pub use report::{verdict, ControllerReport, Outage, PlantReport, PlantTransportReport, ProcessError, RecordingReport, RoundTripBreakdown, Verdict};
 pub use misses::{JOURNAL_CAPACITY, JOURNAL_HEADER};
 pub use outages::MAX_LISTED_OUTAGES;
 pub use plant_recorder::ANSWER_WINDOW;
@@ -40,6 +41,8 @@ pub struct Outputs {
     /// The plant's time series as CSV: streamed in lockstep mode, kept in memory reserved
     /// before the loop and written after it in real-time mode.
     pub csv: Option<PathBuf>,
+    /// Record the run to this MCAP file (`docs/recording.md`).
+    pub record: Option<crate::recording::RecordTarget>,
 }
 
 /// What a loop does after one cycle.

@@ -8,12 +8,12 @@ use crate::settings::{duration_ns, Budgets, Mode, Settings};
 use super::plant_recorder::{PlantEvent, PlantRecorder};
 use super::report::{loop_exit, verdict, ControllerIdentity, PlantReport, PlantTransportReport, ProcessError};
 use super::sample_log::SampleLog;
+use super::record_tap::PlantTape;
 use super::stats_tap::{self, StatsTap};
 use super::{cpu_percent, enter_realtime, seconds, spin_whole_periods_if_needed, Flow};
 use attitude_closed_loop::{Measurement, PlantSide, Progress, Report};
 use crate::codec::{answer_fault_request, reported_axes, state_sample};
 use super::fault_desk::FaultDesk;
-use attitude_wire::fault_control::FAULT_STATUS_OK;
 use attitude_bridge::clock::{calibrate_spin_margin, monotonic_ns, process_cpu_ns, sleep_until, PeriodicClock};
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::signal::stop_requested;
@@ -142,6 +142,10 @@ impl<'a> PlantLoop<'a> {
             template.flags |= STATS_FLAG_PACED;
         }
         let mut stats = StatsTap::start(settings.domain(), settings.prefix(), template);
+        let tape = match &outputs.record {
+            Some(target) => Some(PlantTape::start(target, settings).map_err(ProcessError::Io)?),
+            None => None,
+        };
         let mut realtime_settings = enter_realtime(&settings.rt_request(Role::Plant));
         // Measured under the settings just applied, on this thread, before the controller is
         // there to wait for us; lockstep has no schedule.
@@ -154,7 +158,7 @@ impl<'a> PlantLoop<'a> {
         await_peer(&endpoint, settings, "controller")?;
         let spin_margin_ns = given_margin.or(calibration.map(|c| c.margin_ns)).unwrap_or(0);
         let counts = PlantTransportReport::new(mode, settings.prefix(), spin_margin_ns, calibration);
-        let recorder = PlantRecorder::new(settings.budgets(), period, config.actuation.miss_limit, counts, stats, log);
+        let recorder = PlantRecorder::new(settings.budgets(), period, config.actuation.miss_limit, counts, stats, log, tape);
         let pacing = match mode {
             Mode::Lockstep => Pacing::Lockstep,
             Mode::Realtime => Pacing::Paced(PeriodicClock::new(monotonic_ns() + period, period, spin_margin_ns)),
@@ -198,7 +202,7 @@ impl<'a> PlantLoop<'a> {
         let measurement = self.plant.measurement();
         if self.plant.withheld() {
             // A fault keeps this state from the controller: nothing to publish or wait for.
-            self.recorder.record(PlantEvent::Withheld);
+            self.recorder.record(PlantEvent::Withheld { seq: measurement.k });
             self.take_reports()?;
             return self.step(None, &measurement, false);
         }
@@ -225,8 +229,9 @@ impl<'a> PlantLoop<'a> {
     fn serve_fault_requests(&mut self) {
         let (plant, recorder) = (&mut self.plant, &mut self.recorder);
         self.fault_desk.answer(|request| {
+            let at_sample = plant.index();
             let response = answer_fault_request(plant, request);
-            recorder.record(PlantEvent::FaultRequest { taken: response.status == FAULT_STATUS_OK });
+            recorder.record(PlantEvent::FaultRequest { request: *request, at_sample, status: response.status, first_sample: response.seq });
             response
         });
     }
@@ -253,7 +258,7 @@ impl<'a> PlantLoop<'a> {
         let state = state_sample(measurement, &self.plant.judge(), self.period_ns, monotonic_ns(), flags | self.pacing.flags());
         self.endpoint.send(&state)?;
         self.last_seq = state.seq;
-        self.recorder.record(PlantEvent::Published { seq: state.seq, t_pub_ns: state.t_pub_ns, deadline_ns: deadline });
+        self.recorder.record(PlantEvent::Published { state, deadline_ns: deadline });
         Ok(state)
     }
 
@@ -283,7 +288,7 @@ impl<'a> PlantLoop<'a> {
                 }
             };
             let now = monotonic_ns();
-            self.recorder.record(PlantEvent::TorqueReceived { at_ns: now });
+            self.recorder.record(PlantEvent::TorqueReceived { at_ns: now, torque });
             match self.pacing.triage(&torque, state.seq) {
                 Triage::Take => return Ok(self.answered(&torque, first_pub..=state.t_pub_ns, now)),
                 Triage::Skip(event) => {
@@ -330,7 +335,7 @@ impl<'a> PlantLoop<'a> {
         let mut replaced = None;
         if !peer_alive(&self.endpoint) {
             let t = self.plant.time();
-            self.recorder.record(PlantEvent::ControllerLost { t, silent_since_ns: first_pub });
+            self.recorder.record(PlantEvent::ControllerLost { t, seq: state.seq, silent_since_ns: first_pub });
             match await_peer(&self.endpoint, self.settings, "controller") {
                 Err(ProcessError::NoPeer { .. }) if stop_requested() => return Ok(Some(self.stopped())),
                 Err(ProcessError::NoPeer { waited_s, .. }) => {
@@ -344,7 +349,7 @@ impl<'a> PlantLoop<'a> {
         }
         state.t_pub_ns = monotonic_ns();
         self.endpoint.send(state)?;
-        self.recorder.record(PlantEvent::Republished { t_pub_ns: state.t_pub_ns });
+        self.recorder.record(PlantEvent::Republished { state: *state });
         Ok(replaced)
     }
 
@@ -373,7 +378,7 @@ impl<'a> PlantLoop<'a> {
             angle_limit: self.settings.config.angle_limit,
             torque_limit: self.settings.config.actuation.torque_limit,
         };
-        self.recorder.record(PlantEvent::Stepped { stepped, silent, consecutive, alive, tracking });
+        self.recorder.record(PlantEvent::Stepped { stepped, fresh, silent, consecutive, alive, tracking });
         self.recorder.end_cycle(consecutive);
         match stepped.progress {
             Progress::Continue => Ok(Flow::Continue),
@@ -468,6 +473,8 @@ impl<'a> PlantLoop<'a> {
             ControllerIdentity { name, law, software, summary }
         });
         run.controller = controller_identity.as_ref().map_or_else(|| "unknown".to_string(), |id| id.law.clone());
+        let realtime = serde_json::to_string(&self.realtime_settings).unwrap_or_default();
+        let recording = record.tape.map(|tape| tape.finish(&run.exit_reason, realtime, &counts.outages));
         PlantReport {
             run,
             controller_identity,
@@ -477,6 +484,7 @@ impl<'a> PlantLoop<'a> {
             misses: record.misses.report(),
             misses_not_journaled: record.misses.journal_dropped(),
             verdict,
+            recording,
         }
     }
 }

@@ -10,6 +10,7 @@ use super::outages::Outages;
 use super::report::{PlantTransportReport, ProcessError};
 use super::sample_log::SampleLog;
 use super::stats_tap::StatsTap;
+use super::record_tap::PlantTape;
 use super::write_hdr_log;
 use attitude_closed_loop::actuation::MissAction;
 use attitude_closed_loop::Stepped;
@@ -19,6 +20,8 @@ use attitude_bridge::deadline::MissKind;
 use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
 use attitude_wire::statistics::TrackingStats;
 use attitude_wire::validate::TorqueRejection;
+use attitude_wire::fault_control::{FaultRequest, FAULT_STATUS_OK};
+use attitude_wire::samples::{StateSample, TorqueSample};
 use std::path::Path;
 use std::time::SystemTime;
 
@@ -30,19 +33,17 @@ pub(super) enum PlantEvent {
         /// Whole periods skipped because the previous cycle overran.
         skipped: u64,
     },
-    /// State `seq` went out at `t_pub_ns`; `deadline_ns` is the one it served (real time).
+    /// A state went out; `deadline_ns` is the one it served (real time).
     Published {
-        /// Its seq.
-        seq: u64,
-        /// When it was published [ns].
-        t_pub_ns: u64,
+        /// The state, stamped with its publish time.
+        state: StateSample,
         /// Its wall-clock deadline [ns], if paced.
         deadline_ns: Option<u64>,
     },
-    /// The awaited state went out again after a silence (lockstep), at `t_pub_ns`.
+    /// The awaited state went out again after a silence (lockstep).
     Republished {
-        /// When it went out again [ns].
-        t_pub_ns: u64,
+        /// The state, stamped with its new publish time.
+        state: StateSample,
     },
     /// SIGINT or SIGTERM asked the loop to stop.
     Stopped,
@@ -50,6 +51,8 @@ pub(super) enum PlantEvent {
     TorqueReceived {
         /// When it was taken from the transport [ns].
         at_ns: u64,
+        /// The sample.
+        torque: TorqueSample,
     },
     /// An answer to the earlier state `seq` arrived (real time): the first to a late state,
     /// or one more to a state that had its answer.
@@ -76,18 +79,29 @@ pub(super) enum PlantEvent {
     ControllerLost {
         /// Simulation time [s].
         t: f64,
+        /// The awaited state.
+        seq: u64,
         /// CLOCK_MONOTONIC since when the awaited answer is missing [ns].
         silent_since_ns: u64,
     },
     /// Diagnostics that the plant side refused when it took them (once a cycle, and after the
     /// run's last step): their sample was not waiting for them.
     ReportsRefused(u64),
-    /// A fault withheld this cycle's state from the controller: not published.
-    Withheld,
-    /// A request of the live fault service was answered; `taken`: it was done.
+    /// A fault withheld the state of sample `seq` from the controller: not published.
+    Withheld {
+        /// The sample.
+        seq: u64,
+    },
+    /// A request of the live fault service was answered before sample `at_sample`.
     FaultRequest {
-        /// Whether it was done (not refused).
-        taken: bool,
+        /// The request.
+        request: FaultRequest,
+        /// The sample it was taken before.
+        at_sample: u64,
+        /// The answer's status (`FAULT_STATUS_OK`: done).
+        status: u32,
+        /// The answer's sample: the first the fault covers, for an added one.
+        first_sample: u64,
     },
     /// An identity sample arrived; `valid`: it is of this wire version.
     Identity {
@@ -103,6 +117,8 @@ pub(super) enum PlantEvent {
     Stepped {
         /// What the step did.
         stepped: Stepped,
+        /// The fresh torque the step was given (it passed the wire's checks in time).
+        fresh: Option<[f64; 3]>,
         /// Whether no answer came at all (a silence, unlike a wrong answer).
         silent: bool,
         /// Consecutive samples without a fresh torque, after this one.
@@ -208,6 +224,8 @@ pub(super) struct PlantRecorder {
     cycle_ns: u64,
     torque_ns: u64,
     fates: Fates,
+    /// The recording, when asked for.
+    tape: Option<PlantTape>,
 }
 
 impl PlantRecorder {
@@ -219,6 +237,7 @@ impl PlantRecorder {
         counts: PlantTransportReport,
         stats: Option<StatsTap>,
         log: SampleLog,
+        tape: Option<PlantTape>,
     ) -> PlantRecorder {
         PlantRecorder {
             budgets,
@@ -242,11 +261,15 @@ impl PlantRecorder {
             cycle_ns: 0,
             torque_ns: 0,
             fates: Fates::new(),
+            tape,
         }
     }
 
     /// Hands `event` to every consumer that keeps something of it.
     pub(super) fn record(&mut self, event: PlantEvent) {
+        if let Some(tape) = self.tape.as_mut() {
+            tape.record(&event);
+        }
         let c = &mut self.counts;
         match event {
             PlantEvent::Woke { skipped } => {
@@ -255,7 +278,7 @@ impl PlantRecorder {
                     self.misses.record(MissKind::DeadlineSkipped, skipped, skipped, late, None);
                 }
             }
-            PlantEvent::Published { seq, t_pub_ns, deadline_ns } => {
+            PlantEvent::Published { state: StateSample { seq, t_pub_ns, .. }, deadline_ns } => {
                 c.published += 1;
                 self.fates.published(seq);
                 let previous_ns = self.first_publish_ns.map(|_| self.cycle_ns);
@@ -263,12 +286,12 @@ impl PlantRecorder {
                 self.cycle_ns = t_pub_ns;
                 self.wake_up(t_pub_ns, deadline_ns, previous_ns);
             }
-            PlantEvent::Republished { t_pub_ns } => {
+            PlantEvent::Republished { state: StateSample { t_pub_ns, .. } } => {
                 c.republished += 1;
                 self.cycle_ns = t_pub_ns;
             }
             PlantEvent::Stopped => c.stopped_by_signal = true,
-            PlantEvent::TorqueReceived { at_ns } => {
+            PlantEvent::TorqueReceived { at_ns, .. } => {
                 c.received += 1;
                 self.torque_ns = at_ns;
             }
@@ -299,12 +322,12 @@ impl PlantRecorder {
                 let budget = self.budgets.round_trip_ns;
                 self.misses.record(MissKind::TorqueLate, 1, budget, budget, None);
             }
-            PlantEvent::ControllerLost { t, silent_since_ns } => self.outages.open(t, self.wall_s(silent_since_ns), t, true, 0),
+            PlantEvent::ControllerLost { t, silent_since_ns, .. } => self.outages.open(t, self.wall_s(silent_since_ns), t, true, 0),
             PlantEvent::ReportsRefused(n) => c.diagnostics_rejected += n,
-            PlantEvent::Withheld => c.states_withheld += 1,
-            PlantEvent::FaultRequest { taken } => {
+            PlantEvent::Withheld { .. } => c.states_withheld += 1,
+            PlantEvent::FaultRequest { status, .. } => {
                 c.fault_requests += 1;
-                c.fault_requests_refused += u64::from(!taken);
+                c.fault_requests_refused += u64::from(status != FAULT_STATUS_OK);
             }
             PlantEvent::Identity { valid } => {
                 c.identities_received += 1;
@@ -314,7 +337,7 @@ impl PlantRecorder {
                 c.diagnostics_received += 1;
                 c.diagnostics_rejected += u64::from(!valid);
             }
-            PlantEvent::Stepped { stepped, silent, consecutive, alive, tracking } => self.stepped(&stepped, silent, consecutive, alive, tracking),
+            PlantEvent::Stepped { stepped, silent, consecutive, alive, tracking, .. } => self.stepped(&stepped, silent, consecutive, alive, tracking),
         }
     }
 
@@ -440,7 +463,10 @@ impl PlantRecorder {
         counts.lost = counts.late.saturating_sub(counts.late_answers_discarded);
         counts.outage_count = self.outages.count();
         counts.outages = self.outages.into_list();
-        PlantRecord { counts, latency, misses: self.misses, failed }
+        if let Some(tape) = self.tape.as_mut() {
+            tape.journal(self.misses.journal());
+        }
+        PlantRecord { counts, latency, misses: self.misses, failed, tape: self.tape }
     }
 }
 
@@ -454,4 +480,6 @@ pub(super) struct PlantRecord {
     pub misses: Misses,
     /// An output that could not be written.
     pub failed: Option<ProcessError>,
+    /// The recording, to be ended once the report has its exit reason.
+    pub tape: Option<PlantTape>,
 }

@@ -209,6 +209,24 @@ pub struct PlantReport {
     pub misses_not_journaled: u64,
     /// The plant's budget verdict.
     pub verdict: Verdict,
+    /// The recording (`--record`), when one was asked for.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recording: Option<RecordingReport>,
+}
+
+/// What a recording (`--record FILE.mcap`) holds: records written and dropped per channel.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct RecordingReport {
+    /// The file.
+    pub path: String,
+    /// Records written, by channel topic.
+    pub written: std::collections::BTreeMap<String, u64>,
+    /// Records dropped because the writer's ring was full, in all.
+    pub dropped: u64,
+    /// Records dropped, by channel topic.
+    pub dropped_by_channel: std::collections::BTreeMap<String, u64>,
+    /// Why the file could not be written to its end, if it could not.
+    pub error: Option<String>,
 }
 
 /// The paced round trip of a real-time run taken apart, median by median [ns]: the stretches
@@ -382,6 +400,9 @@ pub struct ControllerReport {
     pub misses: MissReport,
     /// The controller's budget verdict.
     pub verdict: Verdict,
+    /// The recording (`--record`), when one was asked for.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recording: Option<RecordingReport>,
 }
 
 /// Why a process stopped with an error.

@@ -1,0 +1,48 @@
+"""Reads an attitude-rt recording (`--record FILE.mcap`) with the PyPI packages `mcap` and
+`mcap-ros2-support` alone: no code of ours, the ROS 2 message definitions come from the file.
+
+    python read_recording.py FILE.mcap
+
+prints, as JSON, the number of messages per topic, the metadata records' names, and the
+plant's published states and steps (seq, angle, rate, reference, applied torque), each float
+as the text of Python's repr, from which any reader recovers the exact f64 (a JSON number
+need not be read back exactly). Every message of the file is decoded on the way;
+docs/recording.md lists the channels and fields.
+"""
+
+import json
+import sys
+
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+PUBLISHED = 0
+
+
+def exact(values):
+    """The floats as their shortest round-trip text."""
+    return [repr(v) for v in values]
+
+
+def main(path):
+    counts = {}
+    states, steps = [], []
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _schema, channel, _message, msg in reader.iter_decoded_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            if channel.topic == "/plant/state" and msg.event == PUBLISHED:
+                states.append({
+                    "seq": msg.seq,
+                    "angle": exact(msg.angle),
+                    "rate": exact(msg.rate),
+                    "reference_angle": exact(msg.reference_angle),
+                })
+            elif channel.topic == "/plant/step":
+                steps.append({"k": msg.k, "action": msg.action, "torque": exact(msg.torque)})
+        metadata = sorted(m.name for m in reader.iter_metadata())
+    json.dump({"counts": counts, "metadata": metadata, "states": states, "steps": steps}, sys.stdout)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])

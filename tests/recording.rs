@@ -1,0 +1,269 @@
+//! The recording (`--record FILE.mcap`) and its replay: a real-time run, a stalled controller
+//! and a killed and restarted one replay identical on both sides, a lockstep run's plant
+//! states are `sim`'s, and the file decodes with the Python `mcap` and `mcap-ros2-support`
+//! packages from PyPI alone (installed into a virtual environment under the build directory
+//! on first use, or taken from ATTITUDE_RT_MCAP_PYTHON), matching the report and the CSV.
+
+mod common;
+
+use attitude_rt::recording::msgs::{state_event, torque_event, StateMsg, StepMsg, TorqueMsg};
+use attitude_rt::recording::read::Recorded;
+use attitude_rt::recording::Channel;
+use common::{attitude_rt, command, csv_column, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Stdio};
+use std::sync::OnceLock;
+use std::time::Duration;
+
+/// The PyPI packages the read-back uses, pinned.
+const MCAP_PACKAGES: [&str; 2] = ["mcap==1.6.0", "mcap-ros2-support==0.6.0"];
+
+fn spawn(args: &[&str]) -> Child {
+    command(args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap()
+}
+
+fn signal(child: &Child, name: &str) {
+    let status = std::process::Command::new("kill").args([&format!("-{name}"), &child.id().to_string()]).status().unwrap();
+    assert!(status.success());
+}
+
+/// `replay` on `files`: it must exit 0; returns the "N of N identical" counts it printed, by
+/// file and side.
+fn replay_identical(files: &[&str]) -> Vec<(String, u64)> {
+    let mut args = vec!["replay"];
+    args.extend(files);
+    let out = attitude_rt(&args);
+    assert!(out.status.success(), "replay: {}{}", stdout(&out), stderr(&out));
+    stdout(&out)
+        .lines()
+        .filter_map(|line| {
+            let (head, counts) = line.rsplit_once(": ")?;
+            let (n, rest) = counts.split_once(" of ")?;
+            let (m, _) = rest.split_once(' ')?;
+            assert_eq!(n, m, "{line}");
+            Some((head.to_string(), n.parse().unwrap()))
+        })
+        .collect()
+}
+
+fn count(report: &serde_json::Value, key: &str) -> u64 {
+    report[key].as_u64().unwrap_or_else(|| panic!("{key} in {report}"))
+}
+
+/// The states the controller stepped on, from its report's counters: every torque it sent
+/// but the re-answers and the zero answers to rejected states (out-of-order ones get none).
+fn stepped_on(controller: &serde_json::Value) -> u64 {
+    let rejected: u64 = controller["rejected"].as_object().unwrap().iter().filter(|(k, _)| *k != "out_of_order").map(|(_, v)| v.as_u64().unwrap()).sum();
+    count(controller, "published") - count(controller, "reanswered") - rejected
+}
+
+#[test]
+fn a_realtime_run_replays_identical_on_both_sides_and_its_report_counts_every_record() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("record_realtime");
+    let file = scratch.arg("run.mcap");
+    let out = command(&[
+        "run", "--mode", "realtime", "--rate", "1000", "--duration", "10", "--prefix", &unique_prefix("record-realtime"),
+        "--record", &file, "--json", &scratch.arg("plant.json"), "--controller-json", &scratch.arg("controller.json"), "--quiet",
+    ])
+    .output()
+    .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let (plant, controller) = (read_json(&scratch.file("plant.json")), read_json(&scratch.file("controller.json")));
+    // The ring holds 2 s of records and the writer sleeps 1 ms when it is empty: only a writer
+    // kept off the CPU for 2 s drops one, and a recording with drops refuses to replay.
+    for report in [&plant, &controller] {
+        assert_eq!(report["recording"]["dropped"], 0, "{}", report["recording"]);
+        assert_eq!(report["recording"]["path"], file.as_str());
+    }
+    assert_eq!(plant["recording"]["written"]["/plant/state"], plant["transport"]["published"]);
+    assert_eq!(controller["recording"]["written"]["/controller/torque"], controller["published"]);
+    let sides = replay_identical(&[&file]);
+    assert_eq!(sides, vec![(format!("{file}: plant"), count(&plant["transport"], "published")), (format!("{file}: controller"), stepped_on(&controller))]);
+    let inspected = attitude_rt(&["inspect", &file]);
+    assert!(inspected.status.success(), "{}", stderr(&inspected));
+    let text = stdout(&inspected);
+    for expected in ["plant: attitude-rt", "controller: attitude-rt", "/plant/step", "/controller/diagnostics", "mode = \"realtime\""] {
+        assert!(text.contains(expected), "inspect lacks {expected}: {text}");
+    }
+}
+
+#[test]
+fn a_stalled_controller_replays_identical_with_its_superseded_states_marked() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("record_stall");
+    let prefix = unique_prefix("record-stall");
+    let (plant_file, controller_file) = (scratch.arg("plant.mcap"), scratch.arg("controller.mcap"));
+    let controller = spawn(&["controller", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--record", &controller_file, "--quiet"]);
+    let plant = spawn(&[
+        "plant", "--mode", "realtime", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--duration", "3", "--scenario", "nominal",
+        "--record", &plant_file, "--json", &scratch.arg("plant.json"), "--quiet",
+    ]);
+    std::thread::sleep(Duration::from_millis(1000));
+    signal(&controller, "STOP");
+    std::thread::sleep(Duration::from_millis(300));
+    signal(&controller, "CONT");
+    let plant_out = plant.wait_with_output().unwrap();
+    assert!(plant_out.status.success(), "{}", stderr(&plant_out));
+    let controller_out = controller.wait_with_output().unwrap();
+    assert!(controller_out.status.success(), "{}", stderr(&controller_out));
+    let sides = replay_identical(&[&plant_file, &controller_file]);
+    assert_eq!(sides.len(), 2, "{sides:?}");
+    // The states buffered during the stop were taken at once on resume, all but the newest
+    // superseded; and the plant held its torque over the samples the stop left unanswered.
+    let recorded = Recorded::open(Path::new(&controller_file)).unwrap();
+    let states: Vec<StateMsg> = recorded.decode(Channel::ControllerState).unwrap();
+    assert!(states.iter().any(|s| s.event == state_event::SUPERSEDED), "no superseded state recorded");
+    let steps: Vec<StepMsg> = Recorded::open(Path::new(&plant_file)).unwrap().decode(Channel::PlantStep).unwrap();
+    assert!(steps.iter().filter(|s| !s.has_fresh).count() >= 100, "a 300 ms stop leaves at least 100 samples without a fresh torque");
+}
+
+#[test]
+fn a_killed_and_restarted_controller_replays_identical_in_each_of_its_files() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("record_kill");
+    let prefix = unique_prefix("record-kill");
+    let (plant_file, first_file, second_file) = (scratch.arg("plant.mcap"), scratch.arg("first.mcap"), scratch.arg("second.mcap"));
+    let scenario = ["--scenario", "nominal", "--rate", "200", "--epsilon", "0.75", "--budget-us", "3000"];
+    let controller = |file: &str| {
+        let mut args = vec!["controller", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--quiet", "--record", file];
+        args.extend(scenario);
+        spawn(&args)
+    };
+    let mut plant_args = vec!["plant", "--mode", "realtime", "--rt", "off", "--prefix", &prefix, "--duration", "6", "--record", &plant_file, "--quiet"];
+    plant_args.extend(scenario);
+    let plant = spawn(&plant_args);
+    let mut first = controller(&first_file);
+    // Past the writer's first flushes (once a second): the killed file holds what ran by then.
+    std::thread::sleep(Duration::from_millis(2500));
+    first.kill().unwrap();
+    first.wait().unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    let second = controller(&second_file);
+    let plant_out = plant.wait_with_output().unwrap();
+    assert!(plant_out.status.success(), "{}", stderr(&plant_out));
+    let second_out = second.wait_with_output().unwrap();
+    assert!(second_out.status.success(), "{}", stderr(&second_out));
+    let killed = Recorded::open(Path::new(&first_file)).unwrap();
+    assert!(killed.truncated, "a killed controller's file has no summary");
+    assert!(killed.ended(attitude_rt::recording::Role::Controller).is_none());
+    // Flushed at least once a second for 2.5 s at 200 Hz: at least 200 answers are on disk.
+    assert!(killed.count(Channel::ControllerTorque) >= 200, "{}", killed.count(Channel::ControllerTorque));
+    let sides = replay_identical(&[&plant_file, &first_file, &second_file]);
+    assert_eq!(sides.len(), 3, "{sides:?}");
+    let plant_recorded = Recorded::open(Path::new(&plant_file)).unwrap();
+    let steps: Vec<StepMsg> = plant_recorded.decode(Channel::PlantStep).unwrap();
+    assert!(steps.iter().any(|s| s.action == 2), "the safe policy zeroed the torque while no controller ran");
+}
+
+#[test]
+fn a_lockstep_recording_has_the_plant_states_of_sim_record() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("record_lockstep");
+    let (run_file, sim_file) = (scratch.arg("run.mcap"), scratch.arg("sim.mcap"));
+    let out = command(&["run", "--prefix", &unique_prefix("record-lockstep"), "--record", &run_file, "--quiet"]).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let out = attitude_rt(&["sim", "--record", &sim_file, "--quiet"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let published = |file: &str| -> Vec<StateMsg> {
+        let states: Vec<StateMsg> = Recorded::open(Path::new(file)).unwrap().decode(Channel::PlantState).unwrap();
+        // Stamps are the run's own (sim has none); a republished state is a publish again.
+        states.into_iter().filter(|s| s.event == state_event::PUBLISHED).map(|s| StateMsg { t_pub_ns: 0, seen_ns: 0, ..s }).collect()
+    };
+    let (run, sim) = (published(&run_file), published(&sim_file));
+    assert_eq!(run.len(), 10_001);
+    assert!(run == sim, "the lockstep plant published other states than sim");
+    let torques = |file: &str| -> Vec<[u64; 3]> {
+        let sent: Vec<TorqueMsg> = Recorded::open(Path::new(file)).unwrap().decode(Channel::ControllerTorque).unwrap();
+        sent.into_iter().filter(|t| t.event == torque_event::SENT).map(|t| t.torque.map(f64::to_bits)).collect()
+    };
+    assert_eq!(torques(&run_file), torques(&sim_file));
+    assert_eq!(replay_identical(&[&run_file, &sim_file]).len(), 4);
+}
+
+/// A Python interpreter with the pinned mcap packages, installing them on first use.
+fn python() -> &'static PathBuf {
+    static PYTHON: OnceLock<PathBuf> = OnceLock::new();
+    PYTHON.get_or_init(|| {
+        if let Ok(python) = std::env::var("ATTITUDE_RT_MCAP_PYTHON") {
+            return PathBuf::from(python);
+        }
+        let venv = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("python-{}", MCAP_PACKAGES.join("-")));
+        let python = venv.join("bin/python");
+        let has_packages = |python: &PathBuf| std::process::Command::new(python).args(["-c", "import mcap, mcap_ros2.decoder"]).status().is_ok_and(|s| s.success());
+        if !has_packages(&python) {
+            let made = std::process::Command::new("python3").args(["-m", "venv"]).arg(&venv).status();
+            assert!(made.is_ok_and(|s| s.success()), "python3 -m venv failed: install python3 with venv");
+            let installed = std::process::Command::new(venv.join("bin/pip")).args(["install", "--quiet"]).args(MCAP_PACKAGES).status();
+            assert!(installed.is_ok_and(|s| s.success()), "pip install {MCAP_PACKAGES:?} failed");
+            assert!(has_packages(&python), "{MCAP_PACKAGES:?} not importable after installing them");
+        }
+        python
+    })
+}
+
+/// A float the Python reader printed as its repr, exactly.
+fn exact(value: &serde_json::Value) -> u64 {
+    value.as_str().expect("a float as text").parse::<f64>().unwrap().to_bits()
+}
+
+#[test]
+fn the_python_mcap_packages_decode_every_message_as_the_report_and_the_csv_have_them() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("record_python");
+    let file = scratch.arg("run.mcap");
+    let out = command(&[
+        "run", "--mode", "realtime", "--duration", "2", "--prefix", &unique_prefix("record-python"), "--record", &file,
+        "--record-compression", "lz4", "--json", &scratch.arg("plant.json"), "--controller-json", &scratch.arg("controller.json"),
+        "--csv", &scratch.arg("plant.csv"), "--quiet",
+    ])
+    .output()
+    .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let read = std::process::Command::new(python()).arg(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/python/read_recording.py")).arg(&file).output().unwrap();
+    assert!(read.status.success(), "read_recording.py: {}", stderr(&read));
+    let decoded: serde_json::Value = serde_json::from_slice(&read.stdout).unwrap();
+    let (plant, controller) = (read_json(&scratch.file("plant.json")), read_json(&scratch.file("controller.json")));
+    // Every message decoded; the counts are the report's.
+    for (report, prefix) in [(&plant, "/plant/"), (&controller, "/controller/")] {
+        for (topic, written) in report["recording"]["written"].as_object().unwrap() {
+            assert!(topic.starts_with(prefix));
+            assert_eq!(decoded["counts"][topic].as_u64().unwrap_or(0), written.as_u64().unwrap(), "{topic}");
+        }
+    }
+    assert_eq!(decoded["counts"]["/plant/state"], plant["transport"]["published"]);
+    assert_eq!(decoded["counts"]["/controller/torque"], controller["published"]);
+    assert_eq!(decoded["metadata"], serde_json::json!(["attitude_rt.controller", "attitude_rt.controller.end", "attitude_rt.plant", "attitude_rt.plant.end"]));
+    // The values are the CSV's, exact f64: no sensor fault, so the published angle is the truth.
+    let csv = scratch.file("plant.csv");
+    let states = decoded["states"].as_array().unwrap();
+    let steps = decoded["steps"].as_array().unwrap();
+    assert_eq!(states.len(), 2001);
+    for (axis, name) in ["roll", "pitch", "yaw"].into_iter().enumerate() {
+        let (x1, psi1, torque) = (csv_column(&csv, &format!("{name}_x1")), csv_column(&csv, &format!("{name}_psi1")), csv_column(&csv, &format!("{name}_U")));
+        for state in states {
+            let k = state["seq"].as_u64().unwrap() as usize;
+            assert_eq!(exact(&state["angle"][axis]), x1[k].1.to_bits(), "{name} angle at {k}");
+            assert_eq!(exact(&state["reference_angle"][axis]), psi1[k].1.to_bits(), "{name} ψ1 at {k}");
+        }
+        for step in steps {
+            let k = step["k"].as_u64().unwrap() as usize;
+            assert_eq!(exact(&step["torque"][axis]), torque[k].1.to_bits(), "{name} torque at {k}");
+        }
+    }
+}
+
+#[test]
+fn a_file_that_is_not_a_recording_is_refused_with_a_message() {
+    let scratch = Scratch::new("record_bad");
+    let junk = scratch.file("junk.mcap");
+    std::fs::write(&junk, b"not an mcap file at all").unwrap();
+    for verb in ["replay", "inspect"] {
+        let out = attitude_rt(&[verb, junk.to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(2), "{verb}: {}", stderr(&out));
+        assert!(stderr(&out).contains("is not a readable MCAP file"), "{verb}: {}", stderr(&out));
+    }
+    let missing = attitude_rt(&["replay", scratch.arg("missing.mcap").as_str()]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(stderr(&missing).contains("cannot read"), "{}", stderr(&missing));
+}
