@@ -59,6 +59,12 @@ fn bench_puts_the_full_real_time_loop_beside_the_paced_floor_of_the_same_run() {
     assert!(table.contains("| iceoryx2-bare-paced round trip |") && table.contains("(loop / this)"), "{table}");
     assert!(table.contains("| control step in-process |") && table.contains("(loop / in-process)"), "{table}");
     assert!(table.contains("Where the loop's median round trip goes: state one way "), "{table}");
+    // The same run again, recorded: its round trip beside the unrecorded one's, and the file.
+    let recorded = &full["recorded"];
+    let answered = recorded["round_trip"]["count"].as_u64().unwrap();
+    assert!(answered > 0 && answered <= 1001, "{recorded}");
+    assert!(recorded["file_bytes"].as_u64().unwrap() > 0, "{recorded}");
+    assert!(table.contains("| full loop round trip, recorded (`--record`) |") && table.contains("(recorded / not)"), "{table}");
 }
 
 #[test]

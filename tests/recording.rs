@@ -1,5 +1,6 @@
 //! The recording (`--record FILE.mcap`) and its replay: a real-time run, a stalled controller
-//! and a killed and restarted one replay identical on both sides, a lockstep run's plant
+//! and a killed and restarted one replay identical on both sides (and the stall re-simulates
+//! as it ran, and deterministically with another law), a lockstep run's plant
 //! states are `sim`'s, and the file decodes with the Python `mcap` and `mcap-ros2-support`
 //! packages from PyPI alone (installed into a virtual environment under the build directory
 //! on first use, or taken from ATTITUDE_RT_MCAP_PYTHON), matching the report and the CSV.
@@ -116,6 +117,26 @@ fn a_stalled_controller_replays_identical_with_its_superseded_states_marked() {
     assert!(states.iter().any(|s| s.event == state_event::SUPERSEDED), "no superseded state recorded");
     let steps: Vec<StepMsg> = Recorded::open(Path::new(&plant_file)).unwrap().decode(Channel::PlantStep).unwrap();
     assert!(steps.iter().filter(|s| !s.has_fresh).count() >= 100, "a 300 ms stop leaves at least 100 samples without a fresh torque");
+
+    // Re-simulated under the stall's pattern, the recorded law is the recorded run: the same
+    // states stepped on give the same torques, applied at the same samples. Another law rides
+    // the same stall differently, and the same file and options give the same numbers.
+    let resim = |law: Option<&str>| {
+        let mut args = vec!["replay", "--resim", &plant_file, &controller_file];
+        args.extend(law.map(|l| ["--controller", l]).into_iter().flatten());
+        let out = attitude_rt(&args);
+        assert!(out.status.success(), "{}", stderr(&out));
+        let text = stdout(&out);
+        let (recorded, resimulated) = text.split_once("re-simulated under the recorded pattern:").expect("both reports");
+        let recorded = recorded.split_once("judged again from its recorded torques:").expect("the recorded run's report").1.trim().to_string();
+        (text.lines().next().unwrap().to_string(), recorded, resimulated.trim().to_string())
+    };
+    let (pattern, recorded, same_law) = resim(None);
+    assert!(pattern.starts_with("recorded pattern: 3001 samples:"), "{pattern}");
+    assert_eq!(recorded, same_law, "the recorded law under its own pattern");
+    let (_, _, bsmc) = resim(Some("bsmc"));
+    assert!(bsmc.starts_with("controller bsmc") && bsmc != recorded, "{bsmc}");
+    assert_eq!(resim(Some("bsmc")).2, bsmc, "re-simulation is deterministic");
 }
 
 #[test]
@@ -214,7 +235,7 @@ fn the_python_mcap_packages_decode_every_message_as_the_report_and_the_csv_have_
     let file = scratch.arg("run.mcap");
     let out = command(&[
         "run", "--mode", "realtime", "--duration", "2", "--prefix", &unique_prefix("record-python"), "--record", &file,
-        "--record-compression", "lz4", "--json", &scratch.arg("plant.json"), "--controller-json", &scratch.arg("controller.json"),
+        "--record-compression", "zstd", "--json", &scratch.arg("plant.json"), "--controller-json", &scratch.arg("controller.json"),
         "--csv", &scratch.arg("plant.csv"), "--quiet",
     ])
     .output()

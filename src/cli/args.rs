@@ -172,7 +172,7 @@ pub struct OutputArgs {
     #[arg(long, value_name = "FILE.mcap")]
     pub record: Option<PathBuf>,
     /// The recording's chunk compression.
-    #[arg(long, value_enum, value_name = "C", default_value = "zstd")]
+    #[arg(long, value_enum, value_name = "C", default_value = "lz4")]
     pub record_compression: Compression,
     /// Print nothing on success.
     #[arg(long)]
@@ -193,6 +193,18 @@ pub struct ReplayArgs {
     /// holds is replayed.
     #[arg(required = true, value_name = "FILE.mcap")]
     pub files: Vec<PathBuf>,
+    /// Instead: re-simulate the run in this process with its recorded pattern of misses,
+    /// unseen states, restarts and live faults, and print the judge's metrics beside the
+    /// recorded run's.
+    #[arg(long)]
+    pub resim: bool,
+    /// With --resim: this law instead of the recorded one.
+    #[arg(long, value_enum, requires = "resim")]
+    pub controller: Option<Law>,
+    /// With --resim: the [controller] table (law and gains) of this TOML file instead of the
+    /// recorded one.
+    #[arg(long, value_name = "FILE.toml", requires = "resim")]
+    pub config: Option<PathBuf>,
 }
 
 /// `inspect`: what a recording holds.

@@ -42,6 +42,18 @@ struct FullLoop {
     compute: LatencySummary,
     breakdown: RoundTripBreakdown,
     in_process_step: LatencySummary,
+    recorded: RecordedLoop,
+}
+
+/// The same real-time run again with `--record`: what recording costs the loop.
+#[derive(Serialize)]
+struct RecordedLoop {
+    round_trip: LatencySummary,
+    compute: LatencySummary,
+    /// Records dropped because the writer's ring was full, both processes.
+    dropped: u64,
+    /// The merged file's size [bytes].
+    file_bytes: u64,
 }
 
 #[derive(Serialize)]
@@ -150,34 +162,51 @@ fn lockstep(duration: f64) -> Result<Lockstep, Failure> {
 /// `duration` seconds, then the same closed loop in this process with each control step timed
 /// as the controller process times it (two clock readings around `answer`).
 fn full_loop(duration: f64) -> Result<FullLoop, Failure> {
-    let dir = std::env::temp_dir().join(format!("attitude-rt-bench-full-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).map_err(|e| Failure::Run(e.to_string()))?;
-    let (plant_json, controller_json) = (dir.join("plant.json"), dir.join("controller.json"));
-    let exe = std::env::current_exe().map_err(|e| Failure::Run(e.to_string()))?;
-    let status = Command::new(exe)
-        .args(["run", "--mode", "realtime", "--rate", "1000", "--duration", &duration.to_string(), "--quiet", "--json"])
-        .arg(&plant_json)
-        .arg("--controller-json")
-        .arg(&controller_json)
-        .stdout(Stdio::null())
-        .status()
-        .map_err(|e| Failure::Run(e.to_string()))?;
-    let who = format!("the real-time run ({status})");
-    let plant: Result<PlantReport, Failure> = read_report(&plant_json, &who);
-    let controller: Result<ControllerReport, Failure> = read_report(&controller_json, &who);
-    let _ = std::fs::remove_dir_all(&dir);
-    let (plant, controller) = (plant?, controller?);
+    let (plant, controller, _) = realtime_run(duration, false)?;
     let summary = |latency: &[LatencySummary], name: &str| {
-        latency.iter().find(|l| l.name == name).cloned().ok_or_else(|| Failure::Run(format!("{who}: no {name} histogram")))
+        latency.iter().find(|l| l.name == name).cloned().ok_or_else(|| Failure::Run(format!("the real-time run: no {name} histogram")))
     };
-    let breakdown = RoundTripBreakdown::of(&plant, &controller).ok_or_else(|| Failure::Run(format!("{who}: no round-trip breakdown")))?;
+    let breakdown = RoundTripBreakdown::of(&plant, &controller).ok_or_else(|| Failure::Run("the real-time run: no round-trip breakdown".into()))?;
+    let (recorded_plant, recorded_controller, file_bytes) = realtime_run(duration, true)?;
+    let dropped = [recorded_plant.recording.as_ref(), recorded_controller.recording.as_ref()].into_iter().flatten().map(|r| r.dropped).sum();
     Ok(FullLoop {
         duration_s: duration,
         round_trip: summary(&plant.latency, "round_trip")?,
         compute: summary(&controller.latency, "compute")?,
         breakdown,
         in_process_step: in_process_step(duration)?,
+        recorded: RecordedLoop {
+            round_trip: summary(&recorded_plant.latency, "round_trip")?,
+            compute: summary(&recorded_controller.latency, "compute")?,
+            dropped,
+            file_bytes,
+        },
     })
+}
+
+/// The README's real-time run for `duration` seconds, recorded or not: both reports, and the
+/// recording's size.
+fn realtime_run(duration: f64, record: bool) -> Result<(PlantReport, ControllerReport, u64), Failure> {
+    let dir = std::env::temp_dir().join(format!("attitude-rt-bench-full-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| Failure::Run(e.to_string()))?;
+    let (plant_json, controller_json, file) = (dir.join("plant.json"), dir.join("controller.json"), dir.join("run.mcap"));
+    let exe = std::env::current_exe().map_err(|e| Failure::Run(e.to_string()))?;
+    let mut cmd = Command::new(exe);
+    cmd.args(["run", "--mode", "realtime", "--rate", "1000", "--duration", &duration.to_string(), "--quiet", "--json"])
+        .arg(&plant_json)
+        .arg("--controller-json")
+        .arg(&controller_json)
+        .stdout(Stdio::null());
+    if record {
+        cmd.arg("--record").arg(&file);
+    }
+    let status = cmd.status().map_err(|e| Failure::Run(e.to_string()))?;
+    let who = format!("the real-time run ({status})");
+    let plant: Result<PlantReport, Failure> = read_report(&plant_json, &who);
+    let controller: Result<ControllerReport, Failure> = read_report(&controller_json, &who);
+    let file_bytes = std::fs::metadata(&file).map_or(0, |m| m.len());
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok((plant?, controller?, file_bytes))
 }
 
 /// The control step of the default closed loop timed in this process, step by step.
@@ -273,24 +302,34 @@ fn full_loop_table(report: &Report, full: &FullLoop) -> String {
          | measure | p50 µs | p90 µs | p99 µs | p99.9 µs | p99.99 µs | max µs | p50 / this |\n|---|---|---|---|---|---|---|---|\n",
         full.duration_s
     );
-    let rows: [(&str, Option<&LatencySummary>); 6] = [
+    let rows: [(&str, Option<&LatencySummary>); 8] = [
         ("full loop round trip", Some(&full.round_trip)),
+        ("full loop round trip, recorded (`--record`)", Some(&full.recorded.round_trip)),
         ("iceoryx2-bare-paced round trip", find(Transport::Iceoryx2BarePaced)),
         ("iceoryx2-hybrid (paced) round trip", find(Transport::Iceoryx2Hybrid)),
         ("iceoryx2-poll round trip (back to back)", find(Transport::Iceoryx2Poll)),
         ("control step in the loop", Some(&full.compute)),
         ("control step in-process", Some(&full.in_process_step)),
+        ("control step in the loop, recorded", Some(&full.recorded.compute)),
     ];
     for (i, (name, summary)) in rows.iter().enumerate() {
         let Some(l) = summary else { continue };
         // The loop's round trip over each floor; the loop's step over the step alone.
         let ratio = match i {
-            0 | 4 => "–".to_string(),
-            5 => format!("{:.2}× (loop / in-process)", full.compute.stats.p50_ns as f64 / l.stats.p50_ns.max(1) as f64),
+            0 | 5 => "–".to_string(),
+            1 => format!("{:.2}× (recorded / not)", l.stats.p50_ns as f64 / full.round_trip.stats.p50_ns.max(1) as f64),
+            6 => format!("{:.2}× (loop / in-process)", full.compute.stats.p50_ns as f64 / l.stats.p50_ns.max(1) as f64),
+            7 => format!("{:.2}× (recorded / not)", l.stats.p50_ns as f64 / full.compute.stats.p50_ns.max(1) as f64),
             _ => format!("{:.2}× (loop / this)", full.round_trip.stats.p50_ns as f64 / l.stats.p50_ns.max(1) as f64),
         };
         let _ = writeln!(s, "| {name} | {} | {ratio} |", l.stats.percentiles_us().map(|v| format!("{v:.2}")).join(" | "));
     }
+    let _ = writeln!(
+        s,
+        "\nThe recorded run ran after the other, alone: it wrote {:.1} MB and dropped {} records.",
+        full.recorded.file_bytes as f64 / 1e6,
+        full.recorded.dropped
+    );
     let _ = writeln!(
         s,
         "\nWhere the loop's median round trip goes: {} (of {:.2} µs).",
@@ -340,7 +379,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), Failure> {
         report.lockstep = Some(lockstep(args.lockstep_duration)?);
     }
     if args.realtime_duration > 0.0 {
-        eprintln!("bench: the full real-time loop, {} s", args.realtime_duration);
+        eprintln!("bench: the full real-time loop, {} s, then again recorded", args.realtime_duration);
         report.full_loop = Some(full_loop(args.realtime_duration)?);
     }
     for pinned in placements {

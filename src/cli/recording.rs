@@ -4,7 +4,10 @@ use super::args::{InspectArgs, ReplayArgs};
 use super::Failure;
 use attitude_rt::recording::msgs::MissMsg;
 use attitude_rt::recording::read::Recorded;
-use attitude_rt::recording::replay::{replay_controller, replay_plant};
+use attitude_rt::recording::replay::{replay_controller, replay_plant, replay_plant_judged};
+use attitude_rt::recording::resim::{recorded_config, resimulate, Pattern};
+use attitude_rt::settings::Settings;
+use super::table::format_report;
 use attitude_rt::recording::Channel;
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -12,6 +15,9 @@ use std::fmt::Write;
 /// `replay`: every side of every file, each printing "N of N identical" or its first
 /// difference; fails unless every side replayed identical.
 pub fn replay(args: &ReplayArgs) -> Result<(), Failure> {
+    if args.resim {
+        return resim(args);
+    }
     let mut failed = Vec::new();
     for path in &args.files {
         let recorded = Recorded::open(path).map_err(Failure::Usage)?;
@@ -36,6 +42,31 @@ pub fn replay(args: &ReplayArgs) -> Result<(), Failure> {
         true => Ok(()),
         false => Err(Failure::Run(format!("replay differs from the recording: {}", failed.join(", ")))),
     }
+}
+
+/// `replay --resim`: the run re-simulated under its recorded pattern, with the recorded law
+/// or the one asked for, beside the recorded run judged again from its torques.
+fn resim(args: &ReplayArgs) -> Result<(), Failure> {
+    let files: Vec<Recorded> = args.files.iter().map(|p| Recorded::open(p)).collect::<Result<_, _>>().map_err(Failure::Usage)?;
+    let pattern = Pattern::of(&files).map_err(Failure::Usage)?;
+    let recorded_config = recorded_config(&files).map_err(Failure::Usage)?;
+    let plant = files.iter().find(|r| r.count(Channel::PlantStep) > 0).expect("the pattern found the plant's recording");
+    let (_, recorded) = replay_plant_judged(plant).map_err(Failure::Run)?.ok_or_else(|| Failure::Usage("no plant side to judge again".into()))?;
+    let mut config = recorded_config;
+    if let Some(path) = &args.config {
+        let text = std::fs::read_to_string(path).map_err(|e| Failure::Usage(format!("cannot read {}: {e}", path.display())))?;
+        config.controller = Settings::from_toml(&text).map_err(|e| Failure::Usage(format!("{}: {e}", path.display())))?.config.controller;
+    }
+    if let Some(law) = args.controller {
+        config.controller.law = law;
+    }
+    let resimulated = resimulate(&config, &pattern).map_err(Failure::Usage)?;
+    println!("recorded pattern: {}", pattern.line());
+    println!("\nthe recorded run, judged again from its recorded torques:");
+    print!("{}", format_report(&recorded));
+    println!("\nre-simulated under the recorded pattern:");
+    print!("{}", format_report(&resimulated));
+    Ok(())
 }
 
 /// `inspect`: the roles with their versions, host and ending; every channel with its count

@@ -8,6 +8,7 @@
 pub mod msgs;
 pub mod read;
 pub mod replay;
+pub mod resim;
 pub mod sim_tape;
 
 use msgs::{DiagnosticsMsg, EventMsg, FaultMsg, MissMsg, OutageMsg, RecordMessage, StateMsg, StepMsg, TorqueMsg};
@@ -223,10 +224,10 @@ pub fn cdr_encode(message: &impl serde::Serialize) -> Vec<u8> {
 pub enum Compression {
     /// Chunks as they are.
     None,
-    /// zstd chunks.
-    #[default]
+    /// zstd chunks: the smallest files, the slowest writer.
     Zstd,
-    /// lz4 chunks.
+    /// lz4 chunks: a writer five times faster than zstd's (docs/recording.md).
+    #[default]
     Lz4,
 }
 

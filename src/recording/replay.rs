@@ -5,7 +5,7 @@ use super::msgs::{state_event, torque_event, FaultMsg, StateMsg, StepMsg, Torque
 use super::read::Recorded;
 use super::{Channel, Role};
 use crate::codec::{answer_fault_request, control_input, state_sample, torque_sample};
-use attitude_closed_loop::{ControllerSide, PlantSide};
+use attitude_closed_loop::{ControllerSide, PlantSide, RunReport};
 use attitude_wire::fault_control::{FaultRequest, FaultSpecWire, FAULT_CONTROL_VERSION};
 use serde::Serialize;
 
@@ -94,6 +94,12 @@ fn whole(recorded: &Recorded, role: Role) -> Result<(), String> {
 /// state it computes must equal the state recorded as published, bit for bit (its publish
 /// stamp and pacing flags taken from the recording).
 pub fn replay_plant(recorded: &Recorded) -> Result<Option<SideReplay>, String> {
+    Ok(replay_plant_judged(recorded)?.map(|(side, _)| side))
+}
+
+/// [`replay_plant`], with the judge's report of the replayed run: the recorded run's metrics,
+/// judged again from its recorded torques.
+pub fn replay_plant_judged(recorded: &Recorded) -> Result<Option<(SideReplay, RunReport)>, String> {
     let Some(role) = role_of(recorded, Role::Plant) else { return Ok(None) };
     whole(recorded, role)?;
     let settings = recorded.settings(role)?;
@@ -138,11 +144,12 @@ pub fn replay_plant(recorded: &Recorded) -> Result<Option<SideReplay>, String> {
     }
     // The state after the last step (the run's last one), unless the run ended early.
     compare_state(&plant, &mut result);
-    Ok(Some(result))
+    plant.drain_all(|_| {});
+    Ok(Some((result, plant.report(&settings.config))))
 }
 
 /// A live fault request as the plant took it.
-fn fault_request(f: &FaultMsg) -> FaultRequest {
+pub fn fault_request(f: &FaultMsg) -> FaultRequest {
     FaultRequest {
         version: FAULT_CONTROL_VERSION,
         op: f.op,
