@@ -1,13 +1,16 @@
 //! `attitude-rt fault` against a running real-time plant at 1 kHz: a live fault takes effect at
 //! the sample the plant answers with, shows in the monitor, `--clear` ends it at the sample it
-//! answers with, a malformed spec changes nothing, and the report judges the window the plant
-//! said.
+//! answers with, a malformed spec changes nothing, the report judges the window the plant
+//! said, and the run's recording holds the requests and the window and replays identical.
 
 mod common;
 
 use attitude_bridge::transport::fault_service_name;
 use attitude_wire::fault_control::{FaultRequest, FaultResponse, FaultSpecWire, FAULT_CONTROL_VERSION, FAULT_OP_ADD, FAULT_STATUS_REFUSED};
 use common::{attitude_rt, command, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch};
+use attitude_rt::recording::msgs::{fault_op, FaultMsg};
+use attitude_rt::recording::read::Recorded;
+use attitude_rt::recording::Channel;
 use iceoryx2::prelude::ipc;
 use std::time::{Duration, Instant};
 
@@ -25,7 +28,7 @@ fn a_live_fault_takes_effect_at_the_sample_the_plant_says_and_clear_ends_it() {
     let prefix = unique_prefix("live-faults");
     let run = command(&[
         "run", "--mode", "realtime", "--rate", "1000", "--duration", "8", "--wait", "hybrid", "--rt", "off", "--prefix", &prefix,
-        "--json", &scratch.arg("plant.json"),
+        "--json", &scratch.arg("plant.json"), "--record", &scratch.arg("run.mcap"),
     ])
     .spawn()
     .unwrap();
@@ -82,6 +85,16 @@ fn a_live_fault_takes_effect_at_the_sample_the_plant_says_and_clear_ends_it() {
     let duration = judged["fault"]["duration"].as_f64().unwrap();
     assert!((start - first as f64 * 1e-3).abs() < 1e-9 && (duration - (end - first) as f64 * 1e-3).abs() < 1e-9, "{judged}");
     assert_eq!(report["faults"].as_array().unwrap().len(), 1);
+    // The recording holds every request the plant answered and the window's two edges at the
+    // samples the plant answered with; taking the requests where the plant took them, the run
+    // replays identical.
+    let recorded = Recorded::open(&scratch.file("run.mcap")).unwrap();
+    let faults: Vec<FaultMsg> = recorded.decode(Channel::PlantFault).unwrap();
+    assert_eq!(faults.iter().filter(|f| f.is_request()).count() as u64, t["fault_requests"].as_u64().unwrap());
+    let edges: Vec<(u32, u64)> = faults.iter().filter(|f| !f.is_request()).map(|f| (f.op, f.at_sample)).collect();
+    assert_eq!(edges, vec![(fault_op::STARTED, first), (fault_op::ENDED, end)]);
+    let replay = attitude_rt(&["replay", scratch.arg("run.mcap").as_str()]);
+    assert!(replay.status.success(), "{}{}", stdout(&replay), stderr(&replay));
 }
 
 #[test]

@@ -198,7 +198,8 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
         let recording = report.recording.as_ref().expect("the plant's recording");
         assert_eq!((recording.dropped, &recording.error), (0, &None), "{name}");
         assert_eq!(recording.written["/plant/state"], report.transport.published, "{name}");
-        assert_eq!(recording.written["/plant/fault"], report.transport.fault_requests, "{name}");
+        // Every request, and every window's start and end: each window lies inside the run.
+        assert_eq!(recording.written["/plant/fault"], report.transport.fault_requests + 2 * report.run.faults.len() as u64, "{name}");
         std::fs::remove_file(&target.path).unwrap();
     }
     if faulted {

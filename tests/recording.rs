@@ -10,6 +10,7 @@ mod common;
 use attitude_rt::recording::msgs::{state_event, torque_event, StateMsg, StepMsg, TorqueMsg};
 use attitude_rt::recording::read::Recorded;
 use attitude_rt::recording::Channel;
+use attitude_wire::samples::StateSample;
 use common::{attitude_rt, command, csv_column, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Stdio};
@@ -81,6 +82,20 @@ fn a_realtime_run_replays_identical_on_both_sides_and_its_report_counts_every_re
     assert_eq!(controller["recording"]["written"]["/controller/torque"], controller["published"]);
     let sides = replay_identical(&[&file]);
     assert_eq!(sides, vec![(format!("{file}: plant"), count(&plant["transport"], "published")), (format!("{file}: controller"), stepped_on(&controller))]);
+    // The report's latency and miss figures from the recording alone; its misses are the
+    // plant's report's, kind by kind (the journal kept them all).
+    let figures = scratch.file("figures");
+    let out = attitude_rt(&["report", "--recording", &file, "--out", figures.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    for name in ["recording_latency.png", "recording_misses.png", "recording_misses.md"] {
+        assert!(figures.join(name).exists(), "report --recording wrote no {name}");
+    }
+    assert_eq!(plant["misses_not_journaled"], 0);
+    let md = std::fs::read_to_string(figures.join("recording_misses.md")).unwrap();
+    for (kind, counted) in plant["misses"]["kinds"].as_object().unwrap() {
+        let drawn: u64 = md.lines().filter(|l| l.starts_with(&format!("| plant | {kind} |"))).map(|l| l.trim_end_matches(" |").rsplit("| ").next().unwrap().parse::<u64>().unwrap()).sum();
+        assert_eq!(drawn, counted["count"].as_u64().unwrap(), "{kind}: {md}");
+    }
     let inspected = attitude_rt(&["inspect", &file]);
     assert!(inspected.status.success(), "{}", stderr(&inspected));
     let text = stdout(&inspected);
@@ -189,14 +204,14 @@ fn a_lockstep_recording_has_the_plant_states_of_sim_record() {
     let published = |file: &str| -> Vec<StateMsg> {
         let states: Vec<StateMsg> = Recorded::open(Path::new(file)).unwrap().decode(Channel::PlantState).unwrap();
         // Stamps are the run's own (sim has none); a republished state is a publish again.
-        states.into_iter().filter(|s| s.event == state_event::PUBLISHED).map(|s| StateMsg { t_pub_ns: 0, seen_ns: 0, ..s }).collect()
+        states.into_iter().filter(|s| s.event == state_event::PUBLISHED).map(|s| StateMsg { seen_ns: 0, sample: StateSample { t_pub_ns: 0, ..s.sample }, ..s }).collect()
     };
     let (run, sim) = (published(&run_file), published(&sim_file));
     assert_eq!(run.len(), 10_001);
     assert!(run == sim, "the lockstep plant published other states than sim");
     let torques = |file: &str| -> Vec<[u64; 3]> {
         let sent: Vec<TorqueMsg> = Recorded::open(Path::new(file)).unwrap().decode(Channel::ControllerTorque).unwrap();
-        sent.into_iter().filter(|t| t.event == torque_event::SENT).map(|t| t.torque.map(f64::to_bits)).collect()
+        sent.into_iter().filter(|t| t.event == torque_event::SENT).map(|t| t.sample.torque.map(f64::to_bits)).collect()
     };
     assert_eq!(torques(&run_file), torques(&sim_file));
     assert_eq!(replay_identical(&[&run_file, &sim_file]).len(), 4);

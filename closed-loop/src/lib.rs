@@ -126,8 +126,28 @@ pub struct Stepped {
     pub reports_refused: u64,
     /// Whether a `torque_link` fault dropped the fresh torque on its way.
     pub torque_dropped: bool,
+    /// The fault windows that began at this sample, and those that ended just before it.
+    pub fault_edges: FaultEdges,
     /// Whether the run goes on.
     pub progress: Progress,
+}
+
+/// Fault windows that begin or end at a sample: one bit per slot of the schedule.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct FaultEdges {
+    /// Slots whose window covers this sample and did not cover the one before.
+    pub started: u16,
+    /// Slots whose window covered the sample before and does not cover this one.
+    pub ended: u16,
+}
+
+impl FaultEdges {
+    /// Every edge as (slot, whether the window began).
+    pub fn iter(self) -> impl Iterator<Item = (usize, bool)> {
+        (0..attitude_plant::faults::MAX_FAULTS).flat_map(move |i| {
+            [(self.started >> i & 1 == 1).then_some((i, true)), (self.ended >> i & 1 == 1).then_some((i, false))].into_iter().flatten()
+        })
+    }
 }
 
 /// The miss policy `abort` stopped the run at sample `k`, after `consecutive` misses.
@@ -331,6 +351,7 @@ impl PlantSide {
         if action != MissAction::Fresh {
             self.replaced += 1;
         }
+        let fault_edges = self.fault_edges(k);
         let progress = self.apply(&torque, action != MissAction::Fresh);
         Ok(Stepped {
             k,
@@ -339,8 +360,22 @@ impl PlantSide {
             actuated: Actuated { torque, action },
             reports_refused: 0,
             torque_dropped,
+            fault_edges,
             progress,
         })
+    }
+
+    /// The fault windows that begin or end at sample `k`.
+    fn fault_edges(&self, k: u64) -> FaultEdges {
+        let period_ns = self.faults.period_ns();
+        let mut edges = FaultEdges::default();
+        for (i, spec) in self.faults.slots().iter().enumerate() {
+            let Some(spec) = spec else { continue };
+            let (now, before) = (spec.covers(k, period_ns), k > 0 && spec.covers(k - 1, period_ns));
+            edges.started |= u16::from(now && !before) << i;
+            edges.ended |= u16::from(before && !now) << i;
+        }
+        edges
     }
 
     /// Takes the controller's `reported` diagnostics and hands every sample that is final to

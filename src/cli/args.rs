@@ -549,6 +549,10 @@ pub struct ReportArgs {
     /// faults.md, faults.json and one figure per fault (docs/faults.md).
     #[arg(long)]
     pub faults: bool,
+    /// Instead of the paper's scenarios: the latency and miss figures of a recorded real-time
+    /// run (`--record`), drawn from the recording alone.
+    #[arg(long, value_name = "FILE.mcap", conflicts_with = "faults")]
+    pub recording: Option<PathBuf>,
 }
 
 /// `check`: the platform's real-time set-up and a wake-up histogram against a rate and budget.

@@ -335,6 +335,11 @@ pub fn report(args: &ReportArgs) -> Result<(), Failure> {
     if args.faults {
         return super::fault_report::report(args);
     }
+    if let Some(file) = &args.recording {
+        let written = super::recording::figures(file, &args.out)?;
+        println!("wrote into {}: {written}", args.out.display());
+        return Ok(());
+    }
     let total = Law::ALL.len() * SCENARIOS.len() + 2;
     let mut cases = Vec::new();
     for law in Law::ALL {

@@ -9,8 +9,12 @@ use attitude_rt::recording::resim::{recorded_config, resimulate, Pattern};
 use attitude_rt::settings::Settings;
 use super::table::format_report;
 use attitude_rt::recording::Channel;
+use super::figures::{draw_latency, draw_misses, MissPoint};
+use attitude_bridge::latency::LatencyHistogram;
+use attitude_rt::recording::msgs::{state_event, torque_event, StateMsg, TorqueMsg};
 use std::collections::BTreeMap;
 use std::fmt::Write;
+use std::path::Path;
 
 /// `replay`: every side of every file, each printing "N of N identical" or its first
 /// difference; fails unless every side replayed identical.
@@ -134,4 +138,69 @@ fn describe(recorded: &Recorded) -> Result<String, String> {
         return Err("the file has no attitude-rt metadata: not one of our recordings".into());
     }
     Ok(s)
+}
+
+/// `report --recording`: the latency and miss figures of a recorded real-time run, drawn from
+/// the recording alone, into `out`; returns the files written.
+///
+/// The latencies are the recorded stamps' differences, per answered sample: `round_trip` (the
+/// state's publish to its torque's arrival at the plant), `torque_one_way` (the torque's send
+/// to its arrival), `state_one_way` (the state's publish to its arrival at the controller) and
+/// `arrival_to_send` (the state's arrival at the controller to its torque's send: the check,
+/// the step and what surrounds it). The misses are the recorded journals'.
+pub fn figures(file: &Path, out: &Path) -> Result<String, Failure> {
+    let recorded = Recorded::open(file).map_err(Failure::Usage)?;
+    let run = |e: String| Failure::Run(format!("{}: {e}", file.display()));
+    let states: Vec<StateMsg> = recorded.decode(Channel::PlantState).map_err(run)?;
+    let published: BTreeMap<u64, u64> = states.iter().filter(|s| s.event == state_event::PUBLISHED).map(|s| (s.sample.seq, s.sample.t_pub_ns)).collect();
+    let mut round_trip = LatencyHistogram::new("round_trip");
+    let mut torque_one_way = LatencyHistogram::new("torque_one_way");
+    for torque in recorded.decode::<TorqueMsg>(Channel::PlantTorque).map_err(run)?.iter().filter(|t| t.event == torque_event::TAKEN) {
+        if let Some(publish) = published.get(&torque.sample.seq) {
+            round_trip.record(torque.seen_ns.saturating_sub(*publish));
+        }
+        torque_one_way.record(torque.seen_ns.saturating_sub(torque.sample.t_pub_ns));
+    }
+    let mut state_one_way = LatencyHistogram::new("state_one_way");
+    let mut arrival_to_send = LatencyHistogram::new("arrival_to_send");
+    let arrived: BTreeMap<u64, u64> = recorded
+        .decode::<StateMsg>(Channel::ControllerState)
+        .map_err(run)?
+        .into_iter()
+        .filter(|s| [state_event::STEPPED, state_event::RESTARTED].contains(&s.event))
+        .map(|s| {
+            state_one_way.record(s.seen_ns.saturating_sub(s.sample.t_pub_ns));
+            (s.sample.seq, s.seen_ns)
+        })
+        .collect();
+    for torque in recorded.decode::<TorqueMsg>(Channel::ControllerTorque).map_err(run)?.iter().filter(|t| t.event == torque_event::SENT) {
+        if let Some(at) = arrived.get(&torque.sample.seq) {
+            arrival_to_send.record(torque.sample.t_pub_ns.saturating_sub(*at));
+        }
+    }
+    let summaries: Vec<_> = [round_trip, torque_one_way, state_one_way, arrival_to_send].iter().filter(|h| h.summary().stats.count > 0).map(|h| h.summary()).collect();
+    if summaries.is_empty() {
+        return Err(Failure::Usage(format!("{} holds no answered sample to draw", file.display())));
+    }
+    std::fs::create_dir_all(out).map_err(|e| Failure::Usage(format!("cannot create {}: {e}", out.display())))?;
+    let name = file.file_name().map_or_else(|| "the recording".into(), |n| n.to_string_lossy().to_string());
+    draw_latency(&out.join("recording_latency.png"), &format!("latency percentiles from {name}"), &summaries).map_err(|e| Failure::Run(format!("drawing the latency plot: {e}")))?;
+    let settings = recorded.roles().into_iter().find_map(|r| recorded.settings(r).ok()).ok_or_else(|| Failure::Usage(format!("{} has no settings", file.display())))?;
+    let (rate_hz, duration) = (settings.config.rate_hz, settings.config.duration);
+    let mut points = Vec::new();
+    let mut md = format!("# Misses recorded in {name}\n\n| process | miss kind | charged to | count |\n|---|---|---|---|\n");
+    for (channel, who) in [(Channel::PlantMiss, "plant"), (Channel::ControllerMiss, "controller")] {
+        let mut counts: BTreeMap<(String, String), u64> = BTreeMap::new();
+        for miss in recorded.decode::<MissMsg>(channel).map_err(run)? {
+            points.push(MissPoint { t_s: miss.seq as f64 / rate_hz, excess_us: miss.excess_ns as f64 / 1000.0, class: miss.class.clone(), plant: who == "plant" });
+            *counts.entry((miss.kind, miss.class)).or_default() += miss.count;
+        }
+        for ((kind, class), count) in counts {
+            let _ = writeln!(md, "| {who} | {kind} | {class} | {count} |");
+        }
+    }
+    draw_misses(&out.join("recording_misses.png"), &format!("misses over time by class, from {name}"), &points, duration).map_err(|e| Failure::Run(format!("drawing the miss plot: {e}")))?;
+    let _ = writeln!(md, "\nThe latencies of recording_latency.png are the recorded stamps' differences (docs/recording.md).");
+    std::fs::write(out.join("recording_misses.md"), md).map_err(|e| Failure::Run(e.to_string()))?;
+    Ok("recording_latency.png, recording_misses.png, recording_misses.md".into())
 }

@@ -378,6 +378,11 @@ impl<'a> PlantLoop<'a> {
             angle_limit: self.settings.config.angle_limit,
             torque_limit: self.settings.config.actuation.torque_limit,
         };
+        for (slot, started) in stepped.fault_edges.iter() {
+            if let Some(spec) = self.plant.fault_slots()[slot] {
+                self.recorder.record(PlantEvent::FaultEdge { k: stepped.k, slot, started, spec });
+            }
+        }
         self.recorder.record(PlantEvent::Stepped { stepped, fresh, silent, consecutive, alive, tracking });
         self.recorder.end_cycle(consecutive);
         match stepped.progress {

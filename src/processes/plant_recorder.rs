@@ -20,6 +20,7 @@ use attitude_bridge::deadline::MissKind;
 use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
 use attitude_wire::statistics::TrackingStats;
 use attitude_wire::validate::TorqueRejection;
+use attitude_plant::faults::FaultSpec;
 use attitude_wire::fault_control::{FaultRequest, FAULT_STATUS_OK};
 use attitude_wire::samples::{StateSample, TorqueSample};
 use std::path::Path;
@@ -112,6 +113,17 @@ pub(super) enum PlantEvent {
     Diagnostics {
         /// Whether it was taken.
         valid: bool,
+    },
+    /// The window of the fault in `slot` began (`started`) or ended at sample `k`.
+    FaultEdge {
+        /// The sample.
+        k: u64,
+        /// The fault's slot in the schedule.
+        slot: usize,
+        /// Whether the window began (else it ended).
+        started: bool,
+        /// The fault.
+        spec: FaultSpec,
     },
     /// The plant stepped.
     Stepped {
@@ -337,6 +349,8 @@ impl PlantRecorder {
                 c.diagnostics_received += 1;
                 c.diagnostics_rejected += u64::from(!valid);
             }
+            // Only the recording keeps the faults' edges; the fault judge keeps their windows.
+            PlantEvent::FaultEdge { .. } => {}
             PlantEvent::Stepped { stepped, silent, consecutive, alive, tracking, .. } => self.stepped(&stepped, silent, consecutive, alive, tracking),
         }
     }

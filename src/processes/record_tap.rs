@@ -10,6 +10,7 @@ use crate::recording::{Channel, Ending, Overflow, Record, RecordTarget, Recordin
 use attitude_wire::tally::Cause;
 use attitude_bridge::attribution::JournalEntry;
 use attitude_bridge::clock::monotonic_ns;
+use crate::codec::fault_wire;
 use attitude_wire::samples::{StateSample, TorqueSample};
 use crate::settings::{Mode, Settings};
 use std::io;
@@ -120,23 +121,12 @@ impl PlantTape {
                 self.torque(torque_event::TAKEN, 0);
                 self.tape.recording.push(Record::Step(StepMsg::new(&stepped, fresh, silent, consecutive, monotonic_ns())));
             }
+            PlantEvent::FaultEdge { k, slot, started, spec } => {
+                self.tape.recording.push(Record::Fault(FaultMsg::edge(&fault_wire(&spec), slot, started, k, monotonic_ns())));
+            }
             PlantEvent::FaultRequest { request, at_sample, status, first_sample } => {
-                let s = request.spec;
-                self.tape.recording.push(Record::Fault(FaultMsg {
-                    seen_ns: monotonic_ns(),
-                    at_sample,
-                    op: request.op,
-                    status,
-                    first_sample,
-                    target: s.target,
-                    kind: s.kind,
-                    axes: s.axes,
-                    present: s.present,
-                    value: s.value,
-                    seed: s.seed,
-                    start: s.start,
-                    duration: s.duration,
-                }));
+                let msg = FaultMsg { seen_ns: monotonic_ns(), at_sample, op: request.op, status, first_sample, slot: 0, spec: request.spec };
+                self.tape.recording.push(Record::Fault(msg));
             }
             PlantEvent::Withheld { seq } => self.event(event_kind::WITHHELD, seq),
             PlantEvent::ControllerLost { seq, .. } => self.event(event_kind::PEER_LOST, seq),

@@ -190,7 +190,7 @@ impl Record {
     /// simulation time, [ns].
     fn times(&self, period_ns: u64, role: Role) -> (u64, u64) {
         let (seen, sim) = match self {
-            Record::State(_, m) => (m.seen_ns, m.t_sim_ns),
+            Record::State(_, m) => (m.seen_ns, m.sample.t_sim_ns),
             Record::Torque(_, m) => (m.seen_ns, m.t_sim_ns),
             Record::Step(m) => (m.seen_ns, m.k.saturating_mul(period_ns)),
             Record::Diagnostics(m) => (m.seen_ns, m.seq.saturating_mul(period_ns)),

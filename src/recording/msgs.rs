@@ -2,6 +2,7 @@
 //! field in the definition's order, so that CDR (the `cdr` crate, little endian) encodes them as
 //! any ROS 2 reader decodes the definition.
 
+use attitude_wire::fault_control::FaultSpecWire;
 use attitude_wire::samples::{DiagnosticsSample, StateSample, TorqueSample};
 use attitude_closed_loop::actuation::{ActuationRejection, MissAction};
 use attitude_closed_loop::Stepped;
@@ -33,31 +34,20 @@ macro_rules! message {
     };
 }
 
-/// `State.msg`: a state sample and what the recording process did with it.
+/// `State.msg`: a state sample and what the recording process did with it. In CDR a nested
+/// struct is its fields in order, so the wire sample is carried whole.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[allow(missing_docs)]
 pub struct StateMsg {
+    /// What was done with it (a [`state_event`] code).
     pub event: u8,
+    /// With a rejection, its code ([`reason_code`]); else 0.
     pub reason: u8,
+    /// Older states it superseded in the same read.
     pub superseded: u64,
+    /// When it was published or taken, CLOCK_MONOTONIC [ns]; 0 in sim.
     pub seen_ns: u64,
-    pub version: u32,
-    pub flags: u32,
-    pub seq: u64,
-    pub t_sim_ns: u64,
-    pub t_pub_ns: u64,
-    pub period_ns: u64,
-    pub angle: [f64; 3],
-    pub rate: [f64; 3],
-    pub applied_torque: [f64; 3],
-    pub setpoint: [f64; 3],
-    pub reference_angle: [f64; 3],
-    pub reference_rate: [f64; 3],
-    pub barrier: [f64; 3],
-    pub angle_limit: [f64; 3],
-    pub torque_limit: [f64; 3],
-    pub inertia: [f64; 3],
-    pub arm_length: f64,
+    /// The sample.
+    pub sample: StateSample,
 }
 message!(StateMsg, "State");
 
@@ -84,70 +74,23 @@ pub mod state_event {
 impl StateMsg {
     /// The message of `state`, seen at `seen_ns`, with what was done with it.
     pub fn new(state: &StateSample, event: u8, reason: u8, superseded: u64, seen_ns: u64) -> StateMsg {
-        let s = *state;
-        StateMsg {
-            event,
-            reason,
-            superseded,
-            seen_ns,
-            version: s.version,
-            flags: s.flags,
-            seq: s.seq,
-            t_sim_ns: s.t_sim_ns,
-            t_pub_ns: s.t_pub_ns,
-            period_ns: s.period_ns,
-            angle: s.angle,
-            rate: s.rate,
-            applied_torque: s.applied_torque,
-            setpoint: s.setpoint,
-            reference_angle: s.reference_angle,
-            reference_rate: s.reference_rate,
-            barrier: s.barrier,
-            angle_limit: s.angle_limit,
-            torque_limit: s.torque_limit,
-            inertia: s.inertia,
-            arm_length: s.arm_length,
-        }
-    }
-
-    /// The wire sample it carries.
-    pub fn sample(&self) -> StateSample {
-        StateSample {
-            version: self.version,
-            flags: self.flags,
-            seq: self.seq,
-            t_sim_ns: self.t_sim_ns,
-            t_pub_ns: self.t_pub_ns,
-            period_ns: self.period_ns,
-            angle: self.angle,
-            rate: self.rate,
-            applied_torque: self.applied_torque,
-            setpoint: self.setpoint,
-            reference_angle: self.reference_angle,
-            reference_rate: self.reference_rate,
-            barrier: self.barrier,
-            angle_limit: self.angle_limit,
-            torque_limit: self.torque_limit,
-            inertia: self.inertia,
-            arm_length: self.arm_length,
-        }
+        StateMsg { event, reason, superseded, seen_ns, sample: *state }
     }
 }
 
-/// `Torque.msg`: a torque sample and what became of it.
+/// `Torque.msg`: a torque sample and what became of it, the wire sample carried whole.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[allow(missing_docs)]
 pub struct TorqueMsg {
+    /// What was done with it (a [`torque_event`] code).
     pub event: u8,
+    /// With a refusal, its code ([`reason_code`]); else 0.
     pub reason: u8,
+    /// When it was sent or taken, CLOCK_MONOTONIC [ns]; 0 in sim.
     pub seen_ns: u64,
+    /// Simulation time of the state it answers [ns].
     pub t_sim_ns: u64,
-    pub version: u32,
-    pub status: u32,
-    pub seq: u64,
-    pub state_t_pub_ns: u64,
-    pub t_pub_ns: u64,
-    pub torque: [f64; 3],
+    /// The sample.
+    pub sample: TorqueSample,
 }
 message!(TorqueMsg, "Torque");
 
@@ -172,30 +115,7 @@ pub mod torque_event {
 impl TorqueMsg {
     /// The message of `torque`, seen at `seen_ns`, answering a state of a loop at `period_ns`.
     pub fn new(torque: &TorqueSample, event: u8, reason: u8, seen_ns: u64, period_ns: u64) -> TorqueMsg {
-        TorqueMsg {
-            event,
-            reason,
-            seen_ns,
-            t_sim_ns: torque.seq.saturating_mul(period_ns),
-            version: torque.version,
-            status: torque.status,
-            seq: torque.seq,
-            state_t_pub_ns: torque.state_t_pub_ns,
-            t_pub_ns: torque.t_pub_ns,
-            torque: torque.torque,
-        }
-    }
-
-    /// The wire sample it carries.
-    pub fn sample(&self) -> TorqueSample {
-        TorqueSample {
-            version: self.version,
-            status: self.status,
-            seq: self.seq,
-            state_t_pub_ns: self.state_t_pub_ns,
-            t_pub_ns: self.t_pub_ns,
-            torque: self.torque,
-        }
+        TorqueMsg { event, reason, seen_ns, t_sim_ns: torque.seq.saturating_mul(period_ns), sample: *torque }
     }
 }
 
@@ -309,16 +229,38 @@ pub struct FaultMsg {
     pub op: u32,
     pub status: u32,
     pub first_sample: u64,
-    pub target: u32,
-    pub kind: u32,
-    pub axes: u32,
-    pub present: u32,
-    pub value: f64,
-    pub seed: u64,
-    pub start: f64,
-    pub duration: f64,
+    pub slot: u32,
+    pub spec: FaultSpecWire,
 }
 message!(FaultMsg, "Fault");
+
+/// Values of [`FaultMsg::op`] beyond the fault service's request codes (1 add, 2 clear, 3 list).
+pub mod fault_op {
+    /// A fault window began at the sample.
+    pub const STARTED: u32 = 4;
+    /// A fault window ended just before the sample.
+    pub const ENDED: u32 = 5;
+}
+
+impl FaultMsg {
+    /// Whether it is a request of the live fault service (not a window's edge).
+    pub fn is_request(&self) -> bool {
+        self.op < fault_op::STARTED
+    }
+
+    /// The message of the window of `spec` (in `slot`) beginning or ending at sample `k`.
+    pub fn edge(spec: &FaultSpecWire, slot: usize, started: bool, k: u64, seen_ns: u64) -> FaultMsg {
+        FaultMsg {
+            seen_ns,
+            at_sample: k,
+            op: if started { fault_op::STARTED } else { fault_op::ENDED },
+            status: 0,
+            first_sample: k,
+            slot: slot as u32,
+            spec: *spec,
+        }
+    }
+}
 
 /// `Event.msg`: a change in the life of the loop.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -407,7 +349,7 @@ mod tests {
         // CDR little endian's encapsulation header, then the fields aligned to their size.
         assert_eq!(&bytes[..4], &[0, 1, 0, 0]);
         let back: StateMsg = cdr::deserialize(&bytes).unwrap();
-        assert_eq!(bytemuck::bytes_of(&back.sample()), bytemuck::bytes_of(&state));
+        assert_eq!(bytemuck::bytes_of(&back.sample), bytemuck::bytes_of(&state));
         assert_eq!((back.event, back.reason, back.superseded, back.seen_ns), (state_event::SUPERSEDED, 3, 9, 77));
     }
 }

@@ -6,7 +6,8 @@ use super::read::Recorded;
 use super::{Channel, Role};
 use crate::codec::{answer_fault_request, control_input, state_sample, torque_sample};
 use attitude_closed_loop::{ControllerSide, PlantSide, RunReport};
-use attitude_wire::fault_control::{FaultRequest, FaultSpecWire, FAULT_CONTROL_VERSION};
+use attitude_wire::samples::StateSample;
+use attitude_wire::fault_control::{FaultRequest, FAULT_CONTROL_VERSION};
 use serde::Serialize;
 
 /// How one side's replay compared with its recording.
@@ -41,8 +42,8 @@ impl SideReplay {
     }
 
     /// Counts `recorded` against `replayed` of sample `seq`; the first difference is kept,
-    /// named by a field of the samples as `fields` shows them.
-    fn compare<T: bytemuck::Pod, M: Serialize>(&mut self, what: &str, seq: u64, recorded: &T, replayed: &T, fields: impl Fn(&T) -> M) {
+    /// named by its field.
+    fn compare<T: bytemuck::Pod + Serialize>(&mut self, what: &str, seq: u64, recorded: &T, replayed: &T) {
         if self.difference.is_some() {
             return;
         }
@@ -50,7 +51,7 @@ impl SideReplay {
         if bytemuck::bytes_of(recorded) == bytemuck::bytes_of(replayed) {
             self.identical += 1;
         } else {
-            self.difference = Some(format!("{what} seq {seq}: {}", first_field_difference(&fields(recorded), &fields(replayed))));
+            self.difference = Some(format!("{what} seq {seq}: {}", first_field_difference(recorded, replayed)));
         }
     }
 
@@ -105,17 +106,17 @@ pub fn replay_plant_judged(recorded: &Recorded) -> Result<Option<(SideReplay, Ru
     let settings = recorded.settings(role)?;
     let mut plant = PlantSide::new(&settings.config).map_err(|e| format!("the recorded settings are refused: {e}"))?;
     let (judge, period_ns) = (plant.judge(), plant.period_ns());
-    let mut published: std::collections::BTreeMap<u64, StateMsg> = std::collections::BTreeMap::new();
+    let mut published: std::collections::BTreeMap<u64, StateSample> = std::collections::BTreeMap::new();
     for state in recorded.decode::<StateMsg>(Channel::PlantState)?.into_iter().filter(|s| s.event == state_event::PUBLISHED) {
-        published.entry(state.seq).or_insert(state);
+        published.entry(state.sample.seq).or_insert(state.sample);
     }
-    let faults: Vec<FaultMsg> = recorded.decode(Channel::PlantFault)?;
+    let faults: Vec<FaultMsg> = recorded.decode::<FaultMsg>(Channel::PlantFault)?.into_iter().filter(FaultMsg::is_request).collect();
     let mut faults = faults.iter().peekable();
     let mut result = SideReplay::new("plant");
     let mut compare_state = |plant: &PlantSide, result: &mut SideReplay| {
         if let Some(rec) = published.remove(&plant.index()) {
             let replayed = state_sample(&plant.measurement(), &judge, period_ns, rec.t_pub_ns, rec.flags);
-            result.compare("state", rec.seq, &rec.sample(), &replayed, |s| StateMsg::new(s, 0, 0, 0, 0));
+            result.compare("state", rec.seq, &rec, &replayed);
         }
     };
     for step in recorded.decode::<StepMsg>(Channel::PlantStep)? {
@@ -150,11 +151,7 @@ pub fn replay_plant_judged(recorded: &Recorded) -> Result<Option<(SideReplay, Ru
 
 /// A live fault request as the plant took it.
 pub fn fault_request(f: &FaultMsg) -> FaultRequest {
-    FaultRequest {
-        version: FAULT_CONTROL_VERSION,
-        op: f.op,
-        spec: FaultSpecWire { target: f.target, kind: f.kind, axes: f.axes, present: f.present, value: f.value, seed: f.seed, start: f.start, duration: f.duration },
-    }
+    FaultRequest { version: FAULT_CONTROL_VERSION, op: f.op, spec: f.spec }
 }
 
 /// The controller side: a controller from the recorded settings, stepped on every state it
@@ -176,9 +173,9 @@ pub fn replay_controller(recorded: &Recorded) -> Result<Option<SideReplay>, Stri
         if state.event == state_event::RESTARTED {
             controller.restart();
         }
-        let sample = state.sample();
-        let replayed = torque_sample(&sample, torque.t_pub_ns, &controller.answer(&control_input(&sample)));
-        result.compare("torque", state.seq, &torque.sample(), &replayed, |t| TorqueMsg::new(t, 0, 0, 0, 0));
+        let sample = state.sample;
+        let replayed = torque_sample(&sample, torque.sample.t_pub_ns, &controller.answer(&control_input(&sample)));
+        result.compare("torque", sample.seq, &torque.sample, &replayed);
     }
     Ok(Some(result))
 }
@@ -193,9 +190,17 @@ mod tests {
 
     /// A 0.2 s sim run recorded and read back.
     fn recorded_sim(name: &str) -> Recorded {
+        recorded_sim_with(name, &[])
+    }
+
+    /// A 0.2 s sim run with `faults` scheduled, recorded and read back.
+    fn recorded_sim_with(name: &str, faults: &[&str]) -> Recorded {
         let path = std::env::temp_dir().join(format!("attitude-rt-replay-{}-{name}.mcap", std::process::id()));
         let mut settings = Settings::default();
         settings.config.duration = 0.2;
+        for spec in faults {
+            settings.config.faults.push(attitude_closed_loop::sim_config::parse_fault(spec).unwrap()).unwrap();
+        }
         let target = RecordTarget { path: path.clone(), compression: Compression::None };
         let mut tape = SimTape::start(&target, settings.period_ns(), &settings.to_toml()).unwrap();
         let report = simulate_observed(&settings.config, |_| Ok(()), &mut tape).unwrap();
@@ -222,9 +227,20 @@ mod tests {
     }
 
     #[test]
+    fn every_fault_window_is_recorded_where_it_begins_and_ends_and_the_run_replays_identical() {
+        let recorded = recorded_sim_with("faults", &["target=rate,type=bias,value=0.1,axes=roll,start=0.05,duration=0.05", "target=actuator,type=effectiveness,value=0.5,start=0.15,duration=1"]);
+        let edges: Vec<(u32, u64, u32)> = recorded.decode::<FaultMsg>(Channel::PlantFault).unwrap().iter().map(|f| (f.op, f.at_sample, f.slot)).collect();
+        // At 1 kHz: the bias covers samples 50..100, the effectiveness 150 to the end (200).
+        use crate::recording::msgs::fault_op::{ENDED, STARTED};
+        assert_eq!(edges, vec![(STARTED, 50, 0), (ENDED, 100, 0), (STARTED, 150, 1)]);
+        let (plant, controller) = (replay_plant(&recorded).unwrap().unwrap(), replay_controller(&recorded).unwrap().unwrap());
+        assert!(plant.identical() && controller.identical(), "{} / {}", plant.line(), controller.line());
+    }
+
+    #[test]
     fn a_torque_one_ulp_off_is_the_first_difference_named_by_seq_and_field() {
         let mut recorded = recorded_sim("torque");
-        tamper::<TorqueMsg>(&mut recorded, Channel::ControllerTorque, 57, |t| t.torque[1] = f64::from_bits(t.torque[1].to_bits() + 1));
+        tamper::<TorqueMsg>(&mut recorded, Channel::ControllerTorque, 57, |t| t.sample.torque[1] = f64::from_bits(t.sample.torque[1].to_bits() + 1));
         let controller = replay_controller(&recorded).unwrap().unwrap();
         assert!(!controller.identical());
         assert_eq!(controller.identical, 57);

@@ -38,7 +38,7 @@ impl Pattern {
         let mut pattern = Pattern {
             fresh: steps.iter().filter(|s| s.has_fresh).map(|s| s.k).collect(),
             samples: steps.len() as u64,
-            faults: plant.decode(Channel::PlantFault)?,
+            faults: plant.decode::<FaultMsg>(Channel::PlantFault)?.into_iter().filter(FaultMsg::is_request).collect(),
             ..Pattern::default()
         };
         let mut any_controller = false;
@@ -48,14 +48,14 @@ impl Pattern {
             // A controller process starts with a fresh law: its first state is a start over.
             if let Some(first) = stepped.first() {
                 any_controller = true;
-                pattern.restarts.insert(first.seq);
+                pattern.restarts.insert(first.sample.seq);
             }
-            pattern.seen.extend(stepped.iter().map(|s| s.seq));
-            pattern.restarts.extend(stepped.iter().filter(|s| s.event == state_event::RESTARTED).map(|s| s.seq));
+            pattern.seen.extend(stepped.iter().map(|s| s.sample.seq));
+            pattern.restarts.extend(stepped.iter().filter(|s| s.event == state_event::RESTARTED).map(|s| s.sample.seq));
         }
         if !any_controller {
             let published: Vec<StateMsg> = plant.decode(Channel::PlantState)?;
-            pattern.seen = published.iter().filter(|s| s.event == state_event::PUBLISHED).map(|s| s.seq).collect();
+            pattern.seen = published.iter().filter(|s| s.event == state_event::PUBLISHED).map(|s| s.sample.seq).collect();
         }
         // A fresh torque answers a state the controller stepped on, even where a killed
         // controller's file lost the record of it.

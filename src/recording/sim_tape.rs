@@ -1,9 +1,9 @@
 //! `sim --record`: the in-process closed loop recorded on the channels of both processes, on
 //! simulation time, so that a simulated run and a lockstep run compare record for record.
 
-use super::msgs::{event_kind, state_event, torque_event, EventMsg, StateMsg, StepMsg, TorqueMsg};
+use super::msgs::{event_kind, state_event, torque_event, EventMsg, FaultMsg, StateMsg, StepMsg, TorqueMsg};
 use super::{Channel, Ending, Overflow, Record, RecordTarget, Recording, RecordingSummary, Role};
-use crate::codec::{state_sample, torque_sample};
+use crate::codec::{fault_wire, state_sample, torque_sample};
 use attitude_closed_loop::{Answer, Measurement, Observer, PlantSide, Stepped};
 use attitude_wire::samples::{StateSample, STATE_FLAG_LAST};
 use std::io;
@@ -47,6 +47,11 @@ impl Observer for SimTape {
     }
 
     fn stepped(&mut self, plant: &PlantSide, fresh: Option<[f64; 3]>, stepped: &Stepped) {
+        for (slot, started) in stepped.fault_edges.iter() {
+            if let Some(spec) = &plant.fault_slots()[slot] {
+                self.recording.push(Record::Fault(FaultMsg::edge(&fault_wire(spec), slot, started, stepped.k, 0)));
+            }
+        }
         self.recording.push(Record::Step(StepMsg::new(stepped, fresh, false, plant.consecutive_misses(), 0)));
     }
 }

@@ -3,6 +3,7 @@
 //! own layout version, [`FAULT_CONTROL_VERSION`]; every type is `bytemuck::Pod`, no padding.
 
 use bytemuck::{Pod, Zeroable};
+use serde::{Deserialize, Serialize};
 #[cfg(feature = "iceoryx2")]
 use iceoryx2::prelude::ZeroCopySend;
 
@@ -29,9 +30,9 @@ pub const FAULT_STATUS_REFUSED: u32 = 1;
 pub const FAULT_SLOTS: usize = 16;
 
 /// One fault on the wire: the codes of its target and type (their order in docs/faults.md),
-/// its parameter, axes and window.
+/// its parameter, axes and window. Its serde form is its fields in order.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Default, Pod, Zeroable)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Pod, Zeroable, Serialize, Deserialize)]
 #[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::FaultSpec.v1"))]
 pub struct FaultSpecWire {
     /// Target code: 0 angle, 1 rate, 2 actuator, 3 state_link, 4 torque_link.

@@ -8,6 +8,7 @@
 //! [`WIRE_VERSION`] and the type names.
 
 use bytemuck::{Pod, Zeroable};
+use serde::{Deserialize, Serialize};
 #[cfg(feature = "iceoryx2")]
 use iceoryx2::prelude::ZeroCopySend;
 
@@ -35,9 +36,10 @@ pub const STATE_FLAG_PACED: u32 = 4;
 /// Measured attitude published by the plant (or a HIL rig) once per control period, with what a
 /// controller needs to act on it alone: the period, the set-point, the reference trajectory the
 /// plant judges the controller against, and the judge's limits and the airframe's nominal
-/// inertias (the same in every sample of a run).
+/// inertias (the same in every sample of a run). Its serde form is its fields in order: the
+/// recording's messages carry it so.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, Serialize, Deserialize)]
 #[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::StateSample.v3"))]
 pub struct StateSample {
     /// Wire layout version, [`WIRE_VERSION`].
@@ -103,9 +105,10 @@ pub const TORQUE_STATUS_STATE_REJECTED: u32 = 1;
 pub const TORQUE_STATUS_DIVERGED: u32 = 2;
 
 /// Torque command published by the controller in answer to one [`StateSample`]: the command
-/// only (56 bytes); diagnostics travel on their own service.
+/// only (56 bytes); diagnostics travel on their own service. Its serde form is its fields in
+/// order.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, Serialize, Deserialize)]
 #[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::TorqueSample.v3"))]
 pub struct TorqueSample {
     /// Wire layout version, [`WIRE_VERSION`].
