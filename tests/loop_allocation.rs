@@ -137,7 +137,7 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
     // The faulted runs are recorded too, on both sides: the cycles hand their records to the
     // writer's ring, which was reserved before them.
     let record = |side: &str| {
-        faulted.then(|| RecordTarget { path: std::env::temp_dir().join(format!("attitude-rt-test-{}-{name}-{side}.mcap", std::process::id())), compression: Compression::Zstd })
+        faulted.then(|| RecordTarget::new(std::env::temp_dir().join(format!("attitude-rt-test-{}-{name}-{side}.mcap", std::process::id())), Compression::Zstd))
     };
     let outputs = Outputs {
         csv: Some(std::env::temp_dir().join(format!("attitude-rt-test-{}-{name}.csv", std::process::id()))),

@@ -52,6 +52,20 @@ fn count(report: &serde_json::Value, key: &str) -> u64 {
     report[key].as_u64().unwrap_or_else(|| panic!("{key} in {report}"))
 }
 
+/// `replay --resim` with the recorded law on `files`: the count of its "trajectory: N of N
+/// identical" line (it must be identical).
+fn resim_trajectory(files: &[&str]) -> u64 {
+    let mut args = vec!["replay", "--resim"];
+    args.extend(files);
+    let out = attitude_rt(&args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = stdout(&out);
+    let line = text.lines().find(|l| l.starts_with("trajectory: ")).unwrap_or_else(|| panic!("no trajectory line: {text}"));
+    let (n, rest) = line.trim_start_matches("trajectory: ").split_once(" of ").unwrap();
+    assert!(rest.starts_with(&format!("{n} identical")), "{line}");
+    n.parse().unwrap()
+}
+
 /// The states the controller stepped on, from its report's counters: every torque it sent
 /// but the re-answers and the zero answers to rejected states (out-of-order ones get none).
 fn stepped_on(controller: &serde_json::Value) -> u64 {
@@ -82,6 +96,9 @@ fn a_realtime_run_replays_identical_on_both_sides_and_its_report_counts_every_re
     assert_eq!(controller["recording"]["written"]["/controller/torque"], controller["published"]);
     let sides = replay_identical(&[&file]);
     assert_eq!(sides, vec![(format!("{file}: plant"), count(&plant["transport"], "published")), (format!("{file}: controller"), stepped_on(&controller))]);
+    // The recorded pattern is the whole story of this run: re-simulated with the recorded law,
+    // the plant's trajectory is the recorded one, state for state.
+    assert_eq!(resim_trajectory(&[&file]), count(&plant["transport"], "published"));
     // The report's latency and miss figures from the recording alone; its misses are the
     // plant's report's, kind by kind (the journal kept them all).
     let figures = scratch.file("figures");
@@ -148,6 +165,7 @@ fn a_stalled_controller_replays_identical_with_its_superseded_states_marked() {
     };
     let (pattern, recorded, same_law) = resim(None);
     assert!(pattern.starts_with("recorded pattern: 3001 samples:"), "{pattern}");
+    assert_eq!(resim_trajectory(&[&plant_file, &controller_file]), 3001);
     assert_eq!(recorded, same_law, "the recorded law under its own pattern");
     let (_, _, bsmc) = resim(Some("bsmc"));
     assert!(bsmc.starts_with("controller bsmc") && bsmc != recorded, "{bsmc}");
@@ -215,6 +233,40 @@ fn a_lockstep_recording_has_the_plant_states_of_sim_record() {
     };
     assert_eq!(torques(&run_file), torques(&sim_file));
     assert_eq!(replay_identical(&[&run_file, &sim_file]).len(), 4);
+    assert_eq!(resim_trajectory(&[&run_file]), 10_001);
+}
+
+#[test]
+fn a_ring_too_small_drops_and_counts_records_per_channel_and_the_run_goes_on() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("record_small_ring");
+    let file = scratch.arg("run.mcap");
+    let out = command(&[
+        "run", "--mode", "realtime", "--duration", "2", "--prefix", &unique_prefix("record-small-ring"), "--record", &file,
+        "--record-ring", "1", "--json", &scratch.arg("plant.json"), "--controller-json", &scratch.arg("controller.json"), "--quiet",
+    ])
+    .output()
+    .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let (plant, controller) = (read_json(&scratch.file("plant.json")), read_json(&scratch.file("controller.json")));
+    assert_eq!(plant["transport"]["published"], 2001, "the run went on to its end");
+    // A ring of one record: each cycle hands over at least three (state, torque, step) within
+    // microseconds, and the writer, asleep 1 ms whenever it finds the ring empty, takes at most
+    // one per wake-up. Whatever was not written was counted against its channel.
+    let r = &plant["recording"];
+    assert!(r["dropped"].as_u64().unwrap() >= 2001, "{r}");
+    let on = |report: &serde_json::Value, topic: &str| count(&report["recording"]["written"], topic) + count(&report["recording"]["dropped_by_channel"], topic);
+    assert_eq!(on(&plant, "/plant/state"), 2001);
+    assert_eq!(on(&plant, "/plant/step"), 2001);
+    assert_eq!(on(&plant, "/plant/torque"), count(&plant["transport"], "received"));
+    assert_eq!(on(&controller, "/controller/torque"), count(&controller, "published"));
+    let dropped: u64 = r["dropped_by_channel"].as_object().unwrap().values().map(|v| v.as_u64().unwrap()).sum();
+    assert_eq!(dropped, r["dropped"].as_u64().unwrap());
+    // The file says so too, and a file with drops is not replayed as if it were whole.
+    let inspected = stdout(&attitude_rt(&["inspect", &file]));
+    assert!(inspected.contains(&format!("{} records dropped", r["dropped"])), "{inspected}");
+    let replay = attitude_rt(&["replay", &file]);
+    assert!(!replay.status.success() && stderr(&replay).contains("cannot be replayed bit for bit"), "{}", stderr(&replay));
 }
 
 /// A Python interpreter with the pinned mcap packages, installing them on first use.

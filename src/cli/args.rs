@@ -174,6 +174,9 @@ pub struct OutputArgs {
     /// The recording's chunk compression.
     #[arg(long, value_enum, value_name = "C", default_value = "lz4")]
     pub record_compression: Compression,
+    /// The recording's ring in records instead of 2 s of them (a test setting).
+    #[arg(long, value_name = "N", hide = true)]
+    pub record_ring: Option<usize>,
     /// Print nothing on success.
     #[arg(long)]
     pub quiet: bool,
@@ -182,7 +185,7 @@ pub struct OutputArgs {
 impl OutputArgs {
     /// Where and how to record, if asked.
     pub fn record_target(&self) -> Option<RecordTarget> {
-        self.record.clone().map(|path| RecordTarget { path, compression: self.record_compression })
+        self.record.clone().map(|path| RecordTarget { path, compression: self.record_compression, ring: self.record_ring })
     }
 }
 

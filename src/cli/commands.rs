@@ -291,6 +291,9 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         }
         if args.output.record.is_some() {
             cmd.arg("--record").arg(record(role)).arg("--record-compression").arg(compression_name(args.output.record_compression));
+            if let Some(ring) = args.output.record_ring {
+                cmd.arg("--record-ring").arg(ring.to_string());
+            }
         }
         cmd
     };

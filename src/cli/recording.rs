@@ -4,7 +4,7 @@ use super::args::{InspectArgs, ReplayArgs};
 use super::Failure;
 use attitude_rt::recording::msgs::MissMsg;
 use attitude_rt::recording::read::Recorded;
-use attitude_rt::recording::replay::{replay_controller, replay_plant, replay_plant_judged};
+use attitude_rt::recording::replay::{published_states, replay_controller, replay_plant, replay_plant_judged};
 use attitude_rt::recording::resim::{recorded_config, resimulate, Pattern};
 use attitude_rt::settings::Settings;
 use super::table::format_report;
@@ -64,8 +64,15 @@ fn resim(args: &ReplayArgs) -> Result<(), Failure> {
     if let Some(law) = args.controller {
         config.controller.law = law;
     }
-    let resimulated = resimulate(&config, &pattern).map_err(Failure::Usage)?;
+    // With the recorded law and gains, the re-simulated trajectory is compared with the
+    // recorded one, state by state.
+    let published = published_states(plant).map_err(Failure::Run)?;
+    let same_law = config.controller == recorded_config.controller;
+    let (resimulated, trajectory) = resimulate(&config, &pattern, same_law.then_some(&published)).map_err(Failure::Usage)?;
     println!("recorded pattern: {}", pattern.line());
+    if let Some(trajectory) = &trajectory {
+        println!("{} (the recorded law: states against the recorded ones)", trajectory.line());
+    }
     println!("\nthe recorded run, judged again from its recorded torques:");
     print!("{}", format_report(&recorded));
     println!("\nre-simulated under the recorded pattern:");

@@ -74,6 +74,8 @@ impl Tape {
                 dropped: summary.dropped.values().sum(),
                 written: summary.written.into_iter().map(|(k, v)| (k.to_string(), v)).collect(),
                 dropped_by_channel: summary.dropped.into_iter().map(|(k, v)| (k.to_string(), v)).collect(),
+                writer_cpu_s: summary.writer_cpu_ns as f64 / 1e9,
+                bytes: summary.bytes,
                 error: None,
             },
             Err(e) => RecordingReport { path, error: Some(e.to_string()), ..RecordingReport::default() },

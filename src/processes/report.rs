@@ -215,7 +215,7 @@ pub struct PlantReport {
 }
 
 /// What a recording (`--record FILE.mcap`) holds: records written and dropped per channel.
-#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct RecordingReport {
     /// The file.
     pub path: String,
@@ -225,6 +225,10 @@ pub struct RecordingReport {
     pub dropped: u64,
     /// Records dropped, by channel topic.
     pub dropped_by_channel: std::collections::BTreeMap<String, u64>,
+    /// CPU time of the writer thread (encoding, compression, I/O) [s].
+    pub writer_cpu_s: f64,
+    /// This process's file once finished [bytes] (under `run`, its part before the merge).
+    pub bytes: u64,
     /// Why the file could not be written to its end, if it could not.
     pub error: Option<String>,
 }

@@ -257,6 +257,20 @@ pub struct RecordTarget {
     pub path: PathBuf,
     /// Its chunk compression.
     pub compression: Compression,
+    /// The ring's capacity in records instead of [`ring_capacity`]'s (a test setting).
+    pub ring: Option<usize>,
+}
+
+impl RecordTarget {
+    /// Recording to `path` with `compression` and the ring of the rate in force.
+    pub fn new(path: PathBuf, compression: Compression) -> RecordTarget {
+        RecordTarget { path, compression, ring: None }
+    }
+
+    /// The ring's capacity for a loop at `period_ns`.
+    fn capacity(&self, period_ns: u64) -> usize {
+        self.ring.unwrap_or_else(|| ring_capacity(period_ns)).max(1)
+    }
 }
 
 /// What the end of a run adds to its recording: everything not handed over cycle by cycle.
@@ -279,6 +293,10 @@ pub struct RecordingSummary {
     pub written: BTreeMap<&'static str, u64>,
     /// Dropped because the ring was full, by channel.
     pub dropped: BTreeMap<&'static str, u64>,
+    /// The writer thread's CPU time [ns].
+    pub writer_cpu_ns: u64,
+    /// The file's size once finished [bytes].
+    pub bytes: u64,
 }
 
 /// A recording under way: the producer half of the ring and the writer thread.
@@ -299,6 +317,8 @@ struct Writer {
     sequence: u32,
     role: Role,
     period_ns: u64,
+    /// The writer thread's CPU time when it handed the writer back [ns].
+    cpu_ns: u64,
 }
 
 fn mcap_error(path: &Path, e: mcap::McapError) -> io::Error {
@@ -329,12 +349,12 @@ impl Writer {
             ("host".to_string(), host_name()),
             ("settings".to_string(), settings_toml.to_string()),
             ("period_ns".to_string(), period_ns.to_string()),
-            ("ring_capacity".to_string(), ring_capacity(period_ns).to_string()),
+            ("ring_capacity".to_string(), target.capacity(period_ns).to_string()),
         ]);
         mcap.write_metadata(&mcap::records::Metadata { name: format!("attitude_rt.{}", role.name()), metadata }).map_err(|e| mcap_error(path, e))?;
         // On disk before the run starts: a process killed later leaves a file that says what ran.
         mcap.flush().map_err(|e| mcap_error(path, e))?;
-        Ok(Writer { mcap, ids, written: [0; Channel::ALL.len()], sequence: 0, role, period_ns })
+        Ok(Writer { mcap, ids, written: [0; Channel::ALL.len()], sequence: 0, role, period_ns, cpu_ns: 0 })
     }
 
     fn write(&mut self, channel: Channel, log_time: u64, publish_time: u64, data: &[u8]) -> Result<(), mcap::McapError> {
@@ -363,7 +383,7 @@ impl Recording {
     /// thread takes its real-time settings: the writer keeps the normal ones.
     pub fn start(target: &RecordTarget, role: Role, period_ns: u64, settings_toml: &str, overflow: Overflow) -> io::Result<Recording> {
         let mut writer = Writer::create(target, role, period_ns, settings_toml)?;
-        let (ring, mut from_ring) = rtrb::RingBuffer::new(ring_capacity(period_ns));
+        let (ring, mut from_ring) = rtrb::RingBuffer::new(target.capacity(period_ns));
         let done = Arc::new(AtomicBool::new(false));
         let finished = Arc::clone(&done);
         let path = target.path.clone();
@@ -378,6 +398,7 @@ impl Recording {
                     writer.write_record(&record).map_err(|e| mcap_error(&thread_path, e))?;
                 }
                 if last {
+                    writer.cpu_ns = attitude_bridge::clock::thread_cpu_ns();
                     return Ok(writer);
                 }
                 if flushed.elapsed() >= FLUSH_EVERY {
@@ -443,6 +464,9 @@ impl Recording {
         let name = format!("attitude_rt.{}.end", writer.role.name());
         writer.mcap.write_metadata(&mcap::records::Metadata { name, metadata }).map_err(|e| mcap_error(path, e))?;
         writer.mcap.finish().map_err(|e| mcap_error(path, e))?;
+        drop(writer.mcap);
+        summary.writer_cpu_ns = writer.cpu_ns;
+        summary.bytes = std::fs::metadata(path).map_or(0, |m| m.len());
         Ok(summary)
     }
 }

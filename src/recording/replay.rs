@@ -24,7 +24,7 @@ pub struct SideReplay {
 }
 
 impl SideReplay {
-    fn new(side: &'static str) -> SideReplay {
+    pub(super) fn new(side: &'static str) -> SideReplay {
         SideReplay { side, compared: 0, identical: 0, difference: None }
     }
 
@@ -43,7 +43,7 @@ impl SideReplay {
 
     /// Counts `recorded` against `replayed` of sample `seq`; the first difference is kept,
     /// named by its field.
-    fn compare<T: bytemuck::Pod + Serialize>(&mut self, what: &str, seq: u64, recorded: &T, replayed: &T) {
+    pub(super) fn compare<T: bytemuck::Pod + Serialize>(&mut self, what: &str, seq: u64, recorded: &T, replayed: &T) {
         if self.difference.is_some() {
             return;
         }
@@ -106,10 +106,7 @@ pub fn replay_plant_judged(recorded: &Recorded) -> Result<Option<(SideReplay, Ru
     let settings = recorded.settings(role)?;
     let mut plant = PlantSide::new(&settings.config).map_err(|e| format!("the recorded settings are refused: {e}"))?;
     let (judge, period_ns) = (plant.judge(), plant.period_ns());
-    let mut published: std::collections::BTreeMap<u64, StateSample> = std::collections::BTreeMap::new();
-    for state in recorded.decode::<StateMsg>(Channel::PlantState)?.into_iter().filter(|s| s.event == state_event::PUBLISHED) {
-        published.entry(state.sample.seq).or_insert(state.sample);
-    }
+    let mut published = published_states(recorded)?;
     let faults: Vec<FaultMsg> = recorded.decode::<FaultMsg>(Channel::PlantFault)?.into_iter().filter(FaultMsg::is_request).collect();
     let mut faults = faults.iter().peekable();
     let mut result = SideReplay::new("plant");
@@ -147,6 +144,15 @@ pub fn replay_plant_judged(recorded: &Recorded) -> Result<Option<(SideReplay, Ru
     compare_state(&plant, &mut result);
     plant.drain_all(|_| {});
     Ok(Some((result, plant.report(&settings.config))))
+}
+
+/// The states the plant recorded as published, by seq (the first publish of each).
+pub fn published_states(recorded: &Recorded) -> Result<std::collections::BTreeMap<u64, StateSample>, String> {
+    let mut published = std::collections::BTreeMap::new();
+    for state in recorded.decode::<StateMsg>(Channel::PlantState)?.into_iter().filter(|s| s.event == state_event::PUBLISHED) {
+        published.entry(state.sample.seq).or_insert(state.sample);
+    }
+    Ok(published)
 }
 
 /// A live fault request as the plant took it.
@@ -201,7 +207,7 @@ mod tests {
         for spec in faults {
             settings.config.faults.push(attitude_closed_loop::sim_config::parse_fault(spec).unwrap()).unwrap();
         }
-        let target = RecordTarget { path: path.clone(), compression: Compression::None };
+        let target = RecordTarget::new(path.clone(), Compression::None);
         let mut tape = SimTape::start(&target, settings.period_ns(), &settings.to_toml()).unwrap();
         let report = simulate_observed(&settings.config, |_| Ok(()), &mut tape).unwrap();
         tape.finish(&report.exit_reason).unwrap();

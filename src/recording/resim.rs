@@ -6,12 +6,13 @@
 
 use super::msgs::{state_event, FaultMsg, StateMsg, StepMsg};
 use super::read::Recorded;
-use super::replay::fault_request;
+use super::replay::{fault_request, SideReplay};
 use super::{Channel, Role};
-use crate::codec::answer_fault_request;
+use crate::codec::{answer_fault_request, state_sample};
+use attitude_wire::samples::StateSample;
 use attitude_closed_loop::sim_config::SimConfig;
 use attitude_closed_loop::{Answer, ControllerSide, PlantSide, Progress, RunReport};
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 
 /// What went wrong in a recorded run, sample by sample.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -89,12 +90,16 @@ pub fn recorded_config(files: &[Recorded]) -> Result<SimConfig, String> {
 /// it stepped on that sample's state in the recorded run (starting over where it did), and the
 /// plant gets its answer only where it got a fresh torque in the recorded run; the live faults
 /// are taken where the plant took them. Deterministic: the same pattern and configuration give
-/// the same report.
-pub fn resimulate(config: &SimConfig, pattern: &Pattern) -> Result<RunReport, String> {
+/// the same report. With `against`, the recorded published states, every state the loop
+/// computes is compared with the recorded one bit for bit (its publish stamp and flags taken
+/// from the recording).
+pub fn resimulate(config: &SimConfig, pattern: &Pattern, against: Option<&BTreeMap<u64, StateSample>>) -> Result<(RunReport, Option<SideReplay>), String> {
     let refused = |e: attitude_closed_loop::sim_config::SimConfigError| format!("the configuration is refused: {e}");
     let mut plant = PlantSide::new(config).map_err(refused)?;
     let mut controller = ControllerSide::new(&config.controller_config(), plant.period()).map_err(refused)?;
     let mut faults = pattern.faults.iter().peekable();
+    let (judge, period_ns) = (plant.judge(), plant.period_ns());
+    let mut trajectory = against.map(|_| SideReplay::new("trajectory"));
     loop {
         let k = plant.index();
         while let Some(fault) = faults.next_if(|f| f.at_sample <= k) {
@@ -104,6 +109,9 @@ pub fn resimulate(config: &SimConfig, pattern: &Pattern) -> Result<RunReport, St
             controller.restart();
         }
         let measurement = plant.measurement();
+        if let (Some(result), Some(recorded)) = (trajectory.as_mut(), against.and_then(|states| states.get(&k))) {
+            result.compare("state", k, recorded, &state_sample(&measurement, &judge, period_ns, recorded.t_pub_ns, recorded.flags));
+        }
         let answer = pattern.seen.contains(&k).then(|| controller.answer(&measurement.input()));
         let fresh = match answer {
             Some(Answer::Torque(output)) => pattern.fresh.contains(&k).then_some(output.torque),
@@ -121,5 +129,5 @@ pub fn resimulate(config: &SimConfig, pattern: &Pattern) -> Result<RunReport, St
         }
     }
     plant.drain_all(|_| {});
-    Ok(plant.report(config))
+    Ok((plant.report(config), trajectory))
 }
