@@ -3,22 +3,10 @@
 
 mod common;
 
-use common::{Scratch, assert_controller_counters, assert_plant_counters, command, csv_column, miss_count, one_pair_at_a_time, read_json, stderr, unique_prefix};
+use common::{Scratch, assert_controller_counters, assert_plant_counters, command, csv_column, miss_count, one_pair_at_a_time, read_json, signal, spawn, stderr, unique_prefix};
 use iceoryx2::prelude::*;
-use std::process::{Child, Stdio};
+use std::process::Child;
 use std::time::Duration;
-
-fn spawn(args: &[&str]) -> Child {
-    command(args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap()
-}
-
-fn signal(child: &Child, name: &str) {
-    let status = std::process::Command::new("kill")
-        .args([&format!("-{name}"), &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(status.success());
-}
 
 fn terminate(child: &Child) {
     signal(child, "TERM");

@@ -11,23 +11,13 @@ use attitude_rt::recording::msgs::{state_event, torque_event, StateMsg, StepMsg,
 use attitude_rt::recording::read::Recorded;
 use attitude_rt::recording::Channel;
 use attitude_wire::samples::StateSample;
-use common::{attitude_rt, command, csv_column, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch};
+use common::{attitude_rt, command, csv_column, one_pair_at_a_time, read_json, signal, spawn, stderr, stdout, unique_prefix, Scratch};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Stdio};
 use std::sync::OnceLock;
 use std::time::Duration;
 
 /// The PyPI packages the read-back uses, pinned.
 const MCAP_PACKAGES: [&str; 2] = ["mcap==1.6.0", "mcap-ros2-support==0.6.0"];
-
-fn spawn(args: &[&str]) -> Child {
-    command(args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap()
-}
-
-fn signal(child: &Child, name: &str) {
-    let status = std::process::Command::new("kill").args([&format!("-{name}"), &child.id().to_string()]).status().unwrap();
-    assert!(status.success());
-}
 
 /// `replay` on `files`: it must exit 0; returns the "N of N identical" counts it printed, by
 /// file and side.

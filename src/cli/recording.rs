@@ -5,7 +5,7 @@ use super::Failure;
 use attitude_rt::recording::msgs::MissMsg;
 use attitude_rt::recording::read::Recorded;
 use attitude_rt::recording::replay::{published_states, replay_controller, replay_plant, replay_plant_judged};
-use attitude_rt::recording::resim::{recorded_config, resimulate, Pattern};
+use attitude_rt::recording::resim::{plant_recording, recorded_config, resimulate, Pattern};
 use attitude_rt::settings::Settings;
 use super::table::format_report;
 use attitude_rt::recording::Channel;
@@ -54,7 +54,7 @@ fn resim(args: &ReplayArgs) -> Result<(), Failure> {
     let files: Vec<Recorded> = args.files.iter().map(|p| Recorded::open(p)).collect::<Result<_, _>>().map_err(Failure::Usage)?;
     let pattern = Pattern::of(&files).map_err(Failure::Usage)?;
     let recorded_config = recorded_config(&files).map_err(Failure::Usage)?;
-    let plant = files.iter().find(|r| r.count(Channel::PlantStep) > 0).expect("the pattern found the plant's recording");
+    let plant = plant_recording(&files).map_err(Failure::Usage)?;
     let (_, recorded) = replay_plant_judged(plant).map_err(Failure::Run)?.ok_or_else(|| Failure::Usage("no plant side to judge again".into()))?;
     let mut config = recorded_config;
     if let Some(path) = &args.config {

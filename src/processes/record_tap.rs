@@ -50,7 +50,6 @@ fn outage_msg(o: &Outage) -> OutageMsg {
 /// A recording and what the process ended with.
 struct Tape {
     recording: Recording,
-    target: RecordTarget,
     period_ns: u64,
     /// The miss journal, once the run ended.
     misses: Vec<MissMsg>,
@@ -63,11 +62,11 @@ impl Tape {
         let overflow = if settings.plant_process.mode == Mode::Realtime { Overflow::Drop } else { Overflow::Wait };
         let period_ns = settings.period_ns();
         let recording = Recording::start(target, role, period_ns, &settings.to_toml(), overflow)?;
-        Ok(Tape { recording, target: target.clone(), period_ns, misses: Vec::new() })
+        Ok(Tape { recording, period_ns, misses: Vec::new() })
     }
 
     fn finish(self, ending: Ending) -> RecordingReport {
-        let path = self.target.path.display().to_string();
+        let path = self.recording.path().display().to_string();
         match self.recording.finish(ending) {
             Ok(summary) => RecordingReport {
                 path,

@@ -330,18 +330,26 @@ fn host_name() -> String {
     std::fs::read_to_string("/proc/sys/kernel/hostname").map(|s| s.trim().to_string()).unwrap_or_else(|_| "unknown".into())
 }
 
+/// Creates the MCAP file of `target` with the schema and channel of every one of `channels`;
+/// returns the writer and the channels' ids, by [`Channel::index`] (0 for the others).
+fn open_mcap(target: &RecordTarget, channels: impl Iterator<Item = Channel>) -> io::Result<(mcap::Writer<BufWriter<File>>, [u16; Channel::ALL.len()])> {
+    let path = &target.path;
+    let file = File::create(path).map_err(|e| io::Error::new(e.kind(), format!("cannot create {}: {e}", path.display())))?;
+    let options = mcap::WriteOptions::new().compression(target.compression.mcap()).profile("ros2").library(concat!("attitude-rt ", env!("CARGO_PKG_VERSION")));
+    let mut mcap = options.create(BufWriter::new(file)).map_err(|e| mcap_error(path, e))?;
+    let mut ids = [0; Channel::ALL.len()];
+    for channel in channels {
+        let (name, definition) = channel.schema();
+        let schema = mcap.add_schema(name, "ros2msg", definition.as_bytes()).map_err(|e| mcap_error(path, e))?;
+        ids[channel.index()] = mcap.add_channel(schema, channel.topic(), "cdr", &BTreeMap::new()).map_err(|e| mcap_error(path, e))?;
+    }
+    Ok((mcap, ids))
+}
+
 impl Writer {
     fn create(target: &RecordTarget, role: Role, period_ns: u64, settings_toml: &str) -> io::Result<Writer> {
         let path = &target.path;
-        let file = File::create(path).map_err(|e| io::Error::new(e.kind(), format!("cannot create {}: {e}", path.display())))?;
-        let options = mcap::WriteOptions::new().compression(target.compression.mcap()).profile("ros2").library(concat!("attitude-rt ", env!("CARGO_PKG_VERSION")));
-        let mut mcap = options.create(BufWriter::new(file)).map_err(|e| mcap_error(path, e))?;
-        let mut ids = [0; Channel::ALL.len()];
-        for channel in Channel::ALL.into_iter().filter(|c| c.of_role(role)) {
-            let (name, definition) = channel.schema();
-            let schema = mcap.add_schema(name, "ros2msg", definition.as_bytes()).map_err(|e| mcap_error(path, e))?;
-            ids[channel.index()] = mcap.add_channel(schema, channel.topic(), "cdr", &BTreeMap::new()).map_err(|e| mcap_error(path, e))?;
-        }
+        let (mut mcap, ids) = open_mcap(target, Channel::ALL.into_iter().filter(|c| c.of_role(role)))?;
         let metadata = BTreeMap::from([
             ("role".to_string(), role.name().to_string()),
             ("program_version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
@@ -411,6 +419,11 @@ impl Recording {
             }
         })?;
         Ok(Recording { ring, overflow, dropped: [0; Channel::ALL.len()], done, writer, path })
+    }
+
+    /// The file it writes.
+    pub fn path(&self) -> &Path {
+        &self.path
     }
 
     /// Hands `record` to the writer: wait-free, no allocation. A full ring drops it and counts

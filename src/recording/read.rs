@@ -2,10 +2,9 @@
 //! merging the plant's and the controller's files of one run into one.
 
 use super::msgs::RecordMessage;
-use super::{Channel, Compression, RecordTarget, Role};
+use super::{open_mcap, Channel, RecordTarget, Role};
 use crate::settings::Settings;
 use std::collections::BTreeMap;
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 /// One message of a recording.
@@ -131,19 +130,8 @@ pub fn merge(parts: &[PathBuf], to: &RecordTarget) -> Result<(), String> {
     let parts: Vec<Recorded> = parts.iter().map(|p| Recorded::open(p)).collect::<Result<_, _>>()?;
     let path = &to.path;
     let failed = |e: mcap::McapError| format!("writing {}: {e}", path.display());
-    let file = std::fs::File::create(path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
-    let options = mcap::WriteOptions::new().compression(match to.compression {
-        Compression::None => None,
-        Compression::Zstd => Some(mcap::Compression::Zstd),
-        Compression::Lz4 => Some(mcap::Compression::Lz4),
-    });
-    let mut writer = options.profile("ros2").create(BufWriter::new(file)).map_err(failed)?;
-    let mut ids = BTreeMap::new();
-    for channel in Channel::ALL.into_iter().filter(|c| parts.iter().any(|p| p.count(*c) > 0 || p.roles().iter().any(|r| c.of_role(*r)))) {
-        let (name, definition) = channel.schema();
-        let schema = writer.add_schema(name, "ros2msg", definition.as_bytes()).map_err(failed)?;
-        ids.insert(channel, writer.add_channel(schema, channel.topic(), "cdr", &BTreeMap::new()).map_err(failed)?);
-    }
+    let channels = Channel::ALL.into_iter().filter(|c| parts.iter().any(|p| p.count(*c) > 0 || p.roles().iter().any(|r| c.of_role(*r))));
+    let (mut writer, ids) = open_mcap(to, channels).map_err(|e| e.to_string())?;
     let mut next: Vec<usize> = vec![0; parts.len()];
     let mut sequence = 0u32;
     loop {
@@ -151,7 +139,7 @@ pub fn merge(parts: &[PathBuf], to: &RecordTarget) -> Result<(), String> {
         let Some(i) = earliest else { break };
         let m = &parts[i].messages[next[i]];
         next[i] += 1;
-        let header = mcap::records::MessageHeader { channel_id: ids[&m.channel], sequence, log_time: m.log_time, publish_time: m.publish_time };
+        let header = mcap::records::MessageHeader { channel_id: ids[m.channel.index()], sequence, log_time: m.log_time, publish_time: m.publish_time };
         sequence = sequence.wrapping_add(1);
         writer.write_to_known_channel(&header, &m.data).map_err(failed)?;
     }

@@ -34,7 +34,7 @@ impl Pattern {
     /// one run, or one file with both). Without a controller's channels, the controller is
     /// taken to have stepped on every state the plant published.
     pub fn of(files: &[Recorded]) -> Result<Pattern, String> {
-        let plant = files.iter().find(|r| r.count(Channel::PlantStep) > 0).ok_or("re-simulation needs the plant's recording (/plant/step)")?;
+        let plant = plant_recording(files)?;
         let steps: Vec<StepMsg> = plant.decode(Channel::PlantStep)?;
         let mut pattern = Pattern {
             fresh: steps.iter().filter(|s| s.has_fresh).map(|s| s.k).collect(),
@@ -79,9 +79,14 @@ impl Pattern {
     }
 }
 
+/// The one of `files` that holds the plant's steps.
+pub fn plant_recording(files: &[Recorded]) -> Result<&Recorded, String> {
+    files.iter().find(|r| r.count(Channel::PlantStep) > 0).ok_or_else(|| "re-simulation needs the plant's recording (/plant/step)".to_string())
+}
+
 /// The recorded run's settings, from the plant's recording.
 pub fn recorded_config(files: &[Recorded]) -> Result<SimConfig, String> {
-    let plant = files.iter().find(|r| r.count(Channel::PlantStep) > 0).ok_or("re-simulation needs the plant's recording (/plant/step)")?;
+    let plant = plant_recording(files)?;
     let role = [Role::Plant, Role::Sim].into_iter().find(|r| plant.started(*r).is_some()).ok_or("the plant's recording has no settings")?;
     Ok(plant.settings(role)?.config)
 }

@@ -21,6 +21,17 @@ pub fn command(args: &[&str]) -> Command {
     cmd
 }
 
+/// Starts `attitude-rt` with `args`, its output discarded and its errors kept.
+pub fn spawn(args: &[&str]) -> std::process::Child {
+    command(args).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::piped()).spawn().unwrap()
+}
+
+/// Sends signal `name` (`STOP`, `CONT`, `TERM`, …) to `child`.
+pub fn signal(child: &std::process::Child, name: &str) {
+    let status = Command::new("kill").args([&format!("-{name}"), &child.id().to_string()]).status().unwrap();
+    assert!(status.success());
+}
+
 /// The standard error of a finished process, as text.
 pub fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
