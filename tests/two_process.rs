@@ -138,7 +138,10 @@ fn realtime_run_accounts_for_every_state() {
     // Without --spin-margin-us the plant measured its sleeps and chose its margin from them.
     let calibration = &t["spin_calibration"];
     assert_eq!(calibration["sleeps"], 200, "{t}");
-    assert_eq!(t["spin_margin_us"].as_f64().unwrap() * 1000.0, calibration["margin_ns"].as_f64().unwrap());
+    // The report gives the margin in µs as the chosen nanoseconds divided by 1000 in f64, so the
+    // nanoseconds come back by rounding (128550 ns reads 128.55 µs, times 1000 is 128550.00000000001).
+    let margin_ns = (t["spin_margin_us"].as_f64().unwrap() * 1000.0).round() as u64;
+    assert_eq!(Some(margin_ns), calibration["margin_ns"].as_u64(), "{t}");
     assert!(t["spin_margin_us"].as_f64().unwrap() > 0.0 && t["spin_margin_us"].as_f64().unwrap() <= 250.0, "{t}");
 }
 
