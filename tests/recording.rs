@@ -312,6 +312,23 @@ fn the_python_mcap_packages_decode_every_message_as_the_report_and_the_csv_have_
     assert_eq!(decoded["counts"]["/plant/state"], plant["transport"]["published"]);
     assert_eq!(decoded["counts"]["/controller/torque"], controller["published"]);
     assert_eq!(decoded["metadata"], serde_json::json!(["attitude_rt.controller", "attitude_rt.controller.end", "attitude_rt.plant", "attitude_rt.plant.end"]));
+    // Each process's last live snapshot is its ended one, with the final report's counts: the
+    // statistics thread drained every cycle's record before it (the ring holds ten seconds).
+    for (topic, report, cycles, first) in [
+        ("/plant/stats", &plant, plant["transport"]["published"].clone(), "round_trip"),
+        ("/controller/stats", &controller, controller["received"].clone(), "compute"),
+    ] {
+        let last = &decoded["last_stats"][topic];
+        assert_eq!(last["flags"].as_u64().unwrap() & 1, 1, "{topic}: the last snapshot is not marked ended: {last}");
+        assert_eq!(last["seq"].as_u64().unwrap() + 1, decoded["counts"][topic].as_u64().unwrap(), "{topic}: a snapshot missing");
+        assert_eq!(last["cycles"], cycles, "{topic}");
+        assert_eq!(last["histogram"][0], first, "{topic}");
+        let summary = report["latency"].as_array().unwrap().iter().find(|h| h["name"] == first).unwrap();
+        assert_eq!(last["total_count"][0], summary["count"], "{topic}");
+        let classes = &report["verdict"]["classes"];
+        let misses: Vec<_> = ["own_overrun", "preempted", "machine_stall", "peer_late"].iter().map(|c| classes[c].clone()).collect();
+        assert_eq!(last["misses"], serde_json::Value::Array(misses), "{topic}");
+    }
     // The values are the CSV's, exact f64: no sensor fault, so the published angle is the truth.
     let csv = scratch.file("plant.csv");
     let states = decoded["states"].as_array().unwrap();

@@ -3,8 +3,10 @@
 
     python read_recording.py FILE.mcap
 
-prints, as JSON, the number of messages per topic, the metadata records' names, and the
-plant's published states and steps (seq, angle, rate, reference, applied torque), each float
+prints, as JSON, the number of messages per topic, the metadata records' names, each
+process's last live statistics snapshot (cycles, flags, histograms' names and counts, misses
+by class), and the plant's published states and steps (seq, angle, rate, reference, applied
+torque), each float
 as the text of Python's repr, from which any reader recovers the exact f64 (a JSON number
 need not be read back exactly). Every message of the file is decoded on the way;
 docs/recording.md lists the channels and fields.
@@ -26,7 +28,7 @@ def exact(values):
 
 def main(path):
     counts = {}
-    states, steps = [], []
+    states, steps, last_stats = [], [], {}
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         for _schema, channel, _message, msg in reader.iter_decoded_messages():
@@ -40,8 +42,17 @@ def main(path):
                 })
             elif channel.topic == "/plant/step":
                 steps.append({"k": msg.k, "action": msg.action, "torque": exact(msg.torque)})
+            elif channel.topic in ("/plant/stats", "/controller/stats"):
+                last_stats[channel.topic] = {
+                    "seq": msg.seq,
+                    "cycles": msg.cycles,
+                    "flags": msg.flags,
+                    "histogram": list(msg.histogram),
+                    "total_count": list(msg.total_count),
+                    "misses": list(msg.misses),
+                }
         metadata = sorted(m.name for m in reader.iter_metadata())
-    json.dump({"counts": counts, "metadata": metadata, "states": states, "steps": steps}, sys.stdout)
+    json.dump({"counts": counts, "metadata": metadata, "last_stats": last_stats, "states": states, "steps": steps}, sys.stdout)
 
 
 if __name__ == "__main__":

@@ -157,13 +157,13 @@ impl<'a> ControllerLoop<'a> {
         let controller_config = config.controller_config();
         let controller = ControllerSide::new(&controller_config, config.period()).map_err(ProcessError::Config)?;
         let (period, budgets) = (settings.period_ns(), settings.budgets());
-        // Started before the real-time settings, so that its thread keeps the normal ones.
-        let template = stats_tap::template(ROLE_CONTROLLER, period, &["compute", "state_one_way"]);
-        let mut stats = StatsTap::start(settings.domain(), settings.prefix(), template);
-        let tape = match &outputs.record {
+        // Started before the real-time settings, so that their threads keep the normal ones.
+        let mut tape = match &outputs.record {
             Some(target) => Some(ControllerTape::start(target, settings).map_err(ProcessError::Io)?),
             None => None,
         };
+        let template = stats_tap::template(ROLE_CONTROLLER, period, &["compute", "state_one_way"]);
+        let mut stats = StatsTap::start(settings.domain(), settings.prefix(), template, tape.as_mut().and_then(ControllerTape::snapshot_feed));
         let mut realtime = enter_realtime(&settings.rt_request(Role::Controller));
         // Measured under the settings just applied, on this thread, before the plant publishes.
         let given_margin = settings.transport.hybrid_margin.map(duration_ns);

@@ -136,16 +136,16 @@ impl<'a> PlantLoop<'a> {
         let fault_desk = FaultDesk::start(settings.domain(), settings.prefix())?;
         let period = settings.period_ns();
         let realtime = mode == Mode::Realtime;
-        // Started before the real-time settings, so that its thread keeps the normal ones.
+        // Started before the real-time settings, so that their threads keep the normal ones.
+        let mut tape = match &outputs.record {
+            Some(target) => Some(PlantTape::start(target, settings).map_err(ProcessError::Io)?),
+            None => None,
+        };
         let mut template = stats_tap::template(ROLE_PLANT, period, &["round_trip", "wake_up_error", "period_jitter"]);
         if realtime {
             template.flags |= STATS_FLAG_PACED;
         }
-        let mut stats = StatsTap::start(settings.domain(), settings.prefix(), template);
-        let tape = match &outputs.record {
-            Some(target) => Some(PlantTape::start(target, settings).map_err(ProcessError::Io)?),
-            None => None,
-        };
+        let mut stats = StatsTap::start(settings.domain(), settings.prefix(), template, tape.as_mut().and_then(PlantTape::snapshot_feed));
         let mut realtime_settings = enter_realtime(&settings.rt_request(Role::Plant));
         // Measured under the settings just applied, on this thread, before the controller is
         // there to wait for us; lockstep has no schedule.

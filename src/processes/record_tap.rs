@@ -6,7 +6,7 @@ use super::controller_recorder::ControllerEvent;
 use super::plant_recorder::PlantEvent;
 use super::report::{Outage, RecordingReport};
 use crate::recording::msgs::{reason_code, event_kind, state_event, torque_event, DiagnosticsMsg, EventMsg, FaultMsg, MissMsg, OutageMsg, StateMsg, StepMsg, TorqueMsg};
-use crate::recording::{Channel, Ending, Overflow, Record, RecordTarget, Recording, Role};
+use crate::recording::{Channel, Ending, Overflow, Record, RecordTarget, Recording, Role, SnapshotFeed};
 use attitude_wire::tally::Cause;
 use attitude_bridge::attribution::JournalEntry;
 use attitude_bridge::clock::monotonic_ns;
@@ -95,6 +95,11 @@ impl PlantTape {
         Ok(PlantTape { tape: Tape::start(target, Role::Plant, settings)?, pending: None })
     }
 
+    /// The feed of the statistics thread's snapshots into the recording.
+    pub(super) fn snapshot_feed(&mut self) -> Option<SnapshotFeed> {
+        self.tape.recording.snapshot_feed()
+    }
+
     fn torque(&mut self, event: u8, reason: u8) {
         if let Some((torque, at_ns)) = self.pending.take() {
             let msg = TorqueMsg::new(&torque, event, reason, at_ns, self.tape.period_ns);
@@ -158,6 +163,11 @@ impl ControllerTape {
     /// Starts the recording to `target` (before the loop takes its real-time settings).
     pub(super) fn start(target: &RecordTarget, settings: &Settings) -> io::Result<ControllerTape> {
         Ok(ControllerTape { tape: Tape::start(target, Role::Controller, settings)? })
+    }
+
+    /// The feed of the statistics thread's snapshots into the recording.
+    pub(super) fn snapshot_feed(&mut self) -> Option<SnapshotFeed> {
+        self.tape.recording.snapshot_feed()
     }
 
     fn event(&mut self, kind: u8, seq: u64) {

@@ -2,12 +2,14 @@
 //! through a wait-free single-producer ring (rtrb) to a thread of its own, which keeps the
 //! histograms and publishes a snapshot ten times a second. The loop never waits for the
 //! statistics: a full ring drops the record, and the snapshots say how many were dropped by
-//! counting fewer values than the report.
+//! counting fewer values than the report. With a recording, every snapshot also goes to its
+//! writer (`/plant/stats`, `/controller/stats`).
 
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns};
 use attitude_bridge::latency::LatencyHistogram;
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::stats::StatsPublisher;
+use crate::recording::SnapshotFeed;
 use attitude_wire::statistics::{
     StatsSample, TrackingStats, STATS_FLAG_ENDED, STATS_FLAG_FIFO, STATS_FLAG_MLOCKED, STATS_FLAG_TRACKING,
     STATS_HISTOGRAMS,
@@ -58,9 +60,10 @@ fn settings_in_force(rt: &RtReport) -> (u32, u32, i32) {
 
 impl StatsTap {
     /// Starts the statistics thread of a process with `template` (role, period, the names of
-    /// its histograms) publishing on `P/stats` in `domain`; `None` (with a warning printed) when
-    /// the service cannot be opened: the loop runs without live statistics.
-    pub fn start(domain: &str, prefix: &str, template: StatsSample) -> Option<StatsTap> {
+    /// its histograms) publishing on `P/stats` in `domain`, and handing every snapshot to
+    /// `recording`'s feed; `None` (with a warning printed) when the service cannot be opened:
+    /// the loop runs without live statistics.
+    pub fn start(domain: &str, prefix: &str, template: StatsSample, recording: Option<SnapshotFeed>) -> Option<StatsTap> {
         let (producer, consumer) = rtrb::RingBuffer::new(RING);
         let (opened, outcome) = std::sync::mpsc::sync_channel(1);
         let (domain, prefix) = (domain.to_string(), prefix.to_string());
@@ -70,7 +73,7 @@ impl StatsTap {
             .spawn(move || match StatsPublisher::<ipc::Service>::open(&domain, &prefix) {
                 Ok(publisher) => {
                     let _ = opened.send(Ok(()));
-                    publish_snapshots(consumer, publisher, template);
+                    publish_snapshots(consumer, publisher, recording, template);
                 }
                 Err(e) => {
                     let _ = opened.send(Err(e));
@@ -147,8 +150,8 @@ impl Drop for StatsTap {
 }
 
 /// The statistics thread: drains the ring into the histograms and publishes a snapshot every
-/// [`SNAPSHOT_PERIOD`] until the loop's end of the ring is dropped.
-fn publish_snapshots(mut consumer: rtrb::Consumer<CycleRecord>, publisher: StatsPublisher<ipc::Service>, mut snapshot: StatsSample) {
+/// [`SNAPSHOT_PERIOD`] (to `recording` too) until the loop's end of the ring is dropped.
+fn publish_snapshots(mut consumer: rtrb::Consumer<CycleRecord>, publisher: StatsPublisher<ipc::Service>, mut recording: Option<SnapshotFeed>, mut snapshot: StatsSample) {
     let mut totals: Vec<LatencyHistogram> = (0..STATS_HISTOGRAMS).map(|_| LatencyHistogram::new("total")).collect();
     let mut seconds: Vec<LatencyHistogram> = (0..STATS_HISTOGRAMS).map(|_| LatencyHistogram::new("second")).collect();
     let (started, cpu_started) = (monotonic_ns(), process_cpu_ns());
@@ -192,6 +195,9 @@ fn publish_snapshots(mut consumer: rtrb::Consumer<CycleRecord>, publisher: Stats
             snapshot.flags |= STATS_FLAG_ENDED;
         }
         let _ = publisher.publish(&snapshot);
+        if let Some(feed) = recording.as_mut() {
+            feed.push(&snapshot);
+        }
         snapshot.seq += 1;
         if ended {
             // A monitor polls ten times a second; the last snapshot dies with the publisher.

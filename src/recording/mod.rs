@@ -11,12 +11,13 @@ pub mod replay;
 pub mod resim;
 pub mod sim_tape;
 
-use msgs::{DiagnosticsMsg, EventMsg, FaultMsg, MissMsg, OutageMsg, RecordMessage, StateMsg, StepMsg, TorqueMsg};
+use attitude_wire::statistics::StatsSample;
+use msgs::{DiagnosticsMsg, EventMsg, FaultMsg, MissMsg, OutageMsg, RecordMessage, StateMsg, StatsMsg, StepMsg, TorqueMsg};
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{self, BufWriter};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Duration;
@@ -26,6 +27,8 @@ pub const RING_SECONDS: u64 = 2;
 /// The records a period may hand over: the state, the torque, the step or the diagnostics, and
 /// one more (an event, a superseded state, a fault request).
 pub const RECORDS_PER_PERIOD: u64 = 4;
+/// The statistics snapshots their ring holds: ten seconds of snapshots, ten a second.
+const SNAPSHOT_RING: usize = 100;
 /// How long the writer sleeps when the ring is empty.
 const WRITER_NAP: Duration = Duration::from_millis(1);
 /// How often the writer ends its chunk and flushes the file: a process killed loses at most
@@ -49,6 +52,8 @@ pub enum Channel {
     PlantMiss,
     /// The plant's outages of control (written at the end).
     PlantOutage,
+    /// The plant's live statistics snapshots (`P/stats`).
+    PlantStats,
     /// Every state the controller took from the transport, with what it did with it.
     ControllerState,
     /// Every torque the controller sent.
@@ -59,11 +64,13 @@ pub enum Channel {
     ControllerEvent,
     /// The controller's misses (written at the end, from its journal).
     ControllerMiss,
+    /// The controller's live statistics snapshots (`P/stats`).
+    ControllerStats,
 }
 
 impl Channel {
     /// Every channel, in the order of [`Channel::index`].
-    pub const ALL: [Channel; 12] = [
+    pub const ALL: [Channel; 14] = [
         Channel::PlantState,
         Channel::PlantTorque,
         Channel::PlantStep,
@@ -71,11 +78,13 @@ impl Channel {
         Channel::PlantEvent,
         Channel::PlantMiss,
         Channel::PlantOutage,
+        Channel::PlantStats,
         Channel::ControllerState,
         Channel::ControllerTorque,
         Channel::ControllerDiagnostics,
         Channel::ControllerEvent,
         Channel::ControllerMiss,
+        Channel::ControllerStats,
     ];
 
     /// Its position in [`Channel::ALL`].
@@ -93,11 +102,13 @@ impl Channel {
             Channel::PlantEvent => "/plant/event",
             Channel::PlantMiss => "/plant/miss",
             Channel::PlantOutage => "/plant/outage",
+            Channel::PlantStats => "/plant/stats",
             Channel::ControllerState => "/controller/state",
             Channel::ControllerTorque => "/controller/torque",
             Channel::ControllerDiagnostics => "/controller/diagnostics",
             Channel::ControllerEvent => "/controller/event",
             Channel::ControllerMiss => "/controller/miss",
+            Channel::ControllerStats => "/controller/stats",
         }
     }
 
@@ -120,16 +131,26 @@ impl Channel {
             Channel::PlantMiss | Channel::ControllerMiss => of::<MissMsg>(),
             Channel::PlantOutage => of::<OutageMsg>(),
             Channel::ControllerDiagnostics => of::<DiagnosticsMsg>(),
+            Channel::PlantStats | Channel::ControllerStats => of::<StatsMsg>(),
         }
     }
 
-    /// Whether the channel belongs to `role`.
+    /// Whether the channel belongs to `role` (sim has no live statistics).
     fn of_role(self, role: Role) -> bool {
         let plant = self.index() < Channel::ControllerState.index();
         match role {
             Role::Plant => plant,
             Role::Controller => !plant,
-            Role::Sim => true,
+            Role::Sim => !matches!(self, Channel::PlantStats | Channel::ControllerStats),
+        }
+    }
+
+    /// The statistics channel of `role` (sim has none).
+    fn stats_of(role: Role) -> Option<Channel> {
+        match role {
+            Role::Plant => Some(Channel::PlantStats),
+            Role::Controller => Some(Channel::ControllerStats),
+            Role::Sim => None,
         }
     }
 }
@@ -304,9 +325,30 @@ pub struct Recording {
     ring: rtrb::Producer<Record>,
     overflow: Overflow,
     dropped: [u64; Channel::ALL.len()],
+    /// The statistics thread's feed, until it takes it.
+    snapshots: Option<SnapshotFeed>,
+    /// Snapshots the feed dropped, counted by the statistics thread.
+    snapshots_dropped: Arc<AtomicU64>,
     done: Arc<AtomicBool>,
     writer: JoinHandle<io::Result<Writer>>,
     path: PathBuf,
+}
+
+/// The statistics thread's way into a recording: a ring of its own (the loop's ring has one
+/// producer, the loop thread), drained by the same writer. Wait-free; a full ring drops the
+/// snapshot and counts it.
+pub struct SnapshotFeed {
+    ring: rtrb::Producer<StatsSample>,
+    dropped: Arc<AtomicU64>,
+}
+
+impl SnapshotFeed {
+    /// Hands the snapshot `s` to the writer, or counts it as dropped.
+    pub fn push(&mut self, s: &StatsSample) {
+        if self.ring.push(*s).is_err() {
+            self.dropped.fetch_add(1, Ordering::Relaxed);
+        }
+    }
 }
 
 /// The writer thread's half: the MCAP writer and the channels' ids.
@@ -376,6 +418,12 @@ impl Writer {
         let (log_time, sim) = record.times(self.period_ns, self.role);
         self.write(record.channel(), log_time, sim, &record.encode())
     }
+
+    /// A statistics snapshot, at its publish time; its simulation time is its cycles' periods.
+    fn write_snapshot(&mut self, s: &StatsSample) -> Result<(), mcap::McapError> {
+        let Some(channel) = Channel::stats_of(self.role) else { return Ok(()) };
+        self.write(channel, s.t_pub_ns, s.cycles.saturating_mul(self.period_ns), &cdr_encode(&StatsMsg::new(s)))
+    }
 }
 
 /// The ring's capacity at a period of `period_ns`: [`RING_SECONDS`] of
@@ -392,6 +440,9 @@ impl Recording {
     pub fn start(target: &RecordTarget, role: Role, period_ns: u64, settings_toml: &str, overflow: Overflow) -> io::Result<Recording> {
         let mut writer = Writer::create(target, role, period_ns, settings_toml)?;
         let (ring, mut from_ring) = rtrb::RingBuffer::new(target.capacity(period_ns));
+        let (snapshot_ring, mut from_snapshots) = rtrb::RingBuffer::new(SNAPSHOT_RING);
+        let snapshots_dropped = Arc::new(AtomicU64::new(0));
+        let snapshots = Channel::stats_of(role).map(|_| SnapshotFeed { ring: snapshot_ring, dropped: Arc::clone(&snapshots_dropped) });
         let done = Arc::new(AtomicBool::new(false));
         let finished = Arc::clone(&done);
         let path = target.path.clone();
@@ -404,6 +455,10 @@ impl Recording {
                 while let Ok(record) = from_ring.pop() {
                     took = true;
                     writer.write_record(&record).map_err(|e| mcap_error(&thread_path, e))?;
+                }
+                while let Ok(snapshot) = from_snapshots.pop() {
+                    took = true;
+                    writer.write_snapshot(&snapshot).map_err(|e| mcap_error(&thread_path, e))?;
                 }
                 if last {
                     writer.cpu_ns = attitude_bridge::clock::thread_cpu_ns();
@@ -418,7 +473,12 @@ impl Recording {
                 }
             }
         })?;
-        Ok(Recording { ring, overflow, dropped: [0; Channel::ALL.len()], done, writer, path })
+        Ok(Recording { ring, overflow, dropped: [0; Channel::ALL.len()], snapshots, snapshots_dropped, done, writer, path })
+    }
+
+    /// The statistics thread's feed (once; `None` in sim, which has no statistics thread).
+    pub fn snapshot_feed(&mut self) -> Option<SnapshotFeed> {
+        self.snapshots.take()
     }
 
     /// The file it writes.
@@ -447,7 +507,7 @@ impl Recording {
 
     /// Ends the recording: the writer writes what is left in the ring, then `ending` (the
     /// misses, the outages, and the end's metadata with the dropped counts), and the summary.
-    pub fn finish(self, ending: Ending) -> io::Result<RecordingSummary> {
+    pub fn finish(mut self, ending: Ending) -> io::Result<RecordingSummary> {
         self.done.store(true, Ordering::Release);
         let mut writer = self.writer.join().map_err(|_| io::Error::other(format!("recording {}: the writer thread panicked", self.path.display())))??;
         let path = &self.path;
@@ -468,6 +528,9 @@ impl Recording {
             ("exit_reason".to_string(), ending.exit_reason.clone()),
             ("realtime".to_string(), ending.realtime.clone()),
         ]);
+        if let Some(stats) = Channel::stats_of(writer.role) {
+            self.dropped[stats.index()] = self.snapshots_dropped.load(Ordering::Relaxed);
+        }
         for channel in Channel::ALL.into_iter().filter(|c| c.of_role(writer.role)) {
             let (written, dropped) = (writer.written[channel.index()], self.dropped[channel.index()]);
             summary.written.insert(channel.topic(), written);

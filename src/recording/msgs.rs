@@ -4,6 +4,7 @@
 
 use attitude_wire::fault_control::FaultSpecWire;
 use attitude_wire::samples::{DiagnosticsSample, StateSample, TorqueSample};
+use attitude_wire::statistics::{HistogramStats, LatencyStats, StatsSample, STATS_HISTOGRAMS};
 use attitude_closed_loop::actuation::{ActuationRejection, MissAction};
 use attitude_closed_loop::Stepped;
 use attitude_wire::tally::Cause;
@@ -320,6 +321,79 @@ pub struct OutageMsg {
 }
 message!(OutageMsg, "Outage");
 
+/// `Stats.msg`: one live statistics snapshot, its histograms as one array per percentile.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct StatsMsg {
+    pub version: u32,
+    pub role: u32,
+    pub seq: u64,
+    pub t_pub_ns: u64,
+    pub period_ns: u64,
+    pub cycles: u64,
+    pub flags: u32,
+    pub fifo_priority: u32,
+    pub cpu: i32,
+    pub silent_cycles: u32,
+    pub cpu_percent: f64,
+    pub histogram: [String; STATS_HISTOGRAMS],
+    pub total: [[u64; STATS_HISTOGRAMS]; 7],
+    pub second: [[u64; STATS_HISTOGRAMS]; 7],
+    pub misses: [u64; 4],
+    pub outages: u64,
+    pub t: f64,
+    pub angle: [f64; 3],
+    pub setpoint: [f64; 3],
+    pub reference: [f64; 3],
+    pub torque: [f64; 3],
+    pub angle_limit: [f64; 3],
+    pub torque_limit: f64,
+}
+message!(StatsMsg, "Stats");
+
+/// The seven fields of a latency summary, in `Stats.msg`'s order (count, p50 … p99.99, max).
+fn latency_fields(l: &LatencyStats) -> [u64; 7] {
+    [l.count, l.p50_ns, l.p90_ns, l.p99_ns, l.p99_9_ns, l.p99_99_ns, l.max_ns]
+}
+
+/// `[field][slot]` of one summary of every histogram (`Stats.msg` has one array per field).
+fn by_field(h: &[HistogramStats; STATS_HISTOGRAMS], summary: impl Fn(&HistogramStats) -> &LatencyStats) -> [[u64; STATS_HISTOGRAMS]; 7] {
+    let fields = h.each_ref().map(|h| latency_fields(summary(h)));
+    std::array::from_fn(|f| std::array::from_fn(|slot| fields[slot][f]))
+}
+
+impl StatsMsg {
+    /// The message of snapshot `s`.
+    pub fn new(s: &StatsSample) -> StatsMsg {
+        let tracking = &s.tracking;
+        StatsMsg {
+            version: s.version,
+            role: s.role,
+            seq: s.seq,
+            t_pub_ns: s.t_pub_ns,
+            period_ns: s.period_ns,
+            cycles: s.cycles,
+            flags: s.flags,
+            fifo_priority: s.fifo_priority,
+            cpu: s.cpu,
+            silent_cycles: s.silent_cycles,
+            cpu_percent: s.cpu_percent,
+            histogram: s.histograms.each_ref().map(|h| h.name().to_string()),
+            total: by_field(&s.histograms, |h| &h.total),
+            second: by_field(&s.histograms, |h| &h.last_second),
+            misses: s.misses,
+            outages: s.outages,
+            t: tracking.t,
+            angle: tracking.angle,
+            setpoint: tracking.setpoint,
+            reference: tracking.reference,
+            torque: tracking.torque,
+            angle_limit: tracking.angle_limit,
+            torque_limit: tracking.torque_limit,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -336,6 +410,7 @@ mod tests {
             (EventMsg::NAME, EventMsg::DEFINITION),
             (MissMsg::NAME, MissMsg::DEFINITION),
             (OutageMsg::NAME, OutageMsg::DEFINITION),
+            (StatsMsg::NAME, StatsMsg::DEFINITION),
         ] {
             assert!(docs.contains(&format!("### `{name}`\n\n```\n{definition}```")), "docs/recording.md lacks {name} as in msg/");
         }
