@@ -1,7 +1,8 @@
 //! Latency histograms sized before the loop, recorded without allocation, summarized after it.
 
-use hdrhistogram::serialization::interval_log::{IntervalLogWriterBuilder, Tag};
-use hdrhistogram::serialization::V2Serializer;
+use hdrhistogram::serialization::interval_log::{IntervalLogIterator, IntervalLogWriterBuilder, LogEntry, Tag};
+use base64::Engine;
+use hdrhistogram::serialization::{Deserializer, V2Serializer};
 use hdrhistogram::Histogram;
 use attitude_wire::statistics::LatencyStats;
 use serde::{Deserialize, Serialize};
@@ -47,6 +48,34 @@ impl LatencyHistogram {
     /// Forgets every value recorded; never allocates.
     pub fn reset(&mut self) {
         self.histogram.reset();
+    }
+
+    /// Adds every value of `other` (pooling runs: the percentiles of all their values).
+    pub fn add(&mut self, other: &LatencyHistogram) {
+        self.histogram.add(&other.histogram).expect("histograms of one range add");
+    }
+
+    /// The histogram tagged `name` in an interval log that [`write_interval_log`] wrote, all its
+    /// intervals added.
+    pub fn from_interval_log(log: &[u8], name: &'static str) -> io::Result<LatencyHistogram> {
+        let mut pooled = LatencyHistogram::new(name);
+        let mut found = false;
+        for entry in IntervalLogIterator::new(log) {
+            let entry = entry.map_err(|e| io::Error::other(format!("interval log: {e:?}")))?;
+            let LogEntry::Interval(interval) = entry else { continue };
+            if interval.tag().map(|t| t.as_str()) != Some(name) {
+                continue;
+            }
+            let bytes = base64::engine::general_purpose::STANDARD.decode(interval.encoded_histogram()).map_err(|e| io::Error::other(format!("interval log, {name}: {e}")))?;
+            let h: Histogram<u64> = Deserializer::new().deserialize(&mut bytes.as_slice()).map_err(|e| io::Error::other(format!("interval log, {name}: {e:?}")))?;
+            pooled.histogram.add(&h).map_err(|e| io::Error::other(format!("interval log, {name}: {e:?}")))?;
+            found = true;
+        }
+        if found {
+            Ok(pooled)
+        } else {
+            Err(io::Error::other(format!("the interval log has no histogram tagged {name}")))
+        }
     }
 
     /// The percentiles, never allocating.
@@ -158,5 +187,11 @@ mod tests {
             })
             .collect();
         assert_eq!(tags, ["round_trip", "compute"]);
+        let read = LatencyHistogram::from_interval_log(&log, "compute").unwrap();
+        assert_eq!(read.stats(), b.stats());
+        let mut pooled = read.clone();
+        pooled.add(&LatencyHistogram::from_interval_log(&log, "round_trip").unwrap());
+        assert_eq!(pooled.stats().count, 3);
+        assert!(LatencyHistogram::from_interval_log(&log, "wake_up_error").is_err());
     }
 }

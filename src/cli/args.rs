@@ -515,6 +515,14 @@ pub struct BenchArgs {
     /// Seconds each count of pairs runs.
     #[arg(long, value_name = "S", default_value_t = 10.0)]
     pub pairs_seconds: f64,
+    /// Instead of the transports: recording's cost, N pairs of the README's real-time run
+    /// (`--realtime-duration` each) with recording off and on back to back, the order
+    /// alternating pair by pair, the round trips pooled per side.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub recording_cost: usize,
+    /// The chunk compressions `--recording-cost` measures, comma-separated, each with its N pairs.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "lz4")]
+    pub cost_compressions: Vec<Compression>,
 }
 
 /// The echoing side of `bench`, started by it.

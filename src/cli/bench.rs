@@ -11,6 +11,7 @@ use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
 use attitude_closed_loop::{Answer, ControllerSide, PlantSide, Progress};
 use attitude_rt::processes::{ControllerReport, PlantReport, RoundTripBreakdown};
+use attitude_rt::recording::Compression;
 use serde::Serialize;
 use std::fmt::Write;
 use std::io::BufRead;
@@ -162,12 +163,13 @@ fn lockstep(duration: f64) -> Result<Lockstep, Failure> {
 /// `duration` seconds, then the same closed loop in this process with each control step timed
 /// as the controller process times it (two clock readings around `answer`).
 fn full_loop(duration: f64) -> Result<FullLoop, Failure> {
-    let (plant, controller, _) = realtime_run(duration, false)?;
+    let RealtimeRun { plant, controller, .. } = realtime_run(duration, None)?;
     let summary = |latency: &[LatencySummary], name: &str| {
         latency.iter().find(|l| l.name == name).cloned().ok_or_else(|| Failure::Run(format!("the real-time run: no {name} histogram")))
     };
     let breakdown = RoundTripBreakdown::of(&plant, &controller).ok_or_else(|| Failure::Run("the real-time run: no round-trip breakdown".into()))?;
-    let (recorded_plant, recorded_controller, file_bytes) = realtime_run(duration, true)?;
+    let recorded = realtime_run(duration, Some(Compression::default()))?;
+    let (recorded_plant, recorded_controller, file_bytes) = (recorded.plant, recorded.controller, recorded.file_bytes);
     let dropped = [recorded_plant.recording.as_ref(), recorded_controller.recording.as_ref()].into_iter().flatten().map(|r| r.dropped).sum();
     Ok(FullLoop {
         duration_s: duration,
@@ -184,29 +186,45 @@ fn full_loop(duration: f64) -> Result<FullLoop, Failure> {
     })
 }
 
-/// The README's real-time run for `duration` seconds, recorded or not: both reports, and the
-/// recording's size.
-fn realtime_run(duration: f64, record: bool) -> Result<(PlantReport, ControllerReport, u64), Failure> {
+/// What one real-time run of the README left.
+pub(super) struct RealtimeRun {
+    /// The plant's report.
+    pub plant: PlantReport,
+    /// The controller's report.
+    pub controller: ControllerReport,
+    /// The merged recording's size (0 without one) [bytes].
+    pub file_bytes: u64,
+    /// The plant's round-trip histogram, read back from its interval log.
+    pub round_trip: LatencyHistogram,
+}
+
+/// The README's real-time run for `duration` seconds, recorded with `record`'s compression or
+/// not.
+pub(super) fn realtime_run(duration: f64, record: Option<Compression>) -> Result<RealtimeRun, Failure> {
     let dir = std::env::temp_dir().join(format!("attitude-rt-bench-full-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| Failure::Run(e.to_string()))?;
-    let (plant_json, controller_json, file) = (dir.join("plant.json"), dir.join("controller.json"), dir.join("run.mcap"));
+    let (plant_json, controller_json, file, hdr) = (dir.join("plant.json"), dir.join("controller.json"), dir.join("run.mcap"), dir.join("plant.hlog"));
     let exe = std::env::current_exe().map_err(|e| Failure::Run(e.to_string()))?;
     let mut cmd = Command::new(exe);
     cmd.args(["run", "--mode", "realtime", "--rate", "1000", "--duration", &duration.to_string(), "--quiet", "--json"])
         .arg(&plant_json)
         .arg("--controller-json")
         .arg(&controller_json)
+        .arg("--hdr-log")
+        .arg(&hdr)
         .stdout(Stdio::null());
-    if record {
-        cmd.arg("--record").arg(&file);
+    if let Some(compression) = record {
+        cmd.arg("--record").arg(&file).args(["--record-compression", compression.name()]);
     }
     let status = cmd.status().map_err(|e| Failure::Run(e.to_string()))?;
     let who = format!("the real-time run ({status})");
     let plant: Result<PlantReport, Failure> = read_report(&plant_json, &who);
     let controller: Result<ControllerReport, Failure> = read_report(&controller_json, &who);
+    let round_trip = std::fs::read(&hdr).and_then(|log| LatencyHistogram::from_interval_log(&log, "round_trip"));
     let file_bytes = std::fs::metadata(&file).map_or(0, |m| m.len());
     let _ = std::fs::remove_dir_all(&dir);
-    Ok((plant?, controller?, file_bytes))
+    let round_trip = round_trip.map_err(|e| Failure::Run(format!("{who}: its histogram log: {e}")))?;
+    Ok(RealtimeRun { plant: plant?, controller: controller?, file_bytes, round_trip })
 }
 
 /// The control step of the default closed loop timed in this process, step by step.
@@ -346,8 +364,8 @@ pub fn bench(args: &BenchArgs) -> Result<(), Failure> {
     } else {
         args.transports.clone()
     };
-    if !args.pairs.is_empty() {
-        let text = super::pairs::pairs(args)?;
+    if !args.pairs.is_empty() || args.recording_cost > 0 {
+        let text = if args.recording_cost > 0 { super::recording_cost::recording_cost(args)? } else { super::pairs::pairs(args)? };
         print!("{text}");
         if let Some(path) = &args.markdown {
             std::fs::write(path, &text).map_err(|e| Failure::Run(format!("writing {}: {e}", path.display())))?;

@@ -13,6 +13,7 @@ pub mod live_fault;
 pub mod monitor;
 pub mod monitor_view;
 pub mod pairs;
+pub mod recording_cost;
 pub mod paper_report;
 pub mod recording;
 pub mod table;

@@ -253,6 +253,15 @@ pub enum Compression {
 }
 
 impl Compression {
+    /// Its name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Compression::None => "none",
+            Compression::Zstd => "zstd",
+            Compression::Lz4 => "lz4",
+        }
+    }
+
     fn mcap(self) -> Option<mcap::Compression> {
         match self {
             Compression::None => None,
