@@ -87,3 +87,27 @@ fn bench_pairs_runs_n_loops_at_once_and_charges_every_miss() {
         assert!(row[3].parse::<f64>().unwrap() > 0.0, "{table}");
     }
 }
+
+#[test]
+fn bench_recording_cost_pools_each_side_of_alternating_pairs() {
+    let _pair = one_pair_at_a_time();
+    let out = attitude_rt(&["bench", "--recording-cost", "2", "--realtime-duration", "1", "--cost-compressions", "none,lz4"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let table = stdout(&out);
+    let cells = |prefix: &str| -> Vec<Vec<String>> {
+        table.lines().filter(|l| l.starts_with(prefix)).map(|l| l.trim_matches('|').split('|').map(|c| c.trim().to_string()).collect()).collect()
+    };
+    // Each side pools the round trips of two runs of 1001 states: at most one per state.
+    let (off, on) = (cells("| off | "), cells("| on | "));
+    let pooled: Vec<&Vec<String>> = off.iter().chain(&on).filter(|row| row.len() == 8).collect();
+    assert_eq!(pooled.len(), 4, "an off and an on row per compression: {table}");
+    for row in pooled {
+        let values: u64 = row[1].parse().unwrap();
+        assert!(values > 0 && values <= 2 * 1001, "{table}");
+    }
+    assert_eq!(cells("| on / off |").len(), 2, "{table}");
+    // The same records, chunked with lz4 or not: the compressed file is the smaller.
+    let bytes = |name: &str| -> f64 { cells(&format!("| {name} |"))[0][2].parse().unwrap() };
+    assert!(bytes("lz4") < bytes("none"), "{table}");
+    assert_eq!(cells("| lz4 |")[0][4], "0", "a 2 s ring dropped records in a 1 s run: {table}");
+}

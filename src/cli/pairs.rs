@@ -22,7 +22,8 @@ struct PairsRow {
     classes: ClassCounts,
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
+/// The middle value (the upper one of an even count; 0 for none).
+pub(super) fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v.get(v.len() / 2).copied().unwrap_or(0.0)
 }
@@ -94,6 +95,11 @@ fn run_pairs(n: usize, seconds: f64) -> Result<PairsRow, Failure> {
     Ok(row)
 }
 
+/// Misses by class as `own / preempted / machine stall / peer late`.
+pub(super) fn classes(c: &ClassCounts) -> String {
+    format!("{} / {} / {} / {}", c[MissClass::OwnOverrun], c[MissClass::Preempted], c[MissClass::MachineStall], c[MissClass::PeerLate])
+}
+
 /// The scaling table for each count in `args.pairs`.
 pub fn pairs(args: &BenchArgs) -> Result<String, Failure> {
     if args.pairs.contains(&0) || args.pairs_seconds.is_nan() || args.pairs_seconds <= 0.0 {
@@ -109,10 +115,9 @@ pub fn pairs(args: &BenchArgs) -> Result<String, Failure> {
     for &n in &args.pairs {
         eprintln!("bench: {n} pairs");
         let r = run_pairs(n, args.pairs_seconds)?;
-        let c = &r.classes;
         let _ = writeln!(
             s,
-            "| {} | {} | {:.1} | {:.2} | {:.1} / {:.1} / {:.1} | {:.2} / {:.1} | {} | {} / {} / {} / {} |",
+            "| {} | {} | {:.1} | {:.2} | {:.1} / {:.1} / {:.1} | {:.2} / {:.1} | {} | {} |",
             r.pairs,
             r.cycles,
             r.cpu_per_pair,
@@ -123,10 +128,7 @@ pub fn pairs(args: &BenchArgs) -> Result<String, Failure> {
             r.wake_p50_us,
             r.wake_p9999_us,
             r.misses,
-            c[MissClass::OwnOverrun],
-            c[MissClass::Preempted],
-            c[MissClass::MachineStall],
-            c[MissClass::PeerLate]
+            classes(&r.classes)
         );
     }
     Ok(s)

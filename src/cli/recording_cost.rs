@@ -6,6 +6,8 @@
 use super::args::BenchArgs;
 use super::bench::{realtime_run, RealtimeRun};
 use super::Failure;
+use super::pairs::{classes, median};
+use attitude_bridge::attribution::ClassCounts;
 use attitude_bridge::latency::LatencyHistogram;
 use attitude_rt::recording::Compression;
 use attitude_wire::statistics::LatencyStats;
@@ -27,13 +29,8 @@ struct Cost {
     bytes_per_cycle: f64,
     /// Records dropped, all recorded runs.
     dropped: u64,
-    /// Deadline misses, both processes, off and on.
-    misses: [u64; 2],
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v.get(v.len() / 2).copied().unwrap_or(0.0)
+    /// Deadline misses by class, both processes: off and on, the plant's and the controller's.
+    misses: [[ClassCounts; 2]; 2],
 }
 
 fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -44,8 +41,10 @@ fn ratio(on: u64, off: u64) -> f64 {
     on as f64 / off.max(1) as f64
 }
 
-fn misses(run: &RealtimeRun) -> u64 {
-    run.plant.verdict.misses + run.controller.verdict.misses
+/// Adds the run's misses by class, the plant's and the controller's.
+fn add_misses(to: &mut [ClassCounts; 2], run: &RealtimeRun) {
+    to[0].add_all(&run.plant.verdict.classes);
+    to[1].add_all(&run.controller.verdict.classes);
 }
 
 /// `pairs` pairs at `duration` seconds a run, recording with `compression`.
@@ -58,7 +57,7 @@ fn measure(pairs: usize, duration: f64, compression: Compression) -> Result<Cost
         writer_cpu_percent: 0.0,
         bytes_per_cycle: 0.0,
         dropped: 0,
-        misses: [0; 2],
+        misses: Default::default(),
     };
     let (mut writer_cpu_s, mut wall_s, mut bytes, mut cycles) = (0.0, 0.0, 0u64, 0u64);
     for pair in 0..pairs {
@@ -77,8 +76,8 @@ fn measure(pairs: usize, duration: f64, compression: Compression) -> Result<Cost
         wall_s += on.plant.transport.wall_time_s;
         bytes += on.file_bytes;
         cycles += on.plant.transport.published;
-        cost.misses[0] += misses(&off);
-        cost.misses[1] += misses(&on);
+        add_misses(&mut cost.misses[0], &off);
+        add_misses(&mut cost.misses[1], &on);
     }
     cost.writer_cpu_percent = 100.0 * writer_cpu_s / wall_s.max(1e-9);
     cost.bytes_per_cycle = bytes as f64 / cycles.max(1) as f64;
@@ -122,11 +121,15 @@ pub fn recording_cost(args: &BenchArgs) -> Result<String, Failure> {
         let ((p50_lo, p50_hi), (p99_lo, p99_hi)) = (range(p50s.iter().copied()), range(p99s.iter().copied()));
         let _ = writeln!(
             s,
-            "\nPair by pair, on / off: p50 median {:.3}× ({p50_lo:.3}–{p50_hi:.3}), p99 median {:.3}× ({p99_lo:.3}–{p99_hi:.3}). Misses, both processes: {} off, {} on.",
-            median(p50s.clone()),
-            median(p99s.clone()),
-            cost.misses[0],
-            cost.misses[1],
+            "\nPair by pair, on / off: p50 median {:.3}× ({p50_lo:.3}–{p50_hi:.3}), p99 median {:.3}× ({p99_lo:.3}–{p99_hi:.3}).\n\n\
+             | misses (own / preempted / machine stall / peer late) | plant | controller |\n|---|---|---|\n\
+             | off | {} | {} |\n| on | {} | {} |",
+            median(p50s),
+            median(p99s),
+            classes(&cost.misses[0][0]),
+            classes(&cost.misses[0][1]),
+            classes(&cost.misses[1][0]),
+            classes(&cost.misses[1][1]),
         );
         costs.push(cost);
     }
