@@ -389,12 +389,18 @@ fn open_mcap(target: &RecordTarget, channels: impl Iterator<Item = Channel>) -> 
     let options = mcap::WriteOptions::new().compression(target.compression.mcap()).profile("ros2").library(concat!("attitude-rt ", env!("CARGO_PKG_VERSION")));
     let mut mcap = options.create(BufWriter::new(file)).map_err(|e| mcap_error(path, e))?;
     let mut ids = [0; Channel::ALL.len()];
+    add_channels(&mut mcap, &mut ids, channels, path)?;
+    Ok((mcap, ids))
+}
+
+/// Adds the schema and channel of every one of `channels` to `mcap`, their ids into `ids`.
+fn add_channels(mcap: &mut mcap::Writer<BufWriter<File>>, ids: &mut [u16; Channel::ALL.len()], channels: impl Iterator<Item = Channel>, path: &Path) -> io::Result<()> {
     for channel in channels {
         let (name, definition) = channel.schema();
         let schema = mcap.add_schema(name, "ros2msg", definition.as_bytes()).map_err(|e| mcap_error(path, e))?;
         ids[channel.index()] = mcap.add_channel(schema, channel.topic(), "cdr", &BTreeMap::new()).map_err(|e| mcap_error(path, e))?;
     }
-    Ok((mcap, ids))
+    Ok(())
 }
 
 impl Writer {

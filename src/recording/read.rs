@@ -2,9 +2,13 @@
 //! merging the plant's and the controller's files of one run into one.
 
 use super::msgs::RecordMessage;
-use super::{open_mcap, Channel, RecordTarget, Role};
+use super::{add_channels, open_mcap, Channel, RecordTarget, Role};
 use crate::settings::Settings;
-use std::collections::BTreeMap;
+use mcap::records::Record;
+use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// One message of a recording.
@@ -34,41 +38,103 @@ pub struct Recorded {
     pub truncated: bool,
 }
 
+/// What a recording holds, read record by record.
+enum Item {
+    /// A message of one of our channels.
+    Message(Message),
+    /// A message on a channel that is not ours.
+    Foreign,
+    /// A metadata record.
+    Metadata(mcap::records::Metadata),
+    /// The footer: the file was ended.
+    Footer,
+}
+
+/// A recording read from its file one record at a time, chunk by chunk (a chunk is checked
+/// whole before its messages come out), so that memory holds a chunk, not the file.
+struct RecordStream {
+    path: PathBuf,
+    file: File,
+    reader: LinearReader,
+    /// Our channel of each channel id of the file (`None`: not ours).
+    channels: HashMap<u16, Option<Channel>>,
+    /// Whether a record was read: an error before it means the file is not MCAP at all.
+    started: bool,
+}
+
+impl RecordStream {
+    fn open(path: &Path) -> Result<RecordStream, String> {
+        let file = File::open(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        // A killed process's file stops short of its end magic, possibly inside a chunk.
+        let options = LinearReaderOptions::default().with_skip_end_magic(true).with_validate_chunk_crcs(true).with_prevalidate_chunk_crcs(true);
+        Ok(RecordStream { path: path.to_path_buf(), file, reader: LinearReader::new_with_options(options), channels: HashMap::new(), started: false })
+    }
+
+    /// The next item; `None` at the file's end or where it stops being readable (a torn chunk
+    /// of a killed process); an error only for a file that is not MCAP or cannot be read.
+    fn next_item(&mut self) -> Result<Option<Item>, String> {
+        let bad = |path: &Path, e: String| format!("{} is not a readable MCAP file: {e}", path.display());
+        loop {
+            let event = match self.reader.next_event() {
+                None => return Ok(None),
+                Some(Err(_)) if self.started => return Ok(None),
+                Some(Err(e)) => return Err(bad(&self.path, e.to_string())),
+                Some(Ok(event)) => event,
+            };
+            match event {
+                LinearReadEvent::ReadRequest(need) => {
+                    let read = self.file.read(self.reader.insert(need)).map_err(|e| format!("cannot read {}: {e}", self.path.display()))?;
+                    self.reader.notify_read(read);
+                }
+                LinearReadEvent::Record { opcode, data } => {
+                    self.started = true;
+                    let Ok(record) = mcap::parse_record(opcode, data) else { return Ok(None) };
+                    match record {
+                        Record::Channel(c) => {
+                            self.channels.insert(c.id, Channel::of_topic(&c.topic));
+                        }
+                        Record::Message { header, data } => {
+                            return Ok(Some(match self.channels.get(&header.channel_id).copied().flatten() {
+                                Some(channel) => Item::Message(Message { channel, log_time: header.log_time, publish_time: header.publish_time, data: data.into_owned() }),
+                                None => Item::Foreign,
+                            }));
+                        }
+                        Record::Metadata(m) => return Ok(Some(Item::Metadata(m))),
+                        Record::Footer(_) => return Ok(Some(Item::Footer)),
+                        _ => {}
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The next message of `stream`, keeping the metadata records on the way.
+fn next_message(stream: &mut RecordStream, metadata: &mut Vec<mcap::records::Metadata>) -> Result<Option<Message>, String> {
+    while let Some(item) = stream.next_item()? {
+        match item {
+            Item::Message(m) => return Ok(Some(m)),
+            Item::Metadata(m) => metadata.push(m),
+            Item::Foreign | Item::Footer => {}
+        }
+    }
+    Ok(None)
+}
+
 impl Recorded {
     /// Reads the file at `path`.
     pub fn open(path: &Path) -> Result<Recorded, String> {
-        let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        let bad = |e: mcap::McapError| format!("{} is not a readable MCAP file: {e}", path.display());
-        if !bytes.starts_with(mcap::MAGIC) {
-            return Err(format!("{} is not a readable MCAP file: it does not start with MCAP's magic bytes", path.display()));
-        }
-        let mut recorded = Recorded::default();
-        let lenient = mcap::read::Options::IgnoreEndMagic.into();
+        let mut stream = RecordStream::open(path)?;
         // A file that was ended has a footer; one whose process was killed stops short of it.
-        recorded.truncated = true;
-        for record in mcap::read::LinearReader::new_with_options(&bytes, lenient).map_err(bad)? {
-            match record {
-                Ok(mcap::records::Record::Metadata(m)) => {
+        let mut recorded = Recorded { truncated: true, ..Recorded::default() };
+        while let Some(item) = stream.next_item()? {
+            match item {
+                Item::Message(m) => recorded.messages.push(m),
+                Item::Foreign => recorded.foreign += 1,
+                Item::Metadata(m) => {
                     recorded.metadata.insert(m.name, m.metadata);
                 }
-                Ok(mcap::records::Record::Footer(_)) => recorded.truncated = false,
-                Ok(_) => {}
-                Err(_) => break,
-            }
-        }
-        for message in mcap::MessageStream::new_with_options(&bytes, lenient).map_err(bad)? {
-            let Ok(message) = message else {
-                recorded.truncated = true;
-                break;
-            };
-            match Channel::of_topic(&message.channel.topic) {
-                Some(channel) => recorded.messages.push(Message {
-                    channel,
-                    log_time: message.log_time,
-                    publish_time: message.publish_time,
-                    data: message.data.into_owned(),
-                }),
-                None => recorded.foreign += 1,
+                Item::Footer => recorded.truncated = false,
             }
         }
         Ok(recorded)
@@ -125,28 +191,39 @@ fn start_name(role: Role) -> String {
 
 /// Writes the recordings `parts` (the processes of one run) into one file at `to`: every
 /// channel and metadata record of each, the messages in log-time order, each part's own order
-/// kept.
+/// kept. The parts are read side by side, a chunk at a time: memory holds chunks, not files.
 pub fn merge(parts: &[PathBuf], to: &RecordTarget) -> Result<(), String> {
-    let parts: Vec<Recorded> = parts.iter().map(|p| Recorded::open(p)).collect::<Result<_, _>>()?;
     let path = &to.path;
     let failed = |e: mcap::McapError| format!("writing {}: {e}", path.display());
-    let channels = Channel::ALL.into_iter().filter(|c| parts.iter().any(|p| p.count(*c) > 0 || p.roles().iter().any(|r| c.of_role(*r))));
-    let (mut writer, ids) = open_mcap(to, channels).map_err(|e| e.to_string())?;
-    let mut next: Vec<usize> = vec![0; parts.len()];
+    let mut streams: Vec<RecordStream> = parts.iter().map(|p| RecordStream::open(p)).collect::<Result<_, _>>()?;
+    let (mut writer, mut ids) = open_mcap(to, std::iter::empty()).map_err(|e| e.to_string())?;
+    let mut metadata = Vec::new();
+    // Each part's next message, read ahead; `None` once the part has no more.
+    let mut heads: Vec<Option<Message>> = Vec::with_capacity(streams.len());
+    for stream in &mut streams {
+        heads.push(next_message(stream, &mut metadata)?);
+    }
+    // Every channel of the parts, those without messages too (a part declares its role's
+    // channels before its first message).
+    let mut declared: Vec<Channel> = streams.iter().flat_map(|s| s.channels.values().flatten().copied()).collect();
+    declared.sort();
+    declared.dedup();
+    add_channels(&mut writer, &mut ids, declared.into_iter(), path).map_err(|e| e.to_string())?;
     let mut sequence = 0u32;
     loop {
-        let earliest = (0..parts.len()).filter(|i| next[*i] < parts[*i].messages.len()).min_by_key(|i| parts[*i].messages[next[*i]].log_time);
+        let earliest = (0..heads.len()).filter(|i| heads[*i].is_some()).min_by_key(|i| heads[*i].as_ref().map(|m| m.log_time));
         let Some(i) = earliest else { break };
-        let m = &parts[i].messages[next[i]];
-        next[i] += 1;
+        let Some(m) = heads[i].take() else { break };
+        if ids[m.channel.index()] == 0 {
+            add_channels(&mut writer, &mut ids, std::iter::once(m.channel), path).map_err(|e| e.to_string())?;
+        }
         let header = mcap::records::MessageHeader { channel_id: ids[m.channel.index()], sequence, log_time: m.log_time, publish_time: m.publish_time };
         sequence = sequence.wrapping_add(1);
         writer.write_to_known_channel(&header, &m.data).map_err(failed)?;
+        heads[i] = next_message(&mut streams[i], &mut metadata)?;
     }
-    for part in &parts {
-        for (name, metadata) in &part.metadata {
-            writer.write_metadata(&mcap::records::Metadata { name: name.clone(), metadata: metadata.clone() }).map_err(failed)?;
-        }
+    for m in &metadata {
+        writer.write_metadata(m).map_err(failed)?;
     }
     writer.finish().map_err(failed)?;
     Ok(())
