@@ -236,6 +236,8 @@ pub(super) struct PlantRecorder {
     cycle_ns: u64,
     torque_ns: u64,
     fates: Fates,
+    /// The run of samples without a fresh torque at the latest cycle's end.
+    silent: u32,
     /// The recording, when asked for.
     tape: Option<PlantTape>,
 }
@@ -273,6 +275,7 @@ impl PlantRecorder {
             cycle_ns: 0,
             torque_ns: 0,
             fates: Fates::new(),
+            silent: 0,
             tape,
         }
     }
@@ -429,6 +432,7 @@ impl PlantRecorder {
     /// Ends a cycle: hands its record to the live statistics with the counters after it;
     /// `silent` is the run of samples without a fresh torque.
     pub(super) fn end_cycle(&mut self, silent: u32) {
+        self.silent = silent;
         if let Some(stats) = self.stats.as_mut() {
             stats.end_cycle(self.counts.published, self.misses.classes().counts(), self.outages.count(), silent);
         }
@@ -465,6 +469,8 @@ impl PlantRecorder {
         }
         let latency: Vec<LatencySummary> = recorded.iter().map(|h| h.summary()).collect();
         self.misses.end_cycle(seq, monotonic_ns(), self.paced);
+        // The last cycle's misses are charged only now: the ended snapshot carries them too.
+        self.end_cycle(self.silent);
         if let Some(path) = miss_log {
             if let Err(e) = self.misses.write_journal(path, "plant") {
                 failed = failed.or(Some(ProcessError::Io(e)));
