@@ -172,7 +172,9 @@ fn the_python_listener_prints_live_samples_of_a_run() {
     let prefix = unique_prefix("python-listener");
     let mut listener = std::process::Command::new(python())
         .arg(examples().join("listener.py"))
-        .args(["--prefix", &prefix, "--duration", "12"])
+        // It stops when both processes' last statistics snapshots arrive; the duration is only
+        // there to end it if they never come.
+        .args(["--prefix", &prefix, "--duration", "60"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -205,8 +207,12 @@ fn the_python_listener_prints_live_samples_of_a_run() {
         assert!(line.contains("round trip p50") && line.contains("plant misses: own_overrun") && line.contains("controller misses: own_overrun"), "{line}");
     }
     // Every diagnostics sample the controller published in a 10 s run at 1 kHz reached the
-    // observer: none dropped.
+    // observer: none dropped. The listener stayed until the loop ended (it saw both ended
+    // snapshots, which each process publishes after its loop, and drained what was left); the
+    // subscriber buffers a second, so only a pause of the listener longer than that (it
+    // prints its longest) loses samples.
     let total = printed.lines().find(|l| l.starts_with("total:")).map(str::to_string).unwrap_or_default();
+    assert!(total.ends_with("stopped: the loop ended"), "the listener did not see both processes end: {total}");
     let seen: u64 = total.split_whitespace().nth(2).and_then(|v| v.trim_end_matches(',').parse().ok()).unwrap_or(0);
     let published = read_json(&scratch.file("controller.json"))["diagnostics_published"].as_u64().unwrap();
     // A stall of this VM can end the real-time run early (a diverged run ends as it should):

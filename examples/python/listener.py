@@ -9,7 +9,10 @@ a gap is a state the controller did not answer (it was superseded by a newer one
 arrived) or a sample this listener lost; compare the count seen with the controller report's
 `diagnostics_published` to tell them apart. It also reads <prefix>/stats, the processes' own
 statistics that `attitude-rt monitor` shows: each line ends with the round trip over the last
-second and the misses by class of both processes.
+second and the misses by class of both processes. It stops when both processes have published
+their last snapshot (the loop ended), after taking what is left of the diagnostics, or after
+--duration. The total line gives the longest pause between two of its polls: a pause longer
+than the diagnostics buffer (a second) loses samples.
 """
 
 import argparse
@@ -21,6 +24,7 @@ from attitude_rt_wire import (
     DEFAULT_PREFIX,
     DIAGNOSTICS_BUFFER,
     STATS_CLASSES,
+    STATS_FLAG_ENDED,
     STATS_ROLE_PLANT,
     DiagnosticsSample,
     StateSample,
@@ -36,7 +40,7 @@ from attitude_rt_wire import (
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--prefix", default=DEFAULT_PREFIX)
-    parser.add_argument("--duration", type=float, default=float("inf"), help="stop after this long [s]")
+    parser.add_argument("--duration", type=float, default=float("inf"), help="stop after this long [s] if the loop has not ended")
     args = parser.parse_args()
 
     node = create_node()
@@ -60,13 +64,18 @@ def main() -> int:
     last_state = None
     last_torque = None
     worst_one_way_us = 0.0
-    print(f"listening on {args.prefix}/state, {args.prefix}/torque and {args.prefix}/diagnostics")
-    while time.monotonic() - start < args.duration:
+    ended = set()
+    longest_pause = 0.0
+    last_poll = time.monotonic()
+
+    def drain_diagnostics():
+        """Takes every buffered diagnostics sample; whether there was one."""
+        nonlocal diagnostics_gaps, last_diagnostics_seq, diagnostics_seen, last_lambda1
         got = False
         while True:
             sample = diagnostics.receive()
             if sample is None:
-                break
+                return got
             got = True
             payload = sample.payload().contents
             if last_diagnostics_seq is not None and payload.seq > last_diagnostics_seq + 1:
@@ -75,12 +84,22 @@ def main() -> int:
             diagnostics_seen += 1
             last_lambda1 = tuple(payload.axes[i].lambda1 for i in range(3))
             del sample
+
+    print(f"listening on {args.prefix}/state, {args.prefix}/torque and {args.prefix}/diagnostics")
+    while time.monotonic() - start < args.duration and len(ended) < 2:
+        poll = time.monotonic()
+        longest_pause = max(longest_pause, poll - last_poll)
+        last_poll = poll
+        got = drain_diagnostics()
         while True:
             sample = stats.receive()
             if sample is None:
                 break
             snapshot = sample.payload().contents
-            latest_stats["plant" if snapshot.role == STATS_ROLE_PLANT else "controller"] = StatsSample.from_buffer_copy(snapshot)
+            who = "plant" if snapshot.role == STATS_ROLE_PLANT else "controller"
+            latest_stats[who] = StatsSample.from_buffer_copy(snapshot)
+            if snapshot.flags & STATS_FLAG_ENDED:
+                ended.add(who)
             del sample
         for name, subscriber in (("state", states), ("torque", torques)):
             sample = subscriber.receive()
@@ -122,7 +141,10 @@ def main() -> int:
             window_start = now
         if not got:
             time.sleep(0.0002)
-    print(f"total: diagnostics {diagnostics_seen}, seq gaps {diagnostics_gaps}", flush=True)
+    # A controller publishes its last snapshot after its last diagnostics: take those too.
+    drain_diagnostics()
+    how = "the loop ended" if len(ended) == 2 else "--duration"
+    print(f"total: diagnostics {diagnostics_seen}, seq gaps {diagnostics_gaps}, longest pause between polls {longest_pause * 1e3:.1f} ms, stopped: {how}", flush=True)
     return 0
 
 
