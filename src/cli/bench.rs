@@ -10,7 +10,7 @@ use attitude_closed_loop::sim_config::SimConfig;
 use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
 use attitude_closed_loop::{Answer, ControllerSide, PlantSide, Progress};
-use attitude_rt::processes::{ControllerReport, PlantReport, RoundTripBreakdown};
+use attitude_rt::processes::{ControllerReport, PlantReport, RecordingReport, RoundTripBreakdown};
 use attitude_rt::recording::Compression;
 use serde::Serialize;
 use std::fmt::Write;
@@ -169,8 +169,6 @@ fn full_loop(duration: f64) -> Result<FullLoop, Failure> {
     };
     let breakdown = RoundTripBreakdown::of(&plant, &controller).ok_or_else(|| Failure::Run("the real-time run: no round-trip breakdown".into()))?;
     let recorded = realtime_run(duration, Some(Compression::default()))?;
-    let (recorded_plant, recorded_controller, file_bytes) = (recorded.plant, recorded.controller, recorded.file_bytes);
-    let dropped = [recorded_plant.recording.as_ref(), recorded_controller.recording.as_ref()].into_iter().flatten().map(|r| r.dropped).sum();
     Ok(FullLoop {
         duration_s: duration,
         round_trip: summary(&plant.latency, "round_trip")?,
@@ -178,10 +176,10 @@ fn full_loop(duration: f64) -> Result<FullLoop, Failure> {
         breakdown,
         in_process_step: in_process_step(duration)?,
         recorded: RecordedLoop {
-            round_trip: summary(&recorded_plant.latency, "round_trip")?,
-            compute: summary(&recorded_controller.latency, "compute")?,
-            dropped,
-            file_bytes,
+            round_trip: summary(&recorded.plant.latency, "round_trip")?,
+            compute: summary(&recorded.controller.latency, "compute")?,
+            dropped: recorded.recordings().map(|r| r.dropped).sum(),
+            file_bytes: recorded.file_bytes,
         },
     })
 }
@@ -196,6 +194,13 @@ pub(super) struct RealtimeRun {
     pub file_bytes: u64,
     /// The plant's round-trip histogram, read back from its interval log.
     pub round_trip: LatencyHistogram,
+}
+
+impl RealtimeRun {
+    /// The two processes' recording reports (none without `--record`).
+    pub fn recordings(&self) -> impl Iterator<Item = &RecordingReport> {
+        [self.plant.recording.as_ref(), self.controller.recording.as_ref()].into_iter().flatten()
+    }
 }
 
 /// The README's real-time run for `duration` seconds, recorded with `record`'s compression or

@@ -11,7 +11,7 @@ use super::table::format_report;
 use attitude_rt::recording::Channel;
 use super::figures::{draw_latency, draw_misses, MissPoint};
 use attitude_bridge::latency::LatencyHistogram;
-use attitude_rt::recording::msgs::{state_event, torque_event, StateMsg, TorqueMsg};
+use attitude_rt::recording::msgs::{torque_event, StateMsg, TorqueMsg};
 use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::Path;
@@ -158,13 +158,12 @@ fn describe(recorded: &Recorded) -> Result<String, String> {
 pub fn figures(file: &Path, out: &Path) -> Result<String, Failure> {
     let recorded = Recorded::open(file).map_err(Failure::Usage)?;
     let run = |e: String| Failure::Run(format!("{}: {e}", file.display()));
-    let states: Vec<StateMsg> = recorded.decode(Channel::PlantState).map_err(run)?;
-    let published: BTreeMap<u64, u64> = states.iter().filter(|s| s.event == state_event::PUBLISHED).map(|s| (s.sample.seq, s.sample.t_pub_ns)).collect();
+    let published = published_states(&recorded).map_err(run)?;
     let mut round_trip = LatencyHistogram::new("round_trip");
     let mut torque_one_way = LatencyHistogram::new("torque_one_way");
     for torque in recorded.decode::<TorqueMsg>(Channel::PlantTorque).map_err(run)?.iter().filter(|t| t.event == torque_event::TAKEN) {
-        if let Some(publish) = published.get(&torque.sample.seq) {
-            round_trip.record(torque.seen_ns.saturating_sub(*publish));
+        if let Some(state) = published.get(&torque.sample.seq) {
+            round_trip.record(torque.seen_ns.saturating_sub(state.t_pub_ns));
         }
         torque_one_way.record(torque.seen_ns.saturating_sub(torque.sample.t_pub_ns));
     }
@@ -174,7 +173,7 @@ pub fn figures(file: &Path, out: &Path) -> Result<String, Failure> {
         .decode::<StateMsg>(Channel::ControllerState)
         .map_err(run)?
         .into_iter()
-        .filter(|s| [state_event::STEPPED, state_event::RESTARTED].contains(&s.event))
+        .filter(StateMsg::stepped)
         .map(|s| {
             state_one_way.record(s.seen_ns.saturating_sub(s.sample.t_pub_ns));
             (s.sample.seq, s.seen_ns)

@@ -70,9 +70,8 @@ fn measure(pairs: usize, duration: f64, compression: Compression) -> Result<Cost
         cost.ratios.push([ratio(b.p50_ns, a.p50_ns), ratio(b.p99_ns, a.p99_ns)]);
         cost.off.add(&off.round_trip);
         cost.on.add(&on.round_trip);
-        let recordings = [on.plant.recording.as_ref(), on.controller.recording.as_ref()];
-        writer_cpu_s += recordings.iter().flatten().map(|r| r.writer_cpu_s).sum::<f64>();
-        cost.dropped += recordings.iter().flatten().map(|r| r.dropped).sum::<u64>();
+        writer_cpu_s += on.recordings().map(|r| r.writer_cpu_s).sum::<f64>();
+        cost.dropped += on.recordings().map(|r| r.dropped).sum::<u64>();
         wall_s += on.plant.transport.wall_time_s;
         bytes += on.file_bytes;
         cycles += on.plant.transport.published;

@@ -77,6 +77,11 @@ impl StateMsg {
     pub fn new(state: &StateSample, event: u8, reason: u8, superseded: u64, seen_ns: u64) -> StateMsg {
         StateMsg { event, reason, superseded, seen_ns, sample: *state }
     }
+
+    /// Whether the controller's law stepped on it (after starting over, for `RESTARTED`).
+    pub fn stepped(&self) -> bool {
+        self.event == state_event::STEPPED || self.event == state_event::RESTARTED
+    }
 }
 
 /// `Torque.msg`: a torque sample and what became of it, the wire sample carried whole.

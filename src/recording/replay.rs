@@ -107,7 +107,7 @@ pub fn replay_plant_judged(recorded: &Recorded) -> Result<Option<(SideReplay, Ru
     let mut plant = PlantSide::new(&settings.config).map_err(|e| format!("the recorded settings are refused: {e}"))?;
     let (judge, period_ns) = (plant.judge(), plant.period_ns());
     let mut published = published_states(recorded)?;
-    let faults: Vec<FaultMsg> = recorded.decode::<FaultMsg>(Channel::PlantFault)?.into_iter().filter(FaultMsg::is_request).collect();
+    let faults = fault_requests(recorded)?;
     let mut faults = faults.iter().peekable();
     let mut result = SideReplay::new("plant");
     let mut compare_state = |plant: &PlantSide, result: &mut SideReplay| {
@@ -155,6 +155,11 @@ pub fn published_states(recorded: &Recorded) -> Result<std::collections::BTreeMa
     Ok(published)
 }
 
+/// The live fault requests the plant recorded, in the order it took them (not the windows' edges).
+pub fn fault_requests(recorded: &Recorded) -> Result<Vec<FaultMsg>, String> {
+    Ok(recorded.decode::<FaultMsg>(Channel::PlantFault)?.into_iter().filter(FaultMsg::is_request).collect())
+}
+
 /// A live fault request as the plant took it.
 pub fn fault_request(f: &FaultMsg) -> FaultRequest {
     FaultRequest { version: FAULT_CONTROL_VERSION, op: f.op, spec: f.spec }
@@ -169,7 +174,7 @@ pub fn replay_controller(recorded: &Recorded) -> Result<Option<SideReplay>, Stri
     whole(recorded, role)?;
     let settings = recorded.settings(role)?;
     let mut controller = ControllerSide::new(&settings.config.controller_config(), settings.config.period()).map_err(|e| format!("the recorded settings are refused: {e}"))?;
-    let stepped: Vec<StateMsg> = recorded.decode::<StateMsg>(Channel::ControllerState)?.into_iter().filter(|s| [state_event::STEPPED, state_event::RESTARTED].contains(&s.event)).collect();
+    let stepped: Vec<StateMsg> = recorded.decode::<StateMsg>(Channel::ControllerState)?.into_iter().filter(StateMsg::stepped).collect();
     let sent: Vec<TorqueMsg> = recorded.decode::<TorqueMsg>(Channel::ControllerTorque)?.into_iter().filter(|t| t.event == torque_event::SENT).collect();
     let mut result = SideReplay::new("controller");
     if stepped.len() != sent.len() {

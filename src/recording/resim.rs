@@ -6,7 +6,7 @@
 
 use super::msgs::{state_event, FaultMsg, StateMsg, StepMsg};
 use super::read::Recorded;
-use super::replay::{fault_request, SideReplay};
+use super::replay::{fault_request, fault_requests, published_states, SideReplay};
 use super::{Channel, Role};
 use crate::codec::{answer_fault_request, state_sample};
 use attitude_wire::samples::StateSample;
@@ -39,13 +39,13 @@ impl Pattern {
         let mut pattern = Pattern {
             fresh: steps.iter().filter(|s| s.has_fresh).map(|s| s.k).collect(),
             samples: steps.len() as u64,
-            faults: plant.decode::<FaultMsg>(Channel::PlantFault)?.into_iter().filter(FaultMsg::is_request).collect(),
+            faults: fault_requests(plant)?,
             ..Pattern::default()
         };
         let mut any_controller = false;
         for file in files {
             let states: Vec<StateMsg> = file.decode(Channel::ControllerState)?;
-            let stepped: Vec<&StateMsg> = states.iter().filter(|s| [state_event::STEPPED, state_event::RESTARTED].contains(&s.event)).collect();
+            let stepped: Vec<&StateMsg> = states.iter().filter(|s| s.stepped()).collect();
             // A controller process starts with a fresh law: its first state is a start over.
             if let Some(first) = stepped.first() {
                 any_controller = true;
@@ -55,8 +55,7 @@ impl Pattern {
             pattern.restarts.extend(stepped.iter().filter(|s| s.event == state_event::RESTARTED).map(|s| s.sample.seq));
         }
         if !any_controller {
-            let published: Vec<StateMsg> = plant.decode(Channel::PlantState)?;
-            pattern.seen = published.iter().filter(|s| s.event == state_event::PUBLISHED).map(|s| s.sample.seq).collect();
+            pattern.seen = published_states(plant)?.into_keys().collect();
         }
         // A fresh torque answers a state the controller stepped on, even where a killed
         // controller's file lost the record of it.
