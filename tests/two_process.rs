@@ -298,6 +298,7 @@ fn lockstep_run_equals_sim_bit_for_bit_with_every_fault_type() {
         "target=state_link,type=drop,value=0.2,start=1.2,duration=0.2,seed=3",
         "target=torque_link,type=drop,value=0.2,start=1.3,duration=0.2,seed=4",
         "target=torque_link,type=delay,value=2,start=1.6,duration=0.2",
+        "target=state_link,type=delay,value=3,start=1.7,duration=0.1",
     ];
     let all: Vec<&str> = sensors.iter().chain(&others).copied().collect();
     let schedules: [&[&str]; 2] = [&sensors, &all];

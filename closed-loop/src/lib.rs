@@ -24,7 +24,7 @@ use crate::exit::ExitCause;
 use crate::fault_judge::{FaultJudge, FaultJudgement};
 use attitude_controller::{AttitudeController, AxisDiagnostics, ControlInput, ControlOutput, ControllerConfig, Design, StepError};
 use attitude_model::{AttitudeState, Reference};
-use attitude_plant::faults::{FaultSpec, Faults, InjectError};
+use attitude_plant::faults::{ring, FaultSpec, Faults, InjectError, MAX_DELAY};
 use attitude_plant::Plant;
 use attitude_wire::samples::JudgeDescription;
 use serde::{Deserialize, Serialize};
@@ -180,6 +180,9 @@ pub struct PlantSide {
     judge: JudgeDescription,
     faults: Faults,
     fault_judge: FaultJudge,
+    /// What the last [`MAX_DELAY`] samples measured, at their [`ring`] places, for `state_link`
+    /// delays.
+    sent: [Measurement; MAX_DELAY as usize + 1],
     /// The disturbance over the period of sample `.1`, if [`PlantSide::prepare`] evaluated it.
     disturbance: (Vec<[f64; 3]>, Option<u64>),
     /// Diagnostics of the current sample that came before its step.
@@ -200,6 +203,15 @@ impl PlantSide {
             design,
         };
         let plant = Plant::new(config.plant).map_err(SimConfigError::Plant)?;
+        let faults = Faults::new(config.faults.0, config.period_ns(), config.plant.initial);
+        let first = Measurement {
+            k: 0,
+            t: 0.0,
+            state: faults.measure(0, &plant.state()),
+            setpoint: config.setpoint,
+            applied_torque: None,
+            reference: reference.psi(),
+        };
         Ok(PlantSide {
             disturbance: (vec![[0.0; 3]; plant.disturbance_evaluations()], None),
             early: None,
@@ -217,7 +229,8 @@ impl PlantSide {
             last_applied: None,
             pending: VecDeque::with_capacity(DIAGNOSTICS_WINDOW + 1),
             settled_before: 0,
-            faults: Faults::new(config.faults.0, config.period_ns(), config.plant.initial),
+            faults,
+            sent: [first; MAX_DELAY as usize + 1],
             fault_judge: FaultJudge::new(config.period_ns(), spec.barrier),
             judge: JudgeDescription {
                 barrier: spec.barrier,
@@ -271,8 +284,21 @@ impl PlantSide {
     }
 
     /// What the controller measures at this sample: the truth through the sensor faults in
-    /// their windows.
+    /// their windows; under a `state_link` delay d, what sample k − d measured (not before
+    /// sample 0), numbered and timed as this sample.
     pub fn measurement(&self) -> Measurement {
+        match self.faults.state_delay(self.k) {
+            Some(d) if self.k > 0 => Measurement {
+                k: self.k,
+                t: self.time(),
+                ..self.sent[ring(self.k.saturating_sub(d))]
+            },
+            _ => self.own_measurement(),
+        }
+    }
+
+    /// This sample's measurement before any `state_link` delay.
+    fn own_measurement(&self) -> Measurement {
         Measurement {
             k: self.k,
             t: self.time(),
@@ -439,6 +465,7 @@ impl PlantSide {
         if !applied {
             return Progress::Finished;
         }
+        self.sent[ring(self.k)] = self.own_measurement();
         self.prepare();
         self.plant.advance_with(t, self.dt, &airframe, &self.disturbance.0).expect("the table is sized by its plant");
         self.faults.advance(self.k, &airframe, &self.plant.state());
@@ -1109,6 +1136,27 @@ mod tests {
             let delayed = truths(&[&format!("target=torque_link,type=delay,value=2,{WINDOW}")], ramp);
             assert_eq!(delayed, truths(&[], |k| ramp(if in_window(k) { k - 2 } else { k })));
             assert_eq!(withheld.iter().enumerate().filter(|(_, w)| **w).map(|(k, _)| k).collect::<Vec<_>>(), [10]);
+            // A state delay of two: samples 3 and 4 carry what 1 and 2 measured (state,
+            // set-point, applied torque, reference) under their own number and time.
+            let measurements = |specs: &[&str]| {
+                let mut plant = PlantSide::new(&config(specs)).unwrap();
+                let mut seen = vec![plant.measurement()];
+                while !plant.withheld() && plant.step(Some(ramp(seen.len() - 1)), &[], |_| {}).unwrap().progress == Progress::Continue {
+                    seen.push(plant.measurement());
+                }
+                assert!(!plant.withheld(), "a delayed state is published");
+                seen
+            };
+            let clean = measurements(&[]);
+            let late = measurements(&[&format!("target=state_link,type=delay,value=2,{WINDOW}")]);
+            for (k, m) in late.iter().enumerate() {
+                let want = if in_window(k) { Measurement { k: k as u64, t: clean[k].t, ..clean[k - 2] } } else { clean[k] };
+                assert_eq!(*m, want, "sample {k}");
+            }
+            assert_ne!(late[3].state, clean[3].state);
+            // From sample 0 it does not reach before sample 0.
+            let early = measurements(&["target=state_link,type=delay,value=5,start=0,duration=0.003"]);
+            assert_eq!(early[..3].iter().map(|m| (m.k, m.state)).collect::<Vec<_>>(), [0, 1, 2].map(|k| (k, clean[0].state)));
             // With p = 0.3 the drops are the generator's, the same in every run.
             let spec = parse_fault("target=state_link,type=drop,value=0.3,start=0,duration=1,seed=5").unwrap();
             let drops = (0..1000).filter(|&k| attitude_plant::faults::dropped(spec.seed, k, spec.value)).count();

@@ -81,8 +81,10 @@ pub enum FaultType {
     /// in the last sample before the window, held.
     Stuck,
     /// Sensor: the truth of sample k − `value` (whole samples, at most [`MAX_DELAY`]), not before
-    /// sample 0. Torque link: the plant applies, at sample k, the torque that answered sample
-    /// k − `value` (the miss policy's when that one had none, or before sample 0).
+    /// sample 0. State link: the state published at sample k carries what sample k − `value`
+    /// carried (not before sample 0), under sample k's number. Torque link: the plant applies,
+    /// at sample k, the torque that answered sample k − `value` (the miss policy's when that one
+    /// had none, or before sample 0).
     Delay,
     /// Sensor: truth + `value` · N(0, 1) from the seeded generator ([`normal`]).
     Noise,
@@ -172,11 +174,10 @@ impl FaultSpec {
         let fits = match self.target {
             Angle | Rate => matches!(self.kind, Bias | Scale | Stuck | Delay | Noise | Garbage | Off),
             Actuator => matches!(self.kind, Effectiveness | Stuck | Offset | Limit),
-            StateLink => self.kind == Drop,
-            TorqueLink => matches!(self.kind, Drop | Delay),
+            StateLink | TorqueLink => matches!(self.kind, Drop | Delay),
         };
         if !fits {
-            return fail("type", "does not fit the target: angle and rate take bias, scale, stuck, delay, noise, garbage or off; actuator effectiveness, stuck, offset or limit; state_link drop; torque_link drop or delay");
+            return fail("type", "does not fit the target: angle and rate take bias, scale, stuck, delay, noise, garbage or off; actuator effectiveness, stuck, offset or limit; state_link and torque_link drop or delay");
         }
         if !(self.start.is_finite() && self.start >= 0.0) {
             return fail("start", "must be a finite number of seconds ≥ 0");
@@ -247,7 +248,7 @@ pub fn dropped(seed: u64, k: u64, p: f64) -> bool {
 }
 
 /// The place of sample `k` in the rings of the last [`MAX_DELAY`] samples.
-fn ring(k: u64) -> usize {
+pub fn ring(k: u64) -> usize {
     (k % (MAX_DELAY + 1)) as usize
 }
 
@@ -372,8 +373,14 @@ impl Faults {
     pub fn withholds_state(&self, k: u64) -> bool {
         self.specs().any(|s| {
             s.covers(k, self.period_ns)
-                && ((s.is_sensor() && s.kind == FaultType::Off) || (s.target == FaultTarget::StateLink && dropped(s.seed, k, s.value)))
+                && ((s.is_sensor() && s.kind == FaultType::Off) || (s.target == FaultTarget::StateLink && s.kind == FaultType::Drop && dropped(s.seed, k, s.value)))
         })
+    }
+
+    /// The delay d of a `state_link` delay covering sample `k`: its state carries what sample
+    /// k − d carried (the first such fault in schedule order).
+    pub fn state_delay(&self, k: u64) -> Option<u64> {
+        self.specs().find(|s| s.target == FaultTarget::StateLink && s.kind == FaultType::Delay && s.covers(k, self.period_ns)).map(|s| s.value as u64)
     }
 
     /// Whether the torque answering sample `k` is lost on its way (`torque_link` drop).
