@@ -80,7 +80,7 @@ fn counted(mut cycle: impl FnMut() -> (Flow, u64)) -> (u64, u64) {
 
 /// Fault types of every target at once, in the counted cycles (after the warm-up), and a free
 /// slot for the live one.
-const FAULTS: [&str; 8] = [
+const FAULTS: [&str; 10] = [
     "target=angle,type=bias,value=0.02,axes=roll,start=0.3,duration=0.3",
     "target=rate,type=noise,value=0.001,start=0.35,duration=0.3,seed=7",
     "target=angle,type=stuck,axes=yaw,start=0.4,duration=0.02",
@@ -89,6 +89,8 @@ const FAULTS: [&str; 8] = [
     "target=rate,type=off,start=0.8,duration=0.01",
     "target=actuator,type=effectiveness,value=0.5,axes=roll,start=0.3,duration=0.5",
     "target=torque_link,type=drop,value=0.2,start=0.9,duration=0.2,seed=4",
+    "target=torque_link,type=delay,value=2,start=0.6,duration=0.1",
+    "target=state_link,type=delay,value=2,start=0.65,duration=0.1",
 ];
 
 fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
