@@ -324,6 +324,10 @@ fn lockstep_run_equals_sim_bit_for_bit_with_every_fault_type() {
             // with status 1, and replaced by the miss policy.
             assert_eq!(t["states_withheld"], 10, "{t}");
             assert_eq!(t["rejected"]["controller_refused"], 5, "{t}");
+            // The windows that hold the garbage samples count them: the garbage fault's and the
+            // noise's around it.
+            let rejected: Vec<u64> = run_json["faults"].as_array().unwrap().iter().map(|f| f["during"]["answers_rejected"].as_u64().unwrap()).collect();
+            assert_eq!(rejected, [0, 0, 0, 0, 5, 5, 0], "{rejected:?}");
         } else {
             assert!(t["states_withheld"].as_u64().unwrap() > 10 && t["torques_dropped"].as_u64().unwrap() > 0, "{t}");
         }

@@ -22,6 +22,9 @@ pub struct Stretch {
     /// Samples at which the plant applied the miss policy's torque (no fresh torque: missing,
     /// late, rejected, withheld or dropped).
     pub torques_replaced: u64,
+    /// Samples whose answer was refused: by the plant's checks of the wire or its torque limit,
+    /// or by the controller (status 1: a state it refused).
+    pub answers_rejected: u64,
 }
 
 /// What the plant judged of one scheduled fault.
@@ -43,6 +46,15 @@ pub struct FaultJudgement {
     pub aborted_in_window: bool,
 }
 
+/// What became of one sample's torque.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SampleTorque {
+    /// The miss policy's torque was applied.
+    pub replaced: bool,
+    /// The answer was refused (by the plant or by the controller).
+    pub rejected: bool,
+}
+
 #[derive(Debug, Clone, Copy, Default)]
 struct StretchAcc {
     samples: u64,
@@ -51,10 +63,11 @@ struct StretchAcc {
     max_angle: [f64; 3],
     crossings: [u64; 3],
     replaced: u64,
+    rejected: u64,
 }
 
 impl StretchAcc {
-    fn add(&mut self, lambda1: &[f64; 3], angle: &[f64; 3], crossed: &[bool; 3], replaced: bool) {
+    fn add(&mut self, lambda1: &[f64; 3], angle: &[f64; 3], crossed: &[bool; 3], torque: SampleTorque) {
         self.samples += 1;
         for i in 0..3 {
             self.sum_sq[i] += lambda1[i] * lambda1[i];
@@ -62,7 +75,8 @@ impl StretchAcc {
             self.max_angle[i] = self.max_angle[i].max(angle[i].abs());
             self.crossings[i] += u64::from(crossed[i]);
         }
-        self.replaced += u64::from(replaced);
+        self.replaced += u64::from(torque.replaced);
+        self.rejected += u64::from(torque.rejected);
     }
 
     fn finish(&self) -> Stretch {
@@ -73,6 +87,7 @@ impl StretchAcc {
             max_abs_angle: self.max_angle,
             barrier_crossings: self.crossings,
             torques_replaced: self.replaced,
+            answers_rejected: self.rejected,
         }
     }
 }
@@ -108,8 +123,8 @@ impl FaultJudge {
     }
 
     /// Adds sample `k` under the schedule `specs`: its tracking error and angle per axis, and
-    /// whether its torque was the miss policy's.
-    pub fn add(&mut self, specs: &[Option<FaultSpec>; MAX_FAULTS], k: u64, lambda1: &[f64; 3], angle: &[f64; 3], replaced: bool) {
+    /// what became of its torque.
+    pub fn add(&mut self, specs: &[Option<FaultSpec>; MAX_FAULTS], k: u64, lambda1: &[f64; 3], angle: &[f64; 3], torque: SampleTorque) {
         // NaN counts as outside, as in the run's own barrier check.
         let outside: [bool; 3] = core::array::from_fn(|i| lambda1[i].abs() >= self.barrier[i] || lambda1[i].is_nan());
         let crossed: [bool; 3] = core::array::from_fn(|i| outside[i] && !self.outside[i]);
@@ -119,9 +134,9 @@ impl FaultJudge {
             let Some(spec) = spec else { continue };
             let (start, end) = spec.window_ns();
             if start <= t && t < end {
-                acc.during.add(lambda1, angle, &crossed, replaced);
+                acc.during.add(lambda1, angle, &crossed, torque);
             } else if t >= end {
-                acc.after.add(lambda1, angle, &crossed, replaced);
+                acc.after.add(lambda1, angle, &crossed, torque);
                 for (last, &out) in acc.last_outside_after.iter_mut().zip(&outside) {
                     if out {
                         *last = Some(k);
@@ -192,13 +207,16 @@ mod tests {
         // λ1 on roll: inside, inside, outside (in the window), inside (in it), outside, outside,
         // inside, inside (after it: back for good after sample 5).
         for (k, l) in [0.0, 0.05, 0.2, 0.05, 0.3, 0.15, 0.0, 0.01].into_iter().enumerate() {
-            judge.add(&specs, k as u64, &[l, 0.0, 0.0], &[l, 0.0, 0.0], k == 3);
+            // Sample 3's answer was refused (so replaced); sample 6's missing (replaced only).
+            let torque = SampleTorque { replaced: k == 3 || k == 6, rejected: k == 3 };
+            judge.add(&specs, k as u64, &[l, 0.0, 0.0], &[l, 0.0, 0.0], torque);
         }
         let j = &judge.finish(&specs)[0];
         assert_eq!((j.during.samples, j.after.samples), (2, 4));
         assert_eq!(j.during.max_abs_lambda1[0], 0.2);
         assert_eq!(j.during.barrier_crossings, [1, 0, 0]);
-        assert_eq!(j.during.torques_replaced, 1);
+        assert_eq!((j.during.torques_replaced, j.during.answers_rejected), (1, 1));
+        assert_eq!((j.after.torques_replaced, j.after.answers_rejected), (1, 0));
         assert_eq!(j.after.barrier_crossings[0], 1, "out again at sample 4");
         assert_eq!(j.after.max_abs_lambda1[0], 0.3);
         // The window ends at 4 ms; the last sample outside after it is 5 (5 ms): back at 6 ms.
@@ -207,7 +225,7 @@ mod tests {
         assert_eq!(j.back_within_barrier_s[1], Some(0.0));
         assert_eq!(j.during.rmse_lambda1[0], Some(((0.2f64 * 0.2 + 0.05 * 0.05) / 2.0).sqrt()));
         // Still outside at the run's end: never back.
-        judge.add(&specs, 8, &[0.5, 0.0, 0.0], &[0.0; 3], false);
+        judge.add(&specs, 8, &[0.5, 0.0, 0.0], &[0.0; 3], SampleTorque::default());
         assert_eq!(judge.finish(&specs)[0].back_within_barrier_s[0], None);
         judge.ended_at(&specs, 3, true);
         assert!(judge.finish(&specs)[0].aborted_in_window);

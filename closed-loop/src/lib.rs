@@ -21,7 +21,7 @@ use crate::actuation::{Actuation, ActuationRejection, MissAction, MissHandler};
 use crate::sim_config::{SimConfig, SimConfigError};
 use crate::metrics::{AxesMetrics, AxisSample, JudgeSpec, MetricsAccumulator, Sample};
 use crate::exit::ExitCause;
-use crate::fault_judge::{FaultJudge, FaultJudgement};
+use crate::fault_judge::{FaultJudge, FaultJudgement, SampleTorque};
 use attitude_controller::{AttitudeController, AxisDiagnostics, ControlInput, ControlOutput, ControllerConfig, Design, StepError};
 use attitude_model::{AttitudeState, Reference};
 use attitude_plant::faults::{ring, FaultSpec, Faults, InjectError, MAX_DELAY};
@@ -187,6 +187,8 @@ pub struct PlantSide {
     disturbance: (Vec<[f64; 3]>, Option<u64>),
     /// Diagnostics of the current sample that came before its step.
     early: Option<[AxisDiagnostics; 3]>,
+    /// Whether the current sample's answer was refused before its step ([`PlantSide::refuse_answer`]).
+    answer_refused: bool,
 }
 
 impl PlantSide {
@@ -215,6 +217,7 @@ impl PlantSide {
         Ok(PlantSide {
             disturbance: (vec![[0.0; 3]; plant.disturbance_evaluations()], None),
             early: None,
+            answer_refused: false,
             plant,
             actuation: config.actuation,
             misses: MissHandler::new(config.actuation.on_miss, config.actuation.miss_limit),
@@ -316,6 +319,13 @@ impl PlantSide {
         self.k < self.intervals && self.faults.withholds_state(self.k)
     }
 
+    /// The answer to this sample was refused before its step, by the wire's checks or by the
+    /// controller (status 1): the fault windows covering it count it (its torque limit the
+    /// step checks itself).
+    pub fn refuse_answer(&mut self) {
+        self.answer_refused = true;
+    }
+
     /// Takes a fault while the run runs, before this sample is applied: a window that starts
     /// before this sample starts at it. Returns the first sample it covers.
     pub fn inject(&mut self, spec: FaultSpec) -> Result<u64, InjectError> {
@@ -364,6 +374,7 @@ impl PlantSide {
         let torque_dropped = fresh.is_some() && self.faults.drops_torque(k);
         let fresh = self.faults.deliver(k, fresh.filter(|_| !torque_dropped));
         let checked = fresh.map(|torque| self.actuation.check(&torque));
+        let rejected = core::mem::take(&mut self.answer_refused) || matches!(checked, Some(Err(_)));
         let action = self.misses.next(matches!(checked, Some(Ok(_))));
         let torque = match (action, checked) {
             (MissAction::Fresh, Some(Ok(torque))) => torque,
@@ -378,7 +389,7 @@ impl PlantSide {
             self.replaced += 1;
         }
         let fault_edges = self.fault_edges(k);
-        let progress = self.apply(&torque, action != MissAction::Fresh);
+        let progress = self.apply(&torque, SampleTorque { replaced: action != MissAction::Fresh, rejected });
         Ok(Stepped {
             k,
             t,
@@ -425,7 +436,7 @@ impl PlantSide {
     /// Logs sample k with the torque to apply, then integrates the plant over [t_k, t_k + dt)
     /// with the torque held, unless k = N or the run diverged. [`PlantSide::drain`] follows
     /// each: the samples waiting for diagnostics then stay within the memory reserved up front.
-    fn apply(&mut self, torque: &[f64; 3], replaced: bool) -> Progress {
+    fn apply(&mut self, torque: &[f64; 3], what: SampleTorque) -> Progress {
         let t = self.time();
         let x = self.plant.state();
         // What the airframe gets: the actuation's torque through the actuator faults.
@@ -451,7 +462,7 @@ impl PlantSide {
         }
         let applied = self.k < self.intervals;
         self.metrics.add_truth(&sample, applied);
-        self.fault_judge.add(self.faults.slots(), self.k, &axes.map(|a| a.tracking_error), &x.angle, replaced);
+        self.fault_judge.add(self.faults.slots(), self.k, &axes.map(|a| a.tracking_error), &x.angle, what);
         self.pending.push_back(sample);
         if self.pending.len() > DIAGNOSTICS_WINDOW {
             // The oldest has waited long enough for its diagnostics: it is final without them.
@@ -748,7 +759,11 @@ pub fn simulate_observed(
         }
         let (fresh, reported) = match answer {
             Some(Answer::Torque(output)) => (Some(output.torque), Some((measurement.k, output.axes))),
-            Some(Answer::Refused(_)) | None => (None, None),
+            Some(Answer::Refused(_)) => {
+                plant.refuse_answer();
+                (None, None)
+            }
+            None => (None, None),
             Some(Answer::Diverged) => {
                 plant.end_diverged();
                 break None;

@@ -109,11 +109,12 @@ pub fn fault_lines(report: &RunReport) -> String {
         let back: Vec<String> = j.back_within_barrier_s.iter().map(|b| b.map_or("never".to_string(), |t| format!("{t:.3} s"))).collect();
         let _ = writeln!(
             s,
-            "fault {i} ({}): during max|λ1| [{}] rad, {} barrier crossings, {} torques replaced; after max|λ1| [{}] rad; back within the barrier after [{}]{}{}",
+            "fault {i} ({}): during max|λ1| [{}] rad, {} barrier crossings, {} torques replaced, {} answers rejected; after max|λ1| [{}] rad; back within the barrier after [{}]{}{}",
             super::live_fault::spec_text(&j.fault),
             list(&j.during.max_abs_lambda1),
             j.during.barrier_crossings.iter().sum::<u64>(),
             j.during.torques_replaced,
+            j.during.answers_rejected,
             list(&j.after.max_abs_lambda1),
             back.join(", "),
             if j.diverged_in_window { "; DIVERGED in the window" } else { "" },

@@ -215,7 +215,11 @@ impl<'a> PlantLoop<'a> {
         // The round-trip budget runs from the publish: a late wake-up is the plant's own miss.
         let fresh = match self.read(&mut state)? {
             Answered::Torque(torque) => Some(torque),
-            answer @ (Answered::Late | Answered::Rejected) => return self.step(None, &measurement, matches!(answer, Answered::Late)),
+            Answered::Late => return self.step(None, &measurement, true),
+            Answered::Rejected => {
+                self.plant.refuse_answer();
+                return self.step(None, &measurement, false);
+            }
             Answered::Diverged => {
                 self.plant.end_diverged();
                 return self.send_end().map(|()| Flow::Done);

@@ -144,6 +144,12 @@ pub struct StepMsg {
 message!(StepMsg, "Step");
 
 impl StepMsg {
+    /// Whether an answer came for the sample and was refused: no fresh torque, and not for
+    /// silence (or a withheld state, which the caller tells apart: neither is silent).
+    pub fn answer_refused(&self) -> bool {
+        !self.has_fresh && !self.silent
+    }
+
     /// The message of a plant step given `fresh`, seen at `seen_ns`.
     pub fn new(stepped: &Stepped, fresh: Option<[f64; 3]>, silent: bool, consecutive: u32, seen_ns: u64) -> StepMsg {
         StepMsg {

@@ -129,6 +129,9 @@ pub fn replay_plant_judged(recorded: &Recorded) -> Result<Option<(SideReplay, Ru
             break;
         }
         compare_state(&plant, &mut result);
+        if step.answer_refused() && !plant.withheld() {
+            plant.refuse_answer();
+        }
         match plant.advance(step.has_fresh.then_some(step.fresh)) {
             Ok(stepped) if stepped.actuated.torque.map(f64::to_bits) != step.torque.map(f64::to_bits) => {
                 result.differ(format!("step seq {k}: applied torque recorded {:?}, replayed {:?}", step.torque, stepped.actuated.torque));
@@ -246,6 +249,23 @@ mod tests {
         assert_eq!(edges, vec![(STARTED, 50, 0), (ENDED, 100, 0), (STARTED, 150, 1)]);
         let (plant, controller) = (replay_plant(&recorded).unwrap().unwrap(), replay_controller(&recorded).unwrap().unwrap());
         assert!(plant.identical() && controller.identical(), "{} / {}", plant.line(), controller.line());
+    }
+
+    #[test]
+    fn judged_again_and_re_simulated_the_run_counts_its_refused_answers_apart_from_withheld_states() {
+        let faults = ["target=angle,type=garbage,axes=pitch,start=0.05,duration=0.005", "target=rate,type=off,start=0.1,duration=0.003"];
+        let recorded = recorded_sim_with("refused", &faults);
+        let (_, judged) = replay_plant_judged(&recorded).unwrap().unwrap();
+        let config = crate::recording::resim::recorded_config(std::slice::from_ref(&recorded)).unwrap();
+        let pattern = crate::recording::resim::Pattern::of(std::slice::from_ref(&recorded)).unwrap();
+        let (resimulated, _) = crate::recording::resim::resimulate(&config, &pattern, None).unwrap();
+        // Five garbage states refused by the controller, three states withheld (replaced, not
+        // refused), as the run itself counted them.
+        let run = attitude_closed_loop::simulate(&config, |_| Ok(())).unwrap();
+        for report in [&run, &judged, &resimulated] {
+            let counts: Vec<(u64, u64)> = report.faults.iter().map(|f| (f.during.torques_replaced, f.during.answers_rejected)).collect();
+            assert_eq!(counts, [(5, 5), (3, 0)]);
+        }
     }
 
     #[test]

@@ -23,6 +23,8 @@ pub struct Pattern {
     pub restarts: BTreeSet<u64>,
     /// Samples at which the plant had a fresh torque, in time and through the wire's checks.
     pub fresh: BTreeSet<u64>,
+    /// Samples whose answer the plant refused (and samples withheld, which the loop tells apart).
+    pub refused: BTreeSet<u64>,
     /// The plant's samples.
     pub samples: u64,
     /// The live faults the plant took, with the sample before which it took them.
@@ -38,6 +40,7 @@ impl Pattern {
         let steps: Vec<StepMsg> = plant.decode(Channel::PlantStep)?;
         let mut pattern = Pattern {
             fresh: steps.iter().filter(|s| s.has_fresh).map(|s| s.k).collect(),
+            refused: steps.iter().filter(|s| s.answer_refused()).map(|s| s.k).collect(),
             samples: steps.len() as u64,
             faults: fault_requests(plant)?,
             ..Pattern::default()
@@ -117,6 +120,9 @@ pub fn resimulate(config: &SimConfig, pattern: &Pattern, against: Option<&BTreeM
             result.compare("state", k, recorded, &state_sample(&measurement, &judge, period_ns, recorded.t_pub_ns, recorded.flags));
         }
         let answer = pattern.seen.contains(&k).then(|| controller.answer(&measurement.input()));
+        if matches!(answer, Some(Answer::Refused(_))) || (pattern.refused.contains(&k) && !plant.withheld()) {
+            plant.refuse_answer();
+        }
         let fresh = match answer {
             Some(Answer::Torque(output)) => pattern.fresh.contains(&k).then_some(output.torque),
             Some(Answer::Refused(_)) | None => None,
