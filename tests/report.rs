@@ -61,7 +61,7 @@ fn the_fault_report_runs_every_law_through_every_fault_and_its_table_matches_sim
     let out = scratch.file("faults");
     let run = attitude_rt(&["report", "--faults", "--out", out.to_str().unwrap(), "--duration", "6"]);
     assert!(run.status.success(), "{}", stderr(&run));
-    let faults = ["none", "roll_rate_bias", "rate_noise", "stuck_roll_angle", "roll_effectiveness", "state_drop", "torque_delay"];
+    let faults = ["none", "roll_rate_bias", "rate_noise", "stuck_roll_angle", "roll_effectiveness", "state_drop", "torque_delay", "state_delay"];
     for name in faults {
         let bytes = std::fs::read(out.join(format!("fault_{name}.png"))).unwrap();
         assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{name}");
@@ -69,7 +69,7 @@ fn the_fault_report_runs_every_law_through_every_fault_and_its_table_matches_sim
     let cases = read_json(&out.join("faults.json"));
     assert_eq!(cases.as_array().unwrap().len(), faults.len() * 3, "every law under every fault");
     let table = std::fs::read_to_string(out.join("faults.md")).unwrap();
-    assert_eq!(table.lines().filter(|l| l.contains("| pbntsmc |") || l.contains("| bntsmc |") || l.contains("| bsmc |")).count(), 21);
+    assert_eq!(table.lines().filter(|l| l.contains("| pbntsmc |") || l.contains("| bntsmc |") || l.contains("| bsmc |")).count(), faults.len() * 3);
     // A row is what `sim` judges of the same fault.
     let spec = "target=rate,type=bias,value=0.05,axes=roll,start=3,duration=2";
     let sim = attitude_rt(&["sim", "--controller", "bsmc", "--duration", "6", "--fault", spec, "--json", &scratch.arg("sim.json")]);

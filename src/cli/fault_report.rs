@@ -18,7 +18,7 @@ use std::path::Path;
 
 /// The fault matrix: a name, what it is in words, and its `--fault` spec (none for the baseline).
 /// Every window starts at 3 s, when chirp (b) has settled into its sweep.
-pub const MATRIX: [(&str, &str, Option<&str>); 7] = [
+pub const MATRIX: [(&str, &str, Option<&str>); 8] = [
     ("none", "no fault", None),
     ("roll_rate_bias", "roll-rate bias of 0.05 rad/s, 3–5 s", Some("target=rate,type=bias,value=0.05,axes=roll,start=3,duration=2")),
     ("rate_noise", "rate noise σ = 0.01 rad/s on every axis, 3–5 s", Some("target=rate,type=noise,value=0.01,start=3,duration=2,seed=1")),
@@ -26,6 +26,7 @@ pub const MATRIX: [(&str, &str, Option<&str>); 7] = [
     ("roll_effectiveness", "roll actuator at 50 % effectiveness, 3–5 s", Some("target=actuator,type=effectiveness,value=0.5,axes=roll,start=3,duration=2")),
     ("state_drop", "10 % of the states dropped, 3–5 s", Some("target=state_link,type=drop,value=0.1,start=3,duration=2,seed=1")),
     ("torque_delay", "every torque two periods late, 3–5 s", Some("target=torque_link,type=delay,value=2,start=3,duration=2")),
+    ("state_delay", "every state two periods old, 3–5 s", Some("target=state_link,type=delay,value=2,start=3,duration=2")),
 ];
 
 /// One law under one fault, as the JSON holds it.
