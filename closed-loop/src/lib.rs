@@ -321,9 +321,9 @@ impl PlantSide {
 
     /// The answer to this sample was refused before its step, by the wire's checks or by the
     /// controller (status 1): the fault windows covering it count it (its torque limit the
-    /// step checks itself).
+    /// step checks itself). A withheld sample had no answer to refuse: it is not counted.
     pub fn refuse_answer(&mut self) {
-        self.answer_refused = true;
+        self.answer_refused = !self.withheld();
     }
 
     /// Takes a fault while the run runs, before this sample is applied: a window that starts

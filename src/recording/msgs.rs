@@ -145,7 +145,8 @@ message!(StepMsg, "Step");
 
 impl StepMsg {
     /// Whether an answer came for the sample and was refused: no fresh torque, and not for
-    /// silence (or a withheld state, which the caller tells apart: neither is silent).
+    /// silence (or a withheld state, which `PlantSide::refuse_answer` tells apart: neither is
+    /// silent).
     pub fn answer_refused(&self) -> bool {
         !self.has_fresh && !self.silent
     }

@@ -129,7 +129,7 @@ pub fn replay_plant_judged(recorded: &Recorded) -> Result<Option<(SideReplay, Ru
             break;
         }
         compare_state(&plant, &mut result);
-        if step.answer_refused() && !plant.withheld() {
+        if step.answer_refused() {
             plant.refuse_answer();
         }
         match plant.advance(step.has_fresh.then_some(step.fresh)) {

@@ -23,7 +23,8 @@ pub struct Pattern {
     pub restarts: BTreeSet<u64>,
     /// Samples at which the plant had a fresh torque, in time and through the wire's checks.
     pub fresh: BTreeSet<u64>,
-    /// Samples whose answer the plant refused (and samples withheld, which the loop tells apart).
+    /// Samples whose answer the plant refused (and samples withheld, which the plant side tells
+    /// apart).
     pub refused: BTreeSet<u64>,
     /// The plant's samples.
     pub samples: u64,
@@ -120,7 +121,7 @@ pub fn resimulate(config: &SimConfig, pattern: &Pattern, against: Option<&BTreeM
             result.compare("state", k, recorded, &state_sample(&measurement, &judge, period_ns, recorded.t_pub_ns, recorded.flags));
         }
         let answer = pattern.seen.contains(&k).then(|| controller.answer(&measurement.input()));
-        if matches!(answer, Some(Answer::Refused(_))) || (pattern.refused.contains(&k) && !plant.withheld()) {
+        if matches!(answer, Some(Answer::Refused(_))) || pattern.refused.contains(&k) {
             plant.refuse_answer();
         }
         let fresh = match answer {
