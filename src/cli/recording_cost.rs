@@ -110,9 +110,10 @@ pub fn recording_cost(args: &BenchArgs) -> Result<String, Failure> {
         );
         s.push_str(&row("off", &off));
         s.push_str(&row("on", &on));
-        let pooled = [on.p50_ns, on.p90_ns, on.p99_ns, on.p99_9_ns, on.p99_99_ns, on.max_ns]
+        let pooled = on
+            .percentiles_ns()
             .iter()
-            .zip([off.p50_ns, off.p90_ns, off.p99_ns, off.p99_9_ns, off.p99_99_ns, off.max_ns])
+            .zip(off.percentiles_ns())
             .map(|(&b, a)| format!("{:.3}×", ratio(b, a)))
             .collect::<Vec<_>>();
         let _ = writeln!(s, "| on / off | | {} |", pooled.join(" | "));

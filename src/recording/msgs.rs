@@ -365,7 +365,8 @@ message!(StatsMsg, "Stats");
 
 /// The seven fields of a latency summary, in `Stats.msg`'s order (count, p50 … p99.99, max).
 fn latency_fields(l: &LatencyStats) -> [u64; 7] {
-    [l.count, l.p50_ns, l.p90_ns, l.p99_ns, l.p99_9_ns, l.p99_99_ns, l.max_ns]
+    let [p50, p90, p99, p99_9, p99_99, max] = l.percentiles_ns();
+    [l.count, p50, p90, p99, p99_9, p99_99, max]
 }
 
 /// `[field][slot]` of one summary of every histogram (`Stats.msg` has one array per field).

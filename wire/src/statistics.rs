@@ -52,9 +52,14 @@ pub struct LatencyStats {
 }
 
 impl LatencyStats {
+    /// p50, p90, p99, p99.9, p99.99 and max [ns].
+    pub fn percentiles_ns(&self) -> [u64; 6] {
+        [self.p50_ns, self.p90_ns, self.p99_ns, self.p99_9_ns, self.p99_99_ns, self.max_ns]
+    }
+
     /// p50, p90, p99, p99.9, p99.99 and max [µs], for the columns of a table.
     pub fn percentiles_us(&self) -> [f64; 6] {
-        [self.p50_ns, self.p90_ns, self.p99_ns, self.p99_9_ns, self.p99_99_ns, self.max_ns].map(|ns| ns as f64 / 1000.0)
+        self.percentiles_ns().map(|ns| ns as f64 / 1000.0)
     }
 }
 
