@@ -4,7 +4,7 @@
 
 use attitude_controller::{AttitudeController, ControlInput, ControllerConfig, Law};
 use attitude_plant::{Disturbance, Plant, PlantConfig};
-use attitude_closed_loop::{Answer, ControllerSide, PlantSide};
+use attitude_closed_loop::{Answer, ControllerSide, Delivery, PaperWorld, PlantSide};
 use attitude_closed_loop::sim_config::SimConfig;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use std::hint::black_box;
@@ -77,13 +77,13 @@ fn plant_step(c: &mut Criterion) {
 
 fn closed_loop_step(c: &mut Criterion) {
     let config = SimConfig { duration: 1e6, ..SimConfig::default() };
-    let mut plant = PlantSide::new(&config).unwrap();
+    let mut plant = PlantSide::<PaperWorld>::new(&config).unwrap();
     let mut controller = ControllerSide::new(&config.controller_config(), plant.period()).unwrap();
     c.bench_function("closed-loop step (control + plant + metrics)", |b| {
         b.iter(|| {
             let m = plant.measurement();
-            let Answer::Torque(out) = controller.answer(&m.input()) else { panic!("the loop stopped") };
-            let stepped = plant.step(Some(out.torque), &[(m.k, out.axes)], |s| {
+            let Answer::Command(out) = controller.answer(&m.input()) else { panic!("the loop stopped") };
+            let stepped = plant.step(Delivery::Command(out.torque), &[(m.k, out.axes)], |s| {
                 black_box(s);
             });
             black_box(stepped)

@@ -1,7 +1,7 @@
 //! Conversions between the bridge's wire samples (plain arrays) and the libraries' types: the
 //! only place that knows both.
 
-use attitude_closed_loop::{Answer, Measurement, PlantSide};
+use attitude_closed_loop::{Answer, Measurement, PaperAnswer, PaperWorld, PlantSide};
 use attitude_plant::faults::{FaultSpec, FaultTarget, FaultType, InjectError};
 use attitude_wire::fault_control::{
     FaultRequest, FaultResponse, FaultSpecWire, FAULT_CONTROL_VERSION, FAULT_OP_ADD, FAULT_OP_CLEAR, FAULT_OP_LIST, FAULT_STATUS_OK,
@@ -57,9 +57,9 @@ pub fn control_input(s: &StateSample) -> ControlInput {
 }
 
 /// The torque sample answering `state` with the controller side's answer.
-pub fn torque_sample(state: &StateSample, t_pub_ns: u64, answer: &Answer) -> TorqueSample {
+pub fn torque_sample(state: &StateSample, t_pub_ns: u64, answer: &PaperAnswer) -> TorqueSample {
     match answer {
-        Answer::Torque(output) => TorqueSample::answer(state, t_pub_ns, TORQUE_STATUS_OK, output.torque),
+        Answer::Command(output) => TorqueSample::answer(state, t_pub_ns, TORQUE_STATUS_OK, output.torque),
         Answer::Refused(_) => TorqueSample::answer(state, t_pub_ns, TORQUE_STATUS_STATE_REJECTED, [0.0; 3]),
         Answer::Diverged => TorqueSample::answer(state, t_pub_ns, TORQUE_STATUS_DIVERGED, [0.0; 3]),
     }
@@ -142,10 +142,10 @@ pub fn fault_from_wire(w: &FaultSpecWire) -> Option<FaultSpec> {
 }
 
 /// The plant side's answer to a request of the fault service (between cycles: no allocation).
-pub fn answer_fault_request(plant: &mut PlantSide, request: &FaultRequest) -> FaultResponse {
-    let slots = |plant: &PlantSide| plant.fault_slots().map(|s| s.as_ref().map_or(FaultSpecWire::default(), fault_wire));
+pub fn answer_fault_request(plant: &mut PlantSide<PaperWorld>, request: &FaultRequest) -> FaultResponse {
+    let slots = |plant: &PlantSide<PaperWorld>| plant.fault_slots().map(|s| s.as_ref().map_or(FaultSpecWire::default(), fault_wire));
     let period_ns = plant.period_ns();
-    let refused = |plant: &PlantSide, parts: &[&str]| FaultResponse::new(FAULT_STATUS_REFUSED, plant.index(), period_ns, slots(plant), parts);
+    let refused = |plant: &PlantSide<PaperWorld>, parts: &[&str]| FaultResponse::new(FAULT_STATUS_REFUSED, plant.index(), period_ns, slots(plant), parts);
     if request.version != FAULT_CONTROL_VERSION {
         return refused(plant, &["another version of the fault service; this plant speaks version 1"]);
     }

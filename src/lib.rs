@@ -11,5 +11,6 @@
 pub mod codec;
 pub mod processes;
 pub mod recording;
+pub mod sample_csv;
 pub mod settings;
 pub mod transport_bench;

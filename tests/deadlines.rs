@@ -78,7 +78,7 @@ fn hold_holds_the_last_torque_up_to_the_limit_then_applies_zero() {
     assert_plant_counters(&report);
     let t = &report["transport"];
     assert_eq!((t["late"].as_u64(), t["held"].as_u64(), t["zeroed"].as_u64()), (Some(5), Some(3), Some(2)));
-    assert_eq!(t["worst_consecutive_late"], 5);
+    assert_eq!(t["worst_consecutive_misses"], 5);
     assert_eq!(miss_count(&report, "torque_late"), 5);
     assert_eq!(report["verdict"]["pass"], false);
 }

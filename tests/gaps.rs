@@ -2,7 +2,7 @@
 //! misses states (stalled, descheduled, behind a cut link) while the plant holds and then zeroes
 //! the torque regains control when the states come back, at every gap length.
 
-use attitude_closed_loop::{Answer, ControllerSide, PlantSide, Progress};
+use attitude_closed_loop::{Answer, ControllerSide, PaperWorld, PlantSide, Progress};
 use attitude_closed_loop::sim_config::SimConfig;
 
 /// What one run with a gap came to.
@@ -23,7 +23,7 @@ struct GapRun {
 /// Runs the default scenario for `duration` s; the controller sees no state in `gap` (sample
 /// indices), as if it had been stopped.
 fn run_with_gap(config: &SimConfig, gap: std::ops::Range<u64>) -> GapRun {
-    let mut plant = PlantSide::new(config).unwrap();
+    let mut plant = PlantSide::<PaperWorld>::new(config).unwrap();
     let mut controller = ControllerSide::new(&config.controller_config(), plant.period()).unwrap();
     let mut run = GapRun {
         rejected: 0,
@@ -43,7 +43,7 @@ fn run_with_gap(config: &SimConfig, gap: std::ops::Range<u64>) -> GapRun {
         let fresh = match gap.contains(&m.k) {
             true => None,
             false => match controller.answer(&m.input()) {
-                Answer::Torque(out) => {
+                Answer::Command(out) => {
                     run.saturated += u64::from(out.saturated.contains(&true));
                     run.rejoined += u64::from(out.rejoined);
                     Some(out.torque)
@@ -55,7 +55,7 @@ fn run_with_gap(config: &SimConfig, gap: std::ops::Range<u64>) -> GapRun {
                 }
             },
         };
-        let stepped = plant.step(fresh, &[], |_| {}).expect("the default miss policy never aborts");
+        let stepped = plant.step(fresh.into(), &[], |_| {}).expect("the default miss policy never aborts");
         run.rejected += u64::from(stepped.refused.is_some());
         match stepped.progress {
             Progress::Continue => {}

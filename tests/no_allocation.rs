@@ -2,7 +2,7 @@
 //! misses allocate nothing after construction.
 
 use attitude_controller::{AttitudeController, ControlInput, ControllerConfig, Law};
-use attitude_closed_loop::{Answer, ControllerSide, PlantSide};
+use attitude_closed_loop::{Answer, ControllerSide, Delivery, PaperWorld, PlantSide};
 use attitude_closed_loop::sim_config::SimConfig;
 use attitude_plant::{Disturbance, Plant, PlantConfig};
 use attitude_bridge::attribution::Attributor;
@@ -75,14 +75,14 @@ fn control_and_plant_steps_do_not_allocate() {
     }
     // The two halves of the closed loop, with the plant's judge and its diagnostics window.
     let config = SimConfig { duration: 20.0, ..SimConfig::default() };
-    let mut plant_side = PlantSide::new(&config).unwrap();
+    let mut plant_side = PlantSide::<PaperWorld>::new(&config).unwrap();
     let mut controller_side = ControllerSide::new(&config.controller_config(), plant_side.period()).unwrap();
     let before = allocations();
     let mut logged = 0;
     for _ in 0..5000 {
         let m = plant_side.measurement();
-        let Answer::Torque(out) = controller_side.answer(&m.input()) else { panic!("no torque") };
-        plant_side.step(Some(out.torque), &[(m.k, out.axes)], |_| logged += 1).unwrap();
+        let Answer::Command(out) = controller_side.answer(&m.input()) else { panic!("no torque") };
+        plant_side.step(Delivery::Command(out.torque), &[(m.k, out.axes)], |_| logged += 1).unwrap();
     }
     let after = allocations();
     assert_eq!((after - before, logged), (0, 5000), "closed-loop halves allocated");

@@ -266,17 +266,75 @@ impl Payload for IdentitySample {}
 impl Payload for attitude_wire::fault_control::FaultRequest {}
 impl Payload for attitude_wire::fault_control::FaultResponse {}
 
-/// The ports of an endpoint off the round trip, diagnostics and identity: the controller
-/// publishes them, the plant subscribes.
-enum Telemetry<S: Service> {
-    Publishes {
-        diagnostics: Publisher<S, DiagnosticsSample, ()>,
-        identity: Publisher<S, IdentitySample, ()>,
-    },
-    Receives {
-        diagnostics: Subscriber<S, DiagnosticsSample, ()>,
-        identity: Subscriber<S, IdentitySample, ()>,
-    },
+/// The ports of an endpoint off the round trip, diagnostics and identity, by role: the
+/// controller publishes them ([`TelemetryOut`]), the plant subscribes ([`TelemetryIn`]), and each
+/// role's endpoint has the methods of its own ports only.
+pub trait Telemetry<S: Service>: Sized {
+    /// The role whose ports these are.
+    const ROLE: Role;
+    /// Opens the ports on the two services.
+    fn open(
+        diagnostics: &publish_subscribe::PortFactory<S, DiagnosticsSample, ()>,
+        identity: &publish_subscribe::PortFactory<S, IdentitySample, ()>,
+        prefix: &str,
+    ) -> Result<Self, TransportError>;
+}
+
+/// The controller's telemetry ports: it publishes its diagnostics and identity.
+pub struct TelemetryOut<S: Service> {
+    diagnostics: Publisher<S, DiagnosticsSample, ()>,
+    identity: Publisher<S, IdentitySample, ()>,
+}
+
+/// The plant's telemetry ports: it receives the controller's diagnostics and identity.
+pub struct TelemetryIn<S: Service> {
+    diagnostics: Subscriber<S, DiagnosticsSample, ()>,
+    identity: Subscriber<S, IdentitySample, ()>,
+}
+
+/// A publisher on `name` as `role`; a service that has its one publisher already is taken.
+fn role_publisher<S: Service, T: Payload>(
+    service: &publish_subscribe::PortFactory<S, T, ()>,
+    role: Role,
+    prefix: &str,
+) -> Result<Publisher<S, T, ()>, TransportError> {
+    use iceoryx2::port::publisher::PublisherCreateError;
+    service.publisher_builder().create().map_err(|e| match e {
+        PublisherCreateError::ExceedsMaxSupportedPublishers => TransportError::RoleTaken { role, prefix: prefix.to_string() },
+        e => setup_error("create publisher on", &service.name().to_string(), e),
+    })
+}
+
+/// A subscriber on `service`.
+fn subscriber_on<S: Service, T: Payload>(service: &publish_subscribe::PortFactory<S, T, ()>) -> Result<Subscriber<S, T, ()>, TransportError> {
+    service.subscriber_builder().create().map_err(|e| setup_error("create subscriber on", &service.name().to_string(), e))
+}
+
+impl<S: Service> Telemetry<S> for TelemetryOut<S> {
+    const ROLE: Role = Role::Controller;
+
+    fn open(
+        diagnostics: &publish_subscribe::PortFactory<S, DiagnosticsSample, ()>,
+        identity: &publish_subscribe::PortFactory<S, IdentitySample, ()>,
+        prefix: &str,
+    ) -> Result<Self, TransportError> {
+        Ok(TelemetryOut {
+            diagnostics: role_publisher(diagnostics, Role::Controller, prefix)?,
+            identity: role_publisher(identity, Role::Controller, prefix)?,
+        })
+    }
+}
+
+impl<S: Service> Telemetry<S> for TelemetryIn<S> {
+    const ROLE: Role = Role::Plant;
+
+    fn open(
+        diagnostics: &publish_subscribe::PortFactory<S, DiagnosticsSample, ()>,
+        identity: &publish_subscribe::PortFactory<S, IdentitySample, ()>,
+        _prefix: &str,
+    ) -> Result<Self, TransportError> {
+        Ok(TelemetryIn { diagnostics: subscriber_on(diagnostics)?, identity: subscriber_on(identity)? })
+    }
 }
 
 /// Publishes one sample on `publisher` (loaned, written and sent at once).
@@ -291,8 +349,9 @@ fn receive_once<S: Service, T: Payload>(subscriber: &Subscriber<S, T, ()>) -> Re
     subscriber.receive().map(|sample| sample.map(|s| *s)).map_err(TransportError::Receive)
 }
 
-/// One side of the loop: publishes `Out` with a wake-up, receives `In`.
-pub struct Endpoint<S: Service, Out: Payload, In: Payload> {
+/// One side of the loop: publishes `Out` with a wake-up, receives `In`, and has its role's
+/// telemetry ports `T`.
+pub struct Endpoint<S: Service, Out: Payload, In: Payload, T: Telemetry<S>> {
     out_service: publish_subscribe::PortFactory<S, Out, ()>,
     in_service: publish_subscribe::PortFactory<S, In, ()>,
     publisher: Publisher<S, Out, ()>,
@@ -301,7 +360,7 @@ pub struct Endpoint<S: Service, Out: Payload, In: Payload> {
     notifier: Notifier<S>,
     subscriber: Subscriber<S, In, ()>,
     listener: Option<Listener<S>>,
-    telemetry: Telemetry<S>,
+    telemetry: T,
     /// Keeps the node, which owns the ports' liveness record, for the endpoint's lifetime.
     _node: Node<S>,
 }
@@ -309,10 +368,10 @@ pub struct Endpoint<S: Service, Out: Payload, In: Payload> {
 /// A loaned, not yet written sample of the endpoint's publisher.
 type Loan<S, Out> = SampleMutUninit<S, core::mem::MaybeUninit<Out>, ()>;
 
-/// The plant's endpoint: publishes state, receives torque.
-pub type PlantEndpoint<S> = Endpoint<S, StateSample, TorqueSample>;
-/// The controller's endpoint: publishes torque, receives state.
-pub type ControllerEndpoint<S> = Endpoint<S, TorqueSample, StateSample>;
+/// The plant's endpoint: publishes state, receives torque, diagnostics and identity.
+pub type PlantEndpoint<S> = Endpoint<S, StateSample, TorqueSample, TelemetryIn<S>>;
+/// The controller's endpoint: publishes torque, diagnostics and identity, receives state.
+pub type ControllerEndpoint<S> = Endpoint<S, TorqueSample, StateSample, TelemetryOut<S>>;
 
 /// A set-up failure: what could not be done to `name`, and iceoryx2's reason.
 pub(crate) fn setup_error(what: &str, name: &str, e: impl Debug) -> TransportError {
@@ -372,64 +431,19 @@ fn open_event<S: Service>(node: &Node<S>, name: &str) -> Result<event::PortFacto
         .map_err(|e| setup_error("open or create event service", name, e))
 }
 
-impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
-    fn open_named(
-        domain: &str,
-        prefix: &str,
-        role: Role,
-        out_name: &str,
-        in_name: &str,
-        wake_ups: WakeUps,
-    ) -> Result<Self, TransportError> {
+impl<S: Service, Out: Payload, In: Payload, T: Telemetry<S>> Endpoint<S, Out, In, T> {
+    fn open_named(domain: &str, prefix: &str, out_name: &str, in_name: &str, wake_ups: WakeUps) -> Result<Self, TransportError> {
+        let role = T::ROLE;
         let config = iceoryx2_config(domain)?;
         cleanup_dead_nodes::<S>(&config);
         let node = open_node::<S>(&config, &format!("attitude-rt-{}", role.name()))?;
         let out_service = open_pubsub::<S, Out>(&node, out_name, SUBSCRIBER_BUFFER)?;
         let in_service = open_pubsub::<S, In>(&node, in_name, SUBSCRIBER_BUFFER)?;
-        let publisher = out_service.publisher_builder().create().map_err(|e| {
-            use iceoryx2::port::publisher::PublisherCreateError;
-            match e {
-                PublisherCreateError::ExceedsMaxSupportedPublishers => TransportError::RoleTaken {
-                    role,
-                    prefix: prefix.to_string(),
-                },
-                e => setup_error("create publisher on", out_name, e),
-            }
-        })?;
-        let subscriber = in_service
-            .subscriber_builder()
-            .create()
-            .map_err(|e| setup_error("create subscriber on", in_name, e))?;
-        let diagnostics_name = diagnostics_service_name(prefix);
-        let diagnostics_service = open_pubsub::<S, DiagnosticsSample>(&node, &diagnostics_name, DIAGNOSTICS_BUFFER)?;
-        let identity_name = identity_service_name(prefix);
-        let identity_service = open_pubsub::<S, IdentitySample>(&node, &identity_name, SUBSCRIBER_BUFFER)?;
-        let publisher_on = |name: &str, e| {
-            use iceoryx2::port::publisher::PublisherCreateError;
-            match e {
-                PublisherCreateError::ExceedsMaxSupportedPublishers => TransportError::RoleTaken {
-                    role,
-                    prefix: prefix.to_string(),
-                },
-                e => setup_error("create publisher on", name, e),
-            }
-        };
-        let telemetry = match role {
-            Role::Controller => Telemetry::Publishes {
-                diagnostics: diagnostics_service.publisher_builder().create().map_err(|e| publisher_on(&diagnostics_name, e))?,
-                identity: identity_service.publisher_builder().create().map_err(|e| publisher_on(&identity_name, e))?,
-            },
-            Role::Plant => Telemetry::Receives {
-                diagnostics: diagnostics_service
-                    .subscriber_builder()
-                    .create()
-                    .map_err(|e| setup_error("create subscriber on", &diagnostics_name, e))?,
-                identity: identity_service
-                    .subscriber_builder()
-                    .create()
-                    .map_err(|e| setup_error("create subscriber on", &identity_name, e))?,
-            },
-        };
+        let publisher = role_publisher(&out_service, role, prefix)?;
+        let subscriber = subscriber_on(&in_service)?;
+        let diagnostics_service = open_pubsub::<S, DiagnosticsSample>(&node, &diagnostics_service_name(prefix), DIAGNOSTICS_BUFFER)?;
+        let identity_service = open_pubsub::<S, IdentitySample>(&node, &identity_service_name(prefix), SUBSCRIBER_BUFFER)?;
+        let telemetry = T::open(&diagnostics_service, &identity_service, prefix)?;
         let wake_service = open_event(&node, out_name)?;
         let notifier = wake_service
             .notifier_builder()
@@ -512,40 +526,6 @@ impl<S: Service, Out: Payload, In: Payload> Endpoint<S, Out, In> {
         receive_once(&self.subscriber)
     }
 
-    /// Publishes the controller's diagnostics of one sample (a controller endpoint only; a
-    /// plant endpoint publishes none and returns at once).
-    pub fn publish_diagnostics(&self, sample: &DiagnosticsSample) -> Result<(), TransportError> {
-        match &self.telemetry {
-            Telemetry::Publishes { diagnostics, .. } => publish_once(diagnostics, sample),
-            Telemetry::Receives { .. } => Ok(()),
-        }
-    }
-
-    /// The oldest buffered diagnostics sample (a plant endpoint only; `None` otherwise).
-    pub fn try_receive_diagnostics(&self) -> Result<Option<DiagnosticsSample>, TransportError> {
-        match &self.telemetry {
-            Telemetry::Receives { diagnostics, .. } => receive_once(diagnostics),
-            Telemetry::Publishes { .. } => Ok(None),
-        }
-    }
-
-    /// Publishes the controller's identity (a controller endpoint only; a plant endpoint
-    /// publishes none and returns at once).
-    pub fn publish_identity(&self, sample: &IdentitySample) -> Result<(), TransportError> {
-        match &self.telemetry {
-            Telemetry::Publishes { identity, .. } => publish_once(identity, sample),
-            Telemetry::Receives { .. } => Ok(()),
-        }
-    }
-
-    /// The oldest buffered identity sample (a plant endpoint only; `None` otherwise).
-    pub fn try_receive_identity(&self) -> Result<Option<IdentitySample>, TransportError> {
-        match &self.telemetry {
-            Telemetry::Receives { identity, .. } => receive_once(identity),
-            Telemetry::Publishes { .. } => Ok(None),
-        }
-    }
-
     /// Blocks until a wake-up event arrives or `timeout` passes, then drains pending events;
     /// without a listener (opened with [`WakeUps::Ignore`]) sleeps for `timeout`.
     ///
@@ -585,7 +565,17 @@ impl<S: Service> PlantEndpoint<S> {
 
     /// Opens the services under `prefix` as the plant in `domain` (see [`iceoryx2_config`]).
     pub fn open_in(domain: &str, prefix: &str, wake_ups: WakeUps) -> Result<Self, TransportError> {
-        Endpoint::open_named(domain, prefix, Role::Plant, &state_service_name(prefix), &torque_service_name(prefix), wake_ups)
+        Endpoint::open_named(domain, prefix, &state_service_name(prefix), &torque_service_name(prefix), wake_ups)
+    }
+
+    /// The oldest buffered diagnostics sample of the controller.
+    pub fn try_receive_diagnostics(&self) -> Result<Option<DiagnosticsSample>, TransportError> {
+        receive_once(&self.telemetry.diagnostics)
+    }
+
+    /// The oldest buffered identity sample of the controller.
+    pub fn try_receive_identity(&self) -> Result<Option<IdentitySample>, TransportError> {
+        receive_once(&self.telemetry.identity)
     }
 }
 
@@ -598,13 +588,16 @@ impl<S: Service> ControllerEndpoint<S> {
 
     /// Opens the services under `prefix` as the controller in `domain` (see [`iceoryx2_config`]).
     pub fn open_in(domain: &str, prefix: &str, wake_ups: WakeUps) -> Result<Self, TransportError> {
-        Endpoint::open_named(
-            domain,
-            prefix,
-            Role::Controller,
-            &torque_service_name(prefix),
-            &state_service_name(prefix),
-            wake_ups,
-        )
+        Endpoint::open_named(domain, prefix, &torque_service_name(prefix), &state_service_name(prefix), wake_ups)
+    }
+
+    /// Publishes the controller's diagnostics of one sample.
+    pub fn publish_diagnostics(&self, sample: &DiagnosticsSample) -> Result<(), TransportError> {
+        publish_once(&self.telemetry.diagnostics, sample)
+    }
+
+    /// Publishes the controller's identity.
+    pub fn publish_identity(&self, sample: &IdentitySample) -> Result<(), TransportError> {
+        publish_once(&self.telemetry.identity, sample)
     }
 }

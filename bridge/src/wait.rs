@@ -2,7 +2,7 @@
 
 use crate::clock::{monotonic_ns, sleep_until};
 use crate::signal::stop_requested;
-use crate::transport::{Endpoint, Payload, TransportError, WakeUps};
+use crate::transport::{Endpoint, Payload, Telemetry, TransportError, WakeUps};
 use core::time::Duration;
 use iceoryx2::prelude::Service;
 use serde::{Deserialize, Serialize};
@@ -47,13 +47,13 @@ impl Wait {
     /// at `expected_ns`: `Hybrid` sleeps until `hybrid_margin_ns` before it (the others ignore
     /// the margin). While it busy-receives it calls `warm` between receives, so that the caller
     /// can keep what it does next in the cache.
-    pub fn receive<S: Service, Out: Payload, In: Payload>(
+    pub fn receive<S: Service, Out: Payload, In: Payload, T: Telemetry<S>>(
         self,
         hybrid_margin_ns: u64,
-        endpoint: &mut Endpoint<S, Out, In>,
+        endpoint: &mut Endpoint<S, Out, In, T>,
         expected_ns: u64,
         deadline_ns: u64,
-        mut warm: impl FnMut(&mut Endpoint<S, Out, In>),
+        mut warm: impl FnMut(&mut Endpoint<S, Out, In, T>),
     ) -> Result<Received<In>, TransportError>
     where
         iceoryx2::port::listener::Listener<S>: iceoryx2::prelude::FileDescriptorBased,

@@ -420,4 +420,41 @@ mod tests {
             assert!(config.validate().unwrap_err().to_string().starts_with(field));
         }
     }
+
+    /// The default run with the faults `specs`.
+    fn with_faults(specs: &[&str]) -> SimConfig {
+        let mut faults = FaultSchedule::default();
+        for spec in specs {
+            faults.push(parse_fault(spec).unwrap()).unwrap();
+        }
+        SimConfig { duration: 0.02, faults, ..SimConfig::default() }
+    }
+
+    #[test]
+    fn a_bad_fault_spec_names_its_field() {
+        for (spec, says) in [
+            ("target=rate,type=bais,start=0,duration=1", "unknown variant `bais`"),
+            ("target=rate,type=bias,value=1,duration=1", "missing field `start`"),
+            ("target=rate,type=delay,value=1.5,start=0,duration=1", "value of a delay"),
+            ("target=actuator,type=noise,value=1,start=0,duration=1", "type does not fit the target"),
+            ("target=rate,type=bias,value=1,start=0,duration=0", "duration must be"),
+            ("target=rate,type=bias,value=1,axes=roll+tail,start=0,duration=1", "unknown axis `tail`"),
+            ("target=rate,type=bias,value=x,start=0,duration=1", "value must be a number"),
+            ("target=rate,type=bias,start=0,start=1,duration=1", "start is given twice"),
+        ] {
+            let err = parse_fault(spec).unwrap_err();
+            assert!(err.contains(says), "{spec}: {err}");
+        }
+        let mut c = SimConfig::default();
+        c.faults.push(parse_fault("target=rate,type=bias,value=1,start=0,duration=1").unwrap()).unwrap();
+        c.faults.0[0].as_mut().unwrap().value = f64::NAN;
+        assert_eq!(c.validate().unwrap_err().to_string(), "faults[0].value must be finite");
+    }
+
+    #[test]
+    fn no_fault_leaves_the_run_as_it_was_and_a_schedule_survives_the_toml() {
+        let with = with_faults(&["target=rate,type=noise,value=0.01,start=0.001,duration=0.005,seed=3", "target=actuator,type=limit,value=0.1,axes=yaw,start=0,duration=1"]);
+        assert_eq!(SimConfig::from_toml(&with.to_toml()).unwrap(), with);
+        assert!(!SimConfig::default().to_toml().contains("faults"));
+    }
 }

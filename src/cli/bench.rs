@@ -1,6 +1,6 @@
 //! `bench`: runs every transport in both placements, side by side, and prints one table.
 
-use super::args::{BenchArgs, BenchEchoArgs, PlacementArg};
+use super::bench_args::{BenchArgs, BenchEchoArgs, PlacementArg};
 use super::commands::read_report;
 use super::Failure;
 use attitude_bridge::rt::{self, available_cpus, RtRequest};
@@ -9,7 +9,7 @@ use attitude_closed_loop::simulate;
 use attitude_closed_loop::sim_config::SimConfig;
 use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
-use attitude_closed_loop::{Answer, ControllerSide, PlantSide, Progress};
+use attitude_closed_loop::{Answer, ControllerSide, Delivery, PaperWorld, PlantSide, Progress};
 use attitude_rt::processes::{ControllerReport, PlantReport, RecordingReport, RoundTripBreakdown};
 use attitude_rt::recording::Compression;
 use serde::Serialize;
@@ -235,7 +235,7 @@ pub(super) fn realtime_run(duration: f64, record: Option<Compression>) -> Result
 /// The control step of the default closed loop timed in this process, step by step.
 fn in_process_step(duration: f64) -> Result<LatencySummary, Failure> {
     let config = SimConfig { duration, ..SimConfig::default() };
-    let mut plant = PlantSide::new(&config).map_err(|e| Failure::Run(e.to_string()))?;
+    let mut plant = PlantSide::<PaperWorld>::new(&config).map_err(|e| Failure::Run(e.to_string()))?;
     let mut controller = ControllerSide::new(&config.controller_config(), plant.period()).map_err(|e| Failure::Run(e.to_string()))?;
     let mut histogram = LatencyHistogram::new("in_process_step");
     loop {
@@ -243,8 +243,8 @@ fn in_process_step(duration: f64) -> Result<LatencySummary, Failure> {
         let start = monotonic_ns();
         let answer = controller.answer(&measurement.input());
         histogram.record(monotonic_ns() - start);
-        let Answer::Torque(output) = answer else { break };
-        match plant.step(Some(output.torque), &[(measurement.k, output.axes)], |_| {}) {
+        let Answer::Command(output) = answer else { break };
+        match plant.step(Delivery::Command(output.torque), &[(measurement.k, output.axes)], |_| {}) {
             Ok(stepped) if stepped.progress == Progress::Continue => {}
             _ => break,
         }

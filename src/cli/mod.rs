@@ -4,6 +4,7 @@
 
 pub mod args;
 pub mod bench;
+pub mod bench_args;
 pub mod check;
 pub mod checklist;
 pub mod commands;

@@ -1,7 +1,7 @@
 //! `bench --pairs`: N plant/controller pairs at once on this host, each a real-time `run` at
 //! 1 kHz on its own prefix, and what each costs as N grows.
 
-use super::args::BenchArgs;
+use super::bench_args::BenchArgs;
 use super::commands::read_report;
 use super::Failure;
 use attitude_bridge::attribution::{ClassCounts, MissClass};

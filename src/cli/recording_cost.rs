@@ -3,7 +3,7 @@
 //! then on, on then off, …) so that a drift of the machine falls on both sides alike; the round
 //! trips of each side pooled into one histogram, and the writer's CPU and the file's size.
 
-use super::args::BenchArgs;
+use super::bench_args::BenchArgs;
 use super::bench::{realtime_run, RealtimeRun};
 use super::Failure;
 use super::pairs::{classes, median};

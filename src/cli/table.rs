@@ -197,7 +197,7 @@ pub fn format_plant(report: &PlantReport) -> String {
         Mode::Realtime => "realtime",
     };
     let mut s = format!(
-        "plant ({mode}, prefix {}): published {} (republished {}), received {}, answered {}, late {} (held {}, zeroed {}, worst run {}), late answers discarded {}, duplicate answers {}, lost {}; {:.3} s wall, {:.0} steps/s, CPU {:.1} %\n",
+        "plant ({mode}, prefix {}): published {} (republished {}), received {}, answered {}, late {}, held {}, zeroed {} (longest run without a fresh torque {}), late answers discarded {}, duplicate answers {}, lost {}; {:.3} s wall, {:.0} steps/s, CPU {:.1} %\n",
         t.prefix,
         t.published,
         t.republished,
@@ -206,7 +206,7 @@ pub fn format_plant(report: &PlantReport) -> String {
         t.late,
         t.held,
         t.zeroed,
-        t.worst_consecutive_late,
+        t.worst_consecutive_misses,
         t.late_answers_discarded,
         t.duplicate_answers,
         t.lost,

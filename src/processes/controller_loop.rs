@@ -2,30 +2,25 @@
 //! steps the controller's half of the closed loop on it, and writes the torque, then the
 //! diagnostics; what happened goes to the loop's [`ControllerRecorder`].
 
-use super::controller_recorder::{ControllerEvent, ControllerRecorder, StepTiming};
+use super::controller_recorder::{ControllerEvent, ControllerRecorder, SentKind, StateFate, StepTiming};
 use super::liveness::{await_peer, peer_alive};
 use super::Outputs;
 use crate::settings::{duration_ns, PlantLoss, Settings};
 use attitude_bridge::wait::Wait;
-use super::report::{loop_exit, verdict, ControllerReport, ProcessError};
+use super::report::{loop_exit, ControllerReport, ProcessError};
 use super::stats_tap::{self, StatsTap};
 use super::{enter_realtime, seconds, spin_whole_periods_if_needed, Flow};
-use attitude_closed_loop::{Answer, ControllerSide};
-use attitude_closed_loop::exit::ExitCause;
+use attitude_closed_loop::{Answer, ControllerSide, PaperAnswer};
 use crate::codec::{control_input, diagnostics_sample, torque_sample};
-use attitude_bridge::attribution::ClassCounts;
 use attitude_bridge::clock::{calibrate_spin_margin, monotonic_ns, sleep_until, thread_cpu_ns};
-use attitude_bridge::deadline::DeadlineMonitor;
-use attitude_bridge::latency::LatencyHistogram;
 use attitude_bridge::signal::stop_requested;
 use attitude_wire::statistics::ROLE_CONTROLLER;
 use attitude_bridge::transport::{ControllerEndpoint, Role};
-use attitude_wire::validate::{check_state, PeerClock, StateRejection, StateRejections};
+use attitude_wire::validate::{check_state, PeerClock, StateRejection};
 use attitude_bridge::wait::Received;
 use attitude_wire::samples::{IdentitySample, StateSample, TorqueSample, TORQUE_STATUS_STATE_REJECTED};
 use attitude_controller::ControlInput;
 use super::record_tap::ControllerTape;
-use crate::recording::msgs::{reason_code, state_event, torque_event};
 use iceoryx2::prelude::ipc;
 
 /// Busy-wait iterations between two rehearsals of the law.
@@ -80,7 +75,7 @@ struct Law {
 
 impl Law {
     /// One control step on `input`, with the busy work asked for; whether it was injected.
-    fn step(controller: &mut ControllerSide, input: &ControlInput, injected: Option<(u64, u64)>, n: u64) -> (Answer, bool) {
+    fn step(controller: &mut ControllerSide, input: &ControlInput, injected: Option<(u64, u64)>, n: u64) -> (PaperAnswer, bool) {
         let busy = injected.filter(|(_, every)| n % every == 0);
         let start = busy.map(|_| monotonic_ns());
         let answer = controller.answer(input);
@@ -110,7 +105,7 @@ struct Read {
 }
 
 /// What the cycle does with a state it read.
-enum Triage {
+enum StateTriage {
     /// Validation refused it: it is answered with zero torque.
     Reject(StateRejection),
     /// A seq not newer than the last: ignored.
@@ -182,35 +177,7 @@ impl<'a> ControllerLoop<'a> {
             input: control_input(&StateSample::blank()),
             spins: 0,
         });
-        let report = ControllerReport {
-            exit_cause: ExitCause::Completed,
-            exit_reason: "completed".into(),
-            prefix: settings.prefix().to_string(),
-            hybrid_margin_us: (wait == Wait::Hybrid).then_some(hybrid_margin_ns as f64 / 1000.0),
-            hybrid_calibration: calibration,
-            received: 0,
-            published: 0,
-            diagnostics_published: 0,
-            rejected: StateRejections::default(),
-            step_refused: 0,
-            plant_losses: 0,
-            restarts: 0,
-            reanswered: 0,
-            torque_limit: controller_config.torque_limit,
-            saturated: 0,
-            rejoined: 0,
-            injected_busy_steps: 0,
-            stopped_by_signal: false,
-            superseded: 0,
-            wall_time_s: 0.0,
-            cpu_percent: 0.0,
-            realtime,
-            latency: Vec::new(),
-            misses: DeadlineMonitor::default().report(),
-            misses_not_journaled: 0,
-            verdict: verdict(budgets, 0, &DeadlineMonitor::default(), ClassCounts::default(), &LatencyHistogram::new("compute").summary(), true),
-            recording: None,
-        };
+        let report = ControllerReport::before_first_cycle(settings.prefix(), (wait == Wait::Hybrid).then_some(hybrid_margin_ns), calibration, controller_config.torque_limit, realtime, budgets);
         Ok(ControllerLoop {
             settings,
             outputs,
@@ -252,37 +219,36 @@ impl<'a> ControllerLoop<'a> {
         let Some(read) = self.read()? else {
             return Ok(Flow::Done);
         };
-        let (flow, (fate, reason)) = self.answer(&read);
-        self.recorder.record(ControllerEvent::Received { state: read.state, arrived_ns: read.arrived_ns, superseded: read.superseded, fate, reason });
+        let (flow, fate) = self.answer(&read);
+        self.recorder.record(ControllerEvent::Received { state: read.state, arrived_ns: read.arrived_ns, superseded: read.superseded, fate });
         flow
     }
 
     /// Answers the state `read`: a zero torque for a rejected one, the last answer again for a
     /// republished one, else the law's step, then the diagnostics and the identity if due.
-    /// Returns, besides the flow, what was done with the state (a `state_event` code of the
-    /// recording and a rejection's code).
-    fn answer(&mut self, read: &Read) -> (Result<Flow, ProcessError>, (u8, u8)) {
+    /// Returns, besides the flow, what was done with the state.
+    fn answer(&mut self, read: &Read) -> (Result<Flow, ProcessError>, StateFate) {
         let state = &read.state;
         let flow = if state.is_last() { Flow::Done } else { Flow::Continue };
         match self.triage(state, read.arrived_ns) {
-            Triage::Reject(why) => {
+            StateTriage::Reject(why) => {
                 // Nothing of a rejected state is trusted, not its seq, stamps or flags: it is
                 // answered with zero torque, and neither the law nor the loop's timing sees it.
-                let sent = self.send(&TorqueSample::answer(state, monotonic_ns(), TORQUE_STATUS_STATE_REJECTED, [0.0; 3]), torque_event::SENT_ZERO);
+                let sent = self.send(&TorqueSample::answer(state, monotonic_ns(), TORQUE_STATUS_STATE_REJECTED, [0.0; 3]), SentKind::Zero);
                 self.recorder.record(ControllerEvent::Rejected(why));
-                (sent.map(|()| Flow::Continue), (state_event::REJECTED, reason_code(why)))
+                (sent.map(|()| Flow::Continue), StateFate::Rejected(why))
             }
-            Triage::Ignore => {
+            StateTriage::Ignore => {
                 self.recorder.record(ControllerEvent::OutOfOrder);
-                (Ok(Flow::Continue), (state_event::IGNORED, 0))
+                (Ok(Flow::Continue), StateFate::Ignored)
             }
-            Triage::Reanswer(answer) => {
-                let sent = self.send(&answer, torque_event::SENT_AGAIN);
+            StateTriage::Reanswer(answer) => {
+                let sent = self.send(&answer, SentKind::Again);
                 self.recorder.record(ControllerEvent::Reanswered);
-                (sent.map(|()| flow), (state_event::REANSWERED, 0))
+                (sent.map(|()| flow), StateFate::Reanswered)
             }
-            Triage::Step { restarted } => {
-                let fate = if restarted { state_event::RESTARTED } else { state_event::STEPPED };
+            StateTriage::Step { restarted } => {
+                let fate = if restarted { StateFate::Restarted } else { StateFate::Stepped };
                 let stepped = self.step_and_write(read).and_then(|()| {
                     if self.identity_due {
                         self.endpoint.publish_identity(&self.identity)?;
@@ -290,7 +256,7 @@ impl<'a> ControllerLoop<'a> {
                     }
                     Ok(flow)
                 });
-                (stepped, (fate, 0))
+                (stepped, fate)
             }
         }
     }
@@ -320,10 +286,10 @@ impl<'a> ControllerLoop<'a> {
     /// state is the same state again: the seq and the measurement (t_sim_ns, angle, rate,
     /// set-point) of the state last stepped on. A seq 0 that is not that is a new plant, even
     /// when the last state stepped on was a seq 0 too.
-    fn triage(&mut self, state: &StateSample, arrived: u64) -> Triage {
+    fn triage(&mut self, state: &StateSample, arrived: u64) -> StateTriage {
         let same_clock = self.settings.transport.peer_clock == PeerClock::Same;
         if let Err(why) = check_state(state, arrived, self.period, self.settings.controller_process.max_state_age.map(duration_ns), self.settings.transport.peer_clock) {
-            return Triage::Reject(why);
+            return StateTriage::Reject(why);
         }
         // Anchored on the plant's publish clock, not on our own (late) arrival, so that wake-up
         // errors do not accumulate; a plant on another clock leaves only the arrival.
@@ -342,15 +308,15 @@ impl<'a> ControllerLoop<'a> {
             } else if again && !state.is_paced() {
                 // The same answer again, echoing this publish and stamped now.
                 if let Some(answer) = self.last_answer.filter(|a| a.seq == state.seq) {
-                    return Triage::Reanswer(TorqueSample { state_t_pub_ns: state.t_pub_ns, t_pub_ns: monotonic_ns(), ..answer });
+                    return StateTriage::Reanswer(TorqueSample { state_t_pub_ns: state.t_pub_ns, t_pub_ns: monotonic_ns(), ..answer });
                 }
-                return Triage::Ignore;
+                return StateTriage::Ignore;
             } else if state.seq <= last {
-                return Triage::Ignore;
+                return StateTriage::Ignore;
             }
         }
         self.last_stepped = Some(*state);
-        Triage::Step { restarted }
+        StateTriage::Step { restarted }
     }
 
     /// Steps the law on the state `read` and writes its torque, then its diagnostics. Between
@@ -366,7 +332,7 @@ impl<'a> ControllerLoop<'a> {
         let (answer, injected) = Law::step(&mut law.controller, &input, law.injected, law.steps);
         let step_end = monotonic_ns();
         let torque = torque_sample(state, monotonic_ns(), &answer);
-        self.send(&torque, torque_event::SENT)?;
+        self.send(&torque, SentKind::Answer)?;
         self.last_answer = Some(torque);
         // The bookkeeping of the state waits until its answer is out.
         let wall_ns = step_end - step_start;
@@ -377,7 +343,7 @@ impl<'a> ControllerLoop<'a> {
         }
         let same_clock = self.settings.transport.peer_clock == PeerClock::Same;
         let output = match &answer {
-            Answer::Torque(output) => Some(output),
+            Answer::Command(output) => Some(output),
             Answer::Refused(_) | Answer::Diverged => None,
         };
         self.recorder.record(ControllerEvent::Stepped {
@@ -404,8 +370,8 @@ impl<'a> ControllerLoop<'a> {
         Ok(())
     }
 
-    /// Sends a torque sample, for the reason `kind` (a `torque_event` code of the recording).
-    fn send(&mut self, torque: &TorqueSample, kind: u8) -> Result<(), ProcessError> {
+    /// Sends a torque sample, for the reason `kind`.
+    fn send(&mut self, torque: &TorqueSample, kind: SentKind) -> Result<(), ProcessError> {
         self.endpoint.send(torque)?;
         self.recorder.record(ControllerEvent::Sent { torque: *torque, kind });
         Ok(())
@@ -511,10 +477,10 @@ mod tests {
         let config = SimConfig::default();
         let mut real = ControllerSide::new(&config.controller_config(), config.period()).unwrap();
         let input = control_input(&StateSample { seq: 7, angle: [0.01, -0.02, 0.005], ..StateSample::blank() });
-        assert!(matches!(real.answer(&input), Answer::Torque(_)));
+        assert!(matches!(real.answer(&input), Answer::Command(_)));
         let mut scratch = real.clone();
         // The last input again is refused before any of the law runs: it would warm nothing.
         assert!(matches!(scratch.clone().answer(&input), Answer::Refused(_)));
-        assert!(matches!(scratch.answer(&rehearsal_input(&input)), Answer::Torque(_)));
+        assert!(matches!(scratch.answer(&rehearsal_input(&input)), Answer::Command(_)));
     }
 }

@@ -32,6 +32,32 @@ pub(super) struct StepTiming {
     pub replay_cpu_ns: Option<u64>,
 }
 
+/// What the controller did with a state it received.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum StateFate {
+    /// The law stepped on it.
+    Stepped,
+    /// A new plant: the law started over, then stepped on it.
+    Restarted,
+    /// Validation refused it; it was answered with zero torque.
+    Rejected(StateRejection),
+    /// Not newer than the last state stepped on: ignored.
+    Ignored,
+    /// A republished state: answered again with the last answer.
+    Reanswered,
+}
+
+/// Why a torque went out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum SentKind {
+    /// The law's answer.
+    Answer,
+    /// The last answer again, to a republished state.
+    Again,
+    /// Zero torque, answering a rejected state.
+    Zero,
+}
+
 /// What happened in a controller cycle.
 #[derive(Debug, Clone, Copy)]
 pub(super) enum ControllerEvent {
@@ -43,10 +69,8 @@ pub(super) enum ControllerEvent {
         arrived_ns: u64,
         /// Older states buffered before it, superseded by it without an answer.
         superseded: u64,
-        /// What the cycle did with it (a `state_event` code of the recording).
-        fate: u8,
-        /// With a rejection, its code; else 0.
-        reason: u8,
+        /// What the cycle did with it.
+        fate: StateFate,
     },
     /// A state arrived at `arrived_ns` and a newer one was taken in the same read: it goes
     /// unanswered.
@@ -71,8 +95,8 @@ pub(super) enum ControllerEvent {
     Sent {
         /// The sample.
         torque: TorqueSample,
-        /// Why (a `torque_event` code of the recording: the law's answer, again, zero).
-        kind: u8,
+        /// Why.
+        kind: SentKind,
     },
     /// The law stepped on a state published `one_way_ns` before it arrived (when both stamps
     /// are on this clock).

@@ -5,13 +5,13 @@ use super::seconds;
 use crate::settings::{duration_ns, Settings};
 use attitude_bridge::clock::{monotonic_ns, sleep_until};
 use attitude_bridge::signal::stop_requested;
-use attitude_bridge::transport::{Endpoint, Payload};
+use attitude_bridge::transport::{Endpoint, Payload, Telemetry};
 use iceoryx2::prelude::ipc;
 
 /// Polls until the endpoint's peer has connected, or fails after the connect timeout (or at a
 /// stop request).
-pub(super) fn await_peer<Out: Payload, In: Payload>(
-    endpoint: &Endpoint<ipc::Service, Out, In>,
+pub(super) fn await_peer<Out: Payload, In: Payload, T: Telemetry<ipc::Service>>(
+    endpoint: &Endpoint<ipc::Service, Out, In, T>,
     settings: &Settings,
     peer: &'static str,
 ) -> Result<(), ProcessError> {
@@ -34,7 +34,7 @@ pub(super) fn await_peer<Out: Payload, In: Payload>(
 /// Whether the peer is still there: dead nodes are cleaned up first, so that a killed peer's
 /// ports disappear and a restarted one can take its place. Reads iceoryx2's node list, which
 /// allocates: call it only after a silence, never in a steady-state cycle.
-pub(super) fn peer_alive<Out: Payload, In: Payload>(endpoint: &Endpoint<ipc::Service, Out, In>) -> bool {
+pub(super) fn peer_alive<Out: Payload, In: Payload, T: Telemetry<ipc::Service>>(endpoint: &Endpoint<ipc::Service, Out, In, T>) -> bool {
     endpoint.cleanup_dead_nodes();
     endpoint.peer_connected()
 }

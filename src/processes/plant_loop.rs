@@ -11,7 +11,7 @@ use super::sample_log::SampleLog;
 use super::record_tap::PlantTape;
 use super::stats_tap::{self, StatsTap};
 use super::{cpu_percent, enter_realtime, seconds, spin_whole_periods_if_needed, Flow};
-use attitude_closed_loop::{Measurement, PlantSide, Progress, Report};
+use attitude_closed_loop::{Delivery, Measurement, PaperWorld, PlantSide, Progress, Report};
 use crate::codec::{answer_fault_request, reported_axes, state_sample};
 use super::fault_desk::FaultDesk;
 use attitude_bridge::clock::{calibrate_spin_margin, monotonic_ns, process_cpu_ns, sleep_until, PeriodicClock};
@@ -39,8 +39,18 @@ enum Answered {
     Stopped,
 }
 
+/// What looking after a controller that did not answer in lockstep found.
+enum Lookout {
+    /// It is alive (silent within the peer timeout): the state went out again.
+    Republished,
+    /// It was gone and a new controller connected: the state went out to it.
+    Replaced,
+    /// SIGINT or SIGTERM asked the loop to stop while it waited for a new one.
+    Stopped,
+}
+
 /// What the wait does with a torque sample for the awaited state.
-enum Triage {
+enum TorqueTriage {
     /// It answers the awaited state.
     Take,
     /// Counted as the event; the state may still be answered.
@@ -81,18 +91,18 @@ impl Pacing {
     /// its budget (late), in lockstep a second time; either way this state may still be
     /// answered. A newer seq answers no state: in lockstep, where only this state is
     /// outstanding, it is the wrong answer to it.
-    fn triage(&self, torque: &TorqueSample, k: u64) -> Triage {
+    fn triage(&self, torque: &TorqueSample, k: u64) -> TorqueTriage {
         let paced = matches!(self, Pacing::Paced(_));
         if torque.version != WIRE_VERSION {
             let event = PlantEvent::Rejected(TorqueRejection::WrongVersion);
-            return if paced { Triage::Skip(event) } else { Triage::End(event) };
+            return if paced { TorqueTriage::Skip(event) } else { TorqueTriage::End(event) };
         }
         match (torque.seq.cmp(&k), paced) {
-            (Ordering::Equal, _) => Triage::Take,
-            (Ordering::Less, true) => Triage::Skip(PlantEvent::EarlierAnswer { seq: torque.seq }),
-            (Ordering::Less, false) => Triage::Skip(PlantEvent::Rejected(TorqueRejection::SeqPast)),
-            (Ordering::Greater, true) => Triage::Skip(PlantEvent::Rejected(TorqueRejection::SeqFuture)),
-            (Ordering::Greater, false) => Triage::End(PlantEvent::Rejected(TorqueRejection::SeqFuture)),
+            (Ordering::Equal, _) => TorqueTriage::Take,
+            (Ordering::Less, true) => TorqueTriage::Skip(PlantEvent::EarlierAnswer { seq: torque.seq }),
+            (Ordering::Less, false) => TorqueTriage::Skip(PlantEvent::Rejected(TorqueRejection::SeqPast)),
+            (Ordering::Greater, true) => TorqueTriage::Skip(PlantEvent::Rejected(TorqueRejection::SeqFuture)),
+            (Ordering::Greater, false) => TorqueTriage::End(PlantEvent::Rejected(TorqueRejection::SeqFuture)),
         }
     }
 }
@@ -105,7 +115,7 @@ const REPORTS_PER_CYCLE: usize = 64;
 pub struct PlantLoop<'a> {
     settings: &'a Settings,
     outputs: &'a Outputs,
-    plant: PlantSide,
+    plant: PlantSide<PaperWorld>,
     endpoint: PlantEndpoint<ipc::Service>,
     /// The live fault service `<prefix>/faults`: its requests are answered between cycles.
     fault_desk: FaultDesk,
@@ -130,7 +140,7 @@ impl<'a> PlantLoop<'a> {
     /// allocates everything the loop needs.
     pub fn new(settings: &'a Settings, outputs: &'a Outputs) -> Result<Self, ProcessError> {
         let (config, mode, wait) = (&settings.config, settings.plant_process.mode, settings.transport.wait);
-        let plant = PlantSide::new(config).map_err(ProcessError::Config)?;
+        let plant = PlantSide::<PaperWorld>::new(config).map_err(ProcessError::Config)?;
         let log = SampleLog::open(outputs.csv.as_ref(), mode, config.intervals() + 1)?;
         let endpoint = PlantEndpoint::<ipc::Service>::open_in(settings.domain(), settings.prefix(), wait.wake_ups())?;
         let fault_desk = FaultDesk::start(settings.domain(), settings.prefix())?;
@@ -204,7 +214,7 @@ impl<'a> PlantLoop<'a> {
             // A fault keeps this state from the controller: nothing to publish or wait for.
             self.recorder.record(PlantEvent::Withheld { seq: measurement.k });
             self.take_reports()?;
-            return self.step(None, &measurement, false);
+            return self.step(Delivery::Missing, &measurement, false);
         }
         let last = if measurement.k == self.plant.last_index() { STATE_FLAG_LAST } else { 0 };
         let mut state = self.publish(&measurement, last, deadline)?;
@@ -213,20 +223,17 @@ impl<'a> PlantLoop<'a> {
         self.plant.prepare();
         self.take_reports()?;
         // The round-trip budget runs from the publish: a late wake-up is the plant's own miss.
-        let fresh = match self.read(&mut state)? {
-            Answered::Torque(torque) => Some(torque),
-            Answered::Late => return self.step(None, &measurement, true),
-            Answered::Rejected => {
-                self.plant.refuse_answer();
-                return self.step(None, &measurement, false);
-            }
+        let delivery = match self.read(&mut state)? {
+            Answered::Torque(torque) => Delivery::Command(torque),
+            Answered::Late => return self.step(Delivery::Missing, &measurement, true),
+            Answered::Rejected => return self.step(Delivery::Refused, &measurement, false),
             Answered::Diverged => {
                 self.plant.end_diverged();
                 return self.send_end().map(|()| Flow::Done);
             }
             Answered::Stopped => return self.send_end().map(|()| Flow::Done),
         };
-        self.step(fresh, &measurement, false)
+        self.step(delivery, &measurement, false)
     }
 
     /// Takes what `attitude-rt fault` asked for since the last cycle, before this cycle's sample.
@@ -284,9 +291,9 @@ impl<'a> PlantLoop<'a> {
                 Received::TimedOut => {
                     waited += slice;
                     match self.look_after_controller(state, first_pub, waited)? {
-                        Some(Answered::Stopped) => return Ok(Answered::Stopped),
-                        Some(_) => (waited, first_pub) = (0, state.t_pub_ns),
-                        None => {}
+                        Lookout::Stopped => return Ok(self.stopped()),
+                        Lookout::Replaced => (waited, first_pub) = (0, state.t_pub_ns),
+                        Lookout::Republished => {}
                     }
                     continue;
                 }
@@ -294,12 +301,12 @@ impl<'a> PlantLoop<'a> {
             let now = monotonic_ns();
             self.recorder.record(PlantEvent::TorqueReceived { at_ns: now, torque });
             match self.pacing.triage(&torque, state.seq) {
-                Triage::Take => return Ok(self.answered(&torque, first_pub..=state.t_pub_ns, now)),
-                Triage::Skip(event) => {
+                TorqueTriage::Take => return Ok(self.answered(&torque, first_pub..=state.t_pub_ns, now)),
+                TorqueTriage::Skip(event) => {
                     refused |= matches!(event, PlantEvent::Rejected(_));
                     self.recorder.record(event);
                 }
-                Triage::End(event) => {
+                TorqueTriage::End(event) => {
                     self.recorder.record(event);
                     return Ok(Answered::Rejected);
                 }
@@ -332,29 +339,29 @@ impl<'a> PlantLoop<'a> {
 
     /// Lockstep, `waited` after `first_pub` (the awaited state's first publish, where a lost
     /// controller's silence starts) without an answer: a dead controller is waited for until a
-    /// new one connects (`Some`), a silent one fails the run after the peer timeout. Either way
-    /// the state goes out again: a new controller has not seen it, a stalled one may have lost it
-    /// (a controller ignores a seq it has already seen).
-    fn look_after_controller(&mut self, state: &mut StateSample, first_pub: u64, waited: u64) -> Result<Option<Answered>, ProcessError> {
-        let mut replaced = None;
+    /// new one connects, a silent one fails the run after the peer timeout. Either way the state
+    /// goes out again: a new controller has not seen it, a stalled one may have lost it (a
+    /// controller ignores a seq it has already seen).
+    fn look_after_controller(&mut self, state: &mut StateSample, first_pub: u64, waited: u64) -> Result<Lookout, ProcessError> {
+        let mut found = Lookout::Republished;
         if !peer_alive(&self.endpoint) {
             let t = self.plant.time();
             self.recorder.record(PlantEvent::ControllerLost { t, seq: state.seq, silent_since_ns: first_pub });
             match await_peer(&self.endpoint, self.settings, "controller") {
-                Err(ProcessError::NoPeer { .. }) if stop_requested() => return Ok(Some(self.stopped())),
+                Err(ProcessError::NoPeer { .. }) if stop_requested() => return Ok(Lookout::Stopped),
                 Err(ProcessError::NoPeer { waited_s, .. }) => {
                     return Err(ProcessError::PeerLost { peer: "controller", last_seq: state.seq, silent_s: waited_s })
                 }
                 other => other?,
             }
-            replaced = Some(Answered::Late);
+            found = Lookout::Replaced;
         } else if waited >= duration_ns(self.settings.transport.peer_timeout) {
             return Err(ProcessError::PeerSilent { peer: "controller", last_seq: state.seq, silent_s: seconds(waited) });
         }
         state.t_pub_ns = monotonic_ns();
         self.endpoint.send(state)?;
         self.recorder.record(PlantEvent::Republished { state: *state });
-        Ok(replaced)
+        Ok(found)
     }
 
     /// Records a stop on request.
@@ -363,11 +370,12 @@ impl<'a> PlantLoop<'a> {
         Answered::Stopped
     }
 
-    /// Steps the plant with the `fresh` torque (or the miss policy's choice); `silent`: no
+    /// Steps the plant with what was delivered (or the miss policy's choice); `silent`: no
     /// answer came at all. The diagnostics were taken before, once per cycle
     /// ([`PlantLoop::take_reports`]).
-    fn step(&mut self, fresh: Option<[f64; 3]>, measurement: &Measurement, silent: bool) -> Result<Flow, ProcessError> {
-        let stepped = self.plant.advance(fresh).map_err(|a| ProcessError::Aborted { consecutive: a.consecutive, seq: a.k })?;
+    fn step(&mut self, delivery: Delivery<[f64; 3]>, measurement: &Measurement, silent: bool) -> Result<Flow, ProcessError> {
+        let fresh = delivery.command();
+        let stepped = self.plant.advance(delivery).map_err(|a| ProcessError::Aborted { consecutive: a.consecutive, seq: a.k })?;
         let consecutive = self.plant.consecutive_misses();
         // A silent controller is looked for at `miss_limit` silent samples, and every
         // `miss_limit` more (the look reads iceoryx2's node list: never in a steady cycle).
@@ -378,7 +386,7 @@ impl<'a> PlantLoop<'a> {
             angle: self.plant.truth().angle,
             setpoint: measurement.setpoint,
             reference: self.plant.reference().map(|p| p[0]),
-            torque: stepped.actuated.torque,
+            torque: stepped.actuated.command,
             angle_limit: self.settings.config.angle_limit,
             torque_limit: self.settings.config.actuation.torque_limit,
         };
@@ -469,7 +477,7 @@ impl<'a> PlantLoop<'a> {
         let ended = ended.or(record.failed);
         let mut counts = record.counts;
         counts.cpu_percent = cpu_percent(process_cpu_ns() - self.started.1, wall);
-        counts.worst_consecutive_late = self.plant.worst_consecutive_misses();
+        counts.worst_consecutive_misses = self.plant.worst_consecutive_misses();
         counts.wall_time_s = seconds(wall);
         counts.steps_per_s = self.plant.index() as f64 / counts.wall_time_s.max(1e-12);
         let verdict = verdict(budgets, counts.published, record.misses.monitor(), record.misses.classes(), &record.latency[0], paced);

@@ -13,7 +13,7 @@ use super::stats_tap::StatsTap;
 use super::record_tap::PlantTape;
 use super::write_hdr_log;
 use attitude_closed_loop::actuation::MissAction;
-use attitude_closed_loop::Stepped;
+use attitude_closed_loop::{PaperWorld, SteppedOf};
 use attitude_closed_loop::metrics::Sample;
 use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::deadline::MissKind;
@@ -128,7 +128,7 @@ pub(super) enum PlantEvent {
     /// The plant stepped.
     Stepped {
         /// What the step did.
-        stepped: Stepped,
+        stepped: SteppedOf<PaperWorld>,
         /// The fresh torque the step was given (it passed the wire's checks in time).
         fresh: Option<[f64; 3]>,
         /// Whether no answer came at all (a silence, unlike a wrong answer).
@@ -293,14 +293,7 @@ impl PlantRecorder {
                     self.misses.record(MissKind::DeadlineSkipped, skipped, skipped, late, None);
                 }
             }
-            PlantEvent::Published { state: StateSample { seq, t_pub_ns, .. }, deadline_ns } => {
-                c.published += 1;
-                self.fates.published(seq);
-                let previous_ns = self.first_publish_ns.map(|_| self.cycle_ns);
-                self.first_publish_ns.get_or_insert(t_pub_ns);
-                self.cycle_ns = t_pub_ns;
-                self.wake_up(t_pub_ns, deadline_ns, previous_ns);
-            }
+            PlantEvent::Published { state: StateSample { seq, t_pub_ns, .. }, deadline_ns } => self.state_published(seq, t_pub_ns, deadline_ns),
             PlantEvent::Republished { state: StateSample { t_pub_ns, .. } } => {
                 c.republished += 1;
                 self.cycle_ns = t_pub_ns;
@@ -315,28 +308,9 @@ impl PlantRecorder {
                 false => c.duplicate_answers += 1,
             },
             PlantEvent::Rejected(why) => c.rejected.record(why),
-            PlantEvent::Answered { round_trip_ns, one_way_ns } => {
-                self.fates.settle(Fate::Answered);
-                self.latencies.round_trip.record(round_trip_ns);
-                if let Some(ns) = one_way_ns {
-                    self.latencies.torque_one_way.record(ns);
-                }
-                if let Some(stats) = self.stats.as_mut() {
-                    stats.latency(STATS_ROUND_TRIP, round_trip_ns);
-                }
-                let budget = self.budgets.round_trip_ns;
-                if self.paced && round_trip_ns > budget {
-                    self.misses.record(MissKind::TorqueLate, 1, round_trip_ns, round_trip_ns - budget, None);
-                }
-            }
+            PlantEvent::Answered { round_trip_ns, one_way_ns } => self.answered(round_trip_ns, one_way_ns),
             PlantEvent::NoAnswer { refused: true } => self.fates.settle(Fate::Refused),
-            PlantEvent::NoAnswer { refused: false } => {
-                c.late += 1;
-                self.fates.settle(Fate::Late);
-                // How late it will be is unknown: at least the whole budget went by.
-                let budget = self.budgets.round_trip_ns;
-                self.misses.record(MissKind::TorqueLate, 1, budget, budget, None);
-            }
+            PlantEvent::NoAnswer { refused: false } => self.no_answer(),
             PlantEvent::ControllerLost { t, silent_since_ns, .. } => self.outages.open(t, self.wall_s(silent_since_ns), t, true, 0),
             PlantEvent::ReportsRefused(n) => c.diagnostics_rejected += n,
             PlantEvent::Withheld { .. } => c.states_withheld += 1,
@@ -356,6 +330,41 @@ impl PlantRecorder {
             PlantEvent::FaultEdge { .. } => {}
             PlantEvent::Stepped { stepped, silent, consecutive, alive, tracking, .. } => self.stepped(&stepped, silent, consecutive, alive, tracking),
         }
+    }
+
+    /// State `seq` went out at `t_pub_ns`, for its deadline `deadline_ns` in real time.
+    fn state_published(&mut self, seq: u64, t_pub_ns: u64, deadline_ns: Option<u64>) {
+        self.counts.published += 1;
+        self.fates.published(seq);
+        let previous_ns = self.first_publish_ns.map(|_| self.cycle_ns);
+        self.first_publish_ns.get_or_insert(t_pub_ns);
+        self.cycle_ns = t_pub_ns;
+        self.wake_up(t_pub_ns, deadline_ns, previous_ns);
+    }
+
+    /// The awaited answer came `round_trip_ns` after its state, `one_way_ns` after its stamp.
+    fn answered(&mut self, round_trip_ns: u64, one_way_ns: Option<u64>) {
+        self.fates.settle(Fate::Answered);
+        self.latencies.round_trip.record(round_trip_ns);
+        if let Some(ns) = one_way_ns {
+            self.latencies.torque_one_way.record(ns);
+        }
+        if let Some(stats) = self.stats.as_mut() {
+            stats.latency(STATS_ROUND_TRIP, round_trip_ns);
+        }
+        let budget = self.budgets.round_trip_ns;
+        if self.paced && round_trip_ns > budget {
+            self.misses.record(MissKind::TorqueLate, 1, round_trip_ns, round_trip_ns - budget, None);
+        }
+    }
+
+    /// No answer came within the budget, and none was refused.
+    fn no_answer(&mut self) {
+        self.counts.late += 1;
+        self.fates.settle(Fate::Late);
+        // How late it will be is unknown: at least the whole budget went by.
+        let budget = self.budgets.round_trip_ns;
+        self.misses.record(MissKind::TorqueLate, 1, budget, budget, None);
     }
 
     /// Wall-clock seconds from the loop's first state to `ns` (CLOCK_MONOTONIC).
@@ -386,7 +395,7 @@ impl PlantRecorder {
     }
 
     /// What the plant applied, and whether that opens, continues or ends an outage.
-    fn stepped(&mut self, stepped: &Stepped, silent: bool, consecutive: u32, alive: Option<bool>, tracking: TrackingStats) {
+    fn stepped(&mut self, stepped: &SteppedOf<PaperWorld>, silent: bool, consecutive: u32, alive: Option<bool>, tracking: TrackingStats) {
         let c = &mut self.counts;
         c.diagnostics_rejected += stepped.reports_refused;
         c.torques_dropped += u64::from(stepped.torque_dropped);

@@ -2,7 +2,7 @@
 //! a tape, which turns them into [`Record`]s for the writer thread's ring (no allocation, no
 //! system call), and at the end adds the misses, the outages and what was in force.
 
-use super::controller_recorder::ControllerEvent;
+use super::controller_recorder::{ControllerEvent, SentKind, StateFate};
 use super::plant_recorder::PlantEvent;
 use super::report::{Outage, RecordingReport};
 use crate::recording::msgs::{reason_code, event_kind, state_event, torque_event, DiagnosticsMsg, EventMsg, FaultMsg, MissMsg, OutageMsg, StateMsg, StepMsg, TorqueMsg};
@@ -58,8 +58,12 @@ struct Tape {
 impl Tape {
     /// A real-time loop never waits for the writer (a full ring drops the record); a lockstep
     /// loop has no deadline to miss and waits for room, so that its recording is whole.
+    /// Starts recording as `role`. A real-time loop never waits for the disk: the plant knows
+    /// its own pacing; the controller drops until the states tell it that its plant is a
+    /// lockstep one ([`ControllerTape::record`]).
     fn start(target: &RecordTarget, role: Role, settings: &Settings) -> io::Result<Tape> {
-        let overflow = if settings.plant_process.mode == Mode::Realtime { Overflow::Drop } else { Overflow::Wait };
+        let lockstep = role == Role::Plant && settings.plant_process.mode == Mode::Lockstep;
+        let overflow = if lockstep { Overflow::Wait } else { Overflow::Drop };
         let period_ns = settings.period_ns();
         let recording = Recording::start(target, role, period_ns, &settings.to_toml(), overflow)?;
         Ok(Tape { recording, period_ns, misses: Vec::new() })
@@ -178,14 +182,19 @@ impl ControllerTape {
     pub(super) fn record(&mut self, event: &ControllerEvent) {
         let r = &mut self.tape.recording;
         match *event {
-            ControllerEvent::Received { state, arrived_ns, superseded, fate, reason } => {
-                r.push(Record::State(Channel::ControllerState, StateMsg::new(&state, fate, reason, superseded, arrived_ns)));
+            ControllerEvent::Received { state, arrived_ns, superseded, fate } => {
+                // Beside a real-time plant (its states are paced) a full ring drops; beside a
+                // lockstep one, which waits for every answer, the recording may wait too.
+                r.set_overflow(if state.is_paced() { Overflow::Drop } else { Overflow::Wait });
+                let (code, reason) = state_fate_code(fate);
+                r.push(Record::State(Channel::ControllerState, StateMsg::new(&state, code, reason, superseded, arrived_ns)));
             }
             ControllerEvent::Superseded { state, arrived_ns } => {
                 r.push(Record::State(Channel::ControllerState, StateMsg::new(&state, state_event::SUPERSEDED, 0, 0, arrived_ns)));
             }
             ControllerEvent::Sent { torque, kind } => {
-                r.push(Record::Torque(Channel::ControllerTorque, TorqueMsg::new(&torque, kind, 0, torque.t_pub_ns, self.tape.period_ns)));
+                let code = sent_kind_code(kind);
+                r.push(Record::Torque(Channel::ControllerTorque, TorqueMsg::new(&torque, code, 0, torque.t_pub_ns, self.tape.period_ns)));
             }
             ControllerEvent::DiagnosticsSent { sample, .. } => r.push(Record::Diagnostics(DiagnosticsMsg::new(&sample, sample.t_pub_ns))),
             ControllerEvent::Restarted { seq } => self.event(event_kind::RESTARTED, seq),
@@ -205,5 +214,55 @@ impl ControllerTape {
     pub(super) fn finish(mut self, exit_reason: &str, realtime: String) -> RecordingReport {
         let misses = std::mem::take(&mut self.tape.misses);
         self.tape.finish(Ending { exit_reason: exit_reason.to_string(), realtime, misses, outages: Vec::new() })
+    }
+}
+
+/// The recording's `state_event` code of a state's fate, and a rejection's reason code (else 0).
+fn state_fate_code(fate: StateFate) -> (u8, u8) {
+    match fate {
+        StateFate::Stepped => (state_event::STEPPED, 0),
+        StateFate::Restarted => (state_event::RESTARTED, 0),
+        StateFate::Rejected(why) => (state_event::REJECTED, reason_code(why)),
+        StateFate::Ignored => (state_event::IGNORED, 0),
+        StateFate::Reanswered => (state_event::REANSWERED, 0),
+    }
+}
+
+/// The recording's `torque_event` code of a torque the controller sent.
+fn sent_kind_code(kind: SentKind) -> u8 {
+    match kind {
+        SentKind::Answer => torque_event::SENT,
+        SentKind::Again => torque_event::SENT_AGAIN,
+        SentKind::Zero => torque_event::SENT_ZERO,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::processes::controller_recorder::StateFate;
+    use crate::recording::Compression;
+    use attitude_wire::samples::STATE_FLAG_PACED;
+
+    #[test]
+    fn the_controllers_recording_waits_only_beside_a_lockstep_plant() {
+        let dir = std::env::temp_dir().join(format!("attitude-rt-tape-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let target = RecordTarget::new(dir.join("controller.mcap"), Compression::None);
+        // The controller's settings say lockstep (the default) whatever its plant does.
+        let mut tape = ControllerTape::start(&target, &Settings::default()).unwrap();
+        assert_eq!(tape.tape.recording.overflow(), Overflow::Drop, "no state seen yet");
+        let received = |flags: u32| ControllerEvent::Received {
+            state: StateSample { flags, ..StateSample::blank() },
+            arrived_ns: 0,
+            superseded: 0,
+            fate: StateFate::Stepped,
+        };
+        tape.record(&received(0));
+        assert_eq!(tape.tape.recording.overflow(), Overflow::Wait, "a lockstep plant's state");
+        tape.record(&received(STATE_FLAG_PACED));
+        assert_eq!(tape.tape.recording.overflow(), Overflow::Drop, "a real-time plant's state");
+        tape.finish("completed", String::new());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

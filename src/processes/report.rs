@@ -8,7 +8,7 @@ use attitude_closed_loop::sim_config::SimConfigError;
 use attitude_bridge::attribution::{ClassCounts, MissClass};
 use attitude_bridge::clock::SpinCalibration;
 use attitude_bridge::deadline::{DeadlineMonitor, MissReport};
-use attitude_bridge::latency::LatencySummary;
+use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::transport::TransportError;
 use attitude_wire::validate::{StateRejections, TorqueRejections};
@@ -50,8 +50,9 @@ pub struct PlantTransportReport {
     pub held: u64,
     /// Real-time: cycles that applied zero torque.
     pub zeroed: u64,
-    /// Longest run of consecutive late torques.
-    pub worst_consecutive_late: u32,
+    /// Longest run of consecutive states without a fresh torque (late, refused, withheld or
+    /// dropped).
+    pub worst_consecutive_misses: u32,
     /// Torque samples rejected, by cause; never counted as late.
     pub rejected: TorqueRejections,
     /// Diagnostics samples received from the controller (any seq).
@@ -106,7 +107,7 @@ impl PlantTransportReport {
             lost: 0,
             held: 0,
             zeroed: 0,
-            worst_consecutive_late: 0,
+            worst_consecutive_misses: 0,
             rejected: TorqueRejections::default(),
             diagnostics_received: 0,
             diagnostics_rejected: 0,
@@ -409,6 +410,50 @@ pub struct ControllerReport {
     pub recording: Option<RecordingReport>,
 }
 
+impl ControllerReport {
+    /// The report of a controller loop before its first cycle on `prefix`: the settings in
+    /// force, nothing counted, and the verdict of no cycle (the recorder judges the cycles at
+    /// the end).
+    pub(super) fn before_first_cycle(
+        prefix: &str,
+        hybrid_margin_ns: Option<u64>,
+        hybrid_calibration: Option<SpinCalibration>,
+        torque_limit: Option<f64>,
+        realtime: RtReport,
+        budgets: Budgets,
+    ) -> ControllerReport {
+    ControllerReport {
+        exit_cause: ExitCause::Completed,
+        exit_reason: "completed".into(),
+        prefix: prefix.to_string(),
+        hybrid_margin_us: hybrid_margin_ns.map(|ns| ns as f64 / 1000.0),
+        hybrid_calibration,
+        received: 0,
+        published: 0,
+        diagnostics_published: 0,
+        rejected: StateRejections::default(),
+        step_refused: 0,
+        plant_losses: 0,
+        restarts: 0,
+        reanswered: 0,
+        torque_limit,
+        saturated: 0,
+        rejoined: 0,
+        injected_busy_steps: 0,
+        stopped_by_signal: false,
+        superseded: 0,
+        wall_time_s: 0.0,
+        cpu_percent: 0.0,
+        realtime,
+        latency: Vec::new(),
+        misses: DeadlineMonitor::default().report(),
+        misses_not_journaled: 0,
+        verdict: verdict(budgets, 0, &DeadlineMonitor::default(), ClassCounts::default(), &LatencyHistogram::new("compute").summary(), true),
+        recording: None,
+    }
+    }
+}
+
 /// Why a process stopped with an error.
 #[derive(Debug)]
 pub enum ProcessError {
@@ -566,7 +611,7 @@ pub fn verdict(budgets: Budgets, cycles: u64, monitor: &DeadlineMonitor, classes
 mod tests {
     use super::*;
     use attitude_closed_loop::sim_config::SimConfig;
-    use attitude_closed_loop::PlantSide;
+    use attitude_closed_loop::{Delivery, PaperWorld, PlantSide};
 
     #[derive(Debug, PartialEq, Serialize, Deserialize)]
     struct Grouped {
@@ -578,8 +623,8 @@ mod tests {
     #[test]
     fn the_plant_json_keeps_reported_numbers_apart_and_reads_back_whole() {
         let config = SimConfig { duration: 0.01, ..SimConfig::default() };
-        let mut plant = PlantSide::new(&config).unwrap();
-        plant.step(Some([0.0; 3]), &[], |_| {}).unwrap();
+        let mut plant = PlantSide::<PaperWorld>::new(&config).unwrap();
+        plant.step(Delivery::Command([0.0; 3]), &[], |_| {}).unwrap();
         let report = Grouped { run: plant.report(&config), other: 7 };
         let json = serde_json::to_value(&report).unwrap();
         let roll = &json["axes"]["roll"];

@@ -3,7 +3,7 @@
 
 use crate::settings::Mode;
 use super::report::ProcessError;
-use attitude_closed_loop::{CsvWriter, DiagnosticsColumns};
+use crate::sample_csv::{CsvWriter, DiagnosticsColumns};
 use attitude_closed_loop::sim_config::SimConfigError;
 use attitude_closed_loop::metrics::Sample;
 use std::io;

@@ -501,6 +501,16 @@ impl Recording {
         &self.path
     }
 
+    /// What a full ring does with the next record from now on.
+    pub fn set_overflow(&mut self, overflow: Overflow) {
+        self.overflow = overflow;
+    }
+
+    /// What a full ring does with a record.
+    pub fn overflow(&self) -> Overflow {
+        self.overflow
+    }
+
     /// Hands `record` to the writer: wait-free, no allocation. A full ring drops it and counts
     /// it (or, with [`Overflow::Wait`], waits for room).
     pub fn push(&mut self, record: Record) {

@@ -6,7 +6,7 @@ use attitude_wire::fault_control::FaultSpecWire;
 use attitude_wire::samples::{DiagnosticsSample, StateSample, TorqueSample};
 use attitude_wire::statistics::{HistogramStats, LatencyStats, StatsSample, STATS_HISTOGRAMS};
 use attitude_closed_loop::actuation::{ActuationRejection, MissAction};
-use attitude_closed_loop::Stepped;
+use attitude_closed_loop::{PaperWorld, SteppedOf};
 use attitude_wire::tally::Cause;
 use serde::{Deserialize, Serialize};
 
@@ -145,14 +145,14 @@ message!(StepMsg, "Step");
 
 impl StepMsg {
     /// Whether an answer came for the sample and was refused: no fresh torque, and not for
-    /// silence (or a withheld state, which `PlantSide::refuse_answer` tells apart: neither is
+    /// silence (or a withheld state, which `PlantSide::advance` tells apart: neither is
     /// silent).
     pub fn answer_refused(&self) -> bool {
         !self.has_fresh && !self.silent
     }
 
     /// The message of a plant step given `fresh`, seen at `seen_ns`.
-    pub fn new(stepped: &Stepped, fresh: Option<[f64; 3]>, silent: bool, consecutive: u32, seen_ns: u64) -> StepMsg {
+    pub fn new(stepped: &SteppedOf<PaperWorld>, fresh: Option<[f64; 3]>, silent: bool, consecutive: u32, seen_ns: u64) -> StepMsg {
         StepMsg {
             seen_ns,
             k: stepped.k,
@@ -164,7 +164,7 @@ impl StepMsg {
                 MissAction::HoldLast => 1,
                 MissAction::Zero | MissAction::Abort => 2,
             },
-            torque: stepped.actuated.torque,
+            torque: stepped.actuated.command,
             refused: match stepped.refused {
                 None => 0,
                 Some(ActuationRejection::NonFinite) => 1,

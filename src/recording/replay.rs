@@ -5,7 +5,7 @@ use super::msgs::{state_event, torque_event, FaultMsg, StateMsg, StepMsg, Torque
 use super::read::Recorded;
 use super::{Channel, Role};
 use crate::codec::{answer_fault_request, control_input, state_sample, torque_sample};
-use attitude_closed_loop::{ControllerSide, PlantSide, RunReport};
+use attitude_closed_loop::{ControllerSide, Delivery, PaperWorld, PlantSide, RunReport};
 use attitude_wire::samples::StateSample;
 use attitude_wire::fault_control::{FaultRequest, FAULT_CONTROL_VERSION};
 use serde::Serialize;
@@ -104,13 +104,13 @@ pub fn replay_plant_judged(recorded: &Recorded) -> Result<Option<(SideReplay, Ru
     let Some(role) = role_of(recorded, Role::Plant) else { return Ok(None) };
     whole(recorded, role)?;
     let settings = recorded.settings(role)?;
-    let mut plant = PlantSide::new(&settings.config).map_err(|e| format!("the recorded settings are refused: {e}"))?;
+    let mut plant = PlantSide::<PaperWorld>::new(&settings.config).map_err(|e| format!("the recorded settings are refused: {e}"))?;
     let (judge, period_ns) = (plant.judge(), plant.period_ns());
     let mut published = published_states(recorded)?;
     let faults = fault_requests(recorded)?;
     let mut faults = faults.iter().peekable();
     let mut result = SideReplay::new("plant");
-    let mut compare_state = |plant: &PlantSide, result: &mut SideReplay| {
+    let mut compare_state = |plant: &PlantSide<PaperWorld>, result: &mut SideReplay| {
         if let Some(rec) = published.remove(&plant.index()) {
             let replayed = state_sample(&plant.measurement(), &judge, period_ns, rec.t_pub_ns, rec.flags);
             result.compare("state", rec.seq, &rec, &replayed);
@@ -129,12 +129,14 @@ pub fn replay_plant_judged(recorded: &Recorded) -> Result<Option<(SideReplay, Ru
             break;
         }
         compare_state(&plant, &mut result);
-        if step.answer_refused() {
-            plant.refuse_answer();
-        }
-        match plant.advance(step.has_fresh.then_some(step.fresh)) {
-            Ok(stepped) if stepped.actuated.torque.map(f64::to_bits) != step.torque.map(f64::to_bits) => {
-                result.differ(format!("step seq {k}: applied torque recorded {:?}, replayed {:?}", step.torque, stepped.actuated.torque));
+        let delivery = match step.has_fresh {
+            true => Delivery::Command(step.fresh),
+            false if step.answer_refused() => Delivery::Refused,
+            false => Delivery::Missing,
+        };
+        match plant.advance(delivery) {
+            Ok(stepped) if stepped.actuated.command.map(f64::to_bits) != step.torque.map(f64::to_bits) => {
+                result.differ(format!("step seq {k}: applied torque recorded {:?}, replayed {:?}", step.torque, stepped.actuated.command));
             }
             Ok(_) => {}
             Err(aborted) => {

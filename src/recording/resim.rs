@@ -11,7 +11,7 @@ use super::{Channel, Role};
 use crate::codec::{answer_fault_request, state_sample};
 use attitude_wire::samples::StateSample;
 use attitude_closed_loop::sim_config::SimConfig;
-use attitude_closed_loop::{Answer, ControllerSide, PlantSide, Progress, RunReport};
+use attitude_closed_loop::{Answer, ControllerSide, Delivery, PaperWorld, PlantSide, Progress, RunReport};
 use std::collections::{BTreeMap, BTreeSet};
 
 /// What went wrong in a recorded run, sample by sample.
@@ -103,7 +103,7 @@ pub fn recorded_config(files: &[Recorded]) -> Result<SimConfig, String> {
 /// from the recording).
 pub fn resimulate(config: &SimConfig, pattern: &Pattern, against: Option<&BTreeMap<u64, StateSample>>) -> Result<(RunReport, Option<SideReplay>), String> {
     let refused = |e: attitude_closed_loop::sim_config::SimConfigError| format!("the configuration is refused: {e}");
-    let mut plant = PlantSide::new(config).map_err(refused)?;
+    let mut plant = PlantSide::<PaperWorld>::new(config).map_err(refused)?;
     let mut controller = ControllerSide::new(&config.controller_config(), plant.period()).map_err(refused)?;
     let mut faults = pattern.faults.iter().peekable();
     let (judge, period_ns) = (plant.judge(), plant.period_ns());
@@ -121,20 +121,23 @@ pub fn resimulate(config: &SimConfig, pattern: &Pattern, against: Option<&BTreeM
             result.compare("state", k, recorded, &state_sample(&measurement, &judge, period_ns, recorded.t_pub_ns, recorded.flags));
         }
         let answer = pattern.seen.contains(&k).then(|| controller.answer(&measurement.input()));
-        if matches!(answer, Some(Answer::Refused(_))) || pattern.refused.contains(&k) {
-            plant.refuse_answer();
-        }
+        let refused = matches!(answer, Some(Answer::Refused(_))) || pattern.refused.contains(&k);
         let fresh = match answer {
-            Some(Answer::Torque(output)) => pattern.fresh.contains(&k).then_some(output.torque),
+            Some(Answer::Command(output)) => pattern.fresh.contains(&k).then_some(output.torque),
             Some(Answer::Refused(_)) | None => None,
             Some(Answer::Diverged) => {
                 plant.end_diverged();
                 break;
             }
         };
+        let delivery = match fresh {
+            Some(torque) => Delivery::Command(torque),
+            None if refused => Delivery::Refused,
+            None => Delivery::Missing,
+        };
         // Judged from the truth alone, as the recorded run is judged again from its torques:
         // no diagnostics on either side.
-        match plant.step(fresh, &[], |_| {}) {
+        match plant.step(delivery, &[], |_| {}) {
             Ok(stepped) if stepped.progress == Progress::Continue => {}
             _ => break,
         }

@@ -4,7 +4,7 @@
 use super::msgs::{event_kind, state_event, torque_event, EventMsg, FaultMsg, StateMsg, StepMsg, TorqueMsg};
 use super::{Channel, Ending, Overflow, Record, RecordTarget, Recording, RecordingSummary, Role};
 use crate::codec::{fault_wire, state_sample, torque_sample};
-use attitude_closed_loop::{Answer, Measurement, Observer, PlantSide, Stepped};
+use attitude_closed_loop::{ControllerSide, Measurement, Observer, PaperAnswer, PaperWorld, PlantSide, SteppedOf};
 use attitude_wire::samples::{StateSample, STATE_FLAG_LAST};
 use std::io;
 
@@ -29,8 +29,8 @@ impl SimTape {
     }
 }
 
-impl Observer for SimTape {
-    fn measured(&mut self, plant: &PlantSide, withheld: bool) {
+impl Observer<PaperWorld, ControllerSide> for SimTape {
+    fn measured(&mut self, plant: &PlantSide<PaperWorld>, withheld: bool) {
         let flags = if plant.index() == plant.last_index() { STATE_FLAG_LAST } else { 0 };
         self.state = state_sample(&plant.measurement(), &plant.judge(), self.period_ns, 0, flags);
         if withheld {
@@ -40,13 +40,13 @@ impl Observer for SimTape {
         }
     }
 
-    fn answered(&mut self, _measurement: &Measurement, answer: &Answer) {
+    fn answered(&mut self, _measurement: &Measurement, answer: &PaperAnswer) {
         self.recording.push(Record::State(Channel::ControllerState, StateMsg::new(&self.state, state_event::STEPPED, 0, 0, 0)));
         let torque = torque_sample(&self.state, 0, answer);
         self.recording.push(Record::Torque(Channel::ControllerTorque, TorqueMsg::new(&torque, torque_event::SENT, 0, 0, self.period_ns)));
     }
 
-    fn stepped(&mut self, plant: &PlantSide, fresh: Option<[f64; 3]>, stepped: &Stepped) {
+    fn stepped(&mut self, plant: &PlantSide<PaperWorld>, fresh: Option<[f64; 3]>, stepped: &SteppedOf<PaperWorld>) {
         for (slot, started) in stepped.fault_edges.iter() {
             if let Some(spec) = &plant.fault_slots()[slot] {
                 self.recording.push(Record::Fault(FaultMsg::edge(&fault_wire(spec), slot, started, stepped.k, 0)));

@@ -1,0 +1,100 @@
+//! The summary of one run of the paper's world: its options, its length and the per-axis
+//! metrics.
+
+use crate::exit::ExitCause;
+use crate::fault_judge::FaultJudgement;
+use crate::metrics::{AxesMetrics, MetricsAccumulator};
+use crate::sim_config::SimConfig;
+use crate::world::LoopEnd;
+use crate::DivergedBy;
+use serde::{Deserialize, Serialize};
+
+/// The summary of one run: its options, its length and the per-axis metrics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunReport {
+    /// Why the run ended.
+    pub exit_cause: ExitCause,
+    /// Why the run ended, in words.
+    pub exit_reason: String,
+    /// Control law name.
+    pub controller: String,
+    /// Scenario name.
+    pub scenario: String,
+    /// Control rate [Hz].
+    pub rate_hz: f64,
+    /// Requested simulated time [s].
+    pub duration: f64,
+    /// Logged samples (N + 1 for a complete run).
+    pub samples: u64,
+    /// Samples at which the plant applied the miss policy's torque instead of a fresh one
+    /// (missing, late or rejected).
+    pub torques_replaced: u64,
+    /// Samples for which the controller reported its diagnostics.
+    pub reported_samples: u64,
+    /// Whether the run stopped early on a non-finite or out-of-range state, torque or
+    /// controller value.
+    pub diverged: bool,
+    /// Simulation time of the divergence [s].
+    pub diverged_at: Option<f64>,
+    /// Who found the divergence.
+    pub diverged_by: Option<DivergedBy>,
+    /// Set-points θd [rad].
+    pub setpoint: [f64; 3],
+    /// Whether the plant's matched uncertainty was on.
+    pub uncertainty: bool,
+    /// Plant inertia scale.
+    pub inertia_scale: f64,
+    /// Residual rotor speed [rad/s].
+    pub omega_r: f64,
+    /// Axes the disturbance acts on.
+    pub dist_axes: attitude_plant::DisturbanceAxes,
+    /// Adaptive-law signs.
+    pub adapt: attitude_controller::Adaptation,
+    /// Barrier-term form.
+    pub barrier: attitude_controller::BarrierForm,
+    /// Whether the projection of ĥ1, ĥ2 was on.
+    pub projection: bool,
+    /// Boundary layer ε.
+    pub epsilon: f64,
+    /// Per-axis metrics.
+    pub axes: AxesMetrics,
+    /// What the plant judged of each scheduled fault, in schedule order (absent without faults).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<FaultJudgement>,
+}
+
+impl RunReport {
+    /// The report of a run of `config` that ended as `end` says, as completed (or diverged).
+    pub fn new(config: &SimConfig, end: &LoopEnd, metrics: &MetricsAccumulator, faults: Vec<FaultJudgement>) -> RunReport {
+        let exit_reason = match end.diverged {
+            Some((t, by)) => format!("completed: diverged at t = {t} s, found by the {}", by.name()),
+            None if end.k == end.intervals && metrics.samples() > end.intervals => "completed".to_string(),
+            None => format!("completed {} of {} samples", metrics.samples(), end.intervals + 1),
+        };
+        RunReport {
+            exit_cause: ExitCause::Completed,
+            exit_reason,
+            controller: config.controller.law.name().to_string(),
+            scenario: config.scenario.name().to_string(),
+            rate_hz: config.rate_hz,
+            duration: config.duration,
+            samples: metrics.samples(),
+            torques_replaced: end.replaced,
+            reported_samples: metrics.reported_samples(),
+            diverged: end.diverged.is_some(),
+            diverged_at: end.diverged.map(|d| d.0),
+            diverged_by: end.diverged.map(|d| d.1),
+            setpoint: config.setpoint,
+            uncertainty: config.plant.uncertainty,
+            inertia_scale: config.plant.inertia_scale,
+            omega_r: config.plant.omega_r,
+            dist_axes: config.plant.disturbance_axes,
+            adapt: config.controller.adapt,
+            barrier: config.controller.barrier,
+            projection: config.controller.projection,
+            epsilon: config.controller.epsilon,
+            axes: metrics.finish().into(),
+            faults,
+        }
+    }
+}

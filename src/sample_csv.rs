@@ -1,0 +1,93 @@
+//! The time series of a run as CSV: one row per control sample, each value in Rust's shortest
+//! round-trip form, for `sim --csv` and the plant process's `--csv`.
+
+use attitude_closed_loop::metrics::Sample;
+use std::io::{self, Write};
+
+/// Writes the time series as CSV: a header, then one row per control sample, each value in
+/// Rust's shortest round-trip form so that a reader recovers the exact f64. Columns the
+/// controller did not report are left empty.
+pub struct CsvWriter<W: Write> {
+    out: W,
+}
+
+/// The columns of each axis from the plant's own truth.
+const CSV_TRUTH_COLUMNS: [&str; 6] = ["psi1", "psi2", "x1", "x2", "lambda1", "U"];
+
+/// How the columns from the controller's diagnostics are named.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DiagnosticsColumns {
+    /// By the paper's symbols (`sim`: our own controller, in the same process).
+    Paper,
+    /// As what the controller reported (the plant process: any controller): `reported_u_bar`,
+    /// `d_from_reported` (the plant's acceleration less the model with the reported u and Ξ̂),
+    /// `reported_d_hat`, `reported_H1`, …
+    Reported,
+}
+
+impl DiagnosticsColumns {
+    /// The names of the columns from the diagnostics, per axis.
+    fn names(self) -> [&'static str; 9] {
+        match self {
+            DiagnosticsColumns::Paper => ["u_bar", "d", "d_hat", "H1", "H2", "h1", "h2", "xi_hat1", "xi_hat2"],
+            DiagnosticsColumns::Reported => [
+                "reported_u_bar",
+                "d_from_reported",
+                "reported_d_hat",
+                "reported_H1",
+                "reported_H2",
+                "reported_h1",
+                "reported_h2",
+                "reported_xi_hat1",
+                "reported_xi_hat2",
+            ],
+        }
+    }
+}
+
+impl<W: Write> CsvWriter<W> {
+    /// Writes the header line, naming the diagnostics' columns by the paper's symbols, and
+    /// returns the writer.
+    pub fn new(out: W) -> io::Result<CsvWriter<W>> {
+        CsvWriter::with_columns(out, DiagnosticsColumns::Paper)
+    }
+
+    /// Writes the header line, naming the diagnostics' columns as `columns` says, and returns
+    /// the writer.
+    pub fn with_columns(mut out: W, columns: DiagnosticsColumns) -> io::Result<CsvWriter<W>> {
+        write!(out, "t")?;
+        for axis in attitude_model::AXES {
+            for column in CSV_TRUTH_COLUMNS.into_iter().chain(columns.names()) {
+                write!(out, ",{}_{}", axis.name(), column)?;
+            }
+        }
+        writeln!(out)?;
+        Ok(CsvWriter { out })
+    }
+
+    /// Appends one sample as a row.
+    pub fn write(&mut self, sample: &Sample) -> io::Result<()> {
+        write!(self.out, "{}", sample.t)?;
+        for (i, a) in sample.axes.iter().enumerate() {
+            for v in [a.reference[0], a.reference[1], a.angle, a.rate, a.tracking_error, a.torque] {
+                write!(self.out, ",{v}")?;
+            }
+            match (sample.reported, sample.lumped_disturbance(i)) {
+                (Some(reported), Some(d)) => {
+                    let c = &reported[i];
+                    for v in [c.robust_input, d, c.disturbance_estimate, c.h[0], c.h[1], c.h1, c.h2, c.xi_hat[0], c.xi_hat[1]] {
+                        write!(self.out, ",{v}")?;
+                    }
+                }
+                _ => write!(self.out, ",,,,,,,,,")?,
+            }
+        }
+        writeln!(self.out)
+    }
+
+    /// Flushes and returns the underlying writer.
+    pub fn finish(mut self) -> io::Result<W> {
+        self.out.flush()?;
+        Ok(self.out)
+    }
+}
