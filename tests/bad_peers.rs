@@ -320,7 +320,7 @@ fn in_real_time_refusals_are_not_late_duplicates_have_their_counter_and_lost_is_
     .unwrap();
     let mut endpoint = ControllerEndpoint::<ipc::Service>::open(&prefix, WakeUps::Ignore).unwrap();
     let start = Instant::now();
-    loop {
+    let last_seq = loop {
         assert!(start.elapsed() < Duration::from_secs(10), "the plant's last state never came");
         let Some(state) = endpoint.try_receive().unwrap() else {
             std::thread::sleep(Duration::from_micros(50));
@@ -347,9 +347,9 @@ fn in_real_time_refusals_are_not_late_duplicates_have_their_counter_and_lost_is_
             _ => endpoint.send(&ok(&state)).unwrap(),
         }
         if state.is_last() {
-            break;
+            break state.seq;
         }
-    }
+    };
     let out = child.wait_with_output().unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     let report = read_json(&scratch.file("plant.json"));
@@ -359,8 +359,8 @@ fn in_real_time_refusals_are_not_late_duplicates_have_their_counter_and_lost_is_
     // Whatever this machine did to the other answers' timing, each of these is counted once.
     assert_eq!(n("duplicate_answers"), 3, "{t}");
     assert_eq!(t["rejected"]["seq_future"], 3, "{t}");
-    // States 30 and 40 had no answer in time; 30's came later, 40's never (lost is exact).
-    assert!(n("late") >= 2 && n("late_answers_discarded") >= 1 && n("lost") >= 1, "{t}");
+    // States 30 and 40 had no answer in time; 30's came later, 40's never.
+    assert!(n("late") >= 2 && n("late_answers_discarded") >= 1, "{t}");
     // The refused states 20–22 are neither late nor an outage: the controller answered.
     let refused_then = |o: &serde_json::Value| (0.195..0.235).contains(&o["from_t"].as_f64().unwrap());
     assert!(!t["outages"].as_array().unwrap().iter().any(refused_then), "refusals opened an outage: {t}");
@@ -373,5 +373,10 @@ fn in_real_time_refusals_are_not_late_duplicates_have_their_counter_and_lost_is_
         .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
         .collect();
     assert!(late_seqs.contains(&30) && late_seqs.contains(&40), "{journal}");
+    // Lost is exact: this controller answered every state but 40, and the plant takes the
+    // answers to earlier states in order before the next state's, so each late state's answer
+    // reaches it but 40's, and the last state's when that one was late (the plant ends on it).
+    let lost = 1 + u64::from(late_seqs.contains(&last_seq));
+    assert_eq!(n("lost"), lost, "late states {late_seqs:?}, last {last_seq}: {t}");
     assert!(!late_seqs.iter().any(|seq| (20..=22).contains(seq)), "a refused state is no torque_late miss: {journal}");
 }

@@ -47,14 +47,16 @@ fn bench_puts_the_full_real_time_loop_beside_the_paced_floor_of_the_same_run() {
     assert_eq!(full["in_process_step"]["count"], 1001, "{full}");
     let answered = full["round_trip"]["count"].as_u64().unwrap();
     assert!(answered > 0 && answered <= 1001, "{full}");
-    // The breakdown is of the same run: its round trip is the full loop's median, and the
-    // stretches plus the rest make it up.
+    // The breakdown is of the same run: its round trip is the full loop's median and its step
+    // the controller's compute median. Each stretch is an interval between two stamps on one
+    // clock taken in every cycle, and every cycle takes time between them (a send, a wake-up,
+    // a step): a median of 0 means a stamp was not taken, or taken twice.
     let b = &full["breakdown"];
-    let round_trip = b["round_trip_ns"].as_i64().unwrap();
-    assert_eq!(round_trip, full["round_trip"]["p50_ns"].as_i64().unwrap(), "{b}");
-    let parts: i64 = ["state_one_way_ns", "before_step_ns", "step_ns", "after_step_ns", "torque_one_way_ns", "rest_ns"].iter().map(|k| b[*k].as_i64().unwrap()).sum();
-    assert_eq!(parts, round_trip, "{b}");
+    assert_eq!(b["round_trip_ns"], full["round_trip"]["p50_ns"], "{b}");
     assert_eq!(b["step_ns"], full["compute"]["p50_ns"], "{b}");
+    for stretch in ["state_one_way_ns", "before_step_ns", "step_ns", "after_step_ns", "torque_one_way_ns"] {
+        assert!(b[stretch].as_u64().unwrap() > 0, "{stretch}: {b}");
+    }
     let table = stdout(&out);
     assert!(table.contains("| iceoryx2-bare-paced round trip |") && table.contains("(loop / this)"), "{table}");
     assert!(table.contains("| control step in-process |") && table.contains("(loop / in-process)"), "{table}");

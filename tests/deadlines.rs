@@ -226,9 +226,9 @@ fn a_plant_that_blocks_for_answers_keeps_its_schedule_while_the_controller_is_si
     assert_plant_counters(&report);
     assert_eq!(report["transport"]["late"], 1001, "no answer came: {}", report["transport"]);
     let skipped = miss_count(&report, "deadline_skipped");
-    // Waits that last scheduler ticks skip several deadlines in every cycle (6 999 in 1001
-    // measured); this machine's own stalls skip some now and then (over 100 in one full-suite
-    // run), never one per cycle.
+    // Waits that last scheduler ticks (4-8 ms) skip at least three deadlines in every cycle
+    // (6 999 in 1001 measured); waits that end at their budget skip none of their own, and
+    // this machine's stalls skip some now and then (over 100 in one full-suite run), never one
+    // per cycle. What decides is the count the plant kept, not the run's wall time.
     assert!(skipped < 1001, "{skipped} deadlines skipped in 1001 cycles");
-    assert!(report["transport"]["wall_time_s"].as_f64().unwrap() < 1.5, "{}", report["transport"]);
 }

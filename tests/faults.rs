@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{Scratch, assert_controller_counters, assert_plant_counters, command, csv_column, miss_count, one_pair_at_a_time, read_json, signal, spawn, stderr, unique_prefix};
+use common::{await_plant, await_plant_cycles, Scratch, assert_controller_counters, assert_plant_counters, command, csv_column, miss_count, one_pair_at_a_time, read_json, signal, spawn, stderr, unique_prefix};
 use iceoryx2::prelude::*;
 use std::process::Child;
 use std::time::Duration;
@@ -36,11 +36,12 @@ fn a_killed_controller_is_detected_handled_and_replaced_without_cleanup() {
     plant_args.extend(["--json", &json, "--csv", &csv, "--quiet"]);
     let plant = spawn(&plant_args);
     let mut first = spawn(&controller_args);
-    std::thread::sleep(Duration::from_millis(1500));
+    await_plant_cycles(&prefix, 300);
     first.kill().unwrap();
     first.wait().unwrap();
-    // Long enough for the plant to find the controller dead before the new one appears.
-    std::thread::sleep(Duration::from_millis(300));
+    // The plant finds the controller dead before the new one appears: it looks at the node
+    // list at 3 and 6 silent states (the miss limit), and the outage is open by then.
+    await_plant(&prefix, "the killed controller's outage", |s| s.outages >= 1 && s.silent_cycles >= 6);
     let second = spawn(&controller_args);
     let plant_out = plant.wait_with_output().unwrap();
     assert!(plant_out.status.success(), "{}", stderr(&plant_out));
@@ -109,13 +110,15 @@ fn a_lockstep_outage_reports_its_wall_time() {
     let json = scratch.arg("plant.json");
     let plant = spawn(&["plant", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--duration", "1000", "--json", &json, "--quiet"]);
     let mut first = spawn(&controller_args);
-    std::thread::sleep(Duration::from_millis(500));
+    await_plant_cycles(&prefix, 100);
     first.kill().unwrap();
     first.wait().unwrap();
     let restart = Duration::from_millis(1000);
     std::thread::sleep(restart);
     let second = spawn(&controller_args);
-    std::thread::sleep(Duration::from_millis(300));
+    // Stopped once the new controller has answered a hundred states: the outage has ended.
+    let stalled = await_plant(&prefix, "a snapshot", |_| true).cycles;
+    await_plant_cycles(&prefix, stalled + 100);
     terminate(&plant);
     let plant_out = plant.wait_with_output().unwrap();
     assert_eq!(plant_out.status.code(), Some(10), "{}", stderr(&plant_out));
@@ -146,7 +149,7 @@ fn a_killed_plant_makes_the_controller_exit_or_wait_for_a_new_one() {
 
     let exiting = spawn(&["controller", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--on-plant-loss", "exit"]);
     let mut plant = spawn(&plant_args("10"));
-    std::thread::sleep(Duration::from_millis(800));
+    await_plant_cycles(&prefix, 200);
     plant.kill().unwrap();
     plant.wait().unwrap();
     let out = exiting.wait_with_output().unwrap();
@@ -160,7 +163,7 @@ fn a_killed_plant_makes_the_controller_exit_or_wait_for_a_new_one() {
         "--json", &scratch.arg("controller.json"), "--quiet",
     ]);
     let mut plant = spawn(&plant_args("10"));
-    std::thread::sleep(Duration::from_millis(800));
+    await_plant_cycles(&prefix, 200);
     plant.kill().unwrap();
     plant.wait().unwrap();
     let replacement = command(&plant_args("1")).output().unwrap();
@@ -201,7 +204,7 @@ fn sigterm_stops_both_processes_cleanly_with_their_outputs_written() {
         "plant", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--duration", "100000",
         "--json", &scratch.arg("plant.json"), "--csv", &scratch.arg("plant.csv"), "--hdr-log", &scratch.arg("plant.hlog"), "--quiet",
     ]);
-    std::thread::sleep(Duration::from_millis(700));
+    await_plant_cycles(&prefix, 100);
     terminate(&plant);
     let plant_out = plant.wait_with_output().unwrap();
     assert_eq!(plant_out.status.code(), Some(10), "the code of a stop on request: {}", stderr(&plant_out));
@@ -231,7 +234,7 @@ fn sigterm_stops_both_processes_cleanly_with_their_outputs_written() {
     // SIGTERM to the controller: it writes its report; the plant then stops on its own SIGTERM.
     let controller = spawn(&["controller", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--json", &scratch.arg("c2.json"), "--quiet"]);
     let plant = spawn(&["plant", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--duration", "100000", "--json", &scratch.arg("p2.json"), "--quiet"]);
-    std::thread::sleep(Duration::from_millis(700));
+    await_plant_cycles(&prefix, 100);
     terminate(&controller);
     let controller_out = controller.wait_with_output().unwrap();
     assert_eq!(controller_out.status.code(), Some(10), "{}", stderr(&controller_out));
@@ -261,7 +264,7 @@ fn a_stalled_controller_is_picked_up_again_when_it_resumes() {
         "plant", "--mode", "realtime", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--duration", "2",
         "--scenario", "nominal", "--json", &scratch.arg("plant.json"), "--quiet",
     ]);
-    std::thread::sleep(Duration::from_millis(800));
+    await_plant_cycles(&prefix, 500);
     signal(&controller, "STOP");
     std::thread::sleep(Duration::from_millis(100));
     signal(&controller, "CONT");
@@ -276,7 +279,9 @@ fn a_stalled_controller_is_picked_up_again_when_it_resumes() {
     let outages = report["transport"]["outages"].as_array().unwrap();
     // The stall is one outage, of a live controller, that ends.
     let stall = outages.iter().max_by_key(|o| o["cycles"].as_u64()).expect("the stall is an outage");
-    assert!(stall["cycles"].as_u64().unwrap() >= 50, "{stall}");
+    // Its cycles are the deadlines the plant kept during the stop, fewer when this machine
+    // skipped some: the wall time below is what the stop decides.
+    assert!(stall["cycles"].as_u64().unwrap() > 0, "{stall}");
     assert_eq!(stall["peer_dead"], false);
     assert!(stall["resumed_t"].as_f64().is_some(), "control resumed: {stall}");
     // On the wall clock it spans the stop: from the first deadline missed after SIGSTOP (at

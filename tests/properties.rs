@@ -1,12 +1,19 @@
 //! Property tests: the sample checks and the control step never panic on arbitrary f64 input
 //! (NaN, ±Inf, subnormals, huge values), and what they let through is always finite.
+//!
+//! The checks of the wire run on a fixed seed and count the samples they accepted: a property
+//! of accepted samples holds of none if none is accepted, so each test also asserts that its
+//! strategy reaches the accepting path (and the refusing one) often enough to mean something.
 
 use attitude_wire::validate::{check_state, check_torque, PeerClock};
 use attitude_closed_loop::actuation::Actuation;
-use attitude_wire::samples::{StateSample, TorqueSample};
+use attitude_wire::samples::{StateSample, TorqueSample, WIRE_VERSION};
+use attitude_wire::validate::FUTURE_TOLERANCE_NS;
 use attitude_controller::{AttitudeController, ControlInput, ControllerConfig, Law};
 use attitude_model::AttitudeState;
 use proptest::prelude::*;
+use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+use std::cell::Cell;
 
 /// Any f64, with the special values over-represented.
 fn any_f64() -> impl Strategy<Value = f64> {
@@ -58,41 +65,90 @@ proptest! {
             }
         }
     }
+}
 
-    #[test]
-    fn accepted_states_are_finite_and_inside_the_model_domain(
-        x in any_state(),
-        setpoint in prop::array::uniform3(any_f64()),
-        t_pub in any::<u64>(),
-        now in any::<u64>(),
-        period_ns in prop_oneof![Just(1_000_000u64), any::<u64>()],
-        version in prop_oneof![Just(2u32), any::<u32>()],
-    ) {
-        let sample = StateSample { version, t_pub_ns: t_pub, period_ns, angle: x.angle, rate: x.rate, setpoint, ..StateSample::blank() };
-        if check_state(&sample, now, 1_000_000, Some(500_000), PeerClock::Same).is_ok() {
-            prop_assert!(x.is_bounded_by(f64::MAX) && setpoint.iter().all(|v| v.abs() < core::f64::consts::FRAC_PI_2));
-            prop_assert!(x.angle[0].abs() < core::f64::consts::FRAC_PI_2);
-            prop_assert!(x.angle[1].abs() < core::f64::consts::FRAC_PI_2);
-            prop_assert!(period_ns.abs_diff(1_000_000) <= 1 && version == 2);
-        }
-    }
+/// Cases each wire property draws, on a fixed seed so that the counts below are the same in
+/// every run.
+const CASES: u32 = 2000;
 
-    #[test]
-    fn accepted_torques_are_finite_and_within_the_limit(
-        torque in prop::array::uniform3(any_f64()),
-        status in prop_oneof![Just(0u32), any::<u32>()],
-        torque_limit in 0.0..10.0f64,
-        t_pub in any::<u64>(),
-        echo in prop_oneof![Just(1_000u64), any::<u64>()],
-    ) {
-        let state = StateSample { seq: 3, t_pub_ns: 1_000, period_ns: 1_000_000, ..StateSample::blank() };
-        let sample = TorqueSample { state_t_pub_ns: echo, ..TorqueSample::answer(&state, t_pub, status, torque) };
-        let actuation = Actuation { torque_limit, ..Actuation::default() };
-        if let Ok(torque) = check_torque(&sample, state.t_pub_ns, 2_000, PeerClock::Same) {
-            prop_assert_eq!((status, echo), (0, 1_000));
-            if let Ok(accepted) = actuation.check(&torque) {
-                prop_assert!(accepted.iter().all(|u| u.is_finite() && u.abs() <= torque_limit));
+fn runner() -> TestRunner {
+    TestRunner::new_with_rng(Config::with_cases(CASES), TestRng::deterministic_rng(RngAlgorithm::ChaCha))
+}
+
+/// An f64 that is usually an attitude angle and otherwise anything.
+fn mostly_in(range: f64) -> impl Strategy<Value = f64> {
+    prop_oneof![3 => -range..range, 1 => any_f64()]
+}
+
+/// Draws `valid` three times in four, anything the other time.
+fn mostly<T: core::fmt::Debug + Clone + 'static>(valid: T, any: impl Strategy<Value = T> + 'static) -> impl Strategy<Value = T> {
+    prop_oneof![3 => Just(valid), 1 => any]
+}
+
+/// Accepted and refused cases of a run: each must be at least `CASES / 40` (50). The
+/// strategies draw each of a sample's conditions valid about three times in four: about 8 % of
+/// states (five angles and set-points in the domain, four finite values more, version, period,
+/// stamp) and 0.75⁴ ≈ 32 % of torques (version, status, echo, stamp) pass. A floor of 2.5 %
+/// fails only when a strategy or the check stops reaching one of the paths.
+fn assert_both_paths(accepted: u32, what: &str) {
+    let floor = CASES / 40;
+    assert!(accepted >= floor, "{what}: only {accepted} of {CASES} accepted: the property was barely checked");
+    assert!(CASES - accepted >= floor, "{what}: only {} of {CASES} refused", CASES - accepted);
+}
+
+#[test]
+fn accepted_states_are_finite_and_inside_the_model_domain() {
+    let half_pi = core::f64::consts::FRAC_PI_2;
+    let state = (prop::array::uniform3(mostly_in(1.6)), prop::array::uniform3(mostly_in(100.0)));
+    let stamps = (1u64 << 40..1u64 << 60, mostly(0i64, -2_000_000..2_000_000i64), mostly(-400_000i64, any::<i64>()));
+    let strategy = (state, prop::array::uniform3(mostly_in(1.6)), stamps, mostly(1_000_000u64, any::<u64>()), mostly(WIRE_VERSION, any::<u32>()));
+    let accepted = Cell::new(0);
+    runner()
+        .run(&strategy, |((angle, rate), setpoint, (now, jitter, age), period_ns, version)| {
+            let t_pub = now.wrapping_add_signed(jitter).wrapping_add_signed(age);
+            let sample = StateSample { version, t_pub_ns: t_pub, period_ns, angle, rate, setpoint, ..StateSample::blank() };
+            if check_state(&sample, now, 1_000_000, Some(500_000), PeerClock::Same).is_ok() {
+                accepted.set(accepted.get() + 1);
+                prop_assert!(angle.iter().chain(&rate).chain(&setpoint).all(|v| v.is_finite()));
+                prop_assert!(setpoint.iter().chain(&angle[..2]).all(|v| v.abs() < half_pi));
+                prop_assert!(period_ns.abs_diff(1_000_000) <= 1 && version == WIRE_VERSION);
+                prop_assert!(now.saturating_sub(t_pub) <= 500_000 && t_pub <= now + FUTURE_TOLERANCE_NS, "published at {t_pub}, now {now}");
             }
-        }
-    }
+            Ok(())
+        })
+        .unwrap();
+    assert_both_paths(accepted.get(), "states");
+}
+
+#[test]
+fn accepted_torques_are_finite_and_within_the_limit() {
+    let strategy = (
+        prop::array::uniform3(any_f64()),
+        mostly(0u32, any::<u32>()),
+        0.0..10.0f64,
+        mostly(1_500u64, any::<u64>()),
+        mostly(1_000u64, any::<u64>()),
+        mostly(WIRE_VERSION, any::<u32>()),
+    );
+    let (accepted, applied) = (Cell::new(0), Cell::new(0));
+    runner()
+        .run(&strategy, |(torque, status, torque_limit, t_pub, echo, version)| {
+            let state = StateSample { seq: 3, t_pub_ns: 1_000, period_ns: 1_000_000, ..StateSample::blank() };
+            let sample = TorqueSample { version, state_t_pub_ns: echo, ..TorqueSample::answer(&state, t_pub, status, torque) };
+            let actuation = Actuation { torque_limit, ..Actuation::default() };
+            if let Ok(torque) = check_torque(&sample, state.t_pub_ns, 2_000, PeerClock::Same) {
+                accepted.set(accepted.get() + 1);
+                prop_assert_eq!((status, echo, version), (0, 1_000, WIRE_VERSION));
+                prop_assert!((1_000..=2_000 + FUTURE_TOLERANCE_NS).contains(&t_pub), "published at {t_pub}");
+                if let Ok(accepted) = actuation.check(&torque) {
+                    applied.set(applied.get() + 1);
+                    prop_assert!(accepted.iter().all(|u| u.is_finite() && u.abs() <= torque_limit));
+                }
+            }
+            Ok(())
+        })
+        .unwrap();
+    assert_both_paths(accepted.get(), "torques");
+    // A tenth of the draws are in ±10 and the limit is below 10: some pass the limit too.
+    assert!(applied.get() > 0, "no accepted torque was within the limit");
 }

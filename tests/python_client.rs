@@ -6,6 +6,8 @@
 mod common;
 
 use common::{all_axes, assert_plant_counters, command, csv_column, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch};
+use attitude_closed_loop::sim_config::SimConfig;
+use attitude_model::AXES;
 use std::io::{BufRead, BufReader, Read};
 use std::path::PathBuf;
 use std::process::Stdio;
@@ -47,8 +49,8 @@ fn python() -> &'static PathBuf {
 }
 
 /// Runs the plant (`mode`, the default scenario, 5 s at 1 kHz, as docs/outside-controller.md
-/// gives it) with the example PD controller; returns the plant's report.
-fn plant_with_python_pd(test: &str, mode: &str, controller_args: &[&str]) -> serde_json::Value {
+/// gives it) with the example PD controller; returns the plant's report and its CSV.
+fn plant_with_python_pd(test: &str, mode: &str, controller_args: &[&str]) -> (serde_json::Value, String) {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new(test);
     let prefix = unique_prefix(test);
@@ -72,7 +74,65 @@ fn plant_with_python_pd(test: &str, mode: &str, controller_args: &[&str]) -> ser
     let report = read_json(&scratch.file("plant.json"));
     // The CSV names the columns that would come from diagnostics as reported; none came.
     assert!(csv_column(&scratch.file("plant.csv"), "roll_reported_d_hat").iter().all(|(_, v)| v.is_nan()));
-    report
+    (report, std::fs::read_to_string(scratch.file("plant.csv")).unwrap())
+}
+
+/// The example PD law's torques for every sample of a plant CSV, computed here with the f64
+/// operations of pd_law.py in its order: per axis ψ2' + kp(ψ1 − x1) + kd(ψ2 − x2) times the
+/// nominal I/l, within the torque limit, where ψ2' is the last two reference rates' difference
+/// over dt (0 at sample 0). The states carry the truth (no sensor fault) and the reference of
+/// the CSV's row.
+fn pd_torques(csv: &str) -> Vec<[f64; 3]> {
+    let (kp, kd, dt) = (400.0, 40.0, 1_000_000.0 * 1e-9);
+    let config = SimConfig::default();
+    let airframe = &config.plant.airframe;
+    let (inertia, arm, limit) = ([airframe.ix, airframe.iy, airframe.iz], airframe.arm_length, config.actuation.torque_limit);
+    let rows = csv_rows(csv);
+    let mut last_rate: Option<[f64; 3]> = None;
+    rows.iter()
+        .map(|row| {
+            let rate = [0, 1, 2].map(|i| row[&format!("{}_psi2", AXES[i].name())]);
+            let accel = last_rate.map_or([0.0; 3], |last| [0, 1, 2].map(|i| (rate[i] - last[i]) / dt));
+            last_rate = Some(rate);
+            [0, 1, 2].map(|i| {
+                let a = AXES[i].name();
+                let wanted = accel[i] + kp * (row[&format!("{a}_psi1")] - row[&format!("{a}_x1")]) + kd * (rate[i] - row[&format!("{a}_x2")]);
+                (-limit).max(limit.min(wanted * inertia[i] / arm))
+            })
+        })
+        .collect()
+}
+
+/// The torque the plant applied at every sample of its CSV.
+fn applied_torques(csv: &str) -> Vec<[f64; 3]> {
+    csv_rows(csv).iter().map(|row| [0, 1, 2].map(|i| row[&format!("{}_U", AXES[i].name())])).collect()
+}
+
+/// Every row of a CSV as its values by column name.
+fn csv_rows(csv: &str) -> Vec<std::collections::HashMap<String, f64>> {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    lines.map(|l| header.iter().zip(l.split(',')).map(|(h, v)| (h.to_string(), v.parse().unwrap_or(f64::NAN))).collect()).collect()
+}
+
+/// How the plant's applied torques compare with the PD law's answers to the same states:
+/// (samples that applied another torque, each the miss policy's: the torque before, held, or
+/// zero; samples whose answer equals what the miss policy would have applied, where a
+/// replacement cannot be told from the answer).
+fn replaced_samples(csv: &str) -> (u64, u64) {
+    let (pd, applied) = (pd_torques(csv), applied_torques(csv));
+    let bits = |t: &[f64; 3]| t.map(f64::to_bits);
+    let (mut replaced, mut alike) = (0, 0);
+    for k in 0..applied.len() {
+        let before = if k > 0 { applied[k - 1] } else { [0.0; 3] };
+        alike += u64::from(bits(&pd[k]) == bits(&before) || pd[k] == [0.0; 3]);
+        if bits(&applied[k]) != bits(&pd[k]) {
+            let held = bits(&applied[k]) == bits(&before);
+            assert!(held || applied[k] == [0.0; 3], "sample {k}: applied {:?}, the law's answer {:?}", applied[k], pd[k]);
+            replaced += 1;
+        }
+    }
+    (replaced, alike)
 }
 
 /// What both modes share: every state answered, nothing rejected, the controller named, and
@@ -96,8 +156,10 @@ fn assert_judged_and_passed(report: &serde_json::Value) {
 
 #[test]
 fn the_python_pd_example_passes_the_plants_verdict_in_lockstep_and_in_real_time() {
-    let lockstep = plant_with_python_pd("python-pd-lockstep", "lockstep", &[]);
+    let (lockstep, lockstep_csv) = plant_with_python_pd("python-pd-lockstep", "lockstep", &[]);
     assert_judged_and_passed(&lockstep);
+    // Every torque applied is the documented law's answer to its state, bit for bit.
+    assert_eq!(replaced_samples(&lockstep_csv).0, 0);
     // A republish needs a silence of the lockstep window (100 ms of wall time): a Python peer
     // takes far less per state, so a republished state is one the plant reported an outage
     // of, at least that long.
@@ -108,20 +170,24 @@ fn the_python_pd_example_passes_the_plants_verdict_in_lockstep_and_in_real_time(
         assert_eq!(t["republished"], 0, "{t}");
     }
 
-    let realtime = plant_with_python_pd("python-pd-realtime", "realtime", &[]);
+    let (realtime, realtime_csv) = plant_with_python_pd("python-pd-realtime", "realtime", &[]);
     assert_plant_counters(&realtime);
     let t = &realtime["transport"];
     assert_eq!((t["published"].as_u64(), t["duplicate_answers"].as_u64()), (Some(5001), Some(0)), "{t}");
+    assert_eq!(realtime["controller_identity"]["name"], "pd_controller.py");
     // Whether an answer is late is this VM's timing; what the plant did with it is not: every
-    // late answer's torque was replaced. With every torque fresh the plant integrated exactly
-    // the lockstep run, so its verdict is the lockstep verdict, bit for bit.
+    // late answer's torque was replaced by the miss policy's, and every other sample applied
+    // the law's answer to its own state, bit for bit, whatever came late before it.
+    // A replacement that equals the law's answer (zero at the first sample, whose state is its
+    // reference) cannot be told from it: those are counted apart.
     assert_eq!(realtime["torques_replaced"], t["late"], "{t}");
+    let late = t["late"].as_u64().unwrap();
+    let (replaced, alike) = replaced_samples(&realtime_csv);
+    assert!(replaced <= late && late <= replaced + alike, "{replaced} samples replaced, {alike} alike, {late} late: {t}");
+    // With every torque fresh the plant integrated exactly the lockstep run.
     if t["late"] == 0 {
         assert_judged_and_passed(&realtime);
         assert_eq!(all_axes(&realtime), all_axes(&lockstep));
-    } else {
-        eprintln!("real time: {} late answers held the previous torque; the verdict is this run's, not compared", t["late"]);
-        assert_eq!(realtime["controller_identity"]["name"], "pd_controller.py");
     }
 }
 
@@ -139,8 +205,8 @@ fn the_c_pd_example_answers_as_the_python_one_bit_for_bit() {
         .output()
         .unwrap_or_else(|e| panic!("cannot run the C compiler {compiler}: {e}"));
     assert!(built.status.success(), "{}", stderr(&built));
-    let python = plant_with_python_pd("python-pd-law", "lockstep", &[]);
-    let c = plant_with_python_pd("c-pd-law", "lockstep", &["--c-law", library.to_str().unwrap()]);
+    let (python, _) = plant_with_python_pd("python-pd-law", "lockstep", &[]);
+    let (c, _) = plant_with_python_pd("c-pd-law", "lockstep", &["--c-law", library.to_str().unwrap()]);
     assert_judged_and_passed(&c);
     assert_eq!(c["controller_identity"]["name"], "pd_answer.c");
     assert_eq!(all_axes(&c), all_axes(&python), "the C law is the Python law, operation for operation");

@@ -11,7 +11,7 @@ use attitude_rt::recording::msgs::{state_event, torque_event, StateMsg, StepMsg,
 use attitude_rt::recording::read::Recorded;
 use attitude_rt::recording::Channel;
 use attitude_wire::samples::StateSample;
-use common::{attitude_rt, command, csv_column, one_pair_at_a_time, read_json, signal, spawn, stderr, stdout, unique_prefix, Scratch};
+use common::{attitude_rt, await_plant, await_plant_cycles, command, csv_column, one_pair_at_a_time, read_json, signal, spawn, stderr, stdout, unique_prefix, Scratch};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use std::time::Duration;
@@ -122,7 +122,7 @@ fn a_stalled_controller_replays_identical_with_its_superseded_states_marked() {
         "plant", "--mode", "realtime", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--duration", "3", "--scenario", "nominal",
         "--record", &plant_file, "--json", &scratch.arg("plant.json"), "--quiet",
     ]);
-    std::thread::sleep(Duration::from_millis(1000));
+    await_plant_cycles(&prefix, 1000);
     signal(&controller, "STOP");
     std::thread::sleep(Duration::from_millis(300));
     signal(&controller, "CONT");
@@ -178,11 +178,12 @@ fn a_killed_and_restarted_controller_replays_identical_in_each_of_its_files() {
     plant_args.extend(scenario);
     let plant = spawn(&plant_args);
     let mut first = controller(&first_file);
-    // Past the writer's first flushes (once a second): the killed file holds what ran by then.
-    std::thread::sleep(Duration::from_millis(2500));
+    // 2.5 s of states at 200 Hz, past the writer's first flushes (once a second): the killed
+    // file holds what ran by its last flush.
+    await_plant_cycles(&prefix, 500);
     first.kill().unwrap();
     first.wait().unwrap();
-    std::thread::sleep(Duration::from_millis(300));
+    await_plant(&prefix, "the killed controller's outage", |s| s.outages >= 1 && s.silent_cycles >= 6);
     let second = controller(&second_file);
     let plant_out = plant.wait_with_output().unwrap();
     assert!(plant_out.status.success(), "{}", stderr(&plant_out));

@@ -22,6 +22,28 @@ fn iceoryx2_files() -> Vec<(std::path::PathBuf, u32)> {
     files
 }
 
+/// iceoryx2's directories opened to other users while it lives, closed again as they were.
+struct OpenDirectories(Vec<(std::path::PathBuf, u32)>);
+
+impl OpenDirectories {
+    fn new() -> OpenDirectories {
+        let dirs = ["/tmp/iceoryx2", "/tmp/iceoryx2/services", "/tmp/iceoryx2/nodes"];
+        let modes = dirs.iter().map(|d| (d.into(), std::fs::metadata(d).expect("iceoryx2's directories exist").permissions().mode() & 0o7777)).collect();
+        for d in dirs {
+            std::fs::set_permissions(d, std::fs::Permissions::from_mode(0o777)).unwrap();
+        }
+        OpenDirectories(modes)
+    }
+}
+
+impl Drop for OpenDirectories {
+    fn drop(&mut self) {
+        for (dir, mode) in &self.0 {
+            let _ = std::fs::set_permissions(dir, std::fs::Permissions::from_mode(*mode));
+        }
+    }
+}
+
 #[test]
 fn another_user_can_neither_read_nor_answer_a_loop() {
     let _pair = one_pair_at_a_time();
@@ -58,16 +80,29 @@ fn another_user_can_neither_read_nor_answer_a_loop() {
         "precondition missing: setpriv cannot run a command as the user nobody (the tests run as root): {}",
         stderr(&whoami)
     );
-    let stranger = std::process::Command::new("setpriv")
-        .args(["--reuid", "nobody", "--regid", "nogroup", "--clear-groups"])
-        .arg(env!("CARGO_BIN_EXE_attitude-rt"))
-        .args(["plant", "--prefix", &prefix, "--rt", "off", "--duration", "0.1", "--connect-timeout", "1"])
-        .env("HOME", "/nonexistent")
-        .output()
-        .expect("setpriv runs (the tests run as root)");
-    assert!(!stranger.status.success(), "a stranger ran a plant against the loop: {}", stderr(&stranger));
+    // iceoryx2's own directories are its user's too, which alone would refuse a stranger
+    // any node. They are opened to others for the stranger's attempts, so that what refuses
+    // it is the loop's own files: a stranger may then make a node (it waits for a peer on a
+    // prefix of its own and gives up, `no_peer`), but cannot open this loop's services.
+    let open = OpenDirectories::new();
+    let stranger_plant = |prefix: &str| {
+        std::process::Command::new("setpriv")
+            .args(["--reuid", "nobody", "--regid", "nogroup", "--clear-groups"])
+            .arg(env!("CARGO_BIN_EXE_attitude-rt"))
+            .args(["plant", "--prefix", prefix, "--rt", "off", "--duration", "0.1", "--connect-timeout", "1"])
+            .env("HOME", "/nonexistent")
+            .output()
+            .expect("setpriv runs (the tests run as root)")
+    };
+    let own = stranger_plant(&format!("{prefix}-stranger"));
+    assert_eq!(own.status.code(), Some(4), "with iceoryx2's directories open a stranger has a node of its own: {}", stderr(&own));
+    let stranger = stranger_plant(&prefix);
+    drop(open);
+    // Refused at setup (exit code 1, `failed`: it cannot open the services), not after waiting
+    // for a peer it could not see (4, `no_peer`) nor for a role it found taken (9).
     let message = stderr(&stranger);
-    assert!(!message.contains("already running"), "refused for the wrong reason: {message}");
+    assert_eq!(stranger.status.code(), Some(1), "a stranger's plant was not refused at setup: {message}");
+    assert!(message.contains("plant: cannot open or create service"), "refused for another reason: {message}");
 
     // The controller never saw a plant: it gives up waiting, having answered nothing.
     let out = controller.wait_with_output().unwrap();

@@ -345,18 +345,20 @@ fn assert_realtime_run(plant: &serde_json::Value, final_error: [f64; 3], seconds
 fn a_killed_gateway_is_an_outage_and_a_restarted_one_brings_control_back() {
     let _loop = one_loop_at_a_time();
     let mut r = RealtimeLoop::start("kill", &Hosts::loopback(), "8");
-    std::thread::sleep(std::time::Duration::from_millis(1500));
+    // Killed once the plant's live statistics show the loop running.
+    await_running_loop("kill");
     r.kill_controller_gateway();
-    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let down = std::time::Duration::from_millis(1500);
+    std::thread::sleep(down);
     // No cleanup by hand: the new gateway removes what the dead one left in its domain.
     r.restart_controller_gateway();
     let (plant, controller, final_error) = r.finish();
     assert_realtime_run(&plant, final_error, 8);
-    // To the plant its controller went silent (its local peer, the gateway, lives on) ...
-    // for 1.5 s of wall time: 1 300 cycles here, 985 in a CI run whose plant skipped
-    // deadlines meanwhile; the other outages of these runs last 3 to 12 cycles.
+    // To the plant its controller went silent (its local peer, the gateway, lives on) for at
+    // least the 1.5 s the gateway was down: no answer crosses without one, whatever number of
+    // deadlines a loaded machine skipped meanwhile (985 cycles in a CI run, 1 300 here).
     let outage = longest_outage(&plant);
-    assert!(outage["cycles"].as_u64().unwrap() > 500 && outage["peer_dead"] == false, "{outage}");
+    assert!(outage["wall_s"].as_f64().unwrap() >= down.as_secs_f64() - 1e-3 && outage["peer_dead"] == false, "{outage}");
     assert!(outage["resumed_t"].as_f64().is_some(), "{outage}");
     // ... and to the controller its plant was lost, then found again after 1.5 s, beyond the
     // barrier: it joined again at the measured state.
@@ -369,14 +371,20 @@ fn real_time_across_two_hosts_rides_through_a_link_cut() {
     let _loop = one_loop_at_a_time();
     let two = TwoHosts::create().unwrap_or_else(|why| panic!("{why}"));
     let r = RealtimeLoop::start("rtcut", &two.hosts(), "8");
-    std::thread::sleep(std::time::Duration::from_millis(1500));
+    // Cut once the plant's live statistics show the loop running, not after a guessed time.
+    await_running_loop("rtcut");
     two.link("down");
     std::thread::sleep(std::time::Duration::from_secs(1));
     two.link("up");
     let (plant, _, final_error) = r.finish();
     assert_realtime_run(&plant, final_error, 8);
+    // No answer crosses a link that is down for at least 1 s: the outage runs from the first
+    // state left unanswered (published at most a period before the cut) to the first answer
+    // after it, however many deadlines a loaded machine skipped meanwhile (those are no
+    // cycles, so the wall time is what the cut decides, not the cycle count).
     let outage = longest_outage(&plant);
-    assert!(outage["cycles"].as_u64().unwrap() > 500 && outage["peer_dead"] == false, "{outage}");
+    assert!(outage["wall_s"].as_f64().unwrap() >= 1.0 - 1e-3 && outage["peer_dead"] == false, "{outage}");
+    assert!(outage["cycles"].as_u64().unwrap() > 0, "{outage}");
     assert!(outage["resumed_t"].as_f64().is_some(), "{outage}");
     let round_trip = plant["latency"].as_array().unwrap().iter().find(|h| h["name"] == "round_trip").unwrap();
     println!("real time across the hosts through a 1 s cut: outage {outage}, round trip {round_trip}");

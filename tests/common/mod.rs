@@ -32,6 +32,33 @@ pub fn signal(child: &std::process::Child, name: &str) {
     assert!(status.success());
 }
 
+/// Waits until the live statistics of the plant on `prefix` (default domain) show what the test
+/// waits for, `until`: a test acts on a loop once the loop is where the test needs it, never
+/// after a guessed time. Panics after 30 s, naming `what`.
+pub fn await_plant(prefix: &str, what: &str, until: impl Fn(&attitude_wire::statistics::StatsSample) -> bool) -> attitude_wire::statistics::StatsSample {
+    use attitude_bridge::stats::StatsSubscriber;
+    use attitude_wire::statistics::ROLE_PLANT;
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    let mut subscriber = None;
+    while std::time::Instant::now() < deadline {
+        subscriber = subscriber.or_else(|| StatsSubscriber::<iceoryx2::prelude::ipc::Service>::open("", prefix).ok());
+        if let Some(s) = &subscriber {
+            while let Ok(Some(snapshot)) = s.try_receive() {
+                if snapshot.role == ROLE_PLANT && until(&snapshot) {
+                    return snapshot;
+                }
+            }
+        }
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    panic!("the plant on {prefix} never showed {what} within 30 s");
+}
+
+/// Waits until the plant on `prefix` has published `cycles` states.
+pub fn await_plant_cycles(prefix: &str, cycles: u64) {
+    await_plant(prefix, &format!("{cycles} cycles"), |s| s.cycles >= cycles);
+}
+
 /// The standard error of a finished process, as text.
 pub fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
