@@ -2,10 +2,10 @@
 //! sub-steps; whole, and split into the disturbance and the integration after the torque), and
 //! one whole closed-loop step with its metrics, all in one process.
 
+use attitude_closed_loop::sim_config::SimConfig;
+use attitude_closed_loop::{Answer, ControllerSide, Delivery, PaperWorld, PlantSide};
 use attitude_controller::{AttitudeController, ControlInput, ControllerConfig, Law};
 use attitude_plant::{Disturbance, Plant, PlantConfig};
-use attitude_closed_loop::{Answer, ControllerSide, Delivery, PaperWorld, PlantSide};
-use attitude_closed_loop::sim_config::SimConfig;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use std::hint::black_box;
 

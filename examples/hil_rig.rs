@@ -13,12 +13,12 @@
 
 use attitude_bridge::clock::{monotonic_ns, PeriodicClock};
 use attitude_bridge::transport::{PlantEndpoint, WakeUps};
-use attitude_wire::validate::{check_torque, PeerClock, TorqueRejection, TorqueRejections};
 use attitude_bridge::wait::{Received, Wait};
-use attitude_wire::samples::{StateSample, STATE_FLAG_APPLIED, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
+use attitude_closed_loop::actuation::Actuation;
 use attitude_model::{Airframe, AttitudeState, Reference, ReferenceModel};
 use attitude_plant::{Plant, PlantConfig};
-use attitude_closed_loop::actuation::Actuation;
+use attitude_wire::samples::{StateSample, STATE_FLAG_APPLIED, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
+use attitude_wire::validate::{check_torque, PeerClock, TorqueRejection, TorqueRejections};
 use iceoryx2::prelude::ipc;
 
 /// Largest torque the rig's actuators accept [N·m].
@@ -58,9 +58,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let period_ns = (1e9 / rate_hz).round() as u64;
     let samples = (seconds * rate_hz).round() as u64;
 
-    let mut rig = Rig {
-        airframe: Plant::new(PlantConfig::default())?,
-    };
+    let mut rig = Rig { airframe: Plant::new(PlantConfig::default())? };
     let mut endpoint = PlantEndpoint::<ipc::Service>::open(prefix, WakeUps::Ignore)?;
     while !endpoint.peer_connected() {
         std::thread::sleep(std::time::Duration::from_millis(10));
@@ -109,7 +107,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 Received::Sample(answer) if answer.seq < k => continue,
                 Received::Sample(answer) if answer.seq > k => rejected.record(TorqueRejection::SeqFuture),
                 Received::Sample(answer) => {
-                    match check_torque(&answer, state.t_pub_ns, monotonic_ns(), PeerClock::Same).and_then(|t| actuation.check(&t).map_err(Into::into)) {
+                    match check_torque(&answer, state.t_pub_ns, monotonic_ns(), PeerClock::Same).and_then(|t| actuation.check(&t).map_err(Into::into))
+                    {
                         Ok(answered) => break Some(answered),
                         Err(why) => {
                             rejected.record(why);
@@ -138,10 +137,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         rig.apply(state.t_sim_ns as f64 * 1e-9, period_ns as f64 * 1e-9, &torque);
         reference.advance(&SETPOINT, period_ns as f64 * 1e-9);
     }
-    println!(
-        "done: {late} late answers, {} rejected {rejected:?}; final attitude {:?} rad",
-        rejected.total(),
-        rig.measure().angle
-    );
+    println!("done: {late} late answers, {} rejected {rejected:?}; final attitude {:?} rad", rejected.total(), rig.measure().angle);
     Ok(())
 }

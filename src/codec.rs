@@ -2,6 +2,8 @@
 //! only place that knows both.
 
 use attitude_closed_loop::{Answer, Measurement, PaperAnswer, PaperWorld, PlantSide};
+use attitude_controller::{AxisDiagnostics, ControlInput};
+use attitude_model::AttitudeState;
 use attitude_plant::faults::{FaultSpec, FaultTarget, FaultType, InjectError};
 use attitude_wire::fault_control::{
     FaultRequest, FaultResponse, FaultSpecWire, FAULT_CONTROL_VERSION, FAULT_OP_ADD, FAULT_OP_CLEAR, FAULT_OP_LIST, FAULT_STATUS_OK,
@@ -11,8 +13,6 @@ use attitude_wire::samples::{
     AxisDiagnosticsWire, DiagnosticsSample, JudgeDescription, StateSample, TorqueSample, STATE_FLAG_APPLIED, TORQUE_STATUS_DIVERGED,
     TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED,
 };
-use attitude_controller::{AxisDiagnostics, ControlInput};
-use attitude_model::AttitudeState;
 
 /// Simulation time `t` [s] in whole nanoseconds.
 pub fn nanos(t: f64) -> u64 {
@@ -45,15 +45,7 @@ pub fn state_sample(m: &Measurement, judge: &JudgeDescription, period_ns: u64, t
 
 /// The controller's input from a (validated) state sample.
 pub fn control_input(s: &StateSample) -> ControlInput {
-    ControlInput {
-        sample: s.seq,
-        state: AttitudeState {
-            angle: s.angle,
-            rate: s.rate,
-        },
-        setpoint: s.setpoint,
-        applied_torque: s.applied(),
-    }
+    ControlInput { sample: s.seq, state: AttitudeState { angle: s.angle, rate: s.rate }, setpoint: s.setpoint, applied_torque: s.applied() }
 }
 
 /// The torque sample answering `state` with the controller side's answer.
@@ -145,7 +137,8 @@ pub fn fault_from_wire(w: &FaultSpecWire) -> Option<FaultSpec> {
 pub fn answer_fault_request(plant: &mut PlantSide<PaperWorld>, request: &FaultRequest) -> FaultResponse {
     let slots = |plant: &PlantSide<PaperWorld>| plant.fault_slots().map(|s| s.as_ref().map_or(FaultSpecWire::default(), fault_wire));
     let period_ns = plant.period_ns();
-    let refused = |plant: &PlantSide<PaperWorld>, parts: &[&str]| FaultResponse::new(FAULT_STATUS_REFUSED, plant.index(), period_ns, slots(plant), parts);
+    let refused =
+        |plant: &PlantSide<PaperWorld>, parts: &[&str]| FaultResponse::new(FAULT_STATUS_REFUSED, plant.index(), period_ns, slots(plant), parts);
     if request.version != FAULT_CONTROL_VERSION {
         return refused(plant, &["another version of the fault service; this plant speaks version 1"]);
     }
@@ -185,19 +178,12 @@ mod tests {
         let m = Measurement {
             k: 3,
             t: 0.003,
-            state: AttitudeState {
-                angle: [0.1, -1e-300, 0.2],
-                rate: [f64::MIN_POSITIVE, 0.0, -0.5],
-            },
+            state: AttitudeState { angle: [0.1, -1e-300, 0.2], rate: [f64::MIN_POSITIVE, 0.0, -0.5] },
             setpoint: [0.3, 0.25, 0.2],
             applied_torque: Some([0.01, 0.0, -0.02]),
             reference: [[0.01, 0.1], [0.02, 0.2], [0.03, -0.3]],
         };
-        let judge = JudgeDescription {
-            barrier: [0.05, 0.035, 0.01],
-            arm_length: 0.225,
-            ..JudgeDescription::default()
-        };
+        let judge = JudgeDescription { barrier: [0.05, 0.035, 0.01], arm_length: 0.225, ..JudgeDescription::default() };
         let s = state_sample(&m, &judge, 1_000_000, 99, 0);
         assert_eq!((s.t_sim_ns, s.period_ns, s.flags), (3_000_000, 1_000_000, STATE_FLAG_APPLIED));
         assert_eq!((s.reference_angle, s.reference_rate), ([0.01, 0.02, 0.03], [0.1, 0.2, -0.3]));

@@ -5,8 +5,8 @@ mod cli;
 use attitude_bridge::transport::quiet_iceoryx2_logs;
 use attitude_closed_loop::exit::ExitCause;
 use clap::{Parser, Subcommand};
-use cli::bench_args::{BenchArgs, BenchEchoArgs};
 use cli::args::{CheckArgs, ControllerArgs, FaultArgs, InspectArgs, MonitorArgs, PlantArgs, ReplayArgs, ReportArgs, RunArgs, SimArgs};
+use cli::bench_args::{BenchArgs, BenchEchoArgs};
 use cli::{commands, Failure};
 use std::process::ExitCode;
 

@@ -125,11 +125,7 @@ pub struct PlantProcessSettings {
 
 impl Default for PlantProcessSettings {
     fn default() -> Self {
-        PlantProcessSettings {
-            cpu: None,
-            mode: Mode::Lockstep,
-            spin_margin: None,
-        }
+        PlantProcessSettings { cpu: None, mode: Mode::Lockstep, spin_margin: None }
     }
 }
 
@@ -152,12 +148,7 @@ pub struct ControllerProcessSettings {
 
 impl Default for ControllerProcessSettings {
     fn default() -> Self {
-        ControllerProcessSettings {
-            cpu: None,
-            on_plant_loss: PlantLoss::Exit,
-            max_state_age: None,
-            busy_step: None,
-        }
+        ControllerProcessSettings { cpu: None, on_plant_loss: PlantLoss::Exit, max_state_age: None, busy_step: None }
     }
 }
 
@@ -212,9 +203,7 @@ pub struct Settings {
 fn table<T: serde::de::DeserializeOwned + Default>(root: &mut toml::Table, name: &str) -> Result<T, SimConfigError> {
     match root.remove(name) {
         None => Ok(T::default()),
-        Some(value) => value
-            .try_into()
-            .map_err(|e: toml::de::Error| SimConfigError::Parse(format!("[{name}]: {e}"))),
+        Some(value) => value.try_into().map_err(|e: toml::de::Error| SimConfigError::Parse(format!("[{name}]: {e}"))),
     }
 }
 
@@ -229,21 +218,12 @@ impl Settings {
         let transport = table(&mut root, "transport")?;
         let plant_process = table(&mut root, "plant_process")?;
         let controller_process = table(&mut root, "controller_process")?;
-        Ok(Settings {
-            config: SimConfig::from_table(root)?,
-            transport,
-            plant_process,
-            controller_process,
-        })
+        Ok(Settings { config: SimConfig::from_table(root)?, transport, plant_process, controller_process })
     }
 
     /// The document as TOML text that [`Settings::from_toml`] reads back exactly.
     pub fn to_toml(&self) -> String {
-        let tables = ProcessTables {
-            transport: &self.transport,
-            plant_process: &self.plant_process,
-            controller_process: &self.controller_process,
-        };
+        let tables = ProcessTables { transport: &self.transport, plant_process: &self.plant_process, controller_process: &self.controller_process };
         let tables = toml::to_string(&tables).expect("the process tables always serialize to TOML");
         format!("{}\n{tables}", self.config.to_toml())
     }
@@ -375,11 +355,7 @@ pub struct Budgets {
 impl Budgets {
     /// Defaults for a period: round trip half the period, compute and wake-up a tenth.
     pub fn for_period(period_ns: u64) -> Budgets {
-        Budgets {
-            round_trip_ns: period_ns / 2,
-            compute_ns: period_ns / 10,
-            wake_ns: period_ns / 10,
-        }
+        Budgets { round_trip_ns: period_ns / 2, compute_ns: period_ns / 10, wake_ns: period_ns / 10 }
     }
 }
 
@@ -474,11 +450,7 @@ mod tests {
                 fail_on_miss: true,
                 ..TransportSettings::default()
             },
-            plant_process: PlantProcessSettings {
-                cpu: Some(1),
-                mode: Mode::Realtime,
-                spin_margin: Some(Duration::from_micros(40)),
-            },
+            plant_process: PlantProcessSettings { cpu: Some(1), mode: Mode::Realtime, spin_margin: Some(Duration::from_micros(40)) },
             controller_process: ControllerProcessSettings {
                 cpu: Some(0),
                 on_plant_loss: PlantLoss::Wait,

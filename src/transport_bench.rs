@@ -104,7 +104,10 @@ impl Transport {
 
     /// Whether `endpoint` is an iceoryx2 prefix (else a socket directory).
     pub fn iceoryx2(self) -> bool {
-        matches!(self, Transport::Iceoryx2Bare | Transport::Iceoryx2BarePaced | Transport::Iceoryx2Poll | Transport::Iceoryx2Event | Transport::Iceoryx2Hybrid)
+        matches!(
+            self,
+            Transport::Iceoryx2Bare | Transport::Iceoryx2BarePaced | Transport::Iceoryx2Poll | Transport::Iceoryx2Event | Transport::Iceoryx2Hybrid
+        )
     }
 }
 
@@ -126,16 +129,9 @@ impl<Out: ZeroCopySend + Debug + Copy + 'static, In: ZeroCopySend + Debug + Copy
     fn open(out_name: &str, in_name: &str) -> Result<Self, BenchError> {
         let node = NodeBuilder::new().create::<ipc::Service>().map_err(|e| bare_error("node", e))?;
         let service = |name: &str| -> Result<ServiceName, BenchError> { name.try_into().map_err(|e| bare_error(name, e)) };
-        let out_service = node
-            .service_builder(&service(out_name)?)
-            .publish_subscribe::<Out>()
-            .open_or_create()
-            .map_err(|e| bare_error(out_name, e))?;
-        let in_service = node
-            .service_builder(&service(in_name)?)
-            .publish_subscribe::<In>()
-            .open_or_create()
-            .map_err(|e| bare_error(in_name, e))?;
+        let out_service =
+            node.service_builder(&service(out_name)?).publish_subscribe::<Out>().open_or_create().map_err(|e| bare_error(out_name, e))?;
+        let in_service = node.service_builder(&service(in_name)?).publish_subscribe::<In>().open_or_create().map_err(|e| bare_error(in_name, e))?;
         Ok(Bare {
             subscriber: in_service.subscriber_builder().create().map_err(|e| bare_error("subscriber", e))?,
             publisher: out_service.publisher_builder().create().map_err(|e| bare_error("publisher", e))?,
@@ -146,8 +142,7 @@ impl<Out: ZeroCopySend + Debug + Copy + 'static, In: ZeroCopySend + Debug + Copy
     }
 
     fn peer_connected(&self) -> bool {
-        self.out_service.dynamic_config().number_of_subscribers() >= 1
-            && self.in_service.dynamic_config().number_of_publishers() >= 1
+        self.out_service.dynamic_config().number_of_subscribers() >= 1 && self.in_service.dynamic_config().number_of_publishers() >= 1
     }
 
     fn send(&self, sample: Out) -> Result<(), BenchError> {
@@ -186,13 +181,7 @@ fn bare_names(endpoint: &str) -> (String, String) {
 }
 
 fn state(seq: u64) -> StateSample {
-    StateSample {
-        flags: STATE_FLAG_APPLIED,
-        seq,
-        t_pub_ns: monotonic_ns(),
-        period_ns: HYBRID_PERIOD_NS,
-        ..StateSample::blank()
-    }
+    StateSample { flags: STATE_FLAG_APPLIED, seq, t_pub_ns: monotonic_ns(), period_ns: HYBRID_PERIOD_NS, ..StateSample::blank() }
 }
 
 fn from_bytes<T: Pod>(bytes: &[u8]) -> Option<T> {

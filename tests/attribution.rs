@@ -15,9 +15,25 @@ use std::time::{Duration, Instant};
 /// writing both reports and the merged miss journal into `scratch`.
 fn realtime_run(scratch: &Scratch, test: &str, seconds: &str) -> std::process::Command {
     command(&[
-        "run", "--mode", "realtime", "--rate", "1000", "--duration", seconds, "--wait", "hybrid", "--cpu", "0,1",
-        "--prefix", &unique_prefix(test), "--json", &scratch.arg("plant.json"),
-        "--controller-json", &scratch.arg("controller.json"), "--miss-log", &scratch.arg("misses.csv"),
+        "run",
+        "--mode",
+        "realtime",
+        "--rate",
+        "1000",
+        "--duration",
+        seconds,
+        "--wait",
+        "hybrid",
+        "--cpu",
+        "0,1",
+        "--prefix",
+        &unique_prefix(test),
+        "--json",
+        &scratch.arg("plant.json"),
+        "--controller-json",
+        &scratch.arg("controller.json"),
+        "--miss-log",
+        &scratch.arg("misses.csv"),
     ])
 }
 

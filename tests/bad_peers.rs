@@ -6,7 +6,10 @@ mod common;
 
 use attitude_bridge::transport::{ControllerEndpoint, WakeUps};
 use attitude_wire::samples::{StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, TORQUE_STATUS_OK, WIRE_VERSION};
-use common::{Scratch, assert_controller_counters, assert_plant_counters, command, controller_and_hand_plant, one_pair_at_a_time, read_json, stderr, unique_prefix};
+use common::{
+    assert_controller_counters, assert_plant_counters, command, controller_and_hand_plant, one_pair_at_a_time, read_json, stderr, unique_prefix,
+    Scratch,
+};
 use iceoryx2::prelude::*;
 use std::process::Child;
 use std::time::{Duration, Instant};
@@ -14,9 +17,26 @@ use std::time::{Duration, Instant};
 /// A lockstep plant child on `prefix`, writing its report and CSV into `scratch`.
 fn plant(prefix: &str, duration: &str, scratch: &Scratch) -> Child {
     command(&[
-        "plant", "--mode", "lockstep", "--prefix", prefix, "--rt", "off", "--wait", "event", "--scenario", "nominal",
-        "--duration", duration, "--connect-timeout", "5", "--json", &scratch.arg("plant.json"), "--csv",
-        &scratch.arg("plant.csv"), "--quiet",
+        "plant",
+        "--mode",
+        "lockstep",
+        "--prefix",
+        prefix,
+        "--rt",
+        "off",
+        "--wait",
+        "event",
+        "--scenario",
+        "nominal",
+        "--duration",
+        duration,
+        "--connect-timeout",
+        "5",
+        "--json",
+        &scratch.arg("plant.json"),
+        "--csv",
+        &scratch.arg("plant.csv"),
+        "--quiet",
     ])
     .stderr(std::process::Stdio::piped())
     .spawn()
@@ -311,9 +331,28 @@ fn in_real_time_refusals_are_not_late_duplicates_have_their_counter_and_lost_is_
     let prefix = unique_prefix("rt-answers");
     // 100 Hz: a 5 ms round-trip budget, far above this machine's usual answer time.
     let child = command(&[
-        "plant", "--mode", "realtime", "--rate", "100", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--scenario", "nominal",
-        "--duration", "0.6", "--connect-timeout", "5", "--json", &scratch.arg("plant.json"), "--miss-log",
-        &scratch.arg("misses.csv"), "--quiet",
+        "plant",
+        "--mode",
+        "realtime",
+        "--rate",
+        "100",
+        "--prefix",
+        &prefix,
+        "--rt",
+        "off",
+        "--wait",
+        "event",
+        "--scenario",
+        "nominal",
+        "--duration",
+        "0.6",
+        "--connect-timeout",
+        "5",
+        "--json",
+        &scratch.arg("plant.json"),
+        "--miss-log",
+        &scratch.arg("misses.csv"),
+        "--quiet",
     ])
     .stderr(std::process::Stdio::piped())
     .spawn()

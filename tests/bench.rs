@@ -10,8 +10,21 @@ fn bench_measures_bare_iceoryx2_beside_our_endpoint() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("bench_bare");
     let out = attitude_rt(&[
-        "bench", "--transports", "iceoryx2-bare,iceoryx2-poll", "--round-trips", "500", "--warm-up", "10",
-        "--placement", "unpinned", "--lockstep-duration", "0", "--realtime-duration", "0", "--json", &scratch.arg("bench.json"),
+        "bench",
+        "--transports",
+        "iceoryx2-bare,iceoryx2-poll",
+        "--round-trips",
+        "500",
+        "--warm-up",
+        "10",
+        "--placement",
+        "unpinned",
+        "--lockstep-duration",
+        "0",
+        "--realtime-duration",
+        "0",
+        "--json",
+        &scratch.arg("bench.json"),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let report = read_json(&scratch.file("bench.json"));
@@ -33,8 +46,21 @@ fn bench_puts_the_full_real_time_loop_beside_the_paced_floor_of_the_same_run() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("bench_full_loop");
     let out = attitude_rt(&[
-        "bench", "--transports", "iceoryx2-bare-paced,iceoryx2-poll", "--round-trips", "500", "--warm-up", "10",
-        "--placement", "unpinned", "--lockstep-duration", "0", "--realtime-duration", "1", "--json", &scratch.arg("bench.json"),
+        "bench",
+        "--transports",
+        "iceoryx2-bare-paced,iceoryx2-poll",
+        "--round-trips",
+        "500",
+        "--warm-up",
+        "10",
+        "--placement",
+        "unpinned",
+        "--lockstep-duration",
+        "0",
+        "--realtime-duration",
+        "1",
+        "--json",
+        &scratch.arg("bench.json"),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let report = read_json(&scratch.file("bench.json"));

@@ -3,13 +3,14 @@
 
 mod common;
 
-use attitude_wire::statistics::{HistogramStats, LatencyStats, StatsSample, TrackingStats, STATS_FLAG_ENDED, STATS_FLAG_TRACKING, STATS_TYPE_NAME, STATS_VERSION};
 use attitude_bridge::transport::{DIAGNOSTICS_BUFFER, MAX_SUBSCRIBERS, SUBSCRIBER_BUFFER};
 use attitude_wire::samples::{
-    AxisDiagnosticsWire, DiagnosticsSample, IdentitySample, StateSample, TorqueSample, DIAGNOSTICS_TYPE_NAME,
-    IDENTITY_FIELD_BYTES, IDENTITY_SUMMARY_BYTES, IDENTITY_TYPE_NAME, STATE_FLAG_APPLIED,
-    STATE_FLAG_LAST, STATE_FLAG_PACED, STATE_TYPE_NAME, TORQUE_STATUS_DIVERGED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED,
-    TORQUE_TYPE_NAME, WIRE_VERSION,
+    AxisDiagnosticsWire, DiagnosticsSample, IdentitySample, StateSample, TorqueSample, DIAGNOSTICS_TYPE_NAME, IDENTITY_FIELD_BYTES,
+    IDENTITY_SUMMARY_BYTES, IDENTITY_TYPE_NAME, STATE_FLAG_APPLIED, STATE_FLAG_LAST, STATE_FLAG_PACED, STATE_TYPE_NAME, TORQUE_STATUS_DIVERGED,
+    TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED, TORQUE_TYPE_NAME, WIRE_VERSION,
+};
+use attitude_wire::statistics::{
+    HistogramStats, LatencyStats, StatsSample, TrackingStats, STATS_FLAG_ENDED, STATS_FLAG_TRACKING, STATS_TYPE_NAME, STATS_VERSION,
 };
 use common::Scratch;
 use core::mem::{align_of, offset_of, size_of};

@@ -138,15 +138,7 @@ fn config_file_values_apply_and_options_override_them() {
     let path = scratch.file("good.toml");
     std::fs::write(&path, "scenario = \"nominal\"\nduration = 0.5\n[controller]\nlaw = \"bntsmc\"\n").unwrap();
     let json = scratch.file("good.json");
-    let out = attitude_rt(&[
-        "sim",
-        "--config",
-        path.to_str().unwrap(),
-        "--controller",
-        "pbntsmc",
-        "--json",
-        json.to_str().unwrap(),
-    ]);
+    let out = attitude_rt(&["sim", "--config", path.to_str().unwrap(), "--controller", "pbntsmc", "--json", json.to_str().unwrap()]);
     assert!(out.status.success(), "{}", stderr(&out));
     let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(report["scenario"], "nominal");

@@ -5,10 +5,13 @@ mod common;
 
 use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::transport::{ControllerEndpoint, WakeUps};
-use attitude_wire::samples::{TorqueSample, TORQUE_STATUS_OK};
-use attitude_rt::codec::control_input;
 use attitude_controller::{AttitudeController, ControllerConfig};
-use common::{Scratch, assert_controller_counters, assert_plant_counters, attitude_rt, command, csv_column, miss_count, one_pair_at_a_time, read_json, stderr, unique_prefix};
+use attitude_rt::codec::control_input;
+use attitude_wire::samples::{TorqueSample, TORQUE_STATUS_OK};
+use common::{
+    assert_controller_counters, assert_plant_counters, attitude_rt, command, csv_column, miss_count, one_pair_at_a_time, read_json, stderr,
+    unique_prefix, Scratch,
+};
 use hdrhistogram::serialization::interval_log::{IntervalLogIterator, LogEntry};
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
@@ -49,9 +52,26 @@ fn plant_against_withholding(policy: &str, scratch: &Scratch) -> std::process::O
     let prefix = unique_prefix(&format!("miss-{policy}"));
     let controller = withholding_controller(prefix.clone());
     let out = attitude_rt(&[
-        "plant", "--mode", "realtime", "--rt", "off", "--prefix", &prefix, "--duration", "0.3",
-        "--budget-us", "300000", "--on-miss", policy, "--miss-limit", "3",
-        "--csv", &scratch.arg("plant.csv"), "--json", &scratch.arg("plant.json"), "--quiet",
+        "plant",
+        "--mode",
+        "realtime",
+        "--rt",
+        "off",
+        "--prefix",
+        &prefix,
+        "--duration",
+        "0.3",
+        "--budget-us",
+        "300000",
+        "--on-miss",
+        policy,
+        "--miss-limit",
+        "3",
+        "--csv",
+        &scratch.arg("plant.csv"),
+        "--json",
+        &scratch.arg("plant.json"),
+        "--quiet",
     ]);
     controller.join().unwrap();
     out
@@ -122,8 +142,18 @@ fn a_missed_compute_budget_fails_the_verdict_and_the_exit_code() {
     let scratch = Scratch::new("verdict");
     // No control step fits in a budget of 0 µs.
     let out = attitude_rt(&[
-        "run", "--duration", "0.2", "--rt", "off", "--prefix", &unique_prefix("verdict"),
-        "--compute-budget-us", "0", "--fail-on-miss", "--controller-json", &scratch.arg("controller.json"),
+        "run",
+        "--duration",
+        "0.2",
+        "--rt",
+        "off",
+        "--prefix",
+        &unique_prefix("verdict"),
+        "--compute-budget-us",
+        "0",
+        "--fail-on-miss",
+        "--controller-json",
+        &scratch.arg("controller.json"),
     ]);
     assert_eq!(out.status.code(), Some(3), "{}", stderr(&out));
     let report = String::from_utf8(out.stdout).unwrap();
@@ -139,8 +169,18 @@ fn a_missed_compute_budget_fails_the_verdict_and_the_exit_code() {
     // Lockstep has no wall-clock deadline: however long a round trip takes, the plant judges
     // nothing (the default round-trip budget is not applied).
     let out = attitude_rt(&[
-        "run", "--duration", "0.2", "--rt", "off", "--prefix", &unique_prefix("verdict-ok"), "--fail-on-miss",
-        "--compute-budget-us", "1000000", "--json", &scratch.arg("plant.json"),
+        "run",
+        "--duration",
+        "0.2",
+        "--rt",
+        "off",
+        "--prefix",
+        &unique_prefix("verdict-ok"),
+        "--fail-on-miss",
+        "--compute-budget-us",
+        "1000000",
+        "--json",
+        &scratch.arg("plant.json"),
     ]);
     assert!(out.status.success(), "{}", stderr(&out));
     let text = String::from_utf8(out.stdout).unwrap();
@@ -157,10 +197,25 @@ fn histograms_reach_the_json_and_an_interval_log_the_hdr_tools_read() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("hdr");
     let mut run = command(&[
-        "run", "--mode", "realtime", "--wait", "hybrid", "--duration", "0.3", "--rt", "off",
-        "--prefix", &unique_prefix("hdr"), "--hdr-log", &scratch.arg("plant.hlog"),
-        "--controller-hdr-log", &scratch.arg("controller.hlog"), "--json", &scratch.arg("plant.json"),
-        "--controller-json", &scratch.arg("controller.json"),
+        "run",
+        "--mode",
+        "realtime",
+        "--wait",
+        "hybrid",
+        "--duration",
+        "0.3",
+        "--rt",
+        "off",
+        "--prefix",
+        &unique_prefix("hdr"),
+        "--hdr-log",
+        &scratch.arg("plant.hlog"),
+        "--controller-hdr-log",
+        &scratch.arg("controller.hlog"),
+        "--json",
+        &scratch.arg("plant.json"),
+        "--controller-json",
+        &scratch.arg("controller.json"),
     ]);
     let out = run.output().unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
@@ -217,8 +272,18 @@ fn a_plant_that_blocks_for_answers_keeps_its_schedule_while_the_controller_is_si
     // wait must end at its budget. A socket timeout (in scheduler ticks) made each one last
     // 4-8 ms, and the plant fell behind by several periods per cycle.
     let out = attitude_rt(&[
-        "plant", "--mode", "realtime", "--prefix", &prefix, "--wait", "event", "--duration", "1",
-        "--json", &scratch.arg("plant.json"), "--quiet",
+        "plant",
+        "--mode",
+        "realtime",
+        "--prefix",
+        &prefix,
+        "--wait",
+        "event",
+        "--duration",
+        "1",
+        "--json",
+        &scratch.arg("plant.json"),
+        "--quiet",
     ]);
     silent.join().unwrap();
     assert!(out.status.success(), "{}", stderr(&out));

@@ -3,7 +3,10 @@
 
 mod common;
 
-use common::{await_plant, await_plant_cycles, Scratch, assert_controller_counters, assert_plant_counters, command, csv_column, miss_count, one_pair_at_a_time, read_json, signal, spawn, stderr, unique_prefix};
+use common::{
+    assert_controller_counters, assert_plant_counters, await_plant, await_plant_cycles, command, csv_column, miss_count, one_pair_at_a_time,
+    read_json, signal, spawn, stderr, unique_prefix, Scratch,
+};
 use iceoryx2::prelude::*;
 use std::process::Child;
 use std::time::Duration;
@@ -27,9 +30,7 @@ fn a_killed_controller_is_detected_handled_and_replaced_without_cleanup() {
     let scenario = ["--scenario", "nominal", "--rate", "200", "--epsilon", "0.75", "--budget-us", "3000"];
     let mut controller_args = vec!["controller", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--quiet"];
     controller_args.extend(scenario);
-    let mut plant_args = vec![
-        "plant", "--mode", "realtime", "--rt", "off", "--prefix", &prefix, "--duration", "10",
-    ];
+    let mut plant_args = vec!["plant", "--mode", "realtime", "--rt", "off", "--prefix", &prefix, "--duration", "10"];
     plant_args.extend(scenario);
     let json = scratch.arg("plant.json");
     let csv = scratch.arg("plant.csv");
@@ -90,7 +91,10 @@ fn a_killed_controller_is_detected_handled_and_replaced_without_cleanup() {
         let barrier = report["axes"][axis]["barrier"].as_f64().unwrap();
         let back_within = (2.0 * envelope / barrier).ln().max(0.0) / decay;
         let end = lambda1.last().unwrap().0;
-        assert!(resumed + back_within < end - 1.0, "{axis}: the run ends {end} s, too soon to see control back by {back_within:.3} s after {resumed} s");
+        assert!(
+            resumed + back_within < end - 1.0,
+            "{axis}: the run ends {end} s, too soon to see control back by {back_within:.3} s after {resumed} s"
+        );
         let last_outside = lambda1.iter().filter(|(t, l)| *t >= resumed && l.abs() >= barrier).map(|(t, _)| t - resumed).fold(0.0, f64::max);
         eprintln!("{axis}: |λ1| {:.3e} rad at the resume, A = {envelope:.3e} rad; within the barrier {barrier} for good {last_outside:.3} s after it, bound {back_within:.3} s", d0.abs());
         assert!(
@@ -159,8 +163,18 @@ fn a_killed_plant_makes_the_controller_exit_or_wait_for_a_new_one() {
 
     // No cleanup step: a waiting controller, a plant killed, a new plant from seq 0.
     let waiting = spawn(&[
-        "controller", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--on-plant-loss", "wait",
-        "--json", &scratch.arg("controller.json"), "--quiet",
+        "controller",
+        "--prefix",
+        &prefix,
+        "--rt",
+        "off",
+        "--wait",
+        "hybrid",
+        "--on-plant-loss",
+        "wait",
+        "--json",
+        &scratch.arg("controller.json"),
+        "--quiet",
     ]);
     let mut plant = spawn(&plant_args("10"));
     await_plant_cycles(&prefix, 200);
@@ -197,12 +211,25 @@ fn sigterm_stops_both_processes_cleanly_with_their_outputs_written() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("sigterm");
     let prefix = unique_prefix("sigterm");
-    let controller = spawn(&[
-        "controller", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--json", &scratch.arg("controller.json"), "--quiet",
-    ]);
+    let controller =
+        spawn(&["controller", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--json", &scratch.arg("controller.json"), "--quiet"]);
     let plant = spawn(&[
-        "plant", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--duration", "100000",
-        "--json", &scratch.arg("plant.json"), "--csv", &scratch.arg("plant.csv"), "--hdr-log", &scratch.arg("plant.hlog"), "--quiet",
+        "plant",
+        "--prefix",
+        &prefix,
+        "--rt",
+        "off",
+        "--wait",
+        "event",
+        "--duration",
+        "100000",
+        "--json",
+        &scratch.arg("plant.json"),
+        "--csv",
+        &scratch.arg("plant.csv"),
+        "--hdr-log",
+        &scratch.arg("plant.hlog"),
+        "--quiet",
     ]);
     await_plant_cycles(&prefix, 100);
     terminate(&plant);
@@ -233,7 +260,20 @@ fn sigterm_stops_both_processes_cleanly_with_their_outputs_written() {
 
     // SIGTERM to the controller: it writes its report; the plant then stops on its own SIGTERM.
     let controller = spawn(&["controller", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--json", &scratch.arg("c2.json"), "--quiet"]);
-    let plant = spawn(&["plant", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--duration", "100000", "--json", &scratch.arg("p2.json"), "--quiet"]);
+    let plant = spawn(&[
+        "plant",
+        "--prefix",
+        &prefix,
+        "--rt",
+        "off",
+        "--wait",
+        "event",
+        "--duration",
+        "100000",
+        "--json",
+        &scratch.arg("p2.json"),
+        "--quiet",
+    ]);
     await_plant_cycles(&prefix, 100);
     terminate(&controller);
     let controller_out = controller.wait_with_output().unwrap();
@@ -257,12 +297,25 @@ fn a_stalled_controller_is_picked_up_again_when_it_resumes() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("stall");
     let prefix = unique_prefix("stall");
-    let controller = spawn(&[
-        "controller", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--json", &scratch.arg("controller.json"), "--quiet",
-    ]);
+    let controller =
+        spawn(&["controller", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--json", &scratch.arg("controller.json"), "--quiet"]);
     let plant = spawn(&[
-        "plant", "--mode", "realtime", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--duration", "2",
-        "--scenario", "nominal", "--json", &scratch.arg("plant.json"), "--quiet",
+        "plant",
+        "--mode",
+        "realtime",
+        "--prefix",
+        &prefix,
+        "--rt",
+        "off",
+        "--wait",
+        "hybrid",
+        "--duration",
+        "2",
+        "--scenario",
+        "nominal",
+        "--json",
+        &scratch.arg("plant.json"),
+        "--quiet",
     ]);
     await_plant_cycles(&prefix, 500);
     signal(&controller, "STOP");
@@ -302,9 +355,23 @@ fn a_loaded_machine_completes_the_run_and_counts_every_miss() {
     let out = command(&[
         // Nominal: under chirp_b a loop starved this long loses control, and the controller then
         // reports divergence and the run ends early (faithfully, but this test counts misses).
-        "run", "--mode", "realtime", "--scenario", "nominal", "--duration", "2", "--wait", "hybrid", "--rt", "off",
-        "--prefix", &unique_prefix("loaded"),
-        "--json", &scratch.arg("plant.json"), "--controller-json", &scratch.arg("controller.json"),
+        "run",
+        "--mode",
+        "realtime",
+        "--scenario",
+        "nominal",
+        "--duration",
+        "2",
+        "--wait",
+        "hybrid",
+        "--rt",
+        "off",
+        "--prefix",
+        &unique_prefix("loaded"),
+        "--json",
+        &scratch.arg("plant.json"),
+        "--controller-json",
+        &scratch.arg("controller.json"),
     ])
     .output()
     .unwrap();

@@ -2,8 +2,8 @@
 //! misses states (stalled, descheduled, behind a cut link) while the plant holds and then zeroes
 //! the torque regains control when the states come back, at every gap length.
 
-use attitude_closed_loop::{Answer, ControllerSide, PaperWorld, PlantSide, Progress};
 use attitude_closed_loop::sim_config::SimConfig;
+use attitude_closed_loop::{Answer, ControllerSide, PaperWorld, PlantSide, Progress};
 
 /// What one run with a gap came to.
 #[derive(Debug)]
@@ -25,13 +25,7 @@ struct GapRun {
 fn run_with_gap(config: &SimConfig, gap: std::ops::Range<u64>) -> GapRun {
     let mut plant = PlantSide::<PaperWorld>::new(config).unwrap();
     let mut controller = ControllerSide::new(&config.controller_config(), plant.period()).unwrap();
-    let mut run = GapRun {
-        rejected: 0,
-        saturated: 0,
-        rejoined: 0,
-        diverged: false,
-        final_error: [0.0; 3],
-    };
+    let mut run = GapRun { rejected: 0, saturated: 0, rejoined: 0, diverged: false, final_error: [0.0; 3] };
     let last_second = config.intervals() - config.rate_hz as u64;
     loop {
         let m = plant.measurement();
@@ -69,10 +63,7 @@ fn run_with_gap(config: &SimConfig, gap: std::ops::Range<u64>) -> GapRun {
 }
 
 fn config() -> SimConfig {
-    SimConfig {
-        duration: 10.0,
-        ..SimConfig::default()
-    }
+    SimConfig { duration: 10.0, ..SimConfig::default() }
 }
 
 #[test]

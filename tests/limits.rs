@@ -1,19 +1,16 @@
 //! The barrier is never crossed and the angles stay within their limits for every controller,
 //! paper scenario and rate.
 
-use attitude_controller::Law;
-use attitude_closed_loop::simulate;
 use attitude_closed_loop::sim_config::{Scenario, SimConfig};
+use attitude_closed_loop::simulate;
+use attitude_controller::Law;
 
 #[test]
 fn barrier_and_angle_limits_hold_for_3_laws_3_scenarios_3_rates() {
     for law in Law::ALL {
         for scenario in [Scenario::Nominal, Scenario::ChirpA, Scenario::ChirpB] {
             for rate_hz in [1000.0, 4000.0, 10_000.0] {
-                let mut config = SimConfig {
-                    rate_hz,
-                    ..SimConfig::default()
-                };
+                let mut config = SimConfig { rate_hz, ..SimConfig::default() };
                 config.controller.law = law;
                 config.set_scenario(scenario);
                 let report = simulate(&config, |_| Ok(())).unwrap();

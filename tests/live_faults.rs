@@ -6,11 +6,11 @@
 mod common;
 
 use attitude_bridge::transport::fault_service_name;
-use attitude_wire::fault_control::{FaultRequest, FaultResponse, FaultSpecWire, FAULT_CONTROL_VERSION, FAULT_OP_ADD, FAULT_STATUS_REFUSED};
-use common::{attitude_rt, command, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch};
 use attitude_rt::recording::msgs::{fault_op, FaultMsg};
 use attitude_rt::recording::read::Recorded;
 use attitude_rt::recording::Channel;
+use attitude_wire::fault_control::{FaultRequest, FaultResponse, FaultSpecWire, FAULT_CONTROL_VERSION, FAULT_OP_ADD, FAULT_STATUS_REFUSED};
+use common::{attitude_rt, command, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch};
 use iceoryx2::prelude::ipc;
 use std::time::{Duration, Instant};
 
@@ -27,8 +27,23 @@ fn a_live_fault_takes_effect_at_the_sample_the_plant_says_and_clear_ends_it() {
     let scratch = Scratch::new("live_faults");
     let prefix = unique_prefix("live-faults");
     let run = command(&[
-        "run", "--mode", "realtime", "--rate", "1000", "--duration", "8", "--wait", "hybrid", "--rt", "off", "--prefix", &prefix,
-        "--json", &scratch.arg("plant.json"), "--record", &scratch.arg("run.mcap"),
+        "run",
+        "--mode",
+        "realtime",
+        "--rate",
+        "1000",
+        "--duration",
+        "8",
+        "--wait",
+        "hybrid",
+        "--rt",
+        "off",
+        "--prefix",
+        &prefix,
+        "--json",
+        &scratch.arg("plant.json"),
+        "--record",
+        &scratch.arg("run.mcap"),
     ])
     .spawn()
     .unwrap();
@@ -52,9 +67,10 @@ fn a_live_fault_takes_effect_at_the_sample_the_plant_says_and_clear_ends_it() {
     // One the plant itself refuses (a NaN the command line would not let through).
     let nan = FaultSpecWire { target: 1, kind: 0, axes: 1, present: 1, value: f64::NAN, seed: 1, start: 0.0, duration: 1.0 };
     let asked = FaultRequest { version: FAULT_CONTROL_VERSION, op: FAULT_OP_ADD, spec: nan };
-    let refused: FaultResponse = attitude_bridge::control::request::<ipc::Service, _, _>("", &fault_service_name(&prefix), asked, Duration::from_secs(2))
-        .unwrap()
-        .expect("the plant answers");
+    let refused: FaultResponse =
+        attitude_bridge::control::request::<ipc::Service, _, _>("", &fault_service_name(&prefix), asked, Duration::from_secs(2))
+            .unwrap()
+            .expect("the plant answers");
     assert_eq!((refused.status, refused.message()), (FAULT_STATUS_REFUSED, "value must be finite".to_string()));
     let list = attitude_rt(&["fault", "--prefix", &prefix, "--list"]);
     let listed = stdout(&list);

@@ -7,10 +7,10 @@ use attitude_bridge::stats::StatsSubscriber;
 use attitude_bridge::wait::Wait;
 use attitude_closed_loop::exit::ExitCause;
 use attitude_closed_loop::sim_config::{parse_fault, FaultSchedule, SimConfig};
-use attitude_wire::fault_control::{FaultRequest, FaultResponse, FaultSpecWire, FAULT_CONTROL_VERSION, FAULT_OP_ADD, FAULT_STATUS_OK};
 use attitude_rt::processes::{ControllerLoop, Flow, Outputs, PlantLoop};
 use attitude_rt::recording::{Compression, RecordTarget};
 use attitude_rt::settings::{BusyStep, ControllerProcessSettings, Mode, PlantProcessSettings, RtChoice, Settings, TransportSettings};
+use attitude_wire::fault_control::{FaultRequest, FaultResponse, FaultSpecWire, FAULT_CONTROL_VERSION, FAULT_OP_ADD, FAULT_STATUS_OK};
 use attitude_wire::statistics::ROLE_PLANT;
 use iceoryx2::prelude::ipc;
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -100,11 +100,7 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
         faults.push(parse_fault(spec).unwrap()).unwrap();
     }
     let settings = Settings {
-        config: SimConfig {
-            duration,
-            faults,
-            ..SimConfig::default()
-        },
+        config: SimConfig { duration, faults, ..SimConfig::default() },
         transport: TransportSettings {
             prefix: Some(format!("attitude-rt-test/{}/{name}", std::process::id())),
             wait,
@@ -125,11 +121,7 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
             lockstep_silence: second,
             ..TransportSettings::default()
         },
-        plant_process: PlantProcessSettings {
-            mode,
-            spin_margin: Some(Duration::from_micros(100)),
-            ..PlantProcessSettings::default()
-        },
+        plant_process: PlantProcessSettings { mode, spin_margin: Some(Duration::from_micros(100)), ..PlantProcessSettings::default() },
         // The compute fault too: 20 µs more in every 100th step, far inside the budget.
         controller_process: ControllerProcessSettings {
             busy_step: faulted.then_some(BusyStep { busy: Duration::from_micros(20), every: 100 }),
@@ -139,7 +131,9 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
     // The faulted runs are recorded too, on both sides: the cycles hand their records to the
     // writer's ring, which was reserved before them.
     let record = |side: &str| {
-        faulted.then(|| RecordTarget::new(std::env::temp_dir().join(format!("attitude-rt-test-{}-{name}-{side}.mcap", std::process::id())), Compression::Zstd))
+        faulted.then(|| {
+            RecordTarget::new(std::env::temp_dir().join(format!("attitude-rt-test-{}-{name}-{side}.mcap", std::process::id())), Compression::Zstd)
+        })
     };
     let outputs = Outputs {
         csv: Some(std::env::temp_dir().join(format!("attitude-rt-test-{}-{name}.csv", std::process::id()))),
@@ -220,10 +214,7 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
     assert!(seen > 500, "{name}: the plant's statistics reached the monitor only up to cycle {seen}");
     let _ = std::fs::remove_file(outputs.csv.as_ref().unwrap());
     let (controller_allocations, controller_sends) = controller.join().unwrap();
-    for (side, allocations, sends) in [
-        ("plant", plant_allocations, plant_sends),
-        ("controller", controller_allocations, controller_sends),
-    ] {
+    for (side, allocations, sends) in [("plant", plant_allocations, plant_sends), ("controller", controller_allocations, controller_sends)] {
         assert!(sends > 500, "{name}: {side} counted only {sends} cycles");
         assert_eq!(
             allocations, sends,

@@ -26,10 +26,23 @@ fn plain_lines_each_second_agree_with_the_runs_final_report() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("monitor_plain");
     let prefix = unique_prefix("monitor-plain");
-    let monitor = command(&["monitor", "--prefix", &prefix, "--plain", "--seconds", "7"]).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    let monitor =
+        command(&["monitor", "--prefix", &prefix, "--plain", "--seconds", "7"]).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
     let run = command(&[
-        "run", "--mode", "realtime", "--prefix", &prefix, "--duration", "5", "--rt", "off", "--quiet",
-        "--json", &scratch.arg("plant.json"), "--controller-json", &scratch.arg("controller.json"),
+        "run",
+        "--mode",
+        "realtime",
+        "--prefix",
+        &prefix,
+        "--duration",
+        "5",
+        "--rt",
+        "off",
+        "--quiet",
+        "--json",
+        &scratch.arg("plant.json"),
+        "--controller-json",
+        &scratch.arg("controller.json"),
     ])
     .output()
     .unwrap();
@@ -43,7 +56,14 @@ fn plain_lines_each_second_agree_with_the_runs_final_report() {
     let running: Vec<&HashMap<String, String>> = lines.iter().filter(|l| l["status"] == "running").collect();
     assert!(running.len() >= 4, "{lines:?}");
     for l in &lines {
-        for key in ["round_trip_last_p50_us", "round_trip_last_p99_9_us", "round_trip_run_p50_us", "round_trip_run_p99_9_us", "plant_machine_stall", "controller_peer_late"] {
+        for key in [
+            "round_trip_last_p50_us",
+            "round_trip_last_p99_9_us",
+            "round_trip_run_p50_us",
+            "round_trip_run_p99_9_us",
+            "plant_machine_stall",
+            "controller_peer_late",
+        ] {
             assert!(l.contains_key(key), "{key} missing from {l:?}");
         }
     }
@@ -122,7 +142,8 @@ fn the_terminal_ui_in_tmux_switches_loops_and_quits() {
         .collect();
     let started = tmux.run(&["new-session", "-d", "-s", "mon", "-x", "200", "-y", "60", program, "monitor"]);
     assert!(started.status.success(), "{}", String::from_utf8_lossy(&started.stderr));
-    let (seen, screen) = tmux.wait_for(|s| s.contains(&format!("{a} (running)")) && s.contains(&format!("{b} (running)")) && s.contains("round_trip"));
+    let (seen, screen) =
+        tmux.wait_for(|s| s.contains(&format!("{a} (running)")) && s.contains(&format!("{b} (running)")) && s.contains("round_trip"));
     assert!(seen, "both loops listed and running:\n{screen}");
     // The detail pane names the selected loop; the arrow key selects the other.
     let detail = |s: &str| s.lines().find(|l| l.contains("restarts")).unwrap_or("").to_string();

@@ -1,13 +1,13 @@
 //! A counting global allocator shows that the control step, the plant step and the charging of
 //! misses allocate nothing after construction.
 
-use attitude_controller::{AttitudeController, ControlInput, ControllerConfig, Law};
-use attitude_closed_loop::{Answer, ControllerSide, Delivery, PaperWorld, PlantSide};
-use attitude_closed_loop::sim_config::SimConfig;
-use attitude_plant::{Disturbance, Plant, PlantConfig};
 use attitude_bridge::attribution::Attributor;
 use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::deadline::MissKind;
+use attitude_closed_loop::sim_config::SimConfig;
+use attitude_closed_loop::{Answer, ControllerSide, Delivery, PaperWorld, PlantSide};
+use attitude_controller::{AttitudeController, ControlInput, ControllerConfig, Law};
+use attitude_plant::{Disturbance, Plant, PlantConfig};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -50,16 +50,8 @@ static GLOBAL: CountingAllocator = CountingAllocator;
 #[test]
 fn control_and_plant_steps_do_not_allocate() {
     for law in Law::ALL {
-        let mut controller = AttitudeController::new(ControllerConfig {
-            law,
-            ..ControllerConfig::default()
-        })
-        .unwrap();
-        let mut plant = Plant::new(PlantConfig {
-            disturbance: Disturbance::CHIRP_B,
-            ..PlantConfig::default()
-        })
-        .unwrap();
+        let mut controller = AttitudeController::new(ControllerConfig { law, ..ControllerConfig::default() }).unwrap();
+        let mut plant = Plant::new(PlantConfig { disturbance: Disturbance::CHIRP_B, ..PlantConfig::default() }).unwrap();
         let dt = 1e-3;
         let before = allocations();
         let mut bad_state = plant.state();

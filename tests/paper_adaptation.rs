@@ -1,9 +1,9 @@
 //! The paper's adaptive-law signs (Eq. 43/47) destabilise the loop: the run is stopped early
 //! and reported as diverged, without a panic (formulation D1).
 
-use attitude_controller::Adaptation;
-use attitude_closed_loop::simulate;
 use attitude_closed_loop::sim_config::{Scenario, SimConfig};
+use attitude_closed_loop::simulate;
+use attitude_controller::Adaptation;
 
 fn paper_signs(scenario: Scenario, projection: bool) -> SimConfig {
     let mut config = SimConfig::default();

@@ -1,14 +1,11 @@
 //! Projection of ĥ1, ĥ2 (formulation D2) is what keeps a long chirp_b run bounded.
 
-use attitude_closed_loop::simulate;
 use attitude_closed_loop::sim_config::SimConfig;
+use attitude_closed_loop::simulate;
 
 #[test]
 fn long_chirp_b_diverges_without_projection_and_stays_bounded_with_it() {
-    let long = SimConfig {
-        duration: 40.0,
-        ..SimConfig::default()
-    };
+    let long = SimConfig { duration: 40.0, ..SimConfig::default() };
     let mut unprojected = long;
     unprojected.controller.projection = false;
     let report = simulate(&unprojected, |_| Ok(())).unwrap();

@@ -5,9 +5,9 @@
 
 mod common;
 
-use common::{all_axes, assert_plant_counters, command, csv_column, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch};
 use attitude_closed_loop::sim_config::SimConfig;
 use attitude_model::AXES;
+use common::{all_axes, assert_plant_counters, command, csv_column, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch};
 use std::io::{BufRead, BufReader, Read};
 use std::path::PathBuf;
 use std::process::Stdio;
@@ -38,9 +38,8 @@ fn python() -> &'static PathBuf {
         if !has_package(&python) {
             let made = std::process::Command::new("python3").args(["-m", "venv"]).arg(&venv).status();
             assert!(made.is_ok_and(|s| s.success()), "python3 -m venv failed: install python3 with venv");
-            let installed = std::process::Command::new(venv.join("bin/pip"))
-                .args(["install", "--quiet", &format!("iceoryx2=={ICEORYX2_VERSION}")])
-                .status();
+            let installed =
+                std::process::Command::new(venv.join("bin/pip")).args(["install", "--quiet", &format!("iceoryx2=={ICEORYX2_VERSION}")]).status();
             assert!(installed.is_ok_and(|s| s.success()), "pip install iceoryx2=={ICEORYX2_VERSION} failed");
             assert!(has_package(&python), "iceoryx2 {ICEORYX2_VERSION} not importable after installing it");
         }
@@ -55,8 +54,22 @@ fn plant_with_python_pd(test: &str, mode: &str, controller_args: &[&str]) -> (se
     let scratch = Scratch::new(test);
     let prefix = unique_prefix(test);
     let plant = command(&[
-        "plant", "--prefix", &prefix, "--mode", mode, "--duration", "5", "--rt", "off", "--wait", "event",
-        "--json", &scratch.arg("plant.json"), "--csv", &scratch.arg("plant.csv"), "--quiet",
+        "plant",
+        "--prefix",
+        &prefix,
+        "--mode",
+        mode,
+        "--duration",
+        "5",
+        "--rt",
+        "off",
+        "--wait",
+        "event",
+        "--json",
+        &scratch.arg("plant.json"),
+        "--csv",
+        &scratch.arg("plant.csv"),
+        "--quiet",
     ])
     .stderr(Stdio::piped())
     .spawn()
@@ -150,7 +163,10 @@ fn assert_judged_and_passed(report: &serde_json::Value) {
     for axis in ["roll", "pitch", "yaw"] {
         let (judged, reported) = (&report["axes"][axis], &report["reported_by_controller"][axis]);
         assert_eq!((judged["barrier_violated"].as_bool(), judged["angle_within_limit"].as_bool()), (Some(false), Some(true)), "{axis}: {judged}");
-        assert!(judged.get("do_rmse").is_none() && reported["do_rmse"].is_null() && reported["reported_lambda1_disagreements"].is_null(), "{reported}");
+        assert!(
+            judged.get("do_rmse").is_none() && reported["do_rmse"].is_null() && reported["reported_lambda1_disagreements"].is_null(),
+            "{reported}"
+        );
     }
 }
 
@@ -253,8 +269,19 @@ fn the_python_listener_prints_live_samples_of_a_run() {
     assert!(first.starts_with("listening on"), "{first}");
     let scratch = Scratch::new("python_listener");
     let run = command(&[
-        "run", "--prefix", &prefix, "--mode", "realtime", "--duration", "10", "--wait", "hybrid", "--rt", "off",
-        "--controller-json", &scratch.arg("controller.json"),
+        "run",
+        "--prefix",
+        &prefix,
+        "--mode",
+        "realtime",
+        "--duration",
+        "10",
+        "--wait",
+        "hybrid",
+        "--rt",
+        "off",
+        "--controller-json",
+        &scratch.arg("controller.json"),
     ])
     .output()
     .unwrap();
@@ -270,7 +297,10 @@ fn the_python_listener_prints_live_samples_of_a_run() {
     }
     // From the second line on it has the processes' own statistics (P/stats), as the monitor.
     for line in &lines[1..] {
-        assert!(line.contains("round trip p50") && line.contains("plant misses: own_overrun") && line.contains("controller misses: own_overrun"), "{line}");
+        assert!(
+            line.contains("round trip p50") && line.contains("plant misses: own_overrun") && line.contains("controller misses: own_overrun"),
+            "{line}"
+        );
     }
     // Every diagnostics sample the controller published in a 10 s run at 1 kHz reached the
     // observer: none dropped. The listener stayed until the loop ended (it saw both ended

@@ -11,7 +11,10 @@ use attitude_rt::recording::msgs::{state_event, torque_event, StateMsg, StepMsg,
 use attitude_rt::recording::read::Recorded;
 use attitude_rt::recording::Channel;
 use attitude_wire::samples::StateSample;
-use common::{attitude_rt, await_plant, await_plant_cycles, command, csv_column, one_pair_at_a_time, read_json, signal, spawn, stderr, stdout, unique_prefix, Scratch};
+use common::{
+    attitude_rt, await_plant, await_plant_cycles, command, csv_column, one_pair_at_a_time, read_json, signal, spawn, stderr, stdout, unique_prefix,
+    Scratch,
+};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use std::time::Duration;
@@ -59,7 +62,8 @@ fn resim_trajectory(files: &[&str]) -> u64 {
 /// The states the controller stepped on, from its report's counters: every torque it sent
 /// but the re-answers and the zero answers to rejected states (out-of-order ones get none).
 fn stepped_on(controller: &serde_json::Value) -> u64 {
-    let rejected: u64 = controller["rejected"].as_object().unwrap().iter().filter(|(k, _)| *k != "out_of_order").map(|(_, v)| v.as_u64().unwrap()).sum();
+    let rejected: u64 =
+        controller["rejected"].as_object().unwrap().iter().filter(|(k, _)| *k != "out_of_order").map(|(_, v)| v.as_u64().unwrap()).sum();
     count(controller, "published") - count(controller, "reanswered") - rejected
 }
 
@@ -69,8 +73,22 @@ fn a_realtime_run_replays_identical_on_both_sides_and_its_report_counts_every_re
     let scratch = Scratch::new("record_realtime");
     let file = scratch.arg("run.mcap");
     let out = command(&[
-        "run", "--mode", "realtime", "--rate", "1000", "--duration", "10", "--prefix", &unique_prefix("record-realtime"),
-        "--record", &file, "--json", &scratch.arg("plant.json"), "--controller-json", &scratch.arg("controller.json"), "--quiet",
+        "run",
+        "--mode",
+        "realtime",
+        "--rate",
+        "1000",
+        "--duration",
+        "10",
+        "--prefix",
+        &unique_prefix("record-realtime"),
+        "--record",
+        &file,
+        "--json",
+        &scratch.arg("plant.json"),
+        "--controller-json",
+        &scratch.arg("controller.json"),
+        "--quiet",
     ])
     .output()
     .unwrap();
@@ -85,7 +103,10 @@ fn a_realtime_run_replays_identical_on_both_sides_and_its_report_counts_every_re
     assert_eq!(plant["recording"]["written"]["/plant/state"], plant["transport"]["published"]);
     assert_eq!(controller["recording"]["written"]["/controller/torque"], controller["published"]);
     let sides = replay_identical(&[&file]);
-    assert_eq!(sides, vec![(format!("{file}: plant"), count(&plant["transport"], "published")), (format!("{file}: controller"), stepped_on(&controller))]);
+    assert_eq!(
+        sides,
+        vec![(format!("{file}: plant"), count(&plant["transport"], "published")), (format!("{file}: controller"), stepped_on(&controller))]
+    );
     // The recorded pattern is the whole story of this run: re-simulated with the recorded law,
     // the plant's trajectory is the recorded one, state for state.
     assert_eq!(resim_trajectory(&[&file]), count(&plant["transport"], "published"));
@@ -100,7 +121,11 @@ fn a_realtime_run_replays_identical_on_both_sides_and_its_report_counts_every_re
     assert_eq!(plant["misses_not_journaled"], 0);
     let md = std::fs::read_to_string(figures.join("recording_misses.md")).unwrap();
     for (kind, counted) in plant["misses"]["kinds"].as_object().unwrap() {
-        let drawn: u64 = md.lines().filter(|l| l.starts_with(&format!("| plant | {kind} |"))).map(|l| l.trim_end_matches(" |").rsplit("| ").next().unwrap().parse::<u64>().unwrap()).sum();
+        let drawn: u64 = md
+            .lines()
+            .filter(|l| l.starts_with(&format!("| plant | {kind} |")))
+            .map(|l| l.trim_end_matches(" |").rsplit("| ").next().unwrap().parse::<u64>().unwrap())
+            .sum();
         assert_eq!(drawn, counted["count"].as_u64().unwrap(), "{kind}: {md}");
     }
     let inspected = attitude_rt(&["inspect", &file]);
@@ -119,8 +144,24 @@ fn a_stalled_controller_replays_identical_with_its_superseded_states_marked() {
     let (plant_file, controller_file) = (scratch.arg("plant.mcap"), scratch.arg("controller.mcap"));
     let controller = spawn(&["controller", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--record", &controller_file, "--quiet"]);
     let plant = spawn(&[
-        "plant", "--mode", "realtime", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--duration", "3", "--scenario", "nominal",
-        "--record", &plant_file, "--json", &scratch.arg("plant.json"), "--quiet",
+        "plant",
+        "--mode",
+        "realtime",
+        "--prefix",
+        &prefix,
+        "--rt",
+        "off",
+        "--wait",
+        "hybrid",
+        "--duration",
+        "3",
+        "--scenario",
+        "nominal",
+        "--record",
+        &plant_file,
+        "--json",
+        &scratch.arg("plant.json"),
+        "--quiet",
     ]);
     await_plant_cycles(&prefix, 1000);
     signal(&controller, "STOP");
@@ -174,7 +215,8 @@ fn a_killed_and_restarted_controller_replays_identical_in_each_of_its_files() {
         args.extend(scenario);
         spawn(&args)
     };
-    let mut plant_args = vec!["plant", "--mode", "realtime", "--rt", "off", "--prefix", &prefix, "--duration", "6", "--record", &plant_file, "--quiet"];
+    let mut plant_args =
+        vec!["plant", "--mode", "realtime", "--rt", "off", "--prefix", &prefix, "--duration", "6", "--record", &plant_file, "--quiet"];
     plant_args.extend(scenario);
     let plant = spawn(&plant_args);
     let mut first = controller(&first_file);
@@ -213,7 +255,11 @@ fn a_lockstep_recording_has_the_plant_states_of_sim_record() {
     let published = |file: &str| -> Vec<StateMsg> {
         let states: Vec<StateMsg> = Recorded::open(Path::new(file)).unwrap().decode(Channel::PlantState).unwrap();
         // Stamps are the run's own (sim has none); a republished state is a publish again.
-        states.into_iter().filter(|s| s.event == state_event::PUBLISHED).map(|s| StateMsg { seen_ns: 0, sample: StateSample { t_pub_ns: 0, ..s.sample }, ..s }).collect()
+        states
+            .into_iter()
+            .filter(|s| s.event == state_event::PUBLISHED)
+            .map(|s| StateMsg { seen_ns: 0, sample: StateSample { t_pub_ns: 0, ..s.sample }, ..s })
+            .collect()
     };
     let (run, sim) = (published(&run_file), published(&sim_file));
     assert_eq!(run.len(), 10_001);
@@ -233,8 +279,22 @@ fn a_ring_too_small_drops_and_counts_records_per_channel_and_the_run_goes_on() {
     let scratch = Scratch::new("record_small_ring");
     let file = scratch.arg("run.mcap");
     let out = command(&[
-        "run", "--mode", "realtime", "--duration", "2", "--prefix", &unique_prefix("record-small-ring"), "--record", &file,
-        "--record-ring", "1", "--json", &scratch.arg("plant.json"), "--controller-json", &scratch.arg("controller.json"), "--quiet",
+        "run",
+        "--mode",
+        "realtime",
+        "--duration",
+        "2",
+        "--prefix",
+        &unique_prefix("record-small-ring"),
+        "--record",
+        &file,
+        "--record-ring",
+        "1",
+        "--json",
+        &scratch.arg("plant.json"),
+        "--controller-json",
+        &scratch.arg("controller.json"),
+        "--quiet",
     ])
     .output()
     .unwrap();
@@ -246,7 +306,9 @@ fn a_ring_too_small_drops_and_counts_records_per_channel_and_the_run_goes_on() {
     // one per wake-up. Whatever was not written was counted against its channel.
     let r = &plant["recording"];
     assert!(r["dropped"].as_u64().unwrap() >= 2001, "{r}");
-    let on = |report: &serde_json::Value, topic: &str| count(&report["recording"]["written"], topic) + count(&report["recording"]["dropped_by_channel"], topic);
+    let on = |report: &serde_json::Value, topic: &str| {
+        count(&report["recording"]["written"], topic) + count(&report["recording"]["dropped_by_channel"], topic)
+    };
     assert_eq!(on(&plant, "/plant/state"), 2001);
     assert_eq!(on(&plant, "/plant/step"), 2001);
     assert_eq!(on(&plant, "/plant/torque"), count(&plant["transport"], "received"));
@@ -269,7 +331,8 @@ fn python() -> &'static PathBuf {
         }
         let venv = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("python-{}", MCAP_PACKAGES.join("-")));
         let python = venv.join("bin/python");
-        let has_packages = |python: &PathBuf| std::process::Command::new(python).args(["-c", "import mcap, mcap_ros2.decoder"]).status().is_ok_and(|s| s.success());
+        let has_packages =
+            |python: &PathBuf| std::process::Command::new(python).args(["-c", "import mcap, mcap_ros2.decoder"]).status().is_ok_and(|s| s.success());
         if !has_packages(&python) {
             let made = std::process::Command::new("python3").args(["-m", "venv"]).arg(&venv).status();
             assert!(made.is_ok_and(|s| s.success()), "python3 -m venv failed: install python3 with venv");
@@ -292,14 +355,33 @@ fn the_python_mcap_packages_decode_every_message_as_the_report_and_the_csv_have_
     let scratch = Scratch::new("record_python");
     let file = scratch.arg("run.mcap");
     let out = command(&[
-        "run", "--mode", "realtime", "--duration", "2", "--prefix", &unique_prefix("record-python"), "--record", &file,
-        "--record-compression", "zstd", "--json", &scratch.arg("plant.json"), "--controller-json", &scratch.arg("controller.json"),
-        "--csv", &scratch.arg("plant.csv"), "--quiet",
+        "run",
+        "--mode",
+        "realtime",
+        "--duration",
+        "2",
+        "--prefix",
+        &unique_prefix("record-python"),
+        "--record",
+        &file,
+        "--record-compression",
+        "zstd",
+        "--json",
+        &scratch.arg("plant.json"),
+        "--controller-json",
+        &scratch.arg("controller.json"),
+        "--csv",
+        &scratch.arg("plant.csv"),
+        "--quiet",
     ])
     .output()
     .unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
-    let read = std::process::Command::new(python()).arg(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/python/read_recording.py")).arg(&file).output().unwrap();
+    let read = std::process::Command::new(python())
+        .arg(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/python/read_recording.py"))
+        .arg(&file)
+        .output()
+        .unwrap();
     assert!(read.status.success(), "read_recording.py: {}", stderr(&read));
     let decoded: serde_json::Value = serde_json::from_slice(&read.stdout).unwrap();
     let (plant, controller) = (read_json(&scratch.file("plant.json")), read_json(&scratch.file("controller.json")));
@@ -312,7 +394,10 @@ fn the_python_mcap_packages_decode_every_message_as_the_report_and_the_csv_have_
     }
     assert_eq!(decoded["counts"]["/plant/state"], plant["transport"]["published"]);
     assert_eq!(decoded["counts"]["/controller/torque"], controller["published"]);
-    assert_eq!(decoded["metadata"], serde_json::json!(["attitude_rt.controller", "attitude_rt.controller.end", "attitude_rt.plant", "attitude_rt.plant.end"]));
+    assert_eq!(
+        decoded["metadata"],
+        serde_json::json!(["attitude_rt.controller", "attitude_rt.controller.end", "attitude_rt.plant", "attitude_rt.plant.end"])
+    );
     // Each process's last live snapshot is its ended one, with the final report's counts: the
     // statistics thread drained every cycle's record before it (the ring holds ten seconds).
     for (topic, report, cycles, first) in [
@@ -336,7 +421,8 @@ fn the_python_mcap_packages_decode_every_message_as_the_report_and_the_csv_have_
     let steps = decoded["steps"].as_array().unwrap();
     assert_eq!(states.len(), 2001);
     for (axis, name) in ["roll", "pitch", "yaw"].into_iter().enumerate() {
-        let (x1, psi1, torque) = (csv_column(&csv, &format!("{name}_x1")), csv_column(&csv, &format!("{name}_psi1")), csv_column(&csv, &format!("{name}_U")));
+        let (x1, psi1, torque) =
+            (csv_column(&csv, &format!("{name}_x1")), csv_column(&csv, &format!("{name}_psi1")), csv_column(&csv, &format!("{name}_U")));
         for state in states {
             let k = state["seq"].as_u64().unwrap() as usize;
             assert_eq!(exact(&state["angle"][axis]), x1[k].1.to_bits(), "{name} angle at {k}");

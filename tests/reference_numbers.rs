@@ -1,43 +1,22 @@
 //! The in-process simulator reproduces the formulation's Section 9 reference numbers.
 
-use attitude_closed_loop::simulate;
 use attitude_closed_loop::sim_config::{Scenario, SimConfig};
+use attitude_closed_loop::simulate;
 
 /// Full-precision reference values (PBNTSMC, roll, 1 kHz, defaults) from formulation Section 9:
 /// RMSE(λ1), RMSE t > 4.5 s, max |λ1|, ∫U² dt, TV(U), DO-error RMSE.
 const REFERENCE: [(Scenario, [f64; 6]); 3] = [
     (
         Scenario::Nominal,
-        [
-            4.953591309986737e-07,
-            9.8786536513114e-09,
-            2.131374591929358e-06,
-            0.003745352400152436,
-            0.2746691944505362,
-            0.007402917235938069,
-        ],
+        [4.953591309986737e-07, 9.8786536513114e-09, 2.131374591929358e-06, 0.003745352400152436, 0.2746691944505362, 0.007402917235938069],
     ),
     (
         Scenario::ChirpA,
-        [
-            1.2575175969913088e-06,
-            1.496259575187285e-06,
-            2.8979682347718416e-06,
-            0.004080073452162696,
-            0.4815532782338603,
-            0.019643347561263753,
-        ],
+        [1.2575175969913088e-06, 1.496259575187285e-06, 2.8979682347718416e-06, 0.004080073452162696, 0.4815532782338603, 0.019643347561263753],
     ),
     (
         Scenario::ChirpB,
-        [
-            6.732172492431991e-05,
-            6.75765926282373e-05,
-            0.00010916837573582416,
-            0.06214949404277961,
-            24.493736081962236,
-            1.5593550599731227,
-        ],
+        [6.732172492431991e-05, 6.75765926282373e-05, 0.00010916837573582416, 0.06214949404277961, 24.493736081962236, 1.5593550599731227],
     ),
 ];
 
@@ -58,10 +37,7 @@ fn roll_metrics_match_the_reference_to_1e_6() {
             roll.tv,
             roll.do_rmse.expect("our controller reports its diagnostics"),
         ];
-        for (name, (o, e)) in ["rmse", "rmse_after_4_5", "max_abs", "effort", "tv", "do_rmse"]
-            .iter()
-            .zip(ours.iter().zip(expected))
-        {
+        for (name, (o, e)) in ["rmse", "rmse_after_4_5", "max_abs", "effort", "tv", "do_rmse"].iter().zip(ours.iter().zip(expected)) {
             let relative = ((o - e) / e).abs();
             assert!(relative < 1e-6, "{scenario:?} {name}: ours {o:e}, reference {e:e}, relative {relative:e}");
         }

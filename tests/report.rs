@@ -33,9 +33,7 @@ fn report_writes_every_file_and_its_table_matches_sim() {
     let table = std::fs::read_to_string(out.join("table3.md")).unwrap();
     assert!(table.contains("The paper's Table 3") && table.contains("Reading:"));
     for (law, scenario) in [("pbntsmc", "chirp_b"), ("bsmc", "nominal")] {
-        let sim = attitude_rt(&[
-            "sim", "--controller", law, "--scenario", scenario, "--duration", "1", "--json", &scratch.arg("sim.json"),
-        ]);
+        let sim = attitude_rt(&["sim", "--controller", law, "--scenario", scenario, "--duration", "1", "--json", &scratch.arg("sim.json")]);
         assert!(sim.status.success());
         let axes = read_json(&scratch.file("sim.json"))["axes"].clone();
         let row: Vec<&str> = table
@@ -75,13 +73,8 @@ fn the_fault_report_runs_every_law_through_every_fault_and_its_table_matches_sim
     let sim = attitude_rt(&["sim", "--controller", "bsmc", "--duration", "6", "--fault", spec, "--json", &scratch.arg("sim.json")]);
     assert!(sim.status.success(), "{}", stderr(&sim));
     let judged = &read_json(&scratch.file("sim.json"))["faults"][0];
-    let row: Vec<&str> = table
-        .lines()
-        .find(|l| l.starts_with("| roll-rate bias") && l.contains("| bsmc |"))
-        .unwrap()
-        .split('|')
-        .map(str::trim)
-        .collect();
+    let row: Vec<&str> =
+        table.lines().find(|l| l.starts_with("| roll-rate bias") && l.contains("| bsmc |")).unwrap().split('|').map(str::trim).collect();
     assert_eq!(row[3], format!("{:.3e}", judged["during"]["max_abs_lambda1"][0].as_f64().unwrap()));
     assert_eq!(row[4], format!("{:.3e}", judged["after"]["max_abs_lambda1"][0].as_f64().unwrap()));
     let case = cases.as_array().unwrap().iter().find(|c| c["fault"] == "roll_rate_bias" && c["law"] == "bsmc").unwrap();

@@ -28,7 +28,8 @@ struct OpenDirectories(Vec<(std::path::PathBuf, u32)>);
 impl OpenDirectories {
     fn new() -> OpenDirectories {
         let dirs = ["/tmp/iceoryx2", "/tmp/iceoryx2/services", "/tmp/iceoryx2/nodes"];
-        let modes = dirs.iter().map(|d| (d.into(), std::fs::metadata(d).expect("iceoryx2's directories exist").permissions().mode() & 0o7777)).collect();
+        let modes =
+            dirs.iter().map(|d| (d.into(), std::fs::metadata(d).expect("iceoryx2's directories exist").permissions().mode() & 0o7777)).collect();
         for d in dirs {
             std::fs::set_permissions(d, std::fs::Permissions::from_mode(0o777)).unwrap();
         }
@@ -52,8 +53,17 @@ fn another_user_can_neither_read_nor_answer_a_loop() {
     let before: Vec<_> = iceoryx2_files().into_iter().map(|(p, _)| p).collect();
     // A controller waits for its plant on the prefix.
     let controller = command(&[
-        "controller", "--prefix", &prefix, "--rt", "off", "--wait", "event", "--connect-timeout", "3",
-        "--json", &scratch.arg("controller.json"),
+        "controller",
+        "--prefix",
+        &prefix,
+        "--rt",
+        "off",
+        "--wait",
+        "event",
+        "--connect-timeout",
+        "3",
+        "--json",
+        &scratch.arg("controller.json"),
     ])
     .stdout(Stdio::null())
     .stderr(Stdio::piped())

@@ -4,7 +4,10 @@ mod common;
 
 use attitude_bridge::transport::PlantEndpoint;
 use attitude_wire::samples::{StateSample, STATE_FLAG_LAST, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED};
-use common::{Scratch, all_axes, assert_same_samples, assert_controller_counters, assert_plant_counters, attitude_rt, command, controller_and_hand_plant, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix};
+use common::{
+    all_axes, assert_controller_counters, assert_plant_counters, assert_same_samples, attitude_rt, command, controller_and_hand_plant,
+    one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch,
+};
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
 
@@ -15,13 +18,22 @@ fn lockstep_run_equals_sim_bit_for_bit_for_every_controller() {
     for law in ["pbntsmc", "bntsmc", "bsmc"] {
         let prefix = unique_prefix(&format!("lockstep-{law}"));
         let run = attitude_rt(&[
-            "run", "--controller", law, "--mode", "lockstep", "--prefix", &prefix, "--rt", "off",
-            "--json", &scratch.arg("run.json"), "--csv", &scratch.arg("run.csv"),
+            "run",
+            "--controller",
+            law,
+            "--mode",
+            "lockstep",
+            "--prefix",
+            &prefix,
+            "--rt",
+            "off",
+            "--json",
+            &scratch.arg("run.json"),
+            "--csv",
+            &scratch.arg("run.csv"),
         ]);
         assert!(run.status.success(), "{law}: {}", stderr(&run));
-        let sim = attitude_rt(&[
-            "sim", "--controller", law, "--json", &scratch.arg("sim.json"), "--csv", &scratch.arg("sim.csv"),
-        ]);
+        let sim = attitude_rt(&["sim", "--controller", law, "--json", &scratch.arg("sim.json"), "--csv", &scratch.arg("sim.csv")]);
         assert!(sim.status.success(), "{}", stderr(&sim));
 
         let run_json = read_json(&scratch.file("run.json"));
@@ -53,12 +65,14 @@ fn a_diverging_lockstep_run_equals_sim_bit_for_bit() {
     let unsaturated = ["--config", unsaturated.to_str().unwrap()];
     for (on_miss, config) in [("hold", &unsaturated[..]), ("safe", &unsaturated[..]), ("hold", &[][..])] {
         let diverging = [&["--adapt", "paper", "--projection", "off", "--on-miss", on_miss][..], config].concat();
-        let run = attitude_rt(&[
-            &["run", "--rt", "off", "--prefix", &unique_prefix(&format!("diverging-{on_miss}"))][..],
-            &diverging,
-            &["--json", &scratch.arg("run.json"), "--csv", &scratch.arg("run.csv")],
-        ]
-        .concat());
+        let run = attitude_rt(
+            &[
+                &["run", "--rt", "off", "--prefix", &unique_prefix(&format!("diverging-{on_miss}"))][..],
+                &diverging,
+                &["--json", &scratch.arg("run.json"), "--csv", &scratch.arg("run.csv")],
+            ]
+            .concat(),
+        );
         assert!(run.status.success(), "{on_miss}: {}", stderr(&run));
         let sim = attitude_rt(&[&["sim"][..], &diverging, &["--json", &scratch.arg("sim.json"), "--csv", &scratch.arg("sim.csv")]].concat());
         assert!(sim.status.success(), "{on_miss}: {}", stderr(&sim));
@@ -80,17 +94,23 @@ fn run_hands_both_children_the_resolved_settings_and_their_cpus() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("resolved_settings");
     let config = scratch.file("run.toml");
-    std::fs::write(
-        &config,
-        "duration = 0.3\n[transport]\nbudget_us = 400\nwait = \"event\"\n[plant_process]\nmode = \"realtime\"\n",
-    )
-    .unwrap();
+    std::fs::write(&config, "duration = 0.3\n[transport]\nbudget_us = 400\nwait = \"event\"\n[plant_process]\nmode = \"realtime\"\n").unwrap();
     // The automatic choice pins the plant to the first CPU and the controller to the last: ask
     // for the opposite.
     let run = attitude_rt(&[
-        "run", "--config", config.to_str().unwrap(), "--cpu", "1,0", "--compute-budget-us", "700",
-        "--prefix", &unique_prefix("resolved"), "--json", &scratch.arg("plant.json"),
-        "--controller-json", &scratch.arg("controller.json"),
+        "run",
+        "--config",
+        config.to_str().unwrap(),
+        "--cpu",
+        "1,0",
+        "--compute-budget-us",
+        "700",
+        "--prefix",
+        &unique_prefix("resolved"),
+        "--json",
+        &scratch.arg("plant.json"),
+        "--controller-json",
+        &scratch.arg("controller.json"),
     ]);
     assert!(run.status.success(), "{}", stderr(&run));
     let plant = read_json(&scratch.file("plant.json"));
@@ -119,8 +139,19 @@ fn realtime_run_accounts_for_every_state() {
     let scratch = Scratch::new("realtime_accounts");
     let prefix = unique_prefix("realtime");
     let run = attitude_rt(&[
-        "run", "--mode", "realtime", "--duration", "1", "--wait", "event", "--rt", "off", "--prefix", &prefix,
-        "--json", &scratch.arg("rt.json"),
+        "run",
+        "--mode",
+        "realtime",
+        "--duration",
+        "1",
+        "--wait",
+        "event",
+        "--rt",
+        "off",
+        "--prefix",
+        &prefix,
+        "--json",
+        &scratch.arg("rt.json"),
     ]);
     assert!(run.status.success(), "{}", stderr(&run));
     let report = read_json(&scratch.file("rt.json"));
@@ -152,8 +183,19 @@ fn runs_on_different_prefixes_do_not_see_each_other() {
     // Blocking waits, so that two pairs at once do not busy-poll both cores.
     let start = |name: &str, scenario: &str| {
         command(&[
-            "run", "--scenario", scenario, "--duration", "2", "--wait", "event", "--rt", "off",
-            "--prefix", &unique_prefix(name), "--json", &scratch.arg(&format!("{name}.json")),
+            "run",
+            "--scenario",
+            scenario,
+            "--duration",
+            "2",
+            "--wait",
+            "event",
+            "--rt",
+            "off",
+            "--prefix",
+            &unique_prefix(name),
+            "--json",
+            &scratch.arg(&format!("{name}.json")),
         ])
         .stdout(std::process::Stdio::null())
         .spawn()
@@ -195,19 +237,10 @@ fn a_state_of_another_wire_version_is_rejected_counted_and_answered() {
             std::thread::sleep(Duration::from_micros(100));
         }
     };
-    let valid = StateSample {
-        period_ns: 1_000_000,
-        t_pub_ns: attitude_bridge::clock::monotonic_ns(),
-        ..StateSample::blank()
-    };
+    let valid = StateSample { period_ns: 1_000_000, t_pub_ns: attitude_bridge::clock::monotonic_ns(), ..StateSample::blank() };
     let foreign = answer(&mut plant, StateSample { version: 1, ..valid });
     assert_eq!((foreign.seq, foreign.status, foreign.torque), (0, TORQUE_STATUS_STATE_REJECTED, [0.0; 3]));
-    let last = StateSample {
-        seq: 1,
-        flags: STATE_FLAG_LAST,
-        t_pub_ns: attitude_bridge::clock::monotonic_ns(),
-        ..valid
-    };
+    let last = StateSample { seq: 1, flags: STATE_FLAG_LAST, t_pub_ns: attitude_bridge::clock::monotonic_ns(), ..valid };
     assert_eq!(answer(&mut plant, last).status, TORQUE_STATUS_OK);
     drop(plant);
     let out = controller.wait_with_output().unwrap();
@@ -221,10 +254,7 @@ fn a_state_of_another_wire_version_is_rejected_counted_and_answered() {
 /// The controller's message when `prefix/state` was created with the payload `T`: exit code 8
 /// and the message on stderr.
 fn refused_state_payload<T: ZeroCopySend + core::fmt::Debug + Copy + 'static>(prefix: &str) -> String {
-    let node = NodeBuilder::new()
-        .config(&Config::default())
-        .create::<ipc::Service>()
-        .unwrap();
+    let node = NodeBuilder::new().config(&Config::default()).create::<ipc::Service>().unwrap();
     let name: ServiceName = format!("{prefix}/state").as_str().try_into().unwrap();
     let _service = node
         .service_builder(&name)
@@ -305,9 +335,18 @@ fn lockstep_run_equals_sim_bit_for_bit_with_every_fault_type() {
     for (i, schedule) in schedules.iter().enumerate() {
         let faults: Vec<&str> = schedule.iter().flat_map(|f| ["--fault", f]).collect();
         let common = [&["--duration", "2", "--scenario", "chirp_b"][..], &faults].concat();
-        let run = attitude_rt(&[&["run", "--rt", "off", "--prefix", &unique_prefix(&format!("faults-{i}"))][..], &common, &["--json", &scratch.arg(&format!("run{i}.json")), "--csv", &scratch.arg(&format!("run{i}.csv"))]].concat());
+        let run = attitude_rt(
+            &[
+                &["run", "--rt", "off", "--prefix", &unique_prefix(&format!("faults-{i}"))][..],
+                &common,
+                &["--json", &scratch.arg(&format!("run{i}.json")), "--csv", &scratch.arg(&format!("run{i}.csv"))],
+            ]
+            .concat(),
+        );
         assert!(run.status.success(), "schedule {i}: {}", stderr(&run));
-        let sim = attitude_rt(&[&["sim"][..], &common, &["--json", &scratch.arg(&format!("sim{i}.json")), "--csv", &scratch.arg(&format!("sim{i}.csv"))]].concat());
+        let sim = attitude_rt(
+            &[&["sim"][..], &common, &["--json", &scratch.arg(&format!("sim{i}.json")), "--csv", &scratch.arg(&format!("sim{i}.csv"))]].concat(),
+        );
         assert!(sim.status.success(), "schedule {i}: {}", stderr(&sim));
         let (run_json, sim_json) = (read_json(&scratch.file(&format!("run{i}.json"))), read_json(&scratch.file(&format!("sim{i}.json"))));
         assert_plant_counters(&run_json);
@@ -326,7 +365,8 @@ fn lockstep_run_equals_sim_bit_for_bit_with_every_fault_type() {
             assert_eq!(t["rejected"]["controller_refused"], 5, "{t}");
             // The windows that hold the garbage samples count them: the garbage fault's and the
             // noise's around it.
-            let rejected: Vec<u64> = run_json["faults"].as_array().unwrap().iter().map(|f| f["during"]["answers_rejected"].as_u64().unwrap()).collect();
+            let rejected: Vec<u64> =
+                run_json["faults"].as_array().unwrap().iter().map(|f| f["during"]["answers_rejected"].as_u64().unwrap()).collect();
             assert_eq!(rejected, [0, 0, 0, 0, 5, 5, 0], "{rejected:?}");
         } else {
             assert!(t["states_withheld"].as_u64().unwrap() > 10 && t["torques_dropped"].as_u64().unwrap() > 0, "{t}");

@@ -157,10 +157,7 @@ impl SchedProbe {
         let cpu = nix::sched::sched_getcpu().ok()?;
         let n = Self::read(&self.stat, &mut self.buffer)?;
         let text = &self.buffer[..n];
-        text.split(|b| *b == b'\n')
-            .find(|line| cpu_line_is(line, cpu))
-            .and_then(|line| field(line, 8))
-            .map(|ticks| ticks * NANOS_PER_TICK)
+        text.split(|b| *b == b'\n').find(|line| cpu_line_is(line, cpu)).and_then(|line| field(line, 8)).map(|ticks| ticks * NANOS_PER_TICK)
     }
 
     /// Run delay and steal since the previous call (or the start) [ns].
@@ -291,25 +288,12 @@ impl Attributor {
         for i in 0..self.pending_len {
             let Pending { kind, count, excess_ns, step } = self.pending[i];
             let (wall_ns, window_cpu) = step.unwrap_or((now_ns.saturating_sub(start), cpu_ns.saturating_sub(start_cpu)));
-            let evidence = Evidence {
-                wall_ns,
-                cpu_ns: window_cpu,
-                involuntary_switches: switches.saturating_sub(start_switches),
-                run_delay_ns,
-                steal_ns,
-            };
+            let evidence =
+                Evidence { wall_ns, cpu_ns: window_cpu, involuntary_switches: switches.saturating_sub(start_switches), run_delay_ns, steal_ns };
             let class = classify(kind, excess_ns, &evidence);
             self.classes.add(class, count);
             if self.journal.len() < self.journal.capacity() {
-                self.journal.push(JournalEntry {
-                    t_ns: now_ns,
-                    seq,
-                    kind,
-                    count,
-                    excess_ns,
-                    class,
-                    evidence,
-                });
+                self.journal.push(JournalEntry { t_ns: now_ns, seq, kind, count, excess_ns, class, evidence });
             } else {
                 self.journal_dropped += 1;
             }
@@ -338,11 +322,7 @@ mod tests {
     use super::*;
 
     fn quiet() -> Evidence {
-        Evidence {
-            wall_ns: 1_000_000,
-            cpu_ns: 900_000,
-            ..Evidence::default()
-        }
+        Evidence { wall_ns: 1_000_000, cpu_ns: 900_000, ..Evidence::default() }
     }
 
     #[test]

@@ -123,12 +123,7 @@ pub struct PeriodicClock {
 impl PeriodicClock {
     /// A clock whose first deadline is `start_ns`.
     pub fn new(start_ns: u64, period_ns: u64, spin_margin_ns: u64) -> PeriodicClock {
-        PeriodicClock {
-            period_ns: period_ns.max(1),
-            next_deadline_ns: start_ns,
-            spin_margin_ns,
-            skipped_total: 0,
-        }
+        PeriodicClock { period_ns: period_ns.max(1), next_deadline_ns: start_ns, spin_margin_ns, skipped_total: 0 }
     }
 
     /// Deadlines skipped so far.
@@ -156,11 +151,7 @@ impl PeriodicClock {
         let woke_ns = monotonic_ns();
         self.skipped_total += skipped;
         self.next_deadline_ns = deadline_ns + self.period_ns;
-        Tick {
-            deadline_ns,
-            woke_ns,
-            skipped,
-        }
+        Tick { deadline_ns, woke_ns, skipped }
     }
 }
 

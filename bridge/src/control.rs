@@ -31,10 +31,7 @@ impl<S: Service, Req: Payload, Resp: Payload> ControlServer<S, Req, Resp> {
     /// Opens (or creates) the service `name` in `domain` and its server.
     pub fn open(domain: &str, name: &str) -> Result<Self, TransportError> {
         let node = open_node::<S>(&iceoryx2_config(domain)?, "attitude-rt-control")?;
-        let server = service::<S, Req, Resp>(&node, name)?
-            .server_builder()
-            .create()
-            .map_err(|e| setup_error("create server on", name, e))?;
+        let server = service::<S, Req, Resp>(&node, name)?.server_builder().create().map_err(|e| setup_error("create server on", name, e))?;
         Ok(ControlServer { server, _node: node })
     }
 
@@ -53,12 +50,15 @@ impl<S: Service, Req: Payload, Resp: Payload> ControlServer<S, Req, Resp> {
 
 /// Sends `request` to the server of the service `name` in `domain` and waits up to `timeout`
 /// for its answer; `Ok(None)` when none came (no process serves the service).
-pub fn request<S: Service, Req: Payload, Resp: Payload>(domain: &str, name: &str, request: Req, timeout: Duration) -> Result<Option<Resp>, TransportError> {
+pub fn request<S: Service, Req: Payload, Resp: Payload>(
+    domain: &str,
+    name: &str,
+    request: Req,
+    timeout: Duration,
+) -> Result<Option<Resp>, TransportError> {
     let node = open_node::<S>(&iceoryx2_config(domain)?, "attitude-rt-control-client")?;
-    let client: Client<S, Req, (), Resp, ()> = service::<S, Req, Resp>(&node, name)?
-        .client_builder()
-        .create()
-        .map_err(|e| setup_error("create client on", name, e))?;
+    let client: Client<S, Req, (), Resp, ()> =
+        service::<S, Req, Resp>(&node, name)?.client_builder().create().map_err(|e| setup_error("create client on", name, e))?;
     // Sent once: a request taken twice would act twice.
     let pending = client.send_copy(request).map_err(|e| setup_error("send a request on", name, e))?;
     let started = Instant::now();

@@ -51,7 +51,6 @@ impl MissKind {
             MissKind::TorqueLate => "torque_late",
         }
     }
-
 }
 
 impl Cause for MissKind {

@@ -1,10 +1,10 @@
 //! Latency histograms sized before the loop, recorded without allocation, summarized after it.
 
-use hdrhistogram::serialization::interval_log::{IntervalLogIterator, IntervalLogWriterBuilder, LogEntry, Tag};
+use attitude_wire::statistics::LatencyStats;
 use base64::Engine;
+use hdrhistogram::serialization::interval_log::{IntervalLogIterator, IntervalLogWriterBuilder, LogEntry, Tag};
 use hdrhistogram::serialization::{Deserializer, V2Serializer};
 use hdrhistogram::Histogram;
-use attitude_wire::statistics::LatencyStats;
 use serde::{Deserialize, Serialize};
 use std::io;
 use std::time::{Duration, SystemTime};
@@ -33,8 +33,7 @@ pub struct LatencySummary {
 impl LatencyHistogram {
     /// An empty histogram covering 1 ns to [`HIGHEST_NS`], allocated now.
     pub fn new(name: &'static str) -> LatencyHistogram {
-        let mut histogram =
-            Histogram::new_with_bounds(1, HIGHEST_NS, 3).expect("constant bounds are valid");
+        let mut histogram = Histogram::new_with_bounds(1, HIGHEST_NS, 3).expect("constant bounds are valid");
         histogram.auto(false);
         LatencyHistogram { name, histogram }
     }
@@ -66,8 +65,11 @@ impl LatencyHistogram {
             if interval.tag().map(|t| t.as_str()) != Some(name) {
                 continue;
             }
-            let bytes = base64::engine::general_purpose::STANDARD.decode(interval.encoded_histogram()).map_err(|e| io::Error::other(format!("interval log, {name}: {e}")))?;
-            let h: Histogram<u64> = Deserializer::new().deserialize(&mut bytes.as_slice()).map_err(|e| io::Error::other(format!("interval log, {name}: {e:?}")))?;
+            let bytes = base64::engine::general_purpose::STANDARD
+                .decode(interval.encoded_histogram())
+                .map_err(|e| io::Error::other(format!("interval log, {name}: {e}")))?;
+            let h: Histogram<u64> =
+                Deserializer::new().deserialize(&mut bytes.as_slice()).map_err(|e| io::Error::other(format!("interval log, {name}: {e:?}")))?;
             pooled.histogram.add(&h).map_err(|e| io::Error::other(format!("interval log, {name}: {e:?}")))?;
             found = true;
         }
@@ -103,29 +105,18 @@ impl LatencySummary {
     /// One aligned table row in microseconds.
     pub fn row(&self) -> String {
         let [p50, p90, p99, p99_9, p99_99, max] = self.stats.percentiles_us();
-        format!(
-            "{:<26} {:>9} {p50:>9.2} {p90:>9.2} {p99:>9.2} {p99_9:>9.2} {p99_99:>9.2} {max:>10.2}",
-            self.name, self.stats.count,
-        )
+        format!("{:<26} {:>9} {p50:>9.2} {p90:>9.2} {p99:>9.2} {p99_9:>9.2} {p99_99:>9.2} {max:>10.2}", self.name, self.stats.count,)
     }
 
     /// The header matching [`LatencySummary::row`].
     pub fn header() -> String {
-        format!(
-            "{:<26} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}",
-            "latency [µs]", "count", "p50", "p90", "p99", "p99.9", "p99.99", "max"
-        )
+        format!("{:<26} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}", "latency [µs]", "count", "p50", "p90", "p99", "p99.9", "p99.99", "max")
     }
 }
 
 /// Writes the histograms as one HdrHistogram V2 interval log (values in ns, max in µs), one
 /// tagged interval per histogram covering the run, readable by the standard HdrHistogram tools.
-pub fn write_interval_log(
-    out: &mut impl io::Write,
-    started: SystemTime,
-    duration: Duration,
-    histograms: &[&LatencyHistogram],
-) -> io::Result<()> {
+pub fn write_interval_log(out: &mut impl io::Write, started: SystemTime, duration: Duration, histograms: &[&LatencyHistogram]) -> io::Result<()> {
     let mut serializer = V2Serializer::new();
     let mut builder = IntervalLogWriterBuilder::new();
     builder
@@ -136,8 +127,7 @@ pub fn write_interval_log(
     let mut log = builder.begin_log_with(out, &mut serializer)?;
     for h in histograms {
         let tag = Tag::new(h.name).ok_or_else(|| io::Error::other(format!("invalid tag {}", h.name)))?;
-        log.write_histogram(&h.histogram, Duration::ZERO, duration, Some(tag))
-            .map_err(|e| io::Error::other(format!("{e:?}")))?;
+        log.write_histogram(&h.histogram, Duration::ZERO, duration, Some(tag)).map_err(|e| io::Error::other(format!("{e:?}")))?;
     }
     Ok(())
 }

@@ -7,8 +7,7 @@ use nix::sys::prctl::set_timerslack;
 use nix::unistd::{sysconf, SysconfVar};
 use serde::{Deserialize, Serialize};
 use thread_priority::{
-    set_thread_priority_and_policy, thread_native_id, RealtimeThreadSchedulePolicy, ThreadPriority,
-    ThreadPriorityValue, ThreadSchedulePolicy,
+    set_thread_priority_and_policy, thread_native_id, RealtimeThreadSchedulePolicy, ThreadPriority, ThreadPriorityValue, ThreadSchedulePolicy,
 };
 
 /// Stack the loop may touch, pre-faulted so that the first deep call takes no page fault [bytes].
@@ -138,18 +137,8 @@ impl RtReport {
 
     /// One warning line naming every setting that is not in force, if any.
     pub fn warning(&self) -> Option<String> {
-        let missing: Vec<String> = self
-            .settings
-            .iter()
-            .filter(|s| !s.in_force)
-            .map(|s| format!("{} ({})", s.setting, s.error))
-            .collect();
-        (!missing.is_empty()).then(|| {
-            format!(
-                "warning: running without some real-time settings, timing will be noisier: {}",
-                missing.join("; ")
-            )
-        })
+        let missing: Vec<String> = self.settings.iter().filter(|s| !s.in_force).map(|s| format!("{} ({})", s.setting, s.error)).collect();
+        (!missing.is_empty()).then(|| format!("warning: running without some real-time settings, timing will be noisier: {}", missing.join("; ")))
     }
 
     /// One line listing each setting as `in force` or `NOT in force`.
@@ -157,11 +146,8 @@ impl RtReport {
         if self.settings.is_empty() {
             return "real-time settings: none requested".into();
         }
-        let items: Vec<String> = self
-            .settings
-            .iter()
-            .map(|s| format!("{}: {}", s.setting, if s.in_force { "in force" } else { "NOT in force" }))
-            .collect();
+        let items: Vec<String> =
+            self.settings.iter().map(|s| format!("{}: {}", s.setting, if s.in_force { "in force" } else { "NOT in force" })).collect();
         format!("real-time settings: {}", items.join(", "))
     }
 }
@@ -181,20 +167,13 @@ impl RtRequest {
             (true, crate::transport::Role::Plant) => cpus.first().copied(),
             (true, crate::transport::Role::Controller) => cpus.last().copied(),
         };
-        RtRequest {
-            cpu,
-            fifo_priority: (!busy_polls).then_some(AUTO_FIFO_PRIORITY),
-            lock_memory: true,
-            timer_slack_ns: Some(1),
-        }
+        RtRequest { cpu, fifo_priority: (!busy_polls).then_some(AUTO_FIFO_PRIORITY), lock_memory: true, timer_slack_ns: Some(1) }
     }
 }
 
 /// The CPUs this thread may run on, read before anything is pinned.
 pub fn available_cpus() -> Vec<usize> {
-    core_affinity::get_core_ids()
-        .map(|ids| ids.into_iter().map(|c| c.id).collect())
-        .unwrap_or_default()
+    core_affinity::get_core_ids().map(|ids| ids.into_iter().map(|c| c.id).collect()).unwrap_or_default()
 }
 
 fn last_os_error() -> String {
@@ -273,10 +252,7 @@ mod tests {
 
     #[test]
     fn an_impossible_cpu_is_reported_not_in_force_with_the_reason() {
-        let report = apply(&RtRequest {
-            cpu: Some(100_000),
-            ..RtRequest::default()
-        });
+        let report = apply(&RtRequest { cpu: Some(100_000), ..RtRequest::default() });
         assert_eq!(report.settings.len(), 1);
         assert!(!report.settings[0].in_force);
         assert!(report.settings[0].error.contains("does not exist"), "{:?}", report.settings[0]);
@@ -294,14 +270,7 @@ mod tests {
 
     #[test]
     fn timer_slack_is_unprivileged_and_in_force() {
-        let report = std::thread::spawn(|| {
-            apply(&RtRequest {
-                timer_slack_ns: Some(1),
-                ..RtRequest::default()
-            })
-        })
-        .join()
-        .unwrap();
+        let report = std::thread::spawn(|| apply(&RtRequest { timer_slack_ns: Some(1), ..RtRequest::default() })).join().unwrap();
         assert!(report.settings[0].in_force, "{:?}", report.settings[0]);
         assert_eq!(report.warning(), None);
     }

@@ -17,7 +17,10 @@ pub fn stats_service_name(prefix: &str) -> String {
     format!("{prefix}/stats")
 }
 
-fn open_stats<S: Service>(node: &Node<S>, name: &str) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<S, StatsSample, ()>, TransportError> {
+fn open_stats<S: Service>(
+    node: &Node<S>,
+    name: &str,
+) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<S, StatsSample, ()>, TransportError> {
     let service_name: ServiceName = name.try_into().map_err(|e| setup_error("use service name", name, e))?;
     node.service_builder(&service_name)
         .publish_subscribe::<StatsSample>()
@@ -70,10 +73,7 @@ impl<S: Service> StatsSubscriber<S> {
     pub fn open(domain: &str, prefix: &str) -> Result<Self, TransportError> {
         let name = stats_service_name(prefix);
         let node = open_node::<S>(&iceoryx2_config(domain)?, "attitude-rt-monitor")?;
-        let subscriber = open_stats(&node, &name)?
-            .subscriber_builder()
-            .create()
-            .map_err(|e| setup_error("create subscriber on", &name, e))?;
+        let subscriber = open_stats(&node, &name)?.subscriber_builder().create().map_err(|e| setup_error("create subscriber on", &name, e))?;
         Ok(StatsSubscriber { subscriber, _node: node })
     }
 

@@ -9,10 +9,6 @@ use attitude_wire::samples::{DiagnosticsSample, IdentitySample, StateSample, Tor
 use core::fmt::Debug;
 use core::time::Duration;
 use iceoryx2::port::listener::Listener;
-use nix::errno::Errno;
-use nix::poll::{ppoll, PollFd, PollFlags};
-use nix::sys::time::TimeSpec;
-use std::os::fd::BorrowedFd;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -21,6 +17,10 @@ use iceoryx2::prelude::*;
 use iceoryx2::sample_mut_uninit::SampleMutUninit;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 use iceoryx2::service::static_config::messaging_pattern::MessagingPattern;
+use nix::errno::Errno;
+use nix::poll::{ppoll, PollFd, PollFlags};
+use nix::sys::time::TimeSpec;
+use std::os::fd::BorrowedFd;
 
 /// Default service prefix.
 pub const DEFAULT_PREFIX: &str = "attitude-rt";
@@ -169,11 +169,7 @@ pub fn iceoryx2_config(domain: &str) -> Result<Config, TransportError> {
     let prefix = format!("attrt_{domain}_");
     config.global.prefix = match FileName::new(prefix.as_bytes()) {
         Ok(name) if valid => name,
-        _ => {
-            return Err(TransportError::Setup(format!(
-                "domain '{domain}': 1 to 64 ASCII letters, digits, '-' or '_' expected"
-            )))
-        }
+        _ => return Err(TransportError::Setup(format!("domain '{domain}': 1 to 64 ASCII letters, digits, '-' or '_' expected"))),
     };
     Ok(config)
 }
@@ -245,11 +241,7 @@ fn existing_payload<S: Service>(config: &Config, name: &str) -> Option<PayloadLa
         if details.static_details.name().as_str() == name {
             if let MessagingPattern::PublishSubscribe(config) = details.static_details.messaging_pattern() {
                 let payload = &config.message_type_details().payload;
-                found = Some(PayloadLayout {
-                    type_name: payload.type_name().to_string(),
-                    size: payload.size(),
-                    alignment: payload.alignment(),
-                });
+                found = Some(PayloadLayout { type_name: payload.type_name().to_string(), size: payload.size(), alignment: payload.alignment() });
             }
         }
         CallbackProgression::Continue
@@ -395,9 +387,7 @@ fn open_pubsub<S: Service, T: Payload>(
     name: &str,
     buffer: usize,
 ) -> Result<publish_subscribe::PortFactory<S, T, ()>, TransportError> {
-    let service_name: ServiceName = name
-        .try_into()
-        .map_err(|e| setup_error("use service name", name, e))?;
+    let service_name: ServiceName = name.try_into().map_err(|e| setup_error("use service name", name, e))?;
     node.service_builder(&service_name)
         .publish_subscribe::<T>()
         .max_publishers(1)
@@ -422,13 +412,8 @@ fn open_pubsub<S: Service, T: Payload>(
 }
 
 fn open_event<S: Service>(node: &Node<S>, name: &str) -> Result<event::PortFactory<S>, TransportError> {
-    let service_name: ServiceName = name
-        .try_into()
-        .map_err(|e| setup_error("use service name", name, e))?;
-    node.service_builder(&service_name)
-        .event()
-        .open_or_create()
-        .map_err(|e| setup_error("open or create event service", name, e))
+    let service_name: ServiceName = name.try_into().map_err(|e| setup_error("use service name", name, e))?;
+    node.service_builder(&service_name).event().open_or_create().map_err(|e| setup_error("open or create event service", name, e))
 }
 
 impl<S: Service, Out: Payload, In: Payload, T: Telemetry<S>> Endpoint<S, Out, In, T> {
@@ -445,31 +430,14 @@ impl<S: Service, Out: Payload, In: Payload, T: Telemetry<S>> Endpoint<S, Out, In
         let identity_service = open_pubsub::<S, IdentitySample>(&node, &identity_service_name(prefix), SUBSCRIBER_BUFFER)?;
         let telemetry = T::open(&diagnostics_service, &identity_service, prefix)?;
         let wake_service = open_event(&node, out_name)?;
-        let notifier = wake_service
-            .notifier_builder()
-            .create()
-            .map_err(|e| setup_error("create notifier on", out_name, e))?;
+        let notifier = wake_service.notifier_builder().create().map_err(|e| setup_error("create notifier on", out_name, e))?;
         let listener = match wake_ups {
-            WakeUps::Listen => Some(
-                open_event(&node, in_name)?
-                    .listener_builder()
-                    .create()
-                    .map_err(|e| setup_error("create listener on", in_name, e))?,
-            ),
+            WakeUps::Listen => {
+                Some(open_event(&node, in_name)?.listener_builder().create().map_err(|e| setup_error("create listener on", in_name, e))?)
+            }
             WakeUps::Ignore => None,
         };
-        Ok(Endpoint {
-            out_service,
-            in_service,
-            publisher,
-            next_loan: None,
-            wake_service,
-            notifier,
-            subscriber,
-            listener,
-            telemetry,
-            _node: node,
-        })
+        Ok(Endpoint { out_service, in_service, publisher, next_loan: None, wake_service, notifier, subscriber, listener, telemetry, _node: node })
     }
 
     /// Removes the stale resources of dead nodes in this endpoint's domain (see
@@ -481,14 +449,11 @@ impl<S: Service, Out: Payload, In: Payload, T: Telemetry<S>> Endpoint<S, Out, In
     /// Whether the peer's ports are connected: it subscribes to what we publish and publishes
     /// what we subscribe to.
     pub fn peer_connected(&self) -> bool {
-        self.out_service.dynamic_config().number_of_subscribers() >= 1
-            && self.in_service.dynamic_config().number_of_publishers() >= 1
+        self.out_service.dynamic_config().number_of_subscribers() >= 1 && self.in_service.dynamic_config().number_of_publishers() >= 1
     }
 
     fn loan(&self) -> Result<Loan<S, Out>, TransportError> {
-        self.publisher
-            .loan_uninit()
-            .map_err(|e| TransportError::Send(SendError::LoanError(e)))
+        self.publisher.loan_uninit().map_err(|e| TransportError::Send(SendError::LoanError(e)))
     }
 
     /// Publishes one sample into the pre-loaned chunk, wakes the peer's listener, then loans

@@ -108,8 +108,6 @@ mod tests {
             }
             done.send(()).unwrap();
         });
-        finished
-            .recv_timeout(Duration::from_secs(5))
-            .expect("a wait with under a microsecond left blocked");
+        finished.recv_timeout(Duration::from_secs(5)).expect("a wait with under a microsecond left blocked");
     }
 }

@@ -23,11 +23,7 @@ pub struct Actuation {
 
 impl Default for Actuation {
     fn default() -> Self {
-        Actuation {
-            torque_limit: 5.0,
-            on_miss: MissPolicy::Hold,
-            miss_limit: 3,
-        }
+        Actuation { torque_limit: 5.0, on_miss: MissPolicy::Hold, miss_limit: 3 }
     }
 }
 
@@ -102,12 +98,7 @@ pub struct MissHandler {
 impl MissHandler {
     /// A handler for `policy` with the consecutive-miss limit `limit` (at least 1).
     pub fn new(policy: MissPolicy, limit: u32) -> MissHandler {
-        MissHandler {
-            policy,
-            limit: limit.max(1),
-            consecutive: 0,
-            worst_consecutive: 0,
-        }
+        MissHandler { policy, limit: limit.max(1), consecutive: 0, worst_consecutive: 0 }
     }
 
     /// The action for this cycle: `on_time` tells whether the fresh torque met its budget.

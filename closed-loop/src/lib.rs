@@ -28,7 +28,7 @@ mod tests;
 
 pub use paper::{ControllerSide, Measurement, PaperAnswer, PaperWorld, Report, RunReport};
 pub use plant_side::{Aborted, Actuated, PlantSide, Progress, Stepped, SteppedOf};
-pub use simulate::{aborted_reason, simulate, simulate_observed, simulate_world, Observer, SimulateError};
+pub use simulate::{aborted_reason, simulate, simulate_observed, simulate_world, Observer, SimulateError, Simulated};
 pub use world::{Answer, Control, Delivery, FaultEdges, World};
 
 use serde::{Deserialize, Serialize};

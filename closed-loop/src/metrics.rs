@@ -212,12 +212,7 @@ impl MetricsAccumulator {
     /// An empty accumulator for the scenario's set-points, barriers, limits and ideal gains.
     pub fn new(spec: &JudgeSpec, dt: f64) -> MetricsAccumulator {
         let truth = |i: usize| TruthAxis {
-            spec: AxisSpec {
-                setpoint: spec.setpoint[i],
-                barrier: spec.barrier[i],
-                angle_limit: spec.angle_limit[i],
-                command: spec.command[i],
-            },
+            spec: AxisSpec { setpoint: spec.setpoint[i], barrier: spec.barrier[i], angle_limit: spec.angle_limit[i], command: spec.command[i] },
             sum_sq_lambda1: 0.0,
             sum_sq_lambda1_steady: 0.0,
             steady_samples: 0,
@@ -299,8 +294,7 @@ impl MetricsAccumulator {
             acc.h2_range = [acc.h2_range[0].min(c.h2), acc.h2_range[1].max(c.h2)];
             acc.max_abs_xi_hat = acc.max_abs_xi_hat.max(c.xi_hat[0].abs()).max(c.xi_hat[1].abs());
             acc.projection_hits += u64::from(c.projection_hit);
-            let mismatch = dh[0] * s.angle + dh[1] * s.rate + (c.h1 - self.h1_star) * truth.spec.command
-                - (c.h2 - self.h2_star) * c.robust_input;
+            let mismatch = dh[0] * s.angle + dh[1] * s.rate + (c.h1 - self.h1_star) * truth.spec.command - (c.h2 - self.h2_star) * c.robust_input;
             acc.sum_sq_mismatch += mismatch * mismatch;
             let difference = (c.lambda1 - s.tracking_error).abs();
             acc.max_lambda1_difference = acc.max_lambda1_difference.max(difference);
@@ -334,7 +328,7 @@ impl MetricsAccumulator {
                 rmse_lambda1_after_4_5s: (acc.steady_samples > 0).then(|| rms(acc.sum_sq_lambda1_steady, acc.steady_samples)),
                 max_abs_lambda1: acc.max_abs_lambda1,
                 barrier: acc.spec.barrier,
-                barrier_violated: !(acc.max_abs_lambda1 < acc.spec.barrier),
+                barrier_violated: acc.max_abs_lambda1.partial_cmp(&acc.spec.barrier) != Some(core::cmp::Ordering::Less),
                 max_abs_angle: acc.max_abs_angle,
                 angle_limit: acc.spec.angle_limit,
                 angle_within_limit: acc.max_abs_angle < acc.spec.angle_limit,
@@ -343,12 +337,7 @@ impl MetricsAccumulator {
                 tv: acc.tv,
                 tv2: acc.tv2,
                 do_rmse: when(reported, rms(rep.sum_sq_do_error, reported)),
-                gains_final: when(reported, FinalGains {
-                    h: rep.last.h,
-                    h1: rep.last.h1,
-                    h2: rep.last.h2,
-                    xi_hat: rep.last.xi_hat,
-                }),
+                gains_final: when(reported, FinalGains { h: rep.last.h, h1: rep.last.h1, h2: rep.last.h2, xi_hat: rep.last.xi_hat }),
                 max_abs_h_deviation: when(reported, rep.max_abs_h_deviation),
                 h1_range: when(reported, rep.h1_range),
                 h2_range: when(reported, rep.h2_range),

@@ -4,7 +4,7 @@
 
 use crate::actuation::{MissAction, MissHandler};
 use crate::fault_judge::SampleTorque;
-use crate::world::{Delivery, FaultEdges, LoopEnd, Logged, Timing, World};
+use crate::world::{Delivery, FaultEdges, Logged, LoopEnd, Timing, World};
 use crate::{DivergedBy, DIAGNOSTICS_WINDOW};
 use attitude_plant::faults::{ring, MAX_DELAY};
 use std::collections::VecDeque;
@@ -329,12 +329,7 @@ impl<W: World> PlantSide<W> {
     /// The run's summary over the samples logged so far, as completed (or diverged); a caller
     /// that ended it otherwise sets the exit cause.
     pub fn report(&self, config: &W::Config) -> W::Summary {
-        let end = LoopEnd {
-            k: self.k,
-            intervals: self.timing.intervals,
-            replaced: self.replaced,
-            diverged: self.diverged,
-        };
+        let end = LoopEnd { k: self.k, intervals: self.timing.intervals, replaced: self.replaced, diverged: self.diverged };
         self.world.summary(config, &end)
     }
 

@@ -91,10 +91,7 @@ impl FaultSchedule {
 
     /// Appends `spec`; `Err` when [`MAX_FAULTS`] are scheduled already.
     pub fn push(&mut self, spec: FaultSpec) -> Result<(), SimConfigError> {
-        let free = self.0.iter_mut().find(|s| s.is_none()).ok_or(SimConfigError::Run {
-            field: "faults",
-            requirement: "holds at most 16 faults",
-        })?;
+        let free = self.0.iter_mut().find(|s| s.is_none()).ok_or(SimConfigError::Run { field: "faults", requirement: "holds at most 16 faults" })?;
         *free = Some(spec);
         Ok(())
     }
@@ -158,10 +155,7 @@ impl Default for SimConfig {
             angle_limit: [0.5, 0.4, 0.3],
             actuation: Actuation::default(),
             controller: ControllerConfig::default(),
-            plant: PlantConfig {
-                disturbance: Disturbance::CHIRP_B,
-                ..PlantConfig::default()
-            },
+            plant: PlantConfig { disturbance: Disturbance::CHIRP_B, ..PlantConfig::default() },
             faults: FaultSchedule::default(),
         }
     }
@@ -221,10 +215,7 @@ impl SimConfig {
 
     /// [`SimConfig::from_toml`] of an already parsed TOML table.
     pub fn from_table(mut table: toml::Table) -> Result<SimConfig, SimConfigError> {
-        let explicit_disturbance = table
-            .get("plant")
-            .and_then(|p| p.as_table())
-            .is_some_and(|p| p.contains_key("disturbance"));
+        let explicit_disturbance = table.get("plant").and_then(|p| p.as_table()).is_some_and(|p| p.contains_key("disturbance"));
         for key in ["setpoint", "angle_limit"] {
             let legacy = table.get_mut("controller").and_then(|c| c.as_table_mut()).and_then(|c| c.remove(key));
             if let Some(value) = legacy {
@@ -242,12 +233,7 @@ impl SimConfig {
                     requirement: "differs from the named scenario's; use scenario = \"custom\" for your own",
                 })
             }
-            (None, false) => {
-                return Err(SimConfigError::Run {
-                    field: "scenario",
-                    requirement: "= \"custom\" needs a [plant.disturbance] table",
-                })
-            }
+            (None, false) => return Err(SimConfigError::Run { field: "scenario", requirement: "= \"custom\" needs a [plant.disturbance] table" }),
             (Some(preset), _) => config.plant.disturbance = preset,
             (None, true) => {}
         }
@@ -286,25 +272,16 @@ impl SimConfig {
     /// The controller's configuration as run: unless `controller.torque_limit` is set, it
     /// saturates its torque at the actuator's `actuation.torque_limit`.
     pub fn controller_config(&self) -> ControllerConfig {
-        ControllerConfig {
-            torque_limit: self.controller.torque_limit.or(Some(self.actuation.torque_limit)),
-            ..self.controller
-        }
+        ControllerConfig { torque_limit: self.controller.torque_limit.or(Some(self.actuation.torque_limit)), ..self.controller }
     }
 
     /// Checks the run parameters, then the controller and the plant.
     pub fn validate(&self) -> Result<(), SimConfigError> {
         if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.rate_hz <= MAX_RATE_HZ) {
-            return Err(SimConfigError::Run {
-                field: "rate_hz",
-                requirement: "must be a number in (0, 1e6] Hz",
-            });
+            return Err(SimConfigError::Run { field: "rate_hz", requirement: "must be a number in (0, 1e6] Hz" });
         }
         if !(self.duration.is_finite() && self.duration >= 0.0 && self.duration * self.rate_hz <= MAX_SAMPLES) {
-            return Err(SimConfigError::Run {
-                field: "duration",
-                requirement: "must be a number >= 0 s with duration·rate_hz <= 1e9",
-            });
+            return Err(SimConfigError::Run { field: "duration", requirement: "must be a number >= 0 s with duration·rate_hz <= 1e9" });
         }
         for (i, &v) in self.setpoint.iter().enumerate() {
             if !(v.is_finite() && v.abs() < core::f64::consts::FRAC_PI_2) {
@@ -324,16 +301,10 @@ impl SimConfig {
         }
         let limit = self.actuation.torque_limit;
         if !(limit.is_finite() && limit > 0.0) {
-            return Err(SimConfigError::Run {
-                field: "actuation.torque_limit",
-                requirement: "must be a finite number > 0 N·m",
-            });
+            return Err(SimConfigError::Run { field: "actuation.torque_limit", requirement: "must be a finite number > 0 N·m" });
         }
         if self.actuation.miss_limit == 0 {
-            return Err(SimConfigError::Run {
-                field: "actuation.miss_limit",
-                requirement: "must be at least 1",
-            });
+            return Err(SimConfigError::Run { field: "actuation.miss_limit", requirement: "must be at least 1" });
         }
         for (index, spec) in self.faults.iter().enumerate() {
             spec.validate().map_err(|error| SimConfigError::Fault { index, error })?;
@@ -453,7 +424,10 @@ mod tests {
 
     #[test]
     fn no_fault_leaves_the_run_as_it_was_and_a_schedule_survives_the_toml() {
-        let with = with_faults(&["target=rate,type=noise,value=0.01,start=0.001,duration=0.005,seed=3", "target=actuator,type=limit,value=0.1,axes=yaw,start=0,duration=1"]);
+        let with = with_faults(&[
+            "target=rate,type=noise,value=0.01,start=0.001,duration=0.005,seed=3",
+            "target=actuator,type=limit,value=0.1,axes=yaw,start=0,duration=1",
+        ]);
         assert_eq!(SimConfig::from_toml(&with.to_toml()).unwrap(), with);
         assert!(!SimConfig::default().to_toml().contains("faults"));
     }

@@ -63,12 +63,21 @@ pub fn simulate_observed(
     observer: &mut impl Observer<PaperWorld, ControllerSide>,
 ) -> Result<RunReport, SimulateError> {
     let controller = |plant: &PlantSide<PaperWorld>| ControllerSide::new(&config.controller_config(), plant.period());
-    let mut report = simulate_world(config, controller, on_sample, observer)?;
-    if let Some(reason) = report.1 {
-        report.0.exit_cause = ExitCause::Aborted;
-        report.0.exit_reason = reason;
+    let Simulated { mut summary, aborted } = simulate_world(config, controller, on_sample, observer)?;
+    if let Some(reason) = aborted {
+        summary.exit_cause = ExitCause::Aborted;
+        summary.exit_reason = reason;
     }
-    Ok(report.0)
+    Ok(summary)
+}
+
+/// What [`simulate_world`] ran to.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Simulated<S> {
+    /// The world's summary.
+    pub summary: S,
+    /// Why the miss policy aborted the run, if it did.
+    pub aborted: Option<String>,
 }
 
 /// Runs world `W` in this process under the controller that `controller` makes for its plant
@@ -79,7 +88,7 @@ pub fn simulate_world<W: World, C: Control<W>>(
     controller: impl FnOnce(&PlantSide<W>) -> Result<C, W::Error>,
     mut on_sample: impl FnMut(&W::Sample) -> io::Result<()>,
     observer: &mut impl Observer<W, C>,
-) -> Result<(W::Summary, Option<String>), SimulateError<W::Error>> {
+) -> Result<Simulated<W::Summary>, SimulateError<W::Error>> {
     let mut plant = PlantSide::<W>::new(config).map_err(SimulateError::Config)?;
     let mut controller = controller(&plant).map_err(SimulateError::Config)?;
     let mut written = Ok(());
@@ -120,5 +129,5 @@ pub fn simulate_world<W: World, C: Control<W>>(
     };
     plant.drain_all(&mut sink);
     written.map_err(SimulateError::Io)?;
-    Ok((plant.report(config), aborted))
+    Ok(Simulated { summary: plant.report(config), aborted })
 }

@@ -13,10 +13,7 @@ use attitude_model::{Airframe, AttitudeState};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     // Gains and options: the formulation's defaults, here with the PBNTSMC surface.
-    let mut controller = AttitudeController::new(ControllerConfig {
-        law: Law::Pbntsmc,
-        ..ControllerConfig::default()
-    })?;
+    let mut controller = AttitudeController::new(ControllerConfig { law: Law::Pbntsmc, ..ControllerConfig::default() })?;
     let model = Airframe::default().coefficients();
     let setpoint = [0.3, 0.25, 0.2];
     let mut attitude = AttitudeState::default();
@@ -27,10 +24,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for k in 0..5000u64 {
         if k % 500 != 499 {
             // 1. Read the measured attitude (angles [rad], rates [rad/s]).
-            let input = ControlInput {
-                applied_torque: Some(torque),
-                ..ControlInput::new(k, attitude, setpoint)
-            };
+            let input = ControlInput { applied_torque: Some(torque), ..ControlInput::new(k, attitude, setpoint) };
             // 2. One control step: pure, allocation-free, no clock inside.
             let output = controller.step(dt, &input)?;
             torque = output.torque;

@@ -148,14 +148,7 @@ impl AxisController {
 
     /// Computes the torque of this sample, saturated at the axis' limit (and whether it was), and
     /// advances the controller state by `dt`.
-    pub(crate) fn step(
-        &mut self,
-        g: &Gains,
-        axis: &AxisConstants,
-        m: AxisMeasurement,
-        dt: f64,
-        dsc_decay: f64,
-    ) -> (f64, bool, AxisDiagnostics) {
+    pub(crate) fn step(&mut self, g: &Gains, axis: &AxisConstants, m: AxisMeasurement, dt: f64, dsc_decay: f64) -> (f64, bool, AxisDiagnostics) {
         let (x1, x2) = (m.angle, m.rate);
         let r = m.command;
         if !self.started {
@@ -253,14 +246,7 @@ impl AxisController {
         self.integral += dt * lambda1;
         self.filtered = virtual_control + (self.filtered - virtual_control) * dsc_decay;
 
-        (
-            torque,
-            torque != command,
-            AxisDiagnostics {
-                projection_hit,
-                ..diagnostics
-            },
-        )
+        (torque, torque != command, AxisDiagnostics { projection_hit, ..diagnostics })
     }
 
     /// Replaces the MRAC input of the last observer update by one differing by `delta_u`
@@ -278,19 +264,9 @@ impl AxisController {
 
     /// All evolving values are finite and within `limit` in magnitude.
     pub(crate) fn is_bounded_by(&self, limit: f64) -> bool {
-        [
-            self.filtered,
-            self.integral,
-            self.z,
-            self.h[0],
-            self.h[1],
-            self.h1,
-            self.h2,
-            self.xi_hat[0],
-            self.xi_hat[1],
-        ]
-        .iter()
-        .all(|v| v.is_finite() && v.abs() <= limit)
+        [self.filtered, self.integral, self.z, self.h[0], self.h[1], self.h1, self.h2, self.xi_hat[0], self.xi_hat[1]]
+            .iter()
+            .all(|v| v.is_finite() && v.abs() <= limit)
     }
 }
 
@@ -307,5 +283,4 @@ mod tests {
             assert!((z * z.abs().powf(0.4) - sig).abs() <= 1e-14 * sig.abs(), "{z}");
         }
     }
-
 }

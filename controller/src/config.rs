@@ -174,11 +174,7 @@ impl core::fmt::Display for ConfigError {
 impl std::error::Error for ConfigError {}
 
 pub(crate) fn config_error(field: &str, requirement: &str, value: impl core::fmt::Debug) -> ConfigError {
-    ConfigError {
-        field: format!("controller.{field}"),
-        requirement: requirement.to_string(),
-        value: format!("{value:?}"),
-    }
+    ConfigError { field: format!("controller.{field}"), requirement: requirement.to_string(), value: format!("{value:?}") }
 }
 
 type Check = Result<(), ConfigError>;
@@ -245,11 +241,7 @@ impl ControllerConfig {
         positive("j6", self.j6)?;
         let ratio = self.j5 / self.j6;
         if !(1.0 < ratio && ratio < 2.0) {
-            return Err(config_error(
-                "j5",
-                &format!("and controller.j6 must satisfy 1 < j5/j6 < 2 (j5/j6 = {ratio})"),
-                self.j5,
-            ));
+            return Err(config_error("j5", &format!("and controller.j6 must satisfy 1 < j5/j6 < 2 (j5/j6 = {ratio})"), self.j5));
         }
         non_negative("j8", self.j8)?;
         for (i, &v) in self.j9.iter().enumerate() {
@@ -271,18 +263,10 @@ impl ControllerConfig {
         positive("reference.natural_frequency", self.reference.natural_frequency)?;
         positive("reference.damping", self.reference.damping)?;
         if !(self.reference.input_gain.is_finite() && self.reference.input_gain != 0.0) {
-            return Err(config_error(
-                "reference.input_gain",
-                "must be a finite non-zero number",
-                self.reference.input_gain,
-            ));
+            return Err(config_error("reference.input_gain", "must be a finite non-zero number", self.reference.input_gain));
         }
         if let Some((name, value)) = self.model.invalid_field() {
-            return Err(config_error(
-                &format!("model.{name}"),
-                "must be a finite number > 0",
-                value,
-            ));
+            return Err(config_error(&format!("model.{name}"), "must be a finite number > 0", value));
         }
         finite("omega_r", self.omega_r)?;
         match self.torque_limit {

@@ -43,30 +43,17 @@ impl Design {
         let h1_star = (b_pinv * br)[0];
         let h2_star = -(b_pinv * b)[0];
         if (a + b * h_star - ar).amax() > EXACTNESS {
-            return Err(config_error(
-                "reference",
-                "cannot be matched by the plant model (A + B·H* != Ar)",
-                reference,
-            ));
+            return Err(config_error("reference", "cannot be matched by the plant model (A + B·H* != Ar)", reference));
         }
 
         let q = Matrix2::from_fn(|r, c| config.q[r][c]);
         if !q.iter().all(|v| v.is_finite()) || (q - q.transpose()).amax() > 0.0 || q.cholesky().is_none() {
             return Err(config_error("q", "must be a symmetric positive-definite 2x2 matrix", config.q));
         }
-        let p = solve_lyapunov(&ar, &q).ok_or_else(|| {
-            config_error(
-                "reference",
-                "must give a Hurwitz Ar (the Lyapunov equation has no solution)",
-                reference,
-            )
-        })?;
+        let p = solve_lyapunov(&ar, &q)
+            .ok_or_else(|| config_error("reference", "must give a Hurwitz Ar (the Lyapunov equation has no solution)", reference))?;
         if p.cholesky().is_none() {
-            return Err(config_error(
-                "reference",
-                "must give a Hurwitz Ar (P is not positive definite)",
-                reference,
-            ));
+            return Err(config_error("reference", "must give a Hurwitz Ar (P is not positive definite)", reference));
         }
         let p_bar2 = p * b;
 
@@ -106,9 +93,9 @@ mod tests {
         assert_eq!(d.h_star, [-15.0, -1.0]);
         assert_eq!((d.h1_star, d.h2_star), (2.0, -1.0));
         let expected_p = [[900.0, 50.0], [50.0, 50.0]];
-        for r in 0..2 {
-            for c in 0..2 {
-                assert!((d.p[r][c] - expected_p[r][c]).abs() < 1e-9, "P[{r}][{c}] = {}", d.p[r][c]);
+        for (r, (row, expected)) in d.p.iter().zip(&expected_p).enumerate() {
+            for (c, (p, e)) in row.iter().zip(expected).enumerate() {
+                assert!((p - e).abs() < 1e-9, "P[{r}][{c}] = {p}");
             }
         }
         assert!((d.p_bar2[0] - 50.0).abs() < 1e-9 && (d.p_bar2[1] - 50.0).abs() < 1e-9);
@@ -118,11 +105,7 @@ mod tests {
     fn p_follows_a_different_q_and_reference() {
         let config = ControllerConfig {
             q: [[10.0, 1.0], [1.0, 3.0]],
-            reference: ReferenceModel {
-                natural_frequency: 3.0,
-                damping: 0.7,
-                input_gain: 1.0,
-            },
+            reference: ReferenceModel { natural_frequency: 3.0, damping: 0.7, input_gain: 1.0 },
             ..ControllerConfig::default()
         };
         let d = Design::new(&config).unwrap();
@@ -135,25 +118,16 @@ mod tests {
 
     #[test]
     fn indefinite_q_is_refused() {
-        let config = ControllerConfig {
-            q: [[1.0, 0.0], [0.0, -1.0]],
-            ..ControllerConfig::default()
-        };
+        let config = ControllerConfig { q: [[1.0, 0.0], [0.0, -1.0]], ..ControllerConfig::default() };
         let err = Design::new(&config).unwrap_err();
         assert_eq!(err.field, "controller.q");
-        let asymmetric = ControllerConfig {
-            q: [[1.0, 0.5], [0.0, 1.0]],
-            ..ControllerConfig::default()
-        };
+        let asymmetric = ControllerConfig { q: [[1.0, 0.5], [0.0, 1.0]], ..ControllerConfig::default() };
         assert_eq!(Design::new(&asymmetric).unwrap_err().field, "controller.q");
     }
 
     #[test]
     fn projection_bounds_must_contain_the_ideal_gains() {
-        let config = ControllerConfig {
-            h1_bounds: [2.5, 4.0],
-            ..ControllerConfig::default()
-        };
+        let config = ControllerConfig { h1_bounds: [2.5, 4.0], ..ControllerConfig::default() };
         let err = Design::new(&config).unwrap_err();
         assert_eq!(err.field, "controller.h1_bounds");
         assert!(err.requirement.contains("ideal gain 2"), "{err}");

@@ -98,12 +98,7 @@ pub struct ControlInput {
 impl ControlInput {
     /// The input of sample `sample` with no applied torque reported.
     pub fn new(sample: u64, state: AttitudeState, setpoint: [f64; 3]) -> ControlInput {
-        ControlInput {
-            sample,
-            state,
-            setpoint,
-            applied_torque: None,
-        }
+        ControlInput { sample, state, setpoint, applied_torque: None }
     }
 }
 
@@ -247,12 +242,10 @@ impl AttitudeController {
                     reference.start_axis_at(i, [x.angle[i], x.rate[i]]);
                 }
             }
-            (Some(_), Some(commanded), Some(applied)) if gap == 1 && applied != commanded => {
-                if applied.iter().all(|u| u.is_finite()) {
-                    for i in 0..3 {
-                        let delta_u = self.constants[i].input_gain * (applied[i] - commanded[i]);
-                        axes[i].correct_observer(&self.gains, self.decay_period, delta_u);
-                    }
+            (Some(_), Some(commanded), Some(applied)) if gap == 1 && applied != commanded && applied.iter().all(|u| u.is_finite()) => {
+                for i in 0..3 {
+                    let delta_u = self.constants[i].input_gain * (applied[i] - commanded[i]);
+                    axes[i].correct_observer(&self.gains, self.decay_period, delta_u);
                 }
             }
             (Some(_), _, _) if gap > 1 => {
@@ -267,7 +260,8 @@ impl AttitudeController {
                 reference.advance_axis(i, r, dt);
             }
         }
-        let outside_barrier = |i: usize| !((x.angle[i] - reference.axis(i)[0]).abs() < self.config.j9[i]);
+        // Outside unless strictly inside: a NaN error counts as outside.
+        let outside_barrier = |i: usize| (x.angle[i] - reference.axis(i)[0]).abs().partial_cmp(&self.config.j9[i]) != Some(core::cmp::Ordering::Less);
         let rejoined = gap > 1 && (0..3).any(outside_barrier);
         if rejoined {
             axes = [AxisController::new(&self.design); 3];
@@ -276,19 +270,9 @@ impl AttitudeController {
             }
         }
         let drift = self.model.drift(&x.rate, self.config.omega_r);
-        let mut out = ControlOutput {
-            missed: gap - 1,
-            rejoined,
-            ..ControlOutput::default()
-        };
+        let mut out = ControlOutput { missed: gap - 1, rejoined, ..ControlOutput::default() };
         for i in 0..3 {
-            let measurement = AxisMeasurement {
-                angle: x.angle[i],
-                rate: x.rate[i],
-                drift: drift[i],
-                psi: reference.axis(i),
-                command: command[i],
-            };
+            let measurement = AxisMeasurement { angle: x.angle[i], rate: x.rate[i], drift: drift[i], psi: reference.axis(i), command: command[i] };
             (out.torque[i], out.saturated[i], out.axes[i]) = axes[i].step(&self.gains, &self.constants[i], measurement, dt, self.decay);
             reference.advance_axis(i, command[i], dt);
         }

@@ -48,15 +48,9 @@ fn refused_input_leaves_the_state_untouched() {
 
 #[test]
 fn adaptation_off_keeps_the_ideal_gains() {
-    let config = ControllerConfig {
-        adapt: Adaptation::Off,
-        ..ControllerConfig::default()
-    };
+    let config = ControllerConfig { adapt: Adaptation::Off, ..ControllerConfig::default() };
     let mut c = AttitudeController::new(config).unwrap();
-    let x = AttitudeState {
-        angle: [0.01, -0.02, 0.03],
-        rate: [0.1, 0.2, -0.1],
-    };
+    let x = AttitudeState { angle: [0.01, -0.02, 0.03], rate: [0.1, 0.2, -0.1] };
     for _ in 0..100 {
         step(&mut c, &x).unwrap();
     }
@@ -66,17 +60,9 @@ fn adaptation_off_keeps_the_ideal_gains() {
 
 #[test]
 fn paper_signs_move_the_gains_the_opposite_way() {
-    let x = AttitudeState {
-        angle: [0.01, 0.0, 0.0],
-        rate: [0.05, 0.0, 0.0],
-    };
+    let x = AttitudeState { angle: [0.01, 0.0, 0.0], rate: [0.05, 0.0, 0.0] };
     let gains_after = |adapt| {
-        let mut c = AttitudeController::new(ControllerConfig {
-            adapt,
-            projection: false,
-            ..ControllerConfig::default()
-        })
-        .unwrap();
+        let mut c = AttitudeController::new(ControllerConfig { adapt, projection: false, ..ControllerConfig::default() }).unwrap();
         step(&mut c, &x).unwrap();
         step(&mut c, &x).unwrap().axes[0]
     };
@@ -89,23 +75,13 @@ fn paper_signs_move_the_gains_the_opposite_way() {
 
 #[test]
 fn projection_clamps_and_reports() {
-    let config = ControllerConfig {
-        g1: 1e6,
-        ..ControllerConfig::default()
-    };
+    let config = ControllerConfig { g1: 1e6, ..ControllerConfig::default() };
     let mut c = AttitudeController::new(config).unwrap();
-    let x = AttitudeState {
-        angle: [0.1, 0.0, 0.0],
-        rate: [0.0; 3],
-    };
+    let x = AttitudeState { angle: [0.1, 0.0, 0.0], rate: [0.0; 3] };
     step(&mut c, &x).unwrap();
     let first = step(&mut c, &x).unwrap().axes[0];
     assert_eq!(first.h1, 1.0);
-    let mut unclamped = AttitudeController::new(ControllerConfig {
-        projection: false,
-        ..config
-    })
-    .unwrap();
+    let mut unclamped = AttitudeController::new(ControllerConfig { projection: false, ..config }).unwrap();
     let out = step(&mut unclamped, &x).unwrap().axes[0];
     assert!(!out.projection_hit);
     assert!(step(&mut unclamped, &x).unwrap().axes[0].h1 < 1.0);
@@ -113,16 +89,9 @@ fn projection_clamps_and_reports() {
 
 #[test]
 fn the_three_laws_differ_only_in_the_surface() {
-    let x = AttitudeState {
-        angle: [0.01, 0.02, -0.01],
-        rate: [0.1, -0.1, 0.05],
-    };
+    let x = AttitudeState { angle: [0.01, 0.02, -0.01], rate: [0.1, -0.1, 0.05] };
     let sliding = |law| {
-        let mut c = AttitudeController::new(ControllerConfig {
-            law,
-            ..ControllerConfig::default()
-        })
-        .unwrap();
+        let mut c = AttitudeController::new(ControllerConfig { law, ..ControllerConfig::default() }).unwrap();
         for _ in 0..10 {
             step(&mut c, &x).unwrap();
         }
@@ -168,34 +137,10 @@ fn invalid_fields_are_named() {
         (ControllerConfig { h2_bounds: [-0.9, -0.25], ..d }, "controller.h2_bounds"),
         (ControllerConfig { q: [[1600.0, 0.0], [0.0, 0.0]], ..d }, "controller.q"),
         (ControllerConfig { omega_r: f64::NAN, ..d }, "controller.omega_r"),
-        (
-            ControllerConfig {
-                reference: ReferenceModel { natural_frequency: 0.0, ..d.reference },
-                ..d
-            },
-            "controller.reference.natural_frequency",
-        ),
-        (
-            ControllerConfig {
-                reference: ReferenceModel { damping: -0.25, ..d.reference },
-                ..d
-            },
-            "controller.reference.damping",
-        ),
-        (
-            ControllerConfig {
-                reference: ReferenceModel { input_gain: 0.0, ..d.reference },
-                ..d
-            },
-            "controller.reference.input_gain",
-        ),
-        (
-            ControllerConfig {
-                model: attitude_model::Airframe { iz: 0.0, ..d.model },
-                ..d
-            },
-            "controller.model.iz",
-        ),
+        (ControllerConfig { reference: ReferenceModel { natural_frequency: 0.0, ..d.reference }, ..d }, "controller.reference.natural_frequency"),
+        (ControllerConfig { reference: ReferenceModel { damping: -0.25, ..d.reference }, ..d }, "controller.reference.damping"),
+        (ControllerConfig { reference: ReferenceModel { input_gain: 0.0, ..d.reference }, ..d }, "controller.reference.input_gain"),
+        (ControllerConfig { model: attitude_model::Airframe { iz: 0.0, ..d.model }, ..d }, "controller.model.iz"),
     ];
     for (config, field) in cases {
         let err = refused(config);
@@ -221,20 +166,14 @@ fn config_parses_from_toml_and_refuses_unknown_keys() {
 fn an_extreme_state_is_refused_whole() {
     let mut c = AttitudeController::new(ControllerConfig::default()).unwrap();
     let reference = step(&mut c.clone(), &AttitudeState::default()).unwrap();
-    let extreme = AttitudeState {
-        angle: [1e300, 0.0, 0.0],
-        rate: [1e300, -1e300, 1e300],
-    };
+    let extreme = AttitudeState { angle: [1e300, 0.0, 0.0], rate: [1e300, -1e300, 1e300] };
     assert_eq!(step(&mut c, &extreme), Err(StepError::NonFiniteOutput));
     assert_eq!(step(&mut c, &AttitudeState::default()).unwrap(), reference);
 }
 
 #[test]
 fn a_controller_joining_a_running_loop_starts_the_reference_at_the_measured_state() {
-    let x = AttitudeState {
-        angle: [0.3, 0.25, 0.2],
-        rate: [0.0; 3],
-    };
+    let x = AttitudeState { angle: [0.3, 0.25, 0.2], rate: [0.0; 3] };
     let mut joined = AttitudeController::new(ControllerConfig::default()).unwrap();
     let out = joined.step(1e-3, &ControlInput::new(500, x, SETPOINT)).unwrap();
     for axis in out.axes {
@@ -247,16 +186,10 @@ fn a_controller_joining_a_running_loop_starts_the_reference_at_the_measured_stat
 #[test]
 fn the_observer_integrates_the_torque_actually_applied() {
     let x0 = AttitudeState::default();
-    let x1 = AttitudeState {
-        angle: [1e-4, 0.0, 0.0],
-        rate: [0.05, 0.04, 0.06],
-    };
+    let x1 = AttitudeState { angle: [1e-4, 0.0, 0.0], rate: [0.05, 0.04, 0.06] };
     let mut c = AttitudeController::new(ControllerConfig::default()).unwrap();
     let out = step(&mut c, &x0).unwrap();
-    let applied = |torque| ControlInput {
-        applied_torque: Some(torque),
-        ..ControlInput::new(1, x1, SETPOINT)
-    };
+    let applied = |torque| ControlInput { applied_torque: Some(torque), ..ControlInput::new(1, x1, SETPOINT) };
     let plain = c.clone().step(1e-3, &ControlInput::new(1, x1, SETPOINT)).unwrap();
     // Applying exactly the command changes nothing, bit for bit.
     assert_eq!(c.clone().step(1e-3, &applied(out.torque)).unwrap(), plain);
@@ -308,10 +241,7 @@ fn the_observer_estimate_carries_across_a_gap_instead_of_jumping() {
         last = step(&mut c, &x).unwrap();
     }
     // Over the 5 missed periods the rates changed; the observer did not see it happen.
-    let moved = AttitudeState {
-        angle: [0.01, -0.01, 0.0],
-        rate: [0.3, -0.2, 0.1],
-    };
+    let moved = AttitudeState { angle: [0.01, -0.01, 0.0], rate: [0.3, -0.2, 0.1] };
     let after = c.step(1e-3, &ControlInput::new(10, moved, SETPOINT)).unwrap();
     for i in 0..3 {
         let (before, now) = (last.axes[i].disturbance_estimate, after.axes[i].disturbance_estimate);
@@ -329,39 +259,24 @@ fn the_observer_estimate_carries_across_a_gap_instead_of_jumping() {
 #[test]
 fn a_torque_limit_saturates_the_command_and_the_observer_integrates_what_was_applied() {
     let x0 = AttitudeState::default();
-    let x1 = AttitudeState {
-        angle: [0.0, 0.0, 0.001],
-        rate: [0.0, 0.0, 0.2],
-    };
+    let x1 = AttitudeState { angle: [0.0, 0.0, 0.001], rate: [0.0, 0.0, 0.2] };
     let mut free = AttitudeController::new(ControllerConfig::default()).unwrap();
     let unlimited = free.clone().step(1e-3, &ControlInput::new(0, x0, SETPOINT)).unwrap();
     // A limit between the roll and the yaw command: only yaw saturates.
     let limit = 0.11;
     assert!(unlimited.torque[0].abs() < limit && unlimited.torque[1].abs() < limit && unlimited.torque[2] > limit);
-    let mut limited = AttitudeController::new(ControllerConfig {
-        torque_limit: Some(limit),
-        ..ControllerConfig::default()
-    })
-    .unwrap();
+    let mut limited = AttitudeController::new(ControllerConfig { torque_limit: Some(limit), ..ControllerConfig::default() }).unwrap();
     let out = limited.step(1e-3, &ControlInput::new(0, x0, SETPOINT)).unwrap();
     assert_eq!(out.torque, [unlimited.torque[0], unlimited.torque[1], limit]);
     assert_eq!(out.saturated, [false, false, true]);
     assert!(!unlimited.saturated.contains(&true));
     // The saturated law's next step is the free law's told that the plant applied the limit.
     free.step(1e-3, &ControlInput::new(0, x0, SETPOINT)).unwrap();
-    let told = ControlInput {
-        applied_torque: Some(out.torque),
-        ..ControlInput::new(1, x1, SETPOINT)
-    };
+    let told = ControlInput { applied_torque: Some(out.torque), ..ControlInput::new(1, x1, SETPOINT) };
     let a = free.step(1e-3, &told).unwrap().axes[2];
     let b = limited.step(1e-3, &ControlInput::new(1, x1, SETPOINT)).unwrap().axes[2];
     assert!((a.disturbance_estimate - b.disturbance_estimate).abs() < 1e-12, "{a:?} vs {b:?}");
-    assert!(refused(ControllerConfig {
-        torque_limit: Some(0.0),
-        ..ControllerConfig::default()
-    })
-    .to_string()
-    .contains("torque_limit"));
+    assert!(refused(ControllerConfig { torque_limit: Some(0.0), ..ControllerConfig::default() }).to_string().contains("torque_limit"));
 }
 
 #[test]
@@ -379,10 +294,7 @@ fn a_gap_that_leaves_the_state_outside_the_barrier_joins_again_at_the_measured_s
             break out.axes.map(|a| a.psi[0]);
         }
     };
-    let off_by = |delta: [f64; 3]| AttitudeState {
-        angle: [0, 1, 2].map(|i| psi[i] + delta[i]),
-        rate: [0.1, 0.0, 0.0],
-    };
+    let off_by = |delta: [f64; 3]| AttitudeState { angle: [0, 1, 2].map(|i| psi[i] + delta[i]), rate: [0.1, 0.0, 0.0] };
     // Inside every barrier (j9 = 0.05, 0.035, 0.01 rad) after the gap: the law carries on.
     let inside = off_by([0.02, 0.01, 0.005]);
     let carried = c.clone().step(1e-3, &ControlInput::new(120, inside, SETPOINT)).unwrap();
@@ -392,10 +304,7 @@ fn a_gap_that_leaves_the_state_outside_the_barrier_joins_again_at_the_measured_s
     // as a controller joining at that sample would.
     let outside = off_by([0.02, 0.01, 0.02]);
     let rejoined = c.clone().step(1e-3, &ControlInput::new(120, outside, SETPOINT)).unwrap();
-    let joined = AttitudeController::new(ControllerConfig::default())
-        .unwrap()
-        .step(1e-3, &ControlInput::new(120, outside, SETPOINT))
-        .unwrap();
+    let joined = AttitudeController::new(ControllerConfig::default()).unwrap().step(1e-3, &ControlInput::new(120, outside, SETPOINT)).unwrap();
     assert!(rejoined.rejoined && !joined.rejoined);
     assert_eq!(rejoined.torque, joined.torque);
     assert_eq!(rejoined.axes, joined.axes);

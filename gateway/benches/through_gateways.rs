@@ -17,14 +17,14 @@ mod hosts;
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns};
 use attitude_bridge::latency::LatencyHistogram;
 use attitude_gateway::{decode, publisher, zenoh_config, Options, Side};
+use attitude_rt::transport_bench::{echo, measure, Measured, Transport};
 use attitude_wire::samples::{StateSample, TorqueSample, TORQUE_STATUS_OK};
 use attitude_wire::statistics::LatencyStats;
-use std::time::Duration;
-use zenoh::Wait;
-use attitude_rt::transport_bench::{echo, measure, Measured, Transport};
 use hosts::{command_on, Hosts, TwoHosts};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+use zenoh::Wait;
 
 /// One row: what was measured and where.
 struct Row {
@@ -147,7 +147,8 @@ fn zenoh_row(round_trips: u64, warm_up: u64) -> Row {
         }
         let state = StateSample { seq, t_pub_ns: monotonic_ns(), ..StateSample::blank() };
         state_out.put(bytemuck::bytes_of(&state).to_vec()).wait().expect("the state goes out");
-        let answer = torque_in.recv_timeout(Duration::from_secs(2)).expect("the Zenoh subscriber").unwrap_or_else(|| panic!("bare Zenoh: no answer to {seq}"));
+        let answer =
+            torque_in.recv_timeout(Duration::from_secs(2)).expect("the Zenoh subscriber").unwrap_or_else(|| panic!("bare Zenoh: no answer to {seq}"));
         let torque: TorqueSample = decode(&answer.payload().to_bytes()).expect("a torque sample's bytes");
         assert_eq!(torque.seq, seq, "bare Zenoh: the answer to another state");
         if seq >= warm_up {

@@ -140,10 +140,7 @@ pub fn run(options: &Options) -> Result<Report, String> {
         publisher(&session, key(&options.prefix, service)).map_err(|e| format!("cannot declare the Zenoh publisher of {service}: {e}"))
     };
     let subscriber = |service: &str| {
-        session
-            .declare_subscriber(key(&options.prefix, service))
-            .wait()
-            .map_err(|e| format!("cannot declare the Zenoh subscriber of {service}: {e}"))
+        session.declare_subscriber(key(&options.prefix, service)).wait().map_err(|e| format!("cannot declare the Zenoh subscriber of {service}: {e}"))
     };
     let mut report = Report {
         prefix: options.prefix.clone(),

@@ -3,13 +3,13 @@
 //! network namespaces of the test's own joined by a veth pair. Lockstep through the gateways
 //! equals `sim` bit for bit, whatever the network does to it.
 
+use attitude_bridge::stats::StatsSubscriber;
+use attitude_wire::statistics::ROLE_PLANT;
+use iceoryx2::prelude::ipc;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
-use attitude_bridge::stats::StatsSubscriber;
-use attitude_wire::statistics::ROLE_PLANT;
-use iceoryx2::prelude::ipc;
 use zenoh::Wait;
 
 mod hosts;
@@ -40,7 +40,6 @@ fn stop(child: Child) -> Output {
     assert!(status.success());
     child.wait_with_output().unwrap()
 }
-
 
 /// The plant report's per-axis numbers as `sim` writes them: `axes` (judged) with
 /// `reported_by_controller` merged back in.
@@ -96,20 +95,46 @@ fn await_running_loop(test: &str) {
 /// A lockstep run of `duration` simulated seconds through two gateways in two iceoryx2
 /// domains over TCP between `hosts`; `meddle` gets the Zenoh endpoint while the run goes on
 /// and is stopped (its flag set) at its end.
-fn lockstep_through_gateways(test: &str, hosts: &Hosts, duration: &str, meddle: impl FnOnce(String, Arc<AtomicBool>) -> std::thread::JoinHandle<()>) -> Reports {
+fn lockstep_through_gateways(
+    test: &str,
+    hosts: &Hosts,
+    duration: &str,
+    meddle: impl FnOnce(String, Arc<AtomicBool>) -> std::thread::JoinHandle<()>,
+) -> Reports {
     let pid = std::process::id();
     let dir = std::env::temp_dir().join(format!("attitude-gateway-test-{test}-{pid}"));
     std::fs::create_dir_all(&dir).unwrap();
     let file = |name: &str| dir.join(name).to_str().unwrap().to_string();
     let (prefix, plant_domain, controller_domain) = names(test);
     let endpoint = hosts.endpoint.clone();
-    let plant_gateway = gateway(&hosts.plant, &["--prefix", &prefix, "--side", "plant", "--domain", &plant_domain, "--listen", &endpoint, "--json", &file("gw-plant.json")]);
-    let controller_gateway = gateway(&hosts.controller, &["--prefix", &prefix, "--side", "controller", "--domain", &controller_domain, "--connect", &endpoint, "--json", &file("gw-controller.json")]);
+    let plant_gateway = gateway(
+        &hosts.plant,
+        &["--prefix", &prefix, "--side", "plant", "--domain", &plant_domain, "--listen", &endpoint, "--json", &file("gw-plant.json")],
+    );
+    let controller_gateway = gateway(
+        &hosts.controller,
+        &["--prefix", &prefix, "--side", "controller", "--domain", &controller_domain, "--connect", &endpoint, "--json", &file("gw-controller.json")],
+    );
     let stop_meddling = Arc::new(AtomicBool::new(false));
     let meddler = meddle(endpoint.clone(), stop_meddling.clone());
     let side = |ns: &Option<String>, role: &str, domain: &str, json: &str| {
         command_on(ns, &attitude_rt())
-            .args([role, "--prefix", &prefix, "--domain", domain, "--wait", "event", "--rt", "off", "--duration", duration, "--quiet", "--json", json])
+            .args([
+                role,
+                "--prefix",
+                &prefix,
+                "--domain",
+                domain,
+                "--wait",
+                "event",
+                "--rt",
+                "off",
+                "--duration",
+                duration,
+                "--quiet",
+                "--json",
+                json,
+            ])
             .stderr(Stdio::piped())
             .spawn()
             .unwrap()
@@ -255,7 +280,10 @@ impl RealtimeLoop {
         // 200 ms (more under load) after a 1 s cut, at 1.4 s to 2.1 s of silence or later, past
         // the default 2 s peer timeout; the sides wait 5 s before they give the peer up.
         let common = ["--prefix", &prefix, "--wait", "event", "--rt", "off", "--quiet", "--peer-timeout", "5"];
-        let controller = side(&hosts.controller, &[&["controller", "--domain", &controller_domain, "--on-plant-loss", "wait", "--json", &file("controller.json")][..], &common].concat());
+        let controller = side(
+            &hosts.controller,
+            &[&["controller", "--domain", &controller_domain, "--on-plant-loss", "wait", "--json", &file("controller.json")][..], &common].concat(),
+        );
         let plant = side(
             &hosts.plant,
             &[

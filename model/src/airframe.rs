@@ -20,13 +20,7 @@ pub struct Airframe {
 
 impl Default for Airframe {
     fn default() -> Self {
-        Airframe {
-            ix: 4.856e-3,
-            iy: 4.856e-3,
-            iz: 8.801e-3,
-            arm_length: 0.225,
-            rotor_inertia: 1.14e-7,
-        }
+        Airframe { ix: 4.856e-3, iy: 4.856e-3, iz: 8.801e-3, arm_length: 0.225, rotor_inertia: 1.14e-7 }
     }
 }
 
@@ -34,12 +28,7 @@ impl Airframe {
     /// The same airframe with all three inertias multiplied by `scale` (arm and rotor unchanged).
     #[must_use]
     pub fn with_inertia_scale(&self, scale: f64) -> Airframe {
-        Airframe {
-            ix: self.ix * scale,
-            iy: self.iy * scale,
-            iz: self.iz * scale,
-            ..*self
-        }
+        Airframe { ix: self.ix * scale, iy: self.iy * scale, iz: self.iz * scale, ..*self }
     }
 
     /// The coefficients v1..v8 of the paper's Eq. 1–2 for this airframe.
@@ -58,15 +47,9 @@ impl Airframe {
 
     /// Names the first parameter that is not finite and strictly positive, with its value.
     pub fn invalid_field(&self) -> Option<(&'static str, f64)> {
-        [
-            ("ix", self.ix),
-            ("iy", self.iy),
-            ("iz", self.iz),
-            ("arm_length", self.arm_length),
-            ("rotor_inertia", self.rotor_inertia),
-        ]
-        .into_iter()
-        .find(|(_, v)| !(v.is_finite() && *v > 0.0))
+        [("ix", self.ix), ("iy", self.iy), ("iz", self.iz), ("arm_length", self.arm_length), ("rotor_inertia", self.rotor_inertia)]
+            .into_iter()
+            .find(|(_, v)| !(v.is_finite() && *v > 0.0))
     }
 }
 
@@ -96,11 +79,7 @@ impl Coefficients {
     /// rotor speed `omega_r` [rad/s].
     pub fn drift(&self, rate: &[f64; 3], omega_r: f64) -> [f64; 3] {
         let [xb, xd, xf] = *rate;
-        [
-            self.v1 * xd * xf + self.v2 * omega_r * xd,
-            self.v3 * xb * xf - self.v4 * omega_r * xb,
-            self.v5 * xb * xd,
-        ]
+        [self.v1 * xd * xf + self.v2 * omega_r * xd, self.v3 * xb * xf - self.v4 * omega_r * xb, self.v5 * xb * xd]
     }
 
     /// Torque-to-acceleration gains [v6, v7, v8] of roll, pitch and yaw.

@@ -18,11 +18,7 @@ pub struct ReferenceModel {
 
 impl Default for ReferenceModel {
     fn default() -> Self {
-        ReferenceModel {
-            natural_frequency: 4.0,
-            damping: 0.25,
-            input_gain: 2.0,
-        }
+        ReferenceModel { natural_frequency: 4.0, damping: 0.25, input_gain: 2.0 }
     }
 }
 
@@ -53,10 +49,7 @@ pub fn rk4_step(psi: [f64; 2], a0: f64, a1: f64, forcing: f64, dt: f64) -> [f64;
     let k2 = f(at(k1, dt / 2.0));
     let k3 = f(at(k2, dt / 2.0));
     let k4 = f(at(k3, dt));
-    [
-        psi[0] + dt / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
-        psi[1] + dt / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
-    ]
+    [psi[0] + dt / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]), psi[1] + dt / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])]
 }
 
 /// The reference trajectory of the three axes: ψ = [ψ1 (rad), ψ2 (rad/s)] per axis, starting at
@@ -72,12 +65,7 @@ pub struct Reference {
 impl Reference {
     /// The trajectory at rest (ψ = 0) at time 0.
     pub fn new(model: &ReferenceModel) -> Reference {
-        Reference {
-            a0: model.a0(),
-            a1: model.a1(),
-            input_gain: model.input_gain,
-            psi: [[0.0; 2]; 3],
-        }
+        Reference { a0: model.a0(), a1: model.a1(), input_gain: model.input_gain, psi: [[0.0; 2]; 3] }
     }
 
     /// ψ of roll, pitch and yaw now.

@@ -54,9 +54,6 @@ impl AttitudeState {
 
     /// True when every component is finite and no larger than `limit` in magnitude.
     pub fn is_bounded_by(&self, limit: f64) -> bool {
-        self.angle
-            .iter()
-            .chain(self.rate.iter())
-            .all(|v| v.is_finite() && v.abs() <= limit)
+        self.angle.iter().chain(self.rate.iter()).all(|v| v.is_finite() && v.abs() <= limit)
     }
 }

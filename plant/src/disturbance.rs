@@ -31,42 +31,19 @@ pub enum Disturbance {
 
 impl Disturbance {
     /// Paper scenario (a): A = 0.5, 0.1 → 1 Hz over 10 s.
-    pub const CHIRP_A: Disturbance = Disturbance::Chirp {
-        amplitude: 0.5,
-        f0: 0.1,
-        f1: 1.0,
-        sweep_time: 10.0,
-    };
+    pub const CHIRP_A: Disturbance = Disturbance::Chirp { amplitude: 0.5, f0: 0.1, f1: 1.0, sweep_time: 10.0 };
     /// Paper scenario (b): A = 5, 1 → 10 Hz over 10 s.
-    pub const CHIRP_B: Disturbance = Disturbance::Chirp {
-        amplitude: 5.0,
-        f0: 1.0,
-        f1: 10.0,
-        sweep_time: 10.0,
-    };
+    pub const CHIRP_B: Disturbance = Disturbance::Chirp { amplitude: 5.0, f0: 1.0, f1: 10.0, sweep_time: 10.0 };
     /// Stress test (not in the paper): A = 20, 0.1 → 1 Hz over 10 s.
-    pub const CHIRP_STRESS: Disturbance = Disturbance::Chirp {
-        amplitude: 20.0,
-        f0: 0.1,
-        f1: 1.0,
-        sweep_time: 10.0,
-    };
+    pub const CHIRP_STRESS: Disturbance = Disturbance::Chirp { amplitude: 20.0, f0: 0.1, f1: 1.0, sweep_time: 10.0 };
     /// Stress test (not in the paper): n = 10 from t = 2 s on.
-    pub const STEP: Disturbance = Disturbance::Step {
-        magnitude: 10.0,
-        onset: 2.0,
-    };
+    pub const STEP: Disturbance = Disturbance::Step { magnitude: 10.0, onset: 2.0 };
 
     /// n(t) at time `t` [s].
     pub fn at(&self, t: f64) -> f64 {
         match *self {
             Disturbance::None => 0.0,
-            Disturbance::Chirp {
-                amplitude,
-                f0,
-                f1,
-                sweep_time,
-            } => amplitude * (2.0 * PI * (f0 * t + (f1 - f0) * t * t / (2.0 * sweep_time))).sin(),
+            Disturbance::Chirp { amplitude, f0, f1, sweep_time } => amplitude * (2.0 * PI * (f0 * t + (f1 - f0) * t * t / (2.0 * sweep_time))).sin(),
             Disturbance::Step { magnitude, onset } => {
                 if t >= onset {
                     magnitude
@@ -81,20 +58,14 @@ impl Disturbance {
     pub fn invalid_field(&self) -> Option<&'static str> {
         match *self {
             Disturbance::None => None,
-            Disturbance::Chirp {
-                amplitude,
-                f0,
-                f1,
-                sweep_time,
-            } => [("amplitude", amplitude), ("f0", f0), ("f1", f1)]
+            Disturbance::Chirp { amplitude, f0, f1, sweep_time } => [("amplitude", amplitude), ("f0", f0), ("f1", f1)]
                 .into_iter()
                 .find(|(_, v)| !v.is_finite())
                 .map(|(name, _)| name)
                 .or((!(sweep_time.is_finite() && sweep_time > 0.0)).then_some("sweep_time")),
-            Disturbance::Step { magnitude, onset } => [("magnitude", magnitude), ("onset", onset)]
-                .into_iter()
-                .find(|(_, v)| !v.is_finite())
-                .map(|(name, _)| name),
+            Disturbance::Step { magnitude, onset } => {
+                [("magnitude", magnitude), ("onset", onset)].into_iter().find(|(_, v)| !v.is_finite()).map(|(name, _)| name)
+            }
         }
     }
 }
@@ -144,19 +115,9 @@ mod tests {
 
     #[test]
     fn invalid_parameters_are_named() {
-        let bad = Disturbance::Chirp {
-            amplitude: 1.0,
-            f0: 0.1,
-            f1: f64::INFINITY,
-            sweep_time: 10.0,
-        };
+        let bad = Disturbance::Chirp { amplitude: 1.0, f0: 0.1, f1: f64::INFINITY, sweep_time: 10.0 };
         assert_eq!(bad.invalid_field(), Some("f1"));
-        let bad = Disturbance::Chirp {
-            amplitude: 1.0,
-            f0: 0.1,
-            f1: 1.0,
-            sweep_time: 0.0,
-        };
+        let bad = Disturbance::Chirp { amplitude: 1.0, f0: 0.1, f1: 1.0, sweep_time: 0.0 };
         assert_eq!(bad.invalid_field(), Some("sweep_time"));
         assert_eq!(Disturbance::CHIRP_A.invalid_field(), None);
     }

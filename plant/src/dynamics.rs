@@ -79,10 +79,7 @@ impl PlantConfig {
             return fail("plant.xi".into(), "must be two finite numbers");
         }
         if let Some(name) = self.disturbance.invalid_field() {
-            return fail(
-                format!("plant.disturbance.{name}"),
-                "must be a finite number (sweep_time > 0)",
-            );
+            return fail(format!("plant.disturbance.{name}"), "must be a finite number (sweep_time > 0)");
         }
         if self.substeps == 0 {
             return fail("plant.substeps".into(), "must be at least 1");
@@ -110,10 +107,7 @@ impl Plant {
         config.validate()?;
         Ok(Plant {
             config,
-            truth: config
-                .airframe
-                .with_inertia_scale(config.inertia_scale)
-                .coefficients(),
+            truth: config.airframe.with_inertia_scale(config.inertia_scale).coefficients(),
             xi: if config.uncertainty { config.xi } else { [0.0, 0.0] },
             disturbance_mask: config.disturbance_axes.mask(),
             state: config.initial,
@@ -142,16 +136,9 @@ impl Plant {
         let gain = self.truth.input_gain();
         let mut accel = [0.0; 3];
         for i in 0..3 {
-            accel[i] = drift[i]
-                + gain[i] * torque[i]
-                + self.xi[0] * x.angle[i]
-                + self.xi[1] * x.rate[i]
-                + n[i];
+            accel[i] = drift[i] + gain[i] * torque[i] + self.xi[0] * x.angle[i] + self.xi[1] * x.rate[i] + n[i];
         }
-        AttitudeState {
-            angle: x.rate,
-            rate: accel,
-        }
+        AttitudeState { angle: x.rate, rate: accel }
     }
 
     /// Integrates one control period `[t, t + dt)` with `torque` held constant (zero-order hold),
@@ -188,7 +175,11 @@ impl Plant {
     /// Whether a table of `found` values holds one period's.
     fn check_table(&self, found: usize) -> Result<(), TableLength> {
         let expected = self.disturbance_evaluations();
-        if found == expected { Ok(()) } else { Err(TableLength { expected, found }) }
+        if found == expected {
+            Ok(())
+        } else {
+            Err(TableLength { expected, found })
+        }
     }
 
     /// Calls `at(index, time)` for every time one period's integration evaluates the
@@ -240,11 +231,7 @@ mod tests {
     use super::*;
 
     fn free_plant() -> Plant {
-        Plant::new(PlantConfig {
-            uncertainty: false,
-            ..PlantConfig::default()
-        })
-        .unwrap()
+        Plant::new(PlantConfig { uncertainty: false, ..PlantConfig::default() }).unwrap()
     }
 
     #[test]
@@ -283,14 +270,8 @@ mod tests {
 
     #[test]
     fn uncertainty_acts_as_a_spring_and_damper() {
-        let mut plant = Plant::new(PlantConfig {
-            initial: AttitudeState {
-                angle: [0.1, 0.0, 0.0],
-                rate: [0.0; 3],
-            },
-            ..PlantConfig::default()
-        })
-        .unwrap();
+        let mut plant =
+            Plant::new(PlantConfig { initial: AttitudeState { angle: [0.1, 0.0, 0.0], rate: [0.0; 3] }, ..PlantConfig::default() }).unwrap();
         let d = plant.derivative(0.0, &plant.state(), &[0.0; 3]);
         assert!((d.rate[0] - (-2.0 * 0.1)).abs() < 1e-15);
         // Ξ2 = +0.5 is anti-damping: the free response grows.
@@ -303,12 +284,7 @@ mod tests {
     #[test]
     fn substeps_converge() {
         let run = |substeps| {
-            let mut plant = Plant::new(PlantConfig {
-                substeps,
-                disturbance: Disturbance::CHIRP_B,
-                ..PlantConfig::default()
-            })
-            .unwrap();
+            let mut plant = Plant::new(PlantConfig { substeps, disturbance: Disturbance::CHIRP_B, ..PlantConfig::default() }).unwrap();
             for k in 0..1000 {
                 plant.advance(k as f64 * 1e-3, 1e-3, &[0.001, -0.001, 0.0005]);
             }
@@ -321,17 +297,9 @@ mod tests {
 
     #[test]
     fn invalid_config_names_the_field() {
-        let err = Plant::new(PlantConfig {
-            inertia_scale: 0.0,
-            ..PlantConfig::default()
-        })
-        .unwrap_err();
+        let err = Plant::new(PlantConfig { inertia_scale: 0.0, ..PlantConfig::default() }).unwrap_err();
         assert_eq!(err.field, "plant.inertia_scale");
-        let err = Plant::new(PlantConfig {
-            substeps: 0,
-            ..PlantConfig::default()
-        })
-        .unwrap_err();
+        let err = Plant::new(PlantConfig { substeps: 0, ..PlantConfig::default() }).unwrap_err();
         assert_eq!(err.field, "plant.substeps");
     }
 }

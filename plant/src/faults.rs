@@ -358,7 +358,11 @@ impl Faults {
                     FaultType::Stuck => self.held[i][axis],
                     FaultType::Delay => {
                         let past = &self.history[ring(k.saturating_sub(spec.value as u64))];
-                        if rate { past.rate[axis] } else { past.angle[axis] }
+                        if rate {
+                            past.rate[axis]
+                        } else {
+                            past.angle[axis]
+                        }
                     }
                     FaultType::Noise => *value + spec.value * normal(spec.seed, k, axis),
                     FaultType::Garbage => f64::NAN,
@@ -373,7 +377,8 @@ impl Faults {
     pub fn withholds_state(&self, k: u64) -> bool {
         self.specs().any(|s| {
             s.covers(k, self.period_ns)
-                && ((s.is_sensor() && s.kind == FaultType::Off) || (s.target == FaultTarget::StateLink && s.kind == FaultType::Drop && dropped(s.seed, k, s.value)))
+                && ((s.is_sensor() && s.kind == FaultType::Off)
+                    || (s.target == FaultTarget::StateLink && s.kind == FaultType::Drop && dropped(s.seed, k, s.value)))
         })
     }
 
@@ -385,7 +390,8 @@ impl Faults {
 
     /// Whether the torque answering sample `k` is lost on its way (`torque_link` drop).
     pub fn drops_torque(&self, k: u64) -> bool {
-        self.specs().any(|s| s.target == FaultTarget::TorqueLink && s.kind == FaultType::Drop && s.covers(k, self.period_ns) && dropped(s.seed, k, s.value))
+        self.specs()
+            .any(|s| s.target == FaultTarget::TorqueLink && s.kind == FaultType::Drop && s.covers(k, self.period_ns) && dropped(s.seed, k, s.value))
     }
 
     /// The fresh torque the plant gets at sample `k` when `fresh` answered it: the answer of

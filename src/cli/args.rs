@@ -1,13 +1,13 @@
 //! Command-line options of every subcommand and their conversion to the library's options.
 
+use attitude_bridge::wait::Wait;
 use attitude_closed_loop::actuation::MissPolicy;
-use attitude_wire::validate::PeerClock;
+use attitude_closed_loop::sim_config::{parse_fault, Scenario};
 use attitude_controller::{Adaptation, BarrierForm, Law};
 use attitude_plant::DisturbanceAxes;
-use attitude_closed_loop::sim_config::{parse_fault, Scenario};
-use attitude_bridge::wait::Wait;
-use attitude_rt::settings::{BusyStep, Mode, PlantLoss, RtChoice, Settings};
 use attitude_rt::recording::{Compression, RecordTarget};
+use attitude_rt::settings::{BusyStep, Mode, PlantLoss, RtChoice, Settings};
+use attitude_wire::validate::PeerClock;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -323,11 +323,9 @@ impl LoopArgs {
         if self.fifo_priority.is_some() {
             t.fifo_priority = self.fifo_priority;
         }
-        for (target, value) in [
-            (&mut t.budget, self.budget_us),
-            (&mut t.compute_budget, self.compute_budget_us),
-            (&mut t.wake_budget, self.wake_budget_us),
-        ] {
+        for (target, value) in
+            [(&mut t.budget, self.budget_us), (&mut t.compute_budget, self.compute_budget_us), (&mut t.wake_budget, self.wake_budget_us)]
+        {
             if value.is_some() {
                 *target = value.map(Duration::from_micros);
             }
@@ -376,10 +374,7 @@ pub struct CpuPair {
 fn cpu_pair(text: &str) -> Result<CpuPair, String> {
     let cpu = |s: &str| s.trim().parse::<usize>().map_err(|e| format!("`{s}`: {e}"));
     match text.split_once(',') {
-        Some((plant, controller)) => Ok(CpuPair {
-            plant: cpu(plant)?,
-            controller: cpu(controller)?,
-        }),
+        Some((plant, controller)) => Ok(CpuPair { plant: cpu(plant)?, controller: cpu(controller)? }),
         None => Err("two CPUs are needed, the plant's and the controller's: P,C".into()),
     }
 }

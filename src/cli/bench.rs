@@ -3,15 +3,15 @@
 use super::bench_args::{BenchArgs, BenchEchoArgs, PlacementArg};
 use super::commands::read_report;
 use super::Failure;
-use attitude_bridge::rt::{self, available_cpus, RtRequest};
-use attitude_rt::transport_bench::{self, Measured, Transport, TRANSPORTS};
-use attitude_closed_loop::simulate;
-use attitude_closed_loop::sim_config::SimConfig;
 use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
+use attitude_bridge::rt::{self, available_cpus, RtRequest};
+use attitude_closed_loop::sim_config::SimConfig;
+use attitude_closed_loop::simulate;
 use attitude_closed_loop::{Answer, ControllerSide, Delivery, PaperWorld, PlantSide, Progress};
 use attitude_rt::processes::{ControllerReport, PlantReport, RecordingReport, RoundTripBreakdown};
 use attitude_rt::recording::Compression;
+use attitude_rt::transport_bench::{self, Measured, Transport, TRANSPORTS};
 use serde::Serialize;
 use std::fmt::Write;
 use std::io::BufRead;
@@ -70,12 +70,9 @@ struct Report {
 pub fn echo(args: &BenchEchoArgs) -> Result<(), Failure> {
     let transport = args.transport;
     // Sleeping waits wake on time only with a fine timer slack; both sides set it.
-    rt::apply(&RtRequest {
-        cpu: args.cpu,
-        timer_slack_ns: Some(1),
-        ..RtRequest::default()
-    });
-    let (cpu_ns, wall_ns) = transport_bench::echo(transport, &args.domain, &args.endpoint, args.round_trips).map_err(|e| Failure::Run(format!("bench echo: {e}")))?;
+    rt::apply(&RtRequest { cpu: args.cpu, timer_slack_ns: Some(1), ..RtRequest::default() });
+    let (cpu_ns, wall_ns) =
+        transport_bench::echo(transport, &args.domain, &args.endpoint, args.round_trips).map_err(|e| Failure::Run(format!("bench echo: {e}")))?;
     println!("cpu_ns {cpu_ns} wall_ns {wall_ns}");
     Ok(())
 }
@@ -92,11 +89,7 @@ fn machine() -> String {
 fn run_one(transport: Transport, pinned: bool, cpus: &[usize], args: &BenchArgs, tag: &str) -> Result<Row, Failure> {
     let dir = std::env::temp_dir().join(format!("attitude-rt-bench-{}-{tag}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| Failure::Run(e.to_string()))?;
-    let endpoint = if transport.iceoryx2() {
-        format!("attitude-rt-bench/{}/{tag}", std::process::id())
-    } else {
-        dir.to_string_lossy().into_owned()
-    };
+    let endpoint = if transport.iceoryx2() { format!("attitude-rt-bench/{}/{tag}", std::process::id()) } else { dir.to_string_lossy().into_owned() };
     let round_trips = if transport.paced() { (args.round_trips / 10).max(1) } else { args.round_trips };
     let warm_up = if transport.paced() { (args.warm_up / 10).max(1) } else { args.warm_up };
     let exe = std::env::current_exe().map_err(|e| Failure::Run(e.to_string()))?;
@@ -126,20 +119,11 @@ fn run_one(transport: Transport, pinned: bool, cpus: &[usize], args: &BenchArgs,
             (v.len() == 2).then(|| 100.0 * v[0] as f64 / v[1].max(1) as f64)
         })
         .ok_or_else(|| Failure::Run(format!("{}: echo process failed ({})", transport.name(), output.status)))?;
-    Ok(Row {
-        transport,
-        pinned,
-        paced: transport.paced(),
-        measured,
-        echo_cpu_percent,
-    })
+    Ok(Row { transport, pinned, paced: transport.paced(), measured, echo_cpu_percent })
 }
 
 fn lockstep(duration: f64) -> Result<Lockstep, Failure> {
-    let config = SimConfig {
-        duration,
-        ..SimConfig::default()
-    };
+    let config = SimConfig { duration, ..SimConfig::default() };
     let started = std::time::Instant::now();
     simulate(&config, |_| Ok(())).map_err(|e| Failure::Run(e.to_string()))?;
     let in_process_steps_per_s = config.intervals() as f64 / started.elapsed().as_secs_f64();
@@ -153,10 +137,7 @@ fn lockstep(duration: f64) -> Result<Lockstep, Failure> {
         .map_err(|e| Failure::Run(e.to_string()))?;
     let report: Result<PlantReport, Failure> = read_report(&json, &format!("the lockstep run ({status})"));
     let _ = std::fs::remove_file(&json);
-    Ok(Lockstep {
-        in_process_steps_per_s,
-        iceoryx2_steps_per_s: report?.transport.steps_per_s,
-    })
+    Ok(Lockstep { in_process_steps_per_s, iceoryx2_steps_per_s: report?.transport.steps_per_s })
 }
 
 /// `run --mode realtime` at 1 kHz with its defaults (the README's real-time run) for
@@ -208,7 +189,8 @@ impl RealtimeRun {
 pub(super) fn realtime_run(duration: f64, record: Option<Compression>) -> Result<RealtimeRun, Failure> {
     let dir = std::env::temp_dir().join(format!("attitude-rt-bench-full-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| Failure::Run(e.to_string()))?;
-    let (plant_json, controller_json, file, hdr) = (dir.join("plant.json"), dir.join("controller.json"), dir.join("run.mcap"), dir.join("plant.hlog"));
+    let (plant_json, controller_json, file, hdr) =
+        (dir.join("plant.json"), dir.join("controller.json"), dir.join("run.mcap"), dir.join("plant.hlog"));
     let exe = std::env::current_exe().map_err(|e| Failure::Run(e.to_string()))?;
     let mut cmd = Command::new(exe);
     cmd.args(["run", "--mode", "realtime", "--rate", "1000", "--duration", &duration.to_string(), "--quiet", "--json"])
@@ -264,11 +246,7 @@ fn table(report: &Report) -> String {
         report.machine
     );
     for row in &report.rows {
-        let base = report
-            .rows
-            .iter()
-            .find(|r| r.transport == Transport::Iceoryx2Poll && r.pinned == row.pinned)
-            .map(|r| &r.measured.round_trip);
+        let base = report.rows.iter().find(|r| r.transport == Transport::Iceoryx2Poll && r.pinned == row.pinned).map(|r| &r.measured.round_trip);
         let l = &row.measured.round_trip;
         let ratio = |a: u64, b: Option<u64>| b.map_or("–".to_string(), |b| format!("{:.1}×", a as f64 / b.max(1) as f64));
         let _ = writeln!(
@@ -364,11 +342,7 @@ fn full_loop_table(report: &Report, full: &FullLoop) -> String {
 
 /// `bench`: every requested transport and placement, then the lockstep comparison.
 pub fn bench(args: &BenchArgs) -> Result<(), Failure> {
-    let transports: Vec<Transport> = if args.transports.is_empty() {
-        TRANSPORTS.to_vec()
-    } else {
-        args.transports.clone()
-    };
+    let transports: Vec<Transport> = if args.transports.is_empty() { TRANSPORTS.to_vec() } else { args.transports.clone() };
     if !args.pairs.is_empty() || args.recording_cost > 0 {
         let text = if args.recording_cost > 0 { super::recording_cost::recording_cost(args)? } else { super::pairs::pairs(args)? };
         print!("{text}");
@@ -381,22 +355,13 @@ pub fn bench(args: &BenchArgs) -> Result<(), Failure> {
         return Err(Failure::Usage("--round-trips must be at least 1".into()));
     }
     let cpus = available_cpus();
-    rt::apply(&RtRequest {
-        timer_slack_ns: Some(1),
-        ..RtRequest::default()
-    });
+    rt::apply(&RtRequest { timer_slack_ns: Some(1), ..RtRequest::default() });
     let placements: Vec<bool> = match args.placement {
         PlacementArg::Unpinned => vec![false],
         PlacementArg::Pinned => vec![true],
         PlacementArg::Both => vec![false, true],
     };
-    let mut report = Report {
-        machine: machine(),
-        round_trips: args.round_trips,
-        rows: Vec::new(),
-        lockstep: None,
-        full_loop: None,
-    };
+    let mut report = Report { machine: machine(), round_trips: args.round_trips, rows: Vec::new(), lockstep: None, full_loop: None };
     // Before any pinning: the two processes of `run` inherit this process's CPU mask.
     if args.lockstep_duration > 0.0 {
         report.lockstep = Some(lockstep(args.lockstep_duration)?);

@@ -2,12 +2,12 @@
 //! the rate and budget cannot be met here.
 
 use super::args::CheckArgs;
+use super::checklist::{checklist, feasibility, format_check, wake_ups, CheckReport};
 use super::commands::write_json;
 use super::Failure;
 use attitude_bridge::rt::RtRequest;
 use attitude_bridge::transport::Role;
 use attitude_closed_loop::exit::ExitCause;
-use super::checklist::{checklist, feasibility, format_check, wake_ups, CheckReport};
 
 /// Runs the check and prints it.
 pub fn check(args: &CheckArgs) -> Result<(), Failure> {

@@ -72,11 +72,7 @@ fn preemption() -> Item {
 /// `isolcpus`, `nohz_full` and `rcu_nocbs` for the `cpus` the loops run on.
 fn isolation(cpus: &[usize]) -> Vec<Item> {
     let cmdline = read("/proc/cmdline").unwrap_or_default();
-    let param = |key: &str| {
-        cmdline
-            .split_whitespace()
-            .find_map(|word| word.strip_prefix(key).and_then(|v| v.strip_prefix('=')).map(str::to_string))
-    };
+    let param = |key: &str| cmdline.split_whitespace().find_map(|word| word.strip_prefix(key).and_then(|v| v.strip_prefix('=')).map(str::to_string));
     // A list may start with flags (`isolcpus=domain,managed_irq,1`): those are no CPUs.
     let covers = |list: &str| {
         let set = cpu_list(list);
@@ -125,11 +121,7 @@ fn throttling() -> Item {
 
 fn governor(cpus: &[usize]) -> Item {
     let governors: Vec<Option<String>> = cpus.iter().map(|c| read(format!("/sys/devices/system/cpu/cpu{c}/cpufreq/scaling_governor"))).collect();
-    let found: Vec<String> = cpus
-        .iter()
-        .zip(&governors)
-        .map(|(c, g)| format!("cpu{c} {}", g.as_deref().unwrap_or("none")))
-        .collect();
+    let found: Vec<String> = cpus.iter().zip(&governors).map(|(c, g)| format!("cpu{c} {}", g.as_deref().unwrap_or("none"))).collect();
     let all_perf = governors.iter().all(|g| g.as_deref() == Some("performance"));
     let none = governors.iter().all(Option::is_none);
     let standing = if all_perf {
@@ -208,7 +200,12 @@ fn virtualisation() -> Item {
             if vendor.is_empty() { String::new() } else { format!(" ({vendor})") },
             steal.map(|s| format!(", steal {s:.2} % of CPU time since boot")).unwrap_or_default()
         );
-        item("virtualisation", found, Standing::Warn, "the host can stall a vCPU for milliseconds (machine stalls): pin vCPUs to dedicated host cores, or run on bare metal")
+        item(
+            "virtualisation",
+            found,
+            Standing::Warn,
+            "the host can stall a vCPU for milliseconds (machine stalls): pin vCPUs to dedicated host cores, or run on bare metal",
+        )
     } else {
         item("virtualisation", "bare metal", Standing::Good, "")
     }
@@ -256,12 +253,8 @@ pub fn wake_ups(cpus: &[usize], rate_hz: f64, seconds: f64) -> Vec<WakeUps> {
         .iter()
         .map(|&cpu| {
             std::thread::spawn(move || {
-                let realtime = rt::apply(&RtRequest {
-                    cpu: Some(cpu),
-                    fifo_priority: Some(AUTO_FIFO_PRIORITY),
-                    lock_memory: true,
-                    timer_slack_ns: Some(1),
-                });
+                let realtime =
+                    rt::apply(&RtRequest { cpu: Some(cpu), fifo_priority: Some(AUTO_FIFO_PRIORITY), lock_memory: true, timer_slack_ns: Some(1) });
                 let mut histogram = LatencyHistogram::new("wake_up_lateness");
                 let mut deadline = monotonic_ns() + period;
                 for _ in 0..cycles {

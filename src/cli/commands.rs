@@ -1,27 +1,25 @@
 //! What each subcommand does, from resolved options to printed report.
 
 use super::args::{ControllerArgs, PlantArgs, RunArgs, ScenarioArgs, SimArgs};
+use super::table::{format_controller, format_judged, format_plant, format_report, format_verdict};
 use super::Failure;
-use attitude_closed_loop::exit::ExitCause;
 use attitude_bridge::transport::DEFAULT_PREFIX;
+use attitude_closed_loop::exit::ExitCause;
 use attitude_closed_loop::{simulate, simulate_observed};
-use attitude_rt::sample_csv::CsvWriter;
+use attitude_rt::processes::{run_controller, run_plant, ControllerReport, Outputs, PlantReport, RoundTripBreakdown, JOURNAL_HEADER};
 use attitude_rt::recording::read::merge;
 use attitude_rt::recording::sim_tape::SimTape;
 use attitude_rt::recording::{Compression, RecordTarget};
-use clap::ValueEnum;
-use attitude_rt::processes::{run_controller, run_plant, ControllerReport, Outputs, PlantReport, RoundTripBreakdown, JOURNAL_HEADER};
+use attitude_rt::sample_csv::CsvWriter;
 use attitude_rt::settings::Settings;
-use super::table::{format_controller, format_judged, format_plant, format_report, format_verdict};
+use clap::ValueEnum;
 use serde::Serialize;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 fn create(path: &Path) -> Result<BufWriter<File>, Failure> {
-    File::create(path)
-        .map(BufWriter::new)
-        .map_err(|e| Failure::Usage(format!("cannot create {}: {e}", path.display())))
+    File::create(path).map(BufWriter::new).map_err(|e| Failure::Usage(format!("cannot create {}: {e}", path.display())))
 }
 
 pub(super) fn write_json(path: Option<&PathBuf>, value: &impl Serialize) -> Result<(), Failure> {
@@ -54,9 +52,7 @@ pub fn sim(args: &SimArgs) -> Result<(), Failure> {
         None => None,
     };
     let mut csv = match &args.output.csv {
-        Some(path) => Some(
-            CsvWriter::new(create(path)?).map_err(|e| Failure::Run(format!("writing {}: {e}", path.display())))?,
-        ),
+        Some(path) => Some(CsvWriter::new(create(path)?).map_err(|e| Failure::Run(format!("writing {}: {e}", path.display())))?),
         None => None,
     };
     let on_sample = |sample: &attitude_closed_loop::metrics::Sample| csv.as_mut().map_or(Ok(()), |w| w.write(sample));
@@ -107,8 +103,7 @@ pub fn plant(args: &PlantArgs) -> Result<(), Failure> {
         csv: args.output.csv.clone(),
         record: args.output.record_target(),
     };
-    let report = run_plant(&settings, &outputs)
-        .map_err(|e| Failure::Ended(e.cause(), format!("plant: {e}")))?;
+    let report = run_plant(&settings, &outputs).map_err(|e| Failure::Ended(e.cause(), format!("plant: {e}")))?;
     write_json(args.output.json.as_ref(), &report)?;
     if !args.output.quiet {
         print!("{}{}", format_judged(&report), format_plant(&report));
@@ -130,14 +125,9 @@ pub fn controller(args: &ControllerArgs) -> Result<(), Failure> {
         args.transport.apply(s);
         args.apply(s);
     })?;
-    let outputs = Outputs {
-        hdr_log: args.output.hdr_log.clone(),
-        miss_log: args.output.miss_log.clone(),
-        csv: None,
-        record: args.output.record_target(),
-    };
-    let report = run_controller(&settings, &outputs)
-        .map_err(|e| Failure::Ended(e.cause(), format!("controller: {e}")))?;
+    let outputs =
+        Outputs { hdr_log: args.output.hdr_log.clone(), miss_log: args.output.miss_log.clone(), csv: None, record: args.output.record_target() };
+    let report = run_controller(&settings, &outputs).map_err(|e| Failure::Ended(e.cause(), format!("controller: {e}")))?;
     write_json(args.output.json.as_ref(), &report)?;
     if !args.output.quiet {
         print!("{}", format_controller(&report));
@@ -213,24 +203,14 @@ fn describe(status: &Result<std::process::ExitStatus, String>) -> String {
 
 /// A child's report; a child that wrote none failed before its first cycle, for the cause its
 /// exit code names.
-fn child_report<T: serde::de::DeserializeOwned>(
-    path: &Path,
-    who: &str,
-    status: &Result<std::process::ExitStatus, String>,
-) -> Result<T, Failure> {
-    read_report(path, who).map_err(|_| {
-        Failure::Ended(child_cause(status), format!("{who} process {} before its first cycle (no report)", describe(status)))
-    })
+fn child_report<T: serde::de::DeserializeOwned>(path: &Path, who: &str, status: &Result<std::process::ExitStatus, String>) -> Result<T, Failure> {
+    read_report(path, who)
+        .map_err(|_| Failure::Ended(child_cause(status), format!("{who} process {} before its first cycle (no report)", describe(status))))
 }
 
 /// The cause a child without a report exited for, from its exit code.
 fn child_cause(status: &Result<std::process::ExitStatus, String>) -> ExitCause {
-    status
-        .as_ref()
-        .ok()
-        .and_then(|s| s.code())
-        .and_then(ExitCause::of_code)
-        .unwrap_or(ExitCause::Failed)
+    status.as_ref().ok().and_then(|s| s.code()).and_then(ExitCause::of_code).unwrap_or(ExitCause::Failed)
 }
 
 /// A child's JSON report read back as its typed struct.

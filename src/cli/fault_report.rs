@@ -5,12 +5,12 @@
 
 use super::args::ReportArgs;
 use super::figures::{curve, draw, Level, Panel, BARRIER_COLOR, LAW_COLORS};
+use super::paper_report::simulated;
 use super::Failure;
 use attitude_closed_loop::fault_judge::FaultJudgement;
 use attitude_closed_loop::metrics::Sample;
 use attitude_closed_loop::sim_config::{parse_fault, Scenario, SimConfig};
 use attitude_closed_loop::RunReport;
-use super::paper_report::simulated;
 use attitude_controller::Law;
 use serde::Serialize;
 use std::fmt::Write;
@@ -23,7 +23,11 @@ pub const MATRIX: [(&str, &str, Option<&str>); 8] = [
     ("roll_rate_bias", "roll-rate bias of 0.05 rad/s, 3–5 s", Some("target=rate,type=bias,value=0.05,axes=roll,start=3,duration=2")),
     ("rate_noise", "rate noise σ = 0.01 rad/s on every axis, 3–5 s", Some("target=rate,type=noise,value=0.01,start=3,duration=2,seed=1")),
     ("stuck_roll_angle", "roll angle stuck for 200 ms from 3 s", Some("target=angle,type=stuck,axes=roll,start=3,duration=0.2")),
-    ("roll_effectiveness", "roll actuator at 50 % effectiveness, 3–5 s", Some("target=actuator,type=effectiveness,value=0.5,axes=roll,start=3,duration=2")),
+    (
+        "roll_effectiveness",
+        "roll actuator at 50 % effectiveness, 3–5 s",
+        Some("target=actuator,type=effectiveness,value=0.5,axes=roll,start=3,duration=2"),
+    ),
     ("state_drop", "10 % of the states dropped, 3–5 s", Some("target=state_link,type=drop,value=0.1,start=3,duration=2,seed=1")),
     ("torque_delay", "every torque two periods late, 3–5 s", Some("target=torque_link,type=delay,value=2,start=3,duration=2")),
     ("state_delay", "every state two periods old, 3–5 s", Some("target=state_link,type=delay,value=2,start=3,duration=2")),
@@ -113,11 +117,7 @@ fn figures(cases: &[Case], out: &Path) -> Result<Vec<String>, Failure> {
     let j9 = cases.first().map_or(0.05, |c| c.run.axes.roll.barrier);
     for (name, description, _) in MATRIX {
         let of_fault: Vec<&Case> = cases.iter().filter(|c| c.fault == name).collect();
-        let errors = of_fault
-            .iter()
-            .zip(LAW_COLORS)
-            .map(|(c, color)| curve(c.law, color, &c.samples, |s| s.axes[0].tracking_error))
-            .collect();
+        let errors = of_fault.iter().zip(LAW_COLORS).map(|(c, color)| curve(c.law, color, &c.samples, |s| s.axes[0].tracking_error)).collect();
         let angles = of_fault.iter().zip(LAW_COLORS).map(|(c, color)| curve(c.law, color, &c.samples, |s| s.axes[0].angle)).collect();
         let file = format!("fault_{name}.png");
         draw(

@@ -1,8 +1,8 @@
 //! PNG figures in the style of the paper's Figs. 3–8, and the latency distribution of a
 //! real-time run, drawn with plotters.
 
-use attitude_closed_loop::metrics::Sample;
 use attitude_bridge::latency::LatencySummary;
+use attitude_closed_loop::metrics::Sample;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -46,12 +46,7 @@ pub const BARRIER_COLOR: RGBColor = RGBColor(128, 0, 128);
 fn range(panel: &Panel) -> (f64, f64, f64, f64) {
     let xs = panel.curves.iter().flat_map(|c| c.points.iter().map(|p| p.0));
     let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
-    let ys = panel
-        .curves
-        .iter()
-        .flat_map(|c| c.points.iter().map(|p| p.1))
-        .chain(panel.levels.iter().map(|l| l.y))
-        .filter(|y| y.is_finite());
+    let ys = panel.curves.iter().flat_map(|c| c.points.iter().map(|p| p.1)).chain(panel.levels.iter().map(|l| l.y)).filter(|y| y.is_finite());
     let (y0, y1) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| (a.min(y), b.max(y)));
     let pad = ((y1 - y0) * 0.08).max(1e-12);
     (x0, x1.max(x0 + 1e-9), y0 - pad, y1 + pad)
@@ -105,11 +100,7 @@ pub fn draw(path: &Path, x_label: &str, panels: &[Panel]) -> Result<(), String> 
 pub fn curve<'a>(label: &'a str, color: RGBColor, samples: &[Sample], value: impl Fn(&Sample) -> f64) -> Curve<'a> {
     // Every sample up to 4000 points, then thinned evenly: enough for a 1100-pixel-wide plot.
     let step = (samples.len() / 4000).max(1);
-    Curve {
-        label,
-        color,
-        points: samples.iter().step_by(step).map(|s| (s.t, value(s))).collect(),
-    }
+    Curve { label, color, points: samples.iter().step_by(step).map(|s| (s.t, value(s))).collect() }
 }
 
 /// The percentile distribution of latency histograms: latency against 1/(1 − percentile) on a
@@ -151,16 +142,17 @@ pub fn draw_latency(path: &Path, title: &str, summaries: &[LatencySummary]) -> R
             .map_err(|e| e.to_string())?
             .label(format!("{} ({} samples)", summary.name, summary.stats.count))
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
-        chart
-            .draw_series(points(summary).map(|p| Circle::new(p, 4, color.filled())))
-            .map_err(|e| e.to_string())?;
+        chart.draw_series(points(summary).map(|p| Circle::new(p, 4, color.filled()))).map_err(|e| e.to_string())?;
     }
     legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     root.present().map_err(|e| e.to_string())
 }
 
 /// Draws the chart's series labels at `position`, in the style of every figure.
-fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(chart: &mut ChartContext<'a, DB, CT>, position: SeriesLabelPosition) -> Result<(), String> {
+fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> Result<(), String> {
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.85))

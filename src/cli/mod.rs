@@ -14,9 +14,9 @@ pub mod live_fault;
 pub mod monitor;
 pub mod monitor_view;
 pub mod pairs;
-pub mod recording_cost;
 pub mod paper_report;
 pub mod recording;
+pub mod recording_cost;
 pub mod table;
 
 use attitude_closed_loop::exit::ExitCause;

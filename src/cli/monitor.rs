@@ -2,10 +2,10 @@
 //! terminal UI or as plain lines.
 
 use super::args::MonitorArgs;
+use super::monitor_view::{plain_line, render, Monitor};
 use super::Failure;
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns};
 use attitude_bridge::signal::stop_requested;
-use super::monitor_view::{plain_line, render, Monitor};
 use ratatui::crossterm::event::{self, Event, KeyCode, KeyEventKind};
 use std::time::Duration;
 
@@ -28,7 +28,11 @@ pub fn monitor(args: &MonitorArgs) -> Result<(), Failure> {
     let until = args.seconds.map(|s| started.saturating_add((s * 1e9) as u64));
     let result = if args.plain { plain(&mut monitor, started, until) } else { screen(&mut monitor, until) };
     let wall = monotonic_ns() - started;
-    eprintln!("monitor: CPU {:.1} % of one core over {:.1} s", 100.0 * (process_cpu_ns() - cpu_started) as f64 / wall.max(1) as f64, wall as f64 / 1e9);
+    eprintln!(
+        "monitor: CPU {:.1} % of one core over {:.1} s",
+        100.0 * (process_cpu_ns() - cpu_started) as f64 / wall.max(1) as f64,
+        wall as f64 / 1e9
+    );
     result
 }
 

@@ -2,13 +2,15 @@
 //! statistics (`P/stats`, [`attitude_wire::statistics`]), as a terminal UI (ratatui) or as one
 //! plain line per loop and second.
 
-use attitude_wire::tally::Cause;
+use super::live_fault::list_faults;
 use attitude_bridge::attribution::MISS_CLASSES;
 use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::stats::{loops, StatsSubscriber};
-use attitude_wire::statistics::{HistogramStats, LatencyStats, StatsSample, TrackingStats, ROLE_PLANT, STATS_FLAG_FIFO, STATS_FLAG_MLOCKED, STATS_FLAG_PACED, STATS_FLAG_TRACKING};
 use attitude_bridge::transport::TransportError;
-use super::live_fault::list_faults;
+use attitude_wire::statistics::{
+    HistogramStats, LatencyStats, StatsSample, TrackingStats, ROLE_PLANT, STATS_FLAG_FIFO, STATS_FLAG_MLOCKED, STATS_FLAG_PACED, STATS_FLAG_TRACKING,
+};
+use attitude_wire::tally::Cause;
 use iceoryx2::prelude::ipc;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
@@ -76,10 +78,7 @@ impl LoopStatus {
 impl LoopState {
     /// A loop not heard from yet.
     pub fn new(prefix: &str) -> LoopState {
-        LoopState {
-            prefix: prefix.to_string(),
-            ..LoopState::default()
-        }
+        LoopState { prefix: prefix.to_string(), ..LoopState::default() }
     }
 
     /// Takes one snapshot received at `now_ns`.
@@ -135,13 +134,7 @@ pub struct Monitor {
 impl Monitor {
     /// A monitor of the loops in `domain`, or of `only` that prefix.
     pub fn new(domain: &str, only: Option<&str>) -> Monitor {
-        Monitor {
-            domain: domain.to_string(),
-            only: only.map(str::to_string),
-            subscribers: Vec::new(),
-            loops: Vec::new(),
-            selected: 0,
-        }
+        Monitor { domain: domain.to_string(), only: only.map(str::to_string), subscribers: Vec::new(), loops: Vec::new(), selected: 0 }
     }
 
     /// Subscribes to the loops that appeared since the last call; loops that are gone stay
@@ -227,7 +220,14 @@ pub fn plain_line(t_s: u64, l: &LoopState, now_ns: u64) -> String {
 }
 
 fn stats_cells(l: &LatencyStats) -> [String; 6] {
-    [l.count.to_string(), format!("{:.1}", us(l.p50_ns)), format!("{:.1}", us(l.p99_ns)), format!("{:.1}", us(l.p99_9_ns)), format!("{:.1}", us(l.p99_99_ns)), format!("{:.1}", us(l.max_ns))]
+    [
+        l.count.to_string(),
+        format!("{:.1}", us(l.p50_ns)),
+        format!("{:.1}", us(l.p99_ns)),
+        format!("{:.1}", us(l.p99_9_ns)),
+        format!("{:.1}", us(l.p99_99_ns)),
+        format!("{:.1}", us(l.max_ns)),
+    ]
 }
 
 fn latency_table(l: &LoopState) -> Table<'static> {
@@ -240,10 +240,17 @@ fn latency_table(l: &LoopState) -> Table<'static> {
             rows.push(Row::new(cells));
         }
     }
-    let widths = [Constraint::Length(14), Constraint::Length(7), Constraint::Length(8), Constraint::Length(9), Constraint::Length(9), Constraint::Length(9), Constraint::Length(10), Constraint::Length(9)];
-    Table::new(rows, widths)
-        .header(Row::new(header).style(Style::default().add_modifier(Modifier::BOLD)))
-        .block(Block::bordered().title("latency"))
+    let widths = [
+        Constraint::Length(14),
+        Constraint::Length(7),
+        Constraint::Length(8),
+        Constraint::Length(9),
+        Constraint::Length(9),
+        Constraint::Length(9),
+        Constraint::Length(10),
+        Constraint::Length(9),
+    ];
+    Table::new(rows, widths).header(Row::new(header).style(Style::default().add_modifier(Modifier::BOLD))).block(Block::bordered().title("latency"))
 }
 
 fn settings_text(s: &StatsSample) -> String {
@@ -264,11 +271,24 @@ fn state_text(l: &LoopState, now_ns: u64) -> Vec<Line<'static>> {
             continue;
         };
         let rate = if s.period_ns > 0 { 1e9 / s.period_ns as f64 } else { 0.0 };
-        let paced = if s.role == ROLE_PLANT { if s.flags & STATS_FLAG_PACED != 0 { ", real time" } else { ", lockstep" } } else { "" };
+        let paced = if s.role == ROLE_PLANT {
+            if s.flags & STATS_FLAG_PACED != 0 {
+                ", real time"
+            } else {
+                ", lockstep"
+            }
+        } else {
+            ""
+        };
         lines.push(Line::from(format!("{who}: {:.0} Hz{paced}, {} cycles, CPU {:.1} %, {}", rate, s.cycles, s.cpu_percent, settings_text(s))));
         let misses: Vec<String> = MISS_CLASSES.iter().zip(s.misses).map(|(c, v)| format!("{} {v}", c.name())).collect();
         let outages = if s.role == ROLE_PLANT { "outages" } else { "plants lost" };
-        lines.push(Line::from(format!("  misses: {}; {outages} {}{}", misses.join(", "), s.outages, if s.silent_cycles > 0 { format!(", silent for {} cycles", s.silent_cycles) } else { String::new() })));
+        lines.push(Line::from(format!(
+            "  misses: {}; {outages} {}{}",
+            misses.join(", "),
+            s.outages,
+            if s.silent_cycles > 0 { format!(", silent for {} cycles", s.silent_cycles) } else { String::new() }
+        )));
     }
     if l.plant.is_some() {
         lines.push(Line::from(faults_text(l)));
@@ -299,11 +319,7 @@ fn percentile_bars(h: Option<&HistogramStats>) -> BarChart<'static> {
         }
         None => Vec::new(),
     };
-    BarChart::default()
-        .block(Block::bordered().title("round trip over the run, µs"))
-        .bar_width(6)
-        .bar_gap(1)
-        .data(BarGroup::default().bars(&bars))
+    BarChart::default().block(Block::bordered().title("round trip over the run, µs")).bar_width(6).bar_gap(1).data(BarGroup::default().bars(&bars))
 }
 
 /// Bounds of `values` with a margin, never empty.
@@ -316,10 +332,15 @@ fn bounds(values: impl Iterator<Item = f64>) -> [f64; 2] {
     [lo - pad, hi + pad]
 }
 
-fn axis_chart<'a>(title: String, series: &'a [(&'static str, Color, Vec<(f64, f64)>)], x: [f64; 2], y: [f64; 2]) -> Chart<'a> {
+/// One line of a chart: its name, its colour and its points.
+type Series = (&'static str, Color, Vec<(f64, f64)>);
+
+fn axis_chart<'a>(title: String, series: &'a [Series], x: [f64; 2], y: [f64; 2]) -> Chart<'a> {
     let datasets = series
         .iter()
-        .map(|(name, color, points)| Dataset::default().name(*name).marker(Marker::Braille).graph_type(GraphType::Line).style(Style::default().fg(*color)).data(points))
+        .map(|(name, color, points)| {
+            Dataset::default().name(*name).marker(Marker::Braille).graph_type(GraphType::Line).style(Style::default().fg(*color)).data(points)
+        })
         .collect();
     Chart::new(datasets)
         .block(Block::bordered().title(title))
@@ -329,7 +350,9 @@ fn axis_chart<'a>(title: String, series: &'a [(&'static str, Color, Vec<(f64, f6
 
 /// Draws the whole screen.
 pub fn render(frame: &mut Frame, monitor: &Monitor, now_ns: u64) {
-    let [tabs_area, top, middle, plots, help] = Layout::vertical([Constraint::Length(3), Constraint::Length(8), Constraint::Length(14), Constraint::Min(8), Constraint::Length(1)]).areas(frame.area());
+    let [tabs_area, top, middle, plots, help] =
+        Layout::vertical([Constraint::Length(3), Constraint::Length(8), Constraint::Length(14), Constraint::Min(8), Constraint::Length(1)])
+            .areas(frame.area());
     let names: Vec<String> = monitor.loops.iter().map(|l| format!("{} ({})", l.prefix, l.status(now_ns).name())).collect();
     let tabs = Tabs::new(names)
         .select(monitor.selected)
@@ -395,7 +418,8 @@ mod tests {
         s.cycles = 2500;
         for (slot, name) in names.iter().enumerate() {
             s.histograms[slot].name[..name.len()].copy_from_slice(name.as_bytes());
-            s.histograms[slot].total = LatencyStats { count: 2500, p50_ns: 7_125, p90_ns: 9_000, p99_ns: 12_250, p99_9_ns: 31_500, p99_99_ns: 812_000, max_ns: 903_000 };
+            s.histograms[slot].total =
+                LatencyStats { count: 2500, p50_ns: 7_125, p90_ns: 9_000, p99_ns: 12_250, p99_9_ns: 31_500, p99_99_ns: 812_000, max_ns: 903_000 };
             s.histograms[slot].last_second = LatencyStats { count: 1000, p50_ns: 6_875, p99_9_ns: 25_000, ..LatencyStats::default() };
         }
         s.misses = [0, 3, 17, 5];
@@ -406,9 +430,7 @@ mod tests {
         let mut terminal = Terminal::new(TestBackend::new(160, 48)).unwrap();
         terminal.draw(|f| render(f, monitor, 0)).unwrap();
         let buffer = terminal.backend().buffer().clone();
-        (0..buffer.area.height)
-            .map(|y| (0..buffer.area.width).map(|x| buffer[(x, y)].symbol().to_string()).collect::<String>() + "\n")
-            .collect()
+        (0..buffer.area.height).map(|y| (0..buffer.area.width).map(|x| buffer[(x, y)].symbol().to_string()).collect::<String>() + "\n").collect()
     }
 
     #[test]

@@ -1,18 +1,18 @@
 //! `report`: the paper's scenarios for the three controllers, Table 3 side by side with the
 //! paper's, the figures of the paper, and the latency of a real-time run.
 
-use attitude_wire::tally::Cause;
 use super::args::ReportArgs;
 use super::commands::read_report;
+use super::figures::{curve, draw, draw_latency, draw_misses, Level, MissPoint, Panel, BARRIER_COLOR, LAW_COLORS};
 use super::Failure;
 use attitude_bridge::attribution::MISS_CLASSES;
 use attitude_bridge::latency::LatencySummary;
-use attitude_controller::Law;
-use attitude_closed_loop::{simulate, RunReport};
-use attitude_closed_loop::sim_config::{Scenario, SimConfig};
-use super::figures::{curve, draw, draw_latency, draw_misses, Level, MissPoint, Panel, BARRIER_COLOR, LAW_COLORS};
 use attitude_closed_loop::metrics::Sample;
+use attitude_closed_loop::sim_config::{Scenario, SimConfig};
+use attitude_closed_loop::{simulate, RunReport};
+use attitude_controller::Law;
 use attitude_rt::processes::{ControllerReport, PlantReport};
+use attitude_wire::tally::Cause;
 use std::fmt::Write;
 use std::io::Write as _;
 use std::path::Path;
@@ -57,19 +57,11 @@ pub fn simulated(config: &SimConfig) -> Result<(RunReport, Vec<Sample>), Failure
 }
 
 fn run_case(law: Law, scenario: Scenario, duration: f64) -> Result<Case, Failure> {
-    let mut config = SimConfig {
-        duration,
-        ..SimConfig::default()
-    };
+    let mut config = SimConfig { duration, ..SimConfig::default() };
     config.controller.law = law;
     config.set_scenario(scenario);
     let (report, samples) = simulated(&config)?;
-    Ok(Case {
-        law,
-        scenario,
-        report,
-        samples,
-    })
+    Ok(Case { law, scenario, report, samples })
 }
 
 /// The Markdown number format of the table (and of the test that compares it with `sim`).
@@ -115,10 +107,7 @@ fn table3(cases: &[Case]) -> String {
         let _ = writeln!(s, "| {} | {:.4e} | {:.4e} | {:.4e} | {effort} |", law.name(), rmse[0], rmse[1], rmse[2]);
     }
     let roll = |law: Law, scenario: Scenario| {
-        cases
-            .iter()
-            .find(|c| c.law == law && c.scenario == scenario)
-            .map_or(f64::NAN, |c| c.report.axes.roll.rmse_lambda1)
+        cases.iter().find(|c| c.law == law && c.scenario == scenario).map_or(f64::NAN, |c| c.report.axes.roll.rmse_lambda1)
     };
     let ranking_holds = SCENARIOS.iter().all(|&sc| roll(Law::Pbntsmc, sc) < roll(Law::Bntsmc, sc) && roll(Law::Bntsmc, sc) < roll(Law::Bsmc, sc));
     let spread = SCENARIOS
@@ -280,8 +269,12 @@ fn realtime(duration: f64, out: &Path) -> Result<String, Failure> {
     let plant: PlantReport = read_report(&plant_json, "plant")?;
     let controller: ControllerReport = read_report(&controller_json, "controller")?;
     let summaries: Vec<LatencySummary> = plant.latency.iter().chain(&controller.latency).cloned().collect();
-    draw_latency(&out.join("realtime_latency.png"), &format!("latency percentiles, real-time run at 1 kHz for {duration} s (hybrid wait)"), &summaries)
-        .map_err(|e| Failure::Run(format!("drawing the latency plot: {e}")))?;
+    draw_latency(
+        &out.join("realtime_latency.png"),
+        &format!("latency percentiles, real-time run at 1 kHz for {duration} s (hybrid wait)"),
+        &summaries,
+    )
+    .map_err(|e| Failure::Run(format!("drawing the latency plot: {e}")))?;
     let journal = std::fs::read_to_string(&miss_log).map_err(|e| Failure::Run(format!("reading {}: {e}", miss_log.display())))?;
     let points = miss_points(&journal, plant.run.rate_hz);
     draw_misses(&out.join("realtime_misses.png"), &format!("misses over time by class, real-time run at 1 kHz for {duration} s"), &points, duration)

@@ -1,17 +1,17 @@
 //! `replay` and `inspect`: a recording reproduced bit for bit, and what a recording holds.
 
 use super::args::{InspectArgs, ReplayArgs};
+use super::figures::{draw_latency, draw_misses, MissPoint};
+use super::table::format_report;
 use super::Failure;
+use attitude_bridge::latency::LatencyHistogram;
 use attitude_rt::recording::msgs::MissMsg;
+use attitude_rt::recording::msgs::{torque_event, StateMsg, TorqueMsg};
 use attitude_rt::recording::read::Recorded;
 use attitude_rt::recording::replay::{published_states, replay_controller, replay_plant, replay_plant_judged};
 use attitude_rt::recording::resim::{plant_recording, recorded_config, resimulate, Pattern};
-use attitude_rt::settings::Settings;
-use super::table::format_report;
 use attitude_rt::recording::Channel;
-use super::figures::{draw_latency, draw_misses, MissPoint};
-use attitude_bridge::latency::LatencyHistogram;
-use attitude_rt::recording::msgs::{torque_event, StateMsg, TorqueMsg};
+use attitude_rt::settings::Settings;
 use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::Path;
@@ -99,7 +99,14 @@ fn describe(recorded: &Recorded) -> Result<String, String> {
             None => "not ended (the process was killed before it closed the file)".into(),
         };
         let dropped: u64 = recorded.dropped(*role).values().sum();
-        let _ = writeln!(s, "{}: attitude-rt {}, wire v{}, host {}, {ended}; {dropped} records dropped", role.name(), get("program_version"), get("wire_version"), get("host"));
+        let _ = writeln!(
+            s,
+            "{}: attitude-rt {}, wire v{}, host {}, {ended}; {dropped} records dropped",
+            role.name(),
+            get("program_version"),
+            get("wire_version"),
+            get("host")
+        );
         for (topic, n) in recorded.dropped(*role).into_iter().filter(|(_, n)| *n > 0) {
             let _ = writeln!(s, "  dropped on {topic}: {n}");
         }
@@ -184,28 +191,40 @@ pub fn figures(file: &Path, out: &Path) -> Result<String, Failure> {
             arrival_to_send.record(torque.sample.t_pub_ns.saturating_sub(*at));
         }
     }
-    let summaries: Vec<_> = [round_trip, torque_one_way, state_one_way, arrival_to_send].iter().filter(|h| h.summary().stats.count > 0).map(|h| h.summary()).collect();
+    let summaries: Vec<_> =
+        [round_trip, torque_one_way, state_one_way, arrival_to_send].iter().filter(|h| h.summary().stats.count > 0).map(|h| h.summary()).collect();
     if summaries.is_empty() {
         return Err(Failure::Usage(format!("{} holds no answered sample to draw", file.display())));
     }
     std::fs::create_dir_all(out).map_err(|e| Failure::Usage(format!("cannot create {}: {e}", out.display())))?;
     let name = file.file_name().map_or_else(|| "the recording".into(), |n| n.to_string_lossy().to_string());
-    draw_latency(&out.join("recording_latency.png"), &format!("latency percentiles from {name}"), &summaries).map_err(|e| Failure::Run(format!("drawing the latency plot: {e}")))?;
-    let settings = recorded.roles().into_iter().find_map(|r| recorded.settings(r).ok()).ok_or_else(|| Failure::Usage(format!("{} has no settings", file.display())))?;
+    draw_latency(&out.join("recording_latency.png"), &format!("latency percentiles from {name}"), &summaries)
+        .map_err(|e| Failure::Run(format!("drawing the latency plot: {e}")))?;
+    let settings = recorded
+        .roles()
+        .into_iter()
+        .find_map(|r| recorded.settings(r).ok())
+        .ok_or_else(|| Failure::Usage(format!("{} has no settings", file.display())))?;
     let (rate_hz, duration) = (settings.config.rate_hz, settings.config.duration);
     let mut points = Vec::new();
     let mut md = format!("# Misses recorded in {name}\n\n| process | miss kind | charged to | count |\n|---|---|---|---|\n");
     for (channel, who) in [(Channel::PlantMiss, "plant"), (Channel::ControllerMiss, "controller")] {
         let mut counts: BTreeMap<(String, String), u64> = BTreeMap::new();
         for miss in recorded.decode::<MissMsg>(channel).map_err(run)? {
-            points.push(MissPoint { t_s: miss.seq as f64 / rate_hz, excess_us: miss.excess_ns as f64 / 1000.0, class: miss.class.clone(), plant: who == "plant" });
+            points.push(MissPoint {
+                t_s: miss.seq as f64 / rate_hz,
+                excess_us: miss.excess_ns as f64 / 1000.0,
+                class: miss.class.clone(),
+                plant: who == "plant",
+            });
             *counts.entry((miss.kind, miss.class)).or_default() += miss.count;
         }
         for ((kind, class), count) in counts {
             let _ = writeln!(md, "| {who} | {kind} | {class} | {count} |");
         }
     }
-    draw_misses(&out.join("recording_misses.png"), &format!("misses over time by class, from {name}"), &points, duration).map_err(|e| Failure::Run(format!("drawing the miss plot: {e}")))?;
+    draw_misses(&out.join("recording_misses.png"), &format!("misses over time by class, from {name}"), &points, duration)
+        .map_err(|e| Failure::Run(format!("drawing the miss plot: {e}")))?;
     let _ = writeln!(md, "\nThe latencies of recording_latency.png are the recorded stamps' differences (docs/recording.md).");
     std::fs::write(out.join("recording_misses.md"), md).map_err(|e| Failure::Run(e.to_string()))?;
     Ok("recording_latency.png, recording_misses.png, recording_misses.md".into())

@@ -3,10 +3,10 @@
 //! then on, on then off, …) so that a drift of the machine falls on both sides alike; the round
 //! trips of each side pooled into one histogram, and the writer's CPU and the file's size.
 
-use super::bench_args::BenchArgs;
 use super::bench::{realtime_run, RealtimeRun};
-use super::Failure;
+use super::bench_args::BenchArgs;
 use super::pairs::{classes, median};
+use super::Failure;
 use attitude_bridge::attribution::ClassCounts;
 use attitude_bridge::latency::LatencyHistogram;
 use attitude_rt::recording::Compression;
@@ -110,12 +110,7 @@ pub fn recording_cost(args: &BenchArgs) -> Result<String, Failure> {
         );
         s.push_str(&row("off", &off));
         s.push_str(&row("on", &on));
-        let pooled = on
-            .percentiles_ns()
-            .iter()
-            .zip(off.percentiles_ns())
-            .map(|(&b, a)| format!("{:.3}×", ratio(b, a)))
-            .collect::<Vec<_>>();
+        let pooled = on.percentiles_ns().iter().zip(off.percentiles_ns()).map(|(&b, a)| format!("{:.3}×", ratio(b, a))).collect::<Vec<_>>();
         let _ = writeln!(s, "| on / off | | {} |", pooled.join(" | "));
         let (p50s, p99s): (Vec<f64>, Vec<f64>) = cost.ratios.iter().map(|r| (r[0], r[1])).unzip();
         let ((p50_lo, p50_hi), (p99_lo, p99_hi)) = (range(p50s.iter().copied()), range(p99s.iter().copied()));

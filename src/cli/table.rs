@@ -1,13 +1,13 @@
 //! The human-readable per-axis summary printed on the terminal.
 
-use attitude_closed_loop::RunReport;
-use attitude_rt::processes::{ControllerReport, PlantReport, Verdict, MAX_LISTED_OUTAGES};
-use attitude_rt::settings::Mode;
+use attitude_bridge::attribution::{platform_misses, MissClass};
 use attitude_bridge::clock::SpinCalibration;
 use attitude_bridge::deadline::{MissKind, MissReport};
 use attitude_bridge::latency::LatencySummary;
-use attitude_bridge::attribution::{platform_misses, MissClass};
 use attitude_bridge::rt::RtReport;
+use attitude_closed_loop::RunReport;
+use attitude_rt::processes::{ControllerReport, PlantReport, Verdict, MAX_LISTED_OUTAGES};
+use attitude_rt::settings::Mode;
 use attitude_wire::validate::{StateRejection, TorqueRejection};
 use std::fmt::Write;
 
@@ -88,11 +88,8 @@ pub fn format_report(report: &RunReport) -> String {
             a.projection_hits.map_or("n/r".to_string(), |v| v.to_string()),
         );
     }
-    let differences: Vec<String> = report
-        .axes
-        .iter()
-        .filter_map(|(n, a)| a.reported_lambda1_max_difference.map(|d| format!("{n} {d:.3e}")))
-        .collect();
+    let differences: Vec<String> =
+        report.axes.iter().filter_map(|(n, a)| a.reported_lambda1_max_difference.map(|d| format!("{n} {d:.3e}"))).collect();
     if !differences.is_empty() {
         let _ = writeln!(s, "reported λ1 vs the plant's own, largest difference [rad]: {}", differences.join(", "));
     }
@@ -134,12 +131,7 @@ pub fn tracking_line(report: &RunReport) -> String {
         list(&|a| a.barrier),
         list(&|a| a.angle_limit)
     );
-    let violated: Vec<&str> = report
-        .axes
-        .iter()
-        .filter(|(_, a)| a.barrier_violated || !a.angle_within_limit)
-        .map(|(n, _)| n)
-        .collect();
+    let violated: Vec<&str> = report.axes.iter().filter(|(_, a)| a.barrier_violated || !a.angle_within_limit).map(|(n, _)| n).collect();
     if violated.is_empty() {
         format!("tracking verdict PASS: {applied}")
     } else {

@@ -4,23 +4,24 @@
 
 use super::controller_recorder::{ControllerEvent, ControllerRecorder, SentKind, StateFate, StepTiming};
 use super::liveness::{await_peer, peer_alive};
-use super::Outputs;
-use crate::settings::{duration_ns, PlantLoss, Settings};
-use attitude_bridge::wait::Wait;
-use super::report::{loop_exit, ControllerReport, ProcessError};
+use super::process_error::{loop_exit, ProcessError};
+use super::record_tap::ControllerTape;
+use super::report::ControllerReport;
 use super::stats_tap::{self, StatsTap};
+use super::Outputs;
 use super::{enter_realtime, seconds, spin_whole_periods_if_needed, Flow};
-use attitude_closed_loop::{Answer, ControllerSide, PaperAnswer};
 use crate::codec::{control_input, diagnostics_sample, torque_sample};
+use crate::settings::{duration_ns, PlantLoss, Settings};
 use attitude_bridge::clock::{calibrate_spin_margin, monotonic_ns, sleep_until, thread_cpu_ns};
 use attitude_bridge::signal::stop_requested;
-use attitude_wire::statistics::ROLE_CONTROLLER;
 use attitude_bridge::transport::{ControllerEndpoint, Role};
-use attitude_wire::validate::{check_state, PeerClock, StateRejection};
 use attitude_bridge::wait::Received;
-use attitude_wire::samples::{IdentitySample, StateSample, TorqueSample, TORQUE_STATUS_STATE_REJECTED};
+use attitude_bridge::wait::Wait;
+use attitude_closed_loop::{Answer, ControllerSide, PaperAnswer};
 use attitude_controller::ControlInput;
-use super::record_tap::ControllerTape;
+use attitude_wire::samples::{IdentitySample, StateSample, TorqueSample, TORQUE_STATUS_STATE_REJECTED};
+use attitude_wire::statistics::ROLE_CONTROLLER;
+use attitude_wire::validate::{check_state, PeerClock, StateRejection};
 use iceoryx2::prelude::ipc;
 
 /// Busy-wait iterations between two rehearsals of the law.
@@ -172,16 +173,26 @@ impl<'a> ControllerLoop<'a> {
         // controller still calibrating would miss the run's first states and join it late.
         let endpoint = ControllerEndpoint::<ipc::Service>::open_in(settings.domain(), settings.prefix(), wait.wake_ups())?;
         await_peer(&endpoint, settings, "plant")?;
-        let rehearsal = settings.transport.warm_path.then(|| Rehearsal {
-            scratch: controller.clone(),
-            input: control_input(&StateSample::blank()),
-            spins: 0,
-        });
-        let report = ControllerReport::before_first_cycle(settings.prefix(), (wait == Wait::Hybrid).then_some(hybrid_margin_ns), calibration, controller_config.torque_limit, realtime, budgets);
+        let rehearsal =
+            settings.transport.warm_path.then(|| Rehearsal { scratch: controller.clone(), input: control_input(&StateSample::blank()), spins: 0 });
+        let report = ControllerReport::before_first_cycle(
+            settings.prefix(),
+            (wait == Wait::Hybrid).then_some(hybrid_margin_ns),
+            calibration,
+            controller_config.torque_limit,
+            realtime,
+            budgets,
+        );
         Ok(ControllerLoop {
             settings,
             outputs,
-            law: Law { before_step: controller.clone(), controller, rehearsal, injected: settings.controller_process.busy_step.map(|b| (duration_ns(b.busy), b.every)), steps: 0 },
+            law: Law {
+                before_step: controller.clone(),
+                controller,
+                rehearsal,
+                injected: settings.controller_process.busy_step.map(|b| (duration_ns(b.busy), b.every)),
+                steps: 0,
+            },
             endpoint,
             hybrid_margin_ns,
             period,
@@ -288,7 +299,13 @@ impl<'a> ControllerLoop<'a> {
     /// when the last state stepped on was a seq 0 too.
     fn triage(&mut self, state: &StateSample, arrived: u64) -> StateTriage {
         let same_clock = self.settings.transport.peer_clock == PeerClock::Same;
-        if let Err(why) = check_state(state, arrived, self.period, self.settings.controller_process.max_state_age.map(duration_ns), self.settings.transport.peer_clock) {
+        if let Err(why) = check_state(
+            state,
+            arrived,
+            self.period,
+            self.settings.controller_process.max_state_age.map(duration_ns),
+            self.settings.transport.peer_clock,
+        ) {
             return StateTriage::Reject(why);
         }
         // Anchored on the plant's publish clock, not on our own (late) arrival, so that wake-up
@@ -381,7 +398,8 @@ impl<'a> ControllerLoop<'a> {
     /// is gone and then exits or waits for a new one as configured.
     fn await_state(&mut self) -> Result<Option<StateSample>, ProcessError> {
         let started = monotonic_ns();
-        let patience = duration_ns(if self.last_seq().is_none() { self.settings.transport.connect_timeout } else { self.settings.transport.peer_timeout });
+        let patience =
+            duration_ns(if self.last_seq().is_none() { self.settings.transport.connect_timeout } else { self.settings.transport.peer_timeout });
         let slice = self.settings.transport.silence_periods * self.period;
         let mut waited = 0;
         loop {

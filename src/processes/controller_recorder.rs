@@ -4,16 +4,17 @@
 //! and their attribution, the live statistics). A new consumer is added here, not in the cycle.
 
 use super::misses::Misses;
-use crate::settings::Budgets;
-use super::report::{ControllerReport, ProcessError};
-use super::stats_tap::StatsTap;
+use super::process_error::ProcessError;
 use super::record_tap::ControllerTape;
+use super::report::ControllerReport;
+use super::stats_tap::StatsTap;
 use super::write_hdr_log;
+use crate::settings::Budgets;
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns};
 use attitude_bridge::deadline::{compute_miss, MissKind};
 use attitude_bridge::latency::LatencyHistogram;
-use attitude_wire::validate::StateRejection;
 use attitude_wire::samples::{DiagnosticsSample, StateSample, TorqueSample};
+use attitude_wire::validate::StateRejection;
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
 
@@ -162,7 +163,13 @@ pub(super) struct ControllerRecorder {
 
 impl ControllerRecorder {
     /// A recorder for a loop at `period_ns` with `budgets`, counting into `report`.
-    pub(super) fn new(budgets: Budgets, period_ns: u64, report: ControllerReport, stats: Option<StatsTap>, tape: Option<ControllerTape>) -> ControllerRecorder {
+    pub(super) fn new(
+        budgets: Budgets,
+        period_ns: u64,
+        report: ControllerReport,
+        stats: Option<StatsTap>,
+        tape: Option<ControllerTape>,
+    ) -> ControllerRecorder {
         ControllerRecorder {
             budgets,
             period_ns,
@@ -278,7 +285,13 @@ impl ControllerRecorder {
     /// The report of the run after its last cycle `seq`, with the histogram log and the miss
     /// journal written where asked; an output that cannot be written is returned with it, and
     /// so is the recording, to be ended once the report has its exit reason.
-    pub(super) fn finish(mut self, seq: u64, paced: bool, hdr_log: &Option<PathBuf>, miss_log: Option<&Path>) -> (ControllerReport, Option<ProcessError>, Option<ControllerTape>) {
+    pub(super) fn finish(
+        mut self,
+        seq: u64,
+        paced: bool,
+        hdr_log: &Option<PathBuf>,
+        miss_log: Option<&Path>,
+    ) -> (ControllerReport, Option<ProcessError>, Option<ControllerTape>) {
         let (first, cpu_started) = self.first.unwrap_or_else(|| (monotonic_ns(), process_cpu_ns()));
         let wall = monotonic_ns() - first;
         let r = &mut self.report;

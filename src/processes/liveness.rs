@@ -1,6 +1,6 @@
 //! Peer liveness: waiting for the peer to connect and checking whether it is still there.
 
-use super::report::ProcessError;
+use super::process_error::ProcessError;
 use super::seconds;
 use crate::settings::{duration_ns, Settings};
 use attitude_bridge::clock::{monotonic_ns, sleep_until};
@@ -20,11 +20,7 @@ pub(super) fn await_peer<Out: Payload, In: Payload, T: Telemetry<ipc::Service>>(
     while !endpoint.peer_connected() {
         let waited = monotonic_ns() - start;
         if stop_requested() || waited > timeout_ns {
-            return Err(ProcessError::NoPeer {
-                peer,
-                prefix: settings.prefix().to_string(),
-                waited_s: seconds(waited.min(timeout_ns)),
-            });
+            return Err(ProcessError::NoPeer { peer, prefix: settings.prefix().to_string(), waited_s: seconds(waited.min(timeout_ns)) });
         }
         sleep_until(monotonic_ns() + 1_000_000);
     }

@@ -2,8 +2,8 @@
 //! cycle's end, and journaled for `--miss-log`.
 
 use attitude_bridge::attribution::{Attributor, ClassCounts, JournalEntry};
-use attitude_wire::tally::Cause;
 use attitude_bridge::deadline::{DeadlineMonitor, MissKind, MissReport};
+use attitude_wire::tally::Cause;
 use std::io::{self, Write};
 use std::path::Path;
 
@@ -11,8 +11,7 @@ use std::path::Path;
 pub const JOURNAL_CAPACITY: usize = 16_384;
 
 /// The header of the miss journal (CSV).
-pub const JOURNAL_HEADER: &str =
-    "t_ns,seq,process,kind,class,count,excess_us,wall_us,cpu_us,involuntary_switches,run_delay_us,steal_us";
+pub const JOURNAL_HEADER: &str = "t_ns,seq,process,kind,class,count,excess_us,wall_us,cpu_us,involuntary_switches,run_delay_us,steal_us";
 
 /// Counts and charges the misses of one loop thread. Create it on that thread.
 pub struct Misses {
@@ -23,10 +22,7 @@ pub struct Misses {
 impl Misses {
     /// The misses of the calling thread, from `now_ns` on.
     pub fn new(now_ns: u64) -> Misses {
-        Misses {
-            monitor: DeadlineMonitor::default(),
-            attributor: Attributor::new(JOURNAL_CAPACITY, now_ns),
-        }
+        Misses { monitor: DeadlineMonitor::default(), attributor: Attributor::new(JOURNAL_CAPACITY, now_ns) }
     }
 
     /// Records `n` misses of `kind` in this cycle: the worst instance `worst` (lateness [ns] or

@@ -10,17 +10,19 @@ mod misses;
 mod outages;
 mod plant_loop;
 mod plant_recorder;
+mod process_error;
 mod record_tap;
 mod report;
 mod sample_log;
 mod stats_tap;
 
 pub use controller_loop::{run_controller, ControllerLoop};
-pub use plant_loop::{run_plant, PlantLoop};
-pub use report::{verdict, ControllerReport, Outage, PlantReport, PlantTransportReport, ProcessError, RecordingReport, RoundTripBreakdown, Verdict};
 pub use misses::{JOURNAL_CAPACITY, JOURNAL_HEADER};
 pub use outages::MAX_LISTED_OUTAGES;
+pub use plant_loop::{run_plant, PlantLoop};
 pub use plant_recorder::ANSWER_WINDOW;
+pub use process_error::ProcessError;
+pub use report::{verdict, ControllerReport, Outage, PlantReport, PlantTransportReport, RecordingReport, RoundTripBreakdown, Verdict};
 pub use sample_log::MAX_KEPT_SAMPLES;
 
 use attitude_bridge::clock::{SpinCalibration, NANOS_PER_SEC};

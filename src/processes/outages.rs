@@ -22,12 +22,7 @@ pub(super) struct Outages {
 impl Outages {
     /// No outage yet; room for all that a report lists is reserved now.
     pub(super) fn new() -> Outages {
-        Outages {
-            list: Vec::with_capacity(MAX_LISTED_OUTAGES),
-            open: None,
-            count: 0,
-            first_miss: (0.0, 0.0),
-        }
+        Outages { list: Vec::with_capacity(MAX_LISTED_OUTAGES), open: None, count: 0, first_miss: (0.0, 0.0) }
     }
 
     /// Records an outage that started at `from_t` (`from_wall_s` on the wall clock, since the
@@ -36,15 +31,7 @@ impl Outages {
     pub(super) fn open(&mut self, from_t: f64, from_wall_s: f64, detected_t: f64, peer_dead: bool, cycles: u64) {
         self.close();
         self.count += 1;
-        self.open = Some(Outage {
-            from_t,
-            detected_t,
-            peer_dead,
-            cycles,
-            resumed_t: None,
-            from_wall_s,
-            wall_s: None,
-        });
+        self.open = Some(Outage { from_t, detected_t, peer_dead, cycles, resumed_t: None, from_wall_s, wall_s: None });
     }
 
     /// Outages opened so far, listed or not.

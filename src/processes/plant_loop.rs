@@ -2,26 +2,27 @@
 //! torque answering it, and steps the plant's half of the closed loop with it; what happened
 //! goes to the loop's [`PlantRecorder`]. How the plant paces and waits is its [`Pacing`].
 
-use super::liveness::{await_peer, peer_alive};
-use super::Outputs;
-use crate::settings::{duration_ns, Budgets, Mode, Settings};
-use super::plant_recorder::{PlantEvent, PlantRecorder};
-use super::report::{loop_exit, verdict, ControllerIdentity, PlantReport, PlantTransportReport, ProcessError};
-use super::sample_log::SampleLog;
-use super::record_tap::PlantTape;
-use super::stats_tap::{self, StatsTap};
-use super::{cpu_percent, enter_realtime, seconds, spin_whole_periods_if_needed, Flow};
-use attitude_closed_loop::{Delivery, Measurement, PaperWorld, PlantSide, Progress, Report};
-use crate::codec::{answer_fault_request, reported_axes, state_sample};
 use super::fault_desk::FaultDesk;
+use super::liveness::{await_peer, peer_alive};
+use super::plant_recorder::{PlantEvent, PlantRecorder};
+use super::process_error::{loop_exit, ProcessError};
+use super::record_tap::PlantTape;
+use super::report::{verdict, ControllerIdentity, PlantReport, PlantTransportReport};
+use super::sample_log::SampleLog;
+use super::stats_tap::{self, StatsTap};
+use super::Outputs;
+use super::{cpu_percent, enter_realtime, seconds, spin_whole_periods_if_needed, Flow};
+use crate::codec::{answer_fault_request, reported_axes, state_sample};
+use crate::settings::{duration_ns, Budgets, Mode, Settings};
 use attitude_bridge::clock::{calibrate_spin_margin, monotonic_ns, process_cpu_ns, sleep_until, PeriodicClock};
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::signal::stop_requested;
-use attitude_wire::statistics::{TrackingStats, ROLE_PLANT, STATS_FLAG_PACED};
 use attitude_bridge::transport::{PlantEndpoint, Role};
-use attitude_wire::validate::{check_torque, diagnostics_are_valid, identity_is_valid, PeerClock, TorqueRejection};
 use attitude_bridge::wait::Received;
+use attitude_closed_loop::{Delivery, Measurement, PaperWorld, PlantSide, Progress, Report};
 use attitude_wire::samples::{IdentitySample, StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
+use attitude_wire::statistics::{TrackingStats, ROLE_PLANT, STATS_FLAG_PACED};
+use attitude_wire::validate::{check_torque, diagnostics_are_valid, identity_is_valid, PeerClock, TorqueRejection};
 use core::cmp::Ordering;
 use iceoryx2::prelude::ipc;
 
@@ -281,7 +282,13 @@ impl<'a> PlantLoop<'a> {
         // Real time: a wait that saw only refused samples ends refused, not late.
         let mut refused = false;
         loop {
-            let torque = match self.settings.transport.wait.receive(self.hybrid_margin_ns(), &mut self.endpoint, state.t_pub_ns, first_pub + waited + slice, |_| {})? {
+            let torque = match self.settings.transport.wait.receive(
+                self.hybrid_margin_ns(),
+                &mut self.endpoint,
+                state.t_pub_ns,
+                first_pub + waited + slice,
+                |_| {},
+            )? {
                 Received::Sample(torque) => torque,
                 Received::Stopped => return Ok(self.stopped()),
                 Received::TimedOut if matches!(self.pacing, Pacing::Paced(_)) => {
@@ -320,10 +327,8 @@ impl<'a> PlantLoop<'a> {
         let echoed = torque.state_t_pub_ns;
         let answered_pub = if published.contains(&echoed) { echoed } else { *published.end() };
         let same_clock = self.settings.transport.peer_clock == PeerClock::Same;
-        self.recorder.record(PlantEvent::Answered {
-            round_trip_ns: now - answered_pub,
-            one_way_ns: same_clock.then(|| now.saturating_sub(torque.t_pub_ns)),
-        });
+        self.recorder
+            .record(PlantEvent::Answered { round_trip_ns: now - answered_pub, one_way_ns: same_clock.then(|| now.saturating_sub(torque.t_pub_ns)) });
         match check_torque(torque, answered_pub, now, self.settings.transport.peer_clock) {
             Ok(torque) => Answered::Torque(torque),
             Err(why) => {

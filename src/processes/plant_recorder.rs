@@ -5,24 +5,25 @@
 //! is added here, not in the cycle.
 
 use super::misses::Misses;
-use crate::settings::Budgets;
 use super::outages::Outages;
-use super::report::{PlantTransportReport, ProcessError};
+use super::process_error::ProcessError;
+use super::record_tap::PlantTape;
+use super::report::PlantTransportReport;
 use super::sample_log::SampleLog;
 use super::stats_tap::StatsTap;
-use super::record_tap::PlantTape;
 use super::write_hdr_log;
-use attitude_closed_loop::actuation::MissAction;
-use attitude_closed_loop::{PaperWorld, SteppedOf};
-use attitude_closed_loop::metrics::Sample;
+use crate::settings::Budgets;
 use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::deadline::MissKind;
 use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
-use attitude_wire::statistics::TrackingStats;
-use attitude_wire::validate::TorqueRejection;
+use attitude_closed_loop::actuation::MissAction;
+use attitude_closed_loop::metrics::Sample;
+use attitude_closed_loop::{PaperWorld, SteppedOf};
 use attitude_plant::faults::FaultSpec;
 use attitude_wire::fault_control::{FaultRequest, FAULT_STATUS_OK};
 use attitude_wire::samples::{StateSample, TorqueSample};
+use attitude_wire::statistics::TrackingStats;
+use attitude_wire::validate::TorqueRejection;
 use std::path::Path;
 use std::time::SystemTime;
 
@@ -167,10 +168,7 @@ struct Fates {
 
 impl Fates {
     fn new() -> Fates {
-        Fates {
-            ring: vec![Fate::Answered; ANSWER_WINDOW as usize],
-            awaited: 0,
-        }
+        Fates { ring: vec![Fate::Answered; ANSWER_WINDOW as usize], awaited: 0 }
     }
 
     fn slot(&mut self, seq: u64) -> &mut Fate {

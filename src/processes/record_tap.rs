@@ -5,14 +5,16 @@
 use super::controller_recorder::{ControllerEvent, SentKind, StateFate};
 use super::plant_recorder::PlantEvent;
 use super::report::{Outage, RecordingReport};
-use crate::recording::msgs::{reason_code, event_kind, state_event, torque_event, DiagnosticsMsg, EventMsg, FaultMsg, MissMsg, OutageMsg, StateMsg, StepMsg, TorqueMsg};
+use crate::codec::fault_wire;
+use crate::recording::msgs::{
+    event_kind, reason_code, state_event, torque_event, DiagnosticsMsg, EventMsg, FaultMsg, MissMsg, OutageMsg, StateMsg, StepMsg, TorqueMsg,
+};
 use crate::recording::{Channel, Ending, Overflow, Record, RecordTarget, Recording, Role, SnapshotFeed};
-use attitude_wire::tally::Cause;
+use crate::settings::{Mode, Settings};
 use attitude_bridge::attribution::JournalEntry;
 use attitude_bridge::clock::monotonic_ns;
-use crate::codec::fault_wire;
 use attitude_wire::samples::{StateSample, TorqueSample};
-use crate::settings::{Mode, Settings};
+use attitude_wire::tally::Cause;
 use std::io;
 
 /// A miss journal's entry as a `Miss.msg`.
@@ -117,7 +119,9 @@ impl PlantTape {
 
     /// Records what `event` shows of the run.
     pub(super) fn record(&mut self, event: &PlantEvent) {
-        let push_state = |tape: &mut Tape, state: &StateSample, kind| tape.recording.push(Record::State(Channel::PlantState, StateMsg::new(state, kind, 0, 0, state.t_pub_ns)));
+        let push_state = |tape: &mut Tape, state: &StateSample, kind| {
+            tape.recording.push(Record::State(Channel::PlantState, StateMsg::new(state, kind, 0, 0, state.t_pub_ns)))
+        };
         match *event {
             PlantEvent::Published { state, .. } => push_state(&mut self.tape, &state, state_event::PUBLISHED),
             PlantEvent::Republished { state } => push_state(&mut self.tape, &state, state_event::REPUBLISHED),

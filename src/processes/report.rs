@@ -2,18 +2,15 @@
 //! themselves, and why a process stopped with an error.
 
 use crate::settings::{Budgets, Mode};
-use attitude_closed_loop::{aborted_reason, RunReport};
-use attitude_closed_loop::exit::ExitCause;
-use attitude_closed_loop::sim_config::SimConfigError;
 use attitude_bridge::attribution::{ClassCounts, MissClass};
 use attitude_bridge::clock::SpinCalibration;
 use attitude_bridge::deadline::{DeadlineMonitor, MissReport};
 use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
 use attitude_bridge::rt::RtReport;
-use attitude_bridge::transport::TransportError;
+use attitude_closed_loop::exit::ExitCause;
+use attitude_closed_loop::RunReport;
 use attitude_wire::validate::{StateRejections, TorqueRejections};
 use serde::{Deserialize, Serialize};
-use std::io;
 
 /// Sample counts and throughput of the plant's side of the transport.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -422,134 +419,35 @@ impl ControllerReport {
         realtime: RtReport,
         budgets: Budgets,
     ) -> ControllerReport {
-    ControllerReport {
-        exit_cause: ExitCause::Completed,
-        exit_reason: "completed".into(),
-        prefix: prefix.to_string(),
-        hybrid_margin_us: hybrid_margin_ns.map(|ns| ns as f64 / 1000.0),
-        hybrid_calibration,
-        received: 0,
-        published: 0,
-        diagnostics_published: 0,
-        rejected: StateRejections::default(),
-        step_refused: 0,
-        plant_losses: 0,
-        restarts: 0,
-        reanswered: 0,
-        torque_limit,
-        saturated: 0,
-        rejoined: 0,
-        injected_busy_steps: 0,
-        stopped_by_signal: false,
-        superseded: 0,
-        wall_time_s: 0.0,
-        cpu_percent: 0.0,
-        realtime,
-        latency: Vec::new(),
-        misses: DeadlineMonitor::default().report(),
-        misses_not_journaled: 0,
-        verdict: verdict(budgets, 0, &DeadlineMonitor::default(), ClassCounts::default(), &LatencyHistogram::new("compute").summary(), true),
-        recording: None,
-    }
-    }
-}
-
-/// Why a process stopped with an error.
-#[derive(Debug)]
-pub enum ProcessError {
-    /// The configuration was refused.
-    Config(SimConfigError),
-    /// The transport failed.
-    Transport(TransportError),
-    /// The peer did not connect in time.
-    NoPeer {
-        /// Which peer.
-        peer: &'static str,
-        /// The prefix waited on.
-        prefix: String,
-        /// How long we waited [s].
-        waited_s: f64,
-    },
-    /// The peer stopped answering.
-    PeerSilent {
-        /// Which peer.
-        peer: &'static str,
-        /// The last seq exchanged.
-        last_seq: u64,
-        /// How long it was silent [s].
-        silent_s: f64,
-    },
-    /// The peer's node died.
-    PeerLost {
-        /// Which peer.
-        peer: &'static str,
-        /// The last seq exchanged.
-        last_seq: u64,
-        /// How long it had been silent [s].
-        silent_s: f64,
-    },
-    /// The miss policy `abort` stopped the run.
-    Aborted {
-        /// Consecutive late torques that triggered it.
-        consecutive: u32,
-        /// The state seq at which it stopped.
-        seq: u64,
-    },
-    /// Writing an output file failed.
-    Io(io::Error),
-}
-
-impl core::fmt::Display for ProcessError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            ProcessError::Config(e) => e.fmt(f),
-            ProcessError::Transport(e) => e.fmt(f),
-            ProcessError::NoPeer { peer, prefix, waited_s } => {
-                write!(f, "no {peer} connected on prefix '{prefix}' within {waited_s} s")
-            }
-            ProcessError::PeerSilent { peer, last_seq, silent_s } => {
-                write!(f, "the {peer} stopped answering after seq {last_seq} (silent for {silent_s} s)")
-            }
-            ProcessError::PeerLost { peer, last_seq, silent_s } => {
-                write!(f, "the {peer} is gone (its process died after seq {last_seq}; noticed after {silent_s:.4} s of silence)")
-            }
-            ProcessError::Aborted { consecutive, seq } => f.write_str(&aborted_reason(*consecutive, *seq)),
-            ProcessError::Io(e) => write!(f, "writing output failed: {e}"),
+        ControllerReport {
+            exit_cause: ExitCause::Completed,
+            exit_reason: "completed".into(),
+            prefix: prefix.to_string(),
+            hybrid_margin_us: hybrid_margin_ns.map(|ns| ns as f64 / 1000.0),
+            hybrid_calibration,
+            received: 0,
+            published: 0,
+            diagnostics_published: 0,
+            rejected: StateRejections::default(),
+            step_refused: 0,
+            plant_losses: 0,
+            restarts: 0,
+            reanswered: 0,
+            torque_limit,
+            saturated: 0,
+            rejoined: 0,
+            injected_busy_steps: 0,
+            stopped_by_signal: false,
+            superseded: 0,
+            wall_time_s: 0.0,
+            cpu_percent: 0.0,
+            realtime,
+            latency: Vec::new(),
+            misses: DeadlineMonitor::default().report(),
+            misses_not_journaled: 0,
+            verdict: verdict(budgets, 0, &DeadlineMonitor::default(), ClassCounts::default(), &LatencyHistogram::new("compute").summary(), true),
+            recording: None,
         }
-    }
-}
-
-impl std::error::Error for ProcessError {}
-
-/// The exit cause and reason of a process loop that `ended` with an error (`None`: as planned)
-/// or was stopped by a signal; `None` when it completed.
-pub(super) fn loop_exit(ended: Option<&ProcessError>, stopped_by_signal: bool) -> Option<(ExitCause, String)> {
-    match ended {
-        Some(e) => Some((e.cause(), e.to_string())),
-        None if stopped_by_signal => Some((ExitCause::Stopped, "stopped by SIGINT or SIGTERM".into())),
-        None => None,
-    }
-}
-
-impl ProcessError {
-    /// The exit cause of this error.
-    pub fn cause(&self) -> ExitCause {
-        match self {
-            ProcessError::Config(_) => ExitCause::BadConfig,
-            ProcessError::Transport(TransportError::RoleTaken { .. }) => ExitCause::RoleTaken,
-            ProcessError::Transport(TransportError::IncompatibleLayout { .. }) => ExitCause::Incompatible,
-            ProcessError::Transport(_) | ProcessError::Io(_) => ExitCause::Failed,
-            ProcessError::NoPeer { .. } => ExitCause::NoPeer,
-            ProcessError::PeerSilent { .. } => ExitCause::PeerSilent,
-            ProcessError::PeerLost { .. } => ExitCause::PeerLost,
-            ProcessError::Aborted { .. } => ExitCause::Aborted,
-        }
-    }
-}
-
-impl From<TransportError> for ProcessError {
-    fn from(e: TransportError) -> Self {
-        ProcessError::Transport(e)
     }
 }
 
@@ -558,32 +456,22 @@ impl From<TransportError> for ProcessError {
 /// the machine or the peer caused), from the misses by kind and by class. A lockstep plant
 /// (`deadline` false) is judged against no deadline: its `headline` is measured only.
 pub fn verdict(budgets: Budgets, cycles: u64, monitor: &DeadlineMonitor, classes: ClassCounts, headline: &LatencySummary, deadline: bool) -> Verdict {
-    let measured = format!(
-        "{} p99.99 {:.1} µs, max {:.1} µs",
-        headline.name,
-        headline.stats.p99_99_ns as f64 / 1000.0,
-        headline.stats.max_ns as f64 / 1000.0
-    );
+    let measured =
+        format!("{} p99.99 {:.1} µs, max {:.1} µs", headline.name, headline.stats.p99_99_ns as f64 / 1000.0, headline.stats.max_ns as f64 / 1000.0);
     let misses = monitor.total();
     let software_pass = classes[MissClass::OwnOverrun] == 0;
     let line = if !deadline {
         format!("no deadline in lockstep ({measured} over {cycles} cycles, measured only)")
     } else {
-        let software = format!(
-            "software {} ({measured}, {} own overruns)",
-            if software_pass { "PASS" } else { "FAIL" },
-            classes[MissClass::OwnOverrun]
-        );
-        let kinds: Vec<String> = monitor
-            .report()
-            .kinds
-            .iter()
-            .filter(|(_, c)| c.count > 0)
-            .map(|(kind, c)| format!("{} {}", kind.name(), c.count))
-            .collect();
+        let software =
+            format!("software {} ({measured}, {} own overruns)", if software_pass { "PASS" } else { "FAIL" }, classes[MissClass::OwnOverrun]);
+        let kinds: Vec<String> =
+            monitor.report().kinds.iter().filter(|(_, c)| c.count > 0).map(|(kind, c)| format!("{} {}", kind.name(), c.count)).collect();
         let platform = match misses {
             0 => format!("no miss in {cycles} cycles"),
-            _ if classes[MissClass::MachineStall] == misses => format!("{misses} misses in {cycles} cycles, every one a machine stall: {}", kinds.join(", ")),
+            _ if classes[MissClass::MachineStall] == misses => {
+                format!("{misses} misses in {cycles} cycles, every one a machine stall: {}", kinds.join(", "))
+            }
             _ => format!(
                 "{misses} misses in {cycles} cycles (preempted {}, machine stall {}, peer late {}): {}",
                 classes[MissClass::Preempted],
@@ -594,18 +482,8 @@ pub fn verdict(budgets: Budgets, cycles: u64, monitor: &DeadlineMonitor, classes
         };
         format!("{software}; platform: {platform}")
     };
-    Verdict {
-        pass: misses == 0,
-        software_pass,
-        deadline,
-        cycles,
-        misses,
-        classes,
-        budgets,
-        line,
-    }
+    Verdict { pass: misses == 0, software_pass, deadline, cycles, misses, classes, budgets, line }
 }
-
 
 #[cfg(test)]
 mod tests {

@@ -1,11 +1,11 @@
 //! Where the plant's logged samples go: nowhere, streamed to CSV, or kept in memory reserved
 //! before the loop and written after it.
 
-use crate::settings::Mode;
-use super::report::ProcessError;
+use super::process_error::ProcessError;
 use crate::sample_csv::{CsvWriter, DiagnosticsColumns};
-use attitude_closed_loop::sim_config::SimConfigError;
+use crate::settings::Mode;
 use attitude_closed_loop::metrics::Sample;
+use attitude_closed_loop::sim_config::SimConfigError;
 use std::io;
 use std::path::PathBuf;
 

@@ -5,14 +5,13 @@
 //! counting fewer values than the report. With a recording, every snapshot also goes to its
 //! writer (`/plant/stats`, `/controller/stats`).
 
+use crate::recording::SnapshotFeed;
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns};
 use attitude_bridge::latency::LatencyHistogram;
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::stats::StatsPublisher;
-use crate::recording::SnapshotFeed;
 use attitude_wire::statistics::{
-    StatsSample, TrackingStats, STATS_FLAG_ENDED, STATS_FLAG_FIFO, STATS_FLAG_MLOCKED, STATS_FLAG_TRACKING,
-    STATS_HISTOGRAMS,
+    StatsSample, TrackingStats, STATS_FLAG_ENDED, STATS_FLAG_FIFO, STATS_FLAG_MLOCKED, STATS_FLAG_TRACKING, STATS_HISTOGRAMS,
 };
 use iceoryx2::prelude::ipc;
 use std::thread::JoinHandle;
@@ -149,9 +148,35 @@ impl Drop for StatsTap {
     }
 }
 
+/// Adds one record of the loop to the `snapshot` and to the run's and the second's histograms.
+fn take_record(r: &CycleRecord, snapshot: &mut StatsSample, totals: &mut [LatencyHistogram], seconds: &mut [LatencyHistogram]) {
+    if let Some((flags, priority, cpu)) = r.settings {
+        (snapshot.fifo_priority, snapshot.cpu) = (priority, cpu);
+        snapshot.flags |= flags;
+        return;
+    }
+    for (slot, &ns) in r.latencies.iter().enumerate().filter(|(_, &ns)| ns != NONE) {
+        totals[slot].record(ns);
+        seconds[slot].record(ns);
+    }
+    snapshot.cycles = r.cycles;
+    snapshot.misses = r.misses;
+    snapshot.outages = r.outages;
+    snapshot.silent_cycles = r.silent_cycles;
+    if let Some(t) = r.tracking {
+        snapshot.tracking = t;
+        snapshot.flags |= STATS_FLAG_TRACKING;
+    }
+}
+
 /// The statistics thread: drains the ring into the histograms and publishes a snapshot every
 /// [`SNAPSHOT_PERIOD`] (to `recording` too) until the loop's end of the ring is dropped.
-fn publish_snapshots(mut consumer: rtrb::Consumer<CycleRecord>, publisher: StatsPublisher<ipc::Service>, mut recording: Option<SnapshotFeed>, mut snapshot: StatsSample) {
+fn publish_snapshots(
+    mut consumer: rtrb::Consumer<CycleRecord>,
+    publisher: StatsPublisher<ipc::Service>,
+    mut recording: Option<SnapshotFeed>,
+    mut snapshot: StatsSample,
+) {
     let mut totals: Vec<LatencyHistogram> = (0..STATS_HISTOGRAMS).map(|_| LatencyHistogram::new("total")).collect();
     let mut seconds: Vec<LatencyHistogram> = (0..STATS_HISTOGRAMS).map(|_| LatencyHistogram::new("second")).collect();
     let (started, cpu_started) = (monotonic_ns(), process_cpu_ns());
@@ -160,23 +185,7 @@ fn publish_snapshots(mut consumer: rtrb::Consumer<CycleRecord>, publisher: Stats
         std::thread::sleep(SNAPSHOT_PERIOD);
         let ended = consumer.is_abandoned();
         while let Ok(r) = consumer.pop() {
-            if let Some((flags, priority, cpu)) = r.settings {
-                (snapshot.fifo_priority, snapshot.cpu) = (priority, cpu);
-                snapshot.flags |= flags;
-                continue;
-            }
-            for (slot, &ns) in r.latencies.iter().enumerate().filter(|(_, &ns)| ns != NONE) {
-                totals[slot].record(ns);
-                seconds[slot].record(ns);
-            }
-            snapshot.cycles = r.cycles;
-            snapshot.misses = r.misses;
-            snapshot.outages = r.outages;
-            snapshot.silent_cycles = r.silent_cycles;
-            if let Some(t) = r.tracking {
-                snapshot.tracking = t;
-                snapshot.flags |= STATS_FLAG_TRACKING;
-            }
+            take_record(&r, &mut snapshot, &mut totals, &mut seconds);
         }
         let now = monotonic_ns();
         if now >= second_ends {

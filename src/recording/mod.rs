@@ -240,8 +240,7 @@ pub fn cdr_encode(message: &impl serde::Serialize) -> Vec<u8> {
 }
 
 /// The chunk compression of a recording.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[derive(clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum Compression {
     /// Chunks as they are.
     None,
@@ -383,10 +382,14 @@ fn host_name() -> String {
 
 /// Creates the MCAP file of `target` with the schema and channel of every one of `channels`;
 /// returns the writer and the channels' ids, by [`Channel::index`] (0 for the others).
-fn open_mcap(target: &RecordTarget, channels: impl Iterator<Item = Channel>) -> io::Result<(mcap::Writer<BufWriter<File>>, [u16; Channel::ALL.len()])> {
+fn open_mcap(
+    target: &RecordTarget,
+    channels: impl Iterator<Item = Channel>,
+) -> io::Result<(mcap::Writer<BufWriter<File>>, [u16; Channel::ALL.len()])> {
     let path = &target.path;
     let file = File::create(path).map_err(|e| io::Error::new(e.kind(), format!("cannot create {}: {e}", path.display())))?;
-    let options = mcap::WriteOptions::new().compression(target.compression.mcap()).profile("ros2").library(concat!("attitude-rt ", env!("CARGO_PKG_VERSION")));
+    let options =
+        mcap::WriteOptions::new().compression(target.compression.mcap()).profile("ros2").library(concat!("attitude-rt ", env!("CARGO_PKG_VERSION")));
     let mut mcap = options.create(BufWriter::new(file)).map_err(|e| mcap_error(path, e))?;
     let mut ids = [0; Channel::ALL.len()];
     add_channels(&mut mcap, &mut ids, channels, path)?;
@@ -394,7 +397,12 @@ fn open_mcap(target: &RecordTarget, channels: impl Iterator<Item = Channel>) -> 
 }
 
 /// Adds the schema and channel of every one of `channels` to `mcap`, their ids into `ids`.
-fn add_channels(mcap: &mut mcap::Writer<BufWriter<File>>, ids: &mut [u16; Channel::ALL.len()], channels: impl Iterator<Item = Channel>, path: &Path) -> io::Result<()> {
+fn add_channels(
+    mcap: &mut mcap::Writer<BufWriter<File>>,
+    ids: &mut [u16; Channel::ALL.len()],
+    channels: impl Iterator<Item = Channel>,
+    path: &Path,
+) -> io::Result<()> {
     for channel in channels {
         let (name, definition) = channel.schema();
         let schema = mcap.add_schema(name, "ros2msg", definition.as_bytes()).map_err(|e| mcap_error(path, e))?;
@@ -534,12 +542,15 @@ impl Recording {
     /// misses, the outages, and the end's metadata with the dropped counts), and the summary.
     pub fn finish(mut self, ending: Ending) -> io::Result<RecordingSummary> {
         self.done.store(true, Ordering::Release);
-        let mut writer = self.writer.join().map_err(|_| io::Error::other(format!("recording {}: the writer thread panicked", self.path.display())))??;
+        let mut writer =
+            self.writer.join().map_err(|_| io::Error::other(format!("recording {}: the writer thread panicked", self.path.display())))??;
         let path = &self.path;
         let miss_channel = if writer.role == Role::Controller { Channel::ControllerMiss } else { Channel::PlantMiss };
         if writer.role != Role::Sim {
             for miss in &ending.misses {
-                writer.write(miss_channel, miss.t_ns, miss.seq.saturating_mul(writer.period_ns), &cdr_encode(miss)).map_err(|e| mcap_error(path, e))?;
+                writer
+                    .write(miss_channel, miss.t_ns, miss.seq.saturating_mul(writer.period_ns), &cdr_encode(miss))
+                    .map_err(|e| mcap_error(path, e))?;
             }
         }
         if writer.role == Role::Plant {
@@ -549,10 +560,8 @@ impl Recording {
             }
         }
         let mut summary = RecordingSummary::default();
-        let mut metadata = BTreeMap::from([
-            ("exit_reason".to_string(), ending.exit_reason.clone()),
-            ("realtime".to_string(), ending.realtime.clone()),
-        ]);
+        let mut metadata =
+            BTreeMap::from([("exit_reason".to_string(), ending.exit_reason.clone()), ("realtime".to_string(), ending.realtime.clone())]);
         if let Some(stats) = Channel::stats_of(writer.role) {
             self.dropped[stats.index()] = self.snapshots_dropped.load(Ordering::Relaxed);
         }

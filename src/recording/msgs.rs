@@ -2,11 +2,11 @@
 //! field in the definition's order, so that CDR (the `cdr` crate, little endian) encodes them as
 //! any ROS 2 reader decodes the definition.
 
+use attitude_closed_loop::actuation::{ActuationRejection, MissAction};
+use attitude_closed_loop::{PaperWorld, SteppedOf};
 use attitude_wire::fault_control::FaultSpecWire;
 use attitude_wire::samples::{DiagnosticsSample, StateSample, TorqueSample};
 use attitude_wire::statistics::{HistogramStats, LatencyStats, StatsSample, STATS_HISTOGRAMS};
-use attitude_closed_loop::actuation::{ActuationRejection, MissAction};
-use attitude_closed_loop::{PaperWorld, SteppedOf};
 use attitude_wire::tally::Cause;
 use serde::{Deserialize, Serialize};
 

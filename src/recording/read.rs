@@ -95,7 +95,12 @@ impl RecordStream {
                         }
                         Record::Message { header, data } => {
                             return Ok(Some(match self.channels.get(&header.channel_id).copied().flatten() {
-                                Some(channel) => Item::Message(Message { channel, log_time: header.log_time, publish_time: header.publish_time, data: data.into_owned() }),
+                                Some(channel) => Item::Message(Message {
+                                    channel,
+                                    log_time: header.log_time,
+                                    publish_time: header.publish_time,
+                                    data: data.into_owned(),
+                                }),
                                 None => Item::Foreign,
                             }));
                         }
@@ -217,7 +222,8 @@ pub fn merge(parts: &[PathBuf], to: &RecordTarget) -> Result<(), String> {
         if ids[m.channel.index()] == 0 {
             add_channels(&mut writer, &mut ids, std::iter::once(m.channel), path).map_err(|e| e.to_string())?;
         }
-        let header = mcap::records::MessageHeader { channel_id: ids[m.channel.index()], sequence, log_time: m.log_time, publish_time: m.publish_time };
+        let header =
+            mcap::records::MessageHeader { channel_id: ids[m.channel.index()], sequence, log_time: m.log_time, publish_time: m.publish_time };
         sequence = sequence.wrapping_add(1);
         writer.write_to_known_channel(&header, &m.data).map_err(failed)?;
         heads[i] = next_message(&mut streams[i], &mut metadata)?;

@@ -6,8 +6,8 @@ use super::read::Recorded;
 use super::{Channel, Role};
 use crate::codec::{answer_fault_request, control_input, state_sample, torque_sample};
 use attitude_closed_loop::{ControllerSide, Delivery, PaperWorld, PlantSide, RunReport};
-use attitude_wire::samples::StateSample;
 use attitude_wire::fault_control::{FaultRequest, FAULT_CONTROL_VERSION};
+use attitude_wire::samples::StateSample;
 use serde::Serialize;
 
 /// How one side's replay compared with its recording.
@@ -178,9 +178,11 @@ pub fn replay_controller(recorded: &Recorded) -> Result<Option<SideReplay>, Stri
     let Some(role) = role_of(recorded, Role::Controller) else { return Ok(None) };
     whole(recorded, role)?;
     let settings = recorded.settings(role)?;
-    let mut controller = ControllerSide::new(&settings.config.controller_config(), settings.config.period()).map_err(|e| format!("the recorded settings are refused: {e}"))?;
+    let mut controller = ControllerSide::new(&settings.config.controller_config(), settings.config.period())
+        .map_err(|e| format!("the recorded settings are refused: {e}"))?;
     let stepped: Vec<StateMsg> = recorded.decode::<StateMsg>(Channel::ControllerState)?.into_iter().filter(StateMsg::stepped).collect();
-    let sent: Vec<TorqueMsg> = recorded.decode::<TorqueMsg>(Channel::ControllerTorque)?.into_iter().filter(|t| t.event == torque_event::SENT).collect();
+    let sent: Vec<TorqueMsg> =
+        recorded.decode::<TorqueMsg>(Channel::ControllerTorque)?.into_iter().filter(|t| t.event == torque_event::SENT).collect();
     let mut result = SideReplay::new("controller");
     if stepped.len() != sent.len() {
         result.differ(format!("{} states stepped on but {} answers sent", stepped.len(), sent.len()));
@@ -244,8 +246,15 @@ mod tests {
 
     #[test]
     fn every_fault_window_is_recorded_where_it_begins_and_ends_and_the_run_replays_identical() {
-        let recorded = recorded_sim_with("faults", &["target=rate,type=bias,value=0.1,axes=roll,start=0.05,duration=0.05", "target=actuator,type=effectiveness,value=0.5,start=0.15,duration=1"]);
-        let edges: Vec<(u32, u64, u32)> = recorded.decode::<FaultMsg>(Channel::PlantFault).unwrap().iter().map(|f| (f.op, f.at_sample, f.slot)).collect();
+        let recorded = recorded_sim_with(
+            "faults",
+            &[
+                "target=rate,type=bias,value=0.1,axes=roll,start=0.05,duration=0.05",
+                "target=actuator,type=effectiveness,value=0.5,start=0.15,duration=1",
+            ],
+        );
+        let edges: Vec<(u32, u64, u32)> =
+            recorded.decode::<FaultMsg>(Channel::PlantFault).unwrap().iter().map(|f| (f.op, f.at_sample, f.slot)).collect();
         // At 1 kHz: the bias covers samples 50..100, the effectiveness 150 to the end (200).
         use crate::recording::msgs::fault_op::{ENDED, STARTED};
         assert_eq!(edges, vec![(STARTED, 50, 0), (ENDED, 100, 0), (STARTED, 150, 1)]);

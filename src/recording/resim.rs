@@ -9,9 +9,9 @@ use super::read::Recorded;
 use super::replay::{fault_request, fault_requests, published_states, SideReplay};
 use super::{Channel, Role};
 use crate::codec::{answer_fault_request, state_sample};
-use attitude_wire::samples::StateSample;
 use attitude_closed_loop::sim_config::SimConfig;
 use attitude_closed_loop::{Answer, ControllerSide, Delivery, PaperWorld, PlantSide, Progress, RunReport};
+use attitude_wire::samples::StateSample;
 use std::collections::{BTreeMap, BTreeSet};
 
 /// What went wrong in a recorded run, sample by sample.
@@ -101,7 +101,11 @@ pub fn recorded_config(files: &[Recorded]) -> Result<SimConfig, String> {
 /// the same report. With `against`, the recorded published states, every state the loop
 /// computes is compared with the recorded one bit for bit (its publish stamp and flags taken
 /// from the recording).
-pub fn resimulate(config: &SimConfig, pattern: &Pattern, against: Option<&BTreeMap<u64, StateSample>>) -> Result<(RunReport, Option<SideReplay>), String> {
+pub fn resimulate(
+    config: &SimConfig,
+    pattern: &Pattern,
+    against: Option<&BTreeMap<u64, StateSample>>,
+) -> Result<(RunReport, Option<SideReplay>), String> {
     let refused = |e: attitude_closed_loop::sim_config::SimConfigError| format!("the configuration is refused: {e}");
     let mut plant = PlantSide::<PaperWorld>::new(config).map_err(refused)?;
     let mut controller = ControllerSide::new(&config.controller_config(), plant.period()).map_err(refused)?;

@@ -8,10 +8,7 @@ use std::sync::{Mutex, MutexGuard};
 
 /// Runs `attitude-rt` with `args` to completion.
 pub fn attitude_rt(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_attitude-rt"))
-        .args(args)
-        .output()
-        .expect("attitude-rt starts")
+    Command::new(env!("CARGO_BIN_EXE_attitude-rt")).args(args).output().expect("attitude-rt starts")
 }
 
 /// A command for `attitude-rt` with `args`, not yet started.
@@ -35,7 +32,11 @@ pub fn signal(child: &std::process::Child, name: &str) {
 /// Waits until the live statistics of the plant on `prefix` (default domain) show what the test
 /// waits for, `until`: a test acts on a loop once the loop is where the test needs it, never
 /// after a guessed time. Panics after 30 s, naming `what`.
-pub fn await_plant(prefix: &str, what: &str, until: impl Fn(&attitude_wire::statistics::StatsSample) -> bool) -> attitude_wire::statistics::StatsSample {
+pub fn await_plant(
+    prefix: &str,
+    what: &str,
+    until: impl Fn(&attitude_wire::statistics::StatsSample) -> bool,
+) -> attitude_wire::statistics::StatsSample {
     use attitude_bridge::stats::StatsSubscriber;
     use attitude_wire::statistics::ROLE_PLANT;
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
@@ -139,7 +140,9 @@ pub fn assert_same_samples(plant_csv: &std::path::Path, sim_csv: &std::path::Pat
         .split(',')
         .map(|column| match column.split_once('_') {
             Some((axis, "d")) => format!("{axis}_d_from_reported"),
-            Some((axis, name)) if ["u_bar", "d_hat", "H1", "H2", "h1", "h2", "xi_hat1", "xi_hat2"].contains(&name) => format!("{axis}_reported_{name}"),
+            Some((axis, name)) if ["u_bar", "d_hat", "H1", "H2", "h1", "h2", "xi_hat1", "xi_hat2"].contains(&name) => {
+                format!("{axis}_reported_{name}")
+            }
             _ => column.to_string(),
         })
         .collect();
@@ -182,11 +185,7 @@ pub fn assert_plant_counters(report: &serde_json::Value) {
         count(&t["answered"]) + rejected + count(&t["late_answers_discarded"]) + count(&t["duplicate_answers"]) + count(&t["torques_dropped"]),
         "received = answered + rejected + late_answers_discarded + duplicate_answers + torques_dropped: {t}"
     );
-    assert_eq!(
-        count(&t["answered"]) + count(&t["held"]) + count(&t["zeroed"]),
-        count(&report["samples"]),
-        "answered + held + zeroed = samples: {t}"
-    );
+    assert_eq!(count(&t["answered"]) + count(&t["held"]) + count(&t["zeroed"]), count(&report["samples"]), "answered + held + zeroed = samples: {t}");
     assert_eq!(count(&t["held"]) + count(&t["zeroed"]), count(&report["torques_replaced"]), "held + zeroed = torques_replaced");
     assert_eq!(count(&t["lost"]), count(&t["late"]) - count(&t["late_answers_discarded"]), "lost = late - late_answers_discarded: {t}");
     if t["mode"] == "lockstep" {

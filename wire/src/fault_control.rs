@@ -3,9 +3,9 @@
 //! own layout version, [`FAULT_CONTROL_VERSION`]; every type is `bytemuck::Pod`, no padding.
 
 use bytemuck::{Pod, Zeroable};
-use serde::{Deserialize, Serialize};
 #[cfg(feature = "iceoryx2")]
 use iceoryx2::prelude::ZeroCopySend;
+use serde::{Deserialize, Serialize};
 
 /// Layout version of the fault service's payloads.
 pub const FAULT_CONTROL_VERSION: u32 = 1;

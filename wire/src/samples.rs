@@ -8,9 +8,9 @@
 //! [`WIRE_VERSION`] and the type names.
 
 use bytemuck::{Pod, Zeroable};
-use serde::{Deserialize, Serialize};
 #[cfg(feature = "iceoryx2")]
 use iceoryx2::prelude::ZeroCopySend;
+use serde::{Deserialize, Serialize};
 
 /// Version of the wire layout carried in every sample's `version` field.
 pub const WIRE_VERSION: u32 = 3;
@@ -253,10 +253,7 @@ impl StateSample {
 
     /// An all-zero sample of the current wire version, to fill in.
     pub fn blank() -> StateSample {
-        StateSample {
-            version: WIRE_VERSION,
-            ..Zeroable::zeroed()
-        }
+        StateSample { version: WIRE_VERSION, ..Zeroable::zeroed() }
     }
 
     /// The torque held over the period that ended at this sample, if the plant reported it.
@@ -278,27 +275,14 @@ impl StateSample {
 impl TorqueSample {
     /// The answer to `state` with status `status` and torque `torque` [N·m].
     pub fn answer(state: &StateSample, t_pub_ns: u64, status: u32, torque: [f64; 3]) -> TorqueSample {
-        TorqueSample {
-            version: WIRE_VERSION,
-            status,
-            seq: state.seq,
-            state_t_pub_ns: state.t_pub_ns,
-            t_pub_ns,
-            torque,
-        }
+        TorqueSample { version: WIRE_VERSION, status, seq: state.seq, state_t_pub_ns: state.t_pub_ns, t_pub_ns, torque }
     }
 }
 
 impl DiagnosticsSample {
     /// The diagnostics of the state with index `seq`.
     pub fn new(seq: u64, t_pub_ns: u64, axes: [AxisDiagnosticsWire; 3]) -> DiagnosticsSample {
-        DiagnosticsSample {
-            version: WIRE_VERSION,
-            flags: 0,
-            seq,
-            t_pub_ns,
-            axes,
-        }
+        DiagnosticsSample { version: WIRE_VERSION, flags: 0, seq, t_pub_ns, axes }
     }
 }
 
@@ -348,12 +332,7 @@ mod tests {
 
     #[test]
     fn an_answer_echoes_its_state_and_bytes_round_trip() {
-        let state = StateSample {
-            seq: 7,
-            t_pub_ns: 123,
-            setpoint: [0.3, -1e-300, f64::MIN_POSITIVE],
-            ..StateSample::blank()
-        };
+        let state = StateSample { seq: 7, t_pub_ns: 123, setpoint: [0.3, -1e-300, f64::MIN_POSITIVE], ..StateSample::blank() };
         let wire = TorqueSample::answer(&state, 456, TORQUE_STATUS_OK, [0.1, -0.2, 1.0 / 3.0]);
         assert_eq!((wire.seq, wire.state_t_pub_ns, wire.t_pub_ns, wire.version), (7, 123, 456, WIRE_VERSION));
         let bytes = bytemuck::bytes_of(&state);
@@ -362,11 +341,7 @@ mod tests {
 
     #[test]
     fn the_applied_torque_travels_with_its_flag() {
-        let s = StateSample {
-            flags: STATE_FLAG_APPLIED | STATE_FLAG_LAST,
-            applied_torque: [0.1, 0.0, -0.2],
-            ..StateSample::blank()
-        };
+        let s = StateSample { flags: STATE_FLAG_APPLIED | STATE_FLAG_LAST, applied_torque: [0.1, 0.0, -0.2], ..StateSample::blank() };
         assert_eq!(s.applied(), Some([0.1, 0.0, -0.2]));
         assert!(s.is_last());
         assert_eq!(StateSample::blank().applied(), None);

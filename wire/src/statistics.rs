@@ -3,9 +3,9 @@
 //! "Statistics"). The service itself is `attitude_bridge::stats`.
 
 use bytemuck::{Pod, Zeroable};
-use serde::{Deserialize, Serialize};
 #[cfg(feature = "iceoryx2")]
 use iceoryx2::prelude::ZeroCopySend;
+use serde::{Deserialize, Serialize};
 
 /// Version of the statistics layout carried in every [`StatsSample`].
 pub const STATS_VERSION: u32 = 1;
@@ -146,12 +146,7 @@ pub struct StatsSample {
 impl StatsSample {
     /// An empty snapshot of `role`.
     pub fn new(role: u32) -> StatsSample {
-        StatsSample {
-            version: STATS_VERSION,
-            role,
-            cpu: -1,
-            ..Zeroable::zeroed()
-        }
+        StatsSample { version: STATS_VERSION, role, cpu: -1, ..Zeroable::zeroed() }
     }
 
     /// The histogram named `name`, if this snapshot has one.

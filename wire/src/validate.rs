@@ -4,10 +4,11 @@
 //! checked or saturating arithmetic: a hostile value cannot overflow.
 
 use crate::samples::{
-    DiagnosticsSample, IdentitySample, StateSample, TorqueSample, TORQUE_STATUS_DIVERGED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED, WIRE_VERSION,
+    DiagnosticsSample, IdentitySample, StateSample, TorqueSample, TORQUE_STATUS_DIVERGED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED,
+    WIRE_VERSION,
 };
-use core::f64::consts::FRAC_PI_2;
 use crate::tally::{Cause, Tally};
+use core::f64::consts::FRAC_PI_2;
 use serde::{Deserialize, Serialize};
 
 /// Why a state sample was rejected.
@@ -176,9 +177,9 @@ pub fn check_torque(sample: &TorqueSample, state_t_pub_ns: u64, now_ns: u64, clo
 pub fn diagnostics_are_valid(sample: &DiagnosticsSample) -> bool {
     sample.version == WIRE_VERSION
         && sample.axes.iter().all(|a| {
-        finite(&[a.lambda1, a.lambda2, a.psi[0], a.psi[1], a.sliding, a.robust_input, a.mrac_input])
-            && finite(&[a.disturbance_estimate, a.h[0], a.h[1], a.h1, a.h2, a.xi_hat[0], a.xi_hat[1]])
-    })
+            finite(&[a.lambda1, a.lambda2, a.psi[0], a.psi[1], a.sliding, a.robust_input, a.mrac_input])
+                && finite(&[a.disturbance_estimate, a.h[0], a.h[1], a.h1, a.h2, a.xi_hat[0], a.xi_hat[1]])
+        })
 }
 
 /// Whether an identity sample is of this build's wire version (its texts are read whatever
@@ -200,14 +201,7 @@ mod tests {
     use PeerClock::{Other, Same};
 
     fn state(angle: [f64; 3], t_pub_ns: u64) -> StateSample {
-        StateSample {
-            seq: 5,
-            t_pub_ns,
-            period_ns: 1_000_000,
-            angle,
-            setpoint: [0.3, 0.25, 0.2],
-            ..StateSample::blank()
-        }
+        StateSample { seq: 5, t_pub_ns, period_ns: 1_000_000, angle, setpoint: [0.3, 0.25, 0.2], ..StateSample::blank() }
     }
 
     #[test]

@@ -22,11 +22,7 @@ pub struct ControllerSide {
 impl ControllerSide {
     /// A controller side at its initial state for a period of `dt` [s].
     pub fn new(config: &ControllerConfig, dt: f64) -> Result<ControllerSide, SimConfigError> {
-        Ok(ControllerSide {
-            config: *config,
-            controller: AttitudeController::new(*config).map_err(SimConfigError::Controller)?,
-            dt,
-        })
+        Ok(ControllerSide { config: *config, controller: AttitudeController::new(*config).map_err(SimConfigError::Controller)?, dt })
     }
 
     /// Starts afresh (a new plant started its run over).
@@ -62,9 +58,5 @@ impl Control<PaperWorld> for ControllerSide {
 /// Whether the controller's evolving values stay within [`DIVERGENCE_LIMIT`].
 fn within_limit(output: &ControlOutput) -> bool {
     let ok = |v: f64| v.is_finite() && v.abs() <= DIVERGENCE_LIMIT;
-    output.axes.iter().all(|a| {
-        [a.psi[0], a.psi[1], a.disturbance_estimate, a.h[0], a.h[1], a.h1, a.h2, a.xi_hat[0], a.xi_hat[1]]
-            .into_iter()
-            .all(ok)
-    })
+    output.axes.iter().all(|a| [a.psi[0], a.psi[1], a.disturbance_estimate, a.h[0], a.h[1], a.h1, a.h2, a.xi_hat[0], a.xi_hat[1]].into_iter().all(ok))
 }

@@ -12,7 +12,7 @@ use crate::actuation::{Actuation, ActuationRejection};
 use crate::fault_judge::{FaultJudge, SampleTorque};
 use crate::metrics::{AxisSample, JudgeSpec, MetricsAccumulator, Sample};
 use crate::sim_config::{SimConfig, SimConfigError};
-use crate::world::{FaultEdges, LoopEnd, Logged, Timing, World};
+use crate::world::{FaultEdges, Logged, LoopEnd, Timing, World};
 use crate::{PlantSide, DIVERGENCE_LIMIT};
 use attitude_controller::{AxisDiagnostics, ControlInput, Design};
 use attitude_model::{AttitudeState, Reference};
@@ -44,12 +44,7 @@ pub struct Measurement {
 impl Measurement {
     /// The controller's input for this measurement.
     pub fn input(&self) -> ControlInput {
-        ControlInput {
-            sample: self.k,
-            state: self.state,
-            setpoint: self.setpoint,
-            applied_torque: self.applied_torque,
-        }
+        ControlInput { sample: self.k, state: self.state, setpoint: self.setpoint, applied_torque: self.applied_torque }
     }
 }
 

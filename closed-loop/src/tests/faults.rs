@@ -112,7 +112,11 @@ fn actuator_faults_change_only_what_the_airframe_gets_by_their_formula() {
 
 #[test]
 fn link_faults_drop_states_and_torques_as_the_miss_policy_sees_them() {
-    let mut plant = PlantSide::<PaperWorld>::new(&config(&[&format!("target=torque_link,type=drop,value=1,{WINDOW}"), "target=state_link,type=drop,value=1,start=0.010,duration=0.001"])).unwrap();
+    let mut plant = PlantSide::<PaperWorld>::new(&config(&[
+        &format!("target=torque_link,type=drop,value=1,{WINDOW}"),
+        "target=state_link,type=drop,value=1,start=0.010,duration=0.001",
+    ]))
+    .unwrap();
     let mut dropped = Vec::new();
     let mut withheld = Vec::new();
     loop {

@@ -15,10 +15,7 @@ mod second_world;
 
 #[test]
 fn the_judge_ignores_what_the_controller_reports() {
-    let config = SimConfig {
-        duration: 0.5,
-        ..SimConfig::default()
-    };
+    let config = SimConfig { duration: 0.5, ..SimConfig::default() };
     let run = |report: &dyn Fn(&[AxisDiagnostics; 3]) -> Option<[AxisDiagnostics; 3]>| {
         let mut plant = PlantSide::<PaperWorld>::new(&config).unwrap();
         let mut controller = ControllerSide::new(&config.controller_config(), plant.period()).unwrap();
@@ -35,13 +32,7 @@ fn the_judge_ignores_what_the_controller_reports() {
     };
     let honest = run(&|axes| Some(*axes));
     let silent = run(&|_| None);
-    let garbage = run(&|_| {
-        Some([AxisDiagnostics {
-            lambda1: 0.0,
-            h1: 99.0,
-            ..AxisDiagnostics::default()
-        }; 3])
-    });
+    let garbage = run(&|_| Some([AxisDiagnostics { lambda1: 0.0, h1: 99.0, ..AxisDiagnostics::default() }; 3]));
     for other in [&silent, &garbage] {
         for ((_, a), (_, b)) in honest.axes.iter().zip(other.axes.iter()) {
             assert_eq!(
@@ -62,7 +53,8 @@ fn the_judge_ignores_what_the_controller_reports() {
     // Every key that is null without diagnostics is one of the reported keys, and the
     // other way round (the time window of a shorter run aside).
     let json = serde_json::to_value(silent.axes.roll).unwrap();
-    let nulls: Vec<&str> = json.as_object().unwrap().iter().filter(|(k, v)| v.is_null() && *k != "rmse_lambda1_after_4_5s").map(|(k, _)| k.as_str()).collect();
+    let nulls: Vec<&str> =
+        json.as_object().unwrap().iter().filter(|(k, v)| v.is_null() && *k != "rmse_lambda1_after_4_5s").map(|(k, _)| k.as_str()).collect();
     assert_eq!(nulls.len(), metrics::REPORTED_KEYS.len(), "{nulls:?}");
     assert!(nulls.iter().all(|k| metrics::REPORTED_KEYS.contains(k)), "{nulls:?}");
 }
@@ -112,14 +104,7 @@ fn diagnostics_taken_before_their_samples_step_wait_for_it() {
 
 #[test]
 fn a_torque_over_the_limit_is_replaced_by_the_miss_policy() {
-    let config = SimConfig {
-        actuation: Actuation {
-            torque_limit: 1.0,
-            on_miss: MissPolicy::Hold,
-            miss_limit: 2,
-        },
-        ..SimConfig::default()
-    };
+    let config = SimConfig { actuation: Actuation { torque_limit: 1.0, on_miss: MissPolicy::Hold, miss_limit: 2 }, ..SimConfig::default() };
     let mut plant = PlantSide::<PaperWorld>::new(&config).unwrap();
     let mut applied = Vec::new();
     for fresh in [Some([0.5; 3]), None, Some([0.0, 1.5, 0.0]), Some([f64::NAN, 0.0, 0.0]), Some([0.25; 3])] {
@@ -138,10 +123,7 @@ fn a_torque_over_the_limit_is_replaced_by_the_miss_policy() {
 
 #[test]
 fn simulate_applies_the_same_rule_and_can_abort() {
-    let mut config = SimConfig {
-        duration: 0.5,
-        ..SimConfig::default()
-    };
+    let mut config = SimConfig { duration: 0.5, ..SimConfig::default() };
     // The default torques peak near 0.13 N·m: a 0.1 N·m limit rejects some of them, from a
     // controller that saturates at 1 N·m.
     config.actuation.torque_limit = 0.1;

@@ -4,7 +4,7 @@
 
 use crate::actuation::MissPolicy;
 use crate::fault_judge::SampleTorque;
-use crate::world::{Answer, Control, FaultEdges, LoopEnd, Logged, Timing, World};
+use crate::world::{Answer, Control, FaultEdges, Logged, LoopEnd, Timing, World};
 use crate::{simulate_world, DivergedBy, PlantSide};
 
 /// A run of the double integrator: period, length, target and the largest |u| it accepts.
@@ -81,11 +81,21 @@ impl World for DoubleIntegrator {
     type Summary = Summary;
 
     fn new(config: &Config) -> Result<DoubleIntegrator, &'static str> {
-        if !(config.dt > 0.0) {
+        if config.dt.is_nan() || config.dt <= 0.0 {
             return Err("dt must be positive");
         }
-        let timing = Timing { dt: config.dt, period_ns: (config.dt * 1e9) as u64, intervals: config.intervals, on_miss: MissPolicy::Safe, miss_limit: 1 };
-        Ok(DoubleIntegrator { x: [0.0; 2], timing, target: config.target, limit: config.limit, sum_sq_error: 0.0, samples: 0, reported: 0, rejected: 0 })
+        let timing =
+            Timing { dt: config.dt, period_ns: (config.dt * 1e9) as u64, intervals: config.intervals, on_miss: MissPolicy::Safe, miss_limit: 1 };
+        Ok(DoubleIntegrator {
+            x: [0.0; 2],
+            timing,
+            target: config.target,
+            limit: config.limit,
+            sum_sq_error: 0.0,
+            samples: 0,
+            reported: 0,
+            rejected: 0,
+        })
     }
     fn timing(&self) -> Timing {
         self.timing
@@ -101,7 +111,11 @@ impl World for DoubleIntegrator {
     }
     fn prepare(&mut self, _k: u64) {}
     fn check(&self, u: &f64) -> Result<f64, &'static str> {
-        if u.abs() <= self.limit { Ok(*u) } else { Err("over the limit") }
+        if u.abs() <= self.limit {
+            Ok(*u)
+        } else {
+            Err("over the limit")
+        }
     }
     fn zero(&self) -> f64 {
         0.0
@@ -166,7 +180,16 @@ impl Control<DoubleIntegrator> for Pd {
 
 fn run(config: &Config, pd: Pd) -> Summary {
     let mut rows = Vec::new();
-    let (summary, aborted) = simulate_world(config, |_: &PlantSide<DoubleIntegrator>| Ok(pd), |r: &Row| Ok(rows.push(r.clone())), &mut ()).unwrap();
+    let crate::simulate::Simulated { summary, aborted } = simulate_world(
+        config,
+        |_: &PlantSide<DoubleIntegrator>| Ok(pd),
+        |r: &Row| {
+            rows.push(r.clone());
+            Ok(())
+        },
+        &mut (),
+    )
+    .unwrap();
     assert_eq!(aborted, None);
     assert_eq!(rows.len() as u64, summary.samples, "every logged sample reaches the sink");
     assert!(rows.iter().enumerate().all(|(k, r)| r.k == k as u64), "in order");

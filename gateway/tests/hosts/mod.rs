@@ -81,11 +81,7 @@ impl TwoHosts {
 
     /// The plant's side in `a`, the controller's in `b`, the endpoint on `a`'s address.
     pub fn hosts(&self) -> Hosts {
-        Hosts {
-            plant: Some(self.a.clone()),
-            controller: Some(self.b.clone()),
-            endpoint: format!("tcp/10.77.{}.1:7447", std::process::id() % 250),
-        }
+        Hosts { plant: Some(self.a.clone()), controller: Some(self.b.clone()), endpoint: format!("tcp/10.77.{}.1:7447", std::process::id() % 250) }
     }
 
     /// Takes the plant host's end of the link down or up.
