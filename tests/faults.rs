@@ -4,8 +4,8 @@
 mod common;
 
 use common::{
-    assert_controller_counters, assert_plant_counters, await_plant, await_plant_cycles, command, csv_column, miss_count, one_pair_at_a_time,
-    read_json, signal, spawn, stderr, unique_prefix, Scratch,
+    assert_controller_counters, assert_plant_counters, await_plant, await_plant_answers, await_plant_cycles, command, csv_column, miss_count,
+    one_pair_at_a_time, read_json, signal, spawn, stderr, unique_prefix, Scratch,
 };
 use iceoryx2::prelude::*;
 use std::process::Child;
@@ -37,7 +37,7 @@ fn a_killed_controller_is_detected_handled_and_replaced_without_cleanup() {
     plant_args.extend(["--json", &json, "--csv", &csv, "--quiet"]);
     let plant = spawn(&plant_args);
     let mut first = spawn(&controller_args);
-    await_plant_cycles(&prefix, 300);
+    await_plant_answers(&prefix, 300);
     first.kill().unwrap();
     first.wait().unwrap();
     // The plant finds the controller dead before the new one appears: it looks at the node
@@ -153,7 +153,7 @@ fn a_killed_plant_makes_the_controller_exit_or_wait_for_a_new_one() {
 
     let exiting = spawn(&["controller", "--prefix", &prefix, "--rt", "off", "--wait", "hybrid", "--on-plant-loss", "exit"]);
     let mut plant = spawn(&plant_args("10"));
-    await_plant_cycles(&prefix, 200);
+    await_plant_answers(&prefix, 200);
     plant.kill().unwrap();
     plant.wait().unwrap();
     let out = exiting.wait_with_output().unwrap();
@@ -177,7 +177,7 @@ fn a_killed_plant_makes_the_controller_exit_or_wait_for_a_new_one() {
         "--quiet",
     ]);
     let mut plant = spawn(&plant_args("10"));
-    await_plant_cycles(&prefix, 200);
+    await_plant_answers(&prefix, 200);
     plant.kill().unwrap();
     plant.wait().unwrap();
     let replacement = command(&plant_args("1")).output().unwrap();
@@ -305,8 +305,10 @@ fn a_stalled_controller_is_picked_up_again_when_it_resumes() {
         "realtime",
         "--prefix",
         &prefix,
+        // Under SCHED_FIFO the plant keeps its schedule through the stop whatever else this
+        // machine runs: the outage's wall time is then the stop's.
         "--rt",
-        "off",
+        "auto",
         "--wait",
         "hybrid",
         "--duration",
@@ -317,7 +319,7 @@ fn a_stalled_controller_is_picked_up_again_when_it_resumes() {
         &scratch.arg("plant.json"),
         "--quiet",
     ]);
-    await_plant_cycles(&prefix, 500);
+    await_plant_answers(&prefix, 500);
     signal(&controller, "STOP");
     std::thread::sleep(Duration::from_millis(100));
     signal(&controller, "CONT");
@@ -329,9 +331,13 @@ fn a_stalled_controller_is_picked_up_again_when_it_resumes() {
     assert_plant_counters(&report);
     assert_controller_counters(&read_json(&scratch.file("controller.json")));
     assert_eq!(report["diverged"], false);
+    let missing: Vec<_> = report["realtime"]["settings"].as_array().unwrap().iter().filter(|s| s["in_force"] == false).collect();
+    assert!(missing.is_empty(), "precondition missing: the plant's real-time settings (the tests run as root): {missing:?}");
     let outages = report["transport"]["outages"].as_array().unwrap();
-    // The stall is one outage, of a live controller, that ends.
-    let stall = outages.iter().max_by_key(|o| o["cycles"].as_u64()).expect("the stall is an outage");
+    // The stall is one outage, of a live controller, that ends: the longest on the wall clock
+    // (a machine that starves the controller now and then opens shorter ones besides).
+    let wall = |o: &&serde_json::Value| (o["wall_s"].as_f64().unwrap_or(0.0) * 1e9) as u64;
+    let stall = outages.iter().max_by_key(wall).expect("the stall is an outage");
     // Its cycles are the deadlines the plant kept during the stop, fewer when this machine
     // skipped some: the wall time below is what the stop decides.
     assert!(stall["cycles"].as_u64().unwrap() > 0, "{stall}");

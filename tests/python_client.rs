@@ -83,37 +83,41 @@ fn plant_with_python_pd(test: &str, mode: &str, controller_args: &[&str]) -> (se
     let plant = plant.wait_with_output().unwrap();
     assert!(controller.status.success(), "{}", stderr(&controller));
     assert!(plant.status.success(), "{}", stderr(&plant));
-    assert!(stdout(&controller).contains("answered 5001 states"), "{}", stdout(&controller));
+    // In lockstep it answers every state; a real-time plant's subscriber keeps the newest
+    // states, so a controller this machine held back answers fewer, never more.
+    let answered: u64 = stdout(&controller)
+        .split("answered ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no count of answers: {}", stdout(&controller)));
+    assert!(answered == 5001 || (mode == "realtime" && answered < 5001), "answered {answered} of 5001 states");
     let report = read_json(&scratch.file("plant.json"));
     // The CSV names the columns that would come from diagnostics as reported; none came.
     assert!(csv_column(&scratch.file("plant.csv"), "roll_reported_d_hat").iter().all(|(_, v)| v.is_nan()));
     (report, std::fs::read_to_string(scratch.file("plant.csv")).unwrap())
 }
 
-/// The example PD law's torques for every sample of a plant CSV, computed here with the f64
-/// operations of pd_law.py in its order: per axis ψ2' + kp(ψ1 − x1) + kd(ψ2 − x2) times the
-/// nominal I/l, within the torque limit, where ψ2' is the last two reference rates' difference
-/// over dt (0 at sample 0). The states carry the truth (no sensor fault) and the reference of
-/// the CSV's row.
-fn pd_torques(csv: &str) -> Vec<[f64; 3]> {
+/// Every row of a plant CSV as its values by column name.
+type Rows = Vec<std::collections::HashMap<String, f64>>;
+
+/// The example PD law's torque answering row `k` of a plant CSV when the state it answered
+/// before was row `prev` (`None`: none), computed here with the f64 operations of pd_law.py in
+/// its order: per axis ψ2' + kp(ψ1 − x1) + kd(ψ2 − x2) times the nominal I/l, within the
+/// torque limit, where ψ2' is the two reference rates' difference over dt (0 for the first
+/// state). The states carry the truth (no sensor fault) and the reference of the CSV's row.
+fn pd_torque(rows: &Rows, k: usize, prev: Option<usize>) -> [f64; 3] {
     let (kp, kd, dt) = (400.0, 40.0, 1_000_000.0 * 1e-9);
     let config = SimConfig::default();
     let airframe = &config.plant.airframe;
     let (inertia, arm, limit) = ([airframe.ix, airframe.iy, airframe.iz], airframe.arm_length, config.actuation.torque_limit);
-    let rows = csv_rows(csv);
-    let mut last_rate: Option<[f64; 3]> = None;
-    rows.iter()
-        .map(|row| {
-            let rate = [0, 1, 2].map(|i| row[&format!("{}_psi2", AXES[i].name())]);
-            let accel = last_rate.map_or([0.0; 3], |last| [0, 1, 2].map(|i| (rate[i] - last[i]) / dt));
-            last_rate = Some(rate);
-            [0, 1, 2].map(|i| {
-                let a = AXES[i].name();
-                let wanted = accel[i] + kp * (row[&format!("{a}_psi1")] - row[&format!("{a}_x1")]) + kd * (rate[i] - row[&format!("{a}_x2")]);
-                (-limit).max(limit.min(wanted * inertia[i] / arm))
-            })
-        })
-        .collect()
+    let rate = |row: usize| [0, 1, 2].map(|i| rows[row][&format!("{}_psi2", AXES[i].name())]);
+    let accel = prev.map_or([0.0; 3], |p| [0, 1, 2].map(|i| (rate(k)[i] - rate(p)[i]) / dt));
+    [0, 1, 2].map(|i| {
+        let (a, row) = (AXES[i].name(), &rows[k]);
+        let wanted = accel[i] + kp * (row[&format!("{a}_psi1")] - row[&format!("{a}_x1")]) + kd * (rate(k)[i] - row[&format!("{a}_x2")]);
+        (-limit).max(limit.min(wanted * inertia[i] / arm))
+    })
 }
 
 /// The torque the plant applied at every sample of its CSV.
@@ -122,7 +126,7 @@ fn applied_torques(csv: &str) -> Vec<[f64; 3]> {
 }
 
 /// Every row of a CSV as its values by column name.
-fn csv_rows(csv: &str) -> Vec<std::collections::HashMap<String, f64>> {
+fn csv_rows(csv: &str) -> Rows {
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     lines.map(|l| header.iter().zip(l.split(',')).map(|(h, v)| (h.to_string(), v.parse().unwrap_or(f64::NAN))).collect()).collect()
@@ -131,17 +135,27 @@ fn csv_rows(csv: &str) -> Vec<std::collections::HashMap<String, f64>> {
 /// How the plant's applied torques compare with the PD law's answers to the same states:
 /// (samples that applied another torque, each the miss policy's: the torque before, held, or
 /// zero; samples whose answer equals what the miss policy would have applied, where a
-/// replacement cannot be told from the answer).
+/// replacement cannot be told from the answer). A real-time plant's subscriber keeps the
+/// newest states: a controller that fell behind never saw some, and answered the next one
+/// after an older state than the row before it, which a replaced row may have been.
 fn replaced_samples(csv: &str) -> (u64, u64) {
-    let (pd, applied) = (pd_torques(csv), applied_torques(csv));
+    let (rows, applied) = (csv_rows(csv), applied_torques(csv));
     let bits = |t: &[f64; 3]| t.map(f64::to_bits);
-    let (mut replaced, mut alike) = (0, 0);
+    let (mut replaced, mut alike, mut answered) = (0, 0, None::<usize>);
     for k in 0..applied.len() {
         let before = if k > 0 { applied[k - 1] } else { [0.0; 3] };
-        alike += u64::from(bits(&pd[k]) == bits(&before) || pd[k] == [0.0; 3]);
-        if bits(&applied[k]) != bits(&pd[k]) {
+        let pd = pd_torque(&rows, k, k.checked_sub(1));
+        alike += u64::from(bits(&pd) == bits(&before) || pd == [0.0; 3]);
+        // The law's state before this one: the row before, or one the rows replaced since the
+        // last answered row skipped.
+        let earliest = answered.unwrap_or(0);
+        let skipped = (earliest..k.saturating_sub(1)).map(Some).chain(answered.is_none().then_some(None));
+        let fresh = bits(&applied[k]) == bits(&pd) || skipped.into_iter().any(|p| bits(&applied[k]) == bits(&pd_torque(&rows, k, p)));
+        if fresh {
+            answered = Some(k);
+        } else {
             let held = bits(&applied[k]) == bits(&before);
-            assert!(held || applied[k] == [0.0; 3], "sample {k}: applied {:?}, the law's answer {:?}", applied[k], pd[k]);
+            assert!(held || applied[k] == [0.0; 3], "sample {k}: applied {:?}, the law's answer {:?}", applied[k], pd);
             replaced += 1;
         }
     }

@@ -12,7 +12,7 @@ use attitude_rt::recording::read::Recorded;
 use attitude_rt::recording::Channel;
 use attitude_wire::samples::StateSample;
 use common::{
-    attitude_rt, await_plant, await_plant_cycles, command, csv_column, one_pair_at_a_time, read_json, signal, spawn, stderr, stdout, unique_prefix,
+    attitude_rt, await_plant, await_plant_answers, command, csv_column, one_pair_at_a_time, read_json, signal, spawn, stderr, stdout, unique_prefix,
     Scratch,
 };
 use std::path::{Path, PathBuf};
@@ -163,7 +163,7 @@ fn a_stalled_controller_replays_identical_with_its_superseded_states_marked() {
         &scratch.arg("plant.json"),
         "--quiet",
     ]);
-    await_plant_cycles(&prefix, 1000);
+    await_plant_answers(&prefix, 1000);
     signal(&controller, "STOP");
     std::thread::sleep(Duration::from_millis(300));
     signal(&controller, "CONT");
@@ -222,7 +222,7 @@ fn a_killed_and_restarted_controller_replays_identical_in_each_of_its_files() {
     let mut first = controller(&first_file);
     // 2.5 s of states at 200 Hz, past the writer's first flushes (once a second): the killed
     // file holds what ran by its last flush.
-    await_plant_cycles(&prefix, 500);
+    await_plant_answers(&prefix, 500);
     first.kill().unwrap();
     first.wait().unwrap();
     await_plant(&prefix, "the killed controller's outage", |s| s.outages >= 1 && s.silent_cycles >= 6);

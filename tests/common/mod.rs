@@ -40,12 +40,15 @@ pub fn await_plant(
     use attitude_bridge::stats::StatsSubscriber;
     use attitude_wire::statistics::ROLE_PLANT;
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    // The service keeps the last snapshot for a late subscriber: one of an earlier plant on
+    // the prefix (killed, or ended) is not the one waited for.
+    let started_ns = attitude_bridge::clock::monotonic_ns();
     let mut subscriber = None;
     while std::time::Instant::now() < deadline {
         subscriber = subscriber.or_else(|| StatsSubscriber::<iceoryx2::prelude::ipc::Service>::open("", prefix).ok());
         if let Some(s) = &subscriber {
             while let Ok(Some(snapshot)) = s.try_receive() {
-                if snapshot.role == ROLE_PLANT && until(&snapshot) {
+                if snapshot.role == ROLE_PLANT && snapshot.t_pub_ns >= started_ns && until(&snapshot) {
                     return snapshot;
                 }
             }
@@ -58,6 +61,13 @@ pub fn await_plant(
 /// Waits until the plant on `prefix` has published `cycles` states.
 pub fn await_plant_cycles(prefix: &str, cycles: u64) {
     await_plant(prefix, &format!("{cycles} cycles"), |s| s.cycles >= cycles);
+}
+
+/// Waits until the plant on `prefix` has taken `answers` answers of its controller (its round
+/// trips): a real-time plant publishes whether or not a controller this machine holds back
+/// keeps up, so its cycles alone say nothing of what the controller saw.
+pub fn await_plant_answers(prefix: &str, answers: u64) {
+    await_plant(prefix, &format!("{answers} answers"), |s| s.histogram("round_trip").is_some_and(|h| h.total.count >= answers));
 }
 
 /// The standard error of a finished process, as text.
