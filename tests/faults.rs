@@ -312,14 +312,16 @@ fn a_stalled_controller_is_picked_up_again_when_it_resumes() {
         "--wait",
         "hybrid",
         "--duration",
-        "2",
+        "4",
         "--scenario",
         "nominal",
         "--json",
         &scratch.arg("plant.json"),
         "--quiet",
     ]);
-    await_plant_answers(&prefix, 500);
+    // A controller the machine holds back answers fewer states than the plant publishes: the
+    // stop comes after 200 answers, well inside the 4 s run even then.
+    await_plant_answers(&prefix, 200);
     signal(&controller, "STOP");
     std::thread::sleep(Duration::from_millis(100));
     signal(&controller, "CONT");

@@ -71,9 +71,9 @@ fn names(test: &str) -> (String, String, String) {
     (format!("{test}{pid}"), format!("plant{test}{pid}"), format!("ctrl{test}{pid}"))
 }
 
-/// Waits until the plant of `test`'s loop has published its second state: the controller
-/// answered the first one through both gateways, so the loop runs. Its live statistics say
-/// so, about ten times a second.
+/// Waits until the plant of `test`'s loop has taken ten answers of the controller through both
+/// gateways, so the loop runs (a real-time plant publishes whether answers come or not, so its
+/// states alone do not say it). Its live statistics say so, about ten times a second.
 fn await_running_loop(test: &str) {
     let (prefix, plant_domain, _) = names(test);
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
@@ -82,7 +82,7 @@ fn await_running_loop(test: &str) {
         subscriber = subscriber.or_else(|| StatsSubscriber::<ipc::Service>::open(&plant_domain, &prefix).ok());
         if let Some(s) = &subscriber {
             while let Ok(Some(snapshot)) = s.try_receive() {
-                if snapshot.role == ROLE_PLANT && snapshot.cycles >= 2 {
+                if snapshot.role == ROLE_PLANT && snapshot.histogram("round_trip").is_some_and(|h| h.total.count >= 10) {
                     return;
                 }
             }
