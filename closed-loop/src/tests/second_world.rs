@@ -4,7 +4,7 @@
 
 use crate::actuation::MissPolicy;
 use crate::fault_judge::SampleTorque;
-use crate::world::{Answer, Control, FaultEdges, Logged, LoopEnd, Timing, World};
+use crate::world::{Answer, Control, Logged, LoopEnd, Timing, World};
 use crate::{simulate_world, DivergedBy, PlantSide};
 
 /// A run of the double integrator: period, length, target and the largest |u| it accepts.
@@ -150,9 +150,6 @@ impl World for DoubleIntegrator {
             final_x: self.x,
             diverged: end.diverged,
         }
-    }
-    fn fault_edges(&self, _k: u64) -> FaultEdges {
-        FaultEdges::default()
     }
 }
 
