@@ -7,8 +7,8 @@ mod common;
 use attitude_bridge::transport::{ControllerEndpoint, WakeUps};
 use attitude_wire::samples::{StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, TORQUE_STATUS_OK, WIRE_VERSION};
 use common::{
-    assert_controller_counters, assert_plant_counters, command, controller_and_hand_plant, one_pair_at_a_time, read_json, stderr, unique_prefix,
-    Scratch,
+    assert_controller_counters, assert_plant_counters, command, controller_and_hand_plant, csv_column, one_pair_at_a_time, read_json, signal, stderr,
+    unique_prefix, Scratch,
 };
 use iceoryx2::prelude::*;
 use std::process::Child;
@@ -65,6 +65,9 @@ fn fake_controller(prefix: &str, give_up: Duration, mut answer: impl FnMut(&Stat
     }
     answered
 }
+
+/// The torque of answers that come too late to be applied: no other answer commands it.
+const LATE_TORQUE: [f64; 3] = [0.01, 0.0, 0.0];
 
 fn ok(state: &StateSample) -> TorqueSample {
     TorqueSample::answer(state, attitude_bridge::clock::monotonic_ns(), TORQUE_STATUS_OK, [0.0; 3])
@@ -325,7 +328,7 @@ fn a_lockstep_state_republished_after_a_lost_answer_gets_the_same_answer_again()
 }
 
 #[test]
-fn in_real_time_refusals_are_not_late_duplicates_have_their_counter_and_lost_is_exact() {
+fn in_real_time_refusals_are_not_late_late_answers_are_not_applied_and_lost_is_exact() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("realtime_answers");
     let prefix = unique_prefix("rt-answers");
@@ -345,11 +348,13 @@ fn in_real_time_refusals_are_not_late_duplicates_have_their_counter_and_lost_is_
         "--scenario",
         "nominal",
         "--duration",
-        "0.6",
+        "0.8",
         "--connect-timeout",
         "5",
         "--json",
         &scratch.arg("plant.json"),
+        "--csv",
+        &scratch.arg("plant.csv"),
         "--miss-log",
         &scratch.arg("misses.csv"),
         "--quiet",
@@ -383,10 +388,21 @@ fn in_real_time_refusals_are_not_late_duplicates_have_their_counter_and_lost_is_
             }
             // Never answered.
             40 => {}
+            // Answered with the right seq and echo but a forged, ancient stamp: refused
+            // (`bad_timestamp`), so neither timed nor late.
+            50..=52 => endpoint.send(&TorqueSample { t_pub_ns: 1, ..ok(&state) }).unwrap(),
+            // Answered while the plant is stopped for 20 ms in its wait, four budgets: it
+            // finds the answer when it resumes, past its deadline. Late either way (found
+            // after the deadline, or left to the next state's wait): never applied.
+            60 | 65 | 70 => {
+                signal(&child, "STOP");
+                endpoint.send(&TorqueSample::answer(&state, attitude_bridge::clock::monotonic_ns(), TORQUE_STATUS_OK, LATE_TORQUE)).unwrap();
+                std::thread::sleep(Duration::from_millis(20));
+                signal(&child, "CONT");
+            }
+            // The last state is never answered either: the plant ends on it.
+            _ if state.is_last() => break state.seq,
             _ => endpoint.send(&ok(&state)).unwrap(),
-        }
-        if state.is_last() {
-            break state.seq;
         }
     };
     let out = child.wait_with_output().unwrap();
@@ -411,11 +427,24 @@ fn in_real_time_refusals_are_not_late_duplicates_have_their_counter_and_lost_is_
         .filter(|l| l.split(',').nth(3) == Some("torque_late"))
         .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
         .collect();
-    assert!(late_seqs.contains(&30) && late_seqs.contains(&40), "{journal}");
-    // Lost is exact: this controller answered every state but 40, and the plant takes the
-    // answers to earlier states in order before the next state's, so each late state's answer
-    // reaches it but 40's, and the last state's when that one was late (the plant ends on it).
-    let lost = 1 + u64::from(late_seqs.contains(&last_seq));
-    assert_eq!(n("lost"), lost, "late states {late_seqs:?}, last {last_seq}: {t}");
-    assert!(!late_seqs.iter().any(|seq| (20..=22).contains(seq)), "a refused state is no torque_late miss: {journal}");
+    assert!([30, 40, 60, 65, 70].iter().all(|seq| late_seqs.contains(seq)), "{journal}");
+    // The answers found past their deadline were not applied: the miss policy's torque was.
+    let roll_torque = csv_column(&scratch.file("plant.csv"), "roll_U");
+    for seq in [60, 65, 70] {
+        let (t, u) = roll_torque[seq];
+        assert!(u != LATE_TORQUE[0], "the late answer to state {seq} was applied at t = {t}");
+    }
+    // Lost is exact: this controller answered every state but 40 and the last, and the plant
+    // takes the answers to earlier states in order before the next state's, so each late
+    // state's answer reaches it but those two.
+    assert!(late_seqs.contains(&last_seq), "the unanswered last state {last_seq} is late: {journal}");
+    assert_eq!(n("lost"), 2, "late states {late_seqs:?}, last {last_seq}: {t}");
+    assert!(!late_seqs.iter().any(|seq| (20..=22).contains(seq) || (50..=52).contains(seq)), "a refused state is no torque_late miss: {journal}");
+    assert_eq!(t["rejected"]["bad_timestamp"], 3, "{t}");
+    // The forged stamps are as old as this machine's uptime (CLOCK_MONOTONIC 1 ns): had one
+    // been timed, the one-way maximum would be that. A timed answer was taken in its state's
+    // wait (a 5 ms budget), its one way shorter than that wait but for a stall of its thread.
+    let latency = report["latency"].as_array().unwrap();
+    let one_way = latency.iter().find(|h| h["name"] == "torque_one_way").unwrap();
+    assert!(one_way["max_ns"].as_u64().unwrap() < 1_000_000_000, "a refused sample's stamp was timed: {one_way}");
 }

@@ -7,6 +7,7 @@
 
 mod common;
 
+use attitude_bridge::clock::monotonic_ns;
 use attitude_rt::recording::msgs::{state_event, torque_event, StateMsg, StepMsg, TorqueMsg};
 use attitude_rt::recording::read::Recorded;
 use attitude_rt::recording::Channel;
@@ -218,6 +219,7 @@ fn a_killed_and_restarted_controller_replays_identical_in_each_of_its_files() {
     let mut plant_args =
         vec!["plant", "--mode", "realtime", "--rt", "off", "--prefix", &prefix, "--duration", "6", "--record", &plant_file, "--quiet"];
     plant_args.extend(scenario);
+    let spawned_ns = monotonic_ns();
     let plant = spawn(&plant_args);
     let mut first = controller(&first_file);
     // 2.5 s of states at 200 Hz, past the writer's first flushes (once a second): the killed
@@ -228,7 +230,9 @@ fn a_killed_and_restarted_controller_replays_identical_in_each_of_its_files() {
     await_plant(&prefix, "the killed controller's outage", |s| s.outages >= 1 && s.silent_cycles >= 6);
     let second = controller(&second_file);
     let plant_out = plant.wait_with_output().unwrap();
+    let exited_ns = monotonic_ns();
     assert!(plant_out.status.success(), "{}", stderr(&plant_out));
+    assert_logged_within(&plant_file, spawned_ns..=exited_ns, "/plant/outage");
     let second_out = second.wait_with_output().unwrap();
     assert!(second_out.status.success(), "{}", stderr(&second_out));
     let killed = Recorded::open(Path::new(&first_file)).unwrap();
@@ -342,6 +346,24 @@ fn python() -> &'static PathBuf {
         }
         python
     })
+}
+
+/// Reads `file` with the Python `mcap` packages and checks that every channel's messages are
+/// logged within `span` (CLOCK_MONOTONIC, the recording process's lifetime), `topic` included.
+fn assert_logged_within(file: &str, span: std::ops::RangeInclusive<u64>, topic: &str) {
+    let read = std::process::Command::new(python())
+        .arg(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/python/read_recording.py"))
+        .arg(file)
+        .output()
+        .unwrap();
+    assert!(read.status.success(), "read_recording.py: {}", stderr(&read));
+    let decoded: serde_json::Value = serde_json::from_slice(&read.stdout).unwrap();
+    let spans = decoded["log_time_span"].as_object().unwrap();
+    assert!(spans.contains_key(topic), "no {topic} in {file}: {spans:?}");
+    for (channel, logged) in spans {
+        let (first, last) = (logged[0].as_u64().unwrap(), logged[1].as_u64().unwrap());
+        assert!(span.contains(&first) && span.contains(&last), "{channel} logged {first}..={last} ns, outside the run's {span:?}");
+    }
 }
 
 /// A float the Python reader printed as its repr, exactly.

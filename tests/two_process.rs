@@ -5,8 +5,8 @@ mod common;
 use attitude_bridge::transport::PlantEndpoint;
 use attitude_wire::samples::{StateSample, STATE_FLAG_LAST, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED};
 use common::{
-    all_axes, assert_controller_counters, assert_plant_counters, assert_same_samples, attitude_rt, command, controller_and_hand_plant,
-    one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch,
+    all_axes, assert_controller_counters, assert_plant_counters, assert_same_samples, assert_tracking_verdict, attitude_rt, command,
+    controller_and_hand_plant, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch,
 };
 use iceoryx2::prelude::*;
 use std::time::{Duration, Instant};
@@ -50,6 +50,9 @@ fn lockstep_run_equals_sim_bit_for_bit_for_every_controller() {
         assert_eq!(transport["late"], 0);
         let report = stdout(&run);
         assert!(report.contains("RMSE") && report.contains("answered 10001"), "{report}");
+        assert_tracking_verdict(&run_json, &report, false);
+        assert_tracking_verdict(&sim_json, &stdout(&sim), true);
+        assert_eq!(run_json["tracking_verdict"], sim_json["tracking_verdict"], "{law}");
     }
 }
 
@@ -83,6 +86,9 @@ fn a_diverging_lockstep_run_equals_sim_bit_for_bit() {
             assert_eq!(run_json[key], sim_json[key], "{on_miss}: {key} differs");
         }
         assert_eq!(all_axes(&run_json), sim_json["axes"], "{on_miss}: metrics differ");
+        assert_tracking_verdict(&run_json, &stdout(&run), false);
+        assert_tracking_verdict(&sim_json, &stdout(&sim), true);
+        assert_eq!(run_json["tracking_verdict"], sim_json["tracking_verdict"], "{on_miss}");
         let replaced = sim_json["torques_replaced"].as_u64().unwrap();
         assert_eq!(replaced > 0, !config.is_empty(), "{on_miss} {config:?}: {replaced} torques replaced");
         assert_same_samples(&scratch.file("run.csv"), &scratch.file("sim.csv"));
@@ -156,6 +162,7 @@ fn realtime_run_accounts_for_every_state() {
     assert!(run.status.success(), "{}", stderr(&run));
     let report = read_json(&scratch.file("rt.json"));
     assert_plant_counters(&report);
+    assert_tracking_verdict(&report, &stdout(&run), false);
     assert_eq!(report["diverged"], false);
     assert_eq!(report["samples"], 1001);
     let t = &report["transport"];

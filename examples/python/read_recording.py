@@ -3,7 +3,8 @@
 
     python read_recording.py FILE.mcap
 
-prints, as JSON, the number of messages per topic, the metadata records' names, each
+prints, as JSON, the number of messages per topic and the first and last log time on each
+(CLOCK_MONOTONIC ns), the metadata records' names, each
 process's last live statistics snapshot (cycles, flags, histograms' names and counts, misses
 by class), and the plant's published states and steps (seq, angle, rate, reference, applied
 torque), each float
@@ -27,12 +28,14 @@ def exact(values):
 
 
 def main(path):
-    counts = {}
+    counts, log_time_span = {}, {}
     states, steps, last_stats = [], [], {}
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        for _schema, channel, _message, msg in reader.iter_decoded_messages():
+        for _schema, channel, message, msg in reader.iter_decoded_messages():
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            low, high = log_time_span.get(channel.topic, (message.log_time, message.log_time))
+            log_time_span[channel.topic] = (min(low, message.log_time), max(high, message.log_time))
             if channel.topic == "/plant/state" and msg.event == PUBLISHED:
                 states.append({
                     "seq": msg.seq,
@@ -52,7 +55,17 @@ def main(path):
                     "misses": list(msg.misses),
                 }
         metadata = sorted(m.name for m in reader.iter_metadata())
-    json.dump({"counts": counts, "metadata": metadata, "last_stats": last_stats, "states": states, "steps": steps}, sys.stdout)
+    json.dump(
+        {
+            "counts": counts,
+            "log_time_span": log_time_span,
+            "metadata": metadata,
+            "last_stats": last_stats,
+            "states": states,
+            "steps": steps,
+        },
+        sys.stdout,
+    )
 
 
 if __name__ == "__main__":

@@ -59,18 +59,18 @@ fn judged_cells(name: &str, a: &attitude_closed_loop::metrics::AxisMetrics) -> S
 /// Formats a run report as a short header and a per-axis table.
 pub fn format_report(report: &RunReport) -> String {
     let mut s = String::new();
+    let law = report
+        .law_settings
+        .map_or(String::new(), |l| format!("  adapt {:?}  barrier {:?}  projection {}", l.adapt, l.barrier, if l.projection { "on" } else { "off" }));
     let _ = writeln!(
         s,
-        "controller {}  scenario {}  rate {} Hz  samples {}  uncertainty {}  inertia x{}  adapt {:?}  barrier {:?}  projection {}",
+        "controller {}  scenario {}  rate {} Hz  samples {}  uncertainty {}  inertia x{}{law}",
         report.controller,
         report.scenario,
         report.rate_hz,
         report.samples,
         if report.uncertainty { "on" } else { "off" },
         report.inertia_scale,
-        report.adapt,
-        report.barrier,
-        if report.projection { "on" } else { "off" },
     );
     s.push_str(&ending_lines(report));
     let _ = writeln!(
@@ -131,11 +131,11 @@ pub fn tracking_line(report: &RunReport) -> String {
         list(&|a| a.barrier),
         list(&|a| a.angle_limit)
     );
-    let violated: Vec<&str> = report.axes.iter().filter(|(_, a)| a.barrier_violated || !a.angle_within_limit).map(|(n, _)| n).collect();
-    if violated.is_empty() {
+    let verdict = &report.tracking_verdict;
+    if verdict.pass {
         format!("tracking verdict PASS: {applied}")
     } else {
-        format!("tracking verdict FAIL ('!') on {}: {applied}", violated.join(", "))
+        format!("tracking verdict FAIL ('!') on {}: {applied}", verdict.failed_axes.join(", "))
     }
 }
 

@@ -19,7 +19,7 @@ use attitude_bridge::rt::RtReport;
 use attitude_bridge::signal::stop_requested;
 use attitude_bridge::transport::{PlantEndpoint, Role};
 use attitude_bridge::wait::Received;
-use attitude_closed_loop::{Delivery, Measurement, PaperWorld, PlantSide, Progress, Report};
+use attitude_closed_loop::{Delivery, Measurement, PaperWorld, PlantSide, Progress, Report, World};
 use attitude_wire::samples::{IdentitySample, StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
 use attitude_wire::statistics::{TrackingStats, ROLE_PLANT, STATS_FLAG_PACED};
 use attitude_wire::validate::{check_torque, diagnostics_are_valid, identity_is_valid, PeerClock, TorqueRejection};
@@ -30,7 +30,7 @@ use iceoryx2::prelude::ipc;
 enum Answered {
     /// A torque that passed the wire's checks, in time.
     Torque([f64; 3]),
-    /// None within the budget (real time).
+    /// No valid answer within the budget (real time): none came, or the one taken was past it.
     Late,
     /// An answer to this state (or, in lockstep, one with a wrong seq) that failed validation.
     Rejected,
@@ -322,17 +322,34 @@ impl<'a> PlantLoop<'a> {
     }
 
     /// The answer to the awaited state, received at `now`, whose state went out at the times
-    /// in `published` (its first publish to its last).
+    /// in `published` (its first publish to its last). Only an answer that passed the wire's
+    /// checks is timed: a refused one's stamps feed no latency figure and its wait ends
+    /// refused, not late.
     fn answered(&mut self, torque: &TorqueSample, published: core::ops::RangeInclusive<u64>, now: u64) -> Answered {
         let echoed = torque.state_t_pub_ns;
         let answered_pub = if published.contains(&echoed) { echoed } else { *published.end() };
         let same_clock = self.settings.transport.peer_clock == PeerClock::Same;
-        self.recorder
-            .record(PlantEvent::Answered { round_trip_ns: now - answered_pub, one_way_ns: same_clock.then(|| now.saturating_sub(torque.t_pub_ns)) });
         match check_torque(torque, answered_pub, now, self.settings.transport.peer_clock) {
-            Ok(torque) => Answered::Torque(torque),
+            // The world refuses the command's values in the step (`non_finite`, `over_limit`).
+            Ok(command) if self.plant.world().check(&command).is_err() => {
+                self.recorder.record(PlantEvent::NoAnswer { refused: true });
+                Answered::Torque(command)
+            }
+            Ok(command) => {
+                let round_trip_ns = now - answered_pub;
+                let one_way_ns = same_clock.then(|| now.saturating_sub(torque.t_pub_ns));
+                // Taken after its deadline (a wake-up that overshot it): late, as if unseen.
+                let late = matches!(self.pacing, Pacing::Paced(_)) && round_trip_ns > self.recorder.budgets().round_trip_ns;
+                self.recorder.record(PlantEvent::Answered { round_trip_ns, one_way_ns, late });
+                if late {
+                    Answered::Late
+                } else {
+                    Answered::Torque(command)
+                }
+            }
             Err(why) => {
                 self.recorder.record(PlantEvent::Rejected(why));
+                self.recorder.record(PlantEvent::NoAnswer { refused: true });
                 if why == TorqueRejection::ControllerDiverged {
                     Answered::Diverged
                 } else {
@@ -495,6 +512,8 @@ impl<'a> PlantLoop<'a> {
             ControllerIdentity { name, law, software, summary }
         });
         run.controller = controller_identity.as_ref().map_or_else(|| "unknown".to_string(), |id| id.law.clone());
+        // The law ran in the controller's process, under its own settings: its identity says.
+        run.law_settings = None;
         let realtime = serde_json::to_string(&self.realtime_settings).unwrap_or_default();
         let recording = record.tape.map(|tape| tape.finish(&run.exit_reason, realtime, &counts.outages));
         PlantReport {

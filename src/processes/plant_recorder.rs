@@ -64,17 +64,20 @@ pub(super) enum PlantEvent {
     },
     /// A torque sample was refused.
     Rejected(TorqueRejection),
-    /// The answer to the awaited state arrived after `round_trip_ns`.
+    /// A valid answer to the awaited state arrived after `round_trip_ns`.
     Answered {
         /// State publish → torque receive [ns].
         round_trip_ns: u64,
         /// Torque publish → receive, when both stamps are on this clock [ns].
         one_way_ns: Option<u64>,
+        /// Past the round-trip budget (real time): discarded, the state is late.
+        late: bool,
     },
-    /// No answer within the round-trip budget (real time); `refused`: samples came meanwhile
-    /// and were refused (a controller that answers wrongly is not late).
+    /// The awaited state's wait ended without a valid answer: none came within the round-trip
+    /// budget (real time), or, `refused`, what came was refused (a controller that answers
+    /// wrongly is not late).
     NoAnswer {
-        /// Whether a refused sample ended the silence.
+        /// Whether refused samples came (in the budget, or as the awaited state's answer).
         refused: bool,
     },
     /// The controller's process was found dead at `t` (lockstep): the plant waits for another.
@@ -306,7 +309,7 @@ impl PlantRecorder {
                 false => c.duplicate_answers += 1,
             },
             PlantEvent::Rejected(why) => c.rejected.record(why),
-            PlantEvent::Answered { round_trip_ns, one_way_ns } => self.answered(round_trip_ns, one_way_ns),
+            PlantEvent::Answered { round_trip_ns, one_way_ns, late } => self.answered(round_trip_ns, one_way_ns, late),
             PlantEvent::NoAnswer { refused: true } => self.fates.settle(Fate::Refused),
             PlantEvent::NoAnswer { refused: false } => self.no_answer(),
             PlantEvent::ControllerLost { t, silent_since_ns, .. } => self.outages.open(t, self.wall_s(silent_since_ns), t, true, 0),
@@ -340,8 +343,10 @@ impl PlantRecorder {
         self.wake_up(t_pub_ns, deadline_ns, previous_ns);
     }
 
-    /// The awaited answer came `round_trip_ns` after its state, `one_way_ns` after its stamp.
-    fn answered(&mut self, round_trip_ns: u64, one_way_ns: Option<u64>) {
+    /// A valid answer to the awaited state came `round_trip_ns` after its state, `one_way_ns`
+    /// after its stamp; `late`: past the budget, so the state is late and the answer, its
+    /// first, discarded (another answer to it is a duplicate).
+    fn answered(&mut self, round_trip_ns: u64, one_way_ns: Option<u64>, late: bool) {
         self.fates.settle(Fate::Answered);
         self.latencies.round_trip.record(round_trip_ns);
         if let Some(ns) = one_way_ns {
@@ -350,9 +355,11 @@ impl PlantRecorder {
         if let Some(stats) = self.stats.as_mut() {
             stats.latency(STATS_ROUND_TRIP, round_trip_ns);
         }
-        let budget = self.budgets.round_trip_ns;
-        if self.paced && round_trip_ns > budget {
-            self.misses.record(MissKind::TorqueLate, 1, round_trip_ns, round_trip_ns - budget, None);
+        if late {
+            self.counts.late += 1;
+            self.counts.late_answers_discarded += 1;
+            let excess = round_trip_ns.saturating_sub(self.budgets.round_trip_ns);
+            self.misses.record(MissKind::TorqueLate, 1, round_trip_ns, excess, None);
         }
     }
 

@@ -93,12 +93,14 @@ pub(super) struct PlantTape {
     tape: Tape,
     /// The torque taken last, until its fate is known.
     pending: Option<(TorqueSample, u64)>,
+    /// CLOCK_MONOTONIC of the loop's first state [ns], where the outages' wall clock starts.
+    first_publish_ns: Option<u64>,
 }
 
 impl PlantTape {
     /// Starts the recording to `target` (before the loop takes its real-time settings).
     pub(super) fn start(target: &RecordTarget, settings: &Settings) -> io::Result<PlantTape> {
-        Ok(PlantTape { tape: Tape::start(target, Role::Plant, settings)?, pending: None })
+        Ok(PlantTape { tape: Tape::start(target, Role::Plant, settings)?, pending: None, first_publish_ns: None })
     }
 
     /// The feed of the statistics thread's snapshots into the recording.
@@ -123,7 +125,10 @@ impl PlantTape {
             tape.recording.push(Record::State(Channel::PlantState, StateMsg::new(state, kind, 0, 0, state.t_pub_ns)))
         };
         match *event {
-            PlantEvent::Published { state, .. } => push_state(&mut self.tape, &state, state_event::PUBLISHED),
+            PlantEvent::Published { state, .. } => {
+                self.first_publish_ns.get_or_insert(state.t_pub_ns);
+                push_state(&mut self.tape, &state, state_event::PUBLISHED);
+            }
             PlantEvent::Republished { state } => push_state(&mut self.tape, &state, state_event::REPUBLISHED),
             PlantEvent::TorqueReceived { at_ns, torque } => {
                 self.torque(torque_event::UNJUDGED, 0);
@@ -131,6 +136,7 @@ impl PlantTape {
             }
             PlantEvent::Rejected(why) => self.torque(torque_event::REFUSED, reason_code(why)),
             PlantEvent::EarlierAnswer { .. } => self.torque(torque_event::EARLIER, 0),
+            PlantEvent::Answered { late: true, .. } => self.torque(torque_event::LATE, 0),
             PlantEvent::Stepped { stepped, fresh, silent, consecutive, .. } => {
                 self.torque(torque_event::TAKEN, 0);
                 self.tape.recording.push(Record::Step(StepMsg::new(&stepped, fresh, silent, consecutive, monotonic_ns())));
@@ -158,7 +164,10 @@ impl PlantTape {
     pub(super) fn finish(mut self, exit_reason: &str, realtime: String, outages: &[Outage]) -> RecordingReport {
         self.torque(torque_event::UNJUDGED, 0);
         let misses = std::mem::take(&mut self.tape.misses);
-        self.tape.finish(Ending { exit_reason: exit_reason.to_string(), realtime, misses, outages: outages.iter().map(outage_msg).collect() })
+        // An outage's wall clock runs from the loop's first state, as the recorder's does.
+        let first_ns = self.first_publish_ns.unwrap_or(0);
+        let outages = outages.iter().map(|o| (first_ns.saturating_add((o.from_wall_s * 1e9).round() as u64), outage_msg(o))).collect();
+        self.tape.finish(Ending { exit_reason: exit_reason.to_string(), realtime, misses, outages })
     }
 }
 

@@ -311,8 +311,8 @@ pub struct Ending {
     pub realtime: String,
     /// The journal's misses.
     pub misses: Vec<MissMsg>,
-    /// The plant's outages.
-    pub outages: Vec<OutageMsg>,
+    /// The plant's outages, each with its log time: its first cycle's CLOCK_MONOTONIC [ns].
+    pub outages: Vec<(u64, OutageMsg)>,
 }
 
 /// How many records of each channel a recording wrote and dropped.
@@ -554,9 +554,8 @@ impl Recording {
             }
         }
         if writer.role == Role::Plant {
-            for outage in &ending.outages {
-                let wall_ns = (outage.from_wall_s * 1e9) as u64;
-                writer.write(Channel::PlantOutage, wall_ns, (outage.from_t * 1e9) as u64, &cdr_encode(outage)).map_err(|e| mcap_error(path, e))?;
+            for (log_ns, outage) in &ending.outages {
+                writer.write(Channel::PlantOutage, *log_ns, (outage.from_t * 1e9) as u64, &cdr_encode(outage)).map_err(|e| mcap_error(path, e))?;
             }
         }
         let mut summary = RecordingSummary::default();

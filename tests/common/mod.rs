@@ -186,6 +186,21 @@ fn sum(v: &serde_json::Value) -> u64 {
     v.as_object().unwrap().values().map(count).sum()
 }
 
+/// Checks that a run's JSON gives the tracking verdict its printed report ends on, and our
+/// law's settings only where this process ran our law (`sim`, not the plant process).
+pub fn assert_tracking_verdict(report: &serde_json::Value, printed: &str, ran_our_law: bool) {
+    let verdict = &report["tracking_verdict"];
+    let pass = verdict["pass"].as_bool().unwrap_or_else(|| panic!("no tracking_verdict: {report}"));
+    let line = printed.lines().rev().find(|l| l.starts_with("tracking verdict")).unwrap_or_else(|| panic!("no verdict line: {printed}"));
+    assert_eq!(line.starts_with("tracking verdict PASS"), pass, "{line} against {verdict}");
+    for axis in verdict["failed_axes"].as_array().unwrap() {
+        assert!(line.contains(axis.as_str().unwrap()), "{line} against {verdict}");
+    }
+    assert_eq!(verdict["failed_axes"].as_array().unwrap().is_empty(), pass, "{verdict}");
+    assert!(report.get("adapt").is_none() && report.get("epsilon").is_none(), "law settings at the top level: {report}");
+    assert_eq!(report["law_settings"]["adapt"].is_string(), ran_our_law, "{}", report["law_settings"]);
+}
+
 /// Checks the identities of the plant's counters (docs/wire-format.md, "Counters").
 pub fn assert_plant_counters(report: &serde_json::Value) {
     let t = &report["transport"];
@@ -201,7 +216,26 @@ pub fn assert_plant_counters(report: &serde_json::Value) {
     if t["mode"] == "lockstep" {
         assert_eq!(count(&t["late"]), 0, "lockstep has no late torques: {t}");
     }
+    assert_eq!(miss_count(report, "torque_late"), count(&t["late"]), "every late state is one torque_late miss, and nothing else is: {t}");
+    assert_timed_answers(report);
     assert_classes_add_up(report);
+}
+
+/// Only valid answers to the awaited state are timed: those applied and, in real time, those
+/// taken past their budget (each also a `late_answers_discarded`). A refused sample feeds no
+/// latency figure.
+fn assert_timed_answers(report: &serde_json::Value) {
+    let t = &report["transport"];
+    let timed = count(&t["answered"]);
+    let latency = report["latency"].as_array().unwrap();
+    let round_trip = latency.iter().find(|h| h["name"] == "round_trip").unwrap_or_else(|| panic!("no round_trip: {latency:?}"));
+    let n = count(&round_trip["count"]);
+    if t["mode"] == "lockstep" {
+        assert_eq!(n, timed, "lockstep times every valid answer and nothing else: {t} {round_trip}");
+    } else {
+        let most = timed + count(&t["late_answers_discarded"]);
+        assert!((timed..=most).contains(&n), "{n} round trips timed, not in {timed}..={most}: {t}");
+    }
 }
 
 /// Every miss is charged to exactly one class (docs/wire-format.md, "Misses").

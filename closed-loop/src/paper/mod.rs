@@ -6,7 +6,7 @@ mod controller;
 mod report;
 
 pub use controller::{ControllerSide, PaperAnswer};
-pub use report::RunReport;
+pub use report::{LawSettings, RunReport, TrackingVerdict};
 
 use crate::actuation::{Actuation, ActuationRejection};
 use crate::fault_judge::{FaultJudge, SampleTorque};

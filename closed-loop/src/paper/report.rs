@@ -38,6 +38,8 @@ pub struct RunReport {
     pub diverged_at: Option<f64>,
     /// Who found the divergence.
     pub diverged_by: Option<DivergedBy>,
+    /// The tracking verdict: the judge's limits held on every axis at every sample.
+    pub tracking_verdict: TrackingVerdict,
     /// Set-points θd [rad].
     pub setpoint: [f64; 3],
     /// Whether the plant's matched uncertainty was on.
@@ -48,6 +50,20 @@ pub struct RunReport {
     pub omega_r: f64,
     /// Axes the disturbance acts on.
     pub dist_axes: attitude_plant::DisturbanceAxes,
+    /// The settings of our law when this process ran it (`sim`); absent when the law ran in
+    /// another process (the plant's: the controller's identity gives its settings).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub law_settings: Option<LawSettings>,
+    /// Per-axis metrics.
+    pub axes: AxesMetrics,
+    /// What the plant judged of each scheduled fault, in schedule order (absent without faults).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<FaultJudgement>,
+}
+
+/// Our law's settings a report names besides its law.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LawSettings {
     /// Adaptive-law signs.
     pub adapt: attitude_controller::Adaptation,
     /// Barrier-term form.
@@ -56,11 +72,25 @@ pub struct RunReport {
     pub projection: bool,
     /// Boundary layer ε.
     pub epsilon: f64,
-    /// Per-axis metrics.
-    pub axes: AxesMetrics,
-    /// What the plant judged of each scheduled fault, in schedule order (absent without faults).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub faults: Vec<FaultJudgement>,
+}
+
+/// Whether the tracking limits held: |x1 − ψ1| under the barrier j9 and |x1| under kc at every
+/// sample, on every axis.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TrackingVerdict {
+    /// The limits held on every axis.
+    pub pass: bool,
+    /// The axes on which one did not, roll first.
+    pub failed_axes: Vec<String>,
+}
+
+impl TrackingVerdict {
+    /// The verdict of the per-axis metrics.
+    pub fn of(axes: &AxesMetrics) -> TrackingVerdict {
+        let failed_axes: Vec<String> =
+            axes.iter().filter(|(_, a)| a.barrier_violated || !a.angle_within_limit).map(|(name, _)| name.to_string()).collect();
+        TrackingVerdict { pass: failed_axes.is_empty(), failed_axes }
+    }
 }
 
 impl RunReport {
@@ -71,6 +101,7 @@ impl RunReport {
             None if end.k == end.intervals && metrics.samples() > end.intervals => "completed".to_string(),
             None => format!("completed {} of {} samples", metrics.samples(), end.intervals + 1),
         };
+        let axes: AxesMetrics = metrics.finish().into();
         RunReport {
             exit_cause: ExitCause::Completed,
             exit_reason,
@@ -84,16 +115,19 @@ impl RunReport {
             diverged: end.diverged.is_some(),
             diverged_at: end.diverged.map(|d| d.0),
             diverged_by: end.diverged.map(|d| d.1),
+            tracking_verdict: TrackingVerdict::of(&axes),
             setpoint: config.setpoint,
             uncertainty: config.plant.uncertainty,
             inertia_scale: config.plant.inertia_scale,
             omega_r: config.plant.omega_r,
             dist_axes: config.plant.disturbance_axes,
-            adapt: config.controller.adapt,
-            barrier: config.controller.barrier,
-            projection: config.controller.projection,
-            epsilon: config.controller.epsilon,
-            axes: metrics.finish().into(),
+            law_settings: Some(LawSettings {
+                adapt: config.controller.adapt,
+                barrier: config.controller.barrier,
+                projection: config.controller.projection,
+                epsilon: config.controller.epsilon,
+            }),
+            axes,
             faults,
         }
     }
