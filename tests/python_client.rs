@@ -7,6 +7,9 @@ mod common;
 
 use attitude_closed_loop::sim_config::SimConfig;
 use attitude_model::AXES;
+use attitude_wire::samples::{
+    StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED, WIRE_VERSION,
+};
 use common::{all_axes, assert_plant_counters, command, csv_column, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch};
 use std::io::{BufRead, BufReader, Read};
 use std::path::PathBuf;
@@ -221,9 +224,8 @@ fn the_python_pd_example_passes_the_plants_verdict_in_lockstep_and_in_real_time(
     }
 }
 
-#[test]
-fn the_c_pd_example_answers_as_the_python_one_bit_for_bit() {
-    let scratch = Scratch::new("c_pd");
+/// Builds examples/c/pd_answer.c as a shared library in `scratch`.
+fn build_c_pd(scratch: &Scratch) -> PathBuf {
     let library = scratch.file("libpd_answer.so");
     let compiler = std::env::var("CC").unwrap_or_else(|_| "cc".to_string());
     let source = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/c/pd_answer.c");
@@ -232,9 +234,17 @@ fn the_c_pd_example_answers_as_the_python_one_bit_for_bit() {
         .args(["-std=c11", "-Wall", "-Werror", "-O2", "-shared", "-fPIC", "-I", include, "-o"])
         .arg(&library)
         .arg(&source)
+        .arg("-lm")
         .output()
         .unwrap_or_else(|e| panic!("cannot run the C compiler {compiler}: {e}"));
     assert!(built.status.success(), "{}", stderr(&built));
+    library
+}
+
+#[test]
+fn the_c_pd_example_answers_as_the_python_one_bit_for_bit() {
+    let scratch = Scratch::new("c_pd");
+    let library = build_c_pd(&scratch);
     let (python, _) = plant_with_python_pd("python-pd-law", "lockstep", &[]);
     let (c, _) = plant_with_python_pd("c-pd-law", "lockstep", &["--c-law", library.to_str().unwrap()]);
     assert_judged_and_passed(&c);
@@ -329,4 +339,144 @@ fn the_python_listener_prints_live_samples_of_a_run() {
     // whatever the controller published, the listener must have seen all of it.
     assert!(published > 0, "published nothing:\n{}", stdout(&run));
     assert_eq!(seen, published, "{total}; the controller published {published}");
+}
+
+/// One case of the answering rules (docs/wire-format.md, "Answering rules"): a state and the
+/// answer the rules give it, `None` for no answer, else its status (the answer's seq and echo
+/// are the state's).
+struct RuleCase {
+    rule: &'static str,
+    state: StateSample,
+    status: Option<u32>,
+}
+
+/// The states of the rule list in an order that plays each rule once or more, and what each
+/// must get.
+fn rule_cases() -> Vec<RuleCase> {
+    let now = attitude_bridge::clock::monotonic_ns();
+    let state = |seq: u64, roll: f64| StateSample {
+        seq,
+        t_sim_ns: seq * 1_000_000,
+        t_pub_ns: now,
+        period_ns: 1_000_000,
+        angle: [roll, 0.02, 0.03],
+        setpoint: [0.3, 0.25, 0.2],
+        reference_angle: [0.01, 0.0, 0.0],
+        barrier: [0.05, 0.035, 0.01],
+        angle_limit: [0.5, 0.4, 0.3],
+        torque_limit: [5.0; 3],
+        inertia: [0.00469, 0.00476, 0.00882],
+        arm_length: 0.225,
+        ..StateSample::blank()
+    };
+    let republished = StateSample { t_pub_ns: now + 1_000, ..state(1, 0.011) };
+    vec![
+        RuleCase { rule: "R6 first state", state: state(0, 0.01), status: Some(TORQUE_STATUS_OK) },
+        RuleCase { rule: "R2 non-finite", state: state(1, f64::NAN), status: Some(TORQUE_STATUS_STATE_REJECTED) },
+        RuleCase { rule: "R2 another version", state: StateSample { version: 2, ..state(2, 0.01) }, status: Some(TORQUE_STATUS_STATE_REJECTED) },
+        RuleCase { rule: "R6 after refusals: none was stepped on", state: state(1, 0.011), status: Some(TORQUE_STATUS_OK) },
+        RuleCase { rule: "R3 republished in lockstep", state: republished, status: Some(TORQUE_STATUS_OK) },
+        RuleCase { rule: "R3 republished by a paced plant", state: StateSample { flags: STATE_FLAG_PACED, ..republished }, status: None },
+        RuleCase { rule: "R2 angle out of range (no new plant)", state: state(0, 2.0), status: Some(TORQUE_STATUS_STATE_REJECTED) },
+        RuleCase { rule: "R5 out of order", state: state(1, 0.012), status: None },
+        RuleCase { rule: "R4 a new plant", state: state(0, 0.013), status: Some(TORQUE_STATUS_OK) },
+        RuleCase { rule: "R2 no period", state: StateSample { period_ns: 0, ..state(3, 0.01) }, status: Some(TORQUE_STATUS_STATE_REJECTED) },
+        RuleCase { rule: "R7 the last state", state: StateSample { flags: STATE_FLAG_LAST, ..state(2, 0.014) }, status: Some(TORQUE_STATUS_OK) },
+    ]
+}
+
+/// What the example controllers (Python, and C through ctypes) answer to each state, as JSON:
+/// per state a list of one answer per controller (`null`: none).
+fn example_answers(states: &[StateSample], library: &std::path::Path) -> Vec<serde_json::Value> {
+    let script = "import json, sys\n\
+        from attitude_rt_wire import StateSample\n\
+        from pd_law import PdController, CPdController\n\
+        controllers = [PdController(400.0, 40.0), CPdController(sys.argv[1], 400.0, 40.0)]\n\
+        for line in sys.stdin:\n\
+        \x20   state = StateSample.from_buffer_copy(bytes.fromhex(line.strip()))\n\
+        \x20   answers = [c.answer(state, state.t_pub_ns + 5) for c in controllers]\n\
+        \x20   print(json.dumps([None if a is None else [a.version, a.status, a.seq, a.state_t_pub_ns, a.t_pub_ns, [repr(u) for u in a.torque]] for a in answers]))\n";
+    let mut child = std::process::Command::new(python())
+        .current_dir(examples())
+        .args(["-c", script])
+        .arg(library)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let input: String =
+        states.iter().map(|s| format!("{}\n", bytemuck::bytes_of(s).iter().map(|b| format!("{b:02x}")).collect::<String>())).collect();
+    std::io::Write::write_all(child.stdin.as_mut().unwrap(), input.as_bytes()).unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    stdout(&out).lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+}
+
+/// What our controller process answers to each state, played by hand on the plant's side: a
+/// state that gets no answer is followed only once the controller's live statistics show it
+/// received it, so that no state is superseded (R1) and each answer is the one to its state.
+fn our_answers(cases: &[RuleCase]) -> (Vec<Option<TorqueSample>>, serde_json::Value) {
+    let scratch = Scratch::new("rules_ours");
+    let prefix = unique_prefix("rules");
+    let (controller, mut plant) = common::controller_and_hand_plant(&prefix, &scratch.arg("controller.json"));
+    let mut answers = Vec::new();
+    for (i, case) in cases.iter().enumerate() {
+        plant.send(&case.state).unwrap();
+        if case.status.is_none() {
+            common::await_controller(&prefix, case.rule, |s| s.cycles > i as u64);
+            answers.push(None);
+            continue;
+        }
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+        let answer = loop {
+            if let Some(answer) = plant.try_receive().unwrap() {
+                break answer;
+            }
+            assert!(std::time::Instant::now() < deadline, "{}: no answer", case.rule);
+            std::thread::sleep(std::time::Duration::from_micros(100));
+        };
+        answers.push(Some(answer));
+    }
+    let out = controller.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(plant.try_receive().unwrap().is_none(), "an answer to a state the rules leave unanswered");
+    (answers, read_json(&scratch.file("controller.json")))
+}
+
+#[test]
+fn the_answering_rules_are_one_list_kept_by_every_controller() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("rules");
+    let cases = rule_cases();
+    let states: Vec<StateSample> = cases.iter().map(|c| c.state).collect();
+    let examples = example_answers(&states, &build_c_pd(&scratch));
+    let (ours, report) = our_answers(&cases);
+    assert_eq!(report["superseded"], 0, "{report}");
+    for ((case, example), our) in cases.iter().zip(&examples).zip(&ours) {
+        let [python, c] = [&example[0], &example[1]];
+        assert_eq!(python, c, "{}: the C example answers as the Python one, bit for bit", case.rule);
+        match case.status {
+            None => {
+                assert!(python.is_null() && our.is_none(), "{}: answered, python {python}, ours {our:?}", case.rule);
+            }
+            Some(status) => {
+                let s = &case.state;
+                let expected = serde_json::json!([WIRE_VERSION, status, s.seq, s.t_pub_ns, s.t_pub_ns + 5]);
+                assert_eq!(python.as_array().unwrap()[..5], expected.as_array().unwrap()[..], "{}: python {python}", case.rule);
+                let our = our.unwrap_or_else(|| panic!("{}: ours did not answer", case.rule));
+                assert_eq!((our.version, our.status, our.seq, our.state_t_pub_ns), (WIRE_VERSION, status, s.seq, s.t_pub_ns), "{}", case.rule);
+                if status == TORQUE_STATUS_STATE_REJECTED {
+                    assert_eq!(our.torque, [0.0; 3], "{}", case.rule);
+                    assert_eq!(python[5], serde_json::json!(["0.0", "0.0", "0.0"]), "{}", case.rule);
+                }
+            }
+        }
+    }
+    // R3: the republished state got the torque of the state it repeats, from each controller.
+    let (first, again) = (3, 4);
+    assert_eq!(examples[first][0][5], examples[again][0][5]);
+    assert_eq!(ours[first].unwrap().torque, ours[again].unwrap().torque);
+    assert_eq!(report["reanswered"], 1, "{report}");
+    assert_eq!(report["restarts"], 1, "{report}");
 }

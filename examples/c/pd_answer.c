@@ -8,6 +8,7 @@
  * every state it takes; examples/python/pd_controller.py --c-law LIB drives it from Python's
  * transport instead. Build: cc -std=c11 -O2 -shared -fPIC -I wire/include examples/c/pd_answer.c
  */
+#include <math.h>
 #include <string.h>
 
 #include "attitude_rt.h"
@@ -51,23 +52,46 @@ static void pd_torque(const pd_controller *c, const attitude_rt_state_sample *s,
     }
 }
 
-static void torque_sample(const attitude_rt_state_sample *s, const double torque[3], uint64_t now_ns,
+/* Roll, pitch and every set-point must lie inside (-pi/2, pi/2) (docs/wire-format.md, R2). */
+static const double ANGLE_RANGE = 1.5707963267948966;
+
+/* Rule R2 of docs/wire-format.md ("Answering rules"): this wire version, every value finite,
+ * roll, pitch and the set-points inside (-pi/2, pi/2), and a period (this law takes dt from
+ * period_ns, so any period above 0 is its own). */
+static int usable(const attitude_rt_state_sample *s) {
+    if (s->version != ATTITUDE_RT_WIRE_VERSION) {
+        return 0;
+    }
+    for (int i = 0; i < 3; i++) {
+        if (!isfinite(s->angle[i]) || !isfinite(s->rate[i]) || !isfinite(s->applied_torque[i]) || !isfinite(s->setpoint[i])) {
+            return 0;
+        }
+        if ((i < 2 && fabs(s->angle[i]) >= ANGLE_RANGE) || fabs(s->setpoint[i]) >= ANGLE_RANGE) {
+            return 0;
+        }
+    }
+    return s->period_ns > 0;
+}
+
+static void torque_sample(const attitude_rt_state_sample *s, const double torque[3], uint64_t now_ns, uint32_t status,
                           attitude_rt_torque_sample *out) {
     memset(out, 0, sizeof *out);
     out->version = ATTITUDE_RT_WIRE_VERSION;
-    out->status = ATTITUDE_RT_TORQUE_STATUS_OK;
+    out->status = status;
     out->seq = s->seq;
     out->state_t_pub_ns = s->t_pub_ns;
     out->t_pub_ns = now_ns;
     memcpy(out->torque, torque, sizeof out->torque);
 }
 
-/* Answers state s at now_ns (CLOCK_MONOTONIC) into *out by the rules of docs/wire-format.md;
- * returns 1 when *out is to be sent, 0 for a state not to answer. */
+/* Answers state s at now_ns (CLOCK_MONOTONIC) into *out by the answering rules of
+ * docs/wire-format.md (R2 to R7); returns 1 when *out is to be sent, 0 for a state not to answer. */
 int pd_answer(pd_controller *c, const attitude_rt_state_sample *s, uint64_t now_ns, attitude_rt_torque_sample *out) {
-    if (s->version != ATTITUDE_RT_WIRE_VERSION) {
+    if (!usable(s)) {
+        static const double zero[3] = {0.0, 0.0, 0.0};
         c->refused++;
-        return 0;
+        torque_sample(s, zero, now_ns, ATTITUDE_RT_TORQUE_STATUS_STATE_REJECTED, out);
+        return 1;
     }
     int again = c->have_last && s->seq == c->last.seq && same_measurement(s, &c->last);
     if (again) {
@@ -75,7 +99,7 @@ int pd_answer(pd_controller *c, const attitude_rt_state_sample *s, uint64_t now_
             return 0;
         }
         c->answered_again++;
-        torque_sample(s, c->last_torque, now_ns, out);
+        torque_sample(s, c->last_torque, now_ns, ATTITUDE_RT_TORQUE_STATUS_OK, out);
         return 1;
     }
     int have_previous = c->have_last;
@@ -89,7 +113,7 @@ int pd_answer(pd_controller *c, const attitude_rt_state_sample *s, uint64_t now_
     c->last = *s;
     c->have_last = 1;
     c->answered++;
-    torque_sample(s, c->last_torque, now_ns, out);
+    torque_sample(s, c->last_torque, now_ns, ATTITUDE_RT_TORQUE_STATUS_OK, out);
     return 1;
 }
 

@@ -2,10 +2,13 @@
 each angle track the plant's reference psi1 (every state sample carries it, with its rate psi2,
 the judge's limits and the nominal airframe), and the answering rules of the wire."""
 
+import math
+
 from attitude_rt_wire import (
     STATE_FLAG_LAST,
     STATE_FLAG_PACED,
     TORQUE_STATUS_OK,
+    TORQUE_STATUS_STATE_REJECTED,
     WIRE_VERSION,
     IdentitySample,
     TorqueSample,
@@ -49,14 +52,34 @@ def identity(name: str, kp: float, kd: float) -> IdentitySample:
     return IdentitySample.of(name, "pd", "1", f"psi-tracking PD, kp {kp}, kd {kd}")
 
 
-class PdController:
-    """Answers state samples with torque samples by the rules of docs/wire-format.md:
+# Roll, pitch and every set-point must lie inside (-pi/2, pi/2) (docs/wire-format.md, R2).
+ANGLE_RANGE = math.pi / 2
 
-    - a state of another wire version is not answered;
-    - a republished state (lockstep, not PACED: the same seq and the same measurement as the
-      state last answered) gets the same torque again, echoing the new publish, stamped now;
-    - seq 0 that is not such a republish is a new plant: the law starts over;
-    - any other seq not newer than the last is out of order: not answered.
+
+def usable(state) -> bool:
+    """Rule R2 of docs/wire-format.md ("Answering rules"): this wire version, every value
+    finite, roll, pitch and the set-points inside (-pi/2, pi/2), and a period (this law takes dt
+    from period_ns, so any period above 0 is its own)."""
+    values = list(state.angle) + list(state.rate) + list(state.applied_torque) + list(state.setpoint)
+    if state.version != WIRE_VERSION or not all(math.isfinite(v) for v in values):
+        return False
+    if any(abs(a) >= ANGLE_RANGE for a in list(state.angle)[:2] + list(state.setpoint)):
+        return False
+    return state.period_ns > 0
+
+
+class PdController:
+    """Answers state samples with torque samples by the answering rules of docs/wire-format.md
+    (R2 to R7; the transport takes the newest state, R1):
+
+    - R2: a state it cannot use (another version, a non-finite value, an angle out of range, no
+      period) is answered with status 1 and zero torque, its seq and t_pub_ns echoed as read;
+    - R3: a republished state (lockstep, not PACED: the same seq and the same measurement as the
+      state last stepped on) gets the same torque again, echoing the new publish, stamped now;
+      from a PACED plant it is not answered;
+    - R4: seq 0 that is not such a republish is a new plant: the law starts over;
+    - R5: any other seq not newer than the last is out of order: not answered;
+    - R6: otherwise the law steps and its torque answers with status 0.
     """
 
     def __init__(self, kp: float, kd: float):
@@ -70,9 +93,9 @@ class PdController:
 
     def answer(self, state, now_ns: int):
         """The TorqueSample answering `state` at `now_ns`, or None for a state not to answer."""
-        if state.version != WIRE_VERSION:
+        if not usable(state):
             self.refused += 1
-            return None
+            return self._torque_sample(state, [0.0, 0.0, 0.0], now_ns, TORQUE_STATUS_STATE_REJECTED)
         last = self.last_state
         again = last is not None and state.seq == last.seq and _measurement(state) == _measurement(last)
         if again:
@@ -92,8 +115,8 @@ class PdController:
         return self._torque_sample(state, self.last_torque, now_ns)
 
     @staticmethod
-    def _torque_sample(state, torque, now_ns: int) -> TorqueSample:
-        answer = TorqueSample(version=WIRE_VERSION, status=TORQUE_STATUS_OK, seq=state.seq, state_t_pub_ns=state.t_pub_ns, t_pub_ns=now_ns)
+    def _torque_sample(state, torque, now_ns: int, status: int = TORQUE_STATUS_OK) -> TorqueSample:
+        answer = TorqueSample(version=WIRE_VERSION, status=status, seq=state.seq, state_t_pub_ns=state.t_pub_ns, t_pub_ns=now_ns)
         answer.torque[:] = torque
         return answer
 

@@ -37,8 +37,26 @@ pub fn await_plant(
     what: &str,
     until: impl Fn(&attitude_wire::statistics::StatsSample) -> bool,
 ) -> attitude_wire::statistics::StatsSample {
+    await_stats(prefix, attitude_wire::statistics::ROLE_PLANT, what, until)
+}
+
+/// Waits as [`await_plant`] does for the controller on `prefix`.
+pub fn await_controller(
+    prefix: &str,
+    what: &str,
+    until: impl Fn(&attitude_wire::statistics::StatsSample) -> bool,
+) -> attitude_wire::statistics::StatsSample {
+    await_stats(prefix, attitude_wire::statistics::ROLE_CONTROLLER, what, until)
+}
+
+/// Waits until the live statistics of the process of `role` on `prefix` show `until`.
+fn await_stats(
+    prefix: &str,
+    role: u32,
+    what: &str,
+    until: impl Fn(&attitude_wire::statistics::StatsSample) -> bool,
+) -> attitude_wire::statistics::StatsSample {
     use attitude_bridge::stats::StatsSubscriber;
-    use attitude_wire::statistics::ROLE_PLANT;
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
     // The service keeps the last snapshot for a late subscriber: one of an earlier plant on
     // the prefix (killed, or ended) is not the one waited for.
@@ -48,14 +66,14 @@ pub fn await_plant(
         subscriber = subscriber.or_else(|| StatsSubscriber::<iceoryx2::prelude::ipc::Service>::open("", prefix).ok());
         if let Some(s) = &subscriber {
             while let Ok(Some(snapshot)) = s.try_receive() {
-                if snapshot.role == ROLE_PLANT && snapshot.t_pub_ns >= started_ns && until(&snapshot) {
+                if snapshot.role == role && snapshot.t_pub_ns >= started_ns && until(&snapshot) {
                     return snapshot;
                 }
             }
         }
         std::thread::sleep(std::time::Duration::from_millis(1));
     }
-    panic!("the plant on {prefix} never showed {what} within 30 s");
+    panic!("the process of role {role} on {prefix} never showed {what} within 30 s");
 }
 
 /// Waits until the plant on `prefix` has published `cycles` states.
