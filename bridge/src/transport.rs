@@ -175,17 +175,43 @@ pub fn iceoryx2_config(domain: &str) -> Result<Config, TransportError> {
 }
 
 /// Removes what iceoryx2 keeps in `/dev/shm` of a domain after its last process ended (its
-/// global management segment, `attrt_<domain>_*`); call it only when no process of `domain`
-/// runs any more. Returns how many files went.
+/// files `attrt_<domain>_<40 hex digits>_…`: the global management segment); call it only when
+/// no process of `domain` runs any more. The hex digits keep domain `a` off domain `a_b`'s
+/// files. Returns how many files went.
 pub fn remove_domain_leftovers(domain: &str) -> usize {
     let prefix = format!("attrt_{domain}_");
+    let of_domain = |name: &str| {
+        name.strip_prefix(&prefix)
+            .is_some_and(|rest| rest.len() > 41 && rest.as_bytes()[..40].iter().all(u8::is_ascii_hexdigit) && rest.as_bytes()[40] == b'_')
+    };
     let mut removed = 0;
     for entry in std::fs::read_dir("/dev/shm").into_iter().flatten().flatten() {
-        if entry.file_name().to_string_lossy().starts_with(&prefix) && std::fs::remove_file(entry.path()).is_ok() {
+        if of_domain(&entry.file_name().to_string_lossy()) && std::fs::remove_file(entry.path()).is_ok() {
             removed += 1;
         }
     }
     removed
+}
+
+/// What the last process of a domain leaves behind is removed by it: once no node of `domain`
+/// is alive (a dead one's resources are removed first), its global management segment goes
+/// too. Called by each process as it ends; the default domain (`""`) is iceoryx2's own and
+/// shared with other programs, so nothing of it is touched. Returns how many files went.
+pub fn release_domain(domain: &str) -> usize {
+    let Ok(config) = iceoryx2_config(domain) else { return 0 };
+    if domain.is_empty() {
+        return 0;
+    }
+    cleanup_dead_nodes::<ipc::Service>(&config);
+    let mut in_use = false;
+    let listed = Node::<ipc::Service>::list(&config, |state| {
+        in_use |= !matches!(state, NodeState::Dead(_));
+        CallbackProgression::Continue
+    });
+    if listed.is_err() || in_use {
+        return 0;
+    }
+    remove_domain_leftovers(domain)
 }
 
 /// Silences iceoryx2's own logging below errors unless `IOX2_LOG_LEVEL` asks for more.

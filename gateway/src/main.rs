@@ -48,7 +48,9 @@ fn main() -> ExitCode {
         connect: args.connect,
         zenoh_config: args.zenoh_config,
     };
-    let report = match run(&options) {
+    let ran = run(&options);
+    attitude_bridge::transport::release_domain(&options.domain);
+    let report = match ran {
         Ok(report) => report,
         Err(e) => {
             eprintln!("error: {e}");

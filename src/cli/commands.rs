@@ -103,7 +103,9 @@ pub fn plant(args: &PlantArgs) -> Result<(), Failure> {
         csv: args.output.csv.clone(),
         record: args.output.record_target(),
     };
-    let report = run_plant(&settings, &outputs).map_err(|e| Failure::Ended(e.cause(), format!("plant: {e}")))?;
+    let report = run_plant(&settings, &outputs).map_err(|e| Failure::Ended(e.cause(), format!("plant: {e}")));
+    attitude_bridge::transport::release_domain(settings.domain());
+    let report = report?;
     write_json(args.output.json.as_ref(), &report)?;
     if !args.output.quiet {
         print!("{}{}", format_judged(&report), format_plant(&report));
@@ -127,7 +129,9 @@ pub fn controller(args: &ControllerArgs) -> Result<(), Failure> {
     })?;
     let outputs =
         Outputs { hdr_log: args.output.hdr_log.clone(), miss_log: args.output.miss_log.clone(), csv: None, record: args.output.record_target() };
-    let report = run_controller(&settings, &outputs).map_err(|e| Failure::Ended(e.cause(), format!("controller: {e}")))?;
+    let report = run_controller(&settings, &outputs).map_err(|e| Failure::Ended(e.cause(), format!("controller: {e}")));
+    attitude_bridge::transport::release_domain(settings.domain());
+    let report = report?;
     write_json(args.output.json.as_ref(), &report)?;
     if !args.output.quiet {
         print!("{}", format_controller(&report));
