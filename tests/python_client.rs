@@ -480,3 +480,35 @@ fn the_answering_rules_are_one_list_kept_by_every_controller() {
     assert_eq!(report["reanswered"], 1, "{report}");
     assert_eq!(report["restarts"], 1, "{report}");
 }
+
+#[test]
+fn a_recording_names_the_outside_controller_it_judged_and_resim_will_not_pass_ours_off_as_it() {
+    let scratch = Scratch::new("record_outside");
+    let prefix = unique_prefix("record-outside");
+    let file = scratch.arg("plant.mcap");
+    {
+        let _pair = one_pair_at_a_time();
+        let plant = command(&["plant", "--prefix", &prefix, "--duration", "0.5", "--rt", "off", "--wait", "event", "--record", &file, "--quiet"])
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let controller = std::process::Command::new(python()).arg(examples().join("pd_controller.py")).args(["--prefix", &prefix]).output().unwrap();
+        let plant = plant.wait_with_output().unwrap();
+        assert!(controller.status.success() && plant.status.success(), "{}{}", stderr(&controller), stderr(&plant));
+    }
+    let inspect = common::attitude_rt(&["inspect", &file]);
+    assert!(inspect.status.success(), "{}", stderr(&inspect));
+    assert!(stdout(&inspect).contains("judged controller: pd_controller.py (law pd, version 1)"), "{}", stdout(&inspect));
+    assert!(stdout(&inspect).contains("/plant/identity"), "{}", stdout(&inspect));
+    // Our law in its place would be a different run: refused, naming who was judged.
+    let refused = common::attitude_rt(&["replay", "--resim", &file]);
+    assert_eq!(refused.status.code(), Some(2), "{}", stdout(&refused));
+    assert!(stderr(&refused).contains("pd_controller.py") && stderr(&refused).contains("--controller"), "{}", stderr(&refused));
+    let substitute = common::attitude_rt(&["replay", "--resim", &file, "--controller", "bsmc"]);
+    assert!(substitute.status.success(), "{}", stderr(&substitute));
+    let out = stdout(&substitute);
+    assert!(out.contains("re-simulated with our bsmc as a substitute for it"), "{out}");
+    assert!(out.contains("judged in the recorded run: controller pd_controller.py"), "{out}");
+    let recorded = out.split("the recorded run, judged again").nth(1).unwrap();
+    assert!(recorded.lines().nth(1).is_some_and(|l| l.starts_with("controller pd ")), "{recorded}");
+}

@@ -56,6 +56,15 @@ fn resim(args: &ReplayArgs) -> Result<(), Failure> {
     let recorded_config = recorded_config(&files).map_err(Failure::Usage)?;
     let plant = plant_recording(&files).map_err(Failure::Usage)?;
     let (_, recorded) = replay_plant_judged(plant).map_err(Failure::Run)?.ok_or_else(|| Failure::Usage("no plant side to judge again".into()))?;
+    let judged = judged_controller(&files).map_err(Failure::Run)?;
+    let substitute = !judged.ours && args.controller.is_none() && args.config.is_none();
+    if substitute {
+        return Err(Failure::Usage(format!(
+            "the recording judged {}, not our controller: its law cannot be re-simulated. Give --controller LAW (or --config FILE) to run one \
+             of ours under the recorded pattern, as a substitute",
+            judged.line
+        )));
+    }
     let mut config = recorded_config;
     if let Some(path) = &args.config {
         let text = std::fs::read_to_string(path).map_err(|e| Failure::Usage(format!("cannot read {}: {e}", path.display())))?;
@@ -70,14 +79,45 @@ fn resim(args: &ReplayArgs) -> Result<(), Failure> {
     let same_law = config.controller == recorded_config.controller;
     let (resimulated, trajectory) = resimulate(&config, &pattern, same_law.then_some(&published)).map_err(Failure::Usage)?;
     println!("recorded pattern: {}", pattern.line());
+    println!("judged in the recorded run: {}", judged.line);
+    if !judged.ours {
+        println!("re-simulated with our {} as a substitute for it", config.controller.law.name());
+    }
     if let Some(trajectory) = &trajectory {
         println!("{} (the recorded law: states against the recorded ones)", trajectory.line());
     }
     println!("\nthe recorded run, judged again from its recorded torques:");
+    let mut recorded = recorded;
+    recorded.controller = judged.law;
+    recorded.law_settings = recorded.law_settings.filter(|_| judged.ours);
     print!("{}", format_report(&recorded));
     println!("\nre-simulated under the recorded pattern:");
     print!("{}", format_report(&resimulated));
     Ok(())
+}
+
+/// Who a run's recordings say was judged.
+struct Judged {
+    /// Our controller: a file of its own process is among them, or the plant took its identity.
+    ours: bool,
+    /// The law it named (`unknown` without an identity).
+    law: String,
+    /// Who it was, in words.
+    line: String,
+}
+
+/// Who the plant judged in the recordings `files`.
+fn judged_controller(files: &[Recorded]) -> Result<Judged, String> {
+    let mut identity = None;
+    for file in files {
+        identity = file.judged()?.or(identity);
+    }
+    let recorded_ours = files.iter().any(|f| f.roles().contains(&attitude_rt::recording::Role::Controller));
+    Ok(match identity {
+        Some(id) => Judged { ours: id.is_ours() || recorded_ours, law: id.law.clone(), line: format!("controller {}", id.line()) },
+        None if recorded_ours => Judged { ours: true, law: "unknown".into(), line: "our controller (its own recording; no identity)".into() },
+        None => Judged { ours: false, law: "unknown".into(), line: "an unknown controller (no identity recorded)".into() },
+    })
 }
 
 /// `inspect`: the roles with their versions, host and ending; every channel with its count
@@ -110,6 +150,11 @@ fn describe(recorded: &Recorded) -> Result<String, String> {
         for (topic, n) in recorded.dropped(*role).into_iter().filter(|(_, n)| *n > 0) {
             let _ = writeln!(s, "  dropped on {topic}: {n}");
         }
+    }
+    let judged = recorded.judged()?;
+    if roles.contains(&attitude_rt::recording::Role::Plant) {
+        let who = judged.as_ref().map_or_else(|| "unknown (no identity recorded)".to_string(), |id| id.line());
+        let _ = writeln!(s, "judged controller: {who}");
     }
     let origin = recorded.messages.iter().map(|m| m.log_time).min().unwrap_or(0);
     let _ = writeln!(s, "{:<26} {:>9} {:>12} {:>12}", "channel", "messages", "from [s]", "to [s]");
@@ -144,6 +189,9 @@ fn describe(recorded: &Recorded) -> Result<String, String> {
     if let Some(role) = roles.first() {
         let settings = recorded.started(*role).and_then(|m| m.get("settings")).cloned().unwrap_or_default();
         let _ = writeln!(s, "settings ({}):", role.name());
+        if *role == attitude_rt::recording::Role::Plant && !judged.as_ref().is_some_and(|id| id.is_ours()) {
+            let _ = writeln!(s, "  (its [controller] table is the plant's own: the reference model and the barrier; the judged controller's settings are its identity's)");
+        }
         for line in settings.lines().filter(|l| !l.trim().is_empty()) {
             let _ = writeln!(s, "  {line}");
         }

@@ -19,7 +19,7 @@ use attitude_bridge::wait::Received;
 use attitude_bridge::wait::Wait;
 use attitude_closed_loop::{Answer, ControllerSide, PaperAnswer};
 use attitude_controller::ControlInput;
-use attitude_wire::samples::{IdentitySample, StateSample, TorqueSample, TORQUE_STATUS_STATE_REJECTED};
+use attitude_wire::samples::{IdentitySample, StateSample, TorqueSample, OUR_CONTROLLER_NAME, TORQUE_STATUS_STATE_REJECTED};
 use attitude_wire::statistics::ROLE_CONTROLLER;
 use attitude_wire::validate::{check_state, PeerClock, StateRejection};
 use iceoryx2::prelude::ipc;
@@ -199,7 +199,7 @@ impl<'a> ControllerLoop<'a> {
             recorder: ControllerRecorder::new(budgets, period, report, stats, tape),
             last_stepped: None,
             last_answer: None,
-            identity: IdentitySample::new("attitude-rt", controller_config.law.name(), env!("CARGO_PKG_VERSION"), &controller_config.summary()),
+            identity: IdentitySample::new(OUR_CONTROLLER_NAME, controller_config.law.name(), env!("CARGO_PKG_VERSION"), &controller_config.summary()),
             identity_due: true,
             expected_ns: monotonic_ns(),
         })

@@ -442,7 +442,7 @@ impl<'a> PlantLoop<'a> {
     fn receive_reports(&mut self) -> Result<(), ProcessError> {
         while let Some(identity) = self.endpoint.try_receive_identity()? {
             let valid = identity_is_valid(&identity);
-            self.recorder.record(PlantEvent::Identity { valid });
+            self.recorder.record(PlantEvent::Identity { identity, valid, seq: self.plant.index() });
             if valid {
                 self.identity = Some(identity);
             }

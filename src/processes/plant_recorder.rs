@@ -21,7 +21,7 @@ use attitude_closed_loop::metrics::Sample;
 use attitude_closed_loop::{PaperWorld, SteppedOf};
 use attitude_plant::faults::FaultSpec;
 use attitude_wire::fault_control::{FaultRequest, FAULT_STATUS_OK};
-use attitude_wire::samples::{StateSample, TorqueSample};
+use attitude_wire::samples::{IdentitySample, StateSample, TorqueSample};
 use attitude_wire::statistics::TrackingStats;
 use attitude_wire::validate::TorqueRejection;
 use std::path::Path;
@@ -108,10 +108,14 @@ pub(super) enum PlantEvent {
         /// The answer's sample: the first the fault covers, for an added one.
         first_sample: u64,
     },
-    /// An identity sample arrived; `valid`: it is of this wire version.
+    /// An identity sample arrived before sample `seq`; `valid`: it is of this wire version.
     Identity {
+        /// The sample.
+        identity: IdentitySample,
         /// Whether it was taken.
         valid: bool,
+        /// The plant's sample when it came.
+        seq: u64,
     },
     /// A diagnostics sample arrived; `valid`: it passed the wire's checks.
     Diagnostics {
@@ -319,7 +323,7 @@ impl PlantRecorder {
                 c.fault_requests += 1;
                 c.fault_requests_refused += u64::from(status != FAULT_STATUS_OK);
             }
-            PlantEvent::Identity { valid } => {
+            PlantEvent::Identity { valid, .. } => {
                 c.identities_received += 1;
                 c.identities_rejected += u64::from(!valid);
             }

@@ -149,6 +149,7 @@ impl PlantTape {
                 self.tape.recording.push(Record::Fault(msg));
             }
             PlantEvent::Withheld { seq } => self.event(event_kind::WITHHELD, seq),
+            PlantEvent::Identity { identity, valid, seq } => self.tape.recording.push(Record::Identity(identity, valid, monotonic_ns(), seq)),
             PlantEvent::ControllerLost { seq, .. } => self.event(event_kind::PEER_LOST, seq),
             PlantEvent::Stopped => self.event(event_kind::STOPPED, 0),
             _ => {}

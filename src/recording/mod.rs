@@ -11,8 +11,9 @@ pub mod replay;
 pub mod resim;
 pub mod sim_tape;
 
+use attitude_wire::samples::IdentitySample;
 use attitude_wire::statistics::StatsSample;
-use msgs::{DiagnosticsMsg, EventMsg, FaultMsg, MissMsg, OutageMsg, RecordMessage, StateMsg, StatsMsg, StepMsg, TorqueMsg};
+use msgs::{DiagnosticsMsg, EventMsg, FaultMsg, IdentityMsg, MissMsg, OutageMsg, RecordMessage, StateMsg, StatsMsg, StepMsg, TorqueMsg};
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{self, BufWriter};
@@ -54,6 +55,8 @@ pub enum Channel {
     PlantOutage,
     /// The plant's live statistics snapshots (`P/stats`).
     PlantStats,
+    /// Every identity the controller published, as the plant took it: who was judged.
+    PlantIdentity,
     /// Every state the controller took from the transport, with what it did with it.
     ControllerState,
     /// Every torque the controller sent.
@@ -70,7 +73,7 @@ pub enum Channel {
 
 impl Channel {
     /// Every channel, in the order of [`Channel::index`].
-    pub const ALL: [Channel; 14] = [
+    pub const ALL: [Channel; 15] = [
         Channel::PlantState,
         Channel::PlantTorque,
         Channel::PlantStep,
@@ -79,6 +82,7 @@ impl Channel {
         Channel::PlantMiss,
         Channel::PlantOutage,
         Channel::PlantStats,
+        Channel::PlantIdentity,
         Channel::ControllerState,
         Channel::ControllerTorque,
         Channel::ControllerDiagnostics,
@@ -103,6 +107,7 @@ impl Channel {
             Channel::PlantMiss => "/plant/miss",
             Channel::PlantOutage => "/plant/outage",
             Channel::PlantStats => "/plant/stats",
+            Channel::PlantIdentity => "/plant/identity",
             Channel::ControllerState => "/controller/state",
             Channel::ControllerTorque => "/controller/torque",
             Channel::ControllerDiagnostics => "/controller/diagnostics",
@@ -130,6 +135,7 @@ impl Channel {
             Channel::PlantEvent | Channel::ControllerEvent => of::<EventMsg>(),
             Channel::PlantMiss | Channel::ControllerMiss => of::<MissMsg>(),
             Channel::PlantOutage => of::<OutageMsg>(),
+            Channel::PlantIdentity => of::<IdentityMsg>(),
             Channel::ControllerDiagnostics => of::<DiagnosticsMsg>(),
             Channel::PlantStats | Channel::ControllerStats => of::<StatsMsg>(),
         }
@@ -194,6 +200,9 @@ pub enum Record {
     Fault(FaultMsg),
     /// A change in the loop's life, on the plant's or the controller's channel.
     Event(Channel, EventMsg),
+    /// An identity the plant took, with whether it was accepted, when it came [ns] and the
+    /// plant's sample then (its texts are read in the writer: nothing allocates in the loop).
+    Identity(IdentitySample, bool, u64, u64),
 }
 
 impl Record {
@@ -204,6 +213,7 @@ impl Record {
             Record::Step(_) => Channel::PlantStep,
             Record::Diagnostics(_) => Channel::ControllerDiagnostics,
             Record::Fault(_) => Channel::PlantFault,
+            Record::Identity(..) => Channel::PlantIdentity,
         }
     }
 
@@ -217,6 +227,7 @@ impl Record {
             Record::Diagnostics(m) => (m.seen_ns, m.seq.saturating_mul(period_ns)),
             Record::Fault(m) => (m.seen_ns, m.at_sample.saturating_mul(period_ns)),
             Record::Event(_, m) => (m.seen_ns, m.seq.saturating_mul(period_ns)),
+            Record::Identity(_, _, seen_ns, seq) => (*seen_ns, seq.saturating_mul(period_ns)),
         };
         (if role == Role::Sim { sim } else { seen }, sim)
     }
@@ -230,6 +241,7 @@ impl Record {
             Record::Diagnostics(m) => cdr_encode(m),
             Record::Fault(m) => cdr_encode(m),
             Record::Event(_, m) => cdr_encode(m),
+            Record::Identity(identity, accepted, seen_ns, seq) => cdr_encode(&IdentityMsg::new(identity, *accepted, *seen_ns, *seq)),
         }
     }
 }

@@ -5,7 +5,7 @@
 use attitude_closed_loop::actuation::{ActuationRejection, MissAction};
 use attitude_closed_loop::{PaperWorld, SteppedOf};
 use attitude_wire::fault_control::FaultSpecWire;
-use attitude_wire::samples::{DiagnosticsSample, StateSample, TorqueSample};
+use attitude_wire::samples::{DiagnosticsSample, IdentitySample, StateSample, TorqueSample, OUR_CONTROLLER_NAME};
 use attitude_wire::statistics::{HistogramStats, LatencyStats, StatsSample, STATS_HISTOGRAMS};
 use attitude_wire::tally::Cause;
 use serde::{Deserialize, Serialize};
@@ -288,6 +288,38 @@ pub struct EventMsg {
 }
 message!(EventMsg, "Event");
 
+/// `Identity.msg`: an identity the controller published, as the plant took it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)]
+pub struct IdentityMsg {
+    pub seen_ns: u64,
+    pub seq: u64,
+    pub accepted: bool,
+    pub name: String,
+    pub law: String,
+    pub software: String,
+    pub summary: String,
+}
+message!(IdentityMsg, "Identity");
+
+impl IdentityMsg {
+    /// The message of `identity`, seen at `seen_ns` at the plant's sample `seq`.
+    pub fn new(identity: &IdentitySample, accepted: bool, seen_ns: u64, seq: u64) -> IdentityMsg {
+        let [name, law, software, summary] = identity.texts();
+        IdentityMsg { seen_ns, seq, accepted, name, law, software, summary }
+    }
+
+    /// Whether it names our controller (`attitude-rt controller`).
+    pub fn is_ours(&self) -> bool {
+        self.accepted && self.name == OUR_CONTROLLER_NAME
+    }
+
+    /// The controller it names, in one line.
+    pub fn line(&self) -> String {
+        format!("{} (law {}, version {}): {}", self.name, self.law, self.software, self.summary)
+    }
+}
+
 /// Values of [`EventMsg::kind`].
 pub mod event_kind {
     /// The other process was found gone.
@@ -426,6 +458,7 @@ mod tests {
             (EventMsg::NAME, EventMsg::DEFINITION),
             (MissMsg::NAME, MissMsg::DEFINITION),
             (OutageMsg::NAME, OutageMsg::DEFINITION),
+            (IdentityMsg::NAME, IdentityMsg::DEFINITION),
             (StatsMsg::NAME, StatsMsg::DEFINITION),
         ] {
             assert!(docs.contains(&format!("### `{name}`\n\n```\n{definition}```")), "docs/recording.md lacks {name} as in msg/");

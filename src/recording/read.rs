@@ -1,7 +1,7 @@
 //! Reading a recording back: its metadata and its messages by channel, decoded from CDR; and
 //! merging the plant's and the controller's files of one run into one.
 
-use super::msgs::RecordMessage;
+use super::msgs::{IdentityMsg, RecordMessage};
 use super::{add_channels, open_mcap, Channel, RecordTarget, Role};
 use crate::settings::Settings;
 use mcap::records::Record;
@@ -180,6 +180,11 @@ impl Recorded {
         let started = self.started(role).ok_or_else(|| format!("the recording has no {} metadata", role.name()))?;
         let text = started.get("settings").ok_or("the recording's metadata has no settings")?;
         Settings::from_toml(text).map_err(|e| format!("the recorded settings do not parse: {e}"))
+    }
+
+    /// The controller the plant judged: the last identity it took, if any came.
+    pub fn judged(&self) -> Result<Option<IdentityMsg>, String> {
+        Ok(self.decode::<IdentityMsg>(Channel::PlantIdentity)?.into_iter().filter(|i| i.accepted).last())
     }
 
     /// The records `role` dropped because its ring was full, by channel topic.

@@ -23,6 +23,8 @@ pub const TORQUE_TYPE_NAME: &str = "attitude_rt::TorqueSample.v3";
 pub const DIAGNOSTICS_TYPE_NAME: &str = "attitude_rt::DiagnosticsSample.v3";
 /// iceoryx2 type name of [`IdentitySample`].
 pub const IDENTITY_TYPE_NAME: &str = "attitude_rt::IdentitySample.v3";
+/// The name attitude-rt's own controller process gives in its identity.
+pub const OUR_CONTROLLER_NAME: &str = "attitude-rt";
 
 /// `StateSample::flags` bit: this is the run's last sample; the controller answers it and stops.
 pub const STATE_FLAG_LAST: u32 = 1;
