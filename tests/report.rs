@@ -60,10 +60,12 @@ fn the_fault_report_runs_every_law_through_every_fault_and_its_table_matches_sim
     let run = attitude_rt(&["report", "--faults", "--out", out.to_str().unwrap(), "--duration", "6"]);
     assert!(run.status.success(), "{}", stderr(&run));
     let faults = ["none", "roll_rate_bias", "rate_noise", "stuck_roll_angle", "roll_effectiveness", "state_drop", "torque_delay", "state_delay"];
-    for name in faults {
+    // A figure per fault; the baseline is in each, beside the fault, not a figure of its own.
+    for name in &faults[1..] {
         let bytes = std::fs::read(out.join(format!("fault_{name}.png"))).unwrap();
         assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{name}");
     }
+    assert!(!out.join("fault_none.png").exists());
     let cases = read_json(&out.join("faults.json"));
     assert_eq!(cases.as_array().unwrap().len(), faults.len() * 3, "every law under every fault");
     let table = std::fs::read_to_string(out.join("faults.md")).unwrap();

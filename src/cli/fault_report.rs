@@ -1,10 +1,10 @@
 //! `report --faults`: the three laws through a fault matrix on the paper's chirp (b) scenario,
 //! in-process (`sim`): a table of what the plant judged of each fault (Markdown and JSON) and
-//! one figure of roll tracking per fault with the three laws overlaid. A comparison the paper
+//! one figure of roll tracking per fault, a panel per law beside its run without the fault. A comparison the paper
 //! does not make (docs/faults.md).
 
 use super::args::ReportArgs;
-use super::figures::{curve, draw, Level, Panel, BARRIER_COLOR, LAW_COLORS};
+use super::figures::{curve_within, draw, Panel, LAW_COLORS};
 use super::paper_report::simulated;
 use super::Failure;
 use attitude_closed_loop::fault_judge::FaultJudgement;
@@ -12,6 +12,7 @@ use attitude_closed_loop::metrics::Sample;
 use attitude_closed_loop::sim_config::{parse_fault, Scenario, SimConfig};
 use attitude_closed_loop::RunReport;
 use attitude_controller::Law;
+use plotters::style::RGBColor;
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::Path;
@@ -112,32 +113,45 @@ fn table(cases: &[Case], duration: f64) -> String {
     s
 }
 
+/// One figure per fault: per law, roll λ1 under the fault beside the same law's run without it,
+/// zoomed from half a second before the fault's window to 1.5 s after it, the window shaded.
+/// Each law has its own panel and scale: on the barrier's, the faults' effects do not show.
 fn figures(cases: &[Case], out: &Path) -> Result<Vec<String>, Failure> {
     let mut written = Vec::new();
     let j9 = cases.first().map_or(0.05, |c| c.run.axes.roll.barrier);
-    for (name, description, _) in MATRIX {
-        let of_fault: Vec<&Case> = cases.iter().filter(|c| c.fault == name).collect();
-        let errors = of_fault.iter().zip(LAW_COLORS).map(|(c, color)| curve(c.law, color, &c.samples, |s| s.axes[0].tracking_error)).collect();
-        let angles = of_fault.iter().zip(LAW_COLORS).map(|(c, color)| curve(c.law, color, &c.samples, |s| s.axes[0].angle)).collect();
-        let file = format!("fault_{name}.png");
-        draw(
-            &out.join(&file),
-            "time [s]",
-            &[
-                Panel { title: format!("roll angle, chirp (b), {description}"), y_label: "angle [rad]", curves: angles, levels: vec![] },
+    let baseline = |law: &str| cases.iter().find(|c| c.fault == "none" && c.law == law);
+    for (name, description, _) in MATRIX.iter().filter(|(_, _, spec)| spec.is_some()) {
+        let of_fault: Vec<&Case> = cases.iter().filter(|c| c.fault == *name).collect();
+        let Some(spec) = of_fault.first().and_then(|c| c.judgement.as_ref()).map(|j| j.fault) else { continue };
+        let window = (spec.start, spec.start + spec.duration);
+        let span = ((window.0 - 0.5).max(0.0), window.1 + 1.5);
+        let panels: Vec<Panel> = of_fault
+            .iter()
+            .zip(LAW_COLORS)
+            .map(|(c, color)| {
+                let mut curves = vec![curve_within("λ1 under the fault", color, &c.samples, span, |s| s.axes[0].tracking_error)];
+                if let Some(base) = baseline(c.law) {
+                    curves.push(curve_within("λ1 without it", NO_FAULT_COLOR, &base.samples, span, |s| s.axes[0].tracking_error));
+                }
+                let peak = c.judgement.as_ref().map_or(0.0, |j| j.during.max_abs_lambda1[0].max(j.after.max_abs_lambda1[0]));
                 Panel {
-                    title: "roll tracking error λ1 against the barrier".into(),
+                    title: format!("{}: roll λ1, {description}; max|λ1| {peak:.2e} rad, the barrier j9 = {j9} rad", c.law),
                     y_label: "λ1 [rad]",
-                    curves: errors,
-                    levels: vec![Level { label: "+j9", y: j9, color: BARRIER_COLOR }, Level { label: "−j9", y: -j9, color: BARRIER_COLOR }],
-                },
-            ],
-        )
-        .map_err(|e| Failure::Run(format!("drawing {file}: {e}")))?;
+                    curves,
+                    levels: vec![],
+                    shaded: Some((window.0, window.1, "fault window")),
+                }
+            })
+            .collect();
+        let file = format!("fault_{name}.png");
+        draw(&out.join(&file), "time [s]", &panels).map_err(|e| Failure::Run(format!("drawing {file}: {e}")))?;
         written.push(file);
     }
     Ok(written)
 }
+
+/// The colour of a law's run without the fault.
+const NO_FAULT_COLOR: RGBColor = RGBColor(120, 120, 120);
 
 /// `report --faults`: every law under every fault of [`MATRIX`].
 pub fn report(args: &ReportArgs) -> Result<(), Failure> {

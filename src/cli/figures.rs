@@ -36,6 +36,8 @@ pub struct Panel<'a> {
     pub curves: Vec<Curve<'a>>,
     /// Horizontal reference lines.
     pub levels: Vec<Level<'a>>,
+    /// A stretch of x shaded behind the curves (a fault's window), with its legend text.
+    pub shaded: Option<(f64, f64, &'a str)>,
 }
 
 /// The colours of the three controllers, in `Law::ALL` order.
@@ -72,9 +74,21 @@ pub fn draw(path: &Path, x_label: &str, panels: &[Panel]) -> Result<(), String> 
             .x_desc(x_label)
             .y_desc(panel.y_label)
             .label_style(("sans-serif", 15))
-            .y_label_formatter(&|v| if y1.abs().max(y0.abs()) >= 0.01 { format!("{v:.3}") } else { format!("{v:.1e}") })
+            .y_label_formatter(&|v| match v.abs() < (y1 - y0) * 1e-9 {
+                true => "0".to_string(),
+                false if y1.abs().max(y0.abs()) >= 0.01 => format!("{v:.3}"),
+                false => format!("{v:.1e}"),
+            })
             .draw()
             .map_err(|e| e.to_string())?;
+        if let Some((from, to, label)) = panel.shaded {
+            let shade = RGBColor(255, 200, 120).mix(0.45);
+            chart
+                .draw_series([Rectangle::new([(from.max(x0), y0), (to.min(x1), y1)], shade.filled())])
+                .map_err(|e| e.to_string())?
+                .label(label)
+                .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], shade.filled()));
+        }
         for level in &panel.levels {
             let color = level.color;
             chart
@@ -98,43 +112,50 @@ pub fn draw(path: &Path, x_label: &str, panels: &[Panel]) -> Result<(), String> 
 
 /// A curve of one per-sample quantity of a run.
 pub fn curve<'a>(label: &'a str, color: RGBColor, samples: &[Sample], value: impl Fn(&Sample) -> f64) -> Curve<'a> {
-    // Every sample up to 4000 points, then thinned evenly: enough for a 1100-pixel-wide plot.
-    let step = (samples.len() / 4000).max(1);
-    Curve { label, color, points: samples.iter().step_by(step).map(|s| (s.t, value(s))).collect() }
+    curve_within(label, color, samples, (f64::NEG_INFINITY, f64::INFINITY), value)
 }
 
-/// The percentile distribution of latency histograms: latency against 1/(1 − percentile) on a
-/// log axis, the usual HdrHistogram plot, from the summaries' percentiles.
+/// A curve of one per-sample quantity of a run, over the samples whose time is within `span`
+/// [s].
+pub fn curve_within<'a>(label: &'a str, color: RGBColor, samples: &[Sample], span: (f64, f64), value: impl Fn(&Sample) -> f64) -> Curve<'a> {
+    let within: Vec<&Sample> = samples.iter().filter(|s| (span.0..=span.1).contains(&s.t)).collect();
+    // Every sample up to 4000 points, then thinned evenly: enough for a 1100-pixel-wide plot.
+    let step = (within.len() / 4000).max(1);
+    Curve { label, color, points: within.iter().step_by(step).map(|s| (s.t, value(s))).collect() }
+}
+
+/// The percentile distribution of latency histograms: latency on a log axis at p50, p90, p99,
+/// p99.9, p99.99 and the maximum, evenly spaced as the usual HdrHistogram plot spaces them.
 pub fn draw_latency(path: &Path, title: &str, summaries: &[LatencySummary]) -> Result<(), String> {
     let root = BitMapBackend::new(path, (1100, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
+    // The percentiles at evenly spaced ticks, named as a reader looks them up.
     let points = |s: &LatencySummary| {
-        [
-            (2.0, s.stats.p50_ns),
-            (10.0, s.stats.p90_ns),
-            (100.0, s.stats.p99_ns),
-            (1000.0, s.stats.p99_9_ns),
-            (10000.0, s.stats.p99_99_ns),
-            (100000.0, s.stats.max_ns),
-        ]
-        .map(|(x, ns)| (x, (ns as f64 / 1000.0).max(0.01)))
+        [s.stats.p50_ns, s.stats.p90_ns, s.stats.p99_ns, s.stats.p99_9_ns, s.stats.p99_99_ns, s.stats.max_ns]
+            .into_iter()
+            .enumerate()
+            .map(|(i, ns)| (i as i32, (ns as f64 / 1000.0).max(0.01)))
+            .collect::<Vec<_>>()
     };
-    let y_max = summaries.iter().flat_map(|s| points(s).map(|p| p.1)).fold(1.0, f64::max) * 2.0;
+    let y_max = summaries.iter().flat_map(|s| points(s).into_iter().map(|p| p.1)).fold(1.0, f64::max) * 2.0;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 22))
         .margin(12)
         .x_label_area_size(48)
         .y_label_area_size(80)
-        .build_cartesian_2d((1.0..200000.0f64).log_scale(), (0.01..y_max).log_scale())
+        .build_cartesian_2d(-1i32..6i32, (0.01..y_max).log_scale())
         .map_err(|e| e.to_string())?;
     chart
         .configure_mesh()
-        .x_desc("percentile (50, 90, 99, 99.9, 99.99, max) as 1/(1 − p)")
+        .x_labels(8)
+        .x_label_formatter(&|i| PERCENTILE_NAMES.get(*i as usize).filter(|_| *i >= 0).map_or(String::new(), |n| n.to_string()))
+        .x_desc("percentile")
         .y_desc("latency [µs]")
         .label_style(("sans-serif", 15))
         .draw()
         .map_err(|e| e.to_string())?;
-    let palette = [LAW_COLORS[0], LAW_COLORS[1], LAW_COLORS[2], BARRIER_COLOR, RGBColor(230, 140, 0), BLACK];
+    let palette =
+        [LAW_COLORS[0], LAW_COLORS[1], LAW_COLORS[2], BARRIER_COLOR, RGBColor(230, 140, 0), BLACK, RGBColor(0, 170, 170), RGBColor(150, 90, 40)];
     for (summary, color) in summaries.iter().zip(palette.iter().cycle()) {
         let color = *color;
         chart
@@ -142,11 +163,14 @@ pub fn draw_latency(path: &Path, title: &str, summaries: &[LatencySummary]) -> R
             .map_err(|e| e.to_string())?
             .label(format!("{} ({} samples)", summary.name, summary.stats.count))
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
-        chart.draw_series(points(summary).map(|p| Circle::new(p, 4, color.filled()))).map_err(|e| e.to_string())?;
+        chart.draw_series(points(summary).into_iter().map(|p| Circle::new(p, 4, color.filled()))).map_err(|e| e.to_string())?;
     }
     legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
     root.present().map_err(|e| e.to_string())
 }
+
+/// The x ticks of the latency plot, in order.
+const PERCENTILE_NAMES: [&str; 6] = ["p50", "p90", "p99", "p99.9", "p99.99", "max"];
 
 /// Draws the chart's series labels at `position`, in the style of every figure.
 fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(

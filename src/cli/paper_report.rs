@@ -168,6 +168,7 @@ fn figures(cases: &[Case], out: &Path) -> Result<Vec<String>, Failure> {
                         Level { label: "limit +kc", y: kc, color: BARRIER_COLOR },
                         Level { label: "limit −kc", y: -kc, color: BARRIER_COLOR },
                     ],
+                    shaded: None,
                 },
                 Panel {
                     title: format!(
@@ -177,6 +178,7 @@ fn figures(cases: &[Case], out: &Path) -> Result<Vec<String>, Failure> {
                     y_label: "λ1 [rad]",
                     curves: error_curves,
                     levels: vec![],
+                    shaded: None,
                 },
             ],
         )
@@ -194,6 +196,7 @@ fn figures(cases: &[Case], out: &Path) -> Result<Vec<String>, Failure> {
                 curve("estimate d_hat", LAW_COLORS[1], &case.samples, |s| s.reported.map_or(f64::NAN, |r| r[0].disturbance_estimate)),
             ],
             levels: vec![],
+            shaded: None,
         });
     }
     draw(&out.join("fig6_disturbance_estimate.png"), "time [s]", &panels).map_err(fail)?;
@@ -206,7 +209,7 @@ fn figures(cases: &[Case], out: &Path) -> Result<Vec<String>, Failure> {
     draw(
         &out.join("fig7_roll_input.png"),
         "time [s]",
-        &[Panel { title: "roll control input U, chirp (b)".into(), y_label: "U [N·m]", curves: inputs, levels: vec![] }],
+        &[Panel { title: "roll control input U, chirp (b)".into(), y_label: "U [N·m]", curves: inputs, levels: vec![], shaded: None }],
     )
     .map_err(fail)?;
     written.push("fig7_roll_input.png".into());
@@ -224,6 +227,7 @@ fn figures(cases: &[Case], out: &Path) -> Result<Vec<String>, Failure> {
                     gain("Ĥ2", LAW_COLORS[1], |s| s.reported.map_or(f64::NAN, |r| r[0].h[1])),
                 ],
                 levels: vec![],
+                shaded: None,
             },
             Panel {
                 title: "PBNTSMC roll adaptive gains ĥ1, ĥ2 with their projection bounds".into(),
@@ -237,6 +241,7 @@ fn figures(cases: &[Case], out: &Path) -> Result<Vec<String>, Failure> {
                     Level { label: "ĥ2 bound −2", y: -2.0, color: RGBColor(230, 140, 0) },
                     Level { label: "ĥ2 bound −0.25", y: -0.25, color: RGBColor(230, 140, 0) },
                 ],
+                shaded: None,
             },
         ],
     )
@@ -247,6 +252,12 @@ fn figures(cases: &[Case], out: &Path) -> Result<Vec<String>, Failure> {
 
 use plotters::style::RGBColor;
 
+/// The name of the default wait, the one the real-time figure's run uses.
+fn plant_wait() -> String {
+    use clap::ValueEnum;
+    attitude_rt::settings::Settings::default().transport.wait.to_possible_value().map_or_else(|| "?".into(), |v| v.get_name().to_string())
+}
+
 /// A real-time run over two processes: its latency plot and its deadline misses.
 fn realtime(duration: f64, out: &Path) -> Result<String, Failure> {
     let exe = std::env::current_exe().map_err(|e| Failure::Run(e.to_string()))?;
@@ -254,7 +265,7 @@ fn realtime(duration: f64, out: &Path) -> Result<String, Failure> {
     let controller_json = out.join("realtime_controller.json");
     let miss_log = out.join("realtime_misses.csv");
     let status = Command::new(exe)
-        .args(["run", "--mode", "realtime", "--wait", "hybrid", "--duration", &duration.to_string(), "--json"])
+        .args(["run", "--mode", "realtime", "--duration", &duration.to_string(), "--json"])
         .arg(&plant_json)
         .arg("--controller-json")
         .arg(&controller_json)
@@ -271,7 +282,7 @@ fn realtime(duration: f64, out: &Path) -> Result<String, Failure> {
     let summaries: Vec<LatencySummary> = plant.latency.iter().chain(&controller.latency).cloned().collect();
     draw_latency(
         &out.join("realtime_latency.png"),
-        &format!("latency percentiles, real-time run at 1 kHz for {duration} s (hybrid wait)"),
+        &format!("latency percentiles, real-time run at 1 kHz for {duration} s ({} wait, the default)", plant_wait()),
         &summaries,
     )
     .map_err(|e| Failure::Run(format!("drawing the latency plot: {e}")))?;
@@ -279,7 +290,10 @@ fn realtime(duration: f64, out: &Path) -> Result<String, Failure> {
     let points = miss_points(&journal, plant.run.rate_hz);
     draw_misses(&out.join("realtime_misses.png"), &format!("misses over time by class, real-time run at 1 kHz for {duration} s"), &points, duration)
         .map_err(|e| Failure::Run(format!("drawing the miss plot: {e}")))?;
-    let mut md = format!("# Real-time run, 1 kHz, {duration} s, `--wait hybrid`\n\n| process | miss kind | count | worst |\n|---|---|---|---|\n");
+    let mut md = format!(
+        "# Real-time run, 1 kHz, {duration} s, `--wait {}` (the default)\n\n| process | miss kind | count | worst |\n|---|---|---|---|\n",
+        plant_wait()
+    );
     for (who, misses) in [("plant", &plant.misses), ("controller", &controller.misses)] {
         for (kind, count) in misses.kinds.iter() {
             let _ = writeln!(md, "| {who} | {} | {} | {} |", kind.name(), count.count, count.worst);
