@@ -184,7 +184,7 @@ impl Recorded {
 
     /// The controller the plant judged: the last identity it took, if any came.
     pub fn judged(&self) -> Result<Option<IdentityMsg>, String> {
-        Ok(self.decode::<IdentityMsg>(Channel::PlantIdentity)?.into_iter().filter(|i| i.accepted).last())
+        Ok(self.decode::<IdentityMsg>(Channel::PlantIdentity)?.into_iter().rev().find(|i| i.accepted))
     }
 
     /// The records `role` dropped because its ring was full, by channel topic.
