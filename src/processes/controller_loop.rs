@@ -141,6 +141,9 @@ pub struct ControllerLoop<'a> {
     /// answer to a plant, and again after a new plant started over).
     identity: IdentitySample,
     identity_due: bool,
+    /// A plant was found gone and another came: its first state starts the law afresh,
+    /// whatever its seq (its seq 0 may have been superseded, R1 and R4).
+    plant_replaced: bool,
     /// When the next state is expected [ns].
     expected_ns: u64,
 }
@@ -201,6 +204,7 @@ impl<'a> ControllerLoop<'a> {
             last_answer: None,
             identity: IdentitySample::new(OUR_CONTROLLER_NAME, controller_config.law.name(), env!("CARGO_PKG_VERSION"), &controller_config.summary()),
             identity_due: true,
+            plant_replaced: false,
             expected_ns: monotonic_ns(),
         })
     }
@@ -315,7 +319,7 @@ impl<'a> ControllerLoop<'a> {
         let mut restarted = false;
         if let Some(last) = self.last_seq() {
             let again = self.last_stepped.is_some_and(|s| s.seq == state.seq && same_measurement(&s, state));
-            if state.seq == 0 && !again {
+            if std::mem::take(&mut self.plant_replaced) || (state.seq == 0 && !again) {
                 // A new plant started over: so does the controller, and it tells who it is.
                 self.law.controller.restart();
                 self.law.before_step.clone_from(&self.law.controller);
@@ -434,6 +438,7 @@ impl<'a> ControllerLoop<'a> {
                     }
                     PlantLoss::Wait => {
                         await_peer(&self.endpoint, self.settings, "plant")?;
+                        self.plant_replaced = true;
                         waited = 0;
                     }
                 }

@@ -239,20 +239,24 @@ pub fn assert_plant_counters(report: &serde_json::Value) {
     assert_classes_add_up(report);
 }
 
-/// Only valid answers to the awaited state are timed: those applied and, in real time, those
-/// taken past their budget (each also a `late_answers_discarded`). A refused sample feeds no
-/// latency figure.
+/// Only valid answers to the awaited state are timed: every torque received but those refused
+/// (on the wire, or for their values) and those to an earlier state. So lockstep times
+/// `received − Σ rejected`; real time also leaves out `duplicate_answers` and the
+/// `late_answers_discarded` that came after their state's wait, while an answer found just past
+/// its deadline is timed and late. A torque a link fault then drops or delays was received
+/// valid: it is timed. A refused sample feeds no latency figure.
 fn assert_timed_answers(report: &serde_json::Value) {
     let t = &report["transport"];
-    let timed = count(&t["answered"]);
+    let valid = count(&t["received"]) - sum(&t["rejected"]);
     let latency = report["latency"].as_array().unwrap();
     let round_trip = latency.iter().find(|h| h["name"] == "round_trip").unwrap_or_else(|| panic!("no round_trip: {latency:?}"));
     let n = count(&round_trip["count"]);
     if t["mode"] == "lockstep" {
-        assert_eq!(n, timed, "lockstep times every valid answer and nothing else: {t} {round_trip}");
+        assert_eq!(n, valid, "lockstep times every valid answer and nothing else: {t} {round_trip}");
     } else {
-        let most = timed + count(&t["late_answers_discarded"]);
-        assert!((timed..=most).contains(&n), "{n} round trips timed, not in {timed}..={most}: {t}");
+        let most = valid - count(&t["duplicate_answers"]);
+        let least = most - count(&t["late_answers_discarded"]);
+        assert!((least..=most).contains(&n), "{n} round trips timed, not in {least}..={most}: {t}");
     }
 }
 
