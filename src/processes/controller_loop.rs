@@ -141,8 +141,9 @@ pub struct ControllerLoop<'a> {
     /// answer to a plant, and again after a new plant started over).
     identity: IdentitySample,
     identity_due: bool,
-    /// A plant was found gone and another came: its first state starts the law afresh,
-    /// whatever its seq (its seq 0 may have been superseded, R1 and R4).
+    /// A plant was found gone and one came: its first usable state starts the law afresh if
+    /// its seq is not above the last one stepped on (a new plant whose seq 0 was superseded,
+    /// R1 and R4); above it, the lost plant resumed.
     plant_replaced: bool,
     /// When the next state is expected [ns].
     expected_ns: u64,
@@ -319,7 +320,10 @@ impl<'a> ControllerLoop<'a> {
         let mut restarted = false;
         if let Some(last) = self.last_seq() {
             let again = self.last_stepped.is_some_and(|s| s.seq == state.seq && same_measurement(&s, state));
-            if std::mem::take(&mut self.plant_replaced) || (state.seq == 0 && !again) {
+            // After a plant loss, a seq above the last is the same plant resumed (a gateway
+            // that came back): the gap rules apply. One not above it is a new plant.
+            let replaced = std::mem::take(&mut self.plant_replaced) && state.seq <= last;
+            if replaced || (state.seq == 0 && !again) {
                 // A new plant started over: so does the controller, and it tells who it is.
                 self.law.controller.restart();
                 self.law.before_step.clone_from(&self.law.controller);
