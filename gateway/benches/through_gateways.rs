@@ -112,7 +112,7 @@ fn await_matching(publisher: &zenoh::pubsub::Publisher<'_>) {
 fn zenoh_echo(endpoint: &str, round_trips: u64) {
     let session = zenoh_peer(false, endpoint);
     let (state_key, torque_key) = zenoh_keys();
-    let torque_out = publisher(&session, torque_key).expect("a Zenoh publisher");
+    let torque_out = publisher(&session, "torque", torque_key).expect("a Zenoh publisher");
     // Subscribed only once the answers have somewhere to go: the first state is never resent.
     await_matching(&torque_out);
     let state_in = session.declare_subscriber(state_key).wait().expect("a Zenoh subscriber");
@@ -131,7 +131,7 @@ fn zenoh_row(round_trips: u64, warm_up: u64) -> Row {
     let session = zenoh_peer(true, &endpoint);
     let (state_key, torque_key) = zenoh_keys();
     let torque_in = session.declare_subscriber(torque_key).wait().expect("a Zenoh subscriber");
-    let state_out = publisher(&session, state_key).expect("a Zenoh publisher");
+    let state_out = publisher(&session, "state", state_key).expect("a Zenoh publisher");
     let mut echo = Command::new(std::env::current_exe().expect("the benchmark's path"))
         .args(["--zenoh-echo", &endpoint, &(round_trips + warm_up).to_string()])
         .env("ATTITUDE_GATEWAY_BENCH_PID", std::process::id().to_string())

@@ -114,11 +114,17 @@ pub fn zenoh_config(options: &Options) -> Result<zenoh::Config, String> {
     Ok(config)
 }
 
-/// A publisher on `key` with the gateways' options: express (no batching), real-time
-/// priority, and drop rather than block (a sample that waits is late, and the endpoints count
-/// what never arrives).
-pub fn publisher(session: &zenoh::Session, key: String) -> zenoh::Result<Publisher<'_>> {
-    session.declare_publisher(key).congestion_control(CongestionControl::Drop).priority(Priority::RealTime).express(true).wait()
+/// A publisher of `service` on `key` with the gateways' options: express (no batching) and
+/// real-time priority. A state or a torque is dropped rather than blocked on a congested link
+/// (one that waits is late, the endpoints count what never arrives, and a lockstep plant sends
+/// its state again); diagnostics and identities block instead: nothing sends them again, and
+/// what the plant judges from them must be whole.
+pub fn publisher<'s>(session: &'s zenoh::Session, service: &str, key: String) -> zenoh::Result<Publisher<'s>> {
+    let congestion = match service {
+        "state" | "torque" => CongestionControl::Drop,
+        _ => CongestionControl::Block,
+    };
+    session.declare_publisher(key).congestion_control(congestion).priority(Priority::RealTime).express(true).wait()
 }
 
 /// Longest block on the network side while the local side has nothing: the latency the local
@@ -137,7 +143,7 @@ pub fn run(options: &Options) -> Result<Report, String> {
     }
     let session = zenoh::open(zenoh_config(options)?).wait().map_err(|e| format!("cannot open the Zenoh session: {e}"))?;
     let publisher_of = |service: &str| {
-        publisher(&session, key(&options.prefix, service)).map_err(|e| format!("cannot declare the Zenoh publisher of {service}: {e}"))
+        publisher(&session, service, key(&options.prefix, service)).map_err(|e| format!("cannot declare the Zenoh publisher of {service}: {e}"))
     };
     let subscriber = |service: &str| {
         session.declare_subscriber(key(&options.prefix, service)).wait().map_err(|e| format!("cannot declare the Zenoh subscriber of {service}: {e}"))
