@@ -5,7 +5,9 @@
 mod common;
 
 use attitude_bridge::transport::{ControllerEndpoint, WakeUps};
-use attitude_wire::samples::{StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, TORQUE_STATUS_OK, WIRE_VERSION};
+use attitude_wire::samples::{
+    StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED, WIRE_VERSION,
+};
 use common::{
     assert_controller_counters, assert_plant_counters, command, controller_and_hand_plant, csv_column, one_pair_at_a_time, read_json, signal, stderr,
     unique_prefix, Scratch,
@@ -400,6 +402,16 @@ fn in_real_time_refusals_are_not_late_late_answers_are_not_applied_and_lost_is_e
                 std::thread::sleep(Duration::from_millis(20));
                 signal(&child, "CONT");
             }
+            // Refused by the controller (status 1) while the plant is stopped in its wait: found
+            // past the deadline, it is refused, not late; or, if the wait had timed out first,
+            // late, its answer then an earlier state's. Never both.
+            75 | 78 => {
+                signal(&child, "STOP");
+                let refused = TorqueSample::answer(&state, attitude_bridge::clock::monotonic_ns(), TORQUE_STATUS_STATE_REJECTED, [0.0; 3]);
+                endpoint.send(&refused).unwrap();
+                std::thread::sleep(Duration::from_millis(20));
+                signal(&child, "CONT");
+            }
             // The last state is never answered either: the plant ends on it.
             _ if state.is_last() => break state.seq,
             _ => endpoint.send(&ok(&state)).unwrap(),
@@ -441,6 +453,9 @@ fn in_real_time_refusals_are_not_late_late_answers_are_not_applied_and_lost_is_e
     assert_eq!(n("lost"), 2, "late states {late_seqs:?}, last {last_seq}: {t}");
     assert!(!late_seqs.iter().any(|seq| (20..=22).contains(seq) || (50..=52).contains(seq)), "a refused state is no torque_late miss: {journal}");
     assert_eq!(t["rejected"]["bad_timestamp"], 3, "{t}");
+    // Each of 75 and 78 is either refused in its wait or late, not both.
+    let late_refused = [75, 78].iter().filter(|seq| late_seqs.contains(seq)).count() as u64;
+    assert_eq!(t["rejected"]["controller_refused"].as_u64().unwrap() + late_refused, 2, "refused and late at once: {journal} {t}");
     // The forged stamps are as old as this machine's uptime (CLOCK_MONOTONIC 1 ns): had one
     // been timed, the one-way maximum would be that. A timed answer was taken in its state's
     // wait (a 5 ms budget), its one way shorter than that wait but for a stall of its thread.
