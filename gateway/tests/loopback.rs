@@ -335,11 +335,12 @@ impl RealtimeLoop {
         let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
         let rows: Vec<Vec<f64>> = text.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap_or(f64::NAN)).collect()).collect();
         let end = rows.last().unwrap()[0];
+        // The tracking error λ1 = x1 − ψ1 the plant judges, against the reference it publishes.
         let mut final_error = [0.0f64; 3];
-        for (i, (axis, setpoint)) in [("roll", 0.3), ("pitch", 0.25), ("yaw", 0.2)].into_iter().enumerate() {
-            let column = header.iter().position(|c| *c == format!("{axis}_x1")).unwrap();
+        for (i, axis) in ["roll", "pitch", "yaw"].into_iter().enumerate() {
+            let column = header.iter().position(|c| *c == format!("{axis}_lambda1")).unwrap();
             for row in rows.iter().filter(|r| r[0] > end - 1.0) {
-                final_error[i] = final_error[i].max((row[column] - setpoint).abs());
+                final_error[i] = final_error[i].max(row[column].abs());
             }
         }
         let reports = (json(&self.dir.join("plant.json")), json(&self.dir.join("controller.json")), final_error);
@@ -365,8 +366,12 @@ fn assert_realtime_run(plant: &serde_json::Value, final_error: [f64; 3], seconds
     assert_eq!(plant["diverged"], false);
     let round_trip = plant["latency"].as_array().unwrap().iter().find(|h| h["name"] == "round_trip").unwrap();
     assert!(round_trip["count"].as_u64().unwrap() > seconds * 500 && round_trip["p99_99_ns"].as_u64().is_some(), "{round_trip}");
-    // Measured 0.004-0.005 rad under chirp_b after a 1.5 s outage and a fresh join.
-    assert!(final_error.iter().all(|&e| e < 0.02), "error over the last second {final_error:?}");
+    // Control is back: over the last second the loop tracks the reference within the barrier
+    // j9 on every axis. Not the set-point: after a gap the law joins again at the measured
+    // state, and its reference model (ζr = 0.25, w = 4 rad/s, settling in about 4 s) still rings
+    // from wherever that was, which depends on when this machine let control resume.
+    let barrier = [0.05, 0.035, 0.01];
+    assert!(final_error.iter().zip(barrier).all(|(&e, j9)| e < j9), "max |λ1| over the last second {final_error:?}, barrier {barrier:?}");
 }
 
 #[test]
