@@ -7,12 +7,10 @@ uint8 TAKEN=3
 uint8 EARLIER=4
 uint8 REFUSED=5
 uint8 UNJUDGED=6
-uint8 LATE=7
 # SENT (the law's answer), SENT_AGAIN (the last answer again, to a republished state), SENT_ZERO
 # (zero torque answering a rejected state) (controller); TAKEN (the fresh torque of its sample:
 # /plant/step says what was applied), EARLIER (an answer to an earlier state), REFUSED (reason
-# says why), UNJUDGED (the run ended before its fate), LATE (the awaited state's answer, valid but
-# past its round-trip budget: discarded, the state is late) (plant).
+# says why), UNJUDGED (the run ended before its fate) (plant).
 uint8 event
 # With REFUSED: the torque rejection's code (docs/recording.md); else 0.
 uint8 reason

@@ -68,7 +68,7 @@ fn fake_controller(prefix: &str, give_up: Duration, mut answer: impl FnMut(&Stat
     answered
 }
 
-/// The torque of answers that come too late to be applied: no other answer commands it.
+/// The torque of the answers sent while the plant is stopped: no other answer commands it.
 const LATE_TORQUE: [f64; 3] = [0.01, 0.0, 0.0];
 
 fn ok(state: &StateSample) -> TorqueSample {
@@ -394,8 +394,9 @@ fn in_real_time_refusals_are_not_late_late_answers_are_not_applied_and_lost_is_e
             // (`bad_timestamp`), so neither timed nor late.
             50..=52 => endpoint.send(&TorqueSample { t_pub_ns: 1, ..ok(&state) }).unwrap(),
             // Answered while the plant is stopped for 20 ms in its wait, four budgets: it
-            // finds the answer when it resumes, past its deadline. Late either way (found
-            // after the deadline, or left to the next state's wait): never applied.
+            // finds the answer when it resumes, past its deadline, and applies it as
+            // `answered_past_budget`; or, if its wait had timed out first, the state is late
+            // and the answer an earlier state's. A torque_late miss either way.
             60 | 65 | 70 => {
                 signal(&child, "STOP");
                 endpoint.send(&TorqueSample::answer(&state, attitude_bridge::clock::monotonic_ns(), TORQUE_STATUS_OK, LATE_TORQUE)).unwrap();
@@ -440,12 +441,10 @@ fn in_real_time_refusals_are_not_late_late_answers_are_not_applied_and_lost_is_e
         .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
         .collect();
     assert!([30, 40, 60, 65, 70].iter().all(|seq| late_seqs.contains(seq)), "{journal}");
-    // The answers found past their deadline were not applied: the miss policy's torque was.
+    // Each applied one was found past its deadline and counted so.
     let roll_torque = csv_column(&scratch.file("plant.csv"), "roll_U");
-    for seq in [60, 65, 70] {
-        let (t, u) = roll_torque[seq];
-        assert!(u != LATE_TORQUE[0], "the late answer to state {seq} was applied at t = {t}");
-    }
+    let applied = [60, 65, 70].iter().filter(|&&seq| roll_torque[seq].1 == LATE_TORQUE[0]).count() as u64;
+    assert!(applied <= n("answered_past_budget"), "{applied} answers past the deadline applied: {t}");
     // Lost is exact: this controller answered every state but 40 and the last, and the plant
     // takes the answers to earlier states in order before the next state's, so each late
     // state's answer reaches it but those two.

@@ -4,8 +4,8 @@
 mod common;
 
 use common::{
-    assert_controller_counters, assert_plant_counters, await_plant, await_plant_answers, await_plant_cycles, command, csv_column, miss_count,
-    one_pair_at_a_time, read_json, signal, spawn, stderr, unique_prefix, Scratch,
+    assert_controller_counters, assert_plant_counters, await_controller, await_plant, await_plant_answers, await_plant_cycles, command, csv_column,
+    miss_count, one_pair_at_a_time, read_json, signal, spawn, stderr, unique_prefix, Scratch,
 };
 use iceoryx2::prelude::*;
 use std::process::Child;
@@ -319,9 +319,11 @@ fn a_stalled_controller_is_picked_up_again_when_it_resumes() {
         &scratch.arg("plant.json"),
         "--quiet",
     ]);
-    // A controller the machine holds back answers fewer states than the plant publishes: the
-    // stop comes after 200 answers, well inside the 4 s run even then.
-    await_plant_answers(&prefix, 200);
+    // The stop comes once the controller has taken 200 states (its own live statistics), well
+    // inside the 4 s run. Not after 200 answers in the plant's budget: beside a CPU hog a
+    // controller that shares its core answers most states after the budget, and the plant's
+    // count of timed answers may not reach 200 before the run ends.
+    await_controller(&prefix, "200 states taken", |s| s.cycles >= 200);
     signal(&controller, "STOP");
     std::thread::sleep(Duration::from_millis(100));
     signal(&controller, "CONT");

@@ -189,12 +189,13 @@ pub fn format_plant(report: &PlantReport) -> String {
         Mode::Realtime => "realtime",
     };
     let mut s = format!(
-        "plant ({mode}, prefix {}): published {} (republished {}), received {}, answered {}, late {}, held {}, zeroed {} (longest run without a fresh torque {}), late answers discarded {}, duplicate answers {}, lost {}; {:.3} s wall, {:.0} steps/s, CPU {:.1} %\n",
+        "plant ({mode}, prefix {}): published {} (republished {}), received {}, answered {} ({} found past the budget), late {}, held {}, zeroed {} (longest run without a fresh torque {}), late answers discarded {}, duplicate answers {}, lost {}; {:.3} s wall, {:.0} steps/s, CPU {:.1} %\n",
         t.prefix,
         t.published,
         t.republished,
         t.received,
         t.answered,
+        t.answered_past_budget,
         t.late,
         t.held,
         t.zeroed,

@@ -30,7 +30,7 @@ use iceoryx2::prelude::ipc;
 enum Answered {
     /// A torque that passed the wire's checks, in time.
     Torque([f64; 3]),
-    /// No valid answer within the budget (real time): none came, or the one taken was past it.
+    /// No answer within the budget (real time).
     Late,
     /// An answer to this state (or, in lockstep, one with a wrong seq) that failed validation.
     Rejected,
@@ -338,14 +338,11 @@ impl<'a> PlantLoop<'a> {
             Ok(command) => {
                 let round_trip_ns = now - answered_pub;
                 let one_way_ns = same_clock.then(|| now.saturating_sub(torque.t_pub_ns));
-                // Taken after its deadline (a wake-up that overshot it): late, as if unseen.
+                // Found after its deadline (a wake-up that overshot it): applied, the freshest
+                // torque there is, and counted a miss of the budget.
                 let late = matches!(self.pacing, Pacing::Paced(_)) && round_trip_ns > self.recorder.budgets().round_trip_ns;
                 self.recorder.record(PlantEvent::Answered { round_trip_ns, one_way_ns, late });
-                if late {
-                    Answered::Late
-                } else {
-                    Answered::Torque(command)
-                }
+                Answered::Torque(command)
             }
             Err(why) => {
                 self.recorder.record(PlantEvent::Rejected(why));

@@ -70,7 +70,7 @@ pub(super) enum PlantEvent {
         round_trip_ns: u64,
         /// Torque publish → receive, when both stamps are on this clock [ns].
         one_way_ns: Option<u64>,
-        /// Past the round-trip budget (real time): discarded, the state is late.
+        /// Found past the round-trip budget (real time): applied, and a `torque_late` miss.
         late: bool,
     },
     /// The awaited state's wait ended without a valid answer: none came within the round-trip
@@ -348,8 +348,8 @@ impl PlantRecorder {
     }
 
     /// A valid answer to the awaited state came `round_trip_ns` after its state, `one_way_ns`
-    /// after its stamp; `late`: past the budget, so the state is late and the answer, its
-    /// first, discarded (another answer to it is a duplicate).
+    /// after its stamp; `late`: found past the budget (the plant's wait overshot its deadline),
+    /// applied all the same, and a `torque_late` miss.
     fn answered(&mut self, round_trip_ns: u64, one_way_ns: Option<u64>, late: bool) {
         self.fates.settle(Fate::Answered);
         self.latencies.round_trip.record(round_trip_ns);
@@ -360,8 +360,7 @@ impl PlantRecorder {
             stats.latency(STATS_ROUND_TRIP, round_trip_ns);
         }
         if late {
-            self.counts.late += 1;
-            self.counts.late_answers_discarded += 1;
+            self.counts.answered_past_budget += 1;
             let excess = round_trip_ns.saturating_sub(self.budgets.round_trip_ns);
             self.misses.record(MissKind::TorqueLate, 1, round_trip_ns, excess, None);
         }

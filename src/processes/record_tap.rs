@@ -136,7 +136,6 @@ impl PlantTape {
             }
             PlantEvent::Rejected(why) => self.torque(torque_event::REFUSED, reason_code(why)),
             PlantEvent::EarlierAnswer { .. } => self.torque(torque_event::EARLIER, 0),
-            PlantEvent::Answered { late: true, .. } => self.torque(torque_event::LATE, 0),
             PlantEvent::Stepped { stepped, fresh, silent, consecutive, .. } => {
                 self.torque(torque_event::TAKEN, 0);
                 self.tape.recording.push(Record::Step(StepMsg::new(&stepped, fresh, silent, consecutive, monotonic_ns())));

@@ -25,6 +25,9 @@ pub struct PlantTransportReport {
     pub received: u64,
     /// States answered within the budget (real-time) or at all (lockstep).
     pub answered: u64,
+    /// Real time: of `answered`, the answers the plant found only after the budget (its wait
+    /// overshot the deadline): applied, and each a `torque_late` miss.
+    pub answered_past_budget: u64,
     /// Real-time: states whose torque missed the budget; the miss policy chose the torque.
     pub late: u64,
     /// Real time: answers to `late` states that arrived after the budget and were discarded
@@ -95,6 +98,7 @@ impl PlantTransportReport {
             published: 0,
             received: 0,
             answered: 0,
+            answered_past_budget: 0,
             late: 0,
             late_answers_discarded: 0,
             duplicate_answers: 0,

@@ -116,9 +116,6 @@ pub mod torque_event {
     pub const REFUSED: u8 = 5;
     /// The run ended before the plant judged it.
     pub const UNJUDGED: u8 = 6;
-    /// It answered the awaited state, valid but past the round-trip budget: discarded, the
-    /// state is late.
-    pub const LATE: u8 = 7;
 }
 
 impl TorqueMsg {

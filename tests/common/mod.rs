@@ -234,16 +234,20 @@ pub fn assert_plant_counters(report: &serde_json::Value) {
     if t["mode"] == "lockstep" {
         assert_eq!(count(&t["late"]), 0, "lockstep has no late torques: {t}");
     }
-    assert_eq!(miss_count(report, "torque_late"), count(&t["late"]), "every late state is one torque_late miss, and nothing else is: {t}");
+    assert_eq!(
+        miss_count(report, "torque_late"),
+        count(&t["late"]) + count(&t["answered_past_budget"]),
+        "every state whose answer was not in the budget is one torque_late miss, and nothing else is: {t}"
+    );
+    assert!(count(&t["answered_past_budget"]) <= count(&t["answered"]), "{t}");
     assert_timed_answers(report);
     assert_classes_add_up(report);
 }
 
 /// Only valid answers to the awaited state are timed: every torque received but those refused
 /// (on the wire, or for their values) and those to an earlier state. So lockstep times
-/// `received − Σ rejected`; real time also leaves out `duplicate_answers` and the
-/// `late_answers_discarded` that came after their state's wait, while an answer found just past
-/// its deadline is timed and late. A torque a link fault then drops or delays was received
+/// `received − Σ rejected`; real time also leaves out `duplicate_answers` and
+/// `late_answers_discarded`. A torque a link fault then drops or delays was received
 /// valid: it is timed. A refused sample feeds no latency figure.
 fn assert_timed_answers(report: &serde_json::Value) {
     let t = &report["transport"];
@@ -254,9 +258,8 @@ fn assert_timed_answers(report: &serde_json::Value) {
     if t["mode"] == "lockstep" {
         assert_eq!(n, valid, "lockstep times every valid answer and nothing else: {t} {round_trip}");
     } else {
-        let most = valid - count(&t["duplicate_answers"]);
-        let least = most - count(&t["late_answers_discarded"]);
-        assert!((least..=most).contains(&n), "{n} round trips timed, not in {least}..={most}: {t}");
+        let timed = valid - count(&t["duplicate_answers"]) - count(&t["late_answers_discarded"]);
+        assert_eq!(n, timed, "real time times every valid answer to its awaited state: {t}");
     }
 }
 
