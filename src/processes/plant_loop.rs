@@ -512,7 +512,7 @@ impl<'a> PlantLoop<'a> {
         // The law ran in the controller's process, under its own settings: its identity says.
         run.law_settings = None;
         let realtime = serde_json::to_string(&self.realtime_settings).unwrap_or_default();
-        let recording = record.tape.map(|tape| tape.finish(&run.exit_reason, realtime, &counts.outages));
+        let recording = record.tape.map(|tape| tape.finish(&run.exit_reason, realtime, &counts.outages, record.first_publish_ns));
         PlantReport {
             run,
             controller_identity,

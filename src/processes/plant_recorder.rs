@@ -503,7 +503,7 @@ impl PlantRecorder {
         if let Some(tape) = self.tape.as_mut() {
             tape.journal(self.misses.journal());
         }
-        PlantRecord { counts, latency, misses: self.misses, failed, tape: self.tape }
+        PlantRecord { counts, latency, misses: self.misses, failed, tape: self.tape, first_publish_ns: self.first_publish_ns.unwrap_or(0) }
     }
 }
 
@@ -519,4 +519,6 @@ pub(super) struct PlantRecord {
     pub failed: Option<ProcessError>,
     /// The recording, to be ended once the report has its exit reason.
     pub tape: Option<PlantTape>,
+    /// CLOCK_MONOTONIC of the loop's first state [ns], where the outages' wall clock starts.
+    pub first_publish_ns: u64,
 }

@@ -93,14 +93,12 @@ pub(super) struct PlantTape {
     tape: Tape,
     /// The torque taken last, until its fate is known.
     pending: Option<(TorqueSample, u64)>,
-    /// CLOCK_MONOTONIC of the loop's first state [ns], where the outages' wall clock starts.
-    first_publish_ns: Option<u64>,
 }
 
 impl PlantTape {
     /// Starts the recording to `target` (before the loop takes its real-time settings).
     pub(super) fn start(target: &RecordTarget, settings: &Settings) -> io::Result<PlantTape> {
-        Ok(PlantTape { tape: Tape::start(target, Role::Plant, settings)?, pending: None, first_publish_ns: None })
+        Ok(PlantTape { tape: Tape::start(target, Role::Plant, settings)?, pending: None })
     }
 
     /// The feed of the statistics thread's snapshots into the recording.
@@ -125,10 +123,7 @@ impl PlantTape {
             tape.recording.push(Record::State(Channel::PlantState, StateMsg::new(state, kind, 0, 0, state.t_pub_ns)))
         };
         match *event {
-            PlantEvent::Published { state, .. } => {
-                self.first_publish_ns.get_or_insert(state.t_pub_ns);
-                push_state(&mut self.tape, &state, state_event::PUBLISHED);
-            }
+            PlantEvent::Published { state, .. } => push_state(&mut self.tape, &state, state_event::PUBLISHED),
             PlantEvent::Republished { state } => push_state(&mut self.tape, &state, state_event::REPUBLISHED),
             PlantEvent::TorqueReceived { at_ns, torque } => {
                 self.torque(torque_event::UNJUDGED, 0);
@@ -160,13 +155,12 @@ impl PlantTape {
         self.tape.misses = journal.iter().map(miss_msg).collect();
     }
 
-    /// Ends the recording with the misses, the `outages` and what was in force.
-    pub(super) fn finish(mut self, exit_reason: &str, realtime: String, outages: &[Outage]) -> RecordingReport {
+    /// Ends the recording with the misses, the `outages` (their wall clock runs from
+    /// `first_publish_ns`, the loop's first state) and what was in force.
+    pub(super) fn finish(mut self, exit_reason: &str, realtime: String, outages: &[Outage], first_publish_ns: u64) -> RecordingReport {
         self.torque(torque_event::UNJUDGED, 0);
         let misses = std::mem::take(&mut self.tape.misses);
-        // An outage's wall clock runs from the loop's first state, as the recorder's does.
-        let first_ns = self.first_publish_ns.unwrap_or(0);
-        let outages = outages.iter().map(|o| (first_ns.saturating_add((o.from_wall_s * 1e9).round() as u64), outage_msg(o))).collect();
+        let outages = outages.iter().map(|o| (first_publish_ns.saturating_add((o.from_wall_s * 1e9).round() as u64), outage_msg(o))).collect();
         self.tape.finish(Ending { exit_reason: exit_reason.to_string(), realtime, misses, outages })
     }
 }
