@@ -9,6 +9,7 @@
 //! the monitor's UI, the figures and the tables are the `attitude-rt` binary's (`src/cli/`).
 
 pub mod codec;
+pub mod exit;
 pub mod processes;
 pub mod recording;
 pub mod sample_csv;

@@ -3,7 +3,7 @@
 mod cli;
 
 use attitude_bridge::transport::quiet_iceoryx2_logs;
-use attitude_closed_loop::exit::ExitCause;
+use attitude_rt::exit::ExitCause;
 use clap::{Parser, Subcommand};
 use cli::args::{CheckArgs, ControllerArgs, FaultArgs, InspectArgs, MonitorArgs, PlantArgs, ReplayArgs, ReportArgs, RunArgs, SimArgs};
 use cli::bench_args::{BenchArgs, BenchEchoArgs};

@@ -5,8 +5,8 @@
 
 use attitude_bridge::stats::StatsSubscriber;
 use attitude_bridge::wait::Wait;
-use attitude_closed_loop::exit::ExitCause;
 use attitude_closed_loop::sim_config::{parse_fault, FaultSchedule, SimConfig};
+use attitude_rt::exit::ExitCause;
 use attitude_rt::processes::{ControllerLoop, Flow, Outputs, PlantLoop};
 use attitude_rt::recording::{Compression, RecordTarget};
 use attitude_rt::settings::{BusyStep, ControllerProcessSettings, Mode, PlantProcessSettings, RtChoice, Settings, TransportSettings};

@@ -1,7 +1,7 @@
 //! The closed loop run in this process: a plant side and a controller of one world, sample by
 //! sample, in the order the two processes keep.
 
-use crate::exit::ExitCause;
+use crate::exit::RunEnd;
 use crate::paper::{ControllerSide, PaperWorld, RunReport};
 use crate::plant_side::{PlantSide, Progress, SteppedOf};
 use crate::sim_config::{SimConfig, SimConfigError};
@@ -51,7 +51,7 @@ impl<W: World, C: Control<W>> Observer<W, C> for () {}
 
 /// Runs the paper's closed loop in this process with our controller, handing every logged
 /// sample to `on_sample`; a run the miss policy aborts is reported with the exit cause
-/// [`ExitCause::Aborted`].
+/// [`RunEnd::Aborted`].
 pub fn simulate(config: &SimConfig, on_sample: impl FnMut(&crate::metrics::Sample) -> io::Result<()>) -> Result<RunReport, SimulateError> {
     simulate_observed(config, on_sample, &mut ())
 }
@@ -65,7 +65,7 @@ pub fn simulate_observed(
     let controller = |plant: &PlantSide<PaperWorld>| ControllerSide::new(&config.controller_config(), plant.period());
     let Simulated { mut summary, aborted } = simulate_world(config, controller, on_sample, observer)?;
     if let Some(reason) = aborted {
-        summary.exit_cause = ExitCause::Aborted;
+        summary.exit_cause = RunEnd::Aborted;
         summary.exit_reason = reason;
     }
     Ok(summary)

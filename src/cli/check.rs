@@ -7,7 +7,7 @@ use super::commands::write_json;
 use super::Failure;
 use attitude_bridge::rt::RtRequest;
 use attitude_bridge::transport::Role;
-use attitude_closed_loop::exit::ExitCause;
+use attitude_rt::exit::ExitCause;
 
 /// Runs the check and prints it.
 pub fn check(args: &CheckArgs) -> Result<(), Failure> {

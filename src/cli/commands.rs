@@ -4,8 +4,8 @@ use super::args::{ControllerArgs, PlantArgs, RunArgs, ScenarioArgs, SimArgs};
 use super::table::{format_controller, format_judged, format_plant, format_report, format_verdict};
 use super::Failure;
 use attitude_bridge::transport::DEFAULT_PREFIX;
-use attitude_closed_loop::exit::ExitCause;
 use attitude_closed_loop::{simulate, simulate_observed};
+use attitude_rt::exit::ExitCause;
 use attitude_rt::processes::{run_controller, run_plant, ControllerReport, Outputs, PlantReport, RoundTripBreakdown, JOURNAL_HEADER};
 use attitude_rt::recording::read::merge;
 use attitude_rt::recording::sim_tape::SimTape;
@@ -71,7 +71,7 @@ pub fn sim(args: &SimArgs) -> Result<(), Failure> {
     if !args.output.quiet {
         print!("{}", format_report(&report));
     }
-    ended("sim", report.exit_cause, &report.exit_reason)
+    ended("sim", report.exit_cause.into(), &report.exit_reason)
 }
 
 /// The command-line name of a compression.

@@ -5,10 +5,10 @@ use super::args::FaultArgs;
 use super::Failure;
 use attitude_bridge::control::request;
 use attitude_bridge::transport::{fault_service_name, DEFAULT_PREFIX};
-use attitude_closed_loop::exit::ExitCause;
 use attitude_closed_loop::sim_config::parse_fault;
 use attitude_plant::faults::FaultSpec;
 use attitude_rt::codec::{fault_from_wire, fault_wire};
+use attitude_rt::exit::ExitCause;
 use attitude_wire::fault_control::{
     FaultRequest, FaultResponse, FaultSpecWire, FAULT_CONTROL_VERSION, FAULT_OP_ADD, FAULT_OP_CLEAR, FAULT_OP_LIST, FAULT_STATUS_OK,
 };

@@ -19,7 +19,7 @@ pub mod recording;
 pub mod recording_cost;
 pub mod table;
 
-use attitude_closed_loop::exit::ExitCause;
+use attitude_rt::exit::ExitCause;
 
 /// A failure to report, each with its exit code (`ExitCause::code`).
 pub enum Failure {

@@ -6,13 +6,14 @@ use attitude_bridge::deadline::{MissKind, MissReport};
 use attitude_bridge::latency::LatencySummary;
 use attitude_bridge::rt::RtReport;
 use attitude_closed_loop::RunReport;
+use attitude_rt::exit::ExitCause;
 use attitude_rt::processes::{ControllerReport, PlantReport, Verdict, MAX_LISTED_OUTAGES};
 use attitude_rt::settings::Mode;
 use attitude_wire::validate::{StateRejection, TorqueRejection};
 use std::fmt::Write;
 
 /// How a run ended early, if it did: a divergence (found by whom) or another exit cause.
-fn ending_lines(report: &RunReport) -> String {
+fn ending_lines<C: Copy + Into<ExitCause>>(report: &RunReport<C>) -> String {
     let mut s = String::new();
     if let Some(t) = report.diverged_at {
         let by = match report.diverged_by {
@@ -21,8 +22,9 @@ fn ending_lines(report: &RunReport) -> String {
         };
         let _ = writeln!(s, "DIVERGED at t = {t:.4} s ({by}): metrics cover the samples before it");
     }
-    if report.exit_cause != attitude_closed_loop::exit::ExitCause::Completed {
-        let _ = writeln!(s, "ENDED EARLY ({}): {}; metrics cover the samples before it", report.exit_cause.code(), report.exit_reason);
+    let cause: ExitCause = report.exit_cause.into();
+    if cause != ExitCause::Completed {
+        let _ = writeln!(s, "ENDED EARLY ({}): {}; metrics cover the samples before it", cause.code(), report.exit_reason);
     }
     s
 }
@@ -57,7 +59,7 @@ fn judged_cells(name: &str, a: &attitude_closed_loop::metrics::AxisMetrics) -> S
 }
 
 /// Formats a run report as a short header and a per-axis table.
-pub fn format_report(report: &RunReport) -> String {
+pub fn format_report<C: Copy + Into<ExitCause>>(report: &RunReport<C>) -> String {
     let mut s = String::new();
     let law = report
         .law_settings
@@ -99,7 +101,7 @@ pub fn format_report(report: &RunReport) -> String {
 }
 
 /// One line per scheduled fault: what the plant judged during its window and after it.
-pub fn fault_lines(report: &RunReport) -> String {
+pub fn fault_lines<C>(report: &RunReport<C>) -> String {
     let mut s = String::new();
     let list = |v: &[f64; 3]| v.iter().map(|x| format!("{x:.3e}")).collect::<Vec<_>>().join(", ");
     for (i, j) in report.faults.iter().enumerate() {
@@ -122,7 +124,7 @@ pub fn fault_lines(report: &RunReport) -> String {
 }
 
 /// The tracking verdict of a run in one line: what the judge applied, and where it failed.
-pub fn tracking_line(report: &RunReport) -> String {
+pub fn tracking_line<C>(report: &RunReport<C>) -> String {
     let list = |f: &dyn Fn(&attitude_closed_loop::metrics::AxisMetrics) -> f64| {
         report.axes.iter().map(|(_, a)| format!("{}", f(a))).collect::<Vec<_>>().join(", ")
     };

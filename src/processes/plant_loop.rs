@@ -13,6 +13,7 @@ use super::stats_tap::{self, StatsTap};
 use super::Outputs;
 use super::{cpu_percent, enter_realtime, seconds, spin_whole_periods_if_needed, Flow};
 use crate::codec::{answer_fault_request, reported_axes, state_sample};
+use crate::exit::reported;
 use crate::settings::{duration_ns, Budgets, Mode, Settings};
 use attitude_bridge::clock::{calibrate_spin_margin, monotonic_ns, process_cpu_ns, sleep_until, PeriodicClock};
 use attitude_bridge::rt::RtReport;
@@ -500,7 +501,7 @@ impl<'a> PlantLoop<'a> {
         counts.wall_time_s = seconds(wall);
         counts.steps_per_s = self.plant.index() as f64 / counts.wall_time_s.max(1e-12);
         let verdict = verdict(budgets, counts.published, record.misses.monitor(), record.misses.classes(), &record.latency[0], paced);
-        let mut run = self.plant.report(&self.settings.config);
+        let mut run = reported(self.plant.report(&self.settings.config));
         if let Some(exit) = loop_exit(ended.as_ref(), counts.stopped_by_signal) {
             (run.exit_cause, run.exit_reason) = exit;
         }

@@ -1,8 +1,8 @@
 //! Why a process loop stopped with an error, and the exit cause each error ends it with.
 
+use crate::exit::ExitCause;
 use attitude_bridge::transport::TransportError;
 use attitude_closed_loop::aborted_reason;
-use attitude_closed_loop::exit::ExitCause;
 use attitude_closed_loop::sim_config::SimConfigError;
 use std::io;
 

@@ -1,14 +1,13 @@
 //! What the processes report: transport counts, outages, the budget verdict, the reports
 //! themselves, and why a process stopped with an error.
 
+use crate::exit::{ExitCause, ReportedRun};
 use crate::settings::{Budgets, Mode};
 use attitude_bridge::attribution::{ClassCounts, MissClass};
 use attitude_bridge::clock::SpinCalibration;
 use attitude_bridge::deadline::{DeadlineMonitor, MissReport};
 use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
 use attitude_bridge::rt::RtReport;
-use attitude_closed_loop::exit::ExitCause;
-use attitude_closed_loop::RunReport;
 use attitude_wire::validate::{StateRejections, TorqueRejections};
 use serde::{Deserialize, Serialize};
 
@@ -194,7 +193,7 @@ pub struct PlantReport {
     /// plant judged from its own truth and `reported_by_controller` per axis what comes from
     /// the controller's diagnostics ([`grouped`]).
     #[serde(flatten, with = "grouped")]
-    pub run: RunReport,
+    pub run: ReportedRun,
     /// The identity the controller published (the last one, if it restarted), `null` when it
     /// sent none.
     pub controller_identity: Option<ControllerIdentity>,
@@ -304,7 +303,7 @@ impl RoundTripBreakdown {
 /// diagnostics ([`REPORTED_KEYS`]) are moved out of `axes` into `reported_by_controller`, so
 /// that what the plant judged and what it was told stand apart.
 pub mod grouped {
-    use super::RunReport;
+    use super::ReportedRun;
     use attitude_closed_loop::metrics::REPORTED_KEYS;
     use serde::de::Error as _;
     use serde::ser::Error as _;
@@ -315,7 +314,7 @@ pub mod grouped {
     pub const REPORTED: &str = "reported_by_controller";
 
     /// Writes `run` with its reported numbers apart.
-    pub fn serialize<S: Serializer>(run: &RunReport, serializer: S) -> Result<S::Ok, S::Error> {
+    pub fn serialize<S: Serializer>(run: &ReportedRun, serializer: S) -> Result<S::Ok, S::Error> {
         let mut value = serde_json::to_value(run).map_err(S::Error::custom)?;
         let Some(root) = value.as_object_mut() else { return Err(S::Error::custom("a run report is an object")) };
         let mut reported = Map::new();
@@ -331,7 +330,7 @@ pub mod grouped {
     }
 
     /// Reads a run written by [`serialize`].
-    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<RunReport, D::Error> {
+    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<ReportedRun, D::Error> {
         let mut value = Value::deserialize(deserializer)?;
         if let Some(root) = value.as_object_mut() {
             if let Some(Value::Object(reported)) = root.remove(REPORTED) {
@@ -498,7 +497,7 @@ mod tests {
     #[derive(Debug, PartialEq, Serialize, Deserialize)]
     struct Grouped {
         #[serde(flatten, with = "grouped")]
-        run: RunReport,
+        run: ReportedRun,
         other: u32,
     }
 
@@ -507,7 +506,7 @@ mod tests {
         let config = SimConfig { duration: 0.01, ..SimConfig::default() };
         let mut plant = PlantSide::<PaperWorld>::new(&config).unwrap();
         plant.step(Delivery::Command([0.0; 3]), &[], |_| {}).unwrap();
-        let report = Grouped { run: plant.report(&config), other: 7 };
+        let report = Grouped { run: crate::exit::reported(plant.report(&config)), other: 7 };
         let json = serde_json::to_value(&report).unwrap();
         let roll = &json["axes"]["roll"];
         assert!(roll["max_abs_lambda1"].is_number() && roll.get("do_rmse").is_none(), "{roll}");

@@ -1,7 +1,7 @@
 //! The summary of one run of the paper's world: its options, its length and the per-axis
 //! metrics.
 
-use crate::exit::ExitCause;
+use crate::exit::RunEnd;
 use crate::fault_judge::FaultJudgement;
 use crate::metrics::{AxesMetrics, MetricsAccumulator};
 use crate::sim_config::SimConfig;
@@ -9,11 +9,12 @@ use crate::world::LoopEnd;
 use crate::DivergedBy;
 use serde::{Deserialize, Serialize};
 
-/// The summary of one run: its options, its length and the per-axis metrics.
+/// The summary of one run: its options, its length and the per-axis metrics. `C` says why it
+/// ended: the run's own end here, or what a process that ran it reports instead.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RunReport {
+pub struct RunReport<C = RunEnd> {
     /// Why the run ended.
-    pub exit_cause: ExitCause,
+    pub exit_cause: C,
     /// Why the run ended, in words.
     pub exit_reason: String,
     /// Control law name.
@@ -93,6 +94,58 @@ impl TrackingVerdict {
     }
 }
 
+impl<C> RunReport<C> {
+    /// The same report with its exit cause mapped by `f`.
+    pub fn with_cause<D>(self, f: impl FnOnce(C) -> D) -> RunReport<D> {
+        let RunReport {
+            exit_cause,
+            exit_reason,
+            controller,
+            scenario,
+            rate_hz,
+            duration,
+            samples,
+            torques_replaced,
+            reported_samples,
+            diverged,
+            diverged_at,
+            diverged_by,
+            tracking_verdict,
+            setpoint,
+            uncertainty,
+            inertia_scale,
+            omega_r,
+            dist_axes,
+            law_settings,
+            axes,
+            faults,
+        } = self;
+        RunReport {
+            exit_cause: f(exit_cause),
+            exit_reason,
+            controller,
+            scenario,
+            rate_hz,
+            duration,
+            samples,
+            torques_replaced,
+            reported_samples,
+            diverged,
+            diverged_at,
+            diverged_by,
+            tracking_verdict,
+            setpoint,
+            uncertainty,
+            inertia_scale,
+            omega_r,
+            dist_axes,
+            law_settings,
+            axes,
+            faults,
+        }
+    }
+}
+
 impl RunReport {
     /// The report of a run of `config` that ended as `end` says, as completed (or diverged).
     pub fn new(config: &SimConfig, end: &LoopEnd, metrics: &MetricsAccumulator, faults: Vec<FaultJudgement>) -> RunReport {
@@ -103,7 +156,7 @@ impl RunReport {
         };
         let axes: AxesMetrics = metrics.finish().into();
         RunReport {
-            exit_cause: ExitCause::Completed,
+            exit_cause: RunEnd::Completed,
             exit_reason,
             controller: config.controller.law.name().to_string(),
             scenario: config.scenario.name().to_string(),

@@ -2,7 +2,7 @@
 //! controller, the diagnostics window, the torque limit and the miss policy.
 
 use crate::actuation::{Actuation, ActuationRejection, MissAction, MissPolicy};
-use crate::exit::ExitCause;
+use crate::exit::RunEnd;
 use crate::metrics;
 use crate::paper::{ControllerSide, PaperWorld};
 use crate::sim_config::SimConfig;
@@ -132,7 +132,7 @@ fn simulate_applies_the_same_rule_and_can_abort() {
     assert!(held.torques_replaced > 0, "{held:?}");
     config.actuation.on_miss = MissPolicy::Abort;
     let aborted = simulate(&config, |_| Ok(())).unwrap();
-    assert_eq!(aborted.exit_cause, ExitCause::Aborted);
+    assert_eq!(aborted.exit_cause, RunEnd::Aborted);
     assert!(aborted.exit_reason.starts_with("aborted by the miss policy: 3 consecutive"), "{}", aborted.exit_reason);
     assert!(aborted.samples > 0 && aborted.samples < held.samples, "{aborted:?}");
 }
