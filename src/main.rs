@@ -74,8 +74,8 @@ fn main() -> ExitCode {
         Command::Check(args) => cli::check::check(args),
         Command::Monitor(args) => cli::monitor::monitor(args),
         Command::Fault(args) => cli::live_fault::fault(args),
-        Command::Replay(args) => cli::recording::replay(args),
-        Command::Inspect(args) => cli::recording::inspect(args),
+        Command::Replay(args) => cli::replay_inspect::replay(args),
+        Command::Inspect(args) => cli::replay_inspect::inspect(args),
         Command::BenchEcho(args) => cli::bench::echo(args),
     };
     match result {

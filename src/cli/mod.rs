@@ -15,8 +15,8 @@ pub mod monitor;
 pub mod monitor_view;
 pub mod pairs;
 pub mod paper_report;
-pub mod recording;
 pub mod recording_cost;
+pub mod replay_inspect;
 pub mod table;
 
 use attitude_rt::exit::ExitCause;

@@ -343,7 +343,7 @@ pub fn report(args: &ReportArgs) -> Result<(), Failure> {
         return super::fault_report::report(args);
     }
     if let Some(file) = &args.recording {
-        let written = super::recording::figures(file, &args.out)?;
+        let written = super::replay_inspect::figures(file, &args.out)?;
         println!("wrote into {}: {written}", args.out.display());
         return Ok(());
     }
