@@ -150,7 +150,7 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
         if let Some(target) = &controller_outputs.record {
             let recording = report.recording.expect("the controller's recording");
             assert_eq!((recording.dropped, recording.error), (0, None));
-            assert_eq!(recording.written["/controller/torque"], report.published);
+            assert_eq!(recording.written["/controller/torque"], report.counts.published);
             std::fs::remove_file(&target.path).unwrap();
         }
         counts

@@ -84,7 +84,7 @@ fn run_pairs(n: usize, seconds: f64) -> Result<PairsRow, Failure> {
             row.wake_p9999_us = row.wake_p9999_us.max(us(wake.stats.p99_99_ns));
         }
         row.cycles += plant.transport.published;
-        row.cpu_per_pair += (plant.transport.cpu_percent + controller.cpu_percent) / n as f64;
+        row.cpu_per_pair += (plant.transport.cpu_percent + controller.counts.cpu_percent) / n as f64;
         row.misses += plant.verdict.misses + controller.verdict.misses;
         row.classes.add_all(&plant.verdict.classes);
         row.classes.add_all(&controller.verdict.classes);

@@ -262,22 +262,22 @@ pub fn format_plant(report: &PlantReport) -> String {
 
 /// Formats the controller's sample counts, latency, misses and verdict.
 pub fn format_controller(c: &ControllerReport) -> String {
-    let r = &c.rejected;
+    let r = &c.counts.rejected;
     let mut s = format!(
         "controller (prefix {}): received {}, published {}, superseded {}, step refused {}, plant lost {}, restarts {}, answered again {}, saturated {}, joined again {}; {:.3} s wall, CPU {:.1} %\n\
          controller rejected states {}: wrong version {}, non-finite {}, angle out of range {}, bad period {}, stale {}, out of order {}\n",
         c.prefix,
-        c.received,
-        c.published,
-        c.superseded,
-        c.step_refused,
-        c.plant_losses,
-        c.restarts,
-        c.reanswered,
-        c.saturated,
-        c.rejoined,
-        c.wall_time_s,
-        c.cpu_percent,
+        c.counts.received,
+        c.counts.published,
+        c.counts.superseded,
+        c.counts.step_refused,
+        c.counts.plant_losses,
+        c.counts.restarts,
+        c.counts.reanswered,
+        c.counts.saturated,
+        c.counts.rejoined,
+        c.counts.wall_time_s,
+        c.counts.cpu_percent,
         r.total(),
         r[StateRejection::WrongVersion],
         r[StateRejection::NonFinite],
@@ -286,7 +286,7 @@ pub fn format_controller(c: &ControllerReport) -> String {
         r[StateRejection::Stale],
         r[StateRejection::OutOfOrder]
     );
-    if c.stopped_by_signal {
+    if c.counts.stopped_by_signal {
         s.push_str("controller stopped by signal before the end of the run\n");
     }
     if let Some(margin) = c.hybrid_margin_us {

@@ -4,15 +4,18 @@
 
 use super::controller_recorder::{ControllerEvent, ControllerRecorder, SentKind, StateFate, StepTiming};
 use super::liveness::{await_peer, peer_alive};
+use super::loop_start::{start_loop, LoopStart, Margin};
 use super::process_error::{loop_exit, ProcessError};
 use super::record_tap::ControllerTape;
 use super::report::ControllerReport;
-use super::stats_tap::{self, StatsTap};
+use super::stats_tap;
 use super::Outputs;
-use super::{enter_realtime, seconds, spin_whole_periods_if_needed, Flow};
+use super::{seconds, Flow};
 use crate::codec::{control_input, diagnostics_sample, torque_sample};
+use crate::exit::ExitCause;
 use crate::settings::{duration_ns, PlantLoss, Settings};
-use attitude_bridge::clock::{calibrate_spin_margin, monotonic_ns, sleep_until, thread_cpu_ns};
+use attitude_bridge::clock::{monotonic_ns, sleep_until, thread_cpu_ns, SpinCalibration};
+use attitude_bridge::rt::RtReport;
 use attitude_bridge::signal::stop_requested;
 use attitude_bridge::transport::{ControllerEndpoint, Role};
 use attitude_bridge::wait::Received;
@@ -133,6 +136,10 @@ pub struct ControllerLoop<'a> {
     hybrid_margin_ns: u64,
     period: u64,
     recorder: ControllerRecorder,
+    /// The real-time settings in force on the loop's thread.
+    realtime: RtReport,
+    /// With a hybrid wait and no margin given: the start-up measurement of the margin.
+    calibration: Option<SpinCalibration>,
     /// The last state stepped on (older seqs are out of order; a lockstep plant may republish
     /// it) and the torque answering it.
     last_stepped: Option<StateSample>,
@@ -157,36 +164,17 @@ impl<'a> ControllerLoop<'a> {
         let controller_config = config.controller_config();
         let controller = ControllerSide::new(&controller_config, config.period()).map_err(ProcessError::Config)?;
         let (period, budgets) = (settings.period_ns(), settings.budgets());
-        // Started before the real-time settings, so that their threads keep the normal ones.
-        let mut tape = match &outputs.record {
-            Some(target) => Some(ControllerTape::start(target, settings).map_err(ProcessError::Io)?),
-            None => None,
-        };
         let template = stats_tap::template(ROLE_CONTROLLER, period, &["compute", "state_one_way"]);
-        let mut stats = StatsTap::start(settings.domain(), settings.prefix(), template, tape.as_mut().and_then(ControllerTape::snapshot_feed));
-        let mut realtime = enter_realtime(&settings.rt_request(Role::Controller));
-        // Measured under the settings just applied, on this thread, before the plant publishes.
-        let given_margin = settings.transport.hybrid_margin.map(duration_ns);
-        let calibration = (wait == Wait::Hybrid && given_margin.is_none()).then(|| calibrate_spin_margin(period));
-        spin_whole_periods_if_needed(calibration.as_ref(), &mut realtime, "controller");
-        let hybrid_margin_ns = given_margin.or(calibration.map(|c| c.margin_ns)).unwrap_or(0);
-        if let Some(stats) = stats.as_mut() {
-            stats.settings(&realtime);
-        }
+        // Measured before the plant publishes: only a hybrid wait spins before its wake-up.
+        let margin = Margin { given_ns: settings.transport.hybrid_margin.map(duration_ns), needed: wait == Wait::Hybrid };
+        let LoopStart { tape, stats, realtime, margin_ns: hybrid_margin_ns, calibration } =
+            start_loop::<ControllerTape>(settings, outputs, Role::Controller, template, margin)?;
         // Opened once ready: a plant starts its run when it sees the controller's ports, and a
         // controller still calibrating would miss the run's first states and join it late.
         let endpoint = ControllerEndpoint::<ipc::Service>::open_in(settings.domain(), settings.prefix(), wait.wake_ups())?;
         await_peer(&endpoint, settings, "plant")?;
         let rehearsal =
             settings.transport.warm_path.then(|| Rehearsal { scratch: controller.clone(), input: control_input(&StateSample::blank()), spins: 0 });
-        let report = ControllerReport::before_first_cycle(
-            settings.prefix(),
-            (wait == Wait::Hybrid).then_some(hybrid_margin_ns),
-            calibration,
-            controller_config.torque_limit,
-            realtime,
-            budgets,
-        );
         Ok(ControllerLoop {
             settings,
             outputs,
@@ -200,7 +188,9 @@ impl<'a> ControllerLoop<'a> {
             endpoint,
             hybrid_margin_ns,
             period,
-            recorder: ControllerRecorder::new(budgets, period, report, stats, tape),
+            recorder: ControllerRecorder::new(budgets, period, stats, tape),
+            realtime,
+            calibration,
             last_stepped: None,
             last_answer: None,
             identity: IdentitySample::new(OUR_CONTROLLER_NAME, controller_config.law.name(), env!("CARGO_PKG_VERSION"), &controller_config.summary()),
@@ -468,12 +458,27 @@ impl<'a> ControllerLoop<'a> {
     /// the interval log if asked for.
     pub fn finish(self, ended: Option<ProcessError>) -> ControllerReport {
         let (seq, paced) = (self.last_seq().unwrap_or(0), self.last_paced());
-        let (mut report, failed, tape) = self.recorder.finish(seq, paced, &self.outputs.hdr_log, self.outputs.miss_log.as_deref());
-        if let Some(exit) = loop_exit(ended.or(failed).as_ref(), report.stopped_by_signal) {
-            (report.exit_cause, report.exit_reason) = exit;
+        let record = self.recorder.finish(seq, paced, &self.outputs.hdr_log, self.outputs.miss_log.as_deref());
+        let (exit_cause, exit_reason) =
+            loop_exit(ended.or(record.failed).as_ref(), record.counts.stopped_by_signal).unwrap_or((ExitCause::Completed, "completed".into()));
+        let realtime = serde_json::to_string(&self.realtime).unwrap_or_default();
+        let recording = record.tape.map(|tape| tape.finish(&exit_reason, realtime));
+        let hybrid = self.settings.transport.wait == Wait::Hybrid;
+        ControllerReport {
+            exit_cause,
+            exit_reason,
+            prefix: self.settings.prefix().to_string(),
+            hybrid_margin_us: hybrid.then_some(self.hybrid_margin_ns as f64 / 1000.0),
+            hybrid_calibration: self.calibration,
+            counts: record.counts,
+            misses_not_journaled: record.misses_not_journaled,
+            torque_limit: self.settings.config.controller_config().torque_limit,
+            realtime: self.realtime,
+            latency: record.latency,
+            misses: record.misses,
+            verdict: record.verdict,
+            recording,
         }
-        report.recording = tape.map(|tape| tape.finish(&report.exit_reason, serde_json::to_string(&report.realtime).unwrap_or_default()));
-        report
     }
 }
 

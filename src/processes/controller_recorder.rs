@@ -6,9 +6,10 @@
 use super::misses::Misses;
 use super::process_error::ProcessError;
 use super::record_tap::ControllerTape;
-use super::report::ControllerReport;
+use super::report::ControllerCounts;
 use super::stats_tap::StatsTap;
 use super::write_hdr_log;
+use super::Recorded;
 use crate::settings::Budgets;
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns};
 use attitude_bridge::deadline::{compute_miss, MissKind};
@@ -145,7 +146,7 @@ const STATS_ONE_WAY: usize = 1;
 pub(super) struct ControllerRecorder {
     budgets: Budgets,
     period_ns: u64,
-    report: ControllerReport,
+    counts: ControllerCounts,
     compute: LatencyHistogram,
     state_one_way: LatencyHistogram,
     before_step: LatencyHistogram,
@@ -162,18 +163,12 @@ pub(super) struct ControllerRecorder {
 }
 
 impl ControllerRecorder {
-    /// A recorder for a loop at `period_ns` with `budgets`, counting into `report`.
-    pub(super) fn new(
-        budgets: Budgets,
-        period_ns: u64,
-        report: ControllerReport,
-        stats: Option<StatsTap>,
-        tape: Option<ControllerTape>,
-    ) -> ControllerRecorder {
+    /// A recorder for a loop at `period_ns` with `budgets`, counting from zero.
+    pub(super) fn new(budgets: Budgets, period_ns: u64, stats: Option<StatsTap>, tape: Option<ControllerTape>) -> ControllerRecorder {
         ControllerRecorder {
             budgets,
             period_ns,
-            report,
+            counts: ControllerCounts::default(),
             compute: LatencyHistogram::new("compute"),
             state_one_way: LatencyHistogram::new("state_one_way"),
             before_step: LatencyHistogram::new("before_step"),
@@ -192,7 +187,7 @@ impl ControllerRecorder {
         if let Some(tape) = self.tape.as_mut() {
             tape.record(&event);
         }
-        let r = &mut self.report;
+        let r = &mut self.counts;
         match event {
             ControllerEvent::Received { arrived_ns, superseded, .. } => {
                 r.received += 1 + superseded;
@@ -268,13 +263,13 @@ impl ControllerRecorder {
     pub(super) fn end_cycle(&mut self, seq: u64, paced: bool) {
         self.misses.end_cycle(seq, monotonic_ns(), paced);
         if let Some(stats) = self.stats.as_mut() {
-            stats.end_cycle(self.report.received, self.misses.classes().counts(), self.report.plant_losses, 0);
+            stats.end_cycle(self.counts.received, self.misses.classes().counts(), self.counts.plant_losses, 0);
         }
     }
 
     /// Torque and diagnostics samples published so far.
     pub(super) fn published(&self) -> u64 {
-        self.report.published + self.report.diagnostics_published
+        self.counts.published + self.counts.diagnostics_published
     }
 
     /// Whether the last state answered was the run's last and got diagnostics.
@@ -282,33 +277,38 @@ impl ControllerRecorder {
         self.ended_with_diagnostics
     }
 
-    /// The report of the run after its last cycle `seq`, with the histogram log and the miss
-    /// journal written where asked; an output that cannot be written is returned with it, and
-    /// so is the recording, to be ended once the report has its exit reason.
+    /// What the recorder kept of the run after its last cycle `seq`, with the histogram log
+    /// and the miss journal written where asked; an output that cannot be written is returned
+    /// with it, and so is the recording, to be ended once the report has its exit reason.
     pub(super) fn finish(
         mut self,
         seq: u64,
         paced: bool,
         hdr_log: &Option<PathBuf>,
         miss_log: Option<&Path>,
-    ) -> (ControllerReport, Option<ProcessError>, Option<ControllerTape>) {
+    ) -> Recorded<ControllerCounts, ControllerTape> {
         let (first, cpu_started) = self.first.unwrap_or_else(|| (monotonic_ns(), process_cpu_ns()));
         let wall = monotonic_ns() - first;
-        let r = &mut self.report;
-        r.wall_time_s = super::seconds(wall);
-        r.cpu_percent = super::cpu_percent(process_cpu_ns() - cpu_started, wall);
+        self.counts.wall_time_s = super::seconds(wall);
+        self.counts.cpu_percent = super::cpu_percent(process_cpu_ns() - cpu_started, wall);
         let logged = write_hdr_log(hdr_log, self.started_at, wall, &[&self.compute, &self.state_one_way, &self.before_step, &self.after_step]);
-        r.latency = vec![self.compute.summary(), self.state_one_way.summary(), self.before_step.summary(), self.after_step.summary()];
+        let latency = vec![self.compute.summary(), self.state_one_way.summary(), self.before_step.summary(), self.after_step.summary()];
         self.end_cycle(seq, paced);
         let journaled = miss_log.and_then(|path| self.misses.write_journal(path, "controller").map_err(ProcessError::Io).err());
-        let r = &mut self.report;
-        r.misses = self.misses.report();
-        r.misses_not_journaled = self.misses.journal_dropped();
         // The compute budget is the controller's own in either pacing mode.
-        r.verdict = super::verdict(self.budgets, r.received, self.misses.monitor(), self.misses.classes(), &r.latency[0], true);
+        let verdict = super::verdict(self.budgets, self.counts.received, self.misses.monitor(), self.misses.classes(), &latency[0], true);
         if let Some(tape) = self.tape.as_mut() {
             tape.journal(self.misses.journal());
         }
-        (self.report, logged.err().or(journaled), self.tape)
+        Recorded {
+            counts: self.counts,
+            latency,
+            misses: self.misses.report(),
+            misses_not_journaled: self.misses.journal_dropped(),
+            verdict,
+            failed: logged.err().or(journaled),
+            tape: self.tape,
+            first_ns: first,
+        }
     }
 }

@@ -6,6 +6,7 @@ mod controller_loop;
 mod controller_recorder;
 mod fault_desk;
 mod liveness;
+mod loop_start;
 mod misses;
 mod outages;
 mod plant_loop;
@@ -26,7 +27,8 @@ pub use report::{verdict, ControllerReport, Outage, PlantReport, PlantTransportR
 pub use sample_log::MAX_KEPT_SAMPLES;
 
 use attitude_bridge::clock::{SpinCalibration, NANOS_PER_SEC};
-use attitude_bridge::latency::{write_interval_log, LatencyHistogram};
+use attitude_bridge::deadline::MissReport;
+use attitude_bridge::latency::{write_interval_log, LatencyHistogram, LatencySummary};
 use attitude_bridge::rt::{self, RtReport, RtRequest};
 use std::io;
 use std::path::PathBuf;
@@ -45,6 +47,27 @@ pub struct Outputs {
     pub csv: Option<PathBuf>,
     /// Record the run to this MCAP file (`docs/recording.md`).
     pub record: Option<crate::recording::RecordTarget>,
+}
+
+/// What a loop's recorder kept of its run once the last cycle ended: one shape for both loops.
+struct Recorded<C, T> {
+    /// The loop's counters.
+    counts: C,
+    /// The latency summaries, the headline one first.
+    latency: Vec<LatencySummary>,
+    /// The misses by kind and class.
+    misses: MissReport,
+    /// Misses counted but left out of the miss journal.
+    misses_not_journaled: u64,
+    /// The cycles judged against their budgets.
+    verdict: Verdict,
+    /// An output that could not be written.
+    failed: Option<ProcessError>,
+    /// The recording, to be ended once the report has its exit reason.
+    tape: Option<T>,
+    /// CLOCK_MONOTONIC of the loop's first sample [ns] (published or received), where the
+    /// outages' wall clock starts.
+    first_ns: u64,
 }
 
 /// What a loop does after one cycle.

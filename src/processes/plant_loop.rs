@@ -4,18 +4,19 @@
 
 use super::fault_desk::FaultDesk;
 use super::liveness::{await_peer, peer_alive};
+use super::loop_start::{start_loop, Margin};
 use super::plant_recorder::{PlantEvent, PlantRecorder};
 use super::process_error::{loop_exit, ProcessError};
 use super::record_tap::PlantTape;
-use super::report::{verdict, ControllerIdentity, PlantReport, PlantTransportReport};
+use super::report::{ControllerIdentity, PlantReport, PlantTransportReport};
 use super::sample_log::SampleLog;
-use super::stats_tap::{self, StatsTap};
+use super::stats_tap;
 use super::Outputs;
-use super::{cpu_percent, enter_realtime, seconds, spin_whole_periods_if_needed, Flow};
+use super::{cpu_percent, seconds, Flow};
 use crate::codec::{answer_fault_request, reported_axes, state_sample};
 use crate::exit::reported;
 use crate::settings::{duration_ns, Budgets, Mode, Settings};
-use attitude_bridge::clock::{calibrate_spin_margin, monotonic_ns, process_cpu_ns, sleep_until, PeriodicClock};
+use attitude_bridge::clock::{monotonic_ns, process_cpu_ns, sleep_until, PeriodicClock};
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::signal::stop_requested;
 use attitude_bridge::transport::{PlantEndpoint, Role};
@@ -148,32 +149,19 @@ impl<'a> PlantLoop<'a> {
         let fault_desk = FaultDesk::start(settings.domain(), settings.prefix())?;
         let period = settings.period_ns();
         let realtime = mode == Mode::Realtime;
-        // Started before the real-time settings, so that their threads keep the normal ones.
-        let mut tape = match &outputs.record {
-            Some(target) => Some(PlantTape::start(target, settings).map_err(ProcessError::Io)?),
-            None => None,
-        };
         let mut template = stats_tap::template(ROLE_PLANT, period, &["round_trip", "wake_up_error", "period_jitter"]);
         if realtime {
             template.flags |= STATS_FLAG_PACED;
         }
-        let mut stats = StatsTap::start(settings.domain(), settings.prefix(), template, tape.as_mut().and_then(PlantTape::snapshot_feed));
-        let mut realtime_settings = enter_realtime(&settings.rt_request(Role::Plant));
-        // Measured under the settings just applied, on this thread, before the controller is
-        // there to wait for us; lockstep has no schedule.
-        let given_margin = settings.plant_process.spin_margin.map(duration_ns);
-        let calibration = (realtime && given_margin.is_none()).then(|| calibrate_spin_margin(period));
-        spin_whole_periods_if_needed(calibration.as_ref(), &mut realtime_settings, "plant");
-        if let Some(stats) = stats.as_mut() {
-            stats.settings(&realtime_settings);
-        }
+        // Measured before the controller is there to wait for us; lockstep has no schedule.
+        let margin = Margin { given_ns: settings.plant_process.spin_margin.map(duration_ns), needed: realtime };
+        let start = start_loop::<PlantTape>(settings, outputs, Role::Plant, template, margin)?;
         await_peer(&endpoint, settings, "controller")?;
-        let spin_margin_ns = given_margin.or(calibration.map(|c| c.margin_ns)).unwrap_or(0);
-        let counts = PlantTransportReport::new(mode, settings.prefix(), spin_margin_ns, calibration);
-        let recorder = PlantRecorder::new(settings.budgets(), period, config.actuation.miss_limit, counts, stats, log, tape);
+        let counts = PlantTransportReport::new(mode, settings.prefix(), start.margin_ns, start.calibration);
+        let recorder = PlantRecorder::new(settings.budgets(), period, config.actuation.miss_limit, counts, start.stats, log, start.tape);
         let pacing = match mode {
             Mode::Lockstep => Pacing::Lockstep,
-            Mode::Realtime => Pacing::Paced(PeriodicClock::new(monotonic_ns() + period, period, spin_margin_ns)),
+            Mode::Realtime => Pacing::Paced(PeriodicClock::new(monotonic_ns() + period, period, start.margin_ns)),
         };
         Ok(PlantLoop {
             settings,
@@ -185,7 +173,7 @@ impl<'a> PlantLoop<'a> {
             period_ns: period,
             recorder,
             reports: Vec::with_capacity(REPORTS_PER_CYCLE),
-            realtime_settings,
+            realtime_settings: start.realtime,
             identity: None,
             last_seq: 0,
             last_reported: None,
@@ -491,8 +479,6 @@ impl<'a> PlantLoop<'a> {
         }
         let recorder = &mut self.recorder;
         self.plant.drain_all(|sample| recorder.log(sample));
-        let paced = matches!(self.pacing, Pacing::Paced(_));
-        let budgets = self.recorder.budgets();
         let record = self.recorder.finish(self.last_seq, wall, &self.outputs.hdr_log, self.outputs.miss_log.as_deref());
         let ended = ended.or(record.failed);
         let mut counts = record.counts;
@@ -500,7 +486,6 @@ impl<'a> PlantLoop<'a> {
         counts.worst_consecutive_misses = self.plant.worst_consecutive_misses();
         counts.wall_time_s = seconds(wall);
         counts.steps_per_s = self.plant.index() as f64 / counts.wall_time_s.max(1e-12);
-        let verdict = verdict(budgets, counts.published, record.misses.monitor(), record.misses.classes(), &record.latency[0], paced);
         let mut run = reported(self.plant.report(&self.settings.config));
         if let Some(exit) = loop_exit(ended.as_ref(), counts.stopped_by_signal) {
             (run.exit_cause, run.exit_reason) = exit;
@@ -513,16 +498,16 @@ impl<'a> PlantLoop<'a> {
         // The law ran in the controller's process, under its own settings: its identity says.
         run.law_settings = None;
         let realtime = serde_json::to_string(&self.realtime_settings).unwrap_or_default();
-        let recording = record.tape.map(|tape| tape.finish(&run.exit_reason, realtime, &counts.outages, record.first_publish_ns));
+        let recording = record.tape.map(|tape| tape.finish(&run.exit_reason, realtime, &counts.outages, record.first_ns));
         PlantReport {
             run,
             controller_identity,
             transport: counts,
             realtime: self.realtime_settings,
             latency: record.latency,
-            misses: record.misses.report(),
-            misses_not_journaled: record.misses.journal_dropped(),
-            verdict,
+            misses: record.misses,
+            misses_not_journaled: record.misses_not_journaled,
+            verdict: record.verdict,
             recording,
         }
     }

@@ -11,7 +11,7 @@ use super::record_tap::PlantTape;
 use super::report::PlantTransportReport;
 use super::sample_log::SampleLog;
 use super::stats_tap::StatsTap;
-use super::write_hdr_log;
+use super::{verdict, write_hdr_log, Recorded};
 use crate::settings::Budgets;
 use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::deadline::MissKind;
@@ -470,11 +470,17 @@ impl PlantRecorder {
         self.budgets
     }
 
-    /// The counters, histograms, misses and outages of the run, after its last cycle `seq`;
-    /// writes the histogram log, the miss journal and the CSV where asked. An output that
-    /// cannot be written is returned with the rest (the caller makes it the exit reason
-    /// unless the run had already failed).
-    pub(super) fn finish(mut self, seq: u64, wall_ns: u64, hdr_log: &Option<std::path::PathBuf>, miss_log: Option<&Path>) -> PlantRecord {
+    /// What the recorder kept of the run after its last cycle `seq`: the counters,
+    /// histograms, misses, outages and verdict; writes the histogram log, the miss journal and
+    /// the CSV where asked. An output that cannot be written is returned with the rest (the
+    /// caller makes it the exit reason unless the run had already failed).
+    pub(super) fn finish(
+        mut self,
+        seq: u64,
+        wall_ns: u64,
+        hdr_log: &Option<std::path::PathBuf>,
+        miss_log: Option<&Path>,
+    ) -> Recorded<PlantTransportReport, PlantTape> {
         let mut failed = self.log_error.take().map(ProcessError::Io);
         let l = &self.latencies;
         let mut recorded: Vec<&LatencyHistogram> = vec![&l.round_trip, &l.torque_one_way];
@@ -503,22 +509,16 @@ impl PlantRecorder {
         if let Some(tape) = self.tape.as_mut() {
             tape.journal(self.misses.journal());
         }
-        PlantRecord { counts, latency, misses: self.misses, failed, tape: self.tape, first_publish_ns: self.first_publish_ns.unwrap_or(0) }
+        let verdict = verdict(self.budgets, counts.published, self.misses.monitor(), self.misses.classes(), &latency[0], self.paced);
+        Recorded {
+            counts,
+            latency,
+            misses: self.misses.report(),
+            misses_not_journaled: self.misses.journal_dropped(),
+            verdict,
+            failed,
+            tape: self.tape,
+            first_ns: self.first_publish_ns.unwrap_or(0),
+        }
     }
-}
-
-/// What the recorder kept of a run.
-pub(super) struct PlantRecord {
-    /// The transport counters.
-    pub counts: PlantTransportReport,
-    /// The latency summaries, the round trip first.
-    pub latency: Vec<LatencySummary>,
-    /// The misses by kind and class.
-    pub misses: Misses,
-    /// An output that could not be written.
-    pub failed: Option<ProcessError>,
-    /// The recording, to be ended once the report has its exit reason.
-    pub tape: Option<PlantTape>,
-    /// CLOCK_MONOTONIC of the loop's first state [ns], where the outages' wall clock starts.
-    pub first_publish_ns: u64,
 }

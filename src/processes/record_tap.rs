@@ -3,6 +3,7 @@
 //! system call), and at the end adds the misses, the outages and what was in force.
 
 use super::controller_recorder::{ControllerEvent, SentKind, StateFate};
+use super::loop_start::LoopTape;
 use super::plant_recorder::PlantEvent;
 use super::report::{Outage, RecordingReport};
 use crate::codec::fault_wire;
@@ -95,17 +96,17 @@ pub(super) struct PlantTape {
     pending: Option<(TorqueSample, u64)>,
 }
 
-impl PlantTape {
-    /// Starts the recording to `target` (before the loop takes its real-time settings).
-    pub(super) fn start(target: &RecordTarget, settings: &Settings) -> io::Result<PlantTape> {
+impl LoopTape for PlantTape {
+    fn start(target: &RecordTarget, settings: &Settings) -> io::Result<PlantTape> {
         Ok(PlantTape { tape: Tape::start(target, Role::Plant, settings)?, pending: None })
     }
 
-    /// The feed of the statistics thread's snapshots into the recording.
-    pub(super) fn snapshot_feed(&mut self) -> Option<SnapshotFeed> {
+    fn snapshot_feed(&mut self) -> Option<SnapshotFeed> {
         self.tape.recording.snapshot_feed()
     }
+}
 
+impl PlantTape {
     fn torque(&mut self, event: u8, reason: u8) {
         if let Some((torque, at_ns)) = self.pending.take() {
             let msg = TorqueMsg::new(&torque, event, reason, at_ns, self.tape.period_ns);
@@ -170,17 +171,17 @@ pub(super) struct ControllerTape {
     tape: Tape,
 }
 
-impl ControllerTape {
-    /// Starts the recording to `target` (before the loop takes its real-time settings).
-    pub(super) fn start(target: &RecordTarget, settings: &Settings) -> io::Result<ControllerTape> {
+impl LoopTape for ControllerTape {
+    fn start(target: &RecordTarget, settings: &Settings) -> io::Result<ControllerTape> {
         Ok(ControllerTape { tape: Tape::start(target, Role::Controller, settings)? })
     }
 
-    /// The feed of the statistics thread's snapshots into the recording.
-    pub(super) fn snapshot_feed(&mut self) -> Option<SnapshotFeed> {
+    fn snapshot_feed(&mut self) -> Option<SnapshotFeed> {
         self.tape.recording.snapshot_feed()
     }
+}
 
+impl ControllerTape {
     fn event(&mut self, kind: u8, seq: u64) {
         self.tape.recording.push(Record::Event(Channel::ControllerEvent, EventMsg { kind, seen_ns: monotonic_ns(), seq }));
     }

@@ -6,7 +6,7 @@ use crate::settings::{Budgets, Mode};
 use attitude_bridge::attribution::{ClassCounts, MissClass};
 use attitude_bridge::clock::SpinCalibration;
 use attitude_bridge::deadline::{DeadlineMonitor, MissReport};
-use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
+use attitude_bridge::latency::LatencySummary;
 use attitude_bridge::rt::RtReport;
 use attitude_wire::validate::{StateRejections, TorqueRejections};
 use serde::{Deserialize, Serialize};
@@ -361,14 +361,35 @@ pub struct ControllerReport {
     /// With a hybrid wait and no `--hybrid-margin-us`: the start-up measurement the margin was
     /// chosen from.
     pub hybrid_calibration: Option<SpinCalibration>,
+    /// What the loop counted and measured of its cycles.
+    #[serde(flatten)]
+    pub counts: ControllerCounts,
+    /// Misses counted but left out of the miss journal.
+    pub misses_not_journaled: u64,
+    /// Torque limit the law saturates at [N·m].
+    pub torque_limit: Option<f64>,
+    /// Real-time settings of the controller's loop thread.
+    pub realtime: RtReport,
+    /// Latency histograms of the controller's side.
+    pub latency: Vec<LatencySummary>,
+    /// Deadline misses by kind.
+    pub misses: MissReport,
+    /// The controller's budget verdict.
+    pub verdict: Verdict,
+    /// The recording (`--record`), when one was asked for.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recording: Option<RecordingReport>,
+}
+
+/// What the controller's recorder counted and measured of the cycles that ran.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct ControllerCounts {
     /// State samples received.
     pub received: u64,
     /// Torque samples published.
     pub published: u64,
     /// Diagnostics samples published (one per torque answering with a step).
     pub diagnostics_published: u64,
-    /// Misses counted but left out of the miss journal.
-    pub misses_not_journaled: u64,
     /// States rejected by validation (answered with zero torque) or ignored as out of order.
     pub rejected: StateRejections,
     /// States the control step refused (too extreme to keep finite); answered with zero torque.
@@ -380,8 +401,6 @@ pub struct ControllerReport {
     /// Lockstep: states republished by the plant after our answer was lost, answered again with
     /// the same torque (counted in `published`).
     pub reanswered: u64,
-    /// Torque limit the law saturates at [N·m].
-    pub torque_limit: Option<f64>,
     /// Answers with the torque of at least one axis saturated at the limit.
     pub saturated: u64,
     /// Gaps that left the state outside the barrier, after which the law joined again at the
@@ -397,61 +416,6 @@ pub struct ControllerReport {
     pub wall_time_s: f64,
     /// CPU used by the process over the loop, in % of one core.
     pub cpu_percent: f64,
-    /// Real-time settings of the controller's loop thread.
-    pub realtime: RtReport,
-    /// Latency histograms of the controller's side.
-    pub latency: Vec<LatencySummary>,
-    /// Deadline misses by kind.
-    pub misses: MissReport,
-    /// The controller's budget verdict.
-    pub verdict: Verdict,
-    /// The recording (`--record`), when one was asked for.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub recording: Option<RecordingReport>,
-}
-
-impl ControllerReport {
-    /// The report of a controller loop before its first cycle on `prefix`: the settings in
-    /// force, nothing counted, and the verdict of no cycle (the recorder judges the cycles at
-    /// the end).
-    pub(super) fn before_first_cycle(
-        prefix: &str,
-        hybrid_margin_ns: Option<u64>,
-        hybrid_calibration: Option<SpinCalibration>,
-        torque_limit: Option<f64>,
-        realtime: RtReport,
-        budgets: Budgets,
-    ) -> ControllerReport {
-        ControllerReport {
-            exit_cause: ExitCause::Completed,
-            exit_reason: "completed".into(),
-            prefix: prefix.to_string(),
-            hybrid_margin_us: hybrid_margin_ns.map(|ns| ns as f64 / 1000.0),
-            hybrid_calibration,
-            received: 0,
-            published: 0,
-            diagnostics_published: 0,
-            rejected: StateRejections::default(),
-            step_refused: 0,
-            plant_losses: 0,
-            restarts: 0,
-            reanswered: 0,
-            torque_limit,
-            saturated: 0,
-            rejoined: 0,
-            injected_busy_steps: 0,
-            stopped_by_signal: false,
-            superseded: 0,
-            wall_time_s: 0.0,
-            cpu_percent: 0.0,
-            realtime,
-            latency: Vec::new(),
-            misses: DeadlineMonitor::default().report(),
-            misses_not_journaled: 0,
-            verdict: verdict(budgets, 0, &DeadlineMonitor::default(), ClassCounts::default(), &LatencyHistogram::new("compute").summary(), true),
-            recording: None,
-        }
-    }
 }
 
 /// The verdict of one process's cycles against its budgets, in two parts: the software's
