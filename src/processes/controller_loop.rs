@@ -134,7 +134,8 @@ pub struct ControllerLoop<'a> {
     /// With a hybrid wait: how long before the state is expected polling starts, as given or
     /// calibrated [ns].
     hybrid_margin_ns: u64,
-    period: u64,
+    /// The control period [ns].
+    period_ns: u64,
     recorder: ControllerRecorder,
     /// The real-time settings in force on the loop's thread.
     realtime: RtReport,
@@ -163,8 +164,8 @@ impl<'a> ControllerLoop<'a> {
         let (config, wait) = (&settings.config, settings.transport.wait);
         let controller_config = config.controller_config();
         let controller = ControllerSide::new(&controller_config, config.period()).map_err(ProcessError::Config)?;
-        let (period, budgets) = (settings.period_ns(), settings.budgets());
-        let template = stats_tap::template(ROLE_CONTROLLER, period, &["compute", "state_one_way"]);
+        let (period_ns, budgets) = (settings.period_ns(), settings.budgets());
+        let template = stats_tap::template(ROLE_CONTROLLER, period_ns, &["compute", "state_one_way"]);
         // Measured before the plant publishes: only a hybrid wait spins before its wake-up.
         let margin = Margin { given_ns: settings.transport.hybrid_margin.map(duration_ns), needed: wait == Wait::Hybrid };
         let LoopStart { tape, stats, realtime, margin_ns: hybrid_margin_ns, calibration } =
@@ -187,8 +188,8 @@ impl<'a> ControllerLoop<'a> {
             },
             endpoint,
             hybrid_margin_ns,
-            period,
-            recorder: ControllerRecorder::new(budgets, period, stats, tape),
+            period_ns,
+            recorder: ControllerRecorder::new(budgets, period_ns, stats, tape),
             realtime,
             calibration,
             last_stepped: None,
@@ -297,7 +298,7 @@ impl<'a> ControllerLoop<'a> {
         if let Err(why) = check_state(
             state,
             arrived,
-            self.period,
+            self.period_ns,
             self.settings.controller_process.max_state_age.map(duration_ns),
             self.settings.transport.peer_clock,
         ) {
@@ -306,7 +307,7 @@ impl<'a> ControllerLoop<'a> {
         // Anchored on the plant's publish clock, not on our own (late) arrival, so that wake-up
         // errors do not accumulate; a plant on another clock leaves only the arrival.
         let anchor = if same_clock { state.t_pub_ns } else { arrived };
-        self.expected_ns = anchor.saturating_add(self.period);
+        self.expected_ns = anchor.saturating_add(self.period_ns);
         let mut restarted = false;
         if let Some(last) = self.last_seq() {
             let again = self.last_stepped.is_some_and(|s| s.seq == state.seq && same_measurement(&s, state));
@@ -398,7 +399,7 @@ impl<'a> ControllerLoop<'a> {
         let started = monotonic_ns();
         let patience =
             duration_ns(if self.last_seq().is_none() { self.settings.transport.connect_timeout } else { self.settings.transport.peer_timeout });
-        let slice = self.settings.transport.silence_periods * self.period;
+        let slice = self.settings.transport.silence_periods * self.period_ns;
         let mut waited = 0;
         loop {
             let deadline = started + waited + slice;

@@ -16,13 +16,13 @@ pub struct ControllerSide {
     config: ControllerConfig,
     controller: AttitudeController,
     /// The control period [s].
-    dt: f64,
+    dt_s: f64,
 }
 
 impl ControllerSide {
-    /// A controller side at its initial state for a period of `dt` [s].
-    pub fn new(config: &ControllerConfig, dt: f64) -> Result<ControllerSide, SimConfigError> {
-        Ok(ControllerSide { config: *config, controller: AttitudeController::new(*config).map_err(SimConfigError::Controller)?, dt })
+    /// A controller side at its initial state for a period of `dt_s` [s].
+    pub fn new(config: &ControllerConfig, dt_s: f64) -> Result<ControllerSide, SimConfigError> {
+        Ok(ControllerSide { config: *config, controller: AttitudeController::new(*config).map_err(SimConfigError::Controller)?, dt_s })
     }
 
     /// Starts afresh (a new plant started its run over).
@@ -34,7 +34,7 @@ impl ControllerSide {
 
     /// One control step on `input`.
     pub fn answer(&mut self, input: &ControlInput) -> PaperAnswer {
-        match self.controller.step(self.dt, input) {
+        match self.controller.step(self.dt_s, input) {
             Ok(output) if within_limit(&output) => Answer::Command(output),
             Ok(_) | Err(StepError::NonFiniteOutput) => Answer::Diverged,
             Err(e) => Answer::Refused(e),
