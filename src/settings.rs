@@ -200,21 +200,57 @@ pub struct Settings {
     pub controller_process: ControllerProcessSettings,
 }
 
-fn table<T: serde::de::DeserializeOwned + Default>(root: &mut toml::Table, name: &str) -> Result<T, SimConfigError> {
-    match root.remove(name) {
-        None => Ok(T::default()),
-        Some(value) => value.try_into().map_err(|e: toml::de::Error| SimConfigError::Parse(format!("[{name}]: {e}"))),
+/// Why the options of a run are refused: its closed loop's configuration, or a process option.
+#[derive(Debug)]
+pub enum SettingsError {
+    /// The closed loop's configuration is refused.
+    Loop(SimConfigError),
+    /// A process table does not parse.
+    Parse(String),
+    /// A process option is out of range.
+    Process {
+        /// The offending option, as `table.key`.
+        field: &'static str,
+        /// What is required of it.
+        requirement: &'static str,
+    },
+}
+
+impl std::fmt::Display for SettingsError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SettingsError::Loop(e) => e.fmt(f),
+            SettingsError::Parse(message) => write!(f, "invalid config: {message}"),
+            SettingsError::Process { field, requirement } => write!(f, "{field} {requirement}"),
+        }
     }
 }
 
-fn invalid(field: &'static str, requirement: &'static str) -> SimConfigError {
-    SimConfigError::Run { field, requirement }
+impl std::error::Error for SettingsError {}
+
+impl From<SimConfigError> for SettingsError {
+    /// The closed loop's refusal.
+    fn from(e: SimConfigError) -> SettingsError {
+        SettingsError::Loop(e)
+    }
+}
+
+fn table<T: serde::de::DeserializeOwned + Default>(root: &mut toml::Table, name: &str) -> Result<T, SettingsError> {
+    match root.remove(name) {
+        None => Ok(T::default()),
+        Some(value) => value.try_into().map_err(|e: toml::de::Error| SettingsError::Parse(format!("[{name}]: {e}"))),
+    }
+}
+
+/// A process option out of range.
+pub fn invalid(field: &'static str, requirement: &'static str) -> SettingsError {
+    SettingsError::Process { field, requirement }
 }
 
 impl Settings {
     /// Parses the document; every table is optional and defaults as documented.
-    pub fn from_toml(text: &str) -> Result<Settings, SimConfigError> {
-        let mut root: toml::Table = toml::from_str(text).map_err(|e| SimConfigError::Parse(e.to_string()))?;
+    pub fn from_toml(text: &str) -> Result<Settings, SettingsError> {
+        let mut root: toml::Table = toml::from_str(text).map_err(|e| SettingsError::Parse(e.to_string()))?;
         let transport = table(&mut root, "transport")?;
         let plant_process = table(&mut root, "plant_process")?;
         let controller_process = table(&mut root, "controller_process")?;
@@ -229,7 +265,7 @@ impl Settings {
     }
 
     /// Checks the closed loop, then every process option.
-    pub fn validate(&self) -> Result<(), SimConfigError> {
+    pub fn validate(&self) -> Result<(), SettingsError> {
         self.config.validate()?;
         let t = &self.transport;
         if t.connect_timeout.is_zero() {

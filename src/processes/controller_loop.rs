@@ -163,7 +163,7 @@ impl<'a> ControllerLoop<'a> {
     pub fn new(settings: &'a Settings, outputs: &'a Outputs) -> Result<Self, ProcessError> {
         let (config, wait) = (&settings.config, settings.transport.wait);
         let controller_config = config.controller_config();
-        let controller = ControllerSide::new(&controller_config, config.period()).map_err(ProcessError::Config)?;
+        let controller = ControllerSide::new(&controller_config, config.period()).map_err(|e| ProcessError::Config(e.into()))?;
         let (period_ns, budgets) = (settings.period_ns(), settings.budgets());
         let template = stats_tap::template(ROLE_CONTROLLER, period_ns, &["compute", "state_one_way"]);
         // Measured before the plant publishes: only a hybrid wait spins before its wake-up.

@@ -143,7 +143,7 @@ impl<'a> PlantLoop<'a> {
     /// allocates everything the loop needs.
     pub fn new(settings: &'a Settings, outputs: &'a Outputs) -> Result<Self, ProcessError> {
         let (config, mode, wait) = (&settings.config, settings.plant_process.mode, settings.transport.wait);
-        let plant = PlantSide::<PaperWorld>::new(config).map_err(ProcessError::Config)?;
+        let plant = PlantSide::<PaperWorld>::new(config).map_err(|e| ProcessError::Config(e.into()))?;
         let log = SampleLog::open(outputs.csv.as_ref(), mode, config.intervals() + 1)?;
         let endpoint = PlantEndpoint::<ipc::Service>::open_in(settings.domain(), settings.prefix(), wait.wake_ups())?;
         let fault_desk = FaultDesk::start(settings.domain(), settings.prefix())?;

@@ -1,16 +1,16 @@
 //! Why a process loop stopped with an error, and the exit cause each error ends it with.
 
 use crate::exit::ExitCause;
+use crate::settings::SettingsError;
 use attitude_bridge::transport::TransportError;
 use attitude_closed_loop::aborted_reason;
-use attitude_closed_loop::sim_config::SimConfigError;
 use std::io;
 
 /// Why a process stopped with an error.
 #[derive(Debug)]
 pub enum ProcessError {
     /// The configuration was refused.
-    Config(SimConfigError),
+    Config(SettingsError),
     /// The transport failed.
     Transport(TransportError),
     /// The peer did not connect in time.

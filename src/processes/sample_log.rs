@@ -3,9 +3,8 @@
 
 use super::process_error::ProcessError;
 use crate::sample_csv::{CsvWriter, DiagnosticsColumns};
-use crate::settings::Mode;
+use crate::settings::{invalid, Mode};
 use attitude_closed_loop::metrics::Sample;
-use attitude_closed_loop::sim_config::SimConfigError;
 use std::io;
 use std::path::PathBuf;
 
@@ -31,10 +30,10 @@ impl SampleLog {
                 let file = std::fs::File::create(path).map_err(ProcessError::Io)?;
                 Ok(SampleLog::Stream(CsvWriter::with_columns(io::BufWriter::new(file), DiagnosticsColumns::Reported).map_err(ProcessError::Io)?))
             }
-            Mode::Realtime if samples > MAX_KEPT_SAMPLES => Err(ProcessError::Config(SimConfigError::Run {
-                field: "duration",
-                requirement: "times rate_hz must stay below 2e6 samples for a real-time run with --csv (kept in memory)",
-            })),
+            Mode::Realtime if samples > MAX_KEPT_SAMPLES => Err(ProcessError::Config(invalid(
+                "duration",
+                "times rate_hz must stay below 2e6 samples for a real-time run with --csv (kept in memory)",
+            ))),
             Mode::Realtime => Ok(SampleLog::Keep(Vec::with_capacity(samples as usize), path.clone())),
         }
     }
