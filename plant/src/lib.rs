@@ -9,6 +9,7 @@
 mod disturbance;
 mod dynamics;
 pub mod faults;
+pub mod quadrotor;
 
 pub use disturbance::{Disturbance, DisturbanceAxes};
 pub use dynamics::{Plant, PlantConfig, PlantConfigError, TableLength};
