@@ -91,3 +91,49 @@ impl<W: Write> CsvWriter<W> {
         Ok(self.out)
     }
 }
+
+/// The columns of the quadrotor's log (quadrotor-model.md §5), before the IMU's.
+pub const QUADROTOR_COLUMNS: [&str; 26] = [
+    "k", "t", "x", "y", "z", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "roll", "pitch", "yaw", "p", "q", "r", "w1", "w2", "w3", "w4", "c1", "c2",
+    "c3", "c4",
+];
+/// The IMU's columns, after [`QUADROTOR_COLUMNS`] when the IMU is on.
+pub const IMU_COLUMNS: [&str; 6] = ["gx", "gy", "gz", "ax", "ay", "az"];
+
+/// Writes the quadrotor's log as CSV: one row per sample, each value in Rust's shortest
+/// round-trip form (the last sample's command is `NaN`).
+pub struct QuadrotorCsv<W: Write> {
+    out: W,
+    imu: bool,
+}
+
+impl<W: Write> QuadrotorCsv<W> {
+    /// Writes the header: [`QUADROTOR_COLUMNS`], and [`IMU_COLUMNS`] with `imu`.
+    pub fn new(mut out: W, imu: bool) -> io::Result<QuadrotorCsv<W>> {
+        let imu_columns: &[&str] = if imu { &IMU_COLUMNS } else { &[] };
+        writeln!(out, "{}", QUADROTOR_COLUMNS.iter().chain(imu_columns).copied().collect::<Vec<_>>().join(","))?;
+        Ok(QuadrotorCsv { out, imu })
+    }
+
+    /// Writes one row.
+    pub fn write(&mut self, row: &attitude_plant::quadrotor::Row) -> io::Result<()> {
+        use attitude_plant::quadrotor::{QUAT, RATE, ROTOR};
+        write!(self.out, "{},{}", row.k, row.t)?;
+        let values = row.state[..QUAT + 4].iter().chain(&row.euler).chain(&row.state[RATE..ROTOR + 4]).chain(&row.command);
+        for v in values {
+            write!(self.out, ",{v}")?;
+        }
+        if self.imu {
+            let imu = row.imu.map_or([f64::NAN; 6], |s| [s.gyro[0], s.gyro[1], s.gyro[2], s.accel[0], s.accel[1], s.accel[2]]);
+            for v in imu {
+                write!(self.out, ",{v}")?;
+            }
+        }
+        writeln!(self.out)
+    }
+
+    /// Flushes the file.
+    pub fn finish(mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+}

@@ -9,6 +9,7 @@ use attitude_bridge::rt::RtRequest;
 use attitude_bridge::transport::{Role, DEFAULT_PREFIX};
 use attitude_bridge::wait::Wait;
 use attitude_closed_loop::sim_config::{SimConfig, SimConfigError};
+use attitude_plant::quadrotor::{QuadrotorConfig, QuadrotorConfigError};
 use attitude_wire::validate::PeerClock;
 use serde::{Deserialize, Serialize};
 use std::time::Duration;
@@ -185,6 +186,8 @@ struct ProcessTables<'a> {
     transport: &'a TransportSettings,
     plant_process: &'a PlantProcessSettings,
     controller_process: &'a ControllerProcessSettings,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    quadrotor: Option<&'a QuadrotorConfig>,
 }
 
 /// Every option of one run.
@@ -198,6 +201,8 @@ pub struct Settings {
     pub plant_process: PlantProcessSettings,
     /// The controller process's own options.
     pub controller_process: ControllerProcessSettings,
+    /// The full quadrotor's `[quadrotor]` table, when the file has one (`docs/quadrotor.md`).
+    pub quadrotor: Option<QuadrotorConfig>,
 }
 
 /// Why the options of a run are refused: its closed loop's configuration, or a process option.
@@ -207,6 +212,8 @@ pub enum SettingsError {
     Loop(SimConfigError),
     /// A process table does not parse.
     Parse(String),
+    /// The `[quadrotor]` table is refused.
+    Quadrotor(QuadrotorConfigError),
     /// A process option is out of range.
     Process {
         /// The offending option, as `table.key`.
@@ -221,6 +228,7 @@ impl std::fmt::Display for SettingsError {
         match self {
             SettingsError::Loop(e) => e.fmt(f),
             SettingsError::Parse(message) => write!(f, "invalid config: {message}"),
+            SettingsError::Quadrotor(e) => e.fmt(f),
             SettingsError::Process { field, requirement } => write!(f, "{field} {requirement}"),
         }
     }
@@ -254,18 +262,30 @@ impl Settings {
         let transport = table(&mut root, "transport")?;
         let plant_process = table(&mut root, "plant_process")?;
         let controller_process = table(&mut root, "controller_process")?;
-        Ok(Settings { config: SimConfig::from_table(root)?, transport, plant_process, controller_process })
+        let quadrotor = match root.contains_key("quadrotor") {
+            true => Some(table(&mut root, "quadrotor")?),
+            false => None,
+        };
+        Ok(Settings { config: SimConfig::from_table(root)?, transport, plant_process, controller_process, quadrotor })
     }
 
     /// The document as TOML text that [`Settings::from_toml`] reads back exactly.
     pub fn to_toml(&self) -> String {
-        let tables = ProcessTables { transport: &self.transport, plant_process: &self.plant_process, controller_process: &self.controller_process };
+        let tables = ProcessTables {
+            transport: &self.transport,
+            plant_process: &self.plant_process,
+            controller_process: &self.controller_process,
+            quadrotor: self.quadrotor.as_ref(),
+        };
         let tables = toml::to_string(&tables).expect("the process tables always serialize to TOML");
         format!("{}\n{tables}", self.config.to_toml())
     }
 
     /// Checks the closed loop, then every process option.
     pub fn validate(&self) -> Result<(), SettingsError> {
+        if let Some(quadrotor) = &self.quadrotor {
+            quadrotor.validate().map_err(SettingsError::Quadrotor)?;
+        }
         self.config.validate()?;
         let t = &self.transport;
         if t.connect_timeout.is_zero() {
@@ -463,6 +483,7 @@ mod seconds {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use attitude_plant::quadrotor::Layout;
 
     #[test]
     fn a_document_without_process_tables_is_the_defaults() {
@@ -493,6 +514,13 @@ mod tests {
                 max_state_age: Some(Duration::from_micros(900)),
                 busy_step: Some(BusyStep { busy: Duration::from_micros(300), every: 50 }),
             },
+            quadrotor: Some(QuadrotorConfig {
+                layout: Layout::X,
+                tau_m: 0.0,
+                rotor_speeds: Some([1.0, 2.0, 3.0, 0.5]),
+                imu: true,
+                ..QuadrotorConfig::default()
+            }),
         };
         assert_eq!(Settings::from_toml(&s.to_toml()).unwrap(), s);
     }

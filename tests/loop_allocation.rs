@@ -127,6 +127,7 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
             busy_step: faulted.then_some(BusyStep { busy: Duration::from_micros(20), every: 100 }),
             ..Default::default()
         },
+        quadrotor: None,
     };
     // The faulted runs are recorded too, on both sides: the cycles hand their records to the
     // writer's ring, which was reserved before them.

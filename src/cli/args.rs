@@ -220,10 +220,27 @@ pub struct InspectArgs {
 /// `sim`: the closed loop in this process.
 #[derive(Args)]
 pub struct SimArgs {
+    /// The world to fly: the paper's 3-axis airframe, or the full 6-DOF quadrotor
+    /// (`docs/quadrotor.md`; open loop, with --motors).
+    #[arg(long, value_enum, default_value = "paper")]
+    pub world: WorldChoice,
+    /// The quadrotor's rotor speed commands, open loop: CSV with the header `t,w1,w2,w3,w4`,
+    /// one row per control interval [s, rad/s].
+    #[arg(long, value_name = "CMDS.csv")]
+    pub motors: Option<PathBuf>,
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     #[command(flatten)]
     pub output: OutputArgs,
+}
+
+/// A world `sim` flies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum WorldChoice {
+    /// The paper's 3-axis attitude airframe under one of our laws.
+    Paper,
+    /// The full 6-DOF quadrotor with rotors, motor lag and an IMU.
+    Quadrotor,
 }
 
 /// Options of the transport, the real-time setup and the budgets, shared by `run`, `plant` and

@@ -1,6 +1,7 @@
 //! What each subcommand does, from resolved options to printed report.
 
-use super::args::{ControllerArgs, PlantArgs, RunArgs, ScenarioArgs, SimArgs};
+use super::args::{ControllerArgs, PlantArgs, RunArgs, ScenarioArgs, SimArgs, WorldChoice};
+use super::quadrotor_sim::quadrotor_sim;
 use super::table::{format_controller, format_judged, format_plant, format_report, format_verdict};
 use super::Failure;
 use attitude_bridge::transport::DEFAULT_PREFIX;
@@ -46,6 +47,11 @@ pub fn sim(args: &SimArgs) -> Result<(), Failure> {
         return Err(Failure::Usage("sim has no deadlines: --hdr-log and --miss-log are for run, plant and controller".into()));
     }
     let settings = settings(&args.scenario, |_| {})?;
+    match (args.world, &args.motors) {
+        (WorldChoice::Quadrotor, _) => return quadrotor_sim(args, &settings),
+        (WorldChoice::Paper, Some(_)) => return Err(Failure::Usage("--motors drives the quadrotor open loop: add --world quadrotor".into())),
+        (WorldChoice::Paper, None) => {}
+    }
     let config = settings.config;
     let mut tape = match args.output.record_target() {
         Some(target) => Some(SimTape::start(&target, config.period_ns(), &settings.to_toml()).map_err(|e| Failure::Usage(e.to_string()))?),
