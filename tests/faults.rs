@@ -3,6 +3,7 @@
 
 mod common;
 
+use attitude_bridge::transport::{ControllerEndpoint, PlantEndpoint, WakeUps};
 use common::{
     assert_controller_counters, assert_plant_counters, await_controller, await_plant, await_plant_answers, await_plant_cycles, command, csv_column,
     miss_count, one_pair_at_a_time, read_json, signal, spawn, stderr, unique_prefix, Scratch,
@@ -190,16 +191,43 @@ fn a_killed_plant_makes_the_controller_exit_or_wait_for_a_new_one() {
     assert_eq!(report["restarts"], 1);
 }
 
+/// Opens the ports of the role opposite `role` on `prefix` as the test's own, and waits until
+/// they see the process of `role` connected (panics after 30 s); the ports stay open until the
+/// returned value is dropped.
+fn await_first(role: &str, prefix: &str) -> Box<dyn std::any::Any> {
+    fn until(connected: impl Fn() -> bool, what: &str) {
+        let deadline = std::time::Instant::now() + Duration::from_secs(30);
+        while !connected() {
+            assert!(std::time::Instant::now() < deadline, "{what} never opened its ports");
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+    let what = format!("the first {role} on {prefix}");
+    if role == "controller" {
+        let plant = PlantEndpoint::<ipc::Service>::open(prefix, WakeUps::Ignore).unwrap();
+        until(|| plant.peer_connected(), &what);
+        Box::new(plant)
+    } else {
+        let controller = ControllerEndpoint::<ipc::Service>::open(prefix, WakeUps::Ignore).unwrap();
+        until(|| controller.peer_connected(), &what);
+        Box::new(controller)
+    }
+}
+
 #[test]
 fn a_second_process_in_a_taken_role_is_refused() {
     let _pair = one_pair_at_a_time();
     let prefix = unique_prefix("taken");
     for role in ["controller", "plant"] {
-        let mut first = spawn(&[role, "--prefix", &prefix, "--rt", "off", "--connect-timeout", "5", "--wait", "event"]);
-        std::thread::sleep(Duration::from_millis(500));
+        let first_args = [role, "--prefix", &prefix, "--rt", "off", "--connect-timeout", "30", "--peer-timeout", "30", "--wait", "event"];
+        let mut first = spawn(&first_args);
+        // The role is taken once the first's publisher exists: the test, as its peer, waits
+        // until it sees the first's ports, and stays its (silent) peer until the second is done.
+        let peer = await_first(role, &prefix);
         let second = command(&[role, "--prefix", &prefix, "--rt", "off", "--connect-timeout", "1"]).output().unwrap();
         first.kill().unwrap();
         first.wait().unwrap();
+        drop(peer);
         assert_eq!(second.status.code(), Some(9), "{role}: the code of a taken role");
         let message = stderr(&second);
         assert!(message.contains(&format!("a {role} is already running on prefix '{prefix}'")), "{message}");
