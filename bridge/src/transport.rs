@@ -198,10 +198,10 @@ pub fn remove_domain_leftovers(domain: &str) -> usize {
 /// too. Called by each process as it ends; the default domain (`""`) is iceoryx2's own and
 /// shared with other programs, so nothing of it is touched. Returns how many files went.
 pub fn release_domain(domain: &str) -> usize {
-    let Ok(config) = iceoryx2_config(domain) else { return 0 };
     if domain.is_empty() {
         return 0;
     }
+    let Ok(config) = iceoryx2_config(domain) else { return 0 };
     cleanup_dead_nodes::<ipc::Service>(&config);
     let mut in_use = false;
     let listed = Node::<ipc::Service>::list(&config, |state| {
