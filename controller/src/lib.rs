@@ -44,6 +44,7 @@
 mod axis;
 mod config;
 mod design;
+pub mod flight;
 
 pub use attitude_model::ReferenceModel;
 pub use config::{Adaptation, BarrierForm, ConfigError, ControllerConfig, Law};

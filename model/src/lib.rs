@@ -7,8 +7,10 @@
 
 mod airframe;
 mod reference;
+mod rotors;
 mod state;
 
 pub use airframe::{Airframe, Coefficients};
 pub use reference::{Reference, ReferenceModel};
+pub use rotors::{Layout, Rotors};
 pub use state::{AttitudeState, Axis, AXES};

@@ -15,18 +15,9 @@ pub use dynamics::{derivative, forces, rk4_step, POS, QUAT, RATE, ROTOR, STATE_L
 pub use frames::{euler_of_quaternion, quaternion_of_euler, rotation, Quaternion};
 pub use imu::{splitmix64, Imu, ImuConfig, ImuSample, Xoshiro256};
 
+pub use attitude_model::Layout;
+use attitude_model::Rotors;
 use serde::{Deserialize, Serialize};
-
-/// Where the rotors sit (§3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Layout {
-    /// '+': rotor 1 on +x_B, then clockwise (Luukkonen's).
-    #[default]
-    Plus,
-    /// 'x': '+' turned 45° counter-clockwise, rotor 1 front-left.
-    X,
-}
 
 /// The `[quadrotor]` table: airframe, rotors, switches, IMU and initial state; every key
 /// defaults to quadrotor-model.md §2 and §6.
@@ -236,11 +227,7 @@ impl QuadrotorConfig {
 
     /// The numbers of the right-hand side.
     pub fn airframe(&self) -> Airframe {
-        let (l, a) = (self.l, self.l * 0.5f64.sqrt());
-        let (rotor_x, rotor_y) = match self.layout {
-            Layout::Plus => ([l, 0.0, -l, 0.0], [0.0, -l, 0.0, l]),
-            Layout::X => ([a, a, -a, -a], [a, -a, -a, a]),
-        };
+        let rotors = Rotors::new(self.layout, self.l, self.spin);
         Airframe {
             m: self.m,
             g: self.g,
@@ -250,9 +237,9 @@ impl QuadrotorConfig {
             tau_m: self.tau_m,
             inertia: [self.ixx, self.iyy, self.izz],
             drag: if self.drag { [self.ax, self.ay, self.az] } else { [0.0; 3] },
-            rotor_x,
-            rotor_y,
-            spin: self.spin,
+            rotor_x: rotors.x,
+            rotor_y: rotors.y,
+            spin: rotors.spin,
             gyro: self.gyro,
             spinup: self.spinup,
         }
