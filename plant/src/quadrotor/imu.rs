@@ -4,7 +4,7 @@
 
 use super::dynamics::{forces, QUAT, RATE, ROTOR, STATE_LEN, VEL};
 use super::frames::rotation;
-use super::Airframe;
+use super::{Airframe, QuadrotorConfig};
 
 /// One SplitMix64 output, advancing `state`.
 pub fn splitmix64(state: &mut u64) -> u64 {
@@ -61,25 +61,6 @@ impl Xoshiro256 {
     }
 }
 
-/// The IMU's noise densities, bias random walks, initial biases and seed (§6).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ImuConfig {
-    /// Gyro white-noise density N_g [rad/s/√Hz].
-    pub n_g: f64,
-    /// Gyro bias random walk K_g [rad/s²/√Hz].
-    pub k_g: f64,
-    /// Accelerometer white-noise density N_a [m/s²/√Hz].
-    pub n_a: f64,
-    /// Accelerometer bias random walk K_a [m/s³/√Hz].
-    pub k_a: f64,
-    /// Initial gyro bias b_g,0 [rad/s].
-    pub b_g0: [f64; 3],
-    /// Initial accelerometer bias b_a,0 [m/s²].
-    pub b_a0: [f64; 3],
-    /// The generator's seed.
-    pub seed: u64,
-}
-
 /// One IMU sample: body rates and specific force in B.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ImuSample {
@@ -101,12 +82,12 @@ pub struct Imu {
 }
 
 impl Imu {
-    /// The IMU at sample 0 of a run at `rate_hz`.
-    pub fn new(config: &ImuConfig, rate_hz: f64, dt: f64) -> Imu {
+    /// The IMU of `config` at sample 0 of a run at `rate_hz`.
+    pub fn new(config: &QuadrotorConfig, rate_hz: f64, dt: f64) -> Imu {
         let root_rate = rate_hz.sqrt();
         let root_dt = dt.sqrt();
         Imu {
-            rng: Xoshiro256::seeded(config.seed),
+            rng: Xoshiro256::seeded(config.imu_seed),
             gyro_bias: config.b_g0,
             accel_bias: config.b_a0,
             sigma: [config.n_g * root_rate, config.n_a * root_rate],

@@ -13,7 +13,7 @@ mod imu;
 
 pub use dynamics::{derivative, forces, rk4_step, POS, QUAT, RATE, ROTOR, STATE_LEN, VEL};
 pub use frames::{euler_of_quaternion, quaternion_of_euler, rotation, Quaternion};
-pub use imu::{splitmix64, Imu, ImuConfig, ImuSample, Xoshiro256};
+pub use imu::{splitmix64, Imu, ImuSample, Xoshiro256};
 
 pub use attitude_model::Layout;
 use attitude_model::Rotors;
@@ -294,15 +294,6 @@ impl Quadrotor {
         x[QUAT..QUAT + 4].copy_from_slice(&quaternion_of_euler(&config.attitude));
         x[RATE..RATE + 3].copy_from_slice(&config.rates);
         x[ROTOR..ROTOR + 4].copy_from_slice(&config.rotor_speeds.unwrap_or([config.hover_speed(); 4]));
-        let imu_config = ImuConfig {
-            n_g: config.n_g,
-            k_g: config.k_g,
-            n_a: config.n_a,
-            k_a: config.k_a,
-            b_g0: config.b_g0,
-            b_a0: config.b_a0,
-            seed: config.imu_seed,
-        };
         Ok(Quadrotor {
             airframe: config.airframe(),
             x,
@@ -310,7 +301,7 @@ impl Quadrotor {
             h: [h, 0.5 * h, h / 6.0],
             substeps: config.substeps,
             omega_limits: [config.omega_min, config.omega_max],
-            imu: config.imu.then(|| Imu::new(&imu_config, rate_hz, dt)),
+            imu: config.imu.then(|| Imu::new(config, rate_hz, dt)),
             k: 0,
         })
     }
