@@ -32,15 +32,30 @@ fn parsed(path: &std::path::Path, headed: bool) -> (String, Vec<Vec<f64>>) {
     (header, lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect())
 }
 
+/// The `[quadrotor]` tables flown: both layouts, both motor modes, IMU on and off, and one that
+/// changes every other key (spin set, initial state, switches, limits, sub-steps, IMU model).
+const TABLES: [&str; 5] = [
+    "layout = \"plus\"\ntau_m = 0.02\nimu = true\n",
+    "layout = \"x\"\ntau_m = 0.02\nimu = false\n",
+    "layout = \"plus\"\ntau_m = 0\nimu = false\n",
+    "layout = \"x\"\ntau_m = 0\nimu = true\n",
+    "layout = \"x\"\nspin = [-1, 1, -1, 1]\nattitude = [0.2, -0.15, 0.6]\nrates = [0.3, -0.2, 0.1]\nposition = [1, 2, 3]\n\
+     velocity = [0.5, -0.25, 0.1]\nrotor_speeds = [500, 600, 700, 650]\ngyro = false\nspinup = false\ndrag = false\n\
+     omega_min = 100\nomega_max = 900\nsubsteps = 4\ntau_m = 0.05\nm = 0.5\nixx = 5e-3\nimu = true\nimu_seed = 7\n\
+     n_g = 1e-3\nk_a = 1e-2\nb_g0 = [0.01, 0, -0.02]\n",
+];
+
 #[test]
 fn the_open_loop_quadrotor_equals_the_reference_in_every_column() {
     let scratch = Scratch::new("quadrotor_open_loop");
-    let (rate, duration) = (1000.0, 1.0);
-    std::fs::write(scratch.file("cmds.csv"), commands(1000, 1.0 / rate)).unwrap();
-    for (layout, tau_m, imu) in [("plus", "0.02", true), ("x", "0.02", false), ("plus", "0", false), ("x", "0", true)] {
-        let config = scratch.file("quad.toml");
-        std::fs::write(&config, format!("[quadrotor]\nlayout = \"{layout}\"\ntau_m = {tau_m}\nimu = {imu}\n")).unwrap();
+    for (case, table) in TABLES.iter().enumerate() {
+        // The last table also runs at another rate.
+        let rate: f64 = if case == TABLES.len() - 1 { 500.0 } else { 1000.0 };
+        let intervals = rate as u64;
+        std::fs::write(scratch.file("cmds.csv"), commands(intervals, 1.0 / rate)).unwrap();
+        std::fs::write(scratch.file("quad.toml"), format!("[quadrotor]\n{table}")).unwrap();
         let (ours, theirs) = (scratch.file("ours.csv"), scratch.file("reference.csv"));
+        let rate_arg = rate.to_string();
         let out = attitude_rt(&[
             "sim",
             "--world",
@@ -48,7 +63,7 @@ fn the_open_loop_quadrotor_equals_the_reference_in_every_column() {
             "--motors",
             &scratch.arg("cmds.csv"),
             "--rate",
-            "1000",
+            &rate_arg,
             "--duration",
             "1",
             "--config",
@@ -60,27 +75,28 @@ fn the_open_loop_quadrotor_equals_the_reference_in_every_column() {
         assert!(out.status.success(), "{}", stderr(&out));
         let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/reference/quadrotor_open_loop.py");
         let reference = Command::new("python3")
-            .args([script, &scratch.arg("cmds.csv"), &rate.to_string(), &duration.to_string(), layout, tau_m, if imu { "1" } else { "0" }])
-            .arg(&theirs)
+            .args([script, &scratch.arg("cmds.csv"), &rate_arg, "1", &scratch.arg("quad.toml"), &scratch.arg("reference.csv")])
             .output()
-            .expect("python3 runs the reference (the suite needs python3)");
+            .expect("python3 runs the reference (the suite needs python3 3.11 or later, for tomllib)");
         assert!(reference.status.success(), "{}", String::from_utf8_lossy(&reference.stderr));
         let (header, rows) = parsed(&ours, true);
+        let imu = table.contains("imu = true");
         let expected = "k,t,x,y,z,vx,vy,vz,qw,qx,qy,qz,roll,pitch,yaw,p,q,r,w1,w2,w3,w4,c1,c2,c3,c4";
         assert_eq!(header, if imu { format!("{expected},gx,gy,gz,ax,ay,az") } else { expected.to_string() });
         // The reference writes no header: its first row is sample 0.
         let reference_rows = parsed(&theirs, false).1;
-        assert_eq!(reference_rows.len(), rows.len(), "{layout} τ_m {tau_m}");
-        assert_eq!(rows.len(), 1001);
+        assert_eq!((rows.len(), reference_rows.len()), (intervals as usize + 1, intervals as usize + 1), "table {case}");
         for (row, other) in rows.iter().zip(&reference_rows) {
             assert_eq!(row.len(), other.len());
             for (j, (a, b)) in row.iter().zip(other).enumerate() {
-                assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()), "{layout} τ_m {tau_m}: row {} column {j}: {a} vs {b}", row[0]);
+                assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()), "table {case}: row {} column {j}: {a} vs {b}", row[0]);
             }
         }
         // The clip reached the log: 1200 → ω_max at k = 300, −10 → ω_min at k = 400.
-        assert_eq!((rows[300][24], rows[400][25]), (1000.0, 0.0));
-        assert!(rows[1000][22..26].iter().all(|c| c.is_nan()), "no command at the last sample");
+        let omega_max = if case == TABLES.len() - 1 { 900.0 } else { 1000.0 };
+        let omega_min = if case == TABLES.len() - 1 { 100.0 } else { 0.0 };
+        assert_eq!((rows[300][24], rows[400][25]), (omega_max, omega_min), "table {case}");
+        assert!(rows[intervals as usize][22..26].iter().all(|c| c.is_nan()), "no command at the last sample");
     }
 }
 

@@ -3,20 +3,32 @@
 plain Python floats (IEEE doubles, no FMA), as a second implementation to compare with
 `attitude-rt sim --world quadrotor` column by column.
 
-usage: quadrotor_open_loop.py CMDS.csv RATE_HZ DURATION_S LAYOUT TAU_M IMU(0|1) OUT.csv
+usage: quadrotor_open_loop.py CMDS.csv RATE_HZ DURATION_S CONFIG.toml OUT.csv
+
+CONFIG.toml's [quadrotor] table is read with the spec's defaults (docs/quadrotor.md's keys).
 """
 import math
 import sys
+import tomllib
 
 
 def main():
-    cmds, rate, duration, layout, tau_m, imu_on, out = sys.argv[1:8]
-    rate, duration, tau_m, imu_on = float(rate), float(duration), float(tau_m), imu_on == "1"
-    m, g, l, k, b, i_m = 0.468, 9.81, 0.225, 2.980e-6, 1.140e-7, 3.357e-5
-    ixx, iyy, izz = 4.856e-3, 4.856e-3, 8.801e-3
-    ax = ay = az = 0.25
-    w_min, w_max, n_sub = 0.0, 1000.0, 10
-    spin = [1.0, -1.0, 1.0, -1.0]
+    cmds, rate, duration, config, out = sys.argv[1:6]
+    rate, duration = float(rate), float(duration)
+    with open(config, "rb") as f:
+        q = tomllib.load(f).get("quadrotor", {})
+    get = lambda key, default: float(q.get(key, default))
+    m, g, l, k, b, i_m = get("m", 0.468), get("g", 9.81), get("l", 0.225), get("k", 2.980e-6), get("b", 1.140e-7), get("i_m", 3.357e-5)
+    ixx, iyy, izz = get("ixx", 4.856e-3), get("iyy", 4.856e-3), get("izz", 8.801e-3)
+    drag_on = q.get("drag", True)
+    ax, ay, az = (get("ax", 0.25), get("ay", 0.25), get("az", 0.25)) if drag_on else (0.0, 0.0, 0.0)
+    gyro_on, spinup_on = q.get("gyro", True), q.get("spinup", True)
+    tau_m = get("tau_m", 0.02)
+    w_min, w_max, n_sub = get("omega_min", 0.0), get("omega_max", 1000.0), int(q.get("substeps", 10))
+    spin = [float(v) for v in q.get("spin", [1, -1, 1, -1])]
+    layout = q.get("layout", "plus")
+    imu_on = q.get("imu", False)
+    n_g, k_g, n_a, k_a = get("n_g", 1.7e-4), get("k_g", 2.0e-5), get("n_a", 2.0e-3), get("k_a", 3.0e-3)
     if layout == "plus":
         rx, ry = [l, 0.0, -l, 0.0], [0.0, -l, 0.0, l]
     else:
@@ -29,8 +41,17 @@ def main():
     with open(cmds) as f:
         lines = [ln for ln in f.read().splitlines() if ln.strip()][1:]
     u = [[float(v) for v in ln.split(",")[1:5]] for ln in lines[:n]]
-    w_h = math.sqrt((m * g) / (4.0 * k))
-    X = [0.0] * 6 + [1.0, 0.0, 0.0, 0.0] + [0.0] * 3 + [w_h] * 4
+    phi, theta, psi = [float(v) for v in q.get("attitude", [0, 0, 0])]
+    cf, sf = math.cos(phi / 2.0), math.sin(phi / 2.0)
+    ct, st = math.cos(theta / 2.0), math.sin(theta / 2.0)
+    cp, sp = math.cos(psi / 2.0), math.sin(psi / 2.0)
+    q0 = [cf * ct * cp + sf * st * sp, sf * ct * cp - cf * st * sp, cf * st * cp + sf * ct * sp, cf * ct * sp - sf * st * cp]
+    if "rotor_speeds" in q:
+        w0 = [float(v) for v in q["rotor_speeds"]]
+    else:
+        w0 = [math.sqrt((m * g) / (4.0 * k))] * 4
+    X = ([float(v) for v in q.get("position", [0, 0, 0])] + [float(v) for v in q.get("velocity", [0, 0, 0])] + q0
+         + [float(v) for v in q.get("rates", [0, 0, 0])] + w0)
     instant = tau_m == 0.0
 
     def thrust_torques(om, spin_up):
@@ -49,7 +70,9 @@ def main():
     def f(X, wc):
         om = X[13:17]
         wd = [0.0] * 4 if instant else [(wc[i] - om[i]) / tau_m for i in range(4)]
-        T, tx, ty, tz, hr = thrust_torques(om, wd)
+        T, tx, ty, tz, hr = thrust_torques(om, wd if spinup_on else [0.0] * 4)
+        if not gyro_on:
+            hr = 0.0
         qw, qx, qy, qz = X[6:10]
         vx, vy, vz = X[3:6]
         r13 = 2.0 * (qx * qz + qw * qy)
@@ -64,7 +87,6 @@ def main():
                 ((((izz - ixx) * p) * r + hr * p) + ty) / iyy,
                 ((((ixx - iyy) * p) * q) + tz) / izz] + wd
 
-    state = [0xFFFFFFFFFFFFFFFF & 0]
     mask = (1 << 64) - 1
 
     def splitmix(s):
@@ -74,7 +96,7 @@ def main():
         z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & mask
         return s, z ^ (z >> 31)
 
-    s = 1
+    s = int(q.get("imu_seed", 1))
     words = []
     for _ in range(4):
         s, z = splitmix(s)
@@ -99,9 +121,10 @@ def main():
         u2 = (next_u64() >> 11) * 2.0 ** -53
         return math.sqrt(-2.0 * math.log(u1)) * math.cos(6.283185307179586 * u2)
 
-    bg, ba = [0.0] * 3, [0.0] * 3
-    sg, sa = 1.7e-4 * math.sqrt(rate), 2.0e-3 * math.sqrt(rate)
-    kg, ka = 2.0e-5 * math.sqrt(dt), 3.0e-3 * math.sqrt(dt)
+    bg = [float(v) for v in q.get("b_g0", [0, 0, 0])]
+    ba = [float(v) for v in q.get("b_a0", [0, 0, 0])]
+    sg, sa = n_g * math.sqrt(rate), n_a * math.sqrt(rate)
+    kg, ka = k_g * math.sqrt(dt), k_a * math.sqrt(dt)
     with open(out, "w") as o:
         for kk in range(n + 1):
             qw, qx, qy, qz = X[6:10]
