@@ -362,16 +362,23 @@ mod tests {
     }
 
     #[test]
-    fn a_spinning_thread_shows_its_cpu_time_and_little_run_delay() {
+    fn a_spinning_thread_shows_the_cpu_time_its_clock_counts_and_no_more_run_delay_than_wall_time() {
+        use crate::clock::{monotonic_ns, thread_cpu_ns};
+        let start = monotonic_ns();
         let mut probe = SchedProbe::open();
         assert!(probe.has_run_delay(), "no /proc/thread-self/schedstat");
-        let (cpu, _) = thread_usage();
-        let until = crate::clock::monotonic_ns() + 5_000_000;
-        while crate::clock::monotonic_ns() < until {}
-        let busy = thread_usage().0 - cpu;
-        // 5 ms of wall time spinning: on the CPU for most of it, unless the machine stalled.
-        assert!((1_000_000..=6_000_000).contains(&busy), "on-CPU {busy} ns of 5 ms spinning");
+        let (usage, _) = thread_usage();
+        // Spun until the thread's own CPU clock has counted 2 ms, however long the machine
+        // keeps it off the CPU: what getrusage reports is the same CPU time, rounded to
+        // microseconds at both ends.
+        let cpu_start = thread_cpu_ns();
+        while thread_cpu_ns() < cpu_start + 2_000_000 {}
+        let spun = thread_cpu_ns() - cpu_start;
+        let busy = thread_usage().0 - usage;
         let (run_delay, _) = probe.since_last();
-        assert!(run_delay < 1_000_000_000, "run delay {run_delay} ns over 5 ms");
+        let wall = monotonic_ns() - start;
+        assert!(busy + 2_000 >= 2_000_000 && busy <= spun + 1_000_000, "getrusage {busy} ns for {spun} ns of the thread's CPU clock");
+        // Waiting to run is part of the time the test took, never more.
+        assert!(run_delay <= wall, "run delay {run_delay} ns over {wall} ns of wall time");
     }
 }
