@@ -26,8 +26,17 @@ fn plain_lines_each_second_agree_with_the_runs_final_report() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("monitor_plain");
     let prefix = unique_prefix("monitor-plain");
-    let monitor =
-        command(&["monitor", "--prefix", &prefix, "--plain", "--seconds", "7"]).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    // The monitor runs until it is told to stop, once a line after the run says it ended: a
+    // run's start (two processes, the plant's spin calibration) takes longer beside a CPU hog,
+    // so no fixed number of seconds is sure to cover it.
+    let mut monitor = command(&["monitor", "--prefix", &prefix, "--plain"]).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    let stdout = monitor.stdout.take().unwrap();
+    let (sender, received) = std::sync::mpsc::channel();
+    let reader = std::thread::spawn(move || {
+        for line in std::io::BufRead::lines(std::io::BufReader::new(stdout)).map_while(Result::ok) {
+            let _ = sender.send(line);
+        }
+    });
     let run = command(&[
         "run",
         "--mode",
@@ -47,12 +56,21 @@ fn plain_lines_each_second_agree_with_the_runs_final_report() {
     .output()
     .unwrap();
     assert!(run.status.success(), "{}", stderr(&run));
+    let mut lines: Vec<HashMap<String, String>> = Vec::new();
+    while lines.last().is_none_or(|l| l.get("status").map(String::as_str) != Some("ended")) {
+        let line = received.recv_timeout(Duration::from_secs(30)).unwrap_or_else(|_| panic!("no line said the run ended within 30 s: {lines:?}"));
+        lines.push(fields(&line));
+    }
+    common::signal(&monitor, "INT");
     let monitor = monitor.wait_with_output().unwrap();
     assert!(monitor.status.success(), "{}", stderr(&monitor));
-    let lines: Vec<HashMap<String, String>> = String::from_utf8(monitor.stdout).unwrap().lines().map(fields).collect();
+    reader.join().unwrap();
     let (plant, controller) = (read_json(&scratch.file("plant.json")), read_json(&scratch.file("controller.json")));
-    // One line a second, each with the round trip's p50 and p99.9 and the misses by class.
-    assert_eq!(lines.len(), 7, "{lines:?}");
+    // A line a second (t counts the monitor's seconds), each with the round trip's p50 and
+    // p99.9 and the misses by class.
+    for pair in lines.windows(2) {
+        assert!(number(&pair[1], "t") > number(&pair[0], "t"), "{lines:?}");
+    }
     let running: Vec<&HashMap<String, String>> = lines.iter().filter(|l| l["status"] == "running").collect();
     assert!(running.len() >= 4, "{lines:?}");
     for l in &lines {

@@ -13,7 +13,7 @@ use attitude_rt::recording::read::Recorded;
 use attitude_rt::recording::Channel;
 use attitude_wire::samples::StateSample;
 use common::{
-    attitude_rt, await_plant, await_plant_answers, command, csv_column, one_pair_at_a_time, read_json, signal, spawn, stderr, stdout, unique_prefix,
+    attitude_rt, await_controller, await_plant, command, csv_column, one_pair_at_a_time, read_json, signal, spawn, stderr, stdout, unique_prefix,
     Scratch,
 };
 use std::path::{Path, PathBuf};
@@ -164,7 +164,11 @@ fn a_stalled_controller_replays_identical_with_its_superseded_states_marked() {
         &scratch.arg("plant.json"),
         "--quiet",
     ]);
-    await_plant_answers(&prefix, 1000);
+    // Stopped once the controller has taken 1000 states (its own live statistics), a third of
+    // the way into the run. Not after 1000 answers in the plant's budget: beside a CPU hog a
+    // controller that shares its core answers most states after the budget, and the plant's
+    // count of timed answers may not reach 1000 before the run ends.
+    await_controller(&prefix, "1000 states taken", |s| s.cycles >= 1000);
     signal(&controller, "STOP");
     std::thread::sleep(Duration::from_millis(300));
     signal(&controller, "CONT");
@@ -222,9 +226,10 @@ fn a_killed_and_restarted_controller_replays_identical_in_each_of_its_files() {
     let spawned_ns = monotonic_ns();
     let plant = spawn(&plant_args);
     let mut first = controller(&first_file);
-    // 2.5 s of states at 200 Hz, past the writer's first flushes (once a second): the killed
-    // file holds what ran by its last flush.
-    await_plant_answers(&prefix, 500);
+    // 2.5 s of states at 200 Hz taken by the controller (its own live statistics, which a
+    // CPU hog does not hold back as it may the answers within the plant's budget), past the
+    // writer's first flushes (once a second): the killed file holds what ran by its last flush.
+    await_controller(&prefix, "500 states taken", |s| s.cycles >= 500);
     first.kill().unwrap();
     first.wait().unwrap();
     await_plant(&prefix, "the killed controller's outage", |s| s.outages >= 1 && s.silent_cycles >= 6);
