@@ -26,10 +26,10 @@ pub fn forces(a: &Airframe, omega: &[f64], spin_up: &[f64; 4]) -> (f64, [f64; 3]
         let t_i = a.k * w2;
         let q_i = a.b * w2 + a.i_m * spin_up[i];
         thrust += t_i;
-        tx += a.rotor_y[i] * t_i;
-        ty -= a.rotor_x[i] * t_i;
-        tz -= a.spin[i] * q_i;
-        s += a.spin[i] * omega[i];
+        tx += a.rotors.y[i] * t_i;
+        ty -= a.rotors.x[i] * t_i;
+        tz -= a.rotors.spin[i] * q_i;
+        s += a.rotors.spin[i] * omega[i];
     }
     let h_r = if a.gyro { a.i_m * s } else { 0.0 };
     (thrust, [tx, ty, tz], h_r)

@@ -172,12 +172,8 @@ pub struct Airframe {
     pub inertia: [f64; 3],
     /// Ax, Ay, Az, or zeros with drag off.
     pub drag: [f64; 3],
-    /// x_i and y_i of each rotor in B [m].
-    pub rotor_x: [f64; 4],
-    /// y_i of each rotor.
-    pub rotor_y: [f64; 4],
-    /// s_i of each rotor.
-    pub spin: [f64; 4],
+    /// Where each rotor sits in B and which way it spins.
+    pub rotors: Rotors,
     /// The gyroscopic term on.
     pub gyro: bool,
     /// The spin-up torque on.
@@ -227,7 +223,6 @@ impl QuadrotorConfig {
 
     /// The numbers of the right-hand side.
     pub fn airframe(&self) -> Airframe {
-        let rotors = Rotors::new(self.layout, self.l, self.spin);
         Airframe {
             m: self.m,
             g: self.g,
@@ -237,9 +232,7 @@ impl QuadrotorConfig {
             tau_m: self.tau_m,
             inertia: [self.ixx, self.iyy, self.izz],
             drag: if self.drag { [self.ax, self.ay, self.az] } else { [0.0; 3] },
-            rotor_x: rotors.x,
-            rotor_y: rotors.y,
-            spin: rotors.spin,
+            rotors: Rotors::new(self.layout, self.l, self.spin),
             gyro: self.gyro,
             spinup: self.spinup,
         }
