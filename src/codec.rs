@@ -1,6 +1,7 @@
 //! Conversions between the bridge's wire samples (plain arrays) and the libraries' types: the
 //! only place that knows both.
 
+use attitude_wire::header::CommandWire;
 use attitude_closed_loop::{Answer, Measurement, PaperAnswer, PaperWorld, PlantSide};
 use attitude_controller::{AxisDiagnostics, ControlInput};
 use attitude_model::AttitudeState;

@@ -3,6 +3,7 @@
 
 mod common;
 
+use attitude_wire::header::{CommandWire, StateWire};
 use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::transport::{ControllerEndpoint, WakeUps};
 use attitude_controller::{AttitudeController, ControllerConfig};

@@ -5,6 +5,7 @@
 //! of accepted samples holds of none if none is accepted, so each test also asserts that its
 //! strategy reaches the accepting path (and the refusing one) often enough to mean something.
 
+use attitude_wire::header::CommandWire;
 use attitude_closed_loop::actuation::Actuation;
 use attitude_controller::{AttitudeController, ControlInput, ControllerConfig, Law};
 use attitude_model::AttitudeState;

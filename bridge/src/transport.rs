@@ -5,7 +5,8 @@
 //! observer to keep up at kilohertz rates, and `<prefix>/identity`, who the controller is.
 
 use crate::clock::{monotonic_ns, sleep_until};
-use attitude_wire::samples::{DiagnosticsSample, IdentitySample, StateSample, TorqueSample, WIRE_VERSION};
+use attitude_wire::header::WireSet;
+use attitude_wire::samples::{DiagnosticsSample, IdentitySample, PaperWire, WIRE_VERSION};
 use core::fmt::Debug;
 use core::time::Duration;
 use iceoryx2::port::listener::Listener;
@@ -277,12 +278,11 @@ fn existing_payload<S: Service>(config: &Config, name: &str) -> Option<PayloadLa
 
 /// A payload that can travel through the services.
 pub trait Payload: Debug + ZeroCopySend + Copy + 'static {}
-impl Payload for StateSample {}
-impl Payload for TorqueSample {}
-impl Payload for DiagnosticsSample {}
-impl Payload for IdentitySample {}
-impl Payload for attitude_wire::fault_control::FaultRequest {}
-impl Payload for attitude_wire::fault_control::FaultResponse {}
+impl<T: Debug + ZeroCopySend + Copy + 'static> Payload for T {}
+
+/// A world's wire whose three samples iceoryx2 can carry: what the endpoints are typed by.
+pub trait Wire: WireSet<State: Payload, Command: Payload, Diagnostics: Payload> {}
+impl<W: WireSet<State: Payload, Command: Payload, Diagnostics: Payload>> Wire for W {}
 
 /// The ports of an endpoint off the round trip, diagnostics and identity, by role: the
 /// controller publishes them ([`TelemetryOut`]), the plant subscribes ([`TelemetryIn`]), and each
@@ -290,23 +290,25 @@ impl Payload for attitude_wire::fault_control::FaultResponse {}
 pub trait Telemetry<S: Service>: Sized {
     /// The role whose ports these are.
     const ROLE: Role;
+    /// The world's diagnostics sample.
+    type Diagnostics: Payload;
     /// Opens the ports on the two services.
     fn open(
-        diagnostics: &publish_subscribe::PortFactory<S, DiagnosticsSample, ()>,
+        diagnostics: &publish_subscribe::PortFactory<S, Self::Diagnostics, ()>,
         identity: &publish_subscribe::PortFactory<S, IdentitySample, ()>,
         prefix: &str,
     ) -> Result<Self, TransportError>;
 }
 
 /// The controller's telemetry ports: it publishes its diagnostics and identity.
-pub struct TelemetryOut<S: Service> {
-    diagnostics: Publisher<S, DiagnosticsSample, ()>,
+pub struct TelemetryOut<S: Service, D: Payload = DiagnosticsSample> {
+    diagnostics: Publisher<S, D, ()>,
     identity: Publisher<S, IdentitySample, ()>,
 }
 
 /// The plant's telemetry ports: it receives the controller's diagnostics and identity.
-pub struct TelemetryIn<S: Service> {
-    diagnostics: Subscriber<S, DiagnosticsSample, ()>,
+pub struct TelemetryIn<S: Service, D: Payload = DiagnosticsSample> {
+    diagnostics: Subscriber<S, D, ()>,
     identity: Subscriber<S, IdentitySample, ()>,
 }
 
@@ -328,11 +330,12 @@ fn subscriber_on<S: Service, T: Payload>(service: &publish_subscribe::PortFactor
     service.subscriber_builder().create().map_err(|e| setup_error("create subscriber on", &service.name().to_string(), e))
 }
 
-impl<S: Service> Telemetry<S> for TelemetryOut<S> {
+impl<S: Service, D: Payload> Telemetry<S> for TelemetryOut<S, D> {
     const ROLE: Role = Role::Controller;
+    type Diagnostics = D;
 
     fn open(
-        diagnostics: &publish_subscribe::PortFactory<S, DiagnosticsSample, ()>,
+        diagnostics: &publish_subscribe::PortFactory<S, D, ()>,
         identity: &publish_subscribe::PortFactory<S, IdentitySample, ()>,
         prefix: &str,
     ) -> Result<Self, TransportError> {
@@ -343,11 +346,12 @@ impl<S: Service> Telemetry<S> for TelemetryOut<S> {
     }
 }
 
-impl<S: Service> Telemetry<S> for TelemetryIn<S> {
+impl<S: Service, D: Payload> Telemetry<S> for TelemetryIn<S, D> {
     const ROLE: Role = Role::Plant;
+    type Diagnostics = D;
 
     fn open(
-        diagnostics: &publish_subscribe::PortFactory<S, DiagnosticsSample, ()>,
+        diagnostics: &publish_subscribe::PortFactory<S, D, ()>,
         identity: &publish_subscribe::PortFactory<S, IdentitySample, ()>,
         _prefix: &str,
     ) -> Result<Self, TransportError> {
@@ -386,10 +390,14 @@ pub struct Endpoint<S: Service, Out: Payload, In: Payload, T: Telemetry<S>> {
 /// A loaned, not yet written sample of the endpoint's publisher.
 type Loan<S, Out> = SampleMutUninit<S, core::mem::MaybeUninit<Out>, ()>;
 
-/// The plant's endpoint: publishes state, receives torque, diagnostics and identity.
-pub type PlantEndpoint<S> = Endpoint<S, StateSample, TorqueSample, TelemetryIn<S>>;
-/// The controller's endpoint: publishes torque, diagnostics and identity, receives state.
-pub type ControllerEndpoint<S> = Endpoint<S, TorqueSample, StateSample, TelemetryOut<S>>;
+/// The plant's endpoint in world wire `W`: publishes state, receives commands, diagnostics and
+/// identity.
+pub type PlantEndpoint<S, W = PaperWire> =
+    Endpoint<S, <W as WireSet>::State, <W as WireSet>::Command, TelemetryIn<S, <W as WireSet>::Diagnostics>>;
+/// The controller's endpoint in world wire `W`: publishes commands, diagnostics and identity,
+/// receives state.
+pub type ControllerEndpoint<S, W = PaperWire> =
+    Endpoint<S, <W as WireSet>::Command, <W as WireSet>::State, TelemetryOut<S, <W as WireSet>::Diagnostics>>;
 
 /// A set-up failure: what could not be done to `name`, and iceoryx2's reason.
 pub(crate) fn setup_error(what: &str, name: &str, e: impl Debug) -> TransportError {
@@ -452,7 +460,7 @@ impl<S: Service, Out: Payload, In: Payload, T: Telemetry<S>> Endpoint<S, Out, In
         let in_service = open_pubsub::<S, In>(&node, in_name, SUBSCRIBER_BUFFER)?;
         let publisher = role_publisher(&out_service, role, prefix)?;
         let subscriber = subscriber_on(&in_service)?;
-        let diagnostics_service = open_pubsub::<S, DiagnosticsSample>(&node, &diagnostics_service_name(prefix), DIAGNOSTICS_BUFFER)?;
+        let diagnostics_service = open_pubsub::<S, T::Diagnostics>(&node, &diagnostics_service_name(prefix), DIAGNOSTICS_BUFFER)?;
         let identity_service = open_pubsub::<S, IdentitySample>(&node, &identity_service_name(prefix), SUBSCRIBER_BUFFER)?;
         let telemetry = T::open(&diagnostics_service, &identity_service, prefix)?;
         let wake_service = open_event(&node, out_name)?;
@@ -548,7 +556,7 @@ impl<S: Service, Out: Payload, In: Payload, T: Telemetry<S>> Endpoint<S, Out, In
     }
 }
 
-impl<S: Service> PlantEndpoint<S> {
+impl<S: Service, State: Payload, Command: Payload, D: Payload> Endpoint<S, State, Command, TelemetryIn<S, D>> {
     /// Opens (creating if needed) the services under `prefix` as the plant, in the default domain.
     pub fn open(prefix: &str, wake_ups: WakeUps) -> Result<Self, TransportError> {
         Self::open_in("", prefix, wake_ups)
@@ -560,7 +568,7 @@ impl<S: Service> PlantEndpoint<S> {
     }
 
     /// The oldest buffered diagnostics sample of the controller.
-    pub fn try_receive_diagnostics(&self) -> Result<Option<DiagnosticsSample>, TransportError> {
+    pub fn try_receive_diagnostics(&self) -> Result<Option<D>, TransportError> {
         receive_once(&self.telemetry.diagnostics)
     }
 
@@ -570,7 +578,7 @@ impl<S: Service> PlantEndpoint<S> {
     }
 }
 
-impl<S: Service> ControllerEndpoint<S> {
+impl<S: Service, Command: Payload, State: Payload, D: Payload> Endpoint<S, Command, State, TelemetryOut<S, D>> {
     /// Opens (creating if needed) the services under `prefix` as the controller, in the default
     /// domain.
     pub fn open(prefix: &str, wake_ups: WakeUps) -> Result<Self, TransportError> {
@@ -583,7 +591,7 @@ impl<S: Service> ControllerEndpoint<S> {
     }
 
     /// Publishes the controller's diagnostics of one sample.
-    pub fn publish_diagnostics(&self, sample: &DiagnosticsSample) -> Result<(), TransportError> {
+    pub fn publish_diagnostics(&self, sample: &D) -> Result<(), TransportError> {
         publish_once(&self.telemetry.diagnostics, sample)
     }
 

@@ -14,6 +14,7 @@
 #[path = "../tests/hosts/mod.rs"]
 mod hosts;
 
+use attitude_wire::header::CommandWire;
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns};
 use attitude_bridge::latency::LatencyHistogram;
 use attitude_gateway::{decode, publisher, zenoh_config, Options, Side};

@@ -2,6 +2,7 @@
 //! steps the controller's half of the closed loop on it, and writes the torque, then the
 //! diagnostics; what happened goes to the loop's [`ControllerRecorder`].
 
+use attitude_wire::header::{CommandWire, StateWire};
 use super::controller_recorder::{ControllerEvent, ControllerRecorder, SentKind, StateFate, StepTiming};
 use super::liveness::{await_peer, peer_alive};
 use super::loop_start::{start_loop, LoopStart, Margin};

@@ -2,6 +2,7 @@
 //! a tape, which turns them into [`Record`]s for the writer thread's ring (no allocation, no
 //! system call), and at the end adds the misses, the outages and what was in force.
 
+use attitude_wire::header::StateWire;
 use super::controller_recorder::{ControllerEvent, SentKind, StateFate};
 use super::loop_start::LoopTape;
 use super::plant_recorder::PlantEvent;

@@ -1,5 +1,5 @@
 //! The attitude-rt wire format, without a transport: the versioned `#[repr(C)]` samples
-//! ([`samples`]), the checks every receiver makes before using one and their counters
+//! ([`samples`]) and the header every world's samples share ([`header`]), the checks every receiver makes before using one and their counters
 //! ([`validate`], counted by cause in a [`tally::Tally`]), and the live statistics snapshot
 //! ([`statistics`]). The gateway, the fuzz
 //! tests, the C header (`include/attitude_rt.h`) and any other client need only this crate; the
@@ -7,6 +7,7 @@
 //! the services (`attitude-bridge`).
 
 pub mod fault_control;
+pub mod header;
 pub mod samples;
 pub mod statistics;
 pub mod tally;

@@ -7,7 +7,10 @@
 //! appear, no padding: every type is `bytemuck::Pod`. A change of layout bumps
 //! [`WIRE_VERSION`] and the type names.
 
+use crate::header::{CommandWire, DiagnosticsWire, StateWire, WireSet};
+use crate::validate::StateRejection;
 use bytemuck::{Pod, Zeroable};
+use core::f64::consts::FRAC_PI_2;
 #[cfg(feature = "iceoryx2")]
 use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
@@ -262,22 +265,117 @@ impl StateSample {
     pub fn applied(&self) -> Option<[f64; 3]> {
         (self.flags & STATE_FLAG_APPLIED != 0).then_some(self.applied_torque)
     }
+}
 
-    /// Whether this is the run's last sample.
-    pub fn is_last(&self) -> bool {
-        self.flags & STATE_FLAG_LAST != 0
+/// The paper world's wire: [`StateSample`], [`TorqueSample`], [`DiagnosticsSample`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PaperWire;
+
+impl WireSet for PaperWire {
+    type State = StateSample;
+    type Command = TorqueSample;
+    type Diagnostics = DiagnosticsSample;
+}
+
+impl StateWire for StateSample {
+    fn blank() -> StateSample {
+        StateSample::blank()
     }
 
-    /// Whether the plant publishes on a wall-clock schedule (`STATE_FLAG_PACED`).
-    pub fn is_paced(&self) -> bool {
-        self.flags & STATE_FLAG_PACED != 0
+    fn version(&self) -> u32 {
+        self.version
+    }
+
+    fn flags(&self) -> u32 {
+        self.flags
+    }
+
+    fn seq(&self) -> u64 {
+        self.seq
+    }
+
+    fn t_pub_ns(&self) -> u64 {
+        self.t_pub_ns
+    }
+
+    fn period_ns(&self) -> u64 {
+        self.period_ns
+    }
+
+    fn set_t_pub_ns(&mut self, t_pub_ns: u64) {
+        self.t_pub_ns = t_pub_ns;
+    }
+
+    /// Finite angles, rates, applied torque and set-point; roll, pitch and every set-point angle
+    /// within (−π/2, π/2), where the law's Euler angles are defined.
+    fn check_values(&self) -> Result<(), StateRejection> {
+        if ![&self.angle, &self.rate, &self.applied_torque, &self.setpoint].into_iter().flatten().all(|v| v.is_finite()) {
+            return Err(StateRejection::NonFinite);
+        }
+        if self.angle[..2].iter().chain(self.setpoint.iter()).any(|a| a.abs() >= FRAC_PI_2) {
+            return Err(StateRejection::AngleOutOfRange);
+        }
+        Ok(())
+    }
+
+    /// The same t_sim_ns, angles, rates and set-point.
+    fn same_measurement(&self, other: &StateSample) -> bool {
+        (self.t_sim_ns, self.angle, self.rate, self.setpoint) == (other.t_sim_ns, other.angle, other.rate, other.setpoint)
     }
 }
 
-impl TorqueSample {
-    /// The answer to `state` with status `status` and torque `torque` [N·m].
-    pub fn answer(state: &StateSample, t_pub_ns: u64, status: u32, torque: [f64; 3]) -> TorqueSample {
-        TorqueSample { version: WIRE_VERSION, status, seq: state.seq, state_t_pub_ns: state.t_pub_ns, t_pub_ns, torque }
+impl CommandWire for TorqueSample {
+    type Values = [f64; 3];
+
+    fn answer<S: StateWire>(state: &S, t_pub_ns: u64, status: u32, torque: [f64; 3]) -> TorqueSample {
+        TorqueSample { version: WIRE_VERSION, status, seq: state.seq(), state_t_pub_ns: state.t_pub_ns(), t_pub_ns, torque }
+    }
+
+    fn version(&self) -> u32 {
+        self.version
+    }
+
+    fn status(&self) -> u32 {
+        self.status
+    }
+
+    fn seq(&self) -> u64 {
+        self.seq
+    }
+
+    fn state_t_pub_ns(&self) -> u64 {
+        self.state_t_pub_ns
+    }
+
+    fn t_pub_ns(&self) -> u64 {
+        self.t_pub_ns
+    }
+
+    fn values(&self) -> [f64; 3] {
+        self.torque
+    }
+
+    fn restamped(&self, state_t_pub_ns: u64, t_pub_ns: u64) -> TorqueSample {
+        TorqueSample { state_t_pub_ns, t_pub_ns, ..*self }
+    }
+}
+
+impl DiagnosticsWire for DiagnosticsSample {
+    fn version(&self) -> u32 {
+        self.version
+    }
+
+    fn seq(&self) -> u64 {
+        self.seq
+    }
+
+    fn values_finite(&self) -> bool {
+        self.axes.iter().all(|a| {
+            [a.lambda1, a.lambda2, a.psi[0], a.psi[1], a.sliding, a.robust_input, a.mrac_input]
+                .into_iter()
+                .chain([a.disturbance_estimate, a.h[0], a.h[1], a.h1, a.h2, a.xi_hat[0], a.xi_hat[1]])
+                .all(f64::is_finite)
+        })
     }
 }
 

@@ -3,12 +3,9 @@
 //! reaches the control law or the simulation. Every peer-supplied integer is compared with
 //! checked or saturating arithmetic: a hostile value cannot overflow.
 
-use crate::samples::{
-    DiagnosticsSample, IdentitySample, StateSample, TorqueSample, TORQUE_STATUS_DIVERGED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED,
-    WIRE_VERSION,
-};
+use crate::header::{CommandWire, DiagnosticsWire, StateWire};
+use crate::samples::{IdentitySample, TORQUE_STATUS_DIVERGED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED, WIRE_VERSION};
 use crate::tally::{Cause, Tally};
-use core::f64::consts::FRAC_PI_2;
 use serde::{Deserialize, Serialize};
 
 /// Why a state sample was rejected.
@@ -111,10 +108,6 @@ impl Cause for TorqueRejection {
 /// Tolerance for a time stamp ahead of the receiver's clock [ns].
 pub const FUTURE_TOLERANCE_NS: u64 = 1_000_000;
 
-fn finite(values: &[f64]) -> bool {
-    values.iter().all(|v| v.is_finite())
-}
-
 /// Whose clock the peer's `t_pub_ns` stamps are read on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum), value(rename_all = "snake_case"))]
@@ -129,21 +122,16 @@ pub enum PeerClock {
 
 /// Checks a state sample received at `now_ns` by a controller running at `period_ns`;
 /// `max_age_ns` bounds how old its publish time may be, on a plant of the `same` clock.
-pub fn check_state(sample: &StateSample, now_ns: u64, period_ns: u64, max_age_ns: Option<u64>, clock: PeerClock) -> Result<(), StateRejection> {
-    if sample.version != WIRE_VERSION {
+pub fn check_state<S: StateWire>(sample: &S, now_ns: u64, period_ns: u64, max_age_ns: Option<u64>, clock: PeerClock) -> Result<(), StateRejection> {
+    if sample.version() != WIRE_VERSION {
         return Err(StateRejection::WrongVersion);
     }
-    if !(finite(&sample.angle) && finite(&sample.rate) && finite(&sample.applied_torque) && finite(&sample.setpoint)) {
-        return Err(StateRejection::NonFinite);
-    }
-    if sample.angle[..2].iter().chain(sample.setpoint.iter()).any(|a| a.abs() >= FRAC_PI_2) {
-        return Err(StateRejection::AngleOutOfRange);
-    }
-    if sample.period_ns.abs_diff(period_ns) > 1 {
+    sample.check_values()?;
+    if sample.period_ns().abs_diff(period_ns) > 1 {
         return Err(StateRejection::BadPeriod);
     }
-    let too_old = max_age_ns.is_some_and(|age| now_ns.saturating_sub(sample.t_pub_ns) > age);
-    if clock == PeerClock::Same && (too_old || sample.t_pub_ns > now_ns.saturating_add(FUTURE_TOLERANCE_NS)) {
+    let too_old = max_age_ns.is_some_and(|age| now_ns.saturating_sub(sample.t_pub_ns()) > age);
+    if clock == PeerClock::Same && (too_old || sample.t_pub_ns() > now_ns.saturating_add(FUTURE_TOLERANCE_NS)) {
         return Err(StateRejection::Stale);
     }
     Ok(())
@@ -151,39 +139,33 @@ pub fn check_state(sample: &StateSample, now_ns: u64, period_ns: u64, max_age_ns
 
 /// Checks a torque sample whose `seq` is the awaited state's, published at `state_t_pub_ns`,
 /// received at `now_ns` from a controller on `clock`, as a sample: version, status, echo and
-/// stamp. Returns the torque [N·m]; whether its values may be applied (finite, within the
-/// actuator's limit) is the plant's rule, not the wire's.
-pub fn check_torque(sample: &TorqueSample, state_t_pub_ns: u64, now_ns: u64, clock: PeerClock) -> Result<[f64; 3], TorqueRejection> {
-    if sample.version != WIRE_VERSION {
+/// stamp. Returns its values (the paper's torque [N·m]); whether they may be applied (finite,
+/// within the actuator's limit) is the world's rule, not the wire's.
+pub fn check_torque<C: CommandWire>(sample: &C, state_t_pub_ns: u64, now_ns: u64, clock: PeerClock) -> Result<C::Values, TorqueRejection> {
+    if sample.version() != WIRE_VERSION {
         return Err(TorqueRejection::WrongVersion);
     }
-    match sample.status {
+    match sample.status() {
         TORQUE_STATUS_OK => {}
         TORQUE_STATUS_STATE_REJECTED => return Err(TorqueRejection::ControllerRefused),
         TORQUE_STATUS_DIVERGED => return Err(TorqueRejection::ControllerDiverged),
         _ => return Err(TorqueRejection::UnknownStatus),
     }
-    if sample.state_t_pub_ns != state_t_pub_ns {
+    if sample.state_t_pub_ns() != state_t_pub_ns {
         return Err(TorqueRejection::EchoMismatch);
     }
-    let outside = sample.t_pub_ns < state_t_pub_ns || sample.t_pub_ns > now_ns.saturating_add(FUTURE_TOLERANCE_NS);
+    let outside = sample.t_pub_ns() < state_t_pub_ns || sample.t_pub_ns() > now_ns.saturating_add(FUTURE_TOLERANCE_NS);
     if clock == PeerClock::Same && outside {
         return Err(TorqueRejection::BadTimestamp);
     }
-    Ok(sample.torque)
+    Ok(sample.values())
 }
 
 /// Whether a diagnostics sample is of this build's wire version and every value is finite.
-pub fn diagnostics_are_valid(sample: &DiagnosticsSample) -> bool {
-    sample.version == WIRE_VERSION
-        && sample.axes.iter().all(|a| {
-            finite(&[a.lambda1, a.lambda2, a.psi[0], a.psi[1], a.sliding, a.robust_input, a.mrac_input])
-                && finite(&[a.disturbance_estimate, a.h[0], a.h[1], a.h1, a.h2, a.xi_hat[0], a.xi_hat[1]])
-        })
+pub fn diagnostics_are_valid<D: DiagnosticsWire>(sample: &D) -> bool {
+    sample.version() == WIRE_VERSION && sample.values_finite()
 }
 
-/// Whether an identity sample is of this build's wire version (its texts are read whatever
-/// their bytes: invalid UTF-8 is shown replaced).
 pub fn identity_is_valid(sample: &IdentitySample) -> bool {
     sample.version == WIRE_VERSION
 }
@@ -197,7 +179,8 @@ pub type TorqueRejections = Tally<TorqueRejection, 10>;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::samples::AxisDiagnosticsWire;
+    use crate::samples::{AxisDiagnosticsWire, DiagnosticsSample, StateSample, TorqueSample};
+    use core::f64::consts::FRAC_PI_2;
     use PeerClock::{Other, Same};
 
     fn state(angle: [f64; 3], t_pub_ns: u64) -> StateSample {
