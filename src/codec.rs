@@ -2,7 +2,11 @@
 //! only place that knows both.
 
 use attitude_wire::header::CommandWire;
-use attitude_closed_loop::{Answer, Measurement, PaperAnswer, PaperWorld, PlantSide};
+use crate::exit::{reported, ReportedRun};
+use crate::processes::{PlantTape, PlantWorld, ProcessError, SampleLog};
+use crate::settings::Settings;
+use attitude_closed_loop::sim_config::SimConfig;
+use attitude_closed_loop::{Answer, Measurement, PaperAnswer, PaperWorld, PlantSide, RunReport};
 use attitude_controller::{AxisDiagnostics, ControlInput};
 use attitude_model::AttitudeState;
 use attitude_plant::faults::{FaultSpec, FaultTarget, FaultType, InjectError};
@@ -10,8 +14,9 @@ use attitude_wire::fault_control::{
     FaultRequest, FaultResponse, FaultSpecWire, FAULT_CONTROL_VERSION, FAULT_OP_ADD, FAULT_OP_CLEAR, FAULT_OP_LIST, FAULT_STATUS_OK,
     FAULT_STATUS_REFUSED,
 };
+use attitude_wire::statistics::TrackingStats;
 use attitude_wire::samples::{
-    AxisDiagnosticsWire, DiagnosticsSample, JudgeDescription, StateSample, TorqueSample, STATE_FLAG_APPLIED, TORQUE_STATUS_DIVERGED,
+    AxisDiagnosticsWire, DiagnosticsSample, JudgeDescription, PaperWire, StateSample, TorqueSample, STATE_FLAG_APPLIED, TORQUE_STATUS_DIVERGED,
     TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED,
 };
 
@@ -160,6 +165,51 @@ pub fn answer_fault_request(plant: &mut PlantSide<PaperWorld>, request: &FaultRe
         }
         FAULT_OP_LIST => FaultResponse::new(FAULT_STATUS_OK, plant.index(), period_ns, slots(plant), &[]),
         _ => refused(plant, &["unknown operation"]),
+    }
+}
+
+/// The paper's airframe in the plant process.
+impl PlantWorld for PaperWorld {
+    type Wire = PaperWire;
+    type Run = ReportedRun;
+    type Log = SampleLog;
+    type Tape = PlantTape;
+
+    fn config(settings: &Settings) -> Result<SimConfig, ProcessError> {
+        Ok(settings.config.clone())
+    }
+
+    fn run(summary: RunReport) -> ReportedRun {
+        reported(summary)
+    }
+
+    fn state_sample(plant: &PlantSide<PaperWorld>, m: &Measurement, t_pub_ns: u64, flags: u32) -> StateSample {
+        state_sample(m, &plant.judge(), plant.period_ns(), t_pub_ns, flags)
+    }
+
+    fn reported(sample: &DiagnosticsSample) -> [AxisDiagnostics; 3] {
+        reported_axes(sample)
+    }
+
+    fn tracking(plant: &PlantSide<PaperWorld>, t: f64, m: &Measurement, applied: &[f64; 3]) -> TrackingStats {
+        let judge = plant.judge();
+        TrackingStats {
+            t,
+            angle: plant.truth().angle,
+            setpoint: m.setpoint,
+            reference: plant.reference().map(|p| p[0]),
+            torque: *applied,
+            angle_limit: judge.angle_limit,
+            torque_limit: judge.torque_limit[0],
+        }
+    }
+
+    fn answer_fault(plant: &mut PlantSide<PaperWorld>, request: &FaultRequest) -> FaultResponse {
+        answer_fault_request(plant, request)
+    }
+
+    fn fault_spec(plant: &PlantSide<PaperWorld>, slot: usize) -> Option<FaultSpec> {
+        plant.fault_slots().get(slot).copied().flatten()
     }
 }
 

@@ -174,7 +174,7 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
             most
         })
     };
-    let mut plant = PlantLoop::new(&settings, &outputs).unwrap();
+    let mut plant = PlantLoop::<attitude_closed_loop::PaperWorld>::new(&settings, &outputs).unwrap();
     // With faults in real time, one live fault is taken while the cycles are counted: half a
     // second into a run of 1.5 s of wall time, well after the 200 cycles of warm-up. (A lockstep
     // run is over before a request could land.)

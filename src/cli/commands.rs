@@ -109,7 +109,7 @@ pub fn plant(args: &PlantArgs) -> Result<(), Failure> {
         csv: args.output.csv.clone(),
         record: args.output.record_target(),
     };
-    let report = run_plant(&settings, &outputs).map_err(|e| Failure::Ended(e.cause(), format!("plant: {e}")));
+    let report = run_plant::<attitude_closed_loop::PaperWorld>(&settings, &outputs).map_err(|e| Failure::Ended(e.cause(), format!("plant: {e}")));
     attitude_bridge::transport::release_domain(settings.domain());
     let report = report?;
     write_json(args.output.json.as_ref(), &report)?;

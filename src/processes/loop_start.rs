@@ -14,7 +14,7 @@ use attitude_wire::statistics::StatsSample;
 use std::io;
 
 /// A loop's recording of its run.
-pub(super) trait LoopTape: Sized {
+pub trait LoopTape: Sized {
     /// Starts recording to `target` (before the loop takes its real-time settings).
     fn start(target: &RecordTarget, settings: &Settings) -> io::Result<Self>;
     /// The feed of the statistics thread's snapshots into the recording.

@@ -16,6 +16,7 @@ mod record_tap;
 mod report;
 mod sample_log;
 mod stats_tap;
+mod world;
 
 pub use controller_loop::{run_controller, ControllerLoop};
 pub use misses::{JOURNAL_CAPACITY, JOURNAL_HEADER};
@@ -24,7 +25,11 @@ pub use plant_loop::{run_plant, PlantLoop};
 pub use plant_recorder::ANSWER_WINDOW;
 pub use process_error::ProcessError;
 pub use report::{verdict, ControllerReport, Outage, PlantReport, PlantTransportReport, RecordingReport, RoundTripBreakdown, Verdict};
-pub use sample_log::MAX_KEPT_SAMPLES;
+pub use loop_start::LoopTape;
+pub use plant_recorder::PlantEvent;
+pub use record_tap::PlantTape;
+pub use sample_log::{SampleLog, MAX_KEPT_SAMPLES};
+pub use world::{CommandOf, DiagnosticsOf, PlantTaping, PlantWorld, ProcessRun, SampleSink, StateOf};
 
 use attitude_bridge::clock::{SpinCalibration, NANOS_PER_SEC};
 use attitude_bridge::deadline::MissReport;

@@ -7,31 +7,29 @@ use super::liveness::{await_peer, peer_alive};
 use super::loop_start::{start_loop, Margin};
 use super::plant_recorder::{PlantEvent, PlantRecorder};
 use super::process_error::{loop_exit, ProcessError};
-use super::record_tap::PlantTape;
 use super::report::{ControllerIdentity, PlantReport, PlantTransportReport};
-use super::sample_log::SampleLog;
+use super::world::{CommandOf, PlantTaping, PlantWorld, ProcessRun, SampleSink, StateOf};
 use super::stats_tap;
 use super::Outputs;
 use super::{cpu_percent, seconds, Flow};
-use crate::codec::{answer_fault_request, reported_axes, state_sample};
-use crate::exit::reported;
 use crate::settings::{duration_ns, Budgets, Mode, Settings};
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns, sleep_until, PeriodicClock};
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::signal::stop_requested;
 use attitude_bridge::transport::{PlantEndpoint, Role};
+use attitude_wire::header::{CommandWire, DiagnosticsWire, StateWire};
 use attitude_bridge::wait::Received;
-use attitude_closed_loop::{Delivery, Measurement, PaperWorld, PlantSide, Progress, Report, World};
-use attitude_wire::samples::{IdentitySample, StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
-use attitude_wire::statistics::{TrackingStats, ROLE_PLANT, STATS_FLAG_PACED};
+use attitude_closed_loop::{Delivery, PlantSide, Progress};
+use attitude_wire::samples::{IdentitySample, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
+use attitude_wire::statistics::{ROLE_PLANT, STATS_FLAG_PACED};
 use attitude_wire::validate::{check_torque, diagnostics_are_valid, identity_is_valid, PeerClock, TorqueRejection};
 use core::cmp::Ordering;
 use iceoryx2::prelude::ipc;
 
-/// How the wait for one torque ended.
-enum Answered {
-    /// A torque that passed the wire's checks, in time.
-    Torque([f64; 3]),
+/// How the wait for one command ended.
+enum Answered<C> {
+    /// A command that passed the wire's checks, in time.
+    Command(C),
     /// No answer within the budget (real time).
     Late,
     /// An answer to this state (or, in lockstep, one with a wrong seq) that failed validation.
@@ -52,14 +50,14 @@ enum Lookout {
     Stopped,
 }
 
-/// What the wait does with a torque sample for the awaited state.
-enum TorqueTriage {
+/// What the wait does with a command sample for the awaited state.
+enum TorqueTriage<W: PlantWorld> {
     /// It answers the awaited state.
     Take,
     /// Counted as the event; the state may still be answered.
-    Skip(PlantEvent),
+    Skip(PlantEvent<W>),
     /// Counted as the event; the wait ends without an answer.
-    End(PlantEvent),
+    End(PlantEvent<W>),
 }
 
 /// How the plant paces its cycles: two policies.
@@ -94,15 +92,15 @@ impl Pacing {
     /// its budget (late), in lockstep a second time; either way this state may still be
     /// answered. A newer seq answers no state: in lockstep, where only this state is
     /// outstanding, it is the wrong answer to it.
-    fn triage(&self, torque: &TorqueSample, k: u64) -> TorqueTriage {
+    fn triage<W: PlantWorld>(&self, torque: &CommandOf<W>, k: u64) -> TorqueTriage<W> {
         let paced = matches!(self, Pacing::Paced(_));
-        if torque.version != WIRE_VERSION {
+        if torque.version() != WIRE_VERSION {
             let event = PlantEvent::Rejected(TorqueRejection::WrongVersion);
             return if paced { TorqueTriage::Skip(event) } else { TorqueTriage::End(event) };
         }
-        match (torque.seq.cmp(&k), paced) {
+        match (torque.seq().cmp(&k), paced) {
             (Ordering::Equal, _) => TorqueTriage::Take,
-            (Ordering::Less, true) => TorqueTriage::Skip(PlantEvent::EarlierAnswer { seq: torque.seq }),
+            (Ordering::Less, true) => TorqueTriage::Skip(PlantEvent::EarlierAnswer { seq: torque.seq() }),
             (Ordering::Less, false) => TorqueTriage::Skip(PlantEvent::Rejected(TorqueRejection::SeqPast)),
             (Ordering::Greater, true) => TorqueTriage::Skip(PlantEvent::Rejected(TorqueRejection::SeqFuture)),
             (Ordering::Greater, false) => TorqueTriage::End(PlantEvent::Rejected(TorqueRejection::SeqFuture)),
@@ -113,21 +111,22 @@ impl Pacing {
 /// Diagnostics samples taken in per cycle at most; more wait for the next one.
 const REPORTS_PER_CYCLE: usize = 64;
 
-/// The plant process's loop: set up by [`PlantLoop::new`], run by [`PlantLoop::cycle`] until
-/// [`Flow::Done`], reported by [`PlantLoop::finish`]. Only `cycle` runs in steady state.
-pub struct PlantLoop<'a> {
+/// The plant process's loop over world `W`: set up by [`PlantLoop::new`], run by
+/// [`PlantLoop::cycle`] until [`Flow::Done`], reported by [`PlantLoop::finish`]. Only `cycle`
+/// runs in steady state.
+pub struct PlantLoop<'a, W: PlantWorld> {
     settings: &'a Settings,
     outputs: &'a Outputs,
-    plant: PlantSide<PaperWorld>,
-    endpoint: PlantEndpoint<ipc::Service>,
+    /// The world's configuration, which its summary is written from.
+    config: W::Config,
+    plant: PlantSide<W>,
+    endpoint: PlantEndpoint<ipc::Service, W::Wire>,
     /// The live fault service `<prefix>/faults`: its requests are answered between cycles.
     fault_desk: FaultDesk,
     pacing: Pacing,
-    /// The control period [ns].
-    period_ns: u64,
-    recorder: PlantRecorder,
+    recorder: PlantRecorder<W>,
     /// The controller's diagnostics received this cycle, in room reserved up front.
-    reports: Vec<Report>,
+    reports: Vec<(u64, W::Diagnostics)>,
     realtime_settings: RtReport,
     /// The controller's identity, once it sent one.
     identity: Option<IdentitySample>,
@@ -138,14 +137,16 @@ pub struct PlantLoop<'a> {
     started: (u64, u64),
 }
 
-impl<'a> PlantLoop<'a> {
+impl<'a, W: PlantWorld> PlantLoop<'a, W> {
     /// Opens the services, waits for the controller, applies the real-time settings and
     /// allocates everything the loop needs.
     pub fn new(settings: &'a Settings, outputs: &'a Outputs) -> Result<Self, ProcessError> {
-        let (config, mode, wait) = (&settings.config, settings.plant_process.mode, settings.transport.wait);
-        let plant = PlantSide::<PaperWorld>::new(config).map_err(|e| ProcessError::Config(e.into()))?;
-        let log = SampleLog::open(outputs.csv.as_ref(), mode, config.intervals() + 1)?;
-        let endpoint = PlantEndpoint::<ipc::Service>::open_in(settings.domain(), settings.prefix(), wait.wake_ups())?;
+        let (mode, wait) = (settings.plant_process.mode, settings.transport.wait);
+        let config = W::config(settings)?;
+        let plant = PlantSide::<W>::new(&config).map_err(|e| ProcessError::Config(e.into()))?;
+        let timing = plant.world().timing();
+        let log = W::Log::open(outputs.csv.as_ref(), mode, timing.intervals + 1)?;
+        let endpoint = PlantEndpoint::<ipc::Service, W::Wire>::open_in(settings.domain(), settings.prefix(), wait.wake_ups())?;
         let fault_desk = FaultDesk::start(settings.domain(), settings.prefix())?;
         let period = settings.period_ns();
         let realtime = mode == Mode::Realtime;
@@ -155,10 +156,10 @@ impl<'a> PlantLoop<'a> {
         }
         // Measured before the controller is there to wait for us; lockstep has no schedule.
         let margin = Margin { given_ns: settings.plant_process.spin_margin.map(duration_ns), needed: realtime };
-        let start = start_loop::<PlantTape>(settings, outputs, Role::Plant, template, margin)?;
+        let start = start_loop::<W::Tape>(settings, outputs, Role::Plant, template, margin)?;
         await_peer(&endpoint, settings, "controller")?;
         let counts = PlantTransportReport::new(mode, settings.prefix(), start.margin_ns, start.calibration);
-        let recorder = PlantRecorder::new(settings.budgets(), period, config.actuation.miss_limit, counts, start.stats, log, start.tape);
+        let recorder = PlantRecorder::new(settings.budgets(), period, timing.miss_limit, counts, start.stats, log, start.tape);
         let pacing = match mode {
             Mode::Lockstep => Pacing::Lockstep,
             Mode::Realtime => Pacing::Paced(PeriodicClock::new(monotonic_ns() + period, period, start.margin_ns)),
@@ -166,11 +167,11 @@ impl<'a> PlantLoop<'a> {
         Ok(PlantLoop {
             settings,
             outputs,
+            config,
             plant,
             endpoint,
             fault_desk,
             pacing,
-            period_ns: period,
             recorder,
             reports: Vec::with_capacity(REPORTS_PER_CYCLE),
             realtime_settings: start.realtime,
@@ -202,11 +203,11 @@ impl<'a> PlantLoop<'a> {
         let measurement = self.plant.measurement();
         if self.plant.withheld() {
             // A fault keeps this state from the controller: nothing to publish or wait for.
-            self.recorder.record(PlantEvent::Withheld { seq: measurement.k });
+            self.recorder.record(PlantEvent::Withheld { seq: self.plant.index() });
             self.take_reports()?;
             return self.step(Delivery::Missing, &measurement, false);
         }
-        let last = if measurement.k == self.plant.last_index() { STATE_FLAG_LAST } else { 0 };
+        let last = if self.plant.index() == self.plant.last_index() { STATE_FLAG_LAST } else { 0 };
         let mut state = self.publish(&measurement, last, deadline)?;
         // While the controller computes: the period's disturbance (it depends on time alone),
         // and the diagnostics and samples of the cycles before.
@@ -214,7 +215,7 @@ impl<'a> PlantLoop<'a> {
         self.take_reports()?;
         // The round-trip budget runs from the publish: a late wake-up is the plant's own miss.
         let delivery = match self.read(&mut state)? {
-            Answered::Torque(torque) => Delivery::Command(torque),
+            Answered::Command(command) => Delivery::Command(command),
             Answered::Late => return self.step(Delivery::Missing, &measurement, true),
             Answered::Rejected => return self.step(Delivery::Refused, &measurement, false),
             Answered::Diverged => {
@@ -231,7 +232,7 @@ impl<'a> PlantLoop<'a> {
         let (plant, recorder) = (&mut self.plant, &mut self.recorder);
         self.fault_desk.answer(|request| {
             let at_sample = plant.index();
-            let response = answer_fault_request(plant, request);
+            let response = W::answer_fault(plant, request);
             recorder.record(PlantEvent::FaultRequest { request: *request, at_sample, status: response.status, first_sample: response.seq });
             response
         });
@@ -241,13 +242,12 @@ impl<'a> PlantLoop<'a> {
     /// the cache meanwhile; returns the deadline. Lockstep has none.
     fn wait_for_deadline(&mut self) -> Option<u64> {
         let Pacing::Paced(clock) = &mut self.pacing else { return None };
-        let (plant, endpoint, period, warm_path) = (&self.plant, &mut self.endpoint, self.period_ns, self.settings.transport.warm_path);
-        let judge = plant.judge();
+        let (plant, endpoint, warm_path) = (&self.plant, &mut self.endpoint, self.settings.transport.warm_path);
         // While the clock spins, the state this cycle will publish is built and written into
         // the loaned chunk, again and again, so that publishing finds it all in the cache.
         let tick = clock.tick(|| {
             if warm_path {
-                endpoint.warm(&state_sample(&plant.measurement(), &judge, period, monotonic_ns(), 0));
+                endpoint.warm(&W::state_sample(plant, &plant.measurement(), monotonic_ns(), 0));
             }
         });
         self.recorder.record(PlantEvent::Woke { skipped: tick.skipped });
@@ -255,26 +255,26 @@ impl<'a> PlantLoop<'a> {
     }
 
     /// Publishes the state of `measurement` with `flags` (and the pacing's), serving `deadline`.
-    fn publish(&mut self, measurement: &Measurement, flags: u32, deadline: Option<u64>) -> Result<StateSample, ProcessError> {
-        let state = state_sample(measurement, &self.plant.judge(), self.period_ns, monotonic_ns(), flags | self.pacing.flags());
+    fn publish(&mut self, measurement: &W::Measurement, flags: u32, deadline: Option<u64>) -> Result<StateOf<W>, ProcessError> {
+        let state = W::state_sample(&self.plant, measurement, monotonic_ns(), flags | self.pacing.flags());
         self.endpoint.send(&state)?;
-        self.last_seq = state.seq;
+        self.last_seq = state.seq();
         self.recorder.record(PlantEvent::Published { state, deadline_ns: deadline });
         Ok(state)
     }
 
     /// Waits for the torque answering `state`, as the pacing says; a republished state keeps
     /// its first publish's budget and accepts answers echoing any of its publish times.
-    fn read(&mut self, state: &mut StateSample) -> Result<Answered, ProcessError> {
+    fn read(&mut self, state: &mut StateOf<W>) -> Result<Answered<W::Command>, ProcessError> {
         let slice = self.pacing.slice(self.settings, &self.recorder.budgets());
-        let (mut waited, mut first_pub) = (0, state.t_pub_ns);
+        let (mut waited, mut first_pub) = (0, state.t_pub_ns());
         // Real time: a wait that saw only refused samples ends refused, not late.
         let mut refused = false;
         loop {
             let torque = match self.settings.transport.wait.receive(
                 self.hybrid_margin_ns(),
                 &mut self.endpoint,
-                state.t_pub_ns,
+                state.t_pub_ns(),
                 first_pub + waited + slice,
                 |_| {},
             )? {
@@ -288,7 +288,7 @@ impl<'a> PlantLoop<'a> {
                     waited += slice;
                     match self.look_after_controller(state, first_pub, waited)? {
                         Lookout::Stopped => return Ok(self.stopped()),
-                        Lookout::Replaced => (waited, first_pub) = (0, state.t_pub_ns),
+                        Lookout::Replaced => (waited, first_pub) = (0, state.t_pub_ns()),
                         Lookout::Republished => {}
                     }
                     continue;
@@ -296,8 +296,8 @@ impl<'a> PlantLoop<'a> {
             };
             let now = monotonic_ns();
             self.recorder.record(PlantEvent::TorqueReceived { at_ns: now, torque });
-            match self.pacing.triage(&torque, state.seq) {
-                TorqueTriage::Take => return Ok(self.answered(&torque, first_pub..=state.t_pub_ns, now)),
+            match self.pacing.triage(&torque, state.seq()) {
+                TorqueTriage::Take => return Ok(self.answered(&torque, first_pub..=state.t_pub_ns(), now)),
                 TorqueTriage::Skip(event) => {
                     refused |= matches!(event, PlantEvent::Rejected(_));
                     self.recorder.record(event);
@@ -314,24 +314,24 @@ impl<'a> PlantLoop<'a> {
     /// in `published` (its first publish to its last). Only an answer that passed the wire's
     /// checks is timed: a refused one's stamps feed no latency figure and its wait ends
     /// refused, not late.
-    fn answered(&mut self, torque: &TorqueSample, published: core::ops::RangeInclusive<u64>, now: u64) -> Answered {
-        let echoed = torque.state_t_pub_ns;
+    fn answered(&mut self, torque: &CommandOf<W>, published: core::ops::RangeInclusive<u64>, now: u64) -> Answered<W::Command> {
+        let echoed = torque.state_t_pub_ns();
         let answered_pub = if published.contains(&echoed) { echoed } else { *published.end() };
         let same_clock = self.settings.transport.peer_clock == PeerClock::Same;
         match check_torque(torque, answered_pub, now, self.settings.transport.peer_clock) {
             // The world refuses the command's values in the step (`non_finite`, `over_limit`).
             Ok(command) if self.plant.world().check(&command).is_err() => {
                 self.recorder.record(PlantEvent::NoAnswer { refused: true });
-                Answered::Torque(command)
+                Answered::Command(command)
             }
             Ok(command) => {
                 let round_trip_ns = now - answered_pub;
-                let one_way_ns = same_clock.then(|| now.saturating_sub(torque.t_pub_ns));
+                let one_way_ns = same_clock.then(|| now.saturating_sub(torque.t_pub_ns()));
                 // Found after its deadline (a wake-up that overshot it): applied, the freshest
                 // torque there is, and counted a miss of the budget.
                 let late = matches!(self.pacing, Pacing::Paced(_)) && round_trip_ns > self.recorder.budgets().round_trip_ns;
                 self.recorder.record(PlantEvent::Answered { round_trip_ns, one_way_ns, late });
-                Answered::Torque(command)
+                Answered::Command(command)
             }
             Err(why) => {
                 self.recorder.record(PlantEvent::Rejected(why));
@@ -350,30 +350,30 @@ impl<'a> PlantLoop<'a> {
     /// new one connects, a silent one fails the run after the peer timeout. Either way the state
     /// goes out again: a new controller has not seen it, a stalled one may have lost it (a
     /// controller ignores a seq it has already seen).
-    fn look_after_controller(&mut self, state: &mut StateSample, first_pub: u64, waited: u64) -> Result<Lookout, ProcessError> {
+    fn look_after_controller(&mut self, state: &mut StateOf<W>, first_pub: u64, waited: u64) -> Result<Lookout, ProcessError> {
         let mut found = Lookout::Republished;
         if !peer_alive(&self.endpoint) {
             let t = self.plant.time();
-            self.recorder.record(PlantEvent::ControllerLost { t, seq: state.seq, silent_since_ns: first_pub });
+            self.recorder.record(PlantEvent::ControllerLost { t, seq: state.seq(), silent_since_ns: first_pub });
             match await_peer(&self.endpoint, self.settings, "controller") {
                 Err(ProcessError::NoPeer { .. }) if stop_requested() => return Ok(Lookout::Stopped),
                 Err(ProcessError::NoPeer { waited_s, .. }) => {
-                    return Err(ProcessError::PeerLost { peer: "controller", last_seq: state.seq, silent_s: waited_s })
+                    return Err(ProcessError::PeerLost { peer: "controller", last_seq: state.seq(), silent_s: waited_s })
                 }
                 other => other?,
             }
             found = Lookout::Replaced;
         } else if waited >= duration_ns(self.settings.transport.peer_timeout) {
-            return Err(ProcessError::PeerSilent { peer: "controller", last_seq: state.seq, silent_s: seconds(waited) });
+            return Err(ProcessError::PeerSilent { peer: "controller", last_seq: state.seq(), silent_s: seconds(waited) });
         }
-        state.t_pub_ns = monotonic_ns();
+        state.set_t_pub_ns(monotonic_ns());
         self.endpoint.send(state)?;
         self.recorder.record(PlantEvent::Republished { state: *state });
         Ok(found)
     }
 
     /// Records a stop on request.
-    fn stopped(&mut self) -> Answered {
+    fn stopped(&mut self) -> Answered<W::Command> {
         self.recorder.record(PlantEvent::Stopped);
         Answered::Stopped
     }
@@ -381,25 +381,17 @@ impl<'a> PlantLoop<'a> {
     /// Steps the plant with what was delivered (or the miss policy's choice); `silent`: no
     /// answer came at all. The diagnostics were taken before, once per cycle
     /// ([`PlantLoop::take_reports`]).
-    fn step(&mut self, delivery: Delivery<[f64; 3]>, measurement: &Measurement, silent: bool) -> Result<Flow, ProcessError> {
+    fn step(&mut self, delivery: Delivery<W::Command>, measurement: &W::Measurement, silent: bool) -> Result<Flow, ProcessError> {
         let fresh = delivery.command();
         let stepped = self.plant.advance(delivery).map_err(|a| ProcessError::Aborted { consecutive: a.consecutive, seq: a.k })?;
         let consecutive = self.plant.consecutive_misses();
         // A silent controller is looked for at `miss_limit` silent samples, and every
         // `miss_limit` more (the look reads iceoryx2's node list: never in a steady cycle).
-        let limit = self.settings.config.actuation.miss_limit.max(1);
+        let limit = self.plant.world().timing().miss_limit.max(1);
         let alive = (silent && consecutive % limit == 0).then(|| peer_alive(&self.endpoint));
-        let tracking = TrackingStats {
-            t: stepped.t,
-            angle: self.plant.truth().angle,
-            setpoint: measurement.setpoint,
-            reference: self.plant.reference().map(|p| p[0]),
-            torque: stepped.actuated.command,
-            angle_limit: self.settings.config.angle_limit,
-            torque_limit: self.settings.config.actuation.torque_limit,
-        };
+        let tracking = W::tracking(&self.plant, stepped.t, measurement, &stepped.actuated.command);
         for (slot, started) in stepped.fault_edges.iter() {
-            if let Some(spec) = self.plant.fault_slots()[slot] {
+            if let Some(spec) = W::fault_spec(&self.plant, slot) {
                 self.recorder.record(PlantEvent::FaultEdge { k: stepped.k, slot, started, spec });
             }
         }
@@ -439,8 +431,8 @@ impl<'a> PlantLoop<'a> {
             let valid = diagnostics_are_valid(&d);
             self.recorder.record(PlantEvent::Diagnostics { valid });
             if valid {
-                self.last_reported = Some(d.seq);
-                self.reports.push((d.seq, reported_axes(&d)));
+                self.last_reported = Some(d.seq());
+                self.reports.push((d.seq(), W::reported(&d)));
             }
         }
         Ok(())
@@ -463,15 +455,15 @@ impl<'a> PlantLoop<'a> {
 
     /// Tells the controller the run ends early: a last state it answers into the void.
     fn send_end(&mut self) -> Result<(), ProcessError> {
-        let mut measurement = self.plant.measurement();
-        measurement.k = self.plant.index() + 1;
+        // Numbered after the last sample that ran, at its time.
+        let measurement = W::renumber(&self.plant.measurement(), self.plant.index() + 1, self.plant.time());
         self.publish(&measurement, STATE_FLAG_LAST, None).map(drop)
     }
 
     /// The report of the cycles that ran, however the run `ended` (`None`: as planned); writes
     /// the CSV, the interval log and the miss journal if asked for. An output that cannot be
     /// written is the exit reason unless the run had already failed.
-    pub fn finish(mut self, ended: Option<ProcessError>) -> PlantReport {
+    pub fn finish(mut self, ended: Option<ProcessError>) -> PlantReport<W::Run> {
         let wall = monotonic_ns() - self.started.0;
         if ended.is_some() && self.endpoint.peer_connected() {
             // The controller is told the run ends, so that it ends too; it may be gone already.
@@ -486,19 +478,17 @@ impl<'a> PlantLoop<'a> {
         counts.worst_consecutive_misses = self.plant.worst_consecutive_misses();
         counts.wall_time_s = seconds(wall);
         counts.steps_per_s = self.plant.index() as f64 / counts.wall_time_s.max(1e-12);
-        let mut run = reported(self.plant.report(&self.settings.config));
-        if let Some(exit) = loop_exit(ended.as_ref(), counts.stopped_by_signal) {
-            (run.exit_cause, run.exit_reason) = exit;
+        let mut run = W::run(self.plant.report(&self.config));
+        if let Some((cause, reason)) = loop_exit(ended.as_ref(), counts.stopped_by_signal) {
+            run.set_exit(cause, reason);
         }
         let controller_identity = self.identity.map(|identity| {
             let [name, law, software, summary] = identity.texts();
             ControllerIdentity { name, law, software, summary }
         });
-        run.controller = controller_identity.as_ref().map_or_else(|| "unknown".to_string(), |id| id.law.clone());
-        // The law ran in the controller's process, under its own settings: its identity says.
-        run.law_settings = None;
+        run.judged_law(controller_identity.as_ref().map_or_else(|| "unknown".to_string(), |id| id.law.clone()));
         let realtime = serde_json::to_string(&self.realtime_settings).unwrap_or_default();
-        let recording = record.tape.map(|tape| tape.finish(&run.exit_reason, realtime, &counts.outages, record.first_ns));
+        let recording = record.tape.map(|tape| tape.finish(run.exit_reason(), realtime, &counts.outages, record.first_ns));
         PlantReport {
             run,
             controller_identity,
@@ -515,8 +505,8 @@ impl<'a> PlantLoop<'a> {
 
 /// Runs the plant process to the end of the run. Fails only when no cycle could run (bad
 /// configuration, no controller); after the first cycle every ending is the report's exit cause.
-pub fn run_plant(settings: &Settings, outputs: &Outputs) -> Result<PlantReport, ProcessError> {
-    let mut plant = PlantLoop::new(settings, outputs)?;
+pub fn run_plant<W: PlantWorld>(settings: &Settings, outputs: &Outputs) -> Result<PlantReport<W::Run>, ProcessError> {
+    let mut plant = PlantLoop::<W>::new(settings, outputs)?;
     let ended = loop {
         match plant.cycle() {
             Ok(Flow::Continue) => {}

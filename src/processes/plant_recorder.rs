@@ -7,29 +7,27 @@
 use super::misses::Misses;
 use super::outages::Outages;
 use super::process_error::ProcessError;
-use super::record_tap::PlantTape;
 use super::report::PlantTransportReport;
-use super::sample_log::SampleLog;
 use super::stats_tap::StatsTap;
+use super::world::{CommandOf, PlantTaping, PlantWorld, SampleSink, StateOf};
 use super::{verdict, write_hdr_log, Recorded};
 use crate::settings::Budgets;
 use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::deadline::MissKind;
 use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
 use attitude_closed_loop::actuation::MissAction;
-use attitude_closed_loop::metrics::Sample;
-use attitude_closed_loop::{PaperWorld, SteppedOf};
+use attitude_closed_loop::SteppedOf;
 use attitude_plant::faults::FaultSpec;
 use attitude_wire::fault_control::{FaultRequest, FAULT_STATUS_OK};
-use attitude_wire::samples::{IdentitySample, StateSample, TorqueSample};
+use attitude_wire::header::StateWire;
+use attitude_wire::samples::IdentitySample;
 use attitude_wire::statistics::TrackingStats;
 use attitude_wire::validate::TorqueRejection;
 use std::path::Path;
 use std::time::SystemTime;
 
-/// What happened in a plant cycle.
-#[derive(Debug, Clone, Copy)]
-pub(super) enum PlantEvent {
+/// What happened in a cycle of a plant of world `W`.
+pub enum PlantEvent<W: PlantWorld> {
     /// The clock woke for its deadline after skipping `skipped` deadlines (real time).
     Woke {
         /// Whole periods skipped because the previous cycle overran.
@@ -38,14 +36,14 @@ pub(super) enum PlantEvent {
     /// A state went out; `deadline_ns` is the one it served (real time).
     Published {
         /// The state, stamped with its publish time.
-        state: StateSample,
+        state: StateOf<W>,
         /// Its wall-clock deadline [ns], if paced.
         deadline_ns: Option<u64>,
     },
     /// The awaited state went out again after a silence (lockstep).
     Republished {
         /// The state, stamped with its new publish time.
-        state: StateSample,
+        state: StateOf<W>,
     },
     /// SIGINT or SIGTERM asked the loop to stop.
     Stopped,
@@ -54,7 +52,7 @@ pub(super) enum PlantEvent {
         /// When it was taken from the transport [ns].
         at_ns: u64,
         /// The sample.
-        torque: TorqueSample,
+        torque: CommandOf<W>,
     },
     /// An answer to the earlier state `seq` arrived (real time): the first to a late state,
     /// or one more to a state that had its answer.
@@ -136,9 +134,9 @@ pub(super) enum PlantEvent {
     /// The plant stepped.
     Stepped {
         /// What the step did.
-        stepped: SteppedOf<PaperWorld>,
-        /// The fresh torque the step was given (it passed the wire's checks in time).
-        fresh: Option<[f64; 3]>,
+        stepped: SteppedOf<W>,
+        /// The fresh command the step was given (it passed the wire's checks in time).
+        fresh: Option<W::Command>,
         /// Whether no answer came at all (a silence, unlike a wrong answer).
         silent: bool,
         /// Consecutive samples without a fresh torque, after this one.
@@ -149,6 +147,14 @@ pub(super) enum PlantEvent {
         tracking: TrackingStats,
     },
 }
+
+impl<W: PlantWorld> Clone for PlantEvent<W> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<W: PlantWorld> Copy for PlantEvent<W> {}
 
 /// How many of the latest states' fates the plant keeps, to tell the first answer to a late
 /// state from one more answer to a state that had its answer.
@@ -221,8 +227,8 @@ const STATS_ROUND_TRIP: usize = 0;
 const STATS_WAKE_UP: usize = 1;
 const STATS_JITTER: usize = 2;
 
-/// The plant loop's one recorder.
-pub(super) struct PlantRecorder {
+/// The plant loop's one recorder, in world `W`.
+pub(super) struct PlantRecorder<W: PlantWorld> {
     budgets: Budgets,
     period_ns: u64,
     miss_limit: u32,
@@ -232,7 +238,7 @@ pub(super) struct PlantRecorder {
     misses: Misses,
     outages: Outages,
     stats: Option<StatsTap>,
-    log: SampleLog,
+    log: W::Log,
     log_error: Option<std::io::Error>,
     started_at: SystemTime,
     /// CLOCK_MONOTONIC of the loop's first state, of this cycle's latest (re)publish and of the
@@ -244,10 +250,10 @@ pub(super) struct PlantRecorder {
     /// The run of samples without a fresh torque at the latest cycle's end.
     silent: u32,
     /// The recording, when asked for.
-    tape: Option<PlantTape>,
+    tape: Option<W::Tape>,
 }
 
-impl PlantRecorder {
+impl<W: PlantWorld> PlantRecorder<W> {
     /// A recorder for a loop at `period_ns` with `budgets`, counting into `counts`.
     pub(super) fn new(
         budgets: Budgets,
@@ -255,9 +261,9 @@ impl PlantRecorder {
         miss_limit: u32,
         counts: PlantTransportReport,
         stats: Option<StatsTap>,
-        log: SampleLog,
-        tape: Option<PlantTape>,
-    ) -> PlantRecorder {
+        log: W::Log,
+        tape: Option<W::Tape>,
+    ) -> PlantRecorder<W> {
         PlantRecorder {
             budgets,
             period_ns,
@@ -286,7 +292,7 @@ impl PlantRecorder {
     }
 
     /// Hands `event` to every consumer that keeps something of it.
-    pub(super) fn record(&mut self, event: PlantEvent) {
+    pub(super) fn record(&mut self, event: PlantEvent<W>) {
         if let Some(tape) = self.tape.as_mut() {
             tape.record(&event);
         }
@@ -298,10 +304,10 @@ impl PlantRecorder {
                     self.misses.record(MissKind::DeadlineSkipped, skipped, skipped, late, None);
                 }
             }
-            PlantEvent::Published { state: StateSample { seq, t_pub_ns, .. }, deadline_ns } => self.state_published(seq, t_pub_ns, deadline_ns),
-            PlantEvent::Republished { state: StateSample { t_pub_ns, .. } } => {
+            PlantEvent::Published { state, deadline_ns } => self.state_published(state.seq(), state.t_pub_ns(), deadline_ns),
+            PlantEvent::Republished { state } => {
                 c.republished += 1;
-                self.cycle_ns = t_pub_ns;
+                self.cycle_ns = state.t_pub_ns();
             }
             PlantEvent::Stopped => c.stopped_by_signal = true,
             PlantEvent::TorqueReceived { at_ns, .. } => {
@@ -403,7 +409,7 @@ impl PlantRecorder {
     }
 
     /// What the plant applied, and whether that opens, continues or ends an outage.
-    fn stepped(&mut self, stepped: &SteppedOf<PaperWorld>, silent: bool, consecutive: u32, alive: Option<bool>, tracking: TrackingStats) {
+    fn stepped(&mut self, stepped: &SteppedOf<W>, silent: bool, consecutive: u32, alive: Option<bool>, tracking: TrackingStats) {
         let c = &mut self.counts;
         c.diagnostics_rejected += stepped.reports_refused;
         c.torques_dropped += u64::from(stepped.torque_dropped);
@@ -435,7 +441,7 @@ impl PlantRecorder {
     }
 
     /// Logs a sample that is final (the plant's CSV); the first error is kept for the cycle.
-    pub(super) fn log(&mut self, sample: &Sample) {
+    pub(super) fn log(&mut self, sample: &W::Sample) {
         if self.log_error.is_none() {
             self.log_error = self.log.record(sample).err();
         }
@@ -480,7 +486,7 @@ impl PlantRecorder {
         wall_ns: u64,
         hdr_log: &Option<std::path::PathBuf>,
         miss_log: Option<&Path>,
-    ) -> Recorded<PlantTransportReport, PlantTape> {
+    ) -> Recorded<PlantTransportReport, W::Tape> {
         let mut failed = self.log_error.take().map(ProcessError::Io);
         let l = &self.latencies;
         let mut recorded: Vec<&LatencyHistogram> = vec![&l.round_trip, &l.torque_one_way];

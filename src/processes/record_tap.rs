@@ -6,6 +6,8 @@ use attitude_wire::header::StateWire;
 use super::controller_recorder::{ControllerEvent, SentKind, StateFate};
 use super::loop_start::LoopTape;
 use super::plant_recorder::PlantEvent;
+use super::world::PlantTaping;
+use attitude_closed_loop::PaperWorld;
 use super::report::{Outage, RecordingReport};
 use crate::codec::fault_wire;
 use crate::recording::msgs::{
@@ -91,7 +93,7 @@ impl Tape {
 }
 
 /// The plant loop's tape.
-pub(super) struct PlantTape {
+pub struct PlantTape {
     tape: Tape,
     /// The torque taken last, until its fate is known.
     pending: Option<(TorqueSample, u64)>,
@@ -119,8 +121,10 @@ impl PlantTape {
         self.tape.recording.push(Record::Event(Channel::PlantEvent, EventMsg { kind, seen_ns: monotonic_ns(), seq }));
     }
 
-    /// Records what `event` shows of the run.
-    pub(super) fn record(&mut self, event: &PlantEvent) {
+}
+
+impl PlantTaping<PaperWorld> for PlantTape {
+    fn record(&mut self, event: &PlantEvent<PaperWorld>) {
         let push_state = |tape: &mut Tape, state: &StateSample, kind| {
             tape.recording.push(Record::State(Channel::PlantState, StateMsg::new(state, kind, 0, 0, state.t_pub_ns)))
         };
@@ -152,14 +156,11 @@ impl PlantTape {
         }
     }
 
-    /// Keeps the miss journal for the end of the recording.
-    pub(super) fn journal(&mut self, journal: &[JournalEntry]) {
+    fn journal(&mut self, journal: &[JournalEntry]) {
         self.tape.misses = journal.iter().map(miss_msg).collect();
     }
 
-    /// Ends the recording with the misses, the `outages` (their wall clock runs from
-    /// `first_publish_ns`, the loop's first state) and what was in force.
-    pub(super) fn finish(mut self, exit_reason: &str, realtime: String, outages: &[Outage], first_publish_ns: u64) -> RecordingReport {
+    fn finish(mut self, exit_reason: &str, realtime: String, outages: &[Outage], first_publish_ns: u64) -> RecordingReport {
         self.torque(torque_event::UNJUDGED, 0);
         let misses = std::mem::take(&mut self.tape.misses);
         let outages = outages.iter().map(|o| (first_publish_ns.saturating_add((o.from_wall_s * 1e9).round() as u64), outage_msg(o))).collect();

@@ -1,7 +1,11 @@
 //! What the processes report: transport counts, outages, the budget verdict, the reports
 //! themselves, and why a process stopped with an error.
 
+use super::world::ProcessRun;
 use crate::exit::{ExitCause, ReportedRun};
+use attitude_closed_loop::metrics::REPORTED_KEYS;
+use serde::de::Error as _;
+use serde_json::{Map, Value};
 use crate::settings::{Budgets, Mode};
 use attitude_bridge::attribution::{ClassCounts, MissClass};
 use attitude_bridge::clock::SpinCalibration;
@@ -185,15 +189,17 @@ pub struct ControllerIdentity {
     pub summary: String,
 }
 
-/// The plant process's report: the run's metrics plus its transport counts and timing.
+/// The plant process's report: the run's metrics plus its transport counts and timing; `R` is
+/// its world's run summary (the paper's by default).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PlantReport {
+#[serde(bound(serialize = "R: ProcessRun", deserialize = "R: ProcessRun"))]
+pub struct PlantReport<R = ReportedRun> {
     /// Metrics of the run, as `sim` reports them; `controller` is the law the controller named
     /// in its identity, or `unknown` when it sent none. In the JSON, `axes` holds what the
     /// plant judged from its own truth and `reported_by_controller` per axis what comes from
     /// the controller's diagnostics ([`grouped`]).
     #[serde(flatten, with = "grouped")]
-    pub run: ReportedRun,
+    pub run: R,
     /// The identity the controller published (the last one, if it restarted), `null` when it
     /// sent none.
     pub controller_identity: Option<ControllerIdentity>,
@@ -299,24 +305,36 @@ impl RoundTripBreakdown {
     }
 }
 
-/// The plant's JSON of a [`RunReport`]: the keys of every axis that come from the controller's
-/// diagnostics ([`REPORTED_KEYS`]) are moved out of `axes` into `reported_by_controller`, so
-/// that what the plant judged and what it was told stand apart.
+/// The plant's JSON of its run: the object the world's [`ProcessRun`] writes, flattened into
+/// the report.
 pub mod grouped {
-    use super::ReportedRun;
-    use attitude_closed_loop::metrics::REPORTED_KEYS;
+    use super::ProcessRun;
     use serde::de::Error as _;
     use serde::ser::Error as _;
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
-    use serde_json::{Map, Value};
+    use serde_json::Value;
 
     /// The key of the reported numbers.
     pub const REPORTED: &str = "reported_by_controller";
 
-    /// Writes `run` with its reported numbers apart.
-    pub fn serialize<S: Serializer>(run: &ReportedRun, serializer: S) -> Result<S::Ok, S::Error> {
-        let mut value = serde_json::to_value(run).map_err(S::Error::custom)?;
-        let Some(root) = value.as_object_mut() else { return Err(S::Error::custom("a run report is an object")) };
+    /// Writes `run` as its world gives it.
+    pub fn serialize<R: ProcessRun, S: Serializer>(run: &R, serializer: S) -> Result<S::Ok, S::Error> {
+        run.to_json().map_err(S::Error::custom)?.serialize(serializer)
+    }
+
+    /// Reads a run written by [`serialize`].
+    pub fn deserialize<'de, R: ProcessRun, D: Deserializer<'de>>(deserializer: D) -> Result<R, D::Error> {
+        R::from_json(Value::deserialize(deserializer)?).map_err(D::Error::custom)
+    }
+}
+
+/// The paper world's run: the keys of every axis that come from the controller's diagnostics
+/// ([`REPORTED_KEYS`]) are moved out of `axes` into `reported_by_controller`, so that what the
+/// plant judged and what it was told stand apart.
+impl ProcessRun for ReportedRun {
+    fn to_json(&self) -> serde_json::Result<Value> {
+        let mut value = serde_json::to_value(self)?;
+        let Some(root) = value.as_object_mut() else { return Err(serde_json::Error::custom("a run report is an object")) };
         let mut reported = Map::new();
         if let Some(axes) = root.get_mut("axes").and_then(Value::as_object_mut) {
             for (name, axis) in axes.iter_mut() {
@@ -325,15 +343,13 @@ pub mod grouped {
                 reported.insert(name.clone(), Value::Object(moved));
             }
         }
-        root.insert(REPORTED.to_string(), Value::Object(reported));
-        value.serialize(serializer)
+        root.insert(grouped::REPORTED.to_string(), Value::Object(reported));
+        Ok(value)
     }
 
-    /// Reads a run written by [`serialize`].
-    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<ReportedRun, D::Error> {
-        let mut value = Value::deserialize(deserializer)?;
+    fn from_json(mut value: Value) -> serde_json::Result<ReportedRun> {
         if let Some(root) = value.as_object_mut() {
-            if let Some(Value::Object(reported)) = root.remove(REPORTED) {
+            if let Some(Value::Object(reported)) = root.remove(grouped::REPORTED) {
                 if let Some(axes) = root.get_mut("axes").and_then(Value::as_object_mut) {
                     for (name, moved) in reported {
                         if let (Some(Value::Object(axis)), Value::Object(moved)) = (axes.get_mut(&name), moved) {
@@ -343,7 +359,20 @@ pub mod grouped {
                 }
             }
         }
-        serde_json::from_value(value).map_err(D::Error::custom)
+        serde_json::from_value(value)
+    }
+
+    fn set_exit(&mut self, cause: ExitCause, reason: String) {
+        (self.exit_cause, self.exit_reason) = (cause, reason);
+    }
+
+    fn exit_reason(&self) -> &str {
+        &self.exit_reason
+    }
+
+    fn judged_law(&mut self, law: String) {
+        self.controller = law;
+        self.law_settings = None;
     }
 }
 

@@ -1,7 +1,8 @@
-//! Where the plant's logged samples go: nowhere, streamed to CSV, or kept in memory reserved
+//! Where the paper world's logged samples go: nowhere, streamed to CSV, or kept in memory reserved
 //! before the loop and written after it.
 
 use super::process_error::ProcessError;
+use super::world::SampleSink;
 use crate::sample_csv::{CsvWriter, DiagnosticsColumns};
 use crate::settings::{invalid, Mode};
 use attitude_closed_loop::metrics::Sample;
@@ -12,7 +13,7 @@ use std::path::PathBuf;
 pub const MAX_KEPT_SAMPLES: u64 = 2_000_000;
 
 /// The plant's sample log.
-pub(super) enum SampleLog {
+pub enum SampleLog {
     /// No CSV.
     Discard,
     /// Lockstep: straight to the file.
@@ -21,9 +22,8 @@ pub(super) enum SampleLog {
     Keep(Vec<Sample>, PathBuf),
 }
 
-impl SampleLog {
-    /// The log to `csv`, if asked for, of a run of `samples` samples paced by `mode`.
-    pub(super) fn open(csv: Option<&PathBuf>, mode: Mode, samples: u64) -> Result<SampleLog, ProcessError> {
+impl SampleSink<Sample> for SampleLog {
+    fn open(csv: Option<&PathBuf>, mode: Mode, samples: u64) -> Result<SampleLog, ProcessError> {
         let Some(path) = csv else { return Ok(SampleLog::Discard) };
         match mode {
             Mode::Lockstep => {
@@ -38,8 +38,7 @@ impl SampleLog {
         }
     }
 
-    /// Logs one sample.
-    pub(super) fn record(&mut self, sample: &Sample) -> io::Result<()> {
+    fn record(&mut self, sample: &Sample) -> io::Result<()> {
         match self {
             SampleLog::Discard => Ok(()),
             SampleLog::Stream(csv) => csv.write(sample),
@@ -50,8 +49,7 @@ impl SampleLog {
         }
     }
 
-    /// Writes what is still buffered.
-    pub(super) fn finish(self) -> io::Result<()> {
+    fn finish(self) -> io::Result<()> {
         match self {
             SampleLog::Discard => Ok(()),
             SampleLog::Stream(csv) => csv.finish().map(drop),

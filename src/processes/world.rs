@@ -1,0 +1,93 @@
+//! What a world gives the processes besides what it gives the closed loop
+//! ([`attitude_closed_loop::World`]): its wire and how its measurement and its controller's
+//! reports travel on it, what the live monitor shows of a sample, its live faults, its report,
+//! its sample log and its recording. The plant loop, its recorder and its report are written
+//! against [`PlantWorld`]; the paper's airframe implements it in [`crate::codec`].
+
+use super::plant_recorder::PlantEvent;
+use super::process_error::ProcessError;
+use super::report::{Outage, RecordingReport};
+use crate::exit::ExitCause;
+use crate::settings::{Mode, Settings, SettingsError};
+use attitude_bridge::attribution::JournalEntry;
+use attitude_bridge::transport::Wire;
+use attitude_closed_loop::{PlantSide, World};
+use attitude_plant::faults::FaultSpec;
+use attitude_wire::fault_control::{FaultRequest, FaultResponse};
+use attitude_wire::header::{CommandWire, WireSet};
+use attitude_wire::statistics::TrackingStats;
+use attitude_wire::validate::TorqueRejection;
+use std::io;
+use std::path::PathBuf;
+
+/// The state sample of world `W`.
+pub type StateOf<W> = <<W as PlantWorld>::Wire as WireSet>::State;
+/// The command sample of world `W`.
+pub type CommandOf<W> = <<W as PlantWorld>::Wire as WireSet>::Command;
+/// The diagnostics sample of world `W`.
+pub type DiagnosticsOf<W> = <<W as PlantWorld>::Wire as WireSet>::Diagnostics;
+
+/// A world the plant process runs: the closed loop's world, with its wire.
+pub trait PlantWorld: World<Error: Into<SettingsError>, Refusal: Into<TorqueRejection>> + 'static {
+    /// Its samples; a command sample carries the world's command.
+    type Wire: Wire<Command: CommandWire<Values = Self::Command>>;
+    /// The run's summary as the plant's report gives it.
+    type Run: ProcessRun;
+    /// Where its final samples go (`--csv`).
+    type Log: SampleSink<Self::Sample>;
+    /// Its recording (`--record`).
+    type Tape: PlantTaping<Self>;
+
+    /// The world's configuration in the process's settings.
+    fn config(settings: &Settings) -> Result<Self::Config, ProcessError>;
+    /// The world's summary of a run as the process reports it, before its exit is known.
+    fn run(summary: Self::Summary) -> Self::Run;
+    /// The state sample of `m`, published at `t_pub_ns` with the extra `flags`.
+    fn state_sample(plant: &PlantSide<Self>, m: &Self::Measurement, t_pub_ns: u64, flags: u32) -> StateOf<Self>;
+    /// What a (validated) diagnostics sample reports.
+    fn reported(sample: &DiagnosticsOf<Self>) -> Self::Diagnostics;
+    /// What the live monitor shows of the sample measured as `m` and stepped at `t` with
+    /// `applied` held.
+    fn tracking(plant: &PlantSide<Self>, t: f64, m: &Self::Measurement, applied: &Self::Command) -> TrackingStats;
+    /// Answers a request of the live fault service (`attitude-rt fault`).
+    fn answer_fault(plant: &mut PlantSide<Self>, request: &FaultRequest) -> FaultResponse;
+    /// The fault in schedule slot `slot`, if any.
+    fn fault_spec(plant: &PlantSide<Self>, slot: usize) -> Option<FaultSpec>;
+}
+
+/// The summary of a run as a process reports it: the world's, with the process's exit.
+pub trait ProcessRun: Sized {
+    /// Its JSON object, as the report's top level gives it.
+    fn to_json(&self) -> serde_json::Result<serde_json::Value>;
+    /// Reads what [`ProcessRun::to_json`] wrote.
+    fn from_json(value: serde_json::Value) -> serde_json::Result<Self>;
+    /// The process ended with `cause`, for `reason`.
+    fn set_exit(&mut self, cause: ExitCause, reason: String);
+    /// Why the run ended, in words.
+    fn exit_reason(&self) -> &str;
+    /// The law ran in another process, under its own settings: it is named by the `law` its
+    /// controller gave, `unknown` without one.
+    fn judged_law(&mut self, law: String);
+}
+
+/// Where a plant's final samples go: opened before the loop, written to without allocating in
+/// it (real time keeps them in memory reserved up front), finished after it.
+pub trait SampleSink<S>: Sized {
+    /// The log to `csv`, if asked for, of a run of `samples` samples paced by `mode`.
+    fn open(csv: Option<&PathBuf>, mode: Mode, samples: u64) -> Result<Self, ProcessError>;
+    /// Logs one sample.
+    fn record(&mut self, sample: &S) -> io::Result<()>;
+    /// Writes what is still buffered.
+    fn finish(self) -> io::Result<()>;
+}
+
+/// A plant's recording: started before the loop, fed every event of it.
+pub trait PlantTaping<W: PlantWorld>: super::loop_start::LoopTape {
+    /// Records what `event` shows of the run.
+    fn record(&mut self, event: &PlantEvent<W>);
+    /// Keeps the miss journal for the end of the recording.
+    fn journal(&mut self, journal: &[JournalEntry]);
+    /// Ends the recording with the misses, the `outages` (their wall clock runs from
+    /// `first_publish_ns`, the loop's first state) and what was in force.
+    fn finish(self, exit_reason: &str, realtime: String, outages: &[Outage], first_publish_ns: u64) -> RecordingReport;
+}
