@@ -1,24 +1,24 @@
 //! Conversions between the bridge's wire samples (plain arrays) and the libraries' types: the
 //! only place that knows both.
 
-use attitude_wire::header::CommandWire;
 use crate::exit::{reported, ReportedRun};
-use crate::processes::{PlantTape, PlantWorld, ProcessError, SampleLog};
+use crate::processes::{ControllerTape, PlantTape, PlantWorld, ProcessControl, ProcessError, SampleLog, StepFacts};
 use crate::settings::Settings;
 use attitude_closed_loop::sim_config::SimConfig;
-use attitude_closed_loop::{Answer, Measurement, PaperAnswer, PaperWorld, PlantSide, RunReport};
-use attitude_controller::{AxisDiagnostics, ControlInput};
+use attitude_closed_loop::{Answer, ControllerSide, Measurement, PaperAnswer, PaperWorld, PlantSide, RunReport};
+use attitude_controller::{AxisDiagnostics, ControlInput, ControlOutput, StepError};
 use attitude_model::AttitudeState;
 use attitude_plant::faults::{FaultSpec, FaultTarget, FaultType, InjectError};
 use attitude_wire::fault_control::{
     FaultRequest, FaultResponse, FaultSpecWire, FAULT_CONTROL_VERSION, FAULT_OP_ADD, FAULT_OP_CLEAR, FAULT_OP_LIST, FAULT_STATUS_OK,
     FAULT_STATUS_REFUSED,
 };
-use attitude_wire::statistics::TrackingStats;
+use attitude_wire::header::CommandWire;
 use attitude_wire::samples::{
-    AxisDiagnosticsWire, DiagnosticsSample, JudgeDescription, PaperWire, StateSample, TorqueSample, STATE_FLAG_APPLIED, TORQUE_STATUS_DIVERGED,
-    TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED,
+    AxisDiagnosticsWire, DiagnosticsSample, IdentitySample, JudgeDescription, PaperWire, StateSample, TorqueSample, OUR_CONTROLLER_NAME,
+    STATE_FLAG_APPLIED, TORQUE_STATUS_DIVERGED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED,
 };
+use attitude_wire::statistics::TrackingStats;
 
 /// Simulation time `t` [s] in whole nanoseconds.
 pub fn nanos(t: f64) -> u64 {
@@ -176,7 +176,7 @@ impl PlantWorld for PaperWorld {
     type Tape = PlantTape;
 
     fn config(settings: &Settings) -> Result<SimConfig, ProcessError> {
-        Ok(settings.config.clone())
+        Ok(settings.config)
     }
 
     fn run(summary: RunReport) -> ReportedRun {
@@ -210,6 +210,56 @@ impl PlantWorld for PaperWorld {
 
     fn fault_spec(plant: &PlantSide<PaperWorld>, slot: usize) -> Option<FaultSpec> {
         plant.fault_slots().get(slot).copied().flatten()
+    }
+}
+
+/// Our three laws in the controller process.
+impl ProcessControl for ControllerSide {
+    type Wire = PaperWire;
+    type Input = ControlInput;
+    type Output = ControlOutput;
+    type Refusal = StepError;
+    type Tape = ControllerTape;
+
+    fn new(settings: &Settings) -> Result<ControllerSide, ProcessError> {
+        ControllerSide::new(&settings.config.controller_config(), settings.config.period()).map_err(|e| ProcessError::Config(e.into()))
+    }
+
+    fn identity(&self) -> IdentitySample {
+        let config = self.config();
+        IdentitySample::new(OUR_CONTROLLER_NAME, config.law.name(), env!("CARGO_PKG_VERSION"), &config.summary())
+    }
+
+    fn command_limit(&self) -> Option<f64> {
+        self.config().torque_limit
+    }
+
+    fn restart(&mut self) {
+        ControllerSide::restart(self);
+    }
+
+    fn input(state: &StateSample) -> ControlInput {
+        control_input(state)
+    }
+
+    fn next_input(input: &ControlInput) -> ControlInput {
+        ControlInput { sample: input.sample.saturating_add(1), ..*input }
+    }
+
+    fn answer(&mut self, input: &ControlInput) -> PaperAnswer {
+        ControllerSide::answer(self, input)
+    }
+
+    fn command_sample(state: &StateSample, t_pub_ns: u64, answer: &PaperAnswer) -> TorqueSample {
+        torque_sample(state, t_pub_ns, answer)
+    }
+
+    fn diagnostics_sample(seq: u64, t_pub_ns: u64, output: &ControlOutput) -> DiagnosticsSample {
+        diagnostics_sample(seq, t_pub_ns, &output.axes)
+    }
+
+    fn facts(output: &ControlOutput) -> StepFacts {
+        StepFacts { missed: output.missed, saturated: output.saturated.contains(&true), rejoined: output.rejoined }
     }
 }
 

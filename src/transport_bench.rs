@@ -1,11 +1,11 @@
 //! The transport benchmark: the round trip of one state sample out and one torque sample back
 //! between two processes, over iceoryx2 and over loopback sockets, with the real payload sizes.
 
-use attitude_wire::header::CommandWire;
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns, sleep_until};
 use attitude_bridge::latency::{LatencyHistogram, LatencySummary};
 use attitude_bridge::transport::{ControllerEndpoint, PlantEndpoint, TransportError};
 use attitude_bridge::wait::{Received, Wait};
+use attitude_wire::header::CommandWire;
 use attitude_wire::samples::{StateSample, TorqueSample, STATE_FLAG_APPLIED, TORQUE_STATUS_OK};
 use bytemuck::{bytes_of, Pod};
 use core::fmt::Debug;

@@ -4,8 +4,8 @@
 
 mod common;
 
-use attitude_wire::header::{CommandWire, StateWire};
 use attitude_bridge::transport::{ControllerEndpoint, WakeUps};
+use attitude_wire::header::{CommandWire, StateWire};
 use attitude_wire::samples::{
     StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED, WIRE_VERSION,
 };

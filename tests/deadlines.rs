@@ -3,11 +3,11 @@
 
 mod common;
 
-use attitude_wire::header::{CommandWire, StateWire};
 use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::transport::{ControllerEndpoint, WakeUps};
 use attitude_controller::{AttitudeController, ControllerConfig};
 use attitude_rt::codec::control_input;
+use attitude_wire::header::{CommandWire, StateWire};
 use attitude_wire::samples::{TorqueSample, TORQUE_STATUS_OK};
 use common::{
     assert_controller_counters, assert_plant_counters, attitude_rt, command, csv_column, miss_count, one_pair_at_a_time, read_json, stderr,

@@ -144,7 +144,7 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
     let controller_settings = settings.clone();
     let controller_outputs = Outputs { record: record("controller"), ..Outputs::default() };
     let controller = std::thread::spawn(move || {
-        let mut controller = ControllerLoop::new(&controller_settings, &controller_outputs).unwrap();
+        let mut controller = ControllerLoop::<attitude_closed_loop::ControllerSide>::new(&controller_settings, &controller_outputs).unwrap();
         let counts = counted(|| (controller.cycle().unwrap(), controller.published()));
         let report = controller.finish(None);
         assert_eq!(report.exit_cause, ExitCause::Completed);

@@ -5,10 +5,10 @@
 //! of accepted samples holds of none if none is accepted, so each test also asserts that its
 //! strategy reaches the accepting path (and the refusing one) often enough to mean something.
 
-use attitude_wire::header::CommandWire;
 use attitude_closed_loop::actuation::Actuation;
 use attitude_controller::{AttitudeController, ControlInput, ControllerConfig, Law};
 use attitude_model::AttitudeState;
+use attitude_wire::header::CommandWire;
 use attitude_wire::samples::{StateSample, TorqueSample, WIRE_VERSION};
 use attitude_wire::validate::FUTURE_TOLERANCE_NS;
 use attitude_wire::validate::{check_state, check_torque, PeerClock};

@@ -392,8 +392,7 @@ type Loan<S, Out> = SampleMutUninit<S, core::mem::MaybeUninit<Out>, ()>;
 
 /// The plant's endpoint in world wire `W`: publishes state, receives commands, diagnostics and
 /// identity.
-pub type PlantEndpoint<S, W = PaperWire> =
-    Endpoint<S, <W as WireSet>::State, <W as WireSet>::Command, TelemetryIn<S, <W as WireSet>::Diagnostics>>;
+pub type PlantEndpoint<S, W = PaperWire> = Endpoint<S, <W as WireSet>::State, <W as WireSet>::Command, TelemetryIn<S, <W as WireSet>::Diagnostics>>;
 /// The controller's endpoint in world wire `W`: publishes commands, diagnostics and identity,
 /// receives state.
 pub type ControllerEndpoint<S, W = PaperWire> =

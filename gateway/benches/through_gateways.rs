@@ -14,11 +14,11 @@
 #[path = "../tests/hosts/mod.rs"]
 mod hosts;
 
-use attitude_wire::header::CommandWire;
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns};
 use attitude_bridge::latency::LatencyHistogram;
 use attitude_gateway::{decode, publisher, zenoh_config, Options, Side};
 use attitude_rt::transport_bench::{echo, measure, Measured, Transport};
+use attitude_wire::header::CommandWire;
 use attitude_wire::samples::{StateSample, TorqueSample, TORQUE_STATUS_OK};
 use attitude_wire::statistics::LatencyStats;
 use hosts::{command_on, Hosts, TwoHosts};

@@ -135,7 +135,8 @@ pub fn controller(args: &ControllerArgs) -> Result<(), Failure> {
     })?;
     let outputs =
         Outputs { hdr_log: args.output.hdr_log.clone(), miss_log: args.output.miss_log.clone(), csv: None, record: args.output.record_target() };
-    let report = run_controller(&settings, &outputs).map_err(|e| Failure::Ended(e.cause(), format!("controller: {e}")));
+    let report = run_controller::<attitude_closed_loop::ControllerSide>(&settings, &outputs)
+        .map_err(|e| Failure::Ended(e.cause(), format!("controller: {e}")));
     attitude_bridge::transport::release_domain(settings.domain());
     let report = report?;
     write_json(args.output.json.as_ref(), &report)?;

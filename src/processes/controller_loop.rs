@@ -2,17 +2,15 @@
 //! steps the controller's half of the closed loop on it, and writes the torque, then the
 //! diagnostics; what happened goes to the loop's [`ControllerRecorder`].
 
-use attitude_wire::header::{CommandWire, StateWire};
 use super::controller_recorder::{ControllerEvent, ControllerRecorder, SentKind, StateFate, StepTiming};
 use super::liveness::{await_peer, peer_alive};
 use super::loop_start::{start_loop, LoopStart, Margin};
 use super::process_error::{loop_exit, ProcessError};
-use super::record_tap::ControllerTape;
 use super::report::ControllerReport;
 use super::stats_tap;
+use super::world::{CommandWireOf, ControllerTaping, ProcessControl, StateWireOf};
 use super::Outputs;
 use super::{seconds, Flow};
-use crate::codec::{control_input, diagnostics_sample, torque_sample};
 use crate::exit::ExitCause;
 use crate::settings::{duration_ns, PlantLoss, Settings};
 use attitude_bridge::clock::{monotonic_ns, sleep_until, thread_cpu_ns, SpinCalibration};
@@ -21,9 +19,9 @@ use attitude_bridge::signal::stop_requested;
 use attitude_bridge::transport::{ControllerEndpoint, Role};
 use attitude_bridge::wait::Received;
 use attitude_bridge::wait::Wait;
-use attitude_closed_loop::{Answer, ControllerSide, PaperAnswer};
-use attitude_controller::ControlInput;
-use attitude_wire::samples::{IdentitySample, StateSample, TorqueSample, OUR_CONTROLLER_NAME, TORQUE_STATUS_STATE_REJECTED};
+use attitude_closed_loop::Answer;
+use attitude_wire::header::{CommandWire, StateWire};
+use attitude_wire::samples::{IdentitySample, TORQUE_STATUS_STATE_REJECTED};
 use attitude_wire::statistics::ROLE_CONTROLLER;
 use attitude_wire::validate::{check_state, PeerClock, StateRejection};
 use iceoryx2::prelude::ipc;
@@ -36,15 +34,15 @@ const REHEARSE_EVERY: u32 = 16;
 /// [`REHEARSE_EVERY`] spins on the last measurement as the next sample (the last sample itself
 /// would be refused as out of order before any of the law ran), and the endpoint's send path,
 /// written with the last answer. The real law never sees it.
-struct Rehearsal {
-    scratch: ControllerSide,
-    input: ControlInput,
+struct Rehearsal<C: ProcessControl> {
+    scratch: C,
+    input: C::Input,
     spins: u32,
 }
 
-impl Rehearsal {
+impl<C: ProcessControl> Rehearsal<C> {
     /// One warm-up between two receives, writing `last_answer` (if any) into the loaned chunk.
-    fn warm(&mut self, controller: &ControllerSide, last_answer: Option<&TorqueSample>, endpoint: &mut ControllerEndpoint<ipc::Service>) {
+    fn warm(&mut self, controller: &C, last_answer: Option<&CommandWireOf<C>>, endpoint: &mut ControllerEndpoint<ipc::Service, C::Wire>) {
         if let Some(answer) = last_answer {
             endpoint.warm(answer);
         }
@@ -56,31 +54,20 @@ impl Rehearsal {
     }
 }
 
-/// What a rehearsal steps on after the law stepped on `input`: its measurement as the next
-/// sample, which the law computes in full (the same sample again it refuses at once).
-fn rehearsal_input(input: &ControlInput) -> ControlInput {
-    ControlInput { sample: input.sample.saturating_add(1), ..*input }
-}
-
-/// Whether two states carry the same measurement: one state published twice.
-fn same_measurement(a: &StateSample, b: &StateSample) -> bool {
-    (a.t_sim_ns, a.angle, a.rate, a.setpoint) == (b.t_sim_ns, b.angle, b.rate, b.setpoint)
-}
-
 /// The law and what the loop keeps of it between cycles.
-struct Law {
-    controller: ControllerSide,
+struct Law<C: ProcessControl> {
+    controller: C,
     /// The controller as it was before its next step, to replay a step that overran.
-    before_step: ControllerSide,
-    rehearsal: Option<Rehearsal>,
+    before_step: C,
+    rehearsal: Option<Rehearsal<C>>,
     /// The compute fault: busy work [ns] in every n-th step (`busy_step`), and steps so far.
     injected: Option<(u64, u64)>,
     steps: u64,
 }
 
-impl Law {
+impl<C: ProcessControl> Law<C> {
     /// One control step on `input`, with the busy work asked for; whether it was injected.
-    fn step(controller: &mut ControllerSide, input: &ControlInput, injected: Option<(u64, u64)>, n: u64) -> (PaperAnswer, bool) {
+    fn step(controller: &mut C, input: &C::Input, injected: Option<(u64, u64)>, n: u64) -> (Answer<C::Output, C::Refusal>, bool) {
         let busy = injected.filter(|(_, every)| n % every == 0);
         let start = busy.map(|_| monotonic_ns());
         let answer = controller.answer(input);
@@ -93,7 +80,7 @@ impl Law {
     }
 
     /// The CPU time of the last step replayed from the state before it [ns].
-    fn replay(&self, input: &ControlInput) -> u64 {
+    fn replay(&self, input: &C::Input) -> u64 {
         let mut replay = self.before_step.clone();
         let start = thread_cpu_ns();
         core::hint::black_box(Law::step(&mut replay, input, self.injected, self.steps));
@@ -102,22 +89,22 @@ impl Law {
 }
 
 /// The newest state a cycle read, when it arrived and how many older ones it superseded.
-struct Read {
-    state: StateSample,
+struct Read<S> {
+    state: S,
     /// When the wait returned it, or, when it superseded others, when it was taken [ns].
     arrived_ns: u64,
     superseded: u64,
 }
 
 /// What the cycle does with a state it read.
-enum StateTriage {
+enum StateTriage<A> {
     /// Validation refused it: it is answered with zero torque.
     Reject(StateRejection),
     /// A seq not newer than the last: ignored.
     Ignore,
     /// A lockstep plant republished the state it awaits: our answer was lost on the way (a
     /// network between, a stall). It gets the same answer again; the law steps once per state.
-    Reanswer(TorqueSample),
+    Reanswer(A),
     /// The law steps on it; `restarted`: after starting over for a new plant.
     Step {
         /// Whether the law started over first.
@@ -125,27 +112,27 @@ enum StateTriage {
     },
 }
 
-/// The controller process's loop: set up by [`ControllerLoop::new`], run by
+/// The controller process's loop running `C`: set up by [`ControllerLoop::new`], run by
 /// [`ControllerLoop::cycle`] until [`Flow::Done`], reported by [`ControllerLoop::finish`].
-pub struct ControllerLoop<'a> {
+pub struct ControllerLoop<'a, C: ProcessControl> {
     settings: &'a Settings,
     outputs: &'a Outputs,
-    law: Law,
-    endpoint: ControllerEndpoint<ipc::Service>,
+    law: Law<C>,
+    endpoint: ControllerEndpoint<ipc::Service, C::Wire>,
     /// With a hybrid wait: how long before the state is expected polling starts, as given or
     /// calibrated [ns].
     hybrid_margin_ns: u64,
     /// The control period [ns].
     period_ns: u64,
-    recorder: ControllerRecorder,
+    recorder: ControllerRecorder<C>,
     /// The real-time settings in force on the loop's thread.
     realtime: RtReport,
     /// With a hybrid wait and no margin given: the start-up measurement of the margin.
     calibration: Option<SpinCalibration>,
     /// The last state stepped on (older seqs are out of order; a lockstep plant may republish
     /// it) and the torque answering it.
-    last_stepped: Option<StateSample>,
-    last_answer: Option<TorqueSample>,
+    last_stepped: Option<StateWireOf<C>>,
+    last_answer: Option<CommandWireOf<C>>,
     /// Who this controller is, and whether the plant still has to be told (before the first
     /// answer to a plant, and again after a new plant started over).
     identity: IdentitySample,
@@ -158,25 +145,25 @@ pub struct ControllerLoop<'a> {
     expected_ns: u64,
 }
 
-impl<'a> ControllerLoop<'a> {
+impl<'a, C: ProcessControl> ControllerLoop<'a, C> {
     /// Opens the services, waits for the plant, applies the real-time settings and allocates
     /// everything the loop needs.
     pub fn new(settings: &'a Settings, outputs: &'a Outputs) -> Result<Self, ProcessError> {
-        let (config, wait) = (&settings.config, settings.transport.wait);
-        let controller_config = config.controller_config();
-        let controller = ControllerSide::new(&controller_config, config.period()).map_err(|e| ProcessError::Config(e.into()))?;
+        let wait = settings.transport.wait;
+        let controller = C::new(settings)?;
         let (period_ns, budgets) = (settings.period_ns(), settings.budgets());
         let template = stats_tap::template(ROLE_CONTROLLER, period_ns, &["compute", "state_one_way"]);
         // Measured before the plant publishes: only a hybrid wait spins before its wake-up.
         let margin = Margin { given_ns: settings.transport.hybrid_margin.map(duration_ns), needed: wait == Wait::Hybrid };
         let LoopStart { tape, stats, realtime, margin_ns: hybrid_margin_ns, calibration } =
-            start_loop::<ControllerTape>(settings, outputs, Role::Controller, template, margin)?;
+            start_loop::<C::Tape>(settings, outputs, Role::Controller, template, margin)?;
         // Opened once ready: a plant starts its run when it sees the controller's ports, and a
         // controller still calibrating would miss the run's first states and join it late.
-        let endpoint = ControllerEndpoint::<ipc::Service>::open_in(settings.domain(), settings.prefix(), wait.wake_ups())?;
+        let endpoint = ControllerEndpoint::<ipc::Service, C::Wire>::open_in(settings.domain(), settings.prefix(), wait.wake_ups())?;
         await_peer(&endpoint, settings, "plant")?;
         let rehearsal =
-            settings.transport.warm_path.then(|| Rehearsal { scratch: controller.clone(), input: control_input(&StateSample::blank()), spins: 0 });
+            settings.transport.warm_path.then(|| Rehearsal { scratch: controller.clone(), input: C::input(&StateWireOf::<C>::blank()), spins: 0 });
+        let identity = controller.identity();
         Ok(ControllerLoop {
             settings,
             outputs,
@@ -195,7 +182,7 @@ impl<'a> ControllerLoop<'a> {
             calibration,
             last_stepped: None,
             last_answer: None,
-            identity: IdentitySample::new(OUR_CONTROLLER_NAME, controller_config.law.name(), env!("CARGO_PKG_VERSION"), &controller_config.summary()),
+            identity,
             identity_due: true,
             plant_replaced: false,
             expected_ns: monotonic_ns(),
@@ -204,7 +191,7 @@ impl<'a> ControllerLoop<'a> {
 
     /// The seq of the last state stepped on.
     fn last_seq(&self) -> Option<u64> {
-        self.last_stepped.map(|s| s.seq)
+        self.last_stepped.map(|s| s.seq())
     }
 
     /// Whether the last state stepped on was paced (a real-time plant's).
@@ -235,14 +222,15 @@ impl<'a> ControllerLoop<'a> {
     /// Answers the state `read`: a zero torque for a rejected one, the last answer again for a
     /// republished one, else the law's step, then the diagnostics and the identity if due.
     /// Returns, besides the flow, what was done with the state.
-    fn answer(&mut self, read: &Read) -> (Result<Flow, ProcessError>, StateFate) {
+    fn answer(&mut self, read: &Read<StateWireOf<C>>) -> (Result<Flow, ProcessError>, StateFate) {
         let state = &read.state;
         let flow = if state.is_last() { Flow::Done } else { Flow::Continue };
         match self.triage(state, read.arrived_ns) {
             StateTriage::Reject(why) => {
                 // Nothing of a rejected state is trusted, not its seq, stamps or flags: it is
                 // answered with zero torque, and neither the law nor the loop's timing sees it.
-                let sent = self.send(&TorqueSample::answer(state, monotonic_ns(), TORQUE_STATUS_STATE_REJECTED, [0.0; 3]), SentKind::Zero);
+                let zero = CommandWireOf::<C>::answer(state, monotonic_ns(), TORQUE_STATUS_STATE_REJECTED, Default::default());
+                let sent = self.send(&zero, SentKind::Zero);
                 self.recorder.record(ControllerEvent::Rejected(why));
                 (sent.map(|()| Flow::Continue), StateFate::Rejected(why))
             }
@@ -271,7 +259,7 @@ impl<'a> ControllerLoop<'a> {
 
     /// Waits for the newest state; older buffered ones are superseded, never answered late one
     /// after the other. `None`: the loop was asked to stop.
-    fn read(&mut self) -> Result<Option<Read>, ProcessError> {
+    fn read(&mut self) -> Result<Option<Read<StateWireOf<C>>>, ProcessError> {
         let Some(mut state) = self.await_state()? else {
             return Ok(None);
         };
@@ -294,7 +282,7 @@ impl<'a> ControllerLoop<'a> {
     /// state is the same state again: the seq and the measurement (t_sim_ns, angle, rate,
     /// set-point) of the state last stepped on. A seq 0 that is not that is a new plant, even
     /// when the last state stepped on was a seq 0 too.
-    fn triage(&mut self, state: &StateSample, arrived: u64) -> StateTriage {
+    fn triage(&mut self, state: &StateWireOf<C>, arrived: u64) -> StateTriage<CommandWireOf<C>> {
         let same_clock = self.settings.transport.peer_clock == PeerClock::Same;
         if let Err(why) = check_state(
             state,
@@ -307,28 +295,28 @@ impl<'a> ControllerLoop<'a> {
         }
         // Anchored on the plant's publish clock, not on our own (late) arrival, so that wake-up
         // errors do not accumulate; a plant on another clock leaves only the arrival.
-        let anchor = if same_clock { state.t_pub_ns } else { arrived };
+        let anchor = if same_clock { state.t_pub_ns() } else { arrived };
         self.expected_ns = anchor.saturating_add(self.period_ns);
         let mut restarted = false;
         if let Some(last) = self.last_seq() {
-            let again = self.last_stepped.is_some_and(|s| s.seq == state.seq && same_measurement(&s, state));
+            let again = self.last_stepped.is_some_and(|s| s.seq() == state.seq() && s.same_measurement(state));
             // After a plant loss, a seq above the last is the same plant resumed (a gateway
             // that came back): the gap rules apply. One not above it is a new plant.
-            let replaced = std::mem::take(&mut self.plant_replaced) && state.seq <= last;
-            if replaced || (state.seq == 0 && !again) {
+            let replaced = std::mem::take(&mut self.plant_replaced) && state.seq() <= last;
+            if replaced || (state.seq() == 0 && !again) {
                 // A new plant started over: so does the controller, and it tells who it is.
                 self.law.controller.restart();
                 self.law.before_step.clone_from(&self.law.controller);
-                self.recorder.record(ControllerEvent::Restarted { seq: state.seq });
+                self.recorder.record(ControllerEvent::Restarted { seq: state.seq() });
                 self.identity_due = true;
                 restarted = true;
             } else if again && !state.is_paced() {
                 // The same answer again, echoing this publish and stamped now.
-                if let Some(answer) = self.last_answer.filter(|a| a.seq == state.seq) {
-                    return StateTriage::Reanswer(TorqueSample { state_t_pub_ns: state.t_pub_ns, t_pub_ns: monotonic_ns(), ..answer });
+                if let Some(answer) = self.last_answer.filter(|a| a.seq() == state.seq()) {
+                    return StateTriage::Reanswer(answer.restamped(state.t_pub_ns(), monotonic_ns()));
                 }
                 return StateTriage::Ignore;
-            } else if state.seq <= last {
+            } else if state.seq() <= last {
                 return StateTriage::Ignore;
             }
         }
@@ -340,15 +328,15 @@ impl<'a> ControllerLoop<'a> {
     /// the two clock readings around the step only the step runs; whether a step over its
     /// budget was the law's own is decided after the send, by replaying it on the CPU clock
     /// (the step itself reads no CPU time: that is a system call on the way to the send).
-    fn step_and_write(&mut self, read: &Read) -> Result<(), ProcessError> {
+    fn step_and_write(&mut self, read: &Read<StateWireOf<C>>) -> Result<(), ProcessError> {
         let state = &read.state;
-        let input = control_input(state);
+        let input = C::input(state);
         let law = &mut self.law;
         law.steps += 1;
         let step_start = monotonic_ns();
         let (answer, injected) = Law::step(&mut law.controller, &input, law.injected, law.steps);
         let step_end = monotonic_ns();
-        let torque = torque_sample(state, monotonic_ns(), &answer);
+        let torque = C::command_sample(state, monotonic_ns(), &answer);
         self.send(&torque, SentKind::Answer)?;
         self.last_answer = Some(torque);
         // The bookkeeping of the state waits until its answer is out.
@@ -356,31 +344,32 @@ impl<'a> ControllerLoop<'a> {
         let replay_cpu_ns = self.recorder.over_budget(wall_ns).then(|| self.law.replay(&input));
         self.law.before_step.clone_from(&self.law.controller);
         if let Some(r) = self.law.rehearsal.as_mut() {
-            r.input = rehearsal_input(&input);
+            r.input = C::next_input(&input);
         }
         let same_clock = self.settings.transport.peer_clock == PeerClock::Same;
         let output = match &answer {
             Answer::Command(output) => Some(output),
             Answer::Refused(_) | Answer::Diverged => None,
         };
+        let facts = output.map(C::facts);
         self.recorder.record(ControllerEvent::Stepped {
-            seq: state.seq,
+            seq: state.seq(),
             timing: StepTiming {
                 before_ns: step_start.saturating_sub(read.arrived_ns),
                 wall_ns,
-                after_ns: torque.t_pub_ns.saturating_sub(step_end),
+                after_ns: torque.t_pub_ns().saturating_sub(step_end),
                 replay_cpu_ns,
             },
-            one_way_ns: same_clock.then(|| read.arrived_ns.saturating_sub(state.t_pub_ns)),
+            one_way_ns: same_clock.then(|| read.arrived_ns.saturating_sub(state.t_pub_ns())),
             paced: state.is_paced(),
-            missed: output.map_or(0, |o| o.missed),
-            saturated: output.is_some_and(|o| o.saturated.contains(&true)),
-            rejoined: output.is_some_and(|o| o.rejoined),
+            missed: facts.map_or(0, |f| f.missed),
+            saturated: facts.is_some_and(|f| f.saturated),
+            rejoined: facts.is_some_and(|f| f.rejoined),
             refused: output.is_none(),
             injected,
         });
         if let Some(output) = output {
-            let sample = diagnostics_sample(state.seq, monotonic_ns(), &output.axes);
+            let sample = C::diagnostics_sample(state.seq(), monotonic_ns(), output);
             self.endpoint.publish_diagnostics(&sample)?;
             self.recorder.record(ControllerEvent::DiagnosticsSent { last: state.is_last(), sample });
         }
@@ -388,7 +377,7 @@ impl<'a> ControllerLoop<'a> {
     }
 
     /// Sends a torque sample, for the reason `kind`.
-    fn send(&mut self, torque: &TorqueSample, kind: SentKind) -> Result<(), ProcessError> {
+    fn send(&mut self, torque: &CommandWireOf<C>, kind: SentKind) -> Result<(), ProcessError> {
         self.endpoint.send(torque)?;
         self.recorder.record(ControllerEvent::Sent { torque: *torque, kind });
         Ok(())
@@ -396,7 +385,7 @@ impl<'a> ControllerLoop<'a> {
 
     /// Waits for the next state; after `silence_periods` without one, checks whether the plant
     /// is gone and then exits or waits for a new one as configured.
-    fn await_state(&mut self) -> Result<Option<StateSample>, ProcessError> {
+    fn await_state(&mut self) -> Result<Option<StateWireOf<C>>, ProcessError> {
         let started = monotonic_ns();
         let patience =
             duration_ns(if self.last_seq().is_none() { self.settings.transport.connect_timeout } else { self.settings.transport.peer_timeout });
@@ -405,7 +394,7 @@ impl<'a> ControllerLoop<'a> {
         loop {
             let deadline = started + waited + slice;
             let (law, last_answer) = (&mut self.law, self.last_answer.as_ref());
-            let warm = |endpoint: &mut ControllerEndpoint<ipc::Service>| {
+            let warm = |endpoint: &mut ControllerEndpoint<ipc::Service, C::Wire>| {
                 if let Some(r) = law.rehearsal.as_mut() {
                     r.warm(&law.controller, last_answer, endpoint);
                 }
@@ -474,7 +463,7 @@ impl<'a> ControllerLoop<'a> {
             hybrid_calibration: self.calibration,
             counts: record.counts,
             misses_not_journaled: record.misses_not_journaled,
-            torque_limit: self.settings.config.controller_config().torque_limit,
+            torque_limit: self.law.controller.command_limit(),
             realtime: self.realtime,
             latency: record.latency,
             misses: record.misses,
@@ -486,8 +475,8 @@ impl<'a> ControllerLoop<'a> {
 
 /// Runs the controller process until the plant's last sample. Fails only when no cycle could
 /// run; after the first cycle every ending is the report's exit cause.
-pub fn run_controller(settings: &Settings, outputs: &Outputs) -> Result<ControllerReport, ProcessError> {
-    let mut controller = ControllerLoop::new(settings, outputs)?;
+pub fn run_controller<C: ProcessControl>(settings: &Settings, outputs: &Outputs) -> Result<ControllerReport, ProcessError> {
+    let mut controller = ControllerLoop::<C>::new(settings, outputs)?;
     let ended = loop {
         match controller.cycle() {
             Ok(Flow::Continue) => {}
@@ -505,16 +494,18 @@ pub fn run_controller(settings: &Settings, outputs: &Outputs) -> Result<Controll
 mod tests {
     use super::*;
     use attitude_closed_loop::sim_config::SimConfig;
+    use attitude_closed_loop::ControllerSide;
+    use attitude_wire::samples::StateSample;
 
     #[test]
     fn a_rehearsal_runs_the_whole_law() {
         let config = SimConfig::default();
         let mut real = ControllerSide::new(&config.controller_config(), config.period()).unwrap();
-        let input = control_input(&StateSample { seq: 7, angle: [0.01, -0.02, 0.005], ..StateSample::blank() });
+        let input = ControllerSide::input(&StateSample { seq: 7, angle: [0.01, -0.02, 0.005], ..StateSample::blank() });
         assert!(matches!(real.answer(&input), Answer::Command(_)));
         let mut scratch = real.clone();
         // The last input again is refused before any of the law runs: it would warm nothing.
         assert!(matches!(scratch.clone().answer(&input), Answer::Refused(_)));
-        assert!(matches!(scratch.answer(&rehearsal_input(&input)), Answer::Command(_)));
+        assert!(matches!(scratch.answer(&ControllerSide::next_input(&input)), Answer::Command(_)));
     }
 }

@@ -5,16 +5,16 @@
 
 use super::misses::Misses;
 use super::process_error::ProcessError;
-use super::record_tap::ControllerTape;
 use super::report::ControllerCounts;
 use super::stats_tap::StatsTap;
+use super::world::{ControllerTaping, ProcessControl};
 use super::write_hdr_log;
 use super::Recorded;
 use crate::settings::Budgets;
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns};
 use attitude_bridge::deadline::{compute_miss, MissKind};
 use attitude_bridge::latency::LatencyHistogram;
-use attitude_wire::samples::{DiagnosticsSample, StateSample, TorqueSample};
+use attitude_wire::header::WireSet;
 use attitude_wire::validate::StateRejection;
 use std::path::{Path, PathBuf};
 use std::time::SystemTime;
@@ -22,7 +22,7 @@ use std::time::SystemTime;
 /// How long one control step and the stretches around it took, and, for a step over its
 /// budget, the CPU time of its replay.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) struct StepTiming {
+pub struct StepTiming {
     /// The state's arrival to the step's start: looking for newer states, validation [ns].
     pub before_ns: u64,
     /// Wall time of the step [ns].
@@ -36,7 +36,7 @@ pub(super) struct StepTiming {
 
 /// What the controller did with a state it received.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum StateFate {
+pub enum StateFate {
     /// The law stepped on it.
     Stepped,
     /// A new plant: the law started over, then stepped on it.
@@ -51,7 +51,7 @@ pub(super) enum StateFate {
 
 /// Why a torque went out.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum SentKind {
+pub enum SentKind {
     /// The law's answer.
     Answer,
     /// The last answer again, to a republished state.
@@ -60,13 +60,12 @@ pub(super) enum SentKind {
     Zero,
 }
 
-/// What happened in a controller cycle.
-#[derive(Debug, Clone, Copy)]
-pub(super) enum ControllerEvent {
+/// What happened in a cycle of a controller on world wire `W`.
+pub enum ControllerEvent<W: WireSet> {
     /// A state arrived at `arrived_ns` (the first of the run starts the wall-time count).
     Received {
         /// The state.
-        state: StateSample,
+        state: W::State,
         /// When it arrived [ns].
         arrived_ns: u64,
         /// Older states buffered before it, superseded by it without an answer.
@@ -78,7 +77,7 @@ pub(super) enum ControllerEvent {
     /// unanswered.
     Superseded {
         /// The state.
-        state: StateSample,
+        state: W::State,
         /// When the read took it [ns].
         arrived_ns: u64,
     },
@@ -96,7 +95,7 @@ pub(super) enum ControllerEvent {
     /// A torque went out.
     Sent {
         /// The sample.
-        torque: TorqueSample,
+        torque: W::Command,
         /// Why.
         kind: SentKind,
     },
@@ -127,7 +126,7 @@ pub(super) enum ControllerEvent {
         /// Whether the state was the run's last.
         last: bool,
         /// The sample.
-        sample: DiagnosticsSample,
+        sample: W::Diagnostics,
     },
     /// The plant's process was found gone, after state `seq`.
     PlantLost {
@@ -138,12 +137,20 @@ pub(super) enum ControllerEvent {
     Stopped,
 }
 
+impl<W: WireSet> Clone for ControllerEvent<W> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<W: WireSet> Copy for ControllerEvent<W> {}
+
 /// Slots of the controller's histograms in its live statistics.
 const STATS_COMPUTE: usize = 0;
 const STATS_ONE_WAY: usize = 1;
 
 /// The controller loop's one recorder.
-pub(super) struct ControllerRecorder {
+pub(super) struct ControllerRecorder<C: ProcessControl> {
     budgets: Budgets,
     period_ns: u64,
     counts: ControllerCounts,
@@ -159,12 +166,12 @@ pub(super) struct ControllerRecorder {
     ended_with_diagnostics: bool,
     started_at: SystemTime,
     /// The recording, when asked for.
-    tape: Option<ControllerTape>,
+    tape: Option<C::Tape>,
 }
 
-impl ControllerRecorder {
+impl<C: ProcessControl> ControllerRecorder<C> {
     /// A recorder for a loop at `period_ns` with `budgets`, counting from zero.
-    pub(super) fn new(budgets: Budgets, period_ns: u64, stats: Option<StatsTap>, tape: Option<ControllerTape>) -> ControllerRecorder {
+    pub(super) fn new(budgets: Budgets, period_ns: u64, stats: Option<StatsTap>, tape: Option<C::Tape>) -> ControllerRecorder<C> {
         ControllerRecorder {
             budgets,
             period_ns,
@@ -183,7 +190,7 @@ impl ControllerRecorder {
     }
 
     /// Hands `event` to every consumer that keeps something of it.
-    pub(super) fn record(&mut self, event: ControllerEvent) {
+    pub(super) fn record(&mut self, event: ControllerEvent<C::Wire>) {
         if let Some(tape) = self.tape.as_mut() {
             tape.record(&event);
         }
@@ -280,13 +287,7 @@ impl ControllerRecorder {
     /// What the recorder kept of the run after its last cycle `seq`, with the histogram log
     /// and the miss journal written where asked; an output that cannot be written is returned
     /// with it, and so is the recording, to be ended once the report has its exit reason.
-    pub(super) fn finish(
-        mut self,
-        seq: u64,
-        paced: bool,
-        hdr_log: &Option<PathBuf>,
-        miss_log: Option<&Path>,
-    ) -> Recorded<ControllerCounts, ControllerTape> {
+    pub(super) fn finish(mut self, seq: u64, paced: bool, hdr_log: &Option<PathBuf>, miss_log: Option<&Path>) -> Recorded<ControllerCounts, C::Tape> {
         let (first, cpu_started) = self.first.unwrap_or_else(|| (monotonic_ns(), process_cpu_ns()));
         let wall = monotonic_ns() - first;
         self.counts.wall_time_s = super::seconds(wall);

@@ -19,17 +19,21 @@ mod stats_tap;
 mod world;
 
 pub use controller_loop::{run_controller, ControllerLoop};
+pub use controller_recorder::{ControllerEvent, SentKind, StateFate, StepTiming};
+pub use loop_start::LoopTape;
 pub use misses::{JOURNAL_CAPACITY, JOURNAL_HEADER};
 pub use outages::MAX_LISTED_OUTAGES;
 pub use plant_loop::{run_plant, PlantLoop};
+pub use plant_recorder::PlantEvent;
 pub use plant_recorder::ANSWER_WINDOW;
 pub use process_error::ProcessError;
+pub use record_tap::{ControllerTape, PlantTape};
 pub use report::{verdict, ControllerReport, Outage, PlantReport, PlantTransportReport, RecordingReport, RoundTripBreakdown, Verdict};
-pub use loop_start::LoopTape;
-pub use plant_recorder::PlantEvent;
-pub use record_tap::PlantTape;
 pub use sample_log::{SampleLog, MAX_KEPT_SAMPLES};
-pub use world::{CommandOf, DiagnosticsOf, PlantTaping, PlantWorld, ProcessRun, SampleSink, StateOf};
+pub use world::{
+    CommandOf, CommandWireOf, ControllerTaping, DiagnosticsOf, DiagnosticsWireOf, PlantTaping, PlantWorld, ProcessControl, ProcessRun, SampleSink,
+    StateOf, StateWireOf, StepFacts,
+};
 
 use attitude_bridge::clock::{SpinCalibration, NANOS_PER_SEC};
 use attitude_bridge::deadline::MissReport;

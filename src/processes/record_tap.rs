@@ -2,13 +2,11 @@
 //! a tape, which turns them into [`Record`]s for the writer thread's ring (no allocation, no
 //! system call), and at the end adds the misses, the outages and what was in force.
 
-use attitude_wire::header::StateWire;
 use super::controller_recorder::{ControllerEvent, SentKind, StateFate};
 use super::loop_start::LoopTape;
 use super::plant_recorder::PlantEvent;
-use super::world::PlantTaping;
-use attitude_closed_loop::PaperWorld;
 use super::report::{Outage, RecordingReport};
+use super::world::{ControllerTaping, PlantTaping};
 use crate::codec::fault_wire;
 use crate::recording::msgs::{
     event_kind, reason_code, state_event, torque_event, DiagnosticsMsg, EventMsg, FaultMsg, MissMsg, OutageMsg, StateMsg, StepMsg, TorqueMsg,
@@ -17,7 +15,9 @@ use crate::recording::{Channel, Ending, Overflow, Record, RecordTarget, Recordin
 use crate::settings::{Mode, Settings};
 use attitude_bridge::attribution::JournalEntry;
 use attitude_bridge::clock::monotonic_ns;
-use attitude_wire::samples::{StateSample, TorqueSample};
+use attitude_closed_loop::PaperWorld;
+use attitude_wire::header::StateWire;
+use attitude_wire::samples::{PaperWire, StateSample, TorqueSample};
 use attitude_wire::tally::Cause;
 use std::io;
 
@@ -120,7 +120,6 @@ impl PlantTape {
     fn event(&mut self, kind: u8, seq: u64) {
         self.tape.recording.push(Record::Event(Channel::PlantEvent, EventMsg { kind, seen_ns: monotonic_ns(), seq }));
     }
-
 }
 
 impl PlantTaping<PaperWorld> for PlantTape {
@@ -169,7 +168,7 @@ impl PlantTaping<PaperWorld> for PlantTape {
 }
 
 /// The controller loop's tape.
-pub(super) struct ControllerTape {
+pub struct ControllerTape {
     tape: Tape,
 }
 
@@ -187,9 +186,10 @@ impl ControllerTape {
     fn event(&mut self, kind: u8, seq: u64) {
         self.tape.recording.push(Record::Event(Channel::ControllerEvent, EventMsg { kind, seen_ns: monotonic_ns(), seq }));
     }
+}
 
-    /// Records what `event` shows of the run.
-    pub(super) fn record(&mut self, event: &ControllerEvent) {
+impl ControllerTaping<PaperWire> for ControllerTape {
+    fn record(&mut self, event: &ControllerEvent<PaperWire>) {
         let r = &mut self.tape.recording;
         match *event {
             ControllerEvent::Received { state, arrived_ns, superseded, fate } => {
@@ -215,13 +215,11 @@ impl ControllerTape {
         }
     }
 
-    /// Keeps the miss journal for the end of the recording.
-    pub(super) fn journal(&mut self, journal: &[JournalEntry]) {
+    fn journal(&mut self, journal: &[JournalEntry]) {
         self.tape.misses = journal.iter().map(miss_msg).collect();
     }
 
-    /// Ends the recording with the misses and what was in force.
-    pub(super) fn finish(mut self, exit_reason: &str, realtime: String) -> RecordingReport {
+    fn finish(mut self, exit_reason: &str, realtime: String) -> RecordingReport {
         let misses = std::mem::take(&mut self.tape.misses);
         self.tape.finish(Ending { exit_reason: exit_reason.to_string(), realtime, misses, outages: Vec::new() })
     }

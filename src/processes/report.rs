@@ -3,17 +3,17 @@
 
 use super::world::ProcessRun;
 use crate::exit::{ExitCause, ReportedRun};
-use attitude_closed_loop::metrics::REPORTED_KEYS;
-use serde::de::Error as _;
-use serde_json::{Map, Value};
 use crate::settings::{Budgets, Mode};
 use attitude_bridge::attribution::{ClassCounts, MissClass};
 use attitude_bridge::clock::SpinCalibration;
 use attitude_bridge::deadline::{DeadlineMonitor, MissReport};
 use attitude_bridge::latency::LatencySummary;
 use attitude_bridge::rt::RtReport;
+use attitude_closed_loop::metrics::REPORTED_KEYS;
 use attitude_wire::validate::{StateRejections, TorqueRejections};
+use serde::de::Error as _;
 use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
 
 /// Sample counts and throughput of the plant's side of the transport.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

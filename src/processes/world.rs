@@ -2,8 +2,10 @@
 //! ([`attitude_closed_loop::World`]): its wire and how its measurement and its controller's
 //! reports travel on it, what the live monitor shows of a sample, its live faults, its report,
 //! its sample log and its recording. The plant loop, its recorder and its report are written
-//! against [`PlantWorld`]; the paper's airframe implements it in [`crate::codec`].
+//! against [`PlantWorld`], the controller's against [`ProcessControl`]; the paper's airframe and
+//! its controller implement them in [`crate::codec`].
 
+use super::controller_recorder::ControllerEvent;
 use super::plant_recorder::PlantEvent;
 use super::process_error::ProcessError;
 use super::report::{Outage, RecordingReport};
@@ -11,10 +13,11 @@ use crate::exit::ExitCause;
 use crate::settings::{Mode, Settings, SettingsError};
 use attitude_bridge::attribution::JournalEntry;
 use attitude_bridge::transport::Wire;
-use attitude_closed_loop::{PlantSide, World};
+use attitude_closed_loop::{Answer, PlantSide, World};
 use attitude_plant::faults::FaultSpec;
 use attitude_wire::fault_control::{FaultRequest, FaultResponse};
 use attitude_wire::header::{CommandWire, WireSet};
+use attitude_wire::samples::IdentitySample;
 use attitude_wire::statistics::TrackingStats;
 use attitude_wire::validate::TorqueRejection;
 use std::io;
@@ -90,4 +93,70 @@ pub trait PlantTaping<W: PlantWorld>: super::loop_start::LoopTape {
     /// Ends the recording with the misses, the `outages` (their wall clock runs from
     /// `first_publish_ns`, the loop's first state) and what was in force.
     fn finish(self, exit_reason: &str, realtime: String, outages: &[Outage], first_publish_ns: u64) -> RecordingReport;
+}
+
+/// A controller the controller process runs: a law of one world, stepped on what that world's
+/// wire carries.
+pub trait ProcessControl: Clone + Sized + 'static {
+    /// Its world's samples.
+    type Wire: Wire;
+    /// What one step takes, decoded from a validated state sample.
+    type Input: Copy;
+    /// What one step outputs besides its refusals.
+    type Output: Copy;
+    /// Why it refused an input.
+    type Refusal: Copy;
+    /// Its recording (`--record`).
+    type Tape: ControllerTaping<Self::Wire>;
+
+    /// The controller at its initial state, as the settings configure it.
+    fn new(settings: &Settings) -> Result<Self, ProcessError>;
+    /// Who it is, for the plant's report.
+    fn identity(&self) -> IdentitySample;
+    /// The largest command magnitude it outputs, if it is limited (the paper's torque limit
+    /// [N·m]).
+    fn command_limit(&self) -> Option<f64>;
+    /// Starts afresh (a new plant started its run over).
+    fn restart(&mut self);
+    /// The input a state sample carries.
+    fn input(state: &StateWireOf<Self>) -> Self::Input;
+    /// The same measurement as the next sample: what a rehearsal steps on, which the law
+    /// computes in full (the same sample again it refuses at once).
+    fn next_input(input: &Self::Input) -> Self::Input;
+    /// One control step on `input`.
+    fn answer(&mut self, input: &Self::Input) -> Answer<Self::Output, Self::Refusal>;
+    /// The command sample answering `state` with `answer`, published at `t_pub_ns`.
+    fn command_sample(state: &StateWireOf<Self>, t_pub_ns: u64, answer: &Answer<Self::Output, Self::Refusal>) -> CommandWireOf<Self>;
+    /// The diagnostics sample of the output for state `seq`, published at `t_pub_ns`.
+    fn diagnostics_sample(seq: u64, t_pub_ns: u64, output: &Self::Output) -> DiagnosticsWireOf<Self>;
+    /// What the controller's report counts of an output.
+    fn facts(output: &Self::Output) -> StepFacts;
+}
+
+/// The state sample a controller `C` takes.
+pub type StateWireOf<C> = <<C as ProcessControl>::Wire as WireSet>::State;
+/// The command sample a controller `C` answers with.
+pub type CommandWireOf<C> = <<C as ProcessControl>::Wire as WireSet>::Command;
+/// The diagnostics sample a controller `C` reports.
+pub type DiagnosticsWireOf<C> = <<C as ProcessControl>::Wire as WireSet>::Diagnostics;
+
+/// What the controller's report counts of one step's output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StepFacts {
+    /// Samples the law found missing before this one.
+    pub missed: u64,
+    /// Whether an output saturated at its limit.
+    pub saturated: bool,
+    /// Whether the law joined again at the measured state.
+    pub rejoined: bool,
+}
+
+/// A controller's recording: started before the loop, fed every event of it.
+pub trait ControllerTaping<W: WireSet>: super::loop_start::LoopTape {
+    /// Records what `event` shows of the run.
+    fn record(&mut self, event: &ControllerEvent<W>);
+    /// Keeps the miss journal for the end of the recording.
+    fn journal(&mut self, journal: &[JournalEntry]);
+    /// Ends the recording with the misses and what was in force.
+    fn finish(self, exit_reason: &str, realtime: String) -> RecordingReport;
 }

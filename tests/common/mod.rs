@@ -297,7 +297,9 @@ pub fn controller_and_hand_plant(
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let plant = attitude_bridge::transport::PlantEndpoint::<iceoryx2::prelude::ipc::Service>::open(prefix, attitude_bridge::transport::WakeUps::Ignore).unwrap();
+    let plant =
+        attitude_bridge::transport::PlantEndpoint::<iceoryx2::prelude::ipc::Service>::open(prefix, attitude_bridge::transport::WakeUps::Ignore)
+            .unwrap();
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
     while !plant.peer_connected() {
         assert!(std::time::Instant::now() < deadline, "controller never connected");

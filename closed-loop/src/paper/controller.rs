@@ -25,6 +25,11 @@ impl ControllerSide {
         Ok(ControllerSide { config: *config, controller: AttitudeController::new(*config).map_err(SimConfigError::Controller)?, dt_s })
     }
 
+    /// The law's configuration.
+    pub fn config(&self) -> &ControllerConfig {
+        &self.config
+    }
+
     /// Starts afresh (a new plant started its run over).
     pub fn restart(&mut self) {
         if let Ok(controller) = AttitudeController::new(self.config) {
