@@ -291,4 +291,16 @@ mod tests {
         assert_eq!(s.judge(), judge);
         assert_eq!(control_input(&s), m.input());
     }
+
+    #[test]
+    fn a_rehearsal_runs_the_whole_law() {
+        let config = SimConfig::default();
+        let mut real = ControllerSide::new(&config.controller_config(), config.period()).unwrap();
+        let input = <ControllerSide as ProcessControl>::input(&StateSample { seq: 7, angle: [0.01, -0.02, 0.005], ..StateSample::blank() });
+        assert!(matches!(real.answer(&input), Answer::Command(_)));
+        let mut scratch = real.clone();
+        // The last input again is refused before any of the law runs: it would warm nothing.
+        assert!(matches!(scratch.clone().answer(&input), Answer::Refused(_)));
+        assert!(matches!(scratch.answer(&ControllerSide::next_input(&input)), Answer::Command(_)));
+    }
 }

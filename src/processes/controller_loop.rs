@@ -489,23 +489,3 @@ pub fn run_controller<C: ProcessControl>(settings: &Settings, outputs: &Outputs)
     };
     Ok(controller.finish(ended))
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use attitude_closed_loop::sim_config::SimConfig;
-    use attitude_closed_loop::ControllerSide;
-    use attitude_wire::samples::StateSample;
-
-    #[test]
-    fn a_rehearsal_runs_the_whole_law() {
-        let config = SimConfig::default();
-        let mut real = ControllerSide::new(&config.controller_config(), config.period()).unwrap();
-        let input = ControllerSide::input(&StateSample { seq: 7, angle: [0.01, -0.02, 0.005], ..StateSample::blank() });
-        assert!(matches!(real.answer(&input), Answer::Command(_)));
-        let mut scratch = real.clone();
-        // The last input again is refused before any of the law runs: it would warm nothing.
-        assert!(matches!(scratch.clone().answer(&input), Answer::Refused(_)));
-        assert!(matches!(scratch.answer(&ControllerSide::next_input(&input)), Answer::Command(_)));
-    }
-}
