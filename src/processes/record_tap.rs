@@ -11,6 +11,7 @@ use crate::codec::fault_wire;
 use crate::recording::msgs::{
     event_kind, reason_code, state_event, torque_event, DiagnosticsMsg, EventMsg, FaultMsg, MissMsg, OutageMsg, StateMsg, StepMsg, TorqueMsg,
 };
+use crate::recording::world::{PaperMessages, WorldMessages};
 use crate::recording::{Channel, Ending, Overflow, Record, RecordTarget, Recording, Role, SnapshotFeed};
 use crate::settings::{Mode, Settings};
 use attitude_bridge::attribution::JournalEntry;
@@ -53,21 +54,20 @@ fn outage_msg(o: &Outage) -> OutageMsg {
     }
 }
 
-/// A recording and what the process ended with.
-struct Tape {
-    recording: Recording,
+/// A recording of a world that records `M`, and what the process ended with.
+struct Tape<M: WorldMessages = PaperMessages> {
+    recording: Recording<M>,
     period_ns: u64,
     /// The miss journal, once the run ended.
     misses: Vec<MissMsg>,
 }
 
-impl Tape {
-    /// A real-time loop never waits for the writer (a full ring drops the record); a lockstep
-    /// loop has no deadline to miss and waits for room, so that its recording is whole.
-    /// Starts recording as `role`. A real-time loop never waits for the disk: the plant knows
-    /// its own pacing; the controller drops until the states tell it that its plant is a
-    /// lockstep one ([`ControllerTape::record`]).
-    fn start(target: &RecordTarget, role: Role, settings: &Settings) -> io::Result<Tape> {
+impl<M: WorldMessages> Tape<M> {
+    /// Starts recording as `role`. A real-time loop never waits for the disk (a full ring
+    /// drops the record): the plant knows its own pacing; the controller drops until the states
+    /// tell it that its plant is a lockstep one ([`ControllerTaping::record`]). A lockstep loop
+    /// has no deadline to miss and waits for room, so that its recording is whole.
+    fn start(target: &RecordTarget, role: Role, settings: &Settings) -> io::Result<Tape<M>> {
         let lockstep = role == Role::Plant && settings.plant_process.mode == Mode::Lockstep;
         let overflow = if lockstep { Overflow::Wait } else { Overflow::Drop };
         let period_ns = settings.period_ns();

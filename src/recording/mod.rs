@@ -3,17 +3,23 @@
 //! MCAP reader decodes. The loop hands [`Record`]s to [`Recording::push`], a wait-free ring;
 //! a writer thread encodes and writes them, so that the loop never waits for the disk. A full
 //! ring drops the record and counts it, per channel. [`read`] reads a file back, [`replay`]
-//! reproduces a run from it. `docs/recording.md` has the channels and the definitions.
+//! reproduces a run from it. `docs/recording.md` has the channels and the definitions. The
+//! recording is written against a world's messages ([`world::WorldMessages`]); the paper's are
+//! the default.
 
 pub mod msgs;
 pub mod read;
 pub mod replay;
 pub mod resim;
 pub mod sim_tape;
+mod target;
+pub mod world;
 
 use attitude_wire::samples::IdentitySample;
 use attitude_wire::statistics::StatsSample;
-use msgs::{DiagnosticsMsg, EventMsg, FaultMsg, IdentityMsg, MissMsg, OutageMsg, RecordMessage, StateMsg, StatsMsg, StepMsg, TorqueMsg};
+use msgs::{EventMsg, FaultMsg, IdentityMsg, MissMsg, OutageMsg, RecordMessage, StatsMsg};
+use world::{PaperMessages, Recordable, WorldMessages};
+
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{self, BufWriter};
@@ -22,6 +28,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Duration;
+pub use target::{Compression, RecordTarget};
 
 /// The seconds of records the ring holds at the rate in force, [`RECORDS_PER_PERIOD`] a period.
 pub const RING_SECONDS: u64 = 2;
@@ -122,21 +129,21 @@ impl Channel {
         Channel::ALL.into_iter().find(|c| c.topic() == topic)
     }
 
-    /// Its message type's name and definition.
-    fn schema(self) -> (&'static str, &'static str) {
+    /// Its message type's name and definition, in a world that records `M`.
+    fn schema<M: WorldMessages>(self) -> (&'static str, &'static str) {
         fn of<M: RecordMessage>() -> (&'static str, &'static str) {
             (M::NAME, M::DEFINITION)
         }
         match self {
-            Channel::PlantState | Channel::ControllerState => of::<StateMsg>(),
-            Channel::PlantTorque | Channel::ControllerTorque => of::<TorqueMsg>(),
-            Channel::PlantStep => of::<StepMsg>(),
+            Channel::PlantState | Channel::ControllerState => of::<M::State>(),
+            Channel::PlantTorque | Channel::ControllerTorque => of::<M::Torque>(),
+            Channel::PlantStep => of::<M::Step>(),
             Channel::PlantFault => of::<FaultMsg>(),
             Channel::PlantEvent | Channel::ControllerEvent => of::<EventMsg>(),
             Channel::PlantMiss | Channel::ControllerMiss => of::<MissMsg>(),
             Channel::PlantOutage => of::<OutageMsg>(),
             Channel::PlantIdentity => of::<IdentityMsg>(),
-            Channel::ControllerDiagnostics => of::<DiagnosticsMsg>(),
+            Channel::ControllerDiagnostics => of::<M::Diagnostics>(),
             Channel::PlantStats | Channel::ControllerStats => of::<StatsMsg>(),
         }
     }
@@ -183,19 +190,20 @@ impl Role {
     }
 }
 
-/// What one cycle hands over: a message of a ring channel. Plain data, copied into the ring.
+/// What one cycle hands over: a message of a ring channel, in a world that records `M`. Plain
+/// data, copied into the ring.
 #[derive(Debug, Clone, Copy)]
 // Copied into a ring reserved up front: boxing the large variants would allocate in the cycle.
 #[allow(clippy::large_enum_variant)]
-pub enum Record {
+pub enum Record<M: WorldMessages = PaperMessages> {
     /// A state, on the plant's or the controller's channel.
-    State(Channel, StateMsg),
+    State(Channel, M::State),
     /// A torque, on the plant's or the controller's channel.
-    Torque(Channel, TorqueMsg),
+    Torque(Channel, M::Torque),
     /// A plant sample.
-    Step(StepMsg),
+    Step(M::Step),
     /// The law's diagnostics.
-    Diagnostics(DiagnosticsMsg),
+    Diagnostics(M::Diagnostics),
     /// A live fault request.
     Fault(FaultMsg),
     /// A change in the loop's life, on the plant's or the controller's channel.
@@ -205,7 +213,7 @@ pub enum Record {
     Identity(IdentitySample, bool, u64, u64),
 }
 
-impl Record {
+impl<M: WorldMessages> Record<M> {
     /// Its channel.
     pub fn channel(&self) -> Channel {
         match self {
@@ -221,10 +229,10 @@ impl Record {
     /// simulation time, [ns].
     fn times(&self, period_ns: u64, role: Role) -> (u64, u64) {
         let (seen, sim) = match self {
-            Record::State(_, m) => (m.seen_ns, m.sample.t_sim_ns),
-            Record::Torque(_, m) => (m.seen_ns, m.t_sim_ns),
-            Record::Step(m) => (m.seen_ns, m.k.saturating_mul(period_ns)),
-            Record::Diagnostics(m) => (m.seen_ns, m.seq.saturating_mul(period_ns)),
+            Record::State(_, m) => m.times(period_ns),
+            Record::Torque(_, m) => m.times(period_ns),
+            Record::Step(m) => m.times(period_ns),
+            Record::Diagnostics(m) => m.times(period_ns),
             Record::Fault(m) => (m.seen_ns, m.at_sample.saturating_mul(period_ns)),
             Record::Event(_, m) => (m.seen_ns, m.seq.saturating_mul(period_ns)),
             Record::Identity(_, _, seen_ns, seq) => (*seen_ns, seq.saturating_mul(period_ns)),
@@ -251,37 +259,6 @@ pub fn cdr_encode(message: &impl serde::Serialize) -> Vec<u8> {
     cdr::serialize::<_, _, cdr::CdrLe>(message, cdr::Infinite).expect("the recording's messages always encode")
 }
 
-/// The chunk compression of a recording.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
-pub enum Compression {
-    /// Chunks as they are.
-    None,
-    /// zstd chunks: the smallest files, the slowest writer.
-    Zstd,
-    /// lz4 chunks: a writer five times faster than zstd's (docs/recording.md).
-    #[default]
-    Lz4,
-}
-
-impl Compression {
-    /// Its name on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Compression::None => "none",
-            Compression::Zstd => "zstd",
-            Compression::Lz4 => "lz4",
-        }
-    }
-
-    fn mcap(self) -> Option<mcap::Compression> {
-        match self {
-            Compression::None => None,
-            Compression::Zstd => Some(mcap::Compression::Zstd),
-            Compression::Lz4 => Some(mcap::Compression::Lz4),
-        }
-    }
-}
-
 /// What to do with a record when the ring is full.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Overflow {
@@ -289,29 +266,6 @@ pub enum Overflow {
     Drop,
     /// Wait for the writer (sim, which has no deadline).
     Wait,
-}
-
-/// Where and how to record.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct RecordTarget {
-    /// The MCAP file.
-    pub path: PathBuf,
-    /// Its chunk compression.
-    pub compression: Compression,
-    /// The ring's capacity in records instead of [`ring_capacity`]'s (a test setting).
-    pub ring: Option<usize>,
-}
-
-impl RecordTarget {
-    /// Recording to `path` with `compression` and the ring of the rate in force.
-    pub fn new(path: PathBuf, compression: Compression) -> RecordTarget {
-        RecordTarget { path, compression, ring: None }
-    }
-
-    /// The ring's capacity for a loop at `period_ns`.
-    fn capacity(&self, period_ns: u64) -> usize {
-        self.ring.unwrap_or_else(|| ring_capacity(period_ns)).max(1)
-    }
 }
 
 /// What the end of a run adds to its recording: everything not handed over cycle by cycle.
@@ -340,9 +294,10 @@ pub struct RecordingSummary {
     pub bytes: u64,
 }
 
-/// A recording under way: the producer half of the ring and the writer thread.
-pub struct Recording {
-    ring: rtrb::Producer<Record>,
+/// A recording under way, of a world that records `M`: the producer half of the ring and the
+/// writer thread.
+pub struct Recording<M: WorldMessages = PaperMessages> {
+    ring: rtrb::Producer<Record<M>>,
     overflow: Overflow,
     dropped: [u64; Channel::ALL.len()],
     /// The statistics thread's feed, until it takes it.
@@ -392,9 +347,10 @@ fn host_name() -> String {
     std::fs::read_to_string("/proc/sys/kernel/hostname").map(|s| s.trim().to_string()).unwrap_or_else(|_| "unknown".into())
 }
 
-/// Creates the MCAP file of `target` with the schema and channel of every one of `channels`;
-/// returns the writer and the channels' ids, by [`Channel::index`] (0 for the others).
-fn open_mcap(
+/// Creates the MCAP file of `target` with the schema and channel of every one of `channels` of
+/// a world that records `M`; returns the writer and the channels' ids, by [`Channel::index`] (0
+/// for the others).
+fn open_mcap<M: WorldMessages>(
     target: &RecordTarget,
     channels: impl Iterator<Item = Channel>,
 ) -> io::Result<(mcap::Writer<BufWriter<File>>, [u16; Channel::ALL.len()])> {
@@ -404,19 +360,20 @@ fn open_mcap(
         mcap::WriteOptions::new().compression(target.compression.mcap()).profile("ros2").library(concat!("attitude-rt ", env!("CARGO_PKG_VERSION")));
     let mut mcap = options.create(BufWriter::new(file)).map_err(|e| mcap_error(path, e))?;
     let mut ids = [0; Channel::ALL.len()];
-    add_channels(&mut mcap, &mut ids, channels, path)?;
+    add_channels::<M>(&mut mcap, &mut ids, channels, path)?;
     Ok((mcap, ids))
 }
 
-/// Adds the schema and channel of every one of `channels` to `mcap`, their ids into `ids`.
-fn add_channels(
+/// Adds the schema and channel of every one of `channels` of a world that records `M` to
+/// `mcap`, their ids into `ids`.
+fn add_channels<M: WorldMessages>(
     mcap: &mut mcap::Writer<BufWriter<File>>,
     ids: &mut [u16; Channel::ALL.len()],
     channels: impl Iterator<Item = Channel>,
     path: &Path,
 ) -> io::Result<()> {
     for channel in channels {
-        let (name, definition) = channel.schema();
+        let (name, definition) = channel.schema::<M>();
         let schema = mcap.add_schema(name, "ros2msg", definition.as_bytes()).map_err(|e| mcap_error(path, e))?;
         ids[channel.index()] = mcap.add_channel(schema, channel.topic(), "cdr", &BTreeMap::new()).map_err(|e| mcap_error(path, e))?;
     }
@@ -424,9 +381,9 @@ fn add_channels(
 }
 
 impl Writer {
-    fn create(target: &RecordTarget, role: Role, period_ns: u64, settings_toml: &str) -> io::Result<Writer> {
+    fn create<M: WorldMessages>(target: &RecordTarget, role: Role, period_ns: u64, settings_toml: &str) -> io::Result<Writer> {
         let path = &target.path;
-        let (mut mcap, ids) = open_mcap(target, Channel::ALL.into_iter().filter(|c| c.of_role(role)))?;
+        let (mut mcap, ids) = open_mcap::<M>(target, Channel::ALL.into_iter().filter(|c| c.of_role(role)))?;
         let metadata = BTreeMap::from([
             ("role".to_string(), role.name().to_string()),
             ("program_version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
@@ -449,7 +406,7 @@ impl Writer {
         self.mcap.write_to_known_channel(&header, data)
     }
 
-    fn write_record(&mut self, record: &Record) -> Result<(), mcap::McapError> {
+    fn write_record<M: WorldMessages>(&mut self, record: &Record<M>) -> Result<(), mcap::McapError> {
         let (log_time, sim) = record.times(self.period_ns, self.role);
         self.write(record.channel(), log_time, sim, &record.encode())
     }
@@ -468,12 +425,12 @@ pub fn ring_capacity(period_ns: u64) -> usize {
     (periods * RECORDS_PER_PERIOD).max(1024) as usize
 }
 
-impl Recording {
+impl<M: WorldMessages> Recording<M> {
     /// Creates the file, writes its schemas, channels and the run's metadata (the resolved
     /// `settings_toml` among them), and starts the writer thread. Call it before the loop
     /// thread takes its real-time settings: the writer keeps the normal ones.
-    pub fn start(target: &RecordTarget, role: Role, period_ns: u64, settings_toml: &str, overflow: Overflow) -> io::Result<Recording> {
-        let mut writer = Writer::create(target, role, period_ns, settings_toml)?;
+    pub fn start(target: &RecordTarget, role: Role, period_ns: u64, settings_toml: &str, overflow: Overflow) -> io::Result<Recording<M>> {
+        let mut writer = Writer::create::<M>(target, role, period_ns, settings_toml)?;
         let (ring, mut from_ring) = rtrb::RingBuffer::new(target.capacity(period_ns));
         let (snapshot_ring, mut from_snapshots) = rtrb::RingBuffer::new(SNAPSHOT_RING);
         let snapshots_dropped = Arc::new(AtomicU64::new(0));
@@ -533,7 +490,7 @@ impl Recording {
 
     /// Hands `record` to the writer: wait-free, no allocation. A full ring drops it and counts
     /// it (or, with [`Overflow::Wait`], waits for room).
-    pub fn push(&mut self, record: Record) {
+    pub fn push(&mut self, record: Record<M>) {
         let mut record = record;
         loop {
             match self.ring.push(record) {

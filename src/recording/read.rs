@@ -2,6 +2,7 @@
 //! merging the plant's and the controller's files of one run into one.
 
 use super::msgs::{IdentityMsg, RecordMessage};
+use super::world::PaperMessages;
 use super::{add_channels, open_mcap, Channel, RecordTarget, Role};
 use crate::settings::Settings;
 use mcap::records::Record;
@@ -206,7 +207,7 @@ pub fn merge(parts: &[PathBuf], to: &RecordTarget) -> Result<(), String> {
     let path = &to.path;
     let failed = |e: mcap::McapError| format!("writing {}: {e}", path.display());
     let mut streams: Vec<RecordStream> = parts.iter().map(|p| RecordStream::open(p)).collect::<Result<_, _>>()?;
-    let (mut writer, mut ids) = open_mcap(to, std::iter::empty()).map_err(|e| e.to_string())?;
+    let (mut writer, mut ids) = open_mcap::<PaperMessages>(to, std::iter::empty()).map_err(|e| e.to_string())?;
     let mut metadata = Vec::new();
     // Each part's next message, read ahead; `None` once the part has no more.
     let mut heads: Vec<Option<Message>> = Vec::with_capacity(streams.len());
@@ -218,14 +219,14 @@ pub fn merge(parts: &[PathBuf], to: &RecordTarget) -> Result<(), String> {
     let mut declared: Vec<Channel> = streams.iter().flat_map(|s| s.channels.values().flatten().copied()).collect();
     declared.sort();
     declared.dedup();
-    add_channels(&mut writer, &mut ids, declared.into_iter(), path).map_err(|e| e.to_string())?;
+    add_channels::<PaperMessages>(&mut writer, &mut ids, declared.into_iter(), path).map_err(|e| e.to_string())?;
     let mut sequence = 0u32;
     loop {
         let earliest = (0..heads.len()).filter(|i| heads[*i].is_some()).min_by_key(|i| heads[*i].as_ref().map(|m| m.log_time));
         let Some(i) = earliest else { break };
         let Some(m) = heads[i].take() else { break };
         if ids[m.channel.index()] == 0 {
-            add_channels(&mut writer, &mut ids, std::iter::once(m.channel), path).map_err(|e| e.to_string())?;
+            add_channels::<PaperMessages>(&mut writer, &mut ids, std::iter::once(m.channel), path).map_err(|e| e.to_string())?;
         }
         let header =
             mcap::records::MessageHeader { channel_id: ids[m.channel.index()], sequence, log_time: m.log_time, publish_time: m.publish_time };
