@@ -8,7 +8,7 @@ use attitude_wire::statistics::ROLE_PLANT;
 use iceoryx2::prelude::ipc;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 use zenoh::Wait;
 
@@ -198,34 +198,59 @@ fn lockstep_through_two_gateways_equals_sim_bit_for_bit() {
 fn a_torque_the_network_duplicates_is_rejected_by_the_plant_and_changes_nothing() {
     let _loop = one_loop_at_a_time();
     let key = format!("attitude-rt/dup{}/torque", std::process::id());
+    let puts = Arc::new(AtomicU64::new(0));
+    let put = puts.clone();
     // A third Zenoh peer on the plant gateway's endpoint puts every torque it sees once more.
     let r = lockstep_through_gateways("dup", &Hosts::loopback(), "2", move |endpoint, stop| {
-        // Connected and subscribed before the loop starts (the run takes under a second).
         let mut config = zenoh::Config::default();
         config.insert_json5("mode", "\"peer\"").unwrap();
         config.insert_json5("scouting/multicast/enabled", "false").unwrap();
         config.insert_json5("connect/endpoints", &format!("[\"{endpoint}\"]")).unwrap();
         let session = zenoh::open(config).wait().unwrap();
         let subscriber = session.declare_subscriber(&key).wait().unwrap();
-        std::thread::sleep(std::time::Duration::from_millis(500));
+        // Waited for, not guessed: its puts reach the plant once the plant gateway's torque
+        // subscriber is known here, and the controller gateway's torques reach it once that
+        // gateway is joined to it, which its state subscriber being known here shows (its own
+        // subscriber counts for neither).
+        let remote = |key: String| session.declare_publisher(key).allowed_destination(zenoh::sample::Locality::Remote).wait().unwrap();
+        let publisher = remote(key.clone());
+        let probe = remote(key.replace("/torque", "/state"));
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+        for (who, publisher) in [("the plant gateway's torque", &publisher), ("the controller gateway's state", &probe)] {
+            while !publisher.matching_status().wait().unwrap().matching() {
+                assert!(std::time::Instant::now() < deadline, "{who} subscriber never reached the third peer");
+                std::thread::sleep(std::time::Duration::from_millis(1));
+            }
+        }
+        drop(probe);
         std::thread::spawn(move || {
+            // The session lives as long as its publisher and subscriber are used.
+            let _session = session;
             let mut seen = std::collections::HashSet::new();
             while !stop.load(Ordering::Relaxed) {
                 if let Ok(Some(sample)) = subscriber.recv_timeout(std::time::Duration::from_millis(10)) {
                     let bytes = sample.payload().to_bytes().into_owned();
                     // The seq sits at offset 8 (docs/wire-format.md); each torque once more.
                     if seen.insert(bytes[8..16].to_vec()) {
-                        session.put(&key, bytes).wait().unwrap();
+                        publisher.put(bytes).wait().unwrap();
+                        put.fetch_add(1, Ordering::Relaxed);
                     }
                 }
             }
         })
     });
     assert_eq!(all_axes(&r.plant), r.sim["axes"], "duplicates change nothing");
-    let rejected = &r.plant["transport"]["rejected"];
-    // A duplicate arrives after its original was taken: an answer to a state already answered.
-    assert!(rejected["seq_past"].as_u64().unwrap() > 100, "{rejected}");
     assert_eq!(r.plant["transport"]["answered"], 2001);
+    // A duplicate arrives after its original was taken: an answer to a state already answered.
+    // How many of the loop's torques the third peer saw, and how many of its copies reached the
+    // plant before the run ended, is the network's to say; each one that did was refused. The
+    // only other answers to a state already answered are the controller's answers again to a
+    // republished state, at most one each.
+    let rejected = &r.plant["transport"]["rejected"];
+    let (put, seq_past) = (puts.load(Ordering::Relaxed), rejected["seq_past"].as_u64().unwrap());
+    let again = r.controller["reanswered"].as_u64().unwrap();
+    assert!(put > 0, "the third peer saw no torque in the whole run");
+    assert!(seq_past > 0 && seq_past <= put + again, "{seq_past} refused of {put} duplicates put and {again} answers again: {rejected}");
 }
 
 #[test]
@@ -278,8 +303,9 @@ impl RealtimeLoop {
         let file = |name: &str| dir.join(name).to_str().unwrap().to_string();
         let plant_gateway = gateway(&hosts.plant, &["--prefix", &prefix, "--side", "plant", "--domain", &plant_domain, "--listen", &hosts.endpoint]);
         let controller_gateway = controller_gateway(hosts, &prefix, &controller_domain);
-        // Both gateways joined before the first state.
-        std::thread::sleep(std::time::Duration::from_millis(500));
+        // Not waited for: states that go out before the gateways have joined are unanswered,
+        // and the plant counts them as it counts any silence; every assertion of a real-time
+        // run below holds for that start too (they are made of what the plant counted).
         let side = |ns: &Option<String>, args: &[&str]| command_on(ns, &attitude_rt()).args(args).stderr(Stdio::piped()).spawn().unwrap();
         // A cut link resumes at TCP's next retransmission: with RTOs doubling from at least
         // 200 ms (more under load) after a 1 s cut, at 1.4 s to 2.1 s of silence or later, past
