@@ -237,11 +237,10 @@ pub fn cleanup_dead_nodes<S: Service>(config: &Config) -> usize {
     removed
 }
 
-/// The payload type name a publish-subscribe service called `name` was created with.
 /// A payload's iceoryx2 type name, size and alignment, as a service records them.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct PayloadLayout {
-    /// The type name (`attitude_rt::StateSample.v2`, …).
+    /// The type name (`attitude_rt::StateSample.v3`, …).
     pub type_name: String,
     /// Size [bytes].
     pub size: usize,
