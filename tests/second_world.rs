@@ -18,7 +18,7 @@ use attitude_rt::processes::{
 };
 use attitude_rt::recording::{RecordTarget, SnapshotFeed};
 use attitude_rt::settings::{Mode, PlantProcessSettings, RtChoice, Settings, SettingsError, TransportSettings};
-use attitude_wire::fault_control::{FaultRequest, FaultResponse, FaultSpecWire, FAULT_STATUS_REFUSED};
+use attitude_wire::fault_control::{FaultRequest, FaultResponse, FaultSpecWire, FAULT_SLOTS, FAULT_STATUS_REFUSED};
 use attitude_wire::header::{CommandWire, DiagnosticsWire, StateWire, WireSet};
 use attitude_wire::samples::{IdentitySample, WIRE_VERSION};
 use attitude_wire::statistics::TrackingStats;
@@ -331,11 +331,11 @@ impl LoopTape for NoOutputs {
     fn snapshot_feed(&mut self) -> Option<SnapshotFeed> {
         None
     }
+    fn journal(&mut self, _journal: &[JournalEntry]) {}
 }
 
 impl PlantTaping<DoubleIntegrator> for NoOutputs {
     fn record(&mut self, _event: &PlantEvent<DoubleIntegrator>) {}
-    fn journal(&mut self, _journal: &[JournalEntry]) {}
     fn finish(self, _exit_reason: &str, _realtime: String, _outages: &[Outage], _first_publish_ns: u64) -> RecordingReport {
         RecordingReport::default()
     }
@@ -343,7 +343,6 @@ impl PlantTaping<DoubleIntegrator> for NoOutputs {
 
 impl ControllerTaping<DiWire> for NoOutputs {
     fn record(&mut self, _event: &ControllerEvent<DiWire>) {}
-    fn journal(&mut self, _journal: &[JournalEntry]) {}
     fn finish(self, _exit_reason: &str, _realtime: String) -> RecordingReport {
         RecordingReport::default()
     }
@@ -371,7 +370,13 @@ impl PlantWorld for DoubleIntegrator {
         TrackingStats { t, angle: [m.x[0], 0.0, 0.0], torque: [*u, 0.0, 0.0], ..TrackingStats::default() }
     }
     fn answer_fault(plant: &mut PlantSide<DoubleIntegrator>, _request: &FaultRequest) -> FaultResponse {
-        FaultResponse::new(FAULT_STATUS_REFUSED, plant.index(), plant.period_ns(), [FaultSpecWire::default(); 16], &["no faults in this world"])
+        FaultResponse::new(
+            FAULT_STATUS_REFUSED,
+            plant.index(),
+            plant.period_ns(),
+            [FaultSpecWire::default(); FAULT_SLOTS],
+            &["no faults in this world"],
+        )
     }
     fn fault_spec(_plant: &PlantSide<DoubleIntegrator>, _slot: usize) -> Option<FaultSpec> {
         None

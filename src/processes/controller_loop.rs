@@ -8,7 +8,7 @@ use super::loop_start::{start_loop, LoopStart, Margin};
 use super::process_error::{loop_exit, ProcessError};
 use super::report::ControllerReport;
 use super::stats_tap;
-use super::world::{CommandWireOf, ControllerTaping, ProcessControl, StateWireOf};
+use super::world::{CommandOf, ControllerTaping, ProcessControl, StateOf};
 use super::Outputs;
 use super::{seconds, Flow};
 use crate::exit::ExitCause;
@@ -42,7 +42,7 @@ struct Rehearsal<C: ProcessControl> {
 
 impl<C: ProcessControl> Rehearsal<C> {
     /// One warm-up between two receives, writing `last_answer` (if any) into the loaned chunk.
-    fn warm(&mut self, controller: &C, last_answer: Option<&CommandWireOf<C>>, endpoint: &mut ControllerEndpoint<ipc::Service, C::Wire>) {
+    fn warm(&mut self, controller: &C, last_answer: Option<&CommandOf<C::Wire>>, endpoint: &mut ControllerEndpoint<ipc::Service, C::Wire>) {
         if let Some(answer) = last_answer {
             endpoint.warm(answer);
         }
@@ -131,8 +131,8 @@ pub struct ControllerLoop<'a, C: ProcessControl> {
     calibration: Option<SpinCalibration>,
     /// The last state stepped on (older seqs are out of order; a lockstep plant may republish
     /// it) and the torque answering it.
-    last_stepped: Option<StateWireOf<C>>,
-    last_answer: Option<CommandWireOf<C>>,
+    last_stepped: Option<StateOf<C::Wire>>,
+    last_answer: Option<CommandOf<C::Wire>>,
     /// Who this controller is, and whether the plant still has to be told (before the first
     /// answer to a plant, and again after a new plant started over).
     identity: IdentitySample,
@@ -162,7 +162,7 @@ impl<'a, C: ProcessControl> ControllerLoop<'a, C> {
         let endpoint = ControllerEndpoint::<ipc::Service, C::Wire>::open_in(settings.domain(), settings.prefix(), wait.wake_ups())?;
         await_peer(&endpoint, settings, "plant")?;
         let rehearsal =
-            settings.transport.warm_path.then(|| Rehearsal { scratch: controller.clone(), input: C::input(&StateWireOf::<C>::blank()), spins: 0 });
+            settings.transport.warm_path.then(|| Rehearsal { scratch: controller.clone(), input: C::input(&StateOf::<C::Wire>::blank()), spins: 0 });
         let identity = controller.identity();
         Ok(ControllerLoop {
             settings,
@@ -222,14 +222,14 @@ impl<'a, C: ProcessControl> ControllerLoop<'a, C> {
     /// Answers the state `read`: a zero torque for a rejected one, the last answer again for a
     /// republished one, else the law's step, then the diagnostics and the identity if due.
     /// Returns, besides the flow, what was done with the state.
-    fn answer(&mut self, read: &Read<StateWireOf<C>>) -> (Result<Flow, ProcessError>, StateFate) {
+    fn answer(&mut self, read: &Read<StateOf<C::Wire>>) -> (Result<Flow, ProcessError>, StateFate) {
         let state = &read.state;
         let flow = if state.is_last() { Flow::Done } else { Flow::Continue };
         match self.triage(state, read.arrived_ns) {
             StateTriage::Reject(why) => {
                 // Nothing of a rejected state is trusted, not its seq, stamps or flags: it is
                 // answered with zero torque, and neither the law nor the loop's timing sees it.
-                let zero = CommandWireOf::<C>::answer(state, monotonic_ns(), TORQUE_STATUS_STATE_REJECTED, Default::default());
+                let zero = CommandOf::<C::Wire>::answer(state, monotonic_ns(), TORQUE_STATUS_STATE_REJECTED, Default::default());
                 let sent = self.send(&zero, SentKind::Zero);
                 self.recorder.record(ControllerEvent::Rejected(why));
                 (sent.map(|()| Flow::Continue), StateFate::Rejected(why))
@@ -259,7 +259,7 @@ impl<'a, C: ProcessControl> ControllerLoop<'a, C> {
 
     /// Waits for the newest state; older buffered ones are superseded, never answered late one
     /// after the other. `None`: the loop was asked to stop.
-    fn read(&mut self) -> Result<Option<Read<StateWireOf<C>>>, ProcessError> {
+    fn read(&mut self) -> Result<Option<Read<StateOf<C::Wire>>>, ProcessError> {
         let Some(mut state) = self.await_state()? else {
             return Ok(None);
         };
@@ -279,10 +279,10 @@ impl<'a, C: ProcessControl> ControllerLoop<'a, C> {
 
     /// What to do with `state`, which arrived at `arrived`: the seq-0 rule (a new plant that
     /// started over) and the re-answer of a republished state are decided here. A republished
-    /// state is the same state again: the seq and the measurement (t_sim_ns, angle, rate,
-    /// set-point) of the state last stepped on. A seq 0 that is not that is a new plant, even
-    /// when the last state stepped on was a seq 0 too.
-    fn triage(&mut self, state: &StateWireOf<C>, arrived: u64) -> StateTriage<CommandWireOf<C>> {
+    /// state is the same state again: the seq and the measurement (`StateWire::same_measurement`)
+    /// of the state last stepped on. A seq 0 that is not that is a new plant, even when the last
+    /// state stepped on was a seq 0 too.
+    fn triage(&mut self, state: &StateOf<C::Wire>, arrived: u64) -> StateTriage<CommandOf<C::Wire>> {
         let same_clock = self.settings.transport.peer_clock == PeerClock::Same;
         if let Err(why) = check_state(
             state,
@@ -328,7 +328,7 @@ impl<'a, C: ProcessControl> ControllerLoop<'a, C> {
     /// the two clock readings around the step only the step runs; whether a step over its
     /// budget was the law's own is decided after the send, by replaying it on the CPU clock
     /// (the step itself reads no CPU time: that is a system call on the way to the send).
-    fn step_and_write(&mut self, read: &Read<StateWireOf<C>>) -> Result<(), ProcessError> {
+    fn step_and_write(&mut self, read: &Read<StateOf<C::Wire>>) -> Result<(), ProcessError> {
         let state = &read.state;
         let input = C::input(state);
         let law = &mut self.law;
@@ -377,7 +377,7 @@ impl<'a, C: ProcessControl> ControllerLoop<'a, C> {
     }
 
     /// Sends a torque sample, for the reason `kind`.
-    fn send(&mut self, torque: &CommandWireOf<C>, kind: SentKind) -> Result<(), ProcessError> {
+    fn send(&mut self, torque: &CommandOf<C::Wire>, kind: SentKind) -> Result<(), ProcessError> {
         self.endpoint.send(torque)?;
         self.recorder.record(ControllerEvent::Sent { torque: *torque, kind });
         Ok(())
@@ -385,7 +385,7 @@ impl<'a, C: ProcessControl> ControllerLoop<'a, C> {
 
     /// Waits for the next state; after `silence_periods` without one, checks whether the plant
     /// is gone and then exits or waits for a new one as configured.
-    fn await_state(&mut self) -> Result<Option<StateWireOf<C>>, ProcessError> {
+    fn await_state(&mut self) -> Result<Option<StateOf<C::Wire>>, ProcessError> {
         let started = monotonic_ns();
         let patience =
             duration_ns(if self.last_seq().is_none() { self.settings.transport.connect_timeout } else { self.settings.transport.peer_timeout });

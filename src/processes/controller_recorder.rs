@@ -3,6 +3,7 @@
 //! the consumers that care (the report's counters, the latency histograms, the deadline misses
 //! and their attribution, the live statistics). A new consumer is added here, not in the cycle.
 
+use super::loop_start::LoopTape;
 use super::misses::Misses;
 use super::process_error::ProcessError;
 use super::report::ControllerCounts;

@@ -7,6 +7,7 @@ use super::stats_tap::StatsTap;
 use super::{enter_realtime, spin_whole_periods_if_needed, Outputs};
 use crate::recording::{RecordTarget, SnapshotFeed};
 use crate::settings::Settings;
+use attitude_bridge::attribution::JournalEntry;
 use attitude_bridge::clock::{calibrate_spin_margin, SpinCalibration};
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::transport::Role;
@@ -19,6 +20,8 @@ pub trait LoopTape: Sized {
     fn start(target: &RecordTarget, settings: &Settings) -> io::Result<Self>;
     /// The feed of the statistics thread's snapshots into the recording.
     fn snapshot_feed(&mut self) -> Option<SnapshotFeed>;
+    /// Keeps the miss journal for the end of the recording.
+    fn journal(&mut self, journal: &[JournalEntry]);
 }
 
 /// The spin margin a loop runs with: the one given, or, when it needs one and none was given,

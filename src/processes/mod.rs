@@ -24,16 +24,12 @@ pub use loop_start::LoopTape;
 pub use misses::{JOURNAL_CAPACITY, JOURNAL_HEADER};
 pub use outages::MAX_LISTED_OUTAGES;
 pub use plant_loop::{run_plant, PlantLoop};
-pub use plant_recorder::PlantEvent;
-pub use plant_recorder::ANSWER_WINDOW;
+pub use plant_recorder::{PlantEvent, ANSWER_WINDOW};
 pub use process_error::ProcessError;
 pub use record_tap::{ControllerTape, PlantTape};
 pub use report::{verdict, ControllerReport, Outage, PlantReport, PlantTransportReport, RecordingReport, RoundTripBreakdown, Verdict};
 pub use sample_log::{SampleLog, MAX_KEPT_SAMPLES};
-pub use world::{
-    CommandOf, CommandWireOf, ControllerTaping, DiagnosticsOf, DiagnosticsWireOf, PlantTaping, PlantWorld, ProcessControl, ProcessRun, SampleSink,
-    StateOf, StateWireOf, StepFacts,
-};
+pub use world::{CommandOf, ControllerTaping, DiagnosticsOf, PlantTaping, PlantWorld, ProcessControl, ProcessRun, SampleSink, StateOf, StepFacts};
 
 use attitude_bridge::clock::{SpinCalibration, NANOS_PER_SEC};
 use attitude_bridge::deadline::MissReport;

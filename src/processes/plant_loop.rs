@@ -92,7 +92,7 @@ impl Pacing {
     /// its budget (late), in lockstep a second time; either way this state may still be
     /// answered. A newer seq answers no state: in lockstep, where only this state is
     /// outstanding, it is the wrong answer to it.
-    fn triage<W: PlantWorld>(&self, torque: &CommandOf<W>, k: u64) -> TorqueTriage<W> {
+    fn triage<W: PlantWorld>(&self, torque: &CommandOf<W::Wire>, k: u64) -> TorqueTriage<W> {
         let paced = matches!(self, Pacing::Paced(_));
         if torque.version() != WIRE_VERSION {
             let event = PlantEvent::Rejected(TorqueRejection::WrongVersion);
@@ -255,7 +255,7 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
     }
 
     /// Publishes the state of `measurement` with `flags` (and the pacing's), serving `deadline`.
-    fn publish(&mut self, measurement: &W::Measurement, flags: u32, deadline: Option<u64>) -> Result<StateOf<W>, ProcessError> {
+    fn publish(&mut self, measurement: &W::Measurement, flags: u32, deadline: Option<u64>) -> Result<StateOf<W::Wire>, ProcessError> {
         let state = W::state_sample(&self.plant, measurement, monotonic_ns(), flags | self.pacing.flags());
         self.endpoint.send(&state)?;
         self.last_seq = state.seq();
@@ -265,7 +265,7 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
 
     /// Waits for the torque answering `state`, as the pacing says; a republished state keeps
     /// its first publish's budget and accepts answers echoing any of its publish times.
-    fn read(&mut self, state: &mut StateOf<W>) -> Result<Answered<W::Command>, ProcessError> {
+    fn read(&mut self, state: &mut StateOf<W::Wire>) -> Result<Answered<W::Command>, ProcessError> {
         let slice = self.pacing.slice(self.settings, &self.recorder.budgets());
         let (mut waited, mut first_pub) = (0, state.t_pub_ns());
         // Real time: a wait that saw only refused samples ends refused, not late.
@@ -314,7 +314,7 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
     /// in `published` (its first publish to its last). Only an answer that passed the wire's
     /// checks is timed: a refused one's stamps feed no latency figure and its wait ends
     /// refused, not late.
-    fn answered(&mut self, torque: &CommandOf<W>, published: core::ops::RangeInclusive<u64>, now: u64) -> Answered<W::Command> {
+    fn answered(&mut self, torque: &CommandOf<W::Wire>, published: core::ops::RangeInclusive<u64>, now: u64) -> Answered<W::Command> {
         let echoed = torque.state_t_pub_ns();
         let answered_pub = if published.contains(&echoed) { echoed } else { *published.end() };
         let same_clock = self.settings.transport.peer_clock == PeerClock::Same;
@@ -350,7 +350,7 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
     /// new one connects, a silent one fails the run after the peer timeout. Either way the state
     /// goes out again: a new controller has not seen it, a stalled one may have lost it (a
     /// controller ignores a seq it has already seen).
-    fn look_after_controller(&mut self, state: &mut StateOf<W>, first_pub: u64, waited: u64) -> Result<Lookout, ProcessError> {
+    fn look_after_controller(&mut self, state: &mut StateOf<W::Wire>, first_pub: u64, waited: u64) -> Result<Lookout, ProcessError> {
         let mut found = Lookout::Republished;
         if !peer_alive(&self.endpoint) {
             let t = self.plant.time();

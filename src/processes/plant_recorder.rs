@@ -4,6 +4,7 @@
 //! and their attribution, the outages, the live statistics, the sample log). A new consumer
 //! is added here, not in the cycle.
 
+use super::loop_start::LoopTape;
 use super::misses::Misses;
 use super::outages::Outages;
 use super::process_error::ProcessError;
@@ -36,14 +37,14 @@ pub enum PlantEvent<W: PlantWorld> {
     /// A state went out; `deadline_ns` is the one it served (real time).
     Published {
         /// The state, stamped with its publish time.
-        state: StateOf<W>,
+        state: StateOf<W::Wire>,
         /// Its wall-clock deadline [ns], if paced.
         deadline_ns: Option<u64>,
     },
     /// The awaited state went out again after a silence (lockstep).
     Republished {
         /// The state, stamped with its new publish time.
-        state: StateOf<W>,
+        state: StateOf<W::Wire>,
     },
     /// SIGINT or SIGTERM asked the loop to stop.
     Stopped,
@@ -52,7 +53,7 @@ pub enum PlantEvent<W: PlantWorld> {
         /// When it was taken from the transport [ns].
         at_ns: u64,
         /// The sample.
-        torque: CommandOf<W>,
+        torque: CommandOf<W::Wire>,
     },
     /// An answer to the earlier state `seq` arrived (real time): the first to a late state,
     /// or one more to a state that had its answer.

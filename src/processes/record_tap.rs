@@ -75,6 +75,11 @@ impl<M: WorldMessages> Tape<M> {
         Ok(Tape { recording, period_ns, misses: Vec::new() })
     }
 
+    /// Keeps the miss journal for the end of the recording.
+    fn keep_journal(&mut self, journal: &[JournalEntry]) {
+        self.misses = journal.iter().map(miss_msg).collect();
+    }
+
     fn finish(self, ending: Ending) -> RecordingReport {
         let path = self.recording.path().display().to_string();
         match self.recording.finish(ending) {
@@ -106,6 +111,10 @@ impl LoopTape for PlantTape {
 
     fn snapshot_feed(&mut self) -> Option<SnapshotFeed> {
         self.tape.recording.snapshot_feed()
+    }
+
+    fn journal(&mut self, journal: &[JournalEntry]) {
+        self.tape.keep_journal(journal);
     }
 }
 
@@ -155,10 +164,6 @@ impl PlantTaping<PaperWorld> for PlantTape {
         }
     }
 
-    fn journal(&mut self, journal: &[JournalEntry]) {
-        self.tape.misses = journal.iter().map(miss_msg).collect();
-    }
-
     fn finish(mut self, exit_reason: &str, realtime: String, outages: &[Outage], first_publish_ns: u64) -> RecordingReport {
         self.torque(torque_event::UNJUDGED, 0);
         let misses = std::mem::take(&mut self.tape.misses);
@@ -179,6 +184,10 @@ impl LoopTape for ControllerTape {
 
     fn snapshot_feed(&mut self) -> Option<SnapshotFeed> {
         self.tape.recording.snapshot_feed()
+    }
+
+    fn journal(&mut self, journal: &[JournalEntry]) {
+        self.tape.keep_journal(journal);
     }
 }
 
@@ -213,10 +222,6 @@ impl ControllerTaping<PaperWire> for ControllerTape {
             ControllerEvent::Stopped => self.event(event_kind::STOPPED, 0),
             _ => {}
         }
-    }
-
-    fn journal(&mut self, journal: &[JournalEntry]) {
-        self.tape.misses = journal.iter().map(miss_msg).collect();
     }
 
     fn finish(mut self, exit_reason: &str, realtime: String) -> RecordingReport {

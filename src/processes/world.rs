@@ -11,7 +11,6 @@ use super::process_error::ProcessError;
 use super::report::{Outage, RecordingReport};
 use crate::exit::ExitCause;
 use crate::settings::{Mode, Settings, SettingsError};
-use attitude_bridge::attribution::JournalEntry;
 use attitude_bridge::transport::Wire;
 use attitude_closed_loop::{Answer, PlantSide, World};
 use attitude_plant::faults::FaultSpec;
@@ -23,12 +22,12 @@ use attitude_wire::validate::TorqueRejection;
 use std::io;
 use std::path::PathBuf;
 
-/// The state sample of world `W`.
-pub type StateOf<W> = <<W as PlantWorld>::Wire as WireSet>::State;
-/// The command sample of world `W`.
-pub type CommandOf<W> = <<W as PlantWorld>::Wire as WireSet>::Command;
-/// The diagnostics sample of world `W`.
-pub type DiagnosticsOf<W> = <<W as PlantWorld>::Wire as WireSet>::Diagnostics;
+/// The state sample of wire `W` (a world's `W::Wire`, a controller's `C::Wire`).
+pub type StateOf<W> = <W as WireSet>::State;
+/// The command sample of wire `W`.
+pub type CommandOf<W> = <W as WireSet>::Command;
+/// The diagnostics sample of wire `W`.
+pub type DiagnosticsOf<W> = <W as WireSet>::Diagnostics;
 
 /// A world the plant process runs: the closed loop's world, with its wire.
 pub trait PlantWorld: World<Error: Into<SettingsError>, Refusal: Into<TorqueRejection>> + 'static {
@@ -46,9 +45,9 @@ pub trait PlantWorld: World<Error: Into<SettingsError>, Refusal: Into<TorqueReje
     /// The world's summary of a run as the process reports it, before its exit is known.
     fn run(summary: Self::Summary) -> Self::Run;
     /// The state sample of `m`, published at `t_pub_ns` with the extra `flags`.
-    fn state_sample(plant: &PlantSide<Self>, m: &Self::Measurement, t_pub_ns: u64, flags: u32) -> StateOf<Self>;
+    fn state_sample(plant: &PlantSide<Self>, m: &Self::Measurement, t_pub_ns: u64, flags: u32) -> StateOf<Self::Wire>;
     /// What a (validated) diagnostics sample reports.
-    fn reported(sample: &DiagnosticsOf<Self>) -> Self::Diagnostics;
+    fn reported(sample: &DiagnosticsOf<Self::Wire>) -> Self::Diagnostics;
     /// What the live monitor shows of the sample measured as `m` and stepped at `t` with
     /// `applied` held.
     fn tracking(plant: &PlantSide<Self>, t: f64, m: &Self::Measurement, applied: &Self::Command) -> TrackingStats;
@@ -88,8 +87,6 @@ pub trait SampleSink<S>: Sized {
 pub trait PlantTaping<W: PlantWorld>: super::loop_start::LoopTape {
     /// Records what `event` shows of the run.
     fn record(&mut self, event: &PlantEvent<W>);
-    /// Keeps the miss journal for the end of the recording.
-    fn journal(&mut self, journal: &[JournalEntry]);
     /// Ends the recording with the misses, the `outages` (their wall clock runs from
     /// `first_publish_ns`, the loop's first state) and what was in force.
     fn finish(self, exit_reason: &str, realtime: String, outages: &[Outage], first_publish_ns: u64) -> RecordingReport;
@@ -119,26 +116,19 @@ pub trait ProcessControl: Clone + Sized + 'static {
     /// Starts afresh (a new plant started its run over).
     fn restart(&mut self);
     /// The input a state sample carries.
-    fn input(state: &StateWireOf<Self>) -> Self::Input;
+    fn input(state: &StateOf<Self::Wire>) -> Self::Input;
     /// The same measurement as the next sample: what a rehearsal steps on, which the law
     /// computes in full (the same sample again it refuses at once).
     fn next_input(input: &Self::Input) -> Self::Input;
     /// One control step on `input`.
     fn answer(&mut self, input: &Self::Input) -> Answer<Self::Output, Self::Refusal>;
     /// The command sample answering `state` with `answer`, published at `t_pub_ns`.
-    fn command_sample(state: &StateWireOf<Self>, t_pub_ns: u64, answer: &Answer<Self::Output, Self::Refusal>) -> CommandWireOf<Self>;
+    fn command_sample(state: &StateOf<Self::Wire>, t_pub_ns: u64, answer: &Answer<Self::Output, Self::Refusal>) -> CommandOf<Self::Wire>;
     /// The diagnostics sample of the output for state `seq`, published at `t_pub_ns`.
-    fn diagnostics_sample(seq: u64, t_pub_ns: u64, output: &Self::Output) -> DiagnosticsWireOf<Self>;
+    fn diagnostics_sample(seq: u64, t_pub_ns: u64, output: &Self::Output) -> DiagnosticsOf<Self::Wire>;
     /// What the controller's report counts of an output.
     fn facts(output: &Self::Output) -> StepFacts;
 }
-
-/// The state sample a controller `C` takes.
-pub type StateWireOf<C> = <<C as ProcessControl>::Wire as WireSet>::State;
-/// The command sample a controller `C` answers with.
-pub type CommandWireOf<C> = <<C as ProcessControl>::Wire as WireSet>::Command;
-/// The diagnostics sample a controller `C` reports.
-pub type DiagnosticsWireOf<C> = <<C as ProcessControl>::Wire as WireSet>::Diagnostics;
 
 /// What the controller's report counts of one step's output.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -155,8 +145,6 @@ pub struct StepFacts {
 pub trait ControllerTaping<W: WireSet>: super::loop_start::LoopTape {
     /// Records what `event` shows of the run.
     fn record(&mut self, event: &ControllerEvent<W>);
-    /// Keeps the miss journal for the end of the recording.
-    fn journal(&mut self, journal: &[JournalEntry]);
     /// Ends the recording with the misses and what was in force.
     fn finish(self, exit_reason: &str, realtime: String) -> RecordingReport;
 }
