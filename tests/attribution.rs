@@ -5,7 +5,6 @@
 mod common;
 
 use attitude_bridge::rt::{apply, RtRequest};
-use attitude_rt::processes::JOURNAL_HEADER;
 use common::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -37,18 +36,9 @@ fn realtime_run(scratch: &Scratch, test: &str, seconds: &str) -> std::process::C
     ])
 }
 
-/// The journal's lines as (process, kind, class, cpu µs) after checking its header.
+/// The journal's lines as (process, kind, class, cpu µs).
 fn journal(scratch: &Scratch) -> Vec<(String, String, String, f64)> {
-    let text = std::fs::read_to_string(scratch.file("misses.csv")).unwrap();
-    let mut lines = text.lines();
-    assert_eq!(lines.next(), Some(JOURNAL_HEADER));
-    lines
-        .map(|line| {
-            let f: Vec<&str> = line.split(',').collect();
-            assert_eq!(f.len(), JOURNAL_HEADER.split(',').count(), "{line}");
-            (f[2].to_string(), f[3].to_string(), f[4].to_string(), f[8].parse().unwrap())
-        })
-        .collect()
+    miss_journal(&scratch.file("misses.csv")).into_iter().map(|f| (f[2].clone(), f[3].clone(), f[4].clone(), f[8].parse().unwrap())).collect()
 }
 
 fn class(report: &serde_json::Value, name: &str) -> u64 {

@@ -10,8 +10,8 @@ use attitude_wire::samples::{
     StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED, WIRE_VERSION,
 };
 use common::{
-    assert_controller_counters, assert_plant_counters, command, controller_and_hand_plant, csv_column, one_pair_at_a_time, read_json, signal, stderr,
-    unique_prefix, Scratch,
+    assert_controller_counters, assert_plant_counters, command, controller_and_hand_plant, csv_column, miss_journal, one_pair_at_a_time, read_json,
+    signal, stderr, unique_prefix, Scratch,
 };
 use iceoryx2::prelude::*;
 use std::process::Child;
@@ -434,14 +434,9 @@ fn in_real_time_refusals_are_not_late_late_answers_are_not_applied_and_lost_is_e
     let refused_then = |o: &serde_json::Value| (0.195..0.235).contains(&o["from_t"].as_f64().unwrap());
     assert!(!t["outages"].as_array().unwrap().iter().any(refused_then), "refusals opened an outage: {t}");
     // The miss journal names each miss's state: 30 and 40 are torque_late, 20–22 are not.
-    let journal = std::fs::read_to_string(scratch.file("misses.csv")).unwrap();
-    let late_seqs: Vec<u64> = journal
-        .lines()
-        .skip(1)
-        .filter(|l| l.split(',').nth(3) == Some("torque_late"))
-        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
-        .collect();
-    assert!([30, 40, 60, 65, 70].iter().all(|seq| late_seqs.contains(seq)), "{journal}");
+    let journal = miss_journal(&scratch.file("misses.csv"));
+    let late_seqs: Vec<u64> = journal.iter().filter(|f| f[3] == "torque_late").map(|f| f[1].parse().unwrap()).collect();
+    assert!([30, 40, 60, 65, 70].iter().all(|seq| late_seqs.contains(seq)), "{journal:?}");
     // Each applied one was found past its deadline and counted so.
     let roll_torque = csv_column(&scratch.file("plant.csv"), "roll_U");
     let applied = [60, 65, 70].iter().filter(|&&seq| roll_torque[seq].1 == LATE_TORQUE[0]).count() as u64;
@@ -449,13 +444,13 @@ fn in_real_time_refusals_are_not_late_late_answers_are_not_applied_and_lost_is_e
     // Lost is exact: this controller answered every state but 40 and the last, and the plant
     // takes the answers to earlier states in order before the next state's, so each late
     // state's answer reaches it but those two.
-    assert!(late_seqs.contains(&last_seq), "the unanswered last state {last_seq} is late: {journal}");
+    assert!(late_seqs.contains(&last_seq), "the unanswered last state {last_seq} is late: {journal:?}");
     assert_eq!(n("lost"), 2, "late states {late_seqs:?}, last {last_seq}: {t}");
-    assert!(!late_seqs.iter().any(|seq| (20..=22).contains(seq) || (50..=52).contains(seq)), "a refused state is no torque_late miss: {journal}");
+    assert!(!late_seqs.iter().any(|seq| (20..=22).contains(seq) || (50..=52).contains(seq)), "a refused state is no torque_late miss: {journal:?}");
     assert_eq!(t["rejected"]["bad_timestamp"], 3, "{t}");
     // Each of 75 and 78 is either refused in its wait or late, not both.
     let late_refused = [75, 78].iter().filter(|seq| late_seqs.contains(seq)).count() as u64;
-    assert_eq!(t["rejected"]["controller_refused"].as_u64().unwrap() + late_refused, 2, "refused and late at once: {journal} {t}");
+    assert_eq!(t["rejected"]["controller_refused"].as_u64().unwrap() + late_refused, 2, "refused and late at once: {journal:?} {t}");
     // The forged stamps are as old as this machine's uptime (CLOCK_MONOTONIC 1 ns): had one
     // been timed, the one-way maximum would be that. A timed answer was taken in its state's
     // wait (a 5 ms budget), its one way shorter than that wait but for a stall of its thread.

@@ -10,8 +10,8 @@ use attitude_rt::codec::control_input;
 use attitude_wire::header::{CommandWire, StateWire};
 use attitude_wire::samples::{TorqueSample, TORQUE_STATUS_OK};
 use common::{
-    assert_controller_counters, assert_plant_counters, attitude_rt, command, csv_column, miss_count, one_pair_at_a_time, read_json, stderr,
-    unique_prefix, Scratch,
+    assert_controller_counters, assert_plant_counters, attitude_rt, command, csv_column, miss_count, miss_journal, one_pair_at_a_time, read_json,
+    stderr, unique_prefix, Scratch,
 };
 use hdrhistogram::serialization::interval_log::{IntervalLogIterator, LogEntry};
 use iceoryx2::prelude::*;
@@ -294,20 +294,14 @@ fn a_plant_that_blocks_for_answers_keeps_its_schedule_while_the_controller_is_si
     assert_plant_counters(&report);
     assert_eq!(report["transport"]["late"], 1001, "no answer came: {}", report["transport"]);
     // The journal has one line per cycle that woke past a deadline, with how many it skipped.
-    let journal = std::fs::read_to_string(scratch.file("misses.csv")).unwrap();
-    let skips: Vec<u64> = journal
-        .lines()
-        .skip(1)
-        .map(|line| line.split(',').collect::<Vec<_>>())
-        .filter(|f| f[3] == "deadline_skipped")
-        .map(|f| f[5].parse().unwrap())
-        .collect();
+    let skips: Vec<u64> =
+        miss_journal(&scratch.file("misses.csv")).into_iter().filter(|f| f[3] == "deadline_skipped").map(|f| f[5].parse().unwrap()).collect();
     assert_eq!(skips.iter().sum::<u64>(), miss_count(&report, "deadline_skipped"), "the journal and the count disagree");
     // Waits that last scheduler ticks (4-8 ms) skip deadlines in every cycle (6 999 in 1001
     // cycles, measured). Waits that end at their budget skip none of their own: a cycle skips
     // only when the machine stalls the plant past its deadline, and one stall is one cycle's
-    // skip however long it lasts (a CI run here skipped 1257 periods in 1001 cycles, so the periods are no measure).
-    // So what decides is how many cycles skipped, as the plant journaled them: every one for
+    // skip however long it lasts (a CI run here skipped 1257 periods in 1001 cycles, so the
+    // periods are no measure). So what decides is how many cycles skipped, as the plant journaled them: every one for
     // the tick-bound wait, far fewer than half for the budget-bound one.
     assert!(skips.len() < 1001 / 2, "{} of 1001 cycles skipped deadlines ({} periods)", skips.len(), skips.iter().sum::<u64>());
 }

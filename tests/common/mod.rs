@@ -191,6 +191,22 @@ pub fn csv_column(path: &std::path::Path, name: &str) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// The lines of a miss journal (`--miss-log`), split into their fields, after checking its
+/// header and each line's field count.
+pub fn miss_journal(path: &std::path::Path) -> Vec<Vec<String>> {
+    let header = attitude_rt::processes::JOURNAL_HEADER;
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some(header));
+    lines
+        .map(|line| {
+            let fields: Vec<String> = line.split(',').map(str::to_string).collect();
+            assert_eq!(fields.len(), header.split(',').count(), "{line}");
+            fields
+        })
+        .collect()
+}
+
 /// The count of one miss kind (`torque_late`, …) in a process report.
 pub fn miss_count(report: &serde_json::Value, kind: &str) -> u64 {
     report["misses"]["kinds"][kind]["count"].as_u64().unwrap_or_else(|| panic!("no miss kind {kind}: {}", report["misses"]))
