@@ -1,50 +1,20 @@
-//! A first cascade on the full quadrotor, as an experiment towards its flight stack
-//! (`docs/quadrotor.md`): the outer position loop and the mixer of `attitude_controller::flight`
-//! around two inner attitude loops, flying a step of 1 m in x and y and 0.5 m up for 10 s at
-//! 1 kHz on the truth (no sensor, no disturbance).
-//!
-//! - `pd`: τ = I (K_p (η_cmd − η) − K_d ν), K_p = 100 1/s², K_d = 20 1/s.
-//! - `pbntsmc`: the paper's law on η and η̇ = W⁻¹(η) ν, its reference model and gains as in
-//!   `sim`, its output U limited to ±1 N (τ = l U, the rotors' authority is about ±0.6 N·m in
-//!   roll and pitch and ±0.18 N·m in yaw at hover).
+//! Why the flight stack retunes the paper's law (`docs/quadrotor.md`, "Why the inner law is
+//! retuned"): the flight stack of `attitude_controller::flight::stack` flies a step of 1 m in x
+//! and y and 0.5 m up for 10 s at 1 kHz on the truth, once with the paper's gains for its inner
+//! law (w = 4 rad/s, ζr = 0.25, ζ = 70, j13 = 100) and once with the flight stack's own
+//! (w = 8 rad/s, ζr = 1, ζ = 20, j13 = 10), both with U limited to ±1 N; then once more with
+//! the paper's gains on instantaneous motors (τ_m = 0).
 //!
 //! Run: `cargo run --release --example quadrotor_cascade`
 
-use attitude_controller::flight::mixer::{Mixer, MixerConfig, Saturation};
-use attitude_controller::flight::outer::{outer_step, OuterConfig, Setpoint};
-use attitude_controller::{AttitudeController, ControlInput, ControllerConfig};
-use attitude_model::AttitudeState;
+use attitude_controller::flight::mixer::MixerConfig;
+use attitude_controller::flight::outer::Setpoint;
+use attitude_controller::flight::stack::{FlightConfig, FlightInput, FlightStack};
+use attitude_controller::{ControllerConfig, Law};
 use attitude_plant::quadrotor::{euler_of_quaternion, Quadrotor, QuadrotorConfig, POS, QUAT, RATE, VEL};
 
 /// The target of the step [m].
 const TARGET: [f64; 3] = [1.0, 1.0, 0.5];
-
-/// An inner attitude loop: body torques for the commanded attitude.
-enum Inner {
-    /// A PD loop on the Euler angles and body rates.
-    Pd,
-    /// The paper's law (and the largest |λ1| it saw per axis).
-    Paper(Box<AttitudeController>, [f64; 3]),
-}
-
-impl Inner {
-    fn torque(&mut self, k: u64, command: &[f64; 3], euler: &[f64; 3], nu: &[f64; 3], config: &QuadrotorConfig) -> [f64; 3] {
-        let inertia = [config.ixx, config.iyy, config.izz];
-        match self {
-            Inner::Pd => core::array::from_fn(|i| inertia[i] * (100.0 * (command[i] - euler[i]) - 20.0 * nu[i])),
-            Inner::Paper(law, max_lambda) => {
-                let (sf, cf) = euler[0].sin_cos();
-                let (tt, ct) = (euler[1].tan(), euler[1].cos());
-                let rate = [nu[0] + sf * tt * nu[1] + cf * tt * nu[2], cf * nu[1] - sf * nu[2], (sf * nu[1] + cf * nu[2]) / ct];
-                let Ok(out) = law.step(1e-3, &ControlInput::new(k, AttitudeState { angle: *euler, rate }, *command)) else { return [0.0; 3] };
-                for (m, axis) in max_lambda.iter_mut().zip(&out.axes) {
-                    *m = m.max(axis.lambda1.abs());
-                }
-                out.torque.map(|u| u * config.l)
-            }
-        }
-    }
-}
 
 /// What one flight ended with.
 #[derive(Default)]
@@ -52,47 +22,51 @@ struct Flight {
     max_tilt: f64,
     /// Samples in which roll and pitch, yaw, the collective gave way in the mixer.
     gave_way: [u64; 3],
+    max_lambda1: [f64; 3],
     final_position: [f64; 3],
 }
 
-fn fly(inner: &mut Inner) -> Flight {
-    let config = QuadrotorConfig::default();
-    let mut quad = Quadrotor::new(&config, 1000.0).expect("the spec's airframe");
-    let mixer = Mixer::new(&MixerConfig::default()).expect("the spec's airframe");
-    let (outer, setpoint) = (OuterConfig::default(), Setpoint { position: TARGET, ..Setpoint::default() });
+fn fly(config: &FlightConfig, airframe: &QuadrotorConfig) -> Flight {
+    let mut quad = Quadrotor::new(airframe, 1000.0).expect("the spec's airframe");
+    let mut stack = FlightStack::new(config).expect("valid gains");
+    let setpoint = Setpoint { position: TARGET, ..Setpoint::default() };
     let mut flight = Flight::default();
     for k in 0..10_000 {
         let x = *quad.state();
         let euler = euler_of_quaternion(&[x[QUAT], x[QUAT + 1], x[QUAT + 2], x[QUAT + 3]]);
-        let nu = [x[RATE], x[RATE + 1], x[RATE + 2]];
-        let command = outer_step(&outer, &setpoint, &[x[POS], x[POS + 1], x[POS + 2]], &[x[VEL], x[VEL + 1], x[VEL + 2]], &euler);
-        let tau = inner.torque(k, &command.attitude, &euler, &nu, &config);
-        let (omega, Saturation { roll_pitch, yaw, collective, .. }) = mixer.mix(&[command.thrust, tau[0], tau[1], tau[2]]);
-        for (count, gave) in flight.gave_way.iter_mut().zip([roll_pitch, yaw, collective]) {
+        let part = |at: usize| [x[at], x[at + 1], x[at + 2]];
+        let input = FlightInput { sample: k, position: part(POS), velocity: part(VEL), euler, rates: part(RATE), setpoint, attitude: None };
+        let Ok(out) = stack.step(1e-3, &input) else { break };
+        let s = out.saturation;
+        for (count, gave) in flight.gave_way.iter_mut().zip([s.roll_pitch, s.yaw, s.collective]) {
             *count += u64::from(gave);
         }
+        for (m, axis) in flight.max_lambda1.iter_mut().zip(&out.inner.axes) {
+            *m = m.max(axis.lambda1.abs());
+        }
         flight.max_tilt = flight.max_tilt.max(euler[0].abs()).max(euler[1].abs());
-        quad.step(&omega);
+        quad.step(&out.rotors);
     }
     flight.final_position = core::array::from_fn(|i| quad.state()[POS + i]);
     flight
 }
 
 fn main() {
-    let law = ControllerConfig { torque_limit: Some(1.0), ..ControllerConfig::default() };
-    let inners = [("pd", Inner::Pd), ("pbntsmc", Inner::Paper(Box::new(AttitudeController::new(law).expect("default gains")), [0.0; 3]))];
-    println!("position step to {TARGET:?} m, 10 s at 1 kHz; mixer gave way in how many of 10000 samples (roll/pitch, yaw, collective)");
-    for (name, mut inner) in inners {
-        let f = fly(&mut inner);
+    let ours = FlightConfig::for_airframe(Law::Pbntsmc, MixerConfig::default(), 0.468, 9.81);
+    let paper = FlightConfig { law: ControllerConfig { torque_limit: Some(1.0), ..ControllerConfig::default() }, ..ours };
+    let lagged = QuadrotorConfig::default();
+    let instant = QuadrotorConfig { tau_m: 0.0, ..lagged };
+    let flights = [("paper's gains", &paper, &lagged), ("flight stack's", &ours, &lagged), ("paper's, τ_m = 0", &paper, &instant)];
+    println!("PBNTSMC in the flight stack, position step to {TARGET:?} m, 10 s at 1 kHz");
+    println!("mixer gave way in how many of 10000 samples (roll/pitch, yaw, collective); j9 = (0.05, 0.035, 0.01) rad");
+    for (name, config, airframe) in flights {
+        let f = fly(config, airframe);
         let p = f.final_position;
         let error = ((p[0] - TARGET[0]).powi(2) + (p[1] - TARGET[1]).powi(2) + (p[2] - TARGET[2]).powi(2)).sqrt();
-        print!(
-            "{name:8} final ({:.4}, {:.4}, {:.4}) m, error {error:.4} m, max tilt {:.3} rad, gave way {:?}",
-            p[0], p[1], p[2], f.max_tilt, f.gave_way
+        let l = f.max_lambda1;
+        println!(
+            "{name:18} final ({:.4}, {:.4}, {:.4}) m, error {error:.4} m, max tilt {:.3} rad, gave way {:?}, max |λ1| ({:.4}, {:.4}, {:.4}) rad",
+            p[0], p[1], p[2], f.max_tilt, f.gave_way, l[0], l[1], l[2]
         );
-        if let Inner::Paper(_, lambda) = inner {
-            print!(", max |λ1| ({:.4}, {:.4}, {:.4}) rad (j9 0.05, 0.035, 0.01)", lambda[0], lambda[1], lambda[2]);
-        }
-        println!();
     }
 }

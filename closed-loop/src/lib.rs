@@ -19,6 +19,7 @@ pub mod fault_judge;
 pub mod metrics;
 pub mod paper;
 pub mod plant_side;
+pub mod quadrotor;
 pub mod sim_config;
 pub mod simulate;
 pub mod world;

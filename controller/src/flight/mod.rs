@@ -5,6 +5,7 @@
 
 pub mod mixer;
 pub mod outer;
+pub mod stack;
 
 #[cfg(test)]
 mod tests;

@@ -35,9 +35,20 @@ pub fn forces(a: &Airframe, omega: &[f64], spin_up: &[f64; 4]) -> (f64, [f64; 3]
     (thrust, [tx, ty, tz], h_r)
 }
 
+/// A wrench from outside the airframe, held over one interval: a force in W and a torque in B.
+/// The spec has none; a closed-loop scenario's disturbance is one.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct External {
+    /// Force on the centre of mass, world frame [N].
+    pub force: [f64; 3],
+    /// Torque about the centre of mass, body frame [N·m].
+    pub torque: [f64; 3],
+}
+
 /// dX/dt at `x` under the clipped command `command` (§7); `instant`: τ_m = 0, the rotors hold
-/// their speeds.
-pub fn derivative(a: &Airframe, x: &[f64; STATE_LEN], command: &[f64; 4], instant: bool) -> [f64; STATE_LEN] {
+/// their speeds. An `external` wrench is added after §7's terms, so that without one the
+/// operation order is the spec's.
+pub fn derivative(a: &Airframe, x: &[f64; STATE_LEN], command: &[f64; 4], instant: bool, external: Option<&External>) -> [f64; STATE_LEN] {
     let omega = &x[ROTOR..ROTOR + 4];
     let mut omega_dot = [0.0; 4];
     if !instant {
@@ -66,6 +77,12 @@ pub fn derivative(a: &Airframe, x: &[f64; STATE_LEN], command: &[f64; 4], instan
     d[RATE + 1] = ((a.inertia[2] - a.inertia[0]) * p * r + h_r * p + ty) / a.inertia[1];
     d[RATE + 2] = ((a.inertia[0] - a.inertia[1]) * p * q + tz) / a.inertia[2];
     d[ROTOR..ROTOR + 4].copy_from_slice(&omega_dot);
+    if let Some(e) = external {
+        for i in 0..3 {
+            d[VEL + i] += e.force[i] / a.m;
+            d[RATE + i] += e.torque[i] / a.inertia[i];
+        }
+    }
     d
 }
 
@@ -74,14 +91,14 @@ fn offset(x: &[f64; STATE_LEN], step: f64, k: &[f64; STATE_LEN]) -> [f64; STATE_
     core::array::from_fn(|i| x[i] + step * k[i])
 }
 
-/// One classical RK4 step of `h` (with h/2 and h/6 given) under `command`, then the quaternion
-/// renormalised (§5).
-pub fn rk4_step(a: &Airframe, x: &[f64; STATE_LEN], command: &[f64; 4], instant: bool, h: [f64; 3]) -> [f64; STATE_LEN] {
+/// One classical RK4 step of `h` (with h/2 and h/6 given) under `command` and an `external`
+/// wrench, then the quaternion renormalised (§5).
+pub fn rk4_step(a: &Airframe, x: &[f64; STATE_LEN], command: &[f64; 4], instant: bool, h: [f64; 3], external: Option<&External>) -> [f64; STATE_LEN] {
     let [h, half, sixth] = h;
-    let k1 = derivative(a, x, command, instant);
-    let k2 = derivative(a, &offset(x, half, &k1), command, instant);
-    let k3 = derivative(a, &offset(x, half, &k2), command, instant);
-    let k4 = derivative(a, &offset(x, h, &k3), command, instant);
+    let k1 = derivative(a, x, command, instant, external);
+    let k2 = derivative(a, &offset(x, half, &k1), command, instant, external);
+    let k3 = derivative(a, &offset(x, half, &k2), command, instant, external);
+    let k4 = derivative(a, &offset(x, h, &k3), command, instant, external);
     let mut next: [f64; STATE_LEN] = core::array::from_fn(|i| x[i] + sixth * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
     let q = &mut next[QUAT..QUAT + 4];
     let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();

@@ -11,7 +11,7 @@ mod dynamics;
 mod frames;
 mod imu;
 
-pub use dynamics::{derivative, forces, rk4_step, POS, QUAT, RATE, ROTOR, STATE_LEN, VEL};
+pub use dynamics::{derivative, forces, rk4_step, External, POS, QUAT, RATE, ROTOR, STATE_LEN, VEL};
 pub use frames::{euler_of_quaternion, quaternion_of_euler, rotation, Quaternion};
 pub use imu::{splitmix64, Imu, ImuSample, Xoshiro256};
 
@@ -329,20 +329,40 @@ impl Quadrotor {
             state: self.x,
             euler: euler_of_quaternion(&q),
             command: command.map_or([f64::NAN; 4], |c| self.clip(c)),
-            imu: self.imu.as_mut().map(|imu| imu.sample(&self.airframe, &self.x)),
+            imu: self.draw_imu(),
         }
+    }
+
+    /// The IMU sample k drawn from X(t_k), with the IMU on; each call draws the next one.
+    pub fn draw_imu(&mut self) -> Option<ImuSample> {
+        self.imu.as_mut().map(|imu| imu.sample(&self.airframe, &self.x))
+    }
+
+    /// The rotor-speed limits [ω_min, ω_max] [rad/s].
+    pub fn omega_limits(&self) -> [f64; 2] {
+        self.omega_limits
+    }
+
+    /// The control period dt [s].
+    pub fn dt(&self) -> f64 {
+        self.dt
     }
 
     /// Integrates interval k under `command`, clipped and held (instantaneous motors take it at
     /// once), and moves to sample k + 1.
     pub fn step(&mut self, command: &[f64; 4]) {
+        self.step_under(command, None);
+    }
+
+    /// [`Quadrotor::step`] with an `external` wrench held over the interval too.
+    pub fn step_under(&mut self, command: &[f64; 4], external: Option<&External>) {
         let command = self.clip(command);
         let instant = self.airframe.tau_m == 0.0;
         if instant {
             self.x[ROTOR..ROTOR + 4].copy_from_slice(&command);
         }
         for _ in 0..self.substeps {
-            self.x = rk4_step(&self.airframe, &self.x, &command, instant, self.h);
+            self.x = rk4_step(&self.airframe, &self.x, &command, instant, self.h, external);
         }
         self.k += 1;
     }

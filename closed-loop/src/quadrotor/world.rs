@@ -1,0 +1,239 @@
+//! The quadrotor as a [`World`]: its truth stepped under the held rotor-speed command and the
+//! scenario's wrench, measured as pose (and IMU), and judged by [`Judge`].
+
+use super::judge::Judge;
+use super::maneuver::Reference6;
+use super::{FlightDiagnostics, QuadrotorRun, QuadrotorRunError, QuadrotorSummary};
+use crate::fault_judge::SampleTorque;
+use crate::world::{Logged, LoopEnd, Timing, World};
+use crate::DIVERGENCE_LIMIT;
+use attitude_controller::flight::stack::FLIGHT_REFERENCE;
+use attitude_model::Reference;
+use attitude_plant::quadrotor::{euler_of_quaternion, ImuSample, Quadrotor, QuadrotorConfigError, POS, QUAT, RATE, ROTOR, VEL};
+
+/// What the quadrotor publishes at a sample: the measured pose, the IMU and the reference.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuadMeasurement {
+    /// Sample index k.
+    pub k: u64,
+    /// Sample time t_k [s].
+    pub t: f64,
+    /// Position ξ [m], world frame, z up.
+    pub position: [f64; 3],
+    /// Velocity v [m/s], world frame.
+    pub velocity: [f64; 3],
+    /// Attitude quaternion (w, x, y, z), body to world.
+    pub quaternion: [f64; 4],
+    /// Roll, pitch, yaw of the quaternion (ZYX) [rad].
+    pub euler: [f64; 3],
+    /// Body rates (p, q, r) [rad/s].
+    pub rates: [f64; 3],
+    /// The IMU sample k, with the IMU on.
+    pub imu: Option<ImuSample>,
+    /// What the scenario asks at t_k.
+    pub reference: Reference6,
+    /// The rotor-speed command held over the period that ended at this sample [rad/s].
+    pub applied: Option<[f64; 4]>,
+}
+
+/// What the judge logs of one sample: the truth, the reference, the command and, once they
+/// came, the controller's diagnostics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuadSample {
+    /// Sample index k.
+    pub k: u64,
+    /// Sample time t_k [s].
+    pub t: f64,
+    /// True position [m].
+    pub position: [f64; 3],
+    /// True velocity [m/s].
+    pub velocity: [f64; 3],
+    /// True roll, pitch, yaw [rad].
+    pub euler: [f64; 3],
+    /// True body rates [rad/s].
+    pub rates: [f64; 3],
+    /// True rotor speeds [rad/s].
+    pub rotors: [f64; 4],
+    /// The scenario's reference at t_k.
+    pub reference: Reference6,
+    /// ψ1 per axis of the judge's reference model, in `attitude` only [rad].
+    pub psi: Option<[f64; 3]>,
+    /// The rotor-speed command applied from this sample on, before the plant's clip [rad/s].
+    pub command: [f64; 4],
+    /// What the controller reported of this sample.
+    pub reported: Option<FlightDiagnostics>,
+}
+
+impl Logged for QuadSample {
+    type Diagnostics = FlightDiagnostics;
+
+    fn k(&self) -> u64 {
+        self.k
+    }
+
+    fn is_reported(&self) -> bool {
+        self.reported.is_some()
+    }
+
+    fn attach(&mut self, diagnostics: FlightDiagnostics) {
+        self.reported = Some(diagnostics);
+    }
+}
+
+/// Why a rotor-speed command was refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RotorRefusal {
+    /// A speed is NaN or infinite.
+    NonFinite,
+}
+
+/// The quadrotor flying one scenario, with its judge.
+#[derive(Debug, Clone)]
+pub struct QuadrotorWorld {
+    run: QuadrotorRun,
+    quad: Quadrotor,
+    origin: [f64; 3],
+    timing: Timing,
+    imu: Option<ImuSample>,
+    /// The inner loop's reference model driven by the attitude set-points, in `attitude`.
+    reference: Option<Reference>,
+    hover: [f64; 4],
+    judge: Judge,
+}
+
+impl QuadrotorWorld {
+    /// The truth now, in the order of quadrotor-model.md §5.
+    pub fn state(&self) -> &[f64; attitude_plant::quadrotor::STATE_LEN] {
+        self.quad.state()
+    }
+
+    fn euler(&self) -> [f64; 3] {
+        let x = self.quad.state();
+        euler_of_quaternion(&[x[QUAT], x[QUAT + 1], x[QUAT + 2], x[QUAT + 3]])
+    }
+}
+
+fn part<const N: usize>(x: &[f64], at: usize) -> [f64; N] {
+    core::array::from_fn(|i| x[at + i])
+}
+
+impl World for QuadrotorWorld {
+    type Config = QuadrotorRun;
+    type Error = QuadrotorRunError;
+    type State = [f64; attitude_plant::quadrotor::STATE_LEN];
+    type Measurement = QuadMeasurement;
+    type Command = [f64; 4];
+    type Refusal = RotorRefusal;
+    type Diagnostics = FlightDiagnostics;
+    type Sample = QuadSample;
+    type Summary = QuadrotorSummary;
+
+    fn new(run: &QuadrotorRun) -> Result<QuadrotorWorld, QuadrotorRunError> {
+        if !(run.duration.is_finite() && run.duration > 0.0) {
+            return Err(QuadrotorRunError::Airframe(QuadrotorConfigError { field: "duration", requirement: "must be a finite number > 0" }));
+        }
+        let mut quad = Quadrotor::new(&run.airframe, run.rate_hz).map_err(QuadrotorRunError::Airframe)?;
+        let imu = quad.draw_imu();
+        let dt = run.dt();
+        let timing =
+            Timing { dt, period_ns: (dt * 1e9).round() as u64, intervals: run.intervals(), on_miss: run.on_miss, miss_limit: run.miss_limit };
+        let reference = run.maneuver.reference(0.0, &run.airframe.position).attitude.map(|_| Reference::new(&FLIGHT_REFERENCE));
+        let judge = Judge::new(run, run.intervals());
+        Ok(QuadrotorWorld { origin: run.airframe.position, hover: [run.airframe.hover_speed(); 4], run: *run, quad, timing, imu, reference, judge })
+    }
+
+    fn timing(&self) -> Timing {
+        self.timing
+    }
+
+    fn truth(&self) -> Self::State {
+        *self.quad.state()
+    }
+
+    fn measure(&self, k: u64, t: f64, applied: Option<[f64; 4]>) -> QuadMeasurement {
+        let x = self.quad.state();
+        QuadMeasurement {
+            k,
+            t,
+            position: part(x, POS),
+            velocity: part(x, VEL),
+            quaternion: part(x, QUAT),
+            euler: self.euler(),
+            rates: part(x, RATE),
+            imu: self.imu,
+            reference: self.run.maneuver.reference(t, &self.origin),
+            applied,
+        }
+    }
+
+    fn renumber(m: &QuadMeasurement, k: u64, t: f64) -> QuadMeasurement {
+        QuadMeasurement { k, t, ..*m }
+    }
+
+    fn prepare(&mut self, _k: u64) {}
+
+    fn check(&self, command: &[f64; 4]) -> Result<[f64; 4], RotorRefusal> {
+        if command.iter().all(|w| w.is_finite()) {
+            Ok(*command)
+        } else {
+            Err(RotorRefusal::NonFinite)
+        }
+    }
+
+    /// The safe command is level hover (ω_h on every rotor), not the rotors off.
+    fn zero(&self) -> [f64; 4] {
+        self.hover
+    }
+
+    fn command_bounded(&self, command: &[f64; 4]) -> bool {
+        command.iter().all(|w| w.is_finite())
+    }
+
+    fn log(&self, k: u64, t: f64, command: &[f64; 4], reported: Option<FlightDiagnostics>) -> QuadSample {
+        let x = self.quad.state();
+        QuadSample {
+            k,
+            t,
+            position: part(x, POS),
+            velocity: part(x, VEL),
+            euler: self.euler(),
+            rates: part(x, RATE),
+            rotors: part(x, ROTOR),
+            reference: self.run.maneuver.reference(t, &self.origin),
+            psi: self.reference.map(|r| r.psi().map(|axis| axis[0])),
+            command: *command,
+            reported,
+        }
+    }
+
+    fn judge(&mut self, sample: &QuadSample, applied: bool, fate: SampleTorque) {
+        let (limits, airframe) = (self.quad.omega_limits(), *self.quad.airframe());
+        self.judge.add(sample, applied, fate, limits, &airframe);
+    }
+
+    fn judge_reported(&mut self, sample: &QuadSample) {
+        self.judge.add_reported(sample);
+    }
+
+    fn step(&mut self, _k: u64, t: f64, command: &[f64; 4]) -> bool {
+        let x = *self.quad.state();
+        let inertia = self.quad.airframe().inertia;
+        let external = self.run.maneuver.disturbance(t, &self.euler(), &part(&x, RATE), &inertia);
+        self.quad.step_under(command, external.as_ref());
+        if let (Some(reference), Some(setpoints)) = (self.reference.as_mut(), self.run.maneuver.reference(t, &self.origin).attitude) {
+            for (i, &theta_d) in setpoints.iter().enumerate() {
+                let r = reference.command(theta_d);
+                reference.advance_axis(i, r, self.timing.dt);
+            }
+        }
+        self.imu = self.quad.draw_imu();
+        let x = self.quad.state();
+        x.iter().all(|v| v.is_finite()) && x[POS..RATE + 3].iter().all(|v| v.abs() <= DIVERGENCE_LIMIT)
+    }
+
+    fn ended(&mut self, _k: u64, _aborted: bool) {}
+
+    fn summary(&self, run: &QuadrotorRun, end: &LoopEnd) -> QuadrotorSummary {
+        self.judge.summary(run, end, part(self.quad.state(), POS))
+    }
+}

@@ -1,0 +1,116 @@
+//! The quadrotor world through the same plant side and `simulate_world`: the flight stack flies
+//! every scenario with every law, the judge scores the truth and not what the controller says,
+//! and a refused command is replaced by the world's safe one.
+
+use crate::quadrotor::{simulate_quadrotor, FlightControl, Maneuver, QuadrotorRun, QuadrotorRunError, QuadrotorWorld};
+use crate::simulate::simulate_world;
+use crate::world::{Answer, Control};
+use crate::PlantSide;
+use attitude_controller::flight::stack::FlightOutput;
+use attitude_controller::{Law, StepError};
+
+#[test]
+fn every_law_flies_every_scenario_within_its_verdict() {
+    for maneuver in Maneuver::ALL {
+        for law in Law::ALL {
+            let run = QuadrotorRun { maneuver, law, ..QuadrotorRun::default() };
+            let mut logged = 0;
+            let s = simulate_quadrotor(&run, |_| {
+                logged += 1;
+                Ok(())
+            })
+            .unwrap()
+            .summary;
+            let at = format!("{} {}: {}", maneuver.name(), law.name(), s.verdict);
+            assert!(s.pass, "{at}");
+            assert_eq!((s.samples, logged, s.reported, s.replaced, s.diverged), (10_001, 10_001, 10_001, 0, None), "{at}");
+            assert_eq!(s.attitude.is_some(), maneuver == Maneuver::Attitude, "{at}");
+            // No rotor sat at a limit, and the mixer never gave way: the flight stack's U limit
+            // keeps every scenario within the rotors' authority.
+            assert_eq!((s.saturation.samples, s.reported_mixer), ([0; 4], [0; 3]), "{at}");
+        }
+    }
+}
+
+#[test]
+fn the_scenarios_disturbances_reach_the_airframe() {
+    let fly = |maneuver| simulate_quadrotor(&QuadrotorRun { maneuver, ..QuadrotorRun::default() }, |_| Ok(())).unwrap().summary;
+    let hover = fly(Maneuver::Hover);
+    let gust = fly(Maneuver::Gust);
+    // Still air would hold the start exactly (hover is exact: plant/src/quadrotor/tests.rs).
+    // The chirp on roll tilts the airframe, and 0.3 N of wind pushes it by more than the
+    // flight stack's integral can take back at once.
+    assert!(hover.max_tilt[0] > 1e-3 && hover.position.max > 1e-4, "{hover:?}");
+    assert!(gust.position.max > 0.05 && gust.max_tilt[0] > 0.01 && gust.max_tilt[1] > 0.01, "{gust:?}");
+}
+
+/// The flight stack, but every `refuse_every`-th answer is a NaN command, and the reported λ1
+/// is scaled by `scale`.
+struct Lying {
+    inner: FlightControl,
+    refuse_every: u64,
+    scale: f64,
+}
+
+impl Control<QuadrotorWorld> for Lying {
+    type Output = FlightOutput;
+    type Refusal = StepError;
+    fn control(&mut self, m: &crate::quadrotor::QuadMeasurement) -> Answer<FlightOutput, StepError> {
+        let mut answer = self.inner.control(m);
+        if let Answer::Command(o) = &mut answer {
+            o.inner.axes.iter_mut().for_each(|a| a.lambda1 *= self.scale);
+            if self.refuse_every > 0 && m.k % self.refuse_every == 1 {
+                o.rotors[2] = f64::NAN;
+            }
+        }
+        answer
+    }
+    fn command(output: &FlightOutput) -> ([f64; 4], crate::quadrotor::FlightDiagnostics) {
+        FlightControl::command(output)
+    }
+}
+
+fn lying(run: &QuadrotorRun, refuse_every: u64, scale: f64) -> crate::quadrotor::QuadrotorSummary {
+    let controller = |_: &PlantSide<QuadrotorWorld>| {
+        let inner = FlightControl::new(&run.flight(), run.dt()).map_err(QuadrotorRunError::Flight)?;
+        Ok(Lying { inner, refuse_every, scale })
+    };
+    simulate_world(run, controller, |_| Ok(()), &mut ()).unwrap().summary
+}
+
+#[test]
+fn the_judge_scores_the_truth_and_keeps_what_the_controller_reports_apart() {
+    let run = QuadrotorRun { maneuver: Maneuver::Attitude, duration: 2.0, ..QuadrotorRun::default() };
+    let honest = lying(&run, 0, 1.0);
+    let boasting = lying(&run, 0, 0.0);
+    assert_eq!(honest.attitude, boasting.attitude);
+    assert_eq!((honest.position, honest.effort), (boasting.position, boasting.effort));
+    assert!(honest.reported_max_lambda1[0] > 0.0 && boasting.reported_max_lambda1 == [0.0; 3], "{honest:?}");
+}
+
+#[test]
+fn a_refused_rotor_command_is_replaced_by_level_hover_and_counted() {
+    let run = QuadrotorRun { maneuver: Maneuver::Hover, duration: 1.0, ..QuadrotorRun::default() };
+    let refused = lying(&run, 100, 1.0);
+    // Samples 1, 101, ..., 901: ten NaN commands, each refused by the world's check and
+    // replaced under `hold` by the command before it; none reaches the rotors.
+    assert_eq!((refused.rejected, refused.replaced, refused.diverged), (10, 10, None), "{refused:?}");
+    assert!(refused.pass, "{}", refused.verdict);
+    let safe = QuadrotorRun { on_miss: crate::actuation::MissPolicy::Safe, ..run };
+    let replaced = lying(&safe, 100, 1.0);
+    assert_eq!((replaced.rejected, replaced.replaced), (10, 10));
+    assert_ne!(replaced.final_position, refused.final_position, "hover speeds, not the last command");
+}
+
+#[test]
+fn a_run_is_refused_before_it_starts_when_its_airframe_or_length_is_invalid() {
+    let bad = QuadrotorRun { duration: 0.0, ..QuadrotorRun::default() };
+    assert!(
+        matches!(simulate_quadrotor(&bad, |_| Ok(())), Err(crate::SimulateError::Config(QuadrotorRunError::Airframe(e))) if e.field == "duration")
+    );
+    let mut airframe = QuadrotorRun::default().airframe;
+    airframe.omega_max = 0.0;
+    airframe.omega_min = 0.0;
+    let unmixable = QuadrotorRun { airframe, ..QuadrotorRun::default() };
+    assert!(matches!(simulate_quadrotor(&unmixable, |_| Ok(())), Err(crate::SimulateError::Config(QuadrotorRunError::Flight(_)))));
+}
