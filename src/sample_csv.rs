@@ -137,3 +137,101 @@ impl<W: Write> QuadrotorCsv<W> {
         self.out.flush()
     }
 }
+
+/// The columns of a closed-loop quadrotor run: the truth, the command applied, the scenario's
+/// reference (and ψ1 of the attitude reference model in `attitude`), then what the flight
+/// stack reported.
+pub const FLIGHT_COLUMNS: [&str; 44] = [
+    "k",
+    "t",
+    "x",
+    "y",
+    "z",
+    "vx",
+    "vy",
+    "vz",
+    "roll",
+    "pitch",
+    "yaw",
+    "p",
+    "q",
+    "r",
+    "w1",
+    "w2",
+    "w3",
+    "w4",
+    "c1",
+    "c2",
+    "c3",
+    "c4",
+    "x_ref",
+    "y_ref",
+    "z_ref",
+    "yaw_ref",
+    "psi_roll",
+    "psi_pitch",
+    "psi_yaw",
+    "reported_lambda1_roll",
+    "reported_lambda1_pitch",
+    "reported_lambda1_yaw",
+    "reported_roll_cmd",
+    "reported_pitch_cmd",
+    "reported_yaw_cmd",
+    "reported_thrust",
+    "reported_gave_roll_pitch",
+    "reported_gave_yaw",
+    "reported_gave_collective",
+    "reported_rotor1_at_limit",
+    "reported_rotor2_at_limit",
+    "reported_rotor3_at_limit",
+    "reported_rotor4_at_limit",
+    "error",
+];
+
+/// Writes a closed-loop quadrotor run as CSV: [`FLIGHT_COLUMNS`], one row per sample, each
+/// value in shortest round-trip form; columns the scenario or the controller did not give are
+/// empty, flags are 0 or 1, and `error` is ‖ξ − ξ_ref‖ [m].
+pub struct FlightCsv<W: Write> {
+    out: W,
+}
+
+impl<W: Write> FlightCsv<W> {
+    /// Writes the header.
+    pub fn new(mut out: W) -> io::Result<FlightCsv<W>> {
+        writeln!(out, "{}", FLIGHT_COLUMNS.join(","))?;
+        Ok(FlightCsv { out })
+    }
+
+    /// Writes one sample.
+    pub fn write(&mut self, s: &attitude_closed_loop::quadrotor::QuadSample) -> io::Result<()> {
+        write!(self.out, "{},{}", s.k, s.t)?;
+        let sp = &s.reference.setpoint;
+        let truth = s.position.iter().chain(&s.velocity).chain(&s.euler).chain(&s.rates).chain(&s.rotors).chain(&s.command);
+        for v in truth.chain(&sp.position).chain([&sp.yaw]) {
+            write!(self.out, ",{v}")?;
+        }
+        match s.psi {
+            Some(psi) => write!(self.out, ",{},{},{}", psi[0], psi[1], psi[2])?,
+            None => write!(self.out, ",,,")?,
+        }
+        match s.reported {
+            Some(d) => {
+                for v in d.lambda1.iter().chain(&d.attitude).chain([&d.thrust]) {
+                    write!(self.out, ",{v}")?;
+                }
+                let m = d.mixer;
+                for flag in [m.roll_pitch, m.yaw, m.collective].iter().chain(&m.rotors) {
+                    write!(self.out, ",{}", u8::from(*flag))?;
+                }
+            }
+            None => write!(self.out, ",,,,,,,,,,,,,,")?,
+        }
+        let error = (0..3).map(|i| (s.position[i] - sp.position[i]).powi(2)).sum::<f64>().sqrt();
+        writeln!(self.out, ",{error}")
+    }
+
+    /// Flushes the file.
+    pub fn finish(mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+}

@@ -128,6 +128,7 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
             ..Default::default()
         },
         quadrotor: None,
+        flight: None,
     };
     // The faulted runs are recorded too, on both sides: the cycles hand their records to the
     // writer's ring, which was reserved before them.

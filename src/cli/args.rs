@@ -2,6 +2,7 @@
 
 use attitude_bridge::wait::Wait;
 use attitude_closed_loop::actuation::MissPolicy;
+use attitude_closed_loop::quadrotor::{FlightSettings, Maneuver};
 use attitude_closed_loop::sim_config::{parse_fault, Scenario};
 use attitude_controller::{Adaptation, BarrierForm, Law};
 use attitude_plant::DisturbanceAxes;
@@ -35,9 +36,11 @@ pub struct ScenarioArgs {
     /// Control law [default: pbntsmc].
     #[arg(long, value_enum)]
     controller: Option<Law>,
-    /// Disturbance scenario [default: chirp_b].
-    #[arg(long, value_enum)]
-    scenario: Option<Scenario>,
+    /// Scenario: the paper world's disturbance (nominal, chirp_a, chirp_b, step, chirp_stress,
+    /// custom) or the quadrotor's flight (hover, attitude, position_step, circle, gust)
+    /// [default: chirp_b; the quadrotor's: hover].
+    #[arg(long, value_parser = parse_scenario, value_name = "NAME")]
+    scenario: Option<ScenarioName>,
     /// Control rate [Hz] [default: 1000].
     #[arg(long, value_name = "HZ")]
     rate: Option<f64>,
@@ -87,7 +90,35 @@ pub struct ScenarioArgs {
     faults: Vec<String>,
 }
 
+/// A scenario of either world.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ScenarioName {
+    /// The paper's 3-axis world's disturbance.
+    Paper(Scenario),
+    /// The quadrotor's flight.
+    Flight(Maneuver),
+}
+
+/// A scenario of either world by its name.
+fn parse_scenario(name: &str) -> Result<ScenarioName, String> {
+    if let Ok(s) = Scenario::from_str(name, false) {
+        return Ok(ScenarioName::Paper(s));
+    }
+    if let Ok(m) = Maneuver::from_str(name, false) {
+        return Ok(ScenarioName::Flight(m));
+    }
+    let paper = Scenario::value_variants().iter().filter_map(ValueEnum::to_possible_value);
+    let names: Vec<String> =
+        paper.chain(Maneuver::value_variants().iter().filter_map(ValueEnum::to_possible_value)).map(|v| v.get_name().to_owned()).collect();
+    Err(format!("unknown scenario '{name}'; one of: {}", names.join(", ")))
+}
+
 impl ScenarioArgs {
+    /// The scenario given on the command line, if one was.
+    pub fn scenario_name(&self) -> Option<ScenarioName> {
+        self.scenario
+    }
+
     /// The config file (or the defaults) with the scenario options applied, not yet validated.
     pub fn resolve(&self) -> Result<Settings, String> {
         let mut settings = match &self.config {
@@ -97,13 +128,15 @@ impl ScenarioArgs {
             }
             None => Settings::default(),
         };
-        let c = &mut settings.config;
-        if let Some(s) = self.scenario {
-            if s == Scenario::Custom {
+        match self.scenario {
+            Some(ScenarioName::Paper(Scenario::Custom)) => {
                 return Err("--scenario custom needs a [plant.disturbance] table in --config; set scenario = \"custom\" there".into());
             }
-            c.set_scenario(s);
+            Some(ScenarioName::Paper(s)) => settings.config.set_scenario(s),
+            Some(ScenarioName::Flight(m)) => settings.flight.get_or_insert_with(FlightSettings::default).scenario = m,
+            None => {}
         }
+        let c = &mut settings.config;
         if let Some(v) = self.controller {
             c.controller.law = v;
         }
@@ -483,6 +516,10 @@ impl ControllerArgs {
 
 #[derive(Args)]
 pub struct ReportArgs {
+    /// The world: the paper's 3-axis scenarios (Table 3), or the quadrotor's five scenarios
+    /// through the flight stack (quadrotor.md and its figures).
+    #[arg(long, value_enum, default_value = "paper")]
+    pub world: WorldChoice,
     /// Directory for table3.md, the figures and the real-time results.
     #[arg(long, value_name = "DIR", default_value = "report")]
     pub out: PathBuf,

@@ -1,6 +1,6 @@
 //! What each subcommand does, from resolved options to printed report.
 
-use super::args::{ControllerArgs, PlantArgs, RunArgs, ScenarioArgs, SimArgs, WorldChoice};
+use super::args::{ControllerArgs, PlantArgs, RunArgs, ScenarioArgs, ScenarioName, SimArgs, WorldChoice};
 use super::quadrotor_sim::quadrotor_sim;
 use super::table::{format_controller, format_judged, format_plant, format_report, format_verdict};
 use super::Failure;
@@ -33,8 +33,26 @@ pub(super) fn write_json(path: Option<&PathBuf>, value: &impl Serialize) -> Resu
         .map_err(|e| Failure::Run(format!("writing {}: {e}", path.display())))
 }
 
-/// The config file with the scenario options and `apply`'s applied, validated.
+/// The config file with the scenario options and `apply`'s applied, validated, for the paper's
+/// world (the processes fly no other yet).
 fn settings(scenario: &ScenarioArgs, apply: impl FnOnce(&mut Settings)) -> Result<Settings, Failure> {
+    world_settings(scenario, WorldChoice::Paper, apply)
+}
+
+/// [`settings`] for `world`: a scenario of the other world is refused.
+fn world_settings(scenario: &ScenarioArgs, world: WorldChoice, apply: impl FnOnce(&mut Settings)) -> Result<Settings, Failure> {
+    match (world, scenario.scenario_name()) {
+        (WorldChoice::Paper, Some(ScenarioName::Flight(m))) => {
+            return Err(Failure::Usage(format!("{} is a quadrotor scenario: it flies with sim --world quadrotor", m.name())));
+        }
+        (WorldChoice::Quadrotor, Some(ScenarioName::Paper(s))) => {
+            return Err(Failure::Usage(format!(
+                "{} is the paper world's scenario; the quadrotor's are hover, attitude, position_step, circle, gust",
+                s.name()
+            )));
+        }
+        _ => {}
+    }
     let mut settings = scenario.resolve().map_err(Failure::Usage)?;
     apply(&mut settings);
     settings.validate().map_err(|e| Failure::Usage(e.to_string()))?;
@@ -46,7 +64,7 @@ pub fn sim(args: &SimArgs) -> Result<(), Failure> {
     if args.output.hdr_log.is_some() || args.output.miss_log.is_some() {
         return Err(Failure::Usage("sim has no deadlines: --hdr-log and --miss-log are for run, plant and controller".into()));
     }
-    let settings = settings(&args.scenario, |_| {})?;
+    let settings = world_settings(&args.scenario, args.world, |_| {})?;
     match (args.world, &args.motors) {
         (WorldChoice::Quadrotor, _) => return quadrotor_sim(args, &settings),
         (WorldChoice::Paper, Some(_)) => return Err(Failure::Usage("--motors drives the quadrotor open loop: add --world quadrotor".into())),

@@ -1,12 +1,18 @@
-//! `sim --world quadrotor --motors CMDS.csv`: the full quadrotor flown open loop on recorded
-//! rotor speed commands, its log written as `docs/quadrotor.md` gives it, for system
-//! identification and for checking against other simulators.
+//! `sim --world quadrotor`: the full quadrotor flown closed loop by the flight stack through a
+//! scenario and judged; or, with `--motors CMDS.csv`, open loop on recorded rotor speed
+//! commands, its log written as `docs/quadrotor.md` gives it, for system identification and for
+//! checking against other simulators.
 
 use super::args::SimArgs;
+use super::commands::write_json;
 use super::Failure;
+use attitude_closed_loop::quadrotor::{simulate_quadrotor, QuadSample, QuadrotorSummary};
 use attitude_plant::quadrotor::{Layout, Quadrotor, POS, ROTOR};
+use attitude_rt::exit::ExitCause;
+use attitude_rt::sample_csv::FlightCsv;
 use attitude_rt::sample_csv::QuadrotorCsv;
 use attitude_rt::settings::Settings;
+use serde::Serialize;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
@@ -43,11 +49,96 @@ pub fn read_motors(path: &Path, intervals: u64, dt: f64) -> Result<Vec<[f64; 4]>
     Ok(commands)
 }
 
-/// `sim --world quadrotor`: open loop over the command file.
+/// `sim --world quadrotor`: open loop over `--motors`, or closed loop through the flight stack.
 pub fn quadrotor_sim(args: &SimArgs, settings: &Settings) -> Result<(), Failure> {
-    let Some(motors) = &args.motors else {
-        return Err(Failure::Usage("the quadrotor world flies open loop until its flight stack lands: give --motors CMDS.csv".into()));
+    match &args.motors {
+        Some(motors) => open_loop(args, settings, motors),
+        None => closed_loop(args, settings),
+    }
+}
+
+/// What `sim --world quadrotor --json` writes: the judged run and how it ended.
+#[derive(Serialize)]
+struct FlightReport<'a> {
+    world: &'static str,
+    exit_cause: ExitCause,
+    exit_reason: String,
+    #[serde(flatten)]
+    summary: &'a QuadrotorSummary,
+}
+
+/// The quadrotor flown by the flight stack through its scenario, in this process.
+fn closed_loop(args: &SimArgs, settings: &Settings) -> Result<(), Failure> {
+    let o = &args.output;
+    if o.record.is_some() {
+        return Err(Failure::Usage("a quadrotor run is not recorded yet: --record is for the paper's world".into()));
+    }
+    let run = settings.quadrotor_run();
+    let mut csv = match &o.csv {
+        Some(path) => {
+            let file = File::create(path).map_err(|e| Failure::Usage(format!("cannot create {}: {e}", path.display())))?;
+            Some(FlightCsv::new(BufWriter::new(file)).map_err(|e| Failure::Run(format!("writing {}: {e}", path.display())))?)
+        }
+        None => None,
     };
+    let on_sample = |sample: &QuadSample| csv.as_mut().map_or(Ok(()), |w| w.write(sample));
+    let simulated = simulate_quadrotor(&run, on_sample).map_err(|e| Failure::Usage(e.to_string()))?;
+    if let Some(csv) = csv {
+        csv.finish().map_err(|e| Failure::Run(format!("writing CSV: {e}")))?;
+    }
+    let (exit_cause, exit_reason) = match &simulated.aborted {
+        Some(reason) => (ExitCause::Aborted, reason.clone()),
+        None => (ExitCause::Completed, "completed".to_owned()),
+    };
+    let summary = &simulated.summary;
+    write_json(o.json.as_ref(), &FlightReport { world: "quadrotor", exit_cause, exit_reason: exit_reason.clone(), summary })?;
+    if !o.quiet {
+        print!("{}", format_flight(summary));
+    }
+    match exit_cause {
+        ExitCause::Completed => Ok(()),
+        cause => Err(Failure::Ended(cause, format!("sim: {exit_reason}"))),
+    }
+}
+
+/// The terminal summary of a judged quadrotor run.
+pub fn format_flight(s: &QuadrotorSummary) -> String {
+    let p = &s.position;
+    let mut out = format!(
+        "quadrotor {} with {} at {} Hz, {} samples\n  position error [m]: rmse {:.4}, max {:.4}, settled max {:.4}, max |z error| {:.4}\n",
+        s.maneuver.name(),
+        s.law.name(),
+        s.rate_hz,
+        s.samples,
+        p.rmse,
+        p.max,
+        p.settled_max,
+        p.max_altitude
+    );
+    out += &format!(
+        "  max |roll| {:.4} rad, max |pitch| {:.4} rad; effort {:.4e} N²·m²·s; rotor commands' spread when settled {:.1?} rad/s\n",
+        s.max_tilt[0], s.max_tilt[1], s.effort, s.command_spread
+    );
+    if let Some(a) = &s.attitude {
+        out += &format!("  λ1 against j9: max |λ1| {:.4?} rad, samples outside {:?}\n", a.max_lambda1, a.outside_j9);
+    }
+    out += &format!(
+        "  rotors at a limit {:?} samples; replaced {}, rejected {}\n  reported: max |λ1| {:.4?} rad, mixer gave way {:?} (roll/pitch, yaw, collective)\n",
+        s.saturation.samples, s.replaced, s.rejected, s.reported_max_lambda1, s.reported_mixer
+    );
+    out += &format!(
+        "  final position ({:.4}, {:.4}, {:.4}) m\n  verdict: {} ({})\n",
+        s.final_position[0],
+        s.final_position[1],
+        s.final_position[2],
+        if s.pass { "PASS" } else { "FAIL" },
+        s.verdict
+    );
+    out
+}
+
+/// The quadrotor flown open loop over the command file.
+fn open_loop(args: &SimArgs, settings: &Settings, motors: &Path) -> Result<(), Failure> {
     let o = &args.output;
     if o.json.is_some() || o.record.is_some() || o.hdr_log.is_some() || o.miss_log.is_some() {
         return Err(Failure::Usage("an open-loop quadrotor run writes --csv only (no --json, --record, --hdr-log or --miss-log)".into()));

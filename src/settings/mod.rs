@@ -8,6 +8,7 @@
 use attitude_bridge::rt::RtRequest;
 use attitude_bridge::transport::{Role, DEFAULT_PREFIX};
 use attitude_bridge::wait::Wait;
+use attitude_closed_loop::quadrotor::{FlightSettings, QuadrotorRun};
 use attitude_closed_loop::sim_config::{SimConfig, SimConfigError};
 use attitude_plant::quadrotor::{QuadrotorConfig, QuadrotorConfigError};
 use attitude_wire::validate::PeerClock;
@@ -188,6 +189,8 @@ struct ProcessTables<'a> {
     controller_process: &'a ControllerProcessSettings,
     #[serde(skip_serializing_if = "Option::is_none")]
     quadrotor: Option<&'a QuadrotorConfig>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    flight: Option<&'a FlightSettings>,
 }
 
 /// Every option of one run.
@@ -203,6 +206,9 @@ pub struct Settings {
     pub controller_process: ControllerProcessSettings,
     /// The full quadrotor's `[quadrotor]` table, when the file has one (`docs/quadrotor.md`).
     pub quadrotor: Option<QuadrotorConfig>,
+    /// The quadrotor's `[flight]` table (scenario and judge), when the file or `--scenario`
+    /// gives one.
+    pub flight: Option<FlightSettings>,
 }
 
 /// Why the options of a run are refused: its closed loop's configuration, or a process option.
@@ -266,7 +272,11 @@ impl Settings {
             true => Some(table(&mut root, "quadrotor")?),
             false => None,
         };
-        Ok(Settings { config: SimConfig::from_table(root)?, transport, plant_process, controller_process, quadrotor })
+        let flight = match root.contains_key("flight") {
+            true => Some(table(&mut root, "flight")?),
+            false => None,
+        };
+        Ok(Settings { config: SimConfig::from_table(root)?, transport, plant_process, controller_process, quadrotor, flight })
     }
 
     /// The document as TOML text that [`Settings::from_toml`] reads back exactly.
@@ -276,15 +286,43 @@ impl Settings {
             plant_process: &self.plant_process,
             controller_process: &self.controller_process,
             quadrotor: self.quadrotor.as_ref(),
+            flight: self.flight.as_ref(),
         };
         let tables = toml::to_string(&tables).expect("the process tables always serialize to TOML");
         format!("{}\n{tables}", self.config.to_toml())
+    }
+
+    /// The quadrotor's closed-loop run: the `[flight]` scenario and judge (hover by default), the
+    /// `[quadrotor]` airframe, and the law, rate, duration and miss policy of the closed loop.
+    pub fn quadrotor_run(&self) -> QuadrotorRun {
+        let flight = self.flight.unwrap_or_default();
+        let c = &self.config;
+        QuadrotorRun {
+            maneuver: flight.scenario,
+            law: c.controller.law,
+            rate_hz: c.rate_hz,
+            duration: c.duration,
+            airframe: self.quadrotor.unwrap_or_default(),
+            limits: flight.judge,
+            on_miss: c.actuation.on_miss,
+            miss_limit: c.actuation.miss_limit,
+        }
     }
 
     /// Checks the closed loop, then every process option.
     pub fn validate(&self) -> Result<(), SettingsError> {
         if let Some(quadrotor) = &self.quadrotor {
             quadrotor.validate().map_err(SettingsError::Quadrotor)?;
+        }
+        if let Some(flight) = &self.flight {
+            let j = &flight.judge;
+            let positive = [j.angle_limit, j.position_tolerance, j.circle_tolerance, j.j9[0], j.j9[1], j.j9[2]];
+            if positive.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+                return Err(invalid("flight.judge", "angle_limit, position_tolerance, circle_tolerance and j9 must be finite numbers > 0"));
+            }
+            if !(j.settle_fraction > 0.0 && j.settle_fraction <= 1.0) {
+                return Err(invalid("flight.judge.settle_fraction", "must be in (0, 1]"));
+            }
         }
         self.config.validate()?;
         let t = &self.transport;

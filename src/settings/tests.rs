@@ -39,6 +39,10 @@ fn round_trip_is_exact_with_every_table_set() {
             imu: true,
             ..QuadrotorConfig::default()
         }),
+        flight: Some(FlightSettings {
+            scenario: attitude_closed_loop::quadrotor::Maneuver::Circle,
+            judge: attitude_closed_loop::quadrotor::JudgeLimits { angle_limit: 0.4, j9: [0.1, 0.2, 0.3], ..Default::default() },
+        }),
     };
     assert_eq!(Settings::from_toml(&s.to_toml()).unwrap(), s);
 }

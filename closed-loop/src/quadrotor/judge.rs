@@ -85,6 +85,9 @@ pub struct QuadrotorSummary {
     pub attitude: Option<AttitudeJudgement>,
     /// ∫ ‖τ‖² dt of the torque the clipped commands ask for [N²·m²·s].
     pub effort: f64,
+    /// The standard deviation of each rotor's command over the settling window [rad/s]: where
+    /// the reference is still, what the rotors are made to swing by.
+    pub command_spread: [f64; 4],
     /// Rotor saturation.
     pub saturation: RotorSaturation,
     /// Samples at which a refused or missing command was replaced.
@@ -122,6 +125,8 @@ pub struct Judge {
     max_tilt: [f64; 2],
     attitude: Option<AttitudeJudgement>,
     effort: f64,
+    /// Σc, Σc² and their count per rotor over the settling window.
+    spread: ([f64; 4], [f64; 4], u64),
     dt: f64,
     saturated: [u64; 4],
     rejected: u64,
@@ -145,6 +150,7 @@ impl Judge {
             max_tilt: [0.0; 2],
             attitude: (run.maneuver == Maneuver::Attitude).then_some(AttitudeJudgement { max_lambda1: [0.0; 3], outside_j9: [0; 3] }),
             effort: 0.0,
+            spread: ([0.0; 4], [0.0; 4], 0),
             dt: run.dt(),
             saturated: [0; 4],
             rejected: 0,
@@ -183,6 +189,14 @@ impl Judge {
             for (count, w) in self.saturated.iter_mut().zip(s.command) {
                 *count += u64::from(!(w > omega[0] && w < omega[1]));
             }
+            if s.k >= self.settle_from {
+                let (sum, sum_sq, n) = &mut self.spread;
+                for (i, c) in clipped.iter().enumerate() {
+                    sum[i] += c;
+                    sum_sq[i] += c * c;
+                }
+                *n += 1;
+            }
         }
     }
 
@@ -213,6 +227,7 @@ impl Judge {
             max_tilt: self.max_tilt,
             attitude: self.attitude,
             effort: self.effort,
+            command_spread: self.command_spread(),
             saturation: RotorSaturation { samples: self.saturated, fraction },
             replaced: end.replaced,
             rejected: self.rejected,
@@ -225,6 +240,12 @@ impl Judge {
             pass,
             verdict,
         }
+    }
+
+    fn command_spread(&self) -> [f64; 4] {
+        let (sum, sum_sq, n) = self.spread;
+        let n = n.max(1) as f64;
+        core::array::from_fn(|i| (sum_sq[i] / n - (sum[i] / n).powi(2)).max(0.0).sqrt())
     }
 
     fn verdict(&self, maneuver: Maneuver, position: &PositionJudgement, end: &LoopEnd, ended_early: bool) -> (bool, String) {

@@ -24,11 +24,12 @@ pub const UNCERTAINTY: [f64; 2] = [-2.0, 0.5];
 pub const GUSTS: [(f64, f64, [f64; 2]); 2] = [(1.0, 3.0, [0.3, 0.0]), (3.0, 5.0, [0.0, -0.3])];
 
 /// A named quadrotor scenario.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum), value(rename_all = "snake_case"))]
 #[serde(rename_all = "snake_case")]
 pub enum Maneuver {
     /// Hold the start under the paper's chirp (b) on roll, with the uncertainty on.
+    #[default]
     Hover,
     /// The paper's set-points 0.3 / 0.25 / 0.2 rad straight to the inner loop, the outer loop
     /// holding altitude only, under chirp (b) with the uncertainty on: the airframe accelerates

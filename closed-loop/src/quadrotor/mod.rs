@@ -19,6 +19,7 @@ use attitude_controller::flight::mixer::MixerConfig;
 use attitude_controller::flight::stack::{FlightConfig, FlightConfigError};
 use attitude_controller::Law;
 use attitude_plant::quadrotor::{QuadrotorConfig, QuadrotorConfigError};
+use serde::{Deserialize, Serialize};
 use std::io;
 
 /// Why a quadrotor run cannot start.
@@ -49,6 +50,16 @@ pub fn simulate_quadrotor(
 ) -> Result<Simulated<QuadrotorSummary>, SimulateError<QuadrotorRunError>> {
     let controller = |_: &crate::PlantSide<QuadrotorWorld>| FlightControl::new(&run.flight(), run.dt()).map_err(QuadrotorRunError::Flight);
     simulate_world(run, controller, on_sample, &mut ())
+}
+
+/// The `[flight]` table: the quadrotor's scenario and what its judge holds it to.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FlightSettings {
+    /// The scenario [default: hover].
+    pub scenario: Maneuver,
+    /// The judge's limits.
+    pub judge: JudgeLimits,
 }
 
 /// Everything one closed-loop run of the quadrotor is configured with.
