@@ -1,7 +1,7 @@
 //! `report`: the paper's scenarios for the three controllers, Table 3 side by side with the
 //! paper's, the figures of the paper, and the latency of a real-time run.
 
-use super::args::ReportArgs;
+use super::args::{ReportArgs, WorldChoice};
 use super::commands::read_report;
 use super::figures::{curve, draw, draw_latency, draw_misses, Level, MissPoint, Panel, BARRIER_COLOR, LAW_COLORS};
 use super::Failure;
@@ -339,6 +339,12 @@ pub fn report(args: &ReportArgs) -> Result<(), Failure> {
         return Err(Failure::Usage(format!("--duration must be > 0 s (got {})", args.duration)));
     }
     std::fs::create_dir_all(&args.out).map_err(|e| Failure::Usage(format!("cannot create {}: {e}", args.out.display())))?;
+    if args.world == WorldChoice::Quadrotor {
+        if args.faults || args.recording.is_some() {
+            return Err(Failure::Usage("report --world quadrotor writes the quadrotor table; --faults and --recording are the paper world's".into()));
+        }
+        return super::quadrotor_report::report(args);
+    }
     if args.faults {
         return super::fault_report::report(args);
     }
