@@ -145,10 +145,102 @@ fn rust_layout() -> String {
 
 #[test]
 fn the_c_header_matches_the_rust_wire_layout() {
-    let scratch = Scratch::new("c_layout");
+    assert_eq!(c_layout(PROGRAM, "c_layout"), rust_layout());
+}
+
+const QUADROTOR_PROGRAM: &str = r#"
+#include <stdio.h>
+#include <stddef.h>
+#include "attitude_rt.h"
+#define S(t) printf(#t " size %zu align %zu\n", sizeof(t), _Alignof(t))
+#define O(t, f) printf(#t "." #f " %zu\n", offsetof(t, f))
+#define Q(f) O(attitude_rt_quadrotor_state_sample, f)
+int main(void) {
+    S(attitude_rt_quadrotor_state_sample); S(attitude_rt_rotor_sample); S(attitude_rt_flight_diagnostics_sample);
+    Q(version); Q(flags); Q(seq); Q(t_sim_ns); Q(t_pub_ns); Q(period_ns); Q(position); Q(velocity); Q(quaternion); Q(euler);
+    Q(rates); Q(gyro); Q(accel); Q(applied_rotors); Q(reference_position); Q(reference_velocity); Q(reference_acceleration);
+    Q(reference_yaw); Q(reference_attitude); Q(angle_limit); Q(omega_min); Q(omega_max); Q(mass); Q(gravity); Q(arm_length);
+    Q(thrust_coefficient); Q(torque_coefficient); Q(spin); Q(layout); Q(reserved);
+    O(attitude_rt_rotor_sample, version); O(attitude_rt_rotor_sample, status); O(attitude_rt_rotor_sample, seq);
+    O(attitude_rt_rotor_sample, state_t_pub_ns); O(attitude_rt_rotor_sample, t_pub_ns); O(attitude_rt_rotor_sample, omega);
+    O(attitude_rt_flight_diagnostics_sample, version); O(attitude_rt_flight_diagnostics_sample, mixer);
+    O(attitude_rt_flight_diagnostics_sample, seq); O(attitude_rt_flight_diagnostics_sample, t_pub_ns);
+    O(attitude_rt_flight_diagnostics_sample, lambda1); O(attitude_rt_flight_diagnostics_sample, attitude);
+    O(attitude_rt_flight_diagnostics_sample, thrust);
+    printf("types %s %s %s\nflags %u %u\nlayouts %u %u\nmixer %u %u %u %u\n", ATTITUDE_RT_QUADROTOR_STATE_TYPE_NAME,
+        ATTITUDE_RT_ROTOR_TYPE_NAME, ATTITUDE_RT_FLIGHT_DIAGNOSTICS_TYPE_NAME, ATTITUDE_RT_QUAD_FLAG_IMU,
+        ATTITUDE_RT_QUAD_FLAG_ATTITUDE, ATTITUDE_RT_LAYOUT_PLUS, ATTITUDE_RT_LAYOUT_X, ATTITUDE_RT_MIXER_ROLL_PITCH,
+        ATTITUDE_RT_MIXER_YAW, ATTITUDE_RT_MIXER_COLLECTIVE, ATTITUDE_RT_MIXER_ROTOR1_AT_LIMIT);
+    return 0;
+}
+"#;
+
+fn rust_quadrotor_layout() -> String {
+    use attitude_wire::quadrotor::*;
+    macro_rules! s {
+        ($c:literal, $t:ty) => {
+            format!("{} size {} align {}\n", $c, size_of::<$t>(), align_of::<$t>())
+        };
+    }
+    macro_rules! o {
+        ($c:literal, $t:ty, $($f:ident),+) => {
+            [$(format!("{}.{} {}\n", $c, stringify!($f), offset_of!($t, $f))),+].concat()
+        };
+    }
+    [
+        s!("attitude_rt_quadrotor_state_sample", QuadrotorStateSample),
+        s!("attitude_rt_rotor_sample", RotorSample),
+        s!("attitude_rt_flight_diagnostics_sample", FlightDiagnosticsSample),
+        o!(
+            "attitude_rt_quadrotor_state_sample",
+            QuadrotorStateSample,
+            version,
+            flags,
+            seq,
+            t_sim_ns,
+            t_pub_ns,
+            period_ns,
+            position,
+            velocity,
+            quaternion,
+            euler,
+            rates,
+            gyro,
+            accel,
+            applied_rotors,
+            reference_position,
+            reference_velocity,
+            reference_acceleration,
+            reference_yaw,
+            reference_attitude,
+            angle_limit,
+            omega_min,
+            omega_max,
+            mass,
+            gravity,
+            arm_length,
+            thrust_coefficient,
+            torque_coefficient,
+            spin,
+            layout,
+            reserved
+        ),
+        o!("attitude_rt_rotor_sample", RotorSample, version, status, seq, state_t_pub_ns, t_pub_ns, omega),
+        o!("attitude_rt_flight_diagnostics_sample", FlightDiagnosticsSample, version, mixer, seq, t_pub_ns, lambda1, attitude, thrust),
+        format!(
+            "types {QUADROTOR_STATE_TYPE_NAME} {ROTOR_TYPE_NAME} {FLIGHT_DIAGNOSTICS_TYPE_NAME}\nflags {QUAD_FLAG_IMU} {QUAD_FLAG_ATTITUDE}\n\
+             layouts {LAYOUT_PLUS} {LAYOUT_X}\nmixer {MIXER_ROLL_PITCH} {MIXER_YAW} {MIXER_COLLECTIVE} {MIXER_ROTOR1_AT_LIMIT}\n"
+        ),
+    ]
+    .concat()
+}
+
+/// The printout of `program` compiled against the header.
+fn c_layout(program: &str, name: &str) -> String {
+    let scratch = Scratch::new(name);
     let source = scratch.file("layout.c");
     let binary = scratch.file("layout");
-    std::fs::write(&source, PROGRAM).unwrap();
+    std::fs::write(&source, program).unwrap();
     let include = concat!(env!("CARGO_MANIFEST_DIR"), "/wire/include");
     let compiler = std::env::var("CC").unwrap_or_else(|_| "cc".to_string());
     let built = std::process::Command::new(&compiler)
@@ -160,5 +252,10 @@ fn the_c_header_matches_the_rust_wire_layout() {
     assert!(built.status.success(), "{}", String::from_utf8_lossy(&built.stderr));
     let out = std::process::Command::new(&binary).output().unwrap();
     assert!(out.status.success());
-    assert_eq!(String::from_utf8(out.stdout).unwrap(), rust_layout());
+    String::from_utf8(out.stdout).unwrap()
+}
+
+#[test]
+fn the_c_header_matches_the_rust_quadrotor_layout() {
+    assert_eq!(c_layout(QUADROTOR_PROGRAM, "c_layout_quadrotor"), rust_quadrotor_layout());
 }

@@ -273,6 +273,33 @@ fn the_python_module_has_the_rust_wire_layout() {
 }
 
 #[test]
+fn the_python_module_has_the_rust_quadrotor_layout() {
+    use attitude_wire::quadrotor::*;
+    use core::mem::{offset_of, size_of};
+    let script = "import ctypes, attitude_rt_wire as w\n\
+        q, r, d = w.QuadrotorStateSample, w.RotorSample, w.FlightDiagnosticsSample\n\
+        print(ctypes.sizeof(q), q.euler.offset, q.applied_rotors.offset, q.reference_attitude.offset, q.spin.offset, q.layout.offset, \
+        ctypes.sizeof(r), r.omega.offset, ctypes.sizeof(d), d.thrust.offset, q.type_name(), r.type_name(), d.type_name(), \
+        w.QUAD_FLAG_IMU, w.QUAD_FLAG_ATTITUDE, w.MIXER_ROTOR1_AT_LIMIT)";
+    let out = std::process::Command::new(python()).current_dir(examples()).args(["-c", script]).output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let expected = format!(
+        "{} {} {} {} {} {} {} {} {} {} {QUADROTOR_STATE_TYPE_NAME} {ROTOR_TYPE_NAME} {FLIGHT_DIAGNOSTICS_TYPE_NAME} {QUAD_FLAG_IMU} {QUAD_FLAG_ATTITUDE} {MIXER_ROTOR1_AT_LIMIT}",
+        size_of::<QuadrotorStateSample>(),
+        offset_of!(QuadrotorStateSample, euler),
+        offset_of!(QuadrotorStateSample, applied_rotors),
+        offset_of!(QuadrotorStateSample, reference_attitude),
+        offset_of!(QuadrotorStateSample, spin),
+        offset_of!(QuadrotorStateSample, layout),
+        size_of::<RotorSample>(),
+        offset_of!(RotorSample, omega),
+        size_of::<FlightDiagnosticsSample>(),
+        offset_of!(FlightDiagnosticsSample, thrust),
+    );
+    assert_eq!(stdout(&out).trim(), expected);
+}
+
+#[test]
 fn the_python_listener_prints_live_samples_of_a_run() {
     let _pair = one_pair_at_a_time();
     let prefix = unique_prefix("python-listener");

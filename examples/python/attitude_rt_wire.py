@@ -140,6 +140,98 @@ class IdentitySample(ctypes.Structure):
         )
 
 
+# The full quadrotor's samples: the same services, header, flags and statuses, other payloads
+# (docs/wire-format.md, "The quadrotor's samples"). World frame z up, body frame FLU.
+QUAD_FLAG_IMU = 8
+QUAD_FLAG_ATTITUDE = 16
+LAYOUT_PLUS = 0
+LAYOUT_X = 1
+MIXER_ROLL_PITCH = 1
+MIXER_YAW = 2
+MIXER_COLLECTIVE = 4
+MIXER_ROTOR1_AT_LIMIT = 8
+
+
+class QuadrotorStateSample(ctypes.Structure):
+    """The quadrotor measured, plant -> controller (456 bytes): pose, IMU, the scenario's
+    reference, the judge's angle limit, the rotor limits and the airframe."""
+
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("flags", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("t_sim_ns", ctypes.c_uint64),
+        ("t_pub_ns", ctypes.c_uint64),
+        ("period_ns", ctypes.c_uint64),
+        ("position", ctypes.c_double * 3),
+        ("velocity", ctypes.c_double * 3),
+        ("quaternion", ctypes.c_double * 4),
+        ("euler", ctypes.c_double * 3),
+        ("rates", ctypes.c_double * 3),
+        ("gyro", ctypes.c_double * 3),
+        ("accel", ctypes.c_double * 3),
+        ("applied_rotors", ctypes.c_double * 4),
+        ("reference_position", ctypes.c_double * 3),
+        ("reference_velocity", ctypes.c_double * 3),
+        ("reference_acceleration", ctypes.c_double * 3),
+        ("reference_yaw", ctypes.c_double),
+        ("reference_attitude", ctypes.c_double * 3),
+        ("angle_limit", ctypes.c_double),
+        ("omega_min", ctypes.c_double),
+        ("omega_max", ctypes.c_double),
+        ("mass", ctypes.c_double),
+        ("gravity", ctypes.c_double),
+        ("arm_length", ctypes.c_double),
+        ("thrust_coefficient", ctypes.c_double),
+        ("torque_coefficient", ctypes.c_double),
+        ("spin", ctypes.c_double * 4),
+        ("layout", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name shared with the Rust and C definitions."""
+        return "attitude_rt::QuadrotorStateSample.v3"
+
+
+class RotorSample(ctypes.Structure):
+    """Four rotor-speed commands [rad/s], controller -> plant (64 bytes)."""
+
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("status", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("state_t_pub_ns", ctypes.c_uint64),
+        ("t_pub_ns", ctypes.c_uint64),
+        ("omega", ctypes.c_double * 4),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name shared with the Rust and C definitions."""
+        return "attitude_rt::RotorSample.v3"
+
+
+class FlightDiagnosticsSample(ctypes.Structure):
+    """What a flight stack reports of one answered state (80 bytes)."""
+
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("mixer", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("t_pub_ns", ctypes.c_uint64),
+        ("lambda1", ctypes.c_double * 3),
+        ("attitude", ctypes.c_double * 3),
+        ("thrust", ctypes.c_double),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name shared with the Rust and C definitions."""
+        return "attitude_rt::FlightDiagnosticsSample.v3"
+
+
 STATS_VERSION = 1
 STATS_ROLE_PLANT = 1
 STATS_ROLE_CONTROLLER = 2

@@ -186,6 +186,82 @@ typedef struct attitude_rt_stats_sample {
     attitude_rt_tracking_stats tracking;
 } attitude_rt_stats_sample;
 
+/* ---- The full quadrotor's samples (docs/wire-format.md, "The quadrotor's samples") ----
+ * The same services, header, flags and statuses; other payloads under their own type names.
+ * World frame z up, body frame FLU (docs/quadrotor.md, "Frames"). */
+#define ATTITUDE_RT_QUADROTOR_STATE_TYPE_NAME "attitude_rt::QuadrotorStateSample.v3"
+#define ATTITUDE_RT_ROTOR_TYPE_NAME "attitude_rt::RotorSample.v3"
+#define ATTITUDE_RT_FLIGHT_DIAGNOSTICS_TYPE_NAME "attitude_rt::FlightDiagnosticsSample.v3"
+
+/* attitude_rt_quadrotor_state_sample.flags bits, besides ATTITUDE_RT_STATE_FLAG_*. */
+#define ATTITUDE_RT_QUAD_FLAG_IMU 8u       /* gyro and accel hold the IMU sample k */
+#define ATTITUDE_RT_QUAD_FLAG_ATTITUDE 16u /* reference_attitude holds inner-loop set-points */
+
+/* attitude_rt_quadrotor_state_sample.layout values. */
+#define ATTITUDE_RT_LAYOUT_PLUS 0u /* rotor 1 on +x_B */
+#define ATTITUDE_RT_LAYOUT_X 1u    /* rotor 1 front-left */
+
+/* attitude_rt_flight_diagnostics_sample.mixer bits. */
+#define ATTITUDE_RT_MIXER_ROLL_PITCH 1u     /* roll and pitch scaled down, yaw dropped */
+#define ATTITUDE_RT_MIXER_YAW 2u            /* yaw scaled down */
+#define ATTITUDE_RT_MIXER_COLLECTIVE 4u     /* collective thrust moved */
+#define ATTITUDE_RT_MIXER_ROTOR1_AT_LIMIT 8u /* rotor i at a limit: this << (i - 1) */
+
+/* The quadrotor measured, plant -> controller, once per control period. 456 bytes, align 8. */
+typedef struct attitude_rt_quadrotor_state_sample {
+    uint32_t version;                 /* ATTITUDE_RT_WIRE_VERSION */
+    uint32_t flags;                   /* ATTITUDE_RT_STATE_FLAG_*, ATTITUDE_RT_QUAD_FLAG_* */
+    uint64_t seq;                     /* sample index k */
+    uint64_t t_sim_ns;                /* simulation (rig) time k*dt [ns] */
+    uint64_t t_pub_ns;                /* CLOCK_MONOTONIC at publish [ns] */
+    uint64_t period_ns;               /* control period dt [ns] */
+    double position[3];               /* world frame [m] */
+    double velocity[3];               /* world frame [m/s] */
+    double quaternion[4];             /* (w, x, y, z), body to world */
+    double euler[3];                  /* roll, pitch, yaw, intrinsic ZYX [rad] */
+    double rates[3];                  /* body rates p, q, r [rad/s] */
+    double gyro[3];                   /* IMU gyro [rad/s] (QUAD_FLAG_IMU) */
+    double accel[3];                  /* IMU accelerometer [m/s^2] (QUAD_FLAG_IMU) */
+    double applied_rotors[4];         /* rotor speeds commanded over the last period [rad/s] (STATE_FLAG_APPLIED) */
+    double reference_position[3];     /* [m] */
+    double reference_velocity[3];     /* [m/s] */
+    double reference_acceleration[3]; /* [m/s^2] */
+    double reference_yaw;             /* [rad] */
+    double reference_attitude[3];     /* inner-loop set-points [rad] (QUAD_FLAG_ATTITUDE) */
+    double angle_limit;               /* judged: |roll|, |pitch| below it [rad] */
+    double omega_min;                 /* lowest rotor speed applied [rad/s] */
+    double omega_max;                 /* highest rotor speed applied [rad/s] */
+    double mass;                      /* m [kg] */
+    double gravity;                   /* g [m/s^2] */
+    double arm_length;                /* l [m] */
+    double thrust_coefficient;        /* k [N/(rad/s)^2] */
+    double torque_coefficient;        /* b [N m/(rad/s)^2] */
+    double spin[4];                   /* s_i, +1 counter-clockwise seen from above */
+    uint32_t layout;                  /* ATTITUDE_RT_LAYOUT_* */
+    uint32_t reserved;                /* zero */
+} attitude_rt_quadrotor_state_sample;
+
+/* Rotor-speed commands, controller -> plant, answering one quadrotor state. 64 bytes, align 8. */
+typedef struct attitude_rt_rotor_sample {
+    uint32_t version;        /* ATTITUDE_RT_WIRE_VERSION */
+    uint32_t status;         /* ATTITUDE_RT_TORQUE_STATUS_* */
+    uint64_t seq;            /* echo of the state's seq */
+    uint64_t state_t_pub_ns; /* echo of the state's t_pub_ns [ns] */
+    uint64_t t_pub_ns;       /* CLOCK_MONOTONIC at publish [ns] */
+    double omega[4];         /* rotor-speed commands w1..w4 [rad/s] */
+} attitude_rt_rotor_sample;
+
+/* What a flight stack reports of one answered state, on the diagnostics service. 80 bytes. */
+typedef struct attitude_rt_flight_diagnostics_sample {
+    uint32_t version;   /* ATTITUDE_RT_WIRE_VERSION */
+    uint32_t mixer;     /* ATTITUDE_RT_MIXER_* */
+    uint64_t seq;       /* echo of the state's seq */
+    uint64_t t_pub_ns;  /* CLOCK_MONOTONIC at publish [ns] */
+    double lambda1[3];  /* the inner law's tracking error [rad] */
+    double attitude[3]; /* the attitude the inner loop tracked [rad] */
+    double thrust;      /* collective thrust asked of the mixer [N] */
+} attitude_rt_flight_diagnostics_sample;
+
 #ifdef __cplusplus
 }
 #endif

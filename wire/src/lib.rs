@@ -8,6 +8,7 @@
 
 pub mod fault_control;
 pub mod header;
+pub mod quadrotor;
 pub mod samples;
 pub mod statistics;
 pub mod tally;
