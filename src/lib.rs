@@ -11,6 +11,7 @@
 pub mod codec;
 pub mod exit;
 pub mod processes;
+pub mod quadrotor_codec;
 pub mod recording;
 pub mod sample_csv;
 pub mod settings;

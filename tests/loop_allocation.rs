@@ -1,5 +1,5 @@
-//! A counting allocator shows what the loops allocate per cycle, on both sides, transport
-//! calls, the hand-over to the live statistics (`P/stats`) and to the recording included:
+//! A counting allocator shows what the loops allocate per cycle, on both sides and in both
+//! worlds (the paper's and the quadrotor's), transport calls, the hand-over to the live statistics (`P/stats`) and to the recording included:
 //! nothing but the one small block iceoryx2 0.10 allocates for every loaned sample (its shared
 //! state, freed again when the sample is sent).
 
@@ -225,6 +225,58 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
     }
 }
 
+/// The quadrotor's loops: its world, its wire and the flight stack, its CSV kept (real time)
+/// or streamed (lockstep).
+fn check_quadrotor(mode: Mode, wait: Wait, duration: f64, name: &str) {
+    use attitude_closed_loop::quadrotor::{FlightControl, FlightSettings, Maneuver, QuadrotorWorld};
+    let second = Duration::from_secs(1);
+    let mut settings = Settings {
+        config: SimConfig { duration, ..SimConfig::default() },
+        transport: TransportSettings {
+            prefix: Some(format!("attitude-rt-test/{}/{name}", std::process::id())),
+            wait,
+            hybrid_margin: Some(Duration::from_micros(100)),
+            warm_path: true,
+            rt: RtChoice::Off,
+            budget: Some(second),
+            compute_budget: Some(second),
+            wake_budget: Some(second),
+            silence_periods: 1000,
+            lockstep_silence: second,
+            ..TransportSettings::default()
+        },
+        plant_process: PlantProcessSettings { mode, spin_margin: Some(Duration::from_micros(100)), ..PlantProcessSettings::default() },
+        ..Settings::default()
+    };
+    // The gusts and their integral, in the counted cycles.
+    settings.flight = Some(FlightSettings { scenario: Maneuver::Gust, ..FlightSettings::default() });
+    let csv = std::env::temp_dir().join(format!("attitude-rt-test-{}-{name}.csv", std::process::id()));
+    let outputs = Outputs { csv: Some(csv.clone()), ..Outputs::default() };
+    let controller_settings = settings.clone();
+    let controller = std::thread::spawn(move || {
+        let controller_outputs = Outputs::default();
+        let mut controller = ControllerLoop::<FlightControl>::new(&controller_settings, &controller_outputs).unwrap();
+        let counts = counted(|| (controller.cycle().unwrap(), controller.published()));
+        assert_eq!(controller.finish(None).exit_cause, ExitCause::Completed);
+        counts
+    });
+    let mut plant = PlantLoop::<QuadrotorWorld>::new(&settings, &outputs).unwrap();
+    let (plant_allocations, plant_sends) = counted(|| (plant.cycle().unwrap(), plant.published()));
+    let report = plant.finish(None);
+    assert_eq!(report.run.exit_cause, ExitCause::Completed, "{name}");
+    let rows = std::fs::read_to_string(&csv).unwrap().lines().count() as u64;
+    assert_eq!(rows, report.transport.published + 1, "{name}: one row per sample and the header");
+    std::fs::remove_file(&csv).unwrap();
+    let (controller_allocations, controller_sends) = controller.join().unwrap();
+    for (side, allocations, sends) in [("plant", plant_allocations, plant_sends), ("controller", controller_allocations, controller_sends)] {
+        assert!(sends > 500, "{name}: {side} counted only {sends} cycles");
+        assert_eq!(
+            allocations, sends,
+            "{name}: {side} made {allocations} allocations in cycles that published {sends} samples; one loan each expected"
+        );
+    }
+}
+
 #[test]
 fn each_cycle_allocates_only_the_transport_loan() {
     // One test in this binary: the thread-local counters see only these loops.
@@ -235,4 +287,7 @@ fn each_cycle_allocates_only_the_transport_loan() {
     // pacings.
     check(Mode::Lockstep, Wait::Poll, 1.5, "alloc-lockstep-faults", true);
     check(Mode::Realtime, Wait::Hybrid, 1.5, "alloc-realtime-faults", true);
+    // The quadrotor's loops, in both pacings.
+    check_quadrotor(Mode::Lockstep, Wait::Poll, 2.0, "alloc-quadrotor-lockstep");
+    check_quadrotor(Mode::Realtime, Wait::Hybrid, 1.0, "alloc-quadrotor-realtime");
 }

@@ -204,6 +204,7 @@ struct Summary {
     rmse: f64,
     final_x: [f64; 2],
     exit_reason: String,
+    exit_cause: ExitCause,
     law: String,
 }
 
@@ -282,6 +283,7 @@ impl World for DoubleIntegrator {
             rmse: (self.sum_sq_error / self.samples as f64).sqrt(),
             final_x: self.x,
             exit_reason: "completed".into(),
+            exit_cause: ExitCause::Completed,
             law: "pd".into(),
         }
     }
@@ -294,11 +296,15 @@ impl ProcessRun for Summary {
     fn from_json(value: serde_json::Value) -> serde_json::Result<Summary> {
         serde_json::from_value(value)
     }
-    fn set_exit(&mut self, _cause: ExitCause, reason: String) {
+    fn set_exit(&mut self, cause: ExitCause, reason: String) {
+        self.exit_cause = cause;
         self.exit_reason = reason;
     }
     fn exit_reason(&self) -> &str {
         &self.exit_reason
+    }
+    fn exit_cause(&self) -> ExitCause {
+        self.exit_cause
     }
     fn judged_law(&mut self, law: String) {
         self.law = law;

@@ -29,6 +29,9 @@ impl From<Switch> for bool {
 /// Options shared by every command that runs a scenario; each overrides the config file.
 #[derive(Args)]
 pub struct ScenarioArgs {
+    /// The world: the paper's 3-axis airframe, or the full 6-DOF quadrotor (`docs/quadrotor.md`).
+    #[arg(long, value_enum, default_value = "paper")]
+    pub world: WorldChoice,
     /// TOML configuration: the closed loop (sections [controller], [plant]) and the processes
     /// ([transport], [plant_process], [controller_process]); options below override it.
     #[arg(long, value_name = "FILE.toml")]
@@ -253,10 +256,6 @@ pub struct InspectArgs {
 /// `sim`: the closed loop in this process.
 #[derive(Args)]
 pub struct SimArgs {
-    /// The world to fly: the paper's 3-axis airframe, or the full 6-DOF quadrotor
-    /// (`docs/quadrotor.md`; open loop, with --motors).
-    #[arg(long, value_enum, default_value = "paper")]
-    pub world: WorldChoice,
     /// The quadrotor's rotor speed commands, open loop: CSV with the header `t,w1,w2,w3,w4`,
     /// one row per control interval [s, rad/s].
     #[arg(long, value_name = "CMDS.csv")]

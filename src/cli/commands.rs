@@ -1,13 +1,17 @@
 //! What each subcommand does, from resolved options to printed report.
 
 use super::args::{ControllerArgs, PlantArgs, RunArgs, ScenarioArgs, ScenarioName, SimArgs, WorldChoice};
+use super::quadrotor_sim::format_flight;
 use super::quadrotor_sim::quadrotor_sim;
 use super::table::{format_controller, format_judged, format_plant, format_report, format_verdict};
 use super::Failure;
 use attitude_bridge::transport::DEFAULT_PREFIX;
-use attitude_closed_loop::{simulate, simulate_observed};
+use attitude_closed_loop::quadrotor::{FlightControl, QuadrotorWorld};
+use attitude_closed_loop::{simulate, simulate_observed, PaperWorld};
 use attitude_rt::exit::ExitCause;
-use attitude_rt::processes::{run_controller, run_plant, ControllerReport, Outputs, PlantReport, RoundTripBreakdown, JOURNAL_HEADER};
+use attitude_rt::processes::{
+    run_controller, run_plant, ControllerReport, Outputs, PlantReport, PlantWorld, ProcessRun, RoundTripBreakdown, JOURNAL_HEADER,
+};
 use attitude_rt::recording::read::merge;
 use attitude_rt::recording::sim_tape::SimTape;
 use attitude_rt::recording::{Compression, RecordTarget};
@@ -33,17 +37,20 @@ pub(super) fn write_json(path: Option<&PathBuf>, value: &impl Serialize) -> Resu
         .map_err(|e| Failure::Run(format!("writing {}: {e}", path.display())))
 }
 
-/// The config file with the scenario options and `apply`'s applied, validated, for the paper's
-/// world (the processes fly no other yet).
-fn settings(scenario: &ScenarioArgs, apply: impl FnOnce(&mut Settings)) -> Result<Settings, Failure> {
-    world_settings(scenario, WorldChoice::Paper, apply)
+/// Refuses `--record` for the quadrotor, which is not recorded yet.
+pub(super) fn recordable(world: WorldChoice, record: Option<&PathBuf>) -> Result<(), Failure> {
+    match (world, record) {
+        (WorldChoice::Quadrotor, Some(_)) => Err(Failure::Usage("a quadrotor run is not recorded yet: --record is for the paper's world".into())),
+        _ => Ok(()),
+    }
 }
 
-/// [`settings`] for `world`: a scenario of the other world is refused.
-fn world_settings(scenario: &ScenarioArgs, world: WorldChoice, apply: impl FnOnce(&mut Settings)) -> Result<Settings, Failure> {
-    match (world, scenario.scenario_name()) {
+/// The config file with the scenario options and `apply`'s applied, validated, for the world
+/// `--world` names: a scenario of the other world is refused.
+fn settings(scenario: &ScenarioArgs, apply: impl FnOnce(&mut Settings)) -> Result<Settings, Failure> {
+    match (scenario.world, scenario.scenario_name()) {
         (WorldChoice::Paper, Some(ScenarioName::Flight(m))) => {
-            return Err(Failure::Usage(format!("{} is a quadrotor scenario: it flies with sim --world quadrotor", m.name())));
+            return Err(Failure::Usage(format!("{} is a quadrotor scenario: add --world quadrotor", m.name())));
         }
         (WorldChoice::Quadrotor, Some(ScenarioName::Paper(s))) => {
             return Err(Failure::Usage(format!(
@@ -64,8 +71,8 @@ pub fn sim(args: &SimArgs) -> Result<(), Failure> {
     if args.output.hdr_log.is_some() || args.output.miss_log.is_some() {
         return Err(Failure::Usage("sim has no deadlines: --hdr-log and --miss-log are for run, plant and controller".into()));
     }
-    let settings = world_settings(&args.scenario, args.world, |_| {})?;
-    match (args.world, &args.motors) {
+    let settings = settings(&args.scenario, |_| {})?;
+    match (args.scenario.world, &args.motors) {
         (WorldChoice::Quadrotor, _) => return quadrotor_sim(args, &settings),
         (WorldChoice::Paper, Some(_)) => return Err(Failure::Usage("--motors drives the quadrotor open loop: add --world quadrotor".into())),
         (WorldChoice::Paper, None) => {}
@@ -114,6 +121,7 @@ fn ended(who: &str, cause: ExitCause, reason: &str) -> Result<(), Failure> {
 
 /// `plant`: the plant process.
 pub fn plant(args: &PlantArgs) -> Result<(), Failure> {
+    recordable(args.scenario.world, args.output.record.as_ref())?;
     let settings = settings(&args.scenario, |s| {
         args.transport.apply(s);
         args.pacing.apply(s);
@@ -121,21 +129,29 @@ pub fn plant(args: &PlantArgs) -> Result<(), Failure> {
             s.plant_process.cpu = args.cpu;
         }
     })?;
+    match args.scenario.world {
+        WorldChoice::Paper => plant_of::<PaperWorld>(args, &settings, format_judged),
+        WorldChoice::Quadrotor => plant_of::<QuadrotorWorld>(args, &settings, |r| format_flight(&r.run.summary)),
+    }
+}
+
+/// The plant process of world `W`; `judged` formats what its judge found.
+fn plant_of<W: PlantWorld>(args: &PlantArgs, settings: &Settings, judged: impl Fn(&PlantReport<W::Run>) -> String) -> Result<(), Failure> {
     let outputs = Outputs {
         hdr_log: args.output.hdr_log.clone(),
         miss_log: args.output.miss_log.clone(),
         csv: args.output.csv.clone(),
         record: args.output.record_target(),
     };
-    let report = run_plant::<attitude_closed_loop::PaperWorld>(&settings, &outputs).map_err(|e| Failure::Ended(e.cause(), format!("plant: {e}")));
+    let report = run_plant::<W>(settings, &outputs).map_err(|e| Failure::Ended(e.cause(), format!("plant: {e}")));
     attitude_bridge::transport::release_domain(settings.domain());
     let report = report?;
     write_json(args.output.json.as_ref(), &report)?;
     if !args.output.quiet {
-        print!("{}{}", format_judged(&report), format_plant(&report));
+        print!("{}{}", judged(&report), format_plant(&report));
         println!("plant budget: {}", report.verdict.line);
     }
-    ended("plant", report.run.exit_cause, &report.run.exit_reason)?;
+    ended("plant", report.run.exit_cause(), report.run.exit_reason())?;
     if settings.transport.fail_on_miss && !report.verdict.pass {
         return Err(Failure::BudgetMissed);
     }
@@ -144,6 +160,7 @@ pub fn plant(args: &PlantArgs) -> Result<(), Failure> {
 
 /// `controller`: the controller process.
 pub fn controller(args: &ControllerArgs) -> Result<(), Failure> {
+    recordable(args.scenario.world, args.output.record.as_ref())?;
     if args.output.csv.is_some() {
         return Err(Failure::Usage("the controller writes no time series: --csv is the plant's".into()));
     }
@@ -153,8 +170,11 @@ pub fn controller(args: &ControllerArgs) -> Result<(), Failure> {
     })?;
     let outputs =
         Outputs { hdr_log: args.output.hdr_log.clone(), miss_log: args.output.miss_log.clone(), csv: None, record: args.output.record_target() };
-    let report = run_controller::<attitude_closed_loop::ControllerSide>(&settings, &outputs)
-        .map_err(|e| Failure::Ended(e.cause(), format!("controller: {e}")));
+    let report = match args.scenario.world {
+        WorldChoice::Paper => run_controller::<attitude_closed_loop::ControllerSide>(&settings, &outputs),
+        WorldChoice::Quadrotor => run_controller::<FlightControl>(&settings, &outputs),
+    }
+    .map_err(|e| Failure::Ended(e.cause(), format!("controller: {e}")));
     attitude_bridge::transport::release_domain(settings.domain());
     let report = report?;
     write_json(args.output.json.as_ref(), &report)?;
@@ -248,10 +268,19 @@ pub fn read_report<T: serde::de::DeserializeOwned>(path: &Path, who: &str) -> Re
     serde_json::from_str(&text).map_err(|e| Failure::Run(format!("{who} report unreadable: {e}")))
 }
 
+/// The command-line name of a world.
+fn world_name(world: WorldChoice) -> &'static str {
+    match world {
+        WorldChoice::Paper => "paper",
+        WorldChoice::Quadrotor => "quadrotor",
+    }
+}
+
 /// `run`: plant and controller as two child processes on a private prefix, one report. Both
 /// children read the resolved settings from one TOML file; only their output paths are given
 /// on their command lines.
 pub fn run(args: &RunArgs) -> Result<(), Failure> {
+    recordable(args.scenario.world, args.output.record.as_ref())?;
     let settings = settings(&args.scenario, |s| {
         args.transport.apply(s);
         args.pacing.apply(s);
@@ -283,6 +312,8 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     let child = |role: &str, json: &Path, hdr_log: &Option<PathBuf>| {
         let mut cmd = std::process::Command::new(&exe);
         cmd.arg(role)
+            .arg("--world")
+            .arg(world_name(args.scenario.world))
             .arg("--config")
             .arg(&config_path)
             .arg("--json")
@@ -320,15 +351,33 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         print!("{}", String::from_utf8_lossy(&output.stdout));
     }
     let status = |o: &io::Result<std::process::Output>| o.as_ref().map(|o| o.status).map_err(|e| e.to_string());
-    let (plant_status, controller_status) = (status(&plant), status(&controller));
-    let mut plant_report: PlantReport = child_report(&plant_json, "plant", &plant_status)?;
-    let mut controller_report: ControllerReport = child_report(&controller_json, "controller", &controller_status)?;
+    let children = Children { plant_json, controller_json, plant: status(&plant), controller: status(&controller), dir: dir.0.clone() };
+    match args.scenario.world {
+        WorldChoice::Paper => run_reports::<attitude_rt::exit::ReportedRun>(args, &settings, &children),
+        WorldChoice::Quadrotor => run_reports::<attitude_rt::quadrotor_codec::FlightRun>(args, &settings, &children),
+    }
+}
+
+/// What `run`'s two children left: their reports' paths, how each exited, and the run's
+/// directory of their journals and recordings.
+struct Children {
+    plant_json: PathBuf,
+    controller_json: PathBuf,
+    plant: Result<std::process::ExitStatus, String>,
+    controller: Result<std::process::ExitStatus, String>,
+    dir: PathBuf,
+}
+
+/// `run`'s one report from its children's, for a world whose plant reports an `R`.
+fn run_reports<R: ProcessRun>(args: &RunArgs, settings: &Settings, children: &Children) -> Result<(), Failure> {
+    let mut plant_report: PlantReport<R> = child_report(&children.plant_json, "plant", &children.plant)?;
+    let mut controller_report: ControllerReport = child_report(&children.controller_json, "controller", &children.controller)?;
     if let Some(path) = &args.output.miss_log {
-        let parts = [miss_log("plant"), miss_log("controller")].map(|p| p.expect("set with --miss-log"));
+        let parts = ["plant", "controller"].map(|role| children.dir.join(format!("{role}.misses.csv")));
         merge_journals(&parts, path).map_err(|e| Failure::Run(format!("writing {}: {e}", path.display())))?;
     }
     if let Some(target) = args.output.record_target() {
-        merge_recordings(&target, &["plant", "controller"].map(record))?;
+        merge_recordings(&target, &["plant", "controller"].map(|role| children.dir.join(format!("{role}.mcap"))))?;
         let path = target.path.display().to_string();
         for recording in [plant_report.recording.as_mut(), controller_report.recording.as_mut()].into_iter().flatten() {
             recording.path.clone_from(&path);
@@ -342,7 +391,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         }
         print!("{}", format_verdict(&plant_report.verdict, &controller_report.verdict));
     }
-    ended("plant", plant_report.run.exit_cause, &plant_report.run.exit_reason)?;
+    ended("plant", plant_report.run.exit_cause(), plant_report.run.exit_reason())?;
     ended("controller", controller_report.exit_cause, &controller_report.exit_reason)?;
     let (plant_verdict, controller_verdict) = (plant_report.verdict, controller_report.verdict);
     if settings.transport.fail_on_miss && !(plant_verdict.pass && controller_verdict.pass) {

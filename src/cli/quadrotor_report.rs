@@ -52,7 +52,7 @@ pub fn report(args: &ReportArgs) -> Result<(), Failure> {
     std::fs::write(args.out.join("quadrotor-table.json"), json + "\n").map_err(fail)?;
     let mut written = vec!["quadrotor-table.md".to_string(), "quadrotor-table.json".to_string()];
     written.extend(figures(&cases, &args.out).map_err(Failure::Run)?);
-    for case in cases.iter().filter(|c| !c.summary.pass) {
+    for case in cases.iter().filter(|c| !c.summary.tracking_pass) {
         print!("{}", format_flight(&case.summary));
     }
     println!("wrote into {}: {}", args.out.display(), written.join(", "));
@@ -90,8 +90,8 @@ fn table(cases: &[Case], duration: f64) -> String {
             s.max_tilt[0],
             s.max_tilt[1],
             s.effort,
-            if s.pass { "PASS" } else { "FAIL" },
-            s.verdict.replace('|', "\\|")
+            if s.tracking_pass { "PASS" } else { "FAIL" },
+            s.tracking_verdict.replace('|', "\\|")
         );
     }
     out

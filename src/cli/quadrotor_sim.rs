@@ -3,7 +3,7 @@
 //! commands, its log written as `docs/quadrotor.md` gives it, for system identification and for
 //! checking against other simulators.
 
-use super::args::SimArgs;
+use super::args::{SimArgs, WorldChoice};
 use super::commands::write_json;
 use super::Failure;
 use attitude_closed_loop::quadrotor::{simulate_quadrotor, QuadSample, QuadrotorSummary};
@@ -70,9 +70,7 @@ struct FlightReport<'a> {
 /// The quadrotor flown by the flight stack through its scenario, in this process.
 fn closed_loop(args: &SimArgs, settings: &Settings) -> Result<(), Failure> {
     let o = &args.output;
-    if o.record.is_some() {
-        return Err(Failure::Usage("a quadrotor run is not recorded yet: --record is for the paper's world".into()));
-    }
+    super::commands::recordable(WorldChoice::Quadrotor, o.record.as_ref())?;
     let run = settings.quadrotor_run();
     let mut csv = match &o.csv {
         Some(path) => {
@@ -131,8 +129,8 @@ pub fn format_flight(s: &QuadrotorSummary) -> String {
         s.final_position[0],
         s.final_position[1],
         s.final_position[2],
-        if s.pass { "PASS" } else { "FAIL" },
-        s.verdict
+        if s.tracking_pass { "PASS" } else { "FAIL" },
+        s.tracking_verdict
     );
     out
 }

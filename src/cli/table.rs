@@ -184,7 +184,7 @@ pub fn format_judged(report: &PlantReport) -> String {
 }
 
 /// Formats the plant's sample counts, throughput, latency, misses and verdict.
-pub fn format_plant(report: &PlantReport) -> String {
+pub fn format_plant<R>(report: &PlantReport<R>) -> String {
     let t = &report.transport;
     let mode = match t.mode {
         Mode::Lockstep => "lockstep",

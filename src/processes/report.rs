@@ -267,7 +267,7 @@ pub struct RoundTripBreakdown {
 impl RoundTripBreakdown {
     /// The breakdown of a paced run from both processes' reports; `None` in lockstep or when a
     /// histogram is missing or empty.
-    pub fn of(plant: &PlantReport, controller: &ControllerReport) -> Option<RoundTripBreakdown> {
+    pub fn of<R>(plant: &PlantReport<R>, controller: &ControllerReport) -> Option<RoundTripBreakdown> {
         if plant.transport.mode != Mode::Realtime {
             return None;
         }
@@ -368,6 +368,10 @@ impl ProcessRun for ReportedRun {
 
     fn exit_reason(&self) -> &str {
         &self.exit_reason
+    }
+
+    fn exit_cause(&self) -> ExitCause {
+        self.exit_cause
     }
 
     fn judged_law(&mut self, law: String) {

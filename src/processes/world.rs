@@ -67,6 +67,8 @@ pub trait ProcessRun: Sized {
     fn set_exit(&mut self, cause: ExitCause, reason: String);
     /// Why the run ended, in words.
     fn exit_reason(&self) -> &str;
+    /// How the process ended.
+    fn exit_cause(&self) -> ExitCause;
     /// The law ran in another process, under its own settings: it is named by the `law` its
     /// controller gave, `unknown` without one.
     fn judged_law(&mut self, law: String);

@@ -35,6 +35,7 @@ impl FlightDiagnostics {
 /// The flight stack as the quadrotor world's controller, stepping at the run's period.
 #[derive(Debug, Clone)]
 pub struct FlightControl {
+    config: FlightConfig,
     stack: FlightStack,
     dt: f64,
 }
@@ -42,7 +43,26 @@ pub struct FlightControl {
 impl FlightControl {
     /// The controller of `config` at period `dt` [s].
     pub fn new(config: &FlightConfig, dt: f64) -> Result<FlightControl, FlightConfigError> {
-        Ok(FlightControl { stack: FlightStack::new(config)?, dt })
+        Ok(FlightControl { config: *config, stack: FlightStack::new(config)?, dt })
+    }
+
+    /// What it was built from.
+    pub fn config(&self) -> &FlightConfig {
+        &self.config
+    }
+
+    /// Starts afresh, as built.
+    pub fn restart(&mut self) {
+        self.stack = FlightStack::new(&self.config).expect("a configuration that built once builds again");
+    }
+
+    /// One step on `input`: the command, a refusal, or the law's divergence.
+    pub fn answer(&mut self, input: &FlightInput) -> Answer<FlightOutput, StepError> {
+        match self.stack.step(self.dt, input) {
+            Ok(output) => Answer::Command(output),
+            Err(StepError::NonFiniteOutput) => Answer::Diverged,
+            Err(e) => Answer::Refused(e),
+        }
     }
 
     /// The flight stack's input for a measurement: the pose, not the IMU.
@@ -64,11 +84,7 @@ impl Control<QuadrotorWorld> for FlightControl {
     type Refusal = StepError;
 
     fn control(&mut self, m: &QuadMeasurement) -> Answer<FlightOutput, StepError> {
-        match self.stack.step(self.dt, &Self::input(m)) {
-            Ok(output) => Answer::Command(output),
-            Err(StepError::NonFiniteOutput) => Answer::Diverged,
-            Err(e) => Answer::Refused(e),
-        }
+        self.answer(&Self::input(m))
     }
 
     fn command(output: &FlightOutput) -> ([f64; 4], FlightDiagnostics) {

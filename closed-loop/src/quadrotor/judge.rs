@@ -108,9 +108,9 @@ pub struct QuadrotorSummary {
     /// Whether the run ended before its last sample.
     pub ended_early: bool,
     /// Whether the flight tracked as the scenario requires.
-    pub pass: bool,
+    pub tracking_pass: bool,
     /// Why it did not, or what it met.
-    pub verdict: String,
+    pub tracking_verdict: String,
 }
 
 /// The judge's sums while the run goes.
@@ -217,7 +217,7 @@ impl Judge {
         let position = PositionJudgement { rmse: (self.sum_sq / self.samples.max(1) as f64).sqrt(), ..self.position };
         let fraction = self.saturated.map(|n| if self.applied > 0 { n as f64 / self.applied as f64 } else { 0.0 });
         let ended_early = end.k < end.intervals;
-        let (pass, verdict) = self.verdict(run.maneuver, &position, end, ended_early);
+        let (tracking_pass, tracking_verdict) = self.verdict(run.maneuver, &position, end, ended_early);
         QuadrotorSummary {
             maneuver: run.maneuver,
             law: run.law,
@@ -237,8 +237,8 @@ impl Judge {
             final_position,
             diverged: end.diverged,
             ended_early,
-            pass,
-            verdict,
+            tracking_pass,
+            tracking_verdict,
         }
     }
 

@@ -10,6 +10,7 @@ use crate::DIVERGENCE_LIMIT;
 use attitude_controller::flight::stack::FLIGHT_REFERENCE;
 use attitude_model::Reference;
 use attitude_plant::quadrotor::{euler_of_quaternion, ImuSample, Quadrotor, QuadrotorConfigError, POS, QUAT, RATE, ROTOR, VEL};
+use attitude_wire::validate::TorqueRejection;
 
 /// What the quadrotor publishes at a sample: the measured pose, the IMU and the reference.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,13 +81,6 @@ impl Logged for QuadSample {
     }
 }
 
-/// Why a rotor-speed command was refused.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum RotorRefusal {
-    /// A speed is NaN or infinite.
-    NonFinite,
-}
-
 /// The quadrotor flying one scenario, with its judge.
 #[derive(Debug, Clone)]
 pub struct QuadrotorWorld {
@@ -107,6 +101,20 @@ impl QuadrotorWorld {
         self.quad.state()
     }
 
+    /// What the run was configured with.
+    pub fn run(&self) -> &QuadrotorRun {
+        &self.run
+    }
+
+    /// The body torque [N·m] the rotor speeds `command` give at steady state, clipped as the
+    /// plant clips them (§3).
+    pub fn torque_of(&self, command: &[f64; 4]) -> [f64; 3] {
+        let a = self.quad.airframe();
+        let w = self.quad.clip(command);
+        let wrench = a.rotors.wrench(a.k, a.b, &w.map(|v| v * v));
+        [wrench[1], wrench[2], wrench[3]]
+    }
+
     fn euler(&self) -> [f64; 3] {
         let x = self.quad.state();
         euler_of_quaternion(&[x[QUAT], x[QUAT + 1], x[QUAT + 2], x[QUAT + 3]])
@@ -123,7 +131,7 @@ impl World for QuadrotorWorld {
     type State = [f64; attitude_plant::quadrotor::STATE_LEN];
     type Measurement = QuadMeasurement;
     type Command = [f64; 4];
-    type Refusal = RotorRefusal;
+    type Refusal = TorqueRejection;
     type Diagnostics = FlightDiagnostics;
     type Sample = QuadSample;
     type Summary = QuadrotorSummary;
@@ -172,11 +180,12 @@ impl World for QuadrotorWorld {
 
     fn prepare(&mut self, _k: u64) {}
 
-    fn check(&self, command: &[f64; 4]) -> Result<[f64; 4], RotorRefusal> {
+    /// Refuses a NaN or infinite speed; the plant clips a finite one to [ω_min, ω_max].
+    fn check(&self, command: &[f64; 4]) -> Result<[f64; 4], TorqueRejection> {
         if command.iter().all(|w| w.is_finite()) {
             Ok(*command)
         } else {
-            Err(RotorRefusal::NonFinite)
+            Err(TorqueRejection::NonFinite)
         }
     }
 

@@ -21,8 +21,8 @@ fn every_law_flies_every_scenario_within_its_verdict() {
             })
             .unwrap()
             .summary;
-            let at = format!("{} {}: {}", maneuver.name(), law.name(), s.verdict);
-            assert!(s.pass, "{at}");
+            let at = format!("{} {}: {}", maneuver.name(), law.name(), s.tracking_verdict);
+            assert!(s.tracking_pass, "{at}");
             assert_eq!((s.samples, logged, s.reported, s.replaced, s.diverged), (10_001, 10_001, 10_001, 0, None), "{at}");
             assert_eq!(s.attitude.is_some(), maneuver == Maneuver::Attitude, "{at}");
             // No rotor sat at a limit, and the mixer never gave way: the flight stack's U limit
@@ -95,7 +95,7 @@ fn a_refused_rotor_command_is_replaced_by_level_hover_and_counted() {
     // Samples 1, 101, ..., 901: ten NaN commands, each refused by the world's check and
     // replaced under `hold` by the command before it; none reaches the rotors.
     assert_eq!((refused.rejected, refused.replaced, refused.diverged), (10, 10, None), "{refused:?}");
-    assert!(refused.pass, "{}", refused.verdict);
+    assert!(refused.tracking_pass, "{}", refused.tracking_verdict);
     let safe = QuadrotorRun { on_miss: crate::actuation::MissPolicy::Safe, ..run };
     let replaced = lying(&safe, 100, 1.0);
     assert_eq!((replaced.rejected, replaced.replaced), (10, 10));
