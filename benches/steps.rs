@@ -1,10 +1,14 @@
 //! ns per step: the 3-axis control step of each controller, the plant's period (10 RK4
 //! sub-steps; whole, and split into the disturbance and the integration after the torque), and
-//! one whole closed-loop step with its metrics, all in one process.
+//! one whole closed-loop step with its metrics, all in one process; and the full quadrotor's
+//! plant period and flight-stack step.
 
+use attitude_closed_loop::quadrotor::{Maneuver, QuadrotorRun};
 use attitude_closed_loop::sim_config::SimConfig;
 use attitude_closed_loop::{Answer, ControllerSide, Delivery, PaperWorld, PlantSide};
+use attitude_controller::flight::stack::{FlightInput, FlightStack};
 use attitude_controller::{AttitudeController, ControlInput, ControllerConfig, Law};
+use attitude_plant::quadrotor::{euler_of_quaternion, Quadrotor, POS, QUAT, RATE, VEL};
 use attitude_plant::{Disturbance, Plant, PlantConfig};
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use std::hint::black_box;
@@ -91,5 +95,57 @@ fn closed_loop_step(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, control_step, plant_step, closed_loop_step);
+/// The quadrotor and its flight stack 2 s into `gust` (the wind on, the integral working), in
+/// the paper plant's period's conditions: 1 kHz, 10 RK4 sub-steps.
+fn quadrotor_warmed_up(law: Law) -> (Quadrotor, FlightStack, FlightInput) {
+    let run = QuadrotorRun { maneuver: Maneuver::Gust, law, ..QuadrotorRun::default() };
+    let mut quad = Quadrotor::new(&run.airframe, run.rate_hz).unwrap();
+    let mut stack = FlightStack::new(&run.flight()).unwrap();
+    let input = |k: u64, quad: &Quadrotor| {
+        let x = quad.state();
+        let part = |at: usize| [x[at], x[at + 1], x[at + 2]];
+        let euler = euler_of_quaternion(&[x[QUAT], x[QUAT + 1], x[QUAT + 2], x[QUAT + 3]]);
+        let reference = run.maneuver.reference(k as f64 * 1e-3, &run.airframe.position);
+        FlightInput {
+            sample: k,
+            position: part(POS),
+            velocity: part(VEL),
+            euler,
+            rates: part(RATE),
+            setpoint: reference.setpoint,
+            attitude: reference.attitude,
+        }
+    };
+    for k in 0..2000 {
+        let out = stack.step(1e-3, &input(k, &quad)).unwrap();
+        let external = run.maneuver.disturbance(k as f64 * 1e-3, &input(k, &quad).euler, &input(k, &quad).rates, &quad.airframe().inertia);
+        quad.step_under(&out.rotors, external.as_ref());
+    }
+    let next = input(2000, &quad);
+    (quad, stack, next)
+}
+
+fn quadrotor_steps(c: &mut Criterion) {
+    let (quad, _, _) = quadrotor_warmed_up(Law::Pbntsmc);
+    let command = [630.0, 610.0, 615.0, 625.0];
+    // A fresh copy per period from the same mid-flight state, as for the paper's plant.
+    c.bench_function("quadrotor plant period, 10 RK4 sub-steps", |b| {
+        b.iter_batched_ref(
+            || quad,
+            |quad| {
+                quad.step(black_box(&command));
+                black_box(quad.state()[0])
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    for law in Law::ALL {
+        let (_, stack, input) = quadrotor_warmed_up(law);
+        c.bench_function(&format!("flight stack step (outer, {}, mixer)", law.name()), |b| {
+            b.iter_batched_ref(|| stack.clone(), |stack| black_box(stack.step(black_box(1e-3), black_box(&input)).unwrap()), BatchSize::SmallInput)
+        });
+    }
+}
+
+criterion_group!(benches, control_step, plant_step, closed_loop_step, quadrotor_steps);
 criterion_main!(benches);

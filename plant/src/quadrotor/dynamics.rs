@@ -19,6 +19,7 @@ pub const ROTOR: usize = 13;
 
 /// Thrust and body torques of rotor speeds `omega` with spin-up accelerations `spin_up`:
 /// (T, τ, h_r), summed rotor by rotor in the order of §7.2.
+#[inline(always)]
 pub fn forces(a: &Airframe, omega: &[f64], spin_up: &[f64; 4]) -> (f64, [f64; 3], f64) {
     let (mut thrust, mut tx, mut ty, mut tz, mut s) = (0.0, 0.0, 0.0, 0.0, 0.0);
     for i in 0..4 {
@@ -48,6 +49,10 @@ pub struct External {
 /// dX/dt at `x` under the clipped command `command` (§7); `instant`: τ_m = 0, the rotors hold
 /// their speeds. An `external` wrench is added after §7's terms, so that without one the
 /// operation order is the spec's.
+///
+/// Inlined into [`rk4_step`]: called, it copied its 17 values in and out 40 times a period, and
+/// the period took 1.5× as long (`cargo bench --bench steps`). Inlining changes no operation.
+#[inline(always)]
 pub fn derivative(a: &Airframe, x: &[f64; STATE_LEN], command: &[f64; 4], instant: bool, external: Option<&External>) -> [f64; STATE_LEN] {
     let omega = &x[ROTOR..ROTOR + 4];
     let mut omega_dot = [0.0; 4];
@@ -87,6 +92,7 @@ pub fn derivative(a: &Airframe, x: &[f64; STATE_LEN], command: &[f64; 4], instan
 }
 
 /// `x + step·k`, element by element.
+#[inline(always)]
 fn offset(x: &[f64; STATE_LEN], step: f64, k: &[f64; STATE_LEN]) -> [f64; STATE_LEN] {
     core::array::from_fn(|i| x[i] + step * k[i])
 }
