@@ -65,17 +65,19 @@ int main(void) {
 }
 "#;
 
+macro_rules! s {
+    ($c:literal, $t:ty) => {
+        format!("{} size {} align {}\n", $c, size_of::<$t>(), align_of::<$t>())
+    };
+}
+
+macro_rules! o {
+    ($c:literal, $t:ty, $($f:ident),+) => {
+        [$(format!("{}.{} {}\n", $c, stringify!($f), offset_of!($t, $f))),+].concat()
+    };
+}
+
 fn rust_layout() -> String {
-    macro_rules! s {
-        ($c:literal, $t:ty) => {
-            format!("{} size {} align {}\n", $c, size_of::<$t>(), align_of::<$t>())
-        };
-    }
-    macro_rules! o {
-        ($c:literal, $t:ty, $($f:ident),+) => {
-            [$(format!("{}.{} {}\n", $c, stringify!($f), offset_of!($t, $f))),+].concat()
-        };
-    }
     [
         s!("attitude_rt_state_sample", StateSample),
         s!("attitude_rt_axis_diagnostics", AxisDiagnosticsWire),
@@ -177,16 +179,6 @@ int main(void) {
 
 fn rust_quadrotor_layout() -> String {
     use attitude_wire::quadrotor::*;
-    macro_rules! s {
-        ($c:literal, $t:ty) => {
-            format!("{} size {} align {}\n", $c, size_of::<$t>(), align_of::<$t>())
-        };
-    }
-    macro_rules! o {
-        ($c:literal, $t:ty, $($f:ident),+) => {
-            [$(format!("{}.{} {}\n", $c, stringify!($f), offset_of!($t, $f))),+].concat()
-        };
-    }
     [
         s!("attitude_rt_quadrotor_state_sample", QuadrotorStateSample),
         s!("attitude_rt_rotor_sample", RotorSample),

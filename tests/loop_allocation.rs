@@ -5,7 +5,7 @@
 
 use attitude_bridge::stats::StatsSubscriber;
 use attitude_bridge::wait::Wait;
-use attitude_closed_loop::sim_config::{parse_fault, FaultSchedule, SimConfig};
+use attitude_closed_loop::sim_config::{parse_fault, SimConfig};
 use attitude_rt::exit::ExitCause;
 use attitude_rt::processes::{ControllerLoop, Flow, Outputs, PlantLoop};
 use attitude_rt::recording::{Compression, RecordTarget};
@@ -93,14 +93,12 @@ const FAULTS: [&str; 10] = [
     "target=state_link,type=delay,value=2,start=0.65,duration=0.1",
 ];
 
-fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
+/// The settings every counted run shares: its own prefix, no real-time setup, and budgets and
+/// silences that no noise of this machine reaches.
+fn loop_settings(mode: Mode, wait: Wait, duration: f64, name: &str) -> Settings {
     let second = Duration::from_secs(1);
-    let mut faults = FaultSchedule::default();
-    for spec in FAULTS.iter().filter(|_| faulted) {
-        faults.push(parse_fault(spec).unwrap()).unwrap();
-    }
-    let settings = Settings {
-        config: SimConfig { duration, faults, ..SimConfig::default() },
+    Settings {
+        config: SimConfig { duration, ..SimConfig::default() },
         transport: TransportSettings {
             prefix: Some(format!("attitude-rt-test/{}/{name}", std::process::id())),
             wait,
@@ -122,14 +120,19 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
             ..TransportSettings::default()
         },
         plant_process: PlantProcessSettings { mode, spin_margin: Some(Duration::from_micros(100)), ..PlantProcessSettings::default() },
-        // The compute fault too: 20 µs more in every 100th step, far inside the budget.
-        controller_process: ControllerProcessSettings {
-            busy_step: faulted.then_some(BusyStep { busy: Duration::from_micros(20), every: 100 }),
-            ..Default::default()
-        },
-        quadrotor: None,
-        flight: None,
-    };
+        ..Settings::default()
+    }
+}
+
+fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
+    let mut settings = loop_settings(mode, wait, duration, name);
+    for spec in FAULTS.iter().filter(|_| faulted) {
+        settings.config.faults.push(parse_fault(spec).unwrap()).unwrap();
+    }
+    // The compute fault too: 20 µs more in every 100th step, far inside the budget.
+    settings.controller_process =
+        ControllerProcessSettings { busy_step: faulted.then_some(BusyStep { busy: Duration::from_micros(20), every: 100 }), ..Default::default() };
+    let settings = settings;
     // The faulted runs are recorded too, on both sides: the cycles hand their records to the
     // writer's ring, which was reserved before them.
     let record = |side: &str| {
@@ -229,25 +232,7 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
 /// or streamed (lockstep).
 fn check_quadrotor(mode: Mode, wait: Wait, duration: f64, name: &str) {
     use attitude_closed_loop::quadrotor::{FlightControl, FlightSettings, Maneuver, QuadrotorWorld};
-    let second = Duration::from_secs(1);
-    let mut settings = Settings {
-        config: SimConfig { duration, ..SimConfig::default() },
-        transport: TransportSettings {
-            prefix: Some(format!("attitude-rt-test/{}/{name}", std::process::id())),
-            wait,
-            hybrid_margin: Some(Duration::from_micros(100)),
-            warm_path: true,
-            rt: RtChoice::Off,
-            budget: Some(second),
-            compute_budget: Some(second),
-            wake_budget: Some(second),
-            silence_periods: 1000,
-            lockstep_silence: second,
-            ..TransportSettings::default()
-        },
-        plant_process: PlantProcessSettings { mode, spin_margin: Some(Duration::from_micros(100)), ..PlantProcessSettings::default() },
-        ..Settings::default()
-    };
+    let mut settings = loop_settings(mode, wait, duration, name);
     // The gusts and their integral, in the counted cycles.
     settings.flight = Some(FlightSettings { scenario: Maneuver::Gust, ..FlightSettings::default() });
     let csv = std::env::temp_dir().join(format!("attitude-rt-test-{}-{name}.csv", std::process::id()));
