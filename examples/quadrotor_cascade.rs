@@ -52,7 +52,7 @@ fn fly(config: &FlightConfig, airframe: &QuadrotorConfig) -> Flight {
 }
 
 fn main() {
-    let ours = FlightConfig::for_airframe(Law::Pbntsmc, MixerConfig::default(), 0.468, 9.81);
+    let ours = FlightConfig::for_airframe(Law::Pbntsmc, MixerConfig::default(), 0.02, 0.468, 9.81);
     let paper = FlightConfig { law: ControllerConfig { torque_limit: Some(1.0), ..ControllerConfig::default() }, ..ours };
     let lagged = QuadrotorConfig::default();
     let instant = QuadrotorConfig { tau_m: 0.0, ..lagged };

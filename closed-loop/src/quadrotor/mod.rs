@@ -118,6 +118,6 @@ impl QuadrotorRun {
 
     /// The flight stack this run's controller is built from.
     pub fn flight(&self) -> FlightConfig {
-        FlightConfig::for_airframe(self.law, self.mixer(), self.airframe.m, self.airframe.g)
+        FlightConfig::for_airframe(self.law, self.mixer(), self.airframe.tau_m, self.airframe.m, self.airframe.g)
     }
 }

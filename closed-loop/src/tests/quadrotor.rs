@@ -28,6 +28,12 @@ fn every_law_flies_every_scenario_within_its_verdict() {
             // No rotor sat at a limit, and the mixer never gave way: the flight stack's U limit
             // keeps every scenario within the rotors' authority.
             assert_eq!((s.saturation.samples, s.reported_mixer), ([0; 4], [0; 3]), "{at}");
+            // Where the reference is still at the end, the rotors are too: the observer is told
+            // the lagging rotors' torque (paper-mapping O18). Told the commands' own, PBNTSMC
+            // and BNTSMC swung the pitch pair by 102 rad/s here.
+            if matches!(maneuver, Maneuver::PositionStep | Maneuver::Gust) {
+                assert!(s.command_spread.iter().all(|w| *w < 1.0), "{at}: {:?}", s.command_spread);
+            }
         }
     }
 }

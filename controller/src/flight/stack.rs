@@ -8,10 +8,13 @@
 //!   its design model from Table 1 and U = τ/l (quadrotor-model.md §8).
 //! - The mixer turns (T, l·U) into rotor-speed commands, giving way by priority.
 //!
-//! What the mixer could not give is fed back: the next step tells the law the torque the
-//! mixed rotor speeds produce (its `applied_torque`), so that its disturbance observer
-//! integrates what the airframe was asked for, not what the law wished. That is the per-axis
-//! actuator limit of the inner loop, whichever axis the mixer cut.
+//! What the rotors give is fed back: the next step tells the law the torque that its rotors
+//! produce (its `applied_torque`), so that its disturbance observer integrates what the airframe
+//! got, not what the law wished. The rotors are modelled as the airframe's first-order lag
+//! τ_m behind the mixed commands, started at hover, ω̂ ← ω̂ + (1 − e^(−dt/τ_m))(ω_cmd − ω̂) per
+//! period, and the torque told is that of ω̂ at the period's end (τ_m = 0: the mixed commands'
+//! own). This carries both the mixer's cuts (the per-axis actuator limit of the inner loop,
+//! whichever axis was cut) and the motors' lag, which the law's design model lacks.
 
 use super::mixer::{Mixer, MixerConfig, MixerError, Saturation};
 use super::outer::{OuterCommand, OuterConfig, OuterLoop, Setpoint};
@@ -27,6 +30,9 @@ pub struct FlightConfig {
     pub law: ControllerConfig,
     /// The airframe's rotors as the mixer knows them.
     pub mixer: MixerConfig,
+    /// The motors' first-order lag τ_m the stack models [s]; 0: the rotors take each command
+    /// at once.
+    pub motor_lag: f64,
 }
 
 /// The inner law's reference model in the flight stack: critically damped at 8 rad/s, four
@@ -46,10 +52,11 @@ pub const FLIGHT_REACHING_GAIN: f64 = 10.0;
 pub const FLIGHT_U_LIMIT: f64 = 1.0;
 
 impl FlightConfig {
-    /// The flight stack of `law` for an airframe with rotors `mixer`, mass `m` [kg] and
-    /// gravity `g` [m/s²]: the outer loop's defaults, and the law with Table 1's design model
-    /// and the flight stack's reference model, observer, reaching gain and U limit.
-    pub fn for_airframe(law: Law, mixer: MixerConfig, m: f64, g: f64) -> FlightConfig {
+    /// The flight stack of `law` for an airframe with rotors `mixer`, motor lag `motor_lag` [s],
+    /// mass `m` [kg] and gravity `g` [m/s²]: the outer loop's defaults, and the law with
+    /// Table 1's design model and the flight stack's reference model, observer, reaching gain
+    /// and U limit.
+    pub fn for_airframe(law: Law, mixer: MixerConfig, motor_lag: f64, m: f64, g: f64) -> FlightConfig {
         let inner = ControllerConfig {
             law,
             reference: FLIGHT_REFERENCE,
@@ -59,7 +66,7 @@ impl FlightConfig {
             ..ControllerConfig::default()
         };
         let max_thrust = 4.0 * mixer.k * mixer.omega_max * mixer.omega_max;
-        FlightConfig { outer: OuterConfig { m, g, max_thrust, ..OuterConfig::default() }, law: inner, mixer }
+        FlightConfig { outer: OuterConfig { m, g, max_thrust, ..OuterConfig::default() }, law: inner, mixer, motor_lag }
     }
 }
 
@@ -70,6 +77,8 @@ pub enum FlightConfigError {
     Law(ConfigError),
     /// The mixer's airframe.
     Mixer(MixerError),
+    /// The motor lag is negative or not finite.
+    MotorLag,
 }
 
 impl core::fmt::Display for FlightConfigError {
@@ -78,6 +87,7 @@ impl core::fmt::Display for FlightConfigError {
             FlightConfigError::Law(e) => write!(f, "{e}"),
             FlightConfigError::Mixer(MixerError::Parameters) => write!(f, "the mixer needs l, k, b, omega_max > 0 and 0 ≤ omega_min < omega_max"),
             FlightConfigError::Mixer(MixerError::Allocation) => write!(f, "the rotor layout and spin set cannot be inverted"),
+            FlightConfigError::MotorLag => write!(f, "the motor lag must be a finite number ≥ 0"),
         }
     }
 }
@@ -114,7 +124,7 @@ pub struct FlightOutput {
     pub attitude: [f64; 3],
     /// The inner law's output (U and its per-axis diagnostics).
     pub inner: ControlOutput,
-    /// The wrench the rotor commands produce: T [N], τ [N·m].
+    /// The wrench the rotor commands produce at steady state: T [N], τ [N·m].
     pub wrench: [f64; 4],
     /// What gave way in the mixer.
     pub saturation: Saturation,
@@ -128,8 +138,14 @@ pub struct FlightStack {
     mixer: Mixer,
     mixer_config: MixerConfig,
     rotors: Rotors,
-    /// U the last mix delivers, told to the law at the next sample.
+    /// U the rotors give at the end of the last period, told to the law at the next sample.
     delivered: Option<[f64; 3]>,
+    /// τ_m [s].
+    motor_lag: f64,
+    /// The modelled rotor speeds ω̂ [rad/s].
+    speeds: [f64; 4],
+    /// The period the lag's gain was computed for, and the gain 1 − e^(−dt/τ_m).
+    lag_gain: (f64, f64),
 }
 
 impl FlightStack {
@@ -137,7 +153,11 @@ impl FlightStack {
     pub fn new(config: &FlightConfig) -> Result<FlightStack, FlightConfigError> {
         let law = AttitudeController::new(config.law).map_err(FlightConfigError::Law)?;
         let mixer = Mixer::new(&config.mixer).map_err(FlightConfigError::Mixer)?;
+        if !(config.motor_lag.is_finite() && config.motor_lag >= 0.0) {
+            return Err(FlightConfigError::MotorLag);
+        }
         let m = &config.mixer;
+        let hover = (config.outer.m * config.outer.g / (4.0 * m.k)).sqrt();
         Ok(FlightStack {
             outer: OuterLoop::new(config.outer),
             law,
@@ -145,6 +165,9 @@ impl FlightStack {
             mixer_config: *m,
             rotors: Rotors::new(m.layout, m.l, m.spin),
             delivered: None,
+            motor_lag: config.motor_lag,
+            speeds: [hover; 4],
+            lag_gain: (f64::NAN, f64::NAN),
         })
     }
 
@@ -164,9 +187,26 @@ impl FlightStack {
         self.outer = outer_loop;
         let l = self.mixer_config.l;
         let (rotors, saturation) = self.mixer.mix(&[outer.thrust, l * inner.torque[0], l * inner.torque[1], l * inner.torque[2]]);
-        let wrench = self.rotors.wrench(self.mixer_config.k, self.mixer_config.b, &rotors.map(|w| w * w));
-        self.delivered = Some([wrench[1] / l, wrench[2] / l, wrench[3] / l]);
+        let (k, b) = (self.mixer_config.k, self.mixer_config.b);
+        let wrench = self.rotors.wrench(k, b, &rotors.map(|w| w * w));
+        let given = match self.motor_lag > 0.0 {
+            true => {
+                let gain = self.lag_gain(dt);
+                self.speeds = core::array::from_fn(|i| self.speeds[i] + gain * (rotors[i] - self.speeds[i]));
+                self.rotors.wrench(k, b, &self.speeds.map(|w| w * w))
+            }
+            false => wrench,
+        };
+        self.delivered = Some([given[1] / l, given[2] / l, given[3] / l]);
         Ok(FlightOutput { rotors, outer, attitude, inner, wrench, saturation })
+    }
+
+    /// 1 − e^(−dt/τ_m), computed again only when the period changes.
+    fn lag_gain(&mut self, dt: f64) -> f64 {
+        if self.lag_gain.0 != dt {
+            self.lag_gain = (dt, 1.0 - (-dt / self.motor_lag).exp());
+        }
+        self.lag_gain.1
     }
 }
 

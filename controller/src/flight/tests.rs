@@ -112,7 +112,7 @@ fn the_outer_integral_grows_only_near_the_reference_and_within_its_bound() {
 fn the_stack_tracks_a_commanded_attitude_and_reports_the_wrench_its_rotors_give() {
     use super::stack::{FlightConfig, FlightInput, FlightStack};
     use crate::Law;
-    let config = FlightConfig::for_airframe(Law::Pbntsmc, MixerConfig::default(), 0.468, 9.81);
+    let config = FlightConfig::for_airframe(Law::Pbntsmc, MixerConfig::default(), 0.02, 0.468, 9.81);
     let mut stack = FlightStack::new(&config).unwrap();
     let input = FlightInput {
         sample: 0,
