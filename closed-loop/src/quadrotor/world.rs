@@ -96,11 +96,6 @@ pub struct QuadrotorWorld {
 }
 
 impl QuadrotorWorld {
-    /// The truth now, in the order of quadrotor-model.md §5.
-    pub fn state(&self) -> &[f64; attitude_plant::quadrotor::STATE_LEN] {
-        self.quad.state()
-    }
-
     /// What the run was configured with.
     pub fn run(&self) -> &QuadrotorRun {
         &self.run

@@ -171,11 +171,6 @@ impl FlightStack {
         })
     }
 
-    /// The inner law.
-    pub fn law(&self) -> &AttitudeController {
-        &self.law
-    }
-
     /// One step at `input`, `dt` [s] after the last; a refusal of the law changes nothing.
     pub fn step(&mut self, dt: f64, input: &FlightInput) -> Result<FlightOutput, StepError> {
         let mut outer_loop = self.outer;

@@ -343,11 +343,6 @@ impl Quadrotor {
         self.omega_limits
     }
 
-    /// The control period dt [s].
-    pub fn dt(&self) -> f64 {
-        self.dt
-    }
-
     /// Integrates interval k under `command`, clipped and held (instantaneous motors take it at
     /// once), and moves to sample k + 1.
     pub fn step(&mut self, command: &[f64; 4]) {
