@@ -63,6 +63,9 @@ fn settings(scenario: &ScenarioArgs, apply: impl FnOnce(&mut Settings)) -> Resul
     let mut settings = scenario.resolve().map_err(Failure::Usage)?;
     apply(&mut settings);
     settings.validate().map_err(|e| Failure::Usage(e.to_string()))?;
+    if scenario.world == WorldChoice::Quadrotor && !settings.config.faults.is_empty() {
+        return Err(Failure::Usage("the quadrotor world takes no faults yet: --fault and [[faults]] are the paper world's".into()));
+    }
     Ok(settings)
 }
 
