@@ -60,6 +60,9 @@ fn a_scenario_of_the_other_world_is_refused() {
     assert!(out.status.code() == Some(2) && stderr(&out).contains("the quadrotor's are hover"), "{}", stderr(&out));
     let out = attitude_rt(&["run", "--scenario", "hover"]);
     assert!(out.status.code() == Some(2) && stderr(&out).contains("hover is a quadrotor scenario"), "{}", stderr(&out));
+    // Options only the paper's world reads are refused, not ignored.
+    let out = attitude_rt(&["sim", "--world", "quadrotor", "--inertia-scale", "1.3", "--epsilon", "0.5"]);
+    assert!(out.status.code() == Some(2) && stderr(&out).contains("--inertia-scale, --epsilon: the paper world's options"), "{}", stderr(&out));
     // A fault it would not apply is refused, not ignored.
     let out = attitude_rt(&["sim", "--world", "quadrotor", "--fault", "target=rate,type=bias,value=0.1,start=1,duration=0.5"]);
     assert!(out.status.code() == Some(2) && stderr(&out).contains("takes no faults yet"), "{}", stderr(&out));

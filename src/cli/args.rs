@@ -1,8 +1,10 @@
 //! Command-line options of every subcommand and their conversion to the library's options.
 
+use super::scenario_name::parse_scenario;
+pub use super::scenario_name::ScenarioName;
 use attitude_bridge::wait::Wait;
 use attitude_closed_loop::actuation::MissPolicy;
-use attitude_closed_loop::quadrotor::{FlightSettings, Maneuver};
+use attitude_closed_loop::quadrotor::FlightSettings;
 use attitude_closed_loop::sim_config::{parse_fault, Scenario};
 use attitude_controller::{Adaptation, BarrierForm, Law};
 use attitude_plant::DisturbanceAxes;
@@ -93,33 +95,26 @@ pub struct ScenarioArgs {
     faults: Vec<String>,
 }
 
-/// A scenario of either world.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ScenarioName {
-    /// The paper's 3-axis world's disturbance.
-    Paper(Scenario),
-    /// The quadrotor's flight.
-    Flight(Maneuver),
-}
-
-/// A scenario of either world by its name.
-fn parse_scenario(name: &str) -> Result<ScenarioName, String> {
-    if let Ok(s) = Scenario::from_str(name, false) {
-        return Ok(ScenarioName::Paper(s));
-    }
-    if let Ok(m) = Maneuver::from_str(name, false) {
-        return Ok(ScenarioName::Flight(m));
-    }
-    let paper = Scenario::value_variants().iter().filter_map(ValueEnum::to_possible_value);
-    let names: Vec<String> =
-        paper.chain(Maneuver::value_variants().iter().filter_map(ValueEnum::to_possible_value)).map(|v| v.get_name().to_owned()).collect();
-    Err(format!("unknown scenario '{name}'; one of: {}", names.join(", ")))
-}
-
 impl ScenarioArgs {
     /// The scenario given on the command line, if one was.
     pub fn scenario_name(&self) -> Option<ScenarioName> {
         self.scenario
+    }
+
+    /// The options given that only the paper's world reads.
+    pub fn paper_options(&self) -> Vec<&'static str> {
+        let given = [
+            ("--uncertainty", self.uncertainty.is_some()),
+            ("--inertia-scale", self.inertia_scale.is_some()),
+            ("--omega-r", self.omega_r.is_some()),
+            ("--dist-axes", self.dist_axes.is_some()),
+            ("--adapt", self.adapt.is_some()),
+            ("--barrier", self.barrier.is_some()),
+            ("--projection", self.projection.is_some()),
+            ("--epsilon", self.epsilon.is_some()),
+            ("--torque-limit", self.torque_limit.is_some()),
+        ];
+        given.iter().filter(|(_, set)| *set).map(|(name, _)| *name).collect()
     }
 
     /// The config file (or the defaults) with the scenario options applied, not yet validated.

@@ -58,6 +58,10 @@ fn settings(scenario: &ScenarioArgs, apply: impl FnOnce(&mut Settings)) -> Resul
                 s.name()
             )));
         }
+        (WorldChoice::Quadrotor, _) if !scenario.paper_options().is_empty() => {
+            let given = scenario.paper_options().join(", ");
+            return Err(Failure::Usage(format!("{given}: the paper world's options; the quadrotor's scenario and flight stack set their own")));
+        }
         _ => {}
     }
     let mut settings = scenario.resolve().map_err(Failure::Usage)?;
