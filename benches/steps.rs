@@ -117,8 +117,9 @@ fn quadrotor_warmed_up(law: Law) -> (Quadrotor, FlightStack, FlightInput) {
         }
     };
     for k in 0..2000 {
-        let out = stack.step(1e-3, &input(k, &quad)).unwrap();
-        let external = run.maneuver.disturbance(k as f64 * 1e-3, &input(k, &quad).euler, &input(k, &quad).rates, &quad.airframe().inertia);
+        let now = input(k, &quad);
+        let out = stack.step(1e-3, &now).unwrap();
+        let external = run.maneuver.disturbance(k as f64 * 1e-3, &now.euler, &now.rates, &quad.airframe().inertia);
         quad.step_under(&out.rotors, external.as_ref());
     }
     let next = input(2000, &quad);

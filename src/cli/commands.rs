@@ -275,14 +275,6 @@ pub fn read_report<T: serde::de::DeserializeOwned>(path: &Path, who: &str) -> Re
     serde_json::from_str(&text).map_err(|e| Failure::Run(format!("{who} report unreadable: {e}")))
 }
 
-/// The command-line name of a world.
-fn world_name(world: WorldChoice) -> &'static str {
-    match world {
-        WorldChoice::Paper => "paper",
-        WorldChoice::Quadrotor => "quadrotor",
-    }
-}
-
 /// `run`: plant and controller as two child processes on a private prefix, one report. Both
 /// children read the resolved settings from one TOML file; only their output paths are given
 /// on their command lines.
@@ -320,7 +312,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         let mut cmd = std::process::Command::new(&exe);
         cmd.arg(role)
             .arg("--world")
-            .arg(world_name(args.scenario.world))
+            .arg(args.scenario.world.to_possible_value().expect("every world has a name").get_name())
             .arg("--config")
             .arg(&config_path)
             .arg("--json")

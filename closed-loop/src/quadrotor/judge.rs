@@ -9,7 +9,6 @@ use super::QuadrotorRun;
 use crate::fault_judge::SampleTorque;
 use crate::world::LoopEnd;
 use crate::DivergedBy;
-use attitude_plant::quadrotor::Airframe;
 use serde::{Deserialize, Serialize};
 
 /// What the judge holds a flight to.
@@ -160,8 +159,9 @@ impl Judge {
         }
     }
 
-    /// Adds a logged sample's truth; `applied`: its command is held over a period.
-    pub fn add(&mut self, s: &QuadSample, applied: bool, fate: SampleTorque, omega: [f64; 2], airframe: &Airframe) {
+    /// Adds a logged sample's truth; `applied`: its command is held over a period, clipped to
+    /// `omega` = [ω_min, ω_max], and gives the body torque `torque` at steady state.
+    pub fn add(&mut self, s: &QuadSample, applied: bool, fate: SampleTorque, omega: [f64; 2], torque: [f64; 3]) {
         self.samples += 1;
         self.rejected += u64::from(fate.rejected);
         let target = s.reference.setpoint.position;
@@ -184,8 +184,7 @@ impl Judge {
         if applied {
             self.applied += 1;
             let clipped = s.command.map(|w| w.clamp(omega[0], omega[1]));
-            let wrench = airframe.rotors.wrench(airframe.k, airframe.b, &clipped.map(|w| w * w));
-            self.effort += (wrench[1] * wrench[1] + wrench[2] * wrench[2] + wrench[3] * wrench[3]) * self.dt;
+            self.effort += (torque[0] * torque[0] + torque[1] * torque[1] + torque[2] * torque[2]) * self.dt;
             for (count, w) in self.saturated.iter_mut().zip(s.command) {
                 *count += u64::from(!(w > omega[0] && w < omega[1]));
             }

@@ -89,8 +89,10 @@ pub struct QuadrotorWorld {
     origin: [f64; 3],
     timing: Timing,
     imu: Option<ImuSample>,
-    /// The inner loop's reference model driven by the attitude set-points, in `attitude`.
-    reference: Option<Reference>,
+    /// Roll, pitch, yaw of the truth now: measured, logged and disturbed by alike.
+    euler: [f64; 3],
+    /// The inner loop's reference model and the set-points that drive it, in `attitude`.
+    reference: Option<(Reference, [f64; 3])>,
     hover: [f64; 4],
     judge: Judge,
 }
@@ -109,11 +111,10 @@ impl QuadrotorWorld {
         let wrench = a.rotors.wrench(a.k, a.b, &w.map(|v| v * v));
         [wrench[1], wrench[2], wrench[3]]
     }
+}
 
-    fn euler(&self) -> [f64; 3] {
-        let x = self.quad.state();
-        euler_of_quaternion(&[x[QUAT], x[QUAT + 1], x[QUAT + 2], x[QUAT + 3]])
-    }
+fn euler_of(quad: &Quadrotor) -> [f64; 3] {
+    euler_of_quaternion(&part(quad.state(), QUAT))
 }
 
 fn part<const N: usize>(x: &[f64], at: usize) -> [f64; N] {
@@ -140,9 +141,10 @@ impl World for QuadrotorWorld {
         let dt = run.dt();
         let timing =
             Timing { dt, period_ns: (dt * 1e9).round() as u64, intervals: run.intervals(), on_miss: run.on_miss, miss_limit: run.miss_limit };
-        let reference = run.maneuver.reference(0.0, &run.airframe.position).attitude.map(|_| Reference::new(&FLIGHT_REFERENCE));
+        let reference = run.maneuver.reference(0.0, &run.airframe.position).attitude.map(|set| (Reference::new(&FLIGHT_REFERENCE), set));
         let judge = Judge::new(run, run.intervals());
-        Ok(QuadrotorWorld { origin: run.airframe.position, hover: [run.airframe.hover_speed(); 4], run: *run, quad, timing, imu, reference, judge })
+        let (origin, hover, euler) = (run.airframe.position, [run.airframe.hover_speed(); 4], euler_of(&quad));
+        Ok(QuadrotorWorld { origin, hover, run: *run, quad, timing, imu, euler, reference, judge })
     }
 
     fn timing(&self) -> Timing {
@@ -161,7 +163,7 @@ impl World for QuadrotorWorld {
             position: part(x, POS),
             velocity: part(x, VEL),
             quaternion: part(x, QUAT),
-            euler: self.euler(),
+            euler: self.euler,
             rates: part(x, RATE),
             imu: self.imu,
             reference: self.run.maneuver.reference(t, &self.origin),
@@ -190,7 +192,7 @@ impl World for QuadrotorWorld {
     }
 
     fn command_bounded(&self, command: &[f64; 4]) -> bool {
-        command.iter().all(|w| w.is_finite())
+        self.check(command).is_ok()
     }
 
     fn log(&self, k: u64, t: f64, command: &[f64; 4], reported: Option<FlightDiagnostics>) -> QuadSample {
@@ -200,19 +202,19 @@ impl World for QuadrotorWorld {
             t,
             position: part(x, POS),
             velocity: part(x, VEL),
-            euler: self.euler(),
+            euler: self.euler,
             rates: part(x, RATE),
             rotors: part(x, ROTOR),
             reference: self.run.maneuver.reference(t, &self.origin),
-            psi: self.reference.map(|r| r.psi().map(|axis| axis[0])),
+            psi: self.reference.map(|(r, _)| r.psi().map(|axis| axis[0])),
             command: *command,
             reported,
         }
     }
 
     fn judge(&mut self, sample: &QuadSample, applied: bool, fate: SampleTorque) {
-        let (limits, airframe) = (self.quad.omega_limits(), *self.quad.airframe());
-        self.judge.add(sample, applied, fate, limits, &airframe);
+        let torque = self.torque_of(&sample.command);
+        self.judge.add(sample, applied, fate, self.quad.omega_limits(), torque);
     }
 
     fn judge_reported(&mut self, sample: &QuadSample) {
@@ -220,16 +222,15 @@ impl World for QuadrotorWorld {
     }
 
     fn step(&mut self, _k: u64, t: f64, command: &[f64; 4]) -> bool {
-        let x = *self.quad.state();
-        let inertia = self.quad.airframe().inertia;
-        let external = self.run.maneuver.disturbance(t, &self.euler(), &part(&x, RATE), &inertia);
+        let external = self.run.maneuver.disturbance(t, &self.euler, &part(self.quad.state(), RATE), &self.quad.airframe().inertia);
         self.quad.step_under(command, external.as_ref());
-        if let (Some(reference), Some(setpoints)) = (self.reference.as_mut(), self.run.maneuver.reference(t, &self.origin).attitude) {
+        if let Some((reference, setpoints)) = self.reference.as_mut() {
             for (i, &theta_d) in setpoints.iter().enumerate() {
                 let r = reference.command(theta_d);
                 reference.advance_axis(i, r, self.timing.dt);
             }
         }
+        self.euler = euler_of(&self.quad);
         self.imu = self.quad.draw_imu();
         let x = self.quad.state();
         x.iter().all(|v| v.is_finite()) && x[POS..RATE + 3].iter().all(|v| v.abs() <= DIVERGENCE_LIMIT)
