@@ -10,7 +10,7 @@ use attitude_controller::Law;
 use attitude_rt::exit::ExitCause;
 use attitude_rt::processes::{run_controller, run_plant, Outputs, PlantWorld};
 use attitude_rt::settings::{Mode, PlantProcessSettings, RtChoice, Settings, TransportSettings};
-use common::{attitude_rt, one_pair_at_a_time, read_json, stderr, unique_prefix, Scratch};
+use common::{assert_controller_counters, assert_plant_counters, attitude_rt, one_pair_at_a_time, read_json, stderr, unique_prefix, Scratch};
 
 fn settings(prefix: &str, maneuver: Maneuver, law: Law) -> Settings {
     let mut settings = Settings {
@@ -68,6 +68,7 @@ fn run_world_quadrotor_in_lockstep_writes_the_csv_and_judgement_of_sim() {
     assert_eq!(run.status.code(), Some(0), "{}", stderr(&run));
     assert_eq!(std::fs::read_to_string(scratch.file("run.csv")).unwrap(), std::fs::read_to_string(scratch.file("sim.csv")).unwrap());
     let (run, sim) = (read_json(&scratch.file("run.json")), read_json(&scratch.file("sim.json")));
+    assert_plant_counters(&run);
     for key in [
         "position",
         "max_tilt",
@@ -126,11 +127,13 @@ fn a_real_time_quadrotor_run_accounts_for_every_state_and_attributes_its_misses(
     assert_eq!(count("published"), 2001);
     assert_eq!(count("answered") + count("late"), count("published"));
     assert_eq!(count("answered") + count("late_answers_discarded"), count("received"));
-    // Each side's misses are split into its classes, none left unattributed.
-    for side in [&report, &read_json(&scratch.file("controller.json"))] {
+    // Every state and rotor command is accounted for, every miss charged to one class, on both
+    // sides: the identities every world's counters keep (tests/common).
+    assert_plant_counters(&report);
+    let controller = read_json(&scratch.file("controller.json"));
+    assert_controller_counters(&controller);
+    for side in [&report, &controller] {
         let v = &side["verdict"];
-        let classes: u64 = ["own_overrun", "preempted", "machine_stall", "peer_late"].iter().map(|c| v["classes"][c].as_u64().unwrap()).sum();
-        assert_eq!(Some(classes), v["misses"].as_u64(), "{v}");
         // The software verdict is the own overruns' (attribution.rs): a cycle the machine
         // stalled or the peer delayed does not fail it.
         assert_eq!(v["software_pass"], v["classes"]["own_overrun"] == 0, "{v}");

@@ -89,7 +89,9 @@ pub struct QuadrotorSummary {
     pub command_spread: [f64; 4],
     /// Rotor saturation.
     pub saturation: RotorSaturation,
-    /// Samples at which a refused or missing command was replaced.
+    /// Samples at which a refused or missing command was replaced; in the JSON
+    /// `torques_replaced`, as the paper world's (the commands travel on the torque service).
+    #[serde(rename = "torques_replaced")]
     pub replaced: u64,
     /// Commands refused.
     pub rejected: u64,
