@@ -2,7 +2,8 @@
 //! only place that knows both.
 
 use crate::exit::{reported, ReportedRun};
-use crate::processes::{ControllerTape, PlantTape, PlantWorld, ProcessControl, ProcessError, SampleLog, StepFacts};
+use crate::processes::{ControllerTape, PlantTape, PlantWorld, ProcessControl, ProcessError, RecordedControl, RecordedWorld, SampleLog, StepFacts};
+use crate::recording::world::PaperMessages;
 use crate::settings::Settings;
 use attitude_closed_loop::sim_config::SimConfig;
 use attitude_closed_loop::{Answer, ControllerSide, Measurement, PaperAnswer, PaperWorld, PlantSide, RunReport};
@@ -261,6 +262,16 @@ impl ProcessControl for ControllerSide {
     fn facts(output: &ControlOutput) -> StepFacts {
         StepFacts { missed: output.missed, saturated: output.saturated.contains(&true), rejoined: output.rejoined }
     }
+}
+
+/// Its runs are recorded and replayed.
+impl RecordedWorld for PaperWorld {
+    type Messages = PaperMessages;
+}
+
+/// Its runs are recorded and replayed.
+impl RecordedControl for ControllerSide {
+    type Messages = PaperMessages;
 }
 
 #[cfg(test)]

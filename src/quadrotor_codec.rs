@@ -1,17 +1,15 @@
 //! The quadrotor in the two processes: its samples to and from the closed loop's types, its
 //! plant ([`PlantWorld`] for [`QuadrotorWorld`]) and its controller ([`ProcessControl`] for the
-//! flight stack). Its runs keep a CSV but no recording yet: asked for one, they refuse at start.
+//! flight stack).
 
 use crate::codec::nanos;
 use crate::exit::ExitCause;
 use crate::processes::{
-    ControllerEvent, ControllerTaping, LoopTape, Outage, PlantEvent, PlantTaping, PlantWorld, ProcessControl, ProcessError, ProcessRun,
-    RecordingReport, SampleLog, StepFacts,
+    ControllerTape, PlantTape, PlantWorld, ProcessControl, ProcessError, ProcessRun, RecordedControl, RecordedWorld, SampleLog, StepFacts,
 };
-use crate::recording::{RecordTarget, SnapshotFeed};
+use crate::recording::world::QuadrotorMessages;
 use crate::sample_csv::FlightCsv;
 use crate::settings::{Settings, SettingsError};
-use attitude_bridge::attribution::JournalEntry;
 use attitude_closed_loop::quadrotor::{
     FlightControl, FlightDiagnostics, QuadMeasurement, QuadSample, QuadrotorRun, QuadrotorRunError, QuadrotorSummary, QuadrotorWorld,
 };
@@ -81,33 +79,6 @@ impl ProcessRun for FlightRun {
     }
     fn judged_law(&mut self, law: String) {
         self.judged_law = law;
-    }
-}
-
-/// The quadrotor's recording, which does not exist yet: `--record` is refused at start.
-pub struct NoTape;
-
-impl LoopTape for NoTape {
-    fn start(_target: &RecordTarget, _settings: &Settings) -> std::io::Result<NoTape> {
-        Err(std::io::Error::other("a quadrotor run is not recorded yet: --record is for the paper's world"))
-    }
-    fn snapshot_feed(&mut self) -> Option<SnapshotFeed> {
-        None
-    }
-    fn journal(&mut self, _journal: &[JournalEntry]) {}
-}
-
-impl PlantTaping<QuadrotorWorld> for NoTape {
-    fn record(&mut self, _event: &PlantEvent<QuadrotorWorld>) {}
-    fn finish(self, _exit_reason: &str, _realtime: String, _outages: &[Outage], _first_publish_ns: u64) -> RecordingReport {
-        RecordingReport::default()
-    }
-}
-
-impl ControllerTaping<QuadrotorWire> for NoTape {
-    fn record(&mut self, _event: &ControllerEvent<QuadrotorWire>) {}
-    fn finish(self, _exit_reason: &str, _realtime: String) -> RecordingReport {
-        RecordingReport::default()
     }
 }
 
@@ -203,7 +174,7 @@ impl PlantWorld for QuadrotorWorld {
     type Wire = QuadrotorWire;
     type Run = FlightRun;
     type Log = SampleLog<QuadSample, FlightCsv<BufWriter<std::fs::File>>>;
-    type Tape = NoTape;
+    type Tape = PlantTape<QuadrotorWorld>;
 
     fn config(settings: &Settings) -> Result<QuadrotorRun, ProcessError> {
         Ok(settings.quadrotor_run())
@@ -259,7 +230,7 @@ impl ProcessControl for FlightControl {
     type Input = FlightInput;
     type Output = FlightOutput;
     type Refusal = StepError;
-    type Tape = NoTape;
+    type Tape = ControllerTape<QuadrotorMessages>;
 
     fn new(settings: &Settings) -> Result<FlightControl, ProcessError> {
         let run = settings.quadrotor_run();
@@ -312,4 +283,14 @@ impl ProcessControl for FlightControl {
     fn facts(output: &FlightOutput) -> StepFacts {
         StepFacts { missed: output.inner.missed, saturated: output.saturation.any(), rejoined: output.inner.rejoined }
     }
+}
+
+/// Its runs are recorded and replayed.
+impl RecordedWorld for QuadrotorWorld {
+    type Messages = QuadrotorMessages;
+}
+
+/// Its runs are recorded and replayed.
+impl RecordedControl for FlightControl {
+    type Messages = QuadrotorMessages;
 }

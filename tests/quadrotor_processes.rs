@@ -1,6 +1,7 @@
 //! The quadrotor through the two process loops: its own wire samples over iceoryx2, the flight
 //! stack in the controller process, the plant judging. Lockstep equals `sim` bit for bit for
-//! every law in every scenario, through the library and through `run`.
+//! every law in every scenario, through the library and through `run`; a lockstep run's
+//! recording has `sim`'s states, and recorded runs replay identical.
 
 mod common;
 
@@ -9,8 +10,17 @@ use attitude_closed_loop::quadrotor::{simulate_quadrotor, FlightControl, Maneuve
 use attitude_controller::Law;
 use attitude_rt::exit::ExitCause;
 use attitude_rt::processes::{run_controller, run_plant, Outputs, PlantWorld};
+use attitude_rt::recording::msgs::{state_event, torque_event};
+use attitude_rt::recording::quadrotor_msgs::{QuadrotorStateMsg, RotorsMsg};
+use attitude_rt::recording::read::Recorded;
+use attitude_rt::recording::Channel;
 use attitude_rt::settings::{Mode, PlantProcessSettings, RtChoice, Settings, TransportSettings};
-use common::{assert_controller_counters, assert_plant_counters, attitude_rt, one_pair_at_a_time, read_json, stderr, unique_prefix, Scratch};
+use attitude_wire::quadrotor::QuadrotorStateSample;
+use common::recording::{read_with_python, replay_identical, stepped_on};
+use common::{
+    assert_controller_counters, assert_plant_counters, attitude_rt, csv_column, one_pair_at_a_time, read_json, stderr, unique_prefix, Scratch,
+};
+use std::path::Path;
 
 fn settings(prefix: &str, maneuver: Maneuver, law: Law) -> Settings {
     let mut settings = Settings {
@@ -54,14 +64,17 @@ fn run_world_quadrotor_in_lockstep_writes_the_csv_and_judgement_of_sim() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("quadrotor_run_lockstep");
     let common = ["--world", "quadrotor", "--scenario", "gust", "--controller", "bsmc", "--duration", "3"];
-    let sim = attitude_rt(&[&["sim"][..], &common, &["--csv", &scratch.arg("sim.csv"), "--json", &scratch.arg("sim.json"), "--quiet"]].concat());
+    let (run_file, sim_file) = (scratch.arg("run.mcap"), scratch.arg("sim.mcap"));
+    let sim = attitude_rt(
+        &[&["sim"][..], &common, &["--csv", &scratch.arg("sim.csv"), "--json", &scratch.arg("sim.json"), "--record", &sim_file, "--quiet"]].concat(),
+    );
     assert_eq!(sim.status.code(), Some(0), "{}", stderr(&sim));
     let prefix = unique_prefix("quadrotor-run");
     let run = attitude_rt(
         &[
             &["run", "--mode", "lockstep", "--rt", "off", "--prefix", &prefix][..],
             &common,
-            &["--csv", &scratch.arg("run.csv"), "--json", &scratch.arg("run.json")],
+            &["--csv", &scratch.arg("run.csv"), "--json", &scratch.arg("run.json"), "--record", &run_file],
         ]
         .concat(),
     );
@@ -83,9 +96,58 @@ fn run_world_quadrotor_in_lockstep_writes_the_csv_and_judgement_of_sim() {
         assert_eq!(run[key], sim[key], "{key}");
     }
     assert_eq!((run["world"].as_str(), run["judged_law"].as_str()), (Some("quadrotor"), Some("bsmc")));
-    // Not recorded yet: refused before either process starts.
-    let recorded = attitude_rt(&["run", "--mode", "lockstep", "--rt", "off", "--world", "quadrotor", "--record", &scratch.arg("r.mcap")]);
-    assert!(recorded.status.code() == Some(2) && stderr(&recorded).contains("not recorded yet"), "{}", stderr(&recorded));
+    assert_recorded_as_sim(&run_file, &sim_file);
+    assert_decoded_as_the_csv(&run_file, &run, &scratch.file("run.csv"));
+}
+
+/// The lockstep run's recording has sim's published states and sent rotor commands (its stamps
+/// aside), and both replay identical on both sides.
+fn assert_recorded_as_sim(run_file: &str, sim_file: &str) {
+    let published = |file: &str| -> Vec<QuadrotorStateMsg> {
+        let states: Vec<QuadrotorStateMsg> = Recorded::open(Path::new(file)).unwrap().decode(Channel::PlantState).unwrap();
+        states
+            .into_iter()
+            .filter(|s| s.event == state_event::PUBLISHED)
+            .map(|s| QuadrotorStateMsg { seen_ns: 0, sample: QuadrotorStateSample { t_pub_ns: 0, ..s.sample }, ..s })
+            .collect()
+    };
+    let (run, sim) = (published(run_file), published(sim_file));
+    assert_eq!(run.len(), 3001);
+    assert!(run == sim, "the lockstep plant published other states than sim");
+    let commands = |file: &str| -> Vec<[u64; 4]> {
+        let sent: Vec<RotorsMsg> = Recorded::open(Path::new(file)).unwrap().decode(Channel::ControllerTorque).unwrap();
+        sent.into_iter().filter(|t| t.event == torque_event::SENT).map(|t| t.sample.omega.map(f64::to_bits)).collect()
+    };
+    assert_eq!(commands(run_file), commands(sim_file));
+    let sides = replay_identical(&[run_file, sim_file]);
+    assert_eq!(sides.iter().map(|(_, n)| *n).collect::<Vec<_>>(), [3001; 4], "{sides:?}");
+}
+
+/// The Python `mcap` packages decode every message of `file` from its own definitions: the
+/// counts are the report's, the positions and the rotor commands the CSV's, exact f64.
+fn assert_decoded_as_the_csv(file: &str, report: &serde_json::Value, csv: &Path) {
+    let decoded = read_with_python(file);
+    for (topic, written) in report["recording"]["written"].as_object().unwrap() {
+        assert_eq!(decoded["counts"][topic].as_u64().unwrap_or(0), written.as_u64().unwrap(), "{topic}");
+    }
+    let exact = |v: &serde_json::Value| v.as_str().unwrap().parse::<f64>().unwrap().to_bits();
+    let states = decoded["states"].as_array().unwrap();
+    assert_eq!(states.len(), 3001);
+    for (axis, name) in ["x", "y", "z"].into_iter().enumerate() {
+        let column = csv_column(csv, name);
+        for state in states {
+            let k = state["seq"].as_u64().unwrap() as usize;
+            assert_eq!(exact(&state["position"][axis]), column[k].1.to_bits(), "{name} at {k}");
+        }
+    }
+    // c1..c4 are the commands applied over the interval that starts at the row's sample.
+    for (rotor, name) in ["c1", "c2", "c3", "c4"].into_iter().enumerate() {
+        let column = csv_column(csv, name);
+        for step in decoded["steps"].as_array().unwrap() {
+            let k = step["k"].as_u64().unwrap() as usize;
+            assert_eq!(exact(&step["rotors"][rotor]), column[k].1.to_bits(), "{name} at {k}");
+        }
+    }
 }
 
 #[test]
@@ -109,6 +171,8 @@ fn a_real_time_quadrotor_run_accounts_for_every_state_and_attributes_its_misses(
         "off",
         "--prefix",
         &prefix,
+        "--record",
+        &scratch.arg("rt.mcap"),
         "--json",
         &scratch.arg("rt.json"),
         "--controller-json",
@@ -132,6 +196,15 @@ fn a_real_time_quadrotor_run_accounts_for_every_state_and_attributes_its_misses(
     assert_plant_counters(&report);
     let controller = read_json(&scratch.file("controller.json"));
     assert_controller_counters(&controller);
+    // Recorded whole (the ring holds 2 s of records), it replays identical on both sides.
+    let file = scratch.arg("rt.mcap");
+    for side in [&report, &controller] {
+        assert_eq!(side["recording"]["dropped"], 0, "{}", side["recording"]);
+    }
+    assert_eq!(
+        replay_identical(&[&file]),
+        vec![(format!("{file}: plant"), count("published")), (format!("{file}: controller"), stepped_on(&controller))]
+    );
     for side in [&report, &controller] {
         let v = &side["verdict"];
         // The software verdict is the own overruns' (attribution.rs): a cycle the machine

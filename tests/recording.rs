@@ -12,35 +12,13 @@ use attitude_rt::recording::msgs::{state_event, torque_event, StateMsg, StepMsg,
 use attitude_rt::recording::read::Recorded;
 use attitude_rt::recording::Channel;
 use attitude_wire::samples::StateSample;
+use common::recording::{read_with_python, replay_identical, stepped_on};
 use common::{
     attitude_rt, await_controller, await_plant, command, csv_column, one_pair_at_a_time, read_json, signal, spawn, stderr, stdout, unique_prefix,
     Scratch,
 };
-use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
+use std::path::Path;
 use std::time::Duration;
-
-/// The PyPI packages the read-back uses, pinned.
-const MCAP_PACKAGES: [&str; 2] = ["mcap==1.6.0", "mcap-ros2-support==0.6.0"];
-
-/// `replay` on `files`: it must exit 0; returns the "N of N identical" counts it printed, by
-/// file and side.
-fn replay_identical(files: &[&str]) -> Vec<(String, u64)> {
-    let mut args = vec!["replay"];
-    args.extend(files);
-    let out = attitude_rt(&args);
-    assert!(out.status.success(), "replay: {}{}", stdout(&out), stderr(&out));
-    stdout(&out)
-        .lines()
-        .filter_map(|line| {
-            let (head, counts) = line.rsplit_once(": ")?;
-            let (n, rest) = counts.split_once(" of ")?;
-            let (m, _) = rest.split_once(' ')?;
-            assert_eq!(n, m, "{line}");
-            Some((head.to_string(), n.parse().unwrap()))
-        })
-        .collect()
-}
 
 fn count(report: &serde_json::Value, key: &str) -> u64 {
     report[key].as_u64().unwrap_or_else(|| panic!("{key} in {report}"))
@@ -58,14 +36,6 @@ fn resim_trajectory(files: &[&str]) -> u64 {
     let (n, rest) = line.trim_start_matches("trajectory: ").split_once(" of ").unwrap();
     assert!(rest.starts_with(&format!("{n} identical")), "{line}");
     n.parse().unwrap()
-}
-
-/// The states the controller stepped on, from its report's counters: every torque it sent
-/// but the re-answers and the zero answers to rejected states (out-of-order ones get none).
-fn stepped_on(controller: &serde_json::Value) -> u64 {
-    let rejected: u64 =
-        controller["rejected"].as_object().unwrap().iter().filter(|(k, _)| *k != "out_of_order").map(|(_, v)| v.as_u64().unwrap()).sum();
-    count(controller, "published") - count(controller, "reanswered") - rejected
 }
 
 #[test]
@@ -331,38 +301,10 @@ fn a_ring_too_small_drops_and_counts_records_per_channel_and_the_run_goes_on() {
     assert!(!replay.status.success() && stderr(&replay).contains("cannot be replayed bit for bit"), "{}", stderr(&replay));
 }
 
-/// A Python interpreter with the pinned mcap packages, installing them on first use.
-fn python() -> &'static PathBuf {
-    static PYTHON: OnceLock<PathBuf> = OnceLock::new();
-    PYTHON.get_or_init(|| {
-        if let Ok(python) = std::env::var("ATTITUDE_RT_MCAP_PYTHON") {
-            return PathBuf::from(python);
-        }
-        let venv = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("python-{}", MCAP_PACKAGES.join("-")));
-        let python = venv.join("bin/python");
-        let has_packages =
-            |python: &PathBuf| std::process::Command::new(python).args(["-c", "import mcap, mcap_ros2.decoder"]).status().is_ok_and(|s| s.success());
-        if !has_packages(&python) {
-            let made = std::process::Command::new("python3").args(["-m", "venv"]).arg(&venv).status();
-            assert!(made.is_ok_and(|s| s.success()), "python3 -m venv failed: install python3 with venv");
-            let installed = std::process::Command::new(venv.join("bin/pip")).args(["install", "--quiet"]).args(MCAP_PACKAGES).status();
-            assert!(installed.is_ok_and(|s| s.success()), "pip install {MCAP_PACKAGES:?} failed");
-            assert!(has_packages(&python), "{MCAP_PACKAGES:?} not importable after installing them");
-        }
-        python
-    })
-}
-
 /// Reads `file` with the Python `mcap` packages and checks that every channel's messages are
 /// logged within `span` (CLOCK_MONOTONIC, the recording process's lifetime), `topic` included.
 fn assert_logged_within(file: &str, span: std::ops::RangeInclusive<u64>, topic: &str) {
-    let read = std::process::Command::new(python())
-        .arg(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/python/read_recording.py"))
-        .arg(file)
-        .output()
-        .unwrap();
-    assert!(read.status.success(), "read_recording.py: {}", stderr(&read));
-    let decoded: serde_json::Value = serde_json::from_slice(&read.stdout).unwrap();
+    let decoded = read_with_python(file);
     let spans = decoded["log_time_span"].as_object().unwrap();
     assert!(spans.contains_key(topic), "no {topic} in {file}: {spans:?}");
     for (channel, logged) in spans {
@@ -404,13 +346,7 @@ fn the_python_mcap_packages_decode_every_message_as_the_report_and_the_csv_have_
     .output()
     .unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
-    let read = std::process::Command::new(python())
-        .arg(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/python/read_recording.py"))
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert!(read.status.success(), "read_recording.py: {}", stderr(&read));
-    let decoded: serde_json::Value = serde_json::from_slice(&read.stdout).unwrap();
+    let decoded = read_with_python(&file);
     let (plant, controller) = (read_json(&scratch.file("plant.json")), read_json(&scratch.file("controller.json")));
     // Every message decoded; the counts are the report's.
     for (report, prefix) in [(&plant, "/plant/"), (&controller, "/controller/")] {

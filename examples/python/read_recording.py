@@ -7,7 +7,8 @@ prints, as JSON, the number of messages per topic and the first and last log tim
 (CLOCK_MONOTONIC ns), the metadata records' names, each
 process's last live statistics snapshot (cycles, flags, histograms' names and counts, misses
 by class), and the plant's published states and steps (seq, angle, rate, reference, applied
-torque), each float
+torque; in a quadrotor recording, seq, position, quaternion, rates and the rotor speeds
+applied), each float
 as the text of Python's repr, from which any reader recovers the exact f64 (a JSON number
 need not be read back exactly). Every message of the file is decoded on the way;
 docs/recording.md lists the channels and fields.
@@ -27,6 +28,29 @@ def exact(values):
     return [repr(v) for v in values]
 
 
+def state(msg):
+    """A published state: the paper world's angles, or the quadrotor's pose."""
+    if hasattr(msg, "position"):
+        return {
+            "seq": msg.seq,
+            "position": exact(msg.position),
+            "quaternion": exact(msg.quaternion),
+            "rates": exact(msg.rates),
+        }
+    return {
+        "seq": msg.seq,
+        "angle": exact(msg.angle),
+        "rate": exact(msg.rate),
+        "reference_angle": exact(msg.reference_angle),
+    }
+
+
+def step(msg):
+    """A plant step: the torque applied (paper) or the rotor speeds commanded (quadrotor)."""
+    applied = "rotors" if hasattr(msg, "rotors") else "torque"
+    return {"k": msg.k, "action": msg.action, applied: exact(getattr(msg, applied))}
+
+
 def main(path):
     counts, log_time_span = {}, {}
     states, steps, last_stats = [], [], {}
@@ -37,14 +61,9 @@ def main(path):
             low, high = log_time_span.get(channel.topic, (message.log_time, message.log_time))
             log_time_span[channel.topic] = (min(low, message.log_time), max(high, message.log_time))
             if channel.topic == "/plant/state" and msg.event == PUBLISHED:
-                states.append({
-                    "seq": msg.seq,
-                    "angle": exact(msg.angle),
-                    "rate": exact(msg.rate),
-                    "reference_angle": exact(msg.reference_angle),
-                })
+                states.append(state(msg))
             elif channel.topic == "/plant/step":
-                steps.append({"k": msg.k, "action": msg.action, "torque": exact(msg.torque)})
+                steps.append(step(msg))
             elif channel.topic in ("/plant/stats", "/controller/stats"):
                 last_stats[channel.topic] = {
                     "seq": msg.seq,

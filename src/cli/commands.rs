@@ -14,6 +14,7 @@ use attitude_rt::processes::{
 };
 use attitude_rt::recording::read::merge;
 use attitude_rt::recording::sim_tape::SimTape;
+use attitude_rt::recording::world::{PaperMessages, QuadrotorMessages};
 use attitude_rt::recording::{Compression, RecordTarget};
 use attitude_rt::sample_csv::CsvWriter;
 use attitude_rt::settings::Settings;
@@ -35,14 +36,6 @@ pub(super) fn write_json(path: Option<&PathBuf>, value: &impl Serialize) -> Resu
         .and_then(|_| writeln!(w))
         .and_then(|_| w.flush())
         .map_err(|e| Failure::Run(format!("writing {}: {e}", path.display())))
-}
-
-/// Refuses `--record` for the quadrotor, which is not recorded yet.
-pub(super) fn recordable(world: WorldChoice, record: Option<&PathBuf>) -> Result<(), Failure> {
-    match (world, record) {
-        (WorldChoice::Quadrotor, Some(_)) => Err(Failure::Usage("a quadrotor run is not recorded yet: --record is for the paper's world".into())),
-        _ => Ok(()),
-    }
 }
 
 /// The config file with the scenario options and `apply`'s applied, validated, for the world
@@ -128,7 +121,6 @@ fn ended(who: &str, cause: ExitCause, reason: &str) -> Result<(), Failure> {
 
 /// `plant`: the plant process.
 pub fn plant(args: &PlantArgs) -> Result<(), Failure> {
-    recordable(args.scenario.world, args.output.record.as_ref())?;
     let settings = settings(&args.scenario, |s| {
         args.transport.apply(s);
         args.pacing.apply(s);
@@ -167,7 +159,6 @@ fn plant_of<W: PlantWorld>(args: &PlantArgs, settings: &Settings, judged: impl F
 
 /// `controller`: the controller process.
 pub fn controller(args: &ControllerArgs) -> Result<(), Failure> {
-    recordable(args.scenario.world, args.output.record.as_ref())?;
     if args.output.csv.is_some() {
         return Err(Failure::Usage("the controller writes no time series: --csv is the plant's".into()));
     }
@@ -218,9 +209,13 @@ fn merge_journals(parts: &[PathBuf], to: &Path) -> io::Result<()> {
 
 /// Merges the children's recordings `parts` into the one file of `target`; if that fails,
 /// each part is kept beside it (`FILE.plant.mcap`, `FILE.controller.mcap`).
-fn merge_recordings(target: &RecordTarget, parts: &[PathBuf]) -> Result<(), Failure> {
+fn merge_recordings(world: WorldChoice, target: &RecordTarget, parts: &[PathBuf]) -> Result<(), Failure> {
     let parts: Vec<PathBuf> = parts.iter().filter(|p| p.exists()).cloned().collect();
-    let Err(e) = merge(&parts, target) else { return Ok(()) };
+    let merged = match world {
+        WorldChoice::Paper => merge::<PaperMessages>(&parts, target),
+        WorldChoice::Quadrotor => merge::<QuadrotorMessages>(&parts, target),
+    };
+    let Err(e) = merged else { return Ok(()) };
     let mut kept = Vec::new();
     for part in &parts {
         let name = part.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
@@ -279,7 +274,6 @@ pub fn read_report<T: serde::de::DeserializeOwned>(path: &Path, who: &str) -> Re
 /// children read the resolved settings from one TOML file; only their output paths are given
 /// on their command lines.
 pub fn run(args: &RunArgs) -> Result<(), Failure> {
-    recordable(args.scenario.world, args.output.record.as_ref())?;
     let settings = settings(&args.scenario, |s| {
         args.transport.apply(s);
         args.pacing.apply(s);
@@ -376,7 +370,7 @@ fn run_reports<R: ProcessRun>(args: &RunArgs, settings: &Settings, children: &Ch
         merge_journals(&parts, path).map_err(|e| Failure::Run(format!("writing {}: {e}", path.display())))?;
     }
     if let Some(target) = args.output.record_target() {
-        merge_recordings(&target, &["plant", "controller"].map(|role| children.dir.join(format!("{role}.mcap"))))?;
+        merge_recordings(args.scenario.world, &target, &["plant", "controller"].map(|role| children.dir.join(format!("{role}.mcap"))))?;
         let path = target.path.display().to_string();
         for recording in [plant_report.recording.as_mut(), controller_report.recording.as_mut()].into_iter().flatten() {
             recording.path.clone_from(&path);

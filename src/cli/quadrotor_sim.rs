@@ -3,12 +3,13 @@
 //! commands, its log written as `docs/quadrotor.md` gives it, for system identification and for
 //! checking against other simulators.
 
-use super::args::{SimArgs, WorldChoice};
+use super::args::SimArgs;
 use super::commands::write_json;
 use super::Failure;
-use attitude_closed_loop::quadrotor::{simulate_quadrotor, QuadSample, QuadrotorSummary};
+use attitude_closed_loop::quadrotor::{simulate_quadrotor, simulate_quadrotor_observed, QuadSample, QuadrotorSummary, QuadrotorWorld};
 use attitude_plant::quadrotor::{Layout, Quadrotor, POS, ROTOR};
 use attitude_rt::exit::ExitCause;
+use attitude_rt::recording::sim_tape::SimTape;
 use attitude_rt::sample_csv::FlightCsv;
 use attitude_rt::sample_csv::QuadrotorCsv;
 use attitude_rt::settings::Settings;
@@ -70,8 +71,13 @@ struct FlightReport<'a> {
 /// The quadrotor flown by the flight stack through its scenario, in this process.
 fn closed_loop(args: &SimArgs, settings: &Settings) -> Result<(), Failure> {
     let o = &args.output;
-    super::commands::recordable(WorldChoice::Quadrotor, o.record.as_ref())?;
     let run = settings.quadrotor_run();
+    let mut tape = match o.record_target() {
+        Some(target) => {
+            Some(SimTape::<QuadrotorWorld>::start(&target, settings.period_ns(), &settings.to_toml()).map_err(|e| Failure::Usage(e.to_string()))?)
+        }
+        None => None,
+    };
     let mut csv = match &o.csv {
         Some(path) => {
             let file = File::create(path).map_err(|e| Failure::Usage(format!("cannot create {}: {e}", path.display())))?;
@@ -80,7 +86,11 @@ fn closed_loop(args: &SimArgs, settings: &Settings) -> Result<(), Failure> {
         None => None,
     };
     let on_sample = |sample: &QuadSample| csv.as_mut().map_or(Ok(()), |w| w.write(sample));
-    let simulated = simulate_quadrotor(&run, on_sample).map_err(|e| Failure::Usage(e.to_string()))?;
+    let simulated = match tape.as_mut() {
+        Some(tape) => simulate_quadrotor_observed(&run, on_sample, tape),
+        None => simulate_quadrotor(&run, on_sample),
+    }
+    .map_err(|e| Failure::Usage(e.to_string()))?;
     if let Some(csv) = csv {
         csv.finish().map_err(|e| Failure::Run(format!("writing CSV: {e}")))?;
     }
@@ -88,6 +98,9 @@ fn closed_loop(args: &SimArgs, settings: &Settings) -> Result<(), Failure> {
         Some(reason) => (ExitCause::Aborted, reason.clone()),
         None => (ExitCause::Completed, "completed".to_owned()),
     };
+    if let Some(tape) = tape {
+        tape.finish(&exit_reason).map_err(|e| Failure::Run(e.to_string()))?;
+    }
     let summary = &simulated.summary;
     write_json(o.json.as_ref(), &FlightReport { world: "quadrotor", exit_cause, exit_reason: exit_reason.clone(), summary })?;
     if !o.quiet {

@@ -1,17 +1,23 @@
 //! `replay` and `inspect`: a recording reproduced bit for bit, and what a recording holds.
 
+use super::args::WorldChoice;
 use super::args::{InspectArgs, ReplayArgs};
 use super::figures::{draw_latency, draw_misses, MissPoint};
 use super::table::format_report;
 use super::Failure;
 use attitude_bridge::latency::LatencyHistogram;
+use attitude_closed_loop::quadrotor::{FlightControl, QuadrotorWorld};
+use attitude_closed_loop::{ControllerSide, PaperWorld};
 use attitude_rt::recording::msgs::MissMsg;
-use attitude_rt::recording::msgs::{torque_event, StateMsg, TorqueMsg};
+use attitude_rt::recording::msgs::{state_event, torque_event};
 use attitude_rt::recording::read::Recorded;
 use attitude_rt::recording::replay::{published_states, replay_controller, replay_plant, replay_plant_judged};
 use attitude_rt::recording::resim::{plant_recording, recorded_config, resimulate, Pattern};
+use attitude_rt::recording::world::{CommandRecord, PaperMessages, QuadrotorMessages, StateRecord, WorldMessages};
 use attitude_rt::recording::Channel;
 use attitude_rt::settings::Settings;
+use attitude_wire::header::{CommandWire, StateWire};
+use clap::ValueEnum;
 use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::Path;
@@ -28,7 +34,10 @@ pub fn replay(args: &ReplayArgs) -> Result<(), Failure> {
         if recorded.truncated {
             println!("{}: ends before its summary (its process was killed): replaying up to its last whole chunk", path.display());
         }
-        let sides = [replay_plant(&recorded), replay_controller(&recorded)];
+        let sides = match world_of(&recorded).map_err(|e| Failure::Usage(format!("{}: {e}", path.display())))? {
+            WorldChoice::Paper => [replay_plant::<PaperWorld>(&recorded), replay_controller::<ControllerSide>(&recorded)],
+            WorldChoice::Quadrotor => [replay_plant::<QuadrotorWorld>(&recorded), replay_controller::<FlightControl>(&recorded)],
+        };
         let mut any = false;
         for side in sides {
             let Some(side) = side.map_err(|e| Failure::Run(format!("{}: {e}", path.display())))? else { continue };
@@ -48,14 +57,30 @@ pub fn replay(args: &ReplayArgs) -> Result<(), Failure> {
     }
 }
 
+/// The world a recording's runs flew.
+fn world_of(recorded: &Recorded) -> Result<WorldChoice, String> {
+    let world = recorded.world()?;
+    WorldChoice::from_str(&world, false).map_err(|_| format!("a recording of the world {world}, which this build does not know"))
+}
+
 /// `replay --resim`: the run re-simulated under its recorded pattern, with the recorded law
-/// or the one asked for, beside the recorded run judged again from its torques.
+/// or the one asked for, beside the recorded run judged again from its torques. The paper
+/// world's only.
 fn resim(args: &ReplayArgs) -> Result<(), Failure> {
     let files: Vec<Recorded> = args.files.iter().map(|p| Recorded::open(p)).collect::<Result<_, _>>().map_err(Failure::Usage)?;
+    for (file, path) in files.iter().zip(&args.files) {
+        if world_of(file).map_err(Failure::Usage)? != WorldChoice::Paper {
+            return Err(Failure::Usage(format!(
+                "{}: replay --resim re-simulates the paper world's runs; a quadrotor recording replays (without --resim) but does not re-simulate yet",
+                path.display()
+            )));
+        }
+    }
     let pattern = Pattern::of(&files).map_err(Failure::Usage)?;
     let recorded_config = recorded_config(&files).map_err(Failure::Usage)?;
     let plant = plant_recording(&files).map_err(Failure::Usage)?;
-    let (_, recorded) = replay_plant_judged(plant).map_err(Failure::Run)?.ok_or_else(|| Failure::Usage("no plant side to judge again".into()))?;
+    let (_, recorded) =
+        replay_plant_judged::<PaperWorld>(plant).map_err(Failure::Run)?.ok_or_else(|| Failure::Usage("no plant side to judge again".into()))?;
     let judged = judged_controller(&files).map_err(Failure::Run)?;
     let substitute = !judged.ours && args.controller.is_none() && args.config.is_none();
     if substitute {
@@ -75,7 +100,7 @@ fn resim(args: &ReplayArgs) -> Result<(), Failure> {
     }
     // With the recorded law and gains, the re-simulated trajectory is compared with the
     // recorded one, state by state.
-    let published = published_states(plant).map_err(Failure::Run)?;
+    let published = published_states::<PaperMessages>(plant).map_err(Failure::Run)?;
     let same_law = config.controller == recorded_config.controller;
     let (resimulated, trajectory) = resimulate(&config, &pattern, same_law.then_some(&published)).map_err(Failure::Usage)?;
     println!("recorded pattern: {}", pattern.line());
@@ -213,34 +238,12 @@ fn describe(recorded: &Recorded) -> Result<String, String> {
 pub fn figures(file: &Path, out: &Path) -> Result<String, Failure> {
     let recorded = Recorded::open(file).map_err(Failure::Usage)?;
     let run = |e: String| Failure::Run(format!("{}: {e}", file.display()));
-    let published = published_states(&recorded).map_err(run)?;
-    let mut round_trip = LatencyHistogram::new("round_trip");
-    let mut torque_one_way = LatencyHistogram::new("torque_one_way");
-    for torque in recorded.decode::<TorqueMsg>(Channel::PlantTorque).map_err(run)?.iter().filter(|t| t.event == torque_event::TAKEN) {
-        if let Some(state) = published.get(&torque.sample.seq) {
-            round_trip.record(torque.seen_ns.saturating_sub(state.t_pub_ns));
-        }
-        torque_one_way.record(torque.seen_ns.saturating_sub(torque.sample.t_pub_ns));
+    let latencies = match world_of(&recorded).map_err(Failure::Usage)? {
+        WorldChoice::Paper => recorded_latencies::<PaperMessages>(&recorded),
+        WorldChoice::Quadrotor => recorded_latencies::<QuadrotorMessages>(&recorded),
     }
-    let mut state_one_way = LatencyHistogram::new("state_one_way");
-    let mut arrival_to_send = LatencyHistogram::new("arrival_to_send");
-    let arrived: BTreeMap<u64, u64> = recorded
-        .decode::<StateMsg>(Channel::ControllerState)
-        .map_err(run)?
-        .into_iter()
-        .filter(StateMsg::stepped)
-        .map(|s| {
-            state_one_way.record(s.seen_ns.saturating_sub(s.sample.t_pub_ns));
-            (s.sample.seq, s.seen_ns)
-        })
-        .collect();
-    for torque in recorded.decode::<TorqueMsg>(Channel::ControllerTorque).map_err(run)?.iter().filter(|t| t.event == torque_event::SENT) {
-        if let Some(at) = arrived.get(&torque.sample.seq) {
-            arrival_to_send.record(torque.sample.t_pub_ns.saturating_sub(*at));
-        }
-    }
-    let summaries: Vec<_> =
-        [round_trip, torque_one_way, state_one_way, arrival_to_send].iter().filter(|h| h.summary().stats.count > 0).map(|h| h.summary()).collect();
+    .map_err(run)?;
+    let summaries: Vec<_> = latencies.iter().filter(|h| h.summary().stats.count > 0).map(|h| h.summary()).collect();
     if summaries.is_empty() {
         return Err(Failure::Usage(format!("{} holds no answered sample to draw", file.display())));
     }
@@ -276,4 +279,33 @@ pub fn figures(file: &Path, out: &Path) -> Result<String, Failure> {
     let _ = writeln!(md, "\nThe latencies of recording_latency.png are the recorded stamps' differences (docs/recording.md).");
     std::fs::write(out.join("recording_misses.md"), md).map_err(|e| Failure::Run(e.to_string()))?;
     Ok("recording_latency.png, recording_misses.png, recording_misses.md".into())
+}
+
+/// The latencies of `figures` from a recording of a world that records `M`: round trip, torque
+/// one way, state one way, arrival to send.
+fn recorded_latencies<M: WorldMessages>(recorded: &Recorded) -> Result<[LatencyHistogram; 4], String> {
+    let published = published_states::<M>(recorded)?;
+    let mut round_trip = LatencyHistogram::new("round_trip");
+    let mut torque_one_way = LatencyHistogram::new("torque_one_way");
+    for torque in recorded.decode::<M::Torque>(Channel::PlantTorque)?.iter().filter(|t| t.event() == torque_event::TAKEN) {
+        if let Some(state) = published.get(&torque.sample().seq()) {
+            round_trip.record(torque.seen_ns().saturating_sub(state.t_pub_ns()));
+        }
+        torque_one_way.record(torque.seen_ns().saturating_sub(torque.sample().t_pub_ns()));
+    }
+    let mut state_one_way = LatencyHistogram::new("state_one_way");
+    let mut arrival_to_send = LatencyHistogram::new("arrival_to_send");
+    let mut arrived = BTreeMap::new();
+    for s in
+        recorded.decode::<M::State>(Channel::ControllerState)?.iter().filter(|s| matches!(s.event(), state_event::STEPPED | state_event::RESTARTED))
+    {
+        state_one_way.record(s.seen_ns().saturating_sub(s.sample().t_pub_ns()));
+        arrived.insert(s.sample().seq(), s.seen_ns());
+    }
+    for torque in recorded.decode::<M::Torque>(Channel::ControllerTorque)?.iter().filter(|t| t.event() == torque_event::SENT) {
+        if let Some(at) = arrived.get(&torque.sample().seq()) {
+            arrival_to_send.record(torque.sample().t_pub_ns().saturating_sub(*at));
+        }
+    }
+    Ok([round_trip, torque_one_way, state_one_way, arrival_to_send])
 }

@@ -29,7 +29,10 @@ pub use process_error::ProcessError;
 pub use record_tap::{ControllerTape, PlantTape};
 pub use report::{verdict, ControllerReport, Outage, PlantReport, PlantTransportReport, RecordingReport, RoundTripBreakdown, Verdict};
 pub use sample_log::{SampleLog, MAX_KEPT_SAMPLES};
-pub use world::{CommandOf, ControllerTaping, DiagnosticsOf, PlantTaping, PlantWorld, ProcessControl, ProcessRun, SampleSink, StateOf, StepFacts};
+pub use world::{
+    CommandOf, ControllerTaping, DiagnosticsOf, PlantTaping, PlantWorld, ProcessControl, ProcessRun, RecordedControl, RecordedWorld, SampleSink,
+    StateOf, StepFacts,
+};
 
 use attitude_bridge::clock::{SpinCalibration, NANOS_PER_SEC};
 use attitude_bridge::deadline::MissReport;

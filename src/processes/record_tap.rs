@@ -6,19 +6,16 @@ use super::controller_recorder::{ControllerEvent, SentKind, StateFate};
 use super::loop_start::LoopTape;
 use super::plant_recorder::PlantEvent;
 use super::report::{Outage, RecordingReport};
-use super::world::{ControllerTaping, PlantTaping};
+use super::world::{CommandOf, ControllerTaping, PlantTaping, RecordedWorld, StateOf};
 use crate::codec::fault_wire;
-use crate::recording::msgs::{
-    event_kind, reason_code, state_event, torque_event, DiagnosticsMsg, EventMsg, FaultMsg, MissMsg, OutageMsg, StateMsg, StepMsg, TorqueMsg,
-};
-use crate::recording::world::{PaperMessages, WorldMessages};
+use crate::recording::msgs::{event_kind, reason_code, state_event, torque_event, EventMsg, FaultMsg, MissMsg, OutageMsg};
+use crate::recording::world::{CommandRecord, DiagnosticsRecord, PaperMessages, StateRecord, StepRecord, WorldMessages};
 use crate::recording::{Channel, Ending, Overflow, Record, RecordTarget, Recording, Role, SnapshotFeed};
 use crate::settings::{Mode, Settings};
 use attitude_bridge::attribution::JournalEntry;
 use attitude_bridge::clock::monotonic_ns;
 use attitude_closed_loop::PaperWorld;
-use attitude_wire::header::StateWire;
-use attitude_wire::samples::{PaperWire, StateSample, TorqueSample};
+use attitude_wire::header::{CommandWire, StateWire};
 use attitude_wire::tally::Cause;
 use std::io;
 
@@ -97,15 +94,15 @@ impl<M: WorldMessages> Tape<M> {
     }
 }
 
-/// The plant loop's tape.
-pub struct PlantTape {
-    tape: Tape,
-    /// The torque taken last, until its fate is known.
-    pending: Option<(TorqueSample, u64)>,
+/// The plant loop's tape, of the world `W`.
+pub struct PlantTape<W: RecordedWorld = PaperWorld> {
+    tape: Tape<W::Messages>,
+    /// The command taken last, until its fate is known.
+    pending: Option<(CommandOf<W::Wire>, u64)>,
 }
 
-impl LoopTape for PlantTape {
-    fn start(target: &RecordTarget, settings: &Settings) -> io::Result<PlantTape> {
+impl<W: RecordedWorld> LoopTape for PlantTape<W> {
+    fn start(target: &RecordTarget, settings: &Settings) -> io::Result<PlantTape<W>> {
         Ok(PlantTape { tape: Tape::start(target, Role::Plant, settings)?, pending: None })
     }
 
@@ -118,10 +115,10 @@ impl LoopTape for PlantTape {
     }
 }
 
-impl PlantTape {
+impl<W: RecordedWorld> PlantTape<W> {
     fn torque(&mut self, event: u8, reason: u8) {
         if let Some((torque, at_ns)) = self.pending.take() {
-            let msg = TorqueMsg::new(&torque, event, reason, at_ns, self.tape.period_ns);
+            let msg = <W::Messages as WorldMessages>::Torque::record(&torque, event, reason, at_ns, self.tape.period_ns);
             self.tape.recording.push(Record::Torque(Channel::PlantTorque, msg));
         }
     }
@@ -131,10 +128,11 @@ impl PlantTape {
     }
 }
 
-impl PlantTaping<PaperWorld> for PlantTape {
-    fn record(&mut self, event: &PlantEvent<PaperWorld>) {
-        let push_state = |tape: &mut Tape, state: &StateSample, kind| {
-            tape.recording.push(Record::State(Channel::PlantState, StateMsg::new(state, kind, 0, 0, state.t_pub_ns)))
+impl<W: RecordedWorld> PlantTaping<W> for PlantTape<W> {
+    fn record(&mut self, event: &PlantEvent<W>) {
+        let push_state = |tape: &mut Tape<W::Messages>, state: &StateOf<W::Wire>, kind| {
+            let msg = <W::Messages as WorldMessages>::State::record(state, kind, 0, 0, state.t_pub_ns());
+            tape.recording.push(Record::State(Channel::PlantState, msg))
         };
         match *event {
             PlantEvent::Published { state, .. } => push_state(&mut self.tape, &state, state_event::PUBLISHED),
@@ -147,7 +145,8 @@ impl PlantTaping<PaperWorld> for PlantTape {
             PlantEvent::EarlierAnswer { .. } => self.torque(torque_event::EARLIER, 0),
             PlantEvent::Stepped { stepped, fresh, silent, consecutive, .. } => {
                 self.torque(torque_event::TAKEN, 0);
-                self.tape.recording.push(Record::Step(StepMsg::new(&stepped, fresh, silent, consecutive, monotonic_ns())));
+                let msg = <W::Messages as WorldMessages>::Step::record(&stepped, fresh, silent, consecutive, monotonic_ns());
+                self.tape.recording.push(Record::Step(msg));
             }
             PlantEvent::FaultEdge { k, slot, started, spec } => {
                 self.tape.recording.push(Record::Fault(FaultMsg::edge(&fault_wire(&spec), slot, started, k, monotonic_ns())));
@@ -172,13 +171,13 @@ impl PlantTaping<PaperWorld> for PlantTape {
     }
 }
 
-/// The controller loop's tape.
-pub struct ControllerTape {
-    tape: Tape,
+/// The controller loop's tape, of a world that records `M`.
+pub struct ControllerTape<M: WorldMessages = PaperMessages> {
+    tape: Tape<M>,
 }
 
-impl LoopTape for ControllerTape {
-    fn start(target: &RecordTarget, settings: &Settings) -> io::Result<ControllerTape> {
+impl<M: WorldMessages> LoopTape for ControllerTape<M> {
+    fn start(target: &RecordTarget, settings: &Settings) -> io::Result<ControllerTape<M>> {
         Ok(ControllerTape { tape: Tape::start(target, Role::Controller, settings)? })
     }
 
@@ -191,14 +190,14 @@ impl LoopTape for ControllerTape {
     }
 }
 
-impl ControllerTape {
+impl<M: WorldMessages> ControllerTape<M> {
     fn event(&mut self, kind: u8, seq: u64) {
         self.tape.recording.push(Record::Event(Channel::ControllerEvent, EventMsg { kind, seen_ns: monotonic_ns(), seq }));
     }
 }
 
-impl ControllerTaping<PaperWire> for ControllerTape {
-    fn record(&mut self, event: &ControllerEvent<PaperWire>) {
+impl<M: WorldMessages> ControllerTaping<M::Wire> for ControllerTape<M> {
+    fn record(&mut self, event: &ControllerEvent<M::Wire>) {
         let r = &mut self.tape.recording;
         match *event {
             ControllerEvent::Received { state, arrived_ns, superseded, fate } => {
@@ -206,16 +205,16 @@ impl ControllerTaping<PaperWire> for ControllerTape {
                 // lockstep one, which waits for every answer, the recording may wait too.
                 r.set_overflow(if state.is_paced() { Overflow::Drop } else { Overflow::Wait });
                 let (code, reason) = state_fate_code(fate);
-                r.push(Record::State(Channel::ControllerState, StateMsg::new(&state, code, reason, superseded, arrived_ns)));
+                r.push(Record::State(Channel::ControllerState, M::State::record(&state, code, reason, superseded, arrived_ns)));
             }
             ControllerEvent::Superseded { state, arrived_ns } => {
-                r.push(Record::State(Channel::ControllerState, StateMsg::new(&state, state_event::SUPERSEDED, 0, 0, arrived_ns)));
+                r.push(Record::State(Channel::ControllerState, M::State::record(&state, state_event::SUPERSEDED, 0, 0, arrived_ns)));
             }
             ControllerEvent::Sent { torque, kind } => {
-                let code = sent_kind_code(kind);
-                r.push(Record::Torque(Channel::ControllerTorque, TorqueMsg::new(&torque, code, 0, torque.t_pub_ns, self.tape.period_ns)));
+                let msg = M::Torque::record(&torque, sent_kind_code(kind), 0, torque.t_pub_ns(), self.tape.period_ns);
+                r.push(Record::Torque(Channel::ControllerTorque, msg));
             }
-            ControllerEvent::DiagnosticsSent { sample, .. } => r.push(Record::Diagnostics(DiagnosticsMsg::new(&sample, sample.t_pub_ns))),
+            ControllerEvent::DiagnosticsSent { sample, .. } => r.push(Record::Diagnostics(M::Diagnostics::record(&sample))),
             ControllerEvent::Restarted { seq } => self.event(event_kind::RESTARTED, seq),
             ControllerEvent::Stepped { rejoined: true, seq, .. } => self.event(event_kind::REJOINED, seq),
             ControllerEvent::PlantLost { seq } => self.event(event_kind::PEER_LOST, seq),
@@ -255,7 +254,7 @@ mod tests {
     use super::*;
     use crate::processes::controller_recorder::StateFate;
     use crate::recording::Compression;
-    use attitude_wire::samples::STATE_FLAG_PACED;
+    use attitude_wire::samples::{PaperWire, StateSample, STATE_FLAG_PACED};
 
     #[test]
     fn the_controllers_recording_waits_only_beside_a_lockstep_plant() {
@@ -263,7 +262,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let target = RecordTarget::new(dir.join("controller.mcap"), Compression::None);
         // The controller's settings say lockstep (the default) whatever its plant does.
-        let mut tape = ControllerTape::start(&target, &Settings::default()).unwrap();
+        let mut tape = ControllerTape::<PaperMessages>::start(&target, &Settings::default()).unwrap();
         assert_eq!(tape.tape.recording.overflow(), Overflow::Drop, "no state seen yet");
         let received = |flags: u32| ControllerEvent::Received {
             state: StateSample { flags, ..StateSample::blank() },
@@ -271,11 +270,11 @@ mod tests {
             superseded: 0,
             fate: StateFate::Stepped,
         };
-        tape.record(&received(0));
+        ControllerTaping::<PaperWire>::record(&mut tape, &received(0));
         assert_eq!(tape.tape.recording.overflow(), Overflow::Wait, "a lockstep plant's state");
-        tape.record(&received(STATE_FLAG_PACED));
+        ControllerTaping::<PaperWire>::record(&mut tape, &received(STATE_FLAG_PACED));
         assert_eq!(tape.tape.recording.overflow(), Overflow::Drop, "a real-time plant's state");
-        tape.finish("completed", String::new());
+        ControllerTaping::<PaperWire>::finish(tape, "completed", String::new());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -10,6 +10,8 @@ use super::plant_recorder::PlantEvent;
 use super::process_error::ProcessError;
 use super::report::{Outage, RecordingReport};
 use crate::exit::ExitCause;
+use crate::recording::msgs::RefusalCode;
+use crate::recording::world::{StepRecord, WorldMessages};
 use crate::settings::{Mode, Settings, SettingsError};
 use attitude_bridge::transport::Wire;
 use attitude_closed_loop::{Answer, PlantSide, World};
@@ -19,6 +21,7 @@ use attitude_wire::header::{CommandWire, WireSet};
 use attitude_wire::samples::IdentitySample;
 use attitude_wire::statistics::TrackingStats;
 use attitude_wire::validate::TorqueRejection;
+use serde::Serialize;
 use std::io;
 use std::path::PathBuf;
 
@@ -55,6 +58,20 @@ pub trait PlantWorld: World<Error: Into<SettingsError>, Refusal: Into<TorqueReje
     fn answer_fault(plant: &mut PlantSide<Self>, request: &FaultRequest) -> FaultResponse;
     /// The fault in schedule slot `slot`, if any.
     fn fault_spec(plant: &PlantSide<Self>, slot: usize) -> Option<FaultSpec>;
+}
+
+/// A world whose runs are recorded (`--record`, [`super::PlantTape`]) and replayed: the
+/// messages of its recording's world channels.
+pub trait RecordedWorld: PlantWorld<Refusal: RefusalCode, Wire: WireSet<State: Serialize>> {
+    /// What its state, command, step and diagnostics channels carry.
+    type Messages: WorldMessages<Wire = Self::Wire, Step: StepRecord<Command = Self::Command>>;
+}
+
+/// A controller whose runs are recorded ([`super::ControllerTape`]) and replayed: the
+/// messages of its world's recording.
+pub trait RecordedControl: ProcessControl<Wire: WireSet<Command: Serialize>> {
+    /// What its world's state, command, step and diagnostics channels carry.
+    type Messages: WorldMessages<Wire = Self::Wire>;
 }
 
 /// The summary of a run as a process reports it: the world's, with the process's exit.

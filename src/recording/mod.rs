@@ -4,10 +4,11 @@
 //! a writer thread encodes and writes them, so that the loop never waits for the disk. A full
 //! ring drops the record and counts it, per channel. [`read`] reads a file back, [`replay`]
 //! reproduces a run from it. `docs/recording.md` has the channels and the definitions. The
-//! recording is written against a world's messages ([`world::WorldMessages`]); the paper's are
-//! the default.
+//! recording is written against a world's messages ([`world::WorldMessages`]), and names its world
+//! in its metadata; the paper's are the default.
 
 pub mod msgs;
+pub mod quadrotor_msgs;
 pub mod read;
 pub mod replay;
 pub mod resim;
@@ -386,6 +387,7 @@ impl Writer {
         let (mut mcap, ids) = open_mcap::<M>(target, Channel::ALL.into_iter().filter(|c| c.of_role(role)))?;
         let metadata = BTreeMap::from([
             ("role".to_string(), role.name().to_string()),
+            ("world".to_string(), M::WORLD.to_string()),
             ("program_version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
             ("wire_version".to_string(), attitude_wire::samples::WIRE_VERSION.to_string()),
             ("host".to_string(), host_name()),

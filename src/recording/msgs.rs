@@ -3,11 +3,13 @@
 //! any ROS 2 reader decodes the definition.
 
 use attitude_closed_loop::actuation::{ActuationRejection, MissAction};
-use attitude_closed_loop::{PaperWorld, SteppedOf};
+use attitude_closed_loop::Stepped;
 use attitude_wire::fault_control::FaultSpecWire;
+use attitude_wire::header::CommandWire;
 use attitude_wire::samples::{DiagnosticsSample, IdentitySample, StateSample, TorqueSample, OUR_CONTROLLER_NAME};
 use attitude_wire::statistics::{HistogramStats, LatencyStats, StatsSample, STATS_HISTOGRAMS};
 use attitude_wire::tally::Cause;
+use attitude_wire::validate::TorqueRejection;
 use serde::{Deserialize, Serialize};
 
 /// The code of a rejection in a message's `reason`: its position among its causes, plus one.
@@ -27,18 +29,19 @@ pub trait RecordMessage: Serialize + for<'de> Deserialize<'de> {
 }
 
 macro_rules! message {
-    ($ty:ident, $file:literal) => {
+    ($ty:ty, $file:literal) => {
         impl RecordMessage for $ty {
             const NAME: &'static str = concat!("attitude_rt_msgs/msg/", $file);
             const DEFINITION: &'static str = include_str!(concat!("../../msg/", $file, ".msg"));
         }
     };
 }
+pub(super) use message;
 
-/// `State.msg`: a state sample and what the recording process did with it. In CDR a nested
-/// struct is its fields in order, so the wire sample is carried whole.
+/// A state sample of a world's wire (`S`) and what the recording process did with it. In CDR a
+/// nested struct is its fields in order, so the wire sample is carried whole.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct StateMsg {
+pub struct StateMsgOf<S> {
     /// What was done with it (a [`state_event`] code).
     pub event: u8,
     /// With a rejection, its code ([`reason_code`]); else 0.
@@ -48,8 +51,10 @@ pub struct StateMsg {
     /// When it was published or taken, CLOCK_MONOTONIC [ns]; 0 in sim.
     pub seen_ns: u64,
     /// The sample.
-    pub sample: StateSample,
+    pub sample: S,
 }
+/// `State.msg`: the paper world's state.
+pub type StateMsg = StateMsgOf<StateSample>;
 message!(StateMsg, "State");
 
 /// Values of [`StateMsg::event`].
@@ -72,10 +77,10 @@ pub mod state_event {
     pub const SUPERSEDED: u8 = 7;
 }
 
-impl StateMsg {
+impl<S: Copy> StateMsgOf<S> {
     /// The message of `state`, seen at `seen_ns`, with what was done with it.
-    pub fn new(state: &StateSample, event: u8, reason: u8, superseded: u64, seen_ns: u64) -> StateMsg {
-        StateMsg { event, reason, superseded, seen_ns, sample: *state }
+    pub fn new(state: &S, event: u8, reason: u8, superseded: u64, seen_ns: u64) -> StateMsgOf<S> {
+        StateMsgOf { event, reason, superseded, seen_ns, sample: *state }
     }
 
     /// Whether the controller's law stepped on it (after starting over, for `RESTARTED`).
@@ -84,9 +89,10 @@ impl StateMsg {
     }
 }
 
-/// `Torque.msg`: a torque sample and what became of it, the wire sample carried whole.
+/// A command sample of a world's wire (`S`) and what became of it, the wire sample carried
+/// whole.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct TorqueMsg {
+pub struct CommandMsgOf<S> {
     /// What was done with it (a [`torque_event`] code).
     pub event: u8,
     /// With a refusal, its code ([`reason_code`]); else 0.
@@ -96,8 +102,10 @@ pub struct TorqueMsg {
     /// Simulation time of the state it answers [ns].
     pub t_sim_ns: u64,
     /// The sample.
-    pub sample: TorqueSample,
+    pub sample: S,
 }
+/// `Torque.msg`: the paper world's command.
+pub type TorqueMsg = CommandMsgOf<TorqueSample>;
 message!(TorqueMsg, "Torque");
 
 /// Values of [`TorqueMsg::event`].
@@ -118,33 +126,59 @@ pub mod torque_event {
     pub const UNJUDGED: u8 = 6;
 }
 
-impl TorqueMsg {
-    /// The message of `torque`, seen at `seen_ns`, answering a state of a loop at `period_ns`.
-    pub fn new(torque: &TorqueSample, event: u8, reason: u8, seen_ns: u64, period_ns: u64) -> TorqueMsg {
-        TorqueMsg { event, reason, seen_ns, t_sim_ns: torque.seq.saturating_mul(period_ns), sample: *torque }
+impl<S: CommandWire> CommandMsgOf<S> {
+    /// The message of `command`, seen at `seen_ns`, answering a state of a loop at `period_ns`.
+    pub fn new(command: &S, event: u8, reason: u8, seen_ns: u64, period_ns: u64) -> CommandMsgOf<S> {
+        CommandMsgOf { event, reason, seen_ns, t_sim_ns: command.seq().saturating_mul(period_ns), sample: *command }
     }
 }
 
-/// `Step.msg`: one sample of the plant.
+/// One sample of the plant, of a world that applies `C` (body torques [N m], rotor speeds
+/// [rad/s]). Its definition names `applied` as its world does (`torque`, `rotors`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[allow(missing_docs)]
-pub struct StepMsg {
+pub struct StepMsgOf<C> {
     pub seen_ns: u64,
     pub k: u64,
     pub t: f64,
     pub has_fresh: bool,
-    pub fresh: [f64; 3],
+    pub fresh: C,
     pub action: u8,
-    pub torque: [f64; 3],
+    pub applied: C,
     pub refused: u8,
     pub torque_dropped: bool,
     pub silent: bool,
     pub consecutive: u32,
 }
+/// `Step.msg`: one sample of the paper world's plant.
+pub type StepMsg = StepMsgOf<[f64; 3]>;
 message!(StepMsg, "Step");
 
-impl StepMsg {
-    /// Whether an answer came for the sample and was refused: no fresh torque, and not for
+/// The code of a refusal of the actuation in a step message's `refused` (0: none).
+pub trait RefusalCode: Copy {
+    /// Its code.
+    fn code(self) -> u8;
+}
+
+/// The paper world's: `NON_FINITE` and `OVER_LIMIT` (`Step.msg`).
+impl RefusalCode for ActuationRejection {
+    fn code(self) -> u8 {
+        match self {
+            ActuationRejection::NonFinite => 1,
+            ActuationRejection::OverLimit => 2,
+        }
+    }
+}
+
+/// The quadrotor's: the torque rejection's code (`RotorStep.msg`).
+impl RefusalCode for TorqueRejection {
+    fn code(self) -> u8 {
+        reason_code(self)
+    }
+}
+
+impl<C: Copy + Default> StepMsgOf<C> {
+    /// Whether an answer came for the sample and was refused: no fresh command, and not for
     /// silence (or a withheld state, which `PlantSide::advance` tells apart: neither is
     /// silent).
     pub fn answer_refused(&self) -> bool {
@@ -152,24 +186,20 @@ impl StepMsg {
     }
 
     /// The message of a plant step given `fresh`, seen at `seen_ns`.
-    pub fn new(stepped: &SteppedOf<PaperWorld>, fresh: Option<[f64; 3]>, silent: bool, consecutive: u32, seen_ns: u64) -> StepMsg {
-        StepMsg {
+    pub fn new<R: RefusalCode>(stepped: &Stepped<C, R>, fresh: Option<C>, silent: bool, consecutive: u32, seen_ns: u64) -> StepMsgOf<C> {
+        StepMsgOf {
             seen_ns,
             k: stepped.k,
             t: stepped.t,
             has_fresh: fresh.is_some(),
-            fresh: fresh.unwrap_or([0.0; 3]),
+            fresh: fresh.unwrap_or_default(),
             action: match stepped.actuated.action {
                 MissAction::Fresh => 0,
                 MissAction::HoldLast => 1,
                 MissAction::Zero | MissAction::Abort => 2,
             },
-            torque: stepped.actuated.command,
-            refused: match stepped.refused {
-                None => 0,
-                Some(ActuationRejection::NonFinite) => 1,
-                Some(ActuationRejection::OverLimit) => 2,
-            },
+            applied: stepped.actuated.command,
+            refused: stepped.refused.map_or(0, RefusalCode::code),
             torque_dropped: stepped.torque_dropped,
             silent,
             consecutive,
@@ -442,6 +472,7 @@ impl StatsMsg {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::recording::quadrotor_msgs::{FlightDiagnosticsMsg, QuadrotorStateMsg, RotorStepMsg, RotorsMsg};
 
     #[test]
     fn docs_recording_md_has_every_definition_as_it_is() {
@@ -457,6 +488,10 @@ mod tests {
             (OutageMsg::NAME, OutageMsg::DEFINITION),
             (IdentityMsg::NAME, IdentityMsg::DEFINITION),
             (StatsMsg::NAME, StatsMsg::DEFINITION),
+            (QuadrotorStateMsg::NAME, QuadrotorStateMsg::DEFINITION),
+            (RotorsMsg::NAME, RotorsMsg::DEFINITION),
+            (RotorStepMsg::NAME, RotorStepMsg::DEFINITION),
+            (FlightDiagnosticsMsg::NAME, FlightDiagnosticsMsg::DEFINITION),
         ] {
             assert!(docs.contains(&format!("### `{name}`\n\n```\n{definition}```")), "docs/recording.md lacks {name} as in msg/");
         }

@@ -2,7 +2,7 @@
 //! merging the plant's and the controller's files of one run into one.
 
 use super::msgs::{IdentityMsg, RecordMessage};
-use super::world::PaperMessages;
+use super::world::WorldMessages;
 use super::{add_channels, open_mcap, Channel, RecordTarget, Role};
 use crate::settings::Settings;
 use mcap::records::Record;
@@ -183,6 +183,20 @@ impl Recorded {
         Settings::from_toml(text).map_err(|e| format!("the recorded settings do not parse: {e}"))
     }
 
+    /// The world its runs flew (`world` in each role's metadata; `paper` in a file from before
+    /// the metadata named it); an error if its roles name different ones.
+    pub fn world(&self) -> Result<String, String> {
+        let mut worlds: Vec<&str> =
+            self.roles().iter().filter_map(|r| self.started(*r)).map(|m| m.get("world").map_or("paper", String::as_str)).collect();
+        worlds.sort_unstable();
+        worlds.dedup();
+        match worlds.as_slice() {
+            [] => Err("the recording has no attitude-rt metadata".into()),
+            [one] => Ok(one.to_string()),
+            _ => Err(format!("the recording's roles name different worlds: {}", worlds.join(", "))),
+        }
+    }
+
     /// The controller the plant judged: the last identity it took, if any came.
     pub fn judged(&self) -> Result<Option<IdentityMsg>, String> {
         Ok(self.decode::<IdentityMsg>(Channel::PlantIdentity)?.into_iter().rev().find(|i| i.accepted))
@@ -200,14 +214,14 @@ fn start_name(role: Role) -> String {
     format!("attitude_rt.{}", role.name())
 }
 
-/// Writes the recordings `parts` (the processes of one run) into one file at `to`: every
-/// channel and metadata record of each, the messages in log-time order, each part's own order
+/// Writes the recordings `parts` (the processes of one run of a world that records `M`) into
+/// one file at `to`: every channel and metadata record of each, the messages in log-time order, each part's own order
 /// kept. The parts are read side by side, a chunk at a time: memory holds chunks, not files.
-pub fn merge(parts: &[PathBuf], to: &RecordTarget) -> Result<(), String> {
+pub fn merge<M: WorldMessages>(parts: &[PathBuf], to: &RecordTarget) -> Result<(), String> {
     let path = &to.path;
     let failed = |e: mcap::McapError| format!("writing {}: {e}", path.display());
     let mut streams: Vec<RecordStream> = parts.iter().map(|p| RecordStream::open(p)).collect::<Result<_, _>>()?;
-    let (mut writer, mut ids) = open_mcap::<PaperMessages>(to, std::iter::empty()).map_err(|e| e.to_string())?;
+    let (mut writer, mut ids) = open_mcap::<M>(to, std::iter::empty()).map_err(|e| e.to_string())?;
     let mut metadata = Vec::new();
     // Each part's next message, read ahead; `None` once the part has no more.
     let mut heads: Vec<Option<Message>> = Vec::with_capacity(streams.len());
@@ -219,14 +233,14 @@ pub fn merge(parts: &[PathBuf], to: &RecordTarget) -> Result<(), String> {
     let mut declared: Vec<Channel> = streams.iter().flat_map(|s| s.channels.values().flatten().copied()).collect();
     declared.sort();
     declared.dedup();
-    add_channels::<PaperMessages>(&mut writer, &mut ids, declared.into_iter(), path).map_err(|e| e.to_string())?;
+    add_channels::<M>(&mut writer, &mut ids, declared.into_iter(), path).map_err(|e| e.to_string())?;
     let mut sequence = 0u32;
     loop {
         let earliest = (0..heads.len()).filter(|i| heads[*i].is_some()).min_by_key(|i| heads[*i].as_ref().map(|m| m.log_time));
         let Some(i) = earliest else { break };
         let Some(m) = heads[i].take() else { break };
         if ids[m.channel.index()] == 0 {
-            add_channels::<PaperMessages>(&mut writer, &mut ids, std::iter::once(m.channel), path).map_err(|e| e.to_string())?;
+            add_channels::<M>(&mut writer, &mut ids, std::iter::once(m.channel), path).map_err(|e| e.to_string())?;
         }
         let header =
             mcap::records::MessageHeader { channel_id: ids[m.channel.index()], sequence, log_time: m.log_time, publish_time: m.publish_time };

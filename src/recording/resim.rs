@@ -7,6 +7,7 @@
 use super::msgs::{state_event, FaultMsg, StateMsg, StepMsg};
 use super::read::Recorded;
 use super::replay::{fault_request, fault_requests, published_states, SideReplay};
+use super::world::PaperMessages;
 use super::{Channel, Role};
 use crate::codec::{answer_fault_request, state_sample};
 use attitude_closed_loop::sim_config::SimConfig;
@@ -59,7 +60,7 @@ impl Pattern {
             pattern.restarts.extend(stepped.iter().filter(|s| s.event == state_event::RESTARTED).map(|s| s.sample.seq));
         }
         if !any_controller {
-            pattern.seen = published_states(plant)?.into_keys().collect();
+            pattern.seen = published_states::<PaperMessages>(plant)?.into_keys().collect();
         }
         // A fresh torque answers a state the controller stepped on, even where a killed
         // controller's file lost the record of it.

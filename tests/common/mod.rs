@@ -2,6 +2,8 @@
 
 #![allow(dead_code)]
 
+pub mod recording;
+
 use std::path::PathBuf;
 use std::process::{Command, Output};
 use std::sync::{Mutex, MutexGuard};

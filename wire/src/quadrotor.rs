@@ -135,7 +135,7 @@ pub const MIXER_ROTOR1_AT_LIMIT: u32 = 8;
 
 /// What the flight stack reports of one answered state, on `<prefix>/diagnostics`.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, Serialize, Deserialize)]
 #[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::FlightDiagnosticsSample.v3"))]
 pub struct FlightDiagnosticsSample {
     /// Wire layout version, [`WIRE_VERSION`].

@@ -14,7 +14,7 @@ pub use maneuver::{Maneuver, Reference6};
 pub use world::{QuadMeasurement, QuadSample, QuadrotorWorld};
 
 use crate::actuation::MissPolicy;
-use crate::simulate::{simulate_world, SimulateError, Simulated};
+use crate::simulate::{simulate_world, Observer, SimulateError, Simulated};
 use attitude_controller::flight::mixer::MixerConfig;
 use attitude_controller::flight::stack::{FlightConfig, FlightConfigError};
 use attitude_controller::Law;
@@ -48,8 +48,17 @@ pub fn simulate_quadrotor(
     run: &QuadrotorRun,
     on_sample: impl FnMut(&QuadSample) -> io::Result<()>,
 ) -> Result<Simulated<QuadrotorSummary>, SimulateError<QuadrotorRunError>> {
+    simulate_quadrotor_observed(run, on_sample, &mut ())
+}
+
+/// [`simulate_quadrotor`], showing every sample to `observer` as it runs.
+pub fn simulate_quadrotor_observed(
+    run: &QuadrotorRun,
+    on_sample: impl FnMut(&QuadSample) -> io::Result<()>,
+    observer: &mut impl Observer<QuadrotorWorld, FlightControl>,
+) -> Result<Simulated<QuadrotorSummary>, SimulateError<QuadrotorRunError>> {
     let controller = |_: &crate::PlantSide<QuadrotorWorld>| FlightControl::new(&run.flight(), run.dt()).map_err(QuadrotorRunError::Flight);
-    simulate_world(run, controller, on_sample, &mut ())
+    simulate_world(run, controller, on_sample, observer)
 }
 
 /// The `[flight]` table: the quadrotor's scenario and what its judge holds it to.
