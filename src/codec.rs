@@ -6,7 +6,7 @@ use crate::processes::{ControllerTape, PlantTape, PlantWorld, ProcessControl, Pr
 use crate::recording::world::PaperMessages;
 use crate::settings::Settings;
 use attitude_closed_loop::sim_config::SimConfig;
-use attitude_closed_loop::{Answer, ControllerSide, Measurement, PaperAnswer, PaperWorld, PlantSide, RunReport};
+use attitude_closed_loop::{Answer, ControllerSide, FaultedWorld, Measurement, PaperAnswer, PaperWorld, PlantSide, RunReport};
 use attitude_controller::{AxisDiagnostics, ControlInput, ControlOutput, StepError};
 use attitude_model::AttitudeState;
 use attitude_plant::faults::{FaultSpec, FaultTarget, FaultType, InjectError};
@@ -141,11 +141,10 @@ pub fn fault_from_wire(w: &FaultSpecWire) -> Option<FaultSpec> {
 }
 
 /// The plant side's answer to a request of the fault service (between cycles: no allocation).
-pub fn answer_fault_request(plant: &mut PlantSide<PaperWorld>, request: &FaultRequest) -> FaultResponse {
-    let slots = |plant: &PlantSide<PaperWorld>| plant.fault_slots().map(|s| s.as_ref().map_or(FaultSpecWire::default(), fault_wire));
+pub fn answer_fault_request<W: FaultedWorld>(plant: &mut PlantSide<W>, request: &FaultRequest) -> FaultResponse {
+    let slots = |plant: &PlantSide<W>| plant.fault_slots().map(|s| s.as_ref().map_or(FaultSpecWire::default(), fault_wire));
     let period_ns = plant.period_ns();
-    let refused =
-        |plant: &PlantSide<PaperWorld>, parts: &[&str]| FaultResponse::new(FAULT_STATUS_REFUSED, plant.index(), period_ns, slots(plant), parts);
+    let refused = |plant: &PlantSide<W>, parts: &[&str]| FaultResponse::new(FAULT_STATUS_REFUSED, plant.index(), period_ns, slots(plant), parts);
     if request.version != FAULT_CONTROL_VERSION {
         return refused(plant, &["another version of the fault service; this plant speaks version 1"]);
     }

@@ -2,7 +2,7 @@
 //! plant ([`PlantWorld`] for [`QuadrotorWorld`]) and its controller ([`ProcessControl`] for the
 //! flight stack).
 
-use crate::codec::nanos;
+use crate::codec::{answer_fault_request, nanos};
 use crate::exit::ExitCause;
 use crate::processes::{
     ControllerTape, PlantTape, PlantWorld, ProcessControl, ProcessError, ProcessRun, RecordedControl, RecordedWorld, SampleLog, StepFacts,
@@ -13,6 +13,7 @@ use crate::settings::{Settings, SettingsError};
 use attitude_closed_loop::quadrotor::{
     FlightControl, FlightDiagnostics, QuadMeasurement, QuadSample, QuadrotorRun, QuadrotorRunError, QuadrotorSummary, QuadrotorWorld,
 };
+use attitude_closed_loop::sim_config::SimConfigError;
 use attitude_closed_loop::{Answer, PlantSide};
 use attitude_controller::flight::mixer::Saturation;
 use attitude_controller::flight::outer::Setpoint;
@@ -20,7 +21,7 @@ use attitude_controller::flight::stack::{FlightInput, FlightOutput};
 use attitude_controller::StepError;
 use attitude_plant::faults::FaultSpec;
 use attitude_plant::quadrotor::Layout;
-use attitude_wire::fault_control::{FaultRequest, FaultResponse, FaultSpecWire, FAULT_SLOTS, FAULT_STATUS_REFUSED};
+use attitude_wire::fault_control::{FaultRequest, FaultResponse};
 use attitude_wire::header::CommandWire;
 use attitude_wire::quadrotor::{
     FlightDiagnosticsSample, QuadrotorStateSample, QuadrotorWire, RotorSample, LAYOUT_PLUS, LAYOUT_X, MIXER_COLLECTIVE, MIXER_ROLL_PITCH,
@@ -39,6 +40,7 @@ impl From<QuadrotorRunError> for SettingsError {
         match e {
             QuadrotorRunError::Airframe(e) => SettingsError::Quadrotor(e),
             QuadrotorRunError::Flight(e) => SettingsError::Parse(format!("flight stack: {e}")),
+            QuadrotorRunError::Fault(index, error) => SettingsError::Loop(SimConfigError::Fault { index, error }),
         }
     }
 }
@@ -198,14 +200,15 @@ impl PlantWorld for QuadrotorWorld {
         reported_flight(sample)
     }
 
-    /// The monitor's angle is the truth's roll, pitch, yaw; its torque the body torque the
-    /// applied rotor speeds give at steady state.
+    /// The monitor's angle is the truth's roll, pitch, yaw (not the measured, which a sensor
+    /// fault may change); its torque the body torque the applied rotor speeds give at steady
+    /// state.
     fn tracking(plant: &PlantSide<QuadrotorWorld>, t: f64, m: &QuadMeasurement, applied: &[f64; 4]) -> TrackingStats {
         let world = plant.world();
         let run = world.run();
         TrackingStats {
             t,
-            angle: m.euler,
+            angle: world.attitude(),
             setpoint: m.reference.attitude.unwrap_or([0.0; 3]),
             reference: m.reference.attitude.unwrap_or([0.0; 3]),
             torque: world.torque_of(applied),
@@ -214,13 +217,12 @@ impl PlantWorld for QuadrotorWorld {
         }
     }
 
-    fn answer_fault(plant: &mut PlantSide<QuadrotorWorld>, _request: &FaultRequest) -> FaultResponse {
-        let reason = ["the quadrotor world takes no faults yet"];
-        FaultResponse::new(FAULT_STATUS_REFUSED, plant.index(), plant.period_ns(), [FaultSpecWire::default(); FAULT_SLOTS], &reason)
+    fn answer_fault(plant: &mut PlantSide<QuadrotorWorld>, request: &FaultRequest) -> FaultResponse {
+        answer_fault_request(plant, request)
     }
 
-    fn fault_spec(_plant: &PlantSide<QuadrotorWorld>, _slot: usize) -> Option<FaultSpec> {
-        None
+    fn fault_spec(plant: &PlantSide<QuadrotorWorld>, slot: usize) -> Option<FaultSpec> {
+        plant.fault_slots().get(slot).copied().flatten()
     }
 }
 

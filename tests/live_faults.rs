@@ -1,7 +1,8 @@
 //! `attitude-rt fault` against a running real-time plant at 1 kHz: a live fault takes effect at
 //! the sample the plant answers with, shows in the monitor, `--clear` ends it at the sample it
 //! answers with, a malformed spec changes nothing, the report judges the window the plant
-//! said, and the run's recording holds the requests and the window and replays identical.
+//! said, and the run's recording holds the requests and the window and replays identical; a
+//! quadrotor plant takes one on its pose and refuses one on the actuator it does not have.
 
 mod common;
 
@@ -109,6 +110,65 @@ fn a_live_fault_takes_effect_at_the_sample_the_plant_says_and_clear_ends_it() {
     assert_eq!(faults.iter().filter(|f| f.is_request()).count() as u64, t["fault_requests"].as_u64().unwrap());
     let edges: Vec<(u32, u64)> = faults.iter().filter(|f| !f.is_request()).map(|f| (f.op, f.at_sample)).collect();
     assert_eq!(edges, vec![(fault_op::STARTED, first), (fault_op::ENDED, end)]);
+    let replay = attitude_rt(&["replay", scratch.arg("run.mcap").as_str()]);
+    assert!(replay.status.success(), "{}{}", stdout(&replay), stderr(&replay));
+}
+
+#[test]
+fn a_quadrotor_plant_takes_a_live_fault_on_its_pose_refuses_one_on_its_actuator_and_the_monitor_shows_it() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("live_faults_quadrotor");
+    let prefix = unique_prefix("live-faults-quad");
+    let run = command(&[
+        "run",
+        "--world",
+        "quadrotor",
+        "--scenario",
+        "hover",
+        "--mode",
+        "realtime",
+        "--duration",
+        "6",
+        "--wait",
+        "hybrid",
+        "--rt",
+        "off",
+        "--prefix",
+        &prefix,
+        "--json",
+        &scratch.arg("plant.json"),
+        "--record",
+        &scratch.arg("run.mcap"),
+    ])
+    .spawn()
+    .unwrap();
+    let started = Instant::now();
+    while !attitude_rt(&["fault", "--prefix", &prefix, "--list"]).status.success() {
+        assert!(started.elapsed() < Duration::from_secs(20), "the quadrotor plant never served {prefix}/faults");
+    }
+    // Its rotors are not the paper's actuator: the plant refuses, with the reason.
+    let actuator = attitude_rt(&["fault", "--prefix", &prefix, "target=actuator,type=effectiveness,value=0.5,axes=roll"]);
+    assert!(actuator.status.code() == Some(2) && stderr(&actuator).contains("target actuator is the paper world's"), "{}", stderr(&actuator));
+    let add = attitude_rt(&["fault", "--prefix", &prefix, "target=rate,type=bias,value=0.2,axes=roll"]);
+    assert!(add.status.success(), "{}", stderr(&add));
+    let first = sample_of(&stdout(&add));
+    // The monitor shows the quadrotor plant, its truth's attitude and the fault as active.
+    let monitor = attitude_rt(&["monitor", "--plain", "--prefix", &prefix, "--seconds", "2.5"]);
+    let shown = stdout(&monitor);
+    assert!(
+        shown.lines().any(|l| l.contains("faults_active=1") && l.contains("active_fault=\"target=rate,type=bias,value=0.2,axes=roll,")),
+        "{shown}"
+    );
+    let clear = attitude_rt(&["fault", "--prefix", &prefix, "--clear"]);
+    assert!(clear.status.success(), "{}", stderr(&clear));
+    let end = sample_of(&stdout(&clear));
+    let out = run.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report = read_json(&scratch.file("plant.json"));
+    assert_eq!(report["transport"]["fault_requests_refused"], 1, "{}", report["transport"]);
+    let judged = &report["faults"][0];
+    assert_eq!(judged["during"]["samples"].as_u64(), Some(end - first), "{judged}");
+    assert!(judged["during"]["max_position_error"].is_array(), "{judged}");
     let replay = attitude_rt(&["replay", scratch.arg("run.mcap").as_str()]);
     assert!(replay.status.success(), "{}{}", stdout(&replay), stderr(&replay));
 }

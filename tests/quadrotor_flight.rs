@@ -63,10 +63,18 @@ fn a_scenario_of_the_other_world_is_refused() {
     // Options only the paper's world reads are refused, not ignored.
     let out = attitude_rt(&["sim", "--world", "quadrotor", "--inertia-scale", "1.3", "--epsilon", "0.5"]);
     assert!(out.status.code() == Some(2) && stderr(&out).contains("--inertia-scale, --epsilon: the paper world's options"), "{}", stderr(&out));
-    // A fault it would not apply is refused, not ignored.
-    let out = attitude_rt(&["sim", "--world", "quadrotor", "--fault", "target=rate,type=bias,value=0.1,start=1,duration=0.5"]);
-    assert!(out.status.code() == Some(2) && stderr(&out).contains("takes no faults yet"), "{}", stderr(&out));
+    // A fault it would not apply is refused, not ignored: its rotors are not the paper's actuator.
+    let out = attitude_rt(&["sim", "--world", "quadrotor", "--fault", "target=actuator,type=effectiveness,value=0.5,start=1,duration=0.5"]);
+    assert!(out.status.code() == Some(2) && stderr(&out).contains("faults[0].target actuator is the paper world's"), "{}", stderr(&out));
     let scratch = Scratch::new("quadrotor_flight_judge");
+    // So are the paper world's settings in a config file: its gains and airframe are not read.
+    std::fs::write(scratch.file("paper.toml"), "[controller]\nj13 = 3.0\n[plant]\nomega_r = 100.0\n").unwrap();
+    let out = attitude_rt(&["sim", "--world", "quadrotor", "--config", &scratch.arg("paper.toml")]);
+    assert!(
+        out.status.code() == Some(2) && stderr(&out).contains("[controller] beyond its law, [plant]: the paper world's settings"),
+        "{}",
+        stderr(&out)
+    );
     std::fs::write(scratch.file("bad.toml"), "[flight]\nscenario = \"gust\"\n[flight.judge]\nangle_limit = -1.0\n").unwrap();
     let out = attitude_rt(&["sim", "--world", "quadrotor", "--config", &scratch.arg("bad.toml")]);
     assert!(out.status.code() == Some(2) && stderr(&out).contains("flight.judge"), "{}", stderr(&out));

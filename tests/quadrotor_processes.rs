@@ -7,6 +7,7 @@ mod common;
 
 use attitude_closed_loop::quadrotor::FlightSettings;
 use attitude_closed_loop::quadrotor::{simulate_quadrotor, FlightControl, Maneuver, QuadrotorWorld};
+use attitude_closed_loop::sim_config::parse_fault;
 use attitude_controller::Law;
 use attitude_rt::exit::ExitCause;
 use attitude_rt::processes::{run_controller, run_plant, Outputs, PlantWorld};
@@ -57,6 +58,54 @@ fn every_law_flies_every_scenario_in_lockstep_exactly_as_in_sim() {
             assert!(plant.run.summary.tracking_pass, "{at}: {}", plant.run.summary.tracking_verdict);
         }
     }
+}
+
+/// Every fault type the quadrotor takes, on the pose's sensors and the links, each in its own
+/// window of a 8 s `position_step`.
+const EVERY_FAULT: [&str; 11] = [
+    "target=angle,type=bias,value=0.05,axes=roll,start=1,duration=0.5",
+    "target=rate,type=noise,value=0.02,start=2,duration=1",
+    "target=angle,type=garbage,axes=pitch,start=3,duration=0.005",
+    "target=rate,type=off,start=3.5,duration=0.003",
+    "target=state_link,type=delay,value=3,start=4,duration=0.5",
+    "target=torque_link,type=delay,value=2,start=4.6,duration=0.3",
+    "target=torque_link,type=drop,value=0.3,start=5,duration=0.5",
+    "target=angle,type=stuck,start=5.6,duration=0.2",
+    "target=rate,type=delay,value=4,start=6,duration=0.3",
+    "target=state_link,type=drop,value=0.2,start=6.5,duration=0.3",
+    "target=rate,type=scale,value=1.2,start=7,duration=0.5",
+];
+
+#[test]
+fn every_fault_on_the_pose_and_the_links_at_once_flies_in_lockstep_exactly_as_in_sim() {
+    let _pair = one_pair_at_a_time();
+    let mut settings = settings(&unique_prefix("quad-faults"), Maneuver::PositionStep, Law::Pbntsmc);
+    settings.config.duration = 8.0;
+    let clean = simulate_quadrotor(&QuadrotorWorld::config(&settings).unwrap(), |_| Ok(())).unwrap();
+    for spec in EVERY_FAULT {
+        settings.config.faults.push(parse_fault(spec).unwrap()).unwrap();
+    }
+    let run = QuadrotorWorld::config(&settings).unwrap();
+    let sim = simulate_quadrotor(&run, |_| Ok(())).unwrap();
+    let outputs = Outputs::default();
+    let controller = {
+        let (settings, outputs) = (settings.clone(), outputs.clone());
+        std::thread::spawn(move || run_controller::<FlightControl>(&settings, &outputs).unwrap())
+    };
+    let plant = run_plant::<QuadrotorWorld>(&settings, &outputs).unwrap();
+    controller.join().unwrap();
+    assert_eq!(plant.run.exit_cause, ExitCause::Completed);
+    // Every judged number, every fault's judgement included, is sim's.
+    assert_eq!(plant.run.summary, sim.summary);
+    let judged = &sim.summary.faults;
+    assert_eq!(judged.len(), EVERY_FAULT.len());
+    // The faults did something: the flight is not the clean one.
+    assert_ne!(sim.summary.position, clean.summary.position);
+    // Five garbage states refused by the controller (each answer replaced by the miss policy's
+    // command); three states withheld by `off` (replaced, not refused).
+    let counts = |i: usize| (judged[i].during.torques_replaced, judged[i].during.answers_rejected);
+    assert_eq!((counts(2), counts(3)), ((5, 5), (3, 0)));
+    assert_eq!(judged[0].during.samples, 500);
 }
 
 #[test]

@@ -30,7 +30,7 @@ mod tests;
 pub use paper::{ControllerSide, LawSettings, Measurement, PaperAnswer, PaperWorld, Report, RunReport, TrackingVerdict};
 pub use plant_side::{Aborted, Actuated, PlantSide, Progress, Stepped, SteppedOf};
 pub use simulate::{aborted_reason, simulate, simulate_observed, simulate_world, Observer, SimulateError, Simulated};
-pub use world::{Answer, Control, Delivery, FaultEdges, World};
+pub use world::{Answer, Control, Delivery, FaultEdges, FaultedWorld, World};
 
 use serde::{Deserialize, Serialize};
 

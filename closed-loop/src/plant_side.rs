@@ -4,9 +4,9 @@
 
 use crate::actuation::{MissAction, MissHandler};
 use crate::fault_judge::SampleTorque;
-use crate::world::{Delivery, FaultEdges, Logged, LoopEnd, Timing, World};
+use crate::world::{Delivery, FaultEdges, FaultedWorld, Logged, LoopEnd, Timing, World};
 use crate::{DivergedBy, DIAGNOSTICS_WINDOW};
-use attitude_plant::faults::{ring, MAX_DELAY};
+use attitude_plant::faults::{ring, FaultSpec, InjectError, MAX_DELAY, MAX_FAULTS};
 use std::collections::VecDeque;
 
 /// What the plant side does after a sample.
@@ -336,5 +336,26 @@ impl<W: World> PlantSide<W> {
     /// The world, for its own operations between cycles (live faults).
     pub fn world_mut(&mut self) -> &mut W {
         &mut self.world
+    }
+}
+
+/// The live faults of a world that takes them.
+impl<W: FaultedWorld> PlantSide<W> {
+    /// The faults scheduled now, at their slots.
+    pub fn fault_slots(&self) -> &[Option<FaultSpec>; MAX_FAULTS] {
+        self.world().fault_slots()
+    }
+
+    /// Takes a fault while the run runs, before this sample is applied: a window that starts
+    /// before this sample starts at it. Returns the first sample it covers.
+    pub fn inject(&mut self, spec: FaultSpec) -> Result<u64, InjectError> {
+        let k = self.index();
+        self.world_mut().inject(spec, k)
+    }
+
+    /// Ends every fault taken live: none covers this sample or a later one.
+    pub fn clear_live_faults(&mut self) {
+        let k = self.index();
+        self.world_mut().end_live_faults(k);
     }
 }

@@ -10,6 +10,7 @@
 
 use crate::actuation::MissPolicy;
 use crate::fault_judge::SampleTorque;
+use attitude_plant::faults::{FaultSpec, InjectError, MAX_FAULTS};
 use core::fmt::Debug;
 
 /// The timing and miss policy of one run of a world, fixed when it starts.
@@ -197,10 +198,33 @@ pub struct FaultEdges {
 }
 
 impl FaultEdges {
+    /// The edges at sample `k` of the schedule `slots` at `period_ns`.
+    pub fn of(slots: &[Option<FaultSpec>; MAX_FAULTS], k: u64, period_ns: u64) -> FaultEdges {
+        let mut edges = FaultEdges::default();
+        for (i, spec) in slots.iter().enumerate() {
+            let Some(spec) = spec else { continue };
+            let (now, before) = (spec.covers(k, period_ns), k > 0 && spec.covers(k - 1, period_ns));
+            edges.started |= u16::from(now && !before) << i;
+            edges.ended |= u16::from(before && !now) << i;
+        }
+        edges
+    }
+
     /// Every edge as (slot, whether the window began).
     pub fn iter(self) -> impl Iterator<Item = (usize, bool)> {
         (0..u16::BITS as usize).flat_map(move |i| {
             [(self.started >> i & 1 == 1).then_some((i, true)), (self.ended >> i & 1 == 1).then_some((i, false))].into_iter().flatten()
         })
     }
+}
+
+/// A world that takes faults of the schedule (`attitude_plant::faults`), scheduled and live.
+pub trait FaultedWorld: World {
+    /// The faults scheduled now, at their slots.
+    fn fault_slots(&self) -> &[Option<FaultSpec>; MAX_FAULTS];
+    /// Takes `spec` while the run is at sample `k` (not yet applied); returns the first sample
+    /// it covers.
+    fn inject(&mut self, spec: FaultSpec, k: u64) -> Result<u64, InjectError>;
+    /// Ends every fault taken live at sample `k`.
+    fn end_live_faults(&mut self, k: u64);
 }

@@ -253,16 +253,17 @@ pub fn ring(k: u64) -> usize {
 }
 
 /// A run's fault schedule with what the faults need to remember: the truths of the last
-/// [`MAX_DELAY`] samples, the values a `stuck` fault holds, the torque last applied.
+/// [`MAX_DELAY`] samples, the values a `stuck` fault holds, the torque last applied, and the
+/// fresh commands `C` of a world (the paper's torques by default; the quadrotor's rotor speeds).
 #[derive(Debug, Clone, Copy)]
-pub struct Faults {
+pub struct Faults<C: Copy = [f64; 3]> {
     specs: [Option<FaultSpec>; MAX_FAULTS],
     period_ns: u64,
     history: [AttitudeState; MAX_DELAY as usize + 1],
     held: [[f64; 3]; MAX_FAULTS],
     last_applied: [f64; 3],
-    /// The fresh torques of the last [`MAX_DELAY`] samples (`None`: none came), for delays.
-    fresh: [Option<[f64; 3]>; MAX_DELAY as usize + 1],
+    /// The fresh commands of the last [`MAX_DELAY`] samples (`None`: none came), for delays.
+    fresh: [Option<C>; MAX_DELAY as usize + 1],
     /// Which slots hold a fault taken live (while the run was running).
     live: [bool; MAX_FAULTS],
 }
@@ -276,9 +277,9 @@ pub enum InjectError {
     Full,
 }
 
-impl Faults {
+impl<C: Copy> Faults<C> {
     /// The schedule `specs` for a run with period `period_ns` starting at `initial`.
-    pub fn new(specs: [Option<FaultSpec>; MAX_FAULTS], period_ns: u64, initial: AttitudeState) -> Faults {
+    pub fn new(specs: [Option<FaultSpec>; MAX_FAULTS], period_ns: u64, initial: AttitudeState) -> Faults<C> {
         let mut faults = Faults {
             specs,
             period_ns,
@@ -394,10 +395,10 @@ impl Faults {
             .any(|s| s.target == FaultTarget::TorqueLink && s.kind == FaultType::Drop && s.covers(k, self.period_ns) && dropped(s.seed, k, s.value))
     }
 
-    /// The fresh torque the plant gets at sample `k` when `fresh` answered it: the answer of
+    /// The fresh command the plant gets at sample `k` when `fresh` answered it: the answer of
     /// sample k − d under a `torque_link` delay of d, else `fresh`. Call once per sample, in
     /// order (it keeps the answers for later samples).
-    pub fn deliver(&mut self, k: u64, fresh: Option<[f64; 3]>) -> Option<[f64; 3]> {
+    pub fn deliver(&mut self, k: u64, fresh: Option<C>) -> Option<C> {
         self.fresh[ring(k)] = fresh;
         let delay = self.specs().find(|s| s.target == FaultTarget::TorqueLink && s.kind == FaultType::Delay && s.covers(k, self.period_ns));
         match delay {
@@ -424,11 +425,15 @@ impl Faults {
         applied
     }
 
-    /// After sample `k` was applied with `airframe_torque` and the plant advanced to `next`
-    /// (the truth of sample k + 1): keeps the truth for delays and what the `stuck` faults
-    /// starting at k + 1 hold.
-    pub fn advance(&mut self, k: u64, airframe_torque: &[f64; 3], next: &AttitudeState) {
+    /// Sample `k` was applied with `airframe_torque`: what an actuator's `stuck` fault starting
+    /// at k + 1 holds. Call before [`Faults::advance`] of the same sample.
+    pub fn applied(&mut self, airframe_torque: &[f64; 3]) {
         self.last_applied = *airframe_torque;
+    }
+
+    /// After sample `k` was applied and the plant advanced to `next` (the truth of sample
+    /// k + 1): keeps the truth for delays and what the `stuck` faults starting at k + 1 hold.
+    pub fn advance(&mut self, k: u64, next: &AttitudeState) {
         let next_k = k + 1;
         self.history[ring(next_k)] = *next;
         let truth = self.history[ring(k)];

@@ -6,8 +6,10 @@ use super::quadrotor_sim::quadrotor_sim;
 use super::table::{format_controller, format_judged, format_plant, format_report, format_verdict};
 use super::Failure;
 use attitude_bridge::transport::DEFAULT_PREFIX;
-use attitude_closed_loop::quadrotor::{FlightControl, QuadrotorWorld};
+use attitude_closed_loop::quadrotor::{check_fault, FlightControl, QuadrotorWorld};
+use attitude_closed_loop::sim_config::SimConfig;
 use attitude_closed_loop::{simulate, simulate_observed, PaperWorld};
+use attitude_controller::ControllerConfig;
 use attitude_rt::exit::ExitCause;
 use attitude_rt::processes::{
     run_controller, run_plant, ControllerReport, Outputs, PlantReport, PlantWorld, ProcessRun, RoundTripBreakdown, JOURNAL_HEADER,
@@ -60,10 +62,36 @@ fn settings(scenario: &ScenarioArgs, apply: impl FnOnce(&mut Settings)) -> Resul
     let mut settings = scenario.resolve().map_err(Failure::Usage)?;
     apply(&mut settings);
     settings.validate().map_err(|e| Failure::Usage(e.to_string()))?;
-    if scenario.world == WorldChoice::Quadrotor && !settings.config.faults.is_empty() {
-        return Err(Failure::Usage("the quadrotor world takes no faults yet: --fault and [[faults]] are the paper world's".into()));
+    if scenario.world == WorldChoice::Quadrotor {
+        let unread = paper_settings_given(&settings.config);
+        if !unread.is_empty() {
+            return Err(Failure::Usage(format!(
+                "the config sets {}: the paper world's settings, which --world quadrotor does not read (its scenario, airframe and flight stack are [flight] and [quadrotor])",
+                unread.join(", ")
+            )));
+        }
+        for (index, spec) in settings.config.faults.iter().enumerate() {
+            check_fault(spec).map_err(|e| Failure::Usage(format!("faults[{index}].{} {}", e.field, e.requirement)))?;
+        }
     }
     Ok(settings)
+}
+
+/// The settings of `config` that only the paper's world reads and that differ from their
+/// defaults: a quadrotor run would ignore them. The law, rate, duration, miss policy and
+/// faults are both worlds'.
+fn paper_settings_given(config: &SimConfig) -> Vec<&'static str> {
+    let d = SimConfig::default();
+    let gains = ControllerConfig { law: d.controller.law, ..config.controller };
+    let given = [
+        ("scenario", config.scenario != d.scenario),
+        ("setpoint", config.setpoint != d.setpoint),
+        ("angle_limit", config.angle_limit != d.angle_limit),
+        ("actuation.torque_limit", config.actuation.torque_limit != d.actuation.torque_limit),
+        ("[controller] beyond its law", gains != d.controller),
+        ("[plant]", config.plant != d.plant),
+    ];
+    given.iter().filter(|(_, set)| *set).map(|(name, _)| *name).collect()
 }
 
 /// `sim`: the closed loop in this process.

@@ -145,6 +145,28 @@ pub fn format_flight(s: &QuadrotorSummary) -> String {
         if s.tracking_pass { "PASS" } else { "FAIL" },
         s.tracking_verdict
     );
+    out + &flight_fault_lines(s)
+}
+
+/// One line per scheduled fault: the position error and attitude during its window and after.
+fn flight_fault_lines(s: &QuadrotorSummary) -> String {
+    let list = |v: &[f64; 3]| v.iter().map(|x| format!("{x:.3e}")).collect::<Vec<_>>().join(", ");
+    let mut out = String::new();
+    for (i, j) in s.faults.iter().enumerate() {
+        let back: Vec<String> = j.back_within_tolerance_s.iter().map(|b| b.map_or("never".to_string(), |t| format!("{t:.3} s"))).collect();
+        out += &format!(
+            "  fault {i} ({}): during max position error [{}] m, max |angle| [{}] rad, {} torques replaced, {} answers rejected; after max position error [{}] m; back within the tolerance after [{}]{}{}\n",
+            super::live_fault::spec_text(&j.fault),
+            list(&j.during.max_position_error),
+            list(&j.during.max_abs_angle),
+            j.during.torques_replaced,
+            j.during.answers_rejected,
+            list(&j.after.max_position_error),
+            back.join(", "),
+            if j.diverged_in_window { "; DIVERGED in the window" } else { "" },
+            if j.aborted_in_window { "; ABORTED in the window" } else { "" },
+        );
+    }
     out
 }
 

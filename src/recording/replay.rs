@@ -245,11 +245,17 @@ mod tests {
         recorded
     }
 
-    /// A 0.3 s quadrotor sim run through a gust, recorded and read back.
+    /// A 0.3 s quadrotor sim run through a gust with a rate bias and a command delay, recorded
+    /// and read back.
     fn recorded_quadrotor() -> Recorded {
         let path = std::env::temp_dir().join(format!("attitude-rt-replay-{}-quadrotor.mcap", std::process::id()));
         let mut settings = Settings { flight: Some(FlightSettings { scenario: Maneuver::Gust, ..FlightSettings::default() }), ..Settings::default() };
         settings.config.duration = 0.3;
+        for spec in
+            ["target=rate,type=bias,value=0.1,axes=roll,start=0.05,duration=0.05", "target=torque_link,type=delay,value=2,start=0.15,duration=1"]
+        {
+            settings.config.faults.push(attitude_closed_loop::sim_config::parse_fault(spec).unwrap()).unwrap();
+        }
         let target = RecordTarget::new(path.clone(), Compression::None);
         let mut tape = SimTape::<QuadrotorWorld>::start(&target, settings.period_ns(), &settings.to_toml()).unwrap();
         simulate_quadrotor_observed(&settings.quadrotor_run(), |_| Ok(()), &mut tape).unwrap();
@@ -343,9 +349,12 @@ mod tests {
     }
 
     #[test]
-    fn a_quadrotor_recording_names_its_world_replays_identical_and_shows_a_changed_command() {
+    fn a_quadrotor_recording_names_its_world_and_its_fault_windows_replays_identical_and_shows_a_changed_command() {
         let recorded = recorded_quadrotor();
         assert_eq!((recorded.world().unwrap().as_str(), recorded_sim("world").world().unwrap().as_str()), ("quadrotor", "paper"));
+        let edges: Vec<(u32, u64)> = recorded.decode::<FaultMsg>(Channel::PlantFault).unwrap().iter().map(|f| (f.op, f.at_sample)).collect();
+        use crate::recording::msgs::fault_op::{ENDED, STARTED};
+        assert_eq!(edges, vec![(STARTED, 50), (ENDED, 100), (STARTED, 150)]);
         let (plant, controller) =
             (replay_plant::<QuadrotorWorld>(&recorded).unwrap().unwrap(), replay_controller::<FlightControl>(&recorded).unwrap().unwrap());
         assert!(plant.identical() && plant.compared == 301, "{}", plant.line());

@@ -306,6 +306,7 @@ impl Settings {
             limits: flight.judge,
             on_miss: c.actuation.on_miss,
             miss_limit: c.actuation.miss_limit,
+            faults: c.faults,
         }
     }
 

@@ -12,7 +12,7 @@ use crate::actuation::{Actuation, ActuationRejection};
 use crate::fault_judge::{FaultJudge, SampleTorque};
 use crate::metrics::{AxisSample, JudgeSpec, MetricsAccumulator, Sample};
 use crate::sim_config::{SimConfig, SimConfigError};
-use crate::world::{FaultEdges, Logged, LoopEnd, Timing, World};
+use crate::world::{FaultEdges, FaultedWorld, Logged, LoopEnd, Timing, World};
 use crate::{PlantSide, DIVERGENCE_LIMIT};
 use attitude_controller::{AxisDiagnostics, ControlInput, Design};
 use attitude_model::{AttitudeState, Reference};
@@ -94,11 +94,6 @@ impl PaperWorld {
     /// at every sample of the run.
     pub fn judge_description(&self) -> JudgeDescription {
         self.judge
-    }
-
-    /// The faults scheduled now, at their slots.
-    pub fn fault_slots(&self) -> &[Option<FaultSpec>; MAX_FAULTS] {
-        self.faults.slots()
     }
 }
 
@@ -230,7 +225,8 @@ impl World for PaperWorld {
     fn step(&mut self, k: u64, t: f64, torque: &[f64; 3]) -> bool {
         let airframe = self.faults.actuate(k, torque);
         self.plant.advance_with(t, self.timing.dt, &airframe, &self.disturbance.0).expect("the table is sized by its plant");
-        self.faults.advance(k, &airframe, &self.plant.state());
+        self.faults.applied(&airframe);
+        self.faults.advance(k, &self.plant.state());
         self.reference.advance(&self.setpoint, self.timing.dt);
         self.plant.state().is_bounded_by(DIVERGENCE_LIMIT)
     }
@@ -260,15 +256,22 @@ impl World for PaperWorld {
     }
 
     fn fault_edges(&self, k: u64) -> FaultEdges {
-        let period_ns = self.timing.period_ns;
-        let mut edges = FaultEdges::default();
-        for (i, spec) in self.faults.slots().iter().enumerate() {
-            let Some(spec) = spec else { continue };
-            let (now, before) = (spec.covers(k, period_ns), k > 0 && spec.covers(k - 1, period_ns));
-            edges.started |= u16::from(now && !before) << i;
-            edges.ended |= u16::from(before && !now) << i;
-        }
-        edges
+        FaultEdges::of(self.faults.slots(), k, self.timing.period_ns)
+    }
+}
+
+/// Its faults are the schedule's, every target.
+impl FaultedWorld for PaperWorld {
+    fn fault_slots(&self) -> &[Option<FaultSpec>; MAX_FAULTS] {
+        self.faults.slots()
+    }
+
+    fn inject(&mut self, spec: FaultSpec, k: u64) -> Result<u64, InjectError> {
+        self.faults.add_live(spec, k)
+    }
+
+    fn end_live_faults(&mut self, k: u64) {
+        self.faults.end_live(k);
     }
 }
 
@@ -282,23 +285,5 @@ impl PlantSide<PaperWorld> {
     /// What the judge holds the controller to, and the airframe's nominal parameters.
     pub fn judge(&self) -> JudgeDescription {
         self.world().judge_description()
-    }
-
-    /// The faults scheduled now, at their slots.
-    pub fn fault_slots(&self) -> &[Option<FaultSpec>; MAX_FAULTS] {
-        self.world().fault_slots()
-    }
-
-    /// Takes a fault while the run runs, before this sample is applied: a window that starts
-    /// before this sample starts at it. Returns the first sample it covers.
-    pub fn inject(&mut self, spec: FaultSpec) -> Result<u64, InjectError> {
-        let k = self.index();
-        self.world_mut().faults.add_live(spec, k)
-    }
-
-    /// Ends every fault taken live: none covers this sample or a later one.
-    pub fn clear_live_faults(&mut self) {
-        let k = self.index();
-        self.world_mut().faults.end_live(k);
     }
 }

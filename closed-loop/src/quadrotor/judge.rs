@@ -3,6 +3,7 @@
 //! the barrier j9 in `attitude`, effort and rotor saturation, and a tracking verdict. What the
 //! controller reported (its own λ1, its mixer) is kept apart.
 
+use super::faults::FlightFaultJudgement;
 use super::maneuver::Maneuver;
 use super::world::QuadSample;
 use super::QuadrotorRun;
@@ -112,6 +113,9 @@ pub struct QuadrotorSummary {
     pub tracking_pass: bool,
     /// Why it did not, or what it met.
     pub tracking_verdict: String,
+    /// The judgement of each scheduled fault, in schedule order (absent without faults).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<FlightFaultJudgement>,
 }
 
 /// The judge's sums while the run goes.
@@ -214,7 +218,7 @@ impl Judge {
     }
 
     /// The run's summary.
-    pub fn summary(&self, run: &QuadrotorRun, end: &LoopEnd, final_position: [f64; 3]) -> QuadrotorSummary {
+    pub fn summary(&self, run: &QuadrotorRun, end: &LoopEnd, final_position: [f64; 3], faults: Vec<FlightFaultJudgement>) -> QuadrotorSummary {
         let position = PositionJudgement { rmse: (self.sum_sq / self.samples.max(1) as f64).sqrt(), ..self.position };
         let fraction = self.saturated.map(|n| if self.applied > 0 { n as f64 / self.applied as f64 } else { 0.0 });
         let ended_early = end.k < end.intervals;
@@ -240,6 +244,7 @@ impl Judge {
             ended_early,
             tracking_pass,
             tracking_verdict,
+            faults,
         }
     }
 

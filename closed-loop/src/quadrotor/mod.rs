@@ -4,20 +4,24 @@
 //! of the paper's laws.
 
 mod control;
+mod faults;
 mod judge;
 mod maneuver;
 mod world;
 
 pub use control::{FlightControl, FlightDiagnostics};
+pub use faults::{check_fault, FlightFaultJudgement, FlightStretch};
 pub use judge::{AttitudeJudgement, JudgeLimits, PositionJudgement, QuadrotorSummary, RotorSaturation};
 pub use maneuver::{Maneuver, Reference6};
 pub use world::{QuadMeasurement, QuadSample, QuadrotorWorld};
 
 use crate::actuation::MissPolicy;
+use crate::sim_config::FaultSchedule;
 use crate::simulate::{simulate_world, Observer, SimulateError, Simulated};
 use attitude_controller::flight::mixer::MixerConfig;
 use attitude_controller::flight::stack::{FlightConfig, FlightConfigError};
 use attitude_controller::Law;
+use attitude_plant::faults::FaultSpecError;
 use attitude_plant::quadrotor::{QuadrotorConfig, QuadrotorConfigError};
 use serde::{Deserialize, Serialize};
 use std::io;
@@ -29,6 +33,8 @@ pub enum QuadrotorRunError {
     Airframe(QuadrotorConfigError),
     /// The flight stack.
     Flight(FlightConfigError),
+    /// A scheduled fault, by its place in the schedule.
+    Fault(usize, FaultSpecError),
 }
 
 impl core::fmt::Display for QuadrotorRunError {
@@ -36,6 +42,7 @@ impl core::fmt::Display for QuadrotorRunError {
         match self {
             QuadrotorRunError::Airframe(e) => write!(f, "{e}"),
             QuadrotorRunError::Flight(e) => write!(f, "flight stack: {e}"),
+            QuadrotorRunError::Fault(index, e) => write!(f, "faults[{index}].{} {}", e.field, e.requirement),
         }
     }
 }
@@ -90,6 +97,8 @@ pub struct QuadrotorRun {
     pub on_miss: MissPolicy,
     /// Consecutive misses the policy tolerates.
     pub miss_limit: u32,
+    /// The faults scheduled (`[[faults]]`, `--fault`): the pose's sensors and the links.
+    pub faults: FaultSchedule,
 }
 
 impl Default for QuadrotorRun {
@@ -104,6 +113,7 @@ impl Default for QuadrotorRun {
             limits: JudgeLimits::default(),
             on_miss: MissPolicy::Hold,
             miss_limit: 3,
+            faults: FaultSchedule::default(),
         }
     }
 }

@@ -1,15 +1,18 @@
 //! The quadrotor as a [`World`]: its truth stepped under the held rotor-speed command and the
-//! scenario's wrench, measured as pose (and IMU), and judged by [`Judge`].
+//! scenario's wrench, measured as pose (and IMU) through the sensor faults, and judged by
+//! [`Judge`] and, per fault, by the fault judge.
 
+use super::faults::check_fault;
 use super::judge::Judge;
 use super::maneuver::Reference6;
 use super::{FlightDiagnostics, QuadrotorRun, QuadrotorRunError, QuadrotorSummary};
-use crate::fault_judge::SampleTorque;
-use crate::world::{Logged, LoopEnd, Timing, World};
+use crate::fault_judge::{FaultJudge, SampleTorque};
+use crate::world::{FaultEdges, FaultedWorld, Logged, LoopEnd, Timing, World};
 use crate::DIVERGENCE_LIMIT;
 use attitude_controller::flight::stack::FLIGHT_REFERENCE;
-use attitude_model::Reference;
-use attitude_plant::quadrotor::{euler_of_quaternion, ImuSample, Quadrotor, QuadrotorConfigError, POS, QUAT, RATE, ROTOR, VEL};
+use attitude_model::{AttitudeState, Reference};
+use attitude_plant::faults::{FaultSpec, FaultTarget, Faults, InjectError, MAX_FAULTS};
+use attitude_plant::quadrotor::{euler_of_quaternion, quaternion_of_euler, ImuSample, Quadrotor, QuadrotorConfigError, POS, QUAT, RATE, ROTOR, VEL};
 use attitude_wire::validate::TorqueRejection;
 
 /// What the quadrotor publishes at a sample: the measured pose, the IMU and the reference.
@@ -95,12 +98,20 @@ pub struct QuadrotorWorld {
     reference: Option<(Reference, [f64; 3])>,
     hover: [f64; 4],
     judge: Judge,
+    /// The schedule's faults on the pose's sensors and the links.
+    faults: Faults<[f64; 4]>,
+    fault_judge: FaultJudge,
 }
 
 impl QuadrotorWorld {
     /// What the run was configured with.
     pub fn run(&self) -> &QuadrotorRun {
         &self.run
+    }
+
+    /// The truth's roll, pitch, yaw now [rad].
+    pub fn attitude(&self) -> [f64; 3] {
+        self.euler
     }
 
     /// The body torque [N·m] the rotor speeds `command` give at steady state, clipped as the
@@ -111,6 +122,11 @@ impl QuadrotorWorld {
         let wrench = a.rotors.wrench(a.k, a.b, &w.map(|v| v * v));
         [wrench[1], wrench[2], wrench[3]]
     }
+}
+
+/// The truth's attitude as the sensor faults take it: roll, pitch, yaw and the body rates.
+fn attitude_of(euler: &[f64; 3], quad: &Quadrotor) -> AttitudeState {
+    AttitudeState { angle: *euler, rate: part(quad.state(), RATE) }
 }
 
 fn euler_of(quad: &Quadrotor) -> [f64; 3] {
@@ -144,7 +160,12 @@ impl World for QuadrotorWorld {
         let reference = run.maneuver.reference(0.0, &run.airframe.position).attitude.map(|set| (Reference::new(&FLIGHT_REFERENCE), set));
         let judge = Judge::new(run, run.intervals());
         let (origin, hover, euler) = (run.airframe.position, [run.airframe.hover_speed(); 4], euler_of(&quad));
-        Ok(QuadrotorWorld { origin, hover, run: *run, quad, timing, imu, euler, reference, judge })
+        for (index, spec) in run.faults.iter().enumerate() {
+            check_fault(spec).map_err(|e| QuadrotorRunError::Fault(index, e))?;
+        }
+        let faults = Faults::new(run.faults.0, timing.period_ns, attitude_of(&euler, &quad));
+        let fault_judge = FaultJudge::new(timing.period_ns, [run.limits.position_tolerance; 3]);
+        Ok(QuadrotorWorld { origin, hover, run: *run, quad, timing, imu, euler, reference, judge, faults, fault_judge })
     }
 
     fn timing(&self) -> Timing {
@@ -155,16 +176,20 @@ impl World for QuadrotorWorld {
         *self.quad.state()
     }
 
+    /// The pose, with the angle and rate faults of sample `k` on the Euler angles and the body
+    /// rates; under an angle fault the quaternion is the faulted angles'.
     fn measure(&self, k: u64, t: f64, applied: Option<[f64; 4]>) -> QuadMeasurement {
         let x = self.quad.state();
+        let measured = self.faults.measure(k, &attitude_of(&self.euler, &self.quad));
+        let angle_fault = self.faults.specs().any(|s| s.target == FaultTarget::Angle && s.covers(k, self.timing.period_ns));
         QuadMeasurement {
             k,
             t,
             position: part(x, POS),
             velocity: part(x, VEL),
-            quaternion: part(x, QUAT),
-            euler: self.euler,
-            rates: part(x, RATE),
+            quaternion: if angle_fault { quaternion_of_euler(&measured.angle) } else { part(x, QUAT) },
+            euler: measured.angle,
+            rates: measured.rate,
             imu: self.imu,
             reference: self.run.maneuver.reference(t, &self.origin),
             applied,
@@ -215,13 +240,15 @@ impl World for QuadrotorWorld {
     fn judge(&mut self, sample: &QuadSample, applied: bool, fate: SampleTorque) {
         let torque = self.torque_of(&sample.command);
         self.judge.add(sample, applied, fate, self.quad.omega_limits(), torque);
+        let error: [f64; 3] = core::array::from_fn(|i| sample.position[i] - sample.reference.setpoint.position[i]);
+        self.fault_judge.add(self.faults.slots(), sample.k, &error, &sample.euler, fate);
     }
 
     fn judge_reported(&mut self, sample: &QuadSample) {
         self.judge.add_reported(sample);
     }
 
-    fn step(&mut self, _k: u64, t: f64, command: &[f64; 4]) -> bool {
+    fn step(&mut self, k: u64, t: f64, command: &[f64; 4]) -> bool {
         let external = self.run.maneuver.disturbance(t, &self.euler, &part(self.quad.state(), RATE), &self.quad.airframe().inertia);
         self.quad.step_under(command, external.as_ref());
         if let Some((reference, setpoints)) = self.reference.as_mut() {
@@ -231,14 +258,55 @@ impl World for QuadrotorWorld {
             }
         }
         self.euler = euler_of(&self.quad);
+        self.faults.advance(k, &attitude_of(&self.euler, &self.quad));
         self.imu = self.quad.draw_imu();
         let x = self.quad.state();
         x.iter().all(|v| v.is_finite()) && x[POS..RATE + 3].iter().all(|v| v.abs() <= DIVERGENCE_LIMIT)
     }
 
-    fn ended(&mut self, _k: u64, _aborted: bool) {}
+    fn ended(&mut self, k: u64, aborted: bool) {
+        self.fault_judge.ended_at(self.faults.slots(), k, aborted);
+    }
 
     fn summary(&self, run: &QuadrotorRun, end: &LoopEnd) -> QuadrotorSummary {
-        self.judge.summary(run, end, part(self.quad.state(), POS))
+        let faults = self.fault_judge.finish(self.faults.slots()).into_iter().map(Into::into).collect();
+        self.judge.summary(run, end, part(self.quad.state(), POS), faults)
+    }
+
+    fn withholds_state(&self, k: u64) -> bool {
+        self.faults.withholds_state(k)
+    }
+
+    fn state_delay(&self, k: u64) -> Option<u64> {
+        self.faults.state_delay(k)
+    }
+
+    fn drops_command(&self, k: u64) -> bool {
+        self.faults.drops_torque(k)
+    }
+
+    fn deliver(&mut self, k: u64, fresh: Option<[f64; 4]>) -> Option<[f64; 4]> {
+        self.faults.deliver(k, fresh)
+    }
+
+    fn fault_edges(&self, k: u64) -> FaultEdges {
+        FaultEdges::of(self.faults.slots(), k, self.timing.period_ns)
+    }
+}
+
+/// Its faults are the schedule's on the pose's sensors (`angle`, `rate`) and the links; the
+/// actuator's are refused ([`check_fault`]).
+impl FaultedWorld for QuadrotorWorld {
+    fn fault_slots(&self) -> &[Option<FaultSpec>; MAX_FAULTS] {
+        self.faults.slots()
+    }
+
+    fn inject(&mut self, spec: FaultSpec, k: u64) -> Result<u64, InjectError> {
+        check_fault(&spec).map_err(InjectError::Invalid)?;
+        self.faults.add_live(spec, k)
+    }
+
+    fn end_live_faults(&mut self, k: u64) {
+        self.faults.end_live(k);
     }
 }

@@ -120,3 +120,33 @@ fn a_run_is_refused_before_it_starts_when_its_airframe_or_length_is_invalid() {
     let unmixable = QuadrotorRun { airframe, ..QuadrotorRun::default() };
     assert!(matches!(simulate_quadrotor(&unmixable, |_| Ok(())), Err(crate::SimulateError::Config(QuadrotorRunError::Flight(_)))));
 }
+
+/// `run` with the faults `specs` scheduled.
+fn with_faults(run: QuadrotorRun, specs: &[&str]) -> QuadrotorRun {
+    let mut faults = crate::sim_config::FaultSchedule::default();
+    for spec in specs {
+        faults.push(crate::sim_config::parse_fault(spec).unwrap()).unwrap();
+    }
+    QuadrotorRun { faults, ..run }
+}
+
+#[test]
+fn an_angle_fault_moves_the_published_euler_angles_and_their_quaternion_and_nothing_else() {
+    use crate::World;
+    let run =
+        with_faults(QuadrotorRun { duration: 0.1, ..QuadrotorRun::default() }, &["target=angle,type=bias,value=0.1,axes=roll,start=0.05,duration=1"]);
+    let world = QuadrotorWorld::new(&run).unwrap();
+    let (before, during) = (world.measure(49, 0.049, None), world.measure(50, 0.05, None));
+    // Level hover at the origin: the truth is roll = pitch = yaw = 0, quaternion (1, 0, 0, 0).
+    assert_eq!((before.euler, before.quaternion), ([0.0; 3], [1.0, 0.0, 0.0, 0.0]));
+    assert_eq!(during.euler, [0.1, 0.0, 0.0]);
+    assert_eq!(during.quaternion, attitude_plant::quadrotor::quaternion_of_euler(&[0.1, 0.0, 0.0]));
+    assert_eq!((during.position, during.velocity, during.rates), (before.position, before.velocity, before.rates));
+    // The actuator is the paper's: refused before the run starts, by its place in the schedule.
+    let actuator = with_faults(
+        QuadrotorRun::default(),
+        &["target=rate,type=bias,value=0.1,start=0,duration=1", "target=actuator,type=limit,value=0.1,start=0,duration=1"],
+    );
+    let refused = simulate_quadrotor(&actuator, |_| Ok(()));
+    assert!(matches!(refused, Err(crate::SimulateError::Config(QuadrotorRunError::Fault(1, e))) if e.field == "target"), "{refused:?}");
+}
