@@ -93,6 +93,16 @@ fn bench_puts_the_full_real_time_loop_beside_the_paced_floor_of_the_same_run() {
     assert!(answered > 0 && answered <= 1001, "{recorded}");
     assert!(recorded["file_bytes"].as_u64().unwrap() > 0, "{recorded}");
     assert!(table.contains("| full loop round trip, recorded (`--record`) |") && table.contains("(recorded / not)"), "{table}");
+    // The quadrotor's loop with the same pacing: its round trips and flight-stack steps.
+    let quadrotor = &full["quadrotor"];
+    for key in ["round_trip", "compute"] {
+        let n = quadrotor[key]["count"].as_u64().unwrap();
+        assert!(n > 0 && n <= 1001, "{key}: {quadrotor}");
+    }
+    assert!(
+        table.contains("| quadrotor loop round trip (`--world quadrotor --scenario hover`) |") && table.contains("(quadrotor / paper loop)"),
+        "{table}"
+    );
 }
 
 #[test]

@@ -9,7 +9,9 @@ use attitude_bridge::rt::{self, available_cpus, RtRequest};
 use attitude_closed_loop::sim_config::SimConfig;
 use attitude_closed_loop::simulate;
 use attitude_closed_loop::{Answer, ControllerSide, Delivery, PaperWorld, PlantSide, Progress};
-use attitude_rt::processes::{ControllerReport, PlantReport, RecordingReport, RoundTripBreakdown};
+use attitude_rt::exit::ReportedRun;
+use attitude_rt::processes::{ControllerReport, PlantReport, ProcessRun, RecordingReport, RoundTripBreakdown};
+use attitude_rt::quadrotor_codec::FlightRun;
 use attitude_rt::recording::Compression;
 use attitude_rt::transport_bench::{self, Measured, Transport, TRANSPORTS};
 use serde::Serialize;
@@ -44,6 +46,15 @@ struct FullLoop {
     breakdown: RoundTripBreakdown,
     in_process_step: LatencySummary,
     recorded: RecordedLoop,
+    quadrotor: QuadrotorLoop,
+}
+
+/// The quadrotor's real-time loop (`run --world quadrotor --scenario hover`), run after the
+/// paper's with the same pacing: its round trip and its flight-stack step.
+#[derive(Serialize)]
+struct QuadrotorLoop {
+    round_trip: LatencySummary,
+    compute: LatencySummary,
 }
 
 /// The same real-time run again with `--record`: what recording costs the loop.
@@ -150,6 +161,7 @@ fn full_loop(duration: f64) -> Result<FullLoop, Failure> {
     };
     let breakdown = RoundTripBreakdown::of(&plant, &controller).ok_or_else(|| Failure::Run("the real-time run: no round-trip breakdown".into()))?;
     let recorded = realtime_run(duration, Some(Compression::default()))?;
+    let quadrotor: RealtimeRun<FlightRun> = realtime_run_of(&["--world", "quadrotor", "--scenario", "hover"], duration, None)?;
     Ok(FullLoop {
         duration_s: duration,
         round_trip: summary(&plant.latency, "round_trip")?,
@@ -162,13 +174,17 @@ fn full_loop(duration: f64) -> Result<FullLoop, Failure> {
             dropped: recorded.recordings().map(|r| r.dropped).sum(),
             file_bytes: recorded.file_bytes,
         },
+        quadrotor: QuadrotorLoop {
+            round_trip: summary(&quadrotor.plant.latency, "round_trip")?,
+            compute: summary(&quadrotor.controller.latency, "compute")?,
+        },
     })
 }
 
-/// What one real-time run of the README left.
-pub(super) struct RealtimeRun {
+/// What one real-time run of the README left, in a world whose plant reports an `R`.
+pub(super) struct RealtimeRun<R = ReportedRun> {
     /// The plant's report.
-    pub plant: PlantReport,
+    pub plant: PlantReport<R>,
     /// The controller's report.
     pub controller: ControllerReport,
     /// The merged recording's size (0 without one) [bytes].
@@ -177,7 +193,7 @@ pub(super) struct RealtimeRun {
     pub round_trip: LatencyHistogram,
 }
 
-impl RealtimeRun {
+impl<R> RealtimeRun<R> {
     /// The two processes' recording reports (none without `--record`).
     pub fn recordings(&self) -> impl Iterator<Item = &RecordingReport> {
         [self.plant.recording.as_ref(), self.controller.recording.as_ref()].into_iter().flatten()
@@ -187,13 +203,20 @@ impl RealtimeRun {
 /// The README's real-time run for `duration` seconds, recorded with `record`'s compression or
 /// not.
 pub(super) fn realtime_run(duration: f64, record: Option<Compression>) -> Result<RealtimeRun, Failure> {
+    realtime_run_of(&[], duration, record)
+}
+
+/// [`realtime_run`] with the `world` options (none: the paper's world).
+fn realtime_run_of<R: ProcessRun>(world: &[&str], duration: f64, record: Option<Compression>) -> Result<RealtimeRun<R>, Failure> {
     let dir = std::env::temp_dir().join(format!("attitude-rt-bench-full-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| Failure::Run(e.to_string()))?;
     let (plant_json, controller_json, file, hdr) =
         (dir.join("plant.json"), dir.join("controller.json"), dir.join("run.mcap"), dir.join("plant.hlog"));
     let exe = std::env::current_exe().map_err(|e| Failure::Run(e.to_string()))?;
     let mut cmd = Command::new(exe);
-    cmd.args(["run", "--mode", "realtime", "--rate", "1000", "--duration", &duration.to_string(), "--quiet", "--json"])
+    cmd.args(["run", "--mode", "realtime", "--rate", "1000", "--duration", &duration.to_string(), "--quiet"])
+        .args(world)
+        .arg("--json")
         .arg(&plant_json)
         .arg("--controller-json")
         .arg(&controller_json)
@@ -205,7 +228,7 @@ pub(super) fn realtime_run(duration: f64, record: Option<Compression>) -> Result
     }
     let status = cmd.status().map_err(|e| Failure::Run(e.to_string()))?;
     let who = format!("the real-time run ({status})");
-    let plant: Result<PlantReport, Failure> = read_report(&plant_json, &who);
+    let plant: Result<PlantReport<R>, Failure> = read_report(&plant_json, &who);
     let controller: Result<ControllerReport, Failure> = read_report(&controller_json, &who);
     let round_trip = std::fs::read(&hdr).and_then(|log| LatencyHistogram::from_interval_log(&log, "round_trip"));
     let file_bytes = std::fs::metadata(&file).map_or(0, |m| m.len());
@@ -303,7 +326,7 @@ fn full_loop_table(report: &Report, full: &FullLoop) -> String {
          | measure | p50 µs | p90 µs | p99 µs | p99.9 µs | p99.99 µs | max µs | p50 / this |\n|---|---|---|---|---|---|---|---|\n",
         full.duration_s
     );
-    let rows: [(&str, Option<&LatencySummary>); 8] = [
+    let rows: [(&str, Option<&LatencySummary>); 10] = [
         ("full loop round trip", Some(&full.round_trip)),
         ("full loop round trip, recorded (`--record`)", Some(&full.recorded.round_trip)),
         ("iceoryx2-bare-paced round trip", find(Transport::Iceoryx2BarePaced)),
@@ -312,6 +335,8 @@ fn full_loop_table(report: &Report, full: &FullLoop) -> String {
         ("control step in the loop", Some(&full.compute)),
         ("control step in-process", Some(&full.in_process_step)),
         ("control step in the loop, recorded", Some(&full.recorded.compute)),
+        ("quadrotor loop round trip (`--world quadrotor --scenario hover`)", Some(&full.quadrotor.round_trip)),
+        ("quadrotor flight-stack step in the loop", Some(&full.quadrotor.compute)),
     ];
     for (i, (name, summary)) in rows.iter().enumerate() {
         let Some(l) = summary else { continue };
@@ -321,6 +346,8 @@ fn full_loop_table(report: &Report, full: &FullLoop) -> String {
             1 => format!("{:.2}× (recorded / not)", l.stats.p50_ns as f64 / full.round_trip.stats.p50_ns.max(1) as f64),
             6 => format!("{:.2}× (loop / in-process)", full.compute.stats.p50_ns as f64 / l.stats.p50_ns.max(1) as f64),
             7 => format!("{:.2}× (recorded / not)", l.stats.p50_ns as f64 / full.compute.stats.p50_ns.max(1) as f64),
+            8 => format!("{:.2}× (quadrotor / paper loop)", l.stats.p50_ns as f64 / full.round_trip.stats.p50_ns.max(1) as f64),
+            9 => format!("{:.2}× (flight stack / paper law)", l.stats.p50_ns as f64 / full.compute.stats.p50_ns.max(1) as f64),
             _ => format!("{:.2}× (loop / this)", full.round_trip.stats.p50_ns as f64 / l.stats.p50_ns.max(1) as f64),
         };
         let _ = writeln!(s, "| {name} | {} | {ratio} |", l.stats.percentiles_us().map(|v| format!("{v:.2}")).join(" | "));
@@ -367,7 +394,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), Failure> {
         report.lockstep = Some(lockstep(args.lockstep_duration)?);
     }
     if args.realtime_duration > 0.0 {
-        eprintln!("bench: the full real-time loop, {} s, then again recorded", args.realtime_duration);
+        eprintln!("bench: the full real-time loop, {} s, then again recorded, then the quadrotor's", args.realtime_duration);
         report.full_loop = Some(full_loop(args.realtime_duration)?);
     }
     for pinned in placements {
