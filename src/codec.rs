@@ -117,7 +117,8 @@ pub fn fault_wire(spec: &FaultSpec) -> FaultSpecWire {
     FaultSpecWire {
         target: spec.target.code(),
         kind: spec.kind.code(),
-        axes: spec.axes.iter().enumerate().map(|(i, &on)| u32::from(on) << i).sum(),
+        axes: spec.axes.iter().enumerate().map(|(i, &on)| u32::from(on) << i).sum::<u32>()
+            | spec.rotors.iter().enumerate().map(|(i, &on)| u32::from(on) << (ROTOR_BITS + i as u32)).sum::<u32>(),
         present: 1,
         value: spec.value,
         seed: spec.seed,
@@ -125,6 +126,9 @@ pub fn fault_wire(spec: &FaultSpec) -> FaultSpecWire {
         duration: spec.duration,
     }
 }
+
+/// Where a rotor fault's rotors 1..4 are in the wire's `axes`: bits 8 to 11.
+const ROTOR_BITS: u32 = 8;
 
 /// The fault a wire fault describes, if its codes are known (checked further by
 /// [`FaultSpec::validate`]).
@@ -137,6 +141,7 @@ pub fn fault_from_wire(w: &FaultSpecWire) -> Option<FaultSpec> {
         start: w.start,
         duration: w.duration,
         seed: w.seed,
+        rotors: [0, 1, 2, 3].map(|i| w.axes & (1 << (ROTOR_BITS + i)) != 0),
     })
 }
 

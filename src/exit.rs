@@ -32,11 +32,14 @@ pub enum ExitCause {
     Incompatible,
     /// Another process already holds this role on the prefix.
     RoleTaken,
+    /// The world's truth crashed (the quadrotor hit the ground or turned over): the run ended
+    /// there, its report says when and why.
+    Crashed,
 }
 
 impl ExitCause {
     /// Every cause, in the order of their exit codes.
-    pub const ALL: [ExitCause; 11] = [
+    pub const ALL: [ExitCause; 12] = [
         ExitCause::Completed,
         ExitCause::Failed,
         ExitCause::BadConfig,
@@ -48,6 +51,7 @@ impl ExitCause {
         ExitCause::Incompatible,
         ExitCause::RoleTaken,
         ExitCause::Stopped,
+        ExitCause::Crashed,
     ];
 
     /// The process exit code of this cause.
@@ -64,6 +68,7 @@ impl ExitCause {
             ExitCause::Incompatible => 8,
             ExitCause::RoleTaken => 9,
             ExitCause::Stopped => 10,
+            ExitCause::Crashed => 11,
         }
     }
 

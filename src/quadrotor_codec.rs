@@ -182,14 +182,13 @@ impl PlantWorld for QuadrotorWorld {
         Ok(settings.quadrotor_run())
     }
 
+    /// A crashed run ends with its own cause ([`ExitCause::Crashed`]).
     fn run(summary: QuadrotorSummary) -> FlightRun {
-        FlightRun {
-            world: "quadrotor".into(),
-            exit_cause: ExitCause::Completed,
-            exit_reason: "completed".into(),
-            judged_law: summary.law.name().into(),
-            summary,
-        }
+        let (exit_cause, exit_reason) = match &summary.crashed {
+            Some(crash) => (ExitCause::Crashed, crash.reason()),
+            None => (ExitCause::Completed, "completed".into()),
+        };
+        FlightRun { world: "quadrotor".into(), exit_cause, exit_reason, judged_law: summary.law.name().into(), summary }
     }
 
     fn state_sample(plant: &PlantSide<QuadrotorWorld>, m: &QuadMeasurement, t_pub_ns: u64, flags: u32) -> QuadrotorStateSample {

@@ -54,7 +54,7 @@ fn run_with_gap(config: &SimConfig, gap: std::ops::Range<u64>) -> GapRun {
         match stepped.progress {
             Progress::Continue => {}
             Progress::Finished => return run,
-            Progress::Diverged => {
+            Progress::Diverged | Progress::Crashed => {
                 run.diverged = true;
                 return run;
             }

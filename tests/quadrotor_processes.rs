@@ -109,6 +109,37 @@ fn every_fault_on_the_pose_and_the_links_at_once_flies_in_lockstep_exactly_as_in
 }
 
 #[test]
+fn a_rotor_off_in_lockstep_ends_as_a_crash_with_everything_written_and_replays_identical() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("quadrotor_crash");
+    let common = ["--world", "quadrotor", "--scenario", "hover", "--duration", "5", "--fault", "target=rotor,type=off,rotors=1,start=1,duration=10"];
+    let sim = attitude_rt(&[&["sim"][..], &common, &["--json", &scratch.arg("sim.json"), "--quiet"]].concat());
+    assert_eq!(sim.status.code(), Some(11), "{}", stderr(&sim));
+    let (json, csv, file) = (scratch.arg("run.json"), scratch.arg("run.csv"), scratch.arg("run.mcap"));
+    let run = attitude_rt(
+        &[
+            &["run", "--mode", "lockstep", "--rt", "off", "--prefix", &unique_prefix("quadrotor-crash")][..],
+            &common,
+            &["--json", &json, "--csv", &csv, "--record", &file, "--quiet"],
+        ]
+        .concat(),
+    );
+    // The crash's own exit code, from the plant (docs: README "Exit codes").
+    assert_eq!(run.status.code(), Some(11), "{}", stderr(&run));
+    let (run, sim) = (read_json(Path::new(&json)), read_json(&scratch.file("sim.json")));
+    assert_eq!((run["exit_cause"].as_str(), &run["crashed"]), (Some("crashed"), &sim["crashed"]));
+    assert!(run["exit_reason"].as_str().unwrap().starts_with("crashed at ") && run["tracking_pass"] == false, "{run}");
+    assert_plant_counters(&run);
+    // The crash is found in the truth at t_s, after the step of the sample before: the CSV
+    // holds every sample stepped, 0 to the one before; the recording replays identical.
+    let crashed_at = (run["crashed"]["t_s"].as_f64().unwrap() * 1000.0).round() as usize;
+    let rows = std::fs::read_to_string(&csv).unwrap().lines().count() - 1;
+    assert_eq!(rows, crashed_at, "rows 0..{crashed_at}");
+    let sides = replay_identical(&[&file]);
+    assert!(sides.len() == 2 && sides.iter().all(|(_, n)| *n > 1000), "{sides:?}");
+}
+
+#[test]
 fn run_world_quadrotor_in_lockstep_writes_the_csv_and_judgement_of_sim() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("quadrotor_run_lockstep");

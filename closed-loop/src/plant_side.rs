@@ -18,6 +18,8 @@ pub enum Progress {
     Finished,
     /// The run stopped early: the state or command left bounds, or the controller diverged.
     Diverged,
+    /// The run stopped early: the world's truth crashed ([`World::crashed`]).
+    Crashed,
 }
 
 /// The command the plant applies at one sample and why.
@@ -71,6 +73,7 @@ pub struct PlantSide<W: World> {
     replaced: u64,
     k: u64,
     diverged: Option<(f64, DivergedBy)>,
+    crashed: Option<(f64, &'static str)>,
     last_applied: Option<W::Command>,
     pending: VecDeque<W::Sample>,
     settled_before: u64,
@@ -94,6 +97,7 @@ impl<W: World> PlantSide<W> {
             replaced: 0,
             k: 0,
             diverged: None,
+            crashed: None,
             last_applied: None,
             pending: VecDeque::with_capacity(DIAGNOSTICS_WINDOW + 1),
             settled_before: 0,
@@ -269,6 +273,11 @@ impl<W: World> PlantSide<W> {
         if !bounded {
             return self.diverge(self.time(), DivergedBy::Plant);
         }
+        if let Some(why) = self.world.crashed() {
+            self.crashed = Some((self.time(), why));
+            self.world.ended(self.k, false);
+            return Progress::Crashed;
+        }
         Progress::Continue
     }
 
@@ -329,7 +338,7 @@ impl<W: World> PlantSide<W> {
     /// The run's summary over the samples logged so far, as completed (or diverged); a caller
     /// that ended it otherwise sets the exit cause.
     pub fn report(&self, config: &W::Config) -> W::Summary {
-        let end = LoopEnd { k: self.k, intervals: self.timing.intervals, replaced: self.replaced, diverged: self.diverged };
+        let end = LoopEnd { k: self.k, intervals: self.timing.intervals, replaced: self.replaced, diverged: self.diverged, crashed: self.crashed };
         self.world.summary(config, &end)
     }
 

@@ -103,7 +103,7 @@ impl FaultSchedule {
 }
 
 /// A fault from its one-line form `key=value,key=value,…` with the keys of `[[faults]]`
-/// (`axes` as names joined by `+`), e.g.
+/// (`axes` as names joined by `+`, `rotors` as numbers joined by `+`), e.g.
 /// `target=rate,type=bias,value=0.1,axes=roll,start=2,duration=0.5`; the error names the field.
 pub fn parse_fault(spec: &str) -> Result<FaultSpec, String> {
     let mut table = toml::Table::new();
@@ -112,6 +112,12 @@ pub fn parse_fault(spec: &str) -> Result<FaultSpec, String> {
         let (key, value) = (key.trim(), value.trim());
         let value = match key {
             "axes" => toml::Value::Array(value.split('+').map(|a| toml::Value::String(a.trim().to_string())).collect()),
+            "rotors" => toml::Value::Array(
+                value
+                    .split('+')
+                    .map(|r| r.trim().parse().map(toml::Value::Integer).map_err(|_| format!("fault `{spec}`: rotors are numbers 1 to 4 joined by +")))
+                    .collect::<Result<_, _>>()?,
+            ),
             "seed" => toml::Value::Integer(value.parse().map_err(|_| format!("fault `{spec}`: seed must be a whole number ≥ 0"))?),
             "target" | "type" => toml::Value::String(value.to_string()),
             _ => toml::Value::Float(value.parse().map_err(|_| format!("fault `{spec}`: {key} must be a number"))?),

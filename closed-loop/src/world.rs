@@ -39,6 +39,8 @@ pub struct LoopEnd {
     pub replaced: u64,
     /// When the run diverged [s], and who found it.
     pub diverged: Option<(f64, crate::DivergedBy)>,
+    /// When the world's truth crashed [s], and why ([`World::crashed`]).
+    pub crashed: Option<(f64, &'static str)>,
 }
 
 /// What a world's judge logs of one sample: its index and, once they came, the controller's
@@ -112,6 +114,11 @@ pub trait World: Sized {
     /// The run's summary.
     fn summary(&self, config: &Self::Config, end: &LoopEnd) -> Self::Summary;
 
+    /// Why the truth has crashed (it hit the ground, it turned over), which ends the run; a
+    /// world that cannot crash never does.
+    fn crashed(&self) -> Option<&'static str> {
+        None
+    }
     /// Whether a fault withholds sample `k`'s state from the controller.
     fn withholds_state(&self, _k: u64) -> bool {
         false

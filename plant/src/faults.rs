@@ -25,11 +25,14 @@ pub enum FaultTarget {
     StateLink,
     /// The torque samples on their way to the plant.
     TorqueLink,
+    /// The quadrotor's rotors named by `rotors`: the speed each is driven to.
+    Rotor,
 }
 
 impl FaultTarget {
     /// Every target, in the order of its wire code (docs/faults.md, "Live faults").
-    pub const ALL: [FaultTarget; 5] = [FaultTarget::Angle, FaultTarget::Rate, FaultTarget::Actuator, FaultTarget::StateLink, FaultTarget::TorqueLink];
+    pub const ALL: [FaultTarget; 6] =
+        [FaultTarget::Angle, FaultTarget::Rate, FaultTarget::Actuator, FaultTarget::StateLink, FaultTarget::TorqueLink, FaultTarget::Rotor];
 
     /// Its wire code: its place in [`FaultTarget::ALL`].
     pub fn code(self) -> u32 {
@@ -90,13 +93,16 @@ pub enum FaultType {
     Noise,
     /// Sensor: NaN.
     Garbage,
-    /// Sensor (either target): no state is published for the samples of the window.
+    /// Sensor (either target): no state is published for the samples of the window. Rotor: the
+    /// rotor is driven to 0 rad/s (it spins down through its motor lag).
     Off,
-    /// Actuator: `value` · the torque the plant would apply.
+    /// Actuator: `value` · the torque the plant would apply. Rotor: its speed · √`value`, so
+    /// that its thrust and drag torque are `value` times theirs at steady state.
     Effectiveness,
     /// Actuator: the torque the plant would apply + `value` [N·m].
     Offset,
-    /// Actuator: the torque the plant would apply, clamped to ±`value` [N·m].
+    /// Actuator: the torque the plant would apply, clamped to ±`value` [N·m]. Rotor: its speed
+    /// at most `value` [rad/s].
     Limit,
     /// Link: each sample of the window is dropped with probability `value`, seeded.
     Drop,
@@ -124,6 +130,34 @@ pub struct FaultSpec {
     /// Seed of `noise` and `drop` (default 1).
     #[serde(default = "one")]
     pub seed: u64,
+    /// The rotors a `rotor` fault hits, 1 to 4 (`rotors = [1, 3]`, `rotors=1+3`); none for the
+    /// other targets.
+    #[serde(default, with = "rotor_set", skip_serializing_if = "no_rotors")]
+    pub rotors: [bool; 4],
+}
+
+fn no_rotors(rotors: &[bool; 4]) -> bool {
+    !rotors.contains(&true)
+}
+
+/// `rotors` as a list of rotor numbers 1 to 4.
+mod rotor_set {
+    use serde::de::Error as _;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(rotors: &[bool; 4], serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_seq((1u32..=4).zip(rotors).filter(|(_, on)| **on).map(|(n, _)| n))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<[bool; 4], D::Error> {
+        let numbers = Vec::<i64>::deserialize(deserializer)?;
+        let mut rotors = [false; 4];
+        for n in numbers {
+            let i = usize::try_from(n - 1).ok().filter(|i| *i < 4).ok_or_else(|| D::Error::custom(format!("unknown rotor {n}: 1, 2, 3 or 4")))?;
+            rotors[i] = true;
+        }
+        Ok(rotors)
+    }
 }
 
 fn all_axes() -> [bool; 3] {
@@ -175,9 +209,16 @@ impl FaultSpec {
             Angle | Rate => matches!(self.kind, Bias | Scale | Stuck | Delay | Noise | Garbage | Off),
             Actuator => matches!(self.kind, Effectiveness | Stuck | Offset | Limit),
             StateLink | TorqueLink => matches!(self.kind, Drop | Delay),
+            Rotor => matches!(self.kind, Effectiveness | Stuck | Off | Limit),
         };
         if !fits {
-            return fail("type", "does not fit the target: angle and rate take bias, scale, stuck, delay, noise, garbage or off; actuator effectiveness, stuck, offset or limit; state_link and torque_link drop or delay");
+            return fail("type", "does not fit the target: angle and rate take bias, scale, stuck, delay, noise, garbage or off; actuator effectiveness, stuck, offset or limit; state_link and torque_link drop or delay; rotor effectiveness, stuck, off or limit");
+        }
+        if (self.target == Rotor) == no_rotors(&self.rotors) {
+            return fail("rotors", "names the rotors (1 to 4) of a rotor fault, and only of one");
+        }
+        if self.target == Rotor && self.kind == Effectiveness && !(0.0..=1.0).contains(&self.value) {
+            return fail("value", "of a rotor's effectiveness is a fraction in [0, 1]");
         }
         if !(self.start.is_finite() && self.start >= 0.0) {
             return fail("start", "must be a finite number of seconds ≥ 0");
@@ -262,6 +303,9 @@ pub struct Faults<C: Copy = [f64; 3]> {
     history: [AttitudeState; MAX_DELAY as usize + 1],
     held: [[f64; 3]; MAX_FAULTS],
     last_applied: [f64; 3],
+    /// The rotor speeds a rotor's `stuck` fault holds, and those the rotors were last driven to.
+    held_rotors: [[f64; 4]; MAX_FAULTS],
+    last_rotors: [f64; 4],
     /// The fresh commands of the last [`MAX_DELAY`] samples (`None`: none came), for delays.
     fresh: [Option<C>; MAX_DELAY as usize + 1],
     /// Which slots hold a fault taken live (while the run was running).
@@ -286,6 +330,8 @@ impl<C: Copy> Faults<C> {
             history: [initial; MAX_DELAY as usize + 1],
             held: [[0.0; 3]; MAX_FAULTS],
             last_applied: [0.0; 3],
+            held_rotors: [[0.0; 4]; MAX_FAULTS],
+            last_rotors: [0.0; 4],
             fresh: [None; MAX_DELAY as usize + 1],
             live: [false; MAX_FAULTS],
         };
@@ -431,6 +477,40 @@ impl<C: Copy> Faults<C> {
         self.last_applied = *airframe_torque;
     }
 
+    /// The speeds the quadrotor's rotors are driven to at sample `k` when the plant drives them
+    /// to `speeds` (its command after its clip) [rad/s]: the rotor faults in schedule order.
+    pub fn drive_rotors(&self, k: u64, speeds: &[f64; 4]) -> [f64; 4] {
+        let mut driven = *speeds;
+        for (i, spec) in self.specs.iter().enumerate() {
+            let Some(spec) = spec.filter(|s| s.target == FaultTarget::Rotor && s.covers(k, self.period_ns)) else { continue };
+            for rotor in (0..4).filter(|&r| spec.rotors[r]) {
+                driven[rotor] = match spec.kind {
+                    FaultType::Effectiveness => spec.value.sqrt() * driven[rotor],
+                    FaultType::Stuck => self.held_rotors[i][rotor],
+                    FaultType::Off => 0.0,
+                    FaultType::Limit => driven[rotor].min(spec.value),
+                    _ => driven[rotor],
+                };
+            }
+        }
+        driven
+    }
+
+    /// The schedule of a quadrotor whose rotors start at `speeds` [rad/s]: what a rotor's
+    /// `stuck` fault from sample 0 holds.
+    pub fn with_rotors(mut self, speeds: &[f64; 4]) -> Faults<C> {
+        self.last_rotors = *speeds;
+        let initial = self.history[ring(0)];
+        self.capture(0, &initial);
+        self
+    }
+
+    /// Sample `k`'s rotors were driven to `driven`: what a rotor's `stuck` fault starting at
+    /// k + 1 holds. Call before [`Faults::advance`] of the same sample.
+    pub fn rotors_driven(&mut self, driven: &[f64; 4]) {
+        self.last_rotors = *driven;
+    }
+
     /// After sample `k` was applied and the plant advanced to `next` (the truth of sample
     /// k + 1): keeps the truth for delays and what the `stuck` faults starting at k + 1 hold.
     pub fn advance(&mut self, k: u64, next: &AttitudeState) {
@@ -452,6 +532,7 @@ impl<C: Copy> Faults<C> {
                     FaultTarget::Rate => before.rate,
                     _ => self.last_applied,
                 };
+                self.held_rotors[i] = self.last_rotors;
             }
         }
     }

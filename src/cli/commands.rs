@@ -6,6 +6,7 @@ use super::quadrotor_sim::quadrotor_sim;
 use super::table::{format_controller, format_judged, format_plant, format_report, format_verdict};
 use super::Failure;
 use attitude_bridge::transport::DEFAULT_PREFIX;
+use attitude_closed_loop::paper::check_paper_fault;
 use attitude_closed_loop::quadrotor::{check_fault, FlightControl, QuadrotorWorld};
 use attitude_closed_loop::sim_config::SimConfig;
 use attitude_closed_loop::{simulate, simulate_observed, PaperWorld};
@@ -62,6 +63,11 @@ fn settings(scenario: &ScenarioArgs, apply: impl FnOnce(&mut Settings)) -> Resul
     let mut settings = scenario.resolve().map_err(Failure::Usage)?;
     apply(&mut settings);
     settings.validate().map_err(|e| Failure::Usage(e.to_string()))?;
+    if scenario.world == WorldChoice::Paper {
+        for (index, spec) in settings.config.faults.iter().enumerate() {
+            check_paper_fault(spec).map_err(|e| Failure::Usage(format!("faults[{index}].{} {}", e.field, e.requirement)))?;
+        }
+    }
     if scenario.world == WorldChoice::Quadrotor {
         let unread = paper_settings_given(&settings.config);
         if !unread.is_empty() {

@@ -92,14 +92,7 @@ fn name(value: &impl serde::Serialize) -> String {
 /// A fault in `--fault`'s form, which reads back as the same fault.
 pub fn spec_text(f: &FaultSpec) -> String {
     let axes: Vec<&str> = ["roll", "pitch", "yaw"].into_iter().zip(f.axes).filter(|(_, on)| *on).map(|(n, _)| n).collect();
-    format!(
-        "target={},type={},value={},axes={},start={},duration={},seed={}",
-        name(&f.target),
-        name(&f.kind),
-        f.value,
-        axes.join("+"),
-        f.start,
-        f.duration,
-        f.seed
-    )
+    let rotors: Vec<&str> = ["1", "2", "3", "4"].into_iter().zip(f.rotors).filter(|(_, on)| *on).map(|(n, _)| n).collect();
+    let which = if rotors.is_empty() { format!("axes={}", axes.join("+")) } else { format!("rotors={}", rotors.join("+")) };
+    format!("target={},type={},value={},{which},start={},duration={},seed={}", name(&f.target), name(&f.kind), f.value, f.start, f.duration, f.seed)
 }

@@ -94,9 +94,10 @@ fn closed_loop(args: &SimArgs, settings: &Settings) -> Result<(), Failure> {
     if let Some(csv) = csv {
         csv.finish().map_err(|e| Failure::Run(format!("writing CSV: {e}")))?;
     }
-    let (exit_cause, exit_reason) = match &simulated.aborted {
-        Some(reason) => (ExitCause::Aborted, reason.clone()),
-        None => (ExitCause::Completed, "completed".to_owned()),
+    let (exit_cause, exit_reason) = match (&simulated.aborted, &simulated.summary.crashed) {
+        (Some(reason), _) => (ExitCause::Aborted, reason.clone()),
+        (None, Some(crash)) => (ExitCause::Crashed, crash.reason()),
+        (None, None) => (ExitCause::Completed, "completed".to_owned()),
     };
     if let Some(tape) = tape {
         tape.finish(&exit_reason).map_err(|e| Failure::Run(e.to_string()))?;

@@ -400,7 +400,7 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
         match stepped.progress {
             Progress::Continue => Ok(Flow::Continue),
             Progress::Finished => Ok(Flow::Done),
-            Progress::Diverged => self.send_end().map(|()| Flow::Done),
+            Progress::Diverged | Progress::Crashed => self.send_end().map(|()| Flow::Done),
         }
     }
 

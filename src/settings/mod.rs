@@ -324,6 +324,12 @@ impl Settings {
             if !(j.settle_fraction > 0.0 && j.settle_fraction <= 1.0) {
                 return Err(invalid("flight.judge.settle_fraction", "must be in (0, 1]"));
             }
+            if !(j.ground_clearance.is_finite() && j.ground_clearance > 0.0) {
+                return Err(invalid("flight.judge.ground_clearance", "must be a finite number > 0 m"));
+            }
+            if !(j.crash_angle > 0.0 && j.crash_angle <= core::f64::consts::PI) {
+                return Err(invalid("flight.judge.crash_angle", "must be in (0, π] rad"));
+            }
         }
         self.config.validate()?;
         let t = &self.transport;

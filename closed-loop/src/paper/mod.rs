@@ -16,7 +16,7 @@ use crate::world::{FaultEdges, FaultedWorld, Logged, LoopEnd, Timing, World};
 use crate::{PlantSide, DIVERGENCE_LIMIT};
 use attitude_controller::{AxisDiagnostics, ControlInput, Design};
 use attitude_model::{AttitudeState, Reference};
-use attitude_plant::faults::{FaultSpec, Faults, InjectError, MAX_FAULTS};
+use attitude_plant::faults::{FaultSpec, FaultSpecError, FaultTarget, Faults, InjectError, MAX_FAULTS};
 use attitude_plant::Plant;
 use attitude_wire::samples::JudgeDescription;
 
@@ -110,6 +110,9 @@ impl World for PaperWorld {
 
     fn new(config: &SimConfig) -> Result<PaperWorld, SimConfigError> {
         config.validate()?;
+        for (index, spec) in config.faults.iter().enumerate() {
+            check_paper_fault(spec).map_err(|error| SimConfigError::Fault { index, error })?;
+        }
         let design = Design::new(&config.controller).map_err(SimConfigError::Controller)?;
         let reference = Reference::new(&config.controller.reference);
         let spec = JudgeSpec {
@@ -260,13 +263,22 @@ impl World for PaperWorld {
     }
 }
 
-/// Its faults are the schedule's, every target.
+/// Whether the paper's airframe takes `spec`: every target but the quadrotor's rotors.
+pub fn check_paper_fault(spec: &FaultSpec) -> Result<(), FaultSpecError> {
+    match spec.target {
+        FaultTarget::Rotor => Err(FaultSpecError { field: "target", requirement: "rotor is the quadrotor's; the paper's airframe has the actuator" }),
+        _ => Ok(()),
+    }
+}
+
+/// Its faults are the schedule's, every target but the rotors.
 impl FaultedWorld for PaperWorld {
     fn fault_slots(&self) -> &[Option<FaultSpec>; MAX_FAULTS] {
         self.faults.slots()
     }
 
     fn inject(&mut self, spec: FaultSpec, k: u64) -> Result<u64, InjectError> {
+        check_paper_fault(&spec).map_err(InjectError::Invalid)?;
         self.faults.add_live(spec, k)
     }
 

@@ -1,19 +1,20 @@
-//! The quadrotor's faults: which of the schedule's targets it takes (the pose's sensors and the
-//! links), and its judgement of each fault from its truth, the position error per world axis
+//! The quadrotor's faults: which of the schedule's targets it takes (the pose's sensors, its
+//! rotors and the links), and its judgement of each fault from its truth, the position error per world axis
 //! against the judge's position tolerance and the attitude (docs/faults.md, "The quadrotor").
 
 use crate::fault_judge::{FaultJudgement, Stretch};
+use crate::world::LoopEnd;
 use attitude_plant::faults::{FaultSpec, FaultSpecError, FaultTarget};
 use serde::{Deserialize, Serialize};
 
-/// Whether the quadrotor takes `spec`: every target but the actuator's (its rotors have their
-/// own faults yet to come), with the spec's own checks.
+/// Whether the quadrotor takes `spec`: every target but the paper's actuator (its rotors have
+/// the `rotor` target), with the spec's own checks.
 pub fn check_fault(spec: &FaultSpec) -> Result<(), FaultSpecError> {
     spec.validate()?;
     match spec.target {
         FaultTarget::Actuator => Err(FaultSpecError {
             field: "target",
-            requirement: "actuator is the paper world's; the quadrotor takes angle, rate, state_link and torque_link",
+            requirement: "actuator is the paper world's; the quadrotor takes angle, rate, rotor, state_link and torque_link",
         }),
         _ => Ok(()),
     }
@@ -68,18 +69,23 @@ pub struct FlightFaultJudgement {
     pub back_within_tolerance_s: [Option<f64>; 3],
     /// Whether the run diverged during the window.
     pub diverged_in_window: bool,
+    /// Whether the airframe crashed during the window.
+    pub crashed_in_window: bool,
     /// Whether the miss policy `abort` ended the run during the window.
     pub aborted_in_window: bool,
 }
 
-impl From<FaultJudgement> for FlightFaultJudgement {
-    fn from(j: FaultJudgement) -> FlightFaultJudgement {
+impl FlightFaultJudgement {
+    /// The fault judge's judgement `j` of a run that ended as `end` says: a run that ended
+    /// early in the window, not aborted, diverged or crashed.
+    pub fn of(j: FaultJudgement, end: &LoopEnd) -> FlightFaultJudgement {
         FlightFaultJudgement {
             fault: j.fault,
             during: j.during.into(),
             after: j.after.into(),
             back_within_tolerance_s: j.back_within_barrier_s,
-            diverged_in_window: j.diverged_in_window,
+            diverged_in_window: j.diverged_in_window && end.crashed.is_none(),
+            crashed_in_window: j.diverged_in_window && end.crashed.is_some(),
             aborted_in_window: j.aborted_in_window,
         }
     }

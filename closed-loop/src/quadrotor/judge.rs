@@ -26,12 +26,43 @@ pub struct JudgeLimits {
     pub settle_fraction: f64,
     /// The barrier width j9 per axis that λ1 must stay inside in `attitude` [rad].
     pub j9: [f64; 3],
+    /// How far below the scenario's origin the ground plane lies [m]: the truth below it,
+    /// descending, is a crash.
+    pub ground_clearance: f64,
+    /// The hard limit on |roll| and |pitch| [rad]: beyond it the airframe has turned over, a
+    /// crash.
+    pub crash_angle: f64,
 }
 
 impl Default for JudgeLimits {
-    /// 0.6 rad; 0.1 m; 0.25 m; the last 20 %; the paper's j9.
+    /// 0.6 rad; 0.1 m; 0.25 m; the last 20 %; the paper's j9; the ground 1 m below the origin;
+    /// a crash beyond 80°.
     fn default() -> JudgeLimits {
-        JudgeLimits { angle_limit: 0.6, position_tolerance: 0.1, circle_tolerance: 0.25, settle_fraction: 0.2, j9: [0.05, 0.035, 0.01] }
+        JudgeLimits {
+            angle_limit: 0.6,
+            position_tolerance: 0.1,
+            circle_tolerance: 0.25,
+            settle_fraction: 0.2,
+            j9: [0.05, 0.035, 0.01],
+            ground_clearance: 1.0,
+            crash_angle: 80f64.to_radians(),
+        }
+    }
+}
+
+/// A crash: when the run ended on it and why.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Crash {
+    /// Simulation time of the first sample found crashed [s].
+    pub t_s: f64,
+    /// Why: below the ground plane, or turned over.
+    pub cause: String,
+}
+
+impl Crash {
+    /// The run's exit reason: when and why it crashed.
+    pub fn reason(&self) -> String {
+        format!("crashed at {:.3} s: {}", self.t_s, self.cause)
     }
 }
 
@@ -113,6 +144,9 @@ pub struct QuadrotorSummary {
     pub tracking_pass: bool,
     /// Why it did not, or what it met.
     pub tracking_verdict: String,
+    /// When the airframe crashed [s] and why (absent if it did not).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub crashed: Option<Crash>,
     /// The judgement of each scheduled fault, in schedule order (absent without faults).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub faults: Vec<FlightFaultJudgement>,
@@ -244,6 +278,7 @@ impl Judge {
             ended_early,
             tracking_pass,
             tracking_verdict,
+            crashed: end.crashed.map(|(t_s, why)| Crash { t_s, cause: why.to_string() }),
             faults,
         }
     }
@@ -259,6 +294,9 @@ impl Judge {
         let tilt = self.max_tilt[0].max(self.max_tilt[1]);
         if let Some((t, by)) = end.diverged {
             return (false, format!("diverged at {t:.3} s ({})", by.name()));
+        }
+        if let Some((t, why)) = end.crashed {
+            return (false, format!("crashed at {t:.3} s: {why}"));
         }
         if ended_early {
             return (false, format!("ended at sample {} of {}", end.k, end.intervals));

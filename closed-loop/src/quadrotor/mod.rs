@@ -11,7 +11,7 @@ mod world;
 
 pub use control::{FlightControl, FlightDiagnostics};
 pub use faults::{check_fault, FlightFaultJudgement, FlightStretch};
-pub use judge::{AttitudeJudgement, JudgeLimits, PositionJudgement, QuadrotorSummary, RotorSaturation};
+pub use judge::{AttitudeJudgement, Crash, JudgeLimits, PositionJudgement, QuadrotorSummary, RotorSaturation};
 pub use maneuver::{Maneuver, Reference6};
 pub use world::{QuadMeasurement, QuadSample, QuadrotorWorld};
 

@@ -2,7 +2,7 @@
 //! scenario's wrench, measured as pose (and IMU) through the sensor faults, and judged by
 //! [`Judge`] and, per fault, by the fault judge.
 
-use super::faults::check_fault;
+use super::faults::{check_fault, FlightFaultJudgement};
 use super::judge::Judge;
 use super::maneuver::Reference6;
 use super::{FlightDiagnostics, QuadrotorRun, QuadrotorRunError, QuadrotorSummary};
@@ -163,7 +163,7 @@ impl World for QuadrotorWorld {
         for (index, spec) in run.faults.iter().enumerate() {
             check_fault(spec).map_err(|e| QuadrotorRunError::Fault(index, e))?;
         }
-        let faults = Faults::new(run.faults.0, timing.period_ns, attitude_of(&euler, &quad));
+        let faults = Faults::new(run.faults.0, timing.period_ns, attitude_of(&euler, &quad)).with_rotors(&part(quad.state(), ROTOR));
         let fault_judge = FaultJudge::new(timing.period_ns, [run.limits.position_tolerance; 3]);
         Ok(QuadrotorWorld { origin, hover, run: *run, quad, timing, imu, euler, reference, judge, faults, fault_judge })
     }
@@ -250,7 +250,9 @@ impl World for QuadrotorWorld {
 
     fn step(&mut self, k: u64, t: f64, command: &[f64; 4]) -> bool {
         let external = self.run.maneuver.disturbance(t, &self.euler, &part(self.quad.state(), RATE), &self.quad.airframe().inertia);
-        self.quad.step_under(command, external.as_ref());
+        let driven = self.faults.drive_rotors(k, &self.quad.clip(command));
+        self.faults.rotors_driven(&driven);
+        self.quad.step_driven(&driven, external.as_ref());
         if let Some((reference, setpoints)) = self.reference.as_mut() {
             for (i, &theta_d) in setpoints.iter().enumerate() {
                 let r = reference.command(theta_d);
@@ -269,8 +271,20 @@ impl World for QuadrotorWorld {
     }
 
     fn summary(&self, run: &QuadrotorRun, end: &LoopEnd) -> QuadrotorSummary {
-        let faults = self.fault_judge.finish(self.faults.slots()).into_iter().map(Into::into).collect();
+        let faults = self.fault_judge.finish(self.faults.slots()).into_iter().map(|j| FlightFaultJudgement::of(j, end)).collect();
         self.judge.summary(run, end, part(self.quad.state(), POS), faults)
+    }
+
+    /// Below the ground plane (`ground_clearance` under the origin) while descending, or
+    /// |roll| or |pitch| beyond `crash_angle`.
+    fn crashed(&self) -> Option<&'static str> {
+        let x = self.quad.state();
+        let limits = &self.run.limits;
+        if x[POS + 2] < self.origin[2] - limits.ground_clearance && x[VEL + 2] < 0.0 {
+            return Some("below the ground plane, descending");
+        }
+        (self.euler[0].abs() > limits.crash_angle || self.euler[1].abs() > limits.crash_angle)
+            .then_some("turned over: |roll| or |pitch| beyond the crash angle")
     }
 
     fn withholds_state(&self, k: u64) -> bool {
@@ -294,8 +308,8 @@ impl World for QuadrotorWorld {
     }
 }
 
-/// Its faults are the schedule's on the pose's sensors (`angle`, `rate`) and the links; the
-/// actuator's are refused ([`check_fault`]).
+/// Its faults are the schedule's on the pose's sensors (`angle`, `rate`), its rotors and the
+/// links; the paper's actuator's are refused ([`check_fault`]).
 impl FaultedWorld for QuadrotorWorld {
     fn fault_slots(&self) -> &[Option<FaultSpec>; MAX_FAULTS] {
         self.faults.slots()

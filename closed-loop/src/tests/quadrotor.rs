@@ -150,3 +150,42 @@ fn an_angle_fault_moves_the_published_euler_angles_and_their_quaternion_and_noth
     let refused = simulate_quadrotor(&actuator, |_| Ok(()));
     assert!(matches!(refused, Err(crate::SimulateError::Config(QuadrotorRunError::Fault(1, e))) if e.field == "target"), "{refused:?}");
 }
+
+#[test]
+fn a_rotor_fault_drives_its_rotors_as_documented_and_a_rotor_off_ends_the_flight_as_a_crash() {
+    // Instant motors: the truth's rotor speeds at sample k + 1 are what interval k drove them to.
+    let mut run = QuadrotorRun { duration: 3.0, ..QuadrotorRun::default() };
+    run.airframe.tau_m = 0.0;
+    let (lo, hi) = (run.airframe.omega_min, run.airframe.omega_max);
+    let clip = |c: f64| c.max(lo).min(hi);
+    let specs = [
+        "target=rotor,type=effectiveness,value=0.25,rotors=1,start=0.5,duration=0.1",
+        "target=rotor,type=limit,value=600,rotors=2+4,start=0.5,duration=0.1",
+        "target=rotor,type=stuck,rotors=3,start=0.5,duration=0.1",
+        "target=rotor,type=off,rotors=1,start=1,duration=10",
+    ];
+    let mut samples = Vec::new();
+    let flown = simulate_quadrotor(&with_faults(run, &specs), |s| {
+        samples.push(*s);
+        Ok(())
+    })
+    .unwrap();
+    let held = samples[499].command.map(clip)[2];
+    for k in 500..600 {
+        let (driven, next) = (samples[k].command.map(clip), samples[k + 1].rotors);
+        assert_eq!(next, [0.5 * driven[0], driven[1].min(600.0), held, driven[3].min(600.0)], "sample {k}");
+    }
+    assert_eq!(samples[601].rotors[0], samples[600].command.map(clip)[0], "the window ended");
+    // One rotor off: four fixed rotors cannot hold the attitude; the run ends, named a crash.
+    assert_eq!(samples[1001].rotors[0], 0.0);
+    let crash = flown.summary.crashed.as_ref().expect("a crash");
+    assert!(crash.t_s > 1.0 && crash.t_s < 3.0 && crash.cause.starts_with("turned over"), "{crash:?}");
+    assert!(!flown.summary.tracking_pass && flown.summary.tracking_verdict.starts_with("crashed at"), "{}", flown.summary.tracking_verdict);
+    assert!(flown.summary.faults[3].crashed_in_window && !flown.summary.faults[3].diverged_in_window);
+    // The paper's airframe has no rotors: refused before it starts.
+    let paper = crate::sim_config::SimConfig { faults: with_faults(run, &specs[3..]).faults, ..crate::sim_config::SimConfig::default() };
+    assert!(matches!(
+        crate::simulate(&paper, |_| Ok(())),
+        Err(crate::SimulateError::Config(crate::sim_config::SimConfigError::Fault { index: 0, .. }))
+    ));
+}

@@ -351,7 +351,13 @@ impl Quadrotor {
 
     /// [`Quadrotor::step`] with an `external` wrench held over the interval too.
     pub fn step_under(&mut self, command: &[f64; 4], external: Option<&External>) {
-        let command = self.clip(command);
+        self.step_driven(&self.clip(command), external);
+    }
+
+    /// [`Quadrotor::step_under`] with the rotors driven to `speeds` as they are, not clipped (a
+    /// rotor fault may drive one below ω_min, to a stop) [rad/s].
+    pub fn step_driven(&mut self, speeds: &[f64; 4], external: Option<&External>) {
+        let command = *speeds;
         let instant = self.airframe.tau_m == 0.0;
         if instant {
             self.x[ROTOR..ROTOR + 4].copy_from_slice(&command);
