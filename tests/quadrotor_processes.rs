@@ -139,11 +139,40 @@ fn a_rotor_off_in_lockstep_ends_as_a_crash_with_everything_written_and_replays_i
     assert!(sides.len() == 2 && sides.iter().all(|(_, n)| *n > 1000), "{sides:?}");
 }
 
+/// Every rotor and IMU fault type, and two link faults, as `[[faults]]` tables' bodies.
+const ROTOR_AND_IMU_FAULTS: [&str; 16] = [
+    "target = \"rotor\"\ntype = \"effectiveness\"\nvalue = 0.8\nrotors = [2]\nstart = 0.2\nduration = 0.2",
+    "target = \"rotor\"\ntype = \"stuck\"\nrotors = [3]\nstart = 0.5\nduration = 0.1",
+    "target = \"rotor\"\ntype = \"limit\"\nvalue = 700.0\nrotors = [1, 3]\nstart = 0.7\nduration = 0.2",
+    "target = \"rotor\"\ntype = \"off\"\nrotors = [4]\nstart = 1.0\nduration = 0.01",
+    "target = \"gyro\"\ntype = \"bias\"\nvalue = 0.05\naxes = [\"roll\"]\nstart = 1.1\nduration = 0.2",
+    "target = \"gyro\"\ntype = \"scale\"\nvalue = 1.1\nstart = 1.2\nduration = 0.2",
+    "target = \"gyro\"\ntype = \"noise\"\nvalue = 0.01\nstart = 1.4\nduration = 0.2",
+    "target = \"gyro\"\ntype = \"stuck\"\nstart = 1.6\nduration = 0.1",
+    "target = \"gyro\"\ntype = \"delay\"\nvalue = 3.0\nstart = 1.8\nduration = 0.1",
+    "target = \"accel\"\ntype = \"bias\"\nvalue = 0.2\nstart = 1.1\nduration = 0.2",
+    "target = \"accel\"\ntype = \"scale\"\nvalue = 0.9\nstart = 1.3\nduration = 0.2",
+    "target = \"accel\"\ntype = \"noise\"\nvalue = 0.1\nstart = 1.5\nduration = 0.2",
+    "target = \"accel\"\ntype = \"stuck\"\naxes = [\"yaw\"]\nstart = 1.7\nduration = 0.1",
+    "target = \"accel\"\ntype = \"delay\"\nvalue = 2.0\nstart = 1.9\nduration = 0.1",
+    "target = \"torque_link\"\ntype = \"delay\"\nvalue = 2.0\nstart = 2.1\nduration = 0.2",
+    "target = \"state_link\"\ntype = \"delay\"\nvalue = 3.0\nstart = 2.4\nduration = 0.2",
+];
+
 #[test]
 fn run_world_quadrotor_in_lockstep_writes_the_csv_and_judgement_of_sim() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("quadrotor_run_lockstep");
-    let common = ["--world", "quadrotor", "--scenario", "gust", "--controller", "bsmc", "--duration", "3"];
+    // The IMU on, and every rotor and IMU fault type at once, with two link delays (which
+    // withhold no state): sixteen, as many as a run holds. The published states (IMU included)
+    // and commands must be sim's.
+    std::fs::write(
+        scratch.file("faults.toml"),
+        format!("[quadrotor]\nimu = true\n{}", ROTOR_AND_IMU_FAULTS.map(|f| format!("[[faults]]\n{f}\n")).concat()),
+    )
+    .unwrap();
+    let config = scratch.arg("faults.toml");
+    let common = ["--world", "quadrotor", "--scenario", "gust", "--controller", "bsmc", "--duration", "3", "--config", &config];
     let (run_file, sim_file) = (scratch.arg("run.mcap"), scratch.arg("sim.mcap"));
     let sim = attitude_rt(
         &[&["sim"][..], &common, &["--csv", &scratch.arg("sim.csv"), "--json", &scratch.arg("sim.json"), "--record", &sim_file, "--quiet"]].concat(),
@@ -177,7 +206,8 @@ fn run_world_quadrotor_in_lockstep_writes_the_csv_and_judgement_of_sim() {
     }
     assert_eq!((run["world"].as_str(), run["judged_law"].as_str()), (Some("quadrotor"), Some("bsmc")));
     assert_recorded_as_sim(&run_file, &sim_file);
-    assert_decoded_as_the_csv(&run_file, &run, &scratch.file("run.csv"));
+    // The state_link delay (2.4 s to 2.6 s) publishes earlier samples' poses under later numbers.
+    assert_decoded_as_the_csv(&run_file, &run, &scratch.file("run.csv"), 2400..2600);
 }
 
 /// The lockstep run's recording has sim's published states and sent rotor commands (its stamps
@@ -204,8 +234,9 @@ fn assert_recorded_as_sim(run_file: &str, sim_file: &str) {
 }
 
 /// The Python `mcap` packages decode every message of `file` from its own definitions: the
-/// counts are the report's, the positions and the rotor commands the CSV's, exact f64.
-fn assert_decoded_as_the_csv(file: &str, report: &serde_json::Value, csv: &Path) {
+/// counts are the report's, the positions (but those of the samples a state-link delay sent
+/// late, `delayed`) and the rotor commands the CSV's, exact f64.
+fn assert_decoded_as_the_csv(file: &str, report: &serde_json::Value, csv: &Path, delayed: std::ops::Range<usize>) {
     let decoded = read_with_python(file);
     for (topic, written) in report["recording"]["written"].as_object().unwrap() {
         assert_eq!(decoded["counts"][topic].as_u64().unwrap_or(0), written.as_u64().unwrap(), "{topic}");
@@ -217,7 +248,9 @@ fn assert_decoded_as_the_csv(file: &str, report: &serde_json::Value, csv: &Path)
         let column = csv_column(csv, name);
         for state in states {
             let k = state["seq"].as_u64().unwrap() as usize;
-            assert_eq!(exact(&state["position"][axis]), column[k].1.to_bits(), "{name} at {k}");
+            if !delayed.contains(&k) {
+                assert_eq!(exact(&state["position"][axis]), column[k].1.to_bits(), "{name} at {k}");
+            }
         }
     }
     // c1..c4 are the commands applied over the interval that starts at the row's sample.

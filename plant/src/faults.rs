@@ -27,12 +27,24 @@ pub enum FaultTarget {
     TorqueLink,
     /// The quadrotor's rotors named by `rotors`: the speed each is driven to.
     Rotor,
+    /// The quadrotor IMU's gyro, on its x, y, z axes (named `roll`, `pitch`, `yaw`).
+    Gyro,
+    /// The quadrotor IMU's accelerometer, on its x, y, z axes (named `roll`, `pitch`, `yaw`).
+    Accel,
 }
 
 impl FaultTarget {
     /// Every target, in the order of its wire code (docs/faults.md, "Live faults").
-    pub const ALL: [FaultTarget; 6] =
-        [FaultTarget::Angle, FaultTarget::Rate, FaultTarget::Actuator, FaultTarget::StateLink, FaultTarget::TorqueLink, FaultTarget::Rotor];
+    pub const ALL: [FaultTarget; 8] = [
+        FaultTarget::Angle,
+        FaultTarget::Rate,
+        FaultTarget::Actuator,
+        FaultTarget::StateLink,
+        FaultTarget::TorqueLink,
+        FaultTarget::Rotor,
+        FaultTarget::Gyro,
+        FaultTarget::Accel,
+    ];
 
     /// Its wire code: its place in [`FaultTarget::ALL`].
     pub fn code(self) -> u32 {
@@ -210,9 +222,10 @@ impl FaultSpec {
             Actuator => matches!(self.kind, Effectiveness | Stuck | Offset | Limit),
             StateLink | TorqueLink => matches!(self.kind, Drop | Delay),
             Rotor => matches!(self.kind, Effectiveness | Stuck | Off | Limit),
+            Gyro | Accel => matches!(self.kind, Bias | Scale | Stuck | Delay | Noise),
         };
         if !fits {
-            return fail("type", "does not fit the target: angle and rate take bias, scale, stuck, delay, noise, garbage or off; actuator effectiveness, stuck, offset or limit; state_link and torque_link drop or delay; rotor effectiveness, stuck, off or limit");
+            return fail("type", "does not fit the target: angle and rate take bias, scale, stuck, delay, noise, garbage or off; actuator effectiveness, stuck, offset or limit; state_link and torque_link drop or delay; rotor effectiveness, stuck, off or limit; gyro and accel bias, scale, stuck, delay or noise");
         }
         if (self.target == Rotor) == no_rotors(&self.rotors) {
             return fail("rotors", "names the rotors (1 to 4) of a rotor fault, and only of one");
@@ -256,7 +269,7 @@ impl FaultSpec {
         start <= t && t < end
     }
 
-    /// Whether it acts on the measurement the controller gets.
+    /// Whether it acts on the pose the controller gets (the IMU's faults act on the IMU).
     pub fn is_sensor(&self) -> bool {
         matches!(self.target, FaultTarget::Angle | FaultTarget::Rate)
     }
@@ -301,6 +314,9 @@ pub struct Faults<C: Copy = [f64; 3]> {
     specs: [Option<FaultSpec>; MAX_FAULTS],
     period_ns: u64,
     history: [AttitudeState; MAX_DELAY as usize + 1],
+    /// The IMU readings of the last [`MAX_DELAY`] samples, gyro as `angle` and accelerometer as
+    /// `rate`, for the IMU's delays.
+    imu_history: [AttitudeState; MAX_DELAY as usize + 1],
     held: [[f64; 3]; MAX_FAULTS],
     last_applied: [f64; 3],
     /// The rotor speeds a rotor's `stuck` fault holds, and those the rotors were last driven to.
@@ -328,6 +344,7 @@ impl<C: Copy> Faults<C> {
             specs,
             period_ns,
             history: [initial; MAX_DELAY as usize + 1],
+            imu_history: [AttitudeState::default(); MAX_DELAY as usize + 1],
             held: [[0.0; 3]; MAX_FAULTS],
             last_applied: [0.0; 3],
             held_rotors: [[0.0; 4]; MAX_FAULTS],
@@ -393,10 +410,23 @@ impl<C: Copy> Faults<C> {
     /// schedule order, each on the value the previous left (`stuck` and `delay` replace it with
     /// an earlier truth).
     pub fn measure(&self, k: u64, truth: &AttitudeState) -> AttitudeState {
+        self.measured(k, truth, [FaultTarget::Angle, FaultTarget::Rate], &self.history)
+    }
+
+    /// What the quadrotor's IMU reads at sample `k` when it would read `reading` (gyro as
+    /// `angle`, accelerometer as `rate`): the `gyro` and `accel` faults, as [`Faults::measure`]
+    /// applies the pose's.
+    pub fn measure_imu(&self, k: u64, reading: &AttitudeState) -> AttitudeState {
+        self.measured(k, reading, [FaultTarget::Gyro, FaultTarget::Accel], &self.imu_history)
+    }
+
+    /// `truth` through the faults on `targets` (the first acting on `angle`, the second on
+    /// `rate`), delays reading `history`.
+    fn measured(&self, k: u64, truth: &AttitudeState, targets: [FaultTarget; 2], history: &[AttitudeState; MAX_DELAY as usize + 1]) -> AttitudeState {
         let mut measured = *truth;
         for (i, spec) in self.specs.iter().enumerate() {
-            let Some(spec) = spec.filter(|s| s.is_sensor() && s.covers(k, self.period_ns)) else { continue };
-            let rate = spec.target == FaultTarget::Rate;
+            let Some(spec) = spec.filter(|s| targets.contains(&s.target) && s.covers(k, self.period_ns)) else { continue };
+            let rate = spec.target == targets[1];
             for axis in (0..3).filter(|&a| spec.axes[a]) {
                 let value = if rate { &mut measured.rate[axis] } else { &mut measured.angle[axis] };
                 *value = match spec.kind {
@@ -404,7 +434,7 @@ impl<C: Copy> Faults<C> {
                     FaultType::Scale => spec.value * *value,
                     FaultType::Stuck => self.held[i][axis],
                     FaultType::Delay => {
-                        let past = &self.history[ring(k.saturating_sub(spec.value as u64))];
+                        let past = &history[ring(k.saturating_sub(spec.value as u64))];
                         if rate {
                             past.rate[axis]
                         } else {
@@ -505,6 +535,21 @@ impl<C: Copy> Faults<C> {
         self
     }
 
+    /// The schedule of a quadrotor whose IMU first reads `reading` (gyro as `angle`,
+    /// accelerometer as `rate`): what an IMU's `stuck` fault from sample 0 holds.
+    pub fn with_imu(mut self, reading: &AttitudeState) -> Faults<C> {
+        self.imu_history = [*reading; MAX_DELAY as usize + 1];
+        let initial = self.history[ring(0)];
+        self.capture(0, &initial);
+        self
+    }
+
+    /// The IMU reads `next` at sample k + 1 (before its faults): kept for the IMU's delays and
+    /// `stuck` faults. Call with [`Faults::advance`] of sample `k`, after it.
+    pub fn advance_imu(&mut self, k: u64, next: &AttitudeState) {
+        self.imu_history[ring(k + 1)] = *next;
+    }
+
     /// Sample `k`'s rotors were driven to `driven`: what a rotor's `stuck` fault starting at
     /// k + 1 holds. Call before [`Faults::advance`] of the same sample.
     pub fn rotors_driven(&mut self, driven: &[f64; 4]) {
@@ -521,8 +566,10 @@ impl<C: Copy> Faults<C> {
     }
 
     /// For every `stuck` fault whose window begins at sample `k`: holds `before` (the truth of
-    /// the sample before, or the initial state at k = 0), or the torque last applied.
+    /// the sample before, or the initial state at k = 0), the IMU's reading of that sample, or
+    /// the torque last applied.
     fn capture(&mut self, k: u64, before: &AttitudeState) {
+        let imu = self.imu_history[ring(k.saturating_sub(1))];
         for (i, spec) in self.specs.iter().enumerate() {
             let Some(spec) = spec.filter(|s| s.kind == FaultType::Stuck) else { continue };
             let begins = spec.covers(k, self.period_ns) && (k == 0 || !spec.covers(k - 1, self.period_ns));
@@ -530,6 +577,8 @@ impl<C: Copy> Faults<C> {
                 self.held[i] = match spec.target {
                     FaultTarget::Angle => before.angle,
                     FaultTarget::Rate => before.rate,
+                    FaultTarget::Gyro => imu.angle,
+                    FaultTarget::Accel => imu.rate,
                     _ => self.last_applied,
                 };
                 self.held_rotors[i] = self.last_rotors;

@@ -77,7 +77,8 @@ fn settings(scenario: &ScenarioArgs, apply: impl FnOnce(&mut Settings)) -> Resul
             )));
         }
         for (index, spec) in settings.config.faults.iter().enumerate() {
-            check_fault(spec).map_err(|e| Failure::Usage(format!("faults[{index}].{} {}", e.field, e.requirement)))?;
+            check_fault(spec, settings.quadrotor.unwrap_or_default().imu)
+                .map_err(|e| Failure::Usage(format!("faults[{index}].{} {}", e.field, e.requirement)))?;
         }
     }
     Ok(settings)

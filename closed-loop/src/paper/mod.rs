@@ -263,10 +263,13 @@ impl World for PaperWorld {
     }
 }
 
-/// Whether the paper's airframe takes `spec`: every target but the quadrotor's rotors.
+/// Whether the paper's airframe takes `spec`: every target but the quadrotor's rotors and IMU.
 pub fn check_paper_fault(spec: &FaultSpec) -> Result<(), FaultSpecError> {
     match spec.target {
-        FaultTarget::Rotor => Err(FaultSpecError { field: "target", requirement: "rotor is the quadrotor's; the paper's airframe has the actuator" }),
+        FaultTarget::Rotor | FaultTarget::Gyro | FaultTarget::Accel => Err(FaultSpecError {
+            field: "target",
+            requirement: "rotor, gyro and accel are the quadrotor's; the paper's airframe has the actuator, angle and rate",
+        }),
         _ => Ok(()),
     }
 }

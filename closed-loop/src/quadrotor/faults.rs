@@ -7,15 +7,19 @@ use crate::world::LoopEnd;
 use attitude_plant::faults::{FaultSpec, FaultSpecError, FaultTarget};
 use serde::{Deserialize, Serialize};
 
-/// Whether the quadrotor takes `spec`: every target but the paper's actuator (its rotors have
-/// the `rotor` target), with the spec's own checks.
-pub fn check_fault(spec: &FaultSpec) -> Result<(), FaultSpecError> {
+/// Whether the quadrotor takes `spec`, its IMU on or not (`imu`): every target but the
+/// paper's actuator (its rotors have the `rotor` target), the IMU's only with the IMU on, with
+/// the spec's own checks.
+pub fn check_fault(spec: &FaultSpec, imu: bool) -> Result<(), FaultSpecError> {
     spec.validate()?;
     match spec.target {
         FaultTarget::Actuator => Err(FaultSpecError {
             field: "target",
-            requirement: "actuator is the paper world's; the quadrotor takes angle, rate, rotor, state_link and torque_link",
+            requirement: "actuator is the paper world's; the quadrotor takes angle, rate, rotor, gyro, accel, state_link and torque_link",
         }),
+        FaultTarget::Gyro | FaultTarget::Accel if !imu => {
+            Err(FaultSpecError { field: "target", requirement: "gyro and accel act on the IMU, which is off: set imu = true in [quadrotor]" })
+        }
         _ => Ok(()),
     }
 }

@@ -124,6 +124,11 @@ impl QuadrotorWorld {
     }
 }
 
+/// An IMU sample as the IMU's faults take it: the gyro as `angle`, the accelerometer as `rate`.
+fn reading_of(s: &ImuSample) -> AttitudeState {
+    AttitudeState { angle: s.gyro, rate: s.accel }
+}
+
 /// The truth's attitude as the sensor faults take it: roll, pitch, yaw and the body rates.
 fn attitude_of(euler: &[f64; 3], quad: &Quadrotor) -> AttitudeState {
     AttitudeState { angle: *euler, rate: part(quad.state(), RATE) }
@@ -161,9 +166,11 @@ impl World for QuadrotorWorld {
         let judge = Judge::new(run, run.intervals());
         let (origin, hover, euler) = (run.airframe.position, [run.airframe.hover_speed(); 4], euler_of(&quad));
         for (index, spec) in run.faults.iter().enumerate() {
-            check_fault(spec).map_err(|e| QuadrotorRunError::Fault(index, e))?;
+            check_fault(spec, run.airframe.imu).map_err(|e| QuadrotorRunError::Fault(index, e))?;
         }
-        let faults = Faults::new(run.faults.0, timing.period_ns, attitude_of(&euler, &quad)).with_rotors(&part(quad.state(), ROTOR));
+        let faults = Faults::new(run.faults.0, timing.period_ns, attitude_of(&euler, &quad))
+            .with_rotors(&part(quad.state(), ROTOR))
+            .with_imu(&imu.map(|s| reading_of(&s)).unwrap_or_default());
         let fault_judge = FaultJudge::new(timing.period_ns, [run.limits.position_tolerance; 3]);
         Ok(QuadrotorWorld { origin, hover, run: *run, quad, timing, imu, euler, reference, judge, faults, fault_judge })
     }
@@ -190,7 +197,10 @@ impl World for QuadrotorWorld {
             quaternion: if angle_fault { quaternion_of_euler(&measured.angle) } else { part(x, QUAT) },
             euler: measured.angle,
             rates: measured.rate,
-            imu: self.imu,
+            imu: self.imu.map(|s| {
+                let read = self.faults.measure_imu(k, &reading_of(&s));
+                ImuSample { gyro: read.angle, accel: read.rate }
+            }),
             reference: self.run.maneuver.reference(t, &self.origin),
             applied,
         }
@@ -262,6 +272,9 @@ impl World for QuadrotorWorld {
         self.euler = euler_of(&self.quad);
         self.faults.advance(k, &attitude_of(&self.euler, &self.quad));
         self.imu = self.quad.draw_imu();
+        if let Some(s) = &self.imu {
+            self.faults.advance_imu(k, &reading_of(s));
+        }
         let x = self.quad.state();
         x.iter().all(|v| v.is_finite()) && x[POS..RATE + 3].iter().all(|v| v.abs() <= DIVERGENCE_LIMIT)
     }
@@ -308,15 +321,15 @@ impl World for QuadrotorWorld {
     }
 }
 
-/// Its faults are the schedule's on the pose's sensors (`angle`, `rate`), its rotors and the
-/// links; the paper's actuator's are refused ([`check_fault`]).
+/// Its faults are the schedule's on the pose's sensors (`angle`, `rate`), its IMU (`gyro`,
+/// `accel`), its rotors and the links; the paper's actuator's are refused ([`check_fault`]).
 impl FaultedWorld for QuadrotorWorld {
     fn fault_slots(&self) -> &[Option<FaultSpec>; MAX_FAULTS] {
         self.faults.slots()
     }
 
     fn inject(&mut self, spec: FaultSpec, k: u64) -> Result<u64, InjectError> {
-        check_fault(&spec).map_err(InjectError::Invalid)?;
+        check_fault(&spec, self.run.airframe.imu).map_err(InjectError::Invalid)?;
         self.faults.add_live(spec, k)
     }
 

@@ -189,3 +189,34 @@ fn a_rotor_fault_drives_its_rotors_as_documented_and_a_rotor_off_ends_the_flight
         Err(crate::SimulateError::Config(crate::sim_config::SimConfigError::Fault { index: 0, .. }))
     ));
 }
+
+/// What the quadrotor published as its IMU at every sample of `run`.
+fn published_imu(run: &QuadrotorRun) -> Vec<attitude_plant::quadrotor::ImuSample> {
+    struct Imu(Vec<attitude_plant::quadrotor::ImuSample>);
+    impl crate::simulate::Observer<QuadrotorWorld, FlightControl> for Imu {
+        fn measured(&mut self, plant: &PlantSide<QuadrotorWorld>, _withheld: bool) {
+            self.0.push(plant.measurement().imu.expect("the IMU is on"));
+        }
+    }
+    let mut imu = Imu(Vec::new());
+    crate::quadrotor::simulate_quadrotor_observed(run, |_| Ok(()), &mut imu).unwrap();
+    imu.0
+}
+
+#[test]
+fn the_imu_faults_act_on_the_published_gyro_and_accelerometer() {
+    let mut run = QuadrotorRun { duration: 0.5, ..QuadrotorRun::default() };
+    run.airframe.imu = true;
+    let clean = published_imu(&run);
+    let specs = ["target=gyro,type=bias,value=0.05,axes=roll,start=0.2,duration=0.1", "target=accel,type=stuck,axes=yaw,start=0.3,duration=0.1"];
+    let faulted = published_imu(&with_faults(run, &specs));
+    for k in 0..clean.len() {
+        let bias = if (200..300).contains(&k) { clean[k].gyro[0] + 0.05 } else { clean[k].gyro[0] };
+        let az = if (300..400).contains(&k) { clean[299].accel[2] } else { clean[k].accel[2] };
+        assert_eq!(faulted[k].gyro, [bias, clean[k].gyro[1], clean[k].gyro[2]], "gyro at {k}");
+        assert_eq!(faulted[k].accel, [clean[k].accel[0], clean[k].accel[1], az], "accel at {k}");
+    }
+    // With the IMU off there is nothing to fault: refused before the run.
+    let off = with_faults(QuadrotorRun { duration: 0.5, ..QuadrotorRun::default() }, &specs[..1]);
+    assert!(matches!(simulate_quadrotor(&off, |_| Ok(())), Err(crate::SimulateError::Config(QuadrotorRunError::Fault(0, e))) if e.field == "target"));
+}
