@@ -10,7 +10,8 @@ use attitude_closed_loop::quadrotor::{simulate_quadrotor, FlightControl, Maneuve
 use attitude_closed_loop::sim_config::parse_fault;
 use attitude_controller::Law;
 use attitude_rt::exit::ExitCause;
-use attitude_rt::processes::{run_controller, run_plant, Outputs, PlantWorld};
+use attitude_rt::processes::{run_controller, run_plant, ControllerReport, Outputs, PlantReport, PlantWorld};
+use attitude_rt::quadrotor_codec::FlightRun;
 use attitude_rt::recording::msgs::{state_event, torque_event};
 use attitude_rt::recording::quadrotor_msgs::{QuadrotorStateMsg, RotorsMsg};
 use attitude_rt::recording::read::Recorded;
@@ -34,6 +35,18 @@ fn settings(prefix: &str, maneuver: Maneuver, law: Law) -> Settings {
     settings
 }
 
+/// The plant's and the controller's reports of one run of `settings` over iceoryx2, the
+/// controller in a thread of its own.
+fn fly_in_lockstep(settings: &Settings) -> (PlantReport<FlightRun>, ControllerReport) {
+    let outputs = Outputs::default();
+    let controller = {
+        let (settings, outputs) = (settings.clone(), outputs.clone());
+        std::thread::spawn(move || run_controller::<FlightControl>(&settings, &outputs).unwrap())
+    };
+    let plant = run_plant::<QuadrotorWorld>(settings, &outputs).unwrap();
+    (plant, controller.join().unwrap())
+}
+
 #[test]
 fn every_law_flies_every_scenario_in_lockstep_exactly_as_in_sim() {
     let _pair = one_pair_at_a_time();
@@ -42,13 +55,7 @@ fn every_law_flies_every_scenario_in_lockstep_exactly_as_in_sim() {
             let settings = settings(&unique_prefix(&format!("quad-{}-{}", maneuver.name(), law.name())), maneuver, law);
             let run = QuadrotorWorld::config(&settings).unwrap();
             let sim = simulate_quadrotor(&run, |_| Ok(())).unwrap();
-            let outputs = Outputs::default();
-            let controller = {
-                let (settings, outputs) = (settings.clone(), outputs.clone());
-                std::thread::spawn(move || run_controller::<FlightControl>(&settings, &outputs).unwrap())
-            };
-            let plant = run_plant::<QuadrotorWorld>(&settings, &outputs).unwrap();
-            let controller = controller.join().unwrap();
+            let (plant, controller) = fly_in_lockstep(&settings);
             let at = format!("{} {}", maneuver.name(), law.name());
             assert_eq!((plant.run.exit_cause, controller.exit_cause), (ExitCause::Completed, ExitCause::Completed), "{at}");
             assert_eq!(plant.transport.published, run.intervals() + 1, "{at}");
@@ -87,13 +94,7 @@ fn every_fault_on_the_pose_and_the_links_at_once_flies_in_lockstep_exactly_as_in
     }
     let run = QuadrotorWorld::config(&settings).unwrap();
     let sim = simulate_quadrotor(&run, |_| Ok(())).unwrap();
-    let outputs = Outputs::default();
-    let controller = {
-        let (settings, outputs) = (settings.clone(), outputs.clone());
-        std::thread::spawn(move || run_controller::<FlightControl>(&settings, &outputs).unwrap())
-    };
-    let plant = run_plant::<QuadrotorWorld>(&settings, &outputs).unwrap();
-    controller.join().unwrap();
+    let (plant, _) = fly_in_lockstep(&settings);
     assert_eq!(plant.run.exit_cause, ExitCause::Completed);
     // Every judged number, every fault's judgement included, is sim's.
     assert_eq!(plant.run.summary, sim.summary);

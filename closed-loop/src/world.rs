@@ -10,7 +10,7 @@
 
 use crate::actuation::MissPolicy;
 use crate::fault_judge::SampleTorque;
-use attitude_plant::faults::{FaultSpec, InjectError, MAX_FAULTS};
+use attitude_plant::faults::{FaultSpec, Faults, InjectError, MAX_FAULTS};
 use core::fmt::Debug;
 
 /// The timing and miss policy of one run of a world, fixed when it starts.
@@ -119,25 +119,37 @@ pub trait World: Sized {
     fn crashed(&self) -> Option<&'static str> {
         None
     }
-    /// Whether a fault withholds sample `k`'s state from the controller.
-    fn withholds_state(&self, _k: u64) -> bool {
-        false
-    }
-    /// The whole periods a state-link fault delays sample `k`'s state by.
-    fn state_delay(&self, _k: u64) -> Option<u64> {
+    /// The schedule of `attitude_plant::faults`, if the world takes its faults: the defaults
+    /// below read the link faults and the windows' edges from it.
+    fn schedule(&self) -> Option<&Faults<Self::Command>> {
         None
     }
+    /// [`World::schedule`], which keeps the commands a delay holds back.
+    fn schedule_mut(&mut self) -> Option<&mut Faults<Self::Command>> {
+        None
+    }
+    /// Whether a fault withholds sample `k`'s state from the controller.
+    fn withholds_state(&self, k: u64) -> bool {
+        self.schedule().is_some_and(|f| f.withholds_state(k))
+    }
+    /// The whole periods a state-link fault delays sample `k`'s state by.
+    fn state_delay(&self, k: u64) -> Option<u64> {
+        self.schedule().and_then(|f| f.state_delay(k))
+    }
     /// Whether a fault drops sample `k`'s fresh command on its way.
-    fn drops_command(&self, _k: u64) -> bool {
-        false
+    fn drops_command(&self, k: u64) -> bool {
+        self.schedule().is_some_and(|f| f.drops_torque(k))
     }
     /// The command that reaches the world at sample `k` when `fresh` was sent.
-    fn deliver(&mut self, _k: u64, fresh: Option<Self::Command>) -> Option<Self::Command> {
-        fresh
+    fn deliver(&mut self, k: u64, fresh: Option<Self::Command>) -> Option<Self::Command> {
+        match self.schedule_mut() {
+            Some(faults) => faults.deliver(k, fresh),
+            None => fresh,
+        }
     }
     /// The fault windows that begin or end at sample `k`.
-    fn fault_edges(&self, _k: u64) -> FaultEdges {
-        FaultEdges::default()
+    fn fault_edges(&self, k: u64) -> FaultEdges {
+        self.schedule().map_or_else(FaultEdges::default, |f| FaultEdges::of(f.slots(), k, f.period_ns()))
     }
 }
 

@@ -12,7 +12,7 @@ use crate::actuation::{Actuation, ActuationRejection};
 use crate::fault_judge::{FaultJudge, SampleTorque};
 use crate::metrics::{AxisSample, JudgeSpec, MetricsAccumulator, Sample};
 use crate::sim_config::{SimConfig, SimConfigError};
-use crate::world::{FaultEdges, FaultedWorld, Logged, LoopEnd, Timing, World};
+use crate::world::{FaultedWorld, Logged, LoopEnd, Timing, World};
 use crate::{PlantSide, DIVERGENCE_LIMIT};
 use attitude_controller::{AxisDiagnostics, ControlInput, Design};
 use attitude_model::{AttitudeState, Reference};
@@ -242,24 +242,12 @@ impl World for PaperWorld {
         RunReport::new(config, end, &self.metrics, self.fault_judge.finish(self.faults.slots()))
     }
 
-    fn withholds_state(&self, k: u64) -> bool {
-        self.faults.withholds_state(k)
+    fn schedule(&self) -> Option<&Faults<[f64; 3]>> {
+        Some(&self.faults)
     }
 
-    fn state_delay(&self, k: u64) -> Option<u64> {
-        self.faults.state_delay(k)
-    }
-
-    fn drops_command(&self, k: u64) -> bool {
-        self.faults.drops_torque(k)
-    }
-
-    fn deliver(&mut self, k: u64, fresh: Option<[f64; 3]>) -> Option<[f64; 3]> {
-        self.faults.deliver(k, fresh)
-    }
-
-    fn fault_edges(&self, k: u64) -> FaultEdges {
-        FaultEdges::of(self.faults.slots(), k, self.timing.period_ns)
+    fn schedule_mut(&mut self) -> Option<&mut Faults<[f64; 3]>> {
+        Some(&mut self.faults)
     }
 }
 

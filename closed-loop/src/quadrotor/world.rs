@@ -7,7 +7,7 @@ use super::judge::Judge;
 use super::maneuver::Reference6;
 use super::{FlightDiagnostics, QuadrotorRun, QuadrotorRunError, QuadrotorSummary};
 use crate::fault_judge::{FaultJudge, SampleTorque};
-use crate::world::{FaultEdges, FaultedWorld, Logged, LoopEnd, Timing, World};
+use crate::world::{FaultedWorld, Logged, LoopEnd, Timing, World};
 use crate::DIVERGENCE_LIMIT;
 use attitude_controller::flight::stack::FLIGHT_REFERENCE;
 use attitude_model::{AttitudeState, Reference};
@@ -300,24 +300,12 @@ impl World for QuadrotorWorld {
             .then_some("turned over: |roll| or |pitch| beyond the crash angle")
     }
 
-    fn withholds_state(&self, k: u64) -> bool {
-        self.faults.withholds_state(k)
+    fn schedule(&self) -> Option<&Faults<[f64; 4]>> {
+        Some(&self.faults)
     }
 
-    fn state_delay(&self, k: u64) -> Option<u64> {
-        self.faults.state_delay(k)
-    }
-
-    fn drops_command(&self, k: u64) -> bool {
-        self.faults.drops_torque(k)
-    }
-
-    fn deliver(&mut self, k: u64, fresh: Option<[f64; 4]>) -> Option<[f64; 4]> {
-        self.faults.deliver(k, fresh)
-    }
-
-    fn fault_edges(&self, k: u64) -> FaultEdges {
-        FaultEdges::of(self.faults.slots(), k, self.timing.period_ns)
+    fn schedule_mut(&mut self) -> Option<&mut Faults<[f64; 4]>> {
+        Some(&mut self.faults)
     }
 }
 
