@@ -1,4 +1,4 @@
-# One quadrotor state sample (wire QuadrotorStateSample v3) as the recording process saw it: on
+# One quadrotor state sample (wire QuadrotorStateSample v4) as the recording process saw it: on
 # /plant/state every publish, on /controller/state every state the controller took from the
 # transport. The same events as State.msg.
 uint8 PUBLISHED=0
@@ -49,3 +49,7 @@ float64 torque_coefficient
 float64[4] spin
 uint32 layout
 uint32 reserved
+uint64 fix_seq
+float64[3] fix_position
+float64[3] fix_velocity
+float64 fix_yaw

@@ -1,4 +1,4 @@
-# One rotor command sample (wire RotorSample v3): on /controller/torque every command sent, on
+# One rotor command sample (wire RotorSample v4): on /controller/torque every command sent, on
 # /plant/torque every command the plant took from the transport, with what became of it. The
 # same events as Torque.msg.
 uint8 SENT=0

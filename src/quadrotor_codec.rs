@@ -15,6 +15,7 @@ use attitude_closed_loop::quadrotor::{
 };
 use attitude_closed_loop::sim_config::SimConfigError;
 use attitude_closed_loop::{Answer, PlantSide};
+use attitude_controller::flight::estimator::{ImuReading, PoseFix, Sensed};
 use attitude_controller::flight::mixer::Saturation;
 use attitude_controller::flight::outer::Setpoint;
 use attitude_controller::flight::stack::{FlightInput, FlightOutput};
@@ -25,10 +26,10 @@ use attitude_wire::fault_control::{FaultRequest, FaultResponse};
 use attitude_wire::header::CommandWire;
 use attitude_wire::quadrotor::{
     FlightDiagnosticsSample, QuadrotorStateSample, QuadrotorWire, RotorSample, LAYOUT_PLUS, LAYOUT_X, MIXER_COLLECTIVE, MIXER_ROLL_PITCH,
-    MIXER_ROTOR1_AT_LIMIT, MIXER_YAW, QUAD_FLAG_ATTITUDE, QUAD_FLAG_IMU,
+    MIXER_ROTOR1_AT_LIMIT, MIXER_YAW, QUADROTOR_WIRE_VERSION, QUAD_FLAG_ATTITUDE, QUAD_FLAG_FIX, QUAD_FLAG_IMU,
 };
 use attitude_wire::samples::{
-    IdentitySample, OUR_CONTROLLER_NAME, STATE_FLAG_APPLIED, TORQUE_STATUS_DIVERGED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED, WIRE_VERSION,
+    IdentitySample, OUR_CONTROLLER_NAME, STATE_FLAG_APPLIED, TORQUE_STATUS_DIVERGED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED,
 };
 use attitude_wire::statistics::TrackingStats;
 use serde::{Deserialize, Serialize};
@@ -40,6 +41,7 @@ impl From<QuadrotorRunError> for SettingsError {
         match e {
             QuadrotorRunError::Airframe(e) => SettingsError::Quadrotor(e),
             QuadrotorRunError::Flight(e) => SettingsError::Parse(format!("flight stack: {e}")),
+            e @ (QuadrotorRunError::PoseFix(_) | QuadrotorRunError::NoImu) => SettingsError::Parse(e.to_string()),
             QuadrotorRunError::Fault(index, error) => SettingsError::Loop(SimConfigError::Fault { index, error }),
         }
     }
@@ -89,13 +91,18 @@ pub fn quadrotor_state(run: &QuadrotorRun, m: &QuadMeasurement, period_ns: u64, 
     let a = &run.airframe;
     let sp = &m.reference.setpoint;
     let mut flags = flags;
-    for (set, bit) in
-        [(m.applied.is_some(), STATE_FLAG_APPLIED), (m.imu.is_some(), QUAD_FLAG_IMU), (m.reference.attitude.is_some(), QUAD_FLAG_ATTITUDE)]
-    {
+    let bits = [
+        (m.applied.is_some(), STATE_FLAG_APPLIED),
+        (m.imu.is_some(), QUAD_FLAG_IMU),
+        (m.reference.attitude.is_some(), QUAD_FLAG_ATTITUDE),
+        (m.fix.is_some(), QUAD_FLAG_FIX),
+    ];
+    for (set, bit) in bits {
         flags |= if set { bit } else { 0 };
     }
+    let fix = m.fix.unwrap_or(PoseFix { sample: 0, position: [0.0; 3], velocity: [0.0; 3], yaw: 0.0 });
     QuadrotorStateSample {
-        version: WIRE_VERSION,
+        version: QUADROTOR_WIRE_VERSION,
         flags,
         seq: m.k,
         t_sim_ns: nanos(m.t),
@@ -125,12 +132,16 @@ pub fn quadrotor_state(run: &QuadrotorRun, m: &QuadMeasurement, period_ns: u64, 
         spin: a.spin,
         layout: if a.layout == Layout::Plus { LAYOUT_PLUS } else { LAYOUT_X },
         reserved: 0,
+        fix_seq: fix.sample,
+        fix_position: fix.position,
+        fix_velocity: fix.velocity,
+        fix_yaw: fix.yaw,
     }
 }
 
-/// The flight stack's input from a state sample: the pose, not the IMU.
-pub fn flight_input(s: &QuadrotorStateSample) -> FlightInput {
-    FlightInput {
+/// What the flight stack is given of a state sample: the pose, the IMU and the fix.
+pub fn flight_input(s: &QuadrotorStateSample) -> Sensed {
+    let pose = FlightInput {
         sample: s.seq,
         position: s.position,
         velocity: s.velocity,
@@ -143,7 +154,10 @@ pub fn flight_input(s: &QuadrotorStateSample) -> FlightInput {
             yaw: s.reference_yaw,
         },
         attitude: s.attitude_setpoints(),
-    }
+    };
+    let imu = s.imu().map(|(gyro, accel)| ImuReading { gyro, accel });
+    let fix = s.fix().map(|(sample, position, velocity, yaw)| PoseFix { sample, position, velocity, yaw });
+    Sensed { pose, imu, fix }
 }
 
 /// The diagnostics sample of one output of the flight stack.
@@ -156,7 +170,16 @@ pub fn flight_diagnostics(seq: u64, t_pub_ns: u64, d: &FlightDiagnostics) -> Fli
     for (i, at_limit) in m.rotors.iter().enumerate() {
         mixer |= if *at_limit { MIXER_ROTOR1_AT_LIMIT << i } else { 0 };
     }
-    FlightDiagnosticsSample { version: WIRE_VERSION, mixer, seq, t_pub_ns, lambda1: d.lambda1, attitude: d.attitude, thrust: d.thrust }
+    FlightDiagnosticsSample {
+        version: QUADROTOR_WIRE_VERSION,
+        mixer,
+        seq,
+        t_pub_ns,
+        lambda1: d.lambda1,
+        attitude: d.attitude,
+        thrust: d.thrust,
+        estimate: d.estimate,
+    }
 }
 
 /// What a diagnostics sample reports.
@@ -168,7 +191,7 @@ pub fn reported_flight(s: &FlightDiagnosticsSample) -> FlightDiagnostics {
         collective: bit(MIXER_COLLECTIVE),
         rotors: core::array::from_fn(|i| bit(MIXER_ROTOR1_AT_LIMIT << i)),
     };
-    FlightDiagnostics { lambda1: s.lambda1, attitude: s.attitude, thrust: s.thrust, mixer }
+    FlightDiagnostics { lambda1: s.lambda1, attitude: s.attitude, thrust: s.thrust, mixer, estimate: s.estimate }
 }
 
 /// The quadrotor in the plant process.
@@ -228,14 +251,14 @@ impl PlantWorld for QuadrotorWorld {
 /// The flight stack in the controller process.
 impl ProcessControl for FlightControl {
     type Wire = QuadrotorWire;
-    type Input = FlightInput;
+    type Input = Sensed;
     type Output = FlightOutput;
     type Refusal = StepError;
     type Tape = ControllerTape<QuadrotorMessages>;
 
     fn new(settings: &Settings) -> Result<FlightControl, ProcessError> {
         let run = settings.quadrotor_run();
-        FlightControl::new(&run.flight(), run.dt()).map_err(|e| ProcessError::Config(QuadrotorRunError::Flight(e).into()))
+        FlightControl::of(&run).map_err(|e| ProcessError::Config(QuadrotorRunError::Flight(e).into()))
     }
 
     fn identity(&self) -> IdentitySample {
@@ -244,7 +267,7 @@ impl ProcessControl for FlightControl {
             OUR_CONTROLLER_NAME,
             law,
             env!("CARGO_PKG_VERSION"),
-            &format!("flight stack (docs/quadrotor.md), inner {law} {}", self.config().law.summary()),
+            &format!("flight stack (docs/quadrotor.md) on {}, inner {law} {}", self.source().name(), self.config().law.summary()),
         )
     }
 
@@ -257,15 +280,15 @@ impl ProcessControl for FlightControl {
         FlightControl::restart(self);
     }
 
-    fn input(state: &QuadrotorStateSample) -> FlightInput {
+    fn input(state: &QuadrotorStateSample) -> Sensed {
         flight_input(state)
     }
 
-    fn next_input(input: &FlightInput) -> FlightInput {
-        FlightInput { sample: input.sample.saturating_add(1), ..*input }
+    fn next_input(input: &Sensed) -> Sensed {
+        Sensed { pose: FlightInput { sample: input.pose.sample.saturating_add(1), ..input.pose }, ..*input }
     }
 
-    fn answer(&mut self, input: &FlightInput) -> Answer<FlightOutput, StepError> {
+    fn answer(&mut self, input: &Sensed) -> Answer<FlightOutput, StepError> {
         FlightControl::answer(self, input)
     }
 

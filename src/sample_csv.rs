@@ -140,8 +140,8 @@ impl<W: Write> QuadrotorCsv<W> {
 
 /// The columns of a closed-loop quadrotor run: the truth, the command applied, the scenario's
 /// reference (and ψ1 of the attitude reference model in `attitude`), then what the flight
-/// stack reported.
-pub const FLIGHT_COLUMNS: [&str; 44] = [
+/// stack reported (its λ1, its commands, its mixer, the attitude it ran on).
+pub const FLIGHT_COLUMNS: [&str; 47] = [
     "k",
     "t",
     "x",
@@ -185,6 +185,9 @@ pub const FLIGHT_COLUMNS: [&str; 44] = [
     "reported_rotor2_at_limit",
     "reported_rotor3_at_limit",
     "reported_rotor4_at_limit",
+    "reported_roll_est",
+    "reported_pitch_est",
+    "reported_yaw_est",
     "error",
 ];
 
@@ -223,8 +226,11 @@ impl<W: Write> FlightCsv<W> {
                 for flag in [m.roll_pitch, m.yaw, m.collective].iter().chain(&m.rotors) {
                     write!(self.out, ",{}", u8::from(*flag))?;
                 }
+                for v in &d.estimate {
+                    write!(self.out, ",{v}")?;
+                }
             }
-            None => write!(self.out, ",,,,,,,,,,,,,,")?,
+            None => write!(self.out, ",,,,,,,,,,,,,,,,,")?,
         }
         let error = (0..3).map(|i| (s.position[i] - sp.position[i]).powi(2)).sum::<f64>().sqrt();
         writeln!(self.out, ",{error}")

@@ -162,16 +162,17 @@ int main(void) {
     Q(version); Q(flags); Q(seq); Q(t_sim_ns); Q(t_pub_ns); Q(period_ns); Q(position); Q(velocity); Q(quaternion); Q(euler);
     Q(rates); Q(gyro); Q(accel); Q(applied_rotors); Q(reference_position); Q(reference_velocity); Q(reference_acceleration);
     Q(reference_yaw); Q(reference_attitude); Q(angle_limit); Q(omega_min); Q(omega_max); Q(mass); Q(gravity); Q(arm_length);
-    Q(thrust_coefficient); Q(torque_coefficient); Q(spin); Q(layout); Q(reserved);
+    Q(thrust_coefficient); Q(torque_coefficient); Q(spin); Q(layout); Q(reserved); Q(fix_seq); Q(fix_position);
+    Q(fix_velocity); Q(fix_yaw);
     O(attitude_rt_rotor_sample, version); O(attitude_rt_rotor_sample, status); O(attitude_rt_rotor_sample, seq);
     O(attitude_rt_rotor_sample, state_t_pub_ns); O(attitude_rt_rotor_sample, t_pub_ns); O(attitude_rt_rotor_sample, omega);
     O(attitude_rt_flight_diagnostics_sample, version); O(attitude_rt_flight_diagnostics_sample, mixer);
     O(attitude_rt_flight_diagnostics_sample, seq); O(attitude_rt_flight_diagnostics_sample, t_pub_ns);
     O(attitude_rt_flight_diagnostics_sample, lambda1); O(attitude_rt_flight_diagnostics_sample, attitude);
-    O(attitude_rt_flight_diagnostics_sample, thrust);
-    printf("types %s %s %s\nflags %u %u\nlayouts %u %u\nmixer %u %u %u %u\n", ATTITUDE_RT_QUADROTOR_STATE_TYPE_NAME,
-        ATTITUDE_RT_ROTOR_TYPE_NAME, ATTITUDE_RT_FLIGHT_DIAGNOSTICS_TYPE_NAME, ATTITUDE_RT_QUAD_FLAG_IMU,
-        ATTITUDE_RT_QUAD_FLAG_ATTITUDE, ATTITUDE_RT_LAYOUT_PLUS, ATTITUDE_RT_LAYOUT_X, ATTITUDE_RT_MIXER_ROLL_PITCH,
+    O(attitude_rt_flight_diagnostics_sample, thrust); O(attitude_rt_flight_diagnostics_sample, estimate);
+    printf("version %u\ntypes %s %s %s\nflags %u %u %u\nlayouts %u %u\nmixer %u %u %u %u\n", ATTITUDE_RT_QUADROTOR_WIRE_VERSION,
+        ATTITUDE_RT_QUADROTOR_STATE_TYPE_NAME, ATTITUDE_RT_ROTOR_TYPE_NAME, ATTITUDE_RT_FLIGHT_DIAGNOSTICS_TYPE_NAME,
+        ATTITUDE_RT_QUAD_FLAG_IMU, ATTITUDE_RT_QUAD_FLAG_ATTITUDE, ATTITUDE_RT_QUAD_FLAG_FIX, ATTITUDE_RT_LAYOUT_PLUS, ATTITUDE_RT_LAYOUT_X, ATTITUDE_RT_MIXER_ROLL_PITCH,
         ATTITUDE_RT_MIXER_YAW, ATTITUDE_RT_MIXER_COLLECTIVE, ATTITUDE_RT_MIXER_ROTOR1_AT_LIMIT);
     return 0;
 }
@@ -215,12 +216,17 @@ fn rust_quadrotor_layout() -> String {
             torque_coefficient,
             spin,
             layout,
-            reserved
+            reserved,
+            fix_seq,
+            fix_position,
+            fix_velocity,
+            fix_yaw
         ),
         o!("attitude_rt_rotor_sample", RotorSample, version, status, seq, state_t_pub_ns, t_pub_ns, omega),
-        o!("attitude_rt_flight_diagnostics_sample", FlightDiagnosticsSample, version, mixer, seq, t_pub_ns, lambda1, attitude, thrust),
+        o!("attitude_rt_flight_diagnostics_sample", FlightDiagnosticsSample, version, mixer, seq, t_pub_ns, lambda1, attitude, thrust, estimate),
         format!(
-            "types {QUADROTOR_STATE_TYPE_NAME} {ROTOR_TYPE_NAME} {FLIGHT_DIAGNOSTICS_TYPE_NAME}\nflags {QUAD_FLAG_IMU} {QUAD_FLAG_ATTITUDE}\n\
+            "version {QUADROTOR_WIRE_VERSION}\ntypes {QUADROTOR_STATE_TYPE_NAME} {ROTOR_TYPE_NAME} {FLIGHT_DIAGNOSTICS_TYPE_NAME}\n\
+             flags {QUAD_FLAG_IMU} {QUAD_FLAG_ATTITUDE} {QUAD_FLAG_FIX}\n\
              layouts {LAYOUT_PLUS} {LAYOUT_X}\nmixer {MIXER_ROLL_PITCH} {MIXER_YAW} {MIXER_COLLECTIVE} {MIXER_ROTOR1_AT_LIMIT}\n"
         ),
     ]

@@ -279,22 +279,27 @@ fn the_python_module_has_the_rust_quadrotor_layout() {
     let script = "import ctypes, attitude_rt_wire as w\n\
         q, r, d = w.QuadrotorStateSample, w.RotorSample, w.FlightDiagnosticsSample\n\
         print(ctypes.sizeof(q), q.euler.offset, q.applied_rotors.offset, q.reference_attitude.offset, q.spin.offset, q.layout.offset, \
-        ctypes.sizeof(r), r.omega.offset, ctypes.sizeof(d), d.thrust.offset, q.type_name(), r.type_name(), d.type_name(), \
-        w.QUAD_FLAG_IMU, w.QUAD_FLAG_ATTITUDE, w.MIXER_ROTOR1_AT_LIMIT)";
+        q.fix_seq.offset, q.fix_yaw.offset, ctypes.sizeof(r), r.omega.offset, ctypes.sizeof(d), d.thrust.offset, d.estimate.offset, \
+        q.type_name(), r.type_name(), d.type_name(), w.QUADROTOR_WIRE_VERSION, w.QUAD_FLAG_IMU, w.QUAD_FLAG_ATTITUDE, w.QUAD_FLAG_FIX, \
+        w.MIXER_ROTOR1_AT_LIMIT)";
     let out = std::process::Command::new(python()).current_dir(examples()).args(["-c", script]).output().unwrap();
     assert!(out.status.success(), "{}", stderr(&out));
     let expected = format!(
-        "{} {} {} {} {} {} {} {} {} {} {QUADROTOR_STATE_TYPE_NAME} {ROTOR_TYPE_NAME} {FLIGHT_DIAGNOSTICS_TYPE_NAME} {QUAD_FLAG_IMU} {QUAD_FLAG_ATTITUDE} {MIXER_ROTOR1_AT_LIMIT}",
+        "{} {} {} {} {} {} {} {} {} {} {} {} {} {QUADROTOR_STATE_TYPE_NAME} {ROTOR_TYPE_NAME} {FLIGHT_DIAGNOSTICS_TYPE_NAME} \
+         {QUADROTOR_WIRE_VERSION} {QUAD_FLAG_IMU} {QUAD_FLAG_ATTITUDE} {QUAD_FLAG_FIX} {MIXER_ROTOR1_AT_LIMIT}",
         size_of::<QuadrotorStateSample>(),
         offset_of!(QuadrotorStateSample, euler),
         offset_of!(QuadrotorStateSample, applied_rotors),
         offset_of!(QuadrotorStateSample, reference_attitude),
         offset_of!(QuadrotorStateSample, spin),
         offset_of!(QuadrotorStateSample, layout),
+        offset_of!(QuadrotorStateSample, fix_seq),
+        offset_of!(QuadrotorStateSample, fix_yaw),
         size_of::<RotorSample>(),
         offset_of!(RotorSample, omega),
         size_of::<FlightDiagnosticsSample>(),
         offset_of!(FlightDiagnosticsSample, thrust),
+        offset_of!(FlightDiagnosticsSample, estimate),
     );
     assert_eq!(stdout(&out).trim(), expected);
 }

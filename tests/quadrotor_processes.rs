@@ -67,6 +67,28 @@ fn every_law_flies_every_scenario_in_lockstep_exactly_as_in_sim() {
     }
 }
 
+#[test]
+fn on_the_imu_every_law_flies_hover_and_position_step_in_lockstep_exactly_as_in_sim() {
+    use attitude_controller::flight::estimator::AttitudeSource;
+    let _pair = one_pair_at_a_time();
+    for maneuver in [Maneuver::Hover, Maneuver::PositionStep] {
+        for law in Law::ALL {
+            let mut settings = settings(&unique_prefix(&format!("quad-imu-{}-{}", maneuver.name(), law.name())), maneuver, law);
+            settings.config.duration = 4.0;
+            settings.flight.as_mut().unwrap().attitude_source = AttitudeSource::Imu;
+            settings.quadrotor = Some(attitude_plant::quadrotor::QuadrotorConfig { imu: true, ..Default::default() });
+            let sim = simulate_quadrotor(&QuadrotorWorld::config(&settings).unwrap(), |_| Ok(())).unwrap();
+            let (plant, controller) = fly_in_lockstep(&settings);
+            let at = format!("{} {}", maneuver.name(), law.name());
+            assert_eq!((plant.run.exit_cause, controller.exit_cause), (ExitCause::Completed, ExitCause::Completed), "{at}");
+            // Every judged number, the reported estimate's error included, is sim's.
+            assert_eq!(plant.run.summary, sim.summary, "{at}");
+            assert_eq!(plant.run.summary.attitude_source, AttitudeSource::Imu, "{at}");
+            assert!(plant.run.summary.reported_estimate_error.rmse[0] > 0.0, "{at}");
+        }
+    }
+}
+
 /// Every fault type the quadrotor takes, on the pose's sensors and the links, each in its own
 /// window of a 8 s `position_step`.
 const EVERY_FAULT: [&str; 11] = [
@@ -140,7 +162,8 @@ fn a_rotor_off_in_lockstep_ends_as_a_crash_with_everything_written_and_replays_i
     assert!(sides.len() == 2 && sides.iter().all(|(_, n)| *n > 1000), "{sides:?}");
 }
 
-/// Every rotor and IMU fault type, and two link faults, as `[[faults]]` tables' bodies.
+/// Every rotor, IMU and pose-fix fault type, as `[[faults]]` tables' bodies: sixteen, as many
+/// as a run holds.
 const ROTOR_AND_IMU_FAULTS: [&str; 16] = [
     "target = \"rotor\"\ntype = \"effectiveness\"\nvalue = 0.8\nrotors = [2]\nstart = 0.2\nduration = 0.2",
     "target = \"rotor\"\ntype = \"stuck\"\nrotors = [3]\nstart = 0.5\nduration = 0.1",
@@ -156,24 +179,24 @@ const ROTOR_AND_IMU_FAULTS: [&str; 16] = [
     "target = \"accel\"\ntype = \"noise\"\nvalue = 0.1\nstart = 1.5\nduration = 0.2",
     "target = \"accel\"\ntype = \"stuck\"\naxes = [\"yaw\"]\nstart = 1.7\nduration = 0.1",
     "target = \"accel\"\ntype = \"delay\"\nvalue = 2.0\nstart = 1.9\nduration = 0.1",
-    "target = \"torque_link\"\ntype = \"delay\"\nvalue = 2.0\nstart = 2.1\nduration = 0.2",
-    "target = \"state_link\"\ntype = \"delay\"\nvalue = 3.0\nstart = 2.4\nduration = 0.2",
+    "target = \"pose_fix\"\ntype = \"off\"\nstart = 2.1\nduration = 0.2",
+    "target = \"pose_fix\"\ntype = \"delay\"\nvalue = 30.0\nstart = 2.4\nduration = 0.2",
 ];
 
 #[test]
 fn run_world_quadrotor_in_lockstep_writes_the_csv_and_judgement_of_sim() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("quadrotor_run_lockstep");
-    // The IMU on, and every rotor and IMU fault type at once, with two link delays (which
-    // withhold no state): sixteen, as many as a run holds. The published states (IMU included)
-    // and commands must be sim's.
+    // The IMU on, and every rotor, IMU and pose-fix fault type at once, flown on the IMU's
+    // estimate: the published states (IMU and fix included) and commands must be sim's.
     std::fs::write(
         scratch.file("faults.toml"),
         format!("[quadrotor]\nimu = true\n{}", ROTOR_AND_IMU_FAULTS.map(|f| format!("[[faults]]\n{f}\n")).concat()),
     )
     .unwrap();
     let config = scratch.arg("faults.toml");
-    let common = ["--world", "quadrotor", "--scenario", "gust", "--controller", "bsmc", "--duration", "3", "--config", &config];
+    let common =
+        ["--world", "quadrotor", "--scenario", "gust", "--controller", "bsmc", "--duration", "3", "--config", &config, "--attitude-source", "imu"];
     let (run_file, sim_file) = (scratch.arg("run.mcap"), scratch.arg("sim.mcap"));
     let sim = attitude_rt(
         &[&["sim"][..], &common, &["--csv", &scratch.arg("sim.csv"), "--json", &scratch.arg("sim.json"), "--record", &sim_file, "--quiet"]].concat(),
@@ -206,9 +229,9 @@ fn run_world_quadrotor_in_lockstep_writes_the_csv_and_judgement_of_sim() {
         assert_eq!(run[key], sim[key], "{key}");
     }
     assert_eq!((run["world"].as_str(), run["judged_law"].as_str()), (Some("quadrotor"), Some("bsmc")));
+    assert_eq!((run["attitude_source"].as_str(), &run["reported_estimate_error"]), (Some("imu"), &sim["reported_estimate_error"]));
     assert_recorded_as_sim(&run_file, &sim_file);
-    // The state_link delay (2.4 s to 2.6 s) publishes earlier samples' poses under later numbers.
-    assert_decoded_as_the_csv(&run_file, &run, &scratch.file("run.csv"), 2400..2600);
+    assert_decoded_as_the_csv(&run_file, &run, &scratch.file("run.csv"), 0..0);
 }
 
 /// The lockstep run's recording has sim's published states and sent rotor commands (its stamps

@@ -132,6 +132,8 @@ pub enum StepError {
     OutOfOrder,
     /// The state was so extreme that the torque or an internal state would not be finite.
     NonFiniteOutput,
+    /// The attitude source needs a sensor the sample does not carry (the IMU).
+    MissingSensor,
 }
 
 impl core::fmt::Display for StepError {
@@ -142,6 +144,7 @@ impl core::fmt::Display for StepError {
             StepError::InvalidSetpoint => "set-point is not a finite angle in (-pi/2, pi/2) rad",
             StepError::OutOfOrder => "sample index is not newer than the last step's",
             StepError::NonFiniteOutput => "the step would produce a non-finite torque or state",
+            StepError::MissingSensor => "the attitude source needs an IMU sample, which the state does not carry",
         })
     }
 }

@@ -142,8 +142,10 @@ class IdentitySample(ctypes.Structure):
 
 # The full quadrotor's samples: the same services, header, flags and statuses, other payloads
 # (docs/wire-format.md, "The quadrotor's samples"). World frame z up, body frame FLU.
+QUADROTOR_WIRE_VERSION = 4
 QUAD_FLAG_IMU = 8
 QUAD_FLAG_ATTITUDE = 16
+QUAD_FLAG_FIX = 32
 LAYOUT_PLUS = 0
 LAYOUT_X = 1
 MIXER_ROLL_PITCH = 1
@@ -153,8 +155,8 @@ MIXER_ROTOR1_AT_LIMIT = 8
 
 
 class QuadrotorStateSample(ctypes.Structure):
-    """The quadrotor measured, plant -> controller (456 bytes): pose, IMU, the scenario's
-    reference, the judge's angle limit, the rotor limits and the airframe."""
+    """The quadrotor measured, plant -> controller (520 bytes): pose, IMU, the scenario's
+    reference, the judge's angle limit, the rotor limits, the airframe and the pose fix."""
 
     _fields_ = [
         ("version", ctypes.c_uint32),
@@ -187,12 +189,16 @@ class QuadrotorStateSample(ctypes.Structure):
         ("spin", ctypes.c_double * 4),
         ("layout", ctypes.c_uint32),
         ("reserved", ctypes.c_uint32),
+        ("fix_seq", ctypes.c_uint64),
+        ("fix_position", ctypes.c_double * 3),
+        ("fix_velocity", ctypes.c_double * 3),
+        ("fix_yaw", ctypes.c_double),
     ]
 
     @staticmethod
     def type_name() -> str:
         """The iceoryx2 type name shared with the Rust and C definitions."""
-        return "attitude_rt::QuadrotorStateSample.v3"
+        return "attitude_rt::QuadrotorStateSample.v4"
 
 
 class RotorSample(ctypes.Structure):
@@ -210,11 +216,11 @@ class RotorSample(ctypes.Structure):
     @staticmethod
     def type_name() -> str:
         """The iceoryx2 type name shared with the Rust and C definitions."""
-        return "attitude_rt::RotorSample.v3"
+        return "attitude_rt::RotorSample.v4"
 
 
 class FlightDiagnosticsSample(ctypes.Structure):
-    """What a flight stack reports of one answered state (80 bytes)."""
+    """What a flight stack reports of one answered state (104 bytes)."""
 
     _fields_ = [
         ("version", ctypes.c_uint32),
@@ -224,12 +230,13 @@ class FlightDiagnosticsSample(ctypes.Structure):
         ("lambda1", ctypes.c_double * 3),
         ("attitude", ctypes.c_double * 3),
         ("thrust", ctypes.c_double),
+        ("estimate", ctypes.c_double * 3),
     ]
 
     @staticmethod
     def type_name() -> str:
         """The iceoryx2 type name shared with the Rust and C definitions."""
-        return "attitude_rt::FlightDiagnosticsSample.v3"
+        return "attitude_rt::FlightDiagnosticsSample.v4"
 
 
 STATS_VERSION = 1

@@ -31,11 +31,13 @@ pub enum FaultTarget {
     Gyro,
     /// The quadrotor IMU's accelerometer, on its x, y, z axes (named `roll`, `pitch`, `yaw`).
     Accel,
+    /// The quadrotor's pose fix (position, velocity, yaw at a lower rate).
+    PoseFix,
 }
 
 impl FaultTarget {
     /// Every target, in the order of its wire code (docs/faults.md, "Live faults").
-    pub const ALL: [FaultTarget; 8] = [
+    pub const ALL: [FaultTarget; 9] = [
         FaultTarget::Angle,
         FaultTarget::Rate,
         FaultTarget::Actuator,
@@ -44,6 +46,7 @@ impl FaultTarget {
         FaultTarget::Rotor,
         FaultTarget::Gyro,
         FaultTarget::Accel,
+        FaultTarget::PoseFix,
     ];
 
     /// Its wire code: its place in [`FaultTarget::ALL`].
@@ -99,14 +102,16 @@ pub enum FaultType {
     /// sample 0. State link: the state published at sample k carries what sample k − `value`
     /// carried (not before sample 0), under sample k's number. Torque link: the plant applies,
     /// at sample k, the torque that answered sample k − `value` (the miss policy's when that one
-    /// had none, or before sample 0).
+    /// had none, or before sample 0). Pose fix: the fix published at sample k is the one
+    /// measured at k − latency − `value`.
     Delay,
     /// Sensor: truth + `value` · N(0, 1) from the seeded generator ([`normal`]).
     Noise,
     /// Sensor: NaN.
     Garbage,
     /// Sensor (either target): no state is published for the samples of the window. Rotor: the
-    /// rotor is driven to 0 rad/s (it spins down through its motor lag).
+    /// rotor is driven to 0 rad/s (it spins down through its motor lag). Pose fix: no fix is
+    /// measured in the window (a dropout).
     Off,
     /// Actuator: `value` · the torque the plant would apply. Rotor: its speed · √`value`, so
     /// that its thrust and drag torque are `value` times theirs at steady state.
@@ -223,9 +228,10 @@ impl FaultSpec {
             StateLink | TorqueLink => matches!(self.kind, Drop | Delay),
             Rotor => matches!(self.kind, Effectiveness | Stuck | Off | Limit),
             Gyro | Accel => matches!(self.kind, Bias | Scale | Stuck | Delay | Noise),
+            PoseFix => matches!(self.kind, Off | Delay),
         };
         if !fits {
-            return fail("type", "does not fit the target: angle and rate take bias, scale, stuck, delay, noise, garbage or off; actuator effectiveness, stuck, offset or limit; state_link and torque_link drop or delay; rotor effectiveness, stuck, off or limit; gyro and accel bias, scale, stuck, delay or noise");
+            return fail("type", "does not fit the target: angle and rate take bias, scale, stuck, delay, noise, garbage or off; actuator effectiveness, stuck, offset or limit; state_link and torque_link drop or delay; rotor effectiveness, stuck, off or limit; gyro and accel bias, scale, stuck, delay or noise; pose_fix off or delay");
         }
         if (self.target == Rotor) == no_rotors(&self.rotors) {
             return fail("rotors", "names the rotors (1 to 4) of a rotor fault, and only of one");

@@ -54,6 +54,10 @@ fn settings(scenario: &ScenarioArgs, apply: impl FnOnce(&mut Settings)) -> Resul
                 s.name()
             )));
         }
+        (WorldChoice::Paper, _) if !scenario.quadrotor_options().is_empty() => {
+            let given = scenario.quadrotor_options().join(", ");
+            return Err(Failure::Usage(format!("{given}: the quadrotor's options; add --world quadrotor")));
+        }
         (WorldChoice::Quadrotor, _) if !scenario.paper_options().is_empty() => {
             let given = scenario.paper_options().join(", ");
             return Err(Failure::Usage(format!("{given}: the paper world's options; the quadrotor's scenario and flight stack set their own")));

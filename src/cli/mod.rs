@@ -19,6 +19,7 @@ pub mod quadrotor_report;
 pub mod quadrotor_sim;
 pub mod recording_cost;
 pub mod replay_inspect;
+pub mod scenario_args;
 pub mod scenario_name;
 pub mod table;
 

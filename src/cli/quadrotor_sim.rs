@@ -138,6 +138,14 @@ pub fn format_flight(s: &QuadrotorSummary) -> String {
         "  rotors at a limit {:?} samples; replaced {}, rejected {}\n  reported: max |λ1| {:.4?} rad, mixer gave way {:?} (roll/pitch, yaw, collective)\n",
         s.saturation.samples, s.replaced, s.rejected, s.reported_max_lambda1, s.reported_mixer
     );
+    let e = &s.reported_estimate_error;
+    let list = |v: &[f64; 3]| v.iter().map(|x| format!("{x:.2e}")).collect::<Vec<_>>().join(", ");
+    out += &format!(
+        "  reported: flew on the {} attitude; its error against the truth, rmse [{}] rad, max [{}] rad (roll, pitch, yaw)\n",
+        s.attitude_source.name(),
+        list(&e.rmse),
+        list(&e.max)
+    );
     out += &format!(
         "  final position ({:.4}, {:.4}, {:.4}) m\n  verdict: {} ({})\n",
         s.final_position[0],

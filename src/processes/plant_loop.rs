@@ -20,7 +20,7 @@ use attitude_bridge::transport::{PlantEndpoint, Role};
 use attitude_bridge::wait::Received;
 use attitude_closed_loop::{Delivery, PlantSide, Progress};
 use attitude_wire::header::{CommandWire, DiagnosticsWire, StateWire};
-use attitude_wire::samples::{IdentitySample, STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
+use attitude_wire::samples::{IdentitySample, STATE_FLAG_LAST, STATE_FLAG_PACED};
 use attitude_wire::statistics::{ROLE_PLANT, STATS_FLAG_PACED};
 use attitude_wire::validate::{check_torque, diagnostics_are_valid, identity_is_valid, PeerClock, TorqueRejection};
 use core::cmp::Ordering;
@@ -94,7 +94,7 @@ impl Pacing {
     /// outstanding, it is the wrong answer to it.
     fn triage<W: PlantWorld>(&self, torque: &CommandOf<W::Wire>, k: u64) -> TorqueTriage<W> {
         let paced = matches!(self, Pacing::Paced(_));
-        if torque.version() != WIRE_VERSION {
+        if torque.version() != <CommandOf<W::Wire> as CommandWire>::VERSION {
             let event = PlantEvent::Rejected(TorqueRejection::WrongVersion);
             return if paced { TorqueTriage::Skip(event) } else { TorqueTriage::End(event) };
         }

@@ -10,6 +10,7 @@ use attitude_bridge::transport::{Role, DEFAULT_PREFIX};
 use attitude_bridge::wait::Wait;
 use attitude_closed_loop::quadrotor::{FlightSettings, QuadrotorRun};
 use attitude_closed_loop::sim_config::{SimConfig, SimConfigError};
+use attitude_controller::flight::estimator::AttitudeSource;
 use attitude_plant::quadrotor::{QuadrotorConfig, QuadrotorConfigError};
 use attitude_wire::validate::PeerClock;
 use serde::{Deserialize, Serialize};
@@ -307,6 +308,8 @@ impl Settings {
             on_miss: c.actuation.on_miss,
             miss_limit: c.actuation.miss_limit,
             faults: c.faults,
+            attitude_source: flight.attitude_source,
+            pose_fix: flight.pose_fix,
         }
     }
 
@@ -320,6 +323,10 @@ impl Settings {
             let positive = [j.angle_limit, j.position_tolerance, j.circle_tolerance, j.j9[0], j.j9[1], j.j9[2]];
             if positive.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
                 return Err(invalid("flight.judge", "angle_limit, position_tolerance, circle_tolerance and j9 must be finite numbers > 0"));
+            }
+            flight.pose_fix.every(self.config.rate_hz).map_err(|e| invalid("flight.pose_fix", e))?;
+            if flight.attitude_source == AttitudeSource::Imu && !self.quadrotor.unwrap_or_default().imu {
+                return Err(invalid("flight.attitude_source", "imu needs the IMU: set imu = true in [quadrotor]"));
             }
             if !(j.settle_fraction > 0.0 && j.settle_fraction <= 1.0) {
                 return Err(invalid("flight.judge.settle_fraction", "must be in (0, 1]"));

@@ -42,6 +42,8 @@ fn round_trip_is_exact_with_every_table_set() {
         flight: Some(FlightSettings {
             scenario: attitude_closed_loop::quadrotor::Maneuver::Circle,
             judge: attitude_closed_loop::quadrotor::JudgeLimits { angle_limit: 0.4, j9: [0.1, 0.2, 0.3], ..Default::default() },
+            attitude_source: attitude_controller::flight::estimator::AttitudeSource::Imu,
+            pose_fix: attitude_closed_loop::quadrotor::PoseFixSettings { rate_hz: 100.0, latency: 3 },
         }),
     };
     assert_eq!(Settings::from_toml(&s.to_toml()).unwrap(), s);

@@ -187,15 +187,17 @@ typedef struct attitude_rt_stats_sample {
 } attitude_rt_stats_sample;
 
 /* ---- The full quadrotor's samples (docs/wire-format.md, "The quadrotor's samples") ----
- * The same services, header, flags and statuses; other payloads under their own type names.
- * World frame z up, body frame FLU (docs/quadrotor.md, "Frames"). */
-#define ATTITUDE_RT_QUADROTOR_STATE_TYPE_NAME "attitude_rt::QuadrotorStateSample.v3"
-#define ATTITUDE_RT_ROTOR_TYPE_NAME "attitude_rt::RotorSample.v3"
-#define ATTITUDE_RT_FLIGHT_DIAGNOSTICS_TYPE_NAME "attitude_rt::FlightDiagnosticsSample.v3"
+ * The same services, header layout, flags and statuses; other payloads under their own wire
+ * version and type names. World frame z up, body frame FLU (docs/quadrotor.md, "Frames"). */
+#define ATTITUDE_RT_QUADROTOR_WIRE_VERSION 4u
+#define ATTITUDE_RT_QUADROTOR_STATE_TYPE_NAME "attitude_rt::QuadrotorStateSample.v4"
+#define ATTITUDE_RT_ROTOR_TYPE_NAME "attitude_rt::RotorSample.v4"
+#define ATTITUDE_RT_FLIGHT_DIAGNOSTICS_TYPE_NAME "attitude_rt::FlightDiagnosticsSample.v4"
 
 /* attitude_rt_quadrotor_state_sample.flags bits, besides ATTITUDE_RT_STATE_FLAG_*. */
 #define ATTITUDE_RT_QUAD_FLAG_IMU 8u       /* gyro and accel hold the IMU sample k */
 #define ATTITUDE_RT_QUAD_FLAG_ATTITUDE 16u /* reference_attitude holds inner-loop set-points */
+#define ATTITUDE_RT_QUAD_FLAG_FIX 32u      /* fix_seq..fix_yaw hold the latest pose fix */
 
 /* attitude_rt_quadrotor_state_sample.layout values. */
 #define ATTITUDE_RT_LAYOUT_PLUS 0u /* rotor 1 on +x_B */
@@ -207,9 +209,9 @@ typedef struct attitude_rt_stats_sample {
 #define ATTITUDE_RT_MIXER_COLLECTIVE 4u     /* collective thrust moved */
 #define ATTITUDE_RT_MIXER_ROTOR1_AT_LIMIT 8u /* rotor i at a limit: this << (i - 1) */
 
-/* The quadrotor measured, plant -> controller, once per control period. 456 bytes, align 8. */
+/* The quadrotor measured, plant -> controller, once per control period. 520 bytes, align 8. */
 typedef struct attitude_rt_quadrotor_state_sample {
-    uint32_t version;                 /* ATTITUDE_RT_WIRE_VERSION */
+    uint32_t version;                 /* ATTITUDE_RT_QUADROTOR_WIRE_VERSION */
     uint32_t flags;                   /* ATTITUDE_RT_STATE_FLAG_*, ATTITUDE_RT_QUAD_FLAG_* */
     uint64_t seq;                     /* sample index k */
     uint64_t t_sim_ns;                /* simulation (rig) time k*dt [ns] */
@@ -239,11 +241,15 @@ typedef struct attitude_rt_quadrotor_state_sample {
     double spin[4];                   /* s_i, +1 counter-clockwise seen from above */
     uint32_t layout;                  /* ATTITUDE_RT_LAYOUT_* */
     uint32_t reserved;                /* zero */
+    uint64_t fix_seq;                 /* the sample the latest pose fix measured (QUAD_FLAG_FIX) */
+    double fix_position[3];           /* the fix's position, world frame [m] */
+    double fix_velocity[3];           /* the fix's velocity, world frame [m/s] */
+    double fix_yaw;                   /* the fix's yaw [rad] */
 } attitude_rt_quadrotor_state_sample;
 
 /* Rotor-speed commands, controller -> plant, answering one quadrotor state. 64 bytes, align 8. */
 typedef struct attitude_rt_rotor_sample {
-    uint32_t version;        /* ATTITUDE_RT_WIRE_VERSION */
+    uint32_t version;        /* ATTITUDE_RT_QUADROTOR_WIRE_VERSION */
     uint32_t status;         /* ATTITUDE_RT_TORQUE_STATUS_* */
     uint64_t seq;            /* echo of the state's seq */
     uint64_t state_t_pub_ns; /* echo of the state's t_pub_ns [ns] */
@@ -251,15 +257,16 @@ typedef struct attitude_rt_rotor_sample {
     double omega[4];         /* rotor-speed commands w1..w4 [rad/s] */
 } attitude_rt_rotor_sample;
 
-/* What a flight stack reports of one answered state, on the diagnostics service. 80 bytes. */
+/* What a flight stack reports of one answered state, on the diagnostics service. 104 bytes. */
 typedef struct attitude_rt_flight_diagnostics_sample {
-    uint32_t version;   /* ATTITUDE_RT_WIRE_VERSION */
+    uint32_t version;   /* ATTITUDE_RT_QUADROTOR_WIRE_VERSION */
     uint32_t mixer;     /* ATTITUDE_RT_MIXER_* */
     uint64_t seq;       /* echo of the state's seq */
     uint64_t t_pub_ns;  /* CLOCK_MONOTONIC at publish [ns] */
     double lambda1[3];  /* the inner law's tracking error [rad] */
     double attitude[3]; /* the attitude the inner loop tracked [rad] */
     double thrust;      /* collective thrust asked of the mixer [N] */
+    double estimate[3]; /* roll, pitch, yaw the inner law ran on [rad] */
 } attitude_rt_flight_diagnostics_sample;
 
 #ifdef __cplusplus

@@ -4,7 +4,7 @@
 //! these traits; the paper's 3-axis samples implement them ([`PaperWire`](crate::samples::PaperWire)),
 //! and so does every further world's.
 
-use crate::samples::{STATE_FLAG_LAST, STATE_FLAG_PACED};
+use crate::samples::{STATE_FLAG_LAST, STATE_FLAG_PACED, WIRE_VERSION};
 use crate::validate::StateRejection;
 use bytemuck::Pod;
 use core::fmt::Debug;
@@ -12,6 +12,8 @@ use core::fmt::Debug;
 /// A world's state sample: the header the loops schedule, validate and answer by, and the checks
 /// of the measurement it carries.
 pub trait StateWire: Pod + Debug + PartialEq + Send + 'static {
+    /// The wire layout version its `version` field must hold (the paper's by default).
+    const VERSION: u32 = WIRE_VERSION;
     /// An all-zero sample of the current wire version, to fill in.
     fn blank() -> Self;
     /// Wire layout version.
@@ -47,6 +49,8 @@ pub trait StateWire: Pod + Debug + PartialEq + Send + 'static {
 pub trait CommandWire: Pod + Debug + PartialEq + Send + 'static {
     /// What the command carries to the world (body torques, rotor speeds); the default is zero.
     type Values: Copy + Debug + PartialEq + Default;
+    /// The wire layout version its `version` field must hold (the paper's by default).
+    const VERSION: u32 = WIRE_VERSION;
     /// The answer to `state` with `status` (`TORQUE_STATUS_*`) and `values`, published at `t_pub_ns`.
     fn answer<S: StateWire>(state: &S, t_pub_ns: u64, status: u32, values: Self::Values) -> Self;
     /// Wire layout version.
@@ -68,6 +72,8 @@ pub trait CommandWire: Pod + Debug + PartialEq + Send + 'static {
 /// A world's diagnostics sample: what the controller reports of one answered state, off the
 /// round trip.
 pub trait DiagnosticsWire: Pod + Debug + PartialEq + Send + 'static {
+    /// The wire layout version its `version` field must hold (the paper's by default).
+    const VERSION: u32 = WIRE_VERSION;
     /// Wire layout version.
     fn version(&self) -> u32;
     /// `seq` of the state these diagnostics belong to.

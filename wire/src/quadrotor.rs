@@ -1,11 +1,11 @@
-//! The full quadrotor's samples (wire version 3, the quadrotor's own type names): the measured
-//! pose, the IMU and the scenario's reference out, four rotor-speed commands back, and what the
-//! flight stack reports. The header (version, flags, seq, stamps, period) is the paper world's;
-//! the paper world's samples do not change. Layout, sizes and offsets: `docs/wire-format.md`,
+//! The full quadrotor's samples (their own wire version, [`QUADROTOR_WIRE_VERSION`], and type
+//! names): the measured pose, the IMU, the pose fix and the scenario's reference out, four
+//! rotor-speed commands back, and what the flight stack reports. The header (version, flags,
+//! seq, stamps, period) is laid out as the paper world's; the paper world's samples do not
+//! change. Layout, sizes and offsets: `docs/wire-format.md`,
 //! "The quadrotor's samples", and `include/attitude_rt.h`.
 
 use crate::header::{CommandWire, DiagnosticsWire, StateWire, WireSet};
-use crate::samples::WIRE_VERSION;
 use crate::validate::StateRejection;
 use bytemuck::{Pod, Zeroable};
 use core::f64::consts::FRAC_PI_2;
@@ -13,18 +13,24 @@ use core::f64::consts::FRAC_PI_2;
 use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
 
+/// Wire layout version of the quadrotor's samples (4: the pose fix and the estimate joined the
+/// layouts of version 3).
+pub const QUADROTOR_WIRE_VERSION: u32 = 4;
 /// iceoryx2 type name of [`QuadrotorStateSample`].
-pub const QUADROTOR_STATE_TYPE_NAME: &str = "attitude_rt::QuadrotorStateSample.v3";
+pub const QUADROTOR_STATE_TYPE_NAME: &str = "attitude_rt::QuadrotorStateSample.v4";
 /// iceoryx2 type name of [`RotorSample`].
-pub const ROTOR_TYPE_NAME: &str = "attitude_rt::RotorSample.v3";
+pub const ROTOR_TYPE_NAME: &str = "attitude_rt::RotorSample.v4";
 /// iceoryx2 type name of [`FlightDiagnosticsSample`].
-pub const FLIGHT_DIAGNOSTICS_TYPE_NAME: &str = "attitude_rt::FlightDiagnosticsSample.v3";
+pub const FLIGHT_DIAGNOSTICS_TYPE_NAME: &str = "attitude_rt::FlightDiagnosticsSample.v4";
 
 /// `QuadrotorStateSample::flags` bit: `gyro` and `accel` hold the IMU sample k.
 pub const QUAD_FLAG_IMU: u32 = 8;
 /// `QuadrotorStateSample::flags` bit: `reference_attitude` holds set-points for the inner loop
 /// (the `attitude` scenario).
 pub const QUAD_FLAG_ATTITUDE: u32 = 16;
+/// `QuadrotorStateSample::flags` bit: `fix_seq` through `fix_yaw` hold a pose fix (none has
+/// arrived before the first).
+pub const QUAD_FLAG_FIX: u32 = 32;
 
 /// `QuadrotorStateSample::layout`: rotor 1 on +x_B ('+').
 pub const LAYOUT_PLUS: u32 = 0;
@@ -35,12 +41,13 @@ pub const LAYOUT_X: u32 = 1;
 /// on it alone: pose, IMU, the scenario's reference, the judge's limits and the airframe. The
 /// world frame is z up and the body frame FLU (`docs/quadrotor.md`, "Frames"). The header's
 /// flags are the paper's (`STATE_FLAG_LAST`, `STATE_FLAG_APPLIED`, `STATE_FLAG_PACED`) and
-/// [`QUAD_FLAG_IMU`], [`QUAD_FLAG_ATTITUDE`]. Its serde form is its fields in order.
+/// [`QUAD_FLAG_IMU`], [`QUAD_FLAG_ATTITUDE`], [`QUAD_FLAG_FIX`]. Its serde form is its fields in
+/// order.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, Serialize, Deserialize)]
-#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::QuadrotorStateSample.v3"))]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::QuadrotorStateSample.v4"))]
 pub struct QuadrotorStateSample {
-    /// Wire layout version, [`WIRE_VERSION`].
+    /// Wire layout version, [`QUADROTOR_WIRE_VERSION`].
     pub version: u32,
     /// Bit set of the state flags.
     pub flags: u32,
@@ -101,15 +108,23 @@ pub struct QuadrotorStateSample {
     pub layout: u32,
     /// Zero; keeps the size a multiple of 8.
     pub reserved: u32,
+    /// The sample index whose truth the latest pose fix measured (valid with [`QUAD_FLAG_FIX`]).
+    pub fix_seq: u64,
+    /// The fix's position ξ [m], world frame.
+    pub fix_position: [f64; 3],
+    /// The fix's velocity v [m/s], world frame.
+    pub fix_velocity: [f64; 3],
+    /// The fix's yaw ψ [rad].
+    pub fix_yaw: f64,
 }
 
 /// Four rotor-speed commands answering one [`QuadrotorStateSample`] (64 bytes), with the
 /// paper's command header and `TORQUE_STATUS_*`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, Serialize, Deserialize)]
-#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::RotorSample.v3"))]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::RotorSample.v4"))]
 pub struct RotorSample {
-    /// Wire layout version, [`WIRE_VERSION`].
+    /// Wire layout version, [`QUADROTOR_WIRE_VERSION`].
     pub version: u32,
     /// `TORQUE_STATUS_*`.
     pub status: u32,
@@ -136,9 +151,9 @@ pub const MIXER_ROTOR1_AT_LIMIT: u32 = 8;
 /// What the flight stack reports of one answered state, on `<prefix>/diagnostics`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable, Serialize, Deserialize)]
-#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::FlightDiagnosticsSample.v3"))]
+#[cfg_attr(feature = "iceoryx2", derive(ZeroCopySend), type_name("attitude_rt::FlightDiagnosticsSample.v4"))]
 pub struct FlightDiagnosticsSample {
-    /// Wire layout version, [`WIRE_VERSION`].
+    /// Wire layout version, [`QUADROTOR_WIRE_VERSION`].
     pub version: u32,
     /// Bit set of `MIXER_*`: what gave way in the mixer.
     pub mixer: u32,
@@ -152,6 +167,8 @@ pub struct FlightDiagnosticsSample {
     pub attitude: [f64; 3],
     /// The collective thrust asked of the mixer [N].
     pub thrust: f64,
+    /// The roll, pitch, yaw the inner law ran on: the pose's, or the estimator's [rad].
+    pub estimate: [f64; 3],
 }
 
 /// The quadrotor's wire: [`QuadrotorStateSample`], [`RotorSample`], [`FlightDiagnosticsSample`].
@@ -174,11 +191,18 @@ impl QuadrotorStateSample {
     pub fn attitude_setpoints(&self) -> Option<[f64; 3]> {
         (self.flags & QUAD_FLAG_ATTITUDE != 0).then_some(self.reference_attitude)
     }
+
+    /// The latest pose fix (the sample it measured, position, velocity, yaw), once one arrived.
+    pub fn fix(&self) -> Option<(u64, [f64; 3], [f64; 3], f64)> {
+        (self.flags & QUAD_FLAG_FIX != 0).then_some((self.fix_seq, self.fix_position, self.fix_velocity, self.fix_yaw))
+    }
 }
 
 impl StateWire for QuadrotorStateSample {
+    const VERSION: u32 = QUADROTOR_WIRE_VERSION;
+
     fn blank() -> QuadrotorStateSample {
-        QuadrotorStateSample { version: WIRE_VERSION, ..Zeroable::zeroed() }
+        QuadrotorStateSample { version: QUADROTOR_WIRE_VERSION, ..Zeroable::zeroed() }
     }
 
     fn version(&self) -> u32 {
@@ -205,13 +229,14 @@ impl StateWire for QuadrotorStateSample {
         self.t_pub_ns = t_pub_ns;
     }
 
-    /// Finite pose, rates, IMU, applied rotors and reference; roll, pitch and the attitude
+    /// Finite pose, rates, IMU, applied rotors, fix and reference; roll, pitch and the attitude
     /// set-points within (−π/2, π/2), where the inner law's Euler angles are defined.
     fn check_values(&self) -> Result<(), StateRejection> {
-        let pose = [&self.position[..], &self.velocity, &self.quaternion, &self.euler, &self.rates, &self.gyro, &self.accel, &self.applied_rotors];
+        let sensed = [&self.gyro[..], &self.accel, &self.applied_rotors, &self.fix_position, &self.fix_velocity, &[self.fix_yaw]];
+        let pose = [&self.position[..], &self.velocity, &self.quaternion, &self.euler, &self.rates].into_iter().chain(sensed);
         let reference =
             [&self.reference_position[..], &self.reference_velocity, &self.reference_acceleration, &self.reference_attitude, &[self.reference_yaw]];
-        if !pose.iter().chain(&reference).flat_map(|part| part.iter()).all(|v| v.is_finite()) {
+        if !pose.chain(reference).flat_map(|part| part.iter()).all(|v| v.is_finite()) {
             return Err(StateRejection::NonFinite);
         }
         let setpoints = self.attitude_setpoints().unwrap_or_default();
@@ -230,9 +255,10 @@ impl StateWire for QuadrotorStateSample {
 
 impl CommandWire for RotorSample {
     type Values = [f64; 4];
+    const VERSION: u32 = QUADROTOR_WIRE_VERSION;
 
     fn answer<S: StateWire>(state: &S, t_pub_ns: u64, status: u32, omega: [f64; 4]) -> RotorSample {
-        RotorSample { version: WIRE_VERSION, status, seq: state.seq(), state_t_pub_ns: state.t_pub_ns(), t_pub_ns, omega }
+        RotorSample { version: QUADROTOR_WIRE_VERSION, status, seq: state.seq(), state_t_pub_ns: state.t_pub_ns(), t_pub_ns, omega }
     }
 
     fn version(&self) -> u32 {
@@ -265,6 +291,8 @@ impl CommandWire for RotorSample {
 }
 
 impl DiagnosticsWire for FlightDiagnosticsSample {
+    const VERSION: u32 = QUADROTOR_WIRE_VERSION;
+
     fn version(&self) -> u32 {
         self.version
     }
@@ -274,7 +302,7 @@ impl DiagnosticsWire for FlightDiagnosticsSample {
     }
 
     fn values_finite(&self) -> bool {
-        self.lambda1.iter().chain(&self.attitude).chain([&self.thrust]).all(|v| v.is_finite())
+        self.lambda1.iter().chain(&self.attitude).chain([&self.thrust]).chain(&self.estimate).all(|v| v.is_finite())
     }
 }
 
@@ -289,9 +317,9 @@ mod tests {
 
     #[test]
     fn the_layouts_have_no_padding_and_the_documented_sizes() {
-        assert_eq!(core::mem::size_of::<QuadrotorStateSample>(), 40 + 8 * 51 + 8);
+        assert_eq!(core::mem::size_of::<QuadrotorStateSample>(), 40 + 8 * 51 + 8 + 8 * 8);
         assert_eq!(core::mem::size_of::<RotorSample>(), 64);
-        assert_eq!(core::mem::size_of::<FlightDiagnosticsSample>(), 24 + 8 * 7);
+        assert_eq!(core::mem::size_of::<FlightDiagnosticsSample>(), 24 + 8 * 10);
         assert_eq!(core::mem::align_of::<QuadrotorStateSample>(), 8);
     }
 
@@ -314,7 +342,14 @@ mod tests {
         let mut other_time = good;
         other_time.t_sim_ns = 1;
         assert!(good.same_measurement(&good) && !good.same_measurement(&other_time));
-        assert_eq!((good.imu(), good.attitude_setpoints()), (None, None));
+        assert_eq!((good.imu(), good.attitude_setpoints(), good.fix()), (None, None, None));
+        // A fix's values are checked whether or not the flag says one arrived.
+        let mut bad_fix = good;
+        bad_fix.fix_yaw = f64::NAN;
+        assert_eq!(bad_fix.check_values(), Err(StateRejection::NonFinite));
+        let mut foreign = good;
+        foreign.version = 3;
+        assert_eq!(check_state(&foreign, 2_000, 1_000_000, None, PeerClock::Same), Err(StateRejection::WrongVersion));
     }
 
     #[test]
@@ -324,9 +359,12 @@ mod tests {
         assert_eq!((answer.seq, answer.state_t_pub_ns), (3, 1_000));
         assert_eq!(check_torque(&answer, 1_000, 3_000, PeerClock::Same), Ok([600.0, 610.0, 620.0, 630.0]));
         assert_eq!(answer.restamped(5, 6).values(), answer.omega);
-        let mut d = FlightDiagnosticsSample { version: WIRE_VERSION, seq: 3, ..Zeroable::zeroed() };
+        let mut d = FlightDiagnosticsSample { version: QUADROTOR_WIRE_VERSION, seq: 3, ..Zeroable::zeroed() };
         assert!(diagnostics_are_valid(&d));
-        d.thrust = f64::INFINITY;
+        d.estimate[2] = f64::INFINITY;
+        assert!(!diagnostics_are_valid(&d));
+        d.estimate[2] = 0.0;
+        d.version = 3;
         assert!(!diagnostics_are_valid(&d));
     }
 }

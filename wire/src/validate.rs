@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 /// Why a state sample was rejected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StateRejection {
-    /// Its `version` is not this build's wire version.
+    /// Its `version` is not its world's wire version.
     WrongVersion,
     /// An angle, rate, applied torque or set-point is NaN or infinite.
     NonFinite,
@@ -52,7 +52,7 @@ impl Cause for StateRejection {
 /// Why a torque sample was rejected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TorqueRejection {
-    /// Its `version` is not this build's wire version.
+    /// Its `version` is not its world's wire version.
     WrongVersion,
     /// It answers a state older than the one awaited a second time (lockstep; in real time
     /// such an answer is a late one, discarded).
@@ -123,7 +123,7 @@ pub enum PeerClock {
 /// Checks a state sample received at `now_ns` by a controller running at `period_ns`;
 /// `max_age_ns` bounds how old its publish time may be, on a plant of the `same` clock.
 pub fn check_state<S: StateWire>(sample: &S, now_ns: u64, period_ns: u64, max_age_ns: Option<u64>, clock: PeerClock) -> Result<(), StateRejection> {
-    if sample.version() != WIRE_VERSION {
+    if sample.version() != S::VERSION {
         return Err(StateRejection::WrongVersion);
     }
     sample.check_values()?;
@@ -142,7 +142,7 @@ pub fn check_state<S: StateWire>(sample: &S, now_ns: u64, period_ns: u64, max_ag
 /// stamp. Returns its values (the paper's torque [N·m]); whether they may be applied (finite,
 /// within the actuator's limit) is the world's rule, not the wire's.
 pub fn check_torque<C: CommandWire>(sample: &C, state_t_pub_ns: u64, now_ns: u64, clock: PeerClock) -> Result<C::Values, TorqueRejection> {
-    if sample.version() != WIRE_VERSION {
+    if sample.version() != C::VERSION {
         return Err(TorqueRejection::WrongVersion);
     }
     match sample.status() {
@@ -161,9 +161,9 @@ pub fn check_torque<C: CommandWire>(sample: &C, state_t_pub_ns: u64, now_ns: u64
     Ok(sample.values())
 }
 
-/// Whether a diagnostics sample is of this build's wire version and every value is finite.
+/// Whether a diagnostics sample is of its world's wire version and every value is finite.
 pub fn diagnostics_are_valid<D: DiagnosticsWire>(sample: &D) -> bool {
-    sample.version() == WIRE_VERSION && sample.values_finite()
+    sample.version() == D::VERSION && sample.values_finite()
 }
 
 pub fn identity_is_valid(sample: &IdentitySample) -> bool {

@@ -251,18 +251,19 @@ impl World for PaperWorld {
     }
 }
 
-/// Whether the paper's airframe takes `spec`: every target but the quadrotor's rotors and IMU.
+/// Whether the paper's airframe takes `spec`: every target but the quadrotor's rotors, IMU and
+/// pose fix.
 pub fn check_paper_fault(spec: &FaultSpec) -> Result<(), FaultSpecError> {
     match spec.target {
-        FaultTarget::Rotor | FaultTarget::Gyro | FaultTarget::Accel => Err(FaultSpecError {
+        FaultTarget::Rotor | FaultTarget::Gyro | FaultTarget::Accel | FaultTarget::PoseFix => Err(FaultSpecError {
             field: "target",
-            requirement: "rotor, gyro and accel are the quadrotor's; the paper's airframe has the actuator, angle and rate",
+            requirement: "rotor, gyro, accel and pose_fix are the quadrotor's; the paper's airframe has the actuator, angle and rate",
         }),
         _ => Ok(()),
     }
 }
 
-/// Its faults are the schedule's, every target but the rotors.
+/// Its faults are the schedule's, every target but the quadrotor's.
 impl FaultedWorld for PaperWorld {
     fn fault_slots(&self) -> &[Option<FaultSpec>; MAX_FAULTS] {
         self.faults.slots()

@@ -2,7 +2,9 @@
 //! answering each pose measurement with four rotor-speed commands.
 
 use super::world::{QuadMeasurement, QuadrotorWorld};
+use super::QuadrotorRun;
 use crate::world::{Answer, Control};
+use attitude_controller::flight::estimator::{AttitudeSource, Estimator, ImuReading, Sensed, ESTIMATOR_GAINS};
 use attitude_controller::flight::mixer::Saturation;
 use attitude_controller::flight::stack::{FlightConfig, FlightConfigError, FlightInput, FlightOutput, FlightStack};
 use attitude_controller::StepError;
@@ -18,6 +20,8 @@ pub struct FlightDiagnostics {
     pub thrust: f64,
     /// What gave way in the mixer.
     pub mixer: Saturation,
+    /// The roll, pitch, yaw the inner law ran on: the pose's, or the estimator's [rad].
+    pub estimate: [f64; 3],
 }
 
 impl FlightDiagnostics {
@@ -28,22 +32,37 @@ impl FlightDiagnostics {
             attitude: output.attitude,
             thrust: output.outer.thrust,
             mixer: output.saturation,
+            estimate: output.euler,
         }
     }
 }
 
-/// The flight stack as the quadrotor world's controller, stepping at the run's period.
+/// The flight stack as the quadrotor world's controller, stepping at the run's period, on the
+/// attitude of its source.
 #[derive(Debug, Clone)]
 pub struct FlightControl {
     config: FlightConfig,
     stack: FlightStack,
     dt: f64,
+    source: AttitudeSource,
+    estimator: Estimator,
 }
 
 impl FlightControl {
-    /// The controller of `config` at period `dt` [s].
-    pub fn new(config: &FlightConfig, dt: f64) -> Result<FlightControl, FlightConfigError> {
-        Ok(FlightControl { config: *config, stack: FlightStack::new(config)?, dt })
+    /// The controller of `config` at period `dt` [s], on the attitude of `source`.
+    pub fn new(config: &FlightConfig, dt: f64, source: AttitudeSource) -> Result<FlightControl, FlightConfigError> {
+        let estimator = Estimator::new(ESTIMATOR_GAINS, config.outer.g);
+        Ok(FlightControl { config: *config, stack: FlightStack::new(config)?, dt, source, estimator })
+    }
+
+    /// The controller of `run`.
+    pub fn of(run: &QuadrotorRun) -> Result<FlightControl, FlightConfigError> {
+        FlightControl::new(&run.flight(), run.dt(), run.attitude_source)
+    }
+
+    /// Where it takes its attitude from.
+    pub fn source(&self) -> AttitudeSource {
+        self.source
     }
 
     /// What it was built from.
@@ -54,20 +73,30 @@ impl FlightControl {
     /// Starts afresh, as built.
     pub fn restart(&mut self) {
         self.stack = FlightStack::new(&self.config).expect("a configuration that built once builds again");
+        self.estimator = Estimator::new(ESTIMATOR_GAINS, self.config.outer.g);
     }
 
-    /// One step on `input`: the command, a refusal, or the law's divergence.
-    pub fn answer(&mut self, input: &FlightInput) -> Answer<FlightOutput, StepError> {
-        match self.stack.step(self.dt, input) {
-            Ok(output) => Answer::Command(output),
+    /// One step on `sensed`: the command, a refusal, or the law's divergence. The estimator
+    /// keeps the sample only when the stack takes it.
+    pub fn answer(&mut self, sensed: &Sensed) -> Answer<FlightOutput, StepError> {
+        let mut estimator = self.estimator;
+        let input = match self.source {
+            AttitudeSource::Pose => Ok(sensed.pose),
+            AttitudeSource::Imu => estimator.estimate(self.dt, sensed),
+        };
+        match input.and_then(|input| self.stack.step(self.dt, &input)) {
+            Ok(output) => {
+                self.estimator = estimator;
+                Answer::Command(output)
+            }
             Err(StepError::NonFiniteOutput) => Answer::Diverged,
             Err(e) => Answer::Refused(e),
         }
     }
 
-    /// The flight stack's input for a measurement: the pose, not the IMU.
-    pub fn input(m: &QuadMeasurement) -> FlightInput {
-        FlightInput {
+    /// What the flight stack is given of a measurement: the pose, the IMU and the fix.
+    pub fn input(m: &QuadMeasurement) -> Sensed {
+        let pose = FlightInput {
             sample: m.k,
             position: m.position,
             velocity: m.velocity,
@@ -75,7 +104,8 @@ impl FlightControl {
             rates: m.rates,
             setpoint: m.reference.setpoint,
             attitude: m.reference.attitude,
-        }
+        };
+        Sensed { pose, imu: m.imu.map(|s| ImuReading { gyro: s.gyro, accel: s.accel }), fix: m.fix }
     }
 }
 

@@ -1,5 +1,5 @@
 //! The quadrotor's faults: which of the schedule's targets it takes (the pose's sensors, its
-//! rotors and the links), and its judgement of each fault from its truth, the position error per world axis
+//! rotors, its IMU, its pose fix and the links), and its judgement of each fault from its truth, the position error per world axis
 //! against the judge's position tolerance and the attitude (docs/faults.md, "The quadrotor").
 
 use crate::fault_judge::{FaultJudgement, Stretch};
@@ -15,7 +15,7 @@ pub fn check_fault(spec: &FaultSpec, imu: bool) -> Result<(), FaultSpecError> {
     match spec.target {
         FaultTarget::Actuator => Err(FaultSpecError {
             field: "target",
-            requirement: "actuator is the paper world's; the quadrotor takes angle, rate, rotor, gyro, accel, state_link and torque_link",
+            requirement: "actuator is the paper world's; the quadrotor takes angle, rate, rotor, gyro, accel, pose_fix, state_link and torque_link",
         }),
         FaultTarget::Gyro | FaultTarget::Accel if !imu => {
             Err(FaultSpecError { field: "target", requirement: "gyro and accel act on the IMU, which is off: set imu = true in [quadrotor]" })

@@ -1,7 +1,7 @@
 //! The quadrotor's judge, from the plant's truth (`docs/quadrotor.md`, "The judge"): position
 //! error against the reference, the largest roll and pitch against the angle limit, λ1 against
 //! the barrier j9 in `attitude`, effort and rotor saturation, and a tracking verdict. What the
-//! controller reported (its own λ1, its mixer) is kept apart.
+//! controller reported (its own λ1, its mixer, its attitude estimate's error) is kept apart.
 
 use super::faults::FlightFaultJudgement;
 use super::maneuver::Maneuver;
@@ -10,6 +10,7 @@ use super::QuadrotorRun;
 use crate::fault_judge::SampleTorque;
 use crate::world::LoopEnd;
 use crate::DivergedBy;
+use attitude_controller::flight::estimator::AttitudeSource;
 use serde::{Deserialize, Serialize};
 
 /// What the judge holds a flight to.
@@ -97,6 +98,16 @@ pub struct RotorSaturation {
     pub fraction: [f64; 4],
 }
 
+/// The error of the attitude the controller reported it ran on, against the truth of the same
+/// sample: roll, pitch and yaw (wrapped to (−π, π]).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct EstimateError {
+    /// √(mean error²) per angle [rad].
+    pub rmse: [f64; 3],
+    /// max |error| per angle [rad].
+    pub max: [f64; 3],
+}
+
 /// A quadrotor run, judged.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct QuadrotorSummary {
@@ -134,6 +145,10 @@ pub struct QuadrotorSummary {
     pub reported_mixer: [u64; 3],
     /// Samples whose diagnostics came.
     pub reported: u64,
+    /// Where the controller took its attitude from.
+    pub attitude_source: AttitudeSource,
+    /// What the controller reported: the error of the attitude it ran on.
+    pub reported_estimate_error: EstimateError,
     /// Final position [m].
     pub final_position: [f64; 3],
     /// When the run diverged [s], and who found it.
@@ -172,6 +187,8 @@ pub struct Judge {
     reported: u64,
     reported_max_lambda1: [f64; 3],
     reported_mixer: [u64; 3],
+    /// Σ error² and max |error| of the reported estimate per angle.
+    estimate: ([f64; 3], [f64; 3]),
 }
 
 impl Judge {
@@ -196,6 +213,7 @@ impl Judge {
             reported: 0,
             reported_max_lambda1: [0.0; 3],
             reported_mixer: [0; 3],
+            estimate: ([0.0; 3], [0.0; 3]),
         }
     }
 
@@ -249,6 +267,13 @@ impl Judge {
         for (count, gave) in self.reported_mixer.iter_mut().zip([d.mixer.roll_pitch, d.mixer.yaw, d.mixer.collective]) {
             *count += u64::from(gave);
         }
+        let (sum_sq, max) = &mut self.estimate;
+        for i in 0..3 {
+            let d = d.estimate[i] - s.euler[i];
+            let error = d.sin().atan2(d.cos());
+            sum_sq[i] += error * error;
+            max[i] = max[i].max(error.abs());
+        }
     }
 
     /// The run's summary.
@@ -273,6 +298,11 @@ impl Judge {
             reported_max_lambda1: self.reported_max_lambda1,
             reported_mixer: self.reported_mixer,
             reported: self.reported,
+            attitude_source: run.attitude_source,
+            reported_estimate_error: EstimateError {
+                rmse: self.estimate.0.map(|sum| (sum / self.reported.max(1) as f64).sqrt()),
+                max: self.estimate.1,
+            },
             final_position,
             diverged: end.diverged,
             ended_early,

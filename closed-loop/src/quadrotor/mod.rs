@@ -5,19 +5,22 @@
 
 mod control;
 mod faults;
+mod fix;
 mod judge;
 mod maneuver;
 mod world;
 
 pub use control::{FlightControl, FlightDiagnostics};
 pub use faults::{check_fault, FlightFaultJudgement, FlightStretch};
-pub use judge::{AttitudeJudgement, Crash, JudgeLimits, PositionJudgement, QuadrotorSummary, RotorSaturation};
+pub use fix::{FixSource, PoseFixSettings};
+pub use judge::{AttitudeJudgement, Crash, EstimateError, JudgeLimits, PositionJudgement, QuadrotorSummary, RotorSaturation};
 pub use maneuver::{Maneuver, Reference6};
 pub use world::{QuadMeasurement, QuadSample, QuadrotorWorld};
 
 use crate::actuation::MissPolicy;
 use crate::sim_config::FaultSchedule;
 use crate::simulate::{simulate_world, Observer, SimulateError, Simulated};
+use attitude_controller::flight::estimator::AttitudeSource;
 use attitude_controller::flight::mixer::MixerConfig;
 use attitude_controller::flight::stack::{FlightConfig, FlightConfigError};
 use attitude_controller::Law;
@@ -35,6 +38,10 @@ pub enum QuadrotorRunError {
     Flight(FlightConfigError),
     /// A scheduled fault, by its place in the schedule.
     Fault(usize, FaultSpecError),
+    /// The `[flight.pose_fix]` table.
+    PoseFix(&'static str),
+    /// The IMU attitude source with the IMU off.
+    NoImu,
 }
 
 impl core::fmt::Display for QuadrotorRunError {
@@ -43,6 +50,8 @@ impl core::fmt::Display for QuadrotorRunError {
             QuadrotorRunError::Airframe(e) => write!(f, "{e}"),
             QuadrotorRunError::Flight(e) => write!(f, "flight stack: {e}"),
             QuadrotorRunError::Fault(index, e) => write!(f, "faults[{index}].{} {}", e.field, e.requirement),
+            QuadrotorRunError::PoseFix(e) => write!(f, "flight.pose_fix: {e}"),
+            QuadrotorRunError::NoImu => write!(f, "flight.attitude_source = \"imu\" needs the IMU: set imu = true in [quadrotor]"),
         }
     }
 }
@@ -64,7 +73,7 @@ pub fn simulate_quadrotor_observed(
     on_sample: impl FnMut(&QuadSample) -> io::Result<()>,
     observer: &mut impl Observer<QuadrotorWorld, FlightControl>,
 ) -> Result<Simulated<QuadrotorSummary>, SimulateError<QuadrotorRunError>> {
-    let controller = |_: &crate::PlantSide<QuadrotorWorld>| FlightControl::new(&run.flight(), run.dt()).map_err(QuadrotorRunError::Flight);
+    let controller = |_: &crate::PlantSide<QuadrotorWorld>| FlightControl::of(run).map_err(QuadrotorRunError::Flight);
     simulate_world(run, controller, on_sample, observer)
 }
 
@@ -76,6 +85,10 @@ pub struct FlightSettings {
     pub scenario: Maneuver,
     /// The judge's limits.
     pub judge: JudgeLimits,
+    /// Where the controller takes its attitude from (default `pose`).
+    pub attitude_source: AttitudeSource,
+    /// The pose fix the plant publishes.
+    pub pose_fix: PoseFixSettings,
 }
 
 /// Everything one closed-loop run of the quadrotor is configured with.
@@ -99,6 +112,10 @@ pub struct QuadrotorRun {
     pub miss_limit: u32,
     /// The faults scheduled (`[[faults]]`, `--fault`): the pose's sensors and the links.
     pub faults: FaultSchedule,
+    /// Where the controller takes its attitude from.
+    pub attitude_source: AttitudeSource,
+    /// The pose fix the plant publishes.
+    pub pose_fix: PoseFixSettings,
 }
 
 impl Default for QuadrotorRun {
@@ -114,6 +131,8 @@ impl Default for QuadrotorRun {
             on_miss: MissPolicy::Hold,
             miss_limit: 3,
             faults: FaultSchedule::default(),
+            attitude_source: AttitudeSource::Pose,
+            pose_fix: PoseFixSettings::default(),
         }
     }
 }

@@ -3,12 +3,14 @@
 //! [`Judge`] and, per fault, by the fault judge.
 
 use super::faults::{check_fault, FlightFaultJudgement};
+use super::fix::FixSource;
 use super::judge::Judge;
 use super::maneuver::Reference6;
 use super::{FlightDiagnostics, QuadrotorRun, QuadrotorRunError, QuadrotorSummary};
 use crate::fault_judge::{FaultJudge, SampleTorque};
 use crate::world::{FaultedWorld, Logged, LoopEnd, Timing, World};
 use crate::DIVERGENCE_LIMIT;
+use attitude_controller::flight::estimator::{AttitudeSource, PoseFix};
 use attitude_controller::flight::stack::FLIGHT_REFERENCE;
 use attitude_model::{AttitudeState, Reference};
 use attitude_plant::faults::{FaultSpec, FaultTarget, Faults, InjectError, MAX_FAULTS};
@@ -34,6 +36,8 @@ pub struct QuadMeasurement {
     pub rates: [f64; 3],
     /// The IMU sample k, with the IMU on.
     pub imu: Option<ImuSample>,
+    /// The latest pose fix published, once one was.
+    pub fix: Option<PoseFix>,
     /// What the scenario asks at t_k.
     pub reference: Reference6,
     /// The rotor-speed command held over the period that ended at this sample [rad/s].
@@ -98,9 +102,10 @@ pub struct QuadrotorWorld {
     reference: Option<(Reference, [f64; 3])>,
     hover: [f64; 4],
     judge: Judge,
-    /// The schedule's faults on the pose's sensors and the links.
+    /// The schedule's faults on the pose's sensors, the IMU, the rotors, the fix and the links.
     faults: Faults<[f64; 4]>,
     fault_judge: FaultJudge,
+    fix: FixSource,
 }
 
 impl QuadrotorWorld {
@@ -134,6 +139,11 @@ fn attitude_of(euler: &[f64; 3], quad: &Quadrotor) -> AttitudeState {
     AttitudeState { angle: *euler, rate: part(quad.state(), RATE) }
 }
 
+/// The truth of sample `k` as a pose fix measures it: position, velocity, yaw.
+fn truth_fix(k: u64, quad: &Quadrotor, euler: &[f64; 3]) -> PoseFix {
+    PoseFix { sample: k, position: part(quad.state(), POS), velocity: part(quad.state(), VEL), yaw: euler[2] }
+}
+
 fn euler_of(quad: &Quadrotor) -> [f64; 3] {
     euler_of_quaternion(&part(quad.state(), QUAT))
 }
@@ -158,6 +168,10 @@ impl World for QuadrotorWorld {
             return Err(QuadrotorRunError::Airframe(QuadrotorConfigError { field: "duration", requirement: "must be a finite number > 0" }));
         }
         let mut quad = Quadrotor::new(&run.airframe, run.rate_hz).map_err(QuadrotorRunError::Airframe)?;
+        let every = run.pose_fix.every(run.rate_hz).map_err(QuadrotorRunError::PoseFix)?;
+        if run.attitude_source == AttitudeSource::Imu && !run.airframe.imu {
+            return Err(QuadrotorRunError::NoImu);
+        }
         let imu = quad.draw_imu();
         let dt = run.dt();
         let timing =
@@ -172,7 +186,8 @@ impl World for QuadrotorWorld {
             .with_rotors(&part(quad.state(), ROTOR))
             .with_imu(&imu.map(|s| reading_of(&s)).unwrap_or_default());
         let fault_judge = FaultJudge::new(timing.period_ns, [run.limits.position_tolerance; 3]);
-        Ok(QuadrotorWorld { origin, hover, run: *run, quad, timing, imu, euler, reference, judge, faults, fault_judge })
+        let fix = FixSource::new(every, run.pose_fix.latency, truth_fix(0, &quad, &euler));
+        Ok(QuadrotorWorld { origin, hover, run: *run, quad, timing, imu, euler, reference, judge, faults, fault_judge, fix })
     }
 
     fn timing(&self) -> Timing {
@@ -201,6 +216,7 @@ impl World for QuadrotorWorld {
                 let read = self.faults.measure_imu(k, &reading_of(&s));
                 ImuSample { gyro: read.angle, accel: read.rate }
             }),
+            fix: self.fix.at(k, &self.faults),
             reference: self.run.maneuver.reference(t, &self.origin),
             applied,
         }
@@ -259,6 +275,7 @@ impl World for QuadrotorWorld {
     }
 
     fn step(&mut self, k: u64, t: f64, command: &[f64; 4]) -> bool {
+        self.fix.published(k, &self.faults);
         let external = self.run.maneuver.disturbance(t, &self.euler, &part(self.quad.state(), RATE), &self.quad.airframe().inertia);
         let driven = self.faults.drive_rotors(k, &self.quad.clip(command));
         self.faults.rotors_driven(&driven);
@@ -270,6 +287,7 @@ impl World for QuadrotorWorld {
             }
         }
         self.euler = euler_of(&self.quad);
+        self.fix.observe(truth_fix(k + 1, &self.quad, &self.euler));
         self.faults.advance(k, &attitude_of(&self.euler, &self.quad));
         self.imu = self.quad.draw_imu();
         if let Some(s) = &self.imu {
@@ -310,7 +328,7 @@ impl World for QuadrotorWorld {
 }
 
 /// Its faults are the schedule's on the pose's sensors (`angle`, `rate`), its IMU (`gyro`,
-/// `accel`), its rotors and the links; the paper's actuator's are refused ([`check_fault`]).
+/// `accel`), its rotors, its pose fix and the links; the paper's actuator's are refused ([`check_fault`]).
 impl FaultedWorld for QuadrotorWorld {
     fn fault_slots(&self) -> &[Option<FaultSpec>; MAX_FAULTS] {
         self.faults.slots()

@@ -78,7 +78,7 @@ impl Control<QuadrotorWorld> for Lying {
 
 fn lying(run: &QuadrotorRun, refuse_every: u64, scale: f64) -> crate::quadrotor::QuadrotorSummary {
     let controller = |_: &PlantSide<QuadrotorWorld>| {
-        let inner = FlightControl::new(&run.flight(), run.dt()).map_err(QuadrotorRunError::Flight)?;
+        let inner = FlightControl::of(run).map_err(QuadrotorRunError::Flight)?;
         Ok(Lying { inner, refuse_every, scale })
     };
     simulate_world(run, controller, |_| Ok(()), &mut ()).unwrap().summary
@@ -219,4 +219,60 @@ fn the_imu_faults_act_on_the_published_gyro_and_accelerometer() {
     // With the IMU off there is nothing to fault: refused before the run.
     let off = with_faults(QuadrotorRun { duration: 0.5, ..QuadrotorRun::default() }, &specs[..1]);
     assert!(matches!(simulate_quadrotor(&off, |_| Ok(())), Err(crate::SimulateError::Config(QuadrotorRunError::Fault(0, e))) if e.field == "target"));
+}
+
+#[test]
+fn on_the_imu_every_law_holds_hover_and_steps_position_and_the_estimates_error_is_reported() {
+    use attitude_controller::flight::estimator::AttitudeSource;
+    for maneuver in [Maneuver::Hover, Maneuver::PositionStep] {
+        for law in Law::ALL {
+            let mut run = QuadrotorRun { maneuver, law, attitude_source: AttitudeSource::Imu, ..QuadrotorRun::default() };
+            run.airframe.imu = true;
+            let s = simulate_quadrotor(&run, |_| Ok(())).unwrap().summary;
+            let at = format!("{} {}: {}", maneuver.name(), law.name(), s.tracking_verdict);
+            assert!(s.tracking_pass, "{at}");
+            assert_eq!((s.attitude_source, s.reported, s.replaced, s.rejected), (AttitudeSource::Imu, 10_001, 0, 0), "{at}");
+            // The estimate is not the truth (noise, bias walk, the fix's lag), and it is near it.
+            let e = s.reported_estimate_error;
+            assert!(e.rmse.iter().all(|v| *v > 0.0) && e.max.iter().all(|v| *v < 0.05), "{at}: {e:?}");
+        }
+    }
+    // On the pose, with no sensor fault, the law runs on the truth itself.
+    let pose = simulate_quadrotor(&QuadrotorRun::default(), |_| Ok(())).unwrap().summary;
+    assert_eq!((pose.attitude_source, pose.reported_estimate_error.max), (AttitudeSource::Pose, [0.0; 3]));
+    // The IMU source with the IMU off is refused before the run.
+    let blind = QuadrotorRun { attitude_source: AttitudeSource::Imu, ..QuadrotorRun::default() };
+    assert!(matches!(simulate_quadrotor(&blind, |_| Ok(())), Err(crate::SimulateError::Config(QuadrotorRunError::NoImu))));
+}
+
+#[test]
+fn the_pose_fix_is_published_at_its_rate_and_latency_and_its_faults_act_on_it() {
+    use crate::quadrotor::PoseFixSettings;
+    let run = QuadrotorRun { duration: 0.5, pose_fix: PoseFixSettings { rate_hz: 100.0, latency: 3 }, ..QuadrotorRun::default() };
+    let specs = ["target=pose_fix,type=off,start=0.2,duration=0.05", "target=pose_fix,type=delay,value=25,start=0.3,duration=0.05"];
+    struct Fixes(Vec<Option<u64>>);
+    impl crate::simulate::Observer<QuadrotorWorld, FlightControl> for Fixes {
+        fn measured(&mut self, plant: &PlantSide<QuadrotorWorld>, _withheld: bool) {
+            self.0.push(plant.measurement().fix.map(|f| f.sample));
+        }
+    }
+    let mut fixes = Fixes(Vec::new());
+    crate::quadrotor::simulate_quadrotor_observed(&with_faults(run, &specs), |_| Ok(()), &mut fixes).unwrap();
+    let published = fixes.0;
+    // Every 10 samples, 3 samples late; none before the first.
+    assert_eq!(&published[..4], [None, None, None, Some(0)]);
+    assert_eq!((published[12], published[13], published[199]), (Some(0), Some(10), Some(190)));
+    // The fixes measured at 200..250 are lost: the one of 190 is held until that of 250 at 253.
+    assert_eq!((published[252], published[253]), (Some(190), Some(250)));
+    // A 25-sample delay over 300..350: sample k publishes the fix of k − 28, when newer; after
+    // it, k − 3 again, so the fixes of 330 and 340, due in the window's wake, never come.
+    assert_eq!(
+        (published[299], published[318], published[349], published[352], published[353]),
+        (Some(290), Some(290), Some(320), Some(320), Some(350))
+    );
+    let paper = crate::sim_config::SimConfig { faults: with_faults(run, &specs[..1]).faults, ..crate::sim_config::SimConfig::default() };
+    assert!(matches!(
+        crate::simulate(&paper, |_| Ok(())),
+        Err(crate::SimulateError::Config(crate::sim_config::SimConfigError::Fault { index: 0, .. }))
+    ));
 }

@@ -122,6 +122,8 @@ pub struct FlightOutput {
     pub outer: OuterCommand,
     /// The attitude the inner loop tracked [rad].
     pub attitude: [f64; 3],
+    /// The roll, pitch, yaw it ran on: its input's [rad].
+    pub euler: [f64; 3],
     /// The inner law's output (U and its per-axis diagnostics).
     pub inner: ControlOutput,
     /// The wrench the rotor commands produce at steady state: T [N], τ [N·m].
@@ -193,7 +195,7 @@ impl FlightStack {
             false => wrench,
         };
         self.delivered = Some([given[1] / l, given[2] / l, given[3] / l]);
-        Ok(FlightOutput { rotors, outer, attitude, inner, wrench, saturation })
+        Ok(FlightOutput { rotors, outer, attitude, euler: input.euler, inner, wrench, saturation })
     }
 
     /// 1 − e^(−dt/τ_m), computed again only when the period changes.
