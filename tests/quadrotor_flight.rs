@@ -97,6 +97,28 @@ fn the_quadrotor_report_writes_one_row_per_law_and_scenario_and_its_figures() {
         let bytes = std::fs::read(scratch.file(&format!("out/{figure}"))).unwrap();
         assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 10_000, "{figure}");
     }
-    let out = attitude_rt(&["report", "--world", "quadrotor", "--faults", "--out", &scratch.arg("out")]);
+    let out = attitude_rt(&["report", "--world", "quadrotor", "--recording", "x.mcap", "--out", &scratch.arg("out")]);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+}
+
+#[test]
+fn report_faults_world_quadrotor_writes_the_6_dof_robustness_table() {
+    let scratch = Scratch::new("quadrotor_fault_report");
+    let out = attitude_rt(&["report", "--world", "quadrotor", "--faults", "--duration", "6", "--out", &scratch.arg("out")]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let table = std::fs::read_to_string(scratch.file("out/fault-robustness-quadrotor.md")).unwrap();
+    let header = table.lines().find(|l| l.starts_with("| fault")).unwrap();
+    let rows: Vec<&str> = table.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| fault")).collect();
+    // Nine rows of the matrix for each of the three laws, each with the header's cells (a
+    // crash's cause, with its |roll|, does not break the table).
+    let cells = |l: &str| l.replace("\\|", "").matches('|').count();
+    assert_eq!(rows.len(), 27, "{table}");
+    assert!(rows.iter().all(|r| cells(r) == cells(header)), "{table}");
+    let json = read_json(&scratch.file("out/fault-robustness-quadrotor.json"));
+    let cases = json.as_array().unwrap();
+    let of = |fault: &'static str| cases.iter().filter(move |c| c["fault"] == fault);
+    // The clean hover passes with every law; one rotor off turns the airframe over, named.
+    assert!(of("none").all(|c| c["run"]["tracking_pass"] == true && c["run"]["attitude_source"] == "imu"));
+    assert!(of("rotor_off").all(|c| c["run"]["crashed"]["cause"].as_str().is_some_and(|s| s.starts_with("turned over"))));
+    assert!(of("rotor_off").all(|c| c["judgement"]["crashed_in_window"] == true));
 }

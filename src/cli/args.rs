@@ -357,7 +357,9 @@ pub struct ReportArgs {
     #[arg(long, value_name = "S", default_value_t = 10.0)]
     pub rt_duration: f64,
     /// Instead of the paper's scenarios: the three laws through the fault matrix on chirp (b),
-    /// faults.md, faults.json and one figure per fault (docs/faults.md).
+    /// faults.md, faults.json and one figure per fault (docs/faults.md); with --world
+    /// quadrotor, through the quadrotor's matrix on the IMU, fault-robustness-quadrotor.md and
+    /// its JSON.
     #[arg(long)]
     pub faults: bool,
     /// Instead of the paper's scenarios: the latency and miss figures of a recorded real-time

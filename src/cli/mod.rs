@@ -15,6 +15,7 @@ pub mod monitor;
 pub mod monitor_view;
 pub mod pairs;
 pub mod paper_report;
+pub mod quadrotor_fault_report;
 pub mod quadrotor_report;
 pub mod quadrotor_sim;
 pub mod recording_cost;

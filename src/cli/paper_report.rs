@@ -340,8 +340,11 @@ pub fn report(args: &ReportArgs) -> Result<(), Failure> {
     }
     std::fs::create_dir_all(&args.out).map_err(|e| Failure::Usage(format!("cannot create {}: {e}", args.out.display())))?;
     if args.world == WorldChoice::Quadrotor {
-        if args.faults || args.recording.is_some() {
-            return Err(Failure::Usage("report --world quadrotor writes the quadrotor table; --faults and --recording are the paper world's".into()));
+        if args.recording.is_some() {
+            return Err(Failure::Usage("report --world quadrotor writes the quadrotor's tables; --recording is the paper world's".into()));
+        }
+        if args.faults {
+            return super::quadrotor_fault_report::report(args);
         }
         return super::quadrotor_report::report(args);
     }
