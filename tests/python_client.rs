@@ -10,45 +10,11 @@ use attitude_model::AXES;
 use attitude_wire::samples::{
     StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED, WIRE_VERSION,
 };
+use common::python::{assert_served, examples, python};
 use common::{all_axes, assert_plant_counters, command, csv_column, one_pair_at_a_time, read_json, stderr, stdout, unique_prefix, Scratch};
 use std::io::{BufRead, BufReader, Read};
 use std::path::PathBuf;
 use std::process::Stdio;
-use std::sync::OnceLock;
-
-/// The iceoryx2 version of the Rust crate, which the Python package must match.
-const ICEORYX2_VERSION: &str = "0.10.0";
-
-fn examples() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/python")
-}
-
-/// A Python interpreter with `iceoryx2==0.10.0`, installing it on first use.
-fn python() -> &'static PathBuf {
-    static PYTHON: OnceLock<PathBuf> = OnceLock::new();
-    PYTHON.get_or_init(|| {
-        if let Ok(python) = std::env::var("ATTITUDE_RT_PYTHON") {
-            return PathBuf::from(python);
-        }
-        let venv = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("python-iceoryx2-{ICEORYX2_VERSION}"));
-        let python = venv.join("bin/python");
-        let has_package = |python: &PathBuf| {
-            std::process::Command::new(python)
-                .args(["-c", &format!("import importlib.metadata as m; assert m.version('iceoryx2') == '{ICEORYX2_VERSION}'")])
-                .status()
-                .is_ok_and(|s| s.success())
-        };
-        if !has_package(&python) {
-            let made = std::process::Command::new("python3").args(["-m", "venv"]).arg(&venv).status();
-            assert!(made.is_ok_and(|s| s.success()), "python3 -m venv failed: install python3 with venv");
-            let installed =
-                std::process::Command::new(venv.join("bin/pip")).args(["install", "--quiet", &format!("iceoryx2=={ICEORYX2_VERSION}")]).status();
-            assert!(installed.is_ok_and(|s| s.success()), "pip install iceoryx2=={ICEORYX2_VERSION} failed");
-            assert!(has_package(&python), "iceoryx2 {ICEORYX2_VERSION} not importable after installing it");
-        }
-        python
-    })
-}
 
 /// Runs the plant (`mode`, the default scenario, 5 s at 1 kHz, as docs/outside-controller.md
 /// gives it) with the example PD controller; returns the plant's report and its CSV.
@@ -84,17 +50,7 @@ fn plant_with_python_pd(test: &str, mode: &str, controller_args: &[&str]) -> (se
         .output()
         .unwrap();
     let plant = plant.wait_with_output().unwrap();
-    assert!(controller.status.success(), "{}", stderr(&controller));
-    assert!(plant.status.success(), "{}", stderr(&plant));
-    // In lockstep it answers every state; a real-time plant's subscriber keeps the newest
-    // states, so a controller this machine held back answers fewer, never more.
-    let answered: u64 = stdout(&controller)
-        .split("answered ")
-        .nth(1)
-        .and_then(|rest| rest.split(' ').next())
-        .and_then(|n| n.parse().ok())
-        .unwrap_or_else(|| panic!("no count of answers: {}", stdout(&controller)));
-    assert!(answered == 5001 || (mode == "realtime" && answered < 5001), "answered {answered} of 5001 states");
+    assert_served(&controller, &plant, mode, 5001);
     let report = read_json(&scratch.file("plant.json"));
     // The CSV names the columns that would come from diagnostics as reported; none came.
     assert!(csv_column(&scratch.file("plant.csv"), "roll_reported_d_hat").iter().all(|(_, v)| v.is_nan()));

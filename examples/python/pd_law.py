@@ -4,15 +4,8 @@ the judge's limits and the nominal airframe), and the answering rules of the wir
 
 import math
 
-from attitude_rt_wire import (
-    STATE_FLAG_LAST,
-    STATE_FLAG_PACED,
-    TORQUE_STATUS_OK,
-    TORQUE_STATUS_STATE_REJECTED,
-    WIRE_VERSION,
-    IdentitySample,
-    TorqueSample,
-)
+from answering import RuleKeeper
+from attitude_rt_wire import WIRE_VERSION, IdentitySample, TorqueSample
 
 # Gains that pass the judge of the default scenario at 1 kHz (docs/outside-controller.md).
 DEFAULT_KP = 400.0
@@ -68,62 +61,37 @@ def usable(state) -> bool:
     return state.period_ns > 0
 
 
-class PdController:
-    """Answers state samples with torque samples by the answering rules of docs/wire-format.md
-    (R2 to R7; the transport takes the newest state, R1):
+class PdController(RuleKeeper):
+    """The PD law answering state samples with torque samples by the answering rules
+    (answering.py)."""
 
-    - R2: a state it cannot use (another version, a non-finite value, an angle out of range, no
-      period) is answered with status 1 and zero torque, its seq and t_pub_ns echoed as read;
-    - R3: a republished state (lockstep, not PACED: the same seq and the same measurement as the
-      state last stepped on) gets the same torque again, echoing the new publish, stamped now;
-      from a PACED plant it is not answered;
-    - R4: seq 0 that is not such a republish is a new plant: the law starts over;
-    - R5: any other seq not newer than the last is out of order: not answered;
-    - R6: otherwise the law steps and its torque answers with status 0.
-    """
+    zero = (0.0, 0.0, 0.0)
 
     def __init__(self, kp: float, kd: float):
+        super().__init__()
         self.law = PdLaw(kp, kd)
-        self.last_state = None
-        self.last_torque = None
-        self.answered = 0
-        self.answered_again = 0
-        self.restarts = 0
-        self.refused = 0
 
-    def answer(self, state, now_ns: int):
-        """The TorqueSample answering `state` at `now_ns`, or None for a state not to answer."""
-        if not usable(state):
-            self.refused += 1
-            return self._torque_sample(state, [0.0, 0.0, 0.0], now_ns, TORQUE_STATUS_STATE_REJECTED)
-        last = self.last_state
-        again = last is not None and state.seq == last.seq and _measurement(state) == _measurement(last)
-        if again:
-            if state.flags & STATE_FLAG_PACED:
-                return None
-            self.answered_again += 1
-            return self._torque_sample(state, self.last_torque, now_ns)
-        if last is not None and state.seq == 0:
-            self.restarts += 1
-            self.law.restart()
-        elif last is not None and state.seq <= last.seq:
-            return None
-        # A copy: the state may live in shared memory that the transport reuses.
-        self.last_state = type(state).from_buffer_copy(bytes(state))
-        self.last_torque = self.law.torque(state)
-        self.answered += 1
-        return self._torque_sample(state, self.last_torque, now_ns)
+    usable = staticmethod(usable)
 
     @staticmethod
-    def _torque_sample(state, torque, now_ns: int, status: int = TORQUE_STATUS_OK) -> TorqueSample:
+    def measurement(state):
+        """What makes two samples of one seq the same state published twice."""
+        return (state.t_sim_ns, tuple(state.angle), tuple(state.rate), tuple(state.setpoint))
+
+    def step(self, state):
+        """The law's torque for a new state."""
+        return self.law.torque(state)
+
+    def restart_law(self):
+        """A new plant: the law starts over."""
+        self.law.restart()
+
+    @staticmethod
+    def command_sample(state, torque, now_ns: int, status: int) -> TorqueSample:
+        """The torque sample answering `state`."""
         answer = TorqueSample(version=WIRE_VERSION, status=status, seq=state.seq, state_t_pub_ns=state.t_pub_ns, t_pub_ns=now_ns)
         answer.torque[:] = torque
         return answer
-
-    @staticmethod
-    def is_last(state) -> bool:
-        """Whether `state` is the run's last: answer it, then stop."""
-        return bool(state.flags & STATE_FLAG_LAST)
 
 
 class CPdController:
@@ -171,8 +139,4 @@ class CPdController:
         """New plants found."""
         return self._count(2)
 
-    is_last = staticmethod(PdController.is_last)
-
-
-def _measurement(state):
-    return (state.t_sim_ns, tuple(state.angle), tuple(state.rate), tuple(state.setpoint))
+    is_last = staticmethod(RuleKeeper.is_last)

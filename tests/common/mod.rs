@@ -2,6 +2,7 @@
 
 #![allow(dead_code)]
 
+pub mod python;
 pub mod recording;
 
 use std::path::PathBuf;
