@@ -2,7 +2,8 @@
 //! from docs/wire-format.md and docs/outside-controller.md alone, closes the loop with the
 //! quadrotor plant process as docs/outside-controller.md gives the commands: it is named in the
 //! report and passes `hover` and `position_step` in lockstep, and in real time at 1 kHz the
-//! plant accounts for every late answer.
+//! plant accounts for every late answer; and `report --faults --world quadrotor --python` flies
+//! it through the 6-DOF fault matrix beside the laws.
 
 mod common;
 
@@ -73,4 +74,30 @@ fn the_python_flight_controller_passes_hover_and_position_step_in_lockstep_and_i
         }
         eprintln!("{scenario} in real time: {} late; {}", t["late"], realtime["tracking_verdict"]);
     }
+}
+
+#[test]
+fn the_python_flight_controller_flies_the_6_dof_fault_matrix_beside_the_laws() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("python_flight_faults");
+    let python = python().to_str().unwrap();
+    let root = env!("CARGO_MANIFEST_DIR");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_attitude-rt"))
+        .current_dir(root)
+        .args(["report", "--faults", "--world", "quadrotor", "--duration", "4", "--python", python, "--out", &scratch.arg("out")])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json = read_json(&scratch.file("out/fault-robustness-quadrotor.json"));
+    let cases = json.as_array().unwrap();
+    let python_rows: Vec<&serde_json::Value> = cases.iter().filter(|c| c["law"] == "python_pid").collect();
+    // One row per fault of the matrix, beside the three laws' nine each.
+    assert_eq!((cases.len(), python_rows.len()), (36, 9));
+    // Judged by the same plant: the clean hover passes; a rotor off turns it over, named.
+    assert!(python_rows[0]["fault"] == "none" && python_rows[0]["run"]["tracking_pass"] == true, "{}", python_rows[0]);
+    let off = python_rows.iter().find(|c| c["fault"] == "rotor_off").unwrap();
+    assert!(off["run"]["crashed"]["cause"].as_str().is_some_and(|s| s.starts_with("turned over")), "{off}");
+    // It sends no diagnostics: the table says so instead of an estimate error of 0.
+    let table = std::fs::read_to_string(scratch.file("out/fault-robustness-quadrotor.md")).unwrap();
+    assert!(table.lines().filter(|l| l.contains("| python_pid |")).all(|l| l.contains("— (no diagnostics)")), "{table}");
 }

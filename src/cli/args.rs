@@ -366,6 +366,11 @@ pub struct ReportArgs {
     /// run (`--record`), drawn from the recording alone.
     #[arg(long, value_name = "FILE.mcap", conflicts_with = "faults")]
     pub recording: Option<PathBuf>,
+    /// With --faults --world quadrotor: this Python interpreter (with iceoryx2 0.10.0) flies
+    /// examples/python/flight_controller.py through the matrix too, in lockstep (run from the
+    /// repository's root).
+    #[arg(long, value_name = "PYTHON", requires = "faults")]
+    pub python: Option<PathBuf>,
 }
 
 /// `check`: the platform's real-time set-up and a wake-up histogram against a rate and budget.

@@ -1,7 +1,9 @@
 //! `report --faults --world quadrotor`: the three laws in the flight stack, flying on the IMU's
 //! estimate, through a fault matrix on `hover` (and the `gust` scenario beside it), in-process
-//! (`sim`): a table of what the plant judged of each fault, its position error, attitude and
-//! crash (Markdown and JSON). A comparison the paper, which stops at three axes, does not make.
+//! (`sim`), and with `--python` the Python cascaded PID of examples/python through the same
+//! plant loop in lockstep: a table of what the plant judged of each fault, its position error,
+//! attitude and crash (Markdown and JSON). A comparison the paper, which stops at three axes,
+//! does not make.
 
 use super::args::ReportArgs;
 use super::Failure;
@@ -9,8 +11,11 @@ use attitude_closed_loop::quadrotor::{simulate_quadrotor, FlightFaultJudgement, 
 use attitude_closed_loop::sim_config::{parse_fault, FaultSchedule};
 use attitude_controller::flight::estimator::AttitudeSource;
 use attitude_controller::Law;
+use attitude_rt::processes::{run_plant, Outputs};
+use attitude_rt::settings::{Mode, Settings};
 use serde::Serialize;
 use std::fmt::Write;
+use std::path::Path;
 
 /// One row of the matrix: a name, what it is in words, the scenario, and its `--fault` spec
 /// (none for a baseline).
@@ -65,6 +70,33 @@ fn run_case(row: Row, law: Law, duration: f64) -> Result<Case, Failure> {
     Ok(Case { fault: row.0, description: row.1, spec: row.3, law: law.name(), judgement: summary.faults.first().cloned(), run: summary })
 }
 
+/// The Python cascaded PID (examples/python/flight_controller.py under `python`) under `row`:
+/// the plant loop of `attitude-rt plant` in this process, in lockstep, the controller a process
+/// of its own on a prefix of this report's.
+fn python_case(row: Row, duration: f64, python: &Path) -> Result<Case, Failure> {
+    let mut settings = Settings::default();
+    let prefix = format!("attitude-rt-report-{}-{}", std::process::id(), row.0);
+    settings.transport.prefix = Some(prefix.clone());
+    settings.transport.rt = attitude_rt::settings::RtChoice::Off;
+    settings.plant_process.mode = Mode::Lockstep;
+    settings.config.duration = duration;
+    if let Some(spec) = row.3 {
+        settings.config.faults.push(parse_fault(spec).map_err(Failure::Run)?).map_err(|e| Failure::Run(e.to_string()))?;
+    }
+    settings.flight.get_or_insert_with(Default::default).scenario = row.2;
+    settings.quadrotor.get_or_insert_with(Default::default).imu = true;
+    let mut controller = std::process::Command::new(python)
+        .args(["examples/python/flight_controller.py", "--prefix", &prefix, "--timeout", "5"])
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .map_err(|e| Failure::Run(format!("cannot start {} examples/python/flight_controller.py: {e}", python.display())))?;
+    let plant = run_plant::<attitude_closed_loop::quadrotor::QuadrotorWorld>(&settings, &Outputs::default());
+    let _ = controller.kill();
+    let _ = controller.wait();
+    let run = plant.map_err(|e| Failure::Run(format!("the Python flight controller under {}: {e}", row.0)))?.run.summary;
+    Ok(Case { fault: row.0, description: row.1, spec: row.3, law: "python_pid", judgement: run.faults.first().cloned(), run })
+}
+
 fn sci(v: f64) -> String {
     format!("{v:.3e}")
 }
@@ -88,9 +120,10 @@ fn fault_columns(j: Option<&FlightFaultJudgement>) -> [String; 5] {
 }
 
 fn table(cases: &[Case], duration: f64) -> String {
+    let python = if cases.iter().any(|c| c.law == "python_pid") { " --python PYTHON" } else { "" };
     let mut s = format!(
         "# Riding out faults in 6-DOF: PBNTSMC, BNTSMC and BSMC in the flight stack\n\n\
-         Ours: `attitude-rt report --faults --world quadrotor --duration {duration}` (in-process, `hover` \
+         Ours: `attitude-rt report --faults --world quadrotor --duration {duration}{python}` (in-process, `hover` \
          (chirp (b) as a roll torque) or `gust`, 1 kHz, the flight stack on the IMU's estimate \
          (`--attitude-source imu`, the IMU's §6 noise, a 50 Hz pose fix), every other option at its \
          default; the fault semantics are docs/faults.md). The paper stops at three axes and makes no \
@@ -107,28 +140,32 @@ fn table(cases: &[Case], duration: f64) -> String {
         let [during, after, back, tilt, replaced] = fault_columns(c.judgement.as_ref());
         let r = &c.run;
         let e = r.reported_estimate_error.rmse;
+        let estimate = match r.reported {
+            0 => "— (no diagnostics)".to_string(),
+            _ => format!("{:.1e}, {:.1e}, {:.1e}", e[0], e[1], e[2]),
+        };
         let crashed = r.crashed.as_ref().map_or("no".to_string(), |k| format!("at {:.3} s, {}", k.t_s, k.cause.replace('|', "\\|")));
         let _ = writeln!(
             s,
-            "| {} | {} | {during} | {after} | {back} | {tilt} | {replaced} | {:.4} | {:.1e}, {:.1e}, {:.1e} | {crashed} | {} |",
+            "| {} | {} | {during} | {after} | {back} | {tilt} | {replaced} | {:.4} | {estimate} | {crashed} | {} |",
             c.description,
             c.law,
             r.position.rmse,
-            e[0],
-            e[1],
-            e[2],
             if r.tracking_pass { "PASS" } else { "FAIL" },
         );
     }
-    s + "\nThe stack is not told of a rotor fault and nothing in it adapts the mixer: with four \
-         fixed rotors, one rotor off or at half effectiveness turns the airframe over within a \
-         second, whatever the law. A yaw-spinning strategy that could hold a rotor out is not built. \
+    s + "\n`python_pid` is examples/python/flight_controller.py, an outside cascaded PID (position, \
+         attitude, rates, mixer) flying on the pose, not the IMU, so the IMU's and the fix's faults \
+         do not reach it; it runs through the same plant loop in lockstep, which for our laws equals \
+         `sim` bit for bit (rows with `--python PYTHON` only).\n\n\
+         The flight stack is not told of a rotor fault and nothing in it adapts the mixer: one \
+         rotor off or at half effectiveness turns its airframe over within a second, whatever its \
+         law (with four fixed rotors, a rotor off turns over any controller of the table). A yaw-spinning strategy that could hold a rotor out is not built. \
          Two periods of command delay are enough to bring the flight stack down: its laws' \
          disturbance observers are told the torque of the commands they mixed, which the rotors \
          get two periods later, and the rotor commands swing between their limits until the \
          airframe sinks to the ground plane (its tilt stays small: it is the collective that gives \
-         way). The Python cascaded PID (examples/python/flight_controller.py) is not in this \
-         table: it runs as a process of its own, and the table runs in-process.\n"
+         way).\n"
 }
 
 /// `report --faults --world quadrotor`: every law under every row of [`MATRIX`].
@@ -137,6 +174,9 @@ pub fn report(args: &ReportArgs) -> Result<(), Failure> {
     for row in MATRIX {
         for law in Law::ALL {
             cases.push(run_case(row, law, args.duration)?);
+        }
+        if let Some(python) = &args.python {
+            cases.push(python_case(row, args.duration, python)?);
         }
     }
     let fail = |e: std::io::Error| Failure::Run(e.to_string());
