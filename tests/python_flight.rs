@@ -72,6 +72,13 @@ fn the_python_flight_controller_passes_hover_and_position_step_in_lockstep_and_i
         if t["late"] == 0 {
             assert_eq!(realtime["position"], lockstep["position"], "{scenario}");
         }
+        // A late answer makes the plant hold the last command for that period, at most
+        // --miss-limit (3) in a row before an outage is declared; the same PID rides out every
+        // command two periods late for 2 s (docs/fault-robustness-quadrotor.md). So without an
+        // outage the verdict is the controller's, not this VM's timing.
+        if t["outages"].as_array().unwrap().is_empty() {
+            assert!(realtime["tracking_pass"] == true, "{scenario} in real time: {}", realtime["tracking_verdict"]);
+        }
         eprintln!("{scenario} in real time: {} late; {}", t["late"], realtime["tracking_verdict"]);
     }
 }
