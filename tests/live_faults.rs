@@ -22,42 +22,38 @@ fn sample_of(reply: &str) -> u64 {
     words[at + 1].trim_end_matches([':', ',']).parse().unwrap()
 }
 
+/// Starts `run` in real time on `prefix` with `args`, its report and recording in `scratch`,
+/// and waits until its plant serves the fault service (the run starts its children first):
+/// until then `fault --list` finds no plant (exit code 4); any other answer, or 20 s of it,
+/// stops the run and fails the test.
+fn start_live_run(scratch: &Scratch, prefix: &str, args: &[&str]) -> std::process::Child {
+    let (json, record) = (scratch.arg("plant.json"), scratch.arg("run.mcap"));
+    let common = ["run", "--mode", "realtime", "--wait", "hybrid", "--rt", "off", "--prefix", prefix, "--json", &json, "--record", &record];
+    let mut run = command(&[&common[..], args].concat()).spawn().unwrap();
+    let started = Instant::now();
+    loop {
+        let list = attitude_rt(&["fault", "--prefix", prefix, "--list"]);
+        if list.status.success() {
+            return run;
+        }
+        let why = match list.status.code() {
+            Some(4) if started.elapsed() < Duration::from_secs(20) => continue,
+            Some(4) => format!("the plant never served {prefix}/faults"),
+            code => format!("fault --list exited {code:?}: {}", stderr(&list)),
+        };
+        // Stopped, not left running, before the test fails.
+        let _ = run.kill();
+        let _ = run.wait();
+        panic!("{why}");
+    }
+}
+
 #[test]
 fn a_live_fault_takes_effect_at_the_sample_the_plant_says_and_clear_ends_it() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("live_faults");
     let prefix = unique_prefix("live-faults");
-    let run = command(&[
-        "run",
-        "--mode",
-        "realtime",
-        "--rate",
-        "1000",
-        "--duration",
-        "8",
-        "--wait",
-        "hybrid",
-        "--rt",
-        "off",
-        "--prefix",
-        &prefix,
-        "--json",
-        &scratch.arg("plant.json"),
-        "--record",
-        &scratch.arg("run.mcap"),
-    ])
-    .spawn()
-    .unwrap();
-    // Until the plant serves the service (the run starts its children first).
-    let started = Instant::now();
-    loop {
-        let list = attitude_rt(&["fault", "--prefix", &prefix, "--list"]);
-        if list.status.success() {
-            break;
-        }
-        assert_eq!(list.status.code(), Some(4), "{}", stderr(&list));
-        assert!(started.elapsed() < Duration::from_secs(20), "the plant never served {prefix}/faults");
-    }
+    let run = start_live_run(&scratch, &prefix, &["--rate", "1000", "--duration", "8"]);
     let add = attitude_rt(&["fault", "--prefix", &prefix, "target=actuator,type=effectiveness,value=0.5,axes=roll"]);
     assert!(add.status.success(), "{}", stderr(&add));
     let first = sample_of(&stdout(&add));
@@ -119,33 +115,7 @@ fn a_quadrotor_plant_takes_a_live_fault_on_its_pose_refuses_one_on_its_actuator_
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("live_faults_quadrotor");
     let prefix = unique_prefix("live-faults-quad");
-    let run = command(&[
-        "run",
-        "--world",
-        "quadrotor",
-        "--scenario",
-        "hover",
-        "--mode",
-        "realtime",
-        "--duration",
-        "6",
-        "--wait",
-        "hybrid",
-        "--rt",
-        "off",
-        "--prefix",
-        &prefix,
-        "--json",
-        &scratch.arg("plant.json"),
-        "--record",
-        &scratch.arg("run.mcap"),
-    ])
-    .spawn()
-    .unwrap();
-    let started = Instant::now();
-    while !attitude_rt(&["fault", "--prefix", &prefix, "--list"]).status.success() {
-        assert!(started.elapsed() < Duration::from_secs(20), "the quadrotor plant never served {prefix}/faults");
-    }
+    let run = start_live_run(&scratch, &prefix, &["--world", "quadrotor", "--scenario", "hover", "--duration", "6"]);
     // Its rotors are not the paper's actuator: the plant refuses, with the reason.
     let actuator = attitude_rt(&["fault", "--prefix", &prefix, "target=actuator,type=effectiveness,value=0.5,axes=roll"]);
     assert!(actuator.status.code() == Some(2) && stderr(&actuator).contains("target actuator is the paper world's"), "{}", stderr(&actuator));
