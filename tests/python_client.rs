@@ -22,6 +22,8 @@ fn plant_with_python_pd(test: &str, mode: &str, controller_args: &[&str]) -> (se
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new(test);
     let prefix = unique_prefix(test);
+    // The interpreter first: installing it on first use outlasts the plant's wait for a controller.
+    let python = python();
     let plant = command(&[
         "plant",
         "--prefix",
@@ -43,7 +45,7 @@ fn plant_with_python_pd(test: &str, mode: &str, controller_args: &[&str]) -> (se
     .stderr(Stdio::piped())
     .spawn()
     .unwrap();
-    let controller = std::process::Command::new(python())
+    let controller = std::process::Command::new(python)
         .arg(examples().join("pd_controller.py"))
         .args(["--prefix", &prefix])
         .args(controller_args)
@@ -476,11 +478,13 @@ fn a_recording_names_the_outside_controller_it_judged_and_resim_will_not_pass_ou
     let file = scratch.arg("plant.mcap");
     {
         let _pair = one_pair_at_a_time();
+        // The interpreter first: installing it on first use outlasts the plant's wait for a controller.
+        let python = python();
         let plant = command(&["plant", "--prefix", &prefix, "--duration", "0.5", "--rt", "off", "--wait", "event", "--record", &file, "--quiet"])
             .stderr(Stdio::piped())
             .spawn()
             .unwrap();
-        let controller = std::process::Command::new(python()).arg(examples().join("pd_controller.py")).args(["--prefix", &prefix]).output().unwrap();
+        let controller = std::process::Command::new(python).arg(examples().join("pd_controller.py")).args(["--prefix", &prefix]).output().unwrap();
         let plant = plant.wait_with_output().unwrap();
         assert!(controller.status.success() && plant.status.success(), "{}{}", stderr(&controller), stderr(&plant));
     }

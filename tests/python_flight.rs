@@ -18,6 +18,8 @@ fn plant_with_python_flight(test: &str, mode: &str, scenario: &str) -> serde_jso
     let scratch = Scratch::new(test);
     let prefix = unique_prefix(test);
     let json = scratch.arg("plant.json");
+    // The interpreter first: installing it on first use outlasts the plant's wait for a controller.
+    let python = python();
     let plant = command(&[
         "plant",
         "--world",
@@ -39,7 +41,7 @@ fn plant_with_python_flight(test: &str, mode: &str, scenario: &str) -> serde_jso
     .stderr(Stdio::piped())
     .spawn()
     .unwrap();
-    let controller = std::process::Command::new(python()).arg(examples().join("flight_controller.py")).args(["--prefix", &prefix]).output().unwrap();
+    let controller = std::process::Command::new(python).arg(examples().join("flight_controller.py")).args(["--prefix", &prefix]).output().unwrap();
     let plant = plant.wait_with_output().unwrap();
     assert_served(&controller, &plant, mode, 10_001);
     let report = read_json(&scratch.file("plant.json"));
