@@ -1,7 +1,12 @@
 """A controller on another host that speaks only Zenoh: the PD law of pd_law.py, tracking the
 reference of a plant behind `attitude-gateway --side plant`.
 
-    python3 zenoh_controller.py --connect tcp/PLANT_HOST:7447 [--prefix P] [--kp 400] [--kd 40]
+    python3 zenoh_controller.py --connect tls/PLANT_HOST:7447 --keys DIR [--prefix P] [--kp 400] [--kd 40]
+
+With `--keys DIR` (the controller's directory of `attitude-gateway keys`: ca.pem, cert.pem,
+key.pem) it joins a plant gateway started with `--keys` over mutual TLS, as the controller: the
+gateway's access control lets that certificate take states and answer with torques and an
+identity. Without it, plain TCP, which a gateway takes off loopback only with `--insecure`.
 
 Needs the `eclipse-zenoh` package (1.10.2, the version the gateway is built with) and nothing of
 iceoryx2: the gateway puts every state sample, its bytes unchanged (docs/wire-format.md), on the
@@ -15,6 +20,7 @@ publishes no diagnostics: the plant judges it from its own state.
 import argparse
 import ctypes
 import json
+import os
 import sys
 import threading
 import time
@@ -50,6 +56,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--prefix", default=DEFAULT_PREFIX)
     parser.add_argument("--connect", action="append", required=True, help="Zenoh endpoint of the plant's gateway (repeatable)")
+    parser.add_argument("--keys", help="the controller's keys (ca.pem, cert.pem, key.pem) for mutual TLS on tls/ endpoints")
     parser.add_argument("--kp", type=float, default=DEFAULT_KP, help="stiffness [1/s^2] of the tracking error")
     parser.add_argument("--kd", type=float, default=DEFAULT_KD, help="damping [1/s] of the tracking error")
     parser.add_argument("--timeout", type=float, default=10.0, help="give up after this long without a state [s]")
@@ -63,6 +70,15 @@ def main() -> int:
     config.insert_json5("mode", '"peer"')
     config.insert_json5("scouting/multicast/enabled", "false")
     config.insert_json5("connect/endpoints", json.dumps(args.connect))
+    config.insert_json5("listen/endpoints", "[]")
+    if args.keys:
+        tls = "transport/link/tls/"
+        config.insert_json5(tls + "root_ca_certificate", json.dumps(os.path.join(args.keys, "ca.pem")))
+        config.insert_json5(tls + "connect_certificate", json.dumps(os.path.join(args.keys, "cert.pem")))
+        config.insert_json5(tls + "connect_private_key", json.dumps(os.path.join(args.keys, "key.pem")))
+        config.insert_json5(tls + "enable_mtls", "true")
+        # The loop's CA signs two certificates; which side a peer is, its common name says.
+        config.insert_json5(tls + "verify_name_on_connect", "false")
     session = zenoh.open(config)
     torques = session.declare_publisher(
         f"attitude-rt/{args.prefix}/torque",

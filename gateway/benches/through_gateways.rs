@@ -9,13 +9,15 @@
 //! ping-ponging the same payloads over TCP on loopback, blocking receives); the two ends in two
 //! iceoryx2 domains joined by two `attitude-gateway`s over TCP on loopback; and the same with
 //! the gateways in two network namespaces of our own joined by a veth pair, where this user
-//! may make them. Percentiles to p99.99 and the ratios to UDP's and to bare Zenoh's.
+//! may make them; each gateway row again with mutual TLS (`--keys`, keys from `attitude-gateway
+//! keys`). Percentiles to p99.99 and the ratios to UDP's and to bare Zenoh's.
 
 #[path = "../tests/hosts/mod.rs"]
 mod hosts;
 
 use attitude_bridge::clock::{monotonic_ns, process_cpu_ns};
 use attitude_bridge::latency::LatencyHistogram;
+use attitude_gateway::security::Security;
 use attitude_gateway::{decode, publisher, zenoh_config, Options, Side};
 use attitude_rt::transport_bench::{echo, measure, Measured, Transport};
 use attitude_wire::header::CommandWire;
@@ -40,7 +42,7 @@ fn echo_process(transport: Transport, domain: &str, endpoint: &str, round_trips:
     command
 }
 
-fn gateway(ns: &Option<String>, args: &[&str]) -> Child {
+fn gateway(ns: &Option<String>, args: &[String]) -> Child {
     command_on(ns, Path::new(env!("CARGO_BIN_EXE_attitude-gateway"))).args(args).stdout(Stdio::null()).spawn().expect("attitude-gateway starts")
 }
 
@@ -53,8 +55,8 @@ fn row(name: &str, transport: Transport, domains: [&str; 2], hosts: Option<&Host
     let prefix = format!("gwbench{pid}/{name}");
     let endpoint = if transport.iceoryx2() { prefix.clone() } else { dir.to_string_lossy().into_owned() };
     let gateways = hosts.map(|h| {
-        let plant = gateway(&h.plant, &["--prefix", &prefix, "--side", "plant", "--domain", domains[0], "--listen", &h.endpoint]);
-        let controller = gateway(&h.controller, &["--prefix", &prefix, "--side", "controller", "--domain", domains[1], "--connect", &h.endpoint]);
+        let plant = gateway(&h.plant, &h.gateway_args("plant", &prefix, domains[0]));
+        let controller = gateway(&h.controller, &h.gateway_args("controller", &prefix, domains[1]));
         std::thread::sleep(std::time::Duration::from_millis(500));
         [plant, controller]
     });
@@ -98,6 +100,7 @@ fn zenoh_peer(listen: bool, endpoint: &str) -> zenoh::Session {
         listen: if listen { endpoints.clone() } else { Vec::new() },
         connect: if listen { Vec::new() } else { endpoints },
         zenoh_config: None,
+        security: Security::Loopback,
     };
     zenoh::open(zenoh_config(&options).expect("the gateways' Zenoh configuration")).wait().expect("a Zenoh session")
 }
@@ -206,16 +209,23 @@ fn main() {
     let warm_up = round_trips / 10;
     let pid = std::process::id();
     let (a, b) = (format!("gwba{pid}"), format!("gwbb{pid}"));
+    // The TLS rows' keys, made by `attitude-gateway keys` (again for each row).
+    let keys = std::env::temp_dir().join(format!("attitude-gateway-bench-keys-{pid}"));
     let mut rows = vec![
         row("iceoryx2-event", Transport::Iceoryx2Event, ["", ""], None, round_trips, warm_up),
         row("udp-blocking", Transport::UdpBlocking, ["", ""], None, round_trips, warm_up),
         row("udp-poll", Transport::UdpPoll, ["", ""], None, round_trips, warm_up),
         zenoh_row(round_trips, warm_up),
         row("gateways, loopback", Transport::Iceoryx2Event, [&a, &b], Some(&Hosts::loopback()), round_trips, warm_up),
+        row("gateways, loopback, TLS", Transport::Iceoryx2Event, [&a, &b], Some(&Hosts::loopback().with_keys(&keys)), round_trips, warm_up),
     ];
     match TwoHosts::create() {
-        Ok(two) => rows.push(row("gateways, veth", Transport::Iceoryx2Event, [&a, &b], Some(&two.hosts()), round_trips, warm_up)),
+        Ok(two) => {
+            rows.push(row("gateways, veth", Transport::Iceoryx2Event, [&a, &b], Some(&two.hosts()), round_trips, warm_up));
+            rows.push(row("gateways, veth, TLS", Transport::Iceoryx2Event, [&a, &b], Some(&two.hosts().with_keys(&keys)), round_trips, warm_up));
+        }
         Err(why) => eprintln!("no veth row: {why}"),
     }
+    let _ = std::fs::remove_dir_all(&keys);
     print!("{}", table(&rows, round_trips));
 }

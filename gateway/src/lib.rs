@@ -6,6 +6,14 @@
 //! `attitude-rt/P/identity` come in to local `P/torque`, `P/diagnostics` and `P/identity`. On the controller's host (`Side::Controller`)
 //! it stands in for the plant, the other way round. Validation stays at the endpoints: the
 //! gateway checks only that a sample has its type's size.
+//!
+//! Between hosts the links are mutual TLS with the loop's keys (`attitude-gateway keys`), and
+//! each gateway's access control lets the other side's certificate do only its part
+//! ([`security`]); a plain link is refused off loopback unless asked for.
+
+pub mod keys;
+pub mod log;
+pub mod security;
 
 use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::signal::stop_requested;
@@ -13,6 +21,7 @@ use attitude_bridge::transport::{ControllerEndpoint, Payload, PlantEndpoint, Tra
 use attitude_wire::samples::{DiagnosticsSample, IdentitySample, StateSample, TorqueSample};
 use bytemuck::Pod;
 use iceoryx2::prelude::ipc;
+use security::{check_endpoints, LinkSecurity, Refused, Security};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -45,6 +54,8 @@ pub struct Options {
     pub connect: Vec<String>,
     /// A Zenoh configuration file to start from.
     pub zenoh_config: Option<PathBuf>,
+    /// What protects the links.
+    pub security: Security,
 }
 
 /// Samples of one service that crossed, in one direction.
@@ -67,6 +78,8 @@ pub struct Report {
     pub side: Side,
     /// iceoryx2 domain.
     pub domain: String,
+    /// What protected the links.
+    pub link_security: LinkSecurity,
     /// `P/state`.
     pub state: Flow,
     /// `P/torque`.
@@ -93,16 +106,23 @@ pub fn decode<T: Pod>(bytes: &[u8]) -> Option<T> {
 
 /// The Zenoh configuration: the file if given, else the defaults, as a peer that finds its
 /// peers only through `listen` and `connect` (multicast scouting off: nothing is sent to an
-/// address nobody named).
-pub fn zenoh_config(options: &Options) -> Result<zenoh::Config, String> {
+/// address nobody named; gossip off: no peer learns of another through it, nor is told to
+/// connect where nobody named; no listening where none was asked for, where Zenoh's default
+/// would listen on every interface), with mutual TLS and access control when keys are given. Refused
+/// (a usage error) when the endpoints it would use do not fit `options.security`.
+pub fn zenoh_config(options: &Options) -> Result<zenoh::Config, Refused> {
     let mut config = match &options.zenoh_config {
-        Some(path) => zenoh::Config::from_file(path).map_err(|e| format!("{}: {e}", path.display()))?,
+        Some(path) => zenoh::Config::from_file(path).map_err(|e| Refused(format!("{}: {e}", path.display())))?,
         None => zenoh::Config::default(),
     };
-    let set = |config: &mut zenoh::Config, key: &str, value: String| config.insert_json5(key, &value).map_err(|e| format!("zenoh config {key}: {e}"));
+    let set = |config: &mut zenoh::Config, key: &str, value: String| {
+        config.insert_json5(key, &value).map_err(|e| Refused(format!("zenoh config {key}: {e}")))
+    };
     if options.zenoh_config.is_none() {
         set(&mut config, "mode", "\"peer\"".into())?;
         set(&mut config, "scouting/multicast/enabled", "false".into())?;
+        set(&mut config, "scouting/gossip/enabled", "false".into())?;
+        set(&mut config, "listen/endpoints", "[]".into())?;
     }
     let list = |endpoints: &[String]| serde_json::to_string(endpoints).expect("strings serialize");
     if !options.listen.is_empty() {
@@ -111,7 +131,24 @@ pub fn zenoh_config(options: &Options) -> Result<zenoh::Config, String> {
     if !options.connect.is_empty() {
         set(&mut config, "connect/endpoints", list(&options.connect))?;
     }
+    check_endpoints(&options.security, &endpoints(&config, "listen/endpoints"), &endpoints(&config, "connect/endpoints"))?;
+    if let Security::MutualTls(dir) = &options.security {
+        for (key, value) in security::tls_settings(dir).map_err(Refused)? {
+            set(&mut config, key, value)?;
+        }
+        set(&mut config, "access_control", security::access_control(options.side, &options.prefix).to_string())?;
+    }
     Ok(config)
+}
+
+/// Every endpoint of the list at `key` of a Zenoh configuration, for any mode.
+fn endpoints(config: &zenoh::Config, key: &str) -> Vec<String> {
+    let value: serde_json::Value = config.get_json(key).ok().and_then(|json| serde_json::from_str(&json).ok()).unwrap_or_default();
+    let lists = match value {
+        serde_json::Value::Object(by_mode) => by_mode.into_iter().map(|(_, list)| list).collect(),
+        list => vec![list],
+    };
+    lists.iter().filter_map(serde_json::Value::as_array).flatten().filter_map(|e| e.as_str().map(str::to_string)).collect()
 }
 
 /// A publisher of `service` on `key` with the gateways' options: express (no batching) and
@@ -133,15 +170,26 @@ pub fn publisher<'s>(session: &'s zenoh::Session, service: &str, key: String) ->
 /// ran at 216 steps/s and lost a torque).
 const NETWORK_WAIT: Duration = Duration::from_micros(20);
 
-/// Forwards the loop's services until SIGINT or SIGTERM; fails only when it cannot start.
-pub fn run(options: &Options) -> Result<Report, String> {
+/// Forwards the loop's services over a Zenoh session of `config` (from [`zenoh_config`]) until
+/// SIGINT or SIGTERM; fails only when it cannot start.
+pub fn run(options: &Options, config: zenoh::Config) -> Result<Report, String> {
     let started = monotonic_ns();
     // Short waits wake on time only with a fine timer slack (the default is 50 µs).
     let slack = attitude_bridge::rt::apply(&attitude_bridge::rt::RtRequest { timer_slack_ns: Some(1), ..Default::default() });
     if let Some(warning) = slack.warning() {
         eprintln!("{warning}");
     }
-    let session = zenoh::open(zenoh_config(options)?).wait().map_err(|e| format!("cannot open the Zenoh session: {e}"))?;
+    let session = zenoh::open(config).wait().map_err(|e| format!("cannot open the Zenoh session: {e}"))?;
+    // The session is open: its listeners are bound.
+    let none = |list: &[String]| if list.is_empty() { "nothing".to_string() } else { list.join(", ") };
+    eprintln!(
+        "gateway: {} side of {} open, links {}: listening on {}, connecting to {}",
+        serde_json::to_value(options.side).expect("an enum serializes").as_str().unwrap_or_default(),
+        options.prefix,
+        serde_json::to_value(options.security.in_force()).expect("an enum serializes").as_str().unwrap_or_default(),
+        none(&options.listen),
+        none(&options.connect)
+    );
     let publisher_of = |service: &str| {
         publisher(&session, service, key(&options.prefix, service)).map_err(|e| format!("cannot declare the Zenoh publisher of {service}: {e}"))
     };
@@ -152,6 +200,7 @@ pub fn run(options: &Options) -> Result<Report, String> {
         prefix: options.prefix.clone(),
         side: options.side,
         domain: options.domain.clone(),
+        link_security: options.security.in_force(),
         state: Flow::default(),
         torque: Flow::default(),
         diagnostics: Flow::default(),
@@ -264,9 +313,20 @@ mod tests {
             listen: vec!["tcp/127.0.0.1:7447".into()],
             connect: vec![],
             zenoh_config: None,
+            security: Security::Loopback,
         };
         let config = zenoh_config(&options).unwrap();
         assert_eq!(config.get_json("scouting/multicast/enabled").unwrap(), "false");
-        assert!(config.get_json("listen/endpoints").unwrap().contains("tcp/127.0.0.1:7447"));
+        assert_eq!(config.get_json("scouting/gossip/enabled").unwrap(), "false");
+        assert_eq!(endpoints(&config, "listen/endpoints"), ["tcp/127.0.0.1:7447"]);
+        // Connecting only, it listens nowhere: Zenoh's default would be every interface.
+        let connecting = Options { listen: vec![], connect: vec!["tcp/127.0.0.1:7447".into()], ..options.clone() };
+        assert_eq!(endpoints(&zenoh_config(&connecting).unwrap(), "listen/endpoints"), Vec::<String>::new());
+        // A configuration file's endpoints are held to the same rule as the command line's.
+        let file = std::env::temp_dir().join(format!("attitude-gateway-config-{}.json5", std::process::id()));
+        std::fs::write(&file, r#"{ mode: "peer", listen: { endpoints: ["tcp/0.0.0.0:7447"] } }"#).unwrap();
+        let from_file = Options { listen: vec![], zenoh_config: Some(file.clone()), ..options };
+        assert!(zenoh_config(&from_file).unwrap_err().0.contains("tcp/0.0.0.0:7447"));
+        std::fs::remove_file(file).unwrap();
     }
 }

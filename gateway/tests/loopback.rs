@@ -3,172 +3,17 @@
 //! network namespaces of the test's own joined by a veth pair. Lockstep through the gateways
 //! equals `sim` bit for bit, whatever the network does to it.
 
-use attitude_bridge::stats::StatsSubscriber;
-use attitude_wire::statistics::ROLE_PLANT;
-use iceoryx2::prelude::ipc;
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::path::PathBuf;
+use std::process::{Child, Stdio};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
 use zenoh::Wait;
 
 mod hosts;
+mod lockstep;
 
 use hosts::{command_on, Hosts, TwoHosts};
-
-static LOOPS: Mutex<()> = Mutex::new(());
-
-/// One loop (four processes) at a time: two at once on two vCPUs starve each other.
-fn one_loop_at_a_time() -> MutexGuard<'static, ()> {
-    LOOPS.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
-}
-
-/// The attitude-rt program, built beside the gateway by `cargo test --workspace`.
-fn attitude_rt() -> PathBuf {
-    let path = Path::new(env!("CARGO_BIN_EXE_attitude-gateway")).with_file_name("attitude-rt");
-    assert!(path.exists(), "{} missing: run the workspace's tests (cargo test --workspace)", path.display());
-    path
-}
-
-fn gateway(ns: &Option<String>, args: &[&str]) -> Child {
-    command_on(ns, Path::new(env!("CARGO_BIN_EXE_attitude-gateway"))).args(args).stdout(Stdio::piped()).spawn().unwrap()
-}
-
-/// Stops a gateway as a user would (SIGTERM) and returns what it printed.
-fn stop(child: Child) -> Output {
-    let status = Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
-    assert!(status.success());
-    child.wait_with_output().unwrap()
-}
-
-/// The plant report's per-axis numbers as `sim` writes them: `axes` (judged) with
-/// `reported_by_controller` merged back in.
-fn all_axes(plant: &serde_json::Value) -> serde_json::Value {
-    let mut axes = plant["axes"].clone();
-    for (name, reported) in plant["reported_by_controller"].as_object().expect("a plant report groups the reported numbers") {
-        axes[name.as_str()].as_object_mut().expect("an axis object").extend(reported.as_object().unwrap().clone());
-    }
-    axes
-}
-
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))).unwrap()
-}
-
-/// What a lockstep run through two gateways wrote: the plant's, the controller's and both
-/// gateways' reports, and `sim`'s of the same loop.
-struct Reports {
-    plant: serde_json::Value,
-    controller: serde_json::Value,
-    plant_gateway: serde_json::Value,
-    controller_gateway: serde_json::Value,
-    sim: serde_json::Value,
-}
-
-/// The service prefix and the plant's and the controller's iceoryx2 domains of `test`'s loop.
-fn names(test: &str) -> (String, String, String) {
-    let pid = std::process::id();
-    (format!("{test}{pid}"), format!("plant{test}{pid}"), format!("ctrl{test}{pid}"))
-}
-
-/// Waits until the plant of `test`'s loop has taken ten answers of the controller through both
-/// gateways, so the loop runs (a real-time plant publishes whether answers come or not, so its
-/// states alone do not say it). Its live statistics say so, about ten times a second.
-fn await_running_loop(test: &str) {
-    let (prefix, plant_domain, _) = names(test);
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
-    let mut subscriber = None;
-    while std::time::Instant::now() < deadline {
-        subscriber = subscriber.or_else(|| StatsSubscriber::<ipc::Service>::open(&plant_domain, &prefix).ok());
-        if let Some(s) = &subscriber {
-            while let Ok(Some(snapshot)) = s.try_receive() {
-                if snapshot.role == ROLE_PLANT && snapshot.histogram("round_trip").is_some_and(|h| h.total.count >= 10) {
-                    return;
-                }
-            }
-        }
-        std::thread::sleep(std::time::Duration::from_millis(1));
-    }
-    panic!("{test}: the loop did not start within 30 s");
-}
-
-/// A lockstep run of `duration` simulated seconds through two gateways in two iceoryx2
-/// domains over TCP between `hosts`; `meddle` gets the Zenoh endpoint while the run goes on
-/// and is stopped (its flag set) at its end.
-fn lockstep_through_gateways(
-    test: &str,
-    hosts: &Hosts,
-    duration: &str,
-    meddle: impl FnOnce(String, Arc<AtomicBool>) -> std::thread::JoinHandle<()>,
-) -> Reports {
-    let pid = std::process::id();
-    let dir = std::env::temp_dir().join(format!("attitude-gateway-test-{test}-{pid}"));
-    std::fs::create_dir_all(&dir).unwrap();
-    let file = |name: &str| dir.join(name).to_str().unwrap().to_string();
-    let (prefix, plant_domain, controller_domain) = names(test);
-    let endpoint = hosts.endpoint.clone();
-    let plant_gateway = gateway(
-        &hosts.plant,
-        &["--prefix", &prefix, "--side", "plant", "--domain", &plant_domain, "--listen", &endpoint, "--json", &file("gw-plant.json")],
-    );
-    let controller_gateway = gateway(
-        &hosts.controller,
-        &["--prefix", &prefix, "--side", "controller", "--domain", &controller_domain, "--connect", &endpoint, "--json", &file("gw-controller.json")],
-    );
-    let stop_meddling = Arc::new(AtomicBool::new(false));
-    let meddler = meddle(endpoint.clone(), stop_meddling.clone());
-    // A cut link resumes at TCP's next retransmission: with RTOs doubling from at least 200 ms
-    // (more under load) after a 1 s cut, at 1.4 s to 2.1 s of silence or later, past the default
-    // 2 s peer timeout; the sides wait 5 s before they give the peer up, as in real time.
-    let side = |ns: &Option<String>, role: &str, domain: &str, json: &str| {
-        command_on(ns, &attitude_rt())
-            .args([
-                role,
-                "--peer-timeout",
-                "5",
-                "--prefix",
-                &prefix,
-                "--domain",
-                domain,
-                "--wait",
-                "event",
-                "--rt",
-                "off",
-                "--duration",
-                duration,
-                "--quiet",
-                "--json",
-                json,
-            ])
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap()
-    };
-    let controller = side(&hosts.controller, "controller", &controller_domain, &file("controller.json"));
-    let plant = side(&hosts.plant, "plant", &plant_domain, &file("plant.json")).wait_with_output().unwrap();
-    let controller = controller.wait_with_output().unwrap();
-    stop_meddling.store(true, Ordering::Relaxed);
-    meddler.join().unwrap();
-    let (plant_gateway, controller_gateway) = (stop(plant_gateway), stop(controller_gateway));
-    assert!(plant.status.success(), "{}", String::from_utf8_lossy(&plant.stderr));
-    assert!(controller.status.success(), "{}", String::from_utf8_lossy(&controller.stderr));
-    assert!(plant_gateway.status.success() && controller_gateway.status.success());
-    // What iceoryx2 keeps of a domain after its last process (its global management segment).
-    for domain in [&plant_domain, &controller_domain] {
-        attitude_bridge::transport::remove_domain_leftovers(domain);
-    }
-    let sim = Command::new(attitude_rt()).args(["sim", "--duration", duration, "--json", &file("sim.json")]).output().unwrap();
-    assert!(sim.status.success());
-    let reports = Reports {
-        plant: json(&dir.join("plant.json")),
-        controller: json(&dir.join("controller.json")),
-        plant_gateway: json(&dir.join("gw-plant.json")),
-        controller_gateway: json(&dir.join("gw-controller.json")),
-        sim: json(&dir.join("sim.json")),
-    };
-    let _ = std::fs::remove_dir_all(&dir);
-    reports
-}
+use lockstep::{all_axes, attitude_rt, await_running_loop, gateway, json, lockstep_through_gateways, names, one_loop_at_a_time, stop};
 
 #[test]
 fn lockstep_through_two_gateways_equals_sim_bit_for_bit() {
@@ -200,12 +45,16 @@ fn a_torque_the_network_duplicates_is_rejected_by_the_plant_and_changes_nothing(
     let key = format!("attitude-rt/dup{}/torque", std::process::id());
     let puts = Arc::new(AtomicU64::new(0));
     let put = puts.clone();
-    // A third Zenoh peer on the plant gateway's endpoint puts every torque it sees once more.
-    let r = lockstep_through_gateways("dup", &Hosts::loopback(), "2", move |endpoint, stop| {
+    // A third Zenoh peer on both gateways' endpoints (the gateways gossip no peer to each other,
+    // so it connects to each) puts every torque it sees once more.
+    let mut hosts = Hosts::loopback();
+    let controller_endpoint = format!("tcp/127.0.0.1:{}", hosts::free_port());
+    hosts.controller_listen = Some(controller_endpoint.clone());
+    let r = lockstep_through_gateways("dup", &hosts, "2", move |endpoint, stop| {
         let mut config = zenoh::Config::default();
         config.insert_json5("mode", "\"peer\"").unwrap();
         config.insert_json5("scouting/multicast/enabled", "false").unwrap();
-        config.insert_json5("connect/endpoints", &format!("[\"{endpoint}\"]")).unwrap();
+        config.insert_json5("connect/endpoints", &format!("[\"{endpoint}\", \"{controller_endpoint}\"]")).unwrap();
         let session = zenoh::open(config).wait().unwrap();
         let subscriber = session.declare_subscriber(&key).wait().unwrap();
         // Waited for, not guessed: its puts reach the plant once the plant gateway's torque
@@ -258,11 +107,14 @@ fn two_hosts_joined_by_a_veth_pair_close_the_loop_through_a_link_cut() {
     let _loop = one_loop_at_a_time();
     let two = Arc::new(TwoHosts::create().unwrap_or_else(|why| panic!("{why}")));
     let cut = two.clone();
+    // Between the hosts the gateways speak mutual TLS, as by default off loopback.
+    let keys = std::env::temp_dir().join(format!("attitude-gateway-keys-veth-{}", std::process::id()));
+    let hosts = two.hosts().with_keys(&keys);
     // Once the loop runs (not at a time guessed from the start: the gateways' Zenoh session
     // may take longer to open than a whole run) the plant's host loses its link for a second,
     // then gets it back. 10 s of simulation, 10001 lockstep steps through Zenoh, outlast the
     // tenth of a second the loop's statistics take to show that it started.
-    let r = lockstep_through_gateways("veth", &two.hosts(), "10", move |_, _| {
+    let r = lockstep_through_gateways("veth", &hosts, "10", move |_, _| {
         std::thread::spawn(move || {
             await_running_loop("veth");
             cut.link("down");
@@ -270,7 +122,9 @@ fn two_hosts_joined_by_a_veth_pair_close_the_loop_through_a_link_cut() {
             cut.link("up");
         })
     });
-    assert_eq!(all_axes(&r.plant), r.sim["axes"], "the same loop across the two hosts and the cut");
+    std::fs::remove_dir_all(&keys).unwrap();
+    assert_eq!(all_axes(&r.plant), r.sim["axes"], "the same loop across the two hosts, through TLS and the cut");
+    assert_eq!((&r.plant_gateway["link_security"], &r.controller_gateway["link_security"]), (&"mutual_tls".into(), &"mutual_tls".into()));
     assert_eq!(r.plant["transport"]["answered"], 10001);
     // The cut was a silence the run waited through: the link was down for 1 s while the loop
     // ran; the plant republished what it awaited meanwhile.
@@ -301,7 +155,7 @@ impl RealtimeLoop {
         std::fs::create_dir_all(&dir).unwrap();
         let (prefix, plant_domain, controller_domain) = names(test);
         let file = |name: &str| dir.join(name).to_str().unwrap().to_string();
-        let plant_gateway = gateway(&hosts.plant, &["--prefix", &prefix, "--side", "plant", "--domain", &plant_domain, "--listen", &hosts.endpoint]);
+        let plant_gateway = gateway(&hosts.plant, &hosts.gateway_args("plant", &prefix, &plant_domain));
         let controller_gateway = controller_gateway(hosts, &prefix, &controller_domain);
         // Not waited for: states that go out before the gateways have joined are unanswered,
         // and the plant counts them as it counts any silence; every assertion of a real-time
@@ -382,7 +236,7 @@ impl RealtimeLoop {
 
 /// The controller host's gateway of a loop through `hosts`.
 fn controller_gateway(hosts: &Hosts, prefix: &str, domain: &str) -> Child {
-    gateway(&hosts.controller, &["--prefix", prefix, "--side", "controller", "--domain", domain, "--connect", &hosts.endpoint])
+    gateway(&hosts.controller, &hosts.gateway_args("controller", prefix, domain))
 }
 
 /// The largest outage of a plant's report.
@@ -441,6 +295,7 @@ fn a_killed_gateway_is_an_outage_and_a_restarted_one_brings_control_back() {
 fn real_time_across_two_hosts_rides_through_a_link_cut() {
     let _loop = one_loop_at_a_time();
     let two = TwoHosts::create().unwrap_or_else(|why| panic!("{why}"));
+    // Plain TCP between the two hosts, asked for with --insecure: the real-time path without TLS.
     let r = RealtimeLoop::start("rtcut", &two.hosts(), "8");
     // Cut once the plant's live statistics show the loop running, not after a guessed time.
     await_running_loop("rtcut");
@@ -459,4 +314,48 @@ fn real_time_across_two_hosts_rides_through_a_link_cut() {
     assert!(outage["resumed_t"].as_f64().is_some(), "{outage}");
     let round_trip = plant["latency"].as_array().unwrap().iter().find(|h| h["name"] == "round_trip").unwrap();
     println!("real time across the hosts through a 1 s cut: outage {outage}, round trip {round_trip}");
+}
+
+#[test]
+fn without_keys_a_gateway_refuses_a_plain_link_off_loopback_unless_insecure() {
+    let run = |args: &[&str]| std::process::Command::new(env!("CARGO_BIN_EXE_attitude-gateway")).args(args).output().unwrap();
+    let prefix = format!("refuse{}", std::process::id());
+    // Every interface, and an address of another host: refused before anything listens or
+    // connects, naming both ways out.
+    for (verb, endpoint) in [("--listen", "tcp/0.0.0.0:7447"), ("--connect", "tcp/10.77.0.1:7447")] {
+        let out = run(&["--prefix", &prefix, "--side", "plant", verb, endpoint]);
+        let said = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{said}");
+        assert!(said.contains(endpoint) && said.contains("--keys DIR") && said.contains("--insecure"), "{said}");
+    }
+    // With keys only tls/ endpoints; without, no tls/ endpoint.
+    let keys = std::env::temp_dir().join(format!("attitude-gateway-keys-refuse-{}", std::process::id()));
+    hosts::make_keys(&keys);
+    let plant_keys = keys.join("plant");
+    let out = run(&["--prefix", &prefix, "--side", "plant", "--keys", plant_keys.to_str().unwrap(), "--listen", "tcp/127.0.0.1:7447"]);
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("tls/127.0.0.1:7447"));
+    let out = run(&["--prefix", &prefix, "--side", "plant", "--listen", "tls/127.0.0.1:7447"]);
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    std::fs::remove_dir_all(&keys).unwrap();
+    // --insecure starts it, with one warning, and its report says so.
+    let json = std::env::temp_dir().join(format!("attitude-gateway-insecure-{}.json", std::process::id()));
+    let port = hosts::free_port();
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_attitude-gateway"))
+        .args(["--prefix", &prefix, "--side", "plant", "--insecure", "--listen", &format!("tcp/0.0.0.0:{port}"), "--json", json.to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Listening: its port takes a connection (the session is open).
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(std::time::Instant::now() < deadline, "the insecure gateway never listened");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    let out = stop(child);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(String::from_utf8_lossy(&out.stderr).matches("warning: --insecure").count(), 1);
+    assert_eq!(lockstep::json(&json)["link_security"], "insecure");
+    std::fs::remove_file(json).unwrap();
 }

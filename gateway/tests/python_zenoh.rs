@@ -1,6 +1,7 @@
 //! A controller that is not ours, on another "host", speaking only Zenoh:
 //! examples/python/zenoh_controller.py (PyPI `eclipse-zenoh` at the gateway's zenoh version)
-//! closes the loop with a plant behind `attitude-gateway --side plant`. Its time stamps are on a
+//! closes the loop with a plant behind `attitude-gateway --side plant`, over mutual TLS with
+//! the controller's keys of `attitude-gateway keys`. Its time stamps are on a
 //! clock 5000 s away from ours, as another machine's would be. The package is installed into a
 //! virtual environment under the build directory on first use (or taken from
 //! ATTITUDE_RT_ZENOH_PYTHON).
@@ -10,34 +11,12 @@ use std::process::{Command, Stdio};
 use std::sync::Mutex;
 
 mod hosts;
+mod zenoh_python;
 
-/// One loop at a time, and one installation of the package.
+use zenoh_python::python;
+
+/// One loop at a time.
 static LOOPS: Mutex<()> = Mutex::new(());
-
-/// The zenoh version of the gateway, which the Python package matches.
-const ZENOH_VERSION: &str = "1.10.2";
-
-/// A Python interpreter with `eclipse-zenoh==1.10.2`, installing it on first use.
-fn python() -> PathBuf {
-    if let Ok(python) = std::env::var("ATTITUDE_RT_ZENOH_PYTHON") {
-        return PathBuf::from(python);
-    }
-    let venv = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("python-zenoh-{ZENOH_VERSION}"));
-    let python = venv.join("bin/python");
-    let has_package = || {
-        Command::new(&python)
-            .args(["-c", &format!("import importlib.metadata as m; assert m.version('eclipse-zenoh') == '{ZENOH_VERSION}'")])
-            .status()
-            .is_ok_and(|s| s.success())
-    };
-    if !has_package() {
-        assert!(Command::new("python3").args(["-m", "venv"]).arg(&venv).status().is_ok_and(|s| s.success()), "python3 -m venv failed");
-        let installed = Command::new(venv.join("bin/pip")).args(["install", "--quiet", &format!("eclipse-zenoh=={ZENOH_VERSION}")]).status();
-        assert!(installed.is_ok_and(|s| s.success()), "pip install eclipse-zenoh=={ZENOH_VERSION} failed");
-        assert!(has_package(), "eclipse-zenoh {ZENOH_VERSION} not importable after installing it");
-    }
-    python
-}
 
 fn attitude_rt() -> PathBuf {
     Path::new(env!("CARGO_BIN_EXE_attitude-gateway")).with_file_name("attitude-rt")
@@ -56,24 +35,39 @@ fn last_value(csv: &Path, column: &str) -> f64 {
 }
 
 /// A lockstep run of `seconds` of a plant (with `plant_args`) and its gateway in their own
-/// domain, answered by the Python Zenoh controller; the plant's report, its CSV and what the
-/// controller printed.
-fn run_with_python(test: &str, seconds: &str, plant_args: &[&str]) -> (serde_json::Value, PathBuf, String) {
+/// domain, answered by the Python Zenoh controller, over mutual TLS with keys of
+/// `attitude-gateway keys` when `tls`; the plant's report, its CSV and what the controller
+/// printed.
+fn run_with_python(test: &str, seconds: &str, plant_args: &[&str], tls: bool) -> (serde_json::Value, PathBuf, String) {
     let _loop = LOOPS.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
     let pid = std::process::id();
     let dir = std::env::temp_dir().join(format!("attitude-gateway-python-{test}-{pid}"));
     std::fs::create_dir_all(&dir).unwrap();
     let (prefix, domain) = (format!("py{test}{pid}"), format!("pyd{test}{pid}"));
-    let endpoint = format!("tcp/127.0.0.1:{}", hosts::free_port());
+    let keys = dir.join("keys");
+    let (scheme, plant_keys, controller_keys) = if tls {
+        hosts::make_keys(&keys);
+        (
+            "tls",
+            vec!["--keys".to_string(), keys.join("plant").to_string_lossy().into_owned()],
+            vec!["--keys".to_string(), keys.join("controller").to_string_lossy().into_owned()],
+        )
+    } else {
+        ("tcp", vec![], vec![])
+    };
+    let endpoint = format!("{scheme}/127.0.0.1:{}", hosts::free_port());
+    let python = python();
     let gateway = Command::new(env!("CARGO_BIN_EXE_attitude-gateway"))
         .args(["--prefix", &prefix, "--side", "plant", "--domain", &domain, "--listen", &endpoint])
+        .args(plant_keys)
         .stdout(Stdio::null())
         .spawn()
         .unwrap();
     let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/python");
-    let controller = Command::new(python())
+    let controller = Command::new(python)
         .arg(examples.join("zenoh_controller.py"))
         .args(["--prefix", &prefix, "--connect", &endpoint, "--clock-offset-s", "5000", "--timeout", "5"])
+        .args(controller_keys)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -91,12 +85,13 @@ fn run_with_python(test: &str, seconds: &str, plant_args: &[&str]) -> (serde_jso
     attitude_bridge::transport::remove_domain_leftovers(&domain);
     assert!(plant.status.success(), "{}", String::from_utf8_lossy(&plant.stderr));
     assert!(controller.status.success(), "{}", String::from_utf8_lossy(&controller.stderr));
+    let _ = std::fs::remove_dir_all(&keys);
     (json(&plant_json), csv, String::from_utf8_lossy(&controller.stdout).into_owned())
 }
 
 #[test]
-fn a_python_zenoh_controller_on_another_clock_closes_the_loop_through_the_gateway() {
-    let (report, csv, printed) = run_with_python("pd", "3", &["--peer-clock", "other"]);
+fn a_python_zenoh_controller_on_another_clock_closes_the_loop_through_the_gateway_over_mutual_tls() {
+    let (report, csv, printed) = run_with_python("pd", "3", &["--peer-clock", "other"], true);
     let t = &report["transport"];
     assert_eq!(t["answered"], 3001, "{t}");
     assert!(printed.contains("answered 3001 states"), "{printed}");
@@ -119,7 +114,7 @@ fn a_python_zenoh_controller_on_another_clock_closes_the_loop_through_the_gatewa
 
 #[test]
 fn without_peer_clock_other_the_plant_rejects_a_foreign_clock_as_bad_timestamps() {
-    let (report, _, _) = run_with_python("clock", "0.2", &[]);
+    let (report, _, _) = run_with_python("clock", "0.2", &[], false);
     let t = &report["transport"];
     assert_eq!(t["rejected"]["bad_timestamp"], 201, "{t}");
     assert_eq!(t["answered"], 0, "{t}");
