@@ -17,3 +17,4 @@ pub mod signal;
 pub mod stats;
 pub mod transport;
 pub mod wait;
+pub mod wake;

@@ -4,7 +4,6 @@
 //! telemetry, a publish-subscribe service off the round trip with buffers deep enough for an
 //! observer to keep up at kilohertz rates, and `<prefix>/identity`, who the controller is.
 
-use crate::clock::{monotonic_ns, sleep_until};
 use attitude_wire::header::WireSet;
 use attitude_wire::samples::{DiagnosticsSample, IdentitySample, PaperWire, WIRE_VERSION};
 use core::fmt::Debug;
@@ -18,10 +17,6 @@ use iceoryx2::prelude::*;
 use iceoryx2::sample_mut_uninit::SampleMutUninit;
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 use iceoryx2::service::static_config::messaging_pattern::MessagingPattern;
-use nix::errno::Errno;
-use nix::poll::{ppoll, PollFd, PollFlags};
-use nix::sys::time::TimeSpec;
-use std::os::fd::BorrowedFd;
 
 /// Default service prefix.
 pub const DEFAULT_PREFIX: &str = "attitude-rt";
@@ -443,7 +438,7 @@ fn open_pubsub<S: Service, T: Payload>(
         })
 }
 
-fn open_event<S: Service>(node: &Node<S>, name: &str) -> Result<event::PortFactory<S>, TransportError> {
+pub(crate) fn open_event<S: Service>(node: &Node<S>, name: &str) -> Result<event::PortFactory<S>, TransportError> {
     let service_name: ServiceName = name.try_into().map_err(|e| setup_error("use service name", name, e))?;
     node.service_builder(&service_name).event().open_or_create().map_err(|e| setup_error("open or create event service", name, e))
 }
@@ -524,33 +519,13 @@ impl<S: Service, Out: Payload, In: Payload, T: Telemetry<S>> Endpoint<S, Out, In
     }
 
     /// Blocks until a wake-up event arrives or `timeout` passes, then drains pending events;
-    /// without a listener (opened with [`WakeUps::Ignore`]) sleeps for `timeout`.
-    ///
-    /// The listener's own `timed_wait` is a socket receive timeout, which Linux keeps in
-    /// scheduler ticks: a wait of 500 µs lasted 4–8 ms (measured: a plant whose controller went
-    /// silent skipped 2 640 deadlines in 3 s). The wait is therefore a `ppoll` on the listener's
-    /// descriptor, whose timeout is a high-resolution timer, and the events are then taken
-    /// without blocking.
+    /// without a listener (opened with [`WakeUps::Ignore`]) sleeps for `timeout`
+    /// ([`crate::wake::wait_on`] says why it is a `ppoll`).
     pub fn wait_for_event(&self, timeout: Duration) -> Result<(), TransportError>
     where
         Listener<S>: FileDescriptorBased,
     {
-        let Some(listener) = &self.listener else {
-            sleep_until(monotonic_ns() + timeout.as_nanos() as u64);
-            return Ok(());
-        };
-        // SAFETY: the descriptor belongs to the listener, which this endpoint owns and keeps open
-        // for as long as it lives; it is only polled here, for the duration of the call.
-        let fd = unsafe { BorrowedFd::borrow_raw(listener.file_descriptor().native_handle()) };
-        let mut fds = [PollFd::new(fd, PollFlags::POLLIN)];
-        match ppoll(&mut fds, Some(TimeSpec::from_duration(timeout)), None) {
-            // A signal woke us: the caller checks for a stop request.
-            Ok(_) | Err(Errno::EINTR) => {}
-            Err(_) => return Err(TransportError::Wait),
-        }
-        // Level-triggered: take what is pending, so that the next wait blocks again.
-        listener.try_wait(|_| {}).map_err(|_| TransportError::Wait)?;
-        Ok(())
+        crate::wake::wait_on(self.listener.as_ref(), timeout)
     }
 }
 
