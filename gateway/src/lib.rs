@@ -11,21 +11,17 @@
 //! each gateway's access control lets the other side's certificate do only its part
 //! ([`security`]); a plain link is refused off loopback unless asked for.
 
+pub mod forward;
 pub mod keys;
 pub mod log;
 pub mod security;
 
 use attitude_bridge::clock::monotonic_ns;
-use attitude_bridge::signal::stop_requested;
-use attitude_bridge::transport::{ControllerEndpoint, Payload, PlantEndpoint, TransportError, WakeUps};
-use attitude_wire::samples::{DiagnosticsSample, IdentitySample, StateSample, TorqueSample};
 use bytemuck::Pod;
-use iceoryx2::prelude::ipc;
 use security::{check_endpoints, LinkSecurity, Refused, Security};
 use serde::Serialize;
 use std::path::PathBuf;
-use std::time::Duration;
-use zenoh::pubsub::{Publisher, Subscriber};
+use zenoh::pubsub::Publisher;
 use zenoh::qos::{CongestionControl, Priority};
 use zenoh::Wait;
 
@@ -164,21 +160,10 @@ pub fn publisher<'s>(session: &'s zenoh::Session, service: &str, key: String) ->
     session.declare_publisher(key).congestion_control(congestion).priority(Priority::RealTime).express(true).wait()
 }
 
-/// Longest block on the network side while the local side has nothing: the latency the local
-/// side's samples can wait for, and no busy core (a spinning gateway starves Zenoh's own I/O
-/// threads on a small machine: measured, lockstep through two spinning gateways on 2 vCPUs
-/// ran at 216 steps/s and lost a torque).
-const NETWORK_WAIT: Duration = Duration::from_micros(20);
-
 /// Forwards the loop's services over a Zenoh session of `config` (from [`zenoh_config`]) until
 /// SIGINT or SIGTERM; fails only when it cannot start.
 pub fn run(options: &Options, config: zenoh::Config) -> Result<Report, String> {
     let started = monotonic_ns();
-    // Short waits wake on time only with a fine timer slack (the default is 50 µs).
-    let slack = attitude_bridge::rt::apply(&attitude_bridge::rt::RtRequest { timer_slack_ns: Some(1), ..Default::default() });
-    if let Some(warning) = slack.warning() {
-        eprintln!("{warning}");
-    }
     let session = zenoh::open(config).wait().map_err(|e| format!("cannot open the Zenoh session: {e}"))?;
     // The session is open: its listeners are bound.
     let none = |list: &[String]| if list.is_empty() { "nothing".to_string() } else { list.join(", ") };
@@ -190,109 +175,30 @@ pub fn run(options: &Options, config: zenoh::Config) -> Result<Report, String> {
         none(&options.listen),
         none(&options.connect)
     );
-    let publisher_of = |service: &str| {
-        publisher(&session, service, key(&options.prefix, service)).map_err(|e| format!("cannot declare the Zenoh publisher of {service}: {e}"))
+    let bridge = forward::Bridge { session: &session, prefix: &options.prefix, domain: &options.domain };
+    let flows = forward::Flows::default();
+    let ended = match options.side {
+        Side::Plant => bridge.plant_side(&flows),
+        Side::Controller => bridge.controller_side(&flows),
     };
-    let subscriber = |service: &str| {
-        session.declare_subscriber(key(&options.prefix, service)).wait().map_err(|e| format!("cannot declare the Zenoh subscriber of {service}: {e}"))
-    };
-    let mut report = Report {
+    Ok(Report {
         prefix: options.prefix.clone(),
         side: options.side,
         domain: options.domain.clone(),
         link_security: options.security.in_force(),
-        state: Flow::default(),
-        torque: Flow::default(),
-        diagnostics: Flow::default(),
-        identity: Flow::default(),
-        wall_time_s: 0.0,
-        exit_reason: "stopped by signal".into(),
-    };
-    let setup = |e: TransportError| e.to_string();
-    let ended = match options.side {
-        Side::Plant => {
-            let mut local = ControllerEndpoint::<ipc::Service>::open_in(&options.domain, &options.prefix, WakeUps::Ignore).map_err(setup)?;
-            let (state_out, torque_in, diagnostics_in) = (publisher_of("state")?, subscriber("torque")?, subscriber("diagnostics")?);
-            let identity_in = subscriber("identity")?;
-            forward(|| {
-                let idle = !outgoing(&mut || local.try_receive(), &state_out, &mut report.state)?;
-                incoming(&identity_in, &mut report.identity, None, |i: IdentitySample| local.publish_identity(&i))?;
-                incoming(&diagnostics_in, &mut report.diagnostics, None, |d: DiagnosticsSample| local.publish_diagnostics(&d))?;
-                incoming(&torque_in, &mut report.torque, idle.then_some(NETWORK_WAIT), |t: TorqueSample| local.send(&t))
-            })
-        }
-        Side::Controller => {
-            let mut local = PlantEndpoint::<ipc::Service>::open_in(&options.domain, &options.prefix, WakeUps::Ignore).map_err(setup)?;
-            let (state_in, torque_out, diagnostics_out) = (subscriber("state")?, publisher_of("torque")?, publisher_of("diagnostics")?);
-            let identity_out = publisher_of("identity")?;
-            forward(|| {
-                let mut moved = outgoing(&mut || local.try_receive(), &torque_out, &mut report.torque)?;
-                moved |= outgoing(&mut || local.try_receive_identity(), &identity_out, &mut report.identity)?;
-                moved |= outgoing(&mut || local.try_receive_diagnostics(), &diagnostics_out, &mut report.diagnostics)?;
-                incoming(&state_in, &mut report.state, (!moved).then_some(NETWORK_WAIT), |s: StateSample| local.send(&s))
-            })
-        }
-    };
-    if let Err(e) = ended {
-        report.exit_reason = e.to_string();
-    }
-    report.wall_time_s = (monotonic_ns() - started) as f64 / 1e9;
-    Ok(report)
-}
-
-/// Runs `step` (one pass over every service, blocking briefly on the network when the local
-/// side had nothing) until a stop request or an error.
-fn forward(mut step: impl FnMut() -> Result<(), TransportError>) -> Result<(), TransportError> {
-    while !stop_requested() {
-        step()?;
-    }
-    Ok(())
-}
-
-/// Puts every sample `receive` has onto the network.
-fn outgoing<T: Payload + Pod>(
-    receive: &mut dyn FnMut() -> Result<Option<T>, TransportError>,
-    publisher: &Publisher<'_>,
-    flow: &mut Flow,
-) -> Result<bool, TransportError> {
-    let mut moved = false;
-    while let Some(sample) = receive()? {
-        moved = true;
-        match publisher.put(bytemuck::bytes_of(&sample).to_vec()).wait() {
-            Ok(()) => flow.forwarded += 1,
-            Err(_) => flow.dropped += 1,
-        }
-    }
-    Ok(moved)
-}
-
-/// Hands every sample the network brought to `send`, waiting up to `wait` for the first.
-fn incoming<T: Pod>(
-    subscriber: &Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
-    flow: &mut Flow,
-    wait: Option<Duration>,
-    mut send: impl FnMut(T) -> Result<(), TransportError>,
-) -> Result<(), TransportError> {
-    let mut next = match wait {
-        Some(timeout) => subscriber.recv_timeout(timeout),
-        None => subscriber.try_recv(),
-    };
-    while let Ok(Some(sample)) = next {
-        match decode::<T>(&sample.payload().to_bytes()) {
-            Some(value) => match send(value) {
-                Ok(()) => flow.forwarded += 1,
-                Err(_) => flow.dropped += 1,
-            },
-            None => flow.malformed += 1,
-        }
-        next = subscriber.try_recv();
-    }
-    Ok(())
+        state: flows.state.flow(),
+        torque: flows.torque.flow(),
+        diagnostics: flows.diagnostics.flow(),
+        identity: flows.identity.flow(),
+        wall_time_s: (monotonic_ns() - started) as f64 / 1e9,
+        exit_reason: ended.err().unwrap_or_else(|| "stopped by signal".into()),
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use attitude_wire::samples::{StateSample, TorqueSample};
 
     #[test]
     fn samples_cross_as_their_own_bytes_and_nothing_of_another_size_does() {
