@@ -40,6 +40,7 @@ impl Counts {
         Flow { forwarded: n(&self.forwarded), dropped: n(&self.dropped), malformed: n(&self.malformed) }
     }
 
+    /// Counts one sample forwarded (`sent`) or dropped.
     fn count(&self, sent: bool) {
         let counter = if sent { &self.forwarded } else { &self.dropped };
         counter.fetch_add(1, Ordering::Relaxed);
