@@ -95,6 +95,11 @@ pub fn key(prefix: &str, service: &str) -> String {
     format!("attitude-rt/{prefix}/{service}")
 }
 
+/// The name a value of one of the report's enums has in its JSON (`plant`, `mutual_tls`).
+pub fn json_name(value: impl Serialize) -> String {
+    serde_json::to_value(value).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default()
+}
+
 /// A wire sample from network bytes, if they have its size.
 pub fn decode<T: Pod>(bytes: &[u8]) -> Option<T> {
     (bytes.len() == core::mem::size_of::<T>()).then(|| bytemuck::pod_read_unaligned(bytes))
@@ -169,9 +174,9 @@ pub fn run(options: &Options, config: zenoh::Config) -> Result<Report, String> {
     let none = |list: &[String]| if list.is_empty() { "nothing".to_string() } else { list.join(", ") };
     eprintln!(
         "gateway: {} side of {} open, links {}: listening on {}, connecting to {}",
-        serde_json::to_value(options.side).expect("an enum serializes").as_str().unwrap_or_default(),
+        json_name(options.side),
         options.prefix,
-        serde_json::to_value(options.security.in_force()).expect("an enum serializes").as_str().unwrap_or_default(),
+        json_name(options.security.in_force()),
         none(&options.listen),
         none(&options.connect)
     );

@@ -2,7 +2,7 @@
 
 use attitude_gateway::keys::{side_dir, write_keys};
 use attitude_gateway::security::{Refused, Security};
-use attitude_gateway::{run, zenoh_config, Options, Report, Side};
+use attitude_gateway::{json_name, run, zenoh_config, Options, Report, Side};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -128,7 +128,7 @@ fn finish(report: &Report, json: Option<&std::path::Path>) -> ExitCode {
         "gateway ({:?} side, prefix {}, links {}): {}; {}; {}; {}; {:.3} s, {}",
         report.side,
         report.prefix,
-        serde_json::to_value(report.link_security).expect("an enum serializes").as_str().unwrap_or_default(),
+        json_name(report.link_security),
         flow("state", &report.state),
         flow("torque", &report.torque),
         flow("diagnostics", &report.diagnostics),
