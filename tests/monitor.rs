@@ -1,4 +1,4 @@
-//! `attitude-rt monitor` beside running loops: its plain lines agree with the runs' final
+//! `attitude-rt monitor` beside running loops of either world: its plain lines agree with the runs' final
 //! reports, and its terminal UI, driven in tmux, switches loops and quits.
 
 mod common;
@@ -23,9 +23,22 @@ fn latency(report: &serde_json::Value, name: &str) -> serde_json::Value {
 
 #[test]
 fn plain_lines_each_second_agree_with_the_runs_final_report() {
+    plain_lines_agree_with_the_final_report("monitor-plain", &[]);
+}
+
+/// The quadrotor's loops publish the same snapshots: the monitor reads them without knowing the
+/// world, and its lines agree with that run's reports as with the paper's.
+#[test]
+fn plain_lines_agree_with_a_quadrotor_runs_final_report() {
+    plain_lines_agree_with_the_final_report("monitor-quadrotor", &["--world", "quadrotor", "--scenario", "position_step"]);
+}
+
+/// Runs a 5 s real-time loop (with `world`'s arguments) beside `monitor --plain` and checks
+/// every line against the run's final reports.
+fn plain_lines_agree_with_the_final_report(name: &str, world: &[&str]) {
     let _pair = one_pair_at_a_time();
-    let scratch = Scratch::new("monitor_plain");
-    let prefix = unique_prefix("monitor-plain");
+    let scratch = Scratch::new(&name.replace('-', "_"));
+    let prefix = unique_prefix(name);
     // The monitor runs until it is told to stop, once a line after the run says it ended: a
     // run's start (two processes, the plant's spin calibration) takes longer beside a CPU hog,
     // so no fixed number of seconds is sure to cover it.
@@ -37,24 +50,10 @@ fn plain_lines_each_second_agree_with_the_runs_final_report() {
             let _ = sender.send(line);
         }
     });
-    let run = command(&[
-        "run",
-        "--mode",
-        "realtime",
-        "--prefix",
-        &prefix,
-        "--duration",
-        "5",
-        "--rt",
-        "off",
-        "--quiet",
-        "--json",
-        &scratch.arg("plant.json"),
-        "--controller-json",
-        &scratch.arg("controller.json"),
-    ])
-    .output()
-    .unwrap();
+    let (plant_json, controller_json) = (scratch.arg("plant.json"), scratch.arg("controller.json"));
+    let run_args = ["run", "--mode", "realtime", "--prefix", &prefix, "--duration", "5", "--rt", "off", "--quiet"];
+    let reports = ["--json", &plant_json, "--controller-json", &controller_json];
+    let run = command(&[&run_args[..], world, &reports].concat()).output().unwrap();
     assert!(run.status.success(), "{}", stderr(&run));
     let mut lines: Vec<HashMap<String, String>> = Vec::new();
     while lines.last().is_none_or(|l| l.get("status").map(String::as_str) != Some("ended")) {
@@ -66,6 +65,8 @@ fn plain_lines_each_second_agree_with_the_runs_final_report() {
     assert!(monitor.status.success(), "{}", stderr(&monitor));
     reader.join().unwrap();
     let (plant, controller) = (read_json(&scratch.file("plant.json")), read_json(&scratch.file("controller.json")));
+    // The quadrotor's report names its world; the paper's has no such key.
+    assert_eq!(plant["world"].as_str(), (!world.is_empty()).then_some("quadrotor"), "the run flew the world asked for");
     // A line a second (t counts the monitor's seconds), each with the round trip's p50 and
     // p99.9 and the misses by class.
     for pair in lines.windows(2) {
@@ -154,9 +155,14 @@ fn the_terminal_ui_in_tmux_switches_loops_and_quits() {
     let program = env!("CARGO_BIN_EXE_attitude-rt");
     // Two loops at once: event waits and no spin margin, so that neither pair busy-polls.
     let quiet = ["--mode", "realtime", "--duration", "8", "--rt", "off", "--wait", "event", "--spin-margin-us", "0", "--quiet"];
+    // One loop of each world: the monitor shows either without knowing which it is.
+    let worlds: [&[&str]; 2] = [&[], &["--world", "quadrotor", "--scenario", "hover"]];
     let mut runs: Vec<std::process::Child> = [&a, &b]
         .iter()
-        .map(|p| command(&[&["run", "--prefix", p][..], &quiet].concat()).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap())
+        .zip(worlds)
+        .map(|(p, world)| {
+            command(&[&["run", "--prefix", p][..], &quiet, world].concat()).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap()
+        })
         .collect();
     let started = tmux.run(&["new-session", "-d", "-s", "mon", "-x", "200", "-y", "60", program, "monitor"]);
     assert!(started.status.success(), "{}", String::from_utf8_lossy(&started.stderr));
@@ -167,6 +173,7 @@ fn the_terminal_ui_in_tmux_switches_loops_and_quits() {
     let detail = |s: &str| s.lines().find(|l| l.contains("restarts")).unwrap_or("").to_string();
     let first = detail(&screen);
     assert!(first.contains(&a) || first.contains(&b), "{screen}");
+    assert!(screen.contains("roll angle"), "the first loop's tracking shown:\n{screen}");
     let other = if first.contains(&a) { &b } else { &a };
     assert!(tmux.run(&["send-keys", "-t", "mon", "Right"]).status.success());
     let (switched, screen) = tmux.wait_for(|s| detail(s).contains(other.as_str()));
