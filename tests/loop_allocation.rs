@@ -219,11 +219,18 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
     assert!(seen > 500, "{name}: the plant's statistics reached the monitor only up to cycle {seen}");
     let _ = std::fs::remove_file(outputs.csv.as_ref().unwrap());
     let (controller_allocations, controller_sends) = controller.join().unwrap();
-    for (side, allocations, sends) in [("plant", plant_allocations, plant_sends), ("controller", controller_allocations, controller_sends)] {
+    // Each publish uses one chunk loaned ahead. The controller and the lockstep plant loan the
+    // next one right after publishing; the real-time plant loans it after its step, in the
+    // slack before the next deadline, and the cycle that ends the run loans none: its counted
+    // cycles used the one loaned before counting began.
+    let plant_loans = plant_sends - u64::from(mode == Mode::Realtime);
+    for (side, allocations, sends, loans) in
+        [("plant", plant_allocations, plant_sends, plant_loans), ("controller", controller_allocations, controller_sends, controller_sends)]
+    {
         assert!(sends > 500, "{name}: {side} counted only {sends} cycles");
         assert_eq!(
-            allocations, sends,
-            "{name}: {side} made {allocations} allocations in cycles that published {sends} samples; one loan each expected"
+            allocations, loans,
+            "{name}: {side} made {allocations} allocations in cycles that published {sends} samples; {loans} loans expected"
         );
     }
 }
@@ -253,11 +260,18 @@ fn check_quadrotor(mode: Mode, wait: Wait, duration: f64, name: &str) {
     assert_eq!(rows, report.transport.published + 1, "{name}: one row per sample and the header");
     std::fs::remove_file(&csv).unwrap();
     let (controller_allocations, controller_sends) = controller.join().unwrap();
-    for (side, allocations, sends) in [("plant", plant_allocations, plant_sends), ("controller", controller_allocations, controller_sends)] {
+    // Each publish uses one chunk loaned ahead. The controller and the lockstep plant loan the
+    // next one right after publishing; the real-time plant loans it after its step, in the
+    // slack before the next deadline, and the cycle that ends the run loans none: its counted
+    // cycles used the one loaned before counting began.
+    let plant_loans = plant_sends - u64::from(mode == Mode::Realtime);
+    for (side, allocations, sends, loans) in
+        [("plant", plant_allocations, plant_sends, plant_loans), ("controller", controller_allocations, controller_sends, controller_sends)]
+    {
         assert!(sends > 500, "{name}: {side} counted only {sends} cycles");
         assert_eq!(
-            allocations, sends,
-            "{name}: {side} made {allocations} allocations in cycles that published {sends} samples; one loan each expected"
+            allocations, loans,
+            "{name}: {side} made {allocations} allocations in cycles that published {sends} samples; {loans} loans expected"
         );
     }
 }

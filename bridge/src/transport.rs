@@ -489,6 +489,14 @@ impl<S: Service, Out: Payload, In: Payload, T: Telemetry<S>> Endpoint<S, Out, In
     /// iceoryx2 0.10 heap-allocates a small shared state for every loaned sample; loaning
     /// ahead keeps that allocation out of the time between receiving and answering.
     pub fn send(&mut self, sample: &Out) -> Result<(), TransportError> {
+        self.publish(sample)?;
+        self.loan_ahead()
+    }
+
+    /// [`Endpoint::send`] without its loan of the next chunk, for a caller that awaits an
+    /// answer right after publishing: it calls [`Endpoint::loan_ahead`] where it has time to
+    /// spare (a chunk loaned after a sleep costs microseconds more than a warm one).
+    pub fn publish(&mut self, sample: &Out) -> Result<(), TransportError> {
         let loaned = match self.next_loan.take() {
             Some(loaned) => loaned,
             None => self.loan()?,
@@ -498,7 +506,14 @@ impl<S: Service, Out: Payload, In: Payload, T: Telemetry<S>> Endpoint<S, Out, In
         if self.wake_service.dynamic_config().number_of_listeners() > 0 {
             let _ = self.notifier.notify();
         }
-        self.next_loan = Some(self.loan()?);
+        Ok(())
+    }
+
+    /// Loans the chunk the next [`Endpoint::publish`] writes into, unless one is loaned.
+    pub fn loan_ahead(&mut self) -> Result<(), TransportError> {
+        if self.next_loan.is_none() {
+            self.next_loan = Some(self.loan()?);
+        }
         Ok(())
     }
 

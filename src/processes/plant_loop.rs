@@ -200,6 +200,19 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
         self.recorder.charge(self.last_seq);
         self.serve_fault_requests();
         let deadline = self.wait_for_deadline();
+        let paced = deadline.is_some();
+        let flow = self.exchange(deadline, !paced)?;
+        if paced && flow == Flow::Continue {
+            // Real time: after the step, in the slack before the next deadline, so that the
+            // plant is waiting when the next torque comes.
+            self.unhurried()?;
+        }
+        Ok(flow)
+    }
+
+    /// Publishes state k (for `deadline`), reads its answer and steps; with `overlap`
+    /// (lockstep), does [`PlantLoop::unhurried`] while the controller computes.
+    fn exchange(&mut self, deadline: Option<u64>, overlap: bool) -> Result<Flow, ProcessError> {
         let measurement = self.plant.measurement();
         if self.plant.withheld() {
             // A fault keeps this state from the controller: nothing to publish or wait for.
@@ -209,10 +222,9 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
         }
         let last = if self.plant.index() == self.plant.last_index() { STATE_FLAG_LAST } else { 0 };
         let mut state = self.publish(&measurement, last, deadline)?;
-        // While the controller computes: the period's disturbance (it depends on time alone),
-        // and the diagnostics and samples of the cycles before.
-        self.plant.prepare();
-        self.take_reports()?;
+        if overlap {
+            self.unhurried()?;
+        }
         // The round-trip budget runs from the publish: a late wake-up is the plant's own miss.
         let delivery = match self.read(&mut state)? {
             Answered::Command(command) => Delivery::Command(command),
@@ -225,6 +237,15 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
             Answered::Stopped => return self.send_end().map(|()| Flow::Done),
         };
         self.step(delivery, &measurement, false)
+    }
+
+    /// The work no torque waits for: the next state's chunk loaned, the disturbance of the
+    /// sample to step next (it depends on time alone), and the diagnostics and samples of the
+    /// cycles before. None of it changes what a step computes.
+    fn unhurried(&mut self) -> Result<(), ProcessError> {
+        self.endpoint.loan_ahead()?;
+        self.plant.prepare();
+        self.take_reports()
     }
 
     /// Takes what `attitude-rt fault` asked for since the last cycle, before this cycle's sample.
@@ -257,7 +278,7 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
     /// Publishes the state of `measurement` with `flags` (and the pacing's), serving `deadline`.
     fn publish(&mut self, measurement: &W::Measurement, flags: u32, deadline: Option<u64>) -> Result<StateOf<W::Wire>, ProcessError> {
         let state = W::state_sample(&self.plant, measurement, monotonic_ns(), flags | self.pacing.flags());
-        self.endpoint.send(&state)?;
+        self.endpoint.publish(&state)?;
         self.last_seq = state.seq();
         self.recorder.record(PlantEvent::Published { state, deadline_ns: deadline });
         Ok(state)
