@@ -7,7 +7,7 @@ use serde_json::Value;
 use std::path::PathBuf;
 
 /// The run the README quotes.
-const RUN: &str = "docs/bench/2026-12-20.json";
+const RUN: &str = "docs/bench/2026-12-21.json";
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -320,13 +320,14 @@ fn table(report: &Report) -> String {
 /// The paced round trip of our full loop against the paced and the back-to-back floors of the
 /// same run, its breakdown, and its step against the step alone.
 fn full_loop_table(report: &Report, full: &FullLoop) -> String {
-    let find = |t: Transport| report.rows.iter().find(|r| r.transport == t && !r.pinned).map(|r| &r.measured.round_trip);
+    let placed = |t: Transport, pinned: bool| report.rows.iter().find(|r| r.transport == t && r.pinned == pinned).map(|r| &r.measured.round_trip);
+    let find = |t: Transport| placed(t, false);
     let mut s = format!(
-        "\nFull real-time loop (`run --mode realtime --rate 1000`, its defaults, {} s), beside the floors of this run (unpinned rows):\n\n\
+        "\nFull real-time loop (`run --mode realtime --rate 1000`, its defaults, {} s), beside the floors of this run (unpinned rows, and the pinned paced floor when measured):\n\n\
          | measure | p50 µs | p90 µs | p99 µs | p99.9 µs | p99.99 µs | max µs | p50 / this |\n|---|---|---|---|---|---|---|---|\n",
         full.duration_s
     );
-    let rows: [(&str, Option<&LatencySummary>); 10] = [
+    let rows: [(&str, Option<&LatencySummary>); 11] = [
         ("full loop round trip", Some(&full.round_trip)),
         ("full loop round trip, recorded (`--record`)", Some(&full.recorded.round_trip)),
         ("iceoryx2-bare-paced round trip", find(Transport::Iceoryx2BarePaced)),
@@ -337,6 +338,7 @@ fn full_loop_table(report: &Report, full: &FullLoop) -> String {
         ("control step in the loop, recorded", Some(&full.recorded.compute)),
         ("quadrotor loop round trip (`--world quadrotor --scenario hover`)", Some(&full.quadrotor.round_trip)),
         ("quadrotor flight-stack step in the loop", Some(&full.quadrotor.compute)),
+        ("iceoryx2-bare-paced round trip, pinned (the loop is pinned by its defaults)", placed(Transport::Iceoryx2BarePaced, true)),
     ];
     for (i, (name, summary)) in rows.iter().enumerate() {
         let Some(l) = summary else { continue };
@@ -360,9 +362,10 @@ fn full_loop_table(report: &Report, full: &FullLoop) -> String {
     );
     let _ = writeln!(
         s,
-        "\nWhere the loop's median round trip goes: {} (of {:.2} µs).",
+        "\nWhere the loop's median round trip goes: {} (of {:.2} µs). The torque's one way over the state's: {:.2}×.",
         full.breakdown.stretches(),
-        full.breakdown.round_trip_ns as f64 / 1000.0
+        full.breakdown.round_trip_ns as f64 / 1000.0,
+        full.breakdown.torque_over_state()
     );
     s
 }

@@ -299,9 +299,19 @@ impl RoundTripBreakdown {
         )
     }
 
-    /// One line: the median round trip and its stretches.
+    /// The torque's one way over the state's (medians): the two directions of one transport.
+    pub fn torque_over_state(&self) -> f64 {
+        self.torque_one_way_ns as f64 / self.state_one_way_ns.max(1) as f64
+    }
+
+    /// One line: the median round trip, its stretches and the torque leg over the state leg.
     pub fn line(&self) -> String {
-        format!("round trip p50 {:.2} µs = {} (medians of each stretch)", self.round_trip_ns as f64 / 1000.0, self.stretches())
+        format!(
+            "round trip p50 {:.2} µs = {} (medians of each stretch); torque one way / state one way {:.2}×",
+            self.round_trip_ns as f64 / 1000.0,
+            self.stretches(),
+            self.torque_over_state()
+        )
     }
 }
 
