@@ -78,6 +78,25 @@ fn counted(mut cycle: impl FnMut() -> (Flow, u64)) -> (u64, u64) {
     (COUNTED.with(|c| c.get()), published - at_start)
 }
 
+/// Each side's counted allocations, given with its publishes, are its loans of chunks.
+///
+/// Each publish uses one chunk loaned ahead. The controller and the lockstep plant loan the
+/// next one right after publishing; the real-time plant loans it after its step, in the slack
+/// before the next deadline, and the cycle that ends the run loans none: its counted cycles
+/// used the one loaned before counting began.
+fn assert_only_loans(name: &str, mode: Mode, (plant_allocations, plant_sends): (u64, u64), (controller_allocations, controller_sends): (u64, u64)) {
+    let plant_loans = plant_sends - u64::from(mode == Mode::Realtime);
+    for (side, allocations, sends, loans) in
+        [("plant", plant_allocations, plant_sends, plant_loans), ("controller", controller_allocations, controller_sends, controller_sends)]
+    {
+        assert!(sends > 500, "{name}: {side} counted only {sends} cycles");
+        assert_eq!(
+            allocations, loans,
+            "{name}: {side} made {allocations} allocations in cycles that published {sends} samples; {loans} loans expected"
+        );
+    }
+}
+
 /// Fault types of every target at once, in the counted cycles (after the warm-up), and a free
 /// slot for the live one.
 const FAULTS: [&str; 10] = [
@@ -219,20 +238,7 @@ fn check(mode: Mode, wait: Wait, duration: f64, name: &str, faulted: bool) {
     assert!(seen > 500, "{name}: the plant's statistics reached the monitor only up to cycle {seen}");
     let _ = std::fs::remove_file(outputs.csv.as_ref().unwrap());
     let (controller_allocations, controller_sends) = controller.join().unwrap();
-    // Each publish uses one chunk loaned ahead. The controller and the lockstep plant loan the
-    // next one right after publishing; the real-time plant loans it after its step, in the
-    // slack before the next deadline, and the cycle that ends the run loans none: its counted
-    // cycles used the one loaned before counting began.
-    let plant_loans = plant_sends - u64::from(mode == Mode::Realtime);
-    for (side, allocations, sends, loans) in
-        [("plant", plant_allocations, plant_sends, plant_loans), ("controller", controller_allocations, controller_sends, controller_sends)]
-    {
-        assert!(sends > 500, "{name}: {side} counted only {sends} cycles");
-        assert_eq!(
-            allocations, loans,
-            "{name}: {side} made {allocations} allocations in cycles that published {sends} samples; {loans} loans expected"
-        );
-    }
+    assert_only_loans(name, mode, (plant_allocations, plant_sends), (controller_allocations, controller_sends));
 }
 
 /// The quadrotor's loops: its world, its wire and the flight stack, its CSV kept (real time)
@@ -260,20 +266,7 @@ fn check_quadrotor(mode: Mode, wait: Wait, duration: f64, name: &str) {
     assert_eq!(rows, report.transport.published + 1, "{name}: one row per sample and the header");
     std::fs::remove_file(&csv).unwrap();
     let (controller_allocations, controller_sends) = controller.join().unwrap();
-    // Each publish uses one chunk loaned ahead. The controller and the lockstep plant loan the
-    // next one right after publishing; the real-time plant loans it after its step, in the
-    // slack before the next deadline, and the cycle that ends the run loans none: its counted
-    // cycles used the one loaned before counting began.
-    let plant_loans = plant_sends - u64::from(mode == Mode::Realtime);
-    for (side, allocations, sends, loans) in
-        [("plant", plant_allocations, plant_sends, plant_loans), ("controller", controller_allocations, controller_sends, controller_sends)]
-    {
-        assert!(sends > 500, "{name}: {side} counted only {sends} cycles");
-        assert_eq!(
-            allocations, loans,
-            "{name}: {side} made {allocations} allocations in cycles that published {sends} samples; {loans} loans expected"
-        );
-    }
+    assert_only_loans(name, mode, (plant_allocations, plant_sends), (controller_allocations, controller_sends));
 }
 
 #[test]
