@@ -200,9 +200,8 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
         self.recorder.charge(self.last_seq);
         self.serve_fault_requests();
         let deadline = self.wait_for_deadline();
-        let paced = deadline.is_some();
-        let flow = self.exchange(deadline, !paced)?;
-        if paced && flow == Flow::Continue {
+        let flow = self.exchange(deadline)?;
+        if deadline.is_some() && flow == Flow::Continue {
             // Real time: after the step, in the slack before the next deadline, so that the
             // plant is waiting when the next torque comes.
             self.unhurried()?;
@@ -210,9 +209,9 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
         Ok(flow)
     }
 
-    /// Publishes state k (for `deadline`), reads its answer and steps; with `overlap`
+    /// Publishes state k (for `deadline`), reads its answer and steps; without a deadline
     /// (lockstep), does [`PlantLoop::unhurried`] while the controller computes.
-    fn exchange(&mut self, deadline: Option<u64>, overlap: bool) -> Result<Flow, ProcessError> {
+    fn exchange(&mut self, deadline: Option<u64>) -> Result<Flow, ProcessError> {
         let measurement = self.plant.measurement();
         if self.plant.withheld() {
             // A fault keeps this state from the controller: nothing to publish or wait for.
@@ -222,7 +221,7 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
         }
         let last = if self.plant.index() == self.plant.last_index() { STATE_FLAG_LAST } else { 0 };
         let mut state = self.publish(&measurement, last, deadline)?;
-        if overlap {
+        if deadline.is_none() {
             self.unhurried()?;
         }
         // The round-trip budget runs from the publish: a late wake-up is the plant's own miss.
@@ -400,7 +399,7 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
     }
 
     /// Steps the plant with what was delivered (or the miss policy's choice); `silent`: no
-    /// answer came at all. The diagnostics were taken before, once per cycle
+    /// answer came at all. The diagnostics are taken between two steps
     /// ([`PlantLoop::take_reports`]).
     fn step(&mut self, delivery: Delivery<W::Command>, measurement: &W::Measurement, silent: bool) -> Result<Flow, ProcessError> {
         let fresh = delivery.command();
@@ -426,8 +425,9 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
     }
 
     /// Takes the controller's diagnostics that arrived so far, and logs every sample that is
-    /// final with them: once in every cycle, before its step, so that the samples waiting
-    /// for diagnostics stay within the memory reserved for them.
+    /// final with them: at least once between two steps (lockstep before its step, real time
+    /// after it), so that the samples waiting for diagnostics stay within the memory reserved
+    /// for them.
     fn take_reports(&mut self) -> Result<(), ProcessError> {
         self.receive_reports()?;
         let recorder = &mut self.recorder;
