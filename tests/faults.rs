@@ -184,8 +184,12 @@ fn a_killed_plant_makes_the_controller_exit_or_wait_for_a_new_one() {
         &scratch.arg("controller.json"),
         "--quiet",
     ]);
+    // Killed past seq 2000, so that the replacement's whole run (1 s, seq 0 to 1000) lies below
+    // the last seq stepped on: whichever of its states the controller takes first, however
+    // long it took to find the old plant gone (the first ones are overwritten meanwhile), is a
+    // new plant by R4 (docs/wire-format.md), not the old one resumed.
     let mut plant = spawn(&plant_args("10"));
-    await_plant_answers(&prefix, 200);
+    await_plant_answers(&prefix, 2000);
     plant.kill().unwrap();
     plant.wait().unwrap();
     let replacement = command(&plant_args("1")).output().unwrap();
@@ -194,8 +198,8 @@ fn a_killed_plant_makes_the_controller_exit_or_wait_for_a_new_one() {
     assert!(out.status.success(), "{}", stderr(&out));
     let report = read_json(&scratch.file("controller.json"));
     assert_controller_counters(&report);
-    assert!(report["plant_losses"].as_u64().unwrap() >= 1);
-    assert_eq!(report["restarts"], 1);
+    assert!(report["plant_losses"].as_u64().unwrap() >= 1, "{report}");
+    assert_eq!(report["restarts"], 1, "{report}");
 }
 
 /// Opens the ports of the role opposite `role` on `prefix` as the test's own, and waits until
