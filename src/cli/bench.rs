@@ -317,6 +317,16 @@ fn table(report: &Report) -> String {
     s
 }
 
+/// What a row of the full-loop table is set against: a p50 of the loop's, with its label.
+enum Ratio {
+    /// Nothing: the row is the loop's own.
+    None,
+    /// This row's p50 over the given one.
+    Over(u64, &'static str),
+    /// The given p50 over this row's.
+    Under(u64, &'static str),
+}
+
 /// The paced round trip of our full loop against the paced and the back-to-back floors of the
 /// same run, its breakdown, and its step against the step alone.
 fn full_loop_table(report: &Report, full: &FullLoop) -> String {
@@ -327,30 +337,34 @@ fn full_loop_table(report: &Report, full: &FullLoop) -> String {
          | measure | p50 µs | p90 µs | p99 µs | p99.9 µs | p99.99 µs | max µs | p50 / this |\n|---|---|---|---|---|---|---|---|\n",
         full.duration_s
     );
-    let rows: [(&str, Option<&LatencySummary>); 11] = [
-        ("full loop round trip", Some(&full.round_trip)),
-        ("full loop round trip, recorded (`--record`)", Some(&full.recorded.round_trip)),
-        ("iceoryx2-bare-paced round trip", find(Transport::Iceoryx2BarePaced)),
-        ("iceoryx2-hybrid (paced) round trip", find(Transport::Iceoryx2Hybrid)),
-        ("iceoryx2-poll round trip (back to back)", find(Transport::Iceoryx2Poll)),
-        ("control step in the loop", Some(&full.compute)),
-        ("control step in-process", Some(&full.in_process_step)),
-        ("control step in the loop, recorded", Some(&full.recorded.compute)),
-        ("quadrotor loop round trip (`--world quadrotor --scenario hover`)", Some(&full.quadrotor.round_trip)),
-        ("quadrotor flight-stack step in the loop", Some(&full.quadrotor.compute)),
-        ("iceoryx2-bare-paced round trip, pinned (the loop is pinned by its defaults)", placed(Transport::Iceoryx2BarePaced, true)),
+    let (round_trip, step) = (full.round_trip.stats.p50_ns, full.compute.stats.p50_ns);
+    let rows: [(&str, Option<&LatencySummary>, Ratio); 11] = [
+        ("full loop round trip", Some(&full.round_trip), Ratio::None),
+        ("full loop round trip, recorded (`--record`)", Some(&full.recorded.round_trip), Ratio::Over(round_trip, "recorded / not")),
+        ("iceoryx2-bare-paced round trip", find(Transport::Iceoryx2BarePaced), Ratio::Under(round_trip, "loop / this")),
+        (
+            "iceoryx2-bare-paced round trip, pinned (the loop is pinned by its defaults)",
+            placed(Transport::Iceoryx2BarePaced, true),
+            Ratio::Under(round_trip, "loop / this"),
+        ),
+        ("iceoryx2-hybrid (paced) round trip", find(Transport::Iceoryx2Hybrid), Ratio::Under(round_trip, "loop / this")),
+        ("iceoryx2-poll round trip (back to back)", find(Transport::Iceoryx2Poll), Ratio::Under(round_trip, "loop / this")),
+        ("control step in the loop", Some(&full.compute), Ratio::None),
+        ("control step in-process", Some(&full.in_process_step), Ratio::Under(step, "loop / in-process")),
+        ("control step in the loop, recorded", Some(&full.recorded.compute), Ratio::Over(step, "recorded / not")),
+        (
+            "quadrotor loop round trip (`--world quadrotor --scenario hover`)",
+            Some(&full.quadrotor.round_trip),
+            Ratio::Over(round_trip, "quadrotor / paper loop"),
+        ),
+        ("quadrotor flight-stack step in the loop", Some(&full.quadrotor.compute), Ratio::Over(step, "flight stack / paper law")),
     ];
-    for (i, (name, summary)) in rows.iter().enumerate() {
+    for (name, summary, ratio) in rows {
         let Some(l) = summary else { continue };
-        // The loop's round trip over each floor; the loop's step over the step alone.
-        let ratio = match i {
-            0 | 5 => "–".to_string(),
-            1 => format!("{:.2}× (recorded / not)", l.stats.p50_ns as f64 / full.round_trip.stats.p50_ns.max(1) as f64),
-            6 => format!("{:.2}× (loop / in-process)", full.compute.stats.p50_ns as f64 / l.stats.p50_ns.max(1) as f64),
-            7 => format!("{:.2}× (recorded / not)", l.stats.p50_ns as f64 / full.compute.stats.p50_ns.max(1) as f64),
-            8 => format!("{:.2}× (quadrotor / paper loop)", l.stats.p50_ns as f64 / full.round_trip.stats.p50_ns.max(1) as f64),
-            9 => format!("{:.2}× (flight stack / paper law)", l.stats.p50_ns as f64 / full.compute.stats.p50_ns.max(1) as f64),
-            _ => format!("{:.2}× (loop / this)", full.round_trip.stats.p50_ns as f64 / l.stats.p50_ns.max(1) as f64),
+        let ratio = match ratio {
+            Ratio::None => "–".to_string(),
+            Ratio::Over(of, label) => format!("{:.2}× ({label})", l.stats.p50_ns as f64 / of.max(1) as f64),
+            Ratio::Under(of, label) => format!("{:.2}× ({label})", of as f64 / l.stats.p50_ns.max(1) as f64),
         };
         let _ = writeln!(s, "| {name} | {} | {ratio} |", l.stats.percentiles_us().map(|v| format!("{v:.2}")).join(" | "));
     }
