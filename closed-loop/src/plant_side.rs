@@ -82,6 +82,8 @@ pub struct PlantSide<W: World> {
     sent: [W::Measurement; MAX_DELAY as usize + 1],
     /// Diagnostics of the current sample that came before its step.
     early: Option<W::Diagnostics>,
+    /// The last sample stepped, not judged yet (the newest in `pending`), and how.
+    unjudged: Option<(bool, SampleTorque)>,
 }
 
 impl<W: World> PlantSide<W> {
@@ -103,6 +105,7 @@ impl<W: World> PlantSide<W> {
             settled_before: 0,
             sent: [first; MAX_DELAY as usize + 1],
             early: None,
+            unjudged: None,
         })
     }
 
@@ -190,6 +193,7 @@ impl<W: World> PlantSide<W> {
     /// the next step, and gets the same samples in the same order. A refused answer to a
     /// withheld sample is not counted as refused: that sample had no answer to refuse.
     pub fn advance(&mut self, delivery: Delivery<W::Command>) -> Result<SteppedOf<W>, Aborted> {
+        self.judge_stepped();
         let (k, t) = (self.k, self.time());
         let answer_refused = delivery == Delivery::Refused && !self.withheld();
         let fresh = delivery.command();
@@ -202,7 +206,7 @@ impl<W: World> PlantSide<W> {
         let command = match (action, checked) {
             (MissAction::Fresh, Some(Ok(command))) => command,
             (MissAction::Abort, _) => {
-                self.world.ended(k, true);
+                self.end(true);
                 return Err(Aborted { consecutive: self.misses.worst_consecutive(), k });
             }
             (MissAction::Zero, _) => self.world.zero(),
@@ -228,6 +232,7 @@ impl<W: World> PlantSide<W> {
     /// Takes the controller's `reported` diagnostics and hands every sample that is final to
     /// `sink`; returns how many reports were refused (their sample was not waiting for them).
     pub fn take_reports(&mut self, reported: &[(u64, W::Diagnostics)], sink: impl FnMut(&W::Sample)) -> u64 {
+        self.judge_stepped();
         let refused = reported.iter().filter(|(k, diagnostics)| !self.report_diagnostics(*k, diagnostics)).count() as u64;
         self.drain(sink);
         refused
@@ -253,8 +258,8 @@ impl<W: World> PlantSide<W> {
             self.settled_before = self.settled_before.max(self.k + 1);
         }
         let applied = self.k < self.timing.intervals;
-        self.world.judge(&sample, applied, fate);
         self.pending.push_back(sample);
+        self.unjudged = Some((applied, fate));
         if self.pending.len() > DIAGNOSTICS_WINDOW {
             // The oldest has waited long enough for its diagnostics: it is final without them.
             self.settled_before = self.settled_before.max(self.pending[0].k() + 1);
@@ -275,16 +280,33 @@ impl<W: World> PlantSide<W> {
         }
         if let Some(why) = self.world.crashed() {
             self.crashed = Some((self.time(), why));
-            self.world.ended(self.k, false);
+            self.end(false);
             return Progress::Crashed;
         }
         Progress::Continue
     }
 
+    /// Judges the last sample stepped, if that is still to do. A step leaves its sample's
+    /// judgment for later, so that a loop can publish the next state first; every call that
+    /// reads or changes what the judge reads does it first, so the judgments are the same,
+    /// bit for bit, whenever it runs.
+    pub fn judge_stepped(&mut self) {
+        let Some((applied, fate)) = self.unjudged.take() else { return };
+        if let Some(sample) = self.pending.back() {
+            self.world.judge(sample, applied, fate);
+        }
+    }
+
+    /// Ends the run at the current sample; `aborted`: by the miss policy.
+    fn end(&mut self, aborted: bool) {
+        self.judge_stepped();
+        self.world.ended(self.k, aborted);
+    }
+
     /// Ends the run as diverged at `t`, found by `by`.
     fn diverge(&mut self, t: f64, by: DivergedBy) -> Progress {
         self.diverged = Some((t, by));
-        self.world.ended(self.k, false);
+        self.end(false);
         Progress::Diverged
     }
 
@@ -326,6 +348,7 @@ impl<W: World> PlantSide<W> {
 
     /// Hands every sample still waiting to `sink` (the run is over: no more diagnostics).
     pub fn drain_all(&mut self, sink: impl FnMut(&W::Sample)) {
+        self.judge_stepped();
         self.settled_before = u64::MAX;
         self.drain(sink);
     }
@@ -337,13 +360,16 @@ impl<W: World> PlantSide<W> {
 
     /// The run's summary over the samples logged so far, as completed (or diverged); a caller
     /// that ended it otherwise sets the exit cause.
-    pub fn report(&self, config: &W::Config) -> W::Summary {
+    pub fn report(&mut self, config: &W::Config) -> W::Summary {
+        self.judge_stepped();
         let end = LoopEnd { k: self.k, intervals: self.timing.intervals, replaced: self.replaced, diverged: self.diverged, crashed: self.crashed };
         self.world.summary(config, &end)
     }
 
-    /// The world, for its own operations between cycles (live faults).
+    /// The world, for its own operations between cycles (live faults), once the last sample
+    /// stepped is judged.
     pub fn world_mut(&mut self) -> &mut W {
+        self.judge_stepped();
         &mut self.world
     }
 }

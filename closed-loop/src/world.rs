@@ -102,7 +102,9 @@ pub trait World: Sized {
     /// What the judge logs of sample `k` at `t` with `command` applied from it on.
     fn log(&self, k: u64, t: f64, command: &Self::Command, diagnostics: Option<Self::Diagnostics>) -> Self::Sample;
     /// Adds a logged sample's truth to the metrics; `applied`: its command is held over a
-    /// period (every sample but the last).
+    /// period (every sample but the last). It reads the sample, the fault schedule and what
+    /// the world was configured with, never its state, so it may run after the sample's step
+    /// ([`crate::PlantSide::judge_stepped`]).
     fn judge(&mut self, sample: &Self::Sample, applied: bool, fate: SampleTorque);
     /// Adds what the controller reported of a final sample to the metrics.
     fn judge_reported(&mut self, sample: &Self::Sample);

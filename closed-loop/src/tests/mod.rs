@@ -11,6 +11,7 @@ use crate::{simulate, PlantSide, Progress, DIAGNOSTICS_WINDOW};
 use attitude_controller::{AxisDiagnostics, ControlOutput};
 
 mod faults;
+mod judge_order;
 mod quadrotor;
 mod second_world;
 
