@@ -5,7 +5,7 @@
 use super::fault_desk::FaultDesk;
 use super::liveness::{await_peer, peer_alive};
 use super::loop_start::{start_loop, Margin};
-use super::plant_recorder::{PlantEvent, PlantRecorder};
+use super::plant_recorder::{PlantEvent, PlantRecorder, StepClock};
 use super::process_error::{loop_exit, ProcessError};
 use super::report::{ControllerIdentity, PlantReport, PlantTransportReport};
 use super::stats_tap;
@@ -18,7 +18,7 @@ use attitude_bridge::rt::RtReport;
 use attitude_bridge::signal::stop_requested;
 use attitude_bridge::transport::{PlantEndpoint, Role};
 use attitude_bridge::wait::Received;
-use attitude_closed_loop::{Delivery, PlantSide, Progress};
+use attitude_closed_loop::{Delivery, PlantSide, Progress, SteppedOf};
 use attitude_wire::header::{CommandWire, DiagnosticsWire, StateWire};
 use attitude_wire::samples::{IdentitySample, STATE_FLAG_LAST, STATE_FLAG_PACED};
 use attitude_wire::statistics::{ROLE_PLANT, STATS_FLAG_PACED};
@@ -28,8 +28,8 @@ use iceoryx2::prelude::ipc;
 
 /// How the wait for one command ended.
 enum Answered<C> {
-    /// A command that passed the wire's checks, in time.
-    Command(C),
+    /// A command that passed the wire's checks, in time, and when it came [ns].
+    Command(C, u64),
     /// No answer within the budget (real time).
     Late,
     /// An answer to this state (or, in lockstep, one with a wrong seq) that failed validation.
@@ -77,6 +77,13 @@ impl Pacing {
             Pacing::Lockstep => 0,
             Pacing::Paced(_) => STATE_FLAG_PACED,
         }
+    }
+
+    /// Whether a step's bookkeeping (its judgment and its event) waits until the next state
+    /// is out: in lockstep that state waits for nothing else, so it goes first; in real time
+    /// it waits for its deadline, and the bookkeeping is done in the slack before it.
+    fn settles_after_publish(&self) -> bool {
+        matches!(self, Pacing::Lockstep)
     }
 
     /// How long one wait for an answer lasts before the loop looks again [ns].
@@ -135,6 +142,19 @@ pub struct PlantLoop<'a, W: PlantWorld> {
     last_reported: Option<u64>,
     /// When the loop started [ns], and the process's CPU time then.
     started: (u64, u64),
+    /// The last step, until its bookkeeping is done ([`PlantLoop::settle`]).
+    unsettled: Option<Unsettled<W>>,
+}
+
+/// A step whose judgment and event wait for the next state's publish (lockstep).
+struct Unsettled<W: PlantWorld> {
+    stepped: SteppedOf<W>,
+    fresh: Option<W::Command>,
+    silent: bool,
+    alive: Option<bool>,
+    clock: StepClock,
+    /// What the sample measured, which the monitor's view of it shows.
+    measurement: W::Measurement,
 }
 
 impl<'a, W: PlantWorld> PlantLoop<'a, W> {
@@ -179,6 +199,7 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
             last_seq: 0,
             last_reported: None,
             started: (monotonic_ns(), process_cpu_ns()),
+            unsettled: None,
         })
     }
 
@@ -210,32 +231,41 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
     }
 
     /// Publishes state k (for `deadline`), reads its answer and steps; without a deadline
-    /// (lockstep), does [`PlantLoop::unhurried`] while the controller computes.
+    /// (lockstep), settles the last step and does [`PlantLoop::unhurried`] while the controller
+    /// computes.
     fn exchange(&mut self, deadline: Option<u64>) -> Result<Flow, ProcessError> {
         let measurement = self.plant.measurement();
         if self.plant.withheld() {
             // A fault keeps this state from the controller: nothing to publish or wait for.
+            self.settle();
             self.recorder.record(PlantEvent::Withheld { seq: self.plant.index() });
             self.take_reports()?;
-            return self.step(Delivery::Missing, &measurement, false);
+            let clock = StepClock { published_ns: None, answered_ns: None };
+            return self.step(Delivery::Missing, &measurement, false, clock);
         }
         let last = if self.plant.index() == self.plant.last_index() { STATE_FLAG_LAST } else { 0 };
         let mut state = self.publish(&measurement, last, deadline)?;
         if deadline.is_none() {
+            self.settle();
             self.unhurried()?;
         }
         // The round-trip budget runs from the publish: a late wake-up is the plant's own miss.
-        let delivery = match self.read(&mut state)? {
-            Answered::Command(command) => Delivery::Command(command),
-            Answered::Late => return self.step(Delivery::Missing, &measurement, true),
-            Answered::Rejected => return self.step(Delivery::Refused, &measurement, false),
+        let answered = self.read(&mut state)?;
+        let mut clock = StepClock { published_ns: Some(state.t_pub_ns()), answered_ns: None };
+        let delivery = match answered {
+            Answered::Command(command, at_ns) => {
+                clock.answered_ns = Some(at_ns);
+                Delivery::Command(command)
+            }
+            Answered::Late => return self.step(Delivery::Missing, &measurement, true, clock),
+            Answered::Rejected => return self.step(Delivery::Refused, &measurement, false, clock),
             Answered::Diverged => {
                 self.plant.end_diverged();
                 return self.send_end().map(|()| Flow::Done);
             }
             Answered::Stopped => return self.send_end().map(|()| Flow::Done),
         };
-        self.step(delivery, &measurement, false)
+        self.step(delivery, &measurement, false, clock)
     }
 
     /// The work no torque waits for: the next state's chunk loaned, the disturbance of the
@@ -342,7 +372,7 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
             // The world refuses the command's values in the step (`non_finite`, `over_limit`).
             Ok(command) if self.plant.world().check(&command).is_err() => {
                 self.recorder.record(PlantEvent::NoAnswer { refused: true });
-                Answered::Command(command)
+                Answered::Command(command, now)
             }
             Ok(command) => {
                 let round_trip_ns = now - answered_pub;
@@ -351,7 +381,7 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
                 // torque there is, and counted a miss of the budget.
                 let late = matches!(self.pacing, Pacing::Paced(_)) && round_trip_ns > self.recorder.budgets().round_trip_ns;
                 self.recorder.record(PlantEvent::Answered { round_trip_ns, one_way_ns, late });
-                Answered::Command(command)
+                Answered::Command(command, now)
             }
             Err(why) => {
                 self.recorder.record(PlantEvent::Rejected(why));
@@ -400,28 +430,42 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
 
     /// Steps the plant with what was delivered (or the miss policy's choice); `silent`: no
     /// answer came at all. The diagnostics are taken between two steps
-    /// ([`PlantLoop::take_reports`]).
-    fn step(&mut self, delivery: Delivery<W::Command>, measurement: &W::Measurement, silent: bool) -> Result<Flow, ProcessError> {
+    /// ([`PlantLoop::take_reports`]); the step is settled now, or in lockstep after the next
+    /// state's publish.
+    fn step(&mut self, delivery: Delivery<W::Command>, measurement: &W::Measurement, silent: bool, clock: StepClock) -> Result<Flow, ProcessError> {
         let fresh = delivery.command();
         let stepped = self.plant.advance(delivery).map_err(|a| ProcessError::Aborted { consecutive: a.consecutive, seq: a.k })?;
-        let consecutive = self.plant.consecutive_misses();
         // A silent controller is looked for at `miss_limit` silent samples, and every
         // `miss_limit` more (the look reads iceoryx2's node list: never in a steady cycle).
         let limit = self.plant.world().timing().miss_limit.max(1);
-        let alive = (silent && consecutive % limit == 0).then(|| peer_alive(&self.endpoint));
-        let tracking = W::tracking(&self.plant, stepped.t, measurement, &stepped.actuated.command);
+        let alive = (silent && self.plant.consecutive_misses() % limit == 0).then(|| peer_alive(&self.endpoint));
         for (slot, started) in stepped.fault_edges.iter() {
             if let Some(spec) = W::fault_spec(&self.plant, slot) {
                 self.recorder.record(PlantEvent::FaultEdge { k: stepped.k, slot, started, spec });
             }
         }
-        self.recorder.record(PlantEvent::Stepped { stepped, fresh, silent, consecutive, alive, tracking });
-        self.recorder.end_cycle(consecutive);
+        self.unsettled = Some(Unsettled { stepped, fresh, silent, alive, clock, measurement: *measurement });
+        let goes_on = stepped.progress == Progress::Continue;
+        if !goes_on || !self.pacing.settles_after_publish() {
+            self.settle();
+        }
         match stepped.progress {
             Progress::Continue => Ok(Flow::Continue),
             Progress::Finished => Ok(Flow::Done),
             Progress::Diverged | Progress::Crashed => self.send_end().map(|()| Flow::Done),
         }
+    }
+
+    /// The last step's bookkeeping, if it is still to do: the plant judges its sample, the
+    /// recorder gets its event and ends its cycle. Nothing of it changes the next state.
+    fn settle(&mut self) {
+        self.plant.judge_stepped();
+        let Some(u) = self.unsettled.take() else { return };
+        let consecutive = self.plant.consecutive_misses();
+        let tracking = W::tracking(&self.plant, u.stepped.t, &u.measurement, &u.stepped.actuated.command);
+        let (stepped, fresh, silent, alive, clock) = (u.stepped, u.fresh, u.silent, u.alive, u.clock);
+        self.recorder.record(PlantEvent::Stepped { stepped, fresh, silent, consecutive, alive, tracking, clock });
+        self.recorder.end_cycle(consecutive);
     }
 
     /// Takes the controller's diagnostics that arrived so far, and logs every sample that is
@@ -486,6 +530,7 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
     /// written is the exit reason unless the run had already failed.
     pub fn finish(mut self, ended: Option<ProcessError>) -> PlantReport<W::Run> {
         let wall = monotonic_ns() - self.started.0;
+        self.settle();
         if ended.is_some() && self.endpoint.peer_connected() {
             // The controller is told the run ends, so that it ends too; it may be gone already.
             let _ = self.send_end();

@@ -146,7 +146,21 @@ pub enum PlantEvent<W: PlantWorld> {
         alive: Option<bool>,
         /// The sample as the monitor shows it.
         tracking: TrackingStats,
+        /// When its state went out and its torque came: the outages' wall clock.
+        clock: StepClock,
     },
+}
+
+/// When a stepped sample's state last went out and when the fresh torque it was stepped with
+/// came (CLOCK_MONOTONIC, ns). A step's event carries its own: it may be recorded after the
+/// next state went out (lockstep publishes that first), and the outages' wall clock must not
+/// depend on that order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StepClock {
+    /// The last (re)publish of the sample's state; none for a withheld state.
+    pub published_ns: Option<u64>,
+    /// The arrival of the fresh torque it was stepped with, if one came.
+    pub answered_ns: Option<u64>,
 }
 
 impl<W: PlantWorld> Clone for PlantEvent<W> {
@@ -242,11 +256,10 @@ pub(super) struct PlantRecorder<W: PlantWorld> {
     log: W::Log,
     log_error: Option<std::io::Error>,
     started_at: SystemTime,
-    /// CLOCK_MONOTONIC of the loop's first state, of this cycle's latest (re)publish and of the
-    /// latest torque's arrival [ns]: the outages' wall clock.
+    /// CLOCK_MONOTONIC of the loop's first state and of this cycle's latest (re)publish [ns]:
+    /// where the outages' wall clock starts, and the period jitter's previous publish.
     first_publish_ns: Option<u64>,
     cycle_ns: u64,
-    torque_ns: u64,
     fates: Fates,
     /// The run of samples without a fresh torque at the latest cycle's end.
     silent: u32,
@@ -285,7 +298,6 @@ impl<W: PlantWorld> PlantRecorder<W> {
             started_at: SystemTime::now(),
             first_publish_ns: None,
             cycle_ns: 0,
-            torque_ns: 0,
             fates: Fates::new(),
             silent: 0,
             tape,
@@ -311,10 +323,7 @@ impl<W: PlantWorld> PlantRecorder<W> {
                 self.cycle_ns = state.t_pub_ns();
             }
             PlantEvent::Stopped => c.stopped_by_signal = true,
-            PlantEvent::TorqueReceived { at_ns, .. } => {
-                c.received += 1;
-                self.torque_ns = at_ns;
-            }
+            PlantEvent::TorqueReceived { .. } => c.received += 1,
             PlantEvent::EarlierAnswer { seq } => match self.fates.answered_late(seq) {
                 true => c.late_answers_discarded += 1,
                 false => c.duplicate_answers += 1,
@@ -340,7 +349,9 @@ impl<W: PlantWorld> PlantRecorder<W> {
             }
             // Only the recording keeps the faults' edges; the fault judge keeps their windows.
             PlantEvent::FaultEdge { .. } => {}
-            PlantEvent::Stepped { stepped, silent, consecutive, alive, tracking, .. } => self.stepped(&stepped, silent, consecutive, alive, tracking),
+            PlantEvent::Stepped { stepped, silent, consecutive, alive, tracking, clock, .. } => {
+                self.stepped(&stepped, (silent, consecutive, alive), tracking, clock)
+            }
         }
     }
 
@@ -409,8 +420,10 @@ impl<W: PlantWorld> PlantRecorder<W> {
         }
     }
 
-    /// What the plant applied, and whether that opens, continues or ends an outage.
-    fn stepped(&mut self, stepped: &SteppedOf<W>, silent: bool, consecutive: u32, alive: Option<bool>, tracking: TrackingStats) {
+    /// What the plant applied, and whether that opens, continues or ends an outage: `silence`
+    /// is whether no answer came, the misses in a row and whether the controller was alive.
+    fn stepped(&mut self, stepped: &SteppedOf<W>, silence: (bool, u32, Option<bool>), tracking: TrackingStats, clock: StepClock) {
+        let (silent, consecutive, alive) = silence;
         let c = &mut self.counts;
         c.diagnostics_rejected += stepped.reports_refused;
         c.torques_dropped += u64::from(stepped.torque_dropped);
@@ -422,7 +435,9 @@ impl<W: PlantWorld> PlantRecorder<W> {
                 c.answered += 1;
                 // An outage ends when the fresh torque arrived, not when its state went out: in
                 // lockstep a restarted controller may answer a state published before it ran.
-                self.outages.fresh(stepped.t, self.wall_s(self.torque_ns));
+                if let Some(answered) = clock.answered_ns {
+                    self.outages.fresh(stepped.t, self.wall_s(answered));
+                }
             }
             action => {
                 if action == MissAction::Zero {
@@ -431,8 +446,8 @@ impl<W: PlantWorld> PlantRecorder<W> {
                     c.held += 1;
                 }
                 // An outage is a silence: a controller that answers, if wrongly, is not silent.
-                if silent {
-                    self.outages.missed(consecutive, self.miss_limit, stepped.t, self.wall_s(self.cycle_ns), alive);
+                if let (true, Some(published)) = (silent, clock.published_ns) {
+                    self.outages.missed(consecutive, self.miss_limit, stepped.t, self.wall_s(published), alive);
                 }
             }
         }
@@ -529,3 +544,7 @@ impl<W: PlantWorld> PlantRecorder<W> {
         }
     }
 }
+
+#[cfg(test)]
+#[path = "plant_recorder_tests.rs"]
+mod tests;
