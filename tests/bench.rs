@@ -149,3 +149,50 @@ fn bench_recording_cost_pools_each_side_of_alternating_pairs() {
     assert!(bytes("lz4") < bytes("none"), "{table}");
     assert_eq!(cells("| lz4 |")[0][4], "0", "a 2 s ring dropped records in a 1 s run: {table}");
 }
+
+#[test]
+fn bench_gives_the_lockstep_medians_of_its_rounds_and_the_bare_round_trips_cap() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("bench_lockstep");
+    let out = attitude_rt(&[
+        "bench",
+        "--transports",
+        "iceoryx2-bare",
+        "--round-trips",
+        "500",
+        "--warm-up",
+        "10",
+        "--placement",
+        "pinned",
+        "--lockstep-duration",
+        "1",
+        "--lockstep-rounds",
+        "3",
+        "--realtime-duration",
+        "0",
+        "--json",
+        &scratch.arg("bench.json"),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report = read_json(&scratch.file("bench.json"));
+    let lockstep = &report["lockstep"];
+    let rounds = lockstep["rounds"].as_array().unwrap();
+    assert_eq!(rounds.len(), 3, "{lockstep}");
+    // The medians are of the rounds, each figure on its own: the middle one of three.
+    let middle = |f: &dyn Fn(&serde_json::Value) -> f64| {
+        let mut v: Vec<f64> = rounds.iter().map(f).collect();
+        v.sort_by(f64::total_cmp);
+        v[1]
+    };
+    let two = |r: &serde_json::Value| r["iceoryx2_steps_per_s"].as_f64().unwrap();
+    let one = |r: &serde_json::Value| r["in_process_steps_per_s"].as_f64().unwrap();
+    assert_eq!(lockstep["iceoryx2_steps_per_s"].as_f64().unwrap(), middle(&two), "{lockstep}");
+    assert_eq!(lockstep["in_process_steps_per_s"].as_f64().unwrap(), middle(&one), "{lockstep}");
+    assert_eq!(lockstep["ratio"].as_f64().unwrap(), middle(&|r| two(r) / one(r)), "{lockstep}");
+    let table = stdout(&out);
+    assert!(table.contains("medians of 3 rounds"), "{table}");
+    // The cap is one bare pinned round trip per step, against the in-process median.
+    let p50_ns = report["rows"][0]["measured"]["round_trip"]["p50_ns"].as_f64().unwrap();
+    let cap = format!("alone caps two processes at {:.2}× in-process", 1e9 / p50_ns / middle(&one));
+    assert!(table.contains(&cap), "{cap}\n{table}");
+}

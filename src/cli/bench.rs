@@ -29,11 +29,36 @@ struct Row {
     echo_cpu_percent: f64,
 }
 
-/// The lockstep closed-loop comparison.
+/// The lockstep closed-loop comparison: rounds of the in-process loop and the two processes
+/// one after the other, and their medians.
 #[derive(Serialize)]
 struct Lockstep {
     in_process_steps_per_s: f64,
     iceoryx2_steps_per_s: f64,
+    /// The median of the rounds' ratios (two processes / in-process).
+    ratio: f64,
+    rounds: Vec<LockstepRound>,
+}
+
+/// One round of the lockstep comparison, its two loops run back to back.
+#[derive(Serialize, Clone, Copy)]
+struct LockstepRound {
+    in_process_steps_per_s: f64,
+    iceoryx2_steps_per_s: f64,
+}
+
+impl LockstepRound {
+    fn ratio(&self) -> f64 {
+        self.iceoryx2_steps_per_s / self.in_process_steps_per_s.max(1e-9)
+    }
+}
+
+impl Lockstep {
+    /// The smallest and the largest of the rounds' ratios.
+    fn ratio_range(&self) -> (f64, f64) {
+        let ratios = self.rounds.iter().map(LockstepRound::ratio);
+        (ratios.clone().fold(f64::INFINITY, f64::min), ratios.fold(0.0, f64::max))
+    }
 }
 
 /// Our full real-time loop, measured in the same run as the floors, and the control step
@@ -133,7 +158,22 @@ fn run_one(transport: Transport, pinned: bool, cpus: &[usize], args: &BenchArgs,
     Ok(Row { transport, pinned, paced: transport.paced(), measured, echo_cpu_percent })
 }
 
-fn lockstep(duration: f64) -> Result<Lockstep, Failure> {
+/// `rounds` rounds of the lockstep closed loop over `duration` simulated seconds, each the
+/// loop in this process and then `run` in two processes: this host's cross-core cost changes
+/// from minute to minute (docs/benchmarks.md), so one pair of runs can land in either mode.
+fn lockstep(duration: f64, rounds: usize) -> Result<Lockstep, Failure> {
+    let rounds = (0..rounds.max(1)).map(|_| lockstep_round(duration)).collect::<Result<Vec<_>, _>>()?;
+    let of = |f: fn(&LockstepRound) -> f64| super::pairs::median(rounds.iter().map(f).collect());
+    Ok(Lockstep {
+        in_process_steps_per_s: of(|r| r.in_process_steps_per_s),
+        iceoryx2_steps_per_s: of(|r| r.iceoryx2_steps_per_s),
+        ratio: of(LockstepRound::ratio),
+        rounds,
+    })
+}
+
+/// One round of [`lockstep`].
+fn lockstep_round(duration: f64) -> Result<LockstepRound, Failure> {
     let config = SimConfig { duration, ..SimConfig::default() };
     let started = std::time::Instant::now();
     simulate(&config, |_| Ok(())).map_err(|e| Failure::Run(e.to_string()))?;
@@ -148,7 +188,7 @@ fn lockstep(duration: f64) -> Result<Lockstep, Failure> {
         .map_err(|e| Failure::Run(e.to_string()))?;
     let report: Result<PlantReport, Failure> = read_report(&json, &format!("the lockstep run ({status})"));
     let _ = std::fs::remove_file(&json);
-    Ok(Lockstep { in_process_steps_per_s, iceoryx2_steps_per_s: report?.transport.steps_per_s })
+    Ok(LockstepRound { in_process_steps_per_s, iceoryx2_steps_per_s: report?.transport.steps_per_s })
 }
 
 /// `run --mode realtime` at 1 kHz with its defaults (the README's real-time run) for
@@ -303,13 +343,28 @@ fn table(report: &Report) -> String {
         }
     }
     if let Some(l) = &report.lockstep {
+        let (lowest, highest) = l.ratio_range();
         let _ = writeln!(
             s,
-            "\nLockstep closed loop (plant + PBNTSMC, chirp_b, 1 kHz): in-process {:.0} steps/s, two processes over iceoryx2 (poll, auto placement) {:.0} steps/s ({:.2}× in-process).",
+            "\nLockstep closed loop (plant + PBNTSMC, chirp_b, 1 kHz), medians of {} rounds: in-process {:.0} steps/s, two processes over iceoryx2 (poll, auto placement) {:.0} steps/s ({:.2}× in-process; rounds {:.2}–{:.2}×).",
+            l.rounds.len(),
             l.in_process_steps_per_s,
             l.iceoryx2_steps_per_s,
-            l.iceoryx2_steps_per_s / l.in_process_steps_per_s.max(1e-9)
+            l.ratio,
+            lowest,
+            highest
         );
+        if let Some(bare) = report.rows.iter().find(|r| r.transport == Transport::Iceoryx2Bare && r.pinned) {
+            // A lockstep step over two processes holds one round trip at least: with no work at
+            // all it could not run faster than one bare round trip per step.
+            let p50_ns = bare.measured.round_trip.stats.p50_ns.max(1);
+            let _ = writeln!(
+                s,
+                "The bare pinned round trip of this run (p50 {:.2} µs) alone caps two processes at {:.2}× in-process.",
+                p50_ns as f64 / 1000.0,
+                1e9 / p50_ns as f64 / l.in_process_steps_per_s.max(1e-9)
+            );
+        }
     }
     if let Some(full) = &report.full_loop {
         s.push_str(&full_loop_table(report, full));
@@ -408,7 +463,7 @@ pub fn bench(args: &BenchArgs) -> Result<(), Failure> {
     let mut report = Report { machine: machine(), round_trips: args.round_trips, rows: Vec::new(), lockstep: None, full_loop: None };
     // Before any pinning: the two processes of `run` inherit this process's CPU mask.
     if args.lockstep_duration > 0.0 {
-        report.lockstep = Some(lockstep(args.lockstep_duration)?);
+        report.lockstep = Some(lockstep(args.lockstep_duration, args.lockstep_rounds)?);
     }
     if args.realtime_duration > 0.0 {
         eprintln!("bench: the full real-time loop, {} s, then again recorded, then the quadrotor's", args.realtime_duration);

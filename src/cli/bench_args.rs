@@ -33,6 +33,10 @@ pub struct BenchArgs {
     /// Simulated seconds of the lockstep throughput comparison (0 skips it).
     #[arg(long, value_name = "S", default_value_t = 20.0)]
     pub lockstep_duration: f64,
+    /// Rounds of the lockstep comparison, each the in-process loop and then the two processes;
+    /// the table gives their medians and the range of their ratios.
+    #[arg(long, value_name = "N", default_value_t = 5)]
+    pub lockstep_rounds: usize,
     /// Seconds of the full real-time loop (`run --mode realtime` at 1 kHz, its defaults) and
     /// of the control step timed in-process beside it (0 skips both).
     #[arg(long, value_name = "S", default_value_t = 10.0)]
