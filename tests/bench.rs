@@ -4,30 +4,29 @@
 mod common;
 
 use common::{attitude_rt, one_pair_at_a_time, read_json, stderr, stdout, Scratch};
+use serde_json::Value;
+use std::process::Output;
+
+/// `bench` with `args`, 500 timed round trips after 10 untimed, its JSON in `scratch`: the
+/// run's output and its JSON, once it succeeded.
+fn bench(scratch: &Scratch, args: &[&str]) -> (Output, Value) {
+    let json = scratch.arg("bench.json");
+    let mut all = vec!["bench", "--round-trips", "500", "--warm-up", "10", "--json", &json];
+    all.extend(args);
+    let out = attitude_rt(&all);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report = read_json(&scratch.file("bench.json"));
+    (out, report)
+}
 
 #[test]
 fn bench_measures_bare_iceoryx2_beside_our_endpoint() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("bench_bare");
-    let out = attitude_rt(&[
-        "bench",
-        "--transports",
-        "iceoryx2-bare,iceoryx2-poll",
-        "--round-trips",
-        "500",
-        "--warm-up",
-        "10",
-        "--placement",
-        "unpinned",
-        "--lockstep-duration",
-        "0",
-        "--realtime-duration",
-        "0",
-        "--json",
-        &scratch.arg("bench.json"),
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let report = read_json(&scratch.file("bench.json"));
+    let (out, report) = bench(
+        &scratch,
+        &["--transports", "iceoryx2-bare,iceoryx2-poll", "--placement", "unpinned", "--lockstep-duration", "0", "--realtime-duration", "0"],
+    );
     let rows = report["rows"].as_array().unwrap();
     let names: Vec<&str> = rows.iter().map(|r| r["transport"].as_str().unwrap()).collect();
     assert_eq!(names, ["iceoryx2_bare", "iceoryx2_poll"]);
@@ -45,25 +44,10 @@ fn bench_measures_bare_iceoryx2_beside_our_endpoint() {
 fn bench_puts_the_full_real_time_loop_beside_the_paced_floor_of_the_same_run() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("bench_full_loop");
-    let out = attitude_rt(&[
-        "bench",
-        "--transports",
-        "iceoryx2-bare-paced,iceoryx2-poll",
-        "--round-trips",
-        "500",
-        "--warm-up",
-        "10",
-        "--placement",
-        "unpinned",
-        "--lockstep-duration",
-        "0",
-        "--realtime-duration",
-        "1",
-        "--json",
-        &scratch.arg("bench.json"),
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let report = read_json(&scratch.file("bench.json"));
+    let (out, report) = bench(
+        &scratch,
+        &["--transports", "iceoryx2-bare-paced,iceoryx2-poll", "--placement", "unpinned", "--lockstep-duration", "0", "--realtime-duration", "1"],
+    );
     let paced = &report["rows"][0];
     assert_eq!((paced["transport"].as_str(), paced["paced"].as_bool()), (Some("iceoryx2_bare_paced"), Some(true)), "{paced}");
     // Paced rows time a tenth of the round trips.
@@ -154,38 +138,21 @@ fn bench_recording_cost_pools_each_side_of_alternating_pairs() {
 fn bench_gives_the_lockstep_medians_of_its_rounds_and_the_bare_round_trips_cap() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("bench_lockstep");
-    let out = attitude_rt(&[
-        "bench",
-        "--transports",
-        "iceoryx2-bare",
-        "--round-trips",
-        "500",
-        "--warm-up",
-        "10",
-        "--placement",
-        "pinned",
-        "--lockstep-duration",
-        "1",
-        "--lockstep-rounds",
-        "3",
-        "--realtime-duration",
-        "0",
-        "--json",
-        &scratch.arg("bench.json"),
-    ]);
-    assert!(out.status.success(), "{}", stderr(&out));
-    let report = read_json(&scratch.file("bench.json"));
+    let (out, report) = bench(
+        &scratch,
+        &["--transports", "iceoryx2-bare", "--placement", "pinned", "--lockstep-duration", "1", "--lockstep-rounds", "3", "--realtime-duration", "0"],
+    );
     let lockstep = &report["lockstep"];
     let rounds = lockstep["rounds"].as_array().unwrap();
     assert_eq!(rounds.len(), 3, "{lockstep}");
     // The medians are of the rounds, each figure on its own: the middle one of three.
-    let middle = |f: &dyn Fn(&serde_json::Value) -> f64| {
+    let middle = |f: &dyn Fn(&Value) -> f64| {
         let mut v: Vec<f64> = rounds.iter().map(f).collect();
         v.sort_by(f64::total_cmp);
         v[1]
     };
-    let two = |r: &serde_json::Value| r["iceoryx2_steps_per_s"].as_f64().unwrap();
-    let one = |r: &serde_json::Value| r["in_process_steps_per_s"].as_f64().unwrap();
+    let two = |r: &Value| r["iceoryx2_steps_per_s"].as_f64().unwrap();
+    let one = |r: &Value| r["in_process_steps_per_s"].as_f64().unwrap();
     assert_eq!(lockstep["iceoryx2_steps_per_s"].as_f64().unwrap(), middle(&two), "{lockstep}");
     assert_eq!(lockstep["in_process_steps_per_s"].as_f64().unwrap(), middle(&one), "{lockstep}");
     assert_eq!(lockstep["ratio"].as_f64().unwrap(), middle(&|r| two(r) / one(r)), "{lockstep}");

@@ -51,20 +51,26 @@ fn schedule(specs: &[&str]) -> FaultSchedule {
     faults
 }
 
+/// Asserts that world `W` on `config` is judged the same whichever comes first, each sample's
+/// judgment or its step, under a controller made by `controller`; the run's faults include a
+/// `stuck` one (held from the truth the step moves on), which the summary must show.
+fn assert_judged_alike<W: World<Error: Debug, Summary: Debug>, C: Control<W>>(config: &W::Config, controller: impl Fn() -> C) {
+    let before = judged::<W, C>(config, controller(), true);
+    assert!(before.contains("Stuck"), "{before}");
+    assert_eq!(before, judged::<W, C>(config, controller(), false));
+}
+
 #[test]
 fn the_paper_world_judges_a_sample_the_same_after_its_step() {
-    // Faults of every kind the judge keeps windows of, one of them `stuck` (held from the
-    // truth the step moves on), so that a judge reading the world's state would differ.
+    // Faults of every kind the judge keeps windows of, so that a judge reading the world's
+    // state would differ.
     let faults = schedule(&[
         "target=actuator,type=stuck,axes=roll,start=0.1,duration=0.05",
         "target=rate,type=bias,value=0.2,start=0.2,duration=0.05",
         "target=angle,type=stuck,axes=pitch,start=0.3,duration=0.05",
     ]);
     let config = SimConfig { duration: 0.5, faults, ..SimConfig::default() };
-    let run = |first| judged::<PaperWorld, _>(&config, ControllerSide::new(&config.controller_config(), 1e-3).unwrap(), first);
-    let (before, after) = (run(true), run(false));
-    assert!(before.contains("Stuck"), "{before}");
-    assert_eq!(before, after);
+    assert_judged_alike::<PaperWorld, _>(&config, || ControllerSide::new(&config.controller_config(), 1e-3).unwrap());
 }
 
 #[test]
@@ -75,8 +81,5 @@ fn the_quadrotor_world_judges_a_sample_the_same_after_its_step() {
         "target=rate,type=stuck,start=0.3,duration=0.05",
     ]);
     let run = QuadrotorRun { duration: 0.5, faults, ..QuadrotorRun::default() };
-    let fly = |first| judged::<QuadrotorWorld, _>(&run, FlightControl::of(&run).unwrap(), first);
-    let (before, after) = (fly(true), fly(false));
-    assert!(before.contains("Stuck"), "{before}");
-    assert_eq!(before, after);
+    assert_judged_alike::<QuadrotorWorld, _>(&run, || FlightControl::of(&run).unwrap());
 }
