@@ -159,7 +159,8 @@ pub enum PlantEvent<W: PlantWorld> {
 pub struct StepClock {
     /// The last (re)publish of the sample's state; none for a withheld state.
     pub published_ns: Option<u64>,
-    /// The arrival of the fresh torque it was stepped with, if one came.
+    /// The arrival of the torque it was stepped with, if one came: always there when the
+    /// step applied a fresh torque, which only an answer that came can be.
     pub answered_ns: Option<u64>,
 }
 
