@@ -41,7 +41,7 @@ struct Lockstep {
 }
 
 /// One round of the lockstep comparison, its two loops run back to back.
-#[derive(Serialize, Clone, Copy)]
+#[derive(Serialize)]
 struct LockstepRound {
     in_process_steps_per_s: f64,
     iceoryx2_steps_per_s: f64,

@@ -351,7 +351,7 @@ impl<W: PlantWorld> PlantRecorder<W> {
             // Only the recording keeps the faults' edges; the fault judge keeps their windows.
             PlantEvent::FaultEdge { .. } => {}
             PlantEvent::Stepped { stepped, silent, consecutive, alive, tracking, clock, .. } => {
-                self.stepped(&stepped, (silent, consecutive, alive), tracking, clock)
+                self.stepped(&stepped, silent, consecutive, alive, tracking, clock)
             }
         }
     }
@@ -421,10 +421,8 @@ impl<W: PlantWorld> PlantRecorder<W> {
         }
     }
 
-    /// What the plant applied, and whether that opens, continues or ends an outage: `silence`
-    /// is whether no answer came, the misses in a row and whether the controller was alive.
-    fn stepped(&mut self, stepped: &SteppedOf<W>, silence: (bool, u32, Option<bool>), tracking: TrackingStats, clock: StepClock) {
-        let (silent, consecutive, alive) = silence;
+    /// What the plant applied, and whether that opens, continues or ends an outage.
+    fn stepped(&mut self, stepped: &SteppedOf<W>, silent: bool, consecutive: u32, alive: Option<bool>, tracking: TrackingStats, clock: StepClock) {
         let c = &mut self.counts;
         c.diagnostics_rejected += stepped.reports_refused;
         c.torques_dropped += u64::from(stepped.torque_dropped);
