@@ -80,10 +80,11 @@ fn counted(mut cycle: impl FnMut() -> (Flow, u64)) -> (u64, u64) {
 
 /// Each side's counted allocations, given with its publishes, are its loans of chunks.
 ///
-/// Each publish uses one chunk loaned ahead. The controller and the lockstep plant loan the
-/// next one right after publishing; the real-time plant loans it after its step, in the slack
-/// before the next deadline, and the cycle that ends the run loans none: its counted cycles
-/// used the one loaned before counting began.
+/// Each publish uses one chunk loaned ahead. The controller loans it at the start of its
+/// cycle, before the wait for the state, and publishes into it in the same cycle; the lockstep
+/// plant loans the next one after publishing, once it has taken the reports; the real-time
+/// plant loans it after its step, in the slack before the next deadline, and the cycle that
+/// ends the run loans none: its counted cycles used the one loaned before counting began.
 fn assert_only_loans(name: &str, mode: Mode, (plant_allocations, plant_sends): (u64, u64), (controller_allocations, controller_sends): (u64, u64)) {
     let plant_loans = plant_sends - u64::from(mode == Mode::Realtime);
     for (side, allocations, sends, loans) in

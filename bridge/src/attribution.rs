@@ -271,11 +271,17 @@ impl Attributor {
         }
     }
 
+    /// Whether [`Attributor::end_cycle`] has nothing to do: the cycle was not `paced` and
+    /// nothing missed in it. Its caller need not read the clock then.
+    pub fn idle(&self, paced: bool) -> bool {
+        !paced && self.pending_len == 0
+    }
+
     /// Ends cycle `seq` at `now_ns`: one `getrusage` if the cycle was `paced` or missed, and at
     /// a miss the run delay and steal; each noted miss is classified, counted and journaled.
     /// An unpaced cycle (lockstep) without a miss makes no system call.
     pub fn end_cycle(&mut self, seq: u64, now_ns: u64, paced: bool) {
-        if !paced && self.pending_len == 0 {
+        if self.idle(paced) {
             return;
         }
         let (cpu_ns, switches) = thread_usage();

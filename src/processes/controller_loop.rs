@@ -211,6 +211,10 @@ impl<'a, C: ProcessControl> ControllerLoop<'a, C> {
     pub fn cycle(&mut self) -> Result<Flow, ProcessError> {
         // The previous cycle's misses are charged now, before the wait for this one's state.
         self.recorder.end_cycle(self.last_seq().unwrap_or(0), self.last_paced());
+        // The torque's chunk is loaned here, not right after the last send: by now the plant has
+        // released the last torque, and iceoryx2 takes it back in this loan rather than in the
+        // next send (reading what the plant wrote is a cache miss).
+        self.endpoint.loan_ahead()?;
         let Some(read) = self.read()? else {
             return Ok(Flow::Done);
         };
@@ -376,9 +380,9 @@ impl<'a, C: ProcessControl> ControllerLoop<'a, C> {
         Ok(())
     }
 
-    /// Sends a torque sample, for the reason `kind`.
+    /// Sends a torque sample, for the reason `kind`, in the chunk loaned at the cycle's start.
     fn send(&mut self, torque: &CommandOf<C::Wire>, kind: SentKind) -> Result<(), ProcessError> {
-        self.endpoint.send(torque)?;
+        self.endpoint.publish(torque)?;
         self.recorder.record(ControllerEvent::Sent { torque: *torque, kind });
         Ok(())
     }

@@ -269,7 +269,7 @@ impl<C: ProcessControl> ControllerRecorder<C> {
     /// Ends a cycle, the one of state `seq`: charges its misses and hands its record to the
     /// live statistics.
     pub(super) fn end_cycle(&mut self, seq: u64, paced: bool) {
-        self.misses.end_cycle(seq, monotonic_ns(), paced);
+        self.misses.end_cycle(seq, paced);
         if let Some(stats) = self.stats.as_mut() {
             stats.end_cycle(self.counts.received, self.misses.classes().counts(), self.counts.plant_losses, 0);
         }

@@ -2,6 +2,7 @@
 //! cycle's end, and journaled for `--miss-log`.
 
 use attitude_bridge::attribution::{Attributor, ClassCounts, JournalEntry};
+use attitude_bridge::clock::monotonic_ns;
 use attitude_bridge::deadline::{DeadlineMonitor, MissKind, MissReport};
 use attitude_wire::tally::Cause;
 use std::io::{self, Write};
@@ -32,9 +33,12 @@ impl Misses {
         self.attributor.note(kind, n, excess_ns, step);
     }
 
-    /// Ends cycle `seq` (see [`Attributor::end_cycle`]).
-    pub fn end_cycle(&mut self, seq: u64, now_ns: u64, paced: bool) {
-        self.attributor.end_cycle(seq, now_ns, paced);
+    /// Ends cycle `seq` now (see [`Attributor::end_cycle`]); a lockstep cycle without a miss
+    /// reads no clock, for it is on the way from a torque to the next state.
+    pub fn end_cycle(&mut self, seq: u64, paced: bool) {
+        if !self.attributor.idle(paced) {
+            self.attributor.end_cycle(seq, monotonic_ns(), paced);
+        }
     }
 
     /// The counts by kind.

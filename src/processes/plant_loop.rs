@@ -248,6 +248,11 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
         if deadline.is_none() {
             self.settle();
             self.unhurried()?;
+            if self.settings.transport.warm_path {
+                // The loaned chunk's lines, which the controller read when it last held them,
+                // are made ours now rather than by the next publish.
+                self.endpoint.warm(&state);
+            }
         }
         // The round-trip budget runs from the publish: a late wake-up is the plant's own miss.
         let answered = self.read(&mut state)?;
@@ -268,13 +273,16 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
         self.step(delivery, &measurement, false, clock)
     }
 
-    /// The work no torque waits for: the next state's chunk loaned, the disturbance of the
-    /// sample to step next (it depends on time alone), and the diagnostics and samples of the
-    /// cycles before. None of it changes what a step computes.
+    /// The work no torque waits for: the disturbance of the sample to step next (it depends on
+    /// time alone), the diagnostics and samples of the cycles before, and the next state's
+    /// chunk loaned. None of it changes what a step computes. The loan comes last: iceoryx2
+    /// takes back the chunks the controller released in every loan and every send, and by
+    /// now the controller has released the state just published, so the next publish finds
+    /// nothing to take back (reading what the controller wrote is a cache miss).
     fn unhurried(&mut self) -> Result<(), ProcessError> {
-        self.endpoint.loan_ahead()?;
         self.plant.prepare();
-        self.take_reports()
+        self.take_reports()?;
+        Ok(self.endpoint.loan_ahead()?)
     }
 
     /// Takes what `attitude-rt fault` asked for since the last cycle, before this cycle's sample.

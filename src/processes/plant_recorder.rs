@@ -478,7 +478,7 @@ impl<W: PlantWorld> PlantRecorder<W> {
 
     /// Charges the misses of the cycle that ended, the one of state `seq`.
     pub(super) fn charge(&mut self, seq: u64) {
-        self.misses.end_cycle(seq, monotonic_ns(), self.paced);
+        self.misses.end_cycle(seq, self.paced);
     }
 
     /// States published so far.
@@ -512,7 +512,7 @@ impl<W: PlantWorld> PlantRecorder<W> {
             failed = failed.or(Some(e));
         }
         let latency: Vec<LatencySummary> = recorded.iter().map(|h| h.summary()).collect();
-        self.misses.end_cycle(seq, monotonic_ns(), self.paced);
+        self.misses.end_cycle(seq, self.paced);
         // The last cycle's misses are charged only now: the ended snapshot carries them too.
         self.end_cycle(self.silent);
         if let Some(path) = miss_log {
