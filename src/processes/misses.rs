@@ -34,7 +34,8 @@ impl Misses {
     }
 
     /// Ends cycle `seq` now (see [`Attributor::end_cycle`]); a lockstep cycle without a miss
-    /// reads no clock, for it is on the way from a torque to the next state.
+    /// reads no clock (the lockstep plant charges its cycle between a torque and the next
+    /// state's publish).
     pub fn end_cycle(&mut self, seq: u64, paced: bool) {
         if !self.attributor.idle(paced) {
             self.attributor.end_cycle(seq, monotonic_ns(), paced);
