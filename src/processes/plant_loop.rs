@@ -468,10 +468,9 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
     /// recorder gets its event and ends its cycle. Nothing of it changes the next state.
     fn settle(&mut self) {
         self.plant.judge_stepped();
-        let Some(u) = self.unsettled.take() else { return };
+        let Some(Unsettled { stepped, fresh, silent, alive, clock, measurement }) = self.unsettled.take() else { return };
         let consecutive = self.plant.consecutive_misses();
-        let tracking = W::tracking(&self.plant, u.stepped.t, &u.measurement, &u.stepped.actuated.command);
-        let (stepped, fresh, silent, alive, clock) = (u.stepped, u.fresh, u.silent, u.alive, u.clock);
+        let tracking = W::tracking(&self.plant, stepped.t, &measurement, &stepped.actuated.command);
         self.recorder.record(PlantEvent::Stepped { stepped, fresh, silent, consecutive, alive, tracking, clock });
         self.recorder.end_cycle(consecutive);
     }
