@@ -103,10 +103,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             match Wait::Poll.receive(0, &mut endpoint, state.t_pub_ns, deadline, |_| {})? {
                 // As the plant does: a sample of another version cannot be read, its seq
                 // included; an answer to an earlier state is late: skip it.
-                Received::Sample(answer) if answer.version != WIRE_VERSION => rejected.record(TorqueRejection::WrongVersion),
-                Received::Sample(answer) if answer.seq < k => continue,
-                Received::Sample(answer) if answer.seq > k => rejected.record(TorqueRejection::SeqFuture),
-                Received::Sample(answer) => {
+                Received::Sample { sample: answer, .. } if answer.version != WIRE_VERSION => rejected.record(TorqueRejection::WrongVersion),
+                Received::Sample { sample: answer, .. } if answer.seq < k => continue,
+                Received::Sample { sample: answer, .. } if answer.seq > k => rejected.record(TorqueRejection::SeqFuture),
+                Received::Sample { sample: answer, .. } => {
                     match check_torque(&answer, state.t_pub_ns, monotonic_ns(), PeerClock::Same).and_then(|t| actuation.check(&t).map_err(Into::into))
                     {
                         Ok(answered) => break Some(answered),

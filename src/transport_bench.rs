@@ -327,7 +327,7 @@ pub fn echo(transport: Transport, domain: &str, endpoint: &str, round_trips: u64
             let mut expected = monotonic_ns();
             for seq in 0..round_trips {
                 let state = match transport.wait().receive(HYBRID_MARGIN_NS, &mut ep, expected, monotonic_ns() + ANSWER_TIMEOUT_NS, |_| {})? {
-                    Received::Sample(s) => s,
+                    Received::Sample { sample: s, .. } => s,
                     _ => return Err(BenchError::Timeout(seq)),
                 };
                 started(seq);
@@ -463,7 +463,7 @@ pub fn measure(
                 let sent = state(seq);
                 ep.send(&sent)?;
                 let received = transport.wait().receive(HYBRID_MARGIN_NS, &mut ep, sent.t_pub_ns, sent.t_pub_ns + ANSWER_TIMEOUT_NS, |_| {})?;
-                let Received::Sample(_) = received else { return Err(BenchError::Timeout(seq)) };
+                let Received::Sample { .. } = received else { return Err(BenchError::Timeout(seq)) };
                 timed(seq, &mut histogram, monotonic_ns() - sent.t_pub_ns);
             }
         }

@@ -27,7 +27,13 @@ pub enum Wait {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Received<T> {
     /// A sample arrived.
-    Sample(T),
+    Sample {
+        /// The sample.
+        sample: T,
+        /// When this wait last found no sample, before it took this one (`None`: its first
+        /// look found it, so others may be buffered behind it).
+        seen_empty_ns: Option<u64>,
+    },
     /// The deadline passed with no sample.
     TimedOut,
     /// SIGINT or SIGTERM arrived.
@@ -64,14 +70,16 @@ impl Wait {
                 sleep_until(wake);
             }
         }
+        let mut seen_empty_ns = None;
         loop {
             if let Some(sample) = endpoint.try_receive()? {
-                return Ok(Received::Sample(sample));
+                return Ok(Received::Sample { sample, seen_empty_ns });
             }
             if stop_requested() {
                 return Ok(Received::Stopped);
             }
             let now = monotonic_ns();
+            seen_empty_ns = Some(now);
             if now >= deadline_ns {
                 return Ok(Received::TimedOut);
             }
@@ -92,8 +100,51 @@ impl Wait {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::transport::PlantEndpoint;
+    use crate::transport::{ControllerEndpoint, PlantEndpoint};
+    use attitude_wire::samples::StateSample;
     use iceoryx2::prelude::ipc;
+
+    #[test]
+    fn a_wait_says_whether_and_when_it_last_found_no_sample() {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        use std::sync::{mpsc, Arc};
+        let prefix = format!("attitude-rt-test/{}/seen-empty", std::process::id());
+        let (first_sent, first_is_out) = mpsc::channel();
+        let looked = Arc::new(AtomicBool::new(false));
+        let (opened, is_open) = mpsc::channel();
+        let waiter = {
+            let (prefix, looked) = (prefix.clone(), looked.clone());
+            std::thread::spawn(move || {
+                let mut controller = ControllerEndpoint::<ipc::Service>::open(&prefix, WakeUps::Ignore).unwrap();
+                opened.send(()).unwrap();
+                let mut wait = |warm: &mut dyn FnMut()| {
+                    let start = monotonic_ns();
+                    let received = Wait::Poll.receive(0, &mut controller, start, start + 10_000_000_000, |_| warm()).unwrap();
+                    (start, received, monotonic_ns())
+                };
+                first_is_out.recv().unwrap();
+                let (_, first, _) = wait(&mut || panic!("the buffered sample was not found at the first look"));
+                // Published only once this wait has found nothing at least once.
+                let (start, second, end) = wait(&mut || looked.store(true, Ordering::Release));
+                (first, start, second, end)
+            })
+        };
+        is_open.recv_timeout(Duration::from_secs(10)).expect("the controller side did not open");
+        let mut plant = PlantEndpoint::<ipc::Service>::open(&prefix, WakeUps::Ignore).unwrap();
+        plant.send(&StateSample { seq: 1, ..StateSample::blank() }).unwrap();
+        first_sent.send(()).unwrap();
+        while !looked.load(Ordering::Acquire) {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        plant.send(&StateSample { seq: 2, ..StateSample::blank() }).unwrap();
+        let (first, start, second, end) = waiter.join().unwrap();
+        // Buffered before the wait: its first look found it, and others may be behind it.
+        assert!(matches!(first, Received::Sample { sample, seen_empty_ns: None } if sample.seq == 1), "{first:?}");
+        // Sent while the wait looked: its last empty look is within the wait.
+        let Received::Sample { sample, seen_empty_ns: Some(seen) } = second else { panic!("{second:?}") };
+        assert_eq!(sample.seq, 2);
+        assert!((start..=end).contains(&seen), "{seen} outside the wait [{start}, {end}]");
+    }
 
     #[test]
     fn an_event_wait_with_under_a_microsecond_left_times_out() {

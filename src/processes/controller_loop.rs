@@ -29,6 +29,15 @@ use iceoryx2::prelude::ipc;
 /// Busy-wait iterations between two rehearsals of the law.
 const REHEARSE_EVERY: u32 = 16;
 
+/// A state taken within this long (or half a period, if shorter) of a look that found no
+/// state is the newest there is, so the read does not look behind it (R1). The wait was
+/// looking all along: its looks are under a microsecond apart, a rehearsal of the law adds
+/// about one. A plant publishes one state a period (paced) or one per answer (lockstep), so
+/// two states so close together come only from a plant or link out of step, and the newer is
+/// then taken in the next read. A longer gap (a preemption, a stop, a block on the listener)
+/// gets the look.
+const STILL_LOOKING_NS: u64 = 10_000;
+
 /// What the controller keeps in the cache while it busy-waits for a state: a scratch copy of
 /// the law (copied from the real one, whose state is read each time), stepped every
 /// [`REHEARSE_EVERY`] spins on the last measurement as the next sample (the last sample itself
@@ -52,6 +61,17 @@ impl<C: ProcessControl> Rehearsal<C> {
             core::hint::black_box(self.scratch.answer(&self.input));
         }
     }
+}
+
+/// A state the wait took, and when it last found none (`None`: its first look found this one).
+type Awaited<S> = (S, Option<u64>);
+
+/// Whether newer states may be buffered behind one taken at `arrived_ns` by a wait that last
+/// found none at `seen_empty_ns` (`None`: never, its first look found it): unless that was
+/// less than [`STILL_LOOKING_NS`], or half the period `period_ns` if shorter, before.
+fn may_have_newer(seen_empty_ns: Option<u64>, arrived_ns: u64, period_ns: u64) -> bool {
+    let looking_ns = STILL_LOOKING_NS.min(period_ns / 2);
+    seen_empty_ns.is_none_or(|seen| arrived_ns.saturating_sub(seen) >= looking_ns)
 }
 
 /// The law and what the loop keeps of it between cycles.
@@ -262,17 +282,21 @@ impl<'a, C: ProcessControl> ControllerLoop<'a, C> {
     }
 
     /// Waits for the newest state; older buffered ones are superseded, never answered late one
-    /// after the other. `None`: the loop was asked to stop.
+    /// after the other. A state taken right after a look that found none has nothing behind
+    /// it ([`may_have_newer`]): its answer goes out without another receive. `None`: the loop
+    /// was asked to stop.
     fn read(&mut self) -> Result<Option<Read<StateOf<C::Wire>>>, ProcessError> {
-        let Some(mut state) = self.await_state()? else {
+        let Some((mut state, seen_empty_ns)) = self.await_state()? else {
             return Ok(None);
         };
         let mut arrived_ns = monotonic_ns();
         let mut superseded = 0;
-        while let Some(newer) = self.endpoint.try_receive()? {
-            superseded += 1;
-            self.recorder.record(ControllerEvent::Superseded { state, arrived_ns });
-            state = newer;
+        if may_have_newer(seen_empty_ns, arrived_ns, self.period_ns) {
+            while let Some(newer) = self.endpoint.try_receive()? {
+                superseded += 1;
+                self.recorder.record(ControllerEvent::Superseded { state, arrived_ns });
+                state = newer;
+            }
         }
         if superseded > 0 {
             // The newest may have come after the wait returned: it arrived when it was taken.
@@ -388,8 +412,9 @@ impl<'a, C: ProcessControl> ControllerLoop<'a, C> {
     }
 
     /// Waits for the next state; after `silence_periods` without one, checks whether the plant
-    /// is gone and then exits or waits for a new one as configured.
-    fn await_state(&mut self) -> Result<Option<StateOf<C::Wire>>, ProcessError> {
+    /// is gone and then exits or waits for a new one as configured. With the state, when the
+    /// wait last found none (`None`: its first look found this one).
+    fn await_state(&mut self) -> Result<Option<Awaited<StateOf<C::Wire>>>, ProcessError> {
         let started = monotonic_ns();
         let patience =
             duration_ns(if self.last_seq().is_none() { self.settings.transport.connect_timeout } else { self.settings.transport.peer_timeout });
@@ -404,7 +429,7 @@ impl<'a, C: ProcessControl> ControllerLoop<'a, C> {
                 }
             };
             match self.settings.transport.wait.receive(self.hybrid_margin_ns, &mut self.endpoint, self.expected_ns, deadline, warm)? {
-                Received::Sample(state) => return Ok(Some(state)),
+                Received::Sample { sample, seen_empty_ns } => return Ok(Some((sample, seen_empty_ns))),
                 Received::Stopped => {
                     self.recorder.record(ControllerEvent::Stopped);
                     return Ok(None);
@@ -492,4 +517,25 @@ pub fn run_controller<C: ProcessControl>(settings: &Settings, outputs: &Outputs)
         }
     };
     Ok(controller.finish(ended))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_a_state_taken_while_the_wait_was_looking_has_nothing_behind_it() {
+        let (arrived, period) = (5_000_000, 1_000_000);
+        // Found at the first look: the controller came to a buffer that may hold several.
+        assert!(may_have_newer(None, arrived, period));
+        // A look found none just before: nothing newer can have come since.
+        assert!(!may_have_newer(Some(arrived), arrived, period));
+        assert!(!may_have_newer(Some(arrived - STILL_LOOKING_NS + 1), arrived, period));
+        // A gap as long as a preemption or a stop: others may have come meanwhile.
+        assert!(may_have_newer(Some(arrived - STILL_LOOKING_NS), arrived, period));
+        assert!(may_have_newer(Some(0), arrived, period));
+        // At 200 kHz a paced plant may publish the next state 5 µs later: half of that counts.
+        assert!(!may_have_newer(Some(arrived - 2_499), arrived, 5_000));
+        assert!(may_have_newer(Some(arrived - 2_500), arrived, 5_000));
+    }
 }

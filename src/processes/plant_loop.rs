@@ -336,7 +336,7 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
                 first_pub + waited + slice,
                 |_| {},
             )? {
-                Received::Sample(torque) => torque,
+                Received::Sample { sample: torque, .. } => torque,
                 Received::Stopped => return Ok(self.stopped()),
                 Received::TimedOut if matches!(self.pacing, Pacing::Paced(_)) => {
                     self.recorder.record(PlantEvent::NoAnswer { refused });
