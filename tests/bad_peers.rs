@@ -5,21 +5,33 @@
 mod common;
 
 use attitude_bridge::transport::{ControllerEndpoint, WakeUps};
+use attitude_rt::recording::msgs::IdentityMsg;
+use attitude_rt::recording::read::Recorded;
+use attitude_rt::recording::Channel;
 use attitude_wire::header::{CommandWire, StateWire};
 use attitude_wire::samples::{
-    StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, TORQUE_STATUS_OK, TORQUE_STATUS_STATE_REJECTED, WIRE_VERSION,
+    AxisDiagnosticsWire, DiagnosticsSample, IdentitySample, StateSample, TorqueSample, STATE_FLAG_LAST, STATE_FLAG_PACED, TORQUE_STATUS_OK,
+    TORQUE_STATUS_STATE_REJECTED, WIRE_VERSION,
 };
 use common::{
     assert_controller_counters, assert_plant_counters, command, controller_and_hand_plant, csv_column, miss_journal, one_pair_at_a_time, read_json,
     signal, stderr, unique_prefix, Scratch,
 };
 use iceoryx2::prelude::*;
+use std::path::Path;
 use std::process::Child;
 use std::time::{Duration, Instant};
 
 /// A lockstep plant child on `prefix`, writing its report and CSV into `scratch`.
 fn plant(prefix: &str, duration: &str, scratch: &Scratch) -> Child {
-    command(&[
+    plant_with(prefix, duration, scratch, &[])
+}
+
+/// [`plant`] with the further arguments `extra`.
+fn plant_with(prefix: &str, duration: &str, scratch: &Scratch, extra: &[&str]) -> Child {
+    let json = scratch.arg("plant.json");
+    let csv = scratch.arg("plant.csv");
+    let mut args = vec![
         "plant",
         "--mode",
         "lockstep",
@@ -36,14 +48,13 @@ fn plant(prefix: &str, duration: &str, scratch: &Scratch) -> Child {
         "--connect-timeout",
         "5",
         "--json",
-        &scratch.arg("plant.json"),
+        &json,
         "--csv",
-        &scratch.arg("plant.csv"),
+        &csv,
         "--quiet",
-    ])
-    .stderr(std::process::Stdio::piped())
-    .spawn()
-    .unwrap()
+    ];
+    args.extend(extra);
+    command(&args).stderr(std::process::Stdio::piped()).spawn().unwrap()
 }
 
 /// A hand-made controller: answers each state through `answer` (`None`: no answer) until the
@@ -98,6 +109,59 @@ fn a_controller_that_falls_silent_ends_the_run_with_its_report() {
     assert!(report["transport"]["republished"].as_u64().unwrap() >= 10, "{}", report["transport"]);
     let rows = std::fs::read_to_string(scratch.file("plant.csv")).unwrap().lines().count();
     assert_eq!(rows, 6, "header and the five samples");
+}
+
+#[test]
+fn a_lockstep_plant_takes_every_report_and_an_identity_that_comes_mid_run() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("mid_run_identity");
+    let prefix = unique_prefix("mid-run-identity");
+    let recording = scratch.arg("plant.mcap");
+    let child = plant_with(&prefix, "0.3", &scratch, &["--record", &recording]);
+    // Answers every state it takes, then reports on it; says who it is at seq 0 and, as a
+    // controller that changed its settings would, again at seq 100. The plant takes the
+    // diagnostics up to the last sample stepped on each cycle and, once it has an identity,
+    // looks for a new one only every 64 samples: both must arrive, the second within 64.
+    let mut endpoint = ControllerEndpoint::<ipc::Service>::open(&prefix, WakeUps::Ignore).unwrap();
+    let give_up = Instant::now() + Duration::from_secs(20);
+    let (mut reports, mut seen_seqs) = (0, std::collections::HashSet::new());
+    loop {
+        assert!(Instant::now() < give_up, "no last state within 20 s");
+        let Some(state) = endpoint.try_receive().unwrap() else {
+            std::thread::sleep(Duration::from_micros(50));
+            continue;
+        };
+        endpoint.send(&ok(&state)).unwrap();
+        let now = attitude_bridge::clock::monotonic_ns();
+        endpoint.publish_diagnostics(&DiagnosticsSample::new(state.seq, now, [AxisDiagnosticsWire::default(); 3])).unwrap();
+        reports += 1;
+        // A state republished after a hiccup is answered again, but says nothing new.
+        let name = match state.seq {
+            0 => "first",
+            100 => "second",
+            _ => "",
+        };
+        if seen_seqs.insert(state.seq) && !name.is_empty() {
+            endpoint.publish_identity(&IdentitySample::new(name, "none", "test", "")).unwrap();
+        }
+        if state.is_last() {
+            break;
+        }
+    }
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report = read_json(&scratch.file("plant.json"));
+    assert_plant_counters(&report);
+    let t = &report["transport"];
+    assert_eq!((t["diagnostics_received"].as_u64(), t["identities_received"].as_u64()), (Some(reports), Some(2)), "{t}");
+    assert_eq!(report["controller_identity"]["name"], "second", "{report}");
+    let identities: Vec<IdentityMsg> = Recorded::open(Path::new(&recording)).unwrap().decode(Channel::PlantIdentity).unwrap();
+    let seen: Vec<(&str, u64)> = identities.iter().map(|i| (i.name.as_str(), i.seq)).collect();
+    // Each went out after the answer and report of its state and before the next answer, so
+    // the plant can first see it in the take after it published the next state or the one
+    // after. The first is looked for every cycle until it comes (seq 1 or 2); the second at
+    // the first seq of a multiple of 64 from 101 on.
+    assert!(matches!(seen[..], [("first", 1..=2), ("second", 128)]), "{seen:?}");
 }
 
 #[test]

@@ -2,6 +2,8 @@
 //! torque answering it, and steps the plant's half of the closed loop with it; what happened
 //! goes to the loop's [`PlantRecorder`]. How the plant paces and waits is its [`Pacing`].
 
+mod reports;
+
 use super::fault_desk::FaultDesk;
 use super::liveness::{await_peer, peer_alive};
 use super::loop_start::{start_loop, Margin};
@@ -13,18 +15,19 @@ use super::world::{CommandOf, PlantTaping, PlantWorld, ProcessRun, SampleSink, S
 use super::Outputs;
 use super::{cpu_percent, seconds, Flow};
 use crate::settings::{duration_ns, Budgets, Mode, Settings};
-use attitude_bridge::clock::{monotonic_ns, process_cpu_ns, sleep_until, PeriodicClock};
+use attitude_bridge::clock::{monotonic_ns, process_cpu_ns, PeriodicClock};
 use attitude_bridge::rt::RtReport;
 use attitude_bridge::signal::stop_requested;
 use attitude_bridge::transport::{PlantEndpoint, Role};
 use attitude_bridge::wait::Received;
 use attitude_closed_loop::{Delivery, PlantSide, Progress, SteppedOf};
-use attitude_wire::header::{CommandWire, DiagnosticsWire, StateWire};
+use attitude_wire::header::{CommandWire, StateWire};
 use attitude_wire::samples::{IdentitySample, STATE_FLAG_LAST, STATE_FLAG_PACED};
 use attitude_wire::statistics::{ROLE_PLANT, STATS_FLAG_PACED};
-use attitude_wire::validate::{check_torque, diagnostics_are_valid, identity_is_valid, PeerClock, TorqueRejection};
+use attitude_wire::validate::{check_torque, PeerClock, TorqueRejection};
 use core::cmp::Ordering;
 use iceoryx2::prelude::ipc;
+use reports::Take;
 
 /// How the wait for one command ended.
 enum Answered<C> {
@@ -239,7 +242,7 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
             // A fault keeps this state from the controller: nothing to publish or wait for.
             self.settle();
             self.recorder.record(PlantEvent::Withheld { seq: self.plant.index() });
-            self.take_reports()?;
+            self.take_reports(Take::Cycle)?;
             let clock = StepClock { published_ns: None, answered_ns: None };
             return self.step(Delivery::Missing, &measurement, false, clock);
         }
@@ -281,7 +284,7 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
     /// nothing to take back (reading what the controller wrote is a cache miss).
     fn unhurried(&mut self) -> Result<(), ProcessError> {
         self.plant.prepare();
-        self.take_reports()?;
+        self.take_reports(Take::Cycle)?;
         Ok(self.endpoint.loan_ahead()?)
     }
 
@@ -473,56 +476,6 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
         let tracking = W::tracking(&self.plant, stepped.t, &measurement, &stepped.actuated.command);
         self.recorder.record(PlantEvent::Stepped { stepped, fresh, silent, consecutive, alive, tracking, clock });
         self.recorder.end_cycle(consecutive);
-    }
-
-    /// Takes the controller's diagnostics that arrived so far, and logs every sample that is
-    /// final with them: at least once between two steps (lockstep before its step, real time
-    /// after it), so that the samples waiting for diagnostics stay within the memory reserved
-    /// for them.
-    fn take_reports(&mut self) -> Result<(), ProcessError> {
-        self.receive_reports()?;
-        let recorder = &mut self.recorder;
-        let refused = self.plant.take_reports(&self.reports, |sample| recorder.log(sample));
-        self.recorder.record(PlantEvent::ReportsRefused(refused));
-        self.recorder.log_error()
-    }
-
-    /// Receives the controller's diagnostics that arrived so far into `reports` (at most its
-    /// capacity; the rest wait for the next cycle).
-    fn receive_reports(&mut self) -> Result<(), ProcessError> {
-        while let Some(identity) = self.endpoint.try_receive_identity()? {
-            let valid = identity_is_valid(&identity);
-            self.recorder.record(PlantEvent::Identity { identity, valid, seq: self.plant.index() });
-            if valid {
-                self.identity = Some(identity);
-            }
-        }
-        self.reports.clear();
-        while self.reports.len() < self.reports.capacity() {
-            let Some(d) = self.endpoint.try_receive_diagnostics()? else { break };
-            let valid = diagnostics_are_valid(&d);
-            self.recorder.record(PlantEvent::Diagnostics { valid });
-            if valid {
-                self.last_reported = Some(d.seq());
-                self.reports.push((d.seq(), W::reported(&d)));
-            }
-        }
-        Ok(())
-    }
-
-    /// Keeps the services up until the controller has read the last state: until its
-    /// diagnostics of that state arrived, or it left, at most one peer timeout. A controller
-    /// that publishes diagnostics waits for the plant to take them before it leaves.
-    pub fn linger(&mut self) -> Result<(), ProcessError> {
-        let until = monotonic_ns() + duration_ns(self.settings.transport.peer_timeout);
-        loop {
-            self.take_reports()?;
-            let done = self.last_reported == Some(self.last_seq) || !self.endpoint.peer_connected();
-            if done || monotonic_ns() >= until || stop_requested() {
-                return Ok(());
-            }
-            sleep_until(monotonic_ns() + 200_000);
-        }
     }
 
     /// Tells the controller the run ends early: a last state it answers into the void.
