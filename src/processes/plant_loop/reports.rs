@@ -53,8 +53,9 @@ impl<W: PlantWorld> PlantLoop<'_, W> {
                 }
             }
         }
-        // A controller reports on a sample after it answered it: none after the last sample
-        // stepped on can be complete but the one it may be writing, which the next take gets.
+        // A controller reports on a sample after it answered it, so nothing newer than the
+        // last sample stepped on can be here but the one it may be sending now: the next take
+        // gets that.
         let newest = k.checked_sub(1).filter(|_| take == Take::Cycle);
         self.reports.clear();
         while self.reports.len() < self.reports.capacity() {
