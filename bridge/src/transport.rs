@@ -517,14 +517,20 @@ impl<S: Service, Out: Payload, In: Payload, T: Telemetry<S>> Endpoint<S, Out, In
         Ok(())
     }
 
-    /// Touches what the next [`Endpoint::send`] and [`Endpoint::try_receive`] will touch (the
-    /// pre-loaned chunk, the listener count, the subscriber's queue) without publishing or
-    /// taking anything, so that a cycle after a sleep finds them in the cache.
+    /// Touches what the next [`Endpoint::publish`] will touch (the pre-loaned chunk, written
+    /// with `sample`, and the listener count) without publishing, so that the publish finds
+    /// them in the cache.
     pub fn warm(&mut self, sample: &Out) {
         if let Some(loaned) = self.next_loan.as_mut() {
             loaned.payload_mut().write(*sample);
         }
         core::hint::black_box(self.wake_service.dynamic_config().number_of_listeners());
+    }
+
+    /// Touches the subscriber's queue, which the next [`Endpoint::try_receive`] reads, without
+    /// taking anything: for a spin that does not receive meanwhile (a wait that receives reads
+    /// the queue at every look anyway).
+    pub fn warm_receive(&self) {
         core::hint::black_box(self.subscriber.has_samples().ok());
     }
 

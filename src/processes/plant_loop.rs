@@ -305,10 +305,12 @@ impl<'a, W: PlantWorld> PlantLoop<'a, W> {
         let Pacing::Paced(clock) = &mut self.pacing else { return None };
         let (plant, endpoint, warm_path) = (&self.plant, &mut self.endpoint, self.settings.transport.warm_path);
         // While the clock spins, the state this cycle will publish is built and written into
-        // the loaned chunk, again and again, so that publishing finds it all in the cache.
+        // the loaned chunk, again and again, so that publishing finds it all in the cache, and
+        // so is the queue the torque will come in.
         let tick = clock.tick(|| {
             if warm_path {
                 endpoint.warm(&W::state_sample(plant, &plant.measurement(), monotonic_ns(), 0));
+                endpoint.warm_receive();
             }
         });
         self.recorder.record(PlantEvent::Woke { skipped: tick.skipped });
