@@ -316,6 +316,59 @@ fn arbitrary_state_samples_are_each_rejected_or_ignored_under_a_named_cause() {
 }
 
 #[test]
+fn a_new_plant_whose_first_states_were_buffered_at_once_starts_the_law_over() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("buffered_start");
+    let prefix = unique_prefix("buffered-start");
+    let (controller, mut plant) = controller_and_hand_plant(&prefix, &scratch.arg("controller.json"));
+    let answer = |plant: &attitude_bridge::transport::PlantEndpoint<iceoryx2::prelude::ipc::Service>| {
+        let waited = Instant::now();
+        while waited.elapsed() < Duration::from_secs(2) {
+            if let Some(torque) = plant.try_receive().unwrap() {
+                return Some(torque);
+            }
+            std::thread::sleep(Duration::from_micros(50));
+        }
+        None
+    };
+    let state = |seq: u64, flags: u32| StateSample {
+        seq,
+        flags,
+        period_ns: 1_000_000,
+        t_sim_ns: seq * 1_000_000,
+        t_pub_ns: attitude_bridge::clock::monotonic_ns(),
+        ..StateSample::blank()
+    };
+    for seq in 0..=5 {
+        plant.send(&state(seq, 0)).unwrap();
+        answer(&plant).unwrap_or_else(|| panic!("no answer to state {seq}"));
+    }
+    // A new plant's first three states come while the controller cannot look: its next read
+    // finds them buffered at once, supersedes seq 0 and 1, and takes seq 2, which is not above
+    // the last seq stepped on (5). Only the superseded seq 0 says that a new plant began.
+    signal(&controller, "STOP");
+    let stopped = Instant::now();
+    while !std::fs::read_to_string(format!("/proc/{}/stat", controller.id())).unwrap().split(") ").nth(1).unwrap().starts_with('T') {
+        assert!(stopped.elapsed() < Duration::from_secs(5), "the controller did not stop");
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    for seq in 0..=2 {
+        plant.send(&StateSample { angle: [0.1, 0.0, 0.0], ..state(seq, 0) }).unwrap();
+    }
+    signal(&controller, "CONT");
+    let started_over = answer(&plant).expect("the new plant's newest buffered state is answered");
+    assert_eq!((started_over.seq, started_over.status), (2, TORQUE_STATUS_OK), "{started_over:?}");
+    plant.send(&state(3, STATE_FLAG_LAST)).unwrap();
+    answer(&plant).expect("an answer to the last state");
+    let out = controller.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let report = read_json(&scratch.file("controller.json"));
+    assert_controller_counters(&report);
+    assert_eq!((report["restarts"].as_u64(), report["superseded"].as_u64()), (Some(1), Some(2)), "{report}");
+    assert_eq!(report["rejected"]["out_of_order"], 0, "{report}");
+}
+
+#[test]
 fn a_lockstep_state_republished_after_a_lost_answer_gets_the_same_answer_again() {
     let _pair = one_pair_at_a_time();
     let scratch = Scratch::new("reanswer");

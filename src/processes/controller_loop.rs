@@ -161,6 +161,9 @@ pub struct ControllerLoop<'a, C: ProcessControl> {
     /// its seq is not above the last one stepped on (a new plant whose seq 0 was superseded,
     /// R1 and R4); above it, the lost plant resumed.
     plant_replaced: bool,
+    /// A read superseded a new plant's usable seq 0: the newest state it took is that new
+    /// plant's, whatever its seq (R4).
+    start_superseded: bool,
     /// When the next state is expected [ns].
     expected_ns: u64,
 }
@@ -205,6 +208,7 @@ impl<'a, C: ProcessControl> ControllerLoop<'a, C> {
             identity,
             identity_due: true,
             plant_replaced: false,
+            start_superseded: false,
             expected_ns: monotonic_ns(),
         })
     }
@@ -294,6 +298,7 @@ impl<'a, C: ProcessControl> ControllerLoop<'a, C> {
         if may_have_newer(seen_empty_ns, arrived_ns, self.period_ns) {
             while let Some(newer) = self.endpoint.try_receive()? {
                 superseded += 1;
+                self.start_superseded |= self.starts_over(&state, arrived_ns);
                 self.recorder.record(ControllerEvent::Superseded { state, arrived_ns });
                 state = newer;
             }
@@ -305,6 +310,24 @@ impl<'a, C: ProcessControl> ControllerLoop<'a, C> {
         Ok(Some(Read { state, arrived_ns, superseded }))
     }
 
+    /// Whether `state`, which arrived at `arrived`, is a new plant's first: a usable seq 0 that
+    /// is not the state last stepped on again (R3), after other states.
+    fn starts_over(&self, state: &StateOf<C::Wire>, arrived: u64) -> bool {
+        let again = self.last_stepped.is_some_and(|s| s.seq() == state.seq() && s.same_measurement(state));
+        state.seq() == 0 && self.last_seq().is_some() && !again && self.check(state, arrived).is_ok()
+    }
+
+    /// The wire's checks of a state that arrived at `arrived` (R2).
+    fn check(&self, state: &StateOf<C::Wire>, arrived: u64) -> Result<(), StateRejection> {
+        check_state(
+            state,
+            arrived,
+            self.period_ns,
+            self.settings.controller_process.max_state_age.map(duration_ns),
+            self.settings.transport.peer_clock,
+        )
+    }
+
     /// What to do with `state`, which arrived at `arrived`: the seq-0 rule (a new plant that
     /// started over) and the re-answer of a republished state are decided here. A republished
     /// state is the same state again: the seq and the measurement (`StateWire::same_measurement`)
@@ -312,13 +335,7 @@ impl<'a, C: ProcessControl> ControllerLoop<'a, C> {
     /// state stepped on was a seq 0 too.
     fn triage(&mut self, state: &StateOf<C::Wire>, arrived: u64) -> StateTriage<CommandOf<C::Wire>> {
         let same_clock = self.settings.transport.peer_clock == PeerClock::Same;
-        if let Err(why) = check_state(
-            state,
-            arrived,
-            self.period_ns,
-            self.settings.controller_process.max_state_age.map(duration_ns),
-            self.settings.transport.peer_clock,
-        ) {
+        if let Err(why) = self.check(state, arrived) {
             return StateTriage::Reject(why);
         }
         // Anchored on the plant's publish clock, not on our own (late) arrival, so that wake-up
@@ -331,7 +348,8 @@ impl<'a, C: ProcessControl> ControllerLoop<'a, C> {
             // After a plant loss, a seq above the last is the same plant resumed (a gateway
             // that came back): the gap rules apply. One not above it is a new plant.
             let replaced = std::mem::take(&mut self.plant_replaced) && state.seq() <= last;
-            if replaced || (state.seq() == 0 && !again) {
+            let behind_its_start = std::mem::take(&mut self.start_superseded);
+            if replaced || behind_its_start || (state.seq() == 0 && !again) {
                 // A new plant started over: so does the controller, and it tells who it is.
                 self.law.controller.restart();
                 self.law.before_step.clone_from(&self.law.controller);
