@@ -315,30 +315,39 @@ fn arbitrary_state_samples_are_each_rejected_or_ignored_under_a_named_cause() {
     assert_eq!(answers + 1, report["published"].as_u64().unwrap(), "every answer was read but the last");
 }
 
-#[test]
-fn a_new_plant_whose_first_states_were_buffered_at_once_starts_the_law_over() {
-    let _pair = one_pair_at_a_time();
-    let scratch = Scratch::new("buffered_start");
-    let prefix = unique_prefix("buffered-start");
-    let (controller, mut plant) = controller_and_hand_plant(&prefix, &scratch.arg("controller.json"));
-    let answer = |plant: &attitude_bridge::transport::PlantEndpoint<iceoryx2::prelude::ipc::Service>| {
-        let waited = Instant::now();
-        while waited.elapsed() < Duration::from_secs(2) {
-            if let Some(torque) = plant.try_receive().unwrap() {
-                return Some(torque);
-            }
-            std::thread::sleep(Duration::from_micros(50));
+/// The hand plant's next torque sample, if one comes within half a second (a controller that
+/// answers does so within microseconds; one that does not never will).
+fn answer(plant: &attitude_bridge::transport::PlantEndpoint<iceoryx2::prelude::ipc::Service>) -> Option<TorqueSample> {
+    let waited = Instant::now();
+    loop {
+        if let Some(torque) = plant.try_receive().unwrap() {
+            return Some(torque);
         }
-        None
-    };
-    let state = |seq: u64, flags: u32| StateSample {
+        if waited.elapsed() > Duration::from_millis(500) {
+            return None;
+        }
+        std::thread::sleep(Duration::from_micros(50));
+    }
+}
+
+/// A hand plant's state `seq` at 1 kHz with `flags`, stamped now.
+fn state(seq: u64, flags: u32) -> StateSample {
+    StateSample {
         seq,
         flags,
         period_ns: 1_000_000,
         t_sim_ns: seq * 1_000_000,
         t_pub_ns: attitude_bridge::clock::monotonic_ns(),
         ..StateSample::blank()
-    };
+    }
+}
+
+#[test]
+fn a_new_plant_whose_first_states_were_buffered_at_once_starts_the_law_over() {
+    let _pair = one_pair_at_a_time();
+    let scratch = Scratch::new("buffered_start");
+    let prefix = unique_prefix("buffered-start");
+    let (controller, mut plant) = controller_and_hand_plant(&prefix, &scratch.arg("controller.json"));
     for seq in 0..=5 {
         plant.send(&state(seq, 0)).unwrap();
         answer(&plant).unwrap_or_else(|| panic!("no answer to state {seq}"));
@@ -374,26 +383,6 @@ fn a_lockstep_state_republished_after_a_lost_answer_gets_the_same_answer_again()
     let scratch = Scratch::new("reanswer");
     let prefix = unique_prefix("reanswer");
     let (controller, mut plant) = controller_and_hand_plant(&prefix, &scratch.arg("controller.json"));
-    let answer = |plant: &attitude_bridge::transport::PlantEndpoint<iceoryx2::prelude::ipc::Service>| {
-        let waited = Instant::now();
-        loop {
-            if let Some(torque) = plant.try_receive().unwrap() {
-                return Some(torque);
-            }
-            if waited.elapsed() > Duration::from_millis(500) {
-                return None;
-            }
-            std::thread::sleep(Duration::from_micros(50));
-        }
-    };
-    let state = |seq: u64, flags: u32| StateSample {
-        seq,
-        flags,
-        period_ns: 1_000_000,
-        t_sim_ns: seq * 1_000_000,
-        t_pub_ns: attitude_bridge::clock::monotonic_ns(),
-        ..StateSample::blank()
-    };
     plant.send(&state(0, 0)).unwrap();
     let first = answer(&plant).expect("an answer to state 0");
     // The answer was "lost": the plant republishes state 0 (the same measurement) with a new
