@@ -313,8 +313,12 @@ impl<'a, C: ProcessControl> ControllerLoop<'a, C> {
     /// Whether `state`, which arrived at `arrived`, is a new plant's first: a usable seq 0 that
     /// is not the state last stepped on again (R3), after other states.
     fn starts_over(&self, state: &StateOf<C::Wire>, arrived: u64) -> bool {
-        let again = self.last_stepped.is_some_and(|s| s.seq() == state.seq() && s.same_measurement(state));
-        state.seq() == 0 && self.last_seq().is_some() && !again && self.check(state, arrived).is_ok()
+        state.seq() == 0 && self.last_seq().is_some() && !self.stepped_again(state) && self.check(state, arrived).is_ok()
+    }
+
+    /// Whether `state` is the state last stepped on again: its seq and its measurement (R3).
+    fn stepped_again(&self, state: &StateOf<C::Wire>) -> bool {
+        self.last_stepped.is_some_and(|s| s.seq() == state.seq() && s.same_measurement(state))
     }
 
     /// The wire's checks of a state that arrived at `arrived` (R2).
@@ -344,7 +348,7 @@ impl<'a, C: ProcessControl> ControllerLoop<'a, C> {
         self.expected_ns = anchor.saturating_add(self.period_ns);
         let mut restarted = false;
         if let Some(last) = self.last_seq() {
-            let again = self.last_stepped.is_some_and(|s| s.seq() == state.seq() && s.same_measurement(state));
+            let again = self.stepped_again(state);
             // After a plant loss, a seq above the last is the same plant resumed (a gateway
             // that came back): the gap rules apply. One not above it is a new plant.
             let replaced = std::mem::take(&mut self.plant_replaced) && state.seq() <= last;
